@@ -1,0 +1,196 @@
+//! Input and output: the text readers, the scenario file and the result writers.
+
+pub mod output;
+pub mod scenario;
+pub mod text;
+
+use crate::network::{default_gravity, Network, NetworkError};
+use scenario::{MassSpec, Scenario};
+use std::fmt;
+use std::fs::File;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Where a problem is: a file with an optional line and column, or a scenario setting.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Location {
+    /// A file, a 1-based line and a 1-based column.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// The line.
+        line: Option<usize>,
+        /// The column.
+        column: Option<usize>,
+    },
+    /// A scenario setting (TOML key or command-line flag).
+    Setting {
+        /// The scenario file, or `None` for the command line.
+        scenario: Option<PathBuf>,
+        /// The key, e.g. `time.dt`.
+        key: String,
+    },
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::File { path, line, column } => {
+                write!(f, "{}", path.display())?;
+                if let Some(line) = line {
+                    write!(f, ":{line}")?;
+                    if let Some(column) = column {
+                        write!(f, ":{column}")?;
+                    }
+                }
+                Ok(())
+            }
+            Location::Setting {
+                scenario: Some(path),
+                key,
+            } => write!(f, "{}: `{key}`", path.display()),
+            Location::Setting {
+                scenario: None,
+                key,
+            } => write!(f, "command line: `{key}`"),
+        }
+    }
+}
+
+/// Bad or unreadable input: where, and what is wrong.
+#[derive(Debug, Error)]
+pub enum InputError {
+    /// A file could not be opened or read.
+    #[error("cannot read `{}`: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The content is wrong at `location`.
+    #[error("{location}: {message}")]
+    Invalid {
+        /// Where.
+        location: Location,
+        /// What is wrong and what would be right.
+        message: String,
+    },
+}
+
+impl InputError {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+    pub(crate) fn at(path: &Path, line: usize, column: Option<usize>, message: String) -> Self {
+        Self::Invalid {
+            location: Location::File {
+                path: path.to_path_buf(),
+                line: Some(line),
+                column,
+            },
+            message,
+        }
+    }
+    pub(crate) fn file(path: &Path, message: impl Into<String>) -> Self {
+        Self::Invalid {
+            location: Location::File {
+                path: path.to_path_buf(),
+                line: None,
+                column: None,
+            },
+            message: message.into(),
+        }
+    }
+    pub(crate) fn setting(scenario: Option<&Path>, key: &str, message: impl Into<String>) -> Self {
+        Self::Invalid {
+            location: Location::Setting {
+                scenario: scenario.map(Path::to_path_buf),
+                key: key.to_string(),
+            },
+            message: message.into(),
+        }
+    }
+
+    /// Where the problem is, if it is in the content.
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            Self::Invalid { location, .. } => Some(location),
+            Self::Io { .. } => None,
+        }
+    }
+}
+
+fn open(path: &Path) -> Result<BufReader<File>, InputError> {
+    File::open(path)
+        .map(BufReader::new)
+        .map_err(|source| InputError::io(path, source))
+}
+
+/// Reads the files a scenario names and builds its network. Every error names the file
+/// and line (or the scenario key) it comes from.
+pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
+    let nodes = text::read_nodes(open(&scenario.nodes)?, &scenario.nodes)?;
+    let springs = text::read_springs(open(&scenario.springs)?, &scenario.springs)?;
+    let node_count = nodes.lines.len();
+    let (masses, mass_lines) = match &scenario.masses {
+        MassSpec::Uniform(mass) => (vec![*mass; node_count], None),
+        MassSpec::File(path) => {
+            let read = text::read_masses(open(path)?, path)?;
+            let lines: Vec<usize> = read.iter().map(|&(_, line)| line).collect();
+            (
+                read.into_iter().map(|(m, _)| m).collect(),
+                Some((path, lines)),
+            )
+        }
+    };
+    let gravity = scenario
+        .gravity
+        .clone()
+        .unwrap_or_else(|| default_gravity(nodes.dim));
+    let triples: Vec<_> = springs.iter().map(|s| (s.i, s.j, s.stiffness)).collect();
+    Network::new(
+        nodes.dim,
+        nodes.positions,
+        &triples,
+        masses,
+        &scenario.fixed,
+        gravity,
+    )
+    .map_err(|error| {
+        let origin = scenario.origin.as_deref();
+        let message = error.to_string();
+        match &error {
+            NetworkError::SpringNodeOutOfRange { spring, .. }
+            | NetworkError::SelfSpring { spring, .. }
+            | NetworkError::ZeroLengthSpring { spring, .. }
+            | NetworkError::Stiffness { spring, .. } => {
+                InputError::at(&scenario.springs, springs[*spring].line, None, message)
+            }
+            NetworkError::Mass { node, .. } => match &mass_lines {
+                Some((path, lines)) => InputError::at(path, lines[*node], None, message),
+                None => InputError::setting(origin, "mass", message),
+            },
+            NetworkError::MassCount { .. } => match &mass_lines {
+                Some((path, _)) => InputError::file(
+                    path,
+                    format!(
+                        "{message} (`{}` has {node_count})",
+                        scenario.nodes.display()
+                    ),
+                ),
+                None => InputError::setting(origin, "mass", message),
+            },
+            NetworkError::FixedOutOfRange { .. } => InputError::setting(origin, "fixed", message),
+            NetworkError::Gravity { .. } => InputError::setting(origin, "gravity", message),
+            NetworkError::Dimension(_)
+            | NetworkError::NoNodes
+            | NetworkError::PositionsLength { .. }
+            | NetworkError::NonFinitePosition { .. } => InputError::file(&scenario.nodes, message),
+        }
+    })
+}

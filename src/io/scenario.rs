@@ -1,0 +1,255 @@
+//! The scenario file (TOML): which files make the network and how to run it.
+//!
+//! Paths are relative to the scenario file's folder. Unknown keys are errors. See the
+//! README for every key, its unit and its default.
+
+use super::InputError;
+use crate::integrate::Method;
+use crate::simulate::TimeGrid;
+use crate::solve::NewtonSettings;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The masses of the nodes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MassSpec {
+    /// The same mass for every node (kg).
+    Uniform(f64),
+    /// One mass per line in a file (kg).
+    File(PathBuf),
+}
+
+/// A complete run description, from a scenario file, the command line, or both.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// The scenario file, or `None` when the run is described on the command line.
+    pub origin: Option<PathBuf>,
+    /// A label for the run.
+    pub name: String,
+    /// The nodes file.
+    pub nodes: PathBuf,
+    /// The springs file.
+    pub springs: PathBuf,
+    /// Fixed nodes (0-based): every DOF of each is held at its initial position.
+    pub fixed: Vec<usize>,
+    /// Node masses.
+    pub masses: MassSpec,
+    /// Gravity (m/s²); `None` means `[0, −9.81]` in 2D and `[0, 0, −9.81]` in 3D.
+    pub gravity: Option<Vec<f64>>,
+    /// Time step (s).
+    pub dt: f64,
+    /// End time (s).
+    pub t_end: f64,
+    /// Integration method.
+    pub method: Method,
+    /// Newton tolerance (N) and iteration limit.
+    pub newton: NewtonSettings,
+    /// Keep every n-th step in the output (the first and last are always kept).
+    pub output_every: usize,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioToml {
+    name: Option<String>,
+    nodes: PathBuf,
+    springs: PathBuf,
+    #[serde(default)]
+    fixed: Vec<usize>,
+    mass: Option<f64>,
+    masses: Option<PathBuf>,
+    gravity: Option<Vec<f64>>,
+    time: TimeToml,
+    #[serde(default)]
+    integrator: IntegratorToml,
+    #[serde(default)]
+    output: OutputToml,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TimeToml {
+    dt: f64,
+    end: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IntegratorToml {
+    #[serde(default)]
+    method: Method,
+    #[serde(default = "default_tolerance")]
+    tolerance: f64,
+    #[serde(default = "default_max_iterations")]
+    max_iterations: usize,
+}
+
+impl Default for IntegratorToml {
+    fn default() -> Self {
+        Self {
+            method: Method::default(),
+            tolerance: default_tolerance(),
+            max_iterations: default_max_iterations(),
+        }
+    }
+}
+
+fn default_tolerance() -> f64 {
+    NewtonSettings::default().tolerance
+}
+fn default_max_iterations() -> usize {
+    NewtonSettings::default().max_iterations
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OutputToml {
+    #[serde(default = "default_every")]
+    every: usize,
+}
+
+impl Default for OutputToml {
+    fn default() -> Self {
+        Self {
+            every: default_every(),
+        }
+    }
+}
+
+fn default_every() -> usize {
+    1
+}
+
+/// Default mass of every node (kg).
+pub const DEFAULT_MASS: f64 = 1.0;
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn from_file(path: &Path) -> Result<Self, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|source| InputError::io(path, source))?;
+        let scenario = Self::from_toml(&text, path)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Parses scenario TOML `text` as if read from `path` (which names it in errors and
+    /// anchors its relative paths). Does not [`validate`](Self::validate).
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, InputError> {
+        let parsed: ScenarioToml = toml::from_str(text).map_err(|e| {
+            let (line, column) = match e.span() {
+                Some(span) => {
+                    let before = &text[..span.start.min(text.len())];
+                    let line = before.matches('\n').count() + 1;
+                    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                    (Some(line), Some(column))
+                }
+                None => (None, None),
+            };
+            InputError::Invalid {
+                location: super::Location::File {
+                    path: path.to_path_buf(),
+                    line,
+                    column,
+                },
+                message: e.message().trim_end().to_string(),
+            }
+        })?;
+        let base = path.parent().unwrap_or(Path::new(""));
+        let masses =
+            match (parsed.mass, parsed.masses) {
+                (Some(_), Some(_)) => return Err(InputError::setting(
+                    Some(path),
+                    "masses",
+                    "give either `mass` (the same for every node) or `masses` (a file), not both",
+                )),
+                (Some(mass), None) => MassSpec::Uniform(mass),
+                (None, Some(file)) => MassSpec::File(base.join(file)),
+                (None, None) => MassSpec::Uniform(DEFAULT_MASS),
+            };
+        let name = parsed.name.unwrap_or_else(|| {
+            path.parent()
+                .and_then(Path::file_name)
+                .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned())
+        });
+        Ok(Self {
+            origin: Some(path.to_path_buf()),
+            name,
+            nodes: base.join(parsed.nodes),
+            springs: base.join(parsed.springs),
+            fixed: parsed.fixed,
+            masses,
+            gravity: parsed.gravity,
+            dt: parsed.time.dt,
+            t_end: parsed.time.end,
+            method: parsed.integrator.method,
+            newton: NewtonSettings {
+                tolerance: parsed.integrator.tolerance,
+                max_iterations: parsed.integrator.max_iterations,
+                ..NewtonSettings::default()
+            },
+            output_every: parsed.output.every,
+        })
+    }
+
+    /// Checks the settings that need no input file: time step, end time, tolerance,
+    /// iteration limit, output stride and a uniform mass.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let origin = self.origin.as_deref();
+        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return fail(
+                "time.dt",
+                format!(
+                    "dt = {}: the time step must be a finite number > 0 (s)",
+                    self.dt
+                ),
+            );
+        }
+        if !(self.t_end.is_finite() && self.t_end >= 0.0) {
+            return fail(
+                "time.end",
+                format!(
+                    "end = {}: the end time must be a finite number ≥ 0 (s)",
+                    self.t_end
+                ),
+            );
+        }
+        self.time_grid()?;
+        if !(self.newton.tolerance.is_finite() && self.newton.tolerance > 0.0) {
+            return fail(
+                "integrator.tolerance",
+                format!(
+                    "tolerance = {}: it must be a finite number > 0 (N)",
+                    self.newton.tolerance
+                ),
+            );
+        }
+        if self.newton.max_iterations == 0 {
+            return fail(
+                "integrator.max_iterations",
+                "max_iterations must be at least 1".into(),
+            );
+        }
+        if self.output_every == 0 {
+            return fail(
+                "output.every",
+                "every must be at least 1 (1 keeps every step)".into(),
+            );
+        }
+        if let MassSpec::Uniform(mass) = self.masses {
+            if !(mass.is_finite() && mass > 0.0) {
+                return fail(
+                    "mass",
+                    format!("mass = {mass}: it must be a finite number > 0 (kg)"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The run's time grid.
+    pub fn time_grid(&self) -> Result<TimeGrid, InputError> {
+        TimeGrid::new(self.dt, self.t_end)
+            .map_err(|e| InputError::setting(self.origin.as_deref(), "time", e.to_string()))
+    }
+}

@@ -1,0 +1,322 @@
+//! Readers for the nodes, springs and masses files.
+//!
+//! One record per line; fields separated by commas, whitespace or both; `#` starts a
+//! comment; blank lines, a UTF-8 byte-order mark and Windows line endings are accepted;
+//! a trailing comma is allowed. Every other irregularity is an error that names the
+//! file, the line and the column: nothing is skipped.
+//! The readers stream: memory grows with the records kept, not with the file.
+
+use super::InputError;
+use std::io::BufRead;
+use std::path::Path;
+
+/// A field-level problem in one line, before the file and line are attached.
+#[derive(Debug)]
+pub(crate) struct FieldError {
+    /// 0-based field index, if the problem is in one field.
+    field: Option<usize>,
+    message: String,
+}
+
+impl FieldError {
+    fn at(field: usize, message: impl Into<String>) -> Self {
+        Self {
+            field: Some(field),
+            message: message.into(),
+        }
+    }
+    fn line(message: impl Into<String>) -> Self {
+        Self {
+            field: None,
+            message: message.into(),
+        }
+    }
+}
+
+/// The fields of one data line.
+pub(crate) struct Record<'a> {
+    text: &'a str,
+    spans: &'a [(usize, usize)],
+}
+
+impl Record<'_> {
+    fn len(&self) -> usize {
+        self.spans.len()
+    }
+    fn field(&self, k: usize) -> &str {
+        let (start, end) = self.spans[k];
+        &self.text[start..end]
+    }
+    /// Field `k` as a finite number; `what` names it in the error.
+    fn number(&self, k: usize, what: &str) -> Result<f64, FieldError> {
+        let text = self.field(k);
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_)
+                if text.to_ascii_lowercase().contains("nan")
+                    || text.to_ascii_lowercase().contains("inf") =>
+            {
+                Err(FieldError::at(
+                    k,
+                    format!("{what} is `{text}`; it must be a finite number"),
+                ))
+            }
+            Ok(_) => Err(FieldError::at(
+                k,
+                format!("{what} `{text}` is too large for a 64-bit float (limit about 1.8e308)"),
+            )),
+            Err(_) => Err(FieldError::at(
+                k,
+                format!("{what} `{text}` is not a number; expected a decimal such as 1.5 or -2e-3"),
+            )),
+        }
+    }
+    /// Field `k` as a node index: a whole, non-negative number (`3` or `3.0`).
+    fn index(&self, k: usize, what: &str) -> Result<usize, FieldError> {
+        let text = self.field(k);
+        if let Ok(i) = text.parse::<usize>() {
+            return Ok(i);
+        }
+        let value = self.number(k, what)?;
+        if value < 0.0 {
+            Err(FieldError::at(
+                k,
+                format!("{what} `{text}` is negative; node indices start at 0"),
+            ))
+        } else if value.fract() != 0.0 {
+            Err(FieldError::at(
+                k,
+                format!("{what} `{text}` is not a whole number; node indices are 0, 1, 2, …"),
+            ))
+        } else if value > u32::MAX as f64 {
+            Err(FieldError::at(
+                k,
+                format!("{what} `{text}` is too large for a node index"),
+            ))
+        } else {
+            Ok(value as usize)
+        }
+    }
+}
+
+/// Splits `text` into field spans. Separators are commas and whitespace; an empty field
+/// (two commas in a row, or a leading comma) is an error, a trailing comma is not.
+fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<(), FieldError> {
+    spans.clear();
+    let bytes = text.as_bytes();
+    let mut pos = 0;
+    let mut after_comma = true; // at the start a comma would open an empty field
+    while pos < bytes.len() {
+        let c = bytes[pos];
+        if c.is_ascii_whitespace() {
+            pos += 1;
+        } else if c == b',' {
+            if after_comma {
+                return Err(FieldError::line(format!(
+                    "empty field at column {}: separate fields by one comma and/or spaces",
+                    text[..pos].chars().count() + 1
+                )));
+            }
+            after_comma = true;
+            pos += 1;
+        } else {
+            let start = pos;
+            while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() && bytes[pos] != b',' {
+                pos += 1;
+            }
+            spans.push((start, pos));
+            after_comma = false;
+        }
+    }
+    Ok(())
+}
+
+/// Reads every data line of `reader` and hands it to `record` with its 1-based line
+/// number. `path` names the file in errors.
+pub(crate) fn read_records<R: BufRead>(
+    mut reader: R,
+    path: &Path,
+    mut record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
+) -> Result<usize, InputError> {
+    let mut bytes = Vec::new();
+    let mut spans = Vec::new();
+    let mut line = 0;
+    let mut records = 0;
+    loop {
+        bytes.clear();
+        let read = reader
+            .read_until(b'\n', &mut bytes)
+            .map_err(|source| InputError::io(path, source))?;
+        if read == 0 {
+            return Ok(records);
+        }
+        line += 1;
+        let located = |field: Option<usize>, column: Option<usize>, message: String| {
+            InputError::at(path, line, column.or(field), message)
+        };
+        let mut text = std::str::from_utf8(&bytes).map_err(|e| {
+            located(
+                None,
+                Some(e.valid_up_to() + 1),
+                "the line is not valid UTF-8 text; save the file as plain text (UTF-8)".into(),
+            )
+        })?;
+        if line == 1 {
+            text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        }
+        let text = text.trim_end_matches(['\n', '\r']);
+        let data = text.split('#').next().unwrap_or("");
+        split_fields(data, &mut spans).map_err(|e| located(None, None, e.message))?;
+        if spans.is_empty() {
+            continue;
+        }
+        let fields = Record {
+            text: data,
+            spans: &spans,
+        };
+        record(line, &fields).map_err(|e| {
+            let column = e.field.map(|k| data[..spans[k].0].chars().count() + 1);
+            let mut message = e.message;
+            if looks_like_stray_text(data) {
+                message.push_str(
+                    "; this line looks like text, not data (a notebook `%%writefile` line or a \
+                     header?): delete it or comment it out with `#`",
+                );
+            }
+            located(None, column, message)
+        })?;
+        records += 1;
+    }
+}
+
+/// A line that starts with something no number starts with.
+fn looks_like_stray_text(data: &str) -> bool {
+    data.trim_start()
+        .chars()
+        .next()
+        .is_some_and(|c| !(c.is_ascii_digit() || matches!(c, '-' | '+' | '.')))
+}
+
+/// Node positions read from a nodes file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodesFile {
+    /// 2 or 3, from the column count.
+    pub dim: usize,
+    /// Flat positions, m.
+    pub positions: Vec<f64>,
+    /// The line of each node.
+    pub lines: Vec<usize>,
+}
+
+/// Reads a nodes file: `x, y` or `x, y, z` per line, the same on every line.
+pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, InputError> {
+    let mut nodes = NodesFile {
+        dim: 0,
+        positions: Vec::new(),
+        lines: Vec::new(),
+    };
+    let mut first_line = 0;
+    read_records(reader, path, |line, record| {
+        let n = record.len();
+        if nodes.dim == 0 {
+            if n != 2 && n != 3 {
+                return Err(FieldError::line(format!(
+                    "found {n} fields; a node is `x y` (2D) or `x y z` (3D), in m"
+                )));
+            }
+            nodes.dim = n;
+            first_line = line;
+        } else if n != nodes.dim {
+            return Err(FieldError::line(format!(
+                "found {n} fields, but line {first_line} has {}: every node needs the same \
+                 number of coordinates ({} for this {}D network)",
+                nodes.dim, nodes.dim, nodes.dim
+            )));
+        }
+        for k in 0..n {
+            let axis = ["x", "y", "z"][k];
+            nodes.positions.push(record.number(k, axis)?);
+        }
+        nodes.lines.push(line);
+        Ok(())
+    })?;
+    if nodes.lines.is_empty() {
+        return Err(InputError::file(
+            path,
+            "no nodes: the file is empty or holds only comments; expected one `x y` (2D) or \
+             `x y z` (3D) line per node",
+        ));
+    }
+    Ok(nodes)
+}
+
+/// One line of a springs file.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SpringRecord {
+    /// First node.
+    pub i: usize,
+    /// Second node.
+    pub j: usize,
+    /// Stiffness, N.
+    pub stiffness: f64,
+    /// The line.
+    pub line: usize,
+}
+
+/// Reads a springs file: `i, j, k` per line with 0-based node indices. Whether the
+/// indices exist, differ and `k > 0` is checked when the network is built
+/// ([`crate::network::Network::new`]), and reported with this file's line.
+pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringRecord>, InputError> {
+    let mut springs = Vec::new();
+    read_records(reader, path, |line, record| {
+        if record.len() != 3 {
+            return Err(FieldError::line(format!(
+                "found {} fields; a spring is `i j k`: two 0-based node indices and a \
+                 stiffness in N",
+                record.len()
+            )));
+        }
+        let i = record.index(0, "node index i")?;
+        let j = record.index(1, "node index j")?;
+        let stiffness = record.number(2, "stiffness k")?;
+        springs.push(SpringRecord {
+            i,
+            j,
+            stiffness,
+            line,
+        });
+        Ok(())
+    })?;
+    if springs.is_empty() {
+        return Err(InputError::file(
+            path,
+            "no springs: the file is empty or holds only comments; expected one `i j k` line \
+             per spring",
+        ));
+    }
+    Ok(springs)
+}
+
+/// Reads a masses file: one mass in kg per line. Returns `(mass, line)`; that each is
+/// `> 0` is checked when the network is built.
+pub fn read_masses<R: BufRead>(reader: R, path: &Path) -> Result<Vec<(f64, usize)>, InputError> {
+    let mut masses = Vec::new();
+    read_records(reader, path, |line, record| {
+        if record.len() != 1 {
+            return Err(FieldError::line(format!(
+                "found {} fields; expected one mass (kg) per line, in node order",
+                record.len()
+            )));
+        }
+        let mass = record.number(0, "mass")?;
+        masses.push((mass, line));
+        Ok(())
+    })?;
+    if masses.is_empty() {
+        return Err(InputError::file(
+            path,
+            "no masses: the file is empty or holds only comments; expected one mass (kg) per node",
+        ));
+    }
+    Ok(masses)
+}

@@ -1,0 +1,203 @@
+//! The `springnet` command line: argument parsing and calls into the library.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use springnet::io::scenario::{MassSpec, Scenario, DEFAULT_MASS};
+use springnet::solve::NewtonSettings;
+use springnet::{run_scenario, Method};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Simulate mass-spring networks: implicit Euler on a sparse Newton core.
+///
+/// Nodes come from a text file (`x y` or `x y z` per line), springs from another
+/// (`i j k`: 0-based node indices, stiffness in N). The rest length of each spring is
+/// its initial length; its energy is ½ k l ε² with ε = L/l − 1. SI units throughout.
+#[derive(Parser, Debug)]
+#[command(name = "springnet", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Integrate a network in time and write trajectory.csv, velocity.csv, summary.json.
+    ///
+    /// Give a scenario file, or describe the run with flags alone
+    /// (--nodes, --springs, --dt and --t-end are then required). Flags override the file.
+    ///
+    /// Examples:
+    ///   springnet run examples/homework-b/scenario.toml
+    ///   springnet run examples/homework-b/scenario.toml --dt 0.01 --out out/fine
+    ///   springnet run --nodes nodes.txt --springs springs.txt --fixed 0,2 --dt 0.1 --t-end 100
+    #[command(verbatim_doc_comment)]
+    Run(RunArgs),
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// Scenario file (TOML); input paths in it are relative to its folder.
+    scenario: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Time step Δt in s.
+    #[arg(long)]
+    dt: Option<f64>,
+    /// End time in s (the run starts at t = 0).
+    #[arg(long = "t-end")]
+    t_end: Option<f64>,
+    /// Integration method.
+    #[arg(long, value_parser = parse_method)]
+    method: Option<Method>,
+    /// Nodes file: `x y` (2D) or `x y z` (3D) per line, in m.
+    #[arg(long)]
+    nodes: Option<PathBuf>,
+    /// Springs file: `i j k` per line (0-based node indices, stiffness k in N).
+    #[arg(long)]
+    springs: Option<PathBuf>,
+    /// Fixed nodes, comma-separated 0-based indices, e.g. 0,2.
+    #[arg(long, value_delimiter = ',')]
+    fixed: Option<Vec<usize>>,
+    /// Mass of every node in kg [default: 1].
+    #[arg(long, conflicts_with = "masses")]
+    mass: Option<f64>,
+    /// Masses file: one mass in kg per line, in node order.
+    #[arg(long)]
+    masses: Option<PathBuf>,
+    /// Gravity in m/s², comma-separated [default: 0,-9.81 in 2D; 0,0,-9.81 in 3D].
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    gravity: Option<Vec<f64>>,
+    /// Newton tolerance on the 2-norm of the free residual force, in N [default: 1e-6].
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Most Newton iterations per step [default: 50].
+    #[arg(long = "max-iterations")]
+    max_iterations: Option<usize>,
+    /// Keep every n-th step in the output (the first and last are always kept) [default: 1].
+    #[arg(long)]
+    every: Option<usize>,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse()
+}
+
+impl RunArgs {
+    /// The scenario file (if any) with every given flag applied on top.
+    fn scenario(&self) -> Result<Scenario> {
+        let mut scenario = match &self.scenario {
+            Some(path) => Scenario::from_toml(
+                &std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read scenario file `{}`", path.display()))?,
+                path,
+            )?,
+            None => {
+                let missing: Vec<&str> = [
+                    ("--nodes", self.nodes.is_none()),
+                    ("--springs", self.springs.is_none()),
+                    ("--dt", self.dt.is_none()),
+                    ("--t-end", self.t_end.is_none()),
+                ]
+                .into_iter()
+                .filter_map(|(flag, absent)| absent.then_some(flag))
+                .collect();
+                if !missing.is_empty() {
+                    bail!(
+                        "without a scenario file, give {} (see `springnet run --help`)",
+                        missing.join(", ")
+                    );
+                }
+                Scenario {
+                    origin: None,
+                    name: "command-line".into(),
+                    nodes: PathBuf::new(),
+                    springs: PathBuf::new(),
+                    fixed: Vec::new(),
+                    masses: MassSpec::Uniform(DEFAULT_MASS),
+                    gravity: None,
+                    dt: 0.0,
+                    t_end: 0.0,
+                    method: Method::default(),
+                    newton: NewtonSettings::default(),
+                    output_every: 1,
+                }
+            }
+        };
+        macro_rules! set {
+            ($flag:expr => $field:expr) => {
+                if let Some(value) = $flag.clone() {
+                    $field = value;
+                }
+            };
+        }
+        set!(self.nodes => scenario.nodes);
+        set!(self.springs => scenario.springs);
+        set!(self.fixed => scenario.fixed);
+        set!(self.dt => scenario.dt);
+        set!(self.t_end => scenario.t_end);
+        set!(self.method => scenario.method);
+        set!(self.tolerance => scenario.newton.tolerance);
+        set!(self.max_iterations => scenario.newton.max_iterations);
+        set!(self.every => scenario.output_every);
+        if let Some(mass) = self.mass {
+            scenario.masses = MassSpec::Uniform(mass);
+        }
+        if let Some(path) = &self.masses {
+            scenario.masses = MassSpec::File(path.clone());
+        }
+        if let Some(g) = &self.gravity {
+            scenario.gravity = Some(g.clone());
+        }
+        Ok(scenario)
+    }
+}
+
+fn run(args: &RunArgs) -> Result<ExitCode> {
+    let scenario = args.scenario()?;
+    let result = run_scenario(&scenario, &args.out)?;
+    let s = &result.summary;
+    println!(
+        "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}, dt = {} s",
+        s.name, s.dim, s.nodes, s.springs, s.free_dofs, s.method, s.dt
+    );
+    println!(
+        "  {} of {} steps to t = {} s, {} Newton iterations (max {} per step), {:.3} s",
+        s.steps,
+        s.steps_planned,
+        s.final_state.t,
+        s.newton_iterations.total,
+        s.newton_iterations.max,
+        s.wall_seconds
+    );
+    let out = args.out.display();
+    println!(
+        "  wrote {out}/trajectory.csv, {out}/velocity.csv ({} frames) and {}",
+        s.frames,
+        result.summary_path.display()
+    );
+    if let Some(error) = &result.error {
+        eprintln!("error: {error}");
+        eprintln!(
+            "  everything up to t = {} s is in {out}/ (summary.json has \"status\": \"failed\")",
+            s.final_state.t
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(args) => run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,225 @@
+//! Global energy, gradient and sparse Hessian of a network.
+//!
+//! The Hessian is stored as the lower triangle of a CSC matrix over the free DOFs. Its
+//! pattern is built once ([`HessianPattern::new`]); every spring keeps the slots its
+//! entries add into, so refilling the values ([`HessianPattern::fill`]) is a single pass
+//! over the springs with no search and no allocation.
+
+use super::spring::{self, HessianMode};
+use crate::network::{Network, FIXED_DOF};
+use faer::sparse::SymbolicSparseColMatRef;
+
+/// Marks a local entry of a spring that lands in the upper triangle or on a fixed DOF.
+const NO_SLOT: u32 = u32::MAX;
+
+#[inline(always)]
+fn node<const D: usize>(x: &[f64], n: usize) -> &[f64; D] {
+    x[n * D..n * D + D]
+        .try_into()
+        .expect("position vector holds whole nodes")
+}
+
+/// Calls `f::<2>` or `f::<3>` according to the network's dimension.
+macro_rules! by_dim {
+    ($network:expr, $f:ident($($arg:expr),*)) => {
+        match $network.dim() {
+            2 => $f::<2>($($arg),*),
+            _ => $f::<3>($($arg),*),
+        }
+    };
+}
+
+/// Elastic energy `Σ ½ k l ε²` of all springs at positions `x` (J).
+pub fn elastic_energy(network: &Network, x: &[f64]) -> f64 {
+    fn inner<const D: usize>(network: &Network, x: &[f64]) -> f64 {
+        network
+            .springs()
+            .iter()
+            .map(|s| spring::energy::<D>(s.stiffness, s.rest_length, node(x, s.i), node(x, s.j)))
+            .sum()
+    }
+    by_dim!(network, inner(network, x))
+}
+
+/// Gravitational potential energy `−Σ m g·x` of all nodes at positions `x` (J).
+pub fn gravity_energy(network: &Network, x: &[f64]) -> f64 {
+    -(0..x.len())
+        .map(|dof| network.external_force(dof) * x[dof])
+        .sum::<f64>()
+}
+
+/// Adds the gradient of the elastic energy, `∂E/∂x` (N), to `gradient` (all DOFs).
+pub fn add_elastic_gradient(network: &Network, x: &[f64], gradient: &mut [f64]) {
+    fn inner<const D: usize>(network: &Network, x: &[f64], gradient: &mut [f64]) {
+        for s in network.springs() {
+            let g = spring::gradient::<D>(s.stiffness, s.rest_length, node(x, s.i), node(x, s.j));
+            for a in 0..D {
+                gradient[s.i * D + a] += g[a];
+                gradient[s.j * D + a] -= g[a];
+            }
+        }
+    }
+    by_dim!(network, inner(network, x, gradient))
+}
+
+/// The lower-triangular CSC pattern of the Newton matrix over the free DOFs, with the
+/// slot of every spring entry and of every diagonal.
+#[derive(Clone, Debug)]
+pub struct HessianPattern {
+    dim: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    diagonal_slots: Vec<u32>,
+    /// `(2D)²` slots per spring, row-major over the local DOFs `[xᵢ, xⱼ]`.
+    spring_slots: Vec<u32>,
+}
+
+impl HessianPattern {
+    /// Builds the pattern of `M·w + ∇²E` for `network`: the diagonal of every free DOF
+    /// and the lower triangle of every spring's coupling between free DOFs.
+    pub fn new(network: &Network) -> Self {
+        let dim = network.dim();
+        let free_index = network.free_index();
+        let n_free = network.free_dofs().len();
+        let local = 2 * dim;
+        let local_free = |s: &crate::network::Spring, a: usize| -> u32 {
+            let node = if a < dim { s.i } else { s.j };
+            free_index[node * dim + a % dim]
+        };
+
+        // (column, row) pairs with row ≥ column.
+        let mut entries: Vec<(u32, u32)> = (0..n_free as u32).map(|f| (f, f)).collect();
+        for s in network.springs() {
+            for a in 0..local {
+                let row = local_free(s, a);
+                if row == FIXED_DOF {
+                    continue;
+                }
+                for b in 0..local {
+                    let col = local_free(s, b);
+                    if col != FIXED_DOF && row >= col {
+                        entries.push((col, row));
+                    }
+                }
+            }
+        }
+        entries.sort_unstable();
+        entries.dedup();
+
+        let mut col_ptr = vec![0usize; n_free + 1];
+        for &(col, _) in &entries {
+            col_ptr[col as usize + 1] += 1;
+        }
+        for c in 0..n_free {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let row_idx: Vec<usize> = entries.iter().map(|&(_, row)| row as usize).collect();
+        let slot_of = |row: u32, col: u32| -> u32 {
+            let start = col_ptr[col as usize];
+            let rows = &row_idx[start..col_ptr[col as usize + 1]];
+            let offset = rows
+                .binary_search(&(row as usize))
+                .expect("every spring entry is in the pattern");
+            (start + offset) as u32
+        };
+
+        let diagonal_slots = (0..n_free as u32).map(|f| slot_of(f, f)).collect();
+        let mut spring_slots = Vec::with_capacity(network.springs().len() * local * local);
+        for s in network.springs() {
+            for a in 0..local {
+                let row = local_free(s, a);
+                for b in 0..local {
+                    let col = local_free(s, b);
+                    spring_slots.push(if row == FIXED_DOF || col == FIXED_DOF || row < col {
+                        NO_SLOT
+                    } else {
+                        slot_of(row, col)
+                    });
+                }
+            }
+        }
+        Self {
+            dim,
+            col_ptr,
+            row_idx,
+            diagonal_slots,
+            spring_slots,
+        }
+    }
+
+    /// Number of free DOFs (rows and columns).
+    pub fn size(&self) -> usize {
+        self.col_ptr.len() - 1
+    }
+
+    /// Number of stored entries (lower triangle).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// The pattern as a faer symbolic matrix (lower triangle).
+    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        // The rows of each column are sorted and unique by construction.
+        SymbolicSparseColMatRef::new_checked(
+            self.size(),
+            self.size(),
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        )
+    }
+
+    /// Writes `mass_weight · M + ∇²E(x)` (N/m) into `values`, which has [`Self::nnz`]
+    /// entries. `mass_weight` is `1 / (c Δt²)` for an implicit step and 0 for a static
+    /// solve.
+    pub fn fill(
+        &self,
+        network: &Network,
+        x: &[f64],
+        mass_weight: f64,
+        mode: HessianMode,
+        values: &mut [f64],
+    ) {
+        assert_eq!(values.len(), self.nnz());
+        assert_eq!(network.dim(), self.dim);
+        values.fill(0.0);
+        let masses = network.dof_masses();
+        for (&slot, &dof) in self.diagonal_slots.iter().zip(network.free_dofs()) {
+            values[slot as usize] = mass_weight * masses[dof];
+        }
+        by_dim!(network, fill_springs(self, network, x, mode, values))
+    }
+}
+
+fn fill_springs<const D: usize>(
+    pattern: &HessianPattern,
+    network: &Network,
+    x: &[f64],
+    mode: HessianMode,
+    values: &mut [f64],
+) {
+    let local = 2 * D;
+    for (s, slots) in network
+        .springs()
+        .iter()
+        .zip(pattern.spring_slots.chunks_exact(local * local))
+    {
+        let h = spring::hessian_block::<D>(
+            s.stiffness,
+            s.rest_length,
+            node(x, s.i),
+            node(x, s.j),
+            mode,
+        );
+        for a in 0..local {
+            for b in 0..local {
+                let slot = slots[a * local + b];
+                if slot != NO_SLOT {
+                    let value = h[a % D][b % D];
+                    // [[H, −H], [−H, H]]
+                    values[slot as usize] += if (a < D) == (b < D) { value } else { -value };
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! The physics: one spring's kernels and their assembly over a network.
+
+pub mod assembly;
+pub mod spring;
+
+pub use spring::HessianMode;

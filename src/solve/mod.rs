@@ -1,0 +1,7 @@
+//! Solvers: Newton with line search over a sparse Cholesky.
+
+pub mod linear;
+pub mod newton;
+
+pub use linear::{LinearSolveError, SparseCholesky};
+pub use newton::{IncrementalPotential, NewtonError, NewtonReport, NewtonSettings, NewtonSolver};

@@ -1,0 +1,309 @@
+//! Newton's method with a backtracking line search on an incremental potential.
+//!
+//! Every implicit integrator minimises
+//!
+//! ```text
+//! Φ(x) = w/2 ‖x − x̃‖²_M + E(x) − f_ext·x,      w = 1 / (c Δt²)
+//! ```
+//!
+//! over the free DOFs, the fixed DOFs staying where they are. Its gradient is the
+//! residual force `r = w M (x − x̃) + ∇E(x) − f_ext` (N) and its Hessian the Newton
+//! matrix `w M + ∇²E(x)` (N/m). Implicit Euler is `c = 1`, `x̃ = xₙ + Δt vₙ`; a static
+//! solve is `w = 0`.
+//!
+//! Each iteration solves `H Δx = −r` with a sparse Cholesky whose symbolic factorisation
+//! was computed once, then backtracks on `Φ` (Armijo, halving) until it decreases. The
+//! iteration stops when `‖r‖₂ ≤ tolerance` on the free DOFs, and fails with a
+//! [`NewtonError`] after `max_iterations`.
+
+use super::linear::{LinearSolveError, SparseCholesky};
+use crate::network::Network;
+use crate::physics::assembly::{self, HessianPattern};
+use crate::physics::HessianMode;
+use thiserror::Error;
+
+/// Armijo sufficient-decrease constant.
+const ARMIJO: f64 = 1e-4;
+/// Most halvings of the step in one line search (α down to about 1e-12).
+const MAX_BACKTRACKS: usize = 40;
+/// Relative size below which a change of `Φ` is lost in rounding.
+const ROUNDOFF: f64 = 1e-12;
+
+/// Convergence settings of [`NewtonSolver`].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct NewtonSettings {
+    /// Converged when the 2-norm of the free residual force is at most this (N).
+    pub tolerance: f64,
+    /// Most Newton iterations per solve.
+    pub max_iterations: usize,
+    /// Which spring Hessian forms the Newton matrix.
+    pub hessian: HessianMode,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-6,
+            max_iterations: 50,
+            hessian: HessianMode::Projected,
+        }
+    }
+}
+
+/// The incremental potential `Φ` that a solve minimises.
+#[derive(Copy, Clone, Debug)]
+pub struct IncrementalPotential<'a> {
+    /// The network.
+    pub network: &'a Network,
+    /// The predictor `x̃` (all DOFs, m).
+    pub predictor: &'a [f64],
+    /// The weight `w = 1 / (c Δt²)` of the inertia term (1/s²); 0 for a static solve.
+    pub mass_weight: f64,
+}
+
+/// What a converged solve took.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct NewtonReport {
+    /// Newton iterations (linear solves) taken.
+    pub iterations: usize,
+    /// Final 2-norm of the free residual force (N).
+    pub residual_norm: f64,
+}
+
+/// Why a Newton solve failed. `residual_norm` is the 2-norm of the free residual (N).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum NewtonError {
+    /// The residual stayed above the tolerance for `max_iterations` iterations.
+    #[error(
+        "Newton did not converge in {iterations} iterations: residual {residual_norm:e} N is \
+         above the tolerance {tolerance:e} N (raise max_iterations or lower dt)"
+    )]
+    MaxIterations {
+        /// Iterations taken.
+        iterations: usize,
+        /// Residual at the end.
+        residual_norm: f64,
+        /// The tolerance asked for.
+        tolerance: f64,
+    },
+    /// No step length decreased the incremental potential.
+    #[error(
+        "the line search found no decrease of the incremental potential in iteration \
+         {iteration} (residual {residual_norm:e} N); lower dt or loosen the tolerance"
+    )]
+    LineSearch {
+        /// The iteration.
+        iteration: usize,
+        /// Residual at that iteration.
+        residual_norm: f64,
+    },
+    /// The Newton matrix could not be factorised.
+    #[error("iteration {iteration} (residual {residual_norm:e} N): {source}")]
+    Factorization {
+        /// The iteration.
+        iteration: usize,
+        /// Residual at that iteration.
+        residual_norm: f64,
+        /// The linear-solver failure.
+        source: LinearSolveError,
+    },
+    /// The residual became NaN or infinite.
+    #[error(
+        "the residual force became non-finite in iteration {iteration}; a spring may have \
+         collapsed to zero length"
+    )]
+    NonFinite {
+        /// The iteration.
+        iteration: usize,
+    },
+}
+
+/// Newton's method on [`IncrementalPotential`]s of one network, with every buffer
+/// (pattern, symbolic factorisation, factor, vectors) allocated once.
+#[derive(Debug)]
+pub struct NewtonSolver {
+    settings: NewtonSettings,
+    pattern: HessianPattern,
+    cholesky: Option<SparseCholesky>,
+    hessian_values: Vec<f64>,
+    gradient: Vec<f64>,
+    residual: Vec<f64>,
+    direction: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl NewtonSolver {
+    /// Builds the Hessian pattern and the symbolic factorisation for `network`.
+    pub fn try_new(network: &Network, settings: NewtonSettings) -> Result<Self, LinearSolveError> {
+        let pattern = HessianPattern::new(network);
+        let cholesky = if pattern.size() > 0 {
+            Some(SparseCholesky::try_new(&pattern)?)
+        } else {
+            None
+        };
+        let n_free = pattern.size();
+        Ok(Self {
+            settings,
+            hessian_values: vec![0.0; pattern.nnz()],
+            pattern,
+            cholesky,
+            gradient: vec![0.0; network.dof_count()],
+            residual: vec![0.0; n_free],
+            direction: vec![0.0; n_free],
+            trial: network.initial_positions().to_vec(),
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &NewtonSettings {
+        &self.settings
+    }
+
+    /// The Hessian pattern.
+    pub fn pattern(&self) -> &HessianPattern {
+        &self.pattern
+    }
+
+    /// Minimises `phi` over the free DOFs of `x` (all DOFs, m), starting from `x`.
+    /// On error `x` holds the last iterate.
+    pub fn solve(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+    ) -> Result<NewtonReport, NewtonError> {
+        let network = phi.network;
+        let free = network.free_dofs();
+        let mut residual_norm = self.evaluate_residual(phi, x);
+        for iteration in 0..=self.settings.max_iterations {
+            if !residual_norm.is_finite() {
+                return Err(NewtonError::NonFinite { iteration });
+            }
+            if residual_norm <= self.settings.tolerance {
+                return Ok(NewtonReport {
+                    iterations: iteration,
+                    residual_norm,
+                });
+            }
+            if iteration == self.settings.max_iterations {
+                break;
+            }
+            let Some(cholesky) = self.cholesky.as_mut() else {
+                unreachable!("a network without free DOFs has a zero residual");
+            };
+
+            self.pattern.fill(
+                network,
+                x,
+                phi.mass_weight,
+                self.settings.hessian,
+                &mut self.hessian_values,
+            );
+            cholesky
+                .factorize(&self.pattern, &self.hessian_values)
+                .map_err(|source| NewtonError::Factorization {
+                    iteration,
+                    residual_norm,
+                    source,
+                })?;
+            for (d, r) in self.direction.iter_mut().zip(&self.residual) {
+                *d = -r;
+            }
+            cholesky.solve_in_place(&mut self.direction);
+
+            // Backtracking line search on Φ along the Newton direction.
+            let slope: f64 = self
+                .direction
+                .iter()
+                .zip(&self.residual)
+                .map(|(d, r)| d * r)
+                .sum();
+            let (phi_now, phi_scale) = potential(phi, x);
+            let mut step = 1.0;
+            let mut accepted = None;
+            self.trial.copy_from_slice(x);
+            for _ in 0..MAX_BACKTRACKS {
+                for (&dof, d) in free.iter().zip(&self.direction) {
+                    self.trial[dof] = x[dof] + step * d;
+                }
+                let (phi_trial, _) = potential(phi, &self.trial);
+                if phi_trial <= phi_now + ARMIJO * step * slope {
+                    accepted = Some(None);
+                    break;
+                }
+                // Near the minimum the decrease of Φ is below its rounding error: judge
+                // the step by the residual instead.
+                if (phi_trial - phi_now).abs() <= ROUNDOFF * phi_scale {
+                    // Overwriting the residual is harmless: only its norm is used from here.
+                    let trial_norm =
+                        residual_into(phi, &self.trial, &mut self.gradient, &mut self.residual);
+                    if trial_norm < residual_norm {
+                        accepted = Some(Some(trial_norm));
+                        break;
+                    }
+                }
+                step *= 0.5;
+            }
+            let Some(known_norm) = accepted else {
+                return Err(NewtonError::LineSearch {
+                    iteration,
+                    residual_norm,
+                });
+            };
+            x.copy_from_slice(&self.trial);
+            residual_norm = match known_norm {
+                Some(norm) => norm,
+                None => self.evaluate_residual(phi, x),
+            };
+        }
+        Err(NewtonError::MaxIterations {
+            iterations: self.settings.max_iterations,
+            residual_norm,
+            tolerance: self.settings.tolerance,
+        })
+    }
+
+    /// Fills `self.residual` with the free residual force at `x` and returns its 2-norm.
+    fn evaluate_residual(&mut self, phi: &IncrementalPotential<'_>, x: &[f64]) -> f64 {
+        residual_into(phi, x, &mut self.gradient, &mut self.residual)
+    }
+}
+
+/// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` at `x` into `residual`
+/// (using `gradient`, all DOFs, as scratch) and returns its 2-norm (N).
+fn residual_into(
+    phi: &IncrementalPotential<'_>,
+    x: &[f64],
+    gradient: &mut [f64],
+    residual: &mut [f64],
+) -> f64 {
+    let network = phi.network;
+    gradient.fill(0.0);
+    assembly::add_elastic_gradient(network, x, gradient);
+    let masses = network.dof_masses();
+    let mut norm_squared = 0.0;
+    for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
+        *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
+            - network.external_force(dof);
+        norm_squared += *r * *r;
+    }
+    norm_squared.sqrt()
+}
+
+/// `Φ(x)` and the sum of the magnitudes of its terms (J), the scale of its rounding error.
+fn potential(phi: &IncrementalPotential<'_>, x: &[f64]) -> (f64, f64) {
+    let network = phi.network;
+    let masses = network.dof_masses();
+    let mut inertia = 0.0;
+    let mut work = 0.0;
+    let mut work_magnitude = 0.0;
+    for &dof in network.free_dofs() {
+        let dx = x[dof] - phi.predictor[dof];
+        inertia += masses[dof] * dx * dx;
+        let w = network.external_force(dof) * x[dof];
+        work += w;
+        work_magnitude += w.abs();
+    }
+    let inertia = 0.5 * phi.mass_weight * inertia;
+    let elastic = assembly::elastic_energy(network, x);
+    (inertia + elastic - work, inertia + elastic + work_magnitude)
+}
