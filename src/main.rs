@@ -36,6 +36,7 @@ enum Command {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct RunArgs {
     /// Scenario file (TOML); input paths in it are relative to its folder.
     scenario: Option<PathBuf>,
@@ -48,8 +49,8 @@ struct RunArgs {
     /// End time in s (the run starts at t = 0).
     #[arg(long = "t-end")]
     t_end: Option<f64>,
-    /// Integration method.
-    #[arg(long, value_parser = parse_method)]
+    /// Integration method [default: implicit-euler].
+    #[arg(long, value_parser = method_parser())]
     method: Option<Method>,
     /// Nodes file: `x y` (2D) or `x y z` (3D) per line, in m.
     #[arg(long)]
@@ -67,7 +68,7 @@ struct RunArgs {
     #[arg(long)]
     masses: Option<PathBuf>,
     /// Gravity in m/s², comma-separated [default: 0,-9.81 in 2D; 0,0,-9.81 in 3D].
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',')]
     gravity: Option<Vec<f64>>,
     /// Newton tolerance on the 2-norm of the free residual force, in N [default: 1e-6].
     #[arg(long)]
@@ -80,8 +81,10 @@ struct RunArgs {
     every: Option<usize>,
 }
 
-fn parse_method(s: &str) -> Result<Method, String> {
-    s.parse()
+fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Method::ALL.map(Method::name))
+        .map(|name| name.parse::<Method>().expect("a listed method name parses"))
 }
 
 impl RunArgs {

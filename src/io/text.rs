@@ -189,6 +189,15 @@ pub(crate) fn read_records<R: BufRead>(
     }
 }
 
+/// `"1 field"`, `"3 fields"`.
+fn fields(n: usize) -> String {
+    if n == 1 {
+        "1 field".into()
+    } else {
+        format!("{n} fields")
+    }
+}
+
 /// A line that starts with something no number starts with.
 fn looks_like_stray_text(data: &str) -> bool {
     data.trim_start()
@@ -221,16 +230,20 @@ pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, Input
         if nodes.dim == 0 {
             if n != 2 && n != 3 {
                 return Err(FieldError::line(format!(
-                    "found {n} fields; a node is `x y` (2D) or `x y z` (3D), in m"
+                    "found {}; a node is `x y` (2D) or `x y z` (3D), in m",
+                    fields(n)
                 )));
             }
             nodes.dim = n;
             first_line = line;
         } else if n != nodes.dim {
             return Err(FieldError::line(format!(
-                "found {n} fields, but line {first_line} has {}: every node needs the same \
+                "found {}, but line {first_line} has {}: every node needs the same \
                  number of coordinates ({} for this {}D network)",
-                nodes.dim, nodes.dim, nodes.dim
+                fields(n),
+                nodes.dim,
+                nodes.dim,
+                nodes.dim
             )));
         }
         for k in 0..n {
@@ -271,9 +284,9 @@ pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringReco
     read_records(reader, path, |line, record| {
         if record.len() != 3 {
             return Err(FieldError::line(format!(
-                "found {} fields; a spring is `i j k`: two 0-based node indices and a \
+                "found {}; a spring is `i j k`: two 0-based node indices and a \
                  stiffness in N",
-                record.len()
+                fields(record.len())
             )));
         }
         let i = record.index(0, "node index i")?;
@@ -304,8 +317,8 @@ pub fn read_masses<R: BufRead>(reader: R, path: &Path) -> Result<Vec<(f64, usize
     read_records(reader, path, |line, record| {
         if record.len() != 1 {
             return Err(FieldError::line(format!(
-                "found {} fields; expected one mass (kg) per line, in node order",
-                record.len()
+                "found {}; expected one mass (kg) per line, in node order",
+                fields(record.len())
             )));
         }
         let mass = record.number(0, "mass")?;

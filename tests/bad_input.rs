@@ -1,0 +1,370 @@
+//! Every malformed input is an error that names the file, the line (or the key) and
+//! what is wrong; none panics and none is skipped.
+
+mod common;
+
+use springnet::io::{load_network, scenario::Scenario, InputError};
+use std::process::Command;
+
+const NODES_A: &str = "0, 0\n1, 0\n2, 0\n";
+const SPRINGS_A: &str = "0, 1, 10\n1, 2, 20\n";
+const TIME: &str = "dt = 0.1\nend = 1.0";
+
+/// Loads the scenario and its network, expecting failure; returns the message.
+fn error_of(name: &str, nodes: &str, springs: &str, extra: &str, time: &str) -> String {
+    let path = common::write_case(name, nodes, springs, extra, time);
+    let result: Result<_, InputError> = Scenario::from_file(&path).and_then(|s| load_network(&s));
+    match result {
+        Ok(_) => panic!("{name}: expected an error"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(message: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(
+            message.contains(part),
+            "`{message}` should mention `{part}`"
+        );
+    }
+}
+
+#[test]
+fn wrong_column_count_in_nodes() {
+    let m = error_of("cols-nodes", "0, 0\n1\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2", "found 1 field, but line 1 has 2"]);
+    let m = error_of("cols-nodes-first", "0\n1, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(
+        &m,
+        &[
+            "nodes.txt:1",
+            "found 1 field;",
+            "`x y` (2D) or `x y z` (3D)",
+        ],
+    );
+    let m = error_of("cols-nodes-four", "0, 0, 0, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:1", "found 4 fields"]);
+}
+
+#[test]
+fn wrong_column_count_in_springs() {
+    let m = error_of("cols-springs", NODES_A, "0, 1, 10\n1, 2\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:2", "found 2 fields", "`i j k`"]);
+}
+
+#[test]
+fn field_that_is_not_a_number() {
+    let m = error_of("nan-text", "0, 0\n1, abc\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2:4", "`abc` is not a number"]);
+}
+
+#[test]
+fn nan_and_infinity_are_rejected() {
+    for (i, bad) in ["nan", "NaN", "inf", "-inf", "infinity"].iter().enumerate() {
+        let m = error_of(
+            &format!("nonfinite-{i}"),
+            &format!("0, 0\n1, {bad}\n2, 0\n"),
+            SPRINGS_A,
+            "",
+            TIME,
+        );
+        assert_mentions(&m, &["nodes.txt:2:4", "finite"]);
+    }
+    let m = error_of("nonfinite-k", NODES_A, "0, 1, nan\n1, 2, 20\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:1:7", "stiffness k is `nan`"]);
+}
+
+#[test]
+fn overflowing_number_is_rejected() {
+    let m = error_of("overflow", "0, 0\n1, 1e400\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2:4", "too large"]);
+}
+
+#[test]
+fn mixed_two_and_three_column_nodes() {
+    let m = error_of("mixed-dim", "0, 0\n1, 0, 0\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2", "found 3 fields, but line 1 has 2"]);
+}
+
+#[test]
+fn node_index_out_of_range() {
+    let m = error_of("index-range", NODES_A, "0, 1, 10\n1, 3, 20\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:2", "node 3", "0..3"]);
+}
+
+#[test]
+fn node_index_that_is_not_whole_or_is_negative() {
+    let m = error_of("index-fraction", NODES_A, "0, 1.5, 10\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:1:4", "`1.5` is not a whole number"]);
+    let m = error_of("index-negative", NODES_A, "-1, 1, 10\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:1:1", "negative"]);
+}
+
+#[test]
+fn integral_float_index_is_accepted() {
+    let path = common::write_case(
+        "index-float",
+        NODES_A,
+        "0.0, 1.0, 10\n1, 2e0, 20\n",
+        "fixed = [0, 2]",
+        TIME,
+    );
+    let network = load_network(&Scenario::from_file(&path).unwrap()).unwrap();
+    assert_eq!((network.springs()[0].j, network.springs()[1].j), (1, 2));
+}
+
+#[test]
+fn spring_joining_a_node_to_itself() {
+    let m = error_of("self-spring", NODES_A, "0, 1, 10\n1, 1, 20\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:2", "joins node 1 to itself"]);
+}
+
+#[test]
+fn zero_length_spring() {
+    let m = error_of(
+        "zero-length",
+        "0, 0\n1, 0\n1, 0\n",
+        "0, 1, 10\n1, 2, 20\n",
+        "",
+        TIME,
+    );
+    assert_mentions(
+        &m,
+        &[
+            "springs.txt:2",
+            "same position",
+            "rest length would be zero",
+        ],
+    );
+}
+
+#[test]
+fn non_positive_stiffness() {
+    let m = error_of("k-zero", NODES_A, "0, 1, 0\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:1", "stiffness 0", "> 0"]);
+    let m = error_of("k-negative", NODES_A, "0, 1, 10\n1, 2, -20\n", "", TIME);
+    assert_mentions(&m, &["springs.txt:2", "stiffness -20"]);
+}
+
+#[test]
+fn non_positive_mass() {
+    let m = error_of("mass-zero", NODES_A, SPRINGS_A, "mass = 0.0", TIME);
+    assert_mentions(&m, &["scenario.toml", "`mass`", "> 0"]);
+    let m = error_of("mass-negative", NODES_A, SPRINGS_A, "mass = -1.0", TIME);
+    assert_mentions(&m, &["`mass`", "mass = -1"]);
+    let path = common::write_case(
+        "masses-file",
+        NODES_A,
+        SPRINGS_A,
+        "masses = \"masses.txt\"",
+        TIME,
+    );
+    std::fs::write(
+        path.with_file_name("masses.txt"),
+        "1.0\n# comment\n-2.0\n1.0\n",
+    )
+    .unwrap();
+    let m = load_network(&Scenario::from_file(&path).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&m, &["masses.txt:3", "node 1 has mass -2"]);
+}
+
+#[test]
+fn masses_file_with_the_wrong_count() {
+    let path = common::write_case(
+        "masses-count",
+        NODES_A,
+        SPRINGS_A,
+        "masses = \"masses.txt\"",
+        TIME,
+    );
+    std::fs::write(path.with_file_name("masses.txt"), "1.0\n2.0\n").unwrap();
+    let m = load_network(&Scenario::from_file(&path).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&m, &["masses.txt", "2 masses given for 3 nodes"]);
+}
+
+#[test]
+fn mass_and_masses_together() {
+    let path = common::write_case(
+        "mass-both",
+        NODES_A,
+        SPRINGS_A,
+        "mass = 1.0\nmasses = \"m.txt\"",
+        TIME,
+    );
+    let m = Scenario::from_file(&path).unwrap_err().to_string();
+    assert_mentions(&m, &["`masses`", "not both"]);
+}
+
+#[test]
+fn fixed_index_out_of_range() {
+    let m = error_of("fixed-range", NODES_A, SPRINGS_A, "fixed = [0, 3]", TIME);
+    assert_mentions(
+        &m,
+        &["scenario.toml", "`fixed`", "fixed node 3 does not exist"],
+    );
+}
+
+#[test]
+fn gravity_of_the_wrong_dimension() {
+    let m = error_of(
+        "gravity-dim",
+        NODES_A,
+        SPRINGS_A,
+        "gravity = [0.0, 0.0, -9.81]",
+        TIME,
+    );
+    assert_mentions(&m, &["`gravity`", "2 finite numbers"]);
+}
+
+#[test]
+fn empty_files() {
+    let m = error_of("empty-nodes", "", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt", "no nodes"]);
+    let m = error_of(
+        "comments-only-nodes",
+        "# nothing\n\n   \n",
+        SPRINGS_A,
+        "",
+        TIME,
+    );
+    assert_mentions(&m, &["nodes.txt", "no nodes"]);
+    let m = error_of("empty-springs", NODES_A, "\n", "", TIME);
+    assert_mentions(&m, &["springs.txt", "no springs"]);
+}
+
+#[test]
+fn missing_files() {
+    let path = common::write_case("missing", NODES_A, SPRINGS_A, "", TIME);
+    std::fs::remove_file(path.with_file_name("springs.txt")).unwrap();
+    let m = load_network(&Scenario::from_file(&path).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&m, &["cannot read", "springs.txt"]);
+    let m = Scenario::from_file(&path.with_file_name("absent.toml"))
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&m, &["cannot read", "absent.toml"]);
+}
+
+#[test]
+fn non_positive_time_step() {
+    for (i, dt) in ["0.0", "-0.1", "nan"].iter().enumerate() {
+        let m = error_of(
+            &format!("dt-{i}"),
+            NODES_A,
+            SPRINGS_A,
+            "",
+            &format!("dt = {dt}\nend = 1.0"),
+        );
+        assert_mentions(&m, &["scenario.toml", "`time.dt`", "> 0"]);
+    }
+    let m = error_of(
+        "end-negative",
+        NODES_A,
+        SPRINGS_A,
+        "",
+        "dt = 0.1\nend = -1.0",
+    );
+    assert_mentions(&m, &["`time.end`"]);
+}
+
+#[test]
+fn unknown_scenario_keys() {
+    let m = error_of(
+        "unknown-top",
+        NODES_A,
+        SPRINGS_A,
+        "gravitty = [0.0, -9.81]",
+        TIME,
+    );
+    assert_mentions(
+        &m,
+        &["scenario.toml:3:1", "unknown field `gravitty`", "gravity"],
+    );
+    let m = error_of(
+        "unknown-nested",
+        NODES_A,
+        SPRINGS_A,
+        "",
+        "dt = 0.1\nend = 1.0\nsteps = 5",
+    );
+    assert_mentions(&m, &["scenario.toml:7:1", "unknown field `steps`"]);
+    let m = error_of(
+        "unknown-method",
+        NODES_A,
+        SPRINGS_A,
+        "[integrator]\nmethod = \"rk4\"",
+        TIME,
+    );
+    assert_mentions(
+        &m,
+        &["scenario.toml", "unknown variant `rk4`", "implicit-euler"],
+    );
+}
+
+#[test]
+fn missing_required_scenario_keys() {
+    let dir = common::fresh_dir("missing-key");
+    let path = dir.join("scenario.toml");
+    std::fs::write(
+        &path,
+        "nodes = \"nodes.txt\"\n[time]\ndt = 0.1\nend = 1.0\n",
+    )
+    .unwrap();
+    let m = Scenario::from_file(&path).unwrap_err().to_string();
+    assert_mentions(&m, &["scenario.toml", "missing field `springs`"]);
+}
+
+#[test]
+fn empty_field_between_commas() {
+    let m = error_of("empty-field", "0, 0\n1,, 0\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2", "empty field at column 3"]);
+}
+
+#[test]
+fn invalid_utf8() {
+    let path = common::write_case("utf8", NODES_A, SPRINGS_A, "", TIME);
+    std::fs::write(path.with_file_name("nodes.txt"), b"0, 0\n1, 0\xff\n2, 0\n").unwrap();
+    let m = load_network(&Scenario::from_file(&path).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&m, &["nodes.txt:2:5", "not valid UTF-8"]);
+}
+
+/// The binary reports the same errors, exits non-zero and does not panic.
+#[test]
+fn cli_reports_bad_input_without_panicking() {
+    let path = common::write_case(
+        "cli-bad",
+        NODES_A,
+        "0, 1, 10\n1, 7, 20\n",
+        "fixed = [0, 2]",
+        TIME,
+    );
+    let out = common::fresh_dir("cli-bad-out");
+    let output = Command::new(env!("CARGO_BIN_EXE_springnet"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert_mentions(&stderr, &["error:", "springs.txt:2", "node 7"]);
+    assert!(!stderr.contains("panicked"));
+
+    let output = Command::new(env!("CARGO_BIN_EXE_springnet"))
+        .args(["run", path.to_str().unwrap(), "--dt", "-1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert_mentions(&stderr, &["`time.dt`", "dt = -1"]);
+}

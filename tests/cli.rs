@@ -1,0 +1,267 @@
+//! The `springnet` binary end to end: the README command, the output files, flag-only
+//! runs, output strides and a run that fails part-way.
+
+mod common;
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn springnet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_springnet"))
+        .args(args)
+        .output()
+        .expect("run springnet")
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn homework_b_scenario() -> String {
+    common::example("homework-b")
+        .join("scenario.toml")
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn readme_command_writes_the_result_files() {
+    let out = common::fresh_dir("cli-readme");
+    let output = springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        stdout.contains(&format!("{}/trajectory.csv", out.display())),
+        "{stdout}"
+    );
+
+    let (header, rows) = common::read_csv(&out.join("trajectory.csv"));
+    assert_eq!(header.join(","), "t,x0,y0,x1,y1,x2,y2,x3,y3");
+    assert_eq!(rows.len(), 1001);
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row[0], if k == 1000 { 100.0 } else { k as f64 * 0.1 });
+        assert_eq!(
+            (row[1], row[2], row[5], row[6]),
+            (0.0, 0.0, 2.0, 0.0),
+            "fixed nodes stay"
+        );
+    }
+    let (vheader, vrows) = common::read_csv(&out.join("velocity.csv"));
+    assert_eq!(vheader.join(","), "t,vx0,vy0,vx1,vy1,vx2,vy2,vx3,vy3");
+    assert_eq!(vrows.len(), 1001);
+
+    let s = summary(&out);
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["method"], "implicit-euler");
+    assert_eq!(
+        (s["dt"].as_f64(), s["t_end"].as_f64()),
+        (Some(0.1), Some(100.0))
+    );
+    assert_eq!(s["steps"], 1000);
+    let total = s["newton_iterations"]["total"].as_u64().unwrap();
+    let max = s["newton_iterations"]["max"].as_u64().unwrap();
+    assert!(total > 0 && (1..=50).contains(&max), "{total} {max}");
+    assert!(s["wall_seconds"].as_f64().unwrap() >= 0.0);
+    assert_eq!(s["final"]["t"].as_f64(), Some(100.0));
+    // The summary's final positions are the last CSV row, bit for bit.
+    let last = rows.last().unwrap();
+    for node in 0..4 {
+        for a in 0..2 {
+            let json = s["final"]["positions"][node][a].as_f64().unwrap();
+            assert_eq!(json.to_bits(), last[1 + 2 * node + a].to_bits());
+        }
+    }
+}
+
+#[test]
+fn csv_floats_read_back_bit_exact() {
+    let out = common::fresh_dir("cli-roundtrip");
+    assert!(springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        out.to_str().unwrap(),
+        "--t-end",
+        "3"
+    ])
+    .status
+    .success());
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut checked = 0;
+    for line in text.lines().skip(1) {
+        for field in line.split(',') {
+            let value: f64 = field.parse().unwrap();
+            // The shortest text that reads back as the same bits.
+            assert_eq!(format!("{value:?}"), field);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 31 * 9);
+}
+
+#[test]
+fn flags_alone_give_the_same_run_as_the_scenario_file() {
+    let (a, b) = (
+        common::fresh_dir("cli-flags-file"),
+        common::fresh_dir("cli-flags-only"),
+    );
+    assert!(
+        springnet(&["run", &homework_b_scenario(), "--out", a.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let dir = common::example("homework-b");
+    let output = springnet(&[
+        "run",
+        "--nodes",
+        dir.join("nodes.txt").to_str().unwrap(),
+        "--springs",
+        dir.join("springs.txt").to_str().unwrap(),
+        "--fixed",
+        "0,2",
+        "--mass",
+        "1",
+        "--gravity",
+        "0,-9.81",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "100",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for file in ["trajectory.csv", "velocity.csv"] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn flags_alone_must_name_the_inputs() {
+    let output = springnet(&["run", "--dt", "0.1"]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("--nodes, --springs, --t-end"), "{stderr}");
+}
+
+#[test]
+fn every_keeps_the_first_the_last_and_each_nth_step() {
+    let out = common::fresh_dir("cli-every");
+    let output = springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        out.to_str().unwrap(),
+        "--every",
+        "300",
+    ]);
+    assert!(output.status.success());
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(times, vec![0.0, 30.0, 60.0, 90.0, 100.0]);
+    assert_eq!(summary(&out)["frames"], 5);
+}
+
+#[test]
+fn end_time_that_is_not_a_whole_number_of_steps_is_reached_exactly() {
+    let out = common::fresh_dir("cli-uneven");
+    let output = springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        out.to_str().unwrap(),
+        "--dt",
+        "0.3",
+        "--t-end",
+        "1",
+    ]);
+    assert!(output.status.success());
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(times, vec![0.0, 0.3, 0.6, 0.8999999999999999, 1.0]);
+}
+
+/// A run that cannot converge stops with a typed error naming the step, the time and the
+/// residual, exits 1, and leaves every completed frame and a "failed" summary on disk.
+#[test]
+fn a_failing_run_keeps_what_it_computed() {
+    // Stiff springs stretched to twice their length by moving node 1 far from its
+    // neighbours would converge; one Newton iteration with a tiny tolerance cannot.
+    let scenario = common::write_case(
+        "cli-failing",
+        "0, 0\n1, 0\n2, 0\n",
+        "0, 1, 1e4\n1, 2, 1e4\n",
+        "fixed = [0, 2]\n[integrator]\nmax_iterations = 1\ntolerance = 1e-9",
+        "dt = 0.5\nend = 10.0",
+    );
+    let out = common::fresh_dir("cli-failing-out");
+    let output = springnet(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("step 1 (t = 0 s → 0.5 s) failed"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("did not converge in 1 iterations"),
+        "{stderr}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["status"], "failed");
+    assert!(s["error"].as_str().unwrap().contains("residual"));
+    assert_eq!(s["steps"], 0);
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    assert_eq!(rows.len(), 1, "the initial frame is on disk");
+}
+
+#[test]
+fn help_is_useful() {
+    let output = springnet(&["--help"]);
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success());
+    assert!(
+        text.contains("run") && text.contains("ε = L/l − 1"),
+        "{text}"
+    );
+    let output = springnet(&["run", "--help"]);
+    let text = String::from_utf8_lossy(&output.stdout);
+    for flag in [
+        "--out",
+        "--dt",
+        "--t-end",
+        "--method",
+        "--nodes",
+        "--springs",
+        "--fixed",
+        "--gravity",
+        "implicit-euler",
+    ] {
+        assert!(
+            text.contains(flag),
+            "run --help should mention {flag}:\n{text}"
+        );
+    }
+}

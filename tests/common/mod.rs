@@ -1,0 +1,54 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+/// A fresh, empty folder under cargo's per-target temporary folder.
+pub fn fresh_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create test folder");
+    dir
+}
+
+/// Writes `nodes.txt`, `springs.txt` and a `scenario.toml` (with `extra` TOML lines
+/// before the `[time]` table) into a fresh folder; returns the scenario path.
+pub fn write_case(name: &str, nodes: &str, springs: &str, extra: &str, time: &str) -> PathBuf {
+    let dir = fresh_dir(name);
+    std::fs::write(dir.join("nodes.txt"), nodes).unwrap();
+    std::fs::write(dir.join("springs.txt"), springs).unwrap();
+    let scenario = dir.join("scenario.toml");
+    std::fs::write(
+        &scenario,
+        format!("nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n{extra}\n[time]\n{time}\n"),
+    )
+    .unwrap();
+    scenario
+}
+
+/// The shipped example folder `examples/<name>`.
+pub fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(name)
+}
+
+/// Reads a CSV file of floats (after its header) as rows.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("read csv");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().expect("float"))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}

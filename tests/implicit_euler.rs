@@ -1,0 +1,186 @@
+//! Implicit Euler against closed forms, symmetry and an independently computed static
+//! equilibrium.
+#![allow(clippy::needless_range_loop)] // dense index math reads best as written
+
+mod common;
+
+use approx::assert_abs_diff_eq;
+use springnet::integrate::{ImplicitEuler, Integrator, State};
+use springnet::io::{load_network, scenario::Scenario};
+use springnet::network::{default_gravity, Network};
+use springnet::solve::NewtonSettings;
+
+const G: f64 = 9.81;
+
+/// A mass `m` hanging from a fixed node by a vertical spring (stiffness `k`, rest length
+/// `l`), released at rest at the rest length.
+///
+/// Along the axis the spring is linear: `E = ½ (k/l) (L − l)²`, so with `ω² = k/(m l)`,
+/// `u_eq = m g l / k` and the offset `w = u − u_eq` of the extension `u`, implicit Euler
+/// is the linear map `(wₙ₊₁, vₙ₊₁) = [(1, h), (−hω², 1)] (wₙ, vₙ) / (1 + h²ω²)`. Its
+/// eigenvalues are `1/(1 ∓ i hω) = ρ e^{±iφ}` with `ρ = 1/√(1 + h²ω²)` and
+/// `φ = atan(hω)`, and from `w₀ = −u_eq`, `v₀ = 0`:
+///
+/// ```text
+/// wₙ = −u_eq ρⁿ cos(nφ),    vₙ = ω u_eq ρⁿ sin(nφ)    (v = du/dt = −dy/dt)
+/// ```
+#[test]
+fn single_vertical_spring_matches_the_closed_form_of_implicit_euler() {
+    let (k, l, m, h) = (100.0, 1.0, 1.0, 0.01);
+    let network = Network::new(
+        2,
+        vec![0.0, 0.0, 0.0, -l],
+        &[(0, 1, k)],
+        vec![m, m],
+        &[0],
+        default_gravity(2),
+    )
+    .unwrap();
+    let settings = NewtonSettings {
+        tolerance: 1e-10,
+        ..NewtonSettings::default()
+    };
+    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
+    let mut state = State::at_rest(&network);
+    let omega = (k / (m * l)).sqrt();
+    let u_eq = m * G * l / k;
+    let rho = 1.0 / (1.0 + h * h * omega * omega).sqrt();
+    let phi = (h * omega).atan();
+    for n in 1..=2000 {
+        euler.step(&network, &mut state, h).unwrap();
+        let decay = rho.powi(n);
+        let w = -u_eq * decay * (n as f64 * phi).cos();
+        let v = omega * u_eq * decay * (n as f64 * phi).sin();
+        let y = -(l + u_eq + w);
+        assert_abs_diff_eq!(state.positions[3], y, epsilon = 1e-12);
+        assert_abs_diff_eq!(state.velocities[3], -v, epsilon = 1e-9);
+        assert_eq!(state.positions[2], 0.0, "the mass stays on the axis");
+    }
+    // After 20 s (ρ²⁰⁰⁰ ≈ 4e-5) it has nearly settled at the static stretch m g l / k.
+    assert_abs_diff_eq!(state.positions[3], -(l + u_eq), epsilon = 1e-6);
+}
+
+fn homework_b() -> (Scenario, Network) {
+    let scenario =
+        Scenario::from_file(&common::example("homework-b").join("scenario.toml")).unwrap();
+    let network = load_network(&scenario).unwrap();
+    (scenario, network)
+}
+
+/// Node 3 hangs from nodes 0 and 2 by two springs of equal stiffness and mirror-image
+/// geometry, and no spring joins it to node 1: its x stays exactly 1.
+#[test]
+fn network_b_node_3_stays_on_the_symmetry_axis() {
+    let (scenario, network) = homework_b();
+    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
+    let mut state = State::at_rest(&network);
+    let mut lowest: f64 = 0.0;
+    for _ in 0..1000 {
+        euler.step(&network, &mut state, scenario.dt).unwrap();
+        assert_eq!(state.positions[6], 1.0);
+        lowest = lowest.min(state.positions[7]);
+    }
+    assert!(lowest < -2.0, "node 3 did move down (lowest y = {lowest})");
+}
+
+/// The static equilibrium of network (b), computed independently of springnet: the net
+/// force `Σ k ε u + m g` on the free nodes, written out here from the physics, driven to
+/// zero by a damped Newton iteration with a finite-difference Jacobian and a dense
+/// Gaussian elimination.
+fn independent_equilibrium_b() -> [f64; 4] {
+    // (node a, node b, k) with node positions at rest: 0 (0,0), 1 (1,0), 2 (2,0), 3 (1,−1).
+    let anchors = [[0.0, 0.0], [2.0, 0.0]];
+    let force = |q: &[f64; 4]| -> [f64; 4] {
+        let mut f = [0.0, -G, 0.0, -G];
+        let mut pull = |node: usize, anchor: [f64; 2], k: f64, rest: f64| {
+            let (dx, dy) = (q[2 * node] - anchor[0], q[2 * node + 1] - anchor[1]);
+            let length = (dx * dx + dy * dy).sqrt();
+            let tension = k * (length / rest - 1.0);
+            f[2 * node] -= tension * dx / length;
+            f[2 * node + 1] -= tension * dy / length;
+        };
+        // free node 0 here is network node 1; free node 1 is network node 3.
+        pull(0, anchors[0], 10.0, 1.0);
+        pull(0, anchors[1], 20.0, 1.0);
+        pull(1, anchors[0], 5.0, 2f64.sqrt());
+        pull(1, anchors[1], 5.0, 2f64.sqrt());
+        f
+    };
+    let norm = |f: &[f64; 4]| f.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut q = [1.0, -0.5, 1.0, -1.5]; // sagged guess: at rest node 1 has no vertical stiffness
+    for _ in 0..100 {
+        let f = force(&q);
+        if norm(&f) < 1e-13 {
+            return q;
+        }
+        // Jacobian of −f (the stiffness) by central differences.
+        let mut jac = [[0.0; 5]; 4];
+        for b in 0..4 {
+            let mut plus = q;
+            let mut minus = q;
+            plus[b] += 1e-7;
+            minus[b] -= 1e-7;
+            let (fp, fm) = (force(&plus), force(&minus));
+            for a in 0..4 {
+                jac[a][b] = -(fp[a] - fm[a]) / 2e-7;
+            }
+        }
+        for a in 0..4 {
+            jac[a][4] = f[a];
+        }
+        // Gaussian elimination with partial pivoting on [K | f].
+        for c in 0..4 {
+            let p = (c..4)
+                .max_by(|&i, &j| jac[i][c].abs().total_cmp(&jac[j][c].abs()))
+                .unwrap();
+            jac.swap(c, p);
+            for r in c + 1..4 {
+                let factor = jac[r][c] / jac[c][c];
+                for cc in c..5 {
+                    jac[r][cc] -= factor * jac[c][cc];
+                }
+            }
+        }
+        let mut step = [0.0; 4];
+        for r in (0..4).rev() {
+            step[r] =
+                (jac[r][4] - (r + 1..4).map(|cc| jac[r][cc] * step[cc]).sum::<f64>()) / jac[r][r];
+        }
+        // Halve the step until the residual decreases.
+        let mut alpha = 1.0;
+        loop {
+            let trial: [f64; 4] = std::array::from_fn(|a| q[a] + alpha * step[a]);
+            if norm(&force(&trial)) < norm(&f) || alpha < 1e-8 {
+                q = trial;
+                break;
+            }
+            alpha *= 0.5;
+        }
+    }
+    panic!("the reference equilibrium did not converge");
+}
+
+#[test]
+fn network_b_settles_at_the_independent_static_equilibrium() {
+    let equilibrium = independent_equilibrium_b();
+    // The reference itself: node 3 on the axis and, at equilibrium, below its start.
+    assert_abs_diff_eq!(equilibrium[2], 1.0, epsilon = 1e-12);
+    assert!(equilibrium[1] < 0.0 && equilibrium[3] < -1.0);
+
+    let (scenario, network) = homework_b();
+    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
+    let mut state = State::at_rest(&network);
+    for _ in 0..1000 {
+        euler.step(&network, &mut state, 0.1).unwrap();
+    }
+    let end = [
+        state.positions[2],
+        state.positions[3],
+        state.positions[6],
+        state.positions[7],
+    ];
+    for (a, b) in end.iter().zip(equilibrium) {
+        // A residual of 1e-6 N against a stiffness of order 10 N/m leaves ~1e-7 m.
+        assert_abs_diff_eq!(*a, b, epsilon = 1e-6);
+    }
+}
