@@ -25,7 +25,11 @@ fn implicit_step_sheet(bencher: Bencher, n: usize) {
     euler.step(&network, &mut state, 0.01).expect("first step");
     bencher
         .counter(divan::counter::ItemsCount::new(network.free_dofs().len()))
-        .bench_local(|| euler.step(&network, &mut state, 0.01).expect("step converges"));
+        .bench_local(|| {
+            euler
+                .step(&network, &mut state, 0.01)
+                .expect("step converges")
+        });
 }
 
 /// Homework network (b) from t = 0 to 100 s at Δt = 1e-3: 100,000 implicit steps,
