@@ -368,3 +368,34 @@ fn cli_reports_bad_input_without_panicking() {
     assert_eq!(output.status.code(), Some(2), "{stderr}");
     assert_mentions(&stderr, &["`time.dt`", "dt = -1"]);
 }
+
+#[test]
+fn stray_notebook_line_gets_a_hint() {
+    let m = error_of(
+        "writefile",
+        "%%writefile nodes.txt\n0, 0\n1, 0\n2, 0\n",
+        SPRINGS_A,
+        "",
+        TIME,
+    );
+    assert_mentions(
+        &m,
+        &["nodes.txt:1", "looks like text, not data", "%%writefile"],
+    );
+}
+
+#[test]
+fn tolerant_formatting_is_accepted() {
+    // BOM, CRLF, tabs, comments, blank lines, mixed separators and a trailing comma.
+    let nodes = "\u{feff}# x, y\r\n0\t0\r\n\r\n1 ,0,\r\n  2,   0   # right end\r\n";
+    let path = common::write_case(
+        "tolerant",
+        nodes,
+        "0 1 10\n1,2,20,\n",
+        "fixed = [0, 2]",
+        TIME,
+    );
+    let network = load_network(&Scenario::from_file(&path).unwrap()).unwrap();
+    assert_eq!(network.initial_positions(), &[0.0, 0.0, 1.0, 0.0, 2.0, 0.0]);
+    assert_eq!(network.springs().len(), 2);
+}

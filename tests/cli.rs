@@ -265,3 +265,50 @@ fn help_is_useful() {
         );
     }
 }
+
+/// A 3D network: the dimension comes from the column count, gravity defaults to
+/// `[0, 0, −9.81]` and the CSV headers gain `z`.
+#[test]
+fn three_dimensional_run() {
+    let scenario = common::write_case(
+        "cli-3d",
+        "0 0 0\n1 0 0\n0 1 0\n0.5 0.5 -0.5\n",
+        "0 3 50\n1 3 50\n2 3 50\n",
+        "fixed = [0, 1, 2]",
+        "dt = 0.05\nend = 20.0",
+    );
+    let out = common::fresh_dir("cli-3d-out");
+    let output = springnet(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let (header, rows) = common::read_csv(&out.join("trajectory.csv"));
+    assert_eq!(header[..4].join(","), "t,x0,y0,z0");
+    assert_eq!(header.len(), 1 + 4 * 3);
+    let last = rows.last().unwrap();
+    // Node 3 sags below its start and, at rest, three equal tensions balance m g.
+    assert!(last[12] < -0.5, "z3 = {}", last[12]);
+    let s = summary(&out);
+    assert_eq!(s["dim"], 3);
+    assert_eq!(s["final"]["positions"][3].as_array().unwrap().len(), 3);
+    let force_z: f64 = (0..3)
+        .map(|anchor| {
+            let a = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]][anchor];
+            let d: Vec<f64> = (0..3).map(|c| last[10 + c] - a[c]).collect();
+            let length = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let rest = ((0.5 - a[0]).powi(2) + (0.5 - a[1]).powi(2) + 0.25f64).sqrt();
+            -50.0 * (length / rest - 1.0) * d[2] / length
+        })
+        .sum();
+    assert!(
+        (force_z - 9.81).abs() < 1e-3,
+        "vertical spring force {force_z} N balances m g"
+    );
+}

@@ -184,3 +184,102 @@ fn network_b_settles_at_the_independent_static_equilibrium() {
         assert_abs_diff_eq!(*a, b, epsilon = 1e-6);
     }
 }
+
+/// A mass standing on a vertical spring (fixed node below it) compresses it: the spring's
+/// exact Hessian then has a negative transverse entry, which the projected Newton matrix
+/// clamps. Along the axis the motion is the same linear recursion as for a hanging mass
+/// with the extension replaced by the compression, so the closed form above applies with
+/// `y = l − u_eq − w`.
+#[test]
+fn compressed_vertical_spring_matches_the_closed_form_of_implicit_euler() {
+    let (k, l, m, h) = (400.0, 0.5, 2.0, 0.02);
+    let network = Network::new(
+        2,
+        vec![0.0, 0.0, 0.0, l],
+        &[(0, 1, k)],
+        vec![m, m],
+        &[0],
+        default_gravity(2),
+    )
+    .unwrap();
+    let settings = NewtonSettings {
+        tolerance: 1e-10,
+        ..NewtonSettings::default()
+    };
+    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
+    let mut state = State::at_rest(&network);
+    let omega = (k / (m * l)).sqrt();
+    let u_eq = m * G * l / k;
+    let rho = 1.0 / (1.0 + h * h * omega * omega).sqrt();
+    let phi = (h * omega).atan();
+    for n in 1..=500 {
+        let stats = euler.step(&network, &mut state, h).unwrap();
+        assert!(
+            stats.newton_iterations <= 2,
+            "step {n}: {} iterations",
+            stats.newton_iterations
+        );
+        let w = -u_eq * rho.powi(n) * (n as f64 * phi).cos();
+        assert_abs_diff_eq!(state.positions[3], l - u_eq - w, epsilon = 1e-12);
+        assert_eq!(state.positions[2], 0.0);
+    }
+}
+
+/// Δt = 10 s on network (b): the first Newton step from rest moves node 1 by about
+/// g Δt² ≈ 1000 m, since nothing resists it transversally at t = 0. The line search on
+/// Φ brings every step to convergence, and the heavily damped run ends at the same
+/// equilibrium.
+#[test]
+fn large_time_step_converges_through_the_line_search() {
+    let (scenario, network) = homework_b();
+    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
+    let mut state = State::at_rest(&network);
+    let mut max_iterations = 0;
+    for _ in 0..20 {
+        let stats = euler.step(&network, &mut state, 10.0).unwrap();
+        max_iterations = max_iterations.max(stats.newton_iterations);
+    }
+    assert!(max_iterations <= scenario.newton.max_iterations);
+    let equilibrium = independent_equilibrium_b();
+    let end = [
+        state.positions[2],
+        state.positions[3],
+        state.positions[6],
+        state.positions[7],
+    ];
+    for (a, b) in end.iter().zip(equilibrium) {
+        assert_abs_diff_eq!(*a, b, epsilon = 1e-6);
+    }
+}
+
+/// A stiff chain whose middle node carries a large load at a large Δt: the springs end
+/// stretched to several times their length, and every step still converges to the
+/// tolerance.
+#[test]
+fn strongly_stretched_stiff_chain_converges() {
+    let network = Network::new(
+        2,
+        vec![0.0, 0.0, 1.0, 0.0, 2.0, 0.0],
+        &[(0, 1, 1e4), (1, 2, 1e4)],
+        vec![1.0, 1e4, 1.0],
+        &[0, 2],
+        vec![0.0, -9.81],
+    )
+    .unwrap();
+    let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
+    let mut state = State::at_rest(&network);
+    for _ in 0..50 {
+        euler.step(&network, &mut state, 1.0).unwrap();
+    }
+    // Equilibrium: 2 k ε sinθ = m g with sinθ = |y| / L and ε = L − 1 (l = 1).
+    let (y, length) = (
+        state.positions[3],
+        (1.0 + state.positions[3].powi(2)).sqrt(),
+    );
+    assert!(length > 3.0, "strongly stretched: L = {length}");
+    assert_abs_diff_eq!(
+        2.0 * 1e4 * (length - 1.0) * (-y / length),
+        1e4 * 9.81,
+        epsilon = 1e-5
+    );
+}
