@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use springnet::io::output::{TRAJECTORY_FILE, VELOCITY_FILE};
 use springnet::io::scenario::{MassSpec, Scenario, DEFAULT_MASS};
 use springnet::solve::NewtonSettings;
 use springnet::{run_scenario, Method};
@@ -174,17 +175,20 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         s.newton_iterations.max,
         s.wall_seconds
     );
-    let out = args.out.display();
+    let file = |name: &str| args.out.join(name).display().to_string();
     println!(
-        "  wrote {out}/trajectory.csv, {out}/velocity.csv ({} frames) and {}",
+        "  wrote {}, {} ({} frames) and {}",
+        file(TRAJECTORY_FILE),
+        file(VELOCITY_FILE),
         s.frames,
         result.summary_path.display()
     );
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
         eprintln!(
-            "  everything up to t = {} s is in {out}/ (summary.json has \"status\": \"failed\")",
-            s.final_state.t
+            "  everything up to t = {} s is in {} (summary.json has \"status\": \"failed\")",
+            s.final_state.t,
+            args.out.display()
         );
         return Ok(ExitCode::FAILURE);
     }

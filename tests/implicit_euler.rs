@@ -12,24 +12,36 @@ use springnet::solve::NewtonSettings;
 
 const G: f64 = 9.81;
 
-/// A mass `m` hanging from a fixed node by a vertical spring (stiffness `k`, rest length
-/// `l`), released at rest at the rest length.
+/// A mass `m` on a vertical spring (stiffness `k`, rest length `l`) whose other end is a
+/// fixed node at the origin, released at rest at the rest length: hanging below the node
+/// (`above = false`, the spring stretches) or standing on it (`above = true`, the spring
+/// is compressed and its exact Hessian has a negative transverse entry, which the
+/// projected Newton matrix clamps).
 ///
-/// Along the axis the spring is linear: `E = ½ (k/l) (L − l)²`, so with `ω² = k/(m l)`,
-/// `u_eq = m g l / k` and the offset `w = u − u_eq` of the extension `u`, implicit Euler
-/// is the linear map `(wₙ₊₁, vₙ₊₁) = [(1, h), (−hω², 1)] (wₙ, vₙ) / (1 + h²ω²)`. Its
-/// eigenvalues are `1/(1 ∓ i hω) = ρ e^{±iφ}` with `ρ = 1/√(1 + h²ω²)` and
-/// `φ = atan(hω)`, and from `w₀ = −u_eq`, `v₀ = 0`:
+/// Along the axis the spring is linear: `E = ½ (k/l) (L − l)²`. With `ω² = k/(m l)`, the
+/// static deflection `u_eq = m g l / k` and the offset `w = u − u_eq` of the deflection
+/// `u` (downwards), implicit Euler is the linear map
+/// `(wₙ₊₁, vₙ₊₁) = [(1, h), (−hω², 1)] (wₙ, vₙ) / (1 + h²ω²)`. Its eigenvalues are
+/// `1/(1 ∓ i hω) = ρ e^{±iφ}` with `ρ = 1/√(1 + h²ω²)` and `φ = atan(hω)`, so from
+/// `w₀ = −u_eq`, `v₀ = 0`:
 ///
 /// ```text
-/// wₙ = −u_eq ρⁿ cos(nφ),    vₙ = ω u_eq ρⁿ sin(nφ)    (v = du/dt = −dy/dt)
+/// wₙ = −u_eq ρⁿ cos(nφ),    vₙ = ω u_eq ρⁿ sin(nφ),    y = ±l − u_eq − w,  dy/dt = −v
 /// ```
-#[test]
-fn single_vertical_spring_matches_the_closed_form_of_implicit_euler() {
-    let (k, l, m, h) = (100.0, 1.0, 1.0, 0.01);
+///
+/// Returns the final state.
+fn vertical_spring_against_closed_form(
+    k: f64,
+    l: f64,
+    m: f64,
+    h: f64,
+    steps: i32,
+    above: bool,
+) -> State {
+    let start = if above { l } else { -l };
     let network = Network::new(
         2,
-        vec![0.0, 0.0, 0.0, -l],
+        vec![0.0, 0.0, 0.0, start],
         &[(0, 1, k)],
         vec![m, m],
         &[0],
@@ -46,18 +58,35 @@ fn single_vertical_spring_matches_the_closed_form_of_implicit_euler() {
     let u_eq = m * G * l / k;
     let rho = 1.0 / (1.0 + h * h * omega * omega).sqrt();
     let phi = (h * omega).atan();
-    for n in 1..=2000 {
-        euler.step(&network, &mut state, h).unwrap();
+    for n in 1..=steps {
+        let stats = euler.step(&network, &mut state, h).unwrap();
+        // The axial problem is quadratic: one Newton step, and at most one more to
+        // confirm the tolerance.
+        assert!(
+            stats.newton_iterations <= 2,
+            "step {n}: {} iterations",
+            stats.newton_iterations
+        );
         let decay = rho.powi(n);
         let w = -u_eq * decay * (n as f64 * phi).cos();
         let v = omega * u_eq * decay * (n as f64 * phi).sin();
-        let y = -(l + u_eq + w);
-        assert_abs_diff_eq!(state.positions[3], y, epsilon = 1e-12);
+        assert_abs_diff_eq!(state.positions[3], start - u_eq - w, epsilon = 1e-12);
         assert_abs_diff_eq!(state.velocities[3], -v, epsilon = 1e-9);
         assert_eq!(state.positions[2], 0.0, "the mass stays on the axis");
     }
+    state
+}
+
+#[test]
+fn hanging_mass_matches_the_closed_form_of_implicit_euler() {
+    let state = vertical_spring_against_closed_form(100.0, 1.0, 1.0, 0.01, 2000, false);
     // After 20 s (ρ²⁰⁰⁰ ≈ 4e-5) it has nearly settled at the static stretch m g l / k.
-    assert_abs_diff_eq!(state.positions[3], -(l + u_eq), epsilon = 1e-6);
+    assert_abs_diff_eq!(state.positions[3], -(1.0 + 9.81 / 100.0), epsilon = 1e-6);
+}
+
+#[test]
+fn standing_mass_on_a_compressed_spring_matches_the_closed_form() {
+    vertical_spring_against_closed_form(400.0, 0.5, 2.0, 0.02, 500, true);
 }
 
 fn homework_b() -> (Scenario, Network) {
@@ -173,55 +202,15 @@ fn network_b_settles_at_the_independent_static_equilibrium() {
     for _ in 0..1000 {
         euler.step(&network, &mut state, 0.1).unwrap();
     }
-    let end = [
-        state.positions[2],
-        state.positions[3],
-        state.positions[6],
-        state.positions[7],
-    ];
-    for (a, b) in end.iter().zip(equilibrium) {
-        // A residual of 1e-6 N against a stiffness of order 10 N/m leaves ~1e-7 m.
-        assert_abs_diff_eq!(*a, b, epsilon = 1e-6);
-    }
+    assert_at_equilibrium_b(&state, &equilibrium);
 }
 
-/// A mass standing on a vertical spring (fixed node below it) compresses it: the spring's
-/// exact Hessian then has a negative transverse entry, which the projected Newton matrix
-/// clamps. Along the axis the motion is the same linear recursion as for a hanging mass
-/// with the extension replaced by the compression, so the closed form above applies with
-/// `y = l − u_eq − w`.
-#[test]
-fn compressed_vertical_spring_matches_the_closed_form_of_implicit_euler() {
-    let (k, l, m, h) = (400.0, 0.5, 2.0, 0.02);
-    let network = Network::new(
-        2,
-        vec![0.0, 0.0, 0.0, l],
-        &[(0, 1, k)],
-        vec![m, m],
-        &[0],
-        default_gravity(2),
-    )
-    .unwrap();
-    let settings = NewtonSettings {
-        tolerance: 1e-10,
-        ..NewtonSettings::default()
-    };
-    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
-    let mut state = State::at_rest(&network);
-    let omega = (k / (m * l)).sqrt();
-    let u_eq = m * G * l / k;
-    let rho = 1.0 / (1.0 + h * h * omega * omega).sqrt();
-    let phi = (h * omega).atan();
-    for n in 1..=500 {
-        let stats = euler.step(&network, &mut state, h).unwrap();
-        assert!(
-            stats.newton_iterations <= 2,
-            "step {n}: {} iterations",
-            stats.newton_iterations
-        );
-        let w = -u_eq * rho.powi(n) * (n as f64 * phi).cos();
-        assert_abs_diff_eq!(state.positions[3], l - u_eq - w, epsilon = 1e-12);
-        assert_eq!(state.positions[2], 0.0);
+/// The free nodes 1 and 3 of network (b) are at `equilibrium`. A residual of 1e-6 N
+/// against stiffnesses of order 10 N/m leaves about 1e-7 m.
+fn assert_at_equilibrium_b(state: &State, equilibrium: &[f64; 4]) {
+    let free = [2, 3, 6, 7].map(|dof| state.positions[dof]);
+    for (a, b) in free.iter().zip(equilibrium) {
+        assert_abs_diff_eq!(*a, *b, epsilon = 1e-6);
     }
 }
 
@@ -240,16 +229,7 @@ fn large_time_step_converges_through_the_line_search() {
         max_iterations = max_iterations.max(stats.newton_iterations);
     }
     assert!(max_iterations <= scenario.newton.max_iterations);
-    let equilibrium = independent_equilibrium_b();
-    let end = [
-        state.positions[2],
-        state.positions[3],
-        state.positions[6],
-        state.positions[7],
-    ];
-    for (a, b) in end.iter().zip(equilibrium) {
-        assert_abs_diff_eq!(*a, b, epsilon = 1e-6);
-    }
+    assert_at_equilibrium_b(&state, &independent_equilibrium_b());
 }
 
 /// A stiff chain whose middle node carries a large load at a large Δt: the springs end
