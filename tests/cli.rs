@@ -312,3 +312,31 @@ fn three_dimensional_run() {
         "vertical spring force {force_z} N balances m g"
     );
 }
+
+/// `masses = "file"` gives each node its own mass: a 3 kg node on a spring of k = 100 N
+/// and l = 1 m settles at the static stretch m g l / k = 0.2943 m.
+#[test]
+fn masses_file_sets_each_node_mass() {
+    let scenario = common::write_case(
+        "cli-masses",
+        "0 0\n0 -1\n",
+        "0 1 100\n",
+        "fixed = [0]\nmasses = \"masses.txt\"",
+        "dt = 0.05\nend = 60.0",
+    );
+    std::fs::write(scenario.with_file_name("masses.txt"), "1.0\n3.0\n").unwrap();
+    let out = common::fresh_dir("cli-masses-out");
+    let output = springnet(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let y = summary(&out)["final"]["positions"][1][1].as_f64().unwrap();
+    assert!((y + 1.0 + 3.0 * 9.81 / 100.0).abs() < 1e-6, "y = {y}");
+}

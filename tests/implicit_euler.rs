@@ -263,3 +263,64 @@ fn strongly_stretched_stiff_chain_converges() {
         epsilon = 1e-5
     );
 }
+
+/// A free node with no spring falls freely. Implicit Euler gives `vₙ₊₁ = vₙ − g h` and
+/// `yₙ₊₁ = yₙ + h vₙ₊₁`, so `yₙ = y₀ − g h² n(n+1)/2` and `vₙ = −g h n` exactly.
+#[test]
+fn free_node_falls_as_implicit_euler_predicts() {
+    // Nodes 0 and 1 are fixed and joined by a spring; node 2 is free and unconnected.
+    let network = Network::new(
+        2,
+        vec![0.0, 0.0, 1.0, 0.0, 5.0, 3.0],
+        &[(0, 1, 10.0)],
+        vec![1.0, 1.0, 2.5],
+        &[0, 1],
+        vec![0.0, -G],
+    )
+    .unwrap();
+    let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
+    let mut state = State::at_rest(&network);
+    let h = 0.05;
+    for n in 1..=200 {
+        euler.step(&network, &mut state, h).unwrap();
+        let n = n as f64;
+        assert_abs_diff_eq!(
+            state.positions[5],
+            3.0 - G * h * h * n * (n + 1.0) / 2.0,
+            epsilon = 1e-9
+        );
+        assert_abs_diff_eq!(state.velocities[5], -G * h * n, epsilon = 1e-9);
+        assert_eq!(state.positions[4], 5.0);
+        assert_eq!(
+            &state.positions[..4],
+            &[0.0, 0.0, 1.0, 0.0],
+            "fixed nodes stay"
+        );
+    }
+}
+
+/// With every node fixed there is nothing to solve: the run completes and nothing moves.
+#[test]
+fn network_with_every_node_fixed_stays_put() {
+    let network = Network::new(
+        2,
+        vec![0.0, 0.0, 1.0, 0.0],
+        &[(0, 1, 10.0)],
+        vec![1.0; 2],
+        &[0, 1],
+        vec![0.0, -G],
+    )
+    .unwrap();
+    let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
+    let mut state = State::at_rest(&network);
+    for _ in 0..10 {
+        assert_eq!(
+            euler
+                .step(&network, &mut state, 0.1)
+                .unwrap()
+                .newton_iterations,
+            0
+        );
+    }
+    assert_eq!(state.positions, network.initial_positions());
+}

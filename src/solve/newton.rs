@@ -171,9 +171,14 @@ impl NewtonSolver {
         phi: &IncrementalPotential<'_>,
         x: &mut [f64],
     ) -> Result<NewtonReport, NewtonError> {
-        let network = phi.network;
-        let free = network.free_dofs();
-        let mut residual_norm = self.evaluate_residual(phi, x);
+        if self.cholesky.is_none() {
+            // No free DOF: nothing moves and nothing is left over.
+            return Ok(NewtonReport {
+                iterations: 0,
+                residual_norm: 0.0,
+            });
+        }
+        let mut residual_norm = residual_into(phi, x, &mut self.gradient, &mut self.residual);
         for iteration in 0..=self.settings.max_iterations {
             if !residual_norm.is_finite() {
                 return Err(NewtonError::NonFinite { iteration });
@@ -187,72 +192,23 @@ impl NewtonSolver {
             if iteration == self.settings.max_iterations {
                 break;
             }
-            let Some(cholesky) = self.cholesky.as_mut() else {
-                unreachable!("a network without free DOFs has a zero residual");
-            };
-
-            self.pattern.fill(
-                network,
-                x,
-                phi.mass_weight,
-                self.settings.hessian,
-                &mut self.hessian_values,
-            );
-            cholesky
-                .factorize(&self.pattern, &self.hessian_values)
+            self.newton_direction(phi, x)
                 .map_err(|source| NewtonError::Factorization {
                     iteration,
                     residual_norm,
                     source,
                 })?;
-            for (d, r) in self.direction.iter_mut().zip(&self.residual) {
-                *d = -r;
-            }
-            cholesky.solve_in_place(&mut self.direction);
-
-            // Backtracking line search on Φ along the Newton direction.
-            let slope: f64 = self
-                .direction
-                .iter()
-                .zip(&self.residual)
-                .map(|(d, r)| d * r)
-                .sum();
-            let (phi_now, phi_scale) = potential(phi, x);
-            let mut step = 1.0;
-            let mut accepted = None;
-            self.trial.copy_from_slice(x);
-            for _ in 0..MAX_BACKTRACKS {
-                for (&dof, d) in free.iter().zip(&self.direction) {
-                    self.trial[dof] = x[dof] + step * d;
+            residual_norm = match self.line_search(phi, x, residual_norm) {
+                Some(Accepted::Decrease) => {
+                    residual_into(phi, x, &mut self.gradient, &mut self.residual)
                 }
-                let (phi_trial, _) = potential(phi, &self.trial);
-                if phi_trial <= phi_now + ARMIJO * step * slope {
-                    accepted = Some(None);
-                    break;
+                Some(Accepted::Residual(norm)) => norm,
+                None => {
+                    return Err(NewtonError::LineSearch {
+                        iteration,
+                        residual_norm,
+                    })
                 }
-                // Near the minimum the decrease of Φ is below its rounding error: judge
-                // the step by the residual instead.
-                if (phi_trial - phi_now).abs() <= ROUNDOFF * phi_scale {
-                    // Overwriting the residual is harmless: only its norm is used from here.
-                    let trial_norm =
-                        residual_into(phi, &self.trial, &mut self.gradient, &mut self.residual);
-                    if trial_norm < residual_norm {
-                        accepted = Some(Some(trial_norm));
-                        break;
-                    }
-                }
-                step *= 0.5;
-            }
-            let Some(known_norm) = accepted else {
-                return Err(NewtonError::LineSearch {
-                    iteration,
-                    residual_norm,
-                });
-            };
-            x.copy_from_slice(&self.trial);
-            residual_norm = match known_norm {
-                Some(norm) => norm,
-                None => self.evaluate_residual(phi, x),
             };
         }
         Err(NewtonError::MaxIterations {
@@ -261,10 +217,82 @@ impl NewtonSolver {
             tolerance: self.settings.tolerance,
         })
     }
+}
 
-    /// Fills `self.residual` with the free residual force at `x` and returns its 2-norm.
-    fn evaluate_residual(&mut self, phi: &IncrementalPotential<'_>, x: &[f64]) -> f64 {
-        residual_into(phi, x, &mut self.gradient, &mut self.residual)
+/// How the line search accepted a step.
+enum Accepted {
+    /// `Φ` decreased enough (Armijo).
+    Decrease,
+    /// The change of `Φ` was within rounding and the residual, whose norm this is, fell.
+    Residual(f64),
+}
+
+impl NewtonSolver {
+    /// Solves `H(x) Δx = −r` into `self.direction`, `r` being `self.residual`.
+    fn newton_direction(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &[f64],
+    ) -> Result<(), LinearSolveError> {
+        let cholesky = self
+            .cholesky
+            .as_mut()
+            .expect("solve returns early without free DOFs");
+        self.pattern.fill(
+            phi.network,
+            x,
+            phi.mass_weight,
+            self.settings.hessian,
+            &mut self.hessian_values,
+        );
+        cholesky.factorize(&self.pattern, &self.hessian_values)?;
+        for (d, r) in self.direction.iter_mut().zip(&self.residual) {
+            *d = -r;
+        }
+        cholesky.solve_in_place(&mut self.direction);
+        Ok(())
+    }
+
+    /// Backtracks along `self.direction` from `x` by halving until `Φ` decreases enough,
+    /// and moves `x` there. `None` if no step length up to `2^-MAX_BACKTRACKS` does.
+    fn line_search(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+        residual_norm: f64,
+    ) -> Option<Accepted> {
+        let free = phi.network.free_dofs();
+        let slope: f64 = self
+            .direction
+            .iter()
+            .zip(&self.residual)
+            .map(|(d, r)| d * r)
+            .sum();
+        let (phi_now, phi_scale) = potential(phi, x);
+        self.trial.copy_from_slice(x);
+        let mut step = 1.0;
+        for _ in 0..MAX_BACKTRACKS {
+            for (&dof, d) in free.iter().zip(&self.direction) {
+                self.trial[dof] = x[dof] + step * d;
+            }
+            let (phi_trial, _) = potential(phi, &self.trial);
+            let mut accepted =
+                (phi_trial <= phi_now + ARMIJO * step * slope).then_some(Accepted::Decrease);
+            // Near the minimum the decrease of Φ is below its rounding error: judge the
+            // step by the residual instead. (Overwriting the residual is harmless: from
+            // here on only its norm is used, or it is recomputed.)
+            if accepted.is_none() && (phi_trial - phi_now).abs() <= ROUNDOFF * phi_scale {
+                let trial_norm =
+                    residual_into(phi, &self.trial, &mut self.gradient, &mut self.residual);
+                accepted = (trial_norm < residual_norm).then_some(Accepted::Residual(trial_norm));
+            }
+            if accepted.is_some() {
+                x.copy_from_slice(&self.trial);
+                return accepted;
+            }
+            step *= 0.5;
+        }
+        None
     }
 }
 
