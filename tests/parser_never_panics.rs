@@ -19,17 +19,36 @@ fn line() -> impl Strategy<Value = String> {
         Just("\u{feff}".to_string()),
         Just("é".to_string()),
     ];
-    let separator = prop_oneof![Just(","), Just(" "), Just("\t"), Just(", "), Just(",,"), Just("")];
+    let separator = prop_oneof![
+        Just(","),
+        Just(" "),
+        Just("\t"),
+        Just(", "),
+        Just(",,"),
+        Just("")
+    ];
     proptest::collection::vec((token, separator), 0..5).prop_map(|parts| {
-        parts.into_iter().map(|(t, s)| format!("{t}{s}")).collect::<String>()
+        parts
+            .into_iter()
+            .map(|(t, s)| format!("{t}{s}"))
+            .collect::<String>()
     })
 }
 
 fn file() -> impl Strategy<Value = Vec<u8>> {
     prop_oneof![
         // Structured lines with assorted endings and comments.
-        proptest::collection::vec((line(), prop_oneof![Just("\n"), Just("\r\n"), Just("# c\n"), Just("")]), 0..8)
-            .prop_map(|lines| lines.into_iter().flat_map(|(l, e)| format!("{l}{e}").into_bytes()).collect()),
+        proptest::collection::vec(
+            (
+                line(),
+                prop_oneof![Just("\n"), Just("\r\n"), Just("# c\n"), Just("")]
+            ),
+            0..8
+        )
+        .prop_map(|lines| lines
+            .into_iter()
+            .flat_map(|(l, e)| format!("{l}{e}").into_bytes())
+            .collect()),
         // Arbitrary bytes.
         proptest::collection::vec(any::<u8>(), 0..64),
     ]

@@ -130,6 +130,13 @@ impl ImplicitEuler {
     }
 }
 
+impl ImplicitEuler {
+    /// The Newton solver.
+    pub fn newton(&self) -> &NewtonSolver {
+        &self.newton
+    }
+}
+
 impl Integrator for ImplicitEuler {
     fn method(&self) -> Method {
         Method::ImplicitEuler

@@ -73,6 +73,14 @@ impl SparseCholesky {
         })
     }
 
+    /// Whether the factorisation is supernodal (blocked) rather than simplicial.
+    pub fn is_supernodal(&self) -> bool {
+        matches!(
+            self.symbolic.raw(),
+            faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(_)
+        )
+    }
+
     /// Number of stored entries of the factor `L`.
     pub fn factor_nnz(&self) -> usize {
         self.factor_values.len()

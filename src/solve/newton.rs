@@ -164,6 +164,11 @@ impl NewtonSolver {
         &self.pattern
     }
 
+    /// The sparse Cholesky factorisation; `None` when no DOF is free.
+    pub fn cholesky(&self) -> Option<&SparseCholesky> {
+        self.cholesky.as_ref()
+    }
+
     /// Minimises `phi` over the free DOFs of `x` (all DOFs, m), starting from `x`.
     /// On error `x` holds the last iterate.
     pub fn solve(

@@ -1,0 +1,64 @@
+//! An implicit step allocates nothing once the solver is set up: the Hessian pattern,
+//! the symbolic factorisation, the factor, the scratch memory and every vector are sized
+//! in `ImplicitEuler::try_new`.
+//!
+//! This binary holds a single test, so the counting allocator sees only its thread.
+
+use springnet::generate::hanging_sheet;
+use springnet::integrate::{ImplicitEuler, Integrator, State};
+use springnet::solve::NewtonSettings;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct CountingAllocator;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+#[test]
+fn implicit_steps_allocate_nothing() {
+    // faer factorises the small sheet simplicially and the large one by supernodes.
+    for (n, supernodal) in [(6, false), (50, true)] {
+        let network = hanging_sheet(n, n, 0.1, 50.0).unwrap();
+        let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
+        let cholesky = euler.newton().cholesky().unwrap();
+        assert_eq!(cholesky.is_supernodal(), supernodal, "{n}×{n} sheet");
+        let mut state = State::at_rest(&network);
+        // The first step may let a dependency initialise itself once: one allocation was
+        // seen in the first supernodal factorisation of a process, none after it.
+        euler.step(&network, &mut state, 0.02).unwrap();
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let mut iterations = 0;
+        for _ in 0..20 {
+            iterations += euler
+                .step(&network, &mut state, 0.02)
+                .unwrap()
+                .newton_iterations;
+        }
+        let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        assert!(
+            iterations >= 20,
+            "Newton did work ({iterations} iterations)"
+        );
+        assert_eq!(
+            allocations, 0,
+            "{n}×{n} sheet: {allocations} allocations in 20 steps"
+        );
+    }
+}
