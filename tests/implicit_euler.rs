@@ -112,81 +112,131 @@ fn network_b_node_3_stays_on_the_symmetry_axis() {
     assert!(lowest < -2.0, "node 3 did move down (lowest y = {lowest})");
 }
 
-/// The static equilibrium of network (b), computed independently of springnet: the net
-/// force `Σ k ε u + m g` on the free nodes, written out here from the physics, driven to
-/// zero by a damped Newton iteration with a finite-difference Jacobian and a dense
-/// Gaussian elimination.
-fn independent_equilibrium_b() -> [f64; 4] {
-    // (node a, node b, k) with node positions at rest: 0 (0,0), 1 (1,0), 2 (2,0), 3 (1,−1).
+/// The net force `Σ k ε u + m g` (N) on the free nodes of network (b), written out here
+/// from the physics, independently of springnet. `q = [x1, y1, x3, y3]`; the springs
+/// are 0–1 (k = 10, l = 1), 1–2 (k = 20, l = 1), 0–3 and 2–3 (k = 5, l = √2), with
+/// nodes 0 at (0, 0) and 2 at (2, 0) fixed and 1 kg per node.
+fn force_b(q: &[f64; 4]) -> [f64; 4] {
     let anchors = [[0.0, 0.0], [2.0, 0.0]];
-    let force = |q: &[f64; 4]| -> [f64; 4] {
-        let mut f = [0.0, -G, 0.0, -G];
-        let mut pull = |node: usize, anchor: [f64; 2], k: f64, rest: f64| {
-            let (dx, dy) = (q[2 * node] - anchor[0], q[2 * node + 1] - anchor[1]);
-            let length = (dx * dx + dy * dy).sqrt();
-            let tension = k * (length / rest - 1.0);
-            f[2 * node] -= tension * dx / length;
-            f[2 * node + 1] -= tension * dy / length;
-        };
-        // free node 0 here is network node 1; free node 1 is network node 3.
-        pull(0, anchors[0], 10.0, 1.0);
-        pull(0, anchors[1], 20.0, 1.0);
-        pull(1, anchors[0], 5.0, 2f64.sqrt());
-        pull(1, anchors[1], 5.0, 2f64.sqrt());
-        f
+    let mut f = [0.0, -G, 0.0, -G];
+    let mut pull = |free: usize, anchor: [f64; 2], k: f64, rest: f64| {
+        let (dx, dy) = (q[2 * free] - anchor[0], q[2 * free + 1] - anchor[1]);
+        let length = (dx * dx + dy * dy).sqrt();
+        let tension = k * (length / rest - 1.0);
+        f[2 * free] -= tension * dx / length;
+        f[2 * free + 1] -= tension * dy / length;
     };
+    pull(0, anchors[0], 10.0, 1.0);
+    pull(0, anchors[1], 20.0, 1.0);
+    pull(1, anchors[0], 5.0, 2f64.sqrt());
+    pull(1, anchors[1], 5.0, 2f64.sqrt());
+    f
+}
+
+/// Drives `residual` to zero from `guess` by a damped Newton iteration with a
+/// finite-difference Jacobian and dense Gaussian elimination — a solver that shares no
+/// code with springnet's.
+fn solve_dense(
+    residual: impl Fn(&[f64; 4]) -> [f64; 4],
+    guess: [f64; 4],
+    tolerance: f64,
+) -> [f64; 4] {
     let norm = |f: &[f64; 4]| f.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let mut q = [1.0, -0.5, 1.0, -1.5]; // sagged guess: at rest node 1 has no vertical stiffness
+    let mut q = guess;
     for _ in 0..100 {
-        let f = force(&q);
-        if norm(&f) < 1e-13 {
+        let r = residual(&q);
+        if norm(&r) < tolerance {
             return q;
         }
-        // Jacobian of −f (the stiffness) by central differences.
+        // [J | −r] with J by central differences.
         let mut jac = [[0.0; 5]; 4];
         for b in 0..4 {
             let mut plus = q;
             let mut minus = q;
             plus[b] += 1e-7;
             minus[b] -= 1e-7;
-            let (fp, fm) = (force(&plus), force(&minus));
+            let (rp, rm) = (residual(&plus), residual(&minus));
             for a in 0..4 {
-                jac[a][b] = -(fp[a] - fm[a]) / 2e-7;
+                jac[a][b] = (rp[a] - rm[a]) / 2e-7;
             }
         }
         for a in 0..4 {
-            jac[a][4] = f[a];
+            jac[a][4] = -r[a];
         }
-        // Gaussian elimination with partial pivoting on [K | f].
+        // Gaussian elimination with partial pivoting.
         for c in 0..4 {
             let p = (c..4)
                 .max_by(|&i, &j| jac[i][c].abs().total_cmp(&jac[j][c].abs()))
                 .unwrap();
             jac.swap(c, p);
-            for r in c + 1..4 {
-                let factor = jac[r][c] / jac[c][c];
+            for row in c + 1..4 {
+                let factor = jac[row][c] / jac[c][c];
                 for cc in c..5 {
-                    jac[r][cc] -= factor * jac[c][cc];
+                    jac[row][cc] -= factor * jac[c][cc];
                 }
             }
         }
         let mut step = [0.0; 4];
-        for r in (0..4).rev() {
-            step[r] =
-                (jac[r][4] - (r + 1..4).map(|cc| jac[r][cc] * step[cc]).sum::<f64>()) / jac[r][r];
+        for row in (0..4).rev() {
+            step[row] = (jac[row][4] - (row + 1..4).map(|cc| jac[row][cc] * step[cc]).sum::<f64>())
+                / jac[row][row];
         }
         // Halve the step until the residual decreases.
         let mut alpha = 1.0;
         loop {
             let trial: [f64; 4] = std::array::from_fn(|a| q[a] + alpha * step[a]);
-            if norm(&force(&trial)) < norm(&f) || alpha < 1e-8 {
+            if norm(&residual(&trial)) < norm(&r) || alpha < 1e-8 {
                 q = trial;
                 break;
             }
             alpha *= 0.5;
         }
     }
-    panic!("the reference equilibrium did not converge");
+    panic!("the reference solve did not converge");
+}
+
+/// The static equilibrium of network (b): zero net force, from a sagged guess (at rest
+/// node 1 has no vertical stiffness, so the start itself is singular).
+fn independent_equilibrium_b() -> [f64; 4] {
+    solve_dense(|q| force_b(q).map(|f| -f), [1.0, -0.5, 1.0, -1.5], 1e-13)
+}
+
+/// springnet's implicit Euler on network (b) against an independent implementation of
+/// the same scheme: each step solves `(q − qₙ − h vₙ)/h² − F(q)/m = 0` with
+/// [`solve_dense`] and [`force_b`]. Over the first 20 s (the whole transient) the two
+/// agree to the solver tolerances.
+#[test]
+fn network_b_matches_an_independent_implicit_euler() {
+    let (scenario, network) = homework_b();
+    let settings = NewtonSettings {
+        tolerance: 1e-10,
+        ..scenario.newton
+    };
+    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
+    let mut state = State::at_rest(&network);
+    let h = 0.1;
+    let (mut q, mut v) = ([1.0, 0.0, 1.0, -1.0], [0.0; 4]);
+    for n in 1..=200 {
+        euler.step(&network, &mut state, h).unwrap();
+        let (q_old, v_old) = (q, v);
+        q = solve_dense(
+            |x| {
+                let f = force_b(x);
+                std::array::from_fn(|a| (x[a] - q_old[a] - h * v_old[a]) / (h * h) - f[a])
+            },
+            q_old,
+            1e-11,
+        );
+        v = std::array::from_fn(|a| (q[a] - q_old[a]) / h);
+        let free = [2, 3, 6, 7].map(|dof| state.positions[dof]);
+        for a in 0..4 {
+            // Residuals of 1e-10 N against M/h² = 100 N/m: ~1e-12 m per step. The largest
+            // differences seen were 1.0e-11 m and 1.9e-11 m/s.
+            assert_abs_diff_eq!(free[a], q[a], epsilon = 1e-10);
+            assert_abs_diff_eq!(state.velocities[[2, 3, 6, 7][a]], v[a], epsilon = 2e-10);
+        }
+        assert!(n < 10 || q[1] < -0.5, "node 1 has sagged by step {n}");
+    }
 }
 
 #[test]
@@ -323,4 +373,24 @@ fn network_with_every_node_fixed_stays_put() {
         );
     }
     assert_eq!(state.positions, network.initial_positions());
+}
+
+/// At Δt = 1e-6 s the inertia term `M/Δt²` is 1e12 N/m, so the residual cannot be
+/// resolved below about 1e12 · 2.2e-16 · |x| ≈ 1e-3 N — far above the default tolerance of
+/// 1e-6 N. Newton then accepts the rounding floor instead of failing every step. In the
+/// first millisecond node 1 falls freely (no vertical stiffness at rest): y = −½ g t².
+#[test]
+fn tiny_time_step_converges_at_the_rounding_floor() {
+    let (scenario, network) = homework_b();
+    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
+    let mut state = State::at_rest(&network);
+    for _ in 0..1000 {
+        euler.step(&network, &mut state, 1e-6).unwrap();
+    }
+    let free_fall = -0.5 * G * 1e-3f64.powi(2);
+    assert!(
+        (state.positions[3] / free_fall - 1.0).abs() < 1e-2,
+        "y1 = {}",
+        state.positions[3]
+    );
 }

@@ -13,8 +13,9 @@
 //!
 //! Each iteration solves `H Δx = −r` with a sparse Cholesky whose symbolic factorisation
 //! was computed once, then backtracks on `Φ` (Armijo, halving) until it decreases. The
-//! iteration stops when `‖r‖₂ ≤ tolerance` on the free DOFs, and fails with a
-//! [`NewtonError`] after `max_iterations`.
+//! iteration stops when `‖r‖₂ ≤ tolerance` on the free DOFs — or, where the tolerance is
+//! below what double precision can resolve (very small Δt), when `‖r‖₂` is at its
+//! rounding floor — and fails with a [`NewtonError`] after `max_iterations`.
 
 use super::linear::{LinearSolveError, SparseCholesky};
 use crate::network::Network;
@@ -28,6 +29,8 @@ const ARMIJO: f64 = 1e-4;
 const MAX_BACKTRACKS: usize = 40;
 /// Relative size below which a change of `Φ` is lost in rounding.
 const ROUNDOFF: f64 = 1e-12;
+/// Rounding error, in units of `f64::EPSILON`, allowed for each term of the residual.
+const ROUNDING_ULPS: f64 = 8.0;
 
 /// Convergence settings of [`NewtonSolver`].
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -188,7 +191,9 @@ impl NewtonSolver {
             if !residual_norm.is_finite() {
                 return Err(NewtonError::NonFinite { iteration });
             }
-            if residual_norm <= self.settings.tolerance {
+            if residual_norm <= self.settings.tolerance
+                || residual_norm <= rounding_floor(phi, x, &self.gradient)
+            {
                 return Ok(NewtonReport {
                     iterations: iteration,
                     residual_norm,
@@ -299,6 +304,28 @@ impl NewtonSolver {
         }
         None
     }
+}
+
+/// The smallest free residual norm (N) that double precision resolves at `x`: each term
+/// of `w m (x − x̃) + ∇E − f` is known to a few ulps of its size, and the inertia term
+/// cannot change by less than `w m` times one ulp of `x`. At very small Δt
+/// (`w = 1/(cΔt²)` large) this floor can exceed a requested tolerance, which then cannot
+/// be met by any iterate; the solve accepts the floor instead of failing. `gradient`
+/// holds `∇E(x)` (all DOFs).
+fn rounding_floor(phi: &IncrementalPotential<'_>, x: &[f64], gradient: &[f64]) -> f64 {
+    let network = phi.network;
+    let masses = network.dof_masses();
+    let sum_squared: f64 = network
+        .free_dofs()
+        .iter()
+        .map(|&dof| {
+            let size = phi.mass_weight * masses[dof] * x[dof].abs()
+                + gradient[dof].abs()
+                + network.external_force(dof).abs();
+            (ROUNDING_ULPS * f64::EPSILON * size).powi(2)
+        })
+        .sum();
+    sum_squared.sqrt()
 }
 
 /// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` at `x` into `residual`
