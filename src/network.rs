@@ -42,7 +42,10 @@ pub enum NetworkError {
         node: usize,
     },
     /// A spring names a node that does not exist.
-    #[error("spring {spring} names node {node}, but the nodes are 0..{nodes} (0-based)")]
+    #[error(
+        "spring {spring} names node {node}, but there are {nodes} nodes: indices run from 0 \
+         to {} (0-based)", nodes - 1
+    )]
     SpringNodeOutOfRange {
         /// The spring.
         spring: usize,
@@ -97,7 +100,10 @@ pub enum NetworkError {
         mass: f64,
     },
     /// A fixed node does not exist.
-    #[error("fixed node {node} does not exist: the nodes are 0..{nodes} (0-based)")]
+    #[error(
+        "fixed node {node} does not exist: there are {nodes} nodes, indices 0 to {} (0-based)",
+        nodes - 1
+    )]
     FixedOutOfRange {
         /// The node.
         node: usize,

@@ -89,7 +89,15 @@ fn mixed_two_and_three_column_nodes() {
 #[test]
 fn node_index_out_of_range() {
     let m = error_of("index-range", NODES_A, "0, 1, 10\n1, 3, 20\n", "", TIME);
-    assert_mentions(&m, &["springs.txt:2", "node 3", "0..3"]);
+    assert_mentions(
+        &m,
+        &[
+            "springs.txt:2",
+            "names node 3",
+            "there are 3 nodes",
+            "0 to 2",
+        ],
+    );
 }
 
 #[test]
