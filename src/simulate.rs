@@ -164,63 +164,235 @@ pub fn run(
     every: usize,
     sink: &mut dyn FrameSink,
 ) -> RunOutcome {
-    let every = every.max(1);
     let start = Instant::now();
-    let mut steps_completed = 0;
-    let mut frames_written = 0;
-    let mut newton_iterations_total = 0;
-    let mut newton_iterations_max = 0;
-    let mut error = None;
-    let mut keep = |step: usize, state: &State| -> Result<(), RunError> {
-        sink.frame(step, state)
-            .map_err(|source| RunError::Output { step, source })?;
-        frames_written += 1;
-        Ok(())
-    };
-
-    match keep(0, &state) {
-        Err(e) => error = Some(e),
-        Ok(()) => {
-            for k in 1..=grid.steps() {
-                let time = state.time;
-                match integrator.step(network, &mut state, grid.step_length(k)) {
-                    Ok(stats) => {
-                        state.time = grid.time(k);
-                        steps_completed = k;
-                        newton_iterations_total += stats.newton_iterations;
-                        newton_iterations_max = newton_iterations_max.max(stats.newton_iterations);
-                        if k % every == 0 || k == grid.steps() {
-                            if let Err(e) = keep(k, &state) {
-                                error = Some(e);
-                                break;
-                            }
-                        }
-                    }
-                    Err(source) => {
-                        error = Some(RunError::Step {
-                            step: k,
-                            time,
-                            target: grid.time(k),
-                            source,
-                        });
-                        // Steps before the last are kept when they are multiples of `every`.
-                        if steps_completed % every != 0 {
-                            // Keep the last completed state; the step error is the one to report.
-                            let _ = keep(steps_completed, &state);
-                        }
-                        break;
-                    }
-                }
-            }
-        }
-    }
+    let mut tally = Tally::default();
+    let error = run_steps(
+        network,
+        integrator,
+        &mut state,
+        grid,
+        every.max(1),
+        sink,
+        &mut tally,
+    )
+    .err();
     RunOutcome {
-        steps_completed,
-        frames_written,
-        newton_iterations_total,
-        newton_iterations_max,
+        steps_completed: tally.steps_completed,
+        frames_written: tally.frames_written,
+        newton_iterations_total: tally.newton_iterations_total,
+        newton_iterations_max: tally.newton_iterations_max,
         wall_seconds: start.elapsed().as_secs_f64(),
         final_state: state,
         error,
+    }
+}
+
+/// Counts of a run in progress.
+#[derive(Default)]
+struct Tally {
+    steps_completed: usize,
+    frames_written: usize,
+    newton_iterations_total: usize,
+    newton_iterations_max: usize,
+}
+
+impl Tally {
+    fn keep(
+        &mut self,
+        sink: &mut dyn FrameSink,
+        step: usize,
+        state: &State,
+    ) -> Result<(), RunError> {
+        sink.frame(step, state)
+            .map_err(|source| RunError::Output { step, source })?;
+        self.frames_written += 1;
+        Ok(())
+    }
+}
+
+fn run_steps(
+    network: &Network,
+    integrator: &mut dyn Integrator,
+    state: &mut State,
+    grid: &TimeGrid,
+    every: usize,
+    sink: &mut dyn FrameSink,
+    tally: &mut Tally,
+) -> Result<(), RunError> {
+    tally.keep(sink, 0, state)?;
+    for k in 1..=grid.steps() {
+        let time = state.time;
+        let stats = match integrator.step(network, state, grid.step_length(k)) {
+            Ok(stats) => stats,
+            Err(source) => {
+                // Keep the last completed state unless it was kept already (a multiple
+                // of `every`); the step's failure is the error to report.
+                if tally.steps_completed % every != 0 {
+                    let _ = tally.keep(sink, tally.steps_completed, state);
+                }
+                return Err(RunError::Step {
+                    step: k,
+                    time,
+                    target: grid.time(k),
+                    source,
+                });
+            }
+        };
+        state.time = grid.time(k);
+        tally.steps_completed = k;
+        tally.newton_iterations_total += stats.newton_iterations;
+        tally.newton_iterations_max = tally.newton_iterations_max.max(stats.newton_iterations);
+        if k % every == 0 || k == grid.steps() {
+            tally.keep(sink, k, state)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::{Method, StepStats};
+    use crate::network::default_gravity;
+
+    /// Moves every DOF by `dt` per step and fails at step `fail_at`.
+    struct Scripted {
+        steps: usize,
+        fail_at: usize,
+    }
+
+    impl Integrator for Scripted {
+        fn method(&self) -> Method {
+            Method::ImplicitEuler
+        }
+        fn step(
+            &mut self,
+            _: &Network,
+            state: &mut State,
+            dt: f64,
+        ) -> Result<StepStats, NewtonError> {
+            self.steps += 1;
+            if self.steps == self.fail_at {
+                return Err(NewtonError::MaxIterations {
+                    iterations: 3,
+                    residual_norm: 1.0,
+                    tolerance: 1e-6,
+                });
+            }
+            state.positions.iter_mut().for_each(|x| *x += dt);
+            state.time += dt;
+            Ok(StepStats {
+                newton_iterations: self.steps,
+            })
+        }
+    }
+
+    #[derive(Default)]
+    struct Recorder(Vec<(usize, f64, f64)>);
+
+    impl FrameSink for Recorder {
+        fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
+            self.0.push((step, state.time, state.positions[0]));
+            Ok(())
+        }
+    }
+
+    fn network() -> Network {
+        Network::new(
+            2,
+            vec![0.0, 0.0, 1.0, 0.0],
+            &[(0, 1, 1.0)],
+            vec![1.0; 2],
+            &[],
+            default_gravity(2),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn failure_keeps_every_kept_frame_and_the_last_completed_state() {
+        let network = network();
+        let grid = TimeGrid::new(0.5, 10.0).unwrap();
+        let mut recorder = Recorder::default();
+        let mut integrator = Scripted {
+            steps: 0,
+            fail_at: 6,
+        };
+        let outcome = run(
+            &network,
+            &mut integrator,
+            State::at_rest(&network),
+            &grid,
+            3,
+            &mut recorder,
+        );
+        let steps: Vec<usize> = recorder.0.iter().map(|f| f.0).collect();
+        assert_eq!(steps, vec![0, 3, 5]);
+        assert_eq!(recorder.0[2].1, 2.5);
+        assert_eq!(outcome.steps_completed, 5);
+        assert_eq!(outcome.frames_written, 3);
+        assert_eq!(
+            (
+                outcome.newton_iterations_total,
+                outcome.newton_iterations_max
+            ),
+            (15, 5)
+        );
+        assert_eq!(outcome.final_state.time, 2.5);
+        let message = outcome.error.unwrap().to_string();
+        assert!(
+            message.starts_with("step 6 (t = 2.5 s → 3 s) failed: Newton did not converge"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn failure_right_after_a_kept_frame_does_not_repeat_it() {
+        let network = network();
+        let grid = TimeGrid::new(1.0, 10.0).unwrap();
+        let mut recorder = Recorder::default();
+        let mut integrator = Scripted {
+            steps: 0,
+            fail_at: 5,
+        };
+        run(
+            &network,
+            &mut integrator,
+            State::at_rest(&network),
+            &grid,
+            2,
+            &mut recorder,
+        );
+        let steps: Vec<usize> = recorder.0.iter().map(|f| f.0).collect();
+        assert_eq!(steps, vec![0, 2, 4]);
+    }
+
+    #[test]
+    fn time_grid_lands_on_the_end_time() {
+        let uniform = TimeGrid::new(0.1, 100.0).unwrap();
+        assert!(uniform.is_uniform());
+        assert_eq!(uniform.steps(), 1000);
+        assert_eq!((uniform.time(3), uniform.time(1000)), (3.0 * 0.1, 100.0));
+        assert_eq!(uniform.step_length(1000), 0.1);
+
+        let shortened = TimeGrid::new(0.3, 1.0).unwrap();
+        assert!(!shortened.is_uniform());
+        assert_eq!(shortened.steps(), 4);
+        assert_eq!(shortened.time(4), 1.0);
+        assert!((shortened.step_length(4) - 0.1).abs() < 1e-15);
+
+        assert_eq!(TimeGrid::new(0.1, 0.0).unwrap().steps(), 0);
+        assert!(matches!(
+            TimeGrid::new(0.0, 1.0),
+            Err(TimeGridError::Step(_))
+        ));
+        assert!(matches!(
+            TimeGrid::new(0.1, f64::INFINITY),
+            Err(TimeGridError::End(_))
+        ));
+        assert!(matches!(
+            TimeGrid::new(1e-20, 1e3),
+            Err(TimeGridError::TooManySteps(_))
+        ));
     }
 }
