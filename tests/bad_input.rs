@@ -407,3 +407,22 @@ fn tolerant_formatting_is_accepted() {
     assert_eq!(network.initial_positions(), &[0.0, 0.0, 1.0, 0.0, 2.0, 0.0]);
     assert_eq!(network.springs().len(), 2);
 }
+
+#[test]
+fn scenario_with_bom_crlf_and_integer_values_is_accepted() {
+    let dir = common::fresh_dir("scenario-tolerant");
+    std::fs::write(dir.join("nodes.txt"), NODES_A).unwrap();
+    std::fs::write(dir.join("springs.txt"), SPRINGS_A).unwrap();
+    let path = dir.join("scenario.toml");
+    std::fs::write(
+        &path,
+        "\u{feff}nodes = \"nodes.txt\"\r\nsprings = \"springs.txt\"\r\nfixed = [0, 2]\r\n\
+         mass = 2\r\ngravity = [0, -10]\r\n[time]\r\ndt = 1\r\nend = 100\r\n",
+    )
+    .unwrap();
+    let scenario = Scenario::from_file(&path).unwrap();
+    assert_eq!((scenario.dt, scenario.t_end), (1.0, 100.0));
+    assert_eq!(scenario.gravity, Some(vec![0.0, -10.0]));
+    assert_eq!(scenario.name, "scenario-tolerant");
+    load_network(&scenario).unwrap();
+}

@@ -166,9 +166,12 @@ impl Scenario {
                 (None, Some(file)) => MassSpec::File(base.join(file)),
                 (None, None) => MassSpec::Uniform(DEFAULT_MASS),
             };
+        // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
+        // `homework-b`), else the file's stem.
         let name = parsed.name.unwrap_or_else(|| {
             path.parent()
                 .and_then(Path::file_name)
+                .or_else(|| path.file_stem())
                 .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned())
         });
         Ok(Self {
