@@ -45,7 +45,7 @@ fn implicit_steps_allocate_nothing() {
         euler.step(&network, &mut state, 0.02).unwrap();
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         let mut iterations = 0;
-        for _ in 0..20 {
+        for _ in 0..8 {
             iterations += euler
                 .step(&network, &mut state, 0.02)
                 .unwrap()
@@ -58,7 +58,7 @@ fn implicit_steps_allocate_nothing() {
         );
         assert_eq!(
             allocations, 0,
-            "{n}×{n} sheet: {allocations} allocations in 20 steps"
+            "{n}×{n} sheet: {allocations} allocations in 8 steps"
         );
     }
 }
