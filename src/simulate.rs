@@ -288,17 +288,19 @@ mod tests {
     }
 
     #[derive(Default)]
-    struct Recorder(Vec<(usize, f64, f64)>);
+    struct Recorder(Vec<(usize, f64)>);
 
     impl FrameSink for Recorder {
         fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
-            self.0.push((step, state.time, state.positions[0]));
+            self.0.push((step, state.time));
             Ok(())
         }
     }
 
-    fn network() -> Network {
-        Network::new(
+    /// Runs the scripted integrator (failing at step `fail_at`) on a two-node network;
+    /// returns the kept `(step, time)` pairs and the outcome.
+    fn scripted_run(dt: f64, every: usize, fail_at: usize) -> (Vec<(usize, f64)>, RunOutcome) {
+        let network = Network::new(
             2,
             vec![0.0, 0.0, 1.0, 0.0],
             &[(0, 1, 1.0)],
@@ -306,29 +308,25 @@ mod tests {
             &[],
             default_gravity(2),
         )
-        .unwrap()
-    }
-
-    #[test]
-    fn failure_keeps_every_kept_frame_and_the_last_completed_state() {
-        let network = network();
-        let grid = TimeGrid::new(0.5, 10.0).unwrap();
+        .unwrap();
+        let grid = TimeGrid::new(dt, 10.0).unwrap();
         let mut recorder = Recorder::default();
-        let mut integrator = Scripted {
-            steps: 0,
-            fail_at: 6,
-        };
+        let mut integrator = Scripted { steps: 0, fail_at };
         let outcome = run(
             &network,
             &mut integrator,
             State::at_rest(&network),
             &grid,
-            3,
+            every,
             &mut recorder,
         );
-        let steps: Vec<usize> = recorder.0.iter().map(|f| f.0).collect();
-        assert_eq!(steps, vec![0, 3, 5]);
-        assert_eq!(recorder.0[2].1, 2.5);
+        (recorder.0, outcome)
+    }
+
+    #[test]
+    fn failure_keeps_every_kept_frame_and_the_last_completed_state() {
+        let (kept, outcome) = scripted_run(0.5, 3, 6);
+        assert_eq!(kept, vec![(0, 0.0), (3, 1.5), (5, 2.5)]);
         assert_eq!(outcome.steps_completed, 5);
         assert_eq!(outcome.frames_written, 3);
         assert_eq!(
@@ -348,23 +346,8 @@ mod tests {
 
     #[test]
     fn failure_right_after_a_kept_frame_does_not_repeat_it() {
-        let network = network();
-        let grid = TimeGrid::new(1.0, 10.0).unwrap();
-        let mut recorder = Recorder::default();
-        let mut integrator = Scripted {
-            steps: 0,
-            fail_at: 5,
-        };
-        run(
-            &network,
-            &mut integrator,
-            State::at_rest(&network),
-            &grid,
-            2,
-            &mut recorder,
-        );
-        let steps: Vec<usize> = recorder.0.iter().map(|f| f.0).collect();
-        assert_eq!(steps, vec![0, 2, 4]);
+        let (kept, _) = scripted_run(1.0, 2, 5);
+        assert_eq!(kept, vec![(0, 0.0), (2, 2.0), (4, 4.0)]);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 mod common;
 
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn springnet(args: &[&str]) -> Output {
@@ -12,6 +12,27 @@ fn springnet(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("run springnet")
+}
+
+/// Runs `springnet run ARGS --out DIR` into a fresh folder `DIR` named `out_name`.
+fn run_into(out_name: &str, args: &[&str]) -> (PathBuf, Output) {
+    let out = common::fresh_dir(out_name);
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    let output = springnet(&all);
+    (out, output)
+}
+
+/// Runs like [`run_into`] and insists on success.
+fn run_ok(out_name: &str, args: &[&str]) -> (PathBuf, Output) {
+    let (out, output) = run_into(out_name, args);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    (out, output)
 }
 
 fn summary(dir: &Path) -> Value {
@@ -27,19 +48,8 @@ fn homework_b_scenario() -> String {
 
 #[test]
 fn readme_command_writes_the_result_files() {
-    let out = common::fresh_dir("cli-readme");
-    let output = springnet(&[
-        "run",
-        &homework_b_scenario(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (out, output) = run_ok("cli-readme", &[&homework_b_scenario()]);
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
     assert!(
         stdout.contains(&format!("{}/trajectory.csv", out.display())),
         "{stdout}"
@@ -85,17 +95,7 @@ fn readme_command_writes_the_result_files() {
 
 #[test]
 fn csv_floats_read_back_bit_exact() {
-    let out = common::fresh_dir("cli-roundtrip");
-    assert!(springnet(&[
-        "run",
-        &homework_b_scenario(),
-        "--out",
-        out.to_str().unwrap(),
-        "--t-end",
-        "3"
-    ])
-    .status
-    .success());
+    let (out, _) = run_ok("cli-roundtrip", &[&homework_b_scenario(), "--t-end", "3"]);
     let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let mut checked = 0;
     for line in text.lines().skip(1) {
@@ -111,39 +111,26 @@ fn csv_floats_read_back_bit_exact() {
 
 #[test]
 fn flags_alone_give_the_same_run_as_the_scenario_file() {
-    let (a, b) = (
-        common::fresh_dir("cli-flags-file"),
-        common::fresh_dir("cli-flags-only"),
-    );
-    assert!(
-        springnet(&["run", &homework_b_scenario(), "--out", a.to_str().unwrap()])
-            .status
-            .success()
-    );
+    let (a, _) = run_ok("cli-flags-file", &[&homework_b_scenario()]);
     let dir = common::example("homework-b");
-    let output = springnet(&[
-        "run",
-        "--nodes",
-        dir.join("nodes.txt").to_str().unwrap(),
-        "--springs",
-        dir.join("springs.txt").to_str().unwrap(),
-        "--fixed",
-        "0,2",
-        "--mass",
-        "1",
-        "--gravity",
-        "0,-9.81",
-        "--dt",
-        "0.1",
-        "--t-end",
-        "100",
-        "--out",
-        b.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let (b, _) = run_ok(
+        "cli-flags-only",
+        &[
+            "--nodes",
+            dir.join("nodes.txt").to_str().unwrap(),
+            "--springs",
+            dir.join("springs.txt").to_str().unwrap(),
+            "--fixed",
+            "0,2",
+            "--mass",
+            "1",
+            "--gravity",
+            "0,-9.81",
+            "--dt",
+            "0.1",
+            "--t-end",
+            "100",
+        ],
     );
     for file in ["trajectory.csv", "velocity.csv"] {
         assert_eq!(
@@ -164,16 +151,7 @@ fn flags_alone_must_name_the_inputs() {
 
 #[test]
 fn every_keeps_the_first_the_last_and_each_nth_step() {
-    let out = common::fresh_dir("cli-every");
-    let output = springnet(&[
-        "run",
-        &homework_b_scenario(),
-        "--out",
-        out.to_str().unwrap(),
-        "--every",
-        "300",
-    ]);
-    assert!(output.status.success());
+    let (out, _) = run_ok("cli-every", &[&homework_b_scenario(), "--every", "300"]);
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(times, vec![0.0, 30.0, 60.0, 90.0, 100.0]);
@@ -182,18 +160,10 @@ fn every_keeps_the_first_the_last_and_each_nth_step() {
 
 #[test]
 fn end_time_that_is_not_a_whole_number_of_steps_is_reached_exactly() {
-    let out = common::fresh_dir("cli-uneven");
-    let output = springnet(&[
-        "run",
-        &homework_b_scenario(),
-        "--out",
-        out.to_str().unwrap(),
-        "--dt",
-        "0.3",
-        "--t-end",
-        "1",
-    ]);
-    assert!(output.status.success());
+    let (out, _) = run_ok(
+        "cli-uneven",
+        &[&homework_b_scenario(), "--dt", "0.3", "--t-end", "1"],
+    );
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(times, vec![0.0, 0.3, 0.6, 0.8999999999999999, 1.0]);
@@ -203,8 +173,8 @@ fn end_time_that_is_not_a_whole_number_of_steps_is_reached_exactly() {
 /// residual, exits 1, and leaves every completed frame and a "failed" summary on disk.
 #[test]
 fn a_failing_run_keeps_what_it_computed() {
-    // Stiff springs stretched to twice their length by moving node 1 far from its
-    // neighbours would converge; one Newton iteration with a tiny tolerance cannot.
+    // Node 1 starts with no vertical stiffness and falls; one Newton iteration cannot
+    // bring that first step's residual below 1e-9 N.
     let scenario = common::write_case(
         "cli-failing",
         "0, 0\n1, 0\n2, 0\n",
@@ -212,13 +182,7 @@ fn a_failing_run_keeps_what_it_computed() {
         "fixed = [0, 2]\n[integrator]\nmax_iterations = 1\ntolerance = 1e-9",
         "dt = 0.5\nend = 10.0",
     );
-    let out = common::fresh_dir("cli-failing-out");
-    let output = springnet(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (out, output) = run_into("cli-failing-out", &[scenario.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(
@@ -277,18 +241,7 @@ fn three_dimensional_run() {
         "fixed = [0, 1, 2]",
         "dt = 0.05\nend = 20.0",
     );
-    let out = common::fresh_dir("cli-3d-out");
-    let output = springnet(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let (out, _) = run_ok("cli-3d-out", &[scenario.to_str().unwrap()]);
     let (header, rows) = common::read_csv(&out.join("trajectory.csv"));
     assert_eq!(header[..4].join(","), "t,x0,y0,z0");
     assert_eq!(header.len(), 1 + 4 * 3);
@@ -325,18 +278,7 @@ fn masses_file_sets_each_node_mass() {
         "dt = 0.05\nend = 60.0",
     );
     std::fs::write(scenario.with_file_name("masses.txt"), "1.0\n3.0\n").unwrap();
-    let out = common::fresh_dir("cli-masses-out");
-    let output = springnet(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let (out, _) = run_ok("cli-masses-out", &[scenario.to_str().unwrap()]);
     let y = summary(&out)["final"]["positions"][1][1].as_f64().unwrap();
     assert!((y + 1.0 + 3.0 * 9.81 / 100.0).abs() < 1e-6, "y = {y}");
 }
