@@ -52,15 +52,11 @@ impl Record<'_> {
         let text = self.field(k);
         match text.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            Ok(_)
-                if text.to_ascii_lowercase().contains("nan")
-                    || text.to_ascii_lowercase().contains("inf") =>
-            {
-                Err(FieldError::at(
-                    k,
-                    format!("{what} is `{text}`; it must be a finite number"),
-                ))
-            }
+            // `nan`, `inf`, `infinity` have no digits; `1e400` overflowed.
+            Ok(_) if !text.bytes().any(|b| b.is_ascii_digit()) => Err(FieldError::at(
+                k,
+                format!("{what} is `{text}`; it must be a finite number"),
+            )),
             Ok(_) => Err(FieldError::at(
                 k,
                 format!("{what} `{text}` is too large for a 64-bit float (limit about 1.8e308)"),
