@@ -7,9 +7,10 @@
 //! t = 1 s.
 #![allow(clippy::excessive_precision)] // reference values are quoted digit for digit
 
-use springnet::integrate::{ImplicitEuler, Integrator, State};
+mod common;
+
+use springnet::integrate::Integrator;
 use springnet::network::{default_gravity, Network};
-use springnet::solve::NewtonSettings;
 
 /// Horizontal chain from (0,0), (1,0), (2,0): nodes 1 and 2 at t = 1 s.
 const HORIZONTAL_START: [f64; 6] = [0.0, 0.0, 1.0, 0.0, 2.0, 0.0];
@@ -35,12 +36,8 @@ fn error_at_one_second(start: [f64; 6], reference: [f64; 4], dt: f64) -> f64 {
         default_gravity(2),
     )
     .unwrap();
-    let settings = NewtonSettings {
-        tolerance: 1e-10,
-        ..NewtonSettings::default()
-    };
-    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) =
+        common::implicit_euler_at_rest(&network, common::newton_tolerance(1e-10));
     let steps = (1.0 / dt).round() as usize;
     for _ in 0..steps {
         euler.step(&network, &mut state, dt).unwrap();

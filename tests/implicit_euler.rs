@@ -5,7 +5,7 @@
 mod common;
 
 use approx::assert_abs_diff_eq;
-use springnet::integrate::{ImplicitEuler, Integrator, State};
+use springnet::integrate::{Integrator, State};
 use springnet::io::{load_network, scenario::Scenario};
 use springnet::network::{default_gravity, Network};
 use springnet::solve::NewtonSettings;
@@ -48,12 +48,8 @@ fn vertical_spring_against_closed_form(
         default_gravity(2),
     )
     .unwrap();
-    let settings = NewtonSettings {
-        tolerance: 1e-10,
-        ..NewtonSettings::default()
-    };
-    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) =
+        common::implicit_euler_at_rest(&network, common::newton_tolerance(1e-10));
     let omega = (k / (m * l)).sqrt();
     let u_eq = m * G * l / k;
     let rho = 1.0 / (1.0 + h * h * omega * omega).sqrt();
@@ -101,8 +97,7 @@ fn homework_b() -> (Scenario, Network) {
 #[test]
 fn network_b_node_3_stays_on_the_symmetry_axis() {
     let (scenario, network) = homework_b();
-    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
     let mut lowest: f64 = 0.0;
     for _ in 0..1000 {
         euler.step(&network, &mut state, scenario.dt).unwrap();
@@ -212,8 +207,7 @@ fn network_b_matches_an_independent_implicit_euler() {
         tolerance: 1e-10,
         ..scenario.newton
     };
-    let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, settings);
     let h = 0.1;
     let (mut q, mut v) = ([1.0, 0.0, 1.0, -1.0], [0.0; 4]);
     for n in 1..=200 {
@@ -247,8 +241,7 @@ fn network_b_settles_at_the_independent_static_equilibrium() {
     assert!(equilibrium[1] < 0.0 && equilibrium[3] < -1.0);
 
     let (scenario, network) = homework_b();
-    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
     for _ in 0..1000 {
         euler.step(&network, &mut state, 0.1).unwrap();
     }
@@ -271,8 +264,7 @@ fn assert_at_equilibrium_b(state: &State, equilibrium: &[f64; 4]) {
 #[test]
 fn large_time_step_converges_through_the_line_search() {
     let (scenario, network) = homework_b();
-    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
     let mut max_iterations = 0;
     for _ in 0..20 {
         let stats = euler.step(&network, &mut state, 10.0).unwrap();
@@ -296,8 +288,8 @@ fn strongly_stretched_stiff_chain_converges() {
         vec![0.0, -9.81],
     )
     .unwrap();
-    let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) =
+        common::implicit_euler_at_rest(&network, NewtonSettings::default());
     for _ in 0..50 {
         euler.step(&network, &mut state, 1.0).unwrap();
     }
@@ -328,8 +320,8 @@ fn free_node_falls_as_implicit_euler_predicts() {
         vec![0.0, -G],
     )
     .unwrap();
-    let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) =
+        common::implicit_euler_at_rest(&network, NewtonSettings::default());
     let h = 0.05;
     for n in 1..=200 {
         euler.step(&network, &mut state, h).unwrap();
@@ -361,8 +353,8 @@ fn network_with_every_node_fixed_stays_put() {
         vec![0.0, -G],
     )
     .unwrap();
-    let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) =
+        common::implicit_euler_at_rest(&network, NewtonSettings::default());
     for _ in 0..10 {
         assert_eq!(
             euler
@@ -382,8 +374,7 @@ fn network_with_every_node_fixed_stays_put() {
 #[test]
 fn tiny_time_step_converges_at_the_rounding_floor() {
     let (scenario, network) = homework_b();
-    let mut euler = ImplicitEuler::try_new(&network, scenario.newton).unwrap();
-    let mut state = State::at_rest(&network);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
     for _ in 0..1000 {
         euler.step(&network, &mut state, 1e-6).unwrap();
     }

@@ -52,3 +52,20 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (header, rows)
 }
+
+/// Newton settings with the default iteration limit and `tolerance` (N).
+pub fn newton_tolerance(tolerance: f64) -> springnet::solve::NewtonSettings {
+    springnet::solve::NewtonSettings {
+        tolerance,
+        ..Default::default()
+    }
+}
+
+/// Implicit Euler set up for `network`, and the network at rest at t = 0.
+pub fn implicit_euler_at_rest(
+    network: &springnet::Network,
+    settings: springnet::solve::NewtonSettings,
+) -> (springnet::integrate::ImplicitEuler, springnet::State) {
+    let euler = springnet::integrate::ImplicitEuler::try_new(network, settings).expect("solver");
+    (euler, springnet::State::at_rest(network))
+}
