@@ -1,13 +1,14 @@
-//! Release benchmarks of implicit Euler.
+//! Release benchmarks of implicit Euler and of an explicit step.
 //!
 //! Run with `cargo bench --bench implicit_step`. Sizes are free DOFs of a hanging square
 //! sheet (structural and shear springs, top row fixed).
 
 use divan::Bencher;
 use springnet::generate::hanging_sheet;
+use springnet::integrate::{Explicit, ExplicitScheme};
 use springnet::integrate::{ImplicitEuler, Integrator, State};
 use springnet::io::{load_network, scenario::Scenario};
-use springnet::simulate::{self, DiscardFrames, TimeGrid};
+use springnet::simulate::{self, DiscardFrames, RunOptions, TimeGrid};
 use springnet::solve::NewtonSettings;
 use std::path::Path;
 
@@ -32,6 +33,22 @@ fn implicit_step_sheet(bencher: Bencher, n: usize) {
         });
 }
 
+/// One symplectic-Euler step (Δt = 1e-4 s, below Δt_crit) of an `n × n` sheet; the
+/// counter is springs, so divan reports spring updates per second.
+#[divan::bench(args = [224, 708], sample_count = 20, sample_size = 10)]
+fn symplectic_euler_step_sheet(bencher: Bencher, n: usize) {
+    let network = hanging_sheet(n, n, 0.01, 1e3).expect("valid sheet");
+    let mut integrator = Explicit::new(&network, ExplicitScheme::SymplecticEuler, 0.0);
+    let mut state = State::at_rest(&network);
+    bencher
+        .counter(divan::counter::ItemsCount::new(network.springs().len()))
+        .bench_local(|| {
+            integrator
+                .step(&network, &mut state, 1e-4)
+                .expect("finite step")
+        });
+}
+
 /// Homework network (b) from t = 0 to 100 s at Δt = 1e-3: 100,000 implicit steps,
 /// frames discarded (the time loop and solver alone).
 #[divan::bench(sample_count = 10, sample_size = 1)]
@@ -47,7 +64,7 @@ fn homework_b_100k_steps(bencher: Bencher) {
             &mut euler,
             State::at_rest(&network),
             &grid,
-            1,
+            &RunOptions::default(),
             &mut DiscardFrames,
         );
         assert!(outcome.error.is_none());

@@ -55,6 +55,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod generate;
 pub mod integrate;
 pub mod io;

@@ -2,14 +2,15 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use springnet::io::output::{TRAJECTORY_FILE, VELOCITY_FILE};
+use springnet::integrate::NewmarkParameters;
 use springnet::io::scenario::{MassSpec, Scenario, DEFAULT_MASS};
 use springnet::solve::NewtonSettings;
 use springnet::{run_scenario, Method};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Simulate mass-spring networks: implicit Euler on a sparse Newton core.
+/// Simulate mass-spring networks: implicit Euler, Newmark-β, explicit methods and static
+/// equilibrium on one sparse Newton core.
 ///
 /// Nodes come from a text file (`x y` or `x y z` per line), springs from another
 /// (`i j k`: 0-based node indices, stiffness in N). The rest length of each spring is
@@ -23,7 +24,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Integrate a network in time and write trajectory.csv, velocity.csv, summary.json.
+    /// Integrate a network in time and write trajectory.csv, velocity.csv, energy.csv and
+    /// summary.json (or, with --method static, find its equilibrium: summary.json).
     ///
     /// Give a scenario file, or describe the run with flags alone
     /// (--nodes, --springs, --dt and --t-end are then required). Flags override the file.
@@ -31,6 +33,8 @@ enum Command {
     /// Examples:
     ///   springnet run examples/homework-b/scenario.toml
     ///   springnet run examples/homework-b/scenario.toml --dt 0.01 --out out/fine
+    ///   springnet run examples/homework-b/scenario.toml --method newmark --out out/newmark
+    ///   springnet run examples/homework-b/scenario.toml --method static --out out/static
     ///   springnet run --nodes nodes.txt --springs springs.txt --fixed 0,2 --dt 0.1 --t-end 100
     #[command(verbatim_doc_comment)]
     Run(RunArgs),
@@ -77,9 +81,21 @@ struct RunArgs {
     /// Most Newton iterations per step [default: 50].
     #[arg(long = "max-iterations")]
     max_iterations: Option<usize>,
+    /// Newmark's β (> 0) [default: 0.25].
+    #[arg(long)]
+    beta: Option<f64>,
+    /// Newmark's γ (≥ 0) [default: 0.5].
+    #[arg(long)]
+    gamma: Option<f64>,
+    /// Linear viscous damping c in 1/s: the force −c m v on every free node [default: 0].
+    #[arg(long)]
+    damping: Option<f64>,
     /// Keep every n-th step in the output (the first and last are always kept) [default: 1].
     #[arg(long)]
     every: Option<usize>,
+    /// Skip energy.csv and the energy figures (saves one static solve).
+    #[arg(long = "no-energy")]
+    no_energy: bool,
 }
 
 fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
@@ -125,7 +141,10 @@ impl RunArgs {
                     t_end: 0.0,
                     method: Method::default(),
                     newton: NewtonSettings::default(),
+                    newmark: NewmarkParameters::default(),
+                    damping: 0.0,
                     output_every: 1,
+                    energy: true,
                 }
             }
         };
@@ -145,6 +164,12 @@ impl RunArgs {
         set!(self.tolerance => scenario.newton.tolerance);
         set!(self.max_iterations => scenario.newton.max_iterations);
         set!(self.every => scenario.output_every);
+        set!(self.beta => scenario.newmark.beta);
+        set!(self.gamma => scenario.newmark.gamma);
+        set!(self.damping => scenario.damping);
+        if self.no_energy {
+            scenario.energy = false;
+        }
         if let Some(mass) = self.mass {
             scenario.masses = MassSpec::Uniform(mass);
         }
@@ -163,26 +188,52 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     let result = run_scenario(&scenario, &args.out)?;
     let s = &result.summary;
     println!(
-        "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}, dt = {} s",
-        s.name, s.dim, s.nodes, s.springs, s.free_dofs, s.method, s.dt
+        "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}",
+        s.name, s.dim, s.nodes, s.springs, s.free_dofs, s.method
     );
-    println!(
-        "  {} of {} steps to t = {} s, {} Newton iterations (max {} per step), {:.3} s",
-        s.steps,
-        s.steps_planned,
-        s.final_state.t,
-        s.newton_iterations.total,
-        s.newton_iterations.max,
-        s.wall_seconds
-    );
-    let file = |name: &str| args.out.join(name).display().to_string();
-    println!(
-        "  wrote {}, {} ({} frames) and {}",
-        file(TRAJECTORY_FILE),
-        file(VELOCITY_FILE),
-        s.frames,
-        result.summary_path.display()
-    );
+    match &s.equilibrium {
+        Some(eq) => println!(
+            "  static equilibrium: residual {:.3e} N after {} Newton iterations, potential \
+             energy {:.6} J, {:.3} s",
+            eq.residual_norm, eq.iterations, eq.potential_energy, s.wall_seconds
+        ),
+        None if scenario.method == Method::Static => {}
+        None => println!(
+            "  {} of {} steps of dt = {} s to t = {} s, {} Newton iterations (max {} per \
+             step), {:.3} s",
+            s.steps,
+            s.steps_planned,
+            s.dt,
+            s.final_state.t,
+            s.newton_iterations.total,
+            s.newton_iterations.max,
+            s.wall_seconds
+        ),
+    }
+    if let Some(limit) = &s.stability_limit {
+        println!(
+            "  explicit stability limit at t = 0: Δt_crit = 2/ω_max = {:.6} s (ω_max = {:.6} \
+             rad/s)",
+            limit.dt_crit, limit.omega_max
+        );
+    }
+    if let (Some(lost), Some(drift)) = (s.energy_lost_fraction, s.energy_drift) {
+        println!(
+            "  energy: lost {:.2} % of the {:.6} J available above equilibrium; drift {:+.3e}",
+            100.0 * lost,
+            s.energy
+                .as_ref()
+                .and_then(|e| e.available)
+                .unwrap_or(f64::NAN),
+            drift
+        );
+    }
+    let files: Vec<String> = result
+        .files
+        .iter()
+        .map(|f| f.display().to_string())
+        .collect();
+    println!("  wrote {} ({} frames)", files.join(", "), s.frames);
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
         eprintln!(

@@ -1,10 +1,15 @@
 //! The time loop: steps an [`Integrator`] over a [`TimeGrid`] and hands the kept frames
 //! to a [`FrameSink`]. A failing step ends the run cleanly: every frame before it has
 //! been handed over, the last completed state too, and the outcome says what failed.
+//!
+//! The loop also watches for divergence: a non-finite explicit step, or a total energy
+//! above [`RunOptions::energy_ceiling`] (checked every [`ENERGY_CHECK_INTERVAL`] steps and
+//! at the last). The error then carries the explicit stability limit `2/ω_max`.
 
-use crate::integrate::{Integrator, State};
+use crate::analysis::{self, Energies, StabilityLimit};
+use crate::integrate::{Integrator, Method, State, StepError};
 use crate::network::Network;
-use crate::solve::NewtonError;
+use std::fmt;
 use std::time::Instant;
 use thiserror::Error;
 
@@ -110,6 +115,123 @@ impl FrameSink for DiscardFrames {
     }
 }
 
+/// Both sinks get every frame.
+impl<A: FrameSink, B: FrameSink> FrameSink for (A, B) {
+    fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
+        self.0.frame(step, state)?;
+        self.1.frame(step, state)
+    }
+}
+
+/// A sink that may be absent.
+impl<A: FrameSink> FrameSink for Option<A> {
+    fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
+        self.as_mut().map_or(Ok(()), |sink| sink.frame(step, state))
+    }
+}
+
+/// How often (in steps) the loop compares the total energy with its ceiling.
+pub const ENERGY_CHECK_INTERVAL: usize = 16;
+
+/// How a run keeps frames and watches for divergence.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Keep every n-th step (the first and the last are always kept).
+    pub every: usize,
+    /// Declare divergence when the total energy (J) exceeds this.
+    pub energy_ceiling: Option<f64>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            every: 1,
+            energy_ceiling: None,
+        }
+    }
+}
+
+/// What gave a divergence away.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum DivergenceCause {
+    /// A position or velocity became NaN or infinite.
+    NonFinite,
+    /// The total energy (J) rose above the ceiling (J).
+    Energy {
+        /// The total energy.
+        energy: f64,
+        /// The ceiling.
+        ceiling: f64,
+    },
+}
+
+/// A run that blew up, with what would have kept it stable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// The method.
+    pub method: Method,
+    /// The step at which it was found (1-based).
+    pub step: usize,
+    /// Time the step reached or was to reach (s).
+    pub time: f64,
+    /// The step length (s).
+    pub dt: f64,
+    /// What gave it away.
+    pub cause: DivergenceCause,
+    /// `2/ω_max` at the initial positions.
+    pub initial_limit: Option<StabilityLimit>,
+    /// `2/ω_max` at the last finite state, and its time (s).
+    pub last_limit: Option<(StabilityLimit, f64)>,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} diverged at step {} (t = {} s): ",
+            self.method, self.step, self.time
+        )?;
+        match self.cause {
+            DivergenceCause::NonFinite => {
+                write!(f, "the state became non-finite (NaN or infinite)")?
+            }
+            DivergenceCause::Energy { energy, ceiling } => write!(
+                f,
+                "the total energy rose to {energy:.4e} J, above the divergence ceiling \
+                 {ceiling:.4e} J (its start plus {DIVERGENCE_FACTOR}× the energy available)"
+            )?,
+        }
+        write!(f, ". dt = {} s", self.dt)?;
+        if let Some(limit) = self.initial_limit {
+            write!(
+                f,
+                "; the explicit stability limit of this network is \
+                 Δt_crit = 2/ω_max = {:.4} s at t = 0 (ω_max = {:.4} rad/s)",
+                limit.dt_crit, limit.omega_max
+            )?;
+        }
+        if let Some((limit, time)) = self.last_limit {
+            write!(f, " and {:.4} s at t = {time} s", limit.dt_crit)?;
+        }
+        f.write_str(". ")?;
+        f.write_str(match self.method {
+            Method::ForwardEuler => {
+                "Forward Euler gains energy at every dt on an undamped network: use \
+                 symplectic-euler or verlet with dt below Δt_crit, or an implicit method \
+                 (implicit-euler, newmark)"
+            }
+            Method::SymplecticEuler | Method::Verlet => {
+                "Use dt below Δt_crit (with a safety factor, e.g. 0.8 Δt_crit), or an \
+                 implicit method (implicit-euler, newmark)"
+            }
+            _ => "Lower dt",
+        })
+    }
+}
+
+/// The energy ceiling is the start's total energy plus this many times the energy scale.
+pub const DIVERGENCE_FACTOR: f64 = 10.0;
+
 /// Why a run stopped early.
 #[derive(Debug, Error)]
 pub enum RunError {
@@ -123,8 +245,11 @@ pub enum RunError {
         /// Time the step was to reach (s).
         target: f64,
         /// Why.
-        source: NewtonError,
+        source: StepError,
     },
+    /// The run blew up.
+    #[error("{0}")]
+    Diverged(Box<Divergence>),
     /// Writing a frame failed.
     #[error("writing the frame of step {step} failed: {source}")]
     Output {
@@ -154,26 +279,24 @@ pub struct RunOutcome {
     pub error: Option<RunError>,
 }
 
-/// Runs `integrator` from `state` over `grid`, keeping step 0, every `every`-th step and
-/// the last step (or, on failure, the last completed step).
+/// Runs `integrator` from `state` over `grid`, keeping step 0, every `options.every`-th
+/// step and the last step (or, on failure, the last completed step).
 pub fn run(
     network: &Network,
     integrator: &mut dyn Integrator,
     mut state: State,
     grid: &TimeGrid,
-    every: usize,
+    options: &RunOptions,
     sink: &mut dyn FrameSink,
 ) -> RunOutcome {
     let start = Instant::now();
     let mut tally = Tally::default();
+    let options = RunOptions {
+        every: options.every.max(1),
+        ..*options
+    };
     let error = run_steps(
-        network,
-        integrator,
-        &mut state,
-        grid,
-        every.max(1),
-        sink,
-        &mut tally,
+        network, integrator, &mut state, grid, &options, sink, &mut tally,
     )
     .err();
     RunOutcome {
@@ -215,20 +338,27 @@ fn run_steps(
     integrator: &mut dyn Integrator,
     state: &mut State,
     grid: &TimeGrid,
-    every: usize,
+    options: &RunOptions,
     sink: &mut dyn FrameSink,
     tally: &mut Tally,
 ) -> Result<(), RunError> {
+    let every = options.every;
     tally.keep(sink, 0, state)?;
     for k in 1..=grid.steps() {
         let time = state.time;
-        let stats = match integrator.step(network, state, grid.step_length(k)) {
+        let dt = grid.step_length(k);
+        let stats = match integrator.step(network, state, dt) {
             Ok(stats) => stats,
             Err(source) => {
                 // Keep the last completed state unless it was kept already (a multiple
                 // of `every`); the step's failure is the error to report.
                 if tally.steps_completed % every != 0 {
                     let _ = tally.keep(sink, tally.steps_completed, state);
+                }
+                if source == StepError::NonFinite {
+                    let divergence =
+                        diverged(network, integrator.method(), state, k, grid.time(k), dt);
+                    return Err(divergence(DivergenceCause::NonFinite));
                 }
                 return Err(RunError::Step {
                     step: k,
@@ -242,18 +372,59 @@ fn run_steps(
         tally.steps_completed = k;
         tally.newton_iterations_total += stats.newton_iterations;
         tally.newton_iterations_max = tally.newton_iterations_max.max(stats.newton_iterations);
-        if k % every == 0 || k == grid.steps() {
+        let kept = k % every == 0 || k == grid.steps();
+        if kept {
             tally.keep(sink, k, state)?;
+        }
+        if let Some(ceiling) = options.energy_ceiling {
+            if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
+                let energy = Energies::of(network, state).total();
+                if energy > ceiling || energy.is_nan() {
+                    if !kept {
+                        let _ = tally.keep(sink, k, state);
+                    }
+                    let divergence =
+                        diverged(network, integrator.method(), state, k, state.time, dt);
+                    return Err(divergence(DivergenceCause::Energy { energy, ceiling }));
+                }
+            }
         }
     }
     Ok(())
 }
 
+/// The error for a divergence found at step `step`, `state` being the last finite state.
+fn diverged(
+    network: &Network,
+    method: Method,
+    state: &State,
+    step: usize,
+    time: f64,
+    dt: f64,
+) -> impl FnOnce(DivergenceCause) -> RunError {
+    let initial_limit = analysis::stability_limit(network, network.initial_positions());
+    let last_limit = analysis::stability_limit(network, &state.positions)
+        .filter(|_| state.time > 0.0)
+        .map(|limit| (limit, state.time));
+    move |cause| {
+        RunError::Diverged(Box::new(Divergence {
+            method,
+            step,
+            time,
+            dt,
+            cause,
+            initial_limit,
+            last_limit,
+        }))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::{Method, StepStats};
+    use crate::integrate::StepStats;
     use crate::network::default_gravity;
+    use crate::solve::NewtonError;
 
     /// Moves every DOF by `dt` per step and fails at step `fail_at`.
     struct Scripted {
@@ -270,19 +441,21 @@ mod tests {
             _: &Network,
             state: &mut State,
             dt: f64,
-        ) -> Result<StepStats, NewtonError> {
+        ) -> Result<StepStats, StepError> {
             self.steps += 1;
             if self.steps == self.fail_at {
                 return Err(NewtonError::MaxIterations {
                     iterations: 3,
                     residual_norm: 1.0,
                     tolerance: 1e-6,
-                });
+                }
+                .into());
             }
             state.positions.iter_mut().for_each(|x| *x += dt);
             state.time += dt;
             Ok(StepStats {
                 newton_iterations: self.steps,
+                damping_work: 0.0,
             })
         }
     }
@@ -317,7 +490,10 @@ mod tests {
             &mut integrator,
             State::at_rest(&network),
             &grid,
-            every,
+            &RunOptions {
+                every,
+                energy_ceiling: None,
+            },
             &mut recorder,
         );
         (recorder.0, outcome)

@@ -1,5 +1,5 @@
-//! Implicit Euler against a high-accuracy solution of the continuous equations, and its
-//! observed order of accuracy.
+//! Every time integrator against a high-accuracy solution of the continuous equations,
+//! and its observed order of accuracy.
 //!
 //! Reference (quoted in springnet issue #3): SciPy's DOP853 at rtol = atol = 1e-12 on a
 //! chain of 3 nodes, springs 0–1 and 1–2 (k = 100 N), node 0 fixed, m = 1 kg, g = 9.81
@@ -9,7 +9,7 @@
 
 mod common;
 
-use springnet::integrate::Integrator;
+use springnet::integrate::{integrator_for, IntegratorSettings, Method, State};
 use springnet::network::{default_gravity, Network};
 
 /// Horizontal chain from (0,0), (1,0), (2,0): nodes 1 and 2 at t = 1 s.
@@ -25,8 +25,8 @@ const VERTICAL_START: [f64; 6] = [0.0, 0.0, 0.0, -1.0, 0.0, -2.0];
 const VERTICAL_AT_1S: [f64; 4] = [0.0, -1.020561200930770, 0.0, -1.989488259896639];
 
 /// The largest position error at t = 1 s (the largest coordinate error of the free
-/// nodes, m) after integrating with step `dt`.
-fn error_at_one_second(start: [f64; 6], reference: [f64; 4], dt: f64) -> f64 {
+/// nodes, m) after integrating with `method` and step `dt`.
+fn error_at_one_second(method: Method, start: [f64; 6], reference: [f64; 4], dt: f64) -> f64 {
     let network = Network::new(
         2,
         start.to_vec(),
@@ -36,11 +36,15 @@ fn error_at_one_second(start: [f64; 6], reference: [f64; 4], dt: f64) -> f64 {
         default_gravity(2),
     )
     .unwrap();
-    let (mut euler, mut state) =
-        common::implicit_euler_at_rest(&network, common::newton_tolerance(1e-10));
+    let settings = IntegratorSettings {
+        newton: common::newton_tolerance(1e-10),
+        ..Default::default()
+    };
+    let mut integrator = integrator_for(method, &network, &settings).unwrap();
+    let mut state = State::at_rest(&network);
     let steps = (1.0 / dt).round() as usize;
     for _ in 0..steps {
-        euler.step(&network, &mut state, dt).unwrap();
+        integrator.step(&network, &mut state, dt).unwrap();
     }
     (0..4)
         .map(|a| (state.positions[2 + a] - reference[a]).abs())
@@ -58,33 +62,80 @@ fn fitted_order(dts: &[f64], errors: &[f64]) -> f64 {
     sxy / sxx
 }
 
-#[test]
-fn horizontal_chain_errors_match_the_published_sweep_and_are_first_order() {
-    let dts = [1e-2, 1e-3, 1e-4];
-    // Issue #3: "about 4.3e-2 / 4.7e-3 / 4.8e-4 for implicit Euler".
-    let published = [4.3e-2, 4.7e-3, 4.8e-4];
-    let errors: Vec<f64> = dts
+const SWEEP: [f64; 3] = [1e-2, 1e-3, 1e-4];
+
+/// The horizontal-chain errors of `method` over [`SWEEP`], checked against the values
+/// issue #3 publishes (two digits: to within 3 %) where it gives them, and the order
+/// fitted to them (to within 0.05).
+fn check_horizontal_sweep(method: Method, published: Option<[f64; 3]>, order: f64) {
+    let errors: Vec<f64> = SWEEP
         .iter()
-        .map(|&dt| error_at_one_second(HORIZONTAL_START, HORIZONTAL_AT_1S, dt))
+        .map(|&dt| error_at_one_second(method, HORIZONTAL_START, HORIZONTAL_AT_1S, dt))
         .collect();
-    for (e, p) in errors.iter().zip(published) {
-        // The published values have two digits: agree to within 3 %.
-        assert!((e / p - 1.0).abs() < 0.03, "error {e:e} vs published {p:e}");
+    if let Some(published) = published {
+        for (e, p) in errors.iter().zip(published) {
+            assert!(
+                (e / p - 1.0).abs() < 0.03,
+                "{method}: error {e:e} vs published {p:e}"
+            );
+        }
     }
-    let order = fitted_order(&dts, &errors);
-    assert!((order - 1.0).abs() < 0.05, "observed order {order}");
+    let fitted = fitted_order(&SWEEP, &errors);
+    eprintln!("{method}: errors {errors:?} at dt {SWEEP:?}, fitted order {fitted:.4}");
+    assert!(
+        (fitted - order).abs() < 0.05,
+        "{method}: observed order {fitted} (errors {errors:?})"
+    );
 }
 
 #[test]
-fn vertical_chain_converges_to_the_reference_at_first_order() {
-    let dts = [1e-2, 1e-3, 1e-4];
-    let errors: Vec<f64> = dts
-        .iter()
-        .map(|&dt| error_at_one_second(VERTICAL_START, VERTICAL_AT_1S, dt))
-        .collect();
-    let order = fitted_order(&dts, &errors);
-    assert!((order - 1.0).abs() < 0.05, "observed order {order}");
-    assert!(errors[2] < 1e-3, "{errors:?}");
+fn implicit_euler_matches_the_published_sweep_at_first_order() {
+    // Issue #3: "about 4.3e-2 / 4.7e-3 / 4.8e-4 for implicit Euler".
+    check_horizontal_sweep(Method::ImplicitEuler, Some([4.3e-2, 4.7e-3, 4.8e-4]), 1.0);
+}
+
+#[test]
+fn newmark_matches_the_published_sweep_at_second_order() {
+    // Issue #3: "9.7e-4 / 9.7e-6 / 9.7e-8 for Newmark" (β = ¼, γ = ½).
+    check_horizontal_sweep(Method::Newmark, Some([9.7e-4, 9.7e-6, 9.7e-8]), 2.0);
+}
+
+#[test]
+fn forward_euler_matches_the_published_sweep_at_first_order() {
+    // Issue #3: "5.5e-2 / 4.8e-3 / 4.8e-4 for forward Euler".
+    check_horizontal_sweep(Method::ForwardEuler, Some([5.5e-2, 4.8e-3, 4.8e-4]), 1.0);
+}
+
+#[test]
+fn symplectic_euler_is_first_order() {
+    check_horizontal_sweep(Method::SymplecticEuler, None, 1.0);
+}
+
+#[test]
+fn verlet_is_second_order() {
+    check_horizontal_sweep(Method::Verlet, None, 2.0);
+}
+
+#[test]
+fn every_method_converges_on_the_vertical_chain_at_its_order() {
+    for (method, order) in [
+        (Method::ImplicitEuler, 1.0),
+        (Method::Newmark, 2.0),
+        (Method::ForwardEuler, 1.0),
+        (Method::SymplecticEuler, 1.0),
+        (Method::Verlet, 2.0),
+    ] {
+        let errors: Vec<f64> = SWEEP
+            .iter()
+            .map(|&dt| error_at_one_second(method, VERTICAL_START, VERTICAL_AT_1S, dt))
+            .collect();
+        let fitted = fitted_order(&SWEEP, &errors);
+        assert!(
+            (fitted - order).abs() < 0.05,
+            "{method}: observed order {fitted} (errors {errors:?})"
+        );
+        assert!(errors[2] < 1e-3, "{method}: {errors:?}");
+    }
 }
 
 /// The vertical chain stays on its axis, where both springs are linear (`k/l` = 100 N/m):

@@ -1,35 +1,80 @@
 //! Time integrators.
 //!
-//! An implicit integrator is a predictor `x̃`, a weight `c` and a velocity update around
-//! one [`NewtonSolver`] minimising `Φ(x) = 1/(2cΔt²)‖x − x̃‖²_M + E(x) − f_ext·x`
-//! (see [`crate::solve::newton`]).
+//! An implicit integrator is a predictor `x̃`, a weight `w` and a velocity update around
+//! one [`NewtonSolver`](crate::solve::NewtonSolver) minimising `Φ(x) = w/2 ‖x − x̃‖²_M + E(x) − f_ext·x`
+//! (see [`crate::solve::newton`]): implicit Euler ([`ImplicitEuler`]) and Newmark-β
+//! ([`Newmark`]). The explicit methods ([`Explicit`]: forward Euler, symplectic Euler,
+//! velocity Verlet) evaluate the force only. A static equilibrium is not a time
+//! integrator; it is [`crate::analysis::equilibrium`].
+//!
+//! Linear viscous damping `c` (1/s) adds the force `−c m v` to every free DOF in every
+//! method, and each step reports the work it removed ([`StepStats::damping_work`]).
+
+mod explicit;
+mod implicit;
+
+pub use explicit::{Explicit, ExplicitScheme};
+pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
-use crate::solve::{
-    IncrementalPotential, LinearSolveError, NewtonError, NewtonSettings, NewtonSolver,
-};
+use crate::solve::{LinearSolveError, NewtonError, NewtonSettings};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
+use thiserror::Error;
 
-/// The integration methods.
+/// The methods a scenario can ask for.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// Backward (implicit) Euler: `c = 1`, `x̃ = xₙ + Δt vₙ`, `vₙ₊₁ = (xₙ₊₁ − xₙ)/Δt`.
+    /// Backward (implicit) Euler: first order, unconditionally stable, numerically
+    /// damped.
     #[default]
     ImplicitEuler,
+    /// Newmark-β with parameters β, γ (default ¼, ½: the average-acceleration rule,
+    /// second order and energy-conserving on linear problems).
+    Newmark,
+    /// Forward (explicit) Euler: `xₙ₊₁ = xₙ + Δt vₙ`, `vₙ₊₁ = vₙ + Δt a(xₙ)`. First order;
+    /// it gains energy at every Δt on an undamped network.
+    ForwardEuler,
+    /// Symplectic (semi-implicit) Euler: velocity first, then position with the new
+    /// velocity. First order, stable below `Δt_crit = 2/ω_max`.
+    SymplecticEuler,
+    /// Velocity Verlet: second order, symplectic, stable below `Δt_crit = 2/ω_max`.
+    Verlet,
+    /// The static equilibrium under gravity (no time stepping).
+    Static,
 }
 
 impl Method {
     /// Every method, in the order `--help` lists them.
-    pub const ALL: [Method; 1] = [Method::ImplicitEuler];
+    pub const ALL: [Method; 6] = [
+        Method::ImplicitEuler,
+        Method::Newmark,
+        Method::ForwardEuler,
+        Method::SymplecticEuler,
+        Method::Verlet,
+        Method::Static,
+    ];
 
     /// The name used in scenario files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Method::ImplicitEuler => "implicit-euler",
+            Method::Newmark => "newmark",
+            Method::ForwardEuler => "forward-euler",
+            Method::SymplecticEuler => "symplectic-euler",
+            Method::Verlet => "verlet",
+            Method::Static => "static",
         }
+    }
+
+    /// Whether the method steps without a linear solve.
+    pub fn is_explicit(self) -> bool {
+        matches!(
+            self,
+            Method::ForwardEuler | Method::SymplecticEuler | Method::Verlet
+        )
     }
 }
 
@@ -55,6 +100,36 @@ impl FromStr for Method {
     }
 }
 
+/// The Newmark-β parameters.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct NewmarkParameters {
+    /// β > 0: the predictor is `x̃ = xₙ + Δt vₙ + Δt²(½ − β) aₙ` and the weight `c = β`.
+    pub beta: f64,
+    /// γ: `vₙ₊₁ = vₙ + Δt((1 − γ) aₙ + γ aₙ₊₁)`.
+    pub gamma: f64,
+}
+
+impl Default for NewmarkParameters {
+    /// β = ¼, γ = ½: the trapezoidal (average-acceleration) rule.
+    fn default() -> Self {
+        Self {
+            beta: 0.25,
+            gamma: 0.5,
+        }
+    }
+}
+
+/// Everything an integrator needs besides the network.
+#[derive(Copy, Clone, Debug, PartialEq, Default)]
+pub struct IntegratorSettings {
+    /// Newton settings of the implicit methods (and of a static solve).
+    pub newton: NewtonSettings,
+    /// Newmark's β and γ.
+    pub newmark: NewmarkParameters,
+    /// Linear viscous damping `c` (1/s): the force `−c m v` on every free DOF. 0 is off.
+    pub damping: f64,
+}
+
 /// Positions (m) and velocities (m/s) of all DOFs at time `time` (s).
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -64,6 +139,8 @@ pub struct State {
     pub positions: Vec<f64>,
     /// Velocities, flat `[vx0, vy0, …]`, m/s.
     pub velocities: Vec<f64>,
+    /// Energy removed by damping since `t = 0` (J).
+    pub dissipated: f64,
 }
 
 impl State {
@@ -73,6 +150,7 @@ impl State {
             time: 0.0,
             positions: network.initial_positions().to_vec(),
             velocities: vec![0.0; network.dof_count()],
+            dissipated: 0.0,
         }
     }
 }
@@ -82,6 +160,21 @@ impl State {
 pub struct StepStats {
     /// Newton iterations (0 for explicit methods).
     pub newton_iterations: usize,
+    /// Work removed by damping in this step (J, ≥ 0 in practice): the damping force as
+    /// the method applies it, dotted with the step's displacement. Also added to
+    /// [`State::dissipated`].
+    pub damping_work: f64,
+}
+
+/// Why a step failed.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum StepError {
+    /// The Newton solve of an implicit step failed.
+    #[error(transparent)]
+    Newton(#[from] NewtonError),
+    /// An explicit step produced a NaN or infinite position or velocity.
+    #[error("the state became non-finite (NaN or infinite)")]
+    NonFinite,
 }
 
 /// Advances a [`State`] by one time step.
@@ -89,98 +182,63 @@ pub trait Integrator {
     /// The method.
     fn method(&self) -> Method;
 
+    /// Forgets what the integrator derived from the state of its last step (Newmark's
+    /// and Verlet's accelerations). Call it before stepping a state that did not come
+    /// out of this integrator's previous step; a new integrator needs no reset.
+    fn reset(&mut self) {}
+
     /// Advances `state` by `dt` (s). On error `state` is left as it was.
     fn step(
         &mut self,
         network: &Network,
         state: &mut State,
         dt: f64,
-    ) -> Result<StepStats, NewtonError>;
+    ) -> Result<StepStats, StepError>;
+}
+
+/// Why an integrator could not be built.
+#[derive(Debug, Error)]
+pub enum SetupError {
+    /// The linear solver of an implicit method could not be set up.
+    #[error(transparent)]
+    Linear(#[from] LinearSolveError),
+    /// `static` finds an equilibrium and does not step in time.
+    #[error("`static` is not a time integrator: use analysis::equilibrium")]
+    NotAnIntegrator,
 }
 
 /// Builds the integrator for `method`.
 pub fn integrator_for(
     method: Method,
     network: &Network,
-    newton: NewtonSettings,
-) -> Result<Box<dyn Integrator>, LinearSolveError> {
+    settings: &IntegratorSettings,
+) -> Result<Box<dyn Integrator>, SetupError> {
+    let damping = settings.damping;
     Ok(match method {
-        Method::ImplicitEuler => Box::new(ImplicitEuler::try_new(network, newton)?),
+        Method::ImplicitEuler => {
+            Box::new(ImplicitEuler::try_new(network, settings.newton)?.with_damping(damping))
+        }
+        Method::Newmark => Box::new(
+            Newmark::try_new(network, settings.newton, settings.newmark)?.with_damping(damping),
+        ),
+        Method::ForwardEuler => Box::new(Explicit::new(
+            network,
+            ExplicitScheme::ForwardEuler,
+            damping,
+        )),
+        Method::SymplecticEuler => Box::new(Explicit::new(
+            network,
+            ExplicitScheme::SymplecticEuler,
+            damping,
+        )),
+        Method::Verlet => Box::new(Explicit::new(network, ExplicitScheme::Verlet, damping)),
+        Method::Static => return Err(SetupError::NotAnIntegrator),
     })
 }
 
-/// Backward Euler: solves `M/Δt² (x − xₙ − Δt vₙ) + ∇E(x) − f_ext = 0` by Newton from
-/// `xₙ`, then `vₙ₊₁ = (xₙ₊₁ − xₙ)/Δt`. First order, unconditionally stable, and
-/// numerically damped.
-#[derive(Debug)]
-pub struct ImplicitEuler {
-    newton: NewtonSolver,
-    previous: Vec<f64>,
-    predictor: Vec<f64>,
-}
-
-impl ImplicitEuler {
-    /// Sets up the Newton solver (pattern and symbolic factorisation) for `network`.
-    pub fn try_new(network: &Network, newton: NewtonSettings) -> Result<Self, LinearSolveError> {
-        Ok(Self {
-            newton: NewtonSolver::try_new(network, newton)?,
-            previous: vec![0.0; network.dof_count()],
-            predictor: vec![0.0; network.dof_count()],
-        })
-    }
-}
-
-impl ImplicitEuler {
-    /// The Newton solver.
-    pub fn newton(&self) -> &NewtonSolver {
-        &self.newton
-    }
-}
-
-impl Integrator for ImplicitEuler {
-    fn method(&self) -> Method {
-        Method::ImplicitEuler
-    }
-
-    fn step(
-        &mut self,
-        network: &Network,
-        state: &mut State,
-        dt: f64,
-    ) -> Result<StepStats, NewtonError> {
-        self.previous.copy_from_slice(&state.positions);
-        for ((p, x), v) in self
-            .predictor
-            .iter_mut()
-            .zip(&state.positions)
-            .zip(&state.velocities)
-        {
-            *p = x + dt * v;
-        }
-        let phi = IncrementalPotential {
-            network,
-            predictor: &self.predictor,
-            mass_weight: 1.0 / (dt * dt),
-        };
-        match self.newton.solve(&phi, &mut state.positions) {
-            Ok(report) => {
-                for ((v, x), x_old) in state
-                    .velocities
-                    .iter_mut()
-                    .zip(&state.positions)
-                    .zip(&self.previous)
-                {
-                    *v = (x - x_old) / dt;
-                }
-                state.time += dt;
-                Ok(StepStats {
-                    newton_iterations: report.iterations,
-                })
-            }
-            Err(error) => {
-                state.positions.copy_from_slice(&self.previous);
-                Err(error)
-            }
-        }
-    }
+/// The conservative force `f_ext − ∇E(x)` per unit mass on free DOF `dof` (m/s²), given
+/// the elastic gradient `gradient` (all DOFs).
+#[inline]
+fn force_per_mass(network: &Network, gradient: &[f64], dof: usize) -> f64 {
+    (network.external_force(dof) - gradient[dof]) / network.dof_masses()[dof]
 }

@@ -4,7 +4,9 @@
 //! Floats are written in Rust's shortest round-trip form, so every value reads back
 //! bit-exact.
 
+use crate::analysis::{Energies, StabilityLimit};
 use crate::integrate::State;
+use crate::network::Network;
 use crate::simulate::FrameSink;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -20,15 +22,57 @@ pub const VELOCITY_FILE: &str = "velocity.csv";
 /// Name of the summary file.
 pub const SUMMARY_FILE: &str = "summary.json";
 
+/// Name of the energies file.
+pub const ENERGY_FILE: &str = "energy.csv";
+
 /// Buffered rows reach the disk at least this often.
 const FLUSH_INTERVAL: Duration = Duration::from_millis(200);
+
+/// One CSV file of float rows, `t` first.
+#[derive(Debug)]
+struct CsvFile {
+    out: BufWriter<File>,
+    row: String,
+}
+
+impl CsvFile {
+    fn create(path: &Path, header: &str) -> io::Result<Self> {
+        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        out.write_all(header.as_bytes())?;
+        out.write_all(b"\n")?;
+        Ok(Self {
+            out,
+            row: String::new(),
+        })
+    }
+
+    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+        self.row.clear();
+        let _ = write!(self.row, "{time:?}");
+        for v in values {
+            let _ = write!(self.row, ",{v:?}");
+        }
+        self.row.push('\n');
+        self.out.write_all(self.row.as_bytes())
+    }
+}
+
+/// Flushes `files` when the last flush is [`FLUSH_INTERVAL`] old.
+fn flush_now_and_then(last_flush: &mut Instant, files: &mut [&mut CsvFile]) -> io::Result<()> {
+    if last_flush.elapsed() >= FLUSH_INTERVAL {
+        for file in files {
+            file.out.flush()?;
+        }
+        *last_flush = Instant::now();
+    }
+    Ok(())
+}
 
 /// Streams kept frames to `trajectory.csv` and `velocity.csv`.
 #[derive(Debug)]
 pub struct CsvFrameWriter {
-    trajectory: BufWriter<File>,
-    velocity: BufWriter<File>,
-    row: String,
+    trajectory: CsvFile,
+    velocity: CsvFile,
     last_flush: Instant,
 }
 
@@ -39,7 +83,6 @@ fn header(dim: usize, nodes: usize, prefix: &str) -> String {
             let _ = write!(h, ",{prefix}{axis}{n}");
         }
     }
-    h.push('\n');
     h
 }
 
@@ -47,64 +90,98 @@ impl CsvFrameWriter {
     /// Creates `dir` if needed and both CSV files in it, with their headers.
     pub fn create(dir: &Path, dim: usize, nodes: usize) -> io::Result<Self> {
         std::fs::create_dir_all(dir)?;
-        let open = |name: &str, prefix: &str| -> io::Result<BufWriter<File>> {
-            let mut w = BufWriter::with_capacity(1 << 16, File::create(dir.join(name))?);
-            w.write_all(header(dim, nodes, prefix).as_bytes())?;
-            Ok(w)
-        };
         Ok(Self {
-            trajectory: open(TRAJECTORY_FILE, "")?,
-            velocity: open(VELOCITY_FILE, "v")?,
-            row: String::new(),
+            trajectory: CsvFile::create(&dir.join(TRAJECTORY_FILE), &header(dim, nodes, ""))?,
+            velocity: CsvFile::create(&dir.join(VELOCITY_FILE), &header(dim, nodes, "v"))?,
             last_flush: Instant::now(),
         })
     }
 
     /// Flushes both files.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.trajectory.flush()?;
-        self.velocity.flush()
-    }
-
-    fn write_row(
-        row: &mut String,
-        out: &mut BufWriter<File>,
-        time: f64,
-        values: &[f64],
-    ) -> io::Result<()> {
-        row.clear();
-        let _ = write!(row, "{time:?}");
-        for v in values {
-            let _ = write!(row, ",{v:?}");
-        }
-        row.push('\n');
-        out.write_all(row.as_bytes())
+        self.trajectory.out.flush()?;
+        self.velocity.out.flush()
     }
 }
 
 impl FrameSink for CsvFrameWriter {
     fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
-        Self::write_row(
-            &mut self.row,
-            &mut self.trajectory,
-            state.time,
-            &state.positions,
-        )?;
-        Self::write_row(
-            &mut self.row,
-            &mut self.velocity,
-            state.time,
-            &state.velocities,
-        )?;
-        if self.last_flush.elapsed() >= FLUSH_INTERVAL {
-            self.flush()?;
-            self.last_flush = Instant::now();
-        }
-        Ok(())
+        self.trajectory
+            .write_row(state.time, state.positions.iter().copied())?;
+        self.velocity
+            .write_row(state.time, state.velocities.iter().copied())?;
+        flush_now_and_then(
+            &mut self.last_flush,
+            &mut [&mut self.trajectory, &mut self.velocity],
+        )
     }
 }
 
 impl Drop for CsvFrameWriter {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+/// Streams the energies of kept frames to `energy.csv`
+/// (`t,kinetic,elastic,gravity,total`, and `dissipated` when damping is on) and keeps
+/// the figures `summary.json` reports.
+#[derive(Debug)]
+pub struct EnergyWriter<'a> {
+    network: &'a Network,
+    file: CsvFile,
+    damped: bool,
+    last_flush: Instant,
+    /// Energies of the first frame.
+    pub first: Option<Energies>,
+    /// Energies of the latest frame.
+    pub last: Option<Energies>,
+    /// Largest `|total + dissipated − first total|` over the frames (J).
+    pub max_drift: f64,
+}
+
+impl<'a> EnergyWriter<'a> {
+    /// Creates `dir/energy.csv` for `network`; `damped` adds the `dissipated` column.
+    pub fn create(dir: &Path, network: &'a Network, damped: bool) -> io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let header = if damped {
+            "t,kinetic,elastic,gravity,total,dissipated"
+        } else {
+            "t,kinetic,elastic,gravity,total"
+        };
+        Ok(Self {
+            network,
+            file: CsvFile::create(&dir.join(ENERGY_FILE), header)?,
+            damped,
+            last_flush: Instant::now(),
+            first: None,
+            last: None,
+            max_drift: 0.0,
+        })
+    }
+
+    /// Flushes the file.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.file.out.flush()
+    }
+}
+
+impl FrameSink for EnergyWriter<'_> {
+    fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
+        let e = Energies::of(self.network, state);
+        let total = e.total();
+        let start = self.first.get_or_insert(e).total();
+        self.max_drift = self.max_drift.max((total + e.dissipated - start).abs());
+        self.last = Some(e);
+        let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
+        let columns = if self.damped { 5 } else { 4 };
+        self.file
+            .write_row(state.time, values[..columns].iter().copied())?;
+        flush_now_and_then(&mut self.last_flush, &mut [&mut self.file])
+    }
+}
+
+impl Drop for EnergyWriter<'_> {
     fn drop(&mut self) {
         let _ = self.flush();
     }
@@ -180,13 +257,75 @@ pub struct Summary {
     pub max_iterations: usize,
     /// Newton iterations.
     pub newton_iterations: NewtonCounts,
+    /// Newmark's β and γ, for `newmark`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub newmark: Option<NewmarkSummary>,
+    /// Linear viscous damping (1/s).
+    pub damping: f64,
     /// Wall-clock time of the time loop (s).
     pub wall_seconds: f64,
-    /// The last completed state.
+    /// `(E_end + dissipated − E₀) / (E₀ − E_eq)`: the energy error of the method, as a
+    /// share of the energy available above the static equilibrium (negative: lost).
+    pub energy_drift: Option<f64>,
+    /// `(E₀ − E_end) / (E₀ − E_eq)`: the share of the available energy the run lost by
+    /// its end (to numerical damping and to damping).
+    pub energy_lost_fraction: Option<f64>,
+    /// The energy figures behind those two.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy: Option<EnergySummary>,
+    /// The explicit stability limit at t = 0 (explicit methods).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability_limit: Option<StabilityLimit>,
+    /// The equilibrium (`static`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equilibrium: Option<EquilibriumSummary>,
+    /// The last completed state (for `static`, the equilibrium).
     #[serde(rename = "final")]
     pub final_state: FinalState,
     /// springnet's version.
     pub springnet_version: String,
+}
+
+/// Newmark's parameters in a summary.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct NewmarkSummary {
+    /// β.
+    pub beta: f64,
+    /// γ.
+    pub gamma: f64,
+}
+
+/// Energies of a run (J).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EnergySummary {
+    /// Total (kinetic + elastic + gravity) at t = 0.
+    pub initial: f64,
+    /// Total at the last frame.
+    pub last: f64,
+    /// Removed by damping by the last frame.
+    pub dissipated: f64,
+    /// Potential energy of the static equilibrium reached from the initial positions.
+    pub equilibrium: Option<f64>,
+    /// `initial − equilibrium`.
+    pub available: Option<f64>,
+    /// Largest `|total + dissipated − initial| / available` over the frames.
+    pub max_relative_drift: Option<f64>,
+    /// Why `equilibrium` is missing, if it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equilibrium_error: Option<String>,
+}
+
+/// A static equilibrium in a summary.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EquilibriumSummary {
+    /// 2-norm of the free residual force (N).
+    pub residual_norm: f64,
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Potential energy `E + gravity` (J).
+    pub potential_energy: f64,
+    /// `[[x, y], …]` (m).
+    pub positions: Vec<Vec<f64>>,
 }
 
 /// Writes `summary` to `dir/summary.json` atomically: a temporary file, then a rename.

@@ -4,7 +4,7 @@
 //! README for every key, its unit and its default.
 
 use super::InputError;
-use crate::integrate::Method;
+use crate::integrate::{IntegratorSettings, Method, NewmarkParameters};
 use crate::simulate::TimeGrid;
 use crate::solve::NewtonSettings;
 use serde::Deserialize;
@@ -36,16 +36,23 @@ pub struct Scenario {
     pub masses: MassSpec,
     /// Gravity (m/s²); `None` means `[0, −9.81]` in 2D and `[0, 0, −9.81]` in 3D.
     pub gravity: Option<Vec<f64>>,
-    /// Time step (s).
+    /// Time step (s); unused by `static`.
     pub dt: f64,
-    /// End time (s).
+    /// End time (s); unused by `static`.
     pub t_end: f64,
     /// Integration method.
     pub method: Method,
     /// Newton tolerance (N) and iteration limit.
     pub newton: NewtonSettings,
+    /// Newmark's β and γ.
+    pub newmark: NewmarkParameters,
+    /// Linear viscous damping `c` (1/s): the force `−c m v`. 0 is off.
+    pub damping: f64,
     /// Keep every n-th step in the output (the first and last are always kept).
     pub output_every: usize,
+    /// Write `energy.csv` and the energy figures of `summary.json` (this costs one static
+    /// solve for the equilibrium energy).
+    pub energy: bool,
 }
 
 #[derive(Deserialize)]
@@ -59,7 +66,7 @@ struct ScenarioToml {
     mass: Option<f64>,
     masses: Option<PathBuf>,
     gravity: Option<Vec<f64>>,
-    time: TimeToml,
+    time: Option<TimeToml>,
     #[serde(default)]
     integrator: IntegratorToml,
     #[serde(default)]
@@ -82,6 +89,12 @@ struct IntegratorToml {
     tolerance: f64,
     #[serde(default = "default_max_iterations")]
     max_iterations: usize,
+    #[serde(default = "default_beta")]
+    beta: f64,
+    #[serde(default = "default_gamma")]
+    gamma: f64,
+    #[serde(default)]
+    damping: f64,
 }
 
 impl Default for IntegratorToml {
@@ -90,8 +103,18 @@ impl Default for IntegratorToml {
             method: Method::default(),
             tolerance: default_tolerance(),
             max_iterations: default_max_iterations(),
+            beta: default_beta(),
+            gamma: default_gamma(),
+            damping: 0.0,
         }
     }
+}
+
+fn default_beta() -> f64 {
+    NewmarkParameters::default().beta
+}
+fn default_gamma() -> f64 {
+    NewmarkParameters::default().gamma
 }
 
 fn default_tolerance() -> f64 {
@@ -106,18 +129,24 @@ fn default_max_iterations() -> usize {
 struct OutputToml {
     #[serde(default = "default_every")]
     every: usize,
+    #[serde(default = "default_true")]
+    energy: bool,
 }
 
 impl Default for OutputToml {
     fn default() -> Self {
         Self {
             every: default_every(),
+            energy: true,
         }
     }
 }
 
 fn default_every() -> usize {
     1
+}
+fn default_true() -> bool {
+    true
 }
 
 /// Default mass of every node (kg).
@@ -174,6 +203,21 @@ impl Scenario {
                 .or_else(|| path.file_stem())
                 .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned())
         });
+        let method = parsed.integrator.method;
+        let (dt, t_end) = match (parsed.time, method) {
+            (Some(time), _) => (time.dt, time.end),
+            (None, Method::Static) => (0.0, 0.0),
+            (None, _) => {
+                return Err(InputError::setting(
+                    Some(path),
+                    "time",
+                    format!(
+                        "missing the [time] table: method `{method}` needs `dt` and `end` (s), \
+                         e.g. [time] dt = 0.01, end = 10"
+                    ),
+                ))
+            }
+        };
         Ok(Self {
             origin: Some(path.to_path_buf()),
             name,
@@ -182,21 +226,71 @@ impl Scenario {
             fixed: parsed.fixed,
             masses,
             gravity: parsed.gravity,
-            dt: parsed.time.dt,
-            t_end: parsed.time.end,
-            method: parsed.integrator.method,
+            dt,
+            t_end,
+            method,
             newton: NewtonSettings {
                 tolerance: parsed.integrator.tolerance,
                 max_iterations: parsed.integrator.max_iterations,
                 ..NewtonSettings::default()
             },
+            newmark: NewmarkParameters {
+                beta: parsed.integrator.beta,
+                gamma: parsed.integrator.gamma,
+            },
+            damping: parsed.integrator.damping,
             output_every: parsed.output.every,
+            energy: parsed.output.energy,
         })
     }
 
-    /// Checks the settings that need no input file: time step, end time, tolerance,
-    /// iteration limit, output stride and a uniform mass.
+    /// The settings an integrator is built with.
+    pub fn integrator_settings(&self) -> IntegratorSettings {
+        IntegratorSettings {
+            newton: self.newton,
+            newmark: self.newmark,
+            damping: self.damping,
+        }
+    }
+
+    /// Checks the settings that need no input file: time step, end time (except for
+    /// `static`), tolerance, iteration limit, Newmark parameters, damping, output stride
+    /// and a uniform mass.
     pub fn validate(&self) -> Result<(), InputError> {
+        let origin = self.origin.as_deref();
+        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
+        if self.method != Method::Static {
+            self.validate_time()?;
+        }
+        let NewmarkParameters { beta, gamma } = self.newmark;
+        if !(beta.is_finite() && beta > 0.0) {
+            return fail(
+                "integrator.beta",
+                format!(
+                    "beta = {beta}: Newmark's β must be a finite number > 0 (0.25 is the \
+                     average-acceleration rule; for β = 0 use method = \"verlet\")"
+                ),
+            );
+        }
+        if !(gamma.is_finite() && gamma >= 0.0) {
+            return fail(
+                "integrator.gamma",
+                format!("gamma = {gamma}: Newmark's γ must be a finite number ≥ 0 (0.5 is usual)"),
+            );
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return fail(
+                "integrator.damping",
+                format!(
+                    "damping = {}: it must be a finite number ≥ 0 (1/s; 0 is off)",
+                    self.damping
+                ),
+            );
+        }
+        self.validate_solver()
+    }
+
+    fn validate_time(&self) -> Result<(), InputError> {
         let origin = self.origin.as_deref();
         let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
         if !(self.dt.is_finite() && self.dt > 0.0) {
@@ -218,6 +312,12 @@ impl Scenario {
             );
         }
         self.time_grid()?;
+        Ok(())
+    }
+
+    fn validate_solver(&self) -> Result<(), InputError> {
+        let origin = self.origin.as_deref();
+        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
         if !(self.newton.tolerance.is_finite() && self.newton.tolerance > 0.0) {
             return fail(
                 "integrator.tolerance",

@@ -62,6 +62,42 @@ pub fn add_elastic_gradient(network: &Network, x: &[f64], gradient: &mut [f64]) 
     by_dim!(network, inner(network, x, gradient))
 }
 
+/// Adds `∇²E(x) z` (N) to `product` (all DOFs), the springs' Hessian in `mode` applied to
+/// `z` (all DOFs, m) spring by spring, with no matrix formed. Entries of fixed DOFs in
+/// `z` should be 0 to apply the free-DOF Hessian.
+pub fn add_hessian_product(
+    network: &Network,
+    x: &[f64],
+    mode: HessianMode,
+    z: &[f64],
+    product: &mut [f64],
+) {
+    fn inner<const D: usize>(
+        network: &Network,
+        x: &[f64],
+        mode: HessianMode,
+        z: &[f64],
+        product: &mut [f64],
+    ) {
+        for s in network.springs() {
+            let h = spring::hessian_block::<D>(
+                s.stiffness,
+                s.rest_length,
+                node(x, s.i),
+                node(x, s.j),
+                mode,
+            );
+            let (zi, zj) = (node::<D>(z, s.i), node::<D>(z, s.j));
+            for a in 0..D {
+                let hd: f64 = (0..D).map(|b| h[a][b] * (zi[b] - zj[b])).sum();
+                product[s.i * D + a] += hd;
+                product[s.j * D + a] -= hd;
+            }
+        }
+    }
+    by_dim!(network, inner(network, x, mode, z, product))
+}
+
 /// The lower-triangular CSC pattern of the Newton matrix over the free DOFs, with the
 /// slot of every spring entry and of every diagonal.
 #[derive(Clone, Debug)]

@@ -172,12 +172,44 @@ impl NewtonSolver {
         self.cholesky.as_ref()
     }
 
+    /// `∇E` (N, all DOFs) at the last iterate of the last solve: after a converged solve,
+    /// at its answer.
+    pub fn elastic_gradient(&self) -> &[f64] {
+        &self.gradient
+    }
+
     /// Minimises `phi` over the free DOFs of `x` (all DOFs, m), starting from `x`.
     /// On error `x` holds the last iterate.
     pub fn solve(
         &mut self,
         phi: &IncrementalPotential<'_>,
         x: &mut [f64],
+    ) -> Result<NewtonReport, NewtonError> {
+        self.iterate(phi, x, None)
+    }
+
+    /// Minimises `phi` like [`solve`](Self::solve), with Levenberg–Marquardt damping for a
+    /// Newton matrix that is singular or nearly so — a static solve (`mass_weight = 0`)
+    /// of a network with a direction of no stiffness, such as a node between two collinear
+    /// springs. Each iteration solves `(H + μ M) Δx = −r`: μ starts at `1e-3 · max k/(l m)`
+    /// (1/s²), grows ×10 when a step has to be shortened or the matrix cannot be
+    /// factorised, and shrinks ÷10 after every full step, falling to 0 (plain Newton) once
+    /// it is below `1e-12` of its start. The residual is the true one, so the answer is the
+    /// true minimiser, reached quadratically once μ has faded.
+    pub fn solve_regularized(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+    ) -> Result<NewtonReport, NewtonError> {
+        let levenberg = Levenberg::new(phi.network);
+        self.iterate(phi, x, Some(levenberg))
+    }
+
+    fn iterate(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+        mut levenberg: Option<Levenberg>,
     ) -> Result<NewtonReport, NewtonError> {
         if self.cholesky.is_none() {
             // No free DOF: nothing moves and nothing is left over.
@@ -202,17 +234,41 @@ impl NewtonSolver {
             if iteration == self.settings.max_iterations {
                 break;
             }
-            self.newton_direction(phi, x)
-                .map_err(|source| NewtonError::Factorization {
-                    iteration,
-                    residual_norm,
-                    source,
-                })?;
-            residual_norm = match self.line_search(phi, x, residual_norm) {
-                Some(Accepted::Decrease) => {
+            let mu = levenberg.as_ref().map_or(0.0, |l| l.mu);
+            if let Err(source) = self.newton_direction(phi, x, phi.mass_weight + mu) {
+                match levenberg.as_mut() {
+                    Some(l) => {
+                        l.stiffen();
+                        continue;
+                    }
+                    None => {
+                        return Err(NewtonError::Factorization {
+                            iteration,
+                            residual_norm,
+                            source,
+                        })
+                    }
+                }
+            }
+            let accepted = self.line_search(phi, x, residual_norm);
+            if let Some(l) = levenberg.as_mut() {
+                match accepted {
+                    Some((_, full_step)) if full_step => l.relax(),
+                    Some(_) => l.stiffen(),
+                    None => {
+                        // The search may have left a trial's residual behind.
+                        l.stiffen();
+                        residual_norm =
+                            residual_into(phi, x, &mut self.gradient, &mut self.residual);
+                        continue;
+                    }
+                }
+            }
+            residual_norm = match accepted {
+                Some((Accepted::Decrease, _)) => {
                     residual_into(phi, x, &mut self.gradient, &mut self.residual)
                 }
-                Some(Accepted::Residual(norm)) => norm,
+                Some((Accepted::Residual(norm), _)) => norm,
                 None => {
                     return Err(NewtonError::LineSearch {
                         iteration,
@@ -229,6 +285,47 @@ impl NewtonSolver {
     }
 }
 
+/// The Levenberg–Marquardt parameter of [`NewtonSolver::solve_regularized`].
+struct Levenberg {
+    /// The weight μ (1/s²) of the mass matrix added to the Newton matrix.
+    mu: f64,
+    /// Its starting value.
+    initial: f64,
+}
+
+impl Levenberg {
+    fn new(network: &Network) -> Self {
+        let masses = network.node_masses();
+        let stiffest = network
+            .springs()
+            .iter()
+            .map(|s| s.stiffness / (s.rest_length * masses[s.i].min(masses[s.j])))
+            .fold(0.0, f64::max);
+        let initial = 1e-3 * stiffest;
+        Self {
+            mu: initial,
+            initial,
+        }
+    }
+
+    /// More damping: the last step was too long or the matrix singular.
+    fn stiffen(&mut self) {
+        self.mu = if self.mu == 0.0 {
+            1e-9 * self.initial
+        } else {
+            10.0 * self.mu
+        };
+    }
+
+    /// Less damping after a full Newton step.
+    fn relax(&mut self) {
+        self.mu /= 10.0;
+        if self.mu < 1e-12 * self.initial {
+            self.mu = 0.0;
+        }
+    }
+}
+
 /// How the line search accepted a step.
 enum Accepted {
     /// `Φ` decreased enough (Armijo).
@@ -238,11 +335,13 @@ enum Accepted {
 }
 
 impl NewtonSolver {
-    /// Solves `H(x) Δx = −r` into `self.direction`, `r` being `self.residual`.
+    /// Solves `(∇²E(x) + weight·M) Δx = −r` into `self.direction`, `r` being
+    /// `self.residual`.
     fn newton_direction(
         &mut self,
         phi: &IncrementalPotential<'_>,
         x: &[f64],
+        weight: f64,
     ) -> Result<(), LinearSolveError> {
         let cholesky = self
             .cholesky
@@ -251,7 +350,7 @@ impl NewtonSolver {
         self.pattern.fill(
             phi.network,
             x,
-            phi.mass_weight,
+            weight,
             self.settings.hessian,
             &mut self.hessian_values,
         );
@@ -264,13 +363,14 @@ impl NewtonSolver {
     }
 
     /// Backtracks along `self.direction` from `x` by halving until `Φ` decreases enough,
-    /// and moves `x` there. `None` if no step length up to `2^-MAX_BACKTRACKS` does.
+    /// and moves `x` there; says how, and whether the full step was taken. `None` if no
+    /// step length down to `2^-MAX_BACKTRACKS` does.
     fn line_search(
         &mut self,
         phi: &IncrementalPotential<'_>,
         x: &mut [f64],
         residual_norm: f64,
-    ) -> Option<Accepted> {
+    ) -> Option<(Accepted, bool)> {
         let free = phi.network.free_dofs();
         let slope: f64 = self
             .direction
@@ -296,9 +396,9 @@ impl NewtonSolver {
                     residual_into(phi, &self.trial, &mut self.gradient, &mut self.residual);
                 accepted = (trial_norm < residual_norm).then_some(Accepted::Residual(trial_norm));
             }
-            if accepted.is_some() {
+            if let Some(how) = accepted {
                 x.copy_from_slice(&self.trial);
-                return accepted;
+                return Some((how, step == 1.0));
             }
             step *= 0.5;
         }

@@ -1,0 +1,234 @@
+//! The implicit methods: each step is one Newton solve of an incremental potential.
+//!
+//! With linear viscous damping `c`, the residual of a step stays of the form
+//! `w M (x − p) + ∇E(x) − f_ext`; only the weight `w` and the centre `p` change:
+//!
+//! ```text
+//! implicit Euler:  w = (1 + cΔt)/Δt²,       p = x̃ − cΔt/(1 + cΔt) · Δt vₙ,   x̃ = xₙ + Δt vₙ
+//! Newmark-β:       w = (1 + cγΔt)/(βΔt²),   p = x̃ − c ṽ / w,
+//!                  x̃ = xₙ + Δt vₙ + Δt²(½ − β) aₙ,   ṽ = vₙ + Δt(1 − γ) aₙ
+//! ```
+//!
+//! (for `c = 0`, `w = 1/(cΔt²)` with `c = 1` or `β`, and `p = x̃`).
+
+use super::{force_per_mass, Integrator, Method, NewmarkParameters, State, StepError, StepStats};
+use crate::network::Network;
+use crate::solve::{IncrementalPotential, LinearSolveError, NewtonSettings, NewtonSolver};
+
+/// Backward Euler: solves `M/Δt² (x − xₙ − Δt vₙ) + c M (x − xₙ)/Δt + ∇E(x) − f_ext = 0`
+/// by Newton from `xₙ`, then `vₙ₊₁ = (xₙ₊₁ − xₙ)/Δt`. First order, unconditionally
+/// stable, and numerically damped.
+#[derive(Debug)]
+pub struct ImplicitEuler {
+    newton: NewtonSolver,
+    damping: f64,
+    previous: Vec<f64>,
+    predictor: Vec<f64>,
+}
+
+impl ImplicitEuler {
+    /// Sets up the Newton solver (pattern and symbolic factorisation) for `network`.
+    pub fn try_new(network: &Network, newton: NewtonSettings) -> Result<Self, LinearSolveError> {
+        Ok(Self {
+            newton: NewtonSolver::try_new(network, newton)?,
+            damping: 0.0,
+            previous: vec![0.0; network.dof_count()],
+            predictor: vec![0.0; network.dof_count()],
+        })
+    }
+
+    /// Adds linear viscous damping `c` (1/s): the force `−c m v`.
+    pub fn with_damping(mut self, damping: f64) -> Self {
+        self.damping = damping;
+        self
+    }
+
+    /// The Newton solver.
+    pub fn newton(&self) -> &NewtonSolver {
+        &self.newton
+    }
+}
+
+impl Integrator for ImplicitEuler {
+    fn method(&self) -> Method {
+        Method::ImplicitEuler
+    }
+
+    fn step(
+        &mut self,
+        network: &Network,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepStats, StepError> {
+        let c = self.damping;
+        // The share of the inertial predictor's drift that damping takes back.
+        let pullback = c * dt / (1.0 + c * dt) * dt;
+        self.previous.copy_from_slice(&state.positions);
+        for ((p, x), v) in self
+            .predictor
+            .iter_mut()
+            .zip(&state.positions)
+            .zip(&state.velocities)
+        {
+            *p = x + dt * v - pullback * v;
+        }
+        let phi = IncrementalPotential {
+            network,
+            predictor: &self.predictor,
+            mass_weight: (1.0 + c * dt) / (dt * dt),
+        };
+        let report = match self.newton.solve(&phi, &mut state.positions) {
+            Ok(report) => report,
+            Err(error) => {
+                state.positions.copy_from_slice(&self.previous);
+                return Err(error.into());
+            }
+        };
+        let masses = network.dof_masses();
+        let mut damping_work = 0.0;
+        for &dof in network.free_dofs() {
+            let v = (state.positions[dof] - self.previous[dof]) / dt;
+            state.velocities[dof] = v;
+            // The damping force −c m vₙ₊₁ acts over the displacement Δt vₙ₊₁.
+            damping_work += c * masses[dof] * v * v * dt;
+        }
+        state.time += dt;
+        state.dissipated += damping_work;
+        Ok(StepStats {
+            newton_iterations: report.iterations,
+            damping_work,
+        })
+    }
+}
+
+/// Newmark-β on the Newton core: minimises `Φ` with `x̃ = xₙ + Δt vₙ + Δt²(½ − β) aₙ`
+/// and weight `c = β` (Newton from `xₙ`), then `aₙ₊₁ = M⁻¹ f(xₙ₊₁, vₙ₊₁)` and
+/// `vₙ₊₁ = vₙ + Δt((1 − γ) aₙ + γ aₙ₊₁)`. The first step takes `a₀` from the initial
+/// state. With β = ¼, γ = ½ it is second order and conserves the energy of a linear
+/// network exactly.
+#[derive(Debug)]
+pub struct Newmark {
+    newton: NewtonSolver,
+    parameters: NewmarkParameters,
+    damping: f64,
+    /// `aₙ` (all DOFs, 0 on fixed ones); valid when `ready`.
+    acceleration: Vec<f64>,
+    ready: bool,
+    previous: Vec<f64>,
+    predictor: Vec<f64>,
+    /// `ṽ = vₙ + Δt(1 − γ) aₙ`.
+    velocity_predictor: Vec<f64>,
+}
+
+impl Newmark {
+    /// Sets up the Newton solver for `network` with Newmark parameters β > 0 and γ.
+    pub fn try_new(
+        network: &Network,
+        newton: NewtonSettings,
+        parameters: NewmarkParameters,
+    ) -> Result<Self, LinearSolveError> {
+        let n = network.dof_count();
+        Ok(Self {
+            newton: NewtonSolver::try_new(network, newton)?,
+            parameters,
+            damping: 0.0,
+            acceleration: vec![0.0; n],
+            ready: false,
+            previous: vec![0.0; n],
+            predictor: vec![0.0; n],
+            velocity_predictor: vec![0.0; n],
+        })
+    }
+
+    /// Adds linear viscous damping `c` (1/s): the force `−c m v`.
+    pub fn with_damping(mut self, damping: f64) -> Self {
+        self.damping = damping;
+        self
+    }
+
+    /// The Newton solver.
+    pub fn newton(&self) -> &NewtonSolver {
+        &self.newton
+    }
+}
+
+impl Integrator for Newmark {
+    fn method(&self) -> Method {
+        Method::Newmark
+    }
+
+    fn reset(&mut self) {
+        self.ready = false;
+    }
+
+    fn step(
+        &mut self,
+        network: &Network,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepStats, StepError> {
+        let NewmarkParameters { beta, gamma } = self.parameters;
+        let c = self.damping;
+        if !self.ready {
+            // a₀ = M⁻¹ f(x₀) − c v₀
+            let gradient = &mut self.predictor;
+            gradient.fill(0.0);
+            crate::physics::assembly::add_elastic_gradient(network, &state.positions, gradient);
+            for &dof in network.free_dofs() {
+                self.acceleration[dof] =
+                    force_per_mass(network, gradient, dof) - c * state.velocities[dof];
+            }
+            self.ready = true;
+        }
+        let weight = (1.0 + c * gamma * dt) / (beta * dt * dt);
+        self.previous.copy_from_slice(&state.positions);
+        self.predictor.copy_from_slice(&state.positions);
+        for &dof in network.free_dofs() {
+            let (x, v, a) = (
+                state.positions[dof],
+                state.velocities[dof],
+                self.acceleration[dof],
+            );
+            let x_tilde = x + dt * v + dt * dt * (0.5 - beta) * a;
+            let v_tilde = v + dt * (1.0 - gamma) * a;
+            self.velocity_predictor[dof] = v_tilde;
+            self.predictor[dof] = x_tilde - c * v_tilde / weight;
+        }
+        let phi = IncrementalPotential {
+            network,
+            predictor: &self.predictor,
+            mass_weight: weight,
+        };
+        let report = match self.newton.solve(&phi, &mut state.positions) {
+            Ok(report) => report,
+            Err(error) => {
+                state.positions.copy_from_slice(&self.previous);
+                return Err(error.into());
+            }
+        };
+        // The solver leaves ∇E at its last iterate, xₙ₊₁.
+        let gradient = self.newton.elastic_gradient();
+        let masses = network.dof_masses();
+        let mut damping_work = 0.0;
+        for &dof in network.free_dofs() {
+            // aₙ₊₁ = f(xₙ₊₁)/m − c vₙ₊₁ with vₙ₊₁ = ṽ + γΔt aₙ₊₁, solved for aₙ₊₁.
+            let a_new = (force_per_mass(network, gradient, dof) - c * self.velocity_predictor[dof])
+                / (1.0 + c * gamma * dt);
+            let v_old = state.velocities[dof];
+            let v_new = v_old + dt * ((1.0 - gamma) * self.acceleration[dof] + gamma * a_new);
+            // The damping force, weighted like the accelerations, over the displacement.
+            damping_work += c
+                * masses[dof]
+                * ((1.0 - gamma) * v_old + gamma * v_new)
+                * (state.positions[dof] - self.previous[dof]);
+            self.acceleration[dof] = a_new;
+            state.velocities[dof] = v_new;
+        }
+        state.time += dt;
+        state.dissipated += damping_work;
+        Ok(StepStats {
+            newton_iterations: report.iterations,
+            damping_work,
+        })
+    }
+}
