@@ -219,3 +219,91 @@ pub fn energy_scale(network: &Network, state: &State) -> f64 {
     let energies = Energies::of(network, state);
     energies.kinetic + energies.elastic + weight * diagonal
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::default_gravity;
+
+    /// Homework network (b): nodes (0,0), (1,0), (2,0), (1,−1); springs 0–1 (10 N),
+    /// 1–2 (20 N), 0–3 and 2–3 (5 N); nodes 0 and 2 fixed; 1 kg each.
+    fn network_b() -> Network {
+        Network::new(
+            2,
+            vec![0.0, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0, -1.0],
+            &[(0, 1, 10.0), (1, 2, 20.0), (0, 3, 5.0), (2, 3, 5.0)],
+            vec![1.0; 4],
+            &[0, 2],
+            default_gravity(2),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn omega_max_of_network_b_at_rest_is_root_30() {
+        // At rest every spring Hessian is (k/l) u uᵀ. Node 1 has k/l = 10 + 20 = 30 N/m
+        // along x and nothing along y; node 3 has (5/√2)(u uᵀ + u' uᵀ') = 5/√2 I. The
+        // largest eigenvalue of M⁻¹H is 30 (rad/s)².
+        let network = network_b();
+        let limit = stability_limit(&network, network.initial_positions()).unwrap();
+        assert!((limit.omega_max - 30f64.sqrt()).abs() < 1e-9, "{limit:?}");
+        assert!((limit.dt_crit - 2.0 / 30f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn power_iteration_scales_by_the_masses() {
+        // One node on one spring: ω² = k/(l m) = 100 / (2 · 4).
+        let network = Network::new(
+            2,
+            vec![0.0, 0.0, 2.0, 0.0],
+            &[(0, 1, 100.0)],
+            vec![1.0, 4.0],
+            &[0],
+            default_gravity(2),
+        )
+        .unwrap();
+        let omega = max_angular_frequency(&network, network.initial_positions()).unwrap();
+        assert!((omega - 12.5f64.sqrt()).abs() < 1e-9, "{omega}");
+    }
+
+    #[test]
+    fn equilibrium_of_a_hanging_mass_stretches_its_spring_by_m_g_over_k() {
+        // k ε = m g: ε = 9.81 / 100, so the node hangs at y = −1 − 0.0981 (l = 1 m).
+        let network = Network::new(
+            2,
+            vec![0.0, 0.0, 0.0, -1.0],
+            &[(0, 1, 100.0)],
+            vec![1.0; 2],
+            &[0],
+            default_gravity(2),
+        )
+        .unwrap();
+        let settings = NewtonSettings {
+            tolerance: 1e-12,
+            ..Default::default()
+        };
+        let eq = equilibrium(&network, settings, network.initial_positions()).unwrap();
+        assert!(
+            (eq.positions[3] - (-1.0981)).abs() < 1e-13,
+            "{:?}",
+            eq.positions
+        );
+        assert_eq!(eq.positions[2], 0.0);
+        // E = ½ k l ε² + m g y
+        let expected = 0.5 * 100.0 * 0.0981f64.powi(2) - 9.81 * 1.0981;
+        assert!((eq.potential_energy - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn energies_split_into_their_parts() {
+        let network = network_b();
+        let mut state = State::at_rest(&network);
+        state.velocities[2] = 2.0; // node 1, vx = 2 m/s
+        let e = Energies::of(&network, &state);
+        assert_eq!(e.kinetic, 2.0);
+        assert_eq!(e.elastic, 0.0);
+        // −m g·x = −(1 kg)(−9.81 m/s²)(−1 m) for node 3; the nodes at y = 0 add nothing.
+        assert_eq!(e.gravity, -9.81);
+        assert_eq!(e.total(), 2.0 - 9.81);
+    }
+}

@@ -20,7 +20,9 @@
 //! Hessian whose pattern and symbolic Cholesky factorisation are built once per run
 //! ([`physics::assembly`], [`solve::linear`]). The Newton matrix uses the projected
 //! spring Hessian ([`physics::spring`]) so that it stays positive definite when springs
-//! are compressed.
+//! are compressed. Newmark-β is the same solve with another predictor and weight; the
+//! explicit methods (forward and symplectic Euler, velocity Verlet) need the force only;
+//! the static equilibrium drops the inertia term ([`integrate`], [`analysis`]).
 //!
 //! ## Data flow
 //! ```text

@@ -189,7 +189,9 @@ impl fmt::Display for Divergence {
         write!(
             f,
             "{} diverged at step {} (t = {} s): ",
-            self.method, self.step, self.time
+            self.method,
+            self.step,
+            seconds(self.time)
         )?;
         match self.cause {
             DivergenceCause::NonFinite => {
@@ -211,7 +213,7 @@ impl fmt::Display for Divergence {
             )?;
         }
         if let Some((limit, time)) = self.last_limit {
-            write!(f, " and {:.4} s at t = {time} s", limit.dt_crit)?;
+            write!(f, " and {:.4} s at t = {} s", limit.dt_crit, seconds(time))?;
         }
         f.write_str(". ")?;
         f.write_str(match self.method {
@@ -229,8 +231,21 @@ impl fmt::Display for Divergence {
     }
 }
 
-/// The energy ceiling is the start's total energy plus this many times the energy scale.
-pub const DIVERGENCE_FACTOR: f64 = 10.0;
+/// A time (s) for a message: nine decimals at most, so `2624 × 0.01` reads `26.24`.
+fn seconds(t: f64) -> String {
+    let text = format!("{t:.9}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The energy ceiling is the start's total energy plus this many times the energy scale
+/// (the energy available above the static equilibrium).
+///
+/// A stable explicit run's energy error is bounded but can be large near the limit: on a
+/// linear mode symplectic Euler's energy swings by up to `(1 + r)/(1 − r)` times the
+/// mode's energy, `r = ωΔt/2`, which is 39 at `Δt = 0.95 Δt_crit`. 100 flags only what
+/// grows past that (`r > 0.98`), while exponential growth such as forward Euler's crosses
+/// it within a few e-foldings.
+pub const DIVERGENCE_FACTOR: f64 = 100.0;
 
 /// Why a run stopped early.
 #[derive(Debug, Error)]

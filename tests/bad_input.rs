@@ -426,3 +426,45 @@ fn scenario_with_bom_crlf_and_integer_values_is_accepted() {
     assert_eq!(scenario.name, "scenario-tolerant");
     load_network(&scenario).unwrap();
 }
+
+#[test]
+fn bad_integrator_parameters() {
+    for (i, (setting, key, hint)) in [
+        (
+            "method = \"newmark\"\nbeta = 0.0",
+            "`integrator.beta`",
+            "verlet",
+        ),
+        ("beta = -0.25", "`integrator.beta`", "> 0"),
+        ("gamma = -0.5", "`integrator.gamma`", "≥ 0"),
+        ("damping = -1.0", "`integrator.damping`", "≥ 0 (1/s"),
+        ("damping = nan", "`integrator.damping`", "finite"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let m = error_of(
+            &format!("integrator-{i}"),
+            NODES_A,
+            SPRINGS_A,
+            &format!("[integrator]\n{setting}"),
+            TIME,
+        );
+        assert_mentions(&m, &["scenario.toml", key, hint]);
+    }
+}
+
+#[test]
+fn time_table_is_required_except_for_static() {
+    let dir = common::fresh_dir("no-time-table");
+    std::fs::write(dir.join("nodes.txt"), NODES_A).unwrap();
+    std::fs::write(dir.join("springs.txt"), SPRINGS_A).unwrap();
+    let path = dir.join("scenario.toml");
+    let head = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\nfixed = [0, 2]\n";
+    std::fs::write(&path, format!("{head}[integrator]\nmethod = \"newmark\"\n")).unwrap();
+    let m = Scenario::from_file(&path).unwrap_err().to_string();
+    assert_mentions(&m, &["scenario.toml", "[time]", "`newmark`", "dt"]);
+    std::fs::write(&path, format!("{head}[integrator]\nmethod = \"static\"\n")).unwrap();
+    let scenario = Scenario::from_file(&path).unwrap();
+    assert_eq!(scenario.method, springnet::Method::Static);
+}

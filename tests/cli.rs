@@ -282,3 +282,130 @@ fn masses_file_sets_each_node_mass() {
     let y = summary(&out)["final"]["positions"][1][1].as_f64().unwrap();
     assert!((y + 1.0 + 3.0 * 9.81 / 100.0).abs() < 1e-6, "y = {y}");
 }
+
+#[test]
+fn static_method_writes_the_equilibrium_to_the_summary() {
+    let (out, output) = run_ok(
+        "cli-static",
+        &[&homework_b_scenario(), "--method", "static"],
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("static equilibrium: residual"), "{stdout}");
+    let s = summary(&out);
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["method"], "static");
+    let residual = s["equilibrium"]["residual_norm"].as_f64().unwrap();
+    assert!(residual < 1e-10, "{residual}");
+    // Node 1 hangs below its start; the fixed nodes stay.
+    let positions = &s["equilibrium"]["positions"];
+    assert!(positions[1][1].as_f64().unwrap() < -1.0);
+    assert_eq!(positions[2], serde_json::json!([2.0, 0.0]));
+    assert_eq!(s["final"]["positions"], *positions);
+    assert!(!out.join("trajectory.csv").exists());
+}
+
+#[test]
+fn diverging_explicit_run_exits_1_with_the_stability_limit() {
+    let (out, output) = run_into(
+        "cli-diverge",
+        &[
+            &homework_b_scenario(),
+            "--method",
+            "forward-euler",
+            "--dt",
+            "0.01",
+        ],
+    );
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("forward-euler diverged at step"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("Δt_crit = 2/ω_max = 0.3651 s"), "{stderr}");
+    let s = summary(&out);
+    assert_eq!(s["status"], "failed");
+    let steps = s["steps"].as_u64().unwrap() as usize;
+    assert!(steps > 100 && steps < 10_000, "{steps}");
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    assert_eq!(
+        rows.len(),
+        steps + 1,
+        "every step up to the blow-up is on disk"
+    );
+    let (_, energy) = common::read_csv(&out.join("energy.csv"));
+    assert_eq!(energy.len(), steps + 1);
+    let dt_crit = s["stability_limit"]["dt_crit"].as_f64().unwrap();
+    assert!((dt_crit - 2.0 / 30f64.sqrt()).abs() < 1e-9, "{dt_crit}");
+}
+
+#[test]
+fn newmark_parameters_and_damping_reach_the_run() {
+    let (out, _) = run_ok(
+        "cli-newmark-parameters",
+        &[
+            &homework_b_scenario(),
+            "--method",
+            "newmark",
+            "--beta",
+            "0.3",
+            "--gamma",
+            "0.6",
+            "--damping",
+            "0.5",
+            "--t-end",
+            "1",
+        ],
+    );
+    let s = summary(&out);
+    assert_eq!(s["damping"], 0.5);
+    assert_eq!(s["newmark"], serde_json::json!({"beta": 0.3, "gamma": 0.6}));
+}
+
+#[test]
+fn damped_newmark_run_counts_the_dissipated_energy() {
+    let (out, _) = run_ok(
+        "cli-damped",
+        &[
+            &homework_b_scenario(),
+            "--method",
+            "newmark",
+            "--damping",
+            "0.5",
+            "--dt",
+            "0.01",
+            "--t-end",
+            "20",
+            "--every",
+            "10",
+        ],
+    );
+    let s = summary(&out);
+    let (header, rows) = common::read_csv(&out.join("energy.csv"));
+    assert_eq!(
+        header.join(","),
+        "t,kinetic,elastic,gravity,total,dissipated"
+    );
+    assert_eq!(rows.len(), 201);
+    let last = rows.last().unwrap();
+    assert_eq!(last[4], last[1] + last[2] + last[3]);
+    // The damper took nearly all the available energy (e^{−c t} = e^{−10}), and the
+    // balance closes: total + dissipated stays E₀ up to Newmark's O(Δt²) error, measured
+    // at −1.0e-4 of the available energy here (−9.8e-3 at Δt = 0.1).
+    let available = s["energy"]["available"].as_f64().unwrap();
+    assert!(last[5] > 0.99 * available, "{} of {available}", last[5]);
+    let drift = s["energy_drift"].as_f64().unwrap();
+    assert!(drift.abs() < 1e-3, "{drift}");
+}
+
+#[test]
+fn no_energy_flag_skips_the_energy_file() {
+    let (out, _) = run_ok(
+        "cli-no-energy",
+        &[&homework_b_scenario(), "--no-energy", "--t-end", "1"],
+    );
+    assert!(!out.join("energy.csv").exists());
+    let s = summary(&out);
+    assert!(s["energy_lost_fraction"].is_null());
+    assert!(s.get("energy").is_none());
+}

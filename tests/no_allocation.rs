@@ -1,11 +1,13 @@
-//! An implicit step allocates nothing once the solver is set up: the Hessian pattern,
-//! the symbolic factorisation, the factor, the scratch memory and every vector are sized
-//! in `ImplicitEuler::try_new`.
+//! A step allocates nothing once the integrator is set up. For the implicit methods the
+//! Hessian pattern, the symbolic factorisation, the factor, the scratch memory and every
+//! vector are sized in `try_new`; the explicit ones own two state buffers.
 //!
 //! This binary holds a single test, so the counting allocator sees only its thread.
 
 use springnet::generate::hanging_sheet;
-use springnet::integrate::{ImplicitEuler, Integrator, State};
+use springnet::integrate::{
+    integrator_for, ImplicitEuler, Integrator, IntegratorSettings, Method, State,
+};
 use springnet::solve::NewtonSettings;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -32,7 +34,44 @@ unsafe impl GlobalAlloc for CountingAllocator {
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
-fn implicit_steps_allocate_nothing() {
+fn steps_allocate_nothing() {
+    implicit_euler_steps_allocate_nothing();
+    every_other_method_steps_without_allocating();
+}
+
+fn every_other_method_steps_without_allocating() {
+    let network = hanging_sheet(20, 20, 0.1, 50.0).unwrap();
+    for method in [
+        Method::Newmark,
+        Method::ForwardEuler,
+        Method::SymplecticEuler,
+        Method::Verlet,
+    ] {
+        let settings = IntegratorSettings {
+            damping: 0.5,
+            ..Default::default()
+        };
+        let mut integrator = integrator_for(method, &network, &settings).unwrap();
+        let mut state = State::at_rest(&network);
+        // The first step computes a₀ (Newmark, Verlet) and lets faer warm up.
+        integrator.step(&network, &mut state, 1e-3).unwrap();
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for _ in 0..8 {
+            integrator.step(&network, &mut state, 1e-3).unwrap();
+        }
+        let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        assert_eq!(
+            allocations, 0,
+            "{method}: {allocations} allocations in 8 steps"
+        );
+        assert!(
+            state.positions[2 * 20 * 19 + 1] < -1.9,
+            "{method}: the sheet moved"
+        );
+    }
+}
+
+fn implicit_euler_steps_allocate_nothing() {
     // faer factorises the small sheet simplicially and the large one by supernodes.
     for (n, supernodal) in [(6, false), (50, true)] {
         let network = hanging_sheet(n, n, 0.1, 50.0).unwrap();
