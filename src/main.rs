@@ -4,10 +4,13 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use springnet::integrate::NewmarkParameters;
 use springnet::io::scenario::{MassSpec, Scenario, DEFAULT_MASS};
+use springnet::runner::{run_scenario_with, RunControl};
 use springnet::solve::NewtonSettings;
-use springnet::{run_scenario, Method};
+use springnet::Method;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// Simulate mass-spring networks: implicit Euler, Newmark-β, explicit methods and static
 /// equilibrium on one sparse Newton core.
@@ -45,9 +48,16 @@ enum Command {
 struct RunArgs {
     /// Scenario file (TOML); input paths in it are relative to its folder.
     scenario: Option<PathBuf>,
-    /// Output folder.
+    /// Output folder. A folder holding another scenario's results is refused (see --force).
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    /// Continue the run in OUT_DIR from its last complete frame (after a crash, a kill or
+    /// Ctrl-C); the scenario and input files must be the ones that made it.
+    #[arg(long, value_name = "OUT_DIR", conflicts_with = "force")]
+    resume: Option<PathBuf>,
+    /// Overwrite an output folder that holds other results.
+    #[arg(long)]
+    force: bool,
     /// Time step Δt in s.
     #[arg(long)]
     dt: Option<f64>,
@@ -81,6 +91,9 @@ struct RunArgs {
     /// Most Newton iterations per step [default: 50].
     #[arg(long = "max-iterations")]
     max_iterations: Option<usize>,
+    /// Halve a failing implicit step up to this many times before stopping [default: 8].
+    #[arg(long = "max-halvings")]
+    max_halvings: Option<usize>,
     /// Newmark's β (> 0) [default: 0.25].
     #[arg(long)]
     beta: Option<f64>,
@@ -143,6 +156,8 @@ impl RunArgs {
                     newton: NewtonSettings::default(),
                     newmark: NewmarkParameters::default(),
                     damping: 0.0,
+                    max_halvings: springnet::simulate::DEFAULT_MAX_HALVINGS,
+                    allow_duplicate_springs: false,
                     output_every: 1,
                     energy: true,
                 }
@@ -167,6 +182,7 @@ impl RunArgs {
         set!(self.beta => scenario.newmark.beta);
         set!(self.gamma => scenario.newmark.gamma);
         set!(self.damping => scenario.damping);
+        set!(self.max_halvings => scenario.max_halvings);
         if self.no_energy {
             scenario.energy = false;
         }
@@ -183,9 +199,37 @@ impl RunArgs {
     }
 }
 
+/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT).
+const INTERRUPTED: u8 = 130;
+
+/// A flag that SIGINT and SIGTERM set; a second signal ends the process at once.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        // Registered first, so it sees the flag already set by an earlier signal.
+        signal_hook::flag::register_conditional_shutdown(
+            signal,
+            i32::from(INTERRUPTED),
+            Arc::clone(&flag),
+        )?;
+        signal_hook::flag::register(signal, Arc::clone(&flag))?;
+    }
+    Ok(flag)
+}
+
 fn run(args: &RunArgs) -> Result<ExitCode> {
     let scenario = args.scenario()?;
-    let result = run_scenario(&scenario, &args.out)?;
+    let out = args.resume.as_ref().unwrap_or(&args.out);
+    let interrupt = interrupt_flag()?;
+    let print_warning = |w: &springnet::io::InputWarning| eprintln!("warning: {w}");
+    let control = RunControl {
+        resume: args.resume.is_some(),
+        force: args.force,
+        interrupt: Some(&interrupt),
+        on_warning: Some(&print_warning),
+    };
+    let result = run_scenario_with(&scenario, out, &control)?;
     let s = &result.summary;
     println!(
         "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}",
@@ -209,6 +253,20 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
             s.newton_iterations.max,
             s.wall_seconds
         ),
+    }
+    if let Some(h) = s.halving.as_ref().filter(|h| h.steps_halved > 0) {
+        println!(
+            "  {} steps converged only as halved sub-steps (shortest {} s)",
+            h.steps_halved,
+            h.smallest_dt.unwrap_or(f64::NAN)
+        );
+    }
+    if let Some(r) = &s.resumed_from {
+        println!(
+            "  resumed from step {} (t = {} s; {} frames were on disk, {} bytes of torn lines \
+             cut)",
+            r.step, r.t, r.frames_kept, r.bytes_cut
+        );
     }
     if let Some(limit) = &s.stability_limit {
         println!(
@@ -237,10 +295,18 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
         eprintln!(
-            "  everything up to t = {} s is in {} (summary.json has \"status\": \"failed\")",
+            "  everything up to t = {} s is in {} (summary.json has \"status\": \"{}\")",
             s.final_state.t,
-            args.out.display()
+            out.display(),
+            s.status
         );
+        if s.status == "interrupted" {
+            eprintln!(
+                "  continue with: springnet run … --resume {}",
+                out.display()
+            );
+            return Ok(ExitCode::from(INTERRUPTED));
+        }
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)

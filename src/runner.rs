@@ -5,14 +5,17 @@ use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
 use crate::io::output::{
     self, CsvFrameWriter, EnergySummary, EnergyWriter, EquilibriumSummary, FinalState,
-    NewmarkSummary, NewtonCounts, Summary, ENERGY_FILE, TRAJECTORY_FILE, VELOCITY_FILE,
+    HalvingSummary, NewmarkSummary, NewtonCounts, ResumedFrom, Summary, ENERGY_FILE, SUMMARY_FILE,
+    TRAJECTORY_FILE, VELOCITY_FILE,
 };
-use crate::io::scenario::Scenario;
-use crate::io::{load_network, InputError};
+use crate::io::resume::{self, ResumeError};
+use crate::io::scenario::{MassSpec, Scenario};
+use crate::io::{load, InputError, InputWarning};
 use crate::network::Network;
 use crate::simulate::{self, RunError, RunOptions, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use thiserror::Error;
 
@@ -39,6 +42,30 @@ pub enum RunnerError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The output folder holds something this run must not overwrite, or cannot resume.
+    #[error("`{}`: {message}", path.display())]
+    OutputFolder {
+        /// The folder.
+        path: PathBuf,
+        /// What is there and what to do.
+        message: String,
+    },
+    /// The files to resume from are unreadable or inconsistent.
+    #[error(transparent)]
+    Resume(#[from] ResumeError),
+}
+
+/// How [`run_scenario_with`] treats the output folder and when it stops.
+#[derive(Clone, Copy, Default)]
+pub struct RunControl<'a> {
+    /// Continue the run in the output folder from its last complete frame.
+    pub resume: bool,
+    /// Overwrite an output folder that holds other results.
+    pub force: bool,
+    /// When set (by a signal handler), stop after the current step: `"interrupted"`.
+    pub interrupt: Option<&'a AtomicBool>,
+    /// Told each input warning before the run starts.
+    pub on_warning: Option<&'a dyn Fn(&InputWarning)>,
 }
 
 impl From<SetupError> for RunnerError {
@@ -110,27 +137,183 @@ fn reference_equilibrium(network: &Network, newton: NewtonSettings) -> Result<Eq
 /// * `static` writes `summary.json` with the equilibrium.
 ///
 /// A run that fails part-way still writes everything up to the failure and a summary
-/// with `"status": "failed"`; the failure is in [`ScenarioRun::error`].
+/// with `"status": "failed"`; the failure is in [`ScenarioRun::error`]. An output folder
+/// that holds the results of another scenario is refused (see [`run_scenario_with`]).
 pub fn run_scenario(scenario: &Scenario, out_dir: &Path) -> Result<ScenarioRun, RunnerError> {
+    run_scenario_with(scenario, out_dir, &RunControl::default())
+}
+
+/// [`run_scenario`] with control over the output folder and interruption.
+///
+/// `summary.json` is written when the run starts (`"status": "running"`, with the
+/// scenario's fingerprint) and when it ends. A non-empty `out_dir` is overwritten only
+/// if its summary has the same fingerprint (the same scenario and input files), or with
+/// `force`; with `resume` the run continues from its last complete frame instead.
+pub fn run_scenario_with(
+    scenario: &Scenario,
+    out_dir: &Path,
+    control: &RunControl<'_>,
+) -> Result<ScenarioRun, RunnerError> {
     scenario.validate()?;
-    let network = load_network(scenario)?;
+    let loaded = load(scenario)?;
+    let network = loaded.network;
+    let warnings: Vec<String> = loaded.warnings.iter().map(ToString::to_string).collect();
+    if let Some(tell) = control.on_warning {
+        loaded.warnings.iter().for_each(tell);
+    }
+    let hash = fingerprint(scenario)?;
+    guard_output_folder(out_dir, &hash, scenario, control)?;
     let out_error = |source| RunnerError::Output {
         path: out_dir.to_path_buf(),
         source,
     };
     std::fs::create_dir_all(out_dir).map_err(out_error)?;
+    let mut summary = base_summary(scenario, &network);
+    summary.scenario_hash = hash;
+    summary.warnings = warnings;
     if scenario.method == Method::Static {
-        return run_static(scenario, network, out_dir);
+        return run_static(scenario, network, summary, out_dir);
     }
-    let (summary, files, error) = run_dynamic(scenario, &network, out_dir)?;
+    let (summary, files, error) = run_dynamic(scenario, &network, summary, out_dir, control)?;
     finish(network, summary, files, error, out_dir)
+}
+
+/// A 64-bit FNV-1a hash (hex) of everything that shapes a run's results: the scenario's
+/// settings and the contents of its input files (not their paths). Another springnet
+/// version may hash differently, and then refuses to resume.
+pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
+    let mut hash = Fnv1a::default();
+    let mut canonical = scenario.clone();
+    canonical.origin = None;
+    canonical.nodes = PathBuf::new();
+    canonical.springs = PathBuf::new();
+    let mut inputs = vec![scenario.nodes.clone(), scenario.springs.clone()];
+    if let MassSpec::File(path) = &scenario.masses {
+        inputs.push(path.clone());
+        canonical.masses = MassSpec::File(PathBuf::new());
+    }
+    hash.write(format!("{canonical:?}").as_bytes());
+    for path in inputs {
+        let mut file = std::fs::File::open(&path).map_err(|e| InputError::io(&path, e))?;
+        let mut buffer = vec![0; 1 << 16];
+        loop {
+            let n = std::io::Read::read(&mut file, &mut buffer)
+                .map_err(|e| InputError::io(&path, e))?;
+            if n == 0 {
+                break;
+            }
+            hash.write(&buffer[..n]);
+        }
+        hash.write(&[0xff]);
+    }
+    Ok(format!("{:016x}", hash.0))
+}
+
+/// The 64-bit Fowler–Noll–Vo hash, FNV-1a.
+struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// The result files springnet writes into an output folder.
+const RESULT_FILES: [&str; 4] = [TRAJECTORY_FILE, VELOCITY_FILE, ENERGY_FILE, SUMMARY_FILE];
+
+/// Refuses an output folder this run must not write into: one that holds anything but
+/// the results of this very scenario (unless `force`), or, to resume, one that holds no
+/// run of it.
+fn guard_output_folder(
+    out_dir: &Path,
+    hash: &str,
+    scenario: &Scenario,
+    control: &RunControl<'_>,
+) -> Result<(), RunnerError> {
+    let refuse = |message: String| {
+        Err(RunnerError::OutputFolder {
+            path: out_dir.to_path_buf(),
+            message,
+        })
+    };
+    let empty = match std::fs::read_dir(out_dir) {
+        Ok(mut entries) => entries.next().is_none(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
+        Err(source) => {
+            return Err(RunnerError::Output {
+                path: out_dir.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let recorded = std::fs::read_to_string(out_dir.join(SUMMARY_FILE))
+        .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+        .and_then(|summary| summary["scenario_hash"].as_str().map(String::from));
+    let same = recorded.as_deref() == Some(hash);
+    if control.resume {
+        if scenario.method == Method::Static {
+            return refuse("a static solve has nothing to resume: run it without --resume".into());
+        }
+        return match recorded {
+            None if empty => refuse("there is nothing to resume here: run without --resume".into()),
+            None => refuse(format!(
+                "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not results \
+                 springnet can resume"
+            )),
+            Some(_) if !same => refuse(format!(
+                "these results come from a different scenario or different input files \
+                 (fingerprint {}, this one is {hash}): resume with the scenario that made \
+                 them, or run without --resume into another folder",
+                recorded.unwrap_or_default()
+            )),
+            Some(_) => Ok(()),
+        };
+    }
+    if empty || same {
+        return Ok(());
+    }
+    if !control.force {
+        let what = if recorded.is_some() {
+            "the results of a different scenario or different input files"
+        } else {
+            "files that are not this scenario's results"
+        };
+        return refuse(format!(
+            "the folder holds {what}; pass --force to overwrite them, --resume to continue \
+             a run of this scenario, or choose another --out"
+        ));
+    }
+    for name in RESULT_FILES {
+        match std::fs::remove_file(out_dir.join(name)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(RunnerError::Output {
+                    path: out_dir.join(name),
+                    source: e,
+                })
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// A time integration: the result files except the summary, and the summary.
 fn run_dynamic(
     scenario: &Scenario,
     network: &Network,
+    mut summary: Summary,
     out_dir: &Path,
+    control: &RunControl<'_>,
 ) -> Result<(Summary, Vec<PathBuf>, Option<Failure>), RunnerError> {
     let out_error = |source| RunnerError::Output {
         path: out_dir.to_path_buf(),
@@ -151,23 +334,72 @@ fn run_dynamic(
     let scale = available
         .filter(|a| *a > 0.0)
         .unwrap_or_else(|| analysis::energy_scale(network, &initial));
-    let options = RunOptions {
-        every: scenario.output_every,
+    let mut options = RunOptions {
         energy_ceiling: Some(start_energy + DIVERGENCE_FACTOR * scale),
+        interrupt: control.interrupt,
+        ..scenario.run_options()
     };
 
-    let frames =
-        CsvFrameWriter::create(out_dir, network.dim(), network.node_count()).map_err(out_error)?;
-    let energies = if scenario.energy {
-        Some(EnergyWriter::create(out_dir, network, scenario.damping > 0.0).map_err(out_error)?)
+    let damped = scenario.damping > 0.0;
+    let point = if control.resume {
+        resume::prepare(out_dir, network, scenario.energy.then_some(damped))?
     } else {
         None
     };
+    let (start, frames, energies, frames_before) = match point {
+        Some(point) => {
+            let time = point.state.time;
+            let step = (time / grid.dt()).round();
+            let on_grid = step >= 0.0
+                && step <= grid.steps() as f64
+                && grid.time(step as usize).to_bits() == time.to_bits();
+            if !on_grid {
+                return Err(RunnerError::OutputFolder {
+                    path: out_dir.to_path_buf(),
+                    message: format!(
+                        "the last complete frame is at t = {time} s, which is not a step of \
+                         dt = {} s: these files were not written by this scenario",
+                        grid.dt()
+                    ),
+                });
+            }
+            options.start_step = step as usize;
+            summary.resumed_from = Some(ResumedFrom {
+                step: options.start_step,
+                t: time,
+                frames_kept: point.frames,
+                bytes_cut: point.bytes_cut,
+            });
+            let frames = CsvFrameWriter::append(out_dir).map_err(out_error)?;
+            let energies = match &point.energy {
+                Some(history) => Some(
+                    EnergyWriter::append(out_dir, network, damped, history).map_err(out_error)?,
+                ),
+                None => None,
+            };
+            (point.state, frames, energies, point.frames)
+        }
+        None => {
+            let frames = CsvFrameWriter::create(out_dir, network.dim(), network.node_count())
+                .map_err(out_error)?;
+            let energies = if scenario.energy {
+                Some(EnergyWriter::create(out_dir, network, damped).map_err(out_error)?)
+            } else {
+                None
+            };
+            (initial, frames, energies, 0)
+        }
+    };
+    summary.status = "running".into();
+    summary.dt = grid.dt();
+    summary.t_end = grid.end();
+    summary.steps_planned = grid.steps();
+    output::write_summary(out_dir, &summary).map_err(out_error)?;
     let mut sinks = (frames, energies);
     let outcome = simulate::run(
         network,
         integrator.as_mut(),
-        initial,
+        start,
         &grid,
         &options,
         &mut sinks,
@@ -179,14 +411,20 @@ fn run_dynamic(
     }
 
     let mut files = vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)];
-    let mut summary = base_summary(scenario, network);
-    summary.status = status(outcome.error.is_some());
+    summary.status = match &outcome.error {
+        None => "completed",
+        Some(RunError::Interrupted { .. }) => "interrupted",
+        Some(_) => "failed",
+    }
+    .into();
     summary.error = outcome.error.as_ref().map(ToString::to_string);
-    summary.dt = grid.dt();
-    summary.t_end = grid.end();
     summary.steps = outcome.steps_completed;
-    summary.steps_planned = grid.steps();
-    summary.frames = outcome.frames_written;
+    summary.halving = Some(HalvingSummary {
+        max_halvings: scenario.max_halvings,
+        steps_halved: outcome.steps_halved,
+        smallest_dt: outcome.smallest_dt,
+    });
+    summary.frames = frames_before + outcome.frames_written;
     summary.newton_iterations = NewtonCounts {
         total: outcome.newton_iterations_total,
         max: outcome.newton_iterations_max,
@@ -229,6 +467,7 @@ fn run_dynamic(
 fn run_static(
     scenario: &Scenario,
     network: Network,
+    mut summary: Summary,
     out_dir: &Path,
 ) -> Result<ScenarioRun, RunnerError> {
     let start = Instant::now();
@@ -237,7 +476,6 @@ fn run_static(
         static_settings(scenario.newton),
         network.initial_positions(),
     );
-    let mut summary = base_summary(scenario, &network);
     summary.wall_seconds = start.elapsed().as_secs_f64();
     summary.status = status(result.is_err());
     let mut state = State::at_rest(&network);
@@ -305,6 +543,10 @@ fn base_summary(scenario: &Scenario, network: &Network) -> Summary {
         energy: None,
         stability_limit: None,
         equilibrium: None,
+        halving: None,
+        warnings: Vec::new(),
+        scenario_hash: String::new(),
+        resumed_from: None,
         final_state: FinalState::from_state(&at_rest, network.dim()),
         springnet_version: env!("CARGO_PKG_VERSION").into(),
     }

@@ -7,9 +7,10 @@
 //! at the last). The error then carries the explicit stability limit `2/ω_max`.
 
 use crate::analysis::{self, Energies, StabilityLimit};
-use crate::integrate::{Integrator, Method, State, StepError};
+use crate::integrate::{Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
 use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use thiserror::Error;
 
@@ -133,20 +134,35 @@ impl<A: FrameSink> FrameSink for Option<A> {
 /// How often (in steps) the loop compares the total energy with its ceiling.
 pub const ENERGY_CHECK_INTERVAL: usize = 16;
 
-/// How a run keeps frames and watches for divergence.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct RunOptions {
+/// How a run keeps frames, retries steps, watches for divergence and stops.
+#[derive(Copy, Clone, Debug)]
+pub struct RunOptions<'a> {
     /// Keep every n-th step (the first and the last are always kept).
     pub every: usize,
     /// Declare divergence when the total energy (J) exceeds this.
     pub energy_ceiling: Option<f64>,
+    /// Retry a step whose Newton solve fails as two half steps, recursively, this many
+    /// times deep; then go on at the original step.
+    pub max_halvings: usize,
+    /// The step the given state is at: 0 for a new run, where its frame is kept; a
+    /// resumed run starts later and keeps no frame for it (it is on disk already).
+    pub start_step: usize,
+    /// When this is set (by a signal handler, say), the run stops after the current step
+    /// with [`RunError::Interrupted`].
+    pub interrupt: Option<&'a AtomicBool>,
 }
 
-impl Default for RunOptions {
+/// Default [`RunOptions::max_halvings`].
+pub const DEFAULT_MAX_HALVINGS: usize = 8;
+
+impl Default for RunOptions<'_> {
     fn default() -> Self {
         Self {
             every: 1,
             energy_ceiling: None,
+            max_halvings: DEFAULT_MAX_HALVINGS,
+            start_step: 0,
+            interrupt: None,
         }
     }
 }
@@ -250,8 +266,15 @@ pub const DIVERGENCE_FACTOR: f64 = 100.0;
 /// Why a run stopped early.
 #[derive(Debug, Error)]
 pub enum RunError {
-    /// A step failed.
-    #[error("step {step} (t = {time} s → {target} s) failed: {source}")]
+    /// A step failed, also as `2^halvings` sub-steps.
+    #[error(
+        "step {step} (t = {time} s → {target} s) failed{}: {source}",
+        if *halvings > 0 {
+            format!(" also when split into sub-steps down to {} s ({halvings} halvings)", target_dt(*time, *target, *halvings))
+        } else {
+            String::new()
+        }
+    )]
     Step {
         /// The step that failed (1-based).
         step: usize,
@@ -259,12 +282,22 @@ pub enum RunError {
         time: f64,
         /// Time the step was to reach (s).
         target: f64,
-        /// Why.
+        /// How many times the step was halved before giving up.
+        halvings: usize,
+        /// Why the last attempt failed.
         source: StepError,
     },
     /// The run blew up.
     #[error("{0}")]
     Diverged(Box<Divergence>),
+    /// The run was asked to stop; it stopped after step `step`, at `time` (s).
+    #[error("interrupted after step {step} (t = {time} s)")]
+    Interrupted {
+        /// The last completed step.
+        step: usize,
+        /// Its time (s).
+        time: f64,
+    },
     /// Writing a frame failed.
     #[error("writing the frame of step {step} failed: {source}")]
     Output {
@@ -275,11 +308,20 @@ pub enum RunError {
     },
 }
 
+/// The sub-step length (s) after `halvings` halvings of the step from `time` to `target`.
+fn target_dt(time: f64, target: f64, halvings: usize) -> f64 {
+    (target - time) / (1u64 << halvings) as f64
+}
+
 /// What a run did.
 #[derive(Debug)]
 pub struct RunOutcome {
     /// Steps completed.
     pub steps_completed: usize,
+    /// Steps that converged only as halved sub-steps.
+    pub steps_halved: usize,
+    /// The shortest sub-step taken (s), if any step was halved.
+    pub smallest_dt: Option<f64>,
     /// Frames handed to the sink.
     pub frames_written: usize,
     /// Newton iterations over all steps.
@@ -301,11 +343,14 @@ pub fn run(
     integrator: &mut dyn Integrator,
     mut state: State,
     grid: &TimeGrid,
-    options: &RunOptions,
+    options: &RunOptions<'_>,
     sink: &mut dyn FrameSink,
 ) -> RunOutcome {
     let start = Instant::now();
-    let mut tally = Tally::default();
+    let mut tally = Tally {
+        steps_completed: options.start_step,
+        ..Tally::default()
+    };
     let options = RunOptions {
         every: options.every.max(1),
         ..*options
@@ -316,6 +361,8 @@ pub fn run(
     .err();
     RunOutcome {
         steps_completed: tally.steps_completed,
+        steps_halved: tally.steps_halved,
+        smallest_dt: tally.smallest_dt,
         frames_written: tally.frames_written,
         newton_iterations_total: tally.newton_iterations_total,
         newton_iterations_max: tally.newton_iterations_max,
@@ -329,6 +376,8 @@ pub fn run(
 #[derive(Default)]
 struct Tally {
     steps_completed: usize,
+    steps_halved: usize,
+    smallest_dt: Option<f64>,
     frames_written: usize,
     newton_iterations_total: usize,
     newton_iterations_max: usize,
@@ -353,18 +402,20 @@ fn run_steps(
     integrator: &mut dyn Integrator,
     state: &mut State,
     grid: &TimeGrid,
-    options: &RunOptions,
+    options: &RunOptions<'_>,
     sink: &mut dyn FrameSink,
     tally: &mut Tally,
 ) -> Result<(), RunError> {
     let every = options.every;
-    tally.keep(sink, 0, state)?;
-    for k in 1..=grid.steps() {
+    if options.start_step == 0 {
+        tally.keep(sink, 0, state)?;
+    }
+    for k in options.start_step + 1..=grid.steps() {
         let time = state.time;
         let dt = grid.step_length(k);
-        let stats = match integrator.step(network, state, dt) {
+        let stats = match step_with_halving(network, integrator, state, dt, options, tally) {
             Ok(stats) => stats,
-            Err(source) => {
+            Err((source, halvings)) => {
                 // Keep the last completed state unless it was kept already (a multiple
                 // of `every`); the step's failure is the error to report.
                 if tally.steps_completed % every != 0 {
@@ -379,6 +430,7 @@ fn run_steps(
                     step: k,
                     time,
                     target: grid.time(k),
+                    halvings,
                     source,
                 });
             }
@@ -404,8 +456,98 @@ fn run_steps(
                 }
             }
         }
+        if options
+            .interrupt
+            .is_some_and(|flag| flag.load(Ordering::Relaxed))
+        {
+            return Err(RunError::Interrupted {
+                step: k,
+                time: state.time,
+            });
+        }
     }
     Ok(())
+}
+
+/// Steps `state` by `dt`; where the Newton solve fails, retries as two half steps,
+/// recursively up to `options.max_halvings` deep. On failure `state` is as it was, and
+/// the error comes with the number of halvings tried.
+fn step_with_halving(
+    network: &Network,
+    integrator: &mut dyn Integrator,
+    state: &mut State,
+    dt: f64,
+    options: &RunOptions<'_>,
+    tally: &mut Tally,
+) -> Result<StepStats, (StepError, usize)> {
+    match integrator.step(network, state, dt) {
+        Ok(stats) => return Ok(stats),
+        Err(error @ StepError::NonFinite) => return Err((error, 0)),
+        Err(error) if options.max_halvings == 0 => return Err((error, 0)),
+        Err(_) => {}
+    }
+    // The failed step left the state as it was. Copying it costs an allocation, on this
+    // path only.
+    let backup = state.clone();
+    let mut smallest = dt;
+    match halves(
+        network,
+        integrator,
+        state,
+        dt / 2.0,
+        1,
+        options.max_halvings,
+        &mut smallest,
+    ) {
+        Ok(stats) => {
+            tally.steps_halved += 1;
+            tally.smallest_dt = Some(tally.smallest_dt.map_or(smallest, |s| s.min(smallest)));
+            Ok(stats)
+        }
+        Err(failure) => {
+            *state = backup;
+            integrator.reset();
+            Err(failure)
+        }
+    }
+}
+
+/// Two steps of `half` (s), each halved again where it fails, down to `max` halvings.
+fn halves(
+    network: &Network,
+    integrator: &mut dyn Integrator,
+    state: &mut State,
+    half: f64,
+    depth: usize,
+    max: usize,
+    smallest: &mut f64,
+) -> Result<StepStats, (StepError, usize)> {
+    let mut total = StepStats {
+        newton_iterations: 0,
+        damping_work: 0.0,
+    };
+    for _ in 0..2 {
+        let stats = match integrator.step(network, state, half) {
+            Ok(stats) => {
+                *smallest = smallest.min(half);
+                stats
+            }
+            Err(error @ StepError::NonFinite) => return Err((error, depth)),
+            Err(error) if depth == max => return Err((error, depth)),
+            Err(_) => halves(
+                network,
+                integrator,
+                state,
+                half / 2.0,
+                depth + 1,
+                max,
+                smallest,
+            )?,
+        };
+        total.newton_iterations += stats.newton_iterations;
+        total.damping_work += stats.damping_work;
+    }
+    Ok(total)
 }
 
 /// The error for a divergence found at step `step`, `state` being the last finite state.
@@ -437,7 +579,6 @@ fn diverged(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::StepStats;
     use crate::network::default_gravity;
     use crate::solve::NewtonError;
 
@@ -507,7 +648,8 @@ mod tests {
             &grid,
             &RunOptions {
                 every,
-                energy_ceiling: None,
+                max_halvings: 0,
+                ..Default::default()
             },
             &mut recorder,
         );

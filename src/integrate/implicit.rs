@@ -80,8 +80,9 @@ impl Integrator for ImplicitEuler {
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
             Err(error) => {
+                let failure = self.newton.failure(error, network, &state.positions);
                 state.positions.copy_from_slice(&self.previous);
-                return Err(error.into());
+                return Err(failure.into());
             }
         };
         let masses = network.dof_masses();
@@ -202,8 +203,9 @@ impl Integrator for Newmark {
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
             Err(error) => {
+                let failure = self.newton.failure(error, network, &state.positions);
                 state.positions.copy_from_slice(&self.previous);
-                return Err(error.into());
+                return Err(failure.into());
             }
         };
         // The solver leaves ∇E at its last iterate, xₙ₊₁.
@@ -212,10 +214,14 @@ impl Integrator for Newmark {
         let mut damping_work = 0.0;
         for &dof in network.free_dofs() {
             // aₙ₊₁ = f(xₙ₊₁)/m − c vₙ₊₁ with vₙ₊₁ = ṽ + γΔt aₙ₊₁, solved for aₙ₊₁.
-            let a_new = (force_per_mass(network, gradient, dof) - c * self.velocity_predictor[dof])
-                / (1.0 + c * gamma * dt);
+            let force = force_per_mass(network, gradient, dof);
+            let a_new = (force - c * self.velocity_predictor[dof]) / (1.0 + c * gamma * dt);
             let v_old = state.velocities[dof];
             let v_new = v_old + dt * ((1.0 - gamma) * self.acceleration[dof] + gamma * a_new);
+            // Keep aₙ₊₁ in the form the first step computes it from (xₙ₊₁, vₙ₊₁), equal to
+            // `a_new` up to rounding: then (x, v) is the whole state, and a resumed run
+            // repeats an uninterrupted one bit for bit.
+            let a_new = force - c * v_new;
             // The damping force, weighted like the accelerations, over the displacement.
             damping_work += c
                 * masses[dof]

@@ -17,7 +17,7 @@ pub use explicit::{Explicit, ExplicitScheme};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
-use crate::solve::{LinearSolveError, NewtonError, NewtonSettings};
+use crate::solve::{LinearSolveError, NewtonError, NewtonFailure, NewtonSettings};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -171,10 +171,22 @@ pub struct StepStats {
 pub enum StepError {
     /// The Newton solve of an implicit step failed.
     #[error(transparent)]
-    Newton(#[from] NewtonError),
+    Newton(Box<NewtonFailure>),
     /// An explicit step produced a NaN or infinite position or velocity.
     #[error("the state became non-finite (NaN or infinite)")]
     NonFinite,
+}
+
+impl From<NewtonError> for StepError {
+    fn from(error: NewtonError) -> Self {
+        Self::Newton(Box::new(error.into()))
+    }
+}
+
+impl From<NewtonFailure> for StepError {
+    fn from(failure: NewtonFailure) -> Self {
+        Self::Newton(Box::new(failure))
+    }
 }
 
 /// Advances a [`State`] by one time step.

@@ -1,6 +1,7 @@
 //! Input and output: the text readers, the scenario file and the result writers.
 
 pub mod output;
+pub mod resume;
 pub mod scenario;
 pub mod text;
 
@@ -131,9 +132,122 @@ fn open(path: &Path) -> Result<BufReader<File>, InputError> {
         .map_err(|source| InputError::io(path, source))
 }
 
+/// Something in the input that is accepted but probably not meant.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct InputWarning {
+    /// Where.
+    pub location: Location,
+    /// What, and what to do if it is not meant.
+    pub message: String,
+}
+
+impl fmt::Display for InputWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.location, self.message)
+    }
+}
+
+/// A network with the warnings its input raised.
+#[derive(Debug)]
+pub struct LoadedNetwork {
+    /// The network.
+    pub network: Network,
+    /// Accepted oddities: duplicate springs (when allowed), nodes with no spring.
+    pub warnings: Vec<InputWarning>,
+}
+
+/// How many node indices a warning lists before it says "and N more".
+const LISTED: usize = 10;
+
 /// Reads the files a scenario names and builds its network. Every error names the file
 /// and line (or the scenario key) it comes from.
 pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
+    load(scenario).map(|loaded| loaded.network)
+}
+
+/// [`load_network`], with the warnings: springs that join the same two nodes as an
+/// earlier one (an error unless `allow_duplicate_springs`), and nodes that no spring
+/// touches.
+pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
+    let (network, node_lines, spring_lines) = build(scenario)?;
+    let mut warnings = Vec::new();
+    // Springs joining the same pair of nodes, in either order.
+    let mut first_of_pair = std::collections::HashMap::with_capacity(network.springs().len());
+    for (index, s) in network.springs().iter().enumerate() {
+        let pair = (s.i.min(s.j), s.i.max(s.j));
+        if let Some(&earlier) = first_of_pair.get(&pair) {
+            let (line, earlier_line) = (spring_lines[index], spring_lines[earlier]);
+            let message = format!(
+                "spring {index} joins nodes {} and {}, as spring {earlier} on line \
+                 {earlier_line} does: their stiffnesses add",
+                pair.0, pair.1
+            );
+            if !scenario.allow_duplicate_springs {
+                return Err(InputError::at(
+                    &scenario.springs,
+                    line,
+                    None,
+                    format!(
+                        "{message}; delete one, or set allow_duplicate_springs = true in the \
+                         scenario if both are meant"
+                    ),
+                ));
+            }
+            warnings.push(InputWarning {
+                location: Location::File {
+                    path: scenario.springs.clone(),
+                    line: Some(line),
+                    column: None,
+                },
+                message: format!("{message} (allowed by allow_duplicate_springs)"),
+            });
+        } else {
+            first_of_pair.insert(pair, index);
+        }
+    }
+    let mut touched = vec![false; network.node_count()];
+    for s in network.springs() {
+        touched[s.i] = true;
+        touched[s.j] = true;
+    }
+    for fixed in [false, true] {
+        let lonely: Vec<usize> = (0..network.node_count())
+            .filter(|&n| !touched[n] && network.fixed_nodes()[n] == fixed)
+            .collect();
+        if lonely.is_empty() {
+            continue;
+        }
+        let mut listed: Vec<String> = lonely
+            .iter()
+            .take(LISTED)
+            .map(|&n| format!("{n} (line {})", node_lines[n]))
+            .collect();
+        if lonely.len() > LISTED {
+            listed.push(format!("and {} more", lonely.len() - LISTED));
+        }
+        let consequence = if fixed {
+            "they are fixed and take no part"
+        } else {
+            "they fall freely under gravity"
+        };
+        warnings.push(InputWarning {
+            location: Location::File {
+                path: scenario.nodes.clone(),
+                line: Some(node_lines[lonely[0]]),
+                column: None,
+            },
+            message: format!(
+                "{} node(s) have no spring: {}; {consequence}",
+                lonely.len(),
+                listed.join(", ")
+            ),
+        });
+    }
+    Ok(LoadedNetwork { network, warnings })
+}
+
+/// The network of a scenario with the file line of every node and spring.
+fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), InputError> {
     let nodes = text::read_nodes(open(&scenario.nodes)?, &scenario.nodes)?;
     let springs = text::read_springs(open(&scenario.springs)?, &scenario.springs)?;
     let node_count = nodes.lines.len();
@@ -153,7 +267,7 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
         .clone()
         .unwrap_or_else(|| default_gravity(nodes.dim));
     let triples: Vec<_> = springs.iter().map(|s| (s.i, s.j, s.stiffness)).collect();
-    Network::new(
+    let network = Network::new(
         nodes.dim,
         nodes.positions,
         &triples,
@@ -192,5 +306,7 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
             | NetworkError::PositionsLength { .. }
             | NetworkError::NonFinitePosition { .. } => InputError::file(&scenario.nodes, message),
         }
-    })
+    })?;
+    let spring_lines = springs.iter().map(|s| s.line).collect();
+    Ok((network, nodes.lines, spring_lines))
 }

@@ -1,8 +1,9 @@
-//! Result files: `trajectory.csv`, `velocity.csv` (streamed as the run goes) and
-//! `summary.json` (written atomically at the end).
+//! Result files: `trajectory.csv`, `velocity.csv`, `energy.csv` (streamed as the run
+//! goes) and `summary.json` (written atomically at the start and at the end).
 //!
 //! Floats are written in Rust's shortest round-trip form, so every value reads back
-//! bit-exact.
+//! bit-exact. Each frame's rows are handed to the operating system as soon as they are
+//! written, so a killed run loses at most a torn last line (which `--resume` cuts off).
 
 use crate::analysis::{Energies, StabilityLimit};
 use crate::integrate::State;
@@ -13,7 +14,6 @@ use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 /// Name of the positions file.
 pub const TRAJECTORY_FILE: &str = "trajectory.csv";
@@ -24,9 +24,6 @@ pub const SUMMARY_FILE: &str = "summary.json";
 
 /// Name of the energies file.
 pub const ENERGY_FILE: &str = "energy.csv";
-
-/// Buffered rows reach the disk at least this often.
-const FLUSH_INTERVAL: Duration = Duration::from_millis(200);
 
 /// One CSV file of float rows, `t` first.
 #[derive(Debug)]
@@ -46,6 +43,15 @@ impl CsvFile {
         })
     }
 
+    /// Opens an existing file to append rows to.
+    fn append(path: &Path) -> io::Result<Self> {
+        let file = std::fs::OpenOptions::new().append(true).open(path)?;
+        Ok(Self {
+            out: BufWriter::with_capacity(1 << 16, file),
+            row: String::new(),
+        })
+    }
+
     fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
         self.row.clear();
         let _ = write!(self.row, "{time:?}");
@@ -57,26 +63,15 @@ impl CsvFile {
     }
 }
 
-/// Flushes `files` when the last flush is [`FLUSH_INTERVAL`] old.
-fn flush_now_and_then(last_flush: &mut Instant, files: &mut [&mut CsvFile]) -> io::Result<()> {
-    if last_flush.elapsed() >= FLUSH_INTERVAL {
-        for file in files {
-            file.out.flush()?;
-        }
-        *last_flush = Instant::now();
-    }
-    Ok(())
-}
-
 /// Streams kept frames to `trajectory.csv` and `velocity.csv`.
 #[derive(Debug)]
 pub struct CsvFrameWriter {
     trajectory: CsvFile,
     velocity: CsvFile,
-    last_flush: Instant,
 }
 
-fn header(dim: usize, nodes: usize, prefix: &str) -> String {
+/// The header of `trajectory.csv` (`prefix` "") or `velocity.csv` (`prefix` "v").
+pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
     let mut h = String::from("t");
     for n in 0..nodes {
         for axis in &["x", "y", "z"][..dim] {
@@ -93,7 +88,14 @@ impl CsvFrameWriter {
         Ok(Self {
             trajectory: CsvFile::create(&dir.join(TRAJECTORY_FILE), &header(dim, nodes, ""))?,
             velocity: CsvFile::create(&dir.join(VELOCITY_FILE), &header(dim, nodes, "v"))?,
-            last_flush: Instant::now(),
+        })
+    }
+
+    /// Opens both CSV files in `dir` to append frames (a resumed run).
+    pub fn append(dir: &Path) -> io::Result<Self> {
+        Ok(Self {
+            trajectory: CsvFile::append(&dir.join(TRAJECTORY_FILE))?,
+            velocity: CsvFile::append(&dir.join(VELOCITY_FILE))?,
         })
     }
 
@@ -110,10 +112,7 @@ impl FrameSink for CsvFrameWriter {
             .write_row(state.time, state.positions.iter().copied())?;
         self.velocity
             .write_row(state.time, state.velocities.iter().copied())?;
-        flush_now_and_then(
-            &mut self.last_flush,
-            &mut [&mut self.trajectory, &mut self.velocity],
-        )
+        self.flush()
     }
 }
 
@@ -131,7 +130,6 @@ pub struct EnergyWriter<'a> {
     network: &'a Network,
     file: CsvFile,
     damped: bool,
-    last_flush: Instant,
     /// Energies of the first frame.
     pub first: Option<Energies>,
     /// Energies of the latest frame.
@@ -140,23 +138,43 @@ pub struct EnergyWriter<'a> {
     pub max_drift: f64,
 }
 
+/// The energy columns of `energy.csv`.
+pub fn energy_header(damped: bool) -> &'static str {
+    if damped {
+        "t,kinetic,elastic,gravity,total,dissipated"
+    } else {
+        "t,kinetic,elastic,gravity,total"
+    }
+}
+
 impl<'a> EnergyWriter<'a> {
     /// Creates `dir/energy.csv` for `network`; `damped` adds the `dissipated` column.
     pub fn create(dir: &Path, network: &'a Network, damped: bool) -> io::Result<Self> {
         std::fs::create_dir_all(dir)?;
-        let header = if damped {
-            "t,kinetic,elastic,gravity,total,dissipated"
-        } else {
-            "t,kinetic,elastic,gravity,total"
-        };
         Ok(Self {
             network,
-            file: CsvFile::create(&dir.join(ENERGY_FILE), header)?,
+            file: CsvFile::create(&dir.join(ENERGY_FILE), energy_header(damped))?,
             damped,
-            last_flush: Instant::now(),
             first: None,
             last: None,
             max_drift: 0.0,
+        })
+    }
+
+    /// Opens `dir/energy.csv` to append to, with the figures of the rows it holds.
+    pub fn append(
+        dir: &Path,
+        network: &'a Network,
+        damped: bool,
+        history: &EnergyHistory,
+    ) -> io::Result<Self> {
+        Ok(Self {
+            network,
+            file: CsvFile::append(&dir.join(ENERGY_FILE))?,
+            damped,
+            first: Some(history.first),
+            last: Some(history.last),
+            max_drift: history.max_drift,
         })
     }
 
@@ -177,7 +195,7 @@ impl FrameSink for EnergyWriter<'_> {
         let columns = if self.damped { 5 } else { 4 };
         self.file
             .write_row(state.time, values[..columns].iter().copied())?;
-        flush_now_and_then(&mut self.last_flush, &mut [&mut self.file])
+        self.flush()
     }
 }
 
@@ -185,6 +203,17 @@ impl Drop for EnergyWriter<'_> {
     fn drop(&mut self) {
         let _ = self.flush();
     }
+}
+
+/// What `energy.csv` held when a run resumed.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct EnergyHistory {
+    /// The first row.
+    pub first: Energies,
+    /// The last row.
+    pub last: Energies,
+    /// Largest `|total + dissipated − first total|` over the rows (J).
+    pub max_drift: f64,
 }
 
 /// Newton iteration counts of a run.
@@ -222,7 +251,7 @@ impl FinalState {
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Summary {
-    /// `completed` or `failed`.
+    /// `running` (written at the start), `completed`, `failed` or `interrupted`.
     pub status: String,
     /// Why the run failed, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -279,6 +308,16 @@ pub struct Summary {
     /// The equilibrium (`static`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub equilibrium: Option<EquilibriumSummary>,
+    /// Steps that needed halving (time integrators).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub halving: Option<HalvingSummary>,
+    /// What in the input was accepted but is probably not meant.
+    pub warnings: Vec<String>,
+    /// Fingerprint of the scenario and its input files; `--resume` and overwriting check it.
+    pub scenario_hash: String,
+    /// Where a resumed run took up (the counts and wall time cover the resumed part).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resumed_from: Option<ResumedFrom>,
     /// The last completed state (for `static`, the equilibrium).
     #[serde(rename = "final")]
     pub final_state: FinalState,
@@ -313,6 +352,30 @@ pub struct EnergySummary {
     /// Why `equilibrium` is missing, if it is.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub equilibrium_error: Option<String>,
+}
+
+/// Where a resumed run started.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ResumedFrom {
+    /// The step of the last complete frame.
+    pub step: usize,
+    /// Its time (s).
+    pub t: f64,
+    /// Frames on disk then, the initial one included.
+    pub frames_kept: usize,
+    /// Bytes cut off the files (torn last lines).
+    pub bytes_cut: u64,
+}
+
+/// Step halving in a summary.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct HalvingSummary {
+    /// The most halvings allowed per step.
+    pub max_halvings: usize,
+    /// Steps that converged only as halved sub-steps.
+    pub steps_halved: usize,
+    /// The shortest sub-step taken (s); `null` if none was halved.
+    pub smallest_dt: Option<f64>,
 }
 
 /// A static equilibrium in a summary.

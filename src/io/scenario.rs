@@ -48,6 +48,10 @@ pub struct Scenario {
     pub newmark: NewmarkParameters,
     /// Linear viscous damping `c` (1/s): the force `−c m v`. 0 is off.
     pub damping: f64,
+    /// How many times a failing implicit step is halved before the run stops.
+    pub max_halvings: usize,
+    /// Accept springs that join the same two nodes (their stiffnesses add).
+    pub allow_duplicate_springs: bool,
     /// Keep every n-th step in the output (the first and last are always kept).
     pub output_every: usize,
     /// Write `energy.csv` and the energy figures of `summary.json` (this costs one static
@@ -66,6 +70,8 @@ struct ScenarioToml {
     mass: Option<f64>,
     masses: Option<PathBuf>,
     gravity: Option<Vec<f64>>,
+    #[serde(default)]
+    allow_duplicate_springs: bool,
     time: Option<TimeToml>,
     #[serde(default)]
     integrator: IntegratorToml,
@@ -95,6 +101,8 @@ struct IntegratorToml {
     gamma: f64,
     #[serde(default)]
     damping: f64,
+    #[serde(default = "default_max_halvings")]
+    max_halvings: usize,
 }
 
 impl Default for IntegratorToml {
@@ -106,10 +114,14 @@ impl Default for IntegratorToml {
             beta: default_beta(),
             gamma: default_gamma(),
             damping: 0.0,
+            max_halvings: default_max_halvings(),
         }
     }
 }
 
+fn default_max_halvings() -> usize {
+    crate::simulate::DEFAULT_MAX_HALVINGS
+}
 fn default_beta() -> f64 {
     NewmarkParameters::default().beta
 }
@@ -239,6 +251,8 @@ impl Scenario {
                 gamma: parsed.integrator.gamma,
             },
             damping: parsed.integrator.damping,
+            max_halvings: parsed.integrator.max_halvings,
+            allow_duplicate_springs: parsed.allow_duplicate_springs,
             output_every: parsed.output.every,
             energy: parsed.output.energy,
         })
@@ -250,6 +264,16 @@ impl Scenario {
             newton: self.newton,
             newmark: self.newmark,
             damping: self.damping,
+        }
+    }
+
+    /// How the time loop keeps frames and retries steps (the energy ceiling is the
+    /// runner's).
+    pub fn run_options(&self) -> crate::simulate::RunOptions<'static> {
+        crate::simulate::RunOptions {
+            every: self.output_every,
+            max_halvings: self.max_halvings,
+            ..Default::default()
         }
     }
 
@@ -324,6 +348,15 @@ impl Scenario {
                 format!(
                     "tolerance = {}: it must be a finite number > 0 (N)",
                     self.newton.tolerance
+                ),
+            );
+        }
+        if self.max_halvings > 30 {
+            return fail(
+                "integrator.max_halvings",
+                format!(
+                    "max_halvings = {}: at most 30 (2^30 sub-steps per step); 8 is the default",
+                    self.max_halvings
                 ),
             );
         }

@@ -4,4 +4,6 @@ pub mod linear;
 pub mod newton;
 
 pub use linear::{LinearSolveError, SparseCholesky};
-pub use newton::{IncrementalPotential, NewtonError, NewtonReport, NewtonSettings, NewtonSolver};
+pub use newton::{
+    IncrementalPotential, NewtonError, NewtonFailure, NewtonReport, NewtonSettings, NewtonSolver,
+};

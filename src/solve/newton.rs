@@ -121,6 +121,123 @@ pub enum NewtonError {
     },
 }
 
+/// A failed solve with what it went through.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewtonFailure {
+    /// What failed.
+    pub error: NewtonError,
+    /// The residual norm (N) at each iterate.
+    pub history: Vec<f64>,
+    /// What probably caused it, and what to try.
+    pub likely_cause: String,
+}
+
+impl std::fmt::Display for NewtonFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.error)?;
+        if !self.history.is_empty() {
+            let n = self.history.len();
+            let shown: Vec<String> = self
+                .history
+                .iter()
+                .enumerate()
+                .filter(|&(k, _)| k < 4 || k + 3 >= n)
+                .map(|(_, r)| format!("{r:.3e}"))
+                .collect();
+            let shown = if n > 7 {
+                format!("{}, …, {}", shown[..4].join(", "), shown[4..].join(", "))
+            } else {
+                shown.join(", ")
+            };
+            write!(f, "; residual history over {n} iterates (N): {shown}")?;
+        }
+        write!(f, "; likely cause: {}", self.likely_cause)
+    }
+}
+
+impl std::error::Error for NewtonFailure {}
+
+impl From<NewtonError> for NewtonFailure {
+    fn from(error: NewtonError) -> Self {
+        let likely_cause = likely_cause(&error, None, &[], &[]);
+        Self {
+            error,
+            history: Vec::new(),
+            likely_cause,
+        }
+    }
+}
+
+/// Relative length `L/l` below which a spring counts as collapsing.
+const COLLAPSED: f64 = 0.05;
+
+/// A likely cause of `error`, judged from the iterate `x` and the residual `history`.
+fn likely_cause(
+    error: &NewtonError,
+    network: Option<&Network>,
+    x: &[f64],
+    history: &[f64],
+) -> String {
+    if let Some(network) = network {
+        let dim = network.dim();
+        let shortest = network
+            .springs()
+            .iter()
+            .enumerate()
+            .map(|(index, s)| {
+                let length = (0..dim)
+                    .map(|a| (x[s.i * dim + a] - x[s.j * dim + a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                (index, s, length / s.rest_length)
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        if let Some((index, s, ratio)) = shortest {
+            if ratio < COLLAPSED || ratio.is_nan() {
+                return format!(
+                    "spring {index} (nodes {}–{}) is compressed to {ratio:.2e} of its rest \
+                     length: the network is collapsing or inverting in this step; lower dt, \
+                     or check the spring's stiffness and the loads",
+                    s.i, s.j
+                );
+            }
+        }
+    }
+    match error {
+        NewtonError::NonFinite { .. } => {
+            "a value overflowed or a spring reached zero length; lower dt".into()
+        }
+        NewtonError::Factorization { .. } => {
+            "the Newton matrix is not positive definite (a node with no stiffness and no \
+             inertia); check that every free node is held by springs"
+                .into()
+        }
+        NewtonError::LineSearch { .. } => {
+            "no step along the Newton direction lowers the incremental potential: the step \
+             is too nonlinear for Newton from xₙ; lower dt"
+                .into()
+        }
+        NewtonError::MaxIterations {
+            iterations,
+            tolerance,
+            ..
+        } => match history {
+            [.., before, last] if *last < 0.5 * before => format!(
+                "Newton was still converging when it reached max_iterations = {iterations} \
+                 (residual {:.3e} → {last:.3e} N): the step is large for the nonlinearity; \
+                 raise max_iterations or lower dt",
+                history[0]
+            ),
+            [.., last] => format!(
+                "the residual stopped falling at {last:.3e} N: if that is tiny beside the \
+                 forces, the tolerance {tolerance:e} N is below what double precision \
+                 resolves here (loosen it); otherwise lower dt"
+            ),
+            [] => "raise max_iterations or lower dt".into(),
+        },
+    }
+}
+
 /// Newton's method on [`IncrementalPotential`]s of one network, with every buffer
 /// (pattern, symbolic factorisation, factor, vectors) allocated once.
 #[derive(Debug)]
@@ -133,6 +250,8 @@ pub struct NewtonSolver {
     residual: Vec<f64>,
     direction: Vec<f64>,
     trial: Vec<f64>,
+    /// Residual norms of the current (or last) solve, one per iterate.
+    history: Vec<f64>,
 }
 
 impl NewtonSolver {
@@ -154,6 +273,7 @@ impl NewtonSolver {
             residual: vec![0.0; n_free],
             direction: vec![0.0; n_free],
             trial: network.initial_positions().to_vec(),
+            history: Vec::with_capacity(settings.max_iterations + 1),
         })
     }
 
@@ -170,6 +290,22 @@ impl NewtonSolver {
     /// The sparse Cholesky factorisation; `None` when no DOF is free.
     pub fn cholesky(&self) -> Option<&SparseCholesky> {
         self.cholesky.as_ref()
+    }
+
+    /// The 2-norm of the free residual (N) at each iterate of the last solve.
+    pub fn history(&self) -> &[f64] {
+        &self.history
+    }
+
+    /// `error`, from the last solve, with its residual history and a likely cause judged
+    /// at its last iterate `x` (all DOFs, m).
+    pub fn failure(&self, error: NewtonError, network: &Network, x: &[f64]) -> NewtonFailure {
+        let likely_cause = likely_cause(&error, Some(network), x, &self.history);
+        NewtonFailure {
+            error,
+            history: self.history.clone(),
+            likely_cause,
+        }
     }
 
     /// `∇E` (N, all DOFs) at the last iterate of the last solve: after a converged solve,
@@ -219,7 +355,10 @@ impl NewtonSolver {
             });
         }
         let mut residual_norm = residual_into(phi, x, &mut self.gradient, &mut self.residual);
+        self.history.clear();
         for iteration in 0..=self.settings.max_iterations {
+            // Within the capacity reserved in `try_new`: no allocation.
+            self.history.push(residual_norm);
             if !residual_norm.is_finite() {
                 return Err(NewtonError::NonFinite { iteration });
             }
