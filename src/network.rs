@@ -75,6 +75,22 @@ pub enum NetworkError {
         /// Second node.
         j: usize,
     },
+    /// A spring's length overflows double precision.
+    #[error(
+        "spring {spring} joins nodes {i} and {j}, whose distance {rest_length} m overflows \
+         double precision (squared lengths must stay below about 1e308): rescale the \
+         coordinates, e.g. to another unit"
+    )]
+    SpringTooLong {
+        /// The spring.
+        spring: usize,
+        /// First node.
+        i: usize,
+        /// Second node.
+        j: usize,
+        /// The length computed.
+        rest_length: f64,
+    },
     /// A stiffness is zero, negative or not finite.
     #[error("spring {spring} has stiffness {stiffness}; it must be a finite number > 0 (N)")]
     Stiffness {
@@ -221,6 +237,16 @@ impl Network {
                 .sqrt();
             if rest_length == 0.0 {
                 return Err(NetworkError::ZeroLengthSpring { spring, i, j });
+            }
+            // The energy squares the strain and the solver squares forces: keep the
+            // length's square finite.
+            if !(rest_length * rest_length).is_finite() {
+                return Err(NetworkError::SpringTooLong {
+                    spring,
+                    i,
+                    j,
+                    rest_length,
+                });
             }
             built.push(Spring {
                 i,

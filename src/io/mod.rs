@@ -282,6 +282,7 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             NetworkError::SpringNodeOutOfRange { spring, .. }
             | NetworkError::SelfSpring { spring, .. }
             | NetworkError::ZeroLengthSpring { spring, .. }
+            | NetworkError::SpringTooLong { spring, .. }
             | NetworkError::Stiffness { spring, .. } => {
                 InputError::at(&scenario.springs, springs[*spring].line, None, message)
             }

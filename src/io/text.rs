@@ -194,12 +194,12 @@ fn fields(n: usize) -> String {
     }
 }
 
-/// A line that starts with something no number starts with.
+/// A line whose first field is not a number, not even NaN or infinity.
 fn looks_like_stray_text(data: &str) -> bool {
-    data.trim_start()
-        .chars()
-        .next()
-        .is_some_and(|c| !(c.is_ascii_digit() || matches!(c, '-' | '+' | '.')))
+    // Not when the first field reads as a number at all (`nan`, `inf` and `1e400` do).
+    data.split([',', ' ', '\t'])
+        .find(|field| !field.is_empty())
+        .is_some_and(|first| first.parse::<f64>().is_err())
 }
 
 /// Node positions read from a nodes file.

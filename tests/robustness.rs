@@ -1,0 +1,377 @@
+//! Robustness with the real binary: step halving, kill -9 and SIGINT followed by
+//! `--resume` (byte-identical to an uninterrupted run), overwrite protection and
+//! determinism.
+
+mod common;
+
+use serde_json::Value;
+use springnet::io::scenario::Scenario;
+use springnet::runner::run_scenario;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn springnet() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_springnet"))
+}
+
+fn run(args: &[&str]) -> Output {
+    springnet().args(args).output().expect("run springnet")
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn homework_b() -> String {
+    common::example("homework-b")
+        .join("scenario.toml")
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Complete lines in `path` (0 if it does not exist yet).
+fn lines(path: &Path) -> usize {
+    std::fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+}
+
+/// Starts `springnet run ARGS --out DIR` and waits until `trajectory.csv` has `rows`
+/// lines; returns the child, still running.
+fn start_and_wait_for_rows(args: &[&str], out: &Path, rows: usize) -> Child {
+    let mut child = springnet()
+        .arg("run")
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while lines(&out.join("trajectory.csv")) < rows {
+        assert!(Instant::now() < deadline, "no {rows} rows in 60 s");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be interrupted: make it longer"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child
+}
+
+const RESULTS: [&str; 3] = ["trajectory.csv", "velocity.csv", "energy.csv"];
+
+/// Runs `args` uninterrupted into one folder and, into another, kills it with SIGKILL
+/// after `rows` rows, tears the last line, resumes, and checks the files are identical.
+fn kill_and_resume_matches_an_uninterrupted_run(name: &str, args: &[&str], rows: usize) {
+    let whole = common::fresh_dir(&format!("whole-{name}"));
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", whole.to_str().unwrap()]);
+    let output = run(&all);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+
+    let killed = common::fresh_dir(&format!("killed-{name}"));
+    let mut child = start_and_wait_for_rows(args, &killed, rows);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert_eq!(
+        summary(&killed)["status"],
+        "running",
+        "{name}: killed mid-run"
+    );
+    // Whatever the kill left, add a torn line as a crash mid-write would.
+    let trajectory = killed.join("trajectory.csv");
+    let mut torn = std::fs::read(&trajectory).unwrap();
+    torn.extend_from_slice(b"3.14159,0.0,0.");
+    std::fs::write(&trajectory, torn).unwrap();
+
+    let mut resume = vec!["run"];
+    resume.extend_from_slice(args);
+    resume.extend_from_slice(&["--resume", killed.to_str().unwrap()]);
+    let output = run(&resume);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let s = summary(&killed);
+    assert_eq!(s["status"], "completed");
+    assert!(
+        s["resumed_from"]["bytes_cut"].as_u64().unwrap() >= 14,
+        "{s}"
+    );
+    assert!(s["resumed_from"]["step"].as_u64().unwrap() > 0);
+    for file in RESULTS {
+        let (a, b) = (
+            std::fs::read(whole.join(file)).unwrap(),
+            std::fs::read(killed.join(file)).unwrap(),
+        );
+        assert!(a == b, "{name}: {file} differs after kill -9 and --resume");
+    }
+    assert_eq!(s["frames"], summary(&whole)["frames"]);
+}
+
+#[test]
+fn implicit_euler_resumes_byte_identically_after_kill_9() {
+    let args = [
+        &homework_b(),
+        "--dt",
+        "1e-5",
+        "--t-end",
+        "20",
+        "--every",
+        "100",
+    ];
+    kill_and_resume_matches_an_uninterrupted_run("implicit-euler", &args, 2000);
+}
+
+#[test]
+fn damped_newmark_resumes_byte_identically_after_kill_9() {
+    let args = [
+        &homework_b(),
+        "--method",
+        "newmark",
+        "--damping",
+        "0.3",
+        "--dt",
+        "1e-5",
+        "--t-end",
+        "20",
+        "--every",
+        "100",
+    ];
+    kill_and_resume_matches_an_uninterrupted_run("newmark", &args, 2000);
+}
+
+#[test]
+fn verlet_resumes_byte_identically_after_kill_9() {
+    let args = [
+        &homework_b(),
+        "--method",
+        "verlet",
+        "--dt",
+        "1e-7",
+        "--t-end",
+        "2",
+        "--every",
+        "10000",
+    ];
+    kill_and_resume_matches_an_uninterrupted_run("verlet", &args, 200);
+}
+
+#[test]
+fn sigint_finishes_the_step_records_interrupted_and_exits_130() {
+    let out = common::fresh_dir("sigint");
+    let args = [
+        &homework_b(),
+        "--method",
+        "symplectic-euler",
+        "--dt",
+        "1e-7",
+        "--t-end",
+        "2",
+        "--every",
+        "10000",
+    ];
+    let child = start_and_wait_for_rows(&args, &out, 100);
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -INT {}", child.id())])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(130));
+    let s = summary(&out);
+    assert_eq!(s["status"], "interrupted");
+    assert!(s["error"]
+        .as_str()
+        .unwrap()
+        .starts_with("interrupted after step"));
+    // Every row on disk is complete, and every file has the same frames.
+    let rows = lines(&out.join("trajectory.csv"));
+    for file in RESULTS {
+        let bytes = std::fs::read(out.join(file)).unwrap();
+        assert_eq!(bytes.last(), Some(&b'\n'), "{file}");
+        assert_eq!(lines(&out.join(file)), rows, "{file}");
+    }
+    // ... and it resumes to the end.
+    let mut resume = vec!["run"];
+    resume.extend_from_slice(&args);
+    resume.extend_from_slice(&["--resume", out.to_str().unwrap()]);
+    assert!(run(&resume).status.success());
+    assert_eq!(summary(&out)["status"], "completed");
+    assert_eq!(lines(&out.join("trajectory.csv")), 2001 + 1);
+}
+
+/// A copy of network (b) whose springs file is changed.
+fn other_network() -> PathBuf {
+    let dir = common::fresh_dir("other-network");
+    for f in ["nodes.txt", "scenario.toml"] {
+        std::fs::copy(common::example("homework-b").join(f), dir.join(f)).unwrap();
+    }
+    std::fs::write(
+        dir.join("springs.txt"),
+        "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 6\n",
+    )
+    .unwrap();
+    dir.join("scenario.toml")
+}
+
+#[test]
+fn results_of_another_scenario_are_never_overwritten_without_force() {
+    let out = common::fresh_dir("overwrite");
+    let out_s = out.to_str().unwrap();
+    let b = homework_b();
+    let other = other_network();
+    let other_s = other.to_str().unwrap();
+    assert!(run(&["run", &b, "--out", out_s, "--t-end", "1"])
+        .status
+        .success());
+    let before = std::fs::read(out.join("trajectory.csv")).unwrap();
+    // The same scenario again: fine.
+    assert!(run(&["run", &b, "--out", out_s, "--t-end", "1"])
+        .status
+        .success());
+    // Another one: refused, nothing touched.
+    let refused = run(&["run", other_s, "--out", out_s, "--t-end", "1"]);
+    assert_eq!(refused.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("different scenario") && stderr.contains("--force"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), before);
+    // A different end time is a different scenario too.
+    assert_eq!(
+        run(&["run", &b, "--out", out_s, "--t-end", "2"])
+            .status
+            .code(),
+        Some(2)
+    );
+    // --force overwrites.
+    assert!(
+        run(&["run", other_s, "--out", out_s, "--t-end", "1", "--force"])
+            .status
+            .success()
+    );
+    assert_ne!(std::fs::read(out.join("trajectory.csv")).unwrap(), before);
+    // A folder with files that are not springnet's results is refused as well.
+    let foreign = common::fresh_dir("foreign");
+    std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    let f = foreign.to_str().unwrap();
+    let refused = run(&["run", &b, "--out", f]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("not this scenario's results"));
+    assert!(run(&["run", &b, "--out", f, "--force", "--t-end", "1"])
+        .status
+        .success());
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "mine"
+    );
+}
+
+#[test]
+fn resume_refuses_another_scenario_and_an_empty_folder() {
+    let out = common::fresh_dir("resume-refuses");
+    let out_s = out.to_str().unwrap();
+    assert!(run(&["run", &homework_b(), "--out", out_s, "--t-end", "1"])
+        .status
+        .success());
+    let other = other_network();
+    let refused = run(&[
+        "run",
+        other.to_str().unwrap(),
+        "--t-end",
+        "1",
+        "--resume",
+        out_s,
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("different scenario or different input files"),
+        "{stderr}"
+    );
+    let empty = common::fresh_dir("resume-empty");
+    let refused = run(&["run", &homework_b(), "--resume", empty.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("nothing to resume"));
+}
+
+#[test]
+fn output_is_byte_identical_across_runs_and_thread_counts() {
+    let b = homework_b();
+    for method in ["implicit-euler", "newmark", "verlet"] {
+        let mut outputs = Vec::new();
+        for threads in ["1", "2", "2"] {
+            let out = common::fresh_dir(&format!("determinism-{method}-{}", outputs.len()));
+            let status = springnet()
+                .args(["run", &b, "--method", method, "--dt", "0.01", "--out"])
+                .arg(&out)
+                .env("RAYON_NUM_THREADS", threads)
+                .output()
+                .unwrap()
+                .status;
+            assert!(status.success());
+            outputs.push(RESULTS.map(|f| std::fs::read(out.join(f)).unwrap()));
+        }
+        assert!(outputs.windows(2).all(|w| w[0] == w[1]), "{method}");
+    }
+}
+
+#[test]
+fn a_step_that_fails_is_halved_until_it_converges_and_agrees_with_small_steps() {
+    // A stiff chain (k = 1e4 N, 100 kg nodes, ω = 10 rad/s) between two fixed ends,
+    // released horizontally: at Δt = 10 s the first step must stretch the springs by
+    // about 11 % from a start with no stiffness across them, which Newton does not
+    // manage within 4 iterations.
+    let case = |name: &str, dt: &str| {
+        common::write_case(
+            name,
+            "0 0\n1 0\n2 0\n3 0\n4 0\n",
+            "0 1 1e4\n1 2 1e4\n2 3 1e4\n3 4 1e4\n",
+            "fixed = [0, 4]\nmass = 100.0\n[integrator]\nmax_iterations = 4\ntolerance = 1e-9",
+            &format!("dt = {dt}\nend = 200"),
+        )
+    };
+    let large = case("halving-large", "10");
+    let run_of = |path: &Path| {
+        let scenario = Scenario::from_file(path).unwrap();
+        run_scenario(&scenario, &path.parent().unwrap().join("out")).unwrap()
+    };
+    let halved = run_of(&large);
+    assert_eq!(
+        halved.summary.status, "completed",
+        "{:?}",
+        halved.summary.error
+    );
+    let halving = halved.summary.halving.clone().unwrap();
+    assert!(halving.steps_halved >= 1, "{halving:?}");
+    let smallest = halving.smallest_dt.unwrap();
+    assert!(smallest < 10.0 && smallest >= 10.0 / 256.0, "{smallest}");
+    // Without halving the same scenario stops at step 1.
+    let mut strict = Scenario::from_file(&large).unwrap();
+    strict.max_halvings = 0;
+    let stopped = run_scenario(&strict, &common::fresh_dir("halving-none")).unwrap();
+    assert_eq!(stopped.summary.status, "failed");
+    let message = stopped.summary.error.unwrap();
+    assert!(message.contains("residual history"), "{message}");
+    assert!(message.contains("likely cause"), "{message}");
+    // The halved run settles where a run at Δt = 0.1 s settles (the static equilibrium).
+    let small = run_of(&case("halving-small", "0.1"));
+    for (a, b) in halved
+        .summary
+        .final_state
+        .positions
+        .iter()
+        .flatten()
+        .zip(small.summary.final_state.positions.iter().flatten())
+    {
+        assert!((a - b).abs() < 1e-8, "{a} vs {b}");
+    }
+}
