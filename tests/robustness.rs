@@ -353,7 +353,7 @@ fn a_step_that_fails_is_halved_until_it_converges_and_agrees_with_small_steps() 
     let halving = halved.summary.halving.clone().unwrap();
     assert!(halving.steps_halved >= 1, "{halving:?}");
     let smallest = halving.smallest_dt.unwrap();
-    assert!(smallest < 10.0 && smallest >= 10.0 / 256.0, "{smallest}");
+    assert!((10.0 / 256.0..10.0).contains(&smallest), "{smallest}");
     // Without halving the same scenario stops at step 1.
     let mut strict = Scenario::from_file(&large).unwrap();
     strict.max_halvings = 0;
