@@ -40,7 +40,18 @@ enum Command {
     ///   springnet run examples/homework-b/scenario.toml --method static --out out/static
     ///   springnet run --nodes nodes.txt --springs springs.txt --fixed 0,2 --dt 0.1 --t-end 100
     #[command(verbatim_doc_comment)]
-    Run(RunArgs),
+    Run(Box<RunArgs>),
+    /// Read and check a scenario and its input files without running it: counts, and
+    /// every warning (nodes with no spring, allowed duplicate springs).
+    ///
+    /// Exit code 0 when the input is valid, 2 when it is not.
+    Check(CheckArgs),
+}
+
+#[derive(Args, Debug)]
+struct CheckArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -312,10 +323,32 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn check(args: &CheckArgs) -> Result<ExitCode> {
+    let start = std::time::Instant::now();
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let loaded = springnet::io::load(&scenario)?;
+    let network = &loaded.network;
+    for warning in &loaded.warnings {
+        eprintln!("warning: {warning}");
+    }
+    println!(
+        "{}: valid ({}D, {} nodes, {} springs, {} free DOFs, {} warnings), read in {:.3} s",
+        args.scenario.display(),
+        network.dim(),
+        network.node_count(),
+        network.springs().len(),
+        network.free_dofs().len(),
+        loaded.warnings.len(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run(args),
+        Command::Check(args) => check(args),
     };
     match result {
         Ok(code) => code,

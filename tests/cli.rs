@@ -409,3 +409,33 @@ fn no_energy_flag_skips_the_energy_file() {
     assert!(s["energy_lost_fraction"].is_null());
     assert!(s.get("energy").is_none());
 }
+
+#[test]
+fn check_reads_a_scenario_without_running_it() {
+    let output = springnet(&["check", &homework_b_scenario()]);
+    assert!(output.status.success());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 0 warnings)"),
+        "{stdout}"
+    );
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    let duplicate = springnet(&[
+        "check",
+        corpus
+            .join("duplicate-spring/scenario.toml")
+            .to_str()
+            .unwrap(),
+    ]);
+    assert_eq!(duplicate.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&duplicate.stderr).contains("allow_duplicate_springs"));
+    let lonely = springnet(&[
+        "check",
+        corpus
+            .join("node-without-spring/scenario.toml")
+            .to_str()
+            .unwrap(),
+    ]);
+    assert!(lonely.status.success());
+    assert!(String::from_utf8_lossy(&lonely.stderr).contains("warning: "));
+}

@@ -171,39 +171,58 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
     let mut warnings = Vec::new();
-    // Springs joining the same pair of nodes, in either order.
-    let mut first_of_pair = std::collections::HashMap::with_capacity(network.springs().len());
-    for (index, s) in network.springs().iter().enumerate() {
-        let pair = (s.i.min(s.j), s.i.max(s.j));
-        if let Some(&earlier) = first_of_pair.get(&pair) {
-            let (line, earlier_line) = (spring_lines[index], spring_lines[earlier]);
-            let message = format!(
-                "spring {index} joins nodes {} and {}, as spring {earlier} on line \
-                 {earlier_line} does: their stiffnesses add",
-                pair.0, pair.1
-            );
-            if !scenario.allow_duplicate_springs {
-                return Err(InputError::at(
-                    &scenario.springs,
-                    line,
-                    None,
-                    format!(
-                        "{message}; delete one, or set allow_duplicate_springs = true in the \
-                         scenario if both are meant"
-                    ),
-                ));
-            }
-            warnings.push(InputWarning {
-                location: Location::File {
-                    path: scenario.springs.clone(),
-                    line: Some(line),
-                    column: None,
-                },
-                message: format!("{message} (allowed by allow_duplicate_springs)"),
-            });
+    // Springs joining the same pair of nodes, in either order: sort the pairs (with
+    // their spring index) and compare neighbours. Cheaper than hashing at 10⁷ springs.
+    let mut pairs: Vec<(u64, u32)> = network
+        .springs()
+        .iter()
+        .enumerate()
+        .map(|(index, s)| {
+            let key = ((s.i.min(s.j) as u64) << 32) | s.i.max(s.j) as u64;
+            (key, index as u32)
+        })
+        .collect();
+    pairs.sort_unstable();
+    // (later spring, first spring of its pair), in file order.
+    let mut duplicates: Vec<(usize, usize)> = Vec::new();
+    let mut group_start = 0;
+    for k in 1..pairs.len() {
+        if pairs[k].0 == pairs[group_start].0 {
+            duplicates.push((pairs[k].1 as usize, pairs[group_start].1 as usize));
         } else {
-            first_of_pair.insert(pair, index);
+            group_start = k;
         }
+    }
+    drop(pairs);
+    duplicates.sort_unstable();
+    for (index, earlier) in duplicates {
+        let s = &network.springs()[index];
+        let (line, earlier_line) = (spring_lines[index], spring_lines[earlier]);
+        let message = format!(
+            "spring {index} joins nodes {} and {}, as spring {earlier} on line {earlier_line} \
+             does: their stiffnesses add",
+            s.i.min(s.j),
+            s.i.max(s.j)
+        );
+        if !scenario.allow_duplicate_springs {
+            return Err(InputError::at(
+                &scenario.springs,
+                line,
+                None,
+                format!(
+                    "{message}; delete one, or set allow_duplicate_springs = true in the \
+                     scenario if both are meant"
+                ),
+            ));
+        }
+        warnings.push(InputWarning {
+            location: Location::File {
+                path: scenario.springs.clone(),
+                line: Some(line),
+                column: None,
+            },
+            message: format!("{message} (allowed by allow_duplicate_springs)"),
+        });
     }
     let mut touched = vec![false; network.node_count()];
     for s in network.springs() {
@@ -266,7 +285,10 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
         .gravity
         .clone()
         .unwrap_or_else(|| default_gravity(nodes.dim));
+    // Split the records (and let them go) before the network copies the springs.
+    let spring_lines: Vec<usize> = springs.iter().map(|s| s.line).collect();
     let triples: Vec<_> = springs.iter().map(|s| (s.i, s.j, s.stiffness)).collect();
+    drop(springs);
     let network = Network::new(
         nodes.dim,
         nodes.positions,
@@ -284,7 +306,7 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             | NetworkError::ZeroLengthSpring { spring, .. }
             | NetworkError::SpringTooLong { spring, .. }
             | NetworkError::Stiffness { spring, .. } => {
-                InputError::at(&scenario.springs, springs[*spring].line, None, message)
+                InputError::at(&scenario.springs, spring_lines[*spring], None, message)
             }
             NetworkError::Mass { node, .. } => match &mass_lines {
                 Some((path, lines)) => InputError::at(path, lines[*node], None, message),
@@ -308,6 +330,6 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             | NetworkError::NonFinitePosition { .. } => InputError::file(&scenario.nodes, message),
         }
     })?;
-    let spring_lines = springs.iter().map(|s| s.line).collect();
+    drop(triples);
     Ok((network, nodes.lines, spring_lines))
 }
