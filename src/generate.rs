@@ -1,6 +1,276 @@
-//! Generated networks for tests and benchmarks.
+//! Generated networks: sheets, cloth and lattices, for users (`springnet generate`),
+//! tests and benchmarks.
+//!
+//! A [`Generated`] network is plain data — positions, springs, fixed nodes, a node mass
+//! — that becomes a [`Network`] or is written as `nodes.txt`, `springs.txt` and
+//! `scenario.toml`.
 
 use crate::network::{default_gravity, Network, NetworkError};
+use std::fmt::Write as _;
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+
+/// Which nodes of a sheet are fixed.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+pub enum Fix {
+    /// The top row.
+    #[default]
+    Top,
+    /// The left column.
+    Left,
+    /// The four corners.
+    Corners,
+    /// None: the sheet falls freely.
+    None,
+}
+
+impl std::str::FromStr for Fix {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "top" => Ok(Fix::Top),
+            "left" => Ok(Fix::Left),
+            "corners" => Ok(Fix::Corners),
+            "none" => Ok(Fix::None),
+            _ => Err(format!("`{s}`: expected top, left, corners or none")),
+        }
+    }
+}
+
+/// A 2D sheet of `nx × ny` nodes.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Sheet {
+    /// Nodes along x.
+    pub nx: usize,
+    /// Nodes along y.
+    pub ny: usize,
+    /// Node spacing (m).
+    pub spacing: f64,
+    /// Stiffness of every spring (N).
+    pub stiffness: f64,
+    /// Total mass (kg), shared equally by the nodes.
+    pub total_mass: f64,
+    /// Both diagonals of every cell.
+    pub shear: bool,
+    /// Skip-one springs along x and y (bending).
+    pub bend: bool,
+    /// Fixed nodes.
+    pub fix: Fix,
+}
+
+/// Network data ready to build or write.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Generated {
+    /// 2 or 3.
+    pub dim: usize,
+    /// Flat positions (m).
+    pub positions: Vec<f64>,
+    /// `(i, j, k)`.
+    pub springs: Vec<(usize, usize, f64)>,
+    /// Fixed nodes.
+    pub fixed: Vec<usize>,
+    /// Mass of every node (kg).
+    pub node_mass: f64,
+}
+
+/// Index of node `(ix, iy)` in a row-major grid `nx` wide.
+fn grid(nx: usize) -> impl Fn(usize, usize) -> usize {
+    move |ix, iy| iy * nx + ix
+}
+
+impl Sheet {
+    /// The sheet in the x–y plane, row 0 at y = 0 and the rows below it.
+    pub fn generate(&self) -> Generated {
+        let (nx, ny, k) = (self.nx, self.ny, self.stiffness);
+        let id = grid(nx);
+        let mut positions = Vec::with_capacity(2 * nx * ny);
+        for iy in 0..ny {
+            for ix in 0..nx {
+                positions.push(ix as f64 * self.spacing);
+                positions.push(-(iy as f64) * self.spacing);
+            }
+        }
+        let mut springs = Vec::with_capacity(nx * ny * (2 + 2 * usize::from(self.shear)));
+        for iy in 0..ny {
+            for ix in 0..nx {
+                if ix + 1 < nx {
+                    springs.push((id(ix, iy), id(ix + 1, iy), k));
+                }
+                if iy + 1 < ny {
+                    springs.push((id(ix, iy), id(ix, iy + 1), k));
+                }
+                if self.shear && ix + 1 < nx && iy + 1 < ny {
+                    springs.push((id(ix, iy), id(ix + 1, iy + 1), k));
+                    springs.push((id(ix + 1, iy), id(ix, iy + 1), k));
+                }
+                if self.bend && ix + 2 < nx {
+                    springs.push((id(ix, iy), id(ix + 2, iy), k));
+                }
+                if self.bend && iy + 2 < ny {
+                    springs.push((id(ix, iy), id(ix, iy + 2), k));
+                }
+            }
+        }
+        let fixed = match self.fix {
+            Fix::Top => (0..nx).collect(),
+            Fix::Left => (0..ny).map(|iy| id(0, iy)).collect(),
+            Fix::Corners => {
+                let mut c = vec![id(0, 0), id(nx - 1, 0), id(0, ny - 1), id(nx - 1, ny - 1)];
+                c.sort_unstable();
+                c.dedup();
+                c
+            }
+            Fix::None => Vec::new(),
+        };
+        Generated {
+            dim: 2,
+            positions,
+            springs,
+            fixed,
+            node_mass: self.total_mass / (nx * ny) as f64,
+        }
+    }
+}
+
+/// A 3D cloth: an `nx × ny` sheet in the horizontal x–y plane at z = 0, with structural
+/// and shear springs, pinned at its two corners on the y = 0 edge, falling under gravity.
+pub fn cloth(nx: usize, ny: usize, spacing: f64, stiffness: f64, total_mass: f64) -> Generated {
+    let flat = Sheet {
+        nx,
+        ny,
+        spacing,
+        stiffness,
+        total_mass,
+        shear: true,
+        bend: false,
+        fix: Fix::None,
+    }
+    .generate();
+    let positions = flat
+        .positions
+        .chunks_exact(2)
+        .flat_map(|p| [p[0], -p[1], 0.0])
+        .collect();
+    let mut fixed = vec![0, nx - 1];
+    fixed.dedup();
+    Generated {
+        dim: 3,
+        positions,
+        fixed,
+        ..flat
+    }
+}
+
+/// A 3D cubic lattice of `nx × ny × nz` nodes with edge springs and both diagonals of
+/// every face, its bottom layer (z = 0) fixed.
+pub fn lattice(
+    [nx, ny, nz]: [usize; 3],
+    spacing: f64,
+    stiffness: f64,
+    total_mass: f64,
+) -> Generated {
+    let id = |x: usize, y: usize, z: usize| (z * ny + y) * nx + x;
+    let mut positions = Vec::with_capacity(3 * nx * ny * nz);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                positions.extend([x as f64, y as f64, z as f64].map(|c| c * spacing));
+            }
+        }
+    }
+    let k = stiffness;
+    let mut springs = Vec::new();
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let here = id(x, y, z);
+                let (px, py, pz) = (x + 1 < nx, y + 1 < ny, z + 1 < nz);
+                if px {
+                    springs.push((here, id(x + 1, y, z), k));
+                }
+                if py {
+                    springs.push((here, id(x, y + 1, z), k));
+                }
+                if pz {
+                    springs.push((here, id(x, y, z + 1), k));
+                }
+                // Both diagonals of the faces whose lowest corner this node is.
+                if px && py {
+                    springs.push((here, id(x + 1, y + 1, z), k));
+                    springs.push((id(x + 1, y, z), id(x, y + 1, z), k));
+                }
+                if px && pz {
+                    springs.push((here, id(x + 1, y, z + 1), k));
+                    springs.push((id(x + 1, y, z), id(x, y, z + 1), k));
+                }
+                if py && pz {
+                    springs.push((here, id(x, y + 1, z + 1), k));
+                    springs.push((id(x, y + 1, z), id(x, y, z + 1), k));
+                }
+            }
+        }
+    }
+    let fixed = (0..nx * ny).collect();
+    Generated {
+        dim: 3,
+        positions,
+        springs,
+        fixed,
+        node_mass: total_mass / (nx * ny * nz) as f64,
+    }
+}
+
+impl Generated {
+    /// The network under default gravity.
+    pub fn network(&self) -> Result<Network, NetworkError> {
+        Network::new(
+            self.dim,
+            self.positions.clone(),
+            &self.springs,
+            vec![self.node_mass; self.positions.len() / self.dim],
+            &self.fixed,
+            default_gravity(self.dim),
+        )
+    }
+
+    /// Writes `nodes.txt`, `springs.txt` and a `scenario.toml` (implicit Euler with
+    /// step `dt` to `end`, s) named `name` into `dir`.
+    pub fn write(&self, dir: &Path, name: &str, dt: f64, end: f64) -> io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        let mut nodes =
+            BufWriter::with_capacity(1 << 20, std::fs::File::create(dir.join("nodes.txt"))?);
+        let mut line = String::new();
+        for point in self.positions.chunks_exact(self.dim) {
+            line.clear();
+            for (a, c) in point.iter().enumerate() {
+                let _ = write!(line, "{}{c:?}", if a > 0 { " " } else { "" });
+            }
+            line.push('\n');
+            nodes.write_all(line.as_bytes())?;
+        }
+        nodes.flush()?;
+        let mut springs =
+            BufWriter::with_capacity(1 << 20, std::fs::File::create(dir.join("springs.txt"))?);
+        for &(i, j, k) in &self.springs {
+            writeln!(springs, "{i} {j} {k:?}")?;
+        }
+        springs.flush()?;
+        let fixed: Vec<String> = self.fixed.iter().map(ToString::to_string).collect();
+        std::fs::write(
+            dir.join("scenario.toml"),
+            format!(
+                "# Written by `springnet generate`: {nodes} nodes, {springs} springs.\n\
+                 name = \"{name}\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\
+                 fixed = [{fixed}]\nmass = {mass:?}\n\n[time]\ndt = {dt:?}\nend = {end:?}\n\n\
+                 [integrator]\nmethod = \"implicit-euler\"\n\n[output]\nevery = 1\n",
+                nodes = self.positions.len() / self.dim,
+                springs = self.springs.len(),
+                fixed = fixed.join(", "),
+                mass = self.node_mass,
+            ),
+        )
+    }
+}
 
 /// A 2D square sheet of `nx × ny` nodes with spacing `spacing` (m), structural springs
 /// (horizontal and vertical) and both shear diagonals, all of stiffness `stiffness` (N),
@@ -11,36 +281,16 @@ pub fn hanging_sheet(
     spacing: f64,
     stiffness: f64,
 ) -> Result<Network, NetworkError> {
-    let id = |ix: usize, iy: usize| iy * nx + ix;
-    let mut positions = Vec::with_capacity(2 * nx * ny);
-    for iy in 0..ny {
-        for ix in 0..nx {
-            positions.push(ix as f64 * spacing);
-            positions.push(-(iy as f64) * spacing);
-        }
+    Sheet {
+        nx,
+        ny,
+        spacing,
+        stiffness,
+        total_mass: (nx * ny) as f64,
+        shear: true,
+        bend: false,
+        fix: Fix::Top,
     }
-    let mut springs = Vec::new();
-    for iy in 0..ny {
-        for ix in 0..nx {
-            if ix + 1 < nx {
-                springs.push((id(ix, iy), id(ix + 1, iy), stiffness));
-            }
-            if iy + 1 < ny {
-                springs.push((id(ix, iy), id(ix, iy + 1), stiffness));
-            }
-            if ix + 1 < nx && iy + 1 < ny {
-                springs.push((id(ix, iy), id(ix + 1, iy + 1), stiffness));
-                springs.push((id(ix + 1, iy), id(ix, iy + 1), stiffness));
-            }
-        }
-    }
-    let fixed: Vec<usize> = (0..nx).collect();
-    Network::new(
-        2,
-        positions,
-        &springs,
-        vec![1.0; nx * ny],
-        &fixed,
-        default_gravity(2),
-    )
+    .generate()
+    .network()
 }

@@ -46,6 +46,81 @@ enum Command {
     ///
     /// Exit code 0 when the input is valid, 2 when it is not.
     Check(CheckArgs),
+    /// Write a generated network (nodes.txt, springs.txt, scenario.toml) into a folder.
+    ///
+    /// Examples:
+    ///   springnet generate sheet --nx 100 --ny 100 --shear --out sheet
+    ///   springnet generate cloth --nx 50 --ny 50 --out cloth
+    ///   springnet generate lattice --nx 10 --ny 10 --nz 10 --out lattice
+    #[command(verbatim_doc_comment)]
+    Generate(GenerateArgs),
+}
+
+#[derive(Args, Debug)]
+struct GenerateArgs {
+    #[command(subcommand)]
+    shape: Shape,
+    /// Output folder.
+    #[arg(long, global = true, default_value = "generated")]
+    out: PathBuf,
+    /// Node spacing in m.
+    #[arg(long, global = true, default_value_t = 0.1)]
+    spacing: f64,
+    /// Stiffness of every spring in N.
+    #[arg(long, global = true, default_value_t = 1000.0)]
+    stiffness: f64,
+    /// Total mass in kg, shared equally [default: 1 kg per node].
+    #[arg(long, global = true)]
+    mass: Option<f64>,
+    /// Time step of the scenario written, in s.
+    #[arg(long, global = true, default_value_t = 0.01)]
+    dt: f64,
+    /// End time of the scenario written, in s.
+    #[arg(long = "t-end", global = true, default_value_t = 1.0)]
+    t_end: f64,
+}
+
+#[derive(Subcommand, Debug)]
+enum Shape {
+    /// A 2D sheet: structural springs, optional shear and bending springs.
+    Sheet {
+        /// Nodes along x (≥ 2).
+        #[arg(long)]
+        nx: usize,
+        /// Nodes along y (≥ 2).
+        #[arg(long)]
+        ny: usize,
+        /// Both diagonals of every cell.
+        #[arg(long)]
+        shear: bool,
+        /// Skip-one (bending) springs along x and y.
+        #[arg(long)]
+        bend: bool,
+        /// Fixed side: top, left, corners or none.
+        #[arg(long, default_value = "top")]
+        fix: springnet::generate::Fix,
+    },
+    /// A 3D cloth in the horizontal plane, pinned at two corners, falling under gravity.
+    Cloth {
+        /// Nodes along x (≥ 2).
+        #[arg(long)]
+        nx: usize,
+        /// Nodes along y (≥ 2).
+        #[arg(long)]
+        ny: usize,
+    },
+    /// A 3D cubic lattice with face diagonals, its bottom layer fixed.
+    Lattice {
+        /// Nodes along x (≥ 2).
+        #[arg(long)]
+        nx: usize,
+        /// Nodes along y (≥ 2).
+        #[arg(long)]
+        ny: usize,
+        /// Nodes along z (≥ 2).
+        #[arg(long)]
+        nz: usize,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -344,11 +419,78 @@ fn check(args: &CheckArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn generate(args: &GenerateArgs) -> Result<ExitCode> {
+    use springnet::generate::{cloth, lattice, Sheet};
+    let start = std::time::Instant::now();
+    let counts = match &args.shape {
+        Shape::Sheet { nx, ny, .. } | Shape::Cloth { nx, ny } => vec![*nx, *ny],
+        Shape::Lattice { nx, ny, nz } => vec![*nx, *ny, *nz],
+    };
+    if counts.iter().any(|&n| n < 2) {
+        bail!("every node count (--nx, --ny, --nz) must be at least 2");
+    }
+    let nodes: usize = counts.iter().product();
+    let total_mass = args.mass.unwrap_or(nodes as f64);
+    for (flag, value) in [
+        ("--spacing", args.spacing),
+        ("--stiffness", args.stiffness),
+        ("--mass", total_mass),
+        ("--dt", args.dt),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            bail!("{flag} = {value}: it must be a finite number > 0");
+        }
+    }
+    let (label, generated) = match &args.shape {
+        Shape::Sheet {
+            nx,
+            ny,
+            shear,
+            bend,
+            fix,
+        } => (
+            format!("sheet-{nx}x{ny}"),
+            Sheet {
+                nx: *nx,
+                ny: *ny,
+                spacing: args.spacing,
+                stiffness: args.stiffness,
+                total_mass,
+                shear: *shear,
+                bend: *bend,
+                fix: *fix,
+            }
+            .generate(),
+        ),
+        Shape::Cloth { nx, ny } => (
+            format!("cloth-{nx}x{ny}"),
+            cloth(*nx, *ny, args.spacing, args.stiffness, total_mass),
+        ),
+        Shape::Lattice { nx, ny, nz } => (
+            format!("lattice-{nx}x{ny}x{nz}"),
+            lattice([*nx, *ny, *nz], args.spacing, args.stiffness, total_mass),
+        ),
+    };
+    generated
+        .write(&args.out, &label, args.dt, args.t_end)
+        .with_context(|| format!("cannot write into `{}`", args.out.display()))?;
+    println!(
+        "springnet: wrote {label} ({}D, {nodes} nodes, {} springs, {} fixed) into {} in {:.2} s",
+        generated.dim,
+        generated.springs.len(),
+        generated.fixed.len(),
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run(args),
         Command::Check(args) => check(args),
+        Command::Generate(args) => generate(args),
     };
     match result {
         Ok(code) => code,

@@ -439,3 +439,55 @@ fn check_reads_a_scenario_without_running_it() {
     assert!(lonely.status.success());
     assert!(String::from_utf8_lossy(&lonely.stderr).contains("warning: "));
 }
+
+#[test]
+fn generated_networks_are_ready_to_run() {
+    // Springs: sheet 16 + 15 structural, 2·12 shear, 12 + 10 bending; cloth 9 + 8
+    // structural, 2·6 shear; lattice 12 + 12 + 9 edges and 2·(8 + 6 + 6) face diagonals.
+    for (shape, extra, nodes, springs, dim) in [
+        (
+            "sheet",
+            &["--nx", "5", "--ny", "4", "--shear", "--bend"][..],
+            20,
+            77,
+            2,
+        ),
+        ("cloth", &["--nx", "4", "--ny", "3"][..], 12, 29, 3),
+        (
+            "lattice",
+            &["--nx", "3", "--ny", "3", "--nz", "2"][..],
+            18,
+            73,
+            3,
+        ),
+    ] {
+        let dir = common::fresh_dir(&format!("generate-{shape}"));
+        let mut args = vec!["generate", shape];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", dir.to_str().unwrap(), "--t-end", "0.05"]);
+        let output = springnet(&args);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let scenario = dir.join("scenario.toml");
+        let (out, _) = run_ok(
+            &format!("generate-{shape}-run"),
+            &[scenario.to_str().unwrap()],
+        );
+        let s = summary(&out);
+        assert_eq!(s["status"], "completed", "{shape}");
+        assert_eq!(
+            (s["nodes"].as_u64(), s["springs"].as_u64()),
+            (Some(nodes), Some(springs)),
+            "{shape}"
+        );
+        assert_eq!(s["dim"], dim);
+        assert!(s["warnings"].as_array().unwrap().is_empty(), "{shape}: {s}");
+    }
+    let bad = springnet(&[
+        "generate", "sheet", "--nx", "1", "--ny", "5", "--out", "unused",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -72,8 +72,9 @@ fn every_other_method_steps_without_allocating() {
 }
 
 fn implicit_euler_steps_allocate_nothing() {
-    // faer factorises the small sheet simplicially and the large one by supernodes.
-    for (n, supernodal) in [(6, false), (50, true)] {
+    // The smallest sheet is factorised densely, the next simplicially (faer), the large
+    // one by supernodes.
+    for (n, supernodal) in [(3, false), (6, false), (50, true)] {
         let network = hanging_sheet(n, n, 0.1, 50.0).unwrap();
         let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
         let cholesky = euler.newton().cholesky().unwrap();

@@ -165,7 +165,17 @@ fn verlet_resumes_byte_identically_after_kill_9() {
 
 #[test]
 fn sigint_finishes_the_step_records_interrupted_and_exits_130() {
-    let out = common::fresh_dir("sigint");
+    interrupted_by("INT");
+}
+
+#[test]
+fn sigterm_finishes_the_step_records_interrupted_and_exits_130() {
+    interrupted_by("TERM");
+}
+
+/// Sends `signal` to a run part-way, checks what it left, and resumes it to the end.
+fn interrupted_by(signal: &str) {
+    let out = common::fresh_dir(&format!("signal-{signal}"));
     let args = [
         &homework_b(),
         "--method",
@@ -179,7 +189,7 @@ fn sigint_finishes_the_step_records_interrupted_and_exits_130() {
     ];
     let child = start_and_wait_for_rows(&args, &out, 100);
     let status = Command::new("sh")
-        .args(["-c", &format!("kill -INT {}", child.id())])
+        .args(["-c", &format!("kill -{signal} {}", child.id())])
         .status()
         .unwrap();
     assert!(status.success());
