@@ -377,7 +377,11 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         .iter()
         .map(|f| f.display().to_string())
         .collect();
-    println!("  wrote {} ({} frames)", files.join(", "), s.frames);
+    if scenario.method == Method::Static {
+        println!("  wrote {}", files.join(", "));
+    } else {
+        println!("  wrote {} ({} frames)", files.join(", "), s.frames);
+    }
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
         eprintln!(
