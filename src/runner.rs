@@ -358,7 +358,12 @@ fn run_dynamic(
     let (start, frames, energies, frames_before) = match point {
         Some(point) => {
             let time = point.state.time;
-            let step = (time / grid.dt()).round();
+            // The shortened last step of an uneven grid ends at `end`, off the `k·dt` grid.
+            let step = if time.to_bits() == grid.end().to_bits() {
+                grid.steps() as f64
+            } else {
+                (time / grid.dt()).round()
+            };
             let on_grid = step >= 0.0
                 && step <= grid.steps() as f64
                 && grid.time(step as usize).to_bits() == time.to_bits();

@@ -385,3 +385,24 @@ fn a_step_that_fails_is_halved_until_it_converges_and_agrees_with_small_steps() 
         assert!((a - b).abs() < 1e-8, "{a} vs {b}");
     }
 }
+
+#[test]
+fn resuming_a_finished_run_on_an_uneven_grid_changes_nothing() {
+    // dt = 0.3 s to 1 s: the shortened last step ends at t = 1, off the k·dt grid.
+    let out = common::fresh_dir("resume-uneven");
+    let o = out.to_str().unwrap();
+    let b = homework_b();
+    assert!(run(&["run", &b, "--dt", "0.3", "--t-end", "1", "--out", o])
+        .status
+        .success());
+    let before = RESULTS.map(|f| std::fs::read(out.join(f)).unwrap());
+    let resumed = run(&["run", &b, "--dt", "0.3", "--t-end", "1", "--resume", o]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    assert_eq!(summary(&out)["resumed_from"]["step"], 4);
+    assert_eq!(summary(&out)["status"], "completed");
+    assert!(RESULTS.map(|f| std::fs::read(out.join(f)).unwrap()) == before);
+}
