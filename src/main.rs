@@ -177,6 +177,10 @@ struct RunArgs {
     /// Most Newton iterations per step [default: 50].
     #[arg(long = "max-iterations")]
     max_iterations: Option<usize>,
+    /// Reuse the Newton matrix's factorisation while Newton contracts fast (chord Newton):
+    /// auto (from 200 free DOFs), always or never [default: auto].
+    #[arg(long = "reuse-factorization")]
+    reuse_factorization: Option<springnet::solve::Reuse>,
     /// Halve a failing implicit step up to this many times before stopping [default: 8].
     #[arg(long = "max-halvings")]
     max_halvings: Option<usize>,
@@ -269,6 +273,7 @@ impl RunArgs {
         set!(self.gamma => scenario.newmark.gamma);
         set!(self.damping => scenario.damping);
         set!(self.max_halvings => scenario.max_halvings);
+        set!(self.reuse_factorization => scenario.newton.reuse_factorization);
         if self.no_energy {
             scenario.energy = false;
         }

@@ -374,3 +374,47 @@ fn explicit_methods_are_stable_just_below_dt_crit_and_diverge_just_above() {
         );
     }
 }
+
+#[test]
+fn reusing_the_factorization_reaches_the_same_converged_steps_with_fewer_factorizations() {
+    use springnet::integrate::{ImplicitEuler, Integrator};
+    use springnet::solve::Reuse;
+    // A 30 × 30 hanging sheet (1,740 free DOFs), 10 implicit steps of 0.01 s.
+    let network = springnet::generate::hanging_sheet(30, 30, 0.01, 1e3).unwrap();
+    let mut finals = Vec::new();
+    let mut factorizations = Vec::new();
+    let mut iterations = Vec::new();
+    for reuse in [Reuse::Never, Reuse::Always] {
+        let settings = NewtonSettings {
+            tolerance: 1e-8,
+            reuse_factorization: reuse,
+            ..Default::default()
+        };
+        let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
+        let mut state = State::at_rest(&network);
+        let mut total = 0;
+        for _ in 0..10 {
+            total += euler
+                .step(&network, &mut state, 0.01)
+                .unwrap()
+                .newton_iterations;
+        }
+        finals.push(state.positions);
+        factorizations.push(euler.newton().factorizations());
+        iterations.push(total);
+    }
+    // Never: one factorisation per iteration; Always: far fewer.
+    assert_eq!(factorizations[0], iterations[0]);
+    assert!(
+        3 * factorizations[1] < factorizations[0],
+        "{factorizations:?}"
+    );
+    // Both meet the 1e-8 N tolerance each step: with M/Δt² = 1e4 N/m per kg, positions
+    // agree to about 1e-12 m.
+    let difference = finals[0]
+        .iter()
+        .zip(&finals[1])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(difference < 1e-10, "{difference}");
+}

@@ -8,7 +8,7 @@ use springnet::generate::hanging_sheet;
 use springnet::integrate::{
     integrator_for, ImplicitEuler, Integrator, IntegratorSettings, Method, State,
 };
-use springnet::solve::NewtonSettings;
+use springnet::solve::{NewtonSettings, Reuse};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -76,7 +76,12 @@ fn implicit_euler_steps_allocate_nothing() {
     // one by supernodes.
     for (n, supernodal) in [(3, false), (6, false), (50, true)] {
         let network = hanging_sheet(n, n, 0.1, 50.0).unwrap();
-        let mut euler = ImplicitEuler::try_new(&network, NewtonSettings::default()).unwrap();
+        // A fresh factorisation every iteration, so that each one is counted.
+        let settings = NewtonSettings {
+            reuse_factorization: Reuse::Never,
+            ..NewtonSettings::default()
+        };
+        let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
         let cholesky = euler.newton().cholesky().unwrap();
         assert_eq!(cholesky.is_supernodal(), supernodal, "{n}×{n} sheet");
         let mut state = State::at_rest(&network);

@@ -103,6 +103,8 @@ struct IntegratorToml {
     damping: f64,
     #[serde(default = "default_max_halvings")]
     max_halvings: usize,
+    #[serde(default)]
+    reuse_factorization: crate::solve::Reuse,
 }
 
 impl Default for IntegratorToml {
@@ -115,6 +117,7 @@ impl Default for IntegratorToml {
             gamma: default_gamma(),
             damping: 0.0,
             max_halvings: default_max_halvings(),
+            reuse_factorization: crate::solve::Reuse::Auto,
         }
     }
 }
@@ -244,6 +247,7 @@ impl Scenario {
             newton: NewtonSettings {
                 tolerance: parsed.integrator.tolerance,
                 max_iterations: parsed.integrator.max_iterations,
+                reuse_factorization: parsed.integrator.reuse_factorization,
                 ..NewtonSettings::default()
             },
             newmark: NewmarkParameters {

@@ -6,4 +6,5 @@ pub mod newton;
 pub use linear::{LinearSolveError, SparseCholesky};
 pub use newton::{
     IncrementalPotential, NewtonError, NewtonFailure, NewtonReport, NewtonSettings, NewtonSolver,
+    Reuse,
 };

@@ -41,7 +41,42 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Which spring Hessian forms the Newton matrix.
     pub hessian: HessianMode,
+    /// When to reuse the last factorisation — across iterations and steps — while
+    /// Newton contracts the residual at least [`CHORD_CONTRACTION`] per iteration with a
+    /// full step (a lagged-Jacobian, or chord, Newton). Each solve meets the same
+    /// tolerance either way.
+    pub reuse_factorization: Reuse,
 }
+
+/// [`NewtonSettings::reuse_factorization`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reuse {
+    /// Where the factorisation dominates an iteration: from
+    /// [`SUPERNODAL_MIN_SIZE`](super::linear::SUPERNODAL_MIN_SIZE) free DOFs.
+    #[default]
+    Auto,
+    /// Always.
+    Always,
+    /// Never: a fresh Newton matrix every iteration.
+    Never,
+}
+
+impl std::str::FromStr for Reuse {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "always" => Ok(Self::Always),
+            "never" => Ok(Self::Never),
+            _ => Err(format!("`{s}`: expected auto, always or never")),
+        }
+    }
+}
+
+/// With [`NewtonSettings::reuse_factorization`], an iteration that cuts the residual by
+/// less than this factor (or needs a shortened step) makes the next one refactorise.
+pub const CHORD_CONTRACTION: f64 = 0.25;
 
 impl Default for NewtonSettings {
     fn default() -> Self {
@@ -49,6 +84,7 @@ impl Default for NewtonSettings {
             tolerance: 1e-6,
             max_iterations: 50,
             hessian: HessianMode::Projected,
+            reuse_factorization: Reuse::Auto,
         }
     }
 }
@@ -252,6 +288,14 @@ pub struct NewtonSolver {
     trial: Vec<f64>,
     /// Residual norms of the current (or last) solve, one per iterate.
     history: Vec<f64>,
+    /// The mass weight of the matrix last factorised, if its factor is usable.
+    factored_weight: Option<f64>,
+    /// Whether the last iteration contracted well enough to reuse its factorisation.
+    contracting: bool,
+    /// Factorisations performed, over the solver's life.
+    factorizations: usize,
+    /// [`NewtonSettings::reuse_factorization`] decided for this network.
+    reuse: bool,
 }
 
 impl NewtonSolver {
@@ -274,6 +318,14 @@ impl NewtonSolver {
             direction: vec![0.0; n_free],
             trial: network.initial_positions().to_vec(),
             history: Vec::with_capacity(settings.max_iterations + 1),
+            factored_weight: None,
+            contracting: false,
+            factorizations: 0,
+            reuse: match settings.reuse_factorization {
+                Reuse::Always => true,
+                Reuse::Never => false,
+                Reuse::Auto => n_free >= super::linear::SUPERNODAL_MIN_SIZE,
+            },
         })
     }
 
@@ -290,6 +342,12 @@ impl NewtonSolver {
     /// The sparse Cholesky factorisation; `None` when no DOF is free.
     pub fn cholesky(&self) -> Option<&SparseCholesky> {
         self.cholesky.as_ref()
+    }
+
+    /// Numeric factorisations performed so far (fewer than iterations with
+    /// [`NewtonSettings::reuse_factorization`]).
+    pub fn factorizations(&self) -> usize {
+        self.factorizations
     }
 
     /// The 2-norm of the free residual (N) at each iterate of the last solve.
@@ -374,7 +432,12 @@ impl NewtonSolver {
                 break;
             }
             let mu = levenberg.as_ref().map_or(0.0, |l| l.mu);
-            if let Err(source) = self.newton_direction(phi, x, phi.mass_weight + mu) {
+            let weight = phi.mass_weight + mu;
+            let reuse = self.reuse
+                && levenberg.is_none()
+                && self.contracting
+                && self.factored_weight == Some(weight);
+            if let Err(source) = self.newton_direction(phi, x, weight, reuse) {
                 match levenberg.as_mut() {
                     Some(l) => {
                         l.stiffen();
@@ -390,6 +453,7 @@ impl NewtonSolver {
                 }
             }
             let accepted = self.line_search(phi, x, residual_norm);
+            let before = residual_norm;
             if let Some(l) = levenberg.as_mut() {
                 match accepted {
                     Some((_, full_step)) if full_step => l.relax(),
@@ -408,6 +472,11 @@ impl NewtonSolver {
                     residual_into(phi, x, &mut self.gradient, &mut self.residual)
                 }
                 Some((Accepted::Residual(norm), _)) => norm,
+                None if reuse => {
+                    // A stale factor gave a poor direction: refactorise and try again.
+                    self.contracting = false;
+                    continue;
+                }
                 None => {
                     return Err(NewtonError::LineSearch {
                         iteration,
@@ -415,6 +484,8 @@ impl NewtonSolver {
                     })
                 }
             };
+            self.contracting =
+                matches!(accepted, Some((_, true))) && residual_norm <= CHORD_CONTRACTION * before;
         }
         Err(NewtonError::MaxIterations {
             iterations: self.settings.max_iterations,
@@ -475,25 +546,31 @@ enum Accepted {
 
 impl NewtonSolver {
     /// Solves `(∇²E(x) + weight·M) Δx = −r` into `self.direction`, `r` being
-    /// `self.residual`.
+    /// `self.residual` — with the last factorisation instead when `reuse`.
     fn newton_direction(
         &mut self,
         phi: &IncrementalPotential<'_>,
         x: &[f64],
         weight: f64,
+        reuse: bool,
     ) -> Result<(), LinearSolveError> {
         let cholesky = self
             .cholesky
             .as_mut()
             .expect("solve returns early without free DOFs");
-        self.pattern.fill(
-            phi.network,
-            x,
-            weight,
-            self.settings.hessian,
-            &mut self.hessian_values,
-        );
-        cholesky.factorize(&self.pattern, &self.hessian_values)?;
+        if !reuse {
+            self.factored_weight = None;
+            self.pattern.fill(
+                phi.network,
+                x,
+                weight,
+                self.settings.hessian,
+                &mut self.hessian_values,
+            );
+            cholesky.factorize(&self.pattern, &self.hessian_values)?;
+            self.factorizations += 1;
+            self.factored_weight = Some(weight);
+        }
         for (d, r) in self.direction.iter_mut().zip(&self.residual) {
             *d = -r;
         }
