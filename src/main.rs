@@ -181,6 +181,10 @@ struct RunArgs {
     /// auto (from 200 free DOFs), always or never [default: auto].
     #[arg(long = "reuse-factorization")]
     reuse_factorization: Option<springnet::solve::Reuse>,
+    /// Linear solver of each Newton iteration: cholesky or cg (Jacobi-preconditioned
+    /// conjugate gradients, for small dt) [default: cholesky].
+    #[arg(long = "linear-solver")]
+    linear_solver: Option<springnet::solve::LinearSolver>,
     /// Halve a failing implicit step up to this many times before stopping [default: 8].
     #[arg(long = "max-halvings")]
     max_halvings: Option<usize>,
@@ -196,6 +200,12 @@ struct RunArgs {
     /// Keep every n-th step in the output (the first and last are always kept) [default: 1].
     #[arg(long)]
     every: Option<usize>,
+    /// Frame files: csv or npy (NumPy arrays) [default: csv].
+    #[arg(long)]
+    format: Option<springnet::io::output::OutputFormat>,
+    /// Write only these nodes to the frame files, comma-separated 0-based indices.
+    #[arg(long = "output-nodes", value_delimiter = ',')]
+    output_nodes: Option<Vec<usize>>,
     /// Skip energy.csv and the energy figures (saves one static solve).
     #[arg(long = "no-energy")]
     no_energy: bool,
@@ -250,6 +260,8 @@ impl RunArgs {
                     allow_duplicate_springs: false,
                     output_every: 1,
                     energy: true,
+                    format: Default::default(),
+                    output_nodes: None,
                 }
             }
         };
@@ -274,6 +286,11 @@ impl RunArgs {
         set!(self.damping => scenario.damping);
         set!(self.max_halvings => scenario.max_halvings);
         set!(self.reuse_factorization => scenario.newton.reuse_factorization);
+        set!(self.format => scenario.format);
+        set!(self.linear_solver => scenario.newton.linear_solver);
+        if let Some(nodes) = &self.output_nodes {
+            scenario.output_nodes = Some(nodes.clone());
+        }
         if self.no_energy {
             scenario.energy = false;
         }

@@ -4,9 +4,9 @@
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
 use crate::io::output::{
-    self, CsvFrameWriter, EnergySummary, EnergyWriter, EquilibriumSummary, FinalState,
-    HalvingSummary, NewmarkSummary, NewtonCounts, ResumedFrom, Summary, ENERGY_FILE, SUMMARY_FILE,
-    TRAJECTORY_FILE, VELOCITY_FILE,
+    self, EnergySummary, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, HalvingSummary,
+    NewmarkSummary, NewtonCounts, OutputFormat, ResumedFrom, Summary, ENERGY_FILE, SUMMARY_FILE,
+    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::scenario::{MassSpec, Scenario};
@@ -233,7 +233,14 @@ impl Fnv1a {
 }
 
 /// The result files springnet writes into an output folder.
-const RESULT_FILES: [&str; 4] = [TRAJECTORY_FILE, VELOCITY_FILE, ENERGY_FILE, SUMMARY_FILE];
+const RESULT_FILES: [&str; 6] = [
+    TRAJECTORY_FILE,
+    VELOCITY_FILE,
+    TRAJECTORY_NPY,
+    VELOCITY_NPY,
+    ENERGY_FILE,
+    SUMMARY_FILE,
+];
 
 /// Refuses an output folder this run must not write into: one that holds anything but
 /// the results of this very scenario (unless `force`), or, to resume, one that holds no
@@ -350,6 +357,28 @@ fn run_dynamic(
     };
 
     let damped = scenario.damping > 0.0;
+    if let Some(nodes) = &scenario.output_nodes {
+        if let Some(&bad) = nodes.iter().find(|&&n| n >= network.node_count()) {
+            return Err(InputError::setting(
+                scenario.origin.as_deref(),
+                "output.nodes",
+                format!(
+                    "node {bad} does not exist: there are {} nodes (0 to {})",
+                    network.node_count(),
+                    network.node_count() - 1
+                ),
+            )
+            .into());
+        }
+    }
+    if control.resume && (scenario.format != OutputFormat::Csv || scenario.output_nodes.is_some()) {
+        return Err(RunnerError::OutputFolder {
+            path: out_dir.to_path_buf(),
+            message: "--resume needs the full state on disk: [output] format = \"csv\" and \
+                      every node (no [output] nodes)"
+                .into(),
+        });
+    }
     let point = if control.resume {
         resume::prepare(out_dir, network, scenario.energy.then_some(damped))?
     } else {
@@ -384,7 +413,7 @@ fn run_dynamic(
                 frames_kept: point.frames,
                 bytes_cut: point.bytes_cut,
             });
-            let frames = CsvFrameWriter::append(out_dir).map_err(out_error)?;
+            let frames = FrameWriter::append(out_dir).map_err(out_error)?;
             let energies = match &point.energy {
                 Some(history) => Some(
                     EnergyWriter::append(out_dir, network, damped, history).map_err(out_error)?,
@@ -394,8 +423,14 @@ fn run_dynamic(
             (point.state, frames, energies, point.frames)
         }
         None => {
-            let frames = CsvFrameWriter::create(out_dir, network.dim(), network.node_count())
-                .map_err(out_error)?;
+            let frames = FrameWriter::create(
+                out_dir,
+                network.dim(),
+                network.node_count(),
+                scenario.format,
+                scenario.output_nodes.as_deref(),
+            )
+            .map_err(out_error)?;
             let energies = if scenario.energy {
                 Some(EnergyWriter::create(out_dir, network, damped).map_err(out_error)?)
             } else {
@@ -424,7 +459,10 @@ fn run_dynamic(
         e.flush().map_err(out_error)?;
     }
 
-    let mut files = vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)];
+    let mut files = match scenario.format {
+        OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
+        OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
+    };
     summary.status = match &outcome.error {
         None => "completed",
         Some(RunError::Interrupted { .. }) => "interrupted",

@@ -491,3 +491,103 @@ fn generated_networks_are_ready_to_run() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// Reads a 2-D little-endian float64 NPY file: its shape and values, checking the header
+/// against the NPY 1.0 format (magic, version, 64-byte alignment, dictionary).
+fn read_npy(path: &Path) -> ((usize, usize), Vec<f64>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    assert_eq!((10 + header_len) % 64, 0, "header padded to 64 bytes");
+    let dict = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
+    assert!(dict.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': ("));
+    assert!(dict.ends_with('\n'));
+    let shape = dict
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap();
+    let dims: Vec<usize> = shape
+        .split(',')
+        .map(|d| d.trim().parse().unwrap())
+        .collect();
+    let data: Vec<f64> = bytes[10 + header_len..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(data.len(), dims[0] * dims[1]);
+    ((dims[0], dims[1]), data)
+}
+
+#[test]
+fn npy_output_of_chosen_nodes_holds_the_csv_values() {
+    let (csv, _) = run_ok("cli-npy-csv", &[&homework_b_scenario(), "--t-end", "5"]);
+    let (npy, output) = run_ok(
+        "cli-npy",
+        &[
+            &homework_b_scenario(),
+            "--t-end",
+            "5",
+            "--format",
+            "npy",
+            "--output-nodes",
+            "1,3",
+        ],
+    );
+    assert!(String::from_utf8_lossy(&output.stdout).contains("trajectory.npy"));
+    assert!(!npy.join("trajectory.csv").exists());
+    let (_, rows) = common::read_csv(&csv.join("trajectory.csv"));
+    let ((frames, columns), values) = read_npy(&npy.join("trajectory.npy"));
+    assert_eq!((frames, columns), (51, 5)); // t, x1, y1, x3, y3
+    for (k, row) in rows.iter().enumerate() {
+        let expected = [row[0], row[3], row[4], row[7], row[8]];
+        assert_eq!(&values[k * 5..k * 5 + 5], &expected, "frame {k}");
+    }
+    let ((vframes, _), _) = read_npy(&npy.join("velocity.npy"));
+    assert_eq!(vframes, 51);
+    // Chosen nodes in CSV too: the header names them.
+    let (subset, _) = run_ok(
+        "cli-subset-csv",
+        &[
+            &homework_b_scenario(),
+            "--t-end",
+            "1",
+            "--output-nodes",
+            "3",
+        ],
+    );
+    let (header, _) = common::read_csv(&subset.join("trajectory.csv"));
+    assert_eq!(header.join(","), "t,x3,y3");
+}
+
+#[test]
+fn bad_output_nodes_and_resuming_partial_output_are_refused() {
+    let (_, output) = run_into(
+        "cli-bad-output-node",
+        &[&homework_b_scenario(), "--output-nodes", "9"],
+    );
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("`output.nodes`") && stderr.contains("node 9"),
+        "{stderr}"
+    );
+    let (out, _) = run_ok(
+        "cli-npy-resume",
+        &[&homework_b_scenario(), "--t-end", "1", "--format", "npy"],
+    );
+    let resumed = springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--t-end",
+        "1",
+        "--format",
+        "npy",
+        "--resume",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(resumed.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&resumed.stderr).contains("--resume needs the full state"));
+}

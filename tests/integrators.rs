@@ -418,3 +418,35 @@ fn reusing_the_factorization_reaches_the_same_converged_steps_with_fewer_factori
         .fold(0.0, f64::max);
     assert!(difference < 1e-10, "{difference}");
 }
+
+#[test]
+fn conjugate_gradients_reach_the_steps_cholesky_reaches() {
+    use springnet::integrate::{ImplicitEuler, Integrator};
+    use springnet::solve::LinearSolver;
+    let network = springnet::generate::hanging_sheet(30, 30, 0.01, 1e3).unwrap();
+    let mut finals = Vec::new();
+    for linear_solver in [LinearSolver::Cholesky, LinearSolver::Cg] {
+        let settings = NewtonSettings {
+            tolerance: 1e-8,
+            linear_solver,
+            ..Default::default()
+        };
+        let mut euler = ImplicitEuler::try_new(&network, settings).unwrap();
+        let mut state = State::at_rest(&network);
+        for _ in 0..10 {
+            euler.step(&network, &mut state, 1e-3).unwrap();
+        }
+        if linear_solver == LinearSolver::Cg {
+            assert!(euler.newton().cholesky().is_none());
+            assert!(euler.newton().cg_iterations() > 0);
+        }
+        finals.push(state.positions);
+    }
+    // Both meet 1e-8 N per step; M/Δt² = 1e6 N/m per kg: positions agree to ~1e-14 m.
+    let difference = finals[0]
+        .iter()
+        .zip(&finals[1])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(difference < 1e-11, "{difference}");
+}

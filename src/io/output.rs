@@ -63,17 +63,43 @@ impl CsvFile {
     }
 }
 
-/// Streams kept frames to `trajectory.csv` and `velocity.csv`.
-#[derive(Debug)]
-pub struct CsvFrameWriter {
-    trajectory: CsvFile,
-    velocity: CsvFile,
+/// How `trajectory` and `velocity` are written.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default, serde::Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputFormat {
+    /// `trajectory.csv`, `velocity.csv`: text, shortest round-trip floats.
+    #[default]
+    Csv,
+    /// `trajectory.npy`, `velocity.npy`: 2-D little-endian float64 arrays (NumPy
+    /// `np.load`), the same columns as the CSV files.
+    Npy,
 }
 
-/// The header of `trajectory.csv` (`prefix` "") or `velocity.csv` (`prefix` "v").
+impl std::str::FromStr for OutputFormat {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "csv" => Ok(Self::Csv),
+            "npy" => Ok(Self::Npy),
+            _ => Err(format!("`{s}`: expected csv or npy")),
+        }
+    }
+}
+
+/// Name of the positions file in NPY format.
+pub const TRAJECTORY_NPY: &str = "trajectory.npy";
+/// Name of the velocities file in NPY format.
+pub const VELOCITY_NPY: &str = "velocity.npy";
+
+/// The column names of `trajectory` (`prefix` "") or `velocity` (`prefix` "v"), comma
+/// separated, for all `nodes` nodes.
 pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
+    header_for(dim, &(0..nodes).collect::<Vec<_>>(), prefix)
+}
+
+fn header_for(dim: usize, nodes: &[usize], prefix: &str) -> String {
     let mut h = String::from("t");
-    for n in 0..nodes {
+    for n in nodes {
         for axis in &["x", "y", "z"][..dim] {
             let _ = write!(h, ",{prefix}{axis}{n}");
         }
@@ -81,42 +107,166 @@ pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
     h
 }
 
-impl CsvFrameWriter {
-    /// Creates `dir` if needed and both CSV files in it, with their headers.
-    pub fn create(dir: &Path, dim: usize, nodes: usize) -> io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+/// An NPY file of float64 rows whose header's row count is kept up to date.
+#[derive(Debug)]
+struct NpyFile {
+    out: BufWriter<File>,
+    columns: usize,
+    rows: u64,
+    bytes: Vec<u8>,
+}
+
+/// NPY header bytes (magic, version 1.0, length, dictionary, padding to 64 bytes) for
+/// `rows × columns` float64. The row count has a fixed width so the header can be
+/// rewritten in place as rows are added.
+fn npy_header(rows: u64, columns: usize) -> Vec<u8> {
+    let dict =
+        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows:>20}, {columns}), }}");
+    let unpadded = 10 + dict.len() + 1;
+    let padded = unpadded.div_ceil(64) * 64;
+    let mut header = b"\x93NUMPY\x01\x00".to_vec();
+    header.extend_from_slice(&((padded - 10) as u16).to_le_bytes());
+    header.extend_from_slice(dict.as_bytes());
+    header.resize(padded - 1, b' ');
+    header.push(b'\n');
+    header
+}
+
+impl NpyFile {
+    fn create(path: &Path, columns: usize) -> io::Result<Self> {
+        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        out.write_all(&npy_header(0, columns))?;
         Ok(Self {
-            trajectory: CsvFile::create(&dir.join(TRAJECTORY_FILE), &header(dim, nodes, ""))?,
-            velocity: CsvFile::create(&dir.join(VELOCITY_FILE), &header(dim, nodes, "v"))?,
+            out,
+            columns,
+            rows: 0,
+            bytes: Vec::new(),
         })
     }
 
-    /// Opens both CSV files in `dir` to append frames (a resumed run).
+    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+        self.bytes.clear();
+        for v in std::iter::once(time).chain(values) {
+            self.bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        debug_assert_eq!(self.bytes.len(), 8 * self.columns);
+        self.out.write_all(&self.bytes)?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Writes the buffered rows, then the header with their count.
+    fn flush(&mut self) -> io::Result<()> {
+        use std::io::{Seek, SeekFrom};
+        self.out.flush()?;
+        let file = self.out.get_mut();
+        file.seek(SeekFrom::Start(0))?;
+        file.write_all(&npy_header(self.rows, self.columns))?;
+        file.seek(SeekFrom::End(0))?;
+        Ok(())
+    }
+}
+
+/// One of the two frame files.
+#[derive(Debug)]
+enum Table {
+    Csv(CsvFile),
+    Npy(NpyFile),
+}
+
+impl Table {
+    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+        match self {
+            Table::Csv(f) => f.write_row(time, values),
+            Table::Npy(f) => f.write_row(time, values),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Table::Csv(f) => f.out.flush(),
+            Table::Npy(f) => f.flush(),
+        }
+    }
+}
+
+/// Streams kept frames to `trajectory` and `velocity` files (CSV or NPY), for every node
+/// or for chosen ones.
+#[derive(Debug)]
+pub struct FrameWriter {
+    trajectory: Table,
+    velocity: Table,
+    /// The DOFs written, when not all of them.
+    dofs: Option<Vec<usize>>,
+}
+
+impl FrameWriter {
+    /// Creates `dir` if needed and both files in it, with their headers; `nodes` limits
+    /// the columns to those nodes (all when `None`).
+    pub fn create(
+        dir: &Path,
+        dim: usize,
+        node_count: usize,
+        format: OutputFormat,
+        nodes: Option<&[usize]>,
+    ) -> io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let all: Vec<usize> = (0..node_count).collect();
+        let chosen = nodes.unwrap_or(&all);
+        let columns = 1 + dim * chosen.len();
+        let table = |csv: &str, npy: &str, prefix: &str| -> io::Result<Table> {
+            Ok(match format {
+                OutputFormat::Csv => Table::Csv(CsvFile::create(
+                    &dir.join(csv),
+                    &header_for(dim, chosen, prefix),
+                )?),
+                OutputFormat::Npy => Table::Npy(NpyFile::create(&dir.join(npy), columns)?),
+            })
+        };
+        Ok(Self {
+            trajectory: table(TRAJECTORY_FILE, TRAJECTORY_NPY, "")?,
+            velocity: table(VELOCITY_FILE, VELOCITY_NPY, "v")?,
+            dofs: nodes.map(|n| n.iter().flat_map(|&k| k * dim..(k + 1) * dim).collect()),
+        })
+    }
+
+    /// Opens both CSV files in `dir` to append frames of every node (a resumed run).
     pub fn append(dir: &Path) -> io::Result<Self> {
         Ok(Self {
-            trajectory: CsvFile::append(&dir.join(TRAJECTORY_FILE))?,
-            velocity: CsvFile::append(&dir.join(VELOCITY_FILE))?,
+            trajectory: Table::Csv(CsvFile::append(&dir.join(TRAJECTORY_FILE))?),
+            velocity: Table::Csv(CsvFile::append(&dir.join(VELOCITY_FILE))?),
+            dofs: None,
         })
     }
 
     /// Flushes both files.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.trajectory.out.flush()?;
-        self.velocity.out.flush()
+        self.trajectory.flush()?;
+        self.velocity.flush()
     }
 }
 
-impl FrameSink for CsvFrameWriter {
+impl FrameSink for FrameWriter {
     fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
-        self.trajectory
-            .write_row(state.time, state.positions.iter().copied())?;
-        self.velocity
-            .write_row(state.time, state.velocities.iter().copied())?;
+        match &self.dofs {
+            None => {
+                self.trajectory
+                    .write_row(state.time, state.positions.iter().copied())?;
+                self.velocity
+                    .write_row(state.time, state.velocities.iter().copied())?;
+            }
+            Some(dofs) => {
+                self.trajectory
+                    .write_row(state.time, dofs.iter().map(|&d| state.positions[d]))?;
+                self.velocity
+                    .write_row(state.time, dofs.iter().map(|&d| state.velocities[d]))?;
+            }
+        }
         self.flush()
     }
 }
 
-impl Drop for CsvFrameWriter {
+impl Drop for FrameWriter {
     fn drop(&mut self) {
         let _ = self.flush();
     }

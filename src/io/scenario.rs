@@ -57,6 +57,10 @@ pub struct Scenario {
     /// Write `energy.csv` and the energy figures of `summary.json` (this costs one static
     /// solve for the equilibrium energy).
     pub energy: bool,
+    /// CSV or NPY frame files.
+    pub format: crate::io::output::OutputFormat,
+    /// Write only these nodes (0-based) to the frame files; `None` writes every node.
+    pub output_nodes: Option<Vec<usize>>,
 }
 
 #[derive(Deserialize)]
@@ -105,6 +109,8 @@ struct IntegratorToml {
     max_halvings: usize,
     #[serde(default)]
     reuse_factorization: crate::solve::Reuse,
+    #[serde(default)]
+    linear_solver: crate::solve::LinearSolver,
 }
 
 impl Default for IntegratorToml {
@@ -118,6 +124,7 @@ impl Default for IntegratorToml {
             damping: 0.0,
             max_halvings: default_max_halvings(),
             reuse_factorization: crate::solve::Reuse::Auto,
+            linear_solver: crate::solve::LinearSolver::Cholesky,
         }
     }
 }
@@ -146,6 +153,9 @@ struct OutputToml {
     every: usize,
     #[serde(default = "default_true")]
     energy: bool,
+    #[serde(default)]
+    format: crate::io::output::OutputFormat,
+    nodes: Option<Vec<usize>>,
 }
 
 impl Default for OutputToml {
@@ -153,6 +163,8 @@ impl Default for OutputToml {
         Self {
             every: default_every(),
             energy: true,
+            format: Default::default(),
+            nodes: None,
         }
     }
 }
@@ -248,6 +260,7 @@ impl Scenario {
                 tolerance: parsed.integrator.tolerance,
                 max_iterations: parsed.integrator.max_iterations,
                 reuse_factorization: parsed.integrator.reuse_factorization,
+                linear_solver: parsed.integrator.linear_solver,
                 ..NewtonSettings::default()
             },
             newmark: NewmarkParameters {
@@ -259,6 +272,8 @@ impl Scenario {
             allow_duplicate_springs: parsed.allow_duplicate_springs,
             output_every: parsed.output.every,
             energy: parsed.output.energy,
+            format: parsed.output.format,
+            output_nodes: parsed.output.nodes,
         })
     }
 

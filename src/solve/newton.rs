@@ -46,7 +46,36 @@ pub struct NewtonSettings {
     /// full step (a lagged-Jacobian, or chord, Newton). Each solve meets the same
     /// tolerance either way.
     pub reuse_factorization: Reuse,
+    /// The linear solver of each Newton iteration.
+    pub linear_solver: LinearSolver,
 }
+
+/// [`NewtonSettings::linear_solver`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolver {
+    /// Sparse (or, up to 24 DOFs, dense) Cholesky.
+    #[default]
+    Cholesky,
+    /// Jacobi-preconditioned conjugate gradients to [`CG_RELATIVE_TOLERANCE`] of the
+    /// residual (an inexact Newton direction; the step still converges to the tolerance
+    /// on the exact residual). For small Δt, where `M/Δt²` dominates.
+    Cg,
+}
+
+impl std::str::FromStr for LinearSolver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "cholesky" => Ok(Self::Cholesky),
+            "cg" => Ok(Self::Cg),
+            _ => Err(format!("`{s}`: expected cholesky or cg")),
+        }
+    }
+}
+
+/// CG stops when its residual is this fraction of the Newton residual.
+pub const CG_RELATIVE_TOLERANCE: f64 = 1e-3;
 
 /// [`NewtonSettings::reuse_factorization`].
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
@@ -85,6 +114,7 @@ impl Default for NewtonSettings {
             max_iterations: 50,
             hessian: HessianMode::Projected,
             reuse_factorization: Reuse::Auto,
+            linear_solver: LinearSolver::Cholesky,
         }
     }
 }
@@ -281,6 +311,7 @@ pub struct NewtonSolver {
     settings: NewtonSettings,
     pattern: HessianPattern,
     cholesky: Option<SparseCholesky>,
+    cg: Option<super::cg::JacobiCg>,
     hessian_values: Vec<f64>,
     gradient: Vec<f64>,
     residual: Vec<f64>,
@@ -302,10 +333,10 @@ impl NewtonSolver {
     /// Builds the Hessian pattern and the symbolic factorisation for `network`.
     pub fn try_new(network: &Network, settings: NewtonSettings) -> Result<Self, LinearSolveError> {
         let pattern = HessianPattern::new(network);
-        let cholesky = if pattern.size() > 0 {
-            Some(SparseCholesky::try_new(&pattern)?)
-        } else {
-            None
+        let (cholesky, cg) = match (pattern.size(), settings.linear_solver) {
+            (0, _) => (None, None),
+            (n, LinearSolver::Cg) => (None, Some(super::cg::JacobiCg::new(n))),
+            (_, LinearSolver::Cholesky) => (Some(SparseCholesky::try_new(&pattern)?), None),
         };
         let n_free = pattern.size();
         Ok(Self {
@@ -313,6 +344,7 @@ impl NewtonSolver {
             hessian_values: vec![0.0; pattern.nnz()],
             pattern,
             cholesky,
+            cg,
             gradient: vec![0.0; network.dof_count()],
             residual: vec![0.0; n_free],
             direction: vec![0.0; n_free],
@@ -339,7 +371,12 @@ impl NewtonSolver {
         &self.pattern
     }
 
-    /// The sparse Cholesky factorisation; `None` when no DOF is free.
+    /// CG iterations over all solves (with [`LinearSolver::Cg`]).
+    pub fn cg_iterations(&self) -> usize {
+        self.cg.as_ref().map_or(0, |cg| cg.iterations_total)
+    }
+
+    /// The sparse Cholesky factorisation; `None` when no DOF is free or CG solves.
     pub fn cholesky(&self) -> Option<&SparseCholesky> {
         self.cholesky.as_ref()
     }
@@ -405,7 +442,7 @@ impl NewtonSolver {
         x: &mut [f64],
         mut levenberg: Option<Levenberg>,
     ) -> Result<NewtonReport, NewtonError> {
-        if self.cholesky.is_none() {
+        if self.pattern.size() == 0 {
             // No free DOF: nothing moves and nothing is left over.
             return Ok(NewtonReport {
                 iterations: 0,
@@ -554,6 +591,29 @@ impl NewtonSolver {
         weight: f64,
         reuse: bool,
     ) -> Result<(), LinearSolveError> {
+        if let Some(cg) = self.cg.as_mut() {
+            self.pattern.fill(
+                phi.network,
+                x,
+                weight,
+                self.settings.hessian,
+                &mut self.hessian_values,
+            );
+            for r in self.residual.iter_mut() {
+                *r = -*r;
+            }
+            let solved = cg.solve(
+                &self.pattern,
+                &self.hessian_values,
+                &self.residual,
+                &mut self.direction,
+                CG_RELATIVE_TOLERANCE,
+            );
+            for r in self.residual.iter_mut() {
+                *r = -*r;
+            }
+            return solved.map(|_| ());
+        }
         let cholesky = self
             .cholesky
             .as_mut()
