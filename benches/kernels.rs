@@ -9,7 +9,7 @@ use divan::Bencher;
 use springnet::generate::hanging_sheet;
 use springnet::integrate::{Explicit, ExplicitScheme, ImplicitEuler, Integrator, State};
 use springnet::network::Network;
-use springnet::physics::assembly::{add_elastic_gradient, HessianPattern};
+use springnet::physics::assembly::{add_elastic_gradient, HessianPattern, ParallelGradient};
 use springnet::physics::HessianMode;
 use springnet::solve::{NewtonSettings, Reuse, SparseCholesky};
 
@@ -39,6 +39,17 @@ fn assemble_gradient(bencher: Bencher, n: usize) {
             gradient.fill(0.0);
             add_elastic_gradient(&network, &state.positions, &mut gradient);
         });
+}
+
+/// `∇E` on rayon's threads (`RAYON_NUM_THREADS`), deterministic.
+#[divan::bench(args = [224, 708], sample_count = 10)]
+fn assemble_gradient_parallel(bencher: Bencher, n: usize) {
+    let (network, state) = stretched_sheet(n);
+    let mut forces = ParallelGradient::new(&network);
+    let mut gradient = vec![0.0; network.dof_count()];
+    bencher
+        .counter(divan::counter::ItemsCount::new(network.springs().len()))
+        .bench_local(|| forces.compute(&network, &state.positions, &mut gradient));
 }
 
 /// `M/Δt² + ∇²E` refilled into the CSC pattern.

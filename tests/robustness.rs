@@ -406,3 +406,36 @@ fn resuming_a_finished_run_on_an_uneven_grid_changes_nothing() {
     assert_eq!(summary(&out)["status"], "completed");
     assert!(RESULTS.map(|f| std::fs::read(out.join(f)).unwrap()) == before);
 }
+
+#[test]
+fn parallel_spring_forces_are_bit_identical_for_any_thread_count() {
+    use springnet::physics::assembly::{add_elastic_gradient, ParallelGradient};
+    let network = springnet::generate::hanging_sheet(120, 120, 0.01, 1e3).unwrap();
+    // A stretched, irregular state.
+    let x: Vec<f64> = network
+        .initial_positions()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v + 1e-3 * ((k * 7919) % 13) as f64)
+        .collect();
+    let mut serial = vec![0.0; network.dof_count()];
+    add_elastic_gradient(&network, &x, &mut serial);
+    let mut results = Vec::new();
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut parallel = vec![f64::NAN; network.dof_count()];
+        let mut forces = ParallelGradient::new(&network);
+        pool.install(|| forces.compute(&network, &x, &mut parallel));
+        results.push(parallel);
+    }
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&results[0]), bits(&results[1]), "1 vs 2 threads");
+    assert_eq!(bits(&results[0]), bits(&results[2]), "1 vs 3 threads");
+    // The same gradient as the serial sum, up to the order of the additions.
+    for (p, s) in results[0].iter().zip(&serial) {
+        assert!((p - s).abs() <= 1e-9 * (1.0 + s.abs()), "{p} vs {s}");
+    }
+}

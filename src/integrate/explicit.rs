@@ -14,10 +14,12 @@
 //!
 //! The new state is written into buffers the integrator owns and swapped in only once it
 //! is finite, so a failed step leaves the state untouched and a step allocates nothing.
+//! From [`PARALLEL_MIN_SPRINGS`] springs the forces are computed on rayon's threads,
+//! bit-identical for any thread count ([`ParallelGradient`]).
 
 use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
-use crate::physics::assembly::add_elastic_gradient;
+use crate::physics::assembly::{add_elastic_gradient, ParallelGradient, PARALLEL_MIN_SPRINGS};
 
 /// Which explicit update [`Explicit`] makes.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -44,6 +46,8 @@ pub struct Explicit {
     positions: Vec<f64>,
     velocities: Vec<f64>,
     ready: bool,
+    /// Parallel, deterministic forces for large networks.
+    parallel: Option<ParallelGradient>,
 }
 
 impl Explicit {
@@ -58,14 +62,26 @@ impl Explicit {
             positions: vec![0.0; n],
             velocities: vec![0.0; n],
             ready: false,
+            parallel: (network.springs().len() >= PARALLEL_MIN_SPRINGS)
+                .then(|| ParallelGradient::new(network)),
         }
     }
 }
 
-/// `∇E(x)` into `gradient` (all DOFs).
-fn elastic_gradient(network: &Network, x: &[f64], gradient: &mut [f64]) {
-    gradient.fill(0.0);
-    add_elastic_gradient(network, x, gradient);
+/// `∇E(x)` into `gradient` (all DOFs), on rayon's threads when `parallel` is there.
+fn elastic_gradient(
+    parallel: &mut Option<ParallelGradient>,
+    network: &Network,
+    x: &[f64],
+    gradient: &mut [f64],
+) {
+    match parallel {
+        Some(p) => p.compute(network, x, gradient),
+        None => {
+            gradient.fill(0.0);
+            add_elastic_gradient(network, x, gradient);
+        }
+    }
 }
 
 impl Integrator for Explicit {
@@ -91,11 +107,21 @@ impl Integrator for Explicit {
             self.positions.copy_from_slice(&state.positions);
             self.velocities.copy_from_slice(&state.velocities);
             if self.scheme == ExplicitScheme::Verlet {
-                elastic_gradient(network, &state.positions, &mut self.gradient);
+                elastic_gradient(
+                    &mut self.parallel,
+                    network,
+                    &state.positions,
+                    &mut self.gradient,
+                );
             }
         }
         if self.scheme != ExplicitScheme::Verlet {
-            elastic_gradient(network, &state.positions, &mut self.gradient);
+            elastic_gradient(
+                &mut self.parallel,
+                network,
+                &state.positions,
+                &mut self.gradient,
+            );
         }
         let c = self.damping;
         let masses = network.dof_masses();
@@ -124,7 +150,12 @@ impl Integrator for Explicit {
                     self.velocities[dof] = v_half;
                     self.positions[dof] = x[dof] + dt * v_half;
                 }
-                elastic_gradient(network, &self.positions, &mut self.next_gradient);
+                elastic_gradient(
+                    &mut self.parallel,
+                    network,
+                    &self.positions,
+                    &mut self.next_gradient,
+                );
                 for &dof in network.free_dofs() {
                     let v_half = self.velocities[dof];
                     let v_new = (v_half
