@@ -14,12 +14,12 @@
 //!
 //! The new state is written into buffers the integrator owns and swapped in only once it
 //! is finite, so a failed step leaves the state untouched and a step allocates nothing.
-//! From [`PARALLEL_MIN_SPRINGS`] springs the forces are computed on rayon's threads,
+//! From [`PARALLEL_MIN_SPRINGS`](crate::physics::assembly::PARALLEL_MIN_SPRINGS) springs the forces are computed on rayon's threads,
 //! bit-identical for any thread count ([`ParallelGradient`]).
 
 use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
-use crate::physics::assembly::{add_elastic_gradient, ParallelGradient, PARALLEL_MIN_SPRINGS};
+use crate::physics::assembly::{elastic_gradient, ParallelGradient};
 
 /// Which explicit update [`Explicit`] makes.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -62,24 +62,7 @@ impl Explicit {
             positions: vec![0.0; n],
             velocities: vec![0.0; n],
             ready: false,
-            parallel: (network.springs().len() >= PARALLEL_MIN_SPRINGS)
-                .then(|| ParallelGradient::new(network)),
-        }
-    }
-}
-
-/// `∇E(x)` into `gradient` (all DOFs), on rayon's threads when `parallel` is there.
-fn elastic_gradient(
-    parallel: &mut Option<ParallelGradient>,
-    network: &Network,
-    x: &[f64],
-    gradient: &mut [f64],
-) {
-    match parallel {
-        Some(p) => p.compute(network, x, gradient),
-        None => {
-            gradient.fill(0.0);
-            add_elastic_gradient(network, x, gradient);
+            parallel: ParallelGradient::for_network(network),
         }
     }
 }

@@ -171,10 +171,11 @@ impl Integrator for Newmark {
         let NewmarkParameters { beta, gamma } = self.parameters;
         let c = self.damping;
         if !self.ready {
-            // a₀ = M⁻¹ f(x₀) − c v₀
-            let gradient = &mut self.predictor;
-            gradient.fill(0.0);
-            crate::physics::assembly::add_elastic_gradient(network, &state.positions, gradient);
+            // a₀ = M⁻¹ f(x₀) − c v₀, with the solver's own gradient routine, so that a
+            // resumed run starts from the bits an uninterrupted one carries.
+            let gradient = self
+                .newton
+                .compute_elastic_gradient(network, &state.positions);
             for &dof in network.free_dofs() {
                 self.acceleration[dof] =
                     force_per_mass(network, gradient, dof) - c * state.velocities[dof];

@@ -62,8 +62,9 @@ pub fn add_elastic_gradient(network: &Network, x: &[f64], gradient: &mut [f64]) 
     by_dim!(network, inner(network, x, gradient))
 }
 
-/// Springs from which the explicit integrators evaluate forces with [`ParallelGradient`],
-/// whatever the number of threads (so that results do not depend on it). Measured
+/// Springs from which the integrators (the explicit ones, and Newton's residual) evaluate
+/// forces with [`ParallelGradient`], whatever the number of threads (so that results do
+/// not depend on it). Measured
 /// (`cargo bench --bench kernels -- assemble_gradient`, 2 cores): at 2,000,810 springs
 /// 13.9 ms on 2 threads against 24.3 ms serial, 25.9 ms on 1 thread; at 199,362 springs
 /// no gain (0.97 against 0.91–0.97 ms).
@@ -83,7 +84,31 @@ pub struct ParallelGradient {
     incidences: Vec<u32>,
 }
 
+/// `∇E(x)` (N) into `gradient` (all DOFs): with `parallel` when there is one, else by
+/// [`add_elastic_gradient`]. Every caller that must reproduce another's gradient bit for
+/// bit (a resumed run) goes through here with the same choice.
+pub fn elastic_gradient(
+    parallel: &mut Option<ParallelGradient>,
+    network: &Network,
+    x: &[f64],
+    gradient: &mut [f64],
+) {
+    match parallel {
+        Some(p) => p.compute(network, x, gradient),
+        None => {
+            gradient.fill(0.0);
+            add_elastic_gradient(network, x, gradient);
+        }
+    }
+}
+
 impl ParallelGradient {
+    /// A `ParallelGradient` for `network` if it has at least [`PARALLEL_MIN_SPRINGS`]
+    /// springs (whatever the number of threads, so results never depend on it).
+    pub fn for_network(network: &Network) -> Option<Self> {
+        (network.springs().len() >= PARALLEL_MIN_SPRINGS).then(|| Self::new(network))
+    }
+
     /// The incidence lists of `network` and a force buffer.
     pub fn new(network: &Network) -> Self {
         let nodes = network.node_count();

@@ -327,6 +327,8 @@ pub struct NewtonSolver {
     factorizations: usize,
     /// [`NewtonSettings::reuse_factorization`] decided for this network.
     reuse: bool,
+    /// Parallel spring forces for large networks.
+    parallel: Option<assembly::ParallelGradient>,
 }
 
 impl NewtonSolver {
@@ -353,6 +355,7 @@ impl NewtonSolver {
             factored_weight: None,
             contracting: false,
             factorizations: 0,
+            parallel: assembly::ParallelGradient::for_network(network),
             reuse: match settings.reuse_factorization {
                 Reuse::Always => true,
                 Reuse::Never => false,
@@ -403,6 +406,13 @@ impl NewtonSolver {
         }
     }
 
+    /// Computes `∇E(x)` (N, all DOFs) the way the solver's residual does, and returns it
+    /// (it is also [`elastic_gradient`](Self::elastic_gradient) until the next solve).
+    pub fn compute_elastic_gradient(&mut self, network: &Network, x: &[f64]) -> &[f64] {
+        assembly::elastic_gradient(&mut self.parallel, network, x, &mut self.gradient);
+        &self.gradient
+    }
+
     /// `∇E` (N, all DOFs) at the last iterate of the last solve: after a converged solve,
     /// at its answer.
     pub fn elastic_gradient(&self) -> &[f64] {
@@ -449,7 +459,13 @@ impl NewtonSolver {
                 residual_norm: 0.0,
             });
         }
-        let mut residual_norm = residual_into(phi, x, &mut self.gradient, &mut self.residual);
+        let mut residual_norm = residual_into(
+            phi,
+            x,
+            &mut self.parallel,
+            &mut self.gradient,
+            &mut self.residual,
+        );
         self.history.clear();
         for iteration in 0..=self.settings.max_iterations {
             // Within the capacity reserved in `try_new`: no allocation.
@@ -498,16 +514,25 @@ impl NewtonSolver {
                     None => {
                         // The search may have left a trial's residual behind.
                         l.stiffen();
-                        residual_norm =
-                            residual_into(phi, x, &mut self.gradient, &mut self.residual);
+                        residual_norm = residual_into(
+                            phi,
+                            x,
+                            &mut self.parallel,
+                            &mut self.gradient,
+                            &mut self.residual,
+                        );
                         continue;
                     }
                 }
             }
             residual_norm = match accepted {
-                Some((Accepted::Decrease, _)) => {
-                    residual_into(phi, x, &mut self.gradient, &mut self.residual)
-                }
+                Some((Accepted::Decrease, _)) => residual_into(
+                    phi,
+                    x,
+                    &mut self.parallel,
+                    &mut self.gradient,
+                    &mut self.residual,
+                ),
                 Some((Accepted::Residual(norm), _)) => norm,
                 None if reuse => {
                     // A stale factor gave a poor direction: refactorise and try again.
@@ -668,8 +693,13 @@ impl NewtonSolver {
             // step by the residual instead. (Overwriting the residual is harmless: from
             // here on only its norm is used, or it is recomputed.)
             if accepted.is_none() && (phi_trial - phi_now).abs() <= ROUNDOFF * phi_scale {
-                let trial_norm =
-                    residual_into(phi, &self.trial, &mut self.gradient, &mut self.residual);
+                let trial_norm = residual_into(
+                    phi,
+                    &self.trial,
+                    &mut self.parallel,
+                    &mut self.gradient,
+                    &mut self.residual,
+                );
                 accepted = (trial_norm < residual_norm).then_some(Accepted::Residual(trial_norm));
             }
             if let Some(how) = accepted {
@@ -709,12 +739,12 @@ fn rounding_floor(phi: &IncrementalPotential<'_>, x: &[f64], gradient: &[f64]) -
 fn residual_into(
     phi: &IncrementalPotential<'_>,
     x: &[f64],
+    parallel: &mut Option<assembly::ParallelGradient>,
     gradient: &mut [f64],
     residual: &mut [f64],
 ) -> f64 {
     let network = phi.network;
-    gradient.fill(0.0);
-    assembly::add_elastic_gradient(network, x, gradient);
+    assembly::elastic_gradient(parallel, network, x, gradient);
     let masses = network.dof_masses();
     let mut norm_squared = 0.0;
     for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
