@@ -46,6 +46,9 @@ enum Command {
     ///
     /// Exit code 0 when the input is valid, 2 when it is not.
     Check(CheckArgs),
+    /// The Δt advisor: counts, natural frequencies at t = 0, the explicit stability limit,
+    /// a suggested Δt, and warnings (zero-stiffness directions, loose or disconnected parts).
+    Info(InfoArgs),
     /// Write a generated network (nodes.txt, springs.txt, scenario.toml) into a folder.
     ///
     /// Examples:
@@ -121,6 +124,15 @@ enum Shape {
         #[arg(long)]
         nz: usize,
     },
+}
+
+#[derive(Args, Debug)]
+struct InfoArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Print the same as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -424,6 +436,72 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn info(args: &InfoArgs) -> Result<ExitCode> {
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let loaded = springnet::io::load(&scenario)?;
+    let info = springnet::analysis::info(&loaded.network);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let network = &loaded.network;
+    let spring = |s: Option<(usize, f64)>| match s {
+        Some((k, l)) => {
+            let sp = &network.springs()[k];
+            format!("{l:.6} m (spring {k}, nodes {}–{})", sp.i, sp.j)
+        }
+        None => "–".into(),
+    };
+    let seconds = |t: Option<f64>| t.map_or("–".into(), |t| format!("{t:.6} s"));
+    println!(
+        "{}: {}D, {} nodes ({} fixed), {} springs, {} free DOFs, total mass {} kg",
+        scenario.name,
+        info.dim,
+        info.nodes,
+        info.fixed_nodes,
+        info.springs,
+        info.free_dofs,
+        info.total_mass
+    );
+    println!(
+        "  springs: shortest {}, longest {}",
+        spring(info.shortest_spring),
+        spring(info.longest_spring)
+    );
+    println!(
+        "  natural frequencies at t = 0 ({}): ω_min = {}, ω_max = {}",
+        info.frequencies_by,
+        info.omega_min
+            .map_or("–".into(), |w| format!("{w:.6} rad/s")),
+        info.omega_max
+            .map_or("–".into(), |w| format!("{w:.6} rad/s"))
+    );
+    println!(
+        "  periods: T_min = 2π/ω_max = {}, T_max = 2π/ω_min = {}",
+        seconds(info.period_min),
+        seconds(info.period_max)
+    );
+    println!(
+        "  explicit stability limit Δt_crit = 2/ω_max = {} (symplectic-euler, verlet; \
+         forward-euler is unstable at any Δt without damping)",
+        seconds(info.dt_crit)
+    );
+    println!(
+        "  suggested Δt for accuracy: T_min/20 = {} (now {} s)",
+        seconds(info.dt_suggested),
+        scenario.dt
+    );
+    for warning in loaded
+        .warnings
+        .iter()
+        .map(ToString::to_string)
+        .chain(info.warnings.iter().cloned())
+    {
+        println!("  warning: {warning}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn check(args: &CheckArgs) -> Result<ExitCode> {
     let start = std::time::Instant::now();
     let scenario = Scenario::from_file(&args.scenario)?;
@@ -516,6 +594,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Run(args) => run(args),
         Command::Check(args) => check(args),
+        Command::Info(args) => info(args),
         Command::Generate(args) => generate(args),
     };
     match result {

@@ -591,3 +591,64 @@ fn bad_output_nodes_and_resuming_partial_output_are_refused() {
     assert_eq!(resumed.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&resumed.stderr).contains("--resume needs the full state"));
 }
+
+#[test]
+fn info_on_network_b_reports_root_30_and_warns_about_node_1() {
+    // Issue #4: "info on network (b) reports ω_max = √30 rad/s (m = 1, t = 0) and
+    // Δt_crit = 2/√30 ≈ 0.365 s, and it warns about node 1".
+    let output = springnet(&["info", &homework_b_scenario(), "--json"]);
+    assert!(output.status.success());
+    let info: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let omega_max = info["omega_max"].as_f64().unwrap();
+    assert!((omega_max - 30f64.sqrt()).abs() < 1e-9, "{omega_max}");
+    assert!((info["dt_crit"].as_f64().unwrap() - 2.0 / 30f64.sqrt()).abs() < 1e-9);
+    assert_eq!(info["frequencies_by"], "dense");
+    let warnings = info["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0]
+        .as_str()
+        .unwrap()
+        .starts_with("node 1 has no stiffness along (0.000, 1.000)"));
+    let text = String::from_utf8(springnet(&["info", &homework_b_scenario()]).stdout).unwrap();
+    assert!(text.contains("Δt_crit = 2/ω_max = 0.365148 s"), "{text}");
+    assert!(text.contains("warning: node 1"), "{text}");
+}
+
+#[test]
+fn info_warns_about_loose_and_disconnected_parts() {
+    // Two chains: 0–1–2 with node 0 fixed, and 3–4 tied to nothing; node 5 alone.
+    let path = common::write_case(
+        "info-parts",
+        "0 0\n0 -1\n0 -2\n3 0\n3 -1\n9 9\n",
+        "0 1 10\n1 2 10\n3 4 10\n",
+        "fixed = [0]",
+        "dt = 0.1\nend = 1",
+    );
+    let output = springnet(&["info", path.to_str().unwrap(), "--json"]);
+    assert!(output.status.success());
+    let info: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let warnings: Vec<&str> = info["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("2 disconnected parts (of 3, 2 nodes)")),
+        "{warnings:?}"
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("tied to no fixed node (the one with node 3)")),
+        "{warnings:?}"
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("1 node(s) have no spring")),
+        "{warnings:?}"
+    );
+}
