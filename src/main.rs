@@ -218,6 +218,9 @@ struct RunArgs {
     /// Write only these nodes to the frame files, comma-separated 0-based indices.
     #[arg(long = "output-nodes", value_delimiter = ',')]
     output_nodes: Option<Vec<usize>>,
+    /// Also write a ParaView .vtp file per kept frame (vtk/) and run.pvd.
+    #[arg(long)]
+    vtk: bool,
     /// Skip energy.csv and the energy figures (saves one static solve).
     #[arg(long = "no-energy")]
     no_energy: bool,
@@ -274,6 +277,7 @@ impl RunArgs {
                     energy: true,
                     format: Default::default(),
                     output_nodes: None,
+                    vtk: false,
                 }
             }
         };
@@ -302,6 +306,9 @@ impl RunArgs {
         set!(self.linear_solver => scenario.newton.linear_solver);
         if let Some(nodes) = &self.output_nodes {
             scenario.output_nodes = Some(nodes.clone());
+        }
+        if self.vtk {
+            scenario.vtk = true;
         }
         if self.no_energy {
             scenario.energy = false;

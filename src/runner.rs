@@ -10,6 +10,7 @@ use crate::io::output::{
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::scenario::{MassSpec, Scenario};
+use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, InputWarning};
 use crate::network::Network;
 use crate::simulate::{self, RunError, RunOptions, DIVERGENCE_FACTOR};
@@ -233,7 +234,8 @@ impl Fnv1a {
 }
 
 /// The result files springnet writes into an output folder.
-const RESULT_FILES: [&str; 6] = [
+const RESULT_FILES: [&str; 7] = [
+    PVD_FILE,
     TRAJECTORY_FILE,
     VELOCITY_FILE,
     TRAJECTORY_NPY,
@@ -304,6 +306,15 @@ fn guard_output_folder(
             "the folder holds {what}; pass --force to overwrite them, --resume to continue \
              a run of this scenario, or choose another --out"
         ));
+    }
+    match std::fs::remove_dir_all(out_dir.join(crate::io::vtk::VTK_DIR)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(RunnerError::Output {
+                path: out_dir.join(crate::io::vtk::VTK_DIR),
+                source: e,
+            })
+        }
+        _ => {}
     }
     for name in RESULT_FILES {
         match std::fs::remove_file(out_dir.join(name)) {
@@ -444,7 +455,19 @@ fn run_dynamic(
     summary.t_end = grid.end();
     summary.steps_planned = grid.steps();
     output::write_summary(out_dir, &summary).map_err(out_error)?;
-    let mut sinks = (frames, energies);
+    let vtk = if scenario.vtk {
+        Some(
+            if options.start_step > 0 {
+                VtkWriter::resume(out_dir, network, options.start_step, |k| grid.time(k))
+            } else {
+                VtkWriter::create(out_dir, network)
+            }
+            .map_err(out_error)?,
+        )
+    } else {
+        None
+    };
+    let mut sinks = ((frames, energies), vtk);
     let outcome = simulate::run(
         network,
         integrator.as_mut(),
@@ -453,7 +476,10 @@ fn run_dynamic(
         &options,
         &mut sinks,
     );
-    let (mut frames, mut energies) = sinks;
+    let ((mut frames, mut energies), vtk) = sinks;
+    if let Some(vtk) = &vtk {
+        vtk.write_collection().map_err(out_error)?;
+    }
     frames.flush().map_err(out_error)?;
     if let Some(e) = energies.as_mut() {
         e.flush().map_err(out_error)?;
@@ -497,6 +523,9 @@ fn run_dynamic(
         Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
         _ => None,
     };
+    if vtk.is_some() {
+        files.push(out_dir.join(PVD_FILE));
+    }
     if let Some(writer) = &energies {
         files.push(out_dir.join(ENERGY_FILE));
         let (first, last) = (

@@ -652,3 +652,73 @@ fn info_warns_about_loose_and_disconnected_parts() {
         "{warnings:?}"
     );
 }
+
+/// The values of the `DataArray` named `name` (or the first unnamed one) under `parent`.
+fn data_array(parent: roxmltree::Node<'_, '_>, name: Option<&str>) -> Vec<f64> {
+    let array = parent
+        .descendants()
+        .find(|n| n.has_tag_name("DataArray") && n.attribute("Name") == name)
+        .unwrap_or_else(|| panic!("no DataArray {name:?}"));
+    array
+        .text()
+        .unwrap_or("")
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn vtk_export_is_valid_xml_with_every_frame_and_its_time() {
+    let (out, output) = run_ok(
+        "cli-vtk",
+        &[&homework_b_scenario(), "--t-end", "2", "--vtk"],
+    );
+    assert!(String::from_utf8_lossy(&output.stdout).contains("run.pvd"));
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let (_, velocities) = common::read_csv(&out.join("velocity.csv"));
+    let pvd_text = std::fs::read_to_string(out.join("run.pvd")).unwrap();
+    let pvd = roxmltree::Document::parse(&pvd_text).unwrap();
+    let root = pvd.root_element();
+    assert_eq!(root.attribute("type"), Some("Collection"));
+    let sets: Vec<_> = root
+        .descendants()
+        .filter(|n| n.has_tag_name("DataSet"))
+        .collect();
+    assert_eq!(sets.len(), rows.len());
+    for (set, row) in sets.iter().zip(&rows) {
+        assert_eq!(
+            set.attribute("timestep").unwrap().parse::<f64>().unwrap(),
+            row[0]
+        );
+    }
+    // The last frame: points, velocities, fixed flags, springs, strain and force.
+    let last = sets.last().unwrap().attribute("file").unwrap();
+    let vtp_text = std::fs::read_to_string(out.join(last)).unwrap();
+    let vtp = roxmltree::Document::parse(&vtp_text).unwrap();
+    let piece = vtp.descendants().find(|n| n.has_tag_name("Piece")).unwrap();
+    assert_eq!(piece.attribute("NumberOfPoints"), Some("4"));
+    assert_eq!(piece.attribute("NumberOfLines"), Some("4"));
+    let points_node = piece.children().find(|n| n.has_tag_name("Points")).unwrap();
+    let points = data_array(points_node, None);
+    let row = rows.last().unwrap();
+    for node in 0..4 {
+        assert_eq!(
+            &points[3 * node..3 * node + 3],
+            &[row[1 + 2 * node], row[2 + 2 * node], 0.0]
+        );
+    }
+    let velocity = data_array(piece, Some("velocity"));
+    assert_eq!(velocity[3], velocities.last().unwrap()[3], "vx of node 1");
+    assert_eq!(data_array(piece, Some("fixed")), [1.0, 0.0, 1.0, 0.0]);
+    assert_eq!(
+        data_array(piece, Some("connectivity")),
+        [0.0, 1.0, 1.0, 2.0, 0.0, 3.0, 2.0, 3.0]
+    );
+    assert_eq!(data_array(piece, Some("offsets")), [2.0, 4.0, 6.0, 8.0]);
+    let strain = data_array(piece, Some("strain"));
+    let force = data_array(piece, Some("force"));
+    // Spring 0 joins nodes 0 and 1 (k = 10 N, l = 1 m).
+    let length = ((row[3] - row[1]).powi(2) + (row[4] - row[2]).powi(2)).sqrt();
+    assert!((strain[0] - (length - 1.0)).abs() < 1e-15);
+    assert_eq!(force[0], 10.0 * strain[0]);
+}

@@ -4,6 +4,7 @@ pub mod output;
 pub mod resume;
 pub mod scenario;
 pub mod text;
+pub mod vtk;
 
 use crate::network::{default_gravity, Network, NetworkError};
 use scenario::{MassSpec, Scenario};

@@ -61,6 +61,8 @@ pub struct Scenario {
     pub format: crate::io::output::OutputFormat,
     /// Write only these nodes (0-based) to the frame files; `None` writes every node.
     pub output_nodes: Option<Vec<usize>>,
+    /// Write a ParaView `.vtp` file per kept frame and `run.pvd`.
+    pub vtk: bool,
 }
 
 #[derive(Deserialize)]
@@ -156,6 +158,8 @@ struct OutputToml {
     #[serde(default)]
     format: crate::io::output::OutputFormat,
     nodes: Option<Vec<usize>>,
+    #[serde(default)]
+    vtk: bool,
 }
 
 impl Default for OutputToml {
@@ -165,6 +169,7 @@ impl Default for OutputToml {
             energy: true,
             format: Default::default(),
             nodes: None,
+            vtk: false,
         }
     }
 }
@@ -274,6 +279,7 @@ impl Scenario {
             energy: parsed.output.energy,
             format: parsed.output.format,
             output_nodes: parsed.output.nodes,
+            vtk: parsed.output.vtk,
         })
     }
 
