@@ -221,6 +221,9 @@ struct RunArgs {
     /// Also write a ParaView .vtp file per kept frame (vtk/) and run.pvd.
     #[arg(long)]
     vtk: bool,
+    /// No progress bar (it shows only on a terminal, for runs longer than a second).
+    #[arg(long, short)]
+    quiet: bool,
     /// Skip energy.csv and the energy figures (saves one static solve).
     #[arg(long = "no-energy")]
     no_energy: bool,
@@ -326,6 +329,59 @@ impl RunArgs {
     }
 }
 
+/// A progress bar on stderr that appears once a run has taken a second, on a terminal.
+#[derive(Debug)]
+struct Bar {
+    start: std::time::Instant,
+    bar: std::cell::OnceCell<indicatif::ProgressBar>,
+    last: std::cell::Cell<std::time::Instant>,
+}
+
+impl Bar {
+    fn new() -> Self {
+        let now = std::time::Instant::now();
+        Self {
+            start: now,
+            bar: std::cell::OnceCell::new(),
+            last: std::cell::Cell::new(now),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = self.bar.get() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl springnet::simulate::Progress for Bar {
+    fn update(&self, step: usize, steps: usize, time: f64) {
+        let now = std::time::Instant::now();
+        // Redraw at most 20 times a second, and not before the run has taken a second.
+        if now.duration_since(self.last.get()).as_millis() < 50
+            || now.duration_since(self.start).as_secs_f64() < 1.0
+        {
+            return;
+        }
+        self.last.set(now);
+        let bar = self.bar.get_or_init(|| {
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(steps as u64),
+                indicatif::ProgressDrawTarget::stderr(),
+            );
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} t = {msg} s, step {pos}/{len}, {per_sec}, ETA {eta}",
+                )
+                .expect("a valid template"),
+            );
+            bar
+        });
+        bar.set_position(step as u64);
+        bar.set_message(format!("{time:.4}"));
+    }
+}
+
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT).
 const INTERRUPTED: u8 = 130;
 
@@ -350,13 +406,19 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     let out = args.resume.as_ref().unwrap_or(&args.out);
     let interrupt = interrupt_flag()?;
     let print_warning = |w: &springnet::io::InputWarning| eprintln!("warning: {w}");
+    use std::io::IsTerminal;
+    let bar = Bar::new();
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let control = RunControl {
         resume: args.resume.is_some(),
         force: args.force,
         interrupt: Some(&interrupt),
         on_warning: Some(&print_warning),
+        progress: show_progress.then_some(&bar as &dyn springnet::simulate::Progress),
     };
-    let result = run_scenario_with(&scenario, out, &control)?;
+    let result = run_scenario_with(&scenario, out, &control);
+    bar.finish();
+    let result = result?;
     let s = &result.summary;
     println!(
         "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}",

@@ -67,6 +67,8 @@ pub struct RunControl<'a> {
     pub interrupt: Option<&'a AtomicBool>,
     /// Told each input warning before the run starts.
     pub on_warning: Option<&'a dyn Fn(&InputWarning)>,
+    /// Told after every step.
+    pub progress: Option<&'a dyn crate::simulate::Progress>,
 }
 
 impl From<SetupError> for RunnerError {
@@ -364,6 +366,7 @@ fn run_dynamic(
     let mut options = RunOptions {
         energy_ceiling: Some(start_energy + DIVERGENCE_FACTOR * scale),
         interrupt: control.interrupt,
+        progress: control.progress,
         ..scenario.run_options()
     };
 

@@ -150,6 +150,15 @@ pub struct RunOptions<'a> {
     /// When this is set (by a signal handler, say), the run stops after the current step
     /// with [`RunError::Interrupted`].
     pub interrupt: Option<&'a AtomicBool>,
+    /// Told after every step.
+    pub progress: Option<&'a dyn Progress>,
+}
+
+/// Watches a run step by step (a progress bar, say). Called after every step: keep it
+/// cheap.
+pub trait Progress: fmt::Debug {
+    /// Step `step` of `steps` is done; the state is at `time` (s).
+    fn update(&self, step: usize, steps: usize, time: f64);
 }
 
 /// Default [`RunOptions::max_halvings`].
@@ -163,6 +172,7 @@ impl Default for RunOptions<'_> {
             max_halvings: DEFAULT_MAX_HALVINGS,
             start_step: 0,
             interrupt: None,
+            progress: None,
         }
     }
 }
@@ -455,6 +465,9 @@ fn run_steps(
                     return Err(divergence(DivergenceCause::Energy { energy, ceiling }));
                 }
             }
+        }
+        if let Some(progress) = options.progress {
+            progress.update(k, grid.steps(), state.time);
         }
         if options
             .interrupt

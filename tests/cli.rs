@@ -722,3 +722,25 @@ fn vtk_export_is_valid_xml_with_every_frame_and_its_time() {
     assert!((strain[0] - (length - 1.0)).abs() < 1e-15);
     assert_eq!(force[0], 10.0 * strain[0]);
 }
+
+#[test]
+fn no_progress_bar_when_stderr_is_not_a_terminal() {
+    // About a second of implicit steps: a terminal would show the bar.
+    let (_, output) = run_ok(
+        "cli-no-bar",
+        &[
+            &homework_b_scenario(),
+            "--dt",
+            "1e-5",
+            "--t-end",
+            "15",
+            "--every",
+            "100000",
+        ],
+    );
+    assert!(
+        output.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
