@@ -1,11 +1,11 @@
-//! Release benchmarks of implicit Euler and of an explicit step.
+//! Release benchmarks of implicit Euler (the kernels, and an explicit step, are in
+//! `benches/kernels.rs`).
 //!
 //! Run with `cargo bench --bench implicit_step`. Sizes are free DOFs of a hanging square
 //! sheet (structural and shear springs, top row fixed).
 
 use divan::Bencher;
 use springnet::generate::hanging_sheet;
-use springnet::integrate::{Explicit, ExplicitScheme};
 use springnet::integrate::{ImplicitEuler, Integrator, State};
 use springnet::io::{load_network, scenario::Scenario};
 use springnet::simulate::{self, DiscardFrames, RunOptions, TimeGrid};
@@ -30,22 +30,6 @@ fn implicit_step_sheet(bencher: Bencher, n: usize) {
             euler
                 .step(&network, &mut state, 0.01)
                 .expect("step converges")
-        });
-}
-
-/// One symplectic-Euler step (Δt = 1e-4 s, below Δt_crit) of an `n × n` sheet; the
-/// counter is springs, so divan reports spring updates per second.
-#[divan::bench(args = [224, 708], sample_count = 20, sample_size = 10)]
-fn symplectic_euler_step_sheet(bencher: Bencher, n: usize) {
-    let network = hanging_sheet(n, n, 0.01, 1e3).expect("valid sheet");
-    let mut integrator = Explicit::new(&network, ExplicitScheme::SymplecticEuler, 0.0);
-    let mut state = State::at_rest(&network);
-    bencher
-        .counter(divan::counter::ItemsCount::new(network.springs().len()))
-        .bench_local(|| {
-            integrator
-                .step(&network, &mut state, 1e-4)
-                .expect("finite step")
         });
 }
 
