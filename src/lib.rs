@@ -58,11 +58,13 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod compare;
 pub mod generate;
 pub mod integrate;
 pub mod io;
 pub mod network;
 pub mod physics;
+pub mod plot;
 pub mod runner;
 pub mod simulate;
 pub mod solve;

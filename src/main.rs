@@ -4,6 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use springnet::integrate::NewmarkParameters;
 use springnet::io::scenario::{MassSpec, Scenario, DEFAULT_MASS};
+use springnet::plot::{animate_results, plot_results, AnimationReport, PlotReport, PlotSettings};
 use springnet::runner::{run_scenario_with, RunControl};
 use springnet::solve::NewtonSettings;
 use springnet::Method;
@@ -57,6 +58,86 @@ enum Command {
     ///   springnet generate lattice --nx 10 --ny 10 --nz 10 --out lattice
     #[command(verbatim_doc_comment)]
     Generate(GenerateArgs),
+    /// Draw the plots of a finished (or stopped) run into OUT_DIR/plots/: shape_t<T>,
+    /// y_free_nodes and energy, each as PNG and SVG.
+    ///
+    /// The network and the [output] plot settings come from the scenario that made the run
+    /// (its path is in summary.json), or from --scenario.
+    ///
+    /// Example:
+    ///   springnet plot out --snapshots 0,0.1,1,10,100
+    #[command(verbatim_doc_comment)]
+    Plot(PlotArgs),
+    /// Write OUT_DIR/animation.gif: the network moving, the whole run spread over
+    /// --seconds at --fps, with the time stamped on every frame.
+    ///
+    /// Example:
+    ///   springnet animate out --fps 20 --seconds 10
+    #[command(verbatim_doc_comment)]
+    Animate(AnimateArgs),
+    /// Run one scenario with several methods and compare them: a table (method, Δt, steps,
+    /// Newton iterations, wall time, energy drift and loss, max deviation from the finest
+    /// run), compare.csv, compare.json, and overlay plots of y(t) and total energy.
+    ///
+    /// The finest run (smallest Δt; on a tie the second-order method) is the reference.
+    ///
+    /// Example (homework network (b), questions 3 to 5):
+    ///   springnet compare examples/homework-b/scenario.toml \
+    ///     --methods implicit-euler,newmark,symplectic-euler,verlet,newmark \
+    ///     --dt 0.1,0.1,0.1,0.1,0.001 --out out/compare
+    #[command(verbatim_doc_comment)]
+    Compare(CompareArgs),
+}
+
+#[derive(Args, Debug)]
+struct PlotArgs {
+    /// Output folder of a run.
+    out_dir: PathBuf,
+    /// The scenario that made the run [default: the one summary.json names].
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Snapshot times in s, comma-separated [default: the scenario's, else 5 spread over
+    /// the run].
+    #[arg(long, value_delimiter = ',')]
+    snapshots: Option<Vec<f64>>,
+    /// Nodes whose y(t) to draw, comma-separated [default: every free node, or their
+    /// envelope above 12].
+    #[arg(long = "plot-nodes", value_delimiter = ',')]
+    plot_nodes: Option<Vec<usize>>,
+}
+
+#[derive(Args, Debug)]
+struct AnimateArgs {
+    /// Output folder of a run.
+    out_dir: PathBuf,
+    /// The scenario that made the run [default: the one summary.json names].
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Frames per second [default: the scenario's animation_fps, else 20].
+    #[arg(long)]
+    fps: Option<f64>,
+    /// Length of the animation in s [default: the scenario's animation_seconds, else 10].
+    #[arg(long)]
+    seconds: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Methods, comma-separated; a method may appear more than once with different --dt.
+    #[arg(long, value_delimiter = ',', required = true, value_parser = method_parser())]
+    methods: Vec<Method>,
+    /// Time steps in s: one for every method, or one per method in the same order
+    /// [default: the scenario's].
+    #[arg(long, value_delimiter = ',')]
+    dt: Option<Vec<f64>>,
+    /// Output folder: one subfolder per run, compare.csv, compare.json, plots/.
+    #[arg(long, default_value = "out/compare")]
+    out: PathBuf,
+    /// Overwrite runs in OUT that hold other results.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args, Debug)]
@@ -227,6 +308,12 @@ struct RunArgs {
     /// Skip energy.csv and the energy figures (saves one static solve).
     #[arg(long = "no-energy")]
     no_energy: bool,
+    /// Draw no plots after the run ([output] plots = false).
+    #[arg(long = "no-plots")]
+    no_plots: bool,
+    /// Also write animation.gif after the run ([output] animation = true).
+    #[arg(long)]
+    animate: bool,
 }
 
 fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
@@ -281,6 +368,7 @@ impl RunArgs {
                     format: Default::default(),
                     output_nodes: None,
                     vtk: false,
+                    plots: Default::default(),
                 }
             }
         };
@@ -315,6 +403,12 @@ impl RunArgs {
         }
         if self.no_energy {
             scenario.energy = false;
+        }
+        if self.no_plots {
+            scenario.plots.plots = false;
+        }
+        if self.animate {
+            scenario.plots.animate = true;
         }
         if let Some(mass) = self.mass {
             scenario.masses = MassSpec::Uniform(mass);
@@ -485,6 +579,10 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     } else {
         println!("  wrote {} ({} frames)", files.join(", "), s.frames);
     }
+    let mut drawn = true;
+    if scenario.method != Method::Static {
+        drawn = draw_after_run(out, &result.network, &scenario.plots);
+    }
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
         eprintln!(
@@ -502,6 +600,189 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         }
         return Ok(ExitCode::FAILURE);
     }
+    Ok(if drawn {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// The plots and animation `settings` ask for, of the run in `out`; false if one failed.
+fn draw_after_run(
+    out: &std::path::Path,
+    network: &springnet::network::Network,
+    settings: &PlotSettings,
+) -> bool {
+    let mut ok = true;
+    if settings.plots {
+        let start = std::time::Instant::now();
+        match plot_results(out, network, settings) {
+            Ok(report) => print_plot_report(&report, out, start),
+            Err(e) => {
+                eprintln!("error: plots: {e}");
+                ok = false;
+            }
+        }
+    }
+    if settings.animate {
+        let start = std::time::Instant::now();
+        match animate_results(out, network, &settings.animation) {
+            Ok(report) => print_animation_report(&report, start),
+            Err(e) => {
+                eprintln!("error: animation: {e}");
+                ok = false;
+            }
+        }
+    }
+    ok
+}
+
+fn print_plot_report(report: &PlotReport, out: &std::path::Path, start: std::time::Instant) {
+    println!(
+        "  plots: {} files in {} ({:.2} s)",
+        report.files.len(),
+        out.join(springnet::plot::PLOTS_DIR).display(),
+        start.elapsed().as_secs_f64()
+    );
+    for note in &report.notes {
+        println!("    note: {note}");
+    }
+}
+
+fn print_animation_report(report: &AnimationReport, start: std::time::Instant) {
+    println!(
+        "  animation: {} ({} frames, {}×{} px, {:.2} frames/s, {:.2} s long; drawn in {:.2} s)",
+        report.file.display(),
+        report.frames,
+        report.size.0,
+        report.size.1,
+        report.fps,
+        report.seconds,
+        start.elapsed().as_secs_f64()
+    );
+    for note in &report.notes {
+        println!("    note: {note}");
+    }
+}
+
+/// The scenario and network of the run in `out_dir`: `--scenario`, else the one its
+/// summary names.
+fn scenario_of_run(
+    out_dir: &std::path::Path,
+    given: Option<&std::path::Path>,
+) -> Result<(Scenario, springnet::network::Network)> {
+    let path = match given {
+        Some(path) => path.to_path_buf(),
+        None => {
+            let record = springnet::io::results::RunRecord::read(out_dir)?;
+            record.scenario.with_context(|| {
+                format!(
+                    "{}/summary.json names no scenario file (the run was described by flags):                      give it with --scenario",
+                    out_dir.display()
+                )
+            })?
+        }
+    };
+    let scenario = Scenario::from_file(&path).with_context(|| {
+        format!(
+            "the scenario of {} ({}); give another with --scenario",
+            out_dir.display(),
+            path.display()
+        )
+    })?;
+    let network = springnet::io::load(&scenario)?.network;
+    Ok((scenario, network))
+}
+
+fn plot(args: &PlotArgs) -> Result<ExitCode> {
+    let (scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
+    let mut settings = scenario.plots.clone();
+    if let Some(times) = &args.snapshots {
+        settings.snapshots = Some(times.clone());
+    }
+    if let Some(nodes) = &args.plot_nodes {
+        settings.plot_nodes = Some(nodes.clone());
+    }
+    settings
+        .validate()
+        .map_err(|(key, message)| anyhow::anyhow!("{key}: {message}"))?;
+    let start = std::time::Instant::now();
+    let report = plot_results(&args.out_dir, &network, &settings)?;
+    print_plot_report(&report, &args.out_dir, start);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn animate(args: &AnimateArgs) -> Result<ExitCode> {
+    let (scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
+    let mut settings = scenario.plots.clone();
+    if let Some(fps) = args.fps {
+        settings.animation.fps = fps;
+    }
+    if let Some(seconds) = args.seconds {
+        settings.animation.seconds = seconds;
+    }
+    settings
+        .validate()
+        .map_err(|(key, message)| anyhow::anyhow!("{key}: {message}"))?;
+    let start = std::time::Instant::now();
+    let report = animate_results(&args.out_dir, &network, &settings.animation)?;
+    print_animation_report(&report, start);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn compare(args: &CompareArgs) -> Result<ExitCode> {
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let dts: Vec<f64> = match &args.dt {
+        None => vec![scenario.dt; args.methods.len()],
+        Some(list) if list.len() == 1 => vec![list[0]; args.methods.len()],
+        Some(list) if list.len() == args.methods.len() => list.clone(),
+        Some(list) => bail!(
+            "--dt has {} values for {} methods: give one for all, or one per method",
+            list.len(),
+            args.methods.len()
+        ),
+    };
+    let entries: Vec<springnet::compare::Entry> = args
+        .methods
+        .iter()
+        .zip(&dts)
+        .map(|(&method, &dt)| springnet::compare::Entry { method, dt })
+        .collect();
+    let interrupt = interrupt_flag()?;
+    let control = RunControl {
+        force: args.force,
+        interrupt: Some(&interrupt),
+        ..RunControl::default()
+    };
+    println!(
+        "springnet compare: {} with {} runs into {}",
+        scenario.name,
+        entries.len(),
+        args.out.display()
+    );
+    let comparison =
+        springnet::compare::compare(&scenario, &entries, &args.out, &control, |row| {
+            println!(
+                "  {} dt = {} s: {} steps, {:.3} s, {}",
+                row.method, row.dt, row.steps, row.wall_seconds, row.status
+            );
+        })?;
+    println!();
+    print!(
+        "{}",
+        springnet::compare::table(&comparison.rows, &comparison.reference)
+    );
+    println!(
+        "\nmax dev: largest node distance from the reference run ({}) at the same times.",
+        comparison.reference
+    );
+    println!("drift: (E_end + dissipated − E₀)/(E₀ − E_eq); lost: (E₀ − E_end)/(E₀ − E_eq).");
+    let files: Vec<String> = comparison
+        .files
+        .iter()
+        .map(|f| f.display().to_string())
+        .collect();
+    println!("wrote {}", files.join(", "));
     Ok(ExitCode::SUCCESS)
 }
 
@@ -665,6 +946,9 @@ fn main() -> ExitCode {
         Command::Check(args) => check(args),
         Command::Info(args) => info(args),
         Command::Generate(args) => generate(args),
+        Command::Plot(args) => plot(args),
+        Command::Animate(args) => animate(args),
+        Command::Compare(args) => compare(args),
     };
     match result {
         Ok(code) => code,

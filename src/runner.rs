@@ -195,6 +195,7 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
     canonical.origin = None;
     canonical.nodes = PathBuf::new();
     canonical.springs = PathBuf::new();
+    canonical.plots = Default::default();
     let mut inputs = vec![scenario.nodes.clone(), scenario.springs.clone()];
     if let MassSpec::File(path) = &scenario.masses {
         inputs.push(path.clone());
@@ -318,6 +319,10 @@ fn guard_output_folder(
         }
         _ => {}
     }
+    crate::plot::remove_drawings(out_dir).map_err(|source| RunnerError::Output {
+        path: out_dir.join(crate::plot::PLOTS_DIR),
+        source,
+    })?;
     for name in RESULT_FILES {
         match std::fs::remove_file(out_dir.join(name)) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
@@ -609,6 +614,11 @@ fn base_summary(scenario: &Scenario, network: &Network) -> Summary {
         status: String::new(),
         error: None,
         name: scenario.name.clone(),
+        scenario: scenario
+            .origin
+            .as_deref()
+            .map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())),
+        output_nodes: scenario.output_nodes.clone(),
         method: scenario.method.to_string(),
         dt: scenario.dt,
         t_end: scenario.t_end,

@@ -1,6 +1,7 @@
 //! Input and output: the text readers, the scenario file and the result writers.
 
 pub mod output;
+pub mod results;
 pub mod resume;
 pub mod scenario;
 pub mod text;

@@ -408,6 +408,13 @@ pub struct Summary {
     pub error: Option<String>,
     /// The scenario's name.
     pub name: String,
+    /// The scenario file (absolute), when the run came from one: `springnet plot` reads
+    /// the network from it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<PathBuf>,
+    /// The nodes in the frame files, when not all of them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output_nodes: Option<Vec<usize>>,
     /// The method.
     pub method: String,
     /// Time step (s).

@@ -63,6 +63,9 @@ pub struct Scenario {
     pub output_nodes: Option<Vec<usize>>,
     /// Write a ParaView `.vtp` file per kept frame and `run.pvd`.
     pub vtk: bool,
+    /// Plots and animation made from the results (they do not change the results, so the
+    /// fingerprint leaves them out).
+    pub plots: crate::plot::PlotSettings,
 }
 
 #[derive(Deserialize)]
@@ -160,6 +163,16 @@ struct OutputToml {
     nodes: Option<Vec<usize>>,
     #[serde(default)]
     vtk: bool,
+    #[serde(default = "default_true")]
+    plots: bool,
+    snapshots: Option<Vec<f64>>,
+    plot_nodes: Option<Vec<usize>>,
+    #[serde(default)]
+    animation: bool,
+    #[serde(default = "default_fps")]
+    animation_fps: f64,
+    #[serde(default = "default_animation_seconds")]
+    animation_seconds: f64,
 }
 
 impl Default for OutputToml {
@@ -170,8 +183,21 @@ impl Default for OutputToml {
             format: Default::default(),
             nodes: None,
             vtk: false,
+            plots: true,
+            snapshots: None,
+            plot_nodes: None,
+            animation: false,
+            animation_fps: default_fps(),
+            animation_seconds: default_animation_seconds(),
         }
     }
+}
+
+fn default_fps() -> f64 {
+    crate::plot::PlotSettings::default().animation.fps
+}
+fn default_animation_seconds() -> f64 {
+    crate::plot::PlotSettings::default().animation.seconds
 }
 
 fn default_every() -> usize {
@@ -280,6 +306,16 @@ impl Scenario {
             format: parsed.output.format,
             output_nodes: parsed.output.nodes,
             vtk: parsed.output.vtk,
+            plots: crate::plot::PlotSettings {
+                plots: parsed.output.plots,
+                snapshots: parsed.output.snapshots,
+                plot_nodes: parsed.output.plot_nodes,
+                animate: parsed.output.animation,
+                animation: crate::plot::AnimationSettings {
+                    fps: parsed.output.animation_fps,
+                    seconds: parsed.output.animation_seconds,
+                },
+            },
         })
     }
 
@@ -336,7 +372,10 @@ impl Scenario {
                 ),
             );
         }
-        self.validate_solver()
+        self.validate_solver()?;
+        self.plots
+            .validate()
+            .map_err(|(key, message)| InputError::setting(origin, key, message))
     }
 
     fn validate_time(&self) -> Result<(), InputError> {

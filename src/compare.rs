@@ -1,0 +1,452 @@
+//! `springnet compare`: one scenario run with several methods (each at its own Δt, if
+//! asked), side by side: a table of cost, energy behaviour and distance from the finest
+//! run, and overlay plots of y(t) and of the total energy.
+//!
+//! The reference of the distances is the run with the smallest Δt; among equal Δt, the
+//! higher-order method (Newmark-β with γ = ½ and Verlet are second order, the others first
+//! order). A run whose times are not on the reference's grid is compared with the
+//! reference interpolated linearly in time, which adds an error of order
+//! `Δt_ref² · max|ẍ| / 8`.
+
+use crate::integrate::Method;
+use crate::io::output::ENERGY_FILE;
+use crate::io::results::{ResultTable, ResultsError, RunRecord, Trajectory};
+use crate::io::scenario::Scenario;
+use crate::plot::{self, Line, LineChart, PlotError, PALETTE};
+use crate::runner::{run_scenario_with, RunControl, RunnerError};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// One run of a comparison.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Entry {
+    /// The method.
+    pub method: Method,
+    /// Its time step (s).
+    pub dt: f64,
+}
+
+impl Entry {
+    /// `method_dt<Δt>`: the run's folder and its name in the table.
+    pub fn label(&self) -> String {
+        format!("{}_dt{}", self.method, self.dt)
+    }
+
+    /// Order of accuracy, to pick the reference among runs of equal Δt.
+    fn order(&self, scenario: &Scenario) -> u32 {
+        match self.method {
+            Method::Newmark if scenario.newmark.gamma == 0.5 => 2,
+            Method::Verlet => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// One row of the comparison table.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Row {
+    /// The method.
+    pub method: String,
+    /// Time step (s).
+    pub dt: f64,
+    /// Steps taken.
+    pub steps: usize,
+    /// Newton iterations over the run (0 for explicit methods).
+    pub newton_iterations: usize,
+    /// Wall-clock time of the time loop (s).
+    pub wall_seconds: f64,
+    /// `(E_end + dissipated − E₀)/(E₀ − E_eq)`, as in `summary.json`.
+    pub energy_drift: Option<f64>,
+    /// `(E₀ − E_end)/(E₀ − E_eq)`, as in `summary.json`.
+    pub energy_lost_fraction: Option<f64>,
+    /// Largest distance of any node from where the reference run has it at the same time
+    /// (m), over the frames this run kept; 0 for the reference.
+    pub max_deviation: Option<f64>,
+    /// `completed`, `failed`, …; with the reason when the run stopped early.
+    pub status: String,
+    /// The run's output folder.
+    pub out_dir: PathBuf,
+}
+
+/// What [`compare`] made.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    /// One row per entry, in the order given.
+    pub rows: Vec<Row>,
+    /// The label of the reference run.
+    pub reference: String,
+    /// `compare.csv`, `compare.json` and the overlay plots.
+    pub files: Vec<PathBuf>,
+}
+
+/// Why a comparison could not be made.
+#[derive(Debug, Error)]
+pub enum CompareError {
+    /// A run could not start.
+    #[error("{label}: {source}")]
+    Run {
+        /// The entry's label.
+        label: String,
+        /// Why.
+        source: RunnerError,
+    },
+    /// Results could not be read back.
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    /// The overlay plots could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// The entries do not make a comparison.
+    #[error("{0}")]
+    Invalid(String),
+    /// A table file could not be written.
+    #[error("cannot write `{}`: {source}", path.display())]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+}
+
+/// Nodes drawn in the y(t) overlays when `plot_nodes` is not given.
+pub const DEFAULT_OVERLAY_NODES: usize = 4;
+
+/// Runs `scenario` once per entry into `out_dir/<label>/`, then writes `compare.csv`,
+/// `compare.json` and the overlays `plots/compare_y_node<N>` and `plots/compare_energy`.
+/// `on_done` is told each row as its run ends.
+pub fn compare(
+    scenario: &Scenario,
+    entries: &[Entry],
+    out_dir: &Path,
+    control: &RunControl<'_>,
+    mut on_done: impl FnMut(&Row),
+) -> Result<Comparison, CompareError> {
+    if entries.is_empty() {
+        return Err(CompareError::Invalid("give at least one method".into()));
+    }
+    if let Some(e) = entries.iter().find(|e| e.method == Method::Static) {
+        return Err(CompareError::Invalid(format!(
+            "`{}` has no time steps to compare; compare time integrators",
+            e.method
+        )));
+    }
+    let mut labels: Vec<String> = entries.iter().map(Entry::label).collect();
+    labels.sort();
+    if let Some(w) = labels.windows(2).find(|w| w[0] == w[1]) {
+        return Err(CompareError::Invalid(format!(
+            "`{}` is listed twice: give each method a different --dt",
+            w[0]
+        )));
+    }
+    let reference = entries
+        .iter()
+        .min_by(|a, b| {
+            a.dt.total_cmp(&b.dt)
+                .then(b.order(scenario).cmp(&a.order(scenario)))
+        })
+        .expect("entries is not empty");
+    let mut rows = Vec::with_capacity(entries.len());
+    let mut network = None;
+    for entry in entries {
+        let mut run = scenario.clone();
+        run.method = entry.method;
+        run.dt = entry.dt;
+        run.plots.plots = false;
+        run.plots.animate = false;
+        let dir = out_dir.join(entry.label());
+        let result =
+            run_scenario_with(&run, &dir, control).map_err(|source| CompareError::Run {
+                label: entry.label(),
+                source,
+            })?;
+        let s = &result.summary;
+        let row = Row {
+            method: s.method.clone(),
+            dt: s.dt,
+            steps: s.steps,
+            newton_iterations: s.newton_iterations.total,
+            wall_seconds: s.wall_seconds,
+            energy_drift: s.energy_drift,
+            energy_lost_fraction: s.energy_lost_fraction,
+            max_deviation: None,
+            status: match &result.error {
+                Some(e) => format!("{}: {}", s.status, first_line(&e.to_string())),
+                None => s.status.clone(),
+            },
+            out_dir: dir,
+        };
+        on_done(&row);
+        rows.push(row);
+        network = Some(result.network);
+    }
+    let network = network.expect("at least one run");
+
+    let reference_dir = out_dir.join(reference.label());
+    let reference_record = RunRecord::read(&reference_dir)?;
+    let reference_frames = Trajectory::open(&reference_dir, &reference_record)?;
+    let all: Vec<usize> = (0..reference_frames.table.rows()).collect();
+    let mut reference_rows: Vec<Vec<f64>> = Vec::with_capacity(all.len());
+    reference_frames.table.visit(&all, |_, values| {
+        reference_rows.push(values.to_vec());
+        Ok(())
+    })?;
+    for row in &mut rows {
+        row.max_deviation = max_deviation(&row.out_dir, &reference_frames, &reference_rows)?;
+    }
+    let files = write_outputs(
+        scenario,
+        &network,
+        entries,
+        &rows,
+        &reference.label(),
+        out_dir,
+    )?;
+    Ok(Comparison {
+        rows,
+        reference: reference.label(),
+        files,
+    })
+}
+
+fn first_line(text: &str) -> &str {
+    text.lines().next().unwrap_or("")
+}
+
+/// Largest node distance of the run in `dir` from the reference over the times both
+/// cover; `None` when they share no time.
+fn max_deviation(
+    dir: &Path,
+    reference: &Trajectory,
+    reference_rows: &[Vec<f64>],
+) -> Result<Option<f64>, ResultsError> {
+    let record = RunRecord::read(dir)?;
+    let frames = Trajectory::open(dir, &record)?;
+    if frames.nodes != reference.nodes || reference_rows.is_empty() {
+        return Ok(None);
+    }
+    let times = &reference.table.times;
+    let (first, last) = (times[0], times[times.len() - 1]);
+    let slack = 1e-9 * last.abs().max(1.0);
+    let dim = frames.dim;
+    let mut worst: Option<f64> = None;
+    let all: Vec<usize> = (0..frames.table.rows()).collect();
+    let mut interpolated = vec![0.0; reference_rows[0].len()];
+    frames.table.visit(&all, |_, values| {
+        let t = values[0];
+        if t < first - slack || t > last + slack {
+            return Ok(());
+        }
+        // The reference at t: exact on its grid, else linear between its two frames.
+        let after = times
+            .partition_point(|&time| time < t - slack)
+            .min(times.len() - 1);
+        let exact = (times[after] - t).abs() <= slack;
+        let at = if exact || after == 0 {
+            &reference_rows[after][..]
+        } else {
+            let (a, b) = (&reference_rows[after - 1], &reference_rows[after]);
+            let w = (t - times[after - 1]) / (times[after] - times[after - 1]);
+            for (k, v) in interpolated.iter_mut().enumerate() {
+                *v = a[k] + w * (b[k] - a[k]);
+            }
+            &interpolated[..]
+        };
+        for (node, reference_node) in values[1..].chunks_exact(dim).zip(at[1..].chunks_exact(dim)) {
+            let distance = node
+                .iter()
+                .zip(reference_node)
+                .map(|(x, r)| (x - r) * (x - r))
+                .sum::<f64>()
+                .sqrt();
+            worst = Some(worst.map_or(distance, |w: f64| w.max(distance)));
+        }
+        Ok(())
+    })?;
+    Ok(worst)
+}
+
+/// The table as text: one line per run, aligned.
+pub fn table(rows: &[Row], reference: &str) -> String {
+    let percent = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.2} %", 100.0 * v));
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<17} {:>8} {:>7} {:>7} {:>9} {:>11} {:>10} {:>13}  status",
+        "method", "dt (s)", "steps", "Newton", "wall (s)", "drift", "lost", "max dev (m)"
+    );
+    for r in rows {
+        let label = format!("{}_dt{}", r.method, r.dt);
+        let _ = writeln!(
+            out,
+            "{:<17} {:>8} {:>7} {:>7} {:>9.3} {:>11} {:>10} {:>13}  {}{}",
+            r.method,
+            r.dt,
+            r.steps,
+            r.newton_iterations,
+            r.wall_seconds,
+            percent(r.energy_drift),
+            percent(r.energy_lost_fraction),
+            r.max_deviation
+                .map_or("—".to_string(), |d| format!("{d:.3e}")),
+            r.status,
+            if label == reference {
+                " (reference)"
+            } else {
+                ""
+            }
+        );
+    }
+    out
+}
+
+fn write_outputs(
+    scenario: &Scenario,
+    network: &crate::network::Network,
+    entries: &[Entry],
+    rows: &[Row],
+    reference: &str,
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, CompareError> {
+    let write = |name: &str, text: String| -> Result<PathBuf, CompareError> {
+        let path = out_dir.join(name);
+        std::fs::write(&path, text).map_err(|source| CompareError::Output {
+            path: path.clone(),
+            source,
+        })?;
+        Ok(path)
+    };
+    let mut csv = String::from(
+        "method,dt,steps,newton_iterations,wall_seconds,energy_drift,energy_lost_fraction,max_deviation,status\n",
+    );
+    let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:?}"));
+    for r in rows {
+        let _ = writeln!(
+            csv,
+            "{},{:?},{},{},{:?},{},{},{},\"{}\"",
+            r.method,
+            r.dt,
+            r.steps,
+            r.newton_iterations,
+            r.wall_seconds,
+            cell(r.energy_drift),
+            cell(r.energy_lost_fraction),
+            cell(r.max_deviation),
+            r.status.replace('"', "'")
+        );
+    }
+    let mut files = vec![write("compare.csv", csv)?];
+    let json = serde_json::json!({ "reference": reference, "rows": rows });
+    files.push(write(
+        "compare.json",
+        serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
+    )?);
+
+    // Overlays: y(t) (3D: z(t)) of a few nodes, and the total energy, one line per run.
+    let dim = network.dim();
+    let axis_name = ["x", "y", "z"][dim - 1];
+    let nodes: Vec<usize> = match &scenario.plots.plot_nodes {
+        Some(nodes) => nodes.clone(),
+        None => (0..network.node_count())
+            .filter(|&n| !network.fixed_nodes()[n])
+            .take(DEFAULT_OVERLAY_NODES)
+            .collect(),
+    };
+    if let Some(&bad) = nodes.iter().find(|&&n| n >= network.node_count()) {
+        return Err(PlotError::Setting {
+            key: "output.plot_nodes",
+            message: format!(
+                "node {bad}, but the network has {} nodes",
+                network.node_count()
+            ),
+        }
+        .into());
+    }
+    let plots_dir = out_dir.join(plot::PLOTS_DIR);
+    let name = &scenario.name;
+    let mut series: Vec<Vec<Line>> = vec![Vec::new(); nodes.len()];
+    let mut energy_lines = Vec::new();
+    for (k, entry) in entries.iter().enumerate() {
+        let dir = out_dir.join(entry.label());
+        let record = RunRecord::read(&dir)?;
+        let frames = Trajectory::open(&dir, &record)?;
+        let color = PALETTE[k % PALETTE.len()];
+        let label = format!("{} Δt = {} s", entry.method, entry.dt);
+        let budget = (plot::SERIES_VALUE_BUDGET / frames.table.columns.len().max(1))
+            .clamp(200, plot::MAX_SERIES_FRAMES);
+        let picked = crate::io::results::spread_rows(frames.table.rows(), budget);
+        let columns: Vec<Option<usize>> = nodes
+            .iter()
+            .map(|&n| {
+                frames
+                    .nodes
+                    .iter()
+                    .position(|&m| m == n)
+                    .map(|i| 1 + i * dim + dim - 1)
+            })
+            .collect();
+        let mut points: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(picked.len()); nodes.len()];
+        frames.table.visit(&picked, |_, values| {
+            for (p, c) in points.iter_mut().zip(&columns) {
+                if let Some(c) = c {
+                    p.push((values[0], values[*c]));
+                }
+            }
+            Ok(())
+        })?;
+        for (lines, points) in series.iter_mut().zip(points) {
+            lines.push(Line {
+                label: Some(label.clone()),
+                color,
+                points,
+                dashed: false,
+            });
+        }
+        let energy = dir.join(ENERGY_FILE);
+        if energy.exists() {
+            let table = ResultTable::open_csv(&energy)?;
+            let total = table.columns.iter().position(|c| c == "total");
+            if let Some(total) = total {
+                let picked = crate::io::results::spread_rows(table.rows(), plot::MAX_SERIES_FRAMES);
+                let mut points = Vec::with_capacity(picked.len());
+                table.visit(&picked, |_, values| {
+                    points.push((values[0], values[total]));
+                    Ok(())
+                })?;
+                energy_lines.push(Line {
+                    label: Some(label.clone()),
+                    color,
+                    points,
+                    dashed: false,
+                });
+            }
+        }
+    }
+    for (node, lines) in nodes.iter().zip(series) {
+        let chart = LineChart {
+            title: format!("{name}: {axis_name}(t) of node {node}"),
+            x_label: "t (s)".into(),
+            y_label: format!("{axis_name} (m)"),
+            lines,
+            band: None,
+        };
+        files.extend(plot::save(
+            &chart,
+            &plots_dir,
+            &format!("compare_y_node{node}"),
+        )?);
+    }
+    if !energy_lines.is_empty() {
+        let chart = LineChart {
+            title: format!("{name}: total energy"),
+            x_label: "t (s)".into(),
+            y_label: "kinetic + elastic + gravity (J)".into(),
+            lines: energy_lines,
+            band: None,
+        };
+        files.extend(plot::save(&chart, &plots_dir, "compare_energy")?);
+    }
+    Ok(files)
+}

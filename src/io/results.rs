@@ -1,0 +1,466 @@
+//! Reading a run's result files back: the frame files (`trajectory.csv` or `.npy`) and
+//! `energy.csv`, for plots, animations and comparisons.
+//!
+//! A table is opened in one pass that reads every row's time (and, for CSV, where each
+//! row starts); [`ResultTable::visit`] then parses only the rows asked for. A torn last
+//! line (a run killed mid-write, or one still running) is left out, never misread.
+
+use serde::Deserialize;
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why result files could not be read.
+#[derive(Debug, Error)]
+pub enum ResultsError {
+    /// The file could not be opened or read.
+    #[error("cannot read `{}`: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: io::Error,
+    },
+    /// The file is not what springnet writes.
+    #[error("`{}`{}: {message}", path.display(), line.map_or(String::new(), |l| format!(":{l}")))]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line (CSV), if one is to blame.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl ResultsError {
+    fn io(path: &Path, source: io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    fn corrupt(path: &Path, line: Option<usize>, message: impl Into<String>) -> Self {
+        Self::Corrupt {
+            path: path.to_path_buf(),
+            line,
+            message: message.into(),
+        }
+    }
+}
+
+/// The parts of `summary.json` that reading the results needs.
+#[derive(Clone, Debug, Deserialize)]
+pub struct RunRecord {
+    /// The scenario's name.
+    pub name: String,
+    /// The method.
+    pub method: String,
+    /// `running`, `completed`, `failed` or `interrupted`.
+    pub status: String,
+    /// 2 or 3.
+    pub dim: usize,
+    /// Number of nodes.
+    pub nodes: usize,
+    /// Time step (s).
+    pub dt: f64,
+    /// The scenario file that made the run (absolute), when it came from one.
+    #[serde(default)]
+    pub scenario: Option<PathBuf>,
+    /// The nodes in the frame files, when not all of them.
+    #[serde(default)]
+    pub output_nodes: Option<Vec<usize>>,
+}
+
+impl RunRecord {
+    /// Reads `dir/summary.json`.
+    pub fn read(dir: &Path) -> Result<Self, ResultsError> {
+        let path = dir.join(super::output::SUMMARY_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|e| ResultsError::io(&path, e))?;
+        serde_json::from_str(&text).map_err(|e| {
+            ResultsError::corrupt(
+                &path,
+                Some(e.line()),
+                format!("not a springnet summary: {e}"),
+            )
+        })
+    }
+}
+
+#[derive(Debug)]
+enum Layout {
+    /// Byte offset of every complete data row.
+    Csv { row_starts: Vec<u64> },
+    /// Offset of the first row; rows are `8 × columns` bytes.
+    Npy { data_start: u64 },
+}
+
+/// A table of float rows with the time first: a frame file or `energy.csv`.
+#[derive(Debug)]
+pub struct ResultTable {
+    path: PathBuf,
+    layout: Layout,
+    /// Column names (`t`, `x0`, `y0`, …); NPY files have none and get `c0`, `c1`, ….
+    pub columns: Vec<String>,
+    /// The time of every complete row (s).
+    pub times: Vec<f64>,
+}
+
+impl ResultTable {
+    /// Opens a CSV table: reads its header and the time of every complete row.
+    pub fn open_csv(path: &Path) -> Result<Self, ResultsError> {
+        let file = File::open(path).map_err(|e| ResultsError::io(path, e))?;
+        let mut reader = BufReader::with_capacity(1 << 16, file);
+        let mut line = Vec::new();
+        reader
+            .read_until(b'\n', &mut line)
+            .map_err(|e| ResultsError::io(path, e))?;
+        if line.last() != Some(&b'\n') {
+            return Err(ResultsError::corrupt(
+                path,
+                Some(1),
+                "no complete header line",
+            ));
+        }
+        let header = std::str::from_utf8(&line)
+            .map_err(|_| ResultsError::corrupt(path, Some(1), "the header is not UTF-8 text"))?;
+        let columns: Vec<String> = header.trim_end().split(',').map(str::to_owned).collect();
+        if columns.first().map(String::as_str) != Some("t") {
+            return Err(ResultsError::corrupt(
+                path,
+                Some(1),
+                "the header must start with `t`: this is not a springnet result file",
+            ));
+        }
+        let mut offset = line.len() as u64;
+        let (mut row_starts, mut times) = (Vec::new(), Vec::new());
+        loop {
+            line.clear();
+            let n = reader
+                .read_until(b'\n', &mut line)
+                .map_err(|e| ResultsError::io(path, e))?;
+            if n == 0 || line.last() != Some(&b'\n') {
+                break; // the end, or a torn last line
+            }
+            let line_number = times.len() + 2;
+            let first = line.split(|&b| b == b',').next().unwrap_or(&[]);
+            let time = std::str::from_utf8(first)
+                .ok()
+                .and_then(|s| s.trim_end().parse::<f64>().ok())
+                .ok_or_else(|| {
+                    ResultsError::corrupt(path, Some(line_number), "the time is not a number")
+                })?;
+            row_starts.push(offset);
+            times.push(time);
+            offset += n as u64;
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            layout: Layout::Csv { row_starts },
+            columns,
+            times,
+        })
+    }
+
+    /// Opens an NPY table (2-D little-endian float64, C order) and reads every row's time.
+    pub fn open_npy(path: &Path) -> Result<Self, ResultsError> {
+        let file = File::open(path).map_err(|e| ResultsError::io(path, e))?;
+        let length = file
+            .metadata()
+            .map_err(|e| ResultsError::io(path, e))?
+            .len();
+        let mut reader = BufReader::with_capacity(1 << 16, file);
+        let bad = |message: &str| ResultsError::corrupt(path, None, message);
+        let mut magic = [0u8; 10];
+        reader
+            .read_exact(&mut magic)
+            .map_err(|_| bad("too short for an NPY file"))?;
+        if &magic[..6] != b"\x93NUMPY" || magic[6] != 1 {
+            return Err(bad("not an NPY version 1 file"));
+        }
+        let header_length = u16::from_le_bytes([magic[8], magic[9]]) as usize;
+        let mut header = vec![0u8; header_length];
+        reader
+            .read_exact(&mut header)
+            .map_err(|_| bad("the NPY header is cut short"))?;
+        let header = String::from_utf8_lossy(&header);
+        if !header.contains("'descr': '<f8'") || !header.contains("'fortran_order': False") {
+            return Err(bad("expected little-endian float64 in C order"));
+        }
+        let columns: usize = header
+            .split("'shape': (")
+            .nth(1)
+            .and_then(|s| s.split(')').next())
+            .and_then(|s| s.split(',').nth(1))
+            .and_then(|s| s.trim().parse().ok())
+            .filter(|&c| c > 0)
+            .ok_or_else(|| bad("the NPY header has no 2-D shape"))?;
+        let data_start = 10 + header_length as u64;
+        let row_bytes = 8 * columns as u64;
+        let rows = length.saturating_sub(data_start) / row_bytes;
+        let mut times = Vec::with_capacity(rows as usize);
+        let mut row = vec![0u8; row_bytes as usize];
+        for _ in 0..rows {
+            reader
+                .read_exact(&mut row)
+                .map_err(|e| ResultsError::io(path, e))?;
+            times.push(f64::from_le_bytes(row[..8].try_into().expect("8 bytes")));
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            layout: Layout::Npy { data_start },
+            columns: (0..columns).map(|c| format!("c{c}")).collect(),
+            times,
+        })
+    }
+
+    /// The file read.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Number of complete rows.
+    pub fn rows(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Calls `each(row, values)` for every row in `rows` (ascending, each below
+    /// [`rows`](Self::rows)), in that order; `values` holds every column, the time first.
+    pub fn visit(
+        &self,
+        rows: &[usize],
+        mut each: impl FnMut(usize, &[f64]) -> Result<(), ResultsError>,
+    ) -> Result<(), ResultsError> {
+        let file = File::open(&self.path).map_err(|e| ResultsError::io(&self.path, e))?;
+        let mut reader = BufReader::with_capacity(1 << 16, file);
+        let mut values = Vec::with_capacity(self.columns.len());
+        let mut bytes = Vec::new();
+        let mut position: Option<u64> = None;
+        for &row in rows {
+            values.clear();
+            match &self.layout {
+                Layout::Csv { row_starts } => {
+                    let start = row_starts[row];
+                    if position != Some(start) {
+                        reader
+                            .seek(SeekFrom::Start(start))
+                            .map_err(|e| ResultsError::io(&self.path, e))?;
+                    }
+                    bytes.clear();
+                    let n = reader
+                        .read_until(b'\n', &mut bytes)
+                        .map_err(|e| ResultsError::io(&self.path, e))?;
+                    position = Some(start + n as u64);
+                    self.parse_csv_row(row + 2, &bytes, &mut values)?;
+                }
+                Layout::Npy { data_start } => {
+                    let row_bytes = 8 * self.columns.len() as u64;
+                    let start = data_start + row as u64 * row_bytes;
+                    if position != Some(start) {
+                        reader
+                            .seek(SeekFrom::Start(start))
+                            .map_err(|e| ResultsError::io(&self.path, e))?;
+                    }
+                    bytes.resize(row_bytes as usize, 0);
+                    reader
+                        .read_exact(&mut bytes)
+                        .map_err(|e| ResultsError::io(&self.path, e))?;
+                    position = Some(start + row_bytes);
+                    values.extend(
+                        bytes
+                            .chunks_exact(8)
+                            .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+                    );
+                }
+            }
+            each(row, &values)?;
+        }
+        Ok(())
+    }
+
+    fn parse_csv_row(
+        &self,
+        line_number: usize,
+        bytes: &[u8],
+        values: &mut Vec<f64>,
+    ) -> Result<(), ResultsError> {
+        let text = std::str::from_utf8(bytes)
+            .map_err(|_| ResultsError::corrupt(&self.path, Some(line_number), "not UTF-8 text"))?;
+        for field in text.trim_end().split(',') {
+            let value = field.parse::<f64>().map_err(|_| {
+                ResultsError::corrupt(
+                    &self.path,
+                    Some(line_number),
+                    format!("`{field}` is not a number"),
+                )
+            })?;
+            values.push(value);
+        }
+        if values.len() != self.columns.len() {
+            return Err(ResultsError::corrupt(
+                &self.path,
+                Some(line_number),
+                format!(
+                    "{} values, but the header names {} columns",
+                    values.len(),
+                    self.columns.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The positions a run kept: a [`ResultTable`] and the nodes its columns hold.
+#[derive(Debug)]
+pub struct Trajectory {
+    /// The rows: `t` and then `dim` coordinates per node of [`nodes`](Self::nodes) (m).
+    pub table: ResultTable,
+    /// 2 or 3.
+    pub dim: usize,
+    /// The node of each group of `dim` columns.
+    pub nodes: Vec<usize>,
+}
+
+impl Trajectory {
+    /// Opens the frame file in `dir` (`trajectory.csv`, else `trajectory.npy`) of the run
+    /// `record` describes.
+    pub fn open(dir: &Path, record: &RunRecord) -> Result<Self, ResultsError> {
+        let csv = dir.join(super::output::TRAJECTORY_FILE);
+        let npy = dir.join(super::output::TRAJECTORY_NPY);
+        let dim = record.dim;
+        let (table, nodes) = if csv.exists() {
+            let table = ResultTable::open_csv(&csv)?;
+            let nodes = nodes_of_header(&table.columns, dim)
+                .map_err(|message| ResultsError::corrupt(&csv, Some(1), message))?;
+            (table, nodes)
+        } else if npy.exists() {
+            let table = ResultTable::open_npy(&npy)?;
+            let nodes = record
+                .output_nodes
+                .clone()
+                .unwrap_or_else(|| (0..record.nodes).collect());
+            if table.columns.len() != 1 + dim * nodes.len() {
+                return Err(ResultsError::corrupt(
+                    &npy,
+                    None,
+                    format!(
+                        "{} columns, but summary.json describes 1 + {dim} × {} nodes",
+                        table.columns.len(),
+                        nodes.len()
+                    ),
+                ));
+            }
+            (table, nodes)
+        } else {
+            return Err(ResultsError::io(
+                &csv,
+                io::Error::new(
+                    io::ErrorKind::NotFound,
+                    "no trajectory.csv or trajectory.npy: is this a springnet output folder?",
+                ),
+            ));
+        };
+        if let Some(&node) = nodes.iter().find(|&&n| n >= record.nodes) {
+            return Err(ResultsError::corrupt(
+                table.path(),
+                Some(1),
+                format!("node {node}, but the run had {} nodes", record.nodes),
+            ));
+        }
+        Ok(Self { table, dim, nodes })
+    }
+
+    /// Whether every node of a network of `node_count` nodes is in the file, in order.
+    pub fn has_every_node(&self, node_count: usize) -> bool {
+        self.nodes.len() == node_count && self.nodes.iter().enumerate().all(|(i, &n)| i == n)
+    }
+}
+
+/// The nodes of a frame file's header `t,x0,y0,x1,y1,…` (`x,y,z` in 3D).
+fn nodes_of_header(columns: &[String], dim: usize) -> Result<Vec<usize>, String> {
+    let axes = &["x", "y", "z"][..dim];
+    let data = &columns[1..];
+    if data.len() % dim != 0 {
+        return Err(format!(
+            "{} coordinate columns is not a multiple of the dimension {dim}",
+            data.len()
+        ));
+    }
+    data.chunks_exact(dim)
+        .map(|group| {
+            let node = group[0]
+                .strip_prefix('x')
+                .and_then(|n| n.parse::<usize>().ok())
+                .ok_or_else(|| format!("column `{}` is not `x<node>`", group[0]))?;
+            for (name, axis) in group.iter().zip(axes) {
+                if *name != format!("{axis}{node}") {
+                    return Err(format!("column `{name}`, expected `{axis}{node}`"));
+                }
+            }
+            Ok(node)
+        })
+        .collect()
+}
+
+/// The row whose time is nearest `t`: a search over the kept times, never a float
+/// comparison for equality. Ties go to the earlier row. `times` must be ascending and not
+/// empty.
+pub fn nearest_row(times: &[f64], t: f64) -> usize {
+    let after = times.partition_point(|&time| time < t);
+    match after {
+        0 => 0,
+        n if n == times.len() => n - 1,
+        n => {
+            if t - times[n - 1] <= times[n] - t {
+                n - 1
+            } else {
+                n
+            }
+        }
+    }
+}
+
+/// `count` rows spread evenly over `0..rows` (all of them when there are fewer), the first
+/// and the last included.
+pub fn spread_rows(rows: usize, count: usize) -> Vec<usize> {
+    if rows <= count {
+        return (0..rows).collect();
+    }
+    if count < 2 {
+        return vec![0; count];
+    }
+    let mut picked: Vec<usize> = (0..count)
+        .map(|i| ((i as f64) * (rows - 1) as f64 / (count - 1) as f64).round() as usize)
+        .collect();
+    picked.dedup();
+    picked
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_row_takes_the_closest_kept_time() {
+        // Δt = 0.3 s: t = 1 lies between 0.9 and 1.2; 0.9 is nearer.
+        let times: Vec<f64> = (0..=10).map(|k| k as f64 * 0.3).collect();
+        assert_eq!(nearest_row(&times, 1.0), 3);
+        assert_eq!(nearest_row(&times, 1.1), 4);
+        assert_eq!(nearest_row(&times, -5.0), 0);
+        assert_eq!(nearest_row(&times, 99.0), 10);
+        // 0.1 + 0.2 is stored as 0.30000000000000004; asking for 0.3 still finds it.
+        let times = [0.0, 0.1, 0.1 + 0.2, 0.4];
+        assert_eq!(nearest_row(&times, 0.3), 2);
+    }
+
+    #[test]
+    fn spread_rows_keeps_the_ends() {
+        assert_eq!(spread_rows(11, 3), vec![0, 5, 10]);
+        assert_eq!(spread_rows(3, 10), vec![0, 1, 2]);
+        assert_eq!(spread_rows(1001, 5), vec![0, 250, 500, 750, 1000]);
+        assert_eq!(spread_rows(0, 5), Vec::<usize>::new());
+    }
+}

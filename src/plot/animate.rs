@@ -1,0 +1,250 @@
+//! `animation.gif`: the network moving, the whole run spread over a chosen length at a
+//! chosen frame rate, the simulated time stamped on every frame.
+//!
+//! Frames are drawn in parallel (rayon), a batch at a time, and mapped to one fixed
+//! 256-colour palette (a 6 × 6 × 6 colour cube and 40 greys), so no per-frame colour
+//! quantisation is needed.
+
+use super::shape::ShapeView;
+use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATION_FILE};
+use crate::io::results::{nearest_row, RunRecord, Trajectory};
+use crate::network::Network;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+
+/// Width of the animation (px).
+pub const ANIMATION_WIDTH: u32 = 640;
+/// Frames drawn at once.
+const BATCH: usize = 32;
+
+/// What [`animate_results`] wrote.
+#[derive(Clone, Debug)]
+pub struct AnimationReport {
+    /// The GIF.
+    pub file: PathBuf,
+    /// Its frame count.
+    pub frames: usize,
+    /// The rate it plays at (frames/s): GIF delays are whole hundredths of a second.
+    pub fps: f64,
+    /// Its length (s).
+    pub seconds: f64,
+    /// Picture size (px).
+    pub size: (u32, u32),
+    /// For the user.
+    pub notes: Vec<String>,
+}
+
+/// The palette: 216 colours of a 6-level cube, then 40 greys.
+fn palette() -> Vec<u8> {
+    let mut p = Vec::with_capacity(768);
+    for r in 0..6u8 {
+        for g in 0..6u8 {
+            for b in 0..6u8 {
+                p.extend_from_slice(&[r * 51, g * 51, b * 51]);
+            }
+        }
+    }
+    for k in 0..40u32 {
+        let v = (k * 255 / 39) as u8;
+        p.extend_from_slice(&[v, v, v]);
+    }
+    p
+}
+
+/// Index of the palette colour nearest an RGB pixel.
+fn palette_index(r: u8, g: u8, b: u8) -> u8 {
+    let level = |c: u8| (u16::from(c) + 25) / 51;
+    let (lr, lg, lb) = (level(r), level(g), level(b));
+    let cube = (lr * 36 + lg * 6 + lb) as u8;
+    let error = |a: u8, q: u16| (i32::from(a) - i32::from(q * 51)).pow(2);
+    let cube_error = error(r, lr) + error(g, lg) + error(b, lb);
+    let mean = (u32::from(r) + u32::from(g) + u32::from(b)) / 3;
+    let grey = ((mean * 39 + 127) / 255) as u8;
+    let v = i32::from(grey) * 255 / 39;
+    let grey_error =
+        (i32::from(r) - v).pow(2) + (i32::from(g) - v).pow(2) + (i32::from(b) - v).pow(2);
+    if grey_error < cube_error {
+        216 + grey
+    } else {
+        cube
+    }
+}
+
+/// Digits after the point that tell frames `spacing` seconds apart.
+fn stamp_decimals(spacing: f64) -> usize {
+    if spacing > 0.0 && spacing.is_finite() {
+        (-spacing.log10()).ceil().clamp(0.0, 6.0) as usize
+    } else {
+        3
+    }
+}
+
+/// Writes `out_dir/animation.gif` of the run in `out_dir` (made from `network`).
+pub fn animate_results(
+    out_dir: &Path,
+    network: &Network,
+    settings: &AnimationSettings,
+) -> Result<AnimationReport, PlotError> {
+    ensure_font();
+    let record = RunRecord::read(out_dir)?;
+    let trajectory = Trajectory::open(out_dir, &record)?;
+    super::check_network(&record, network)?;
+    if !trajectory.has_every_node(network.node_count()) {
+        return Err(PlotError::Setting {
+            key: "output.nodes",
+            message: "the frame files hold only some nodes: an animation needs every node \
+                      (leave [output] nodes out)"
+                .into(),
+        });
+    }
+    let times = &trajectory.table.times;
+    if times.is_empty() {
+        return Err(PlotError::Setting {
+            key: "output",
+            message: "no complete frame in the results: nothing to animate".into(),
+        });
+    }
+    let delay = (100.0 / settings.fps).round().max(1.0) as u16;
+    let fps = 100.0 / f64::from(delay);
+    let count = ((settings.seconds * fps).round() as usize).max(2);
+    let (first, last) = (times[0], times[times.len() - 1]);
+    let spacing = (last - first) / (count - 1) as f64;
+    let rows: Vec<usize> = (0..count)
+        .map(|i| nearest_row(times, first + spacing * i as f64))
+        .collect();
+    let mut notes = Vec::new();
+    if (fps - settings.fps).abs() > 1e-9 {
+        notes.push(format!(
+            "GIF delays are whole hundredths of a second: {} frames/s plays at {fps:.2}",
+            settings.fps
+        ));
+    }
+    let distinct = {
+        let mut d = rows.clone();
+        d.dedup();
+        d
+    };
+    if distinct.len() < count {
+        notes.push(format!(
+            "the run kept {} frames for {count} animation frames: some are shown more than once \
+             (keep more with a smaller [output] every)",
+            distinct.len()
+        ));
+    }
+
+    // Pass 1: the axes that hold every animated frame.
+    let dim = network.dim();
+    let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
+    trajectory.table.visit(&distinct, |_, values| {
+        for node in values[1..].chunks_exact(dim) {
+            for d in 0..dim {
+                low[d] = low[d].min(node[d]);
+                high[d] = high[d].max(node[d]);
+            }
+        }
+        Ok(())
+    })?;
+    let corners = [low, high];
+    let view = ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
+    let (width, height) = view.size();
+    let decimals = stamp_decimals(spacing);
+
+    // Pass 2: draw and encode a batch at a time.
+    let path = out_dir.join(ANIMATION_FILE);
+    let failed = |message: String| PlotError::Draw {
+        path: path.clone(),
+        message,
+    };
+    let file = std::fs::File::create(&path).map_err(|e| failed(e.to_string()))?;
+    let mut encoder = gif::Encoder::new(
+        std::io::BufWriter::new(file),
+        width as u16,
+        height as u16,
+        &palette(),
+    )
+    .map_err(|e| failed(e.to_string()))?;
+    encoder
+        .set_repeat(gif::Repeat::Infinite)
+        .map_err(|e| failed(e.to_string()))?;
+    let title = format!("{}, {}", record.name, record.method);
+    for batch in rows.chunks(BATCH) {
+        let mut wanted = batch.to_vec();
+        wanted.dedup();
+        let mut frames: Vec<(usize, f64, Vec<f64>)> = Vec::with_capacity(wanted.len());
+        trajectory.table.visit(&wanted, |row, values| {
+            frames.push((row, values[0], values[1..].to_vec()));
+            Ok(())
+        })?;
+        let pictures: Vec<Result<Vec<u8>, String>> = batch
+            .par_iter()
+            .map(|row| {
+                let (_, time, positions) = frames
+                    .iter()
+                    .find(|(r, _, _)| r == row)
+                    .expect("every row of the batch was read");
+                let mut figure = view.figure(network, positions, title.clone());
+                figure.stamp = Some(format!("t = {time:.decimals$} s"));
+                let mut rgb = vec![0u8; (width * height * 3) as usize];
+                {
+                    let root =
+                        BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+                    figure.draw(&root, false)?;
+                    root.present().map_err(drawing)?;
+                }
+                Ok(rgb
+                    .chunks_exact(3)
+                    .map(|p| palette_index(p[0], p[1], p[2]))
+                    .collect())
+            })
+            .collect();
+        for picture in pictures {
+            let indices = picture.map_err(&failed)?;
+            let frame = gif::Frame {
+                width: width as u16,
+                height: height as u16,
+                buffer: Cow::Owned(indices),
+                delay,
+                ..gif::Frame::default()
+            };
+            encoder
+                .write_frame(&frame)
+                .map_err(|e| failed(e.to_string()))?;
+        }
+    }
+    drop(encoder);
+    Ok(AnimationReport {
+        file: path,
+        frames: count,
+        fps,
+        seconds: count as f64 / fps,
+        size: (width, height),
+        notes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn palette_maps_pure_colours_to_themselves() {
+        let p = palette();
+        assert_eq!(p.len(), 768);
+        for &(r, g, b) in &[(255, 255, 255), (0, 0, 0), (255, 0, 0), (51, 102, 153)] {
+            let i = palette_index(r, g, b) as usize;
+            assert_eq!((p[3 * i], p[3 * i + 1], p[3 * i + 2]), (r, g, b));
+        }
+        // A light grey of the plot's grid is nearer a grey than a cube colour.
+        let i = palette_index(238, 238, 238) as usize;
+        assert!(i >= 216 && (i32::from(p[3 * i]) - 238).abs() <= 4);
+    }
+
+    #[test]
+    fn time_stamps_have_the_digits_the_frame_spacing_needs() {
+        assert_eq!(stamp_decimals(0.5), 1);
+        assert_eq!(stamp_decimals(0.05), 2);
+        assert_eq!(stamp_decimals(2.0), 0);
+    }
+}

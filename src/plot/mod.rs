@@ -1,0 +1,666 @@
+//! Pictures of a run, drawn from its result files: the network's shape at chosen times,
+//! y(t) (3D: z(t)) of the free nodes, the energies (PNG and SVG under `OUT_DIR/plots/`),
+//! a GIF of the network moving, and the overlays of `springnet compare`.
+//!
+//! Everything here reads what a run wrote ([`crate::io::results`]); nothing reaches back
+//! into the simulation. Snapshots take the kept frame *nearest* the time asked for
+//! ([`nearest_row`]) and say its exact time in the title, so `t = 0.1` is never missed
+//! because `0.1` is not a sum of `Δt`s.
+//!
+//! Text is set in DejaVu Sans, compiled into the binary (plotters' `ab_glyph` backend),
+//! so plotting needs no system fonts and no fontconfig.
+//!
+//! ```no_run
+//! use springnet::plot::{plot_results, PlotSettings};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! # let network: springnet::network::Network = unimplemented!();
+//! let report = plot_results(std::path::Path::new("out"), &network, &PlotSettings::default())?;
+//! for file in &report.files {
+//!     println!("{}", file.display());
+//! }
+//! # Ok(()) }
+//! ```
+
+mod animate;
+mod chart;
+mod shape;
+
+pub use animate::{animate_results, AnimationReport};
+pub use chart::{Line, LineChart};
+pub use shape::{ShapeView, SVG_MAX_SPRINGS};
+
+use crate::io::output::ENERGY_FILE;
+use crate::io::results::{
+    nearest_row, spread_rows, ResultTable, ResultsError, RunRecord, Trajectory,
+};
+use crate::network::Network;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The folder under the output folder that plots are written to.
+pub const PLOTS_DIR: &str = "plots";
+/// Name of the animation file.
+pub const ANIMATION_FILE: &str = "animation.gif";
+/// Above this many free nodes, `y_free_nodes` draws an envelope (or `plot_nodes`).
+pub const MAX_NODE_LINES: usize = 12;
+/// Number of snapshots when `snapshots` is not given.
+pub const DEFAULT_SNAPSHOTS: usize = 5;
+/// Time-series plots use at most this many frames, spread over the run; fewer for large
+/// networks, so that at most [`SERIES_VALUE_BUDGET`] values are read.
+pub const MAX_SERIES_FRAMES: usize = 4000;
+/// See [`MAX_SERIES_FRAMES`].
+pub const SERIES_VALUE_BUDGET: usize = 40_000_000;
+
+/// The animation's pace.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnimationSettings {
+    /// Frames per second of the GIF. GIF delays are whole hundredths of a second, so the
+    /// rate played is `100 / round(100 / fps)`.
+    pub fps: f64,
+    /// Length of the GIF (s); the whole run is spread over it.
+    pub seconds: f64,
+}
+
+impl Default for AnimationSettings {
+    fn default() -> Self {
+        Self {
+            fps: 20.0,
+            seconds: 10.0,
+        }
+    }
+}
+
+/// What to draw after a run (`[output]` keys `plots`, `snapshots`, `plot_nodes`,
+/// `animation`, `animation_fps`, `animation_seconds`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotSettings {
+    /// Draw the shape, y(t) and energy plots after the run.
+    pub plots: bool,
+    /// Times (s) of the shape snapshots; `None`: [`DEFAULT_SNAPSHOTS`] spread over the run.
+    pub snapshots: Option<Vec<f64>>,
+    /// Nodes whose y(t) to draw; `None`: every free node, or an envelope above
+    /// [`MAX_NODE_LINES`].
+    pub plot_nodes: Option<Vec<usize>>,
+    /// Write `animation.gif` after the run.
+    pub animate: bool,
+    /// Its pace.
+    pub animation: AnimationSettings,
+}
+
+impl Default for PlotSettings {
+    fn default() -> Self {
+        Self {
+            plots: true,
+            snapshots: None,
+            plot_nodes: None,
+            animate: false,
+            animation: AnimationSettings::default(),
+        }
+    }
+}
+
+/// The most frames an animation may have.
+pub const MAX_ANIMATION_FRAMES: usize = 10_000;
+
+impl PlotSettings {
+    /// Checks the values that need no network; `Err((key, message))`.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        if let Some(t) = self
+            .snapshots
+            .iter()
+            .flatten()
+            .find(|t| !t.is_finite() || **t < 0.0)
+        {
+            return Err((
+                "output.snapshots",
+                format!("snapshot time {t}: times must be finite numbers ≥ 0 (s)"),
+            ));
+        }
+        let AnimationSettings { fps, seconds } = self.animation;
+        if !(fps.is_finite() && (0.5..=100.0).contains(&fps)) {
+            return Err((
+                "output.animation_fps",
+                format!(
+                    "animation_fps = {fps}: between 0.5 and 100 frames per second (20 is usual)"
+                ),
+            ));
+        }
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err((
+                "output.animation_seconds",
+                format!("animation_seconds = {seconds}: the GIF's length must be > 0 s"),
+            ));
+        }
+        if fps * seconds > MAX_ANIMATION_FRAMES as f64 {
+            return Err((
+                "output.animation_seconds",
+                format!(
+                    "{fps} frames/s × {seconds} s is more than {MAX_ANIMATION_FRAMES} frames: \
+                     shorten the animation or lower the rate"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why plots could not be made.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// The result files could not be read.
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    /// A setting does not fit the network or the results.
+    #[error("{key}: {message}")]
+    Setting {
+        /// The scenario key.
+        key: &'static str,
+        /// What is wrong and what would be right.
+        message: String,
+    },
+    /// A picture could not be drawn or written.
+    #[error("cannot draw `{}`: {message}", path.display())]
+    Draw {
+        /// The file.
+        path: PathBuf,
+        /// The backend's error.
+        message: String,
+    },
+}
+
+/// What [`plot_results`] wrote, and what it drew differently from what was asked.
+#[derive(Clone, Debug, Default)]
+pub struct PlotReport {
+    /// Every file written (PNG and SVG).
+    pub files: Vec<PathBuf>,
+    /// For the user: snapshots moved to the nearest frame, frames or springs thinned out.
+    pub notes: Vec<String>,
+}
+
+/// Registers the embedded font once.
+fn ensure_font() {
+    static FONT: std::sync::Once = std::sync::Once::new();
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+        // The font is a fixed, valid file: failing here is a build defect, caught by the
+        // plot tests.
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
+            panic!("the embedded DejaVu Sans font is not a valid font file");
+        }
+    });
+}
+
+/// Something drawn the same way to a bitmap and to SVG.
+pub(crate) trait Figure {
+    /// Size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draws onto `root`; `vector` is true for SVG (which thins out very large networks).
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        vector: bool,
+    ) -> Result<(), String>;
+}
+
+/// Turns a plotters error into text.
+pub(crate) fn drawing<E: std::error::Error + Send + Sync>(
+    error: DrawingAreaErrorKind<E>,
+) -> String {
+    error.to_string()
+}
+
+/// Writes `figure` as `dir/stem.png` and `dir/stem.svg`.
+pub(crate) fn save(
+    figure: &impl Figure,
+    dir: &Path,
+    stem: &str,
+) -> Result<[PathBuf; 2], PlotError> {
+    ensure_font();
+    std::fs::create_dir_all(dir).map_err(|e| PlotError::Draw {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    let failed = |path: &Path| {
+        let path = path.to_path_buf();
+        move |message: String| PlotError::Draw { path, message }
+    };
+    {
+        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+        figure.draw(&root, false).map_err(failed(&png))?;
+        root.present().map_err(drawing).map_err(failed(&png))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+        figure.draw(&root, true).map_err(failed(&svg))?;
+        root.present().map_err(drawing).map_err(failed(&svg))?;
+    }
+    Ok([png, svg])
+}
+
+/// A time to show in a file name or a title: `0.1`, `100`, `2.5e-5`.
+pub fn format_time(t: f64) -> String {
+    format!("{t}")
+}
+
+/// Draws every plot of the run in `out_dir` (made from `network`) into `out_dir/plots/`:
+/// `shape_t<T>`, `y_free_nodes` and, when `energy.csv` is there, `energy`.
+pub fn plot_results(
+    out_dir: &Path,
+    network: &Network,
+    settings: &PlotSettings,
+) -> Result<PlotReport, PlotError> {
+    let record = RunRecord::read(out_dir)?;
+    let trajectory = Trajectory::open(out_dir, &record)?;
+    check_network(&record, network)?;
+    let dir = out_dir.join(PLOTS_DIR);
+    // Snapshots of earlier drawings may be at other times: they would look current.
+    remove_plot_files(&dir, false).map_err(|e| PlotError::Draw {
+        path: dir.clone(),
+        message: e.to_string(),
+    })?;
+    let mut report = PlotReport::default();
+    if trajectory.table.rows() == 0 {
+        report
+            .notes
+            .push("no complete frame in the results: nothing to plot".into());
+        return Ok(report);
+    }
+    snapshots(&record, &trajectory, network, settings, &dir, &mut report)?;
+    free_node_series(&record, &trajectory, network, settings, &dir, &mut report)?;
+    let energy = out_dir.join(ENERGY_FILE);
+    if energy.exists() {
+        let table = ResultTable::open_csv(&energy)?;
+        let chart = energy_chart(&record, &table, &mut report)?;
+        report.files.extend(save(&chart, &dir, "energy")?);
+    }
+    Ok(report)
+}
+
+/// Whether `name` is a file springnet's plots write into `plots/`.
+fn is_plot_file(name: &str) -> bool {
+    let stem = match name
+        .strip_suffix(".png")
+        .or_else(|| name.strip_suffix(".svg"))
+    {
+        Some(stem) => stem,
+        None => return false,
+    };
+    stem.starts_with("shape_t")
+        || stem.starts_with("compare_")
+        || stem == "y_free_nodes"
+        || stem == "energy"
+}
+
+/// Removes the plot files of earlier drawings from `dir` (`plots/`) and, with
+/// `everything`, the folder itself when nothing else is left in it; other files are kept.
+fn remove_plot_files(dir: &Path, everything: bool) -> std::io::Result<()> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e),
+    };
+    for entry in entries {
+        let entry = entry?;
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if (everything || name.starts_with("shape_t")) && is_plot_file(&name) {
+            std::fs::remove_file(entry.path())?;
+        }
+    }
+    if everything && std::fs::read_dir(dir)?.next().is_none() {
+        std::fs::remove_dir(dir)?;
+    }
+    Ok(())
+}
+
+/// Removes what plotting and animating wrote into the output folder `out_dir`
+/// (`plots/` and `animation.gif`), keeping any other file there.
+pub fn remove_drawings(out_dir: &Path) -> std::io::Result<()> {
+    remove_plot_files(&out_dir.join(PLOTS_DIR), true)?;
+    match std::fs::remove_file(out_dir.join(ANIMATION_FILE)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
+}
+
+/// The results must be of this network.
+fn check_network(record: &RunRecord, network: &Network) -> Result<(), PlotError> {
+    if record.nodes != network.node_count() || record.dim != network.dim() {
+        return Err(PlotError::Setting {
+            key: "scenario",
+            message: format!(
+                "the results are of a {}D network of {} nodes, the scenario's is {}D with {}: \
+                 give the scenario that made them (--scenario)",
+                record.dim,
+                record.nodes,
+                network.dim(),
+                network.node_count()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The snapshot times asked for, or [`DEFAULT_SNAPSHOTS`] spread over the kept frames.
+fn snapshot_times(settings: &PlotSettings, times: &[f64]) -> Vec<f64> {
+    match &settings.snapshots {
+        Some(list) => list.clone(),
+        None => {
+            let (first, last) = (times[0], times[times.len() - 1]);
+            let n = DEFAULT_SNAPSHOTS.min(times.len());
+            (0..n)
+                .map(|i| {
+                    if n == 1 {
+                        first
+                    } else {
+                        first + (last - first) * i as f64 / (n - 1) as f64
+                    }
+                })
+                .collect()
+        }
+    }
+}
+
+/// One snapshot: the time asked for and the frame that shows it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// The time asked for (s).
+    pub asked: f64,
+    /// The nearest kept frame.
+    pub row: usize,
+    /// Its exact time (s).
+    pub time: f64,
+}
+
+/// The frame of each time in `asked` (nearest kept time), in the order asked.
+pub fn select_snapshots(times: &[f64], asked: &[f64]) -> Vec<Snapshot> {
+    asked
+        .iter()
+        .map(|&t| {
+            let row = nearest_row(times, t);
+            Snapshot {
+                asked: t,
+                row,
+                time: times[row],
+            }
+        })
+        .collect()
+}
+
+fn snapshots(
+    record: &RunRecord,
+    trajectory: &Trajectory,
+    network: &Network,
+    settings: &PlotSettings,
+    dir: &Path,
+    report: &mut PlotReport,
+) -> Result<(), PlotError> {
+    if !trajectory.has_every_node(network.node_count()) {
+        report.notes.push(
+            "the frame files hold only some nodes ([output] nodes): no shape snapshots".into(),
+        );
+        return Ok(());
+    }
+    let times = &trajectory.table.times;
+    let picked = select_snapshots(times, &snapshot_times(settings, times));
+    let mut rows: Vec<usize> = picked.iter().map(|s| s.row).collect();
+    rows.sort_unstable();
+    rows.dedup();
+    let mut frames: Vec<(usize, Vec<f64>)> = Vec::with_capacity(rows.len());
+    trajectory.table.visit(&rows, |row, values| {
+        frames.push((row, values[1..].to_vec()));
+        Ok(())
+    })?;
+    let view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
+    let spacing = frame_spacing(times);
+    for snapshot in &picked {
+        let positions = &frames
+            .iter()
+            .find(|(row, _)| *row == snapshot.row)
+            .expect("every picked row was read")
+            .1;
+        if (snapshot.time - snapshot.asked).abs() > 0.5 * spacing * (1.0 + 1e-9) {
+            report.notes.push(format!(
+                "snapshot t = {} s is outside the run's kept times [{}, {}] s: drew the nearest \
+                 frame, t = {} s",
+                snapshot.asked,
+                times[0],
+                times[times.len() - 1],
+                snapshot.time
+            ));
+        }
+        let title = format!(
+            "{}, {}: t = {} s (frame {} of {})",
+            record.name,
+            record.method,
+            snapshot.time,
+            snapshot.row,
+            times.len() - 1
+        );
+        let figure = view.figure(network, positions, title);
+        if let Some(note) = figure.svg_note() {
+            if !report.notes.contains(&note) {
+                report.notes.push(note);
+            }
+        }
+        let stem = format!("shape_t{}", format_time(snapshot.asked));
+        report.files.extend(save(&figure, dir, &stem)?);
+    }
+    Ok(())
+}
+
+/// The largest gap between kept times (s), 0 for one frame.
+fn frame_spacing(times: &[f64]) -> f64 {
+    times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
+}
+
+/// Rows for a time series of `values_per_row` values: all, or an even spread within the
+/// budgets.
+fn series_rows(rows: usize, values_per_row: usize, report: &mut PlotReport) -> Vec<usize> {
+    let budget = (SERIES_VALUE_BUDGET / values_per_row.max(1)).clamp(200, MAX_SERIES_FRAMES);
+    if rows > budget {
+        report.notes.push(format!(
+            "time-series plots use {budget} of the {rows} frames, spread evenly"
+        ));
+    }
+    spread_rows(rows, budget)
+}
+
+/// Colours of lines, one per series (Tableau 10).
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn free_node_series(
+    record: &RunRecord,
+    trajectory: &Trajectory,
+    network: &Network,
+    settings: &PlotSettings,
+    dir: &Path,
+    report: &mut PlotReport,
+) -> Result<(), PlotError> {
+    let dim = trajectory.dim;
+    let axis = dim - 1; // y in 2D, z in 3D
+    let axis_name = ["x", "y", "z"][axis];
+    let fixed = network.fixed_nodes();
+    // Column of each node's vertical coordinate.
+    let column_of = |node: usize| {
+        trajectory
+            .nodes
+            .iter()
+            .position(|&n| n == node)
+            .map(|k| 1 + k * dim + axis)
+    };
+    let chosen: Option<Vec<usize>> = match &settings.plot_nodes {
+        Some(nodes) => {
+            for &node in nodes {
+                if column_of(node).is_none() {
+                    return Err(PlotError::Setting {
+                        key: "output.plot_nodes",
+                        message: format!(
+                            "node {node} is not in the results (the network has {} nodes{})",
+                            network.node_count(),
+                            if trajectory.has_every_node(network.node_count()) {
+                                ""
+                            } else {
+                                "; the frame files hold only [output] nodes"
+                            }
+                        ),
+                    });
+                }
+            }
+            Some(nodes.clone())
+        }
+        None => {
+            let free: Vec<usize> = trajectory
+                .nodes
+                .iter()
+                .copied()
+                .filter(|&n| !fixed[n])
+                .collect();
+            (free.len() <= MAX_NODE_LINES).then_some(free)
+        }
+    };
+    let rows = series_rows(
+        trajectory.table.rows(),
+        trajectory.table.columns.len(),
+        report,
+    );
+    let title_axis = format!("{axis_name} (m)");
+    let chart = match chosen {
+        Some(nodes) => {
+            let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
+            let mut lines: Vec<Line> = nodes
+                .iter()
+                .enumerate()
+                .map(|(k, n)| Line {
+                    label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
+                    color: PALETTE[k % PALETTE.len()],
+                    points: Vec::with_capacity(rows.len()),
+                    dashed: false,
+                })
+                .collect();
+            trajectory.table.visit(&rows, |_, values| {
+                for (line, &c) in lines.iter_mut().zip(&columns) {
+                    line.points.push((values[0], values[c]));
+                }
+                Ok(())
+            })?;
+            LineChart {
+                title: format!(
+                    "{}, {}: {axis_name}(t) of {} node{}",
+                    record.name,
+                    record.method,
+                    nodes.len(),
+                    if nodes.len() == 1 { "" } else { "s" }
+                ),
+                x_label: "t (s)".into(),
+                y_label: title_axis,
+                lines,
+                band: None,
+            }
+        }
+        None => {
+            let columns: Vec<usize> = trajectory
+                .nodes
+                .iter()
+                .filter(|&&n| !fixed[n])
+                .filter_map(|&n| column_of(n))
+                .collect();
+            let (mut lower, mut upper, mut mean) = (Vec::new(), Vec::new(), Vec::new());
+            trajectory.table.visit(&rows, |_, values| {
+                let (mut lo, mut hi, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+                for &c in &columns {
+                    lo = lo.min(values[c]);
+                    hi = hi.max(values[c]);
+                    sum += values[c];
+                }
+                lower.push((values[0], lo));
+                upper.push((values[0], hi));
+                mean.push((values[0], sum / columns.len() as f64));
+                Ok(())
+            })?;
+            report.notes.push(format!(
+                "{} free nodes: y_free_nodes shows their range and mean; name up to {MAX_NODE_LINES} \
+                 with [output] plot_nodes = [...] to see single nodes",
+                columns.len()
+            ));
+            LineChart {
+                title: format!(
+                    "{}, {}: {axis_name}(t) of {} free nodes",
+                    record.name,
+                    record.method,
+                    columns.len()
+                ),
+                x_label: "t (s)".into(),
+                y_label: title_axis,
+                lines: vec![Line {
+                    label: Some("mean".into()),
+                    color: PALETTE[0],
+                    points: mean,
+                    dashed: false,
+                }],
+                band: Some(chart::Band {
+                    label: "lowest to highest".into(),
+                    color: PALETTE[0],
+                    lower,
+                    upper,
+                }),
+            }
+        }
+    };
+    report.files.extend(save(&chart, dir, "y_free_nodes")?);
+    Ok(())
+}
+
+fn energy_chart(
+    record: &RunRecord,
+    table: &ResultTable,
+    report: &mut PlotReport,
+) -> Result<LineChart, PlotError> {
+    let rows = series_rows(table.rows(), table.columns.len(), report);
+    let names: Vec<String> = table.columns[1..].to_vec();
+    let mut lines: Vec<Line> = names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Line {
+            label: Some(if name == "dissipated" {
+                "dissipated by damping".into()
+            } else {
+                name.clone()
+            }),
+            color: match name.as_str() {
+                "total" => RGBColor(0, 0, 0),
+                _ => PALETTE[k % PALETTE.len()],
+            },
+            points: Vec::with_capacity(rows.len()),
+            dashed: name == "dissipated",
+        })
+        .collect();
+    table.visit(&rows, |_, values| {
+        for (line, &value) in lines.iter_mut().zip(&values[1..]) {
+            line.points.push((values[0], value));
+        }
+        Ok(())
+    })?;
+    Ok(LineChart {
+        title: format!("{}, {}: energy", record.name, record.method),
+        x_label: "t (s)".into(),
+        y_label: "energy (J)".into(),
+        lines,
+        band: None,
+    })
+}

@@ -1,0 +1,279 @@
+//! The network's shape: springs as lines, free and fixed nodes with their own markers, in
+//! metres on both axes at an equal scale (3D networks in side view, x against z).
+
+use super::chart::padded;
+use super::{drawing, Figure};
+use crate::network::Network;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// An SVG draws at most this many springs (every n-th beyond it), so that a snapshot of a
+/// large network stays a file a browser opens; the PNG draws every spring.
+pub const SVG_MAX_SPRINGS: usize = 20_000;
+/// Free nodes get markers up to this many (beyond it the springs show them).
+pub const MAX_FREE_MARKERS: usize = 2_000;
+
+const TITLE_HEIGHT: u32 = 40;
+const MARGIN: u32 = 12;
+const X_LABELS: u32 = 45;
+const Y_LABELS: u32 = 75;
+
+/// Axes shared by every snapshot of a run, at an equal scale.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeView {
+    /// The coordinates drawn across and up: (x, y) in 2D, (x, z) in 3D.
+    pub axes: (usize, usize),
+    /// Range across (m).
+    pub across: (f64, f64),
+    /// Range up (m).
+    pub up: (f64, f64),
+    /// Picture width (px).
+    pub width: u32,
+    /// Plot area size (px).
+    area: (u32, u32),
+}
+
+impl ShapeView {
+    /// Axes that hold every node of every frame in `frames` (full position vectors),
+    /// 900 px wide.
+    pub fn fit<'a>(network: &Network, frames: impl IntoIterator<Item = &'a [f64]>) -> Self {
+        Self::fit_width(network, frames, 900)
+    }
+
+    /// [`fit`](Self::fit) for a picture `width` pixels wide.
+    pub fn fit_width<'a>(
+        network: &Network,
+        frames: impl IntoIterator<Item = &'a [f64]>,
+        width: u32,
+    ) -> Self {
+        let dim = network.dim();
+        let axes = (0, dim - 1);
+        let (mut a0, mut a1, mut u0, mut u1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for positions in frames {
+            for node in positions.chunks_exact(dim) {
+                let (a, u) = (node[axes.0], node[axes.1]);
+                if a.is_finite() && u.is_finite() {
+                    a0 = a0.min(a);
+                    a1 = a1.max(a);
+                    u0 = u0.min(u);
+                    u1 = u1.max(u);
+                }
+            }
+        }
+        // The same margin on both axes keeps the scale equal.
+        let span = (a1 - a0).max(u1 - u0);
+        let (mut across, mut up) = if span > 0.0 {
+            let pad = 0.06 * span;
+            ((a0 - pad, a1 + pad), (u0 - pad, u1 + pad))
+        } else {
+            (padded(a0, a1), padded(u0, u1))
+        };
+        let plot_width = width - 2 * MARGIN - Y_LABELS;
+        let ratio = (up.1 - up.0) / (across.1 - across.0);
+        let plot_height =
+            ((plot_width as f64 * ratio).round() as u32).clamp(plot_width / 4, plot_width * 5 / 4);
+        // Widen the range on the clamped axis so metres per pixel agree.
+        let wanted = plot_height as f64 / plot_width as f64;
+        if ratio > wanted {
+            let half = 0.5 * (up.1 - up.0) / wanted;
+            let centre = 0.5 * (across.0 + across.1);
+            across = (centre - half, centre + half);
+        } else {
+            let half = 0.5 * (across.1 - across.0) * wanted;
+            let centre = 0.5 * (up.0 + up.1);
+            up = (centre - half, centre + half);
+        }
+        Self {
+            axes,
+            across,
+            up,
+            width,
+            area: (plot_width, plot_height),
+        }
+    }
+
+    /// The figure of `positions` (a full position vector, m) titled `title`.
+    pub fn figure<'a>(
+        &'a self,
+        network: &'a Network,
+        positions: &'a [f64],
+        title: String,
+    ) -> ShapeFigure<'a> {
+        ShapeFigure {
+            view: self,
+            network,
+            positions,
+            title,
+            stamp: None,
+        }
+    }
+
+    /// Metres per pixel across and up (equal by construction).
+    pub fn scale(&self) -> (f64, f64) {
+        (
+            (self.across.1 - self.across.0) / self.area.0 as f64,
+            (self.up.1 - self.up.0) / self.area.1 as f64,
+        )
+    }
+
+    /// The picture's size (px).
+    pub fn size(&self) -> (u32, u32) {
+        (
+            self.width,
+            self.area.1 + TITLE_HEIGHT + 2 * MARGIN + X_LABELS,
+        )
+    }
+}
+
+/// One drawn shape.
+pub struct ShapeFigure<'a> {
+    view: &'a ShapeView,
+    network: &'a Network,
+    positions: &'a [f64],
+    title: String,
+    /// Large text in the plot's top-left corner (the animation's time stamp).
+    pub stamp: Option<String>,
+}
+
+impl ShapeFigure<'_> {
+    /// Every n-th spring drawn in SVG.
+    fn svg_stride(&self) -> usize {
+        self.network
+            .springs()
+            .len()
+            .div_ceil(SVG_MAX_SPRINGS)
+            .max(1)
+    }
+
+    /// What the SVG leaves out, if anything.
+    pub fn svg_note(&self) -> Option<String> {
+        let stride = self.svg_stride();
+        (stride > 1).then(|| {
+            format!(
+                "shape SVGs draw every {stride}th of the {} springs (the PNGs draw all)",
+                self.network.springs().len()
+            )
+        })
+    }
+}
+
+impl Figure for ShapeFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        self.view.size()
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        vector: bool,
+    ) -> Result<(), String> {
+        root.fill(&WHITE).map_err(drawing)?;
+        let (top, body) = root.split_vertically(TITLE_HEIGHT);
+        let centre = (self.view.width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 4);
+        top.draw(&Text::new(
+            self.title.as_str(),
+            centre,
+            ("sans-serif", 20)
+                .into_font()
+                .into_text_style(&top)
+                .pos(Pos::new(HPos::Center, VPos::Center)),
+        ))
+        .map_err(drawing)?;
+        let view = self.view;
+        let mut chart = ChartBuilder::on(&body)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABELS)
+            .y_label_area_size(Y_LABELS)
+            .build_cartesian_2d(view.across.0..view.across.1, view.up.0..view.up.1)
+            .map_err(drawing)?;
+        let names = ["x (m)", "y (m)", "z (m)"];
+        chart
+            .configure_mesh()
+            .x_desc(names[view.axes.0])
+            .y_desc(names[view.axes.1])
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .light_line_style(RGBColor(238, 238, 238))
+            .draw()
+            .map_err(drawing)?;
+
+        let dim = self.network.dim();
+        let point = |node: usize| {
+            let p = &self.positions[node * dim..(node + 1) * dim];
+            (p[view.axes.0], p[view.axes.1])
+        };
+        let springs = self.network.springs();
+        let stride = if vector { self.svg_stride() } else { 1 };
+        let spring_color = RGBColor(90, 100, 120);
+        chart
+            .draw_series(
+                springs
+                    .iter()
+                    .step_by(stride)
+                    .map(|s| PathElement::new(vec![point(s.i), point(s.j)], spring_color)),
+            )
+            .map_err(drawing)?
+            .label(if stride > 1 {
+                format!("springs (every {stride}th)")
+            } else {
+                "springs".into()
+            })
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], spring_color));
+
+        let fixed = self.network.fixed_nodes();
+        let free_count = fixed.iter().filter(|f| !**f).count();
+        let free_color = RGBColor(31, 119, 180);
+        if free_count <= MAX_FREE_MARKERS && free_count > 0 {
+            let radius = if free_count <= 200 { 5 } else { 2 };
+            chart
+                .draw_series(
+                    (0..self.network.node_count())
+                        .filter(|&n| !fixed[n])
+                        .map(|n| Circle::new(point(n), radius, free_color.filled())),
+                )
+                .map_err(drawing)?
+                .label("free nodes")
+                .legend(move |(x, y)| Circle::new((x + 9, y), 5, free_color.filled()));
+        }
+        let fixed_color = RGBColor(214, 39, 40);
+        if free_count < fixed.len() {
+            let size = if fixed.len() - free_count <= 200 {
+                8
+            } else {
+                4
+            };
+            chart
+                .draw_series(
+                    (0..self.network.node_count())
+                        .filter(|&n| fixed[n])
+                        .map(|n| TriangleMarker::new(point(n), size, fixed_color.filled())),
+                )
+                .map_err(drawing)?
+                .label("fixed nodes")
+                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 7, fixed_color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(drawing)?;
+        if let Some(stamp) = &self.stamp {
+            body.draw(&Text::new(
+                stamp.as_str(),
+                ((MARGIN + Y_LABELS + 10) as i32, (MARGIN + 8) as i32),
+                ("sans-serif", 26).into_font().color(&BLACK),
+            ))
+            .map_err(drawing)?;
+        }
+        Ok(())
+    }
+}
