@@ -13,7 +13,8 @@ use crate::io::output::ENERGY_FILE;
 use crate::io::results::{ResultTable, ResultsError, RunRecord, Trajectory};
 use crate::io::scenario::Scenario;
 use crate::plot::{self, Line, LineChart, PlotError, PALETTE};
-use crate::runner::{run_scenario_with, RunControl, RunnerError};
+use crate::runner::{run_scenario_with, Failure, RunControl, RunnerError};
+use crate::simulate::RunError;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -64,8 +65,11 @@ pub struct Row {
     /// Largest distance of any node from where the reference run has it at the same time
     /// (m), over the frames this run kept; 0 for the reference.
     pub max_deviation: Option<f64>,
-    /// `completed`, `failed`, …; with the reason when the run stopped early.
+    /// `completed`, or what stopped the run and when (`diverged at t = 26.24 s`).
     pub status: String,
+    /// The whole error, when the run stopped early.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
     /// The run's output folder.
     pub out_dir: PathBuf,
 }
@@ -172,10 +176,8 @@ pub fn compare(
             energy_drift: s.energy_drift,
             energy_lost_fraction: s.energy_lost_fraction,
             max_deviation: None,
-            status: match &result.error {
-                Some(e) => format!("{}: {}", s.status, first_line(&e.to_string())),
-                None => s.status.clone(),
-            },
+            status: short_status(&result.error, &s.status, s.final_state.t),
+            error: result.error.as_ref().map(ToString::to_string),
             out_dir: dir,
         };
         on_done(&row);
@@ -211,8 +213,27 @@ pub fn compare(
     })
 }
 
-fn first_line(text: &str) -> &str {
-    text.lines().next().unwrap_or("")
+/// `t` to 12 significant digits: `26.24`, not the `26.240000000000002` that summing
+/// 2624 steps of 0.01 gives.
+fn tidy(t: f64) -> String {
+    format!("{}", format!("{t:.11e}").parse::<f64>().unwrap_or(t))
+}
+
+/// `completed`, or what stopped the run and when, in a few words.
+fn short_status(error: &Option<Failure>, status: &str, t: f64) -> String {
+    match error {
+        None => status.to_string(),
+        Some(Failure::Run(RunError::Diverged(d))) => {
+            format!("diverged at t = {} s", tidy(d.time))
+        }
+        Some(Failure::Run(RunError::Step { time, .. })) => {
+            format!("Newton failed after t = {} s", tidy(*time))
+        }
+        Some(Failure::Run(RunError::Interrupted { time, .. })) => {
+            format!("interrupted at t = {} s", tidy(*time))
+        }
+        Some(_) => format!("{status} at t = {} s", tidy(t)),
+    }
 }
 
 /// Largest node distance of the run in `dir` from the reference over the times both
@@ -275,18 +296,18 @@ pub fn table(rows: &[Row], reference: &str) -> String {
     let _ = writeln!(
         out,
         "{:<17} {:>8} {:>7} {:>7} {:>9} {:>11} {:>10} {:>13}  status",
-        "method", "dt (s)", "steps", "Newton", "wall (s)", "drift", "lost", "max dev (m)"
+        "method", "dt (s)", "steps", "Newton", "wall (ms)", "drift", "lost", "max dev (m)"
     );
     for r in rows {
         let label = format!("{}_dt{}", r.method, r.dt);
         let _ = writeln!(
             out,
-            "{:<17} {:>8} {:>7} {:>7} {:>9.3} {:>11} {:>10} {:>13}  {}{}",
+            "{:<17} {:>8} {:>7} {:>7} {:>9.1} {:>11} {:>10} {:>13}  {}{}",
             r.method,
             r.dt,
             r.steps,
             r.newton_iterations,
-            r.wall_seconds,
+            1e3 * r.wall_seconds,
             percent(r.energy_drift),
             percent(r.energy_lost_fraction),
             r.max_deviation

@@ -132,6 +132,9 @@ struct CompareArgs {
     /// [default: the scenario's].
     #[arg(long, value_delimiter = ',')]
     dt: Option<Vec<f64>>,
+    /// End time in s [default: the scenario's].
+    #[arg(long = "t-end")]
+    t_end: Option<f64>,
     /// Output folder: one subfolder per run, compare.csv, compare.json, plots/.
     #[arg(long, default_value = "out/compare")]
     out: PathBuf,
@@ -731,7 +734,11 @@ fn animate(args: &AnimateArgs) -> Result<ExitCode> {
 }
 
 fn compare(args: &CompareArgs) -> Result<ExitCode> {
-    let scenario = Scenario::from_file(&args.scenario)?;
+    let mut scenario = Scenario::from_file(&args.scenario)?;
+    if let Some(t_end) = args.t_end {
+        scenario.t_end = t_end;
+        scenario.validate()?;
+    }
     let dts: Vec<f64> = match &args.dt {
         None => vec![scenario.dt; args.methods.len()],
         Some(list) if list.len() == 1 => vec![list[0]; args.methods.len()],
@@ -766,6 +773,9 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
                 "  {} dt = {} s: {} steps, {:.3} s, {}",
                 row.method, row.dt, row.steps, row.wall_seconds, row.status
             );
+            if let Some(error) = &row.error {
+                println!("    {error}");
+            }
         })?;
     println!();
     print!(
@@ -940,6 +950,13 @@ fn generate(args: &GenerateArgs) -> Result<ExitCode> {
 }
 
 fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`springnet … | head`), as Unix tools do, instead of
+    // panicking in `println!`.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(args) => run(args),

@@ -1,0 +1,553 @@
+//! Plots, animation and `compare`, end to end through the binary: every PNG is decoded
+//! (the `image` crate) and every SVG parsed (roxmltree), and what they show is checked
+//! against the result files.
+
+mod common;
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn springnet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_springnet"))
+        .args(args)
+        .output()
+        .expect("run springnet")
+}
+
+fn ok(output: Output) -> String {
+    assert!(
+        output.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn homework_b() -> String {
+    common::example("homework-b")
+        .join("scenario.toml")
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// Size of a PNG and how many of its pixels are not white.
+fn png_ink(path: &Path) -> (u32, u32, usize) {
+    let image = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let ink = image.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    (image.width(), image.height(), ink)
+}
+
+/// An SVG file, parsed.
+struct Svg {
+    width: u32,
+    height: u32,
+    /// Element count by tag name.
+    tags: HashMap<String, usize>,
+    /// Every text element's content.
+    texts: Vec<String>,
+    /// `(tag, attributes)` of every element.
+    elements: Vec<(String, HashMap<String, String>)>,
+}
+
+fn svg(path: &Path) -> Svg {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc =
+        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "svg");
+    let size = |name: &str| root.attribute(name).unwrap().parse::<u32>().unwrap();
+    let mut tags = HashMap::new();
+    let mut texts = Vec::new();
+    let mut elements = Vec::new();
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        let tag = node.tag_name().name().to_string();
+        *tags.entry(tag.clone()).or_insert(0) += 1;
+        if tag == "text" {
+            texts.push(node.text().unwrap_or("").to_string());
+        }
+        let attributes = node
+            .attributes()
+            .map(|a| (a.name().to_string(), a.value().to_string()))
+            .collect();
+        elements.push((tag, attributes));
+    }
+    Svg {
+        width: size("width"),
+        height: size("height"),
+        tags,
+        texts,
+        elements,
+    }
+}
+
+impl Svg {
+    fn has_text(&self, wanted: &str) -> bool {
+        self.texts.iter().any(|t| t.contains(wanted))
+    }
+
+    /// Elements of `tag` whose `attribute` is `value`.
+    fn with(&self, tag: &str, attribute: &str, value: &str) -> Vec<&HashMap<String, String>> {
+        self.elements
+            .iter()
+            .filter(|(t, a)| t == tag && a.get(attribute).map(String::as_str) == Some(value))
+            .map(|(_, a)| a)
+            .collect()
+    }
+}
+
+/// Checks that `stem`.png and `stem`.svg in `dir` agree in size and both show something.
+fn check_pair(dir: &Path, stem: &str) -> Svg {
+    let (w, h, ink) = png_ink(&dir.join(format!("{stem}.png")));
+    assert!(
+        ink > (w * h) as usize / 100,
+        "{stem}.png: only {ink} non-white pixels"
+    );
+    let svg = svg(&dir.join(format!("{stem}.svg")));
+    assert_eq!((svg.width, svg.height), (w, h), "{stem}");
+    assert!(
+        svg.tags.get("polyline").copied().unwrap_or(0) > 0,
+        "{stem}.svg draws no lines"
+    );
+    assert!(
+        svg.tags.get("text").copied().unwrap_or(0) > 5,
+        "{stem}.svg has no labels"
+    );
+    svg
+}
+
+const SPRING: &str = "#5A6478";
+const FREE: &str = "#1F77B4";
+const FIXED: &str = "#D62728";
+
+#[test]
+fn run_draws_the_homework_plots_as_png_and_svg() {
+    let out = common::fresh_dir("plots-homework-b");
+    let stdout = ok(springnet(&["run", &homework_b(), "--out", s(&out)]));
+    assert!(stdout.contains("plots: 14 files"), "{stdout}");
+    let plots = out.join("plots");
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+
+    for (t, title) in [
+        ("0", "t = 0 s (frame 0 of 1000)"),
+        ("0.1", "t = 0.1 s (frame 1 of 1000)"),
+        ("1", "t = 1 s (frame 10 of 1000)"),
+        ("10", "t = 10 s (frame 100 of 1000)"),
+        ("100", "t = 100 s (frame 1000 of 1000)"),
+    ] {
+        let shape = check_pair(&plots, &format!("shape_t{t}"));
+        assert!(shape.has_text(title), "shape_t{t}: {:?}", shape.texts);
+        assert!(shape.has_text("x (m)") && shape.has_text("y (m)"));
+        // Four springs and two markers of each kind, plus one of each in the legend.
+        assert_eq!(
+            shape.with("polyline", "stroke", SPRING).len(),
+            4 + 1,
+            "t = {t}"
+        );
+        assert_eq!(shape.with("circle", "fill", FREE).len(), 2 + 1, "t = {t}");
+        assert_eq!(shape.with("polygon", "fill", FIXED).len(), 2 + 1, "t = {t}");
+    }
+
+    // Equal scale: metres per pixel across (fixed nodes 0 and 2, 2 m apart) and up (free
+    // nodes 1 and 3 at t = 10 s) agree to a pixel's rounding.
+    let shape = svg(&plots.join("shape_t10.svg"));
+    let centres = |tag: &str, fill: &str| -> Vec<(f64, f64)> {
+        shape
+            .with(tag, "fill", fill)
+            .iter()
+            .map(|a| match tag {
+                "circle" => (a["cx"].parse().unwrap(), a["cy"].parse().unwrap()),
+                _ => {
+                    let p: Vec<f64> = a["points"]
+                        .split([' ', ','])
+                        .filter(|v| !v.is_empty())
+                        .map(|v| v.parse().unwrap())
+                        .collect();
+                    ((p[0] + p[2] + p[4]) / 3.0, (p[1] + p[3] + p[5]) / 3.0)
+                }
+            })
+            .collect()
+    };
+    let fixed = centres("polygon", FIXED);
+    let free = centres("circle", FREE);
+    let across = (fixed[1].0 - fixed[0].0) / 2.0;
+    let frame = &rows[100];
+    let (y1, y3) = (frame[4], frame[8]);
+    let up = (free[1].1 - free[0].1) / (y1 - y3);
+    assert!(
+        (across / up - 1.0).abs() < 0.01,
+        "pixels per metre: {across} across, {up} up"
+    );
+
+    let y = check_pair(&plots, "y_free_nodes");
+    assert!(
+        y.has_text("node 1") && y.has_text("node 3"),
+        "{:?}",
+        y.texts
+    );
+    assert!(y.has_text("t (s)") && y.has_text("y (m)"));
+    let energy = check_pair(&plots, "energy");
+    for name in ["kinetic", "elastic", "gravity", "total", "energy (J)"] {
+        assert!(energy.has_text(name), "energy.svg lacks {name}");
+    }
+}
+
+#[test]
+fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
+    // Δt = 0.3 s: 1 s falls between steps 3 (0.8999999999999999 s) and 4; 0.1 s nearest
+    // step 0; 5 s lies past the end (3 s).
+    let dir = common::example("homework-b");
+    let scenario = common::write_case(
+        "plots-uneven-snapshots",
+        &std::fs::read_to_string(dir.join("nodes.txt")).unwrap(),
+        &std::fs::read_to_string(dir.join("springs.txt")).unwrap(),
+        "fixed = [0, 2]\n[output]\nsnapshots = [1.0, 0.1, 2.0, 5.0]",
+        "dt = 0.3\nend = 3.0",
+    );
+    let out = common::fresh_dir("plots-uneven-snapshots-out");
+    let stdout = ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    for asked in [1.0, 0.1, 2.0, 5.0] {
+        // The nearest kept time, by brute force.
+        let (index, &time) = times
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - asked).abs().total_cmp(&(b.1 - asked).abs()))
+            .unwrap();
+        let shape = svg(&out.join(format!("plots/shape_t{asked}.svg")));
+        let title = format!("t = {time} s (frame {index} of 10)");
+        assert!(
+            shape.has_text(&title),
+            "{asked}: want {title} in {:?}",
+            shape.texts
+        );
+    }
+    assert!(
+        stdout.contains("snapshot t = 5 s is outside the run's kept times"),
+        "{stdout}"
+    );
+    assert!(svg(&out.join("plots/shape_t1.svg")).has_text("t = 0.8999999999999999 s"));
+}
+
+#[test]
+fn y_free_nodes_is_an_envelope_above_a_dozen_nodes_and_single_nodes_on_request() {
+    let net = common::fresh_dir("plots-sheet");
+    ok(springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "6",
+        "--ny",
+        "6",
+        "--fix",
+        "top",
+        "--dt",
+        "0.01",
+        "--t-end",
+        "0.5",
+        "--out",
+        s(&net),
+    ]));
+    let out = common::fresh_dir("plots-sheet-out");
+    let stdout = ok(springnet(&[
+        "run",
+        s(&net.join("scenario.toml")),
+        "--out",
+        s(&out),
+    ]));
+    assert!(stdout.contains("30 free nodes"), "{stdout}");
+    let y = check_pair(&out.join("plots"), "y_free_nodes");
+    assert!(
+        y.has_text("lowest to highest") && y.has_text("mean"),
+        "{:?}",
+        y.texts
+    );
+    assert!(y.has_text("of 30 free nodes"));
+    // The envelope is a filled polygon.
+    assert!(y.tags.get("polygon").copied().unwrap_or(0) >= 1);
+
+    ok(springnet(&["plot", s(&out), "--plot-nodes", "7,20"]));
+    let y = svg(&out.join("plots/y_free_nodes.svg"));
+    assert!(
+        y.has_text("node 7") && y.has_text("node 20"),
+        "{:?}",
+        y.texts
+    );
+    assert!(!y.has_text("lowest to highest"));
+
+    let bad = springnet(&["plot", s(&out), "--plot-nodes", "99"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr
+            .contains("output.plot_nodes: node 99 is not in the results (the network has 36 nodes"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_3d_cloth_is_drawn_side_on_with_z_of_its_free_nodes() {
+    let net = common::fresh_dir("plots-cloth");
+    ok(springnet(&[
+        "generate",
+        "cloth",
+        "--nx",
+        "4",
+        "--ny",
+        "3",
+        "--dt",
+        "0.01",
+        "--t-end",
+        "0.2",
+        "--out",
+        s(&net),
+    ]));
+    let out = common::fresh_dir("plots-cloth-out");
+    ok(springnet(&[
+        "run",
+        s(&net.join("scenario.toml")),
+        "--out",
+        s(&out),
+    ]));
+    let plots = out.join("plots");
+    let shape = check_pair(&plots, "shape_t0.2");
+    assert!(
+        shape.has_text("x (m)") && shape.has_text("z (m)"),
+        "{:?}",
+        shape.texts
+    );
+    let y = check_pair(&plots, "y_free_nodes");
+    assert!(y.has_text("z(t) of 10 nodes"), "{:?}", y.texts);
+}
+
+#[test]
+fn stale_snapshots_are_replaced_and_force_removes_the_drawings() {
+    let out = common::fresh_dir("plots-stale");
+    ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&out),
+        "--animate",
+        "--t-end",
+        "1",
+    ]));
+    assert!(out.join("plots/shape_t0.1.png").exists());
+    assert!(out.join("animation.gif").exists());
+    ok(springnet(&["plot", s(&out), "--snapshots", "0.5"]));
+    let plots: Vec<String> = std::fs::read_dir(out.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("shape_t"))
+        .collect();
+    assert_eq!(plots.len(), 2, "{plots:?}");
+    assert!(out.join("plots/shape_t0.5.svg").exists());
+
+    // Another scenario with --force: the old drawings go, a file of the user's stays.
+    std::fs::write(out.join("plots/notes.txt"), "mine").unwrap();
+    ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&out),
+        "--force",
+        "--t-end",
+        "2",
+        "--no-plots",
+    ]));
+    assert!(!out.join("animation.gif").exists());
+    assert!(!out.join("plots/shape_t0.5.png").exists());
+    assert!(out.join("plots/notes.txt").exists());
+}
+
+#[test]
+fn animate_writes_a_gif_of_the_asked_length_and_rate() {
+    use image::AnimationDecoder;
+    let out = common::fresh_dir("plots-animate");
+    ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&out),
+        "--no-plots",
+        "--t-end",
+        "10",
+    ]));
+    let stdout = ok(springnet(&[
+        "animate",
+        s(&out),
+        "--fps",
+        "10",
+        "--seconds",
+        "2",
+    ]));
+    assert!(stdout.contains("20 frames"), "{stdout}");
+    let file = std::io::BufReader::new(std::fs::File::open(out.join("animation.gif")).unwrap());
+    let frames = image::codecs::gif::GifDecoder::new(file)
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
+    assert_eq!(frames.len(), 20);
+    let ink = |f: &image::Frame| {
+        f.buffer()
+            .pixels()
+            .filter(|p| p.0[..3] != [255, 255, 255])
+            .count()
+    };
+    for frame in &frames {
+        assert_eq!(frame.delay().numer_denom_ms(), (100, 1));
+        assert_eq!(frame.buffer().width(), 640);
+        assert!(ink(frame) > 5_000);
+    }
+    // The network moves (and the time stamp changes) from frame to frame.
+    assert_ne!(frames[0].buffer().as_raw(), frames[1].buffer().as_raw());
+    assert_ne!(frames[5].buffer().as_raw(), frames[15].buffer().as_raw());
+
+    let bad = springnet(&["animate", s(&out), "--fps", "500"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("animation_fps = 500"));
+}
+
+#[test]
+fn plotting_a_run_described_by_flags_asks_for_its_scenario() {
+    let dir = common::example("homework-b");
+    let out = common::fresh_dir("plots-flags");
+    let stdout = ok(springnet(&[
+        "run",
+        "--nodes",
+        s(&dir.join("nodes.txt")),
+        "--springs",
+        s(&dir.join("springs.txt")),
+        "--fixed",
+        "0,2",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "1",
+        "--out",
+        s(&out),
+    ]));
+    // `run` itself has the network, so it draws.
+    assert!(stdout.contains("plots: 14 files"), "{stdout}");
+    let bad = springnet(&["plot", s(&out)]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(stderr.contains("give it with --scenario"), "{stderr}");
+}
+
+fn compare_rows(path: &Path) -> Vec<HashMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .map(|line| {
+            header
+                .iter()
+                .zip(line.splitn(header.len(), ','))
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn compare_measures_every_method_against_the_finest_run() {
+    let out = common::fresh_dir("plots-compare");
+    let stdout = ok(springnet(&[
+        "compare",
+        &homework_b(),
+        "--methods",
+        "implicit-euler,newmark,verlet,newmark",
+        "--dt",
+        "0.1,0.1,0.1,0.05",
+        "--t-end",
+        "10",
+        "--out",
+        s(&out),
+    ]));
+    assert!(stdout.contains("(reference)"), "{stdout}");
+    let rows = compare_rows(&out.join("compare.csv"));
+    assert_eq!(rows.len(), 4);
+    let value = |row: usize, key: &str| rows[row][key].parse::<f64>().unwrap();
+    assert_eq!(rows[3]["method"], "newmark");
+    assert_eq!(value(3, "max_deviation"), 0.0);
+    for (row, fields) in rows.iter().enumerate() {
+        assert_eq!(value(row, "steps"), 10.0 / value(row, "dt"));
+        assert_eq!(fields["status"], "\"completed\"");
+    }
+    // Implicit Euler damps (it keeps a tenth of the energy at most); Newmark and Verlet
+    // keep it to within a few per cent at Δt = 0.1 s (issue 3's figures).
+    assert!(value(0, "energy_lost_fraction") > 0.9);
+    assert!(value(1, "energy_drift").abs() < 0.02);
+    assert!(value(2, "energy_drift").abs() < 0.05);
+    assert_eq!(value(2, "newton_iterations"), 0.0);
+
+    // The distance of Newmark at 0.1 s from Newmark at 0.05 s, recomputed from the files:
+    // every coarse frame k is fine frame 2k.
+    let (_, coarse) = common::read_csv(&out.join("newmark_dt0.1/trajectory.csv"));
+    let (_, fine) = common::read_csv(&out.join("newmark_dt0.05/trajectory.csv"));
+    let mut worst: f64 = 0.0;
+    for (k, row) in coarse.iter().enumerate() {
+        let reference = &fine[2 * k];
+        assert!((row[0] - reference[0]).abs() < 1e-12);
+        for node in 0..4 {
+            let dx = row[1 + 2 * node] - reference[1 + 2 * node];
+            let dy = row[2 + 2 * node] - reference[2 + 2 * node];
+            worst = worst.max(dx.hypot(dy));
+        }
+    }
+    assert!(worst > 0.0);
+    assert!(
+        (value(1, "max_deviation") - worst).abs() <= 1e-12 * worst,
+        "{} vs {worst}",
+        value(1, "max_deviation")
+    );
+
+    let plots = out.join("plots");
+    for stem in ["compare_y_node1", "compare_y_node3", "compare_energy"] {
+        let chart = check_pair(&plots, stem);
+        assert!(chart.has_text("implicit-euler Δt = 0.1 s"), "{stem}");
+        assert!(chart.has_text("newmark Δt = 0.05 s"), "{stem}");
+    }
+}
+
+#[test]
+fn compare_keeps_a_diverging_run_and_says_when_it_stopped() {
+    let out = common::fresh_dir("plots-compare-diverging");
+    let stdout = ok(springnet(&[
+        "compare",
+        &homework_b(),
+        "--methods",
+        "verlet,forward-euler",
+        "--dt",
+        "0.01,0.01",
+        "--t-end",
+        "30",
+        "--out",
+        s(&out),
+    ]));
+    // Forward Euler diverges at t = 26.24 s on network (b) at Δt = 0.01 s (issue 3).
+    assert!(stdout.contains("diverged at t = 26.24 s"), "{stdout}");
+    let rows = compare_rows(&out.join("compare.csv"));
+    assert_eq!(rows[1]["steps"], "2624");
+    assert!(rows[1]["max_deviation"].parse::<f64>().unwrap() > 0.1);
+    let bad = springnet(&[
+        "compare",
+        &homework_b(),
+        "--methods",
+        "verlet,newmark",
+        "--dt",
+        "0.1,0.2,0.3",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--dt has 3 values for 2 methods"));
+}
