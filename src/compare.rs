@@ -213,26 +213,20 @@ pub fn compare(
     })
 }
 
-/// `t` to 12 significant digits: `26.24`, not the `26.240000000000002` that summing
-/// 2624 steps of 0.01 gives.
-fn tidy(t: f64) -> String {
-    format!("{}", format!("{t:.11e}").parse::<f64>().unwrap_or(t))
-}
-
 /// `completed`, or what stopped the run and when, in a few words.
 fn short_status(error: &Option<Failure>, status: &str, t: f64) -> String {
     match error {
         None => status.to_string(),
         Some(Failure::Run(RunError::Diverged(d))) => {
-            format!("diverged at t = {} s", tidy(d.time))
+            format!("diverged at t = {} s", plot::format_time(d.time))
         }
         Some(Failure::Run(RunError::Step { time, .. })) => {
-            format!("Newton failed after t = {} s", tidy(*time))
+            format!("Newton failed after t = {} s", plot::format_time(*time))
         }
         Some(Failure::Run(RunError::Interrupted { time, .. })) => {
-            format!("interrupted at t = {} s", tidy(*time))
+            format!("interrupted at t = {} s", plot::format_time(*time))
         }
-        Some(_) => format!("{status} at t = {} s", tidy(t)),
+        Some(_) => format!("{status} at t = {} s", plot::format_time(t)),
     }
 }
 

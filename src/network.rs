@@ -18,6 +18,24 @@ pub struct Spring {
     pub rest_length: f64,
 }
 
+impl Spring {
+    /// Strain `ε = |xᵢ − xⱼ| / l − 1` at `positions`, a DOF vector of `dim` coordinates
+    /// per node (m).
+    pub fn strain_at(&self, positions: &[f64], dim: usize) -> f64 {
+        let (a, b) = (
+            &positions[self.i * dim..][..dim],
+            &positions[self.j * dim..][..dim],
+        );
+        let length = a
+            .iter()
+            .zip(b)
+            .map(|(p, q)| (p - q) * (p - q))
+            .sum::<f64>()
+            .sqrt();
+        length / self.rest_length - 1.0
+    }
+}
+
 /// Why a network could not be built. Indices are 0-based.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum NetworkError {

@@ -123,7 +123,6 @@ fn check_pair(dir: &Path, stem: &str) -> Svg {
     svg
 }
 
-const SPRING: &str = "#5A6478";
 const FREE: &str = "#1F77B4";
 const FIXED: &str = "#D62728";
 
@@ -145,12 +144,14 @@ fn run_draws_the_homework_plots_as_png_and_svg() {
         let shape = check_pair(&plots, &format!("shape_t{t}"));
         assert!(shape.has_text(title), "shape_t{t}: {:?}", shape.texts);
         assert!(shape.has_text("x (m)") && shape.has_text("y (m)"));
-        // Four springs and two markers of each kind, plus one of each in the legend.
-        assert_eq!(
-            shape.with("polyline", "stroke", SPRING).len(),
-            4 + 1,
-            "t = {t}"
-        );
+        // Four springs coloured by strain and the three strain colours of the legend; two
+        // markers of each kind, plus one of each in the legend.
+        let springs = shape
+            .elements
+            .iter()
+            .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
+            .count();
+        assert_eq!(springs, 4 + 3, "t = {t}");
         assert_eq!(shape.with("circle", "fill", FREE).len(), 2 + 1, "t = {t}");
         assert_eq!(shape.with("polygon", "fill", FIXED).len(), 2 + 1, "t = {t}");
     }
@@ -175,10 +176,31 @@ fn run_draws_the_homework_plots_as_png_and_svg() {
             })
             .collect()
     };
+    // Springs are drawn first, in file order, red when stretched and blue when compressed.
+    let initial = &rows[0];
+    let frame = &rows[100];
+    let length = |r: &[f64], i: usize, j: usize| {
+        (r[1 + 2 * i] - r[1 + 2 * j]).hypot(r[2 + 2 * i] - r[2 + 2 * j])
+    };
+    let strokes: Vec<&String> = shape
+        .elements
+        .iter()
+        .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
+        .map(|(_, a)| &a["stroke"])
+        .collect();
+    for (k, (i, j)) in [(0, 1), (1, 2), (0, 3), (2, 3)].into_iter().enumerate() {
+        let strain = length(frame, i, j) / length(initial, i, j) - 1.0;
+        let channel = |c: usize| u8::from_str_radix(&strokes[k][1 + 2 * c..3 + 2 * c], 16).unwrap();
+        let (red, blue) = (channel(0), channel(2));
+        assert!(
+            (strain > 0.0 && red > blue) || (strain < 0.0 && blue > red),
+            "spring {k}: ε = {strain}, stroke {}",
+            strokes[k]
+        );
+    }
     let fixed = centres("polygon", FIXED);
     let free = centres("circle", FREE);
     let across = (fixed[1].0 - fixed[0].0) / 2.0;
-    let frame = &rows[100];
     let (y1, y3) = (frame[4], frame[8]);
     let up = (free[1].1 - free[0].1) / (y1 - y3);
     assert!(

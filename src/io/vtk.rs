@@ -136,21 +136,14 @@ impl<'a> VtkWriter<'a> {
         t.push_str("</DataArray>\n      </PointData>\n      <CellData Scalars=\"strain\">\n");
         t.push_str("        <DataArray type=\"Float64\" Name=\"strain\" format=\"ascii\">");
         let x = &state.positions;
-        let strain = |s: &crate::network::Spring| {
-            let length = (0..dim)
-                .map(|a| (x[s.i * dim + a] - x[s.j * dim + a]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            length / s.rest_length - 1.0
-        };
         for s in springs {
-            let _ = write!(t, "{:?} ", strain(s));
+            let _ = write!(t, "{:?} ", s.strain_at(x, dim));
         }
         t.push_str(
             "</DataArray>\n        <DataArray type=\"Float64\" Name=\"force\" format=\"ascii\">",
         );
         for s in springs {
-            let _ = write!(t, "{:?} ", s.stiffness * strain(s));
+            let _ = write!(t, "{:?} ", s.stiffness * s.strain_at(x, dim));
         }
         t.push_str("</DataArray>\n      </CellData>\n      <Points>\n");
         t.push_str(

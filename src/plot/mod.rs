@@ -241,9 +241,11 @@ pub(crate) fn save(
     Ok([png, svg])
 }
 
-/// A time to show in a file name or a title: `0.1`, `100`, `2.5e-5`.
+/// A time for a file name or a message, to 12 significant digits: `0.15`, not the
+/// `0.15000000000000002` of `0.6 / 4`, nor the `26.240000000000002` of 2624 steps of 0.01.
+/// (Titles give the exact time.)
 pub fn format_time(t: f64) -> String {
-    format!("{t}")
+    format!("{}", format!("{t:.11e}").parse::<f64>().unwrap_or(t))
 }
 
 /// Draws every plot of the run in `out_dir` (made from `network`) into `out_dir/plots/`:

@@ -32,6 +32,42 @@ pub struct ShapeView {
     pub width: u32,
     /// Plot area size (px).
     area: (u32, u32),
+    /// The strain `|ε|` drawn fully blue (compressed) or red (stretched); springs at
+    /// `ε = 0` are grey. 0 when no spring is strained.
+    pub strain_scale: f64,
+}
+
+/// The largest `|ε|` of any spring of `network` at `positions`.
+pub fn max_strain(network: &Network, positions: &[f64]) -> f64 {
+    let dim = network.dim();
+    network
+        .springs()
+        .iter()
+        .map(|s| s.strain_at(positions, dim).abs())
+        .filter(|e| e.is_finite())
+        .fold(0.0, f64::max)
+}
+
+/// A strain for a legend: `0.012`, `3.4e-5`.
+fn format_strain(e: f64) -> String {
+    if (1e-3..1e3).contains(&e) {
+        format!("{e:.3}")
+    } else {
+        format!("{e:.2e}")
+    }
+}
+
+/// Grey at 0, through to blue at `−1` and red at `+1` (a diverging map, as in ColorBrewer's
+/// RdBu).
+fn strain_color(relative: f64) -> RGBColor {
+    let grey = (110.0, 115.0, 125.0);
+    let (end, w) = if relative < 0.0 {
+        ((33.0, 102.0, 172.0), (-relative).min(1.0))
+    } else {
+        ((202.0, 0.0, 32.0), relative.min(1.0))
+    };
+    let mix = |a: f64, b: f64| (a + w * (b - a)).round() as u8;
+    RGBColor(mix(grey.0, end.0), mix(grey.1, end.1), mix(grey.2, end.2))
 }
 
 impl ShapeView {
@@ -55,7 +91,11 @@ impl ShapeView {
             f64::INFINITY,
             f64::NEG_INFINITY,
         );
+        let mut strain_scale: f64 = 0.0;
         for positions in frames {
+            if positions.len() == network.dof_count() {
+                strain_scale = strain_scale.max(max_strain(network, positions));
+            }
             for node in positions.chunks_exact(dim) {
                 let (a, u) = (node[axes.0], node[axes.1]);
                 if a.is_finite() && u.is_finite() {
@@ -95,6 +135,7 @@ impl ShapeView {
             up,
             width,
             area: (plot_width, plot_height),
+            strain_scale,
         }
     }
 
@@ -210,21 +251,48 @@ impl Figure for ShapeFigure<'_> {
         };
         let springs = self.network.springs();
         let stride = if vector { self.svg_stride() } else { 1 };
-        let spring_color = RGBColor(90, 100, 120);
-        chart
-            .draw_series(
-                springs
-                    .iter()
-                    .step_by(stride)
-                    .map(|s| PathElement::new(vec![point(s.i), point(s.j)], spring_color)),
-            )
-            .map_err(drawing)?
-            .label(if stride > 1 {
-                format!("springs (every {stride}th)")
+        let scale = view.strain_scale;
+        let width = if springs.len() <= 1_000 { 2 } else { 1 };
+        let color = |s: &crate::network::Spring| {
+            if scale > 0.0 {
+                strain_color(s.strain_at(self.positions, dim) / scale)
             } else {
-                "springs".into()
-            })
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], spring_color));
+                strain_color(0.0)
+            }
+        };
+        chart
+            .draw_series(springs.iter().step_by(stride).map(|s| {
+                PathElement::new(vec![point(s.i), point(s.j)], color(s).stroke_width(width))
+            }))
+            .map_err(drawing)?;
+        let every = if stride > 1 {
+            format!(" (every {stride}th)")
+        } else {
+            String::new()
+        };
+        let legend = |label: String, c: RGBColor| {
+            move |chart: &mut ChartContext<'_, DB, _>| -> Result<(), String> {
+                chart
+                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                    .map_err(drawing)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                    });
+                Ok(())
+            }
+        };
+        if scale > 0.0 {
+            let e = format_strain(scale);
+            legend(
+                format!("spring{every} ε = +{e}, stretched"),
+                strain_color(1.0),
+            )(&mut chart)?;
+            legend("spring ε = 0".into(), strain_color(0.0))(&mut chart)?;
+            legend(format!("spring ε = −{e}, compressed"), strain_color(-1.0))(&mut chart)?;
+        } else {
+            legend(format!("springs{every}, unstrained"), strain_color(0.0))(&mut chart)?;
+        }
 
         let fixed = self.network.fixed_nodes();
         let free_count = fixed.iter().filter(|f| !**f).count();
