@@ -1,6 +1,7 @@
 //! Line charts over time: y(t) of nodes, energies, and the overlays of `compare`.
 
 use super::{drawing, Figure};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -59,6 +60,25 @@ pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
         1.0
     };
     (lo - pad, hi + pad)
+}
+
+/// A chart in metres, seconds or joules on both axes.
+pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the legend of every labelled series of `chart` in a translucent box.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+    font_size: u32,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font(("sans-serif", font_size))
+        .draw()
+        .map_err(drawing)
 }
 
 impl LineChart {
@@ -149,14 +169,7 @@ impl Figure for LineChart {
             }
         }
         if labelled || self.band.is_some() {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(drawing)?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 15)?;
         }
         Ok(())
     }

@@ -271,8 +271,15 @@ pub fn plot_results(
             .push("no complete frame in the results: nothing to plot".into());
         return Ok(report);
     }
-    snapshots(&record, &trajectory, network, settings, &dir, &mut report)?;
-    free_node_series(&record, &trajectory, network, settings, &dir, &mut report)?;
+    let drawing = Drawing {
+        record: &record,
+        trajectory: &trajectory,
+        network,
+        settings,
+        dir: &dir,
+    };
+    drawing.snapshots(&mut report)?;
+    drawing.free_node_series(&mut report)?;
     let energy = out_dir.join(ENERGY_FILE);
     if energy.exists() {
         let table = ResultTable::open_csv(&energy)?;
@@ -393,67 +400,19 @@ pub fn select_snapshots(times: &[f64], asked: &[f64]) -> Vec<Snapshot> {
         .collect()
 }
 
-fn snapshots(
-    record: &RunRecord,
-    trajectory: &Trajectory,
-    network: &Network,
-    settings: &PlotSettings,
-    dir: &Path,
-    report: &mut PlotReport,
-) -> Result<(), PlotError> {
-    if !trajectory.has_every_node(network.node_count()) {
-        report.notes.push(
-            "the frame files hold only some nodes ([output] nodes): no shape snapshots".into(),
-        );
-        return Ok(());
-    }
-    let times = &trajectory.table.times;
-    let picked = select_snapshots(times, &snapshot_times(settings, times));
-    let mut rows: Vec<usize> = picked.iter().map(|s| s.row).collect();
-    rows.sort_unstable();
-    rows.dedup();
-    let mut frames: Vec<(usize, Vec<f64>)> = Vec::with_capacity(rows.len());
-    trajectory.table.visit(&rows, |row, values| {
-        frames.push((row, values[1..].to_vec()));
-        Ok(())
-    })?;
-    let view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
-    let spacing = frame_spacing(times);
-    for snapshot in &picked {
-        let positions = &frames
-            .iter()
-            .find(|(row, _)| *row == snapshot.row)
-            .expect("every picked row was read")
-            .1;
-        if (snapshot.time - snapshot.asked).abs() > 0.5 * spacing * (1.0 + 1e-9) {
-            report.notes.push(format!(
-                "snapshot t = {} s is outside the run's kept times [{}, {}] s: drew the nearest \
-                 frame, t = {} s",
-                snapshot.asked,
-                times[0],
-                times[times.len() - 1],
-                snapshot.time
-            ));
-        }
-        let title = format!(
-            "{}, {}: t = {} s (frame {} of {})",
-            record.name,
-            record.method,
-            snapshot.time,
-            snapshot.row,
-            times.len() - 1
-        );
-        let figure = view.figure(network, positions, title);
-        if let Some(note) = figure.svg_note() {
-            if !report.notes.contains(&note) {
-                report.notes.push(note);
-            }
-        }
-        let stem = format!("shape_t{}", format_time(snapshot.asked));
-        report.files.extend(save(&figure, dir, &stem)?);
-    }
-    Ok(())
-}
+/// Colours of lines, one per series (Tableau 10).
+pub const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
 
 /// The largest gap between kept times (s), 0 for one frame.
 fn frame_spacing(times: &[f64]) -> f64 {
@@ -472,160 +431,220 @@ fn series_rows(rows: usize, values_per_row: usize, report: &mut PlotReport) -> V
     spread_rows(rows, budget)
 }
 
-/// Colours of lines, one per series (Tableau 10).
-pub const PALETTE: [RGBColor; 10] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
+/// What the plots of one run are drawn from.
+struct Drawing<'a> {
+    record: &'a RunRecord,
+    trajectory: &'a Trajectory,
+    network: &'a Network,
+    settings: &'a PlotSettings,
+    /// `plots/`.
+    dir: &'a Path,
+}
 
-fn free_node_series(
-    record: &RunRecord,
-    trajectory: &Trajectory,
-    network: &Network,
-    settings: &PlotSettings,
-    dir: &Path,
-    report: &mut PlotReport,
-) -> Result<(), PlotError> {
-    let dim = trajectory.dim;
-    let axis = dim - 1; // y in 2D, z in 3D
-    let axis_name = ["x", "y", "z"][axis];
-    let fixed = network.fixed_nodes();
-    // Column of each node's vertical coordinate.
-    let column_of = |node: usize| {
-        trajectory
-            .nodes
-            .iter()
-            .position(|&n| n == node)
-            .map(|k| 1 + k * dim + axis)
-    };
-    let chosen: Option<Vec<usize>> = match &settings.plot_nodes {
-        Some(nodes) => {
-            for &node in nodes {
-                if column_of(node).is_none() {
-                    return Err(PlotError::Setting {
-                        key: "output.plot_nodes",
-                        message: format!(
-                            "node {node} is not in the results (the network has {} nodes{})",
-                            network.node_count(),
-                            if trajectory.has_every_node(network.node_count()) {
-                                ""
-                            } else {
-                                "; the frame files hold only [output] nodes"
-                            }
-                        ),
-                    });
+impl Drawing<'_> {
+    fn snapshots(&self, report: &mut PlotReport) -> Result<(), PlotError> {
+        let Drawing {
+            record,
+            trajectory,
+            network,
+            settings,
+            dir,
+        } = *self;
+        if !trajectory.has_every_node(network.node_count()) {
+            report.notes.push(
+                "the frame files hold only some nodes ([output] nodes): no shape snapshots".into(),
+            );
+            return Ok(());
+        }
+        let times = &trajectory.table.times;
+        let picked = select_snapshots(times, &snapshot_times(settings, times));
+        let mut rows: Vec<usize> = picked.iter().map(|s| s.row).collect();
+        rows.sort_unstable();
+        rows.dedup();
+        let mut frames: Vec<(usize, Vec<f64>)> = Vec::with_capacity(rows.len());
+        trajectory.table.visit(&rows, |row, values| {
+            frames.push((row, values[1..].to_vec()));
+            Ok(())
+        })?;
+        let view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
+        let spacing = frame_spacing(times);
+        for snapshot in &picked {
+            let positions = &frames
+                .iter()
+                .find(|(row, _)| *row == snapshot.row)
+                .expect("every picked row was read")
+                .1;
+            if (snapshot.time - snapshot.asked).abs() > 0.5 * spacing * (1.0 + 1e-9) {
+                report.notes.push(format!(
+                "snapshot t = {} s is outside the run's kept times [{}, {}] s: drew the nearest \
+                 frame, t = {} s",
+                snapshot.asked,
+                times[0],
+                times[times.len() - 1],
+                snapshot.time
+            ));
+            }
+            let title = format!(
+                "{}, {}: t = {} s (frame {} of {})",
+                record.name,
+                record.method,
+                snapshot.time,
+                snapshot.row,
+                times.len() - 1
+            );
+            let figure = view.figure(network, positions, title);
+            if let Some(note) = figure.svg_note() {
+                if !report.notes.contains(&note) {
+                    report.notes.push(note);
                 }
             }
-            Some(nodes.clone())
+            let stem = format!("shape_t{}", format_time(snapshot.asked));
+            report.files.extend(save(&figure, dir, &stem)?);
         }
-        None => {
-            let free: Vec<usize> = trajectory
+        Ok(())
+    }
+
+    fn free_node_series(&self, report: &mut PlotReport) -> Result<(), PlotError> {
+        let Drawing {
+            record,
+            trajectory,
+            network,
+            settings,
+            dir,
+        } = *self;
+        let dim = trajectory.dim;
+        let axis = dim - 1; // y in 2D, z in 3D
+        let axis_name = ["x", "y", "z"][axis];
+        let fixed = network.fixed_nodes();
+        // Column of each node's vertical coordinate.
+        let column_of = |node: usize| {
+            trajectory
                 .nodes
                 .iter()
-                .copied()
-                .filter(|&n| !fixed[n])
-                .collect();
-            (free.len() <= MAX_NODE_LINES).then_some(free)
-        }
-    };
-    let rows = series_rows(
-        trajectory.table.rows(),
-        trajectory.table.columns.len(),
-        report,
-    );
-    let title_axis = format!("{axis_name} (m)");
-    let chart = match chosen {
-        Some(nodes) => {
-            let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
-            let mut lines: Vec<Line> = nodes
-                .iter()
-                .enumerate()
-                .map(|(k, n)| Line {
-                    label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
-                    color: PALETTE[k % PALETTE.len()],
-                    points: Vec::with_capacity(rows.len()),
-                    dashed: false,
-                })
-                .collect();
-            trajectory.table.visit(&rows, |_, values| {
-                for (line, &c) in lines.iter_mut().zip(&columns) {
-                    line.points.push((values[0], values[c]));
+                .position(|&n| n == node)
+                .map(|k| 1 + k * dim + axis)
+        };
+        let chosen: Option<Vec<usize>> = match &settings.plot_nodes {
+            Some(nodes) => {
+                for &node in nodes {
+                    if column_of(node).is_none() {
+                        return Err(PlotError::Setting {
+                            key: "output.plot_nodes",
+                            message: format!(
+                                "node {node} is not in the results (the network has {} nodes{})",
+                                network.node_count(),
+                                if trajectory.has_every_node(network.node_count()) {
+                                    ""
+                                } else {
+                                    "; the frame files hold only [output] nodes"
+                                }
+                            ),
+                        });
+                    }
                 }
-                Ok(())
-            })?;
-            LineChart {
-                title: format!(
-                    "{}, {}: {axis_name}(t) of {} node{}",
-                    record.name,
-                    record.method,
-                    nodes.len(),
-                    if nodes.len() == 1 { "" } else { "s" }
-                ),
-                x_label: "t (s)".into(),
-                y_label: title_axis,
-                lines,
-                band: None,
+                Some(nodes.clone())
             }
-        }
-        None => {
-            let columns: Vec<usize> = trajectory
-                .nodes
-                .iter()
-                .filter(|&&n| !fixed[n])
-                .filter_map(|&n| column_of(n))
-                .collect();
-            let (mut lower, mut upper, mut mean) = (Vec::new(), Vec::new(), Vec::new());
-            trajectory.table.visit(&rows, |_, values| {
-                let (mut lo, mut hi, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
-                for &c in &columns {
-                    lo = lo.min(values[c]);
-                    hi = hi.max(values[c]);
-                    sum += values[c];
+            None => {
+                let free: Vec<usize> = trajectory
+                    .nodes
+                    .iter()
+                    .copied()
+                    .filter(|&n| !fixed[n])
+                    .collect();
+                (free.len() <= MAX_NODE_LINES).then_some(free)
+            }
+        };
+        let rows = series_rows(
+            trajectory.table.rows(),
+            trajectory.table.columns.len(),
+            report,
+        );
+        let title_axis = format!("{axis_name} (m)");
+        let chart = match chosen {
+            Some(nodes) => {
+                let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
+                let mut lines: Vec<Line> = nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, n)| Line {
+                        label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
+                        color: PALETTE[k % PALETTE.len()],
+                        points: Vec::with_capacity(rows.len()),
+                        dashed: false,
+                    })
+                    .collect();
+                trajectory.table.visit(&rows, |_, values| {
+                    for (line, &c) in lines.iter_mut().zip(&columns) {
+                        line.points.push((values[0], values[c]));
+                    }
+                    Ok(())
+                })?;
+                LineChart {
+                    title: format!(
+                        "{}, {}: {axis_name}(t) of {} node{}",
+                        record.name,
+                        record.method,
+                        nodes.len(),
+                        if nodes.len() == 1 { "" } else { "s" }
+                    ),
+                    x_label: "t (s)".into(),
+                    y_label: title_axis,
+                    lines,
+                    band: None,
                 }
-                lower.push((values[0], lo));
-                upper.push((values[0], hi));
-                mean.push((values[0], sum / columns.len() as f64));
-                Ok(())
-            })?;
-            report.notes.push(format!(
+            }
+            None => {
+                let columns: Vec<usize> = trajectory
+                    .nodes
+                    .iter()
+                    .filter(|&&n| !fixed[n])
+                    .filter_map(|&n| column_of(n))
+                    .collect();
+                let (mut lower, mut upper, mut mean) = (Vec::new(), Vec::new(), Vec::new());
+                trajectory.table.visit(&rows, |_, values| {
+                    let (mut lo, mut hi, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+                    for &c in &columns {
+                        lo = lo.min(values[c]);
+                        hi = hi.max(values[c]);
+                        sum += values[c];
+                    }
+                    lower.push((values[0], lo));
+                    upper.push((values[0], hi));
+                    mean.push((values[0], sum / columns.len() as f64));
+                    Ok(())
+                })?;
+                report.notes.push(format!(
                 "{} free nodes: y_free_nodes shows their range and mean; name up to {MAX_NODE_LINES} \
                  with [output] plot_nodes = [...] to see single nodes",
                 columns.len()
             ));
-            LineChart {
-                title: format!(
-                    "{}, {}: {axis_name}(t) of {} free nodes",
-                    record.name,
-                    record.method,
-                    columns.len()
-                ),
-                x_label: "t (s)".into(),
-                y_label: title_axis,
-                lines: vec![Line {
-                    label: Some("mean".into()),
-                    color: PALETTE[0],
-                    points: mean,
-                    dashed: false,
-                }],
-                band: Some(chart::Band {
-                    label: "lowest to highest".into(),
-                    color: PALETTE[0],
-                    lower,
-                    upper,
-                }),
+                LineChart {
+                    title: format!(
+                        "{}, {}: {axis_name}(t) of {} free nodes",
+                        record.name,
+                        record.method,
+                        columns.len()
+                    ),
+                    x_label: "t (s)".into(),
+                    y_label: title_axis,
+                    lines: vec![Line {
+                        label: Some("mean".into()),
+                        color: PALETTE[0],
+                        points: mean,
+                        dashed: false,
+                    }],
+                    band: Some(chart::Band {
+                        label: "lowest to highest".into(),
+                        color: PALETTE[0],
+                        lower,
+                        upper,
+                    }),
+                }
             }
-        }
-    };
-    report.files.extend(save(&chart, dir, "y_free_nodes")?);
-    Ok(())
+        };
+        report.files.extend(save(&chart, dir, "y_free_nodes")?);
+        Ok(())
+    }
 }
 
 fn energy_chart(

@@ -1,7 +1,7 @@
 //! The network's shape: springs as lines, free and fixed nodes with their own markers, in
 //! metres on both axes at an equal scale (3D networks in side view, x against z).
 
-use super::chart::padded;
+use super::chart::{draw_legend, padded};
 use super::{drawing, Figure};
 use crate::network::Network;
 use plotters::coord::Shift;
@@ -326,14 +326,7 @@ impl Figure for ShapeFigure<'_> {
                 .label("fixed nodes")
                 .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 7, fixed_color.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(drawing)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
         if let Some(stamp) = &self.stamp {
             body.draw(&Text::new(
                 stamp.as_str(),
