@@ -289,14 +289,14 @@ pub fn table(rows: &[Row], reference: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<17} {:>8} {:>7} {:>7} {:>9} {:>11} {:>10} {:>13}  status",
+        "{:<17} {:>8} {:>7} {:>7} {:>9} {:>12} {:>12} {:>12}  status",
         "method", "dt (s)", "steps", "Newton", "wall (ms)", "drift", "lost", "max dev (m)"
     );
     for r in rows {
         let label = format!("{}_dt{}", r.method, r.dt);
         let _ = writeln!(
             out,
-            "{:<17} {:>8} {:>7} {:>7} {:>9.1} {:>11} {:>10} {:>13}  {}{}",
+            "{:<17} {:>8} {:>7} {:>7} {:>9.1} {:>12} {:>12} {:>12}  {}{}",
             r.method,
             r.dt,
             r.steps,

@@ -2,10 +2,12 @@
 //! chosen frame rate, the simulated time stamped on every frame.
 //!
 //! Frames are drawn in parallel (rayon), a batch at a time, and mapped to one fixed
-//! 256-colour palette (a 6 × 6 × 6 colour cube and 40 greys), so no per-frame colour
-//! quantisation is needed.
+//! palette (a 6 × 6 × 6 colour cube and 39 greys), so no per-frame colour quantisation is
+//! needed. After the first, each frame stores only the rectangle that changed, with the
+//! pixels that did not change there transparent (palette entry 255), so the axes and grid
+//! are encoded once.
 
-use super::shape::ShapeView;
+use super::shape::{max_strain, ShapeView};
 use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATION_FILE};
 use crate::io::results::{nearest_row, RunRecord, Trajectory};
 use crate::network::Network;
@@ -36,7 +38,10 @@ pub struct AnimationReport {
     pub notes: Vec<String>,
 }
 
-/// The palette: 216 colours of a 6-level cube, then 40 greys.
+/// The palette entry that marks a pixel unchanged from the previous frame.
+const TRANSPARENT: u8 = 255;
+
+/// The palette: 216 colours of a 6-level cube, then 39 greys, then the transparent entry.
 fn palette() -> Vec<u8> {
     let mut p = Vec::with_capacity(768);
     for r in 0..6u8 {
@@ -46,10 +51,11 @@ fn palette() -> Vec<u8> {
             }
         }
     }
-    for k in 0..40u32 {
-        let v = (k * 255 / 39) as u8;
+    for k in 0..39u32 {
+        let v = (k * 255 / 38) as u8;
         p.extend_from_slice(&[v, v, v]);
     }
+    p.extend_from_slice(&[255, 255, 255]);
     p
 }
 
@@ -61,14 +67,57 @@ fn palette_index(r: u8, g: u8, b: u8) -> u8 {
     let error = |a: u8, q: u16| (i32::from(a) - i32::from(q * 51)).pow(2);
     let cube_error = error(r, lr) + error(g, lg) + error(b, lb);
     let mean = (u32::from(r) + u32::from(g) + u32::from(b)) / 3;
-    let grey = ((mean * 39 + 127) / 255) as u8;
-    let v = i32::from(grey) * 255 / 39;
+    let grey = ((mean * 38 + 127) / 255) as u8;
+    let v = i32::from(grey) * 255 / 38;
     let grey_error =
         (i32::from(r) - v).pow(2) + (i32::from(g) - v).pow(2) + (i32::from(b) - v).pow(2);
     if grey_error < cube_error {
         216 + grey
     } else {
         cube
+    }
+}
+
+/// A frame of only the rectangle where `after` differs from `before` (both `width`
+/// pixels wide), unchanged pixels in it transparent; one transparent pixel when nothing
+/// changed.
+fn changed_part(before: &[u8], after: &[u8], width: usize, delay: u16) -> gif::Frame<'static> {
+    let (mut left, mut right, mut top, mut bottom) = (usize::MAX, 0, usize::MAX, 0);
+    for (k, (a, b)) in before.iter().zip(after).enumerate() {
+        if a != b {
+            let (x, y) = (k % width, k / width);
+            left = left.min(x);
+            right = right.max(x);
+            top = top.min(y);
+            bottom = bottom.max(y);
+        }
+    }
+    let (left, top, w, h) = if left == usize::MAX {
+        (0, 0, 1, 1)
+    } else {
+        (left, top, right - left + 1, bottom - top + 1)
+    };
+    let mut buffer = Vec::with_capacity(w * h);
+    for y in top..top + h {
+        let row = y * width + left..y * width + left + w;
+        buffer.extend(before[row.clone()].iter().zip(&after[row]).map(|(a, b)| {
+            if a == b {
+                TRANSPARENT
+            } else {
+                *b
+            }
+        }));
+    }
+    gif::Frame {
+        left: left as u16,
+        top: top as u16,
+        width: w as u16,
+        height: h as u16,
+        buffer: Cow::Owned(buffer),
+        delay,
+        dispose: gif::DisposalMethod::Keep,
+        transparent: Some(TRANSPARENT),
+        ..gif::Frame::default()
     }
 }
 
@@ -137,7 +186,9 @@ pub fn animate_results(
     // Pass 1: the axes that hold every animated frame.
     let dim = network.dim();
     let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
+    let mut strain: f64 = 0.0;
     trajectory.table.visit(&distinct, |_, values| {
+        strain = strain.max(max_strain(network, &values[1..]));
         for node in values[1..].chunks_exact(dim) {
             for d in 0..dim {
                 low[d] = low[d].min(node[d]);
@@ -147,7 +198,9 @@ pub fn animate_results(
         Ok(())
     })?;
     let corners = [low, high];
-    let view = ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
+    let mut view =
+        ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
+    view.strain_scale = strain;
     let (width, height) = view.size();
     let decimals = stamp_decimals(spacing);
 
@@ -169,6 +222,7 @@ pub fn animate_results(
         .set_repeat(gif::Repeat::Infinite)
         .map_err(|e| failed(e.to_string()))?;
     let title = format!("{}, {}", record.name, record.method);
+    let mut previous: Option<Vec<u8>> = None;
     for batch in rows.chunks(BATCH) {
         let mut wanted = batch.to_vec();
         wanted.dedup();
@@ -201,16 +255,22 @@ pub fn animate_results(
             .collect();
         for picture in pictures {
             let indices = picture.map_err(&failed)?;
-            let frame = gif::Frame {
-                width: width as u16,
-                height: height as u16,
-                buffer: Cow::Owned(indices),
-                delay,
-                ..gif::Frame::default()
+            let frame = match &previous {
+                None => gif::Frame {
+                    width: width as u16,
+                    height: height as u16,
+                    buffer: Cow::Borrowed(&indices[..]),
+                    delay,
+                    dispose: gif::DisposalMethod::Keep,
+                    ..gif::Frame::default()
+                },
+                Some(before) => changed_part(before, &indices, width as usize, delay),
             };
             encoder
                 .write_frame(&frame)
                 .map_err(|e| failed(e.to_string()))?;
+            drop(frame);
+            previous = Some(indices);
         }
     }
     drop(encoder);
@@ -232,13 +292,45 @@ mod tests {
     fn palette_maps_pure_colours_to_themselves() {
         let p = palette();
         assert_eq!(p.len(), 768);
+        // White is a cube colour, never the transparent entry.
+        assert_ne!(palette_index(255, 255, 255), TRANSPARENT);
         for &(r, g, b) in &[(255, 255, 255), (0, 0, 0), (255, 0, 0), (51, 102, 153)] {
             let i = palette_index(r, g, b) as usize;
             assert_eq!((p[3 * i], p[3 * i + 1], p[3 * i + 2]), (r, g, b));
         }
         // A light grey of the plot's grid is nearer a grey than a cube colour.
         let i = palette_index(238, 238, 238) as usize;
-        assert!(i >= 216 && (i32::from(p[3 * i]) - 238).abs() <= 4);
+        assert!((216..255).contains(&i) && (i32::from(p[3 * i]) - 238).abs() <= 4);
+    }
+
+    #[test]
+    fn a_changed_part_drawn_over_the_previous_frame_gives_the_new_frame() {
+        let width = 7;
+        let before: Vec<u8> = (0..42).map(|k| (k % 5) as u8).collect();
+        let mut after = before.clone();
+        after[9] = 200; // (2, 1)
+        after[30] = 201; // (2, 4)
+        after[26] = 202; // (5, 3)
+        let frame = changed_part(&before, &after, width, 5);
+        assert_eq!(
+            (frame.left, frame.top, frame.width, frame.height),
+            (2, 1, 4, 4)
+        );
+        let mut canvas = before.clone();
+        for y in 0..frame.height as usize {
+            for x in 0..frame.width as usize {
+                let pixel = frame.buffer[y * frame.width as usize + x];
+                if pixel != TRANSPARENT {
+                    canvas[(frame.top as usize + y) * width + frame.left as usize + x] = pixel;
+                }
+            }
+        }
+        assert_eq!(canvas, after);
+        let still = changed_part(&before, &before, width, 5);
+        assert_eq!(
+            (still.width, still.height, still.buffer[0]),
+            (1, 1, TRANSPARENT)
+        );
     }
 
     #[test]
