@@ -573,3 +573,49 @@ fn compare_keeps_a_diverging_run_and_says_when_it_stopped() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--dt has 3 values for 2 methods"));
 }
+
+#[test]
+fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
+    let out = common::fresh_dir("plots-npy-subset");
+    let stdout = ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&out),
+        "--format",
+        "npy",
+        "--output-nodes",
+        "3",
+        "--t-end",
+        "5",
+    ]));
+    // No shapes (the springs' other ends are not in the files), y(t) of node 3 only.
+    assert!(stdout.contains("no shape snapshots"), "{stdout}");
+    let y = check_pair(&out.join("plots"), "y_free_nodes");
+    assert!(
+        y.has_text("node 3") && !y.has_text("node 1"),
+        "{:?}",
+        y.texts
+    );
+    let bad = springnet(&["animate", s(&out)]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("an animation needs every node"));
+
+    let all = common::fresh_dir("plots-npy");
+    ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&all),
+        "--format",
+        "npy",
+        "--t-end",
+        "5",
+    ]));
+    let shape = check_pair(&all.join("plots"), "shape_t1");
+    assert!(
+        shape.has_text("t = 1 s (frame 10 of 50)"),
+        "{:?}",
+        shape.texts
+    );
+}

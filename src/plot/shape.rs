@@ -338,3 +338,60 @@ impl Figure for ShapeFigure<'_> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::default_gravity;
+
+    fn chain(dim: usize, positions: Vec<f64>) -> Network {
+        let nodes = positions.len() / dim;
+        let springs: Vec<(usize, usize, f64)> = (0..nodes - 1).map(|i| (i, i + 1, 1.0)).collect();
+        Network::new(
+            dim,
+            positions,
+            &springs,
+            vec![1.0; nodes],
+            &[0],
+            default_gravity(dim),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn metres_per_pixel_are_equal_across_and_up_for_any_shape() {
+        for positions in [
+            vec![0.0, 0.0, 10.0, 0.1, 20.0, 0.0], // wide: the height is clamped
+            vec![0.0, 0.0, 0.1, -10.0, 0.0, -30.0], // tall: clamped the other way
+            vec![0.0, 0.0, 1.0, 0.0, 2.0, 0.0],   // flat: no height at all
+            vec![0.0, 0.0, 1.0, -1.0, 2.0, 0.0],
+        ] {
+            let network = chain(2, positions.clone());
+            let view = ShapeView::fit(&network, [positions.as_slice()]);
+            let (across, up) = view.scale();
+            assert!(
+                (across / up - 1.0).abs() < 1e-12,
+                "{positions:?}: {across} vs {up}"
+            );
+            // Every node is inside the axes.
+            for node in positions.chunks_exact(2) {
+                assert!(view.across.0 < node[0] && node[0] < view.across.1);
+                assert!(view.up.0 < node[1] && node[1] < view.up.1);
+            }
+        }
+    }
+
+    #[test]
+    fn a_3d_network_is_seen_side_on_and_strain_sets_the_colour_scale() {
+        let start = vec![0.0, 0.0, 0.0, 1.0, 5.0, -2.0];
+        let network = chain(3, start.clone());
+        let stretched = vec![0.0, 0.0, 0.0, 2.0, 10.0, -4.0];
+        let view = ShapeView::fit(&network, [start.as_slice(), stretched.as_slice()]);
+        assert_eq!(view.axes, (0, 2));
+        assert!((view.strain_scale - 1.0).abs() < 1e-12); // twice as long: ε = 1
+        assert!(view.up.0 < -4.0 && view.up.1 > 0.0);
+        assert_eq!(strain_color(0.0), RGBColor(110, 115, 125));
+        assert_eq!(strain_color(1.0), RGBColor(202, 0, 32));
+        assert_eq!(strain_color(-3.0), RGBColor(33, 102, 172));
+    }
+}
