@@ -22,9 +22,16 @@ cargo build --release --locked --manifest-path "$root/Cargo.toml" >/dev/null
 frames=$(($(wc -l < "$work/out/trajectory.csv") - 1))
 echo "network: $nx × $nx sheet, $(head -c 300 "$work/out/summary.json" | tr -d '\n' | grep -o '"nodes": [0-9]*' | head -1), $frames frames, trajectory.csv $(du -h "$work/out/trajectory.csv" | cut -f1)"
 if command -v hyperfine >/dev/null; then
-  hyperfine -N --warmup 1 --runs 5 \
+  hyperfine -N --warmup 1 --runs 5 --export-json "$work/times.json" \
     "$bin plot $work/out" \
-    "$bin animate $work/out --fps 20 --seconds 10"
+    "$bin animate $work/out --fps 20 --seconds 10" >/dev/null
+  python3 - "$work/times.json" <<'PY'
+import json, sys
+for r in json.load(open(sys.argv[1]))["results"]:
+    name = r["command"].split()[1]
+    print("%8s: median %.2f s (min %.2f, max %.2f, %d runs)"
+          % (name, r["median"], r["min"], r["max"], len(r["times"])))
+PY
 else
   for command in "plot $work/out" "animate $work/out --fps 20 --seconds 10"; do
     /usr/bin/time -f "springnet $command: %e s, %M KiB" "$bin" $command >/dev/null
