@@ -582,10 +582,11 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     } else {
         println!("  wrote {} ({} frames)", files.join(", "), s.frames);
     }
-    let mut drawn = true;
-    if scenario.method != Method::Static {
-        drawn = draw_after_run(out, &result.network, &scenario.plots);
+    let mut settings = scenario.plots.clone();
+    if scenario.method == Method::Static {
+        settings.animate = false; // nothing moves
     }
+    let drawn = draw_after_run(out, &result.network, &settings);
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
         eprintln!(
@@ -949,6 +950,22 @@ fn generate(args: &GenerateArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The error and each cause whose text it does not already hold: library errors quote
+/// their source (`cannot read … : No such file …`), and `{:#}` would say it twice.
+fn describe(error: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in error.chain() {
+        let part = cause.to_string();
+        if !text.contains(&part) {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&part);
+        }
+    }
+    text
+}
+
 fn main() -> ExitCode {
     // Die quietly on a closed pipe (`springnet … | head`), as Unix tools do, instead of
     // panicking in `println!`.
@@ -970,7 +987,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", describe(&error));
             ExitCode::from(2)
         }
     }

@@ -619,3 +619,48 @@ fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
         shape.texts
     );
 }
+
+#[test]
+fn a_static_run_draws_its_initial_shape_and_its_equilibrium() {
+    let out = common::fresh_dir("plots-static");
+    let stdout = ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--method",
+        "static",
+        "--out",
+        s(&out),
+        "--animate",
+    ]));
+    assert!(stdout.contains("plots: 4 files"), "{stdout}");
+    let plots = out.join("plots");
+    let initial = check_pair(&plots, "shape_t0");
+    assert!(initial.has_text("initial shape, t = 0"));
+    let equilibrium = check_pair(&plots, "shape_equilibrium");
+    assert!(
+        equilibrium.has_text("static equilibrium (residual"),
+        "{:?}",
+        equilibrium.texts
+    );
+    // Both on the same axes: the fixed nodes sit on the same pixels.
+    let fixed = |svg: &Svg| -> Vec<String> {
+        svg.with("polygon", "fill", FIXED)
+            .iter()
+            .map(|a| a["points"].clone())
+            .collect()
+    };
+    assert_eq!(fixed(&initial), fixed(&equilibrium));
+    assert!(!out.join("animation.gif").exists());
+    let bad = springnet(&["animate", s(&out)]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no motion to animate"));
+}
+
+#[test]
+fn an_error_quotes_its_cause_once() {
+    let out = common::fresh_dir("plots-error-once");
+    let bad = springnet(&["plot", s(&out), "--scenario", s(&out.join("missing.toml"))]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(stderr.matches("(os error 2)").count(), 1, "{stderr}");
+}

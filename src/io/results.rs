@@ -72,6 +72,18 @@ pub struct RunRecord {
     /// The nodes in the frame files, when not all of them.
     #[serde(default)]
     pub output_nodes: Option<Vec<usize>>,
+    /// The equilibrium of a `static` run.
+    #[serde(default)]
+    pub equilibrium: Option<EquilibriumRecord>,
+}
+
+/// The equilibrium in `summary.json` (`static`).
+#[derive(Clone, Debug, Deserialize)]
+pub struct EquilibriumRecord {
+    /// 2-norm of the free residual force (N).
+    pub residual_norm: f64,
+    /// `[[x, y], …]` (m).
+    pub positions: Vec<Vec<f64>>,
 }
 
 impl RunRecord {

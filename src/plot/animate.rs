@@ -138,6 +138,14 @@ pub fn animate_results(
 ) -> Result<AnimationReport, PlotError> {
     ensure_font();
     let record = RunRecord::read(out_dir)?;
+    if record.equilibrium.is_some() {
+        return Err(PlotError::Setting {
+            key: "integrator.method",
+            message: "a static solve has no motion to animate: `springnet plot` draws its \
+                      equilibrium"
+                .into(),
+        });
+    }
     let trajectory = Trajectory::open(out_dir, &record)?;
     super::check_network(&record, network)?;
     if !trajectory.has_every_node(network.node_count()) {

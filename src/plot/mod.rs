@@ -256,9 +256,21 @@ pub fn plot_results(
     settings: &PlotSettings,
 ) -> Result<PlotReport, PlotError> {
     let record = RunRecord::read(out_dir)?;
-    let trajectory = Trajectory::open(out_dir, &record)?;
     check_network(&record, network)?;
     let dir = out_dir.join(PLOTS_DIR);
+    if let Some(equilibrium) = &record.equilibrium {
+        return static_shapes(&record, equilibrium, network, &dir);
+    }
+    if record.method == "static" {
+        return Err(PlotError::Setting {
+            key: "integrator.method",
+            message: format!(
+                "the static solve did not finish (status `{}`): there is no equilibrium to draw",
+                record.status
+            ),
+        });
+    }
+    let trajectory = Trajectory::open(out_dir, &record)?;
     // Snapshots of earlier drawings may be at other times: they would look current.
     remove_plot_files(&dir, false).map_err(|e| PlotError::Draw {
         path: dir.clone(),
@@ -300,6 +312,7 @@ fn is_plot_file(name: &str) -> bool {
     };
     stem.starts_with("shape_t")
         || stem.starts_with("compare_")
+        || stem == "shape_equilibrium"
         || stem == "y_free_nodes"
         || stem == "energy"
 }
@@ -334,6 +347,45 @@ pub fn remove_drawings(out_dir: &Path) -> std::io::Result<()> {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
         _ => Ok(()),
     }
+}
+
+/// A static run: `shape_t0` (the initial shape) and `shape_equilibrium`, on shared axes.
+fn static_shapes(
+    record: &RunRecord,
+    equilibrium: &crate::io::results::EquilibriumRecord,
+    network: &Network,
+    dir: &Path,
+) -> Result<PlotReport, PlotError> {
+    let positions: Vec<f64> = equilibrium.positions.iter().flatten().copied().collect();
+    if positions.len() != network.dof_count() {
+        return Err(PlotError::Setting {
+            key: "scenario",
+            message: format!(
+                "summary.json's equilibrium has {} coordinates, the network {}",
+                positions.len(),
+                network.dof_count()
+            ),
+        });
+    }
+    let initial = network.initial_positions();
+    let view = ShapeView::fit(network, [initial, positions.as_slice()]);
+    let mut report = PlotReport::default();
+    let title = format!("{}: initial shape, t = 0", record.name);
+    report.files.extend(save(
+        &view.figure(network, initial, title),
+        dir,
+        "shape_t0",
+    )?);
+    let title = format!(
+        "{}: static equilibrium (residual {:.1e} N)",
+        record.name, equilibrium.residual_norm
+    );
+    report.files.extend(save(
+        &view.figure(network, &positions, title),
+        dir,
+        "shape_equilibrium",
+    )?);
+    Ok(report)
 }
 
 /// The results must be of this network.
