@@ -9,7 +9,8 @@
 //!   run has available to lose.
 //! * The explicit stability limit is `Δt_crit = 2/ω_max`, with `ω_max²` the largest
 //!   eigenvalue of the mass-scaled Hessian `M^{-1/2} ∇²E M^{-1/2}` over the free DOFs,
-//!   found by power iteration on Hessian-vector products.
+//!   found by Lanczos iteration on Hessian-vector products; `ω_min` by shift-invert
+//!   Lanczos on a sparse Cholesky factorisation.
 
 use crate::integrate::State;
 use crate::network::Network;
@@ -20,6 +21,8 @@ use crate::solve::{
 };
 use serde::Serialize;
 use thiserror::Error;
+
+mod lanczos;
 
 /// The energies of a state (J).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
@@ -121,10 +124,11 @@ pub struct StabilityLimit {
     pub dt_crit: f64,
 }
 
-/// Most power iterations.
-const POWER_ITERATIONS: usize = 5000;
-/// Relative change of the Rayleigh quotient at which power iteration stops.
-const POWER_TOLERANCE: f64 = 1e-10;
+/// Most Lanczos steps of an eigenvalue estimate.
+pub const LANCZOS_MAX_STEPS: usize = 150;
+/// The Lanczos basis may hold at most this many numbers (8 bytes each): fewer steps on
+/// very large networks.
+const LANCZOS_BASIS_BUDGET: usize = 50_000_000;
 
 /// `Δt_crit = 2/ω_max` at positions `x` (all DOFs, m), `ω_max²` being the largest
 /// eigenvalue of `M^{-1/2} H M^{-1/2}` over the free DOFs with the projected spring
@@ -138,58 +142,96 @@ pub fn stability_limit(network: &Network, x: &[f64]) -> Option<StabilityLimit> {
     })
 }
 
-/// `ω_max` (rad/s) at positions `x` by power iteration (deterministic start, stopped when
-/// the Rayleigh quotient changes by less than 1e-10 relative, or after 5000 iterations).
+/// `ω_max` (rad/s) at positions `x`: the square root of the largest eigenvalue of
+/// `M^{-1/2} H M^{-1/2}` (projected Hessian, free DOFs) by Lanczos iteration on
+/// matrix-free Hessian products, from a deterministic start. The Ritz value approaches
+/// `ω_max²` from below; it stops when it changes by less than 1e-11 relative.
 /// `None` when no DOF is free or a value is non-finite.
 pub fn max_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
     let free = network.free_dofs();
     if free.is_empty() {
         return None;
     }
-    let scale: Vec<f64> = free
+    let inverse_sqrt_mass: Vec<f64> = free
         .iter()
         .map(|&dof| network.dof_masses()[dof].sqrt().recip())
         .collect();
-    // A deterministic, mode-rich start: xorshift values in [−1, 1].
-    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut u: Vec<f64> = free
+    let mut z = vec![0.0; network.dof_count()];
+    let mut product = vec![0.0; network.dof_count()];
+    let apply = |v: &[f64], out: &mut [f64]| {
+        for ((&dof, vi), s) in free.iter().zip(v).zip(&inverse_sqrt_mass) {
+            z[dof] = vi * s;
+        }
+        product.fill(0.0);
+        add_hessian_product(network, x, HessianMode::Projected, &z, &mut product);
+        for ((&dof, o), s) in free.iter().zip(out.iter_mut()).zip(&inverse_sqrt_mass) {
+            *o = product[dof] * s;
+        }
+    };
+    let (lambda, _) =
+        lanczos::largest_eigenvalue(&start_vector(free.len()), lanczos_steps(free.len()), apply)?;
+    Some(lambda.max(0.0).sqrt())
+}
+
+/// `ω_min` (rad/s) at positions `x`: one over the square root of the largest eigenvalue of
+/// `M^{1/2} H⁻¹ M^{1/2}` (shift-invert Lanczos on a sparse Cholesky factorisation of the
+/// projected Hessian over the free DOFs). `Some(0.0)` when that Hessian is singular (a
+/// mechanism, a part tied to nothing); `None` when no DOF is free or a value is
+/// non-finite.
+pub fn min_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
+    let free = network.free_dofs();
+    if free.is_empty() {
+        return None;
+    }
+    let pattern = crate::physics::assembly::HessianPattern::new(network);
+    let mut values = vec![0.0; pattern.nnz()];
+    pattern.fill(network, x, 0.0, HessianMode::Projected, &mut values);
+    if values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut cholesky = crate::solve::SparseCholesky::try_new(&pattern).ok()?;
+    if cholesky.factorize(&pattern, &values).is_err() {
+        return Some(0.0);
+    }
+    let sqrt_mass: Vec<f64> = free
         .iter()
+        .map(|&dof| network.dof_masses()[dof].sqrt())
+        .collect();
+    let apply = |v: &[f64], out: &mut [f64]| {
+        for ((o, vi), s) in out.iter_mut().zip(v).zip(&sqrt_mass) {
+            *o = vi * s;
+        }
+        cholesky.solve_in_place(out);
+        for (o, s) in out.iter_mut().zip(&sqrt_mass) {
+            *o *= s;
+        }
+    };
+    let (inverse, _) =
+        lanczos::largest_eigenvalue(&start_vector(free.len()), lanczos_steps(free.len()), apply)?;
+    Some(if inverse > 0.0 {
+        inverse.sqrt().recip()
+    } else {
+        0.0
+    })
+}
+
+/// Lanczos steps for an operator of size `n`: [`LANCZOS_MAX_STEPS`], fewer where the
+/// basis would outgrow its memory budget.
+fn lanczos_steps(n: usize) -> usize {
+    (LANCZOS_BASIS_BUDGET / n.max(1)).clamp(20, LANCZOS_MAX_STEPS)
+}
+
+/// A deterministic, mode-rich start vector: xorshift values in [−1, 1].
+fn start_vector(n: usize) -> Vec<f64> {
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    (0..n)
         .map(|_| {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
         })
-        .collect();
-    let mut z = vec![0.0; network.dof_count()];
-    let mut product = vec![0.0; network.dof_count()];
-    let mut lambda = 0.0;
-    for iteration in 0..POWER_ITERATIONS {
-        let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !(norm.is_finite() && norm > 0.0) {
-            return (norm == 0.0).then_some(0.0);
-        }
-        for ((&dof, ui), s) in free.iter().zip(&u).zip(&scale) {
-            z[dof] = ui / norm * s;
-        }
-        product.fill(0.0);
-        add_hessian_product(network, x, HessianMode::Projected, &z, &mut product);
-        let mut rayleigh = 0.0;
-        for ((&dof, ui), s) in free.iter().zip(u.iter_mut()).zip(&scale) {
-            let w = product[dof] * s;
-            rayleigh += *ui / norm * w;
-            *ui = w;
-        }
-        if !rayleigh.is_finite() {
-            return None;
-        }
-        let converged = iteration > 0 && (rayleigh - lambda).abs() <= POWER_TOLERANCE * rayleigh;
-        lambda = rayleigh;
-        if converged {
-            break;
-        }
-    }
-    Some(lambda.max(0.0).sqrt())
+        .collect()
 }
 
 /// A datum-free energy scale (J) of `state`, for when the static equilibrium is not
@@ -227,7 +269,7 @@ mod tests {
 
     /// Homework network (b): nodes (0,0), (1,0), (2,0), (1,−1); springs 0–1 (10 N),
     /// 1–2 (20 N), 0–3 and 2–3 (5 N); nodes 0 and 2 fixed; 1 kg each.
-    fn network_b() -> Network {
+    pub(super) fn network_b() -> Network {
         Network::new(
             2,
             vec![0.0, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0, -1.0],
@@ -251,7 +293,7 @@ mod tests {
     }
 
     #[test]
-    fn power_iteration_scales_by_the_masses() {
+    fn omega_max_scales_by_the_masses() {
         // One node on one spring: ω² = k/(l m) = 100 / (2 · 4).
         let network = Network::new(
             2,
@@ -330,9 +372,9 @@ pub struct NetworkInfo {
     pub shortest_spring: Option<(usize, f64)>,
     /// The longest spring: index and rest length (m).
     pub longest_spring: Option<(usize, f64)>,
-    /// How the frequencies were found: `dense` or `power iteration`.
+    /// How the frequencies were found: `dense`, or Lanczos above 1,000 free DOFs.
     pub frequencies_by: String,
-    /// Smallest natural angular frequency (rad/s); dense only.
+    /// Smallest natural angular frequency (rad/s); 0 when the stiffness is singular.
     pub omega_min: Option<f64>,
     /// Largest natural angular frequency (rad/s).
     pub omega_max: Option<f64>,
@@ -373,8 +415,8 @@ pub fn info(network: &Network) -> NetworkInfo {
         )
     } else {
         (
-            "power iteration".to_string(),
-            None,
+            "Lanczos, shift-invert for ω_min".to_string(),
+            min_angular_frequency(network, x),
             max_angular_frequency(network, x),
         )
     };
@@ -383,7 +425,7 @@ pub fn info(network: &Network) -> NetworkInfo {
     let omega_scale = omega_max.unwrap_or(0.0);
     let mut warnings = zero_stiffness_warnings(network, x);
     warnings.extend(component_warnings(network));
-    if let (Some(w_min), "dense") = (omega_min, frequencies_by.as_str()) {
+    if let Some(w_min) = omega_min {
         if w_min <= 1e-6 * omega_scale && warnings.is_empty() {
             warnings.push(
                 "the stiffness matrix is singular at t = 0 (ω_min = 0): a mechanism moves \
@@ -573,23 +615,53 @@ mod info_tests {
     use crate::generate::hanging_sheet;
 
     #[test]
-    fn dense_and_power_iteration_agree_on_omega_max() {
-        // 20 × 20 sheet: 760 free DOFs, dense; its ω_max by power iteration too.
+    fn lanczos_agrees_with_dense_eigenvalues_on_omega_min_and_omega_max() {
+        // 20 × 20 sheet: 760 free DOFs, dense; its ω_min and ω_max by Lanczos too. The top
+        // of its spectrum is clustered, where power iteration erred by 1e-3.
         let network = hanging_sheet(20, 20, 0.1, 50.0).unwrap();
         let dense = info(&network);
         assert_eq!(dense.frequencies_by, "dense");
-        let power = max_angular_frequency(&network, network.initial_positions()).unwrap();
-        let omega_max = dense.omega_max.unwrap();
+        let x = network.initial_positions();
+        let (omega_min, omega_max) = (dense.omega_min.unwrap(), dense.omega_max.unwrap());
+        let lanczos_max = max_angular_frequency(&network, x).unwrap();
+        let lanczos_min = min_angular_frequency(&network, x).unwrap();
         assert!(
-            (power - omega_max).abs() <= 1e-3 * omega_max,
-            "{power} vs {omega_max}"
+            (lanczos_max - omega_max).abs() <= 1e-9 * omega_max,
+            "{lanczos_max} vs {omega_max}"
         );
         assert!(
-            power <= omega_max * (1.0 + 1e-12),
-            "the Rayleigh quotient is a lower bound"
+            (lanczos_min - omega_min).abs() <= 1e-9 * omega_min,
+            "{lanczos_min} vs {omega_min}"
         );
         // A hanging sheet at rest: every free node is held in both directions.
         assert!(dense.warnings.is_empty(), "{:?}", dense.warnings);
-        assert!(dense.omega_min.unwrap() > 0.0);
+        assert!(omega_min > 0.0);
+    }
+
+    #[test]
+    fn a_singular_stiffness_has_omega_min_zero() {
+        // Network (b) at rest: node 1 sits between two collinear springs, free to move
+        // sideways with no stiffness.
+        let network = super::tests::network_b();
+        let x = network.initial_positions();
+        assert_eq!(min_angular_frequency(&network, x), Some(0.0));
+        let omega_max = max_angular_frequency(&network, x).unwrap();
+        assert!((omega_max - 30f64.sqrt()).abs() < 1e-12, "{omega_max}");
+    }
+
+    #[test]
+    fn info_of_a_large_sheet_reports_both_ends_of_the_spectrum() {
+        // 40 × 40: 3,120 free DOFs, above the dense limit.
+        let network = hanging_sheet(40, 40, 0.1, 50.0).unwrap();
+        let report = info(&network);
+        assert!(
+            report.frequencies_by.starts_with("Lanczos"),
+            "{}",
+            report.frequencies_by
+        );
+        let (w_min, w_max) = (report.omega_min.unwrap(), report.omega_max.unwrap());
+        assert!(0.0 < w_min && w_min < w_max);
+        let tau = std::f64::consts::TAU;
+        assert!((report.period_max.unwrap() - tau / w_min).abs() < 1e-12 * tau / w_min);
     }
 }
