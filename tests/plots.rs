@@ -292,7 +292,7 @@ fn y_free_nodes_is_an_envelope_above_a_dozen_nodes_and_single_nodes_on_request()
         "{:?}",
         y.texts
     );
-    assert!(y.has_text("of 30 free nodes"));
+    assert!(y.has_text("y(t) − y(0) of 30 free nodes") && y.has_text("y − y(0) (m)"));
     // The envelope is a filled polygon.
     assert!(y.tags.get("polygon").copied().unwrap_or(0) >= 1);
 

@@ -646,19 +646,23 @@ impl Drawing<'_> {
                 }
             }
             None => {
-                let columns: Vec<usize> = trajectory
+                // Many nodes span the whole network in y; their displacements from the
+                // initial positions show the motion.
+                let initial = network.initial_positions();
+                let (columns, start): (Vec<usize>, Vec<f64>) = trajectory
                     .nodes
                     .iter()
                     .filter(|&&n| !fixed[n])
-                    .filter_map(|&n| column_of(n))
-                    .collect();
+                    .filter_map(|&n| column_of(n).map(|c| (c, initial[n * dim + axis])))
+                    .unzip();
                 let (mut lower, mut upper, mut mean) = (Vec::new(), Vec::new(), Vec::new());
                 trajectory.table.visit(&rows, |_, values| {
                     let (mut lo, mut hi, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
-                    for &c in &columns {
-                        lo = lo.min(values[c]);
-                        hi = hi.max(values[c]);
-                        sum += values[c];
+                    for (&c, y0) in columns.iter().zip(&start) {
+                        let moved = values[c] - y0;
+                        lo = lo.min(moved);
+                        hi = hi.max(moved);
+                        sum += moved;
                     }
                     lower.push((values[0], lo));
                     upper.push((values[0], hi));
@@ -666,19 +670,20 @@ impl Drawing<'_> {
                     Ok(())
                 })?;
                 report.notes.push(format!(
-                "{} free nodes: y_free_nodes shows their range and mean; name up to {MAX_NODE_LINES} \
-                 with [output] plot_nodes = [...] to see single nodes",
-                columns.len()
-            ));
+                    "{} free nodes: y_free_nodes shows the range and mean of their displacement \
+                     {axis_name} − {axis_name}(0); name up to {MAX_NODE_LINES} with [output] \
+                     plot_nodes = [...] to see single nodes",
+                    columns.len()
+                ));
                 LineChart {
                     title: format!(
-                        "{}, {}: {axis_name}(t) of {} free nodes",
+                        "{}, {}: {axis_name}(t) − {axis_name}(0) of {} free nodes",
                         record.name,
                         record.method,
                         columns.len()
                     ),
                     x_label: "t (s)".into(),
-                    y_label: title_axis,
+                    y_label: format!("{axis_name} − {axis_name}(0) (m)"),
                     lines: vec![Line {
                         label: Some("mean".into()),
                         color: PALETTE[0],
