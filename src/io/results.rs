@@ -468,6 +468,56 @@ mod tests {
         assert_eq!(nearest_row(&times, 0.3), 2);
     }
 
+    fn scratch(name: &str, text: &[u8]) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("springnet-results-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("trajectory.csv");
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_torn_last_line_is_left_out_and_rows_are_read_by_offset() {
+        // A run killed mid-write: the last line has no newline.
+        let path = scratch("torn", b"t,x0,y0\n0.0,1.0,2.0\n0.1,1.5,2.5\n0.2,1.7");
+        let table = ResultTable::open_csv(&path).unwrap();
+        assert_eq!(table.times, vec![0.0, 0.1]);
+        let mut seen = Vec::new();
+        table
+            .visit(&[1], |row, values| {
+                seen.push((row, values.to_vec()));
+                Ok(())
+            })
+            .unwrap();
+        assert_eq!(seen, vec![(1, vec![0.1, 1.5, 2.5])]);
+    }
+
+    #[test]
+    fn a_bad_row_is_an_error_with_its_line() {
+        let path = scratch("bad", b"t,x0,y0\n0.0,1.0,2.0\n0.1,oops,2.5\n");
+        let table = ResultTable::open_csv(&path).unwrap();
+        let error = table.visit(&[0, 1], |_, _| Ok(())).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            text.ends_with("trajectory.csv:3: `oops` is not a number"),
+            "{text}"
+        );
+        let path = scratch("short", b"t,x0,y0\n0.0,1.0\n");
+        let error = ResultTable::open_csv(&path)
+            .unwrap()
+            .visit(&[0], |_, _| Ok(()))
+            .unwrap_err();
+        assert!(error
+            .to_string()
+            .contains(":2: 2 values, but the header names 3 columns"));
+        let path = scratch("header", b"x0,y0\n");
+        let error = ResultTable::open_csv(&path).unwrap_err();
+        assert!(error
+            .to_string()
+            .contains(":1: the header must start with `t`"));
+    }
+
     #[test]
     fn spread_rows_keeps_the_ends() {
         assert_eq!(spread_rows(11, 3), vec![0, 5, 10]);
