@@ -500,7 +500,7 @@ mod tests {
         let error = table.visit(&[0, 1], |_, _| Ok(())).unwrap_err();
         let text = error.to_string();
         assert!(
-            text.ends_with("trajectory.csv:3: `oops` is not a number"),
+            text.ends_with("trajectory.csv`:3: `oops` is not a number"),
             "{text}"
         );
         let path = scratch("short", b"t,x0,y0\n0.0,1.0\n");
