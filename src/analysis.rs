@@ -215,6 +215,39 @@ pub fn min_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
     })
 }
 
+/// A guaranteed upper bound (rad/s) of `ω_max` at positions `x`: the square root of the
+/// largest Gershgorin row sum `Σⱼ |Aᵢⱼ|` of `A = M^{-1/2} H M^{-1/2}` (projected Hessian,
+/// free DOFs). So `2/ω_bound ≤ Δt_crit`: a step that symplectic Euler and Verlet take
+/// stably whatever the eigenvalue estimate's error. `None` when no DOF is free or a value
+/// is non-finite.
+pub fn max_angular_frequency_bound(network: &Network, x: &[f64]) -> Option<f64> {
+    let free = network.free_dofs();
+    if free.is_empty() {
+        return None;
+    }
+    let pattern = crate::physics::assembly::HessianPattern::new(network);
+    let mut values = vec![0.0; pattern.nnz()];
+    pattern.fill(network, x, 0.0, HessianMode::Projected, &mut values);
+    let inverse_sqrt_mass: Vec<f64> = free
+        .iter()
+        .map(|&dof| network.dof_masses()[dof].sqrt().recip())
+        .collect();
+    let symbolic = pattern.symbolic();
+    let mut row_sums = vec![0.0; free.len()];
+    for column in 0..free.len() {
+        let range = symbolic.col_range(column);
+        for (&row, &value) in symbolic.row_idx()[range.clone()].iter().zip(&values[range]) {
+            let entry = (value * inverse_sqrt_mass[row] * inverse_sqrt_mass[column]).abs();
+            row_sums[row] += entry;
+            if row != column {
+                row_sums[column] += entry;
+            }
+        }
+    }
+    let largest = row_sums.iter().copied().fold(0.0, f64::max);
+    largest.is_finite().then(|| largest.sqrt())
+}
+
 /// Lanczos steps for an operator of size `n`: [`LANCZOS_MAX_STEPS`], fewer where the
 /// basis would outgrow its memory budget.
 fn lanczos_steps(n: usize) -> usize {
@@ -384,6 +417,9 @@ pub struct NetworkInfo {
     pub period_max: Option<f64>,
     /// `2/ω_max` (s): the explicit stability limit.
     pub dt_crit: Option<f64>,
+    /// `2/ω_bound` (s) with the Gershgorin bound `ω_bound ≥ ω_max`: a step that is stable
+    /// for symplectic Euler and Verlet for certain.
+    pub dt_safe: Option<f64>,
     /// `T_min / 20` (s): a step that resolves the fastest oscillation.
     pub dt_suggested: Option<f64>,
     /// What deserves attention.
@@ -449,6 +485,7 @@ pub fn info(network: &Network) -> NetworkInfo {
         period_min: positive(omega_max).map(|w| tau / w),
         period_max: positive(omega_min.filter(|w| *w > 1e-6 * omega_scale)).map(|w| tau / w),
         dt_crit: positive(omega_max).map(|w| 2.0 / w),
+        dt_safe: positive(max_angular_frequency_bound(network, x)).map(|w| 2.0 / w),
         dt_suggested: positive(omega_max).map(|w| tau / w / 20.0),
         warnings,
     }
@@ -636,6 +673,36 @@ mod info_tests {
         // A hanging sheet at rest: every free node is held in both directions.
         assert!(dense.warnings.is_empty(), "{:?}", dense.warnings);
         assert!(omega_min > 0.0);
+    }
+
+    #[test]
+    fn the_gershgorin_bound_is_above_omega_max() {
+        // Gershgorin's theorem: every eigenvalue lies within a row sum of |A|.
+        let sheet = hanging_sheet(20, 20, 0.1, 50.0).unwrap();
+        let network_b = super::tests::network_b();
+        for network in [&sheet, &network_b] {
+            let x = network.initial_positions();
+            let exact = dense_mass_scaled_eigenvalues(network, x)
+                .last()
+                .unwrap()
+                .sqrt();
+            let bound = max_angular_frequency_bound(network, x).unwrap();
+            assert!(bound >= exact * (1.0 - 1e-12), "{bound} < {exact}");
+            // Not a vacuous bound: within a factor 2 here.
+            assert!(bound <= 2.0 * exact, "{bound} vs {exact}");
+        }
+        // A mass on one spring: the bound is exact, √(k/(l m)).
+        let spring = Network::new(
+            2,
+            vec![0.0, 0.0, 0.0, -2.0],
+            &[(0, 1, 8.0)],
+            vec![1.0, 1.0],
+            &[0],
+            crate::network::default_gravity(2),
+        )
+        .unwrap();
+        let bound = max_angular_frequency_bound(&spring, spring.initial_positions()).unwrap();
+        assert!((bound - 2.0).abs() < 1e-14, "{bound}");
     }
 
     #[test]

@@ -848,6 +848,10 @@ fn info(args: &InfoArgs) -> Result<ExitCode> {
         seconds(info.dt_crit)
     );
     println!(
+        "  stable for certain below Δt_safe = {} (Gershgorin bound on ω_max)",
+        seconds(info.dt_safe)
+    );
+    println!(
         "  suggested Δt for accuracy: T_min/20 = {} (now {} s)",
         seconds(info.dt_suggested),
         scenario.dt

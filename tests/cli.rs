@@ -602,6 +602,9 @@ fn info_on_network_b_reports_root_30_and_warns_about_node_1() {
     let omega_max = info["omega_max"].as_f64().unwrap();
     assert!((omega_max - 30f64.sqrt()).abs() < 1e-9, "{omega_max}");
     assert!((info["dt_crit"].as_f64().unwrap() - 2.0 / 30f64.sqrt()).abs() < 1e-9);
+    // Network (b)'s mass-scaled stiffness is diagonal at rest, so the Gershgorin bound is
+    // exact: Δt_safe = Δt_crit.
+    assert!((info["dt_safe"].as_f64().unwrap() - 2.0 / 30f64.sqrt()).abs() < 1e-12);
     assert_eq!(info["frequencies_by"], "dense");
     let warnings = info["warnings"].as_array().unwrap();
     assert_eq!(warnings.len(), 1, "{warnings:?}");
