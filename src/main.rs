@@ -694,6 +694,17 @@ fn scenario_of_run(
             path.display()
         )
     })?;
+    let record = springnet::io::results::RunRecord::read(out_dir)?;
+    let now = springnet::runner::network_fingerprint(&scenario)?;
+    if let Some(then) = record.network_hash.filter(|then| *then != now) {
+        bail!(
+            "the network of {} (nodes, springs, fixed nodes; fingerprint {now}) is not the one \
+             that made the results in {} (fingerprint {then}): the plots would draw another \
+             network. Give the scenario that made them with --scenario",
+            path.display(),
+            out_dir.display()
+        );
+    }
     let network = springnet::io::load(&scenario)?.network;
     Ok((scenario, network))
 }

@@ -178,6 +178,7 @@ pub fn run_scenario_with(
     std::fs::create_dir_all(out_dir).map_err(out_error)?;
     let mut summary = base_summary(scenario, &network);
     summary.scenario_hash = hash;
+    summary.network_hash = network_fingerprint(scenario)?;
     summary.warnings = warnings;
     if scenario.method == Method::Static {
         return run_static(scenario, network, summary, out_dir);
@@ -203,18 +204,19 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
     }
     hash.write(format!("{canonical:?}").as_bytes());
     for path in inputs {
-        let mut file = std::fs::File::open(&path).map_err(|e| InputError::io(&path, e))?;
-        let mut buffer = vec![0; 1 << 16];
-        loop {
-            let n = std::io::Read::read(&mut file, &mut buffer)
-                .map_err(|e| InputError::io(&path, e))?;
-            if n == 0 {
-                break;
-            }
-            hash.write(&buffer[..n]);
-        }
-        hash.write(&[0xff]);
+        hash.write_file(&path)?;
     }
+    Ok(format!("{:016x}", hash.0))
+}
+
+/// A 64-bit FNV-1a hash (hex) of what a picture of the run depends on: the contents of
+/// the nodes and springs files and the fixed nodes. `springnet plot` checks it, so it never
+/// draws a run with a network that has changed since.
+pub fn network_fingerprint(scenario: &Scenario) -> Result<String, InputError> {
+    let mut hash = Fnv1a::default();
+    hash.write_file(&scenario.nodes)?;
+    hash.write_file(&scenario.springs)?;
+    hash.write(format!("{:?}", scenario.fixed).as_bytes());
     Ok(format!("{:016x}", hash.0))
 }
 
@@ -228,6 +230,22 @@ impl Default for Fnv1a {
 }
 
 impl Fnv1a {
+    /// Hashes a file's contents, then a separator.
+    fn write_file(&mut self, path: &Path) -> Result<(), InputError> {
+        let mut file = std::fs::File::open(path).map_err(|e| InputError::io(path, e))?;
+        let mut buffer = vec![0; 1 << 16];
+        loop {
+            let n =
+                std::io::Read::read(&mut file, &mut buffer).map_err(|e| InputError::io(path, e))?;
+            if n == 0 {
+                break;
+            }
+            self.write(&buffer[..n]);
+        }
+        self.write(&[0xff]);
+        Ok(())
+    }
+
     fn write(&mut self, bytes: &[u8]) {
         for &b in bytes {
             self.0 ^= u64::from(b);
@@ -651,6 +669,7 @@ fn base_summary(scenario: &Scenario, network: &Network) -> Summary {
         halving: None,
         warnings: Vec::new(),
         scenario_hash: String::new(),
+        network_hash: String::new(),
         resumed_from: None,
         final_state: FinalState::from_state(&at_rest, network.dim()),
         springnet_version: env!("CARGO_PKG_VERSION").into(),

@@ -664,3 +664,37 @@ fn an_error_quotes_its_cause_once() {
     let stderr = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(stderr.matches("(os error 2)").count(), 1, "{stderr}");
 }
+
+#[test]
+fn plot_refuses_a_scenario_whose_network_changed_since_the_run() {
+    let dir = common::example("homework-b");
+    let scenario = common::write_case(
+        "plots-changed-network",
+        &std::fs::read_to_string(dir.join("nodes.txt")).unwrap(),
+        &std::fs::read_to_string(dir.join("springs.txt")).unwrap(),
+        "fixed = [0, 2]",
+        "dt = 0.1\nend = 1.0",
+    );
+    let out = common::fresh_dir("plots-changed-network-out");
+    ok(springnet(&[
+        "run",
+        s(&scenario),
+        "--out",
+        s(&out),
+        "--no-plots",
+    ]));
+    // Another stiffness: the same node count, so only the fingerprint tells.
+    let springs = scenario.with_file_name("springs.txt");
+    let text = std::fs::read_to_string(&springs)
+        .unwrap()
+        .replace("0, 1, 10", "0, 1, 11");
+    std::fs::write(&springs, text).unwrap();
+    let bad = springnet(&["plot", s(&out)]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("is not the one that made the results"),
+        "{stderr}"
+    );
+    assert!(!out.join("plots").exists());
+}

@@ -472,6 +472,9 @@ pub struct Summary {
     pub warnings: Vec<String>,
     /// Fingerprint of the scenario and its input files; `--resume` and overwriting check it.
     pub scenario_hash: String,
+    /// Fingerprint of the nodes and springs files and the fixed nodes; `springnet plot`
+    /// checks it.
+    pub network_hash: String,
     /// Where a resumed run took up (the counts and wall time cover the resumed part).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resumed_from: Option<ResumedFrom>,

@@ -75,6 +75,9 @@ pub struct RunRecord {
     /// The equilibrium of a `static` run.
     #[serde(default)]
     pub equilibrium: Option<EquilibriumRecord>,
+    /// Fingerprint of the network files and fixed nodes (springnet ≥ 0.1 with plots).
+    #[serde(default)]
+    pub network_hash: Option<String>,
 }
 
 /// The equilibrium in `summary.json` (`static`).
