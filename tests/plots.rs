@@ -698,3 +698,40 @@ fn plot_refuses_a_scenario_whose_network_changed_since_the_run() {
     );
     assert!(!out.join("plots").exists());
 }
+
+#[test]
+fn pictures_are_byte_identical_across_runs_and_thread_counts() {
+    let out = common::fresh_dir("plots-deterministic");
+    ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&out),
+        "--t-end",
+        "5",
+        "--animate",
+    ]));
+    let read = |name: &str| std::fs::read(out.join(name)).unwrap();
+    let names = [
+        "plots/shape_t1.png",
+        "plots/shape_t1.svg",
+        "plots/energy.png",
+        "animation.gif",
+    ];
+    let first: Vec<Vec<u8>> = names.iter().map(|n| read(n)).collect();
+    for threads in ["1", "2"] {
+        let status = Command::new(env!("CARGO_BIN_EXE_springnet"))
+            .args(["animate", s(&out), "--seconds", "10"])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(status.status.success());
+        ok(springnet(&["plot", s(&out)]));
+        for (name, before) in names.iter().zip(&first) {
+            assert!(
+                read(name) == *before,
+                "{name} differs with {threads} threads"
+            );
+        }
+    }
+}
