@@ -257,6 +257,22 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
         "{stdout}"
     );
     assert!(svg(&out.join("plots/shape_t1.svg")).has_text("t = 0.8999999999999999 s"));
+
+    // With one step in 10 kept, t = 0.1 s is not on disk: drawn at t = 0, and said so.
+    let out = common::fresh_dir("plots-every-10");
+    let stdout = ok(springnet(&[
+        "run",
+        &homework_b(),
+        "--out",
+        s(&out),
+        "--every",
+        "10",
+    ]));
+    assert!(
+        stdout.contains("snapshot t = 0.1 s: the nearest kept frame is t = 0 s, since the run kept one step in 10"),
+        "{stdout}"
+    );
+    assert!(svg(&out.join("plots/shape_t0.1.svg")).has_text("t = 0 s (frame 0 of 100)"));
 }
 
 #[test]

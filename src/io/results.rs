@@ -66,6 +66,9 @@ pub struct RunRecord {
     pub nodes: usize,
     /// Time step (s).
     pub dt: f64,
+    /// Every n-th step was kept.
+    #[serde(default = "one")]
+    pub output_every: usize,
     /// The scenario file that made the run (absolute), when it came from one.
     #[serde(default)]
     pub scenario: Option<PathBuf>,
@@ -87,6 +90,10 @@ pub struct EquilibriumRecord {
     pub residual_norm: f64,
     /// `[[x, y], …]` (m).
     pub positions: Vec<Vec<f64>>,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl RunRecord {

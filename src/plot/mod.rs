@@ -526,15 +526,20 @@ impl Drawing<'_> {
                 .find(|(row, _)| *row == snapshot.row)
                 .expect("every picked row was read")
                 .1;
-            if (snapshot.time - snapshot.asked).abs() > 0.5 * spacing * (1.0 + 1e-9) {
+            let off_by = (snapshot.time - snapshot.asked).abs();
+            let (first, last) = (times[0], times[times.len() - 1]);
+            if off_by > 0.5 * spacing * (1.0 + 1e-9) {
                 report.notes.push(format!(
-                "snapshot t = {} s is outside the run's kept times [{}, {}] s: drew the nearest \
-                 frame, t = {} s",
-                snapshot.asked,
-                times[0],
-                times[times.len() - 1],
-                snapshot.time
-            ));
+                    "snapshot t = {} s is outside the run's kept times [{first}, {last}] s: drew \
+                     the nearest frame, t = {} s",
+                    snapshot.asked, snapshot.time
+                ));
+            } else if record.dt > 0.0 && off_by > 0.5 * record.dt * (1.0 + 1e-9) {
+                report.notes.push(format!(
+                    "snapshot t = {} s: the nearest kept frame is t = {} s, since the run kept \
+                     one step in {} (a smaller [output] every keeps the step at {} s)",
+                    snapshot.asked, snapshot.time, record.output_every, snapshot.asked
+                ));
             }
             let title = format!(
                 "{}, {}: t = {} s (frame {} of {})",
