@@ -180,15 +180,7 @@ pub fn max_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
 /// non-finite.
 pub fn min_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
     let free = network.free_dofs();
-    if free.is_empty() {
-        return None;
-    }
-    let pattern = crate::physics::assembly::HessianPattern::new(network);
-    let mut values = vec![0.0; pattern.nnz()];
-    pattern.fill(network, x, 0.0, HessianMode::Projected, &mut values);
-    if values.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
+    let (pattern, values) = stiffness_matrix(network, x)?;
     let mut cholesky = crate::solve::SparseCholesky::try_new(&pattern).ok()?;
     if cholesky.factorize(&pattern, &values).is_err() {
         return Some(0.0);
@@ -222,12 +214,7 @@ pub fn min_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
 /// is non-finite.
 pub fn max_angular_frequency_bound(network: &Network, x: &[f64]) -> Option<f64> {
     let free = network.free_dofs();
-    if free.is_empty() {
-        return None;
-    }
-    let pattern = crate::physics::assembly::HessianPattern::new(network);
-    let mut values = vec![0.0; pattern.nnz()];
-    pattern.fill(network, x, 0.0, HessianMode::Projected, &mut values);
+    let (pattern, values) = stiffness_matrix(network, x)?;
     let inverse_sqrt_mass: Vec<f64> = free
         .iter()
         .map(|&dof| network.dof_masses()[dof].sqrt().recip())
@@ -246,6 +233,24 @@ pub fn max_angular_frequency_bound(network: &Network, x: &[f64]) -> Option<f64> 
     }
     let largest = row_sums.iter().copied().fold(0.0, f64::max);
     largest.is_finite().then(|| largest.sqrt())
+}
+
+/// The projected Hessian over the free DOFs at `x` (N/m), lower triangle in its pattern;
+/// `None` when no DOF is free or a value is non-finite.
+fn stiffness_matrix(
+    network: &Network,
+    x: &[f64],
+) -> Option<(crate::physics::assembly::HessianPattern, Vec<f64>)> {
+    if network.free_dofs().is_empty() {
+        return None;
+    }
+    let pattern = crate::physics::assembly::HessianPattern::new(network);
+    let mut values = vec![0.0; pattern.nnz()];
+    pattern.fill(network, x, 0.0, HessianMode::Projected, &mut values);
+    values
+        .iter()
+        .all(|v| v.is_finite())
+        .then_some((pattern, values))
 }
 
 /// Lanczos steps for an operator of size `n`: [`LANCZOS_MAX_STEPS`], fewer where the
