@@ -751,3 +751,25 @@ fn pictures_are_byte_identical_across_runs_and_thread_counts() {
         }
     }
 }
+
+#[test]
+fn a_run_whose_plots_fail_keeps_its_results_and_exits_1() {
+    let dir = common::example("homework-b");
+    let scenario = common::write_case(
+        "plots-fail-after-run",
+        &std::fs::read_to_string(dir.join("nodes.txt")).unwrap(),
+        &std::fs::read_to_string(dir.join("springs.txt")).unwrap(),
+        "fixed = [0, 2]\n[output]\nplot_nodes = [99]",
+        "dt = 0.1\nend = 1.0",
+    );
+    let out = common::fresh_dir("plots-fail-after-run-out");
+    let output = springnet(&["run", s(&scenario), "--out", s(&out)]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("error: plots: output.plot_nodes: node 99 is not in the results"),
+        "{stderr}"
+    );
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    assert_eq!(rows.len(), 11);
+}
