@@ -389,19 +389,10 @@ fn write_outputs(
         let frames = Trajectory::open(&dir, &record)?;
         let color = PALETTE[k % PALETTE.len()];
         let label = format!("{} Δt = {} s", entry.method, entry.dt);
-        let budget = (plot::SERIES_VALUE_BUDGET / frames.table.columns.len().max(1))
-            .clamp(200, plot::MAX_SERIES_FRAMES);
-        let picked = crate::io::results::spread_rows(frames.table.rows(), budget);
-        let columns: Vec<Option<usize>> = nodes
-            .iter()
-            .map(|&n| {
-                frames
-                    .nodes
-                    .iter()
-                    .position(|&m| m == n)
-                    .map(|i| 1 + i * dim + dim - 1)
-            })
-            .collect();
+        let picked =
+            plot::series_rows_within_budget(frames.table.rows(), frames.table.columns.len());
+        let columns: Vec<Option<usize>> =
+            nodes.iter().map(|&n| frames.column(n, dim - 1)).collect();
         let mut points: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(picked.len()); nodes.len()];
         frames.table.visit(&picked, |_, values| {
             for (p, c) in points.iter_mut().zip(&columns) {
@@ -424,7 +415,7 @@ fn write_outputs(
             let table = ResultTable::open_csv(&energy)?;
             let total = table.columns.iter().position(|c| c == "total");
             if let Some(total) = total {
-                let picked = crate::io::results::spread_rows(table.rows(), plot::MAX_SERIES_FRAMES);
+                let picked = plot::series_rows_within_budget(table.rows(), table.columns.len());
                 let mut points = Vec::with_capacity(picked.len());
                 table.visit(&picked, |_, values| {
                     points.push((values[0], values[total]));

@@ -395,6 +395,14 @@ impl Trajectory {
         Ok(Self { table, dim, nodes })
     }
 
+    /// The column of coordinate `axis` (0 = x) of `node`, if the file holds that node.
+    pub fn column(&self, node: usize, axis: usize) -> Option<usize> {
+        self.nodes
+            .iter()
+            .position(|&n| n == node)
+            .map(|k| 1 + k * self.dim + axis)
+    }
+
     /// Whether every node of a network of `node_count` nodes is in the file, in order.
     pub fn has_every_node(&self, node_count: usize) -> bool {
         self.nodes.len() == node_count && self.nodes.iter().enumerate().all(|(i, &n)| i == n)

@@ -471,10 +471,19 @@ fn frame_spacing(times: &[f64]) -> f64 {
     times.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
 }
 
-/// Rows for a time series of `values_per_row` values: all, or an even spread within the
-/// budgets.
+/// Rows for a time series of `values_per_row` values: all, or an even spread within
+/// [`MAX_SERIES_FRAMES`] and [`SERIES_VALUE_BUDGET`].
+pub(crate) fn series_rows_within_budget(rows: usize, values_per_row: usize) -> Vec<usize> {
+    spread_rows(rows, series_budget(values_per_row))
+}
+
+fn series_budget(values_per_row: usize) -> usize {
+    (SERIES_VALUE_BUDGET / values_per_row.max(1)).clamp(200, MAX_SERIES_FRAMES)
+}
+
+/// [`series_rows_within_budget`], with a note when frames are left out.
 fn series_rows(rows: usize, values_per_row: usize, report: &mut PlotReport) -> Vec<usize> {
-    let budget = (SERIES_VALUE_BUDGET / values_per_row.max(1)).clamp(200, MAX_SERIES_FRAMES);
+    let budget = series_budget(values_per_row);
     if rows > budget {
         report.notes.push(format!(
             "time-series plots use {budget} of the {rows} frames, spread evenly"
@@ -574,13 +583,7 @@ impl Drawing<'_> {
         let axis_name = ["x", "y", "z"][axis];
         let fixed = network.fixed_nodes();
         // Column of each node's vertical coordinate.
-        let column_of = |node: usize| {
-            trajectory
-                .nodes
-                .iter()
-                .position(|&n| n == node)
-                .map(|k| 1 + k * dim + axis)
-        };
+        let column_of = |node: usize| trajectory.column(node, axis);
         let chosen: Option<Vec<usize>> = match &settings.plot_nodes {
             Some(nodes) => {
                 for &node in nodes {
