@@ -42,7 +42,7 @@ fn homework_b_100k_steps(bencher: Bencher) {
     let network = load_network(&scenario).expect("example network");
     let grid = TimeGrid::new(1e-3, 100.0).expect("grid");
     bencher.bench_local(|| {
-        let mut euler = ImplicitEuler::try_new(&network, scenario.newton).expect("solver");
+        let mut euler = ImplicitEuler::try_new(&network, scenario.newton()).expect("solver");
         let outcome = simulate::run(
             &network,
             &mut euler,

@@ -23,6 +23,8 @@ use serde::Serialize;
 use thiserror::Error;
 
 mod lanczos;
+mod report;
+pub use report::InfoReport;
 
 /// The energies of a state (J).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
@@ -116,7 +118,7 @@ pub fn equilibrium(
 }
 
 /// The explicit stability limit at a state.
-#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct StabilityLimit {
     /// The largest natural angular frequency (rad/s).
     pub omega_max: f64,

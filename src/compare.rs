@@ -10,8 +10,9 @@
 
 use crate::integrate::Method;
 use crate::io::output::ENERGY_FILE;
-use crate::io::results::{ResultTable, ResultsError, RunRecord, Trajectory};
-use crate::io::scenario::Scenario;
+use crate::io::output::{RunStatus, Summary};
+use crate::io::results::{ResultTable, ResultsError, Trajectory};
+use crate::io::scenario::{Scenario, TimeSettings};
 use crate::plot::{self, Line, LineChart, PlotError, PALETTE};
 use crate::runner::{run_scenario_with, Failure, RunControl, RunnerError};
 use crate::simulate::RunError;
@@ -38,7 +39,7 @@ impl Entry {
     /// Order of accuracy, to pick the reference among runs of equal Δt.
     fn order(&self, scenario: &Scenario) -> u32 {
         match self.method {
-            Method::Newmark if scenario.newmark.gamma == 0.5 => 2,
+            Method::Newmark if scenario.integrator.gamma == 0.5 => 2,
             Method::Verlet => 2,
             _ => 1,
         }
@@ -83,6 +84,50 @@ pub struct Comparison {
     pub reference: String,
     /// `compare.csv`, `compare.json` and the overlay plots.
     pub files: Vec<PathBuf>,
+}
+
+impl std::fmt::Display for Comparison {
+    /// The table, what its columns mean, and the files written.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", table(&self.rows, &self.reference))?;
+        writeln!(
+            f,
+            "\nmax dev: largest node distance from the reference run ({}) at the same times.",
+            self.reference
+        )?;
+        writeln!(
+            f,
+            "drift: (E_end + dissipated − E₀)/(E₀ − E_eq); lost: (E₀ − E_end)/(E₀ − E_eq)."
+        )?;
+        let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
+        writeln!(f, "wrote {}", files.join(", "))
+    }
+}
+
+/// The runs of a comparison: `methods` paired with `dts` (one for all, or one per
+/// method; `None`: the scenario's `default_dt` for all).
+pub fn entries(
+    methods: &[Method],
+    dts: Option<&[f64]>,
+    default_dt: f64,
+) -> Result<Vec<Entry>, CompareError> {
+    let dts: Vec<f64> = match dts {
+        None => vec![default_dt; methods.len()],
+        Some([dt]) => vec![*dt; methods.len()],
+        Some(list) if list.len() == methods.len() => list.to_vec(),
+        Some(list) => {
+            return Err(CompareError::Invalid(format!(
+                "--dt has {} values for {} methods: give one for all, or one per method",
+                list.len(),
+                methods.len()
+            )))
+        }
+    };
+    Ok(methods
+        .iter()
+        .zip(dts)
+        .map(|(&method, dt)| Entry { method, dt })
+        .collect())
 }
 
 /// Why a comparison could not be made.
@@ -156,10 +201,13 @@ pub fn compare(
     let mut network = None;
     for entry in entries {
         let mut run = scenario.clone();
-        run.method = entry.method;
-        run.dt = entry.dt;
-        run.plots.plots = false;
-        run.plots.animate = false;
+        run.integrator.method = entry.method;
+        run.time = Some(TimeSettings {
+            dt: entry.dt,
+            end: scenario.t_end(),
+        });
+        run.output.plots = false;
+        run.output.animation = false;
         let dir = out_dir.join(entry.label());
         let result =
             run_scenario_with(&run, &dir, control).map_err(|source| CompareError::Run {
@@ -168,7 +216,7 @@ pub fn compare(
             })?;
         let s = &result.summary;
         let row = Row {
-            method: s.method.clone(),
+            method: s.method.to_string(),
             dt: s.dt,
             steps: s.steps,
             newton_iterations: s.newton_iterations.total,
@@ -176,7 +224,7 @@ pub fn compare(
             energy_drift: s.energy_drift,
             energy_lost_fraction: s.energy_lost_fraction,
             max_deviation: None,
-            status: short_status(&result.error, &s.status, s.final_state.t),
+            status: short_status(&result.error, s.status, s.final_state.t),
             error: result.error.as_ref().map(ToString::to_string),
             out_dir: dir,
         };
@@ -187,7 +235,7 @@ pub fn compare(
     let network = network.expect("at least one run");
 
     let reference_dir = out_dir.join(reference.label());
-    let reference_record = RunRecord::read(&reference_dir)?;
+    let reference_record = Summary::read(&reference_dir)?;
     let reference_frames = Trajectory::open(&reference_dir, &reference_record)?;
     let all: Vec<usize> = (0..reference_frames.table.rows()).collect();
     let mut reference_rows: Vec<Vec<f64>> = Vec::with_capacity(all.len());
@@ -214,7 +262,7 @@ pub fn compare(
 }
 
 /// `completed`, or what stopped the run and when, in a few words.
-fn short_status(error: &Option<Failure>, status: &str, t: f64) -> String {
+fn short_status(error: &Option<Failure>, status: RunStatus, t: f64) -> String {
     match error {
         None => status.to_string(),
         Some(Failure::Run(RunError::Diverged(d))) => {
@@ -237,7 +285,7 @@ fn max_deviation(
     reference: &Trajectory,
     reference_rows: &[Vec<f64>],
 ) -> Result<Option<f64>, ResultsError> {
-    let record = RunRecord::read(dir)?;
+    let record = Summary::read(dir)?;
     let frames = Trajectory::open(dir, &record)?;
     if frames.nodes != reference.nodes || reference_rows.is_empty() {
         return Ok(None);
@@ -362,7 +410,7 @@ fn write_outputs(
     // Overlays: y(t) (3D: z(t)) of a few nodes, and the total energy, one line per run.
     let dim = network.dim();
     let axis_name = ["x", "y", "z"][dim - 1];
-    let nodes: Vec<usize> = match &scenario.plots.plot_nodes {
+    let nodes: Vec<usize> = match &scenario.output.plot_nodes {
         Some(nodes) => nodes.clone(),
         None => (0..network.node_count())
             .filter(|&n| !network.fixed_nodes()[n])
@@ -385,7 +433,7 @@ fn write_outputs(
     let mut energy_lines = Vec::new();
     for (k, entry) in entries.iter().enumerate() {
         let dir = out_dir.join(entry.label());
-        let record = RunRecord::read(&dir)?;
+        let record = Summary::read(&dir)?;
         let frames = Trajectory::open(&dir, &record)?;
         let color = PALETTE[k % PALETTE.len()];
         let label = format!("{} Δt = {} s", entry.method, entry.dt);

@@ -9,6 +9,7 @@ use crate::network::{default_gravity, Network, NetworkError};
 use std::fmt::Write as _;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
+use thiserror::Error;
 
 /// Which nodes of a sheet are fixed.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
@@ -217,6 +218,119 @@ pub fn lattice(
         springs,
         fixed,
         node_mass: total_mass / (nx * ny * nz) as f64,
+    }
+}
+
+/// A generated network's shape and node counts: what `springnet generate` asks for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// A 2D [`Sheet`].
+    Sheet {
+        /// Nodes along x (≥ 2).
+        nx: usize,
+        /// Nodes along y (≥ 2).
+        ny: usize,
+        /// Both diagonals of every cell.
+        shear: bool,
+        /// Skip-one (bending) springs along x and y.
+        bend: bool,
+        /// Fixed side.
+        fix: Fix,
+    },
+    /// A 3D [`cloth`].
+    Cloth {
+        /// Nodes along x (≥ 2).
+        nx: usize,
+        /// Nodes along y (≥ 2).
+        ny: usize,
+    },
+    /// A 3D [`lattice`].
+    Lattice {
+        /// Nodes along x, y and z (each ≥ 2).
+        n: [usize; 3],
+    },
+}
+
+/// A network to generate (shape, spacing, stiffness, total mass) and the time settings of
+/// the scenario written with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spec {
+    /// Shape and node counts.
+    pub shape: Shape,
+    /// Node spacing (m).
+    pub spacing: f64,
+    /// Stiffness of every spring (N).
+    pub stiffness: f64,
+    /// Total mass (kg), shared equally; `None`: 1 kg per node.
+    pub total_mass: Option<f64>,
+    /// Time step of the scenario written with it (s).
+    pub dt: f64,
+    /// End time of that scenario (s).
+    pub t_end: f64,
+}
+
+/// A [`Spec`] that makes no network: the flag to blame and why.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[error("{0}")]
+pub struct SpecError(String);
+
+impl Spec {
+    /// The name (`sheet-40x40`) and the network, or why the spec makes none.
+    pub fn generate(&self) -> Result<(String, Generated), SpecError> {
+        let counts = match self.shape {
+            Shape::Sheet { nx, ny, .. } | Shape::Cloth { nx, ny } => vec![nx, ny],
+            Shape::Lattice { n } => n.to_vec(),
+        };
+        if counts.iter().any(|&n| n < 2) {
+            return Err(SpecError(
+                "every node count (--nx, --ny, --nz) must be at least 2".into(),
+            ));
+        }
+        let nodes: usize = counts.iter().product();
+        let total_mass = self.total_mass.unwrap_or(nodes as f64);
+        for (flag, value) in [
+            ("--spacing", self.spacing),
+            ("--stiffness", self.stiffness),
+            ("--mass", total_mass),
+            ("--dt", self.dt),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SpecError(format!(
+                    "{flag} = {value}: it must be a finite number > 0"
+                )));
+            }
+        }
+        let (spacing, stiffness) = (self.spacing, self.stiffness);
+        Ok(match self.shape {
+            Shape::Sheet {
+                nx,
+                ny,
+                shear,
+                bend,
+                fix,
+            } => (
+                format!("sheet-{nx}x{ny}"),
+                Sheet {
+                    nx,
+                    ny,
+                    spacing,
+                    stiffness,
+                    total_mass,
+                    shear,
+                    bend,
+                    fix,
+                }
+                .generate(),
+            ),
+            Shape::Cloth { nx, ny } => (
+                format!("cloth-{nx}x{ny}"),
+                cloth(nx, ny, spacing, stiffness, total_mass),
+            ),
+            Shape::Lattice { n } => (
+                format!("lattice-{}x{}x{}", n[0], n[1], n[2]),
+                lattice(n, spacing, stiffness, total_mass),
+            ),
+        })
     }
 }
 

@@ -70,6 +70,7 @@ pub mod simulate;
 pub mod solve;
 
 pub use integrate::{Integrator, Method, State};
+pub use io::output::{RunStatus, Summary};
 pub use io::scenario::Scenario;
 pub use network::Network;
 pub use runner::run_scenario;

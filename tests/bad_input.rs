@@ -421,7 +421,7 @@ fn scenario_with_bom_crlf_and_integer_values_is_accepted() {
     )
     .unwrap();
     let scenario = Scenario::from_file(&path).unwrap();
-    assert_eq!((scenario.dt, scenario.t_end), (1.0, 100.0));
+    assert_eq!((scenario.dt(), scenario.t_end()), (1.0, 100.0));
     assert_eq!(scenario.gravity, Some(vec![0.0, -10.0]));
     assert_eq!(scenario.name, "scenario-tolerant");
     load_network(&scenario).unwrap();
@@ -466,5 +466,5 @@ fn time_table_is_required_except_for_static() {
     assert_mentions(&m, &["scenario.toml", "[time]", "`newmark`", "dt"]);
     std::fs::write(&path, format!("{head}[integrator]\nmethod = \"static\"\n")).unwrap();
     let scenario = Scenario::from_file(&path).unwrap();
-    assert_eq!(scenario.method, springnet::Method::Static);
+    assert_eq!(scenario.method(), springnet::Method::Static);
 }

@@ -97,10 +97,10 @@ fn homework_b() -> (Scenario, Network) {
 #[test]
 fn network_b_node_3_stays_on_the_symmetry_axis() {
     let (scenario, network) = homework_b();
-    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton());
     let mut lowest: f64 = 0.0;
     for _ in 0..1000 {
-        euler.step(&network, &mut state, scenario.dt).unwrap();
+        euler.step(&network, &mut state, scenario.dt()).unwrap();
         assert_eq!(state.positions[6], 1.0);
         lowest = lowest.min(state.positions[7]);
     }
@@ -205,7 +205,7 @@ fn network_b_matches_an_independent_implicit_euler() {
     let (scenario, network) = homework_b();
     let settings = NewtonSettings {
         tolerance: 1e-10,
-        ..scenario.newton
+        ..scenario.newton()
     };
     let (mut euler, mut state) = common::implicit_euler_at_rest(&network, settings);
     let h = 0.1;
@@ -241,7 +241,7 @@ fn network_b_settles_at_the_independent_static_equilibrium() {
     assert!(equilibrium[1] < 0.0 && equilibrium[3] < -1.0);
 
     let (scenario, network) = homework_b();
-    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton());
     for _ in 0..1000 {
         euler.step(&network, &mut state, 0.1).unwrap();
     }
@@ -264,13 +264,13 @@ fn assert_at_equilibrium_b(state: &State, equilibrium: &[f64; 4]) {
 #[test]
 fn large_time_step_converges_through_the_line_search() {
     let (scenario, network) = homework_b();
-    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton());
     let mut max_iterations = 0;
     for _ in 0..20 {
         let stats = euler.step(&network, &mut state, 10.0).unwrap();
         max_iterations = max_iterations.max(stats.newton_iterations);
     }
-    assert!(max_iterations <= scenario.newton.max_iterations);
+    assert!(max_iterations <= scenario.integrator.max_iterations);
     assert_at_equilibrium_b(&state, &independent_equilibrium_b());
 }
 
@@ -374,7 +374,7 @@ fn network_with_every_node_fixed_stays_put() {
 #[test]
 fn tiny_time_step_converges_at_the_rounding_floor() {
     let (scenario, network) = homework_b();
-    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton);
+    let (mut euler, mut state) = common::implicit_euler_at_rest(&network, scenario.newton());
     for _ in 0..1000 {
         euler.step(&network, &mut state, 1e-6).unwrap();
     }

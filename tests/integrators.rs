@@ -5,7 +5,7 @@
 mod common;
 
 use springnet::integrate::{integrator_for, IntegratorSettings, Method, State};
-use springnet::io::scenario::Scenario;
+use springnet::io::scenario::{Overrides, Scenario, TimeSettings};
 use springnet::network::{default_gravity, Network};
 use springnet::runner::{run_scenario, Failure, ScenarioRun};
 use springnet::simulate::{DivergenceCause, RunError};
@@ -16,9 +16,9 @@ use springnet::solve::{IncrementalPotential, NewtonError, NewtonSettings, Newton
 fn homework_b(method: Method, edit: impl FnOnce(&mut Scenario)) -> ScenarioRun {
     let mut scenario =
         Scenario::from_file(&common::example("homework-b").join("scenario.toml")).unwrap();
-    scenario.method = method;
+    scenario.integrator.method = method;
     edit(&mut scenario);
-    let out = common::fresh_dir(&format!("integrators-{method}-{}", scenario.dt));
+    let out = common::fresh_dir(&format!("integrators-{method}-{}", scenario.dt()));
     run_scenario(&scenario, &out).unwrap()
 }
 
@@ -87,7 +87,11 @@ fn symplectic_euler_and_verlet_keep_a_bounded_energy_error_at_a_stable_dt() {
     // Δt = 0.1 s is below Δt_crit = 2/√30 ≈ 0.365 s of network (b).
     for (method, bound) in [(Method::SymplecticEuler, 0.25), (Method::Verlet, 0.05)] {
         let run = homework_b(method, |_| {});
-        assert_eq!(run.summary.status, "completed", "{method}");
+        assert_eq!(
+            run.summary.status,
+            springnet::RunStatus::Completed,
+            "{method}"
+        );
         let available = run.summary.energy.as_ref().unwrap().available.unwrap();
         let energy = total_energy(&run);
         let (first, second) = drift_by_half(&energy, available);
@@ -165,12 +169,11 @@ fn plain_newton_fails_on_network_b_at_rest_and_the_regularised_solve_does_not() 
 /// Node positions of network (b) after `[0, 1]` s with `method` and `dt`.
 fn network_b_at_one_second(method: Method, dt: f64) -> Vec<f64> {
     let run = homework_b(method, |s| {
-        s.dt = dt;
-        s.t_end = 1.0;
-        s.output_every = 1_000_000;
-        s.newton.tolerance = 1e-10;
+        s.time = Some(TimeSettings { dt, end: 1.0 });
+        s.output.every = 1_000_000;
+        s.integrator.tolerance = 1e-10;
     });
-    assert_eq!(run.summary.status, "completed");
+    assert_eq!(run.summary.status, springnet::RunStatus::Completed);
     run.summary
         .final_state
         .positions
@@ -206,8 +209,13 @@ fn forward_euler_converges_on_network_b_as_dt_shrinks() {
 
 #[test]
 fn forward_euler_over_100_s_at_dt_0_01_stops_with_the_divergence_error() {
-    let run = homework_b(Method::ForwardEuler, |s| s.dt = 0.01);
-    assert_eq!(run.summary.status, "failed");
+    let run = homework_b(Method::ForwardEuler, |s| {
+        s.apply(&Overrides {
+            dt: Some(0.01),
+            ..Overrides::default()
+        })
+    });
+    assert_eq!(run.summary.status, springnet::RunStatus::Failed);
     let Some(Failure::Run(RunError::Diverged(divergence))) = &run.error else {
         panic!("expected a divergence, got {:?}", run.error);
     };
@@ -362,11 +370,19 @@ fn explicit_methods_are_stable_just_below_dt_crit_and_diverge_just_above() {
     // ω = 10 rad/s, so Δt_crit = 2/ω = 0.2 s exactly.
     for method in [Method::SymplecticEuler, Method::Verlet] {
         let below = hanging_mass_run(method, 0.19);
-        assert_eq!(below.summary.status, "completed", "{method}");
+        assert_eq!(
+            below.summary.status,
+            springnet::RunStatus::Completed,
+            "{method}"
+        );
         let limit = below.summary.stability_limit.unwrap();
         assert!((limit.dt_crit - 0.2).abs() < 1e-12, "{limit:?}");
         let above = hanging_mass_run(method, 0.21);
-        assert_eq!(above.summary.status, "failed", "{method}");
+        assert_eq!(
+            above.summary.status,
+            springnet::RunStatus::Failed,
+            "{method}"
+        );
         assert!(
             matches!(above.error, Some(Failure::Run(RunError::Diverged(_)))),
             "{method}: {:?}",

@@ -356,7 +356,8 @@ fn a_step_that_fails_is_halved_until_it_converges_and_agrees_with_small_steps() 
     };
     let halved = run_of(&large);
     assert_eq!(
-        halved.summary.status, "completed",
+        halved.summary.status,
+        springnet::RunStatus::Completed,
         "{:?}",
         halved.summary.error
     );
@@ -366,9 +367,9 @@ fn a_step_that_fails_is_halved_until_it_converges_and_agrees_with_small_steps() 
     assert!((10.0 / 256.0..10.0).contains(&smallest), "{smallest}");
     // Without halving the same scenario stops at step 1.
     let mut strict = Scenario::from_file(&large).unwrap();
-    strict.max_halvings = 0;
+    strict.integrator.max_halvings = 0;
     let stopped = run_scenario(&strict, &common::fresh_dir("halving-none")).unwrap();
-    assert_eq!(stopped.summary.status, "failed");
+    assert_eq!(stopped.summary.status, springnet::RunStatus::Failed);
     let message = stopped.summary.error.unwrap();
     assert!(message.contains("residual history"), "{message}");
     assert!(message.contains("likely cause"), "{message}");

@@ -69,6 +69,13 @@ impl Method {
         }
     }
 
+    /// The command-line parser: the names as possible values, so that `--help` lists them.
+    pub fn value_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
+        use clap::builder::TypedValueParser;
+        clap::builder::PossibleValuesParser::new(Method::ALL.map(Method::name))
+            .map(|name| name.parse::<Method>().expect("a listed method name parses"))
+    }
+
     /// Whether the method steps without a linear solve.
     pub fn is_explicit(self) -> bool {
         matches!(

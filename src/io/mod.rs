@@ -3,6 +3,7 @@
 pub mod output;
 pub mod results;
 pub mod resume;
+pub mod run_dir;
 pub mod scenario;
 pub mod text;
 pub mod vtk;
@@ -272,7 +273,8 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
     let nodes = text::read_nodes(open(&scenario.nodes)?, &scenario.nodes)?;
     let springs = text::read_springs(open(&scenario.springs)?, &scenario.springs)?;
     let node_count = nodes.lines.len();
-    let (masses, mass_lines) = match &scenario.masses {
+    let mass_spec = scenario.mass_spec();
+    let (masses, mass_lines) = match &mass_spec {
         MassSpec::Uniform(mass) => (vec![*mass; node_count], None),
         MassSpec::File(path) => {
             let read = text::read_masses(open(path)?, path)?;

@@ -5,11 +5,12 @@
 //! bit-exact. Each frame's rows are handed to the operating system as soon as they are
 //! written, so a killed run loses at most a torn last line (which `--resume` cuts off).
 
-use crate::analysis::{Energies, StabilityLimit};
-use crate::integrate::State;
+use crate::analysis::{Energies, Equilibrium, StabilityLimit};
+use crate::integrate::{Method, State};
+use crate::io::scenario::Scenario;
 use crate::network::Network;
-use crate::simulate::FrameSink;
-use serde::Serialize;
+use crate::simulate::{FrameSink, RunError, RunOutcome};
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -332,6 +333,15 @@ impl<'a> EnergyWriter<'a> {
     pub fn flush(&mut self) -> io::Result<()> {
         self.file.out.flush()
     }
+
+    /// The figures of the rows written so far (zeros before the first).
+    pub fn history(&self) -> EnergyHistory {
+        EnergyHistory {
+            first: self.first.unwrap_or_default(),
+            last: self.last.unwrap_or_default(),
+            max_drift: self.max_drift,
+        }
+    }
 }
 
 impl FrameSink for EnergyWriter<'_> {
@@ -367,7 +377,7 @@ pub struct EnergyHistory {
 }
 
 /// Newton iteration counts of a run.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 pub struct NewtonCounts {
     /// Over all steps.
     pub total: usize,
@@ -376,7 +386,7 @@ pub struct NewtonCounts {
 }
 
 /// The state at the end of a run, per node.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 pub struct FinalState {
     /// Time (s).
     pub t: f64,
@@ -398,95 +408,151 @@ impl FinalState {
     }
 }
 
-/// `summary.json`.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+/// Where a run stands: `summary.json`'s `"status"`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// Written when the run starts; still so if the process died.
+    Running,
+    /// Reached its end (or the equilibrium).
+    Completed,
+    /// Stopped by an error; everything before it is on disk.
+    Failed,
+    /// Stopped by SIGINT or SIGTERM; `--resume` continues it.
+    Interrupted,
+}
+
+impl RunStatus {
+    /// The name in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Running => "running",
+            Self::Completed => "completed",
+            Self::Failed => "failed",
+            Self::Interrupted => "interrupted",
+        }
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// `summary.json`: written by the runner, read back by `plot`, `animate`, `compare` and
+/// the output-folder checks ([`Summary::read`]). Every field but the first few has a
+/// default, so a summary of an older or interrupted run still reads.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
-    /// `running` (written at the start), `completed`, `failed` or `interrupted`.
-    pub status: String,
+    /// Where the run stands.
+    pub status: RunStatus,
     /// Why the run failed, if it did.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
     /// The scenario's name.
     pub name: String,
     /// The scenario file (absolute), when the run came from one: `springnet plot` reads
     /// the network from it.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scenario: Option<PathBuf>,
     /// The nodes in the frame files, when not all of them.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output_nodes: Option<Vec<usize>>,
     /// The method.
-    pub method: String,
+    pub method: Method,
     /// Time step (s).
     pub dt: f64,
     /// End time asked for (s).
+    #[serde(default)]
     pub t_end: f64,
     /// Steps completed.
+    #[serde(default)]
     pub steps: usize,
     /// Steps planned.
+    #[serde(default)]
     pub steps_planned: usize,
     /// Frames in the CSV files.
+    #[serde(default)]
     pub frames: usize,
     /// Keep every n-th step.
+    #[serde(default = "one")]
     pub output_every: usize,
     /// 2 or 3.
     pub dim: usize,
     /// Number of nodes.
     pub nodes: usize,
     /// Number of springs.
+    #[serde(default)]
     pub springs: usize,
     /// Number of free DOFs.
+    #[serde(default)]
     pub free_dofs: usize,
     /// Newton tolerance on the 2-norm of the free residual (N).
+    #[serde(default)]
     pub tolerance: f64,
     /// Newton iteration limit.
+    #[serde(default)]
     pub max_iterations: usize,
     /// Newton iterations.
+    #[serde(default)]
     pub newton_iterations: NewtonCounts,
     /// Newmark's β and γ, for `newmark`.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub newmark: Option<NewmarkSummary>,
     /// Linear viscous damping (1/s).
+    #[serde(default)]
     pub damping: f64,
     /// Wall-clock time of the time loop (s).
+    #[serde(default)]
     pub wall_seconds: f64,
     /// `(E_end + dissipated − E₀) / (E₀ − E_eq)`: the energy error of the method, as a
     /// share of the energy available above the static equilibrium (negative: lost).
+    #[serde(default)]
     pub energy_drift: Option<f64>,
     /// `(E₀ − E_end) / (E₀ − E_eq)`: the share of the available energy the run lost by
     /// its end (to numerical damping and to damping).
+    #[serde(default)]
     pub energy_lost_fraction: Option<f64>,
     /// The energy figures behind those two.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub energy: Option<EnergySummary>,
     /// The explicit stability limit at t = 0 (explicit methods).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stability_limit: Option<StabilityLimit>,
     /// The equilibrium (`static`).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub equilibrium: Option<EquilibriumSummary>,
     /// Steps that needed halving (time integrators).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub halving: Option<HalvingSummary>,
     /// What in the input was accepted but is probably not meant.
+    #[serde(default)]
     pub warnings: Vec<String>,
     /// Fingerprint of the scenario and its input files; `--resume` and overwriting check it.
+    #[serde(default)]
     pub scenario_hash: String,
     /// Fingerprint of the nodes and springs files and the fixed nodes; `springnet plot`
     /// checks it.
+    #[serde(default)]
     pub network_hash: String,
     /// Where a resumed run took up (the counts and wall time cover the resumed part).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resumed_from: Option<ResumedFrom>,
     /// The last completed state (for `static`, the equilibrium).
-    #[serde(rename = "final")]
+    #[serde(default, rename = "final")]
     pub final_state: FinalState,
     /// springnet's version.
+    #[serde(default)]
     pub springnet_version: String,
 }
 
+fn one() -> usize {
+    1
+}
+
 /// Newmark's parameters in a summary.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct NewmarkSummary {
     /// β.
     pub beta: f64,
@@ -495,7 +561,7 @@ pub struct NewmarkSummary {
 }
 
 /// Energies of a run (J).
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EnergySummary {
     /// Total (kinetic + elastic + gravity) at t = 0.
     pub initial: f64,
@@ -515,7 +581,7 @@ pub struct EnergySummary {
 }
 
 /// Where a resumed run started.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ResumedFrom {
     /// The step of the last complete frame.
     pub step: usize,
@@ -528,7 +594,7 @@ pub struct ResumedFrom {
 }
 
 /// Step halving in a summary.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct HalvingSummary {
     /// The most halvings allowed per step.
     pub max_halvings: usize,
@@ -539,7 +605,7 @@ pub struct HalvingSummary {
 }
 
 /// A static equilibrium in a summary.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EquilibriumSummary {
     /// 2-norm of the free residual force (N).
     pub residual_norm: f64,
@@ -549,6 +615,125 @@ pub struct EquilibriumSummary {
     pub potential_energy: f64,
     /// `[[x, y], …]` (m).
     pub positions: Vec<Vec<f64>>,
+}
+
+impl Summary {
+    /// The summary of a run about to start: the fields that come from the scenario and
+    /// the network alone (`tolerance` is the Newton tolerance the run will use).
+    pub fn start(scenario: &Scenario, network: &Network, tolerance: f64) -> Self {
+        let method = scenario.method();
+        let at_rest = State::at_rest(network);
+        Self {
+            status: RunStatus::Running,
+            error: None,
+            name: scenario.name.clone(),
+            scenario: scenario
+                .origin
+                .as_deref()
+                .map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())),
+            output_nodes: scenario.output.nodes.clone(),
+            method,
+            dt: scenario.dt(),
+            t_end: scenario.t_end(),
+            steps: 0,
+            steps_planned: 0,
+            frames: 0,
+            output_every: scenario.output.every,
+            dim: network.dim(),
+            nodes: network.node_count(),
+            springs: network.springs().len(),
+            free_dofs: network.free_dofs().len(),
+            tolerance,
+            max_iterations: scenario.integrator.max_iterations,
+            newton_iterations: NewtonCounts::default(),
+            newmark: (method == Method::Newmark).then_some(NewmarkSummary {
+                beta: scenario.integrator.beta,
+                gamma: scenario.integrator.gamma,
+            }),
+            damping: scenario.integrator.damping,
+            wall_seconds: 0.0,
+            energy_drift: None,
+            energy_lost_fraction: None,
+            energy: None,
+            stability_limit: None,
+            equilibrium: None,
+            halving: None,
+            warnings: Vec::new(),
+            scenario_hash: String::new(),
+            network_hash: String::new(),
+            resumed_from: None,
+            final_state: FinalState::from_state(&at_rest, network.dim()),
+            springnet_version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+
+    /// Records how the time loop went; `frames_before` were on disk before it started
+    /// (a resumed run), and a step could be halved `max_halvings` times.
+    pub fn record(
+        &mut self,
+        outcome: &RunOutcome,
+        frames_before: usize,
+        dim: usize,
+        max_halvings: usize,
+    ) {
+        self.status = match &outcome.error {
+            None => RunStatus::Completed,
+            Some(RunError::Interrupted { .. }) => RunStatus::Interrupted,
+            Some(_) => RunStatus::Failed,
+        };
+        self.error = outcome.error.as_ref().map(ToString::to_string);
+        self.steps = outcome.steps_completed;
+        self.halving = Some(HalvingSummary {
+            max_halvings,
+            steps_halved: outcome.steps_halved,
+            smallest_dt: outcome.smallest_dt,
+        });
+        self.frames = frames_before + outcome.frames_written;
+        self.newton_iterations = NewtonCounts {
+            total: outcome.newton_iterations_total,
+            max: outcome.newton_iterations_max,
+        };
+        self.wall_seconds = outcome.wall_seconds;
+        self.final_state = FinalState::from_state(&outcome.final_state, dim);
+    }
+
+    /// Records the energy figures: `history` of the rows written, measured against the
+    /// total at t = 0 (`start_energy`) and the static `equilibrium` (or why there is none).
+    pub fn record_energy(
+        &mut self,
+        history: &EnergyHistory,
+        start_energy: f64,
+        equilibrium: Option<Result<Equilibrium, String>>,
+    ) {
+        let EnergyHistory {
+            first,
+            last,
+            max_drift,
+        } = *history;
+        let available = match &equilibrium {
+            Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
+            _ => None,
+        }
+        .filter(|a| *a > 0.0);
+        let relative = |x: f64| available.map(|a| x / a);
+        self.energy_drift = relative(last.total() + last.dissipated - first.total());
+        self.energy_lost_fraction = relative(first.total() - last.total());
+        self.energy = Some(EnergySummary {
+            initial: first.total(),
+            last: last.total(),
+            dissipated: last.dissipated,
+            equilibrium: match &equilibrium {
+                Some(Ok(eq)) => Some(eq.potential_energy),
+                _ => None,
+            },
+            available,
+            max_relative_drift: relative(max_drift),
+            equilibrium_error: match equilibrium {
+                Some(Err(reason)) => Some(reason),
+                _ => None,
+            },
+        });
+    }
 }
 
 /// Writes `summary` to `dir/summary.json` atomically: a temporary file, then a rename.

@@ -5,7 +5,7 @@
 //! row starts); [`ResultTable::visit`] then parses only the rows asked for. A torn last
 //! line (a run killed mid-write, or one still running) is left out, never misread.
 
-use serde::Deserialize;
+use super::output::Summary;
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -51,52 +51,7 @@ impl ResultsError {
     }
 }
 
-/// The parts of `summary.json` that reading the results needs.
-#[derive(Clone, Debug, Deserialize)]
-pub struct RunRecord {
-    /// The scenario's name.
-    pub name: String,
-    /// The method.
-    pub method: String,
-    /// `running`, `completed`, `failed` or `interrupted`.
-    pub status: String,
-    /// 2 or 3.
-    pub dim: usize,
-    /// Number of nodes.
-    pub nodes: usize,
-    /// Time step (s).
-    pub dt: f64,
-    /// Every n-th step was kept.
-    #[serde(default = "one")]
-    pub output_every: usize,
-    /// The scenario file that made the run (absolute), when it came from one.
-    #[serde(default)]
-    pub scenario: Option<PathBuf>,
-    /// The nodes in the frame files, when not all of them.
-    #[serde(default)]
-    pub output_nodes: Option<Vec<usize>>,
-    /// The equilibrium of a `static` run.
-    #[serde(default)]
-    pub equilibrium: Option<EquilibriumRecord>,
-    /// Fingerprint of the network files and fixed nodes (springnet ≥ 0.1 with plots).
-    #[serde(default)]
-    pub network_hash: Option<String>,
-}
-
-/// The equilibrium in `summary.json` (`static`).
-#[derive(Clone, Debug, Deserialize)]
-pub struct EquilibriumRecord {
-    /// 2-norm of the free residual force (N).
-    pub residual_norm: f64,
-    /// `[[x, y], …]` (m).
-    pub positions: Vec<Vec<f64>>,
-}
-
-fn one() -> usize {
-    1
-}
-
-impl RunRecord {
+impl Summary {
     /// Reads `dir/summary.json`.
     pub fn read(dir: &Path) -> Result<Self, ResultsError> {
         let path = dir.join(super::output::SUMMARY_FILE);
@@ -349,7 +304,7 @@ pub struct Trajectory {
 impl Trajectory {
     /// Opens the frame file in `dir` (`trajectory.csv`, else `trajectory.npy`) of the run
     /// `record` describes.
-    pub fn open(dir: &Path, record: &RunRecord) -> Result<Self, ResultsError> {
+    pub fn open(dir: &Path, record: &Summary) -> Result<Self, ResultsError> {
         let csv = dir.join(super::output::TRAJECTORY_FILE);
         let npy = dir.join(super::output::TRAJECTORY_NPY);
         let dim = record.dim;

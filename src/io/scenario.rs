@@ -1,14 +1,20 @@
 //! The scenario file (TOML): which files make the network and how to run it.
 //!
-//! Paths are relative to the scenario file's folder. Unknown keys are errors. See the
-//! README for every key, its unit and its default.
+//! [`Scenario`] *is* the schema: each TOML table is one settings struct below, read with
+//! `#[serde(default)]` (the defaults are its `Default` impl, written once) and
+//! `deny_unknown_fields`. Adding a setting is one field with its doc line in the struct of
+//! its table; `Scenario::to_toml` writes the resolved scenario back. Command-line flags
+//! apply onto the same struct through [`Overrides`]. Paths are relative to the scenario
+//! file's folder. See the README for every key, its unit and its default.
 
 use super::InputError;
 use crate::integrate::{IntegratorSettings, Method, NewmarkParameters};
+use crate::io::output::OutputFormat;
 use crate::simulate::TimeGrid;
-use crate::solve::NewtonSettings;
-use serde::Deserialize;
+use crate::solve::{LinearSolver, NewtonSettings, Reuse};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use thiserror::Error;
 
 /// The masses of the nodes.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,196 +25,330 @@ pub enum MassSpec {
     File(PathBuf),
 }
 
-/// A complete run description, from a scenario file, the command line, or both.
-#[derive(Clone, Debug, PartialEq)]
+/// Default mass of every node (kg).
+pub const DEFAULT_MASS: f64 = 1.0;
+/// The most frames an animation may have.
+pub const MAX_ANIMATION_FRAMES: usize = 10_000;
+
+/// A complete run description, from a scenario file, the command line, or both: the
+/// top-level keys of the scenario file, then its tables.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// The scenario file, or `None` when the run is described on the command line.
+    /// The scenario file, or `None` when the run is described on the command line (not a
+    /// key).
+    #[serde(skip)]
     pub origin: Option<PathBuf>,
-    /// A label for the run.
+    /// A label for the run [default: the scenario's folder name, else the file's stem].
+    #[serde(default)]
     pub name: String,
     /// The nodes file.
     pub nodes: PathBuf,
     /// The springs file.
     pub springs: PathBuf,
     /// Fixed nodes (0-based): every DOF of each is held at its initial position.
+    #[serde(default)]
     pub fixed: Vec<usize>,
-    /// Node masses.
-    pub masses: MassSpec,
+    /// The same mass for every node (kg) [default: [`DEFAULT_MASS`]]; not with `masses`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// A masses file: one mass (kg) per line, in node order; not with `mass`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub masses: Option<PathBuf>,
     /// Gravity (m/s²); `None` means `[0, −9.81]` in 2D and `[0, 0, −9.81]` in 3D.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity: Option<Vec<f64>>,
-    /// Time step (s); unused by `static`.
+    /// Accept springs that join the same two nodes (their stiffnesses add).
+    #[serde(default)]
+    pub allow_duplicate_springs: bool,
+    /// `[time]`: required by every method but `static`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<TimeSettings>,
+    /// `[integrator]`.
+    #[serde(default)]
+    pub integrator: IntegratorSection,
+    /// `[output]`.
+    #[serde(default)]
+    pub output: OutputSection,
+}
+
+/// `[time]`: both keys are required.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSettings {
+    /// Time step (s).
     pub dt: f64,
-    /// End time (s); unused by `static`.
-    pub t_end: f64,
+    /// End time (s); the run starts at t = 0.
+    pub end: f64,
+}
+
+/// `[integrator]`: the method and its solver settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IntegratorSection {
     /// Integration method.
     pub method: Method,
-    /// Newton tolerance (N) and iteration limit.
-    pub newton: NewtonSettings,
-    /// Newmark's β and γ.
-    pub newmark: NewmarkParameters,
+    /// Newton tolerance on the 2-norm of the free residual force (N).
+    pub tolerance: f64,
+    /// Most Newton iterations per step.
+    pub max_iterations: usize,
+    /// Newmark's β (> 0).
+    pub beta: f64,
+    /// Newmark's γ (≥ 0).
+    pub gamma: f64,
     /// Linear viscous damping `c` (1/s): the force `−c m v`. 0 is off.
     pub damping: f64,
     /// How many times a failing implicit step is halved before the run stops.
     pub max_halvings: usize,
-    /// Accept springs that join the same two nodes (their stiffnesses add).
-    pub allow_duplicate_springs: bool,
-    /// Keep every n-th step in the output (the first and last are always kept).
-    pub output_every: usize,
-    /// Write `energy.csv` and the energy figures of `summary.json` (this costs one static
-    /// solve for the equilibrium energy).
-    pub energy: bool,
-    /// CSV or NPY frame files.
-    pub format: crate::io::output::OutputFormat,
-    /// Write only these nodes (0-based) to the frame files; `None` writes every node.
-    pub output_nodes: Option<Vec<usize>>,
-    /// Write a ParaView `.vtp` file per kept frame and `run.pvd`.
-    pub vtk: bool,
-    /// Plots and animation made from the results (they do not change the results, so the
-    /// fingerprint leaves them out).
-    pub plots: crate::plot::PlotSettings,
+    /// When the Newton matrix's factorisation is reused (chord Newton).
+    pub reuse_factorization: Reuse,
+    /// The linear solver of each Newton iteration.
+    pub linear_solver: LinearSolver,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ScenarioToml {
-    name: Option<String>,
-    nodes: PathBuf,
-    springs: PathBuf,
-    #[serde(default)]
-    fixed: Vec<usize>,
-    mass: Option<f64>,
-    masses: Option<PathBuf>,
-    gravity: Option<Vec<f64>>,
-    #[serde(default)]
-    allow_duplicate_springs: bool,
-    time: Option<TimeToml>,
-    #[serde(default)]
-    integrator: IntegratorToml,
-    #[serde(default)]
-    output: OutputToml,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TimeToml {
-    dt: f64,
-    end: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct IntegratorToml {
-    #[serde(default)]
-    method: Method,
-    #[serde(default = "default_tolerance")]
-    tolerance: f64,
-    #[serde(default = "default_max_iterations")]
-    max_iterations: usize,
-    #[serde(default = "default_beta")]
-    beta: f64,
-    #[serde(default = "default_gamma")]
-    gamma: f64,
-    #[serde(default)]
-    damping: f64,
-    #[serde(default = "default_max_halvings")]
-    max_halvings: usize,
-    #[serde(default)]
-    reuse_factorization: crate::solve::Reuse,
-    #[serde(default)]
-    linear_solver: crate::solve::LinearSolver,
-}
-
-impl Default for IntegratorToml {
+impl Default for IntegratorSection {
     fn default() -> Self {
+        let newton = NewtonSettings::default();
+        let newmark = NewmarkParameters::default();
         Self {
             method: Method::default(),
-            tolerance: default_tolerance(),
-            max_iterations: default_max_iterations(),
-            beta: default_beta(),
-            gamma: default_gamma(),
+            tolerance: newton.tolerance,
+            max_iterations: newton.max_iterations,
+            beta: newmark.beta,
+            gamma: newmark.gamma,
             damping: 0.0,
-            max_halvings: default_max_halvings(),
-            reuse_factorization: crate::solve::Reuse::Auto,
-            linear_solver: crate::solve::LinearSolver::Cholesky,
+            max_halvings: crate::simulate::DEFAULT_MAX_HALVINGS,
+            reuse_factorization: newton.reuse_factorization,
+            linear_solver: newton.linear_solver,
         }
     }
 }
 
-fn default_max_halvings() -> usize {
-    crate::simulate::DEFAULT_MAX_HALVINGS
-}
-fn default_beta() -> f64 {
-    NewmarkParameters::default().beta
-}
-fn default_gamma() -> f64 {
-    NewmarkParameters::default().gamma
+impl IntegratorSection {
+    /// The Newton settings of a time step.
+    pub fn newton(&self) -> NewtonSettings {
+        NewtonSettings {
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            reuse_factorization: self.reuse_factorization,
+            linear_solver: self.linear_solver,
+            ..NewtonSettings::default()
+        }
+    }
+
+    /// Newmark's β and γ.
+    pub fn newmark(&self) -> NewmarkParameters {
+        NewmarkParameters {
+            beta: self.beta,
+            gamma: self.gamma,
+        }
+    }
 }
 
-fn default_tolerance() -> f64 {
-    NewtonSettings::default().tolerance
-}
-fn default_max_iterations() -> usize {
-    NewtonSettings::default().max_iterations
+/// `[output]`: what is written, and what is drawn after the run (the drawing keys do not
+/// change the results, so the fingerprint leaves them out).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputSection {
+    /// Keep every n-th step (the first and last are always kept).
+    pub every: usize,
+    /// Write `energy.csv` and the energy figures of `summary.json` (this costs one static
+    /// solve for the equilibrium energy).
+    pub energy: bool,
+    /// CSV or NPY frame files.
+    pub format: OutputFormat,
+    /// Write only these nodes (0-based) to the frame files; `None` writes every node.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nodes: Option<Vec<usize>>,
+    /// Write a ParaView `.vtp` file per kept frame and `run.pvd`.
+    pub vtk: bool,
+    /// Draw the shape, y(t) and energy plots after the run.
+    pub plots: bool,
+    /// Times (s) of the shape snapshots; `None`: five spread over the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub snapshots: Option<Vec<f64>>,
+    /// Nodes whose y(t) to draw; `None`: every free node, or their envelope above 12.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plot_nodes: Option<Vec<usize>>,
+    /// Write `animation.gif` after the run.
+    pub animation: bool,
+    /// Frames per second of the GIF (0.5 to 100).
+    pub animation_fps: f64,
+    /// Length of the GIF (s); the whole run is spread over it.
+    pub animation_seconds: f64,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct OutputToml {
-    #[serde(default = "default_every")]
-    every: usize,
-    #[serde(default = "default_true")]
-    energy: bool,
-    #[serde(default)]
-    format: crate::io::output::OutputFormat,
-    nodes: Option<Vec<usize>>,
-    #[serde(default)]
-    vtk: bool,
-    #[serde(default = "default_true")]
-    plots: bool,
-    snapshots: Option<Vec<f64>>,
-    plot_nodes: Option<Vec<usize>>,
-    #[serde(default)]
-    animation: bool,
-    #[serde(default = "default_fps")]
-    animation_fps: f64,
-    #[serde(default = "default_animation_seconds")]
-    animation_seconds: f64,
-}
-
-impl Default for OutputToml {
+impl Default for OutputSection {
     fn default() -> Self {
         Self {
-            every: default_every(),
+            every: 1,
             energy: true,
-            format: Default::default(),
+            format: OutputFormat::default(),
             nodes: None,
             vtk: false,
             plots: true,
             snapshots: None,
             plot_nodes: None,
             animation: false,
-            animation_fps: default_fps(),
-            animation_seconds: default_animation_seconds(),
+            animation_fps: 20.0,
+            animation_seconds: 10.0,
         }
     }
 }
 
-fn default_fps() -> f64 {
-    crate::plot::PlotSettings::default().animation.fps
-}
-fn default_animation_seconds() -> f64 {
-    crate::plot::PlotSettings::default().animation.seconds
+impl OutputSection {
+    /// Checks the drawing keys, which need no network.
+    pub fn validate_drawing(&self, origin: Option<&Path>) -> Result<(), InputError> {
+        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
+        if let Some(t) = self
+            .snapshots
+            .iter()
+            .flatten()
+            .find(|t| !t.is_finite() || **t < 0.0)
+        {
+            return fail(
+                "output.snapshots",
+                format!("snapshot time {t}: times must be finite numbers ≥ 0 (s)"),
+            );
+        }
+        let (fps, seconds) = (self.animation_fps, self.animation_seconds);
+        if !(fps.is_finite() && (0.5..=100.0).contains(&fps)) {
+            return fail(
+                "output.animation_fps",
+                format!(
+                    "animation_fps = {fps}: between 0.5 and 100 frames per second (20 is usual)"
+                ),
+            );
+        }
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return fail(
+                "output.animation_seconds",
+                format!("animation_seconds = {seconds}: the GIF's length must be > 0 s"),
+            );
+        }
+        if fps * seconds > MAX_ANIMATION_FRAMES as f64 {
+            return fail(
+                "output.animation_seconds",
+                format!(
+                    "{fps} frames/s × {seconds} s is more than {MAX_ANIMATION_FRAMES} frames: \
+                     shorten the animation or lower the rate"
+                ),
+            );
+        }
+        Ok(())
+    }
 }
 
-fn default_every() -> usize {
-    1
-}
-fn default_true() -> bool {
-    true
+/// Why a scenario could not be put together from a file and flags.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The scenario file could not be read.
+    #[error("cannot read scenario file `{}`", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// No scenario file, and not all of the flags that replace it.
+    #[error("without a scenario file, give {} (see `springnet run --help`)", missing.join(", "))]
+    MissingFlags {
+        /// The flags missing.
+        missing: Vec<&'static str>,
+    },
+    /// A bad key or value.
+    #[error(transparent)]
+    Input(#[from] InputError),
 }
 
-/// Default mass of every node (kg).
-pub const DEFAULT_MASS: f64 = 1.0;
+/// The `springnet run` flags that override a scenario's settings (each `None` or `false`
+/// leaves the scenario's value). The doc comments are the `--help` text.
+#[allow(rustdoc::broken_intra_doc_links)] // `[output]` is a TOML table, not a link
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct Overrides {
+    /// Time step Δt in s.
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// End time in s (the run starts at t = 0).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Integration method [default: implicit-euler].
+    #[arg(long, value_parser = Method::value_parser())]
+    pub method: Option<Method>,
+    /// Nodes file: `x y` (2D) or `x y z` (3D) per line, in m.
+    #[arg(long)]
+    pub nodes: Option<PathBuf>,
+    /// Springs file: `i j k` per line (0-based node indices, stiffness k in N).
+    #[arg(long)]
+    pub springs: Option<PathBuf>,
+    /// Fixed nodes, comma-separated 0-based indices, e.g. 0,2.
+    #[arg(long, value_delimiter = ',')]
+    pub fixed: Option<Vec<usize>>,
+    /// Mass of every node in kg [default: 1].
+    #[arg(long, conflicts_with = "masses")]
+    pub mass: Option<f64>,
+    /// Masses file: one mass in kg per line, in node order.
+    #[arg(long)]
+    pub masses: Option<PathBuf>,
+    /// Gravity in m/s², comma-separated [default: 0,-9.81 in 2D; 0,0,-9.81 in 3D].
+    #[arg(long, value_delimiter = ',')]
+    pub gravity: Option<Vec<f64>>,
+    /// Newton tolerance on the 2-norm of the free residual force, in N [default: 1e-6].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
+    /// Most Newton iterations per step [default: 50].
+    #[arg(long = "max-iterations")]
+    pub max_iterations: Option<usize>,
+    /// Reuse the Newton matrix's factorisation while Newton contracts fast (chord Newton):
+    /// auto (from 200 free DOFs), always or never [default: auto].
+    #[arg(long = "reuse-factorization")]
+    pub reuse_factorization: Option<Reuse>,
+    /// Linear solver of each Newton iteration: cholesky or cg (Jacobi-preconditioned
+    /// conjugate gradients, for small dt) [default: cholesky].
+    #[arg(long = "linear-solver")]
+    pub linear_solver: Option<LinearSolver>,
+    /// Halve a failing implicit step up to this many times before stopping [default: 8].
+    #[arg(long = "max-halvings")]
+    pub max_halvings: Option<usize>,
+    /// Newmark's β (> 0) [default: 0.25].
+    #[arg(long)]
+    pub beta: Option<f64>,
+    /// Newmark's γ (≥ 0) [default: 0.5].
+    #[arg(long)]
+    pub gamma: Option<f64>,
+    /// Linear viscous damping c in 1/s: the force −c m v on every free node [default: 0].
+    #[arg(long)]
+    pub damping: Option<f64>,
+    /// Keep every n-th step in the output (the first and last are always kept) [default: 1].
+    #[arg(long)]
+    pub every: Option<usize>,
+    /// Frame files: csv or npy (NumPy arrays) [default: csv].
+    #[arg(long)]
+    pub format: Option<OutputFormat>,
+    /// Write only these nodes to the frame files, comma-separated 0-based indices.
+    #[arg(long = "output-nodes", value_delimiter = ',')]
+    pub output_nodes: Option<Vec<usize>>,
+    /// Also write a ParaView .vtp file per kept frame (vtk/) and run.pvd.
+    #[arg(long)]
+    pub vtk: bool,
+    /// Skip energy.csv and the energy figures (saves one static solve).
+    #[arg(long = "no-energy")]
+    pub no_energy: bool,
+    /// Draw no plots after the run ([output] plots = false).
+    #[arg(long = "no-plots")]
+    pub no_plots: bool,
+    /// Also write animation.gif after the run ([output] animation = true).
+    #[arg(long)]
+    pub animate: bool,
+}
+
+/// `target = value` where a value is given.
+fn set<T: Clone>(target: &mut T, value: &Option<T>) {
+    if let Some(value) = value {
+        target.clone_from(value);
+    }
+}
 
 impl Scenario {
     /// Reads and checks a scenario file.
@@ -219,10 +359,102 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// The scenario file (if any) with `overrides` applied, checked: what `springnet run`
+    /// runs. Without a file, `--nodes`, `--springs`, `--dt` and `--t-end` are required.
+    pub fn resolve(file: Option<&Path>, overrides: &Overrides) -> Result<Self, ScenarioError> {
+        let mut scenario = match file {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+                Self::from_toml(&text, path)?
+            }
+            None => Self::from_flags(overrides)?,
+        };
+        scenario.apply(overrides);
+        Ok(scenario)
+    }
+
+    /// The scenario of a run described by flags alone (before they are applied).
+    fn from_flags(overrides: &Overrides) -> Result<Self, ScenarioError> {
+        let missing: Vec<&'static str> = [
+            ("--nodes", overrides.nodes.is_none()),
+            ("--springs", overrides.springs.is_none()),
+            ("--dt", overrides.dt.is_none()),
+            ("--t-end", overrides.t_end.is_none()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, absent)| absent.then_some(flag))
+        .collect();
+        if !missing.is_empty() {
+            return Err(ScenarioError::MissingFlags { missing });
+        }
+        Ok(Self {
+            origin: None,
+            name: "command-line".into(),
+            nodes: PathBuf::new(),
+            springs: PathBuf::new(),
+            fixed: Vec::new(),
+            mass: None,
+            masses: None,
+            gravity: None,
+            allow_duplicate_springs: false,
+            time: None,
+            integrator: IntegratorSection::default(),
+            output: OutputSection::default(),
+        })
+    }
+
+    /// Applies the given flags onto the scenario (paths as given, not relative to the
+    /// scenario file).
+    pub fn apply(&mut self, flags: &Overrides) {
+        set(&mut self.nodes, &flags.nodes);
+        set(&mut self.springs, &flags.springs);
+        set(&mut self.fixed, &flags.fixed);
+        if flags.dt.is_some() || flags.t_end.is_some() {
+            let time = self.time.get_or_insert(TimeSettings { dt: 0.0, end: 0.0 });
+            set(&mut time.dt, &flags.dt);
+            set(&mut time.end, &flags.t_end);
+        }
+        let integrator = &mut self.integrator;
+        set(&mut integrator.method, &flags.method);
+        set(&mut integrator.tolerance, &flags.tolerance);
+        set(&mut integrator.max_iterations, &flags.max_iterations);
+        set(&mut integrator.beta, &flags.beta);
+        set(&mut integrator.gamma, &flags.gamma);
+        set(&mut integrator.damping, &flags.damping);
+        set(&mut integrator.max_halvings, &flags.max_halvings);
+        set(
+            &mut integrator.reuse_factorization,
+            &flags.reuse_factorization,
+        );
+        set(&mut integrator.linear_solver, &flags.linear_solver);
+        let output = &mut self.output;
+        set(&mut output.every, &flags.every);
+        set(&mut output.format, &flags.format);
+        if flags.output_nodes.is_some() {
+            output.nodes.clone_from(&flags.output_nodes);
+        }
+        output.vtk |= flags.vtk;
+        output.energy &= !flags.no_energy;
+        output.plots &= !flags.no_plots;
+        output.animation |= flags.animate;
+        if flags.mass.is_some() {
+            (self.mass, self.masses) = (flags.mass, None);
+        }
+        if flags.masses.is_some() {
+            (self.mass, self.masses) = (None, flags.masses.clone());
+        }
+        if flags.gravity.is_some() {
+            self.gravity.clone_from(&flags.gravity);
+        }
+    }
+
     /// Parses scenario TOML `text` as if read from `path` (which names it in errors and
     /// anchors its relative paths). Does not [`validate`](Self::validate).
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, InputError> {
-        let parsed: ScenarioToml = toml::from_str(text).map_err(|e| {
+        let mut scenario: Scenario = toml::from_str(text).map_err(|e| {
             let (line, column) = match e.span() {
                 Some(span) => {
                     let before = text.get(..span.start).unwrap_or(text);
@@ -241,113 +473,99 @@ impl Scenario {
                 message: e.message().trim_end().to_string(),
             }
         })?;
+        if scenario.mass.is_some() && scenario.masses.is_some() {
+            return Err(InputError::setting(
+                Some(path),
+                "masses",
+                "give either `mass` (the same for every node) or `masses` (a file), not both",
+            ));
+        }
+        let method = scenario.integrator.method;
+        if scenario.time.is_none() && method != Method::Static {
+            return Err(InputError::setting(
+                Some(path),
+                "time",
+                format!(
+                    "missing the [time] table: method `{method}` needs `dt` and `end` (s), \
+                     e.g. [time] dt = 0.01, end = 10"
+                ),
+            ));
+        }
         let base = path.parent().unwrap_or(Path::new(""));
-        let masses =
-            match (parsed.mass, parsed.masses) {
-                (Some(_), Some(_)) => return Err(InputError::setting(
-                    Some(path),
-                    "masses",
-                    "give either `mass` (the same for every node) or `masses` (a file), not both",
-                )),
-                (Some(mass), None) => MassSpec::Uniform(mass),
-                (None, Some(file)) => MassSpec::File(base.join(file)),
-                (None, None) => MassSpec::Uniform(DEFAULT_MASS),
-            };
+        scenario.nodes = base.join(&scenario.nodes);
+        scenario.springs = base.join(&scenario.springs);
+        scenario.masses = scenario.masses.map(|file| base.join(file));
         // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
         // `homework-b`), else the file's stem.
-        let name = parsed.name.unwrap_or_else(|| {
-            path.parent()
+        if scenario.name.is_empty() {
+            scenario.name = path
+                .parent()
                 .and_then(Path::file_name)
                 .or_else(|| path.file_stem())
-                .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned())
-        });
-        let method = parsed.integrator.method;
-        let (dt, t_end) = match (parsed.time, method) {
-            (Some(time), _) => (time.dt, time.end),
-            (None, Method::Static) => (0.0, 0.0),
-            (None, _) => {
-                return Err(InputError::setting(
-                    Some(path),
-                    "time",
-                    format!(
-                        "missing the [time] table: method `{method}` needs `dt` and `end` (s), \
-                         e.g. [time] dt = 0.01, end = 10"
-                    ),
-                ))
-            }
-        };
-        Ok(Self {
-            origin: Some(path.to_path_buf()),
-            name,
-            nodes: base.join(parsed.nodes),
-            springs: base.join(parsed.springs),
-            fixed: parsed.fixed,
-            masses,
-            gravity: parsed.gravity,
-            dt,
-            t_end,
-            method,
-            newton: NewtonSettings {
-                tolerance: parsed.integrator.tolerance,
-                max_iterations: parsed.integrator.max_iterations,
-                reuse_factorization: parsed.integrator.reuse_factorization,
-                linear_solver: parsed.integrator.linear_solver,
-                ..NewtonSettings::default()
-            },
-            newmark: NewmarkParameters {
-                beta: parsed.integrator.beta,
-                gamma: parsed.integrator.gamma,
-            },
-            damping: parsed.integrator.damping,
-            max_halvings: parsed.integrator.max_halvings,
-            allow_duplicate_springs: parsed.allow_duplicate_springs,
-            output_every: parsed.output.every,
-            energy: parsed.output.energy,
-            format: parsed.output.format,
-            output_nodes: parsed.output.nodes,
-            vtk: parsed.output.vtk,
-            plots: crate::plot::PlotSettings {
-                plots: parsed.output.plots,
-                snapshots: parsed.output.snapshots,
-                plot_nodes: parsed.output.plot_nodes,
-                animate: parsed.output.animation,
-                animation: crate::plot::AnimationSettings {
-                    fps: parsed.output.animation_fps,
-                    seconds: parsed.output.animation_seconds,
-                },
-            },
-        })
+                .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
+        }
+        scenario.origin = Some(path.to_path_buf());
+        Ok(scenario)
+    }
+
+    /// The resolved scenario as TOML (paths as resolved, every default written out);
+    /// [`from_toml`](Self::from_toml) reads it back to the same settings.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot write the scenario: {e}\n"))
+    }
+
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.integrator.method
+    }
+
+    /// Time step (s); 0 when the scenario has no `[time]` (`static`).
+    pub fn dt(&self) -> f64 {
+        self.time.map_or(0.0, |time| time.dt)
+    }
+
+    /// End time (s); 0 when the scenario has no `[time]` (`static`).
+    pub fn t_end(&self) -> f64 {
+        self.time.map_or(0.0, |time| time.end)
+    }
+
+    /// The Newton settings of a time step.
+    pub fn newton(&self) -> NewtonSettings {
+        self.integrator.newton()
+    }
+
+    /// The node masses.
+    pub fn mass_spec(&self) -> MassSpec {
+        match &self.masses {
+            Some(file) => MassSpec::File(file.clone()),
+            None => MassSpec::Uniform(self.mass.unwrap_or(DEFAULT_MASS)),
+        }
     }
 
     /// The settings an integrator is built with.
     pub fn integrator_settings(&self) -> IntegratorSettings {
         IntegratorSettings {
-            newton: self.newton,
-            newmark: self.newmark,
-            damping: self.damping,
-        }
-    }
-
-    /// How the time loop keeps frames and retries steps (the energy ceiling is the
-    /// runner's).
-    pub fn run_options(&self) -> crate::simulate::RunOptions<'static> {
-        crate::simulate::RunOptions {
-            every: self.output_every,
-            max_halvings: self.max_halvings,
-            ..Default::default()
+            newton: self.newton(),
+            newmark: self.integrator.newmark(),
+            damping: self.integrator.damping,
         }
     }
 
     /// Checks the settings that need no input file: time step, end time (except for
-    /// `static`), tolerance, iteration limit, Newmark parameters, damping, output stride
-    /// and a uniform mass.
+    /// `static`), tolerance, iteration limit, Newmark parameters, damping, output stride,
+    /// a uniform mass and the drawing keys.
     pub fn validate(&self) -> Result<(), InputError> {
         let origin = self.origin.as_deref();
         let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
-        if self.method != Method::Static {
+        if self.method() != Method::Static {
             self.validate_time()?;
         }
-        let NewmarkParameters { beta, gamma } = self.newmark;
+        let IntegratorSection {
+            beta,
+            gamma,
+            damping,
+            ..
+        } = self.integrator;
         if !(beta.is_finite() && beta > 0.0) {
             return fail(
                 "integrator.beta",
@@ -363,40 +581,30 @@ impl Scenario {
                 format!("gamma = {gamma}: Newmark's γ must be a finite number ≥ 0 (0.5 is usual)"),
             );
         }
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
+        if !(damping.is_finite() && damping >= 0.0) {
             return fail(
                 "integrator.damping",
-                format!(
-                    "damping = {}: it must be a finite number ≥ 0 (1/s; 0 is off)",
-                    self.damping
-                ),
+                format!("damping = {damping}: it must be a finite number ≥ 0 (1/s; 0 is off)"),
             );
         }
         self.validate_solver()?;
-        self.plots
-            .validate()
-            .map_err(|(key, message)| InputError::setting(origin, key, message))
+        self.output.validate_drawing(origin)
     }
 
     fn validate_time(&self) -> Result<(), InputError> {
         let origin = self.origin.as_deref();
         let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
-        if !(self.dt.is_finite() && self.dt > 0.0) {
+        let (dt, end) = (self.dt(), self.t_end());
+        if !(dt.is_finite() && dt > 0.0) {
             return fail(
                 "time.dt",
-                format!(
-                    "dt = {}: the time step must be a finite number > 0 (s)",
-                    self.dt
-                ),
+                format!("dt = {dt}: the time step must be a finite number > 0 (s)"),
             );
         }
-        if !(self.t_end.is_finite() && self.t_end >= 0.0) {
+        if !(end.is_finite() && end >= 0.0) {
             return fail(
                 "time.end",
-                format!(
-                    "end = {}: the end time must be a finite number ≥ 0 (s)",
-                    self.t_end
-                ),
+                format!("end = {end}: the end time must be a finite number ≥ 0 (s)"),
             );
         }
         self.time_grid()?;
@@ -406,37 +614,38 @@ impl Scenario {
     fn validate_solver(&self) -> Result<(), InputError> {
         let origin = self.origin.as_deref();
         let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
-        if !(self.newton.tolerance.is_finite() && self.newton.tolerance > 0.0) {
+        let integrator = &self.integrator;
+        if !(integrator.tolerance.is_finite() && integrator.tolerance > 0.0) {
             return fail(
                 "integrator.tolerance",
                 format!(
                     "tolerance = {}: it must be a finite number > 0 (N)",
-                    self.newton.tolerance
+                    integrator.tolerance
                 ),
             );
         }
-        if self.max_halvings > 30 {
+        if integrator.max_halvings > 30 {
             return fail(
                 "integrator.max_halvings",
                 format!(
                     "max_halvings = {}: at most 30 (2^30 sub-steps per step); 8 is the default",
-                    self.max_halvings
+                    integrator.max_halvings
                 ),
             );
         }
-        if self.newton.max_iterations == 0 {
+        if integrator.max_iterations == 0 {
             return fail(
                 "integrator.max_iterations",
                 "max_iterations must be at least 1".into(),
             );
         }
-        if self.output_every == 0 {
+        if self.output.every == 0 {
             return fail(
                 "output.every",
                 "every must be at least 1 (1 keeps every step)".into(),
             );
         }
-        if let MassSpec::Uniform(mass) = self.masses {
+        if let MassSpec::Uniform(mass) = self.mass_spec() {
             if !(mass.is_finite() && mass > 0.0) {
                 return fail(
                     "mass",
@@ -449,7 +658,7 @@ impl Scenario {
 
     /// The run's time grid.
     pub fn time_grid(&self) -> Result<TimeGrid, InputError> {
-        TimeGrid::new(self.dt, self.t_end)
+        TimeGrid::new(self.dt(), self.t_end())
             .map_err(|e| InputError::setting(self.origin.as_deref(), "time", e.to_string()))
     }
 }

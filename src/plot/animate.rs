@@ -9,7 +9,8 @@
 
 use super::shape::{max_strain, ShapeView};
 use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATION_FILE};
-use crate::io::results::{nearest_row, RunRecord, Trajectory};
+use crate::io::output::Summary;
+use crate::io::results::{nearest_row, Trajectory};
 use crate::network::Network;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -36,6 +37,27 @@ pub struct AnimationReport {
     pub size: (u32, u32),
     /// For the user.
     pub notes: Vec<String>,
+    /// Wall-clock time of the drawing (s).
+    pub wall_seconds: f64,
+}
+
+impl std::fmt::Display for AnimationReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "  animation: {} ({} frames, {}×{} px, {:.2} frames/s, {:.2} s long; drawn in {:.2} s)",
+            self.file.display(),
+            self.frames,
+            self.size.0,
+            self.size.1,
+            self.fps,
+            self.seconds,
+            self.wall_seconds
+        )?;
+        self.notes
+            .iter()
+            .try_for_each(|note| writeln!(f, "    note: {note}"))
+    }
 }
 
 /// The palette entry that marks a pixel unchanged from the previous frame.
@@ -136,8 +158,19 @@ pub fn animate_results(
     network: &Network,
     settings: &AnimationSettings,
 ) -> Result<AnimationReport, PlotError> {
+    let start = std::time::Instant::now();
+    let mut report = draw_animation(out_dir, network, settings)?;
+    report.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+fn draw_animation(
+    out_dir: &Path,
+    network: &Network,
+    settings: &AnimationSettings,
+) -> Result<AnimationReport, PlotError> {
     ensure_font();
-    let record = RunRecord::read(out_dir)?;
+    let record = Summary::read(out_dir)?;
     if record.equilibrium.is_some() {
         return Err(PlotError::Setting {
             key: "integrator.method",
@@ -289,6 +322,7 @@ pub fn animate_results(
         seconds: count as f64 / fps,
         size: (width, height),
         notes,
+        wall_seconds: 0.0,
     })
 }
 

@@ -29,10 +29,10 @@ pub use animate::{animate_results, AnimationReport};
 pub use chart::{Line, LineChart};
 pub use shape::{ShapeView, SVG_MAX_SPRINGS};
 
-use crate::io::output::ENERGY_FILE;
-use crate::io::results::{
-    nearest_row, spread_rows, ResultTable, ResultsError, RunRecord, Trajectory,
-};
+use crate::io::output::{Summary, ENERGY_FILE};
+use crate::io::results::{nearest_row, spread_rows, ResultTable, ResultsError, Trajectory};
+use crate::io::scenario::OutputSection;
+pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -65,10 +65,7 @@ pub struct AnimationSettings {
 
 impl Default for AnimationSettings {
     fn default() -> Self {
-        Self {
-            fps: 20.0,
-            seconds: 10.0,
-        }
+        PlotSettings::default().animation
     }
 }
 
@@ -90,59 +87,24 @@ pub struct PlotSettings {
 }
 
 impl Default for PlotSettings {
+    /// The `[output]` defaults.
     fn default() -> Self {
-        Self {
-            plots: true,
-            snapshots: None,
-            plot_nodes: None,
-            animate: false,
-            animation: AnimationSettings::default(),
-        }
+        Self::from(&OutputSection::default())
     }
 }
 
-/// The most frames an animation may have.
-pub const MAX_ANIMATION_FRAMES: usize = 10_000;
-
-impl PlotSettings {
-    /// Checks the values that need no network; `Err((key, message))`.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        if let Some(t) = self
-            .snapshots
-            .iter()
-            .flatten()
-            .find(|t| !t.is_finite() || **t < 0.0)
-        {
-            return Err((
-                "output.snapshots",
-                format!("snapshot time {t}: times must be finite numbers ≥ 0 (s)"),
-            ));
+impl From<&OutputSection> for PlotSettings {
+    fn from(output: &OutputSection) -> Self {
+        Self {
+            plots: output.plots,
+            snapshots: output.snapshots.clone(),
+            plot_nodes: output.plot_nodes.clone(),
+            animate: output.animation,
+            animation: AnimationSettings {
+                fps: output.animation_fps,
+                seconds: output.animation_seconds,
+            },
         }
-        let AnimationSettings { fps, seconds } = self.animation;
-        if !(fps.is_finite() && (0.5..=100.0).contains(&fps)) {
-            return Err((
-                "output.animation_fps",
-                format!(
-                    "animation_fps = {fps}: between 0.5 and 100 frames per second (20 is usual)"
-                ),
-            ));
-        }
-        if !(seconds.is_finite() && seconds > 0.0) {
-            return Err((
-                "output.animation_seconds",
-                format!("animation_seconds = {seconds}: the GIF's length must be > 0 s"),
-            ));
-        }
-        if fps * seconds > MAX_ANIMATION_FRAMES as f64 {
-            return Err((
-                "output.animation_seconds",
-                format!(
-                    "{fps} frames/s × {seconds} s is more than {MAX_ANIMATION_FRAMES} frames: \
-                     shorten the animation or lower the rate"
-                ),
-            ));
-        }
-        Ok(())
     }
 }
 
@@ -177,6 +139,35 @@ pub struct PlotReport {
     pub files: Vec<PathBuf>,
     /// For the user: snapshots moved to the nearest frame, frames or springs thinned out.
     pub notes: Vec<String>,
+    /// The folder drawn into.
+    pub dir: PathBuf,
+    /// Wall-clock time of the drawing (s).
+    pub wall_seconds: f64,
+}
+
+impl std::fmt::Display for PlotReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "  plots: {} files in {} ({:.2} s)",
+            self.files.len(),
+            self.dir.display(),
+            self.wall_seconds
+        )?;
+        self.notes
+            .iter()
+            .try_for_each(|note| writeln!(f, "    note: {note}"))
+    }
+}
+
+impl PlotSettings {
+    /// What to draw after a run of `scenario`: its `[output]` drawing keys, with no
+    /// animation of a static solve (nothing moves).
+    pub fn for_scenario(scenario: &crate::io::scenario::Scenario) -> Self {
+        let mut settings = Self::from(&scenario.output);
+        settings.animate &= scenario.method() != crate::Method::Static;
+        settings
+    }
 }
 
 /// Registers the embedded font once.
@@ -255,13 +246,25 @@ pub fn plot_results(
     network: &Network,
     settings: &PlotSettings,
 ) -> Result<PlotReport, PlotError> {
-    let record = RunRecord::read(out_dir)?;
+    let start = std::time::Instant::now();
+    let mut report = draw_results(out_dir, network, settings)?;
+    report.dir = out_dir.join(PLOTS_DIR);
+    report.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+fn draw_results(
+    out_dir: &Path,
+    network: &Network,
+    settings: &PlotSettings,
+) -> Result<PlotReport, PlotError> {
+    let record = Summary::read(out_dir)?;
     check_network(&record, network)?;
     let dir = out_dir.join(PLOTS_DIR);
     if let Some(equilibrium) = &record.equilibrium {
         return static_shapes(&record, equilibrium, network, &dir);
     }
-    if record.method == "static" {
+    if record.method == crate::Method::Static {
         return Err(PlotError::Setting {
             key: "integrator.method",
             message: format!(
@@ -351,8 +354,8 @@ pub fn remove_drawings(out_dir: &Path) -> std::io::Result<()> {
 
 /// A static run: `shape_t0` (the initial shape) and `shape_equilibrium`, on shared axes.
 fn static_shapes(
-    record: &RunRecord,
-    equilibrium: &crate::io::results::EquilibriumRecord,
+    record: &Summary,
+    equilibrium: &crate::io::output::EquilibriumSummary,
     network: &Network,
     dir: &Path,
 ) -> Result<PlotReport, PlotError> {
@@ -389,7 +392,7 @@ fn static_shapes(
 }
 
 /// The results must be of this network.
-fn check_network(record: &RunRecord, network: &Network) -> Result<(), PlotError> {
+fn check_network(record: &Summary, network: &Network) -> Result<(), PlotError> {
     if record.nodes != network.node_count() || record.dim != network.dim() {
         return Err(PlotError::Setting {
             key: "scenario",
@@ -494,7 +497,7 @@ fn series_rows(rows: usize, values_per_row: usize, report: &mut PlotReport) -> V
 
 /// What the plots of one run are drawn from.
 struct Drawing<'a> {
-    record: &'a RunRecord,
+    record: &'a Summary,
     trajectory: &'a Trajectory,
     network: &'a Network,
     settings: &'a PlotSettings,
@@ -713,7 +716,7 @@ impl Drawing<'_> {
 }
 
 fn energy_chart(
-    record: &RunRecord,
+    record: &Summary,
     table: &ResultTable,
     report: &mut PlotReport,
 ) -> Result<LineChart, PlotError> {

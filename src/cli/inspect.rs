@@ -1,0 +1,54 @@
+//! `springnet check` and `springnet info`: what a scenario holds, without running it.
+
+use anyhow::Result;
+use clap::Args;
+use springnet::io::scenario::Scenario;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Print the same as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+}
+
+pub fn info(args: &InfoArgs) -> Result<ExitCode> {
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let report = springnet::analysis::InfoReport::of(&scenario)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report.info)?);
+    } else {
+        print!("{report}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn check(args: &CheckArgs) -> Result<ExitCode> {
+    let start = std::time::Instant::now();
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let loaded = springnet::io::load(&scenario)?;
+    let network = &loaded.network;
+    for warning in &loaded.warnings {
+        eprintln!("warning: {warning}");
+    }
+    println!(
+        "{}: valid ({}D, {} nodes, {} springs, {} free DOFs, {} warnings), read in {:.3} s",
+        args.scenario.display(),
+        network.dim(),
+        network.node_count(),
+        network.springs().len(),
+        network.free_dofs().len(),
+        loaded.warnings.len(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,177 @@
+//! `springnet run`.
+
+use anyhow::Result;
+use clap::Args;
+use springnet::io::scenario::{Overrides, Scenario};
+use springnet::io::InputWarning;
+use springnet::network::Network;
+use springnet::plot::{animate_results, plot_results, PlotSettings};
+use springnet::runner::{run_scenario_with, RunControl};
+use springnet::RunStatus;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct RunArgs {
+    /// Scenario file (TOML); input paths in it are relative to its folder.
+    scenario: Option<PathBuf>,
+    /// Output folder. A folder holding another scenario's results is refused (see --force).
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Continue the run in OUT_DIR from its last complete frame (after a crash, a kill or
+    /// Ctrl-C); the scenario and input files must be the ones that made it.
+    #[arg(long, value_name = "OUT_DIR", conflicts_with = "force")]
+    resume: Option<PathBuf>,
+    /// Overwrite an output folder that holds other results.
+    #[arg(long)]
+    force: bool,
+    /// No progress bar (it shows only on a terminal, for runs longer than a second).
+    #[arg(long, short)]
+    quiet: bool,
+    #[command(flatten)]
+    overrides: Overrides,
+}
+
+/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT).
+const INTERRUPTED: u8 = 130;
+
+/// A flag that SIGINT and SIGTERM set; a second signal ends the process at once.
+pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        // Registered first, so it sees the flag already set by an earlier signal.
+        signal_hook::flag::register_conditional_shutdown(
+            signal,
+            i32::from(INTERRUPTED),
+            Arc::clone(&flag),
+        )?;
+        signal_hook::flag::register(signal, Arc::clone(&flag))?;
+    }
+    Ok(flag)
+}
+
+/// A progress bar on stderr that appears once a run has taken a second, on a terminal.
+#[derive(Debug)]
+struct Bar {
+    start: std::time::Instant,
+    bar: std::cell::OnceCell<indicatif::ProgressBar>,
+    last: std::cell::Cell<std::time::Instant>,
+}
+
+impl Bar {
+    fn new() -> Self {
+        let now = std::time::Instant::now();
+        Self {
+            start: now,
+            bar: std::cell::OnceCell::new(),
+            last: std::cell::Cell::new(now),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = self.bar.get() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl springnet::simulate::Progress for Bar {
+    fn update(&self, step: usize, steps: usize, time: f64) {
+        let now = std::time::Instant::now();
+        // Redraw at most 20 times a second, and not before the run has taken a second.
+        if now.duration_since(self.last.get()).as_millis() < 50
+            || now.duration_since(self.start).as_secs_f64() < 1.0
+        {
+            return;
+        }
+        self.last.set(now);
+        let bar = self.bar.get_or_init(|| {
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(steps as u64),
+                indicatif::ProgressDrawTarget::stderr(),
+            );
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} t = {msg} s, step {pos}/{len}, {per_sec}, ETA {eta}",
+                )
+                .expect("a valid template"),
+            );
+            bar
+        });
+        bar.set_position(step as u64);
+        bar.set_message(format!("{time:.4}"));
+    }
+}
+
+pub fn execute(args: &RunArgs) -> Result<ExitCode> {
+    let scenario = Scenario::resolve(args.scenario.as_deref(), &args.overrides)?;
+    let out = args.resume.as_ref().unwrap_or(&args.out);
+    let interrupt = interrupt_flag()?;
+    let print_warning = |w: &InputWarning| eprintln!("warning: {w}");
+    use std::io::IsTerminal;
+    let bar = Bar::new();
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
+    let control = RunControl {
+        resume: args.resume.is_some(),
+        force: args.force,
+        interrupt: Some(&interrupt),
+        on_warning: Some(&print_warning),
+        progress: show_progress.then_some(&bar as &dyn springnet::simulate::Progress),
+    };
+    let result = run_scenario_with(&scenario, out, &control);
+    bar.finish();
+    let result = result?;
+    print!("{result}");
+    let drawn = draw_after_run(out, &result.network, &PlotSettings::for_scenario(&scenario));
+    let s = &result.summary;
+    if let Some(error) = &result.error {
+        eprintln!("error: {error}");
+        eprintln!(
+            "  everything up to t = {} s is in {} (summary.json has \"status\": \"{}\")",
+            s.final_state.t,
+            out.display(),
+            s.status
+        );
+        if s.status == RunStatus::Interrupted {
+            eprintln!(
+                "  continue with: springnet run … --resume {}",
+                out.display()
+            );
+            return Ok(ExitCode::from(INTERRUPTED));
+        }
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(if drawn {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// The plots and animation `settings` ask for, of the run in `out`; false if one failed.
+fn draw_after_run(out: &Path, network: &Network, settings: &PlotSettings) -> bool {
+    let mut ok = true;
+    if settings.plots {
+        match plot_results(out, network, settings) {
+            Ok(report) => print!("{report}"),
+            Err(e) => {
+                eprintln!("error: plots: {e}");
+                ok = false;
+            }
+        }
+    }
+    if settings.animate {
+        match animate_results(out, network, &settings.animation) {
+            Ok(report) => print!("{report}"),
+            Err(e) => {
+                eprintln!("error: animation: {e}");
+                ok = false;
+            }
+        }
+    }
+    ok
+}

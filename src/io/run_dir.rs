@@ -1,0 +1,421 @@
+//! The output folder's rules: what may be written where.
+//!
+//! * [`fingerprint`] hashes everything that shapes a run's results (settings and input
+//!   file contents); `summary.json` records it, and a folder is overwritten or resumed
+//!   only by the scenario that made it ([`guard`]), or with `--force` ([`clear_results`]).
+//! * [`network_fingerprint`] hashes what a picture depends on; [`scenario_of_run`] checks
+//!   it before anything is drawn from a run.
+
+use super::output::{
+    Summary, ENERGY_FILE, SUMMARY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
+    VELOCITY_NPY,
+};
+use super::results::ResultsError;
+use super::scenario::{MassSpec, Scenario};
+use super::vtk::{PVD_FILE, VTK_DIR};
+use super::InputError;
+use crate::network::Network;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why an output folder may not be used, or could not be prepared.
+#[derive(Debug, Error)]
+pub enum RunDirError {
+    /// A file or folder could not be read, written or removed.
+    #[error("cannot write results to `{}`: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The folder holds something this run must not overwrite, or cannot resume.
+    #[error("`{}`: {message}", path.display())]
+    Refused {
+        /// The folder.
+        path: PathBuf,
+        /// What is there and what to do.
+        message: String,
+    },
+    /// The run's summary is unreadable.
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    /// The scenario of a run is bad, or its input files are.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The run was described by flags, so its summary names no scenario.
+    #[error(
+        "{}/summary.json names no scenario file (the run was described by flags): give it \
+         with --scenario",
+        out_dir.display()
+    )]
+    NoScenario {
+        /// The run's folder.
+        out_dir: PathBuf,
+    },
+    /// The scenario named for a run cannot be read.
+    #[error("the scenario of {} ({}); give another with --scenario", out_dir.display(), path.display())]
+    Scenario {
+        /// The run's folder.
+        out_dir: PathBuf,
+        /// The scenario file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: Box<InputError>,
+    },
+    /// The scenario's network is not the one that made the run.
+    #[error(
+        "the network of {} (nodes, springs, fixed nodes; fingerprint {now}) is not the one \
+         that made the results in {} (fingerprint {then}): the plots would draw another \
+         network. Give the scenario that made them with --scenario",
+        path.display(),
+        out_dir.display()
+    )]
+    OtherNetwork {
+        /// The scenario file.
+        path: PathBuf,
+        /// The run's folder.
+        out_dir: PathBuf,
+        /// The scenario's network fingerprint.
+        now: String,
+        /// The run's.
+        then: String,
+    },
+}
+
+/// The scenario's settings as springnet 0.1 hashed them (its `Debug` form, field by
+/// field): kept so that fingerprints, and so `--resume` and overwriting, carry over.
+#[derive(Debug)]
+#[allow(dead_code)] // read through `Debug` only
+struct Scenario01<'a> {
+    origin: Option<PathBuf>,
+    name: &'a str,
+    nodes: PathBuf,
+    springs: PathBuf,
+    fixed: &'a [usize],
+    masses: MassSpec,
+    gravity: &'a Option<Vec<f64>>,
+    dt: f64,
+    t_end: f64,
+    method: crate::Method,
+    newton: crate::solve::NewtonSettings,
+    newmark: crate::integrate::NewmarkParameters,
+    damping: f64,
+    max_halvings: usize,
+    allow_duplicate_springs: bool,
+    output_every: usize,
+    energy: bool,
+    format: super::output::OutputFormat,
+    output_nodes: &'a Option<Vec<usize>>,
+    vtk: bool,
+    plots: crate::plot::PlotSettings,
+}
+
+/// A 64-bit FNV-1a hash (hex) of everything that shapes a run's results: the scenario's
+/// settings and the contents of its input files (not their paths). Another springnet
+/// version may hash differently, and then refuses to resume.
+pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
+    let mut hash = Fnv1a::default();
+    let masses = match scenario.mass_spec() {
+        MassSpec::File(_) => MassSpec::File(PathBuf::new()),
+        uniform => uniform,
+    };
+    let canonical = Scenario01 {
+        origin: None,
+        name: &scenario.name,
+        nodes: PathBuf::new(),
+        springs: PathBuf::new(),
+        fixed: &scenario.fixed,
+        masses,
+        gravity: &scenario.gravity,
+        dt: scenario.dt(),
+        t_end: scenario.t_end(),
+        method: scenario.method(),
+        newton: scenario.newton(),
+        newmark: scenario.integrator.newmark(),
+        damping: scenario.integrator.damping,
+        max_halvings: scenario.integrator.max_halvings,
+        allow_duplicate_springs: scenario.allow_duplicate_springs,
+        output_every: scenario.output.every,
+        energy: scenario.output.energy,
+        format: scenario.output.format,
+        output_nodes: &scenario.output.nodes,
+        vtk: scenario.output.vtk,
+        plots: crate::plot::PlotSettings::default(),
+    };
+    hash.write(
+        format!("{canonical:?}")
+            .replacen("Scenario01", "Scenario", 1)
+            .as_bytes(),
+    );
+    if let Some(newer) = settings_since_01(scenario) {
+        hash.write(newer.as_bytes());
+    }
+    hash.write_file(&scenario.nodes)?;
+    hash.write_file(&scenario.springs)?;
+    if let MassSpec::File(path) = scenario.mass_spec() {
+        hash.write_file(&path)?;
+    }
+    Ok(format!("{:016x}", hash.0))
+}
+
+/// The keys [`Scenario01`] covers, by table (`""`: the top level).
+const KEYS_OF_01: [(&str, &[&str]); 3] = [
+    (
+        "",
+        &[
+            "name",
+            "nodes",
+            "springs",
+            "fixed",
+            "mass",
+            "masses",
+            "gravity",
+            "allow_duplicate_springs",
+            "time",
+        ],
+    ),
+    (
+        "integrator",
+        &[
+            "method",
+            "tolerance",
+            "max_iterations",
+            "beta",
+            "gamma",
+            "damping",
+            "max_halvings",
+            "reuse_factorization",
+            "linear_solver",
+        ],
+    ),
+    (
+        "output",
+        &[
+            "every",
+            "energy",
+            "format",
+            "nodes",
+            "vtk",
+            "plots",
+            "snapshots",
+            "plot_nodes",
+            "animation",
+            "animation_fps",
+            "animation_seconds",
+        ],
+    ),
+];
+
+/// The settings added after springnet 0.1, as TOML, or `None` where none is set: so a
+/// new setting enters the fingerprint by itself, and scenarios that do not use it keep
+/// their 0.1 fingerprint.
+fn settings_since_01(scenario: &Scenario) -> Option<String> {
+    let mut table = toml::Table::try_from(scenario).ok()?;
+    for (name, keys) in KEYS_OF_01 {
+        let section = match name {
+            "" => Some(&mut table),
+            name => table.get_mut(name).and_then(toml::Value::as_table_mut),
+        };
+        if let Some(section) = section {
+            keys.iter().for_each(|key| drop(section.remove(*key)));
+        }
+    }
+    table.retain(|_, value| value.as_table().is_none_or(|t| !t.is_empty()));
+    (!table.is_empty()).then(|| table.to_string())
+}
+
+/// A 64-bit FNV-1a hash (hex) of what a picture of the run depends on: the contents of
+/// the nodes and springs files and the fixed nodes. [`scenario_of_run`] checks it, so
+/// nothing is drawn with a network that has changed since the run.
+pub fn network_fingerprint(scenario: &Scenario) -> Result<String, InputError> {
+    let mut hash = Fnv1a::default();
+    hash.write_file(&scenario.nodes)?;
+    hash.write_file(&scenario.springs)?;
+    hash.write(format!("{:?}", scenario.fixed).as_bytes());
+    Ok(format!("{:016x}", hash.0))
+}
+
+/// The 64-bit Fowler–Noll–Vo hash, FNV-1a.
+struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    /// Hashes a file's contents, then a separator.
+    fn write_file(&mut self, path: &Path) -> Result<(), InputError> {
+        let mut file = std::fs::File::open(path).map_err(|e| InputError::io(path, e))?;
+        let mut buffer = vec![0; 1 << 16];
+        loop {
+            let n =
+                std::io::Read::read(&mut file, &mut buffer).map_err(|e| InputError::io(path, e))?;
+            if n == 0 {
+                break;
+            }
+            self.write(&buffer[..n]);
+        }
+        self.write(&[0xff]);
+        Ok(())
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// The result files springnet writes into an output folder.
+pub const RESULT_FILES: [&str; 7] = [
+    PVD_FILE,
+    TRAJECTORY_FILE,
+    VELOCITY_FILE,
+    TRAJECTORY_NPY,
+    VELOCITY_NPY,
+    ENERGY_FILE,
+    SUMMARY_FILE,
+];
+
+/// What a run asks of its output folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FolderUse {
+    /// A new run: the folder must be empty or hold this scenario's results.
+    Write {
+        /// Overwrite anything else (removing only springnet's result files).
+        force: bool,
+    },
+    /// Continue the run of this scenario in the folder.
+    Resume,
+}
+
+/// Refuses an output folder this run must not write into: one that holds anything but
+/// the results of this very scenario (its fingerprint `hash`), unless forced; or, to
+/// resume, one that holds no run of it. With `force`, the old results are removed
+/// ([`clear_results`]).
+pub fn guard(
+    out_dir: &Path,
+    hash: &str,
+    method: crate::Method,
+    use_: FolderUse,
+) -> Result<(), RunDirError> {
+    let refuse = |message: String| {
+        Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message,
+        })
+    };
+    let empty = match std::fs::read_dir(out_dir) {
+        Ok(mut entries) => entries.next().is_none(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
+        Err(source) => {
+            return Err(RunDirError::Io {
+                path: out_dir.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let recorded = Summary::read(out_dir)
+        .ok()
+        .map(|summary| summary.scenario_hash);
+    let same = recorded.as_deref() == Some(hash);
+    let force = match use_ {
+        FolderUse::Resume => {
+            if method == crate::Method::Static {
+                return refuse(
+                    "a static solve has nothing to resume: run it without --resume".into(),
+                );
+            }
+            return match recorded {
+                None if empty => {
+                    refuse("there is nothing to resume here: run without --resume".into())
+                }
+                None => refuse(format!(
+                    "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not \
+                     results springnet can resume"
+                )),
+                Some(recorded) if !same => refuse(format!(
+                    "these results come from a different scenario or different input files \
+                     (fingerprint {recorded}, this one is {hash}): resume with the scenario \
+                     that made them, or run without --resume into another folder"
+                )),
+                Some(_) => Ok(()),
+            };
+        }
+        FolderUse::Write { force } => force,
+    };
+    if empty || same {
+        return Ok(());
+    }
+    if !force {
+        let what = if recorded.is_some() {
+            "the results of a different scenario or different input files"
+        } else {
+            "files that are not this scenario's results"
+        };
+        return refuse(format!(
+            "the folder holds {what}; pass --force to overwrite them, --resume to continue \
+             a run of this scenario, or choose another --out"
+        ));
+    }
+    clear_results(out_dir)
+}
+
+/// `--force`: removes springnet's result files, `vtk/` and the drawings from `out_dir`,
+/// and nothing else.
+pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
+    let io_error = |path: PathBuf| move |source| RunDirError::Io { path, source };
+    let absent_is_fine = |result: std::io::Result<()>| match result {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    };
+    absent_is_fine(std::fs::remove_dir_all(out_dir.join(VTK_DIR)))
+        .map_err(io_error(out_dir.join(VTK_DIR)))?;
+    crate::plot::remove_drawings(out_dir)
+        .map_err(io_error(out_dir.join(crate::plot::PLOTS_DIR)))?;
+    for name in RESULT_FILES {
+        absent_is_fine(std::fs::remove_file(out_dir.join(name)))
+            .map_err(io_error(out_dir.join(name)))?;
+    }
+    Ok(())
+}
+
+/// The scenario and network of the run in `out_dir`: `given`, else the scenario its
+/// summary names; refused if that scenario's network (nodes, springs, fixed nodes) is not
+/// the one that made the run, so a picture never shows another network.
+pub fn scenario_of_run(
+    out_dir: &Path,
+    given: Option<&Path>,
+) -> Result<(Scenario, Network), RunDirError> {
+    let summary = Summary::read(out_dir)?;
+    let path = match given {
+        Some(path) => path.to_path_buf(),
+        None => summary
+            .scenario
+            .clone()
+            .ok_or_else(|| RunDirError::NoScenario {
+                out_dir: out_dir.to_path_buf(),
+            })?,
+    };
+    let scenario = Scenario::from_file(&path).map_err(|source| RunDirError::Scenario {
+        out_dir: out_dir.to_path_buf(),
+        path: path.clone(),
+        source: Box::new(source),
+    })?;
+    let now = network_fingerprint(&scenario)?;
+    let then = summary.network_hash;
+    if !then.is_empty() && then != now {
+        return Err(RunDirError::OtherNetwork {
+            path,
+            out_dir: out_dir.to_path_buf(),
+            now,
+            then,
+        });
+    }
+    let network = super::load(&scenario)?.network;
+    Ok((scenario, network))
+}
