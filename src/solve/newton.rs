@@ -310,8 +310,7 @@ fn likely_cause(
 pub struct NewtonSolver {
     settings: NewtonSettings,
     pattern: HessianPattern,
-    cholesky: Option<SparseCholesky>,
-    cg: Option<super::cg::JacobiCg>,
+    backend: LinearBackend,
     hessian_values: Vec<f64>,
     gradient: Vec<f64>,
     residual: Vec<f64>,
@@ -319,14 +318,10 @@ pub struct NewtonSolver {
     trial: Vec<f64>,
     /// Residual norms of the current (or last) solve, one per iterate.
     history: Vec<f64>,
-    /// The mass weight of the matrix last factorised, if its factor is usable.
-    factored_weight: Option<f64>,
-    /// Whether the last iteration contracted well enough to reuse its factorisation.
-    contracting: bool,
+    /// When the last factorisation may serve again.
+    reuse: FactorReuse,
     /// Factorisations performed, over the solver's life.
     factorizations: usize,
-    /// [`NewtonSettings::reuse_factorization`] decided for this network.
-    reuse: bool,
     /// Parallel spring forces for large networks.
     parallel: Option<assembly::ParallelGradient>,
 }
@@ -335,32 +330,27 @@ impl NewtonSolver {
     /// Builds the Hessian pattern and the symbolic factorisation for `network`.
     pub fn try_new(network: &Network, settings: NewtonSettings) -> Result<Self, LinearSolveError> {
         let pattern = HessianPattern::new(network);
-        let (cholesky, cg) = match (pattern.size(), settings.linear_solver) {
-            (0, _) => (None, None),
-            (n, LinearSolver::Cg) => (None, Some(super::cg::JacobiCg::new(n))),
-            (_, LinearSolver::Cholesky) => (Some(SparseCholesky::try_new(&pattern)?), None),
+        let backend = match (pattern.size(), settings.linear_solver) {
+            (0, _) => LinearBackend::Nothing,
+            (n, LinearSolver::Cg) => LinearBackend::Cg(super::cg::JacobiCg::new(n)),
+            (_, LinearSolver::Cholesky) => {
+                LinearBackend::Cholesky(Box::new(SparseCholesky::try_new(&pattern)?))
+            }
         };
         let n_free = pattern.size();
         Ok(Self {
             settings,
             hessian_values: vec![0.0; pattern.nnz()],
             pattern,
-            cholesky,
-            cg,
+            backend,
             gradient: vec![0.0; network.dof_count()],
             residual: vec![0.0; n_free],
             direction: vec![0.0; n_free],
             trial: network.initial_positions().to_vec(),
             history: Vec::with_capacity(settings.max_iterations + 1),
-            factored_weight: None,
-            contracting: false,
+            reuse: FactorReuse::new(settings.reuse_factorization, n_free),
             factorizations: 0,
             parallel: assembly::ParallelGradient::for_network(network),
-            reuse: match settings.reuse_factorization {
-                Reuse::Always => true,
-                Reuse::Never => false,
-                Reuse::Auto => n_free >= super::linear::SUPERNODAL_MIN_SIZE,
-            },
         })
     }
 
@@ -376,12 +366,24 @@ impl NewtonSolver {
 
     /// CG iterations over all solves (with [`LinearSolver::Cg`]).
     pub fn cg_iterations(&self) -> usize {
-        self.cg.as_ref().map_or(0, |cg| cg.iterations_total)
+        match &self.backend {
+            LinearBackend::Cg(cg) => cg.iterations_total,
+            _ => 0,
+        }
     }
 
     /// The sparse Cholesky factorisation; `None` when no DOF is free or CG solves.
     pub fn cholesky(&self) -> Option<&SparseCholesky> {
-        self.cholesky.as_ref()
+        match &self.backend {
+            LinearBackend::Cholesky(cholesky) => Some(cholesky),
+            _ => None,
+        }
+    }
+
+    /// Makes the next iteration factorise afresh, whatever [`NewtonSettings::reuse_factorization`]
+    /// would allow (so what follows does not depend on a factorisation made earlier).
+    pub fn refactorize_next(&mut self) {
+        self.reuse.invalidate();
     }
 
     /// Numeric factorisations performed so far (fewer than iterations with
@@ -486,10 +488,7 @@ impl NewtonSolver {
             }
             let mu = levenberg.as_ref().map_or(0.0, |l| l.mu);
             let weight = phi.mass_weight + mu;
-            let reuse = self.reuse
-                && levenberg.is_none()
-                && self.contracting
-                && self.factored_weight == Some(weight);
+            let reuse = levenberg.is_none() && self.reuse.allows(weight);
             if let Err(source) = self.newton_direction(phi, x, weight, reuse) {
                 match levenberg.as_mut() {
                     Some(l) => {
@@ -536,7 +535,7 @@ impl NewtonSolver {
                 Some((Accepted::Residual(norm), _)) => norm,
                 None if reuse => {
                     // A stale factor gave a poor direction: refactorise and try again.
-                    self.contracting = false;
+                    self.reuse.distrust();
                     continue;
                 }
                 None => {
@@ -546,14 +545,118 @@ impl NewtonSolver {
                     })
                 }
             };
-            self.contracting =
-                matches!(accepted, Some((_, true))) && residual_norm <= CHORD_CONTRACTION * before;
+            self.reuse
+                .observe(matches!(accepted, Some((_, true))), before, residual_norm);
         }
         Err(NewtonError::MaxIterations {
             iterations: self.settings.max_iterations,
             residual_norm,
             tolerance: self.settings.tolerance,
         })
+    }
+}
+
+/// The linear solver of the Newton iterations, chosen once per network.
+#[derive(Debug)]
+enum LinearBackend {
+    /// No free DOF: nothing to solve.
+    Nothing,
+    /// Sparse (or dense) Cholesky, refactorised only when [`FactorReuse`] says so.
+    Cholesky(Box<SparseCholesky>),
+    /// Jacobi-preconditioned conjugate gradients on the matrix values.
+    Cg(super::cg::JacobiCg),
+}
+
+impl LinearBackend {
+    /// Whether it keeps a factorisation that can serve more than one iteration.
+    fn factorizes(&self) -> bool {
+        matches!(self, Self::Cholesky(_))
+    }
+
+    /// Takes in new matrix `values` (Cholesky: factorises them).
+    fn update(&mut self, pattern: &HessianPattern, values: &[f64]) -> Result<(), LinearSolveError> {
+        match self {
+            Self::Cholesky(cholesky) => cholesky.factorize(pattern, values),
+            Self::Nothing | Self::Cg(_) => Ok(()),
+        }
+    }
+
+    /// Solves `A·direction = −residual` with the matrix last taken in.
+    fn solve(
+        &mut self,
+        pattern: &HessianPattern,
+        values: &[f64],
+        residual: &[f64],
+        direction: &mut [f64],
+    ) -> Result<(), LinearSolveError> {
+        match self {
+            Self::Nothing => Ok(()),
+            Self::Cholesky(cholesky) => {
+                for (d, r) in direction.iter_mut().zip(residual) {
+                    *d = -r;
+                }
+                cholesky.solve_in_place(direction);
+                Ok(())
+            }
+            Self::Cg(cg) => {
+                // CG from zero is odd in its right-hand side: solve for −direction.
+                cg.solve(pattern, values, residual, direction, CG_RELATIVE_TOLERANCE)?;
+                direction.iter_mut().for_each(|d| *d = -*d);
+                Ok(())
+            }
+        }
+    }
+}
+
+/// When the last factorisation may serve again (chord Newton,
+/// [`NewtonSettings::reuse_factorization`]): while Newton contracts the residual at least
+/// [`CHORD_CONTRACTION`] per full step, and only for a matrix of the same mass weight.
+#[derive(Debug)]
+struct FactorReuse {
+    /// The setting, decided for this network.
+    enabled: bool,
+    /// The mass weight of the matrix last factorised, if its factor is usable.
+    factored_weight: Option<f64>,
+    /// Whether the last iteration contracted well enough to reuse its factorisation.
+    contracting: bool,
+}
+
+impl FactorReuse {
+    fn new(setting: Reuse, free_dofs: usize) -> Self {
+        Self {
+            enabled: match setting {
+                Reuse::Always => true,
+                Reuse::Never => false,
+                Reuse::Auto => free_dofs >= super::linear::SUPERNODAL_MIN_SIZE,
+            },
+            factored_weight: None,
+            contracting: false,
+        }
+    }
+
+    /// Whether an iteration with matrix weight `weight` may use the last factorisation.
+    fn allows(&self, weight: f64) -> bool {
+        self.enabled && self.contracting && self.factored_weight == Some(weight)
+    }
+
+    /// A matrix of weight `weight` was factorised (`None` while it is being replaced).
+    fn factored(&mut self, weight: Option<f64>) {
+        self.factored_weight = weight;
+    }
+
+    /// The last factorisation must not serve again.
+    fn invalidate(&mut self) {
+        self.factored_weight = None;
+    }
+
+    /// A reused factorisation gave a poor direction: the next iteration factorises.
+    fn distrust(&mut self) {
+        self.contracting = false;
+    }
+
+    /// An iteration moved the residual norm from `before` to `after`, by a full step or not.
+    fn observe(&mut self, full_step: bool, before: f64, after: f64) {
+        self.contracting = full_step && after <= CHORD_CONTRACTION * before;
     }
 }
 
@@ -616,7 +719,8 @@ impl NewtonSolver {
         weight: f64,
         reuse: bool,
     ) -> Result<(), LinearSolveError> {
-        if let Some(cg) = self.cg.as_mut() {
+        if !(reuse && self.backend.factorizes()) {
+            self.reuse.factored(None);
             self.pattern.fill(
                 phi.network,
                 x,
@@ -624,43 +728,18 @@ impl NewtonSolver {
                 self.settings.hessian,
                 &mut self.hessian_values,
             );
-            for r in self.residual.iter_mut() {
-                *r = -*r;
+            self.backend.update(&self.pattern, &self.hessian_values)?;
+            if self.backend.factorizes() {
+                self.factorizations += 1;
+                self.reuse.factored(Some(weight));
             }
-            let solved = cg.solve(
-                &self.pattern,
-                &self.hessian_values,
-                &self.residual,
-                &mut self.direction,
-                CG_RELATIVE_TOLERANCE,
-            );
-            for r in self.residual.iter_mut() {
-                *r = -*r;
-            }
-            return solved.map(|_| ());
         }
-        let cholesky = self
-            .cholesky
-            .as_mut()
-            .expect("solve returns early without free DOFs");
-        if !reuse {
-            self.factored_weight = None;
-            self.pattern.fill(
-                phi.network,
-                x,
-                weight,
-                self.settings.hessian,
-                &mut self.hessian_values,
-            );
-            cholesky.factorize(&self.pattern, &self.hessian_values)?;
-            self.factorizations += 1;
-            self.factored_weight = Some(weight);
-        }
-        for (d, r) in self.direction.iter_mut().zip(&self.residual) {
-            *d = -r;
-        }
-        cholesky.solve_in_place(&mut self.direction);
-        Ok(())
+        self.backend.solve(
+            &self.pattern,
+            &self.hessian_values,
+            &self.residual,
+            &mut self.direction,
+        )
     }
 
     /// Backtracks along `self.direction` from `x` by halving until `Φ` decreases enough,

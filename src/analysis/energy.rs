@@ -1,0 +1,71 @@
+//! How much energy a state holds, and the scale a run's energy is judged by.
+
+use super::*;
+
+/// The energies of a state (J).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Energies {
+    /// `½ Σ m v²`.
+    pub kinetic: f64,
+    /// `Σ ½ k l ε²`.
+    pub elastic: f64,
+    /// `−Σ m g·x`.
+    pub gravity: f64,
+    /// Removed by damping since `t = 0`.
+    pub dissipated: f64,
+}
+
+impl Energies {
+    /// The energies of `state`.
+    pub fn of(network: &Network, state: &State) -> Self {
+        Self {
+            kinetic: kinetic_energy(network, &state.velocities),
+            elastic: elastic_energy(network, &state.positions),
+            gravity: gravity_energy(network, &state.positions),
+            dissipated: state.dissipated,
+        }
+    }
+
+    /// The mechanical energy `kinetic + elastic + gravity` (J).
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.elastic + self.gravity
+    }
+}
+
+/// `½ Σ m v²` (J) for velocities `v` (all DOFs).
+pub fn kinetic_energy(network: &Network, v: &[f64]) -> f64 {
+    0.5 * network
+        .dof_masses()
+        .iter()
+        .zip(v)
+        .map(|(m, v)| m * v * v)
+        .sum::<f64>()
+}
+
+/// A datum-free energy scale (J) of `state`, for when the static equilibrium is not
+/// known: its kinetic and elastic energy plus the work gravity does on the free nodes
+/// over the diagonal of the network's bounding box.
+pub fn energy_scale(network: &Network, state: &State) -> f64 {
+    let dim = network.dim();
+    let mut low = vec![f64::INFINITY; dim];
+    let mut high = vec![f64::NEG_INFINITY; dim];
+    for point in state.positions.chunks_exact(dim) {
+        for a in 0..dim {
+            low[a] = low[a].min(point[a]);
+            high[a] = high[a].max(point[a]);
+        }
+    }
+    let diagonal = low
+        .iter()
+        .zip(&high)
+        .map(|(l, h)| (h - l).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let weight: f64 = network
+        .free_dofs()
+        .iter()
+        .map(|&dof| network.external_force(dof).abs())
+        .sum();
+    let energies = Energies::of(network, state);
+    energies.kinetic + energies.elastic + weight * diagonal
+}
