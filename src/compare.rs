@@ -9,11 +9,10 @@
 //! `Δt_ref² · max|ẍ| / 8`.
 
 use crate::integrate::Method;
-use crate::io::output::ENERGY_FILE;
-use crate::io::output::{RunStatus, Summary};
-use crate::io::results::{ResultTable, ResultsError, Trajectory};
+use crate::io::output::RunStatus;
+use crate::io::results::{ResultsError, RunResults, Trajectory};
 use crate::io::scenario::{Scenario, TimeSettings};
-use crate::plot::{self, Line, LineChart, PlotError, PALETTE};
+use crate::plot::{self, PlotError};
 use crate::runner::{run_scenario_with, Failure, RunControl, RunnerError};
 use crate::simulate::RunError;
 use serde::Serialize;
@@ -160,9 +159,6 @@ pub enum CompareError {
     },
 }
 
-/// Nodes drawn in the y(t) overlays when `plot_nodes` is not given.
-pub const DEFAULT_OVERLAY_NODES: usize = 4;
-
 /// Runs `scenario` once per entry into `out_dir/<label>/`, then writes `compare.csv`,
 /// `compare.json` and the overlays `plots/compare_y_node<N>` and `plots/compare_energy`.
 /// `on_done` is told each row as its run ends.
@@ -235,8 +231,7 @@ pub fn compare(
     let network = network.expect("at least one run");
 
     let reference_dir = out_dir.join(reference.label());
-    let reference_record = Summary::read(&reference_dir)?;
-    let reference_frames = Trajectory::open(&reference_dir, &reference_record)?;
+    let reference_frames = RunResults::open(&reference_dir)?.trajectory;
     let all: Vec<usize> = (0..reference_frames.table.rows()).collect();
     let mut reference_rows: Vec<Vec<f64>> = Vec::with_capacity(all.len());
     reference_frames.table.visit(&all, |_, values| {
@@ -285,8 +280,7 @@ fn max_deviation(
     reference: &Trajectory,
     reference_rows: &[Vec<f64>],
 ) -> Result<Option<f64>, ResultsError> {
-    let record = Summary::read(dir)?;
-    let frames = Trajectory::open(dir, &record)?;
+    let frames = RunResults::open(dir)?.trajectory;
     if frames.nodes != reference.nodes || reference_rows.is_empty() {
         return Ok(None);
     }
@@ -407,100 +401,19 @@ fn write_outputs(
         serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
     )?);
 
-    // Overlays: y(t) (3D: z(t)) of a few nodes, and the total energy, one line per run.
-    let dim = network.dim();
-    let axis_name = ["x", "y", "z"][dim - 1];
-    let nodes: Vec<usize> = match &scenario.output.plot_nodes {
-        Some(nodes) => nodes.clone(),
-        None => (0..network.node_count())
-            .filter(|&n| !network.fixed_nodes()[n])
-            .take(DEFAULT_OVERLAY_NODES)
-            .collect(),
-    };
-    if let Some(&bad) = nodes.iter().find(|&&n| n >= network.node_count()) {
-        return Err(PlotError::Setting {
-            key: "output.plot_nodes",
-            message: format!(
-                "node {bad}, but the network has {} nodes",
-                network.node_count()
-            ),
-        }
-        .into());
-    }
-    let plots_dir = out_dir.join(plot::PLOTS_DIR);
-    let name = &scenario.name;
-    let mut series: Vec<Vec<Line>> = vec![Vec::new(); nodes.len()];
-    let mut energy_lines = Vec::new();
-    for (k, entry) in entries.iter().enumerate() {
-        let dir = out_dir.join(entry.label());
-        let record = Summary::read(&dir)?;
-        let frames = Trajectory::open(&dir, &record)?;
-        let color = PALETTE[k % PALETTE.len()];
-        let label = format!("{} Δt = {} s", entry.method, entry.dt);
-        let picked =
-            plot::series_rows_within_budget(frames.table.rows(), frames.table.columns.len());
-        let columns: Vec<Option<usize>> =
-            nodes.iter().map(|&n| frames.column(n, dim - 1)).collect();
-        let mut points: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(picked.len()); nodes.len()];
-        frames.table.visit(&picked, |_, values| {
-            for (p, c) in points.iter_mut().zip(&columns) {
-                if let Some(c) = c {
-                    p.push((values[0], values[*c]));
-                }
-            }
-            Ok(())
-        })?;
-        for (lines, points) in series.iter_mut().zip(points) {
-            lines.push(Line {
-                label: Some(label.clone()),
-                color,
-                points,
-                dashed: false,
-            });
-        }
-        let energy = dir.join(ENERGY_FILE);
-        if energy.exists() {
-            let table = ResultTable::open_csv(&energy)?;
-            let total = table.columns.iter().position(|c| c == "total");
-            if let Some(total) = total {
-                let picked = plot::series_rows_within_budget(table.rows(), table.columns.len());
-                let mut points = Vec::with_capacity(picked.len());
-                table.visit(&picked, |_, values| {
-                    points.push((values[0], values[total]));
-                    Ok(())
-                })?;
-                energy_lines.push(Line {
-                    label: Some(label.clone()),
-                    color,
-                    points,
-                    dashed: false,
-                });
-            }
-        }
-    }
-    for (node, lines) in nodes.iter().zip(series) {
-        let chart = LineChart {
-            title: format!("{name}: {axis_name}(t) of node {node}"),
-            x_label: "t (s)".into(),
-            y_label: format!("{axis_name} (m)"),
-            lines,
-            band: None,
-        };
-        files.extend(plot::save(
-            &chart,
-            &plots_dir,
-            &format!("compare_y_node{node}"),
-        )?);
-    }
-    if !energy_lines.is_empty() {
-        let chart = LineChart {
-            title: format!("{name}: total energy"),
-            x_label: "t (s)".into(),
-            y_label: "kinetic + elastic + gravity (J)".into(),
-            lines: energy_lines,
-            band: None,
-        };
-        files.extend(plot::save(&chart, &plots_dir, "compare_energy")?);
-    }
+    let runs: Vec<(PathBuf, String)> = entries
+        .iter()
+        .map(|e| {
+            let label = format!("{} Δt = {} s", e.method, e.dt);
+            (out_dir.join(e.label()), label)
+        })
+        .collect();
+    files.extend(plot::overlay_runs(
+        &runs,
+        network,
+        scenario.output.plot_nodes.as_deref(),
+        &scenario.name,
+        &out_dir.join(plot::PLOTS_DIR),
+    )?);
     Ok(files)
 }

@@ -13,7 +13,7 @@ use springnet::solve::{IncrementalPotential, NewtonError, NewtonSettings, Newton
 
 /// Homework network (b) (`examples/homework-b`, Δt = 0.1 s to 100 s) run with `method`
 /// into a fresh folder, with `edit` applied to the scenario first.
-fn homework_b(method: Method, edit: impl FnOnce(&mut Scenario)) -> ScenarioRun {
+fn run_homework_b(method: Method, edit: impl FnOnce(&mut Scenario)) -> ScenarioRun {
     let mut scenario =
         Scenario::from_file(&common::example("homework-b").join("scenario.toml")).unwrap();
     scenario.integrator.method = method;
@@ -59,7 +59,7 @@ fn drift_by_half(energy: &[(f64, f64)], available: f64) -> (f64, f64) {
 
 #[test]
 fn implicit_euler_loses_nearly_all_the_available_energy_on_network_b() {
-    let run = homework_b(Method::ImplicitEuler, |_| {});
+    let run = run_homework_b(Method::ImplicitEuler, |_| {});
     let lost = run.summary.energy_lost_fraction.unwrap();
     // Issue #3: "Implicit Euler loses more than 95 % of E₀ − E_eq".
     assert!(lost > 0.95, "lost {lost}");
@@ -68,7 +68,7 @@ fn implicit_euler_loses_nearly_all_the_available_energy_on_network_b() {
 
 #[test]
 fn newmark_keeps_the_energy_of_network_b_without_drift() {
-    let run = homework_b(Method::Newmark, |_| {});
+    let run = run_homework_b(Method::Newmark, |_| {});
     let lost = run.summary.energy_lost_fraction.unwrap();
     // Issue #3: "Newmark loses less than 3 % of it, and its total energy shows no drift".
     assert!(lost.abs() < 0.03, "lost {lost}");
@@ -86,7 +86,7 @@ fn newmark_keeps_the_energy_of_network_b_without_drift() {
 fn symplectic_euler_and_verlet_keep_a_bounded_energy_error_at_a_stable_dt() {
     // Δt = 0.1 s is below Δt_crit = 2/√30 ≈ 0.365 s of network (b).
     for (method, bound) in [(Method::SymplecticEuler, 0.25), (Method::Verlet, 0.05)] {
-        let run = homework_b(method, |_| {});
+        let run = run_homework_b(method, |_| {});
         assert_eq!(
             run.summary.status,
             springnet::RunStatus::Completed,
@@ -107,11 +107,11 @@ fn symplectic_euler_and_verlet_keep_a_bounded_energy_error_at_a_stable_dt() {
 
 #[test]
 fn static_equilibrium_of_network_b_agrees_with_the_end_of_the_implicit_run() {
-    let equilibrium = homework_b(Method::Static, |_| {});
+    let equilibrium = run_homework_b(Method::Static, |_| {});
     let eq = equilibrium.summary.equilibrium.as_ref().unwrap();
     // Issue #3: "positions whose residual is below 1e-10".
     assert!(eq.residual_norm < 1e-10, "{}", eq.residual_norm);
-    let settled = homework_b(Method::ImplicitEuler, |_| {});
+    let settled = run_homework_b(Method::ImplicitEuler, |_| {});
     for (a, b) in eq
         .positions
         .iter()
@@ -168,7 +168,7 @@ fn plain_newton_fails_on_network_b_at_rest_and_the_regularised_solve_does_not() 
 
 /// Node positions of network (b) after `[0, 1]` s with `method` and `dt`.
 fn network_b_at_one_second(method: Method, dt: f64) -> Vec<f64> {
-    let run = homework_b(method, |s| {
+    let run = run_homework_b(method, |s| {
         s.time = Some(TimeSettings { dt, end: 1.0 });
         s.output.every = 1_000_000;
         s.integrator.tolerance = 1e-10;
@@ -209,7 +209,7 @@ fn forward_euler_converges_on_network_b_as_dt_shrinks() {
 
 #[test]
 fn forward_euler_over_100_s_at_dt_0_01_stops_with_the_divergence_error() {
-    let run = homework_b(Method::ForwardEuler, |s| {
+    let run = run_homework_b(Method::ForwardEuler, |s| {
         s.apply(&Overrides {
             dt: Some(0.01),
             ..Overrides::default()

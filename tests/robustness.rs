@@ -4,31 +4,13 @@
 
 mod common;
 
-use serde_json::Value;
+use common::{homework_b_scenario, springnet as run, springnet_command as springnet, summary};
+
 use springnet::io::scenario::Scenario;
 use springnet::runner::run_scenario;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn springnet() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_springnet"))
-}
-
-fn run(args: &[&str]) -> Output {
-    springnet().args(args).output().expect("run springnet")
-}
-
-fn summary(dir: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-fn homework_b() -> String {
-    common::example("homework-b")
-        .join("scenario.toml")
-        .to_string_lossy()
-        .into_owned()
-}
 
 /// Complete lines in `path` (0 if it does not exist yet).
 fn lines(path: &Path) -> usize {
@@ -118,7 +100,7 @@ fn kill_and_resume_matches_an_uninterrupted_run(name: &str, args: &[&str], rows:
 #[test]
 fn implicit_euler_resumes_byte_identically_after_kill_9() {
     let args = [
-        &homework_b(),
+        &homework_b_scenario(),
         "--dt",
         "1e-5",
         "--t-end",
@@ -132,7 +114,7 @@ fn implicit_euler_resumes_byte_identically_after_kill_9() {
 #[test]
 fn damped_newmark_resumes_byte_identically_after_kill_9() {
     let args = [
-        &homework_b(),
+        &homework_b_scenario(),
         "--method",
         "newmark",
         "--damping",
@@ -150,7 +132,7 @@ fn damped_newmark_resumes_byte_identically_after_kill_9() {
 #[test]
 fn verlet_resumes_byte_identically_after_kill_9() {
     let args = [
-        &homework_b(),
+        &homework_b_scenario(),
         "--method",
         "verlet",
         "--dt",
@@ -177,7 +159,7 @@ fn sigterm_finishes_the_step_records_interrupted_and_exits_130() {
 fn interrupted_by(signal: &str) {
     let out = common::fresh_dir(&format!("signal-{signal}"));
     let args = [
-        &homework_b(),
+        &homework_b_scenario(),
         "--method",
         "symplectic-euler",
         "--dt",
@@ -235,7 +217,7 @@ fn other_network() -> PathBuf {
 fn results_of_another_scenario_are_never_overwritten_without_force() {
     let out = common::fresh_dir("overwrite");
     let out_s = out.to_str().unwrap();
-    let b = homework_b();
+    let b = homework_b_scenario();
     let other = other_network();
     let other_s = other.to_str().unwrap();
     assert!(run(&["run", &b, "--out", out_s, "--t-end", "1"])
@@ -289,9 +271,16 @@ fn results_of_another_scenario_are_never_overwritten_without_force() {
 fn resume_refuses_another_scenario_and_an_empty_folder() {
     let out = common::fresh_dir("resume-refuses");
     let out_s = out.to_str().unwrap();
-    assert!(run(&["run", &homework_b(), "--out", out_s, "--t-end", "1"])
-        .status
-        .success());
+    assert!(run(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        out_s,
+        "--t-end",
+        "1"
+    ])
+    .status
+    .success());
     let other = other_network();
     let refused = run(&[
         "run",
@@ -308,14 +297,19 @@ fn resume_refuses_another_scenario_and_an_empty_folder() {
         "{stderr}"
     );
     let empty = common::fresh_dir("resume-empty");
-    let refused = run(&["run", &homework_b(), "--resume", empty.to_str().unwrap()]);
+    let refused = run(&[
+        "run",
+        &homework_b_scenario(),
+        "--resume",
+        empty.to_str().unwrap(),
+    ]);
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("nothing to resume"));
 }
 
 #[test]
 fn output_is_byte_identical_across_runs_and_thread_counts() {
-    let b = homework_b();
+    let b = homework_b_scenario();
     for method in ["implicit-euler", "newmark", "verlet"] {
         let mut outputs = Vec::new();
         for threads in ["1", "2", "2"] {
@@ -392,7 +386,7 @@ fn resuming_a_finished_run_on_an_uneven_grid_changes_nothing() {
     // dt = 0.3 s to 1 s: the shortened last step ends at t = 1, off the k·dt grid.
     let out = common::fresh_dir("resume-uneven");
     let o = out.to_str().unwrap();
-    let b = homework_b();
+    let b = homework_b_scenario();
     assert!(run(&["run", &b, "--dt", "0.3", "--t-end", "1", "--out", o])
         .status
         .success());

@@ -66,6 +66,27 @@ impl Summary {
     }
 }
 
+/// A run read back: its summary and its frame file.
+#[derive(Debug)]
+pub struct RunResults {
+    /// `summary.json`.
+    pub summary: Summary,
+    /// `trajectory.csv` or `.npy`.
+    pub trajectory: Trajectory,
+}
+
+impl RunResults {
+    /// Reads `dir/summary.json` and opens the frame file it describes.
+    pub fn open(dir: &Path) -> Result<Self, ResultsError> {
+        let summary = Summary::read(dir)?;
+        let trajectory = Trajectory::open(dir, &summary)?;
+        Ok(Self {
+            summary,
+            trajectory,
+        })
+    }
+}
+
 #[derive(Debug)]
 enum Layout {
     /// Byte offset of every complete data row.

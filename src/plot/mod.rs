@@ -23,10 +23,12 @@
 
 mod animate;
 mod chart;
+mod overlay;
 mod shape;
 
 pub use animate::{animate_results, AnimationReport};
 pub use chart::{Line, LineChart};
+pub use overlay::{overlay_runs, DEFAULT_OVERLAY_NODES};
 pub use shape::{ShapeView, SVG_MAX_SPRINGS};
 
 use crate::io::output::{Summary, ENERGY_FILE};

@@ -1,7 +1,73 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod pictures;
+
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `springnet` binary, ready for arguments.
+pub fn springnet_command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_springnet"))
+}
+
+/// Runs `springnet ARGS` to its end.
+pub fn springnet(args: &[&str]) -> Output {
+    springnet_command()
+        .args(args)
+        .output()
+        .expect("run springnet")
+}
+
+/// Insists that `output` is a success; its stdout.
+pub fn ok(output: Output) -> String {
+    assert!(
+        output.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// Runs `springnet run ARGS --out DIR` into a fresh folder `DIR` named `out_name`.
+pub fn run_into(out_name: &str, args: &[&str]) -> (PathBuf, Output) {
+    let out = fresh_dir(out_name);
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    let output = springnet(&all);
+    (out, output)
+}
+
+/// Runs like [`run_into`] and insists on success.
+pub fn run_ok(out_name: &str, args: &[&str]) -> (PathBuf, Output) {
+    let (out, output) = run_into(out_name, args);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    (out, output)
+}
+
+/// `DIR/summary.json`, parsed.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The path of `examples/homework-b/scenario.toml` (homework network (b)).
+pub fn homework_b_scenario() -> String {
+    example("homework-b")
+        .join("scenario.toml")
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// A path as a command-line argument.
+pub fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
 
 /// A fresh, empty folder under cargo's per-target temporary folder.
 pub fn fresh_dir(name: &str) -> PathBuf {

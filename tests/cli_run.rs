@@ -1,50 +1,10 @@
-//! The `springnet` binary end to end: the README command, the output files, flag-only
-//! runs, output strides and a run that fails part-way.
+//! `springnet run` end to end: the README command, the output files, flag-only runs,
+//! output strides, methods and their settings, and a run that fails part-way.
 
 mod common;
 
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn springnet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_springnet"))
-        .args(args)
-        .output()
-        .expect("run springnet")
-}
-
-/// Runs `springnet run ARGS --out DIR` into a fresh folder `DIR` named `out_name`.
-fn run_into(out_name: &str, args: &[&str]) -> (PathBuf, Output) {
-    let out = common::fresh_dir(out_name);
-    let mut all = vec!["run"];
-    all.extend_from_slice(args);
-    all.extend_from_slice(&["--out", out.to_str().unwrap()]);
-    let output = springnet(&all);
-    (out, output)
-}
-
-/// Runs like [`run_into`] and insists on success.
-fn run_ok(out_name: &str, args: &[&str]) -> (PathBuf, Output) {
-    let (out, output) = run_into(out_name, args);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    (out, output)
-}
-
-fn summary(dir: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-fn homework_b_scenario() -> String {
-    common::example("homework-b")
-        .join("scenario.toml")
-        .to_string_lossy()
-        .into_owned()
-}
+use common::{homework_b_scenario, run_into, run_ok, springnet, summary};
+use std::path::Path;
 
 #[test]
 fn readme_command_writes_the_result_files() {
@@ -410,88 +370,6 @@ fn no_energy_flag_skips_the_energy_file() {
     assert!(s.get("energy").is_none());
 }
 
-#[test]
-fn check_reads_a_scenario_without_running_it() {
-    let output = springnet(&["check", &homework_b_scenario()]);
-    assert!(output.status.success());
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        stdout.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 0 warnings)"),
-        "{stdout}"
-    );
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
-    let duplicate = springnet(&[
-        "check",
-        corpus
-            .join("duplicate-spring/scenario.toml")
-            .to_str()
-            .unwrap(),
-    ]);
-    assert_eq!(duplicate.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&duplicate.stderr).contains("allow_duplicate_springs"));
-    let lonely = springnet(&[
-        "check",
-        corpus
-            .join("node-without-spring/scenario.toml")
-            .to_str()
-            .unwrap(),
-    ]);
-    assert!(lonely.status.success());
-    assert!(String::from_utf8_lossy(&lonely.stderr).contains("warning: "));
-}
-
-#[test]
-fn generated_networks_are_ready_to_run() {
-    // Springs: sheet 16 + 15 structural, 2·12 shear, 12 + 10 bending; cloth 9 + 8
-    // structural, 2·6 shear; lattice 12 + 12 + 9 edges and 2·(8 + 6 + 6) face diagonals.
-    for (shape, extra, nodes, springs, dim) in [
-        (
-            "sheet",
-            &["--nx", "5", "--ny", "4", "--shear", "--bend"][..],
-            20,
-            77,
-            2,
-        ),
-        ("cloth", &["--nx", "4", "--ny", "3"][..], 12, 29, 3),
-        (
-            "lattice",
-            &["--nx", "3", "--ny", "3", "--nz", "2"][..],
-            18,
-            73,
-            3,
-        ),
-    ] {
-        let dir = common::fresh_dir(&format!("generate-{shape}"));
-        let mut args = vec!["generate", shape];
-        args.extend_from_slice(extra);
-        args.extend_from_slice(&["--out", dir.to_str().unwrap(), "--t-end", "0.05"]);
-        let output = springnet(&args);
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        let scenario = dir.join("scenario.toml");
-        let (out, _) = run_ok(
-            &format!("generate-{shape}-run"),
-            &[scenario.to_str().unwrap()],
-        );
-        let s = summary(&out);
-        assert_eq!(s["status"], "completed", "{shape}");
-        assert_eq!(
-            (s["nodes"].as_u64(), s["springs"].as_u64()),
-            (Some(nodes), Some(springs)),
-            "{shape}"
-        );
-        assert_eq!(s["dim"], dim);
-        assert!(s["warnings"].as_array().unwrap().is_empty(), "{shape}: {s}");
-    }
-    let bad = springnet(&[
-        "generate", "sheet", "--nx", "1", "--ny", "5", "--out", "unused",
-    ]);
-    assert_eq!(bad.status.code(), Some(2));
-}
-
 /// Reads a 2-D little-endian float64 NPY file: its shape and values, checking the header
 /// against the NPY 1.0 format (magic, version, 64-byte alignment, dictionary).
 fn read_npy(path: &Path) -> ((usize, usize), Vec<f64>) {
@@ -590,70 +468,6 @@ fn bad_output_nodes_and_resuming_partial_output_are_refused() {
     ]);
     assert_eq!(resumed.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&resumed.stderr).contains("--resume needs the full state"));
-}
-
-#[test]
-fn info_on_network_b_reports_root_30_and_warns_about_node_1() {
-    // Issue #4: "info on network (b) reports ω_max = √30 rad/s (m = 1, t = 0) and
-    // Δt_crit = 2/√30 ≈ 0.365 s, and it warns about node 1".
-    let output = springnet(&["info", &homework_b_scenario(), "--json"]);
-    assert!(output.status.success());
-    let info: Value = serde_json::from_slice(&output.stdout).unwrap();
-    let omega_max = info["omega_max"].as_f64().unwrap();
-    assert!((omega_max - 30f64.sqrt()).abs() < 1e-9, "{omega_max}");
-    assert!((info["dt_crit"].as_f64().unwrap() - 2.0 / 30f64.sqrt()).abs() < 1e-9);
-    // Network (b)'s mass-scaled stiffness is diagonal at rest, so the Gershgorin bound is
-    // exact: Δt_safe = Δt_crit.
-    assert!((info["dt_safe"].as_f64().unwrap() - 2.0 / 30f64.sqrt()).abs() < 1e-12);
-    assert_eq!(info["frequencies_by"], "dense");
-    let warnings = info["warnings"].as_array().unwrap();
-    assert_eq!(warnings.len(), 1, "{warnings:?}");
-    assert!(warnings[0]
-        .as_str()
-        .unwrap()
-        .starts_with("node 1 has no stiffness along (0.000, 1.000)"));
-    let text = String::from_utf8(springnet(&["info", &homework_b_scenario()]).stdout).unwrap();
-    assert!(text.contains("Δt_crit = 2/ω_max = 0.365148 s"), "{text}");
-    assert!(text.contains("warning: node 1"), "{text}");
-}
-
-#[test]
-fn info_warns_about_loose_and_disconnected_parts() {
-    // Two chains: 0–1–2 with node 0 fixed, and 3–4 tied to nothing; node 5 alone.
-    let path = common::write_case(
-        "info-parts",
-        "0 0\n0 -1\n0 -2\n3 0\n3 -1\n9 9\n",
-        "0 1 10\n1 2 10\n3 4 10\n",
-        "fixed = [0]",
-        "dt = 0.1\nend = 1",
-    );
-    let output = springnet(&["info", path.to_str().unwrap(), "--json"]);
-    assert!(output.status.success());
-    let info: Value = serde_json::from_slice(&output.stdout).unwrap();
-    let warnings: Vec<&str> = info["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|w| w.as_str().unwrap())
-        .collect();
-    assert!(
-        warnings
-            .iter()
-            .any(|w| w.contains("2 disconnected parts (of 3, 2 nodes)")),
-        "{warnings:?}"
-    );
-    assert!(
-        warnings
-            .iter()
-            .any(|w| w.contains("tied to no fixed node (the one with node 3)")),
-        "{warnings:?}"
-    );
-    assert!(
-        warnings
-            .iter()
-            .any(|w| w.contains("1 node(s) have no spring")),
-        "{warnings:?}"
-    );
 }
 
 /// The values of the `DataArray` named `name` (or the first unnamed one) under `parent`.

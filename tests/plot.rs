@@ -1,135 +1,20 @@
-//! Plots, animation and `compare`, end to end through the binary: every PNG is decoded
-//! (the `image` crate) and every SVG parsed (roxmltree), and what they show is checked
-//! against the result files.
+//! `springnet plot`, `springnet animate` and the drawings after `springnet run`: PNG, SVG
+//! and GIF files checked by their contents.
 
 mod common;
 
-use std::collections::HashMap;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn springnet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_springnet"))
-        .args(args)
-        .output()
-        .expect("run springnet")
-}
-
-fn ok(output: Output) -> String {
-    assert!(
-        output.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn homework_b() -> String {
-    common::example("homework-b")
-        .join("scenario.toml")
-        .to_string_lossy()
-        .into_owned()
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-/// Size of a PNG and how many of its pixels are not white.
-fn png_ink(path: &Path) -> (u32, u32, usize) {
-    let image = image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .to_rgb8();
-    let ink = image.pixels().filter(|p| p.0 != [255, 255, 255]).count();
-    (image.width(), image.height(), ink)
-}
-
-/// An SVG file, parsed.
-struct Svg {
-    width: u32,
-    height: u32,
-    /// Element count by tag name.
-    tags: HashMap<String, usize>,
-    /// Every text element's content.
-    texts: Vec<String>,
-    /// `(tag, attributes)` of every element.
-    elements: Vec<(String, HashMap<String, String>)>,
-}
-
-fn svg(path: &Path) -> Svg {
-    let text = std::fs::read_to_string(path).unwrap();
-    let doc =
-        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let root = doc.root_element();
-    assert_eq!(root.tag_name().name(), "svg");
-    let size = |name: &str| root.attribute(name).unwrap().parse::<u32>().unwrap();
-    let mut tags = HashMap::new();
-    let mut texts = Vec::new();
-    let mut elements = Vec::new();
-    for node in doc.descendants().filter(|n| n.is_element()) {
-        let tag = node.tag_name().name().to_string();
-        *tags.entry(tag.clone()).or_insert(0) += 1;
-        if tag == "text" {
-            texts.push(node.text().unwrap_or("").to_string());
-        }
-        let attributes = node
-            .attributes()
-            .map(|a| (a.name().to_string(), a.value().to_string()))
-            .collect();
-        elements.push((tag, attributes));
-    }
-    Svg {
-        width: size("width"),
-        height: size("height"),
-        tags,
-        texts,
-        elements,
-    }
-}
-
-impl Svg {
-    fn has_text(&self, wanted: &str) -> bool {
-        self.texts.iter().any(|t| t.contains(wanted))
-    }
-
-    /// Elements of `tag` whose `attribute` is `value`.
-    fn with(&self, tag: &str, attribute: &str, value: &str) -> Vec<&HashMap<String, String>> {
-        self.elements
-            .iter()
-            .filter(|(t, a)| t == tag && a.get(attribute).map(String::as_str) == Some(value))
-            .map(|(_, a)| a)
-            .collect()
-    }
-}
-
-/// Checks that `stem`.png and `stem`.svg in `dir` agree in size and both show something.
-fn check_pair(dir: &Path, stem: &str) -> Svg {
-    let (w, h, ink) = png_ink(&dir.join(format!("{stem}.png")));
-    assert!(
-        ink > (w * h) as usize / 100,
-        "{stem}.png: only {ink} non-white pixels"
-    );
-    let svg = svg(&dir.join(format!("{stem}.svg")));
-    assert_eq!((svg.width, svg.height), (w, h), "{stem}");
-    assert!(
-        svg.tags.get("polyline").copied().unwrap_or(0) > 0,
-        "{stem}.svg draws no lines"
-    );
-    assert!(
-        svg.tags.get("text").copied().unwrap_or(0) > 5,
-        "{stem}.svg has no labels"
-    );
-    svg
-}
-
-const FREE: &str = "#1F77B4";
-const FIXED: &str = "#D62728";
+use common::pictures::{check_pair, svg, Svg, FIXED, FREE};
+use common::{homework_b_scenario, ok, s, springnet, springnet_command};
 
 #[test]
 fn run_draws_the_homework_plots_as_png_and_svg() {
     let out = common::fresh_dir("plots-homework-b");
-    let stdout = ok(springnet(&["run", &homework_b(), "--out", s(&out)]));
+    let stdout = ok(springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        s(&out),
+    ]));
     assert!(stdout.contains("plots: 14 files"), "{stdout}");
     let plots = out.join("plots");
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
@@ -262,7 +147,7 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
     let out = common::fresh_dir("plots-every-10");
     let stdout = ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&out),
         "--every",
@@ -371,7 +256,7 @@ fn stale_snapshots_are_replaced_and_force_removes_the_drawings() {
     let out = common::fresh_dir("plots-stale");
     ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&out),
         "--animate",
@@ -393,7 +278,7 @@ fn stale_snapshots_are_replaced_and_force_removes_the_drawings() {
     std::fs::write(out.join("plots/notes.txt"), "mine").unwrap();
     ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&out),
         "--force",
@@ -412,7 +297,7 @@ fn animate_writes_a_gif_of_the_asked_length_and_rate() {
     let out = common::fresh_dir("plots-animate");
     ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&out),
         "--no-plots",
@@ -482,120 +367,12 @@ fn plotting_a_run_described_by_flags_asks_for_its_scenario() {
     assert!(stderr.contains("give it with --scenario"), "{stderr}");
 }
 
-fn compare_rows(path: &Path) -> Vec<HashMap<String, String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    lines
-        .map(|line| {
-            header
-                .iter()
-                .zip(line.splitn(header.len(), ','))
-                .map(|(h, v)| (h.to_string(), v.to_string()))
-                .collect()
-        })
-        .collect()
-}
-
-#[test]
-fn compare_measures_every_method_against_the_finest_run() {
-    let out = common::fresh_dir("plots-compare");
-    let stdout = ok(springnet(&[
-        "compare",
-        &homework_b(),
-        "--methods",
-        "implicit-euler,newmark,verlet,newmark",
-        "--dt",
-        "0.1,0.1,0.1,0.05",
-        "--t-end",
-        "10",
-        "--out",
-        s(&out),
-    ]));
-    assert!(stdout.contains("(reference)"), "{stdout}");
-    let rows = compare_rows(&out.join("compare.csv"));
-    assert_eq!(rows.len(), 4);
-    let value = |row: usize, key: &str| rows[row][key].parse::<f64>().unwrap();
-    assert_eq!(rows[3]["method"], "newmark");
-    assert_eq!(value(3, "max_deviation"), 0.0);
-    for (row, fields) in rows.iter().enumerate() {
-        assert_eq!(value(row, "steps"), 10.0 / value(row, "dt"));
-        assert_eq!(fields["status"], "\"completed\"");
-    }
-    // Implicit Euler damps (it keeps a tenth of the energy at most); Newmark and Verlet
-    // keep it to within a few per cent at Δt = 0.1 s (issue 3's figures).
-    assert!(value(0, "energy_lost_fraction") > 0.9);
-    assert!(value(1, "energy_drift").abs() < 0.02);
-    assert!(value(2, "energy_drift").abs() < 0.05);
-    assert_eq!(value(2, "newton_iterations"), 0.0);
-
-    // The distance of Newmark at 0.1 s from Newmark at 0.05 s, recomputed from the files:
-    // every coarse frame k is fine frame 2k.
-    let (_, coarse) = common::read_csv(&out.join("newmark_dt0.1/trajectory.csv"));
-    let (_, fine) = common::read_csv(&out.join("newmark_dt0.05/trajectory.csv"));
-    let mut worst: f64 = 0.0;
-    for (k, row) in coarse.iter().enumerate() {
-        let reference = &fine[2 * k];
-        assert!((row[0] - reference[0]).abs() < 1e-12);
-        for node in 0..4 {
-            let dx = row[1 + 2 * node] - reference[1 + 2 * node];
-            let dy = row[2 + 2 * node] - reference[2 + 2 * node];
-            worst = worst.max(dx.hypot(dy));
-        }
-    }
-    assert!(worst > 0.0);
-    assert!(
-        (value(1, "max_deviation") - worst).abs() <= 1e-12 * worst,
-        "{} vs {worst}",
-        value(1, "max_deviation")
-    );
-
-    let plots = out.join("plots");
-    for stem in ["compare_y_node1", "compare_y_node3", "compare_energy"] {
-        let chart = check_pair(&plots, stem);
-        assert!(chart.has_text("implicit-euler Δt = 0.1 s"), "{stem}");
-        assert!(chart.has_text("newmark Δt = 0.05 s"), "{stem}");
-    }
-}
-
-#[test]
-fn compare_keeps_a_diverging_run_and_says_when_it_stopped() {
-    let out = common::fresh_dir("plots-compare-diverging");
-    let stdout = ok(springnet(&[
-        "compare",
-        &homework_b(),
-        "--methods",
-        "verlet,forward-euler",
-        "--dt",
-        "0.01,0.01",
-        "--t-end",
-        "30",
-        "--out",
-        s(&out),
-    ]));
-    // Forward Euler diverges at t = 26.24 s on network (b) at Δt = 0.01 s (issue 3).
-    assert!(stdout.contains("diverged at t = 26.24 s"), "{stdout}");
-    let rows = compare_rows(&out.join("compare.csv"));
-    assert_eq!(rows[1]["steps"], "2624");
-    assert!(rows[1]["max_deviation"].parse::<f64>().unwrap() > 0.1);
-    let bad = springnet(&[
-        "compare",
-        &homework_b(),
-        "--methods",
-        "verlet,newmark",
-        "--dt",
-        "0.1,0.2,0.3",
-    ]);
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("--dt has 3 values for 2 methods"));
-}
-
 #[test]
 fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
     let out = common::fresh_dir("plots-npy-subset");
     let stdout = ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&out),
         "--format",
@@ -620,7 +397,7 @@ fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
     let all = common::fresh_dir("plots-npy");
     ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&all),
         "--format",
@@ -641,7 +418,7 @@ fn a_static_run_draws_its_initial_shape_and_its_equilibrium() {
     let out = common::fresh_dir("plots-static");
     let stdout = ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--method",
         "static",
         "--out",
@@ -720,7 +497,7 @@ fn pictures_are_byte_identical_across_runs_and_thread_counts() {
     let out = common::fresh_dir("plots-deterministic");
     ok(springnet(&[
         "run",
-        &homework_b(),
+        &homework_b_scenario(),
         "--out",
         s(&out),
         "--t-end",
@@ -736,7 +513,7 @@ fn pictures_are_byte_identical_across_runs_and_thread_counts() {
     ];
     let first: Vec<Vec<u8>> = names.iter().map(|n| read(n)).collect();
     for threads in ["1", "2"] {
-        let status = Command::new(env!("CARGO_BIN_EXE_springnet"))
+        let status = springnet_command()
             .args(["animate", s(&out), "--seconds", "10"])
             .env("RAYON_NUM_THREADS", threads)
             .output()

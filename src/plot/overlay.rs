@@ -1,0 +1,108 @@
+//! Overlays of several runs of one network: y(t) (3D: z(t)) of a few nodes and the total
+//! energy, one line per run (what `springnet compare` draws).
+
+use super::{save, series_rows_within_budget, Line, LineChart, PlotError, PALETTE};
+use crate::io::output::ENERGY_FILE;
+use crate::io::results::{ResultTable, RunResults};
+use crate::network::Network;
+use std::path::{Path, PathBuf};
+
+/// Nodes drawn in the y(t) overlays when `plot_nodes` is not given.
+pub const DEFAULT_OVERLAY_NODES: usize = 4;
+
+/// Draws `compare_y_node<N>` for each of `plot_nodes` (default: the first
+/// [`DEFAULT_OVERLAY_NODES`] free nodes) and `compare_energy` (from the runs that wrote
+/// `energy.csv`) into `plots_dir`, one line per run `(folder, label)`, titled `name`.
+pub fn overlay_runs(
+    runs: &[(PathBuf, String)],
+    network: &Network,
+    plot_nodes: Option<&[usize]>,
+    name: &str,
+    plots_dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let dim = network.dim();
+    let axis_name = ["x", "y", "z"][dim - 1];
+    let nodes: Vec<usize> = match plot_nodes {
+        Some(nodes) => nodes.to_vec(),
+        None => (0..network.node_count())
+            .filter(|&n| !network.fixed_nodes()[n])
+            .take(DEFAULT_OVERLAY_NODES)
+            .collect(),
+    };
+    if let Some(&bad) = nodes.iter().find(|&&n| n >= network.node_count()) {
+        return Err(PlotError::Setting {
+            key: "output.plot_nodes",
+            message: format!(
+                "node {bad}, but the network has {} nodes",
+                network.node_count()
+            ),
+        });
+    }
+    let mut series: Vec<Vec<Line>> = vec![Vec::new(); nodes.len()];
+    let mut energy_lines = Vec::new();
+    let mut files = Vec::new();
+    for (k, (dir, label)) in runs.iter().enumerate() {
+        let frames = RunResults::open(dir)?.trajectory;
+        let color = PALETTE[k % PALETTE.len()];
+        let picked = series_rows_within_budget(frames.table.rows(), frames.table.columns.len());
+        let columns: Vec<Option<usize>> =
+            nodes.iter().map(|&n| frames.column(n, dim - 1)).collect();
+        let mut points: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(picked.len()); nodes.len()];
+        frames.table.visit(&picked, |_, values| {
+            for (p, c) in points.iter_mut().zip(&columns) {
+                if let Some(c) = c {
+                    p.push((values[0], values[*c]));
+                }
+            }
+            Ok(())
+        })?;
+        for (lines, points) in series.iter_mut().zip(points) {
+            lines.push(Line {
+                label: Some(label.clone()),
+                color,
+                points,
+                dashed: false,
+            });
+        }
+        let energy = dir.join(ENERGY_FILE);
+        if energy.exists() {
+            let table = ResultTable::open_csv(&energy)?;
+            let total = table.columns.iter().position(|c| c == "total");
+            if let Some(total) = total {
+                let picked = series_rows_within_budget(table.rows(), table.columns.len());
+                let mut points = Vec::with_capacity(picked.len());
+                table.visit(&picked, |_, values| {
+                    points.push((values[0], values[total]));
+                    Ok(())
+                })?;
+                energy_lines.push(Line {
+                    label: Some(label.clone()),
+                    color,
+                    points,
+                    dashed: false,
+                });
+            }
+        }
+    }
+    for (node, lines) in nodes.iter().zip(series) {
+        let chart = LineChart {
+            title: format!("{name}: {axis_name}(t) of node {node}"),
+            x_label: "t (s)".into(),
+            y_label: format!("{axis_name} (m)"),
+            lines,
+            band: None,
+        };
+        files.extend(save(&chart, plots_dir, &format!("compare_y_node{node}"))?);
+    }
+    if !energy_lines.is_empty() {
+        let chart = LineChart {
+            title: format!("{name}: total energy"),
+            x_label: "t (s)".into(),
+            y_label: "kinetic + elastic + gravity (J)".into(),
+            lines: energy_lines,
+            band: None,
+        };
+        files.extend(save(&chart, plots_dir, "compare_energy")?);
+    }
+    Ok(files)
+}
