@@ -170,78 +170,19 @@ fn draw_animation(
     settings: &AnimationSettings,
 ) -> Result<AnimationReport, PlotError> {
     ensure_font();
-    let record = Summary::read(out_dir)?;
-    if record.equilibrium.is_some() {
-        return Err(PlotError::Setting {
-            key: "integrator.method",
-            message: "a static solve has no motion to animate: `springnet plot` draws its \
-                      equilibrium"
-                .into(),
-        });
-    }
-    let trajectory = Trajectory::open(out_dir, &record)?;
-    super::check_network(&record, network)?;
-    if !trajectory.has_every_node(network.node_count()) {
-        return Err(PlotError::Setting {
-            key: "output.nodes",
-            message: "the frame files hold only some nodes: an animation needs every node \
-                      (leave [output] nodes out)"
-                .into(),
-        });
-    }
-    let times = &trajectory.table.times;
-    if times.is_empty() {
-        return Err(PlotError::Setting {
-            key: "output",
-            message: "no complete frame in the results: nothing to animate".into(),
-        });
-    }
-    let delay = (100.0 / settings.fps).round().max(1.0) as u16;
-    let fps = 100.0 / f64::from(delay);
-    let count = ((settings.seconds * fps).round() as usize).max(2);
-    let (first, last) = (times[0], times[times.len() - 1]);
-    let spacing = (last - first) / (count - 1) as f64;
-    let rows: Vec<usize> = (0..count)
-        .map(|i| nearest_row(times, first + spacing * i as f64))
-        .collect();
-    let mut notes = Vec::new();
-    if (fps - settings.fps).abs() > 1e-9 {
-        notes.push(format!(
-            "GIF delays are whole hundredths of a second: {} frames/s plays at {fps:.2}",
-            settings.fps
-        ));
-    }
-    let distinct = {
-        let mut d = rows.clone();
-        d.dedup();
-        d
-    };
-    if distinct.len() < count {
-        notes.push(format!(
-            "the run kept {} frames for {count} animation frames: some are shown more than once \
-             (keep more with a smaller [output] every)",
-            distinct.len()
-        ));
-    }
+    let (record, trajectory) = animated_run(out_dir, network)?;
+    let FramePlan {
+        delay,
+        fps,
+        count,
+        spacing,
+        rows,
+        distinct,
+        notes,
+    } = FramePlan::new(&trajectory.table.times, settings);
 
     // Pass 1: the axes that hold every animated frame.
-    let dim = network.dim();
-    let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
-    let mut strain: f64 = 0.0;
-    trajectory.table.visit(&distinct, |_, values| {
-        strain = strain.max(max_strain(network, &values[1..]));
-        for node in values[1..].chunks_exact(dim) {
-            for d in 0..dim {
-                low[d] = low[d].min(node[d]);
-                high[d] = high[d].max(node[d]);
-            }
-        }
-        Ok(())
-    })?;
-    let corners = [low, high];
-    let mut view =
-        ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
-    view.strain_scale = strain;
+    let view = animation_view(network, &trajectory, &distinct)?;
     let (width, height) = view.size();
     let decimals = stamp_decimals(spacing);
 
@@ -324,6 +265,124 @@ fn draw_animation(
         notes,
         wall_seconds: 0.0,
     })
+}
+
+/// Which kept frames an animation shows, and at what pace.
+struct FramePlan {
+    /// GIF delay per frame (1/100 s).
+    delay: u16,
+    /// The rate that delay plays at (frames/s).
+    fps: f64,
+    /// Animation frames.
+    count: usize,
+    /// Run time between animation frames (s).
+    spacing: f64,
+    /// The kept frame (row) of each animation frame.
+    rows: Vec<usize>,
+    /// `rows` without repeats.
+    distinct: Vec<usize>,
+    /// For the user.
+    notes: Vec<String>,
+}
+
+impl FramePlan {
+    /// The plan for `settings` over frames at `times` (not empty).
+    fn new(times: &[f64], settings: &AnimationSettings) -> Self {
+        let delay = (100.0 / settings.fps).round().max(1.0) as u16;
+        let fps = 100.0 / f64::from(delay);
+        let count = ((settings.seconds * fps).round() as usize).max(2);
+        let (first, last) = (times[0], times[times.len() - 1]);
+        let spacing = (last - first) / (count - 1) as f64;
+        let rows: Vec<usize> = (0..count)
+            .map(|i| nearest_row(times, first + spacing * i as f64))
+            .collect();
+        let mut notes = Vec::new();
+        if (fps - settings.fps).abs() > 1e-9 {
+            notes.push(format!(
+                "GIF delays are whole hundredths of a second: {} frames/s plays at {fps:.2}",
+                settings.fps
+            ));
+        }
+        let distinct = {
+            let mut d = rows.clone();
+            d.dedup();
+            d
+        };
+        if distinct.len() < count {
+            notes.push(format!(
+                "the run kept {} frames for {count} animation frames: some are shown more than once \
+                 (keep more with a smaller [output] every)",
+                distinct.len()
+            ));
+        }
+        Self {
+            delay,
+            fps,
+            count,
+            spacing,
+            rows,
+            distinct,
+            notes,
+        }
+    }
+}
+
+/// The run in `out_dir`, if it can be animated: a time integration of `network` with
+/// every node in its frame files and at least one complete frame.
+fn animated_run(out_dir: &Path, network: &Network) -> Result<(Summary, Trajectory), PlotError> {
+    let record = Summary::read(out_dir)?;
+    if record.equilibrium.is_some() {
+        return Err(PlotError::Setting {
+            key: "integrator.method",
+            message: "a static solve has no motion to animate: `springnet plot` draws its \
+                      equilibrium"
+                .into(),
+        });
+    }
+    let trajectory = Trajectory::open(out_dir, &record)?;
+    super::check_network(&record, network)?;
+    if !trajectory.has_every_node(network.node_count()) {
+        return Err(PlotError::Setting {
+            key: "output.nodes",
+            message: "the frame files hold only some nodes: an animation needs every node \
+                      (leave [output] nodes out)"
+                .into(),
+        });
+    }
+    if trajectory.table.times.is_empty() {
+        return Err(PlotError::Setting {
+            key: "output",
+            message: "no complete frame in the results: nothing to animate".into(),
+        });
+    }
+    Ok((record, trajectory))
+}
+
+/// The view whose axes hold every node in the frames `rows`, strains coloured against the
+/// largest strain among them.
+fn animation_view(
+    network: &Network,
+    trajectory: &Trajectory,
+    rows: &[usize],
+) -> Result<ShapeView, PlotError> {
+    let dim = network.dim();
+    let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
+    let mut strain: f64 = 0.0;
+    trajectory.table.visit(rows, |_, values| {
+        strain = strain.max(max_strain(network, &values[1..]));
+        for node in values[1..].chunks_exact(dim) {
+            for d in 0..dim {
+                low[d] = low[d].min(node[d]);
+                high[d] = high[d].max(node[d]);
+            }
+        }
+        Ok(())
+    })?;
+    let corners = [low, high];
+    let mut view =
+        ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
+    view.strain_scale = strain;
+    Ok(view)
 }
 
 #[cfg(test)]

@@ -580,8 +580,8 @@ impl Drawing<'_> {
             record,
             trajectory,
             network,
-            settings,
             dir,
+            ..
         } = *self;
         let dim = trajectory.dim;
         let axis = dim - 1; // y in 2D, z in 3D
@@ -589,75 +589,14 @@ impl Drawing<'_> {
         let fixed = network.fixed_nodes();
         // Column of each node's vertical coordinate.
         let column_of = |node: usize| trajectory.column(node, axis);
-        let chosen: Option<Vec<usize>> = match &settings.plot_nodes {
-            Some(nodes) => {
-                for &node in nodes {
-                    if column_of(node).is_none() {
-                        return Err(PlotError::Setting {
-                            key: "output.plot_nodes",
-                            message: format!(
-                                "node {node} is not in the results (the network has {} nodes{})",
-                                network.node_count(),
-                                if trajectory.has_every_node(network.node_count()) {
-                                    ""
-                                } else {
-                                    "; the frame files hold only [output] nodes"
-                                }
-                            ),
-                        });
-                    }
-                }
-                Some(nodes.clone())
-            }
-            None => {
-                let free: Vec<usize> = trajectory
-                    .nodes
-                    .iter()
-                    .copied()
-                    .filter(|&n| !fixed[n])
-                    .collect();
-                (free.len() <= MAX_NODE_LINES).then_some(free)
-            }
-        };
+        let chosen = self.chosen_nodes(axis)?;
         let rows = series_rows(
             trajectory.table.rows(),
             trajectory.table.columns.len(),
             report,
         );
-        let title_axis = format!("{axis_name} (m)");
         let chart = match chosen {
-            Some(nodes) => {
-                let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
-                let mut lines: Vec<Line> = nodes
-                    .iter()
-                    .enumerate()
-                    .map(|(k, n)| Line {
-                        label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
-                        color: PALETTE[k % PALETTE.len()],
-                        points: Vec::with_capacity(rows.len()),
-                        dashed: false,
-                    })
-                    .collect();
-                trajectory.table.visit(&rows, |_, values| {
-                    for (line, &c) in lines.iter_mut().zip(&columns) {
-                        line.points.push((values[0], values[c]));
-                    }
-                    Ok(())
-                })?;
-                LineChart {
-                    title: format!(
-                        "{}, {}: {axis_name}(t) of {} node{}",
-                        record.name,
-                        record.method,
-                        nodes.len(),
-                        if nodes.len() == 1 { "" } else { "s" }
-                    ),
-                    x_label: "t (s)".into(),
-                    y_label: title_axis,
-                    lines,
-                    band: None,
-                }
-            }
+            Some(nodes) => self.node_lines(&nodes, &rows, axis)?,
             None => {
                 // Many nodes span the whole network in y; their displacements from the
                 // initial positions show the motion.
@@ -714,6 +653,94 @@ impl Drawing<'_> {
         };
         report.files.extend(save(&chart, dir, "y_free_nodes")?);
         Ok(())
+    }
+
+    /// The nodes `plot_nodes` names (each must be in the results), or every free node in
+    /// the results if there are at most [`MAX_NODE_LINES`]; `None`: draw their envelope.
+    fn chosen_nodes(&self, axis: usize) -> Result<Option<Vec<usize>>, PlotError> {
+        let Drawing {
+            trajectory,
+            network,
+            settings,
+            ..
+        } = *self;
+        let fixed = network.fixed_nodes();
+        let column_of = |node: usize| trajectory.column(node, axis);
+        Ok(match &settings.plot_nodes {
+            Some(nodes) => {
+                for &node in nodes {
+                    if column_of(node).is_none() {
+                        return Err(PlotError::Setting {
+                            key: "output.plot_nodes",
+                            message: format!(
+                                "node {node} is not in the results (the network has {} nodes{})",
+                                network.node_count(),
+                                if trajectory.has_every_node(network.node_count()) {
+                                    ""
+                                } else {
+                                    "; the frame files hold only [output] nodes"
+                                }
+                            ),
+                        });
+                    }
+                }
+                Some(nodes.clone())
+            }
+            None => {
+                let free: Vec<usize> = trajectory
+                    .nodes
+                    .iter()
+                    .copied()
+                    .filter(|&n| !fixed[n])
+                    .collect();
+                (free.len() <= MAX_NODE_LINES).then_some(free)
+            }
+        })
+    }
+
+    /// One line of y(t) (3D: z(t)) per node in `nodes`, over the frames `rows`.
+    fn node_lines(
+        &self,
+        nodes: &[usize],
+        rows: &[usize],
+        axis: usize,
+    ) -> Result<LineChart, PlotError> {
+        let Drawing {
+            record, trajectory, ..
+        } = *self;
+        let axis_name = ["x", "y", "z"][axis];
+        let column_of = |node: usize| trajectory.column(node, axis);
+        let title_axis = format!("{axis_name} (m)");
+        let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
+        let mut lines: Vec<Line> = nodes
+            .iter()
+            .enumerate()
+            .map(|(k, n)| Line {
+                label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
+                color: PALETTE[k % PALETTE.len()],
+                points: Vec::with_capacity(rows.len()),
+                dashed: false,
+            })
+            .collect();
+        trajectory.table.visit(rows, |_, values| {
+            for (line, &c) in lines.iter_mut().zip(&columns) {
+                line.points.push((values[0], values[c]));
+            }
+            Ok(())
+        })?;
+        Ok(LineChart {
+            title: format!(
+                "{}, {}: {axis_name}(t) of {} node{}",
+                record.name,
+                record.method,
+                nodes.len(),
+                if nodes.len() == 1 { "" } else { "s" }
+            ),
+            x_label: "t (s)".into(),
+            y_label: title_axis,
+            lines,
+            band: None,
+        })
     }
 }
 
