@@ -31,8 +31,9 @@ pub const DEFAULT_MASS: f64 = 1.0;
 pub const MAX_ANIMATION_FRAMES: usize = 10_000;
 
 /// A complete run description, from a scenario file, the command line, or both: the
-/// top-level keys of the scenario file, then its tables.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// top-level keys of the scenario file, then its tables. (`Default` has no input files:
+/// the start of a run described by flags alone.)
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// The scenario file, or `None` when the run is described on the command line (not a
@@ -391,18 +392,8 @@ impl Scenario {
             return Err(ScenarioError::MissingFlags { missing });
         }
         Ok(Self {
-            origin: None,
             name: "command-line".into(),
-            nodes: PathBuf::new(),
-            springs: PathBuf::new(),
-            fixed: Vec::new(),
-            mass: None,
-            masses: None,
-            gravity: None,
-            allow_duplicate_springs: false,
-            time: None,
-            integrator: IntegratorSection::default(),
-            output: OutputSection::default(),
+            ..Self::default()
         })
     }
 
