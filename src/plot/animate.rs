@@ -171,20 +171,13 @@ fn draw_animation(
 ) -> Result<AnimationReport, PlotError> {
     ensure_font();
     let (record, trajectory) = animated_run(out_dir, network)?;
-    let FramePlan {
-        delay,
-        fps,
-        count,
-        spacing,
-        rows,
-        distinct,
-        notes,
-    } = FramePlan::new(&trajectory.table.times, settings);
+    let plan = FramePlan::new(&trajectory.table.times, settings);
+    let delay = plan.delay;
 
     // Pass 1: the axes that hold every animated frame.
-    let view = animation_view(network, &trajectory, &distinct)?;
+    let view = animation_view(network, &trajectory, &plan.distinct)?;
     let (width, height) = view.size();
-    let decimals = stamp_decimals(spacing);
+    let decimals = stamp_decimals(plan.spacing);
 
     // Pass 2: draw and encode a batch at a time.
     let path = out_dir.join(ANIMATION_FILE);
@@ -205,7 +198,7 @@ fn draw_animation(
         .map_err(|e| failed(e.to_string()))?;
     let title = format!("{}, {}", record.name, record.method);
     let mut previous: Option<Vec<u8>> = None;
-    for batch in rows.chunks(BATCH) {
+    for batch in plan.rows.chunks(BATCH) {
         let mut wanted = batch.to_vec();
         wanted.dedup();
         let mut frames: Vec<(usize, f64, Vec<f64>)> = Vec::with_capacity(wanted.len());
@@ -258,11 +251,11 @@ fn draw_animation(
     drop(encoder);
     Ok(AnimationReport {
         file: path,
-        frames: count,
-        fps,
-        seconds: count as f64 / fps,
+        frames: plan.count,
+        fps: plan.fps,
+        seconds: plan.count as f64 / plan.fps,
         size: (width, height),
-        notes,
+        notes: plan.notes,
         wall_seconds: 0.0,
     })
 }
