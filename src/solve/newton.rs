@@ -461,13 +461,7 @@ impl NewtonSolver {
                 residual_norm: 0.0,
             });
         }
-        let mut residual_norm = residual_into(
-            phi,
-            x,
-            &mut self.parallel,
-            &mut self.gradient,
-            &mut self.residual,
-        );
+        let mut residual_norm = self.residual_at(phi, x);
         self.history.clear();
         for iteration in 0..=self.settings.max_iterations {
             // Within the capacity reserved in `try_new`: no allocation.
@@ -513,25 +507,13 @@ impl NewtonSolver {
                     None => {
                         // The search may have left a trial's residual behind.
                         l.stiffen();
-                        residual_norm = residual_into(
-                            phi,
-                            x,
-                            &mut self.parallel,
-                            &mut self.gradient,
-                            &mut self.residual,
-                        );
+                        residual_norm = self.residual_at(phi, x);
                         continue;
                     }
                 }
             }
             residual_norm = match accepted {
-                Some((Accepted::Decrease, _)) => residual_into(
-                    phi,
-                    x,
-                    &mut self.parallel,
-                    &mut self.gradient,
-                    &mut self.residual,
-                ),
+                Some((Accepted::Decrease, _)) => self.residual_at(phi, x),
                 Some((Accepted::Residual(norm), _)) => norm,
                 None if reuse => {
                     // A stale factor gave a poor direction: refactorise and try again.
@@ -710,6 +692,18 @@ enum Accepted {
 }
 
 impl NewtonSolver {
+    /// Computes the free residual at `x` into `self.residual` (and `∇E` into
+    /// `self.gradient`); its 2-norm (N).
+    fn residual_at(&mut self, phi: &IncrementalPotential<'_>, x: &[f64]) -> f64 {
+        residual_into(
+            phi,
+            x,
+            &mut self.parallel,
+            &mut self.gradient,
+            &mut self.residual,
+        )
+    }
+
     /// Solves `(∇²E(x) + weight·M) Δx = −r` into `self.direction`, `r` being
     /// `self.residual` — with the last factorisation instead when `reuse`.
     fn newton_direction(
