@@ -195,6 +195,7 @@ pub fn compare(
         .expect("entries is not empty");
     let mut rows = Vec::with_capacity(entries.len());
     let mut network = None;
+    let mut diverged = Vec::with_capacity(entries.len());
     for entry in entries {
         let mut run = scenario.clone();
         run.integrator.method = entry.method;
@@ -225,6 +226,8 @@ pub fn compare(
             out_dir: dir,
         };
         on_done(&row);
+        let is_diverged = matches!(result.error, Some(Failure::Run(RunError::Diverged(_))));
+        diverged.push(is_diverged.then(|| row.status.clone()));
         rows.push(row);
         network = Some(result.network);
     }
@@ -246,6 +249,7 @@ pub fn compare(
         &network,
         entries,
         &rows,
+        &diverged,
         &reference.label(),
         out_dir,
     )?;
@@ -364,6 +368,7 @@ fn write_outputs(
     network: &crate::network::Network,
     entries: &[Entry],
     rows: &[Row],
+    diverged: &[Option<String>],
     reference: &str,
     out_dir: &Path,
 ) -> Result<Vec<PathBuf>, CompareError> {
@@ -401,11 +406,14 @@ fn write_outputs(
         serde_json::to_string_pretty(&json).unwrap_or_default() + "\n",
     )?);
 
-    let runs: Vec<(PathBuf, String)> = entries
+    // A diverged run's blow-up does not set the axes (it would flatten the others).
+    let runs: Vec<plot::OverlayRun> = entries
         .iter()
-        .map(|e| {
-            let label = format!("{} Δt = {} s", e.method, e.dt);
-            (out_dir.join(e.label()), label)
+        .zip(diverged)
+        .map(|(e, diverged)| plot::OverlayRun {
+            dir: out_dir.join(e.label()),
+            label: format!("{} Δt = {} s", e.method, e.dt),
+            diverged: diverged.clone(),
         })
         .collect();
     files.extend(plot::overlay_runs(

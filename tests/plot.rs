@@ -29,14 +29,14 @@ fn run_draws_the_homework_plots_as_png_and_svg() {
         let shape = check_pair(&plots, &format!("shape_t{t}"));
         assert!(shape.has_text(title), "shape_t{t}: {:?}", shape.texts);
         assert!(shape.has_text("x (m)") && shape.has_text("y (m)"));
-        // Four springs coloured by strain and the three strain colours of the legend; two
-        // markers of each kind, plus one of each in the legend.
+        // Four springs coloured by strain (the key's colour bar is boxes, not lines); two
+        // markers of each kind, plus one of each in the key.
         let springs = shape
             .elements
             .iter()
             .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
             .count();
-        assert_eq!(springs, 4 + 3, "t = {t}");
+        assert_eq!(springs, 4, "t = {t}");
         assert_eq!(shape.with("circle", "fill", FREE).len(), 2 + 1, "t = {t}");
         assert_eq!(shape.with("polygon", "fill", FIXED).len(), 2 + 1, "t = {t}");
     }

@@ -1,9 +1,9 @@
 //! Line charts over time: y(t) of nodes, energies, and the overlays of `compare`.
 
 use super::{drawing, Figure};
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// One line of a [`LineChart`].
 #[derive(Clone, Debug, PartialEq)]
@@ -16,6 +16,10 @@ pub struct Line {
     pub points: Vec<(f64, f64)>,
     /// Dashed rather than solid.
     pub dashed: bool,
+    /// Why this line does not set the axes (a diverged run: `diverged at t = 3.2 s`). It
+    /// is drawn clipped to the axes the other lines set, with a × where it leaves them,
+    /// and the key says so.
+    pub clipped: Option<String>,
 }
 
 /// A shaded range between two curves at the same x values.
@@ -62,23 +66,122 @@ pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// A chart in metres, seconds or joules on both axes.
-pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// Width of a line chart's plot side: axes, labels and margins (px); the key is added
+/// to the right of it.
+const CHART_WIDTH: u32 = 1000;
+/// Height of a line chart (px).
+const CHART_HEIGHT: u32 = 600;
+/// Font size of the key's text.
+const KEY_FONT: u32 = 15;
+/// Height of one text line of the key (px).
+const KEY_LINE: i32 = 20;
+/// Left of the key's text: room for the sample line (px).
+const KEY_TEXT_LEFT: i32 = 40;
+/// The key's border colour (the tests find the key by it).
+pub(crate) const KEY_BORDER: RGBColor = RGBColor(160, 160, 160);
 
-/// Draws the legend of every labelled series of `chart` in a translucent box.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    position: SeriesLabelPosition,
-    font_size: u32,
-) -> Result<(), String> {
-    chart
-        .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", font_size))
-        .draw()
-        .map_err(drawing)
+/// Width of `text` in the embedded font at `size` px (an estimate when the font cannot
+/// measure it).
+pub(crate) fn text_width(text: &str, size: u32) -> u32 {
+    ("sans-serif", size)
+        .into_font()
+        .box_size(text)
+        .map(|(w, _)| w)
+        .unwrap_or(text.chars().count() as u32 * size * 3 / 5)
+}
+
+/// Points of a polyline, in chart coordinates.
+pub(crate) type Polyline = Vec<(f64, f64)>;
+
+/// The parts of the polyline `points` inside `[x.0, x.1] × [y.0, y.1]`, and each point
+/// where it leaves that box (on its edge; the last finite point when it goes non-finite).
+pub(crate) fn clip_to(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+) -> (Vec<Polyline>, Polyline) {
+    let finite = |p: (f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let inside = |p: (f64, f64)| finite(p) && x.0 <= p.0 && p.0 <= x.1 && y.0 <= p.1 && p.1 <= y.1;
+    let mut pieces = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let mut exits = Vec::new();
+    if let [only] = points {
+        if inside(*only) {
+            pieces.push(vec![*only]);
+        }
+    }
+    for pair in points.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        if !(finite(a) && finite(b)) {
+            if inside(a) {
+                exits.push(a);
+            }
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current.clear();
+            continue;
+        }
+        // Liang–Barsky: the part t0..t1 of a→b inside the box.
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1): (f64, f64) = (0.0, 1.0);
+        let mut visible = true;
+        for (p, q) in [
+            (-dx, a.0 - x.0),
+            (dx, x.1 - a.0),
+            (-dy, a.1 - y.0),
+            (dy, y.1 - a.1),
+        ] {
+            if p == 0.0 {
+                visible &= q >= 0.0;
+            } else if p < 0.0 {
+                t0 = t0.max(q / p);
+            } else {
+                t1 = t1.min(q / p);
+            }
+        }
+        if !visible || t0 > t1 {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current.clear();
+            continue;
+        }
+        let at = |t: f64| (a.0 + t * dx, a.1 + t * dy);
+        if current.is_empty() || t0 > 0.0 {
+            if current.len() > 1 {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current = vec![at(t0)];
+        }
+        current.push(at(t1));
+        if t1 < 1.0 {
+            exits.push(at(t1));
+            pieces.push(std::mem::take(&mut current));
+        }
+    }
+    if current.len() > 1 {
+        pieces.push(current);
+    }
+    (pieces, exits)
+}
+
+/// What one entry of a line chart's key shows beside its text.
+enum Sample {
+    /// A short line; with a × for a clipped line that leaves the plot.
+    Line {
+        color: RGBColor,
+        dashed: bool,
+        cross: bool,
+    },
+    /// A filled box (a band).
+    Fill(RGBAColor),
+}
+
+/// One entry of the key: a sample and its text lines.
+struct KeyEntry {
+    sample: Sample,
+    text: Vec<String>,
 }
 
 impl LineChart {
@@ -87,7 +190,14 @@ impl LineChart {
             .band
             .iter()
             .flat_map(|b| b.lower.iter().chain(&b.upper));
-        let points = self.lines.iter().flat_map(|l| &l.points).chain(band_points);
+        // Lines that are clipped do not set the axes, unless every line is.
+        let all_clipped = self.lines.iter().all(|l| l.clipped.is_some());
+        let points = self
+            .lines
+            .iter()
+            .filter(|l| all_clipped || l.clipped.is_none())
+            .flat_map(|l| &l.points)
+            .chain(band_points);
         let (mut x0, mut x1, mut y0, mut y1) = (
             f64::INFINITY,
             f64::NEG_INFINITY,
@@ -103,11 +213,114 @@ impl LineChart {
         let x = if x1 > x0 { (x0, x1) } else { padded(x0, x1) };
         (x, padded(y0, y1))
     }
+
+    /// The key's entries, given which lines leave the axes.
+    fn key(&self, leaves: &[bool]) -> Vec<KeyEntry> {
+        let mut entries = Vec::new();
+        if let Some(band) = &self.band {
+            entries.push(KeyEntry {
+                sample: Sample::Fill(band.color.mix(0.25)),
+                text: vec![band.label.clone()],
+            });
+        }
+        for (line, &left) in self.lines.iter().zip(leaves) {
+            let Some(label) = &line.label else { continue };
+            let mut text = vec![label.clone()];
+            if let Some(why) = &line.clipped {
+                text.push(if left {
+                    format!("{why}: clipped, × where it leaves")
+                } else {
+                    why.clone()
+                });
+            }
+            entries.push(KeyEntry {
+                sample: Sample::Line {
+                    color: line.color,
+                    dashed: line.dashed,
+                    cross: left,
+                },
+                text,
+            });
+        }
+        entries
+    }
+
+    /// Width of the key column right of the plot (px); 0 without a key.
+    fn key_width(&self) -> u32 {
+        let leaves: Vec<bool> = self.lines.iter().map(|l| l.clipped.is_some()).collect();
+        let widest = self
+            .key(&leaves)
+            .iter()
+            .flat_map(|e| &e.text)
+            .map(|t| text_width(t, KEY_FONT))
+            .max();
+        widest.map_or(0, |w| (w + KEY_TEXT_LEFT as u32 + 24).clamp(140, 520))
+    }
+}
+
+/// Draws `entries` in a framed box at the top of `area` (the column right of the plot).
+fn draw_key<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[KeyEntry],
+    top: i32,
+) -> Result<(), String> {
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let (width, _) = area.dim_in_pixel();
+    let lines: usize = entries.iter().map(|e| e.text.len()).sum();
+    let bottom = top + 8 + KEY_LINE * lines as i32 + 4 * (entries.len() as i32 - 1) + 6;
+    let right = width as i32 - 12;
+    area.draw(&Rectangle::new(
+        [(0, top), (right, bottom)],
+        KEY_BORDER.stroke_width(1),
+    ))
+    .map_err(drawing)?;
+    let style = ("sans-serif", KEY_FONT)
+        .into_font()
+        .into_text_style(area)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let mut y = top + 8 + KEY_LINE / 2;
+    for entry in entries {
+        match entry.sample {
+            Sample::Line {
+                color,
+                dashed,
+                cross,
+            } => {
+                let style = color.stroke_width(2);
+                if dashed {
+                    for x in [8, 20] {
+                        area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], style))
+                            .map_err(drawing)?;
+                    }
+                } else {
+                    area.draw(&PathElement::new(vec![(8, y), (30, y)], style))
+                        .map_err(drawing)?;
+                }
+                if cross {
+                    area.draw(&Cross::new((19, y + KEY_LINE), 5, style))
+                        .map_err(drawing)?;
+                }
+            }
+            Sample::Fill(color) => {
+                area.draw(&Rectangle::new([(8, y - 6), (30, y + 6)], color.filled()))
+                    .map_err(drawing)?;
+            }
+        }
+        for text in &entry.text {
+            area.draw(&Text::new(text.as_str(), (KEY_TEXT_LEFT, y), style.clone()))
+                .map_err(drawing)?;
+            y += KEY_LINE;
+        }
+        y += 4;
+    }
+    Ok(())
 }
 
 impl Figure for LineChart {
     fn size(&self) -> (u32, u32) {
-        (1000, 600)
+        (CHART_WIDTH + self.key_width(), CHART_HEIGHT)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -117,7 +330,9 @@ impl Figure for LineChart {
     ) -> Result<(), String> {
         root.fill(&WHITE).map_err(drawing)?;
         let ((x0, x1), (y0, y1)) = self.bounds();
-        let mut chart = ChartBuilder::on(root)
+        // The key goes right of the plot: it never covers a curve.
+        let (plot, key_area) = root.split_horizontally(CHART_WIDTH);
+        let mut chart = ChartBuilder::on(&plot)
             .caption(&self.title, ("sans-serif", 22))
             .margin(12)
             .x_label_area_size(45)
@@ -140,37 +355,40 @@ impl Figure for LineChart {
                 .copied()
                 .chain(band.upper.iter().rev().copied())
                 .collect();
-            let fill = band.color.mix(0.25);
             chart
-                .draw_series(std::iter::once(Polygon::new(outline, fill.filled())))
-                .map_err(drawing)?
-                .label(&band.label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], fill.filled()));
+                .draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    band.color.mix(0.25).filled(),
+                )))
+                .map_err(drawing)?;
         }
-        let mut labelled = false;
+        let mut leaves = Vec::with_capacity(self.lines.len());
         for line in &self.lines {
             let style = line.color.stroke_width(2);
-            let points = line.points.iter().copied();
-            let series = if line.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(points, 8, 5, style))
-                    .map_err(drawing)?
+            let (pieces, exits) = if line.clipped.is_some() {
+                clip_to(&line.points, (x0, x1), (y0, y1))
             } else {
-                chart
-                    .draw_series(LineSeries::new(points, style))
-                    .map_err(drawing)?
+                (vec![line.points.clone()], Vec::new())
             };
-            if let Some(label) = &line.label {
-                labelled = true;
-                let color = line.color;
-                series.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+            for piece in pieces {
+                let points = piece.into_iter();
+                if line.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(points, 8, 5, style))
+                        .map_err(drawing)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(points, style))
+                        .map_err(drawing)?;
+                }
             }
+            chart
+                .draw_series(exits.iter().map(|&exit| Cross::new(exit, 7, style)))
+                .map_err(drawing)?;
+            leaves.push(!exits.is_empty());
         }
-        if labelled || self.band.is_some() {
-            draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 15)?;
-        }
+        let top = chart.plotting_area().get_base_pixel().1;
+        draw_key(&key_area, &self.key(&leaves), top)?;
         Ok(())
     }
 }

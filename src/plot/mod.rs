@@ -28,7 +28,7 @@ mod shape;
 
 pub use animate::{animate_results, AnimationReport};
 pub use chart::{Line, LineChart};
-pub use overlay::{overlay_runs, DEFAULT_OVERLAY_NODES};
+pub use overlay::{overlay_runs, OverlayRun, DEFAULT_OVERLAY_NODES};
 pub use shape::{ShapeView, SVG_MAX_SPRINGS};
 
 use crate::io::output::{Summary, ENERGY_FILE};
@@ -641,6 +641,7 @@ impl Drawing<'_> {
                         color: PALETTE[0],
                         points: mean,
                         dashed: false,
+                        clipped: None,
                     }],
                     band: Some(chart::Band {
                         label: "lowest to highest".into(),
@@ -720,6 +721,7 @@ impl Drawing<'_> {
                 color: PALETTE[k % PALETTE.len()],
                 points: Vec::with_capacity(rows.len()),
                 dashed: false,
+                clipped: None,
             })
             .collect();
         trajectory.table.visit(rows, |_, values| {
@@ -766,6 +768,7 @@ fn energy_chart(
             },
             points: Vec::with_capacity(rows.len()),
             dashed: name == "dissipated",
+            clipped: None,
         })
         .collect();
     table.visit(&rows, |_, values| {

@@ -10,11 +10,24 @@ use std::path::{Path, PathBuf};
 /// Nodes drawn in the y(t) overlays when `plot_nodes` is not given.
 pub const DEFAULT_OVERLAY_NODES: usize = 4;
 
+/// One run of an overlay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OverlayRun {
+    /// Its output folder.
+    pub dir: PathBuf,
+    /// Its legend entry.
+    pub label: String,
+    /// Why it does not set the axes: `diverged at t = 3.2 s`. Its lines are clipped to
+    /// the axes of the other runs, marked where they leave them, and the legend says so.
+    pub diverged: Option<String>,
+}
+
 /// Draws `compare_y_node<N>` for each of `plot_nodes` (default: the first
 /// [`DEFAULT_OVERLAY_NODES`] free nodes) and `compare_energy` (from the runs that wrote
-/// `energy.csv`) into `plots_dir`, one line per run `(folder, label)`, titled `name`.
+/// `energy.csv`) into `plots_dir`, one line per run, titled `name`. The axes are those
+/// of the runs that did not diverge.
 pub fn overlay_runs(
-    runs: &[(PathBuf, String)],
+    runs: &[OverlayRun],
     network: &Network,
     plot_nodes: Option<&[usize]>,
     name: &str,
@@ -41,7 +54,8 @@ pub fn overlay_runs(
     let mut series: Vec<Vec<Line>> = vec![Vec::new(); nodes.len()];
     let mut energy_lines = Vec::new();
     let mut files = Vec::new();
-    for (k, (dir, label)) in runs.iter().enumerate() {
+    for (k, run) in runs.iter().enumerate() {
+        let (dir, label) = (&run.dir, &run.label);
         let frames = RunResults::open(dir)?.trajectory;
         let color = PALETTE[k % PALETTE.len()];
         let picked = series_rows_within_budget(frames.table.rows(), frames.table.columns.len());
@@ -62,6 +76,7 @@ pub fn overlay_runs(
                 color,
                 points,
                 dashed: false,
+                clipped: run.diverged.clone(),
             });
         }
         let energy = dir.join(ENERGY_FILE);
@@ -80,6 +95,7 @@ pub fn overlay_runs(
                     color,
                     points,
                     dashed: false,
+                    clipped: run.diverged.clone(),
                 });
             }
         }

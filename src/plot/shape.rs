@@ -1,7 +1,7 @@
 //! The network's shape: springs as lines, free and fixed nodes with their own markers, in
 //! metres on both axes at an equal scale (3D networks in side view, x against z).
 
-use super::chart::{draw_legend, padded};
+use super::chart::{padded, KEY_BORDER};
 use super::{drawing, Figure};
 use crate::network::Network;
 use plotters::coord::Shift;
@@ -18,6 +18,11 @@ const TITLE_HEIGHT: u32 = 40;
 const MARGIN: u32 = 12;
 const X_LABELS: u32 = 45;
 const Y_LABELS: u32 = 75;
+/// Width of the column right of the plot that holds the key: the strain colour bar and
+/// the node markers (px). Outside the plot, it never covers the network.
+const KEY_WIDTH: u32 = 180;
+/// Font size of the key's text.
+const KEY_FONT: u32 = 14;
 
 /// Axes shared by every snapshot of a run, at an equal scale.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,7 +119,9 @@ impl ShapeView {
         } else {
             (padded(a0, a1), padded(u0, u1))
         };
-        let plot_width = width - 2 * MARGIN - Y_LABELS;
+        let plot_width = width
+            .saturating_sub(2 * MARGIN + Y_LABELS + KEY_WIDTH)
+            .max(100);
         let ratio = (up.1 - up.0) / (across.1 - across.0);
         let plot_height =
             ((plot_width as f64 * ratio).round() as u32).clamp(plot_width / 4, plot_width * 5 / 4);
@@ -204,6 +211,117 @@ impl ShapeFigure<'_> {
     }
 }
 
+/// Colour of the free nodes' markers.
+const FREE_COLOR: RGBColor = RGBColor(31, 119, 180);
+/// Colour of the fixed nodes' markers.
+const FIXED_COLOR: RGBColor = RGBColor(214, 39, 40);
+
+impl ShapeFigure<'_> {
+    /// The key in `area`, the column right of the plot, in a framed box: the strain
+    /// colour bar with its values (`−scale`, 0, `+scale`, and halfway when there is room)
+    /// and the node markers drawn.
+    fn draw_key<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        stride: usize,
+    ) -> Result<(), String> {
+        let (width, height) = area.dim_in_pixel();
+        let (left, top) = (0, MARGIN as i32);
+        let (right, bottom) = (width as i32 - MARGIN as i32, height as i32 - MARGIN as i32);
+        area.draw(&Rectangle::new(
+            [(left, top), (right, bottom)],
+            KEY_BORDER.stroke_width(1),
+        ))
+        .map_err(drawing)?;
+        let text = |label: &str, (x, y): (i32, i32)| {
+            let style = ("sans-serif", KEY_FONT)
+                .into_font()
+                .into_text_style(area)
+                .pos(Pos::new(HPos::Left, VPos::Center));
+            area.draw(&Text::new(label.to_string(), (x, y), style))
+                .map_err(drawing)
+        };
+        let row = 20;
+        let fixed = self.network.fixed_nodes();
+        let fixed_count = fixed.iter().filter(|f| **f).count();
+        let free_count = fixed.len() - fixed_count;
+        let markers: Vec<&str> = [
+            (free_count > 0 && free_count <= MAX_FREE_MARKERS).then_some("free nodes"),
+            (fixed_count > 0).then_some("fixed nodes"),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        let x = left + 10;
+        let mut y = top + 14;
+        let every = if stride > 1 {
+            format!(" (SVG: every {stride}th)")
+        } else {
+            String::new()
+        };
+        let scale = self.view.strain_scale;
+        if scale > 0.0 {
+            text(&format!("spring strain ε{every}"), (x, y))?;
+            let bar_top = y + 18;
+            let bar_bottom = (bottom - 10 - row * markers.len() as i32 - 8).max(bar_top + 20);
+            let bar_height = bar_bottom - bar_top;
+            let steps = (bar_height / 3).clamp(8, 64);
+            for k in 0..steps {
+                let (y0, y1) = (
+                    bar_top + bar_height * k / steps,
+                    bar_top + bar_height * (k + 1) / steps,
+                );
+                let relative = 1.0 - 2.0 * (f64::from(k) + 0.5) / f64::from(steps);
+                area.draw(&Rectangle::new(
+                    [(x, y0), (x + 16, y1)],
+                    strain_color(relative).filled(),
+                ))
+                .map_err(drawing)?;
+            }
+            let e = format_strain(scale);
+            let half = format_strain(0.5 * scale);
+            let mut ticks = vec![
+                (1.0, format!("+{e} stretched")),
+                (0.0, "0".to_string()),
+                (-1.0, format!("−{e} compressed")),
+            ];
+            if bar_height >= 120 {
+                ticks.push((0.5, format!("+{half}")));
+                ticks.push((-0.5, format!("−{half}")));
+            }
+            for (relative, label) in ticks {
+                let ty = bar_top + ((1.0 - relative) * 0.5 * f64::from(bar_height)).round() as i32;
+                area.draw(&PathElement::new(
+                    vec![(x + 16, ty), (x + 21, ty)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(drawing)?;
+                text(&label, (x + 25, ty))?;
+            }
+            y = bar_bottom + 8 + row / 2;
+        } else {
+            area.draw(&PathElement::new(
+                vec![(x, y), (x + 18, y)],
+                strain_color(0.0).stroke_width(2),
+            ))
+            .map_err(drawing)?;
+            text(&format!("springs{every}, unstrained"), (x + 25, y))?;
+            y += row;
+        }
+        for label in markers {
+            if label == "free nodes" {
+                area.draw(&Circle::new((x + 9, y), 5, FREE_COLOR.filled()))
+            } else {
+                area.draw(&TriangleMarker::new((x + 9, y), 7, FIXED_COLOR.filled()))
+            }
+            .map_err(drawing)?;
+            text(label, (x + 25, y))?;
+            y += row;
+        }
+        Ok(())
+    }
+}
+
 impl Figure for ShapeFigure<'_> {
     fn size(&self) -> (u32, u32) {
         self.view.size()
@@ -227,7 +345,8 @@ impl Figure for ShapeFigure<'_> {
         ))
         .map_err(drawing)?;
         let view = self.view;
-        let mut chart = ChartBuilder::on(&body)
+        let (plot, key) = body.split_horizontally(view.width.saturating_sub(KEY_WIDTH));
+        let mut chart = ChartBuilder::on(&plot)
             .margin(MARGIN)
             .x_label_area_size(X_LABELS)
             .y_label_area_size(Y_LABELS)
@@ -265,38 +384,9 @@ impl Figure for ShapeFigure<'_> {
                 PathElement::new(vec![point(s.i), point(s.j)], color(s).stroke_width(width))
             }))
             .map_err(drawing)?;
-        let every = if stride > 1 {
-            format!(" (every {stride}th)")
-        } else {
-            String::new()
-        };
-        let legend = |label: String, c: RGBColor| {
-            move |chart: &mut ChartContext<'_, DB, _>| -> Result<(), String> {
-                chart
-                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                    .map_err(drawing)?
-                    .label(label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                    });
-                Ok(())
-            }
-        };
-        if scale > 0.0 {
-            let e = format_strain(scale);
-            legend(
-                format!("spring{every} ε = +{e}, stretched"),
-                strain_color(1.0),
-            )(&mut chart)?;
-            legend("spring ε = 0".into(), strain_color(0.0))(&mut chart)?;
-            legend(format!("spring ε = −{e}, compressed"), strain_color(-1.0))(&mut chart)?;
-        } else {
-            legend(format!("springs{every}, unstrained"), strain_color(0.0))(&mut chart)?;
-        }
-
         let fixed = self.network.fixed_nodes();
         let free_count = fixed.iter().filter(|f| !**f).count();
-        let free_color = RGBColor(31, 119, 180);
+        let free_color = FREE_COLOR;
         if free_count <= MAX_FREE_MARKERS && free_count > 0 {
             let radius = if free_count <= 200 { 5 } else { 2 };
             chart
@@ -305,11 +395,9 @@ impl Figure for ShapeFigure<'_> {
                         .filter(|&n| !fixed[n])
                         .map(|n| Circle::new(point(n), radius, free_color.filled())),
                 )
-                .map_err(drawing)?
-                .label("free nodes")
-                .legend(move |(x, y)| Circle::new((x + 9, y), 5, free_color.filled()));
+                .map_err(drawing)?;
         }
-        let fixed_color = RGBColor(214, 39, 40);
+        let fixed_color = FIXED_COLOR;
         if free_count < fixed.len() {
             let size = if fixed.len() - free_count <= 200 {
                 8
@@ -322,11 +410,9 @@ impl Figure for ShapeFigure<'_> {
                         .filter(|&n| fixed[n])
                         .map(|n| TriangleMarker::new(point(n), size, fixed_color.filled())),
                 )
-                .map_err(drawing)?
-                .label("fixed nodes")
-                .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 7, fixed_color.filled()));
+                .map_err(drawing)?;
         }
-        draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
+        self.draw_key(&key, stride)?;
         if let Some(stamp) = &self.stamp {
             body.draw(&Text::new(
                 stamp.as_str(),

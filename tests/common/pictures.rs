@@ -22,6 +22,8 @@ pub struct Svg {
     pub texts: Vec<String>,
     /// `(tag, attributes)` of every element.
     pub elements: Vec<(String, HashMap<String, String>)>,
+    /// Every text element: its attributes and its content, trimmed.
+    pub labels: Vec<(HashMap<String, String>, String)>,
 }
 
 pub fn svg(path: &Path) -> Svg {
@@ -34,16 +36,21 @@ pub fn svg(path: &Path) -> Svg {
     let mut tags = HashMap::new();
     let mut texts = Vec::new();
     let mut elements = Vec::new();
+    let mut labels = Vec::new();
     for node in doc.descendants().filter(|n| n.is_element()) {
         let tag = node.tag_name().name().to_string();
         *tags.entry(tag.clone()).or_insert(0) += 1;
         if tag == "text" {
             texts.push(node.text().unwrap_or("").to_string());
         }
-        let attributes = node
+        let attributes: HashMap<String, String> = node
             .attributes()
             .map(|a| (a.name().to_string(), a.value().to_string()))
             .collect();
+        if tag == "text" {
+            let content = node.text().unwrap_or("").trim().to_string();
+            labels.push((attributes.clone(), content));
+        }
         elements.push((tag, attributes));
     }
     Svg {
@@ -52,12 +59,89 @@ pub fn svg(path: &Path) -> Svg {
         tags,
         texts,
         elements,
+        labels,
     }
+}
+
+/// A rectangle in pixels: left, top, right, bottom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rect {
+    pub left: f64,
+    pub top: f64,
+    pub right: f64,
+    pub bottom: f64,
+}
+
+impl Rect {
+    /// The smallest rectangle holding `points`, grown by `pad` on every side.
+    pub fn around(points: impl IntoIterator<Item = (f64, f64)>, pad: f64) -> Rect {
+        let mut r = Rect {
+            left: f64::INFINITY,
+            top: f64::INFINITY,
+            right: f64::NEG_INFINITY,
+            bottom: f64::NEG_INFINITY,
+        };
+        for (x, y) in points {
+            r.left = r.left.min(x - pad);
+            r.right = r.right.max(x + pad);
+            r.top = r.top.min(y - pad);
+            r.bottom = r.bottom.max(y + pad);
+        }
+        r
+    }
+
+    pub fn intersects(&self, other: &Rect) -> bool {
+        self.left < other.right
+            && other.left < self.right
+            && self.top < other.bottom
+            && other.top < self.bottom
+    }
+
+    pub fn contains(&self, (x, y): (f64, f64)) -> bool {
+        self.left <= x && x <= self.right && self.top <= y && y <= self.bottom
+    }
+}
+
+/// The numbers in a `points` attribute, as `(x, y)` pairs.
+pub fn points(attribute: &str) -> Vec<(f64, f64)> {
+    let v: Vec<f64> = attribute
+        .split([' ', ','])
+        .filter(|v| !v.is_empty())
+        .map(|v| v.parse().unwrap())
+        .collect();
+    v.chunks_exact(2).map(|p| (p[0], p[1])).collect()
 }
 
 impl Svg {
     pub fn has_text(&self, wanted: &str) -> bool {
         self.texts.iter().any(|t| t.contains(wanted))
+    }
+
+    /// The frame of the key (legend, colour bar): the rectangles springnet outlines in
+    /// its key colour.
+    pub fn key_boxes(&self) -> Vec<Rect> {
+        self.with("rect", "stroke", KEY_BORDER)
+            .iter()
+            .filter(|a| a.get("fill").map(String::as_str) == Some("none"))
+            .map(|a| {
+                let v = |k: &str| a[k].parse::<f64>().unwrap();
+                Rect {
+                    left: v("x"),
+                    top: v("y"),
+                    right: v("x") + v("width"),
+                    bottom: v("y") + v("height"),
+                }
+            })
+            .collect()
+    }
+
+    /// Text elements whose anchor point lies in `area`: `(x, y, text)`.
+    pub fn labels_in(&self, area: &Rect) -> Vec<(f64, f64, String)> {
+        self.labels
+            .iter()
+            .map(|(a, t)| (a["x"].parse().unwrap(), a["y"].parse().unwrap(), t.clone()))
+            .filter(|&(x, y, _)| area.contains((x, y)))
+            .collect()
     }
 
     /// Elements of `tag` whose `attribute` is `value`.
@@ -93,3 +177,11 @@ pub fn check_pair(dir: &Path, stem: &str) -> Svg {
 pub const FREE: &str = "#1F77B4";
 
 pub const FIXED: &str = "#D62728";
+
+/// The outline colour of the key's box.
+pub const KEY_BORDER: &str = "#A0A0A0";
+
+/// A number as springnet's labels write it (`−0.5` with a minus sign, `+1.682`).
+pub fn number(text: &str) -> Option<f64> {
+    text.replace('−', "-").trim_start_matches('+').parse().ok()
+}

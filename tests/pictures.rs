@@ -1,0 +1,339 @@
+//! Pictures a user can read (issue 12, part 5): keys beside what they explain, never
+//! over it; the strain colours' scale with its values; `compare`'s axes set by the runs
+//! that did not diverge.
+
+mod common;
+
+use common::pictures::{number, points, svg, Rect, Svg, FIXED, FREE};
+use common::{homework_b_scenario, ok, s, springnet};
+use std::path::Path;
+
+/// The one key box of a picture.
+fn key_box(picture: &Svg, name: &str) -> Rect {
+    let boxes = picture.key_boxes();
+    assert_eq!(boxes.len(), 1, "{name}: key boxes {boxes:?}");
+    boxes[0]
+}
+
+/// Centre of a marker: a circle's centre or a polygon's centroid.
+fn centre(tag: &str, a: &std::collections::HashMap<String, String>) -> (f64, f64) {
+    if tag == "circle" {
+        (a["cx"].parse().unwrap(), a["cy"].parse().unwrap())
+    } else {
+        let p = points(&a["points"]);
+        let n = p.len() as f64;
+        (
+            p.iter().map(|q| q.0).sum::<f64>() / n,
+            p.iter().map(|q| q.1).sum::<f64>() / n,
+        )
+    }
+}
+
+/// Checks one shape snapshot: the key box does not meet the network (its springs, with a
+/// marker's size around them), each marker kind has exactly its one sample in the key,
+/// and the key holds a colour bar, red at the top, blue at the bottom, with the tick
+/// labels `+scale`, `0`, `−scale` from top to bottom. The scale it shows is returned.
+fn check_shape_key(picture: &Svg, name: &str) -> f64 {
+    let key = key_box(picture, name);
+    let springs: Vec<(f64, f64)> = picture
+        .elements
+        .iter()
+        .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
+        .flat_map(|(_, a)| points(&a["points"]))
+        .collect();
+    assert!(!springs.is_empty(), "{name}: no springs drawn");
+    let network = Rect::around(springs, 8.0);
+    assert!(
+        !network.intersects(&key),
+        "{name}: the key {key:?} covers the network {network:?}"
+    );
+    for (tag, fill) in [("circle", FREE), ("polygon", FIXED)] {
+        let markers: Vec<(f64, f64)> = picture
+            .with(tag, "fill", fill)
+            .iter()
+            .map(|a| centre(tag, a))
+            .collect();
+        let in_key = markers.iter().filter(|&&m| key.contains(m)).count();
+        assert_eq!(in_key, 1, "{name}: {tag} samples in the key");
+        assert!(
+            markers
+                .iter()
+                .filter(|&&m| !key.contains(m))
+                .all(|&m| network.contains(m)),
+            "{name}: a {tag} marker outside the network's extent"
+        );
+    }
+
+    // The colour bar: filled rectangles inside the key, top to bottom.
+    let mut bar: Vec<(f64, [u8; 3])> = picture
+        .elements
+        .iter()
+        .filter(|(tag, a)| tag == "rect" && a.get("fill").is_some_and(|f| f.starts_with('#')))
+        .filter_map(|(_, a)| {
+            let (x, y): (f64, f64) = (a["x"].parse().unwrap(), a["y"].parse().unwrap());
+            let fill = &a["fill"];
+            let channel = |c: usize| u8::from_str_radix(&fill[1 + 2 * c..3 + 2 * c], 16).unwrap();
+            let rgb = [channel(0), channel(1), channel(2)];
+            (key.contains((x, y)) && rgb != [255, 255, 255]).then_some((y, rgb))
+        })
+        .collect();
+    bar.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(bar.len() >= 8, "{name}: colour bar of {} boxes", bar.len());
+    let (top, bottom) = (bar[0].1, bar[bar.len() - 1].1);
+    assert!(
+        top[0] > 180 && top[2] < 60,
+        "{name}: top of the bar {top:?}"
+    );
+    assert!(
+        bottom[2] > 150 && bottom[0] < 60,
+        "{name}: bottom of the bar {bottom:?}"
+    );
+
+    // Tick labels: the first number of each label in the key, with its height.
+    let ticks: Vec<(f64, f64)> = picture
+        .labels_in(&key)
+        .iter()
+        .filter_map(|(_, y, t)| number(t.split_whitespace().next()?).map(|v| (*y, v)))
+        .collect();
+    let value_at = |wanted: &str| {
+        picture
+            .labels_in(&key)
+            .iter()
+            .find(|(_, _, t)| t.contains(wanted))
+            .map(|(_, y, t)| (*y, number(t.split_whitespace().next().unwrap()).unwrap()))
+            .unwrap_or_else(|| {
+                panic!(
+                    "{name}: no `{wanted}` label in {:?}",
+                    picture.labels_in(&key)
+                )
+            })
+    };
+    let (y_high, high) = value_at("stretched");
+    let (y_low, low) = value_at("compressed");
+    let zero = ticks
+        .iter()
+        .find(|(_, v)| *v == 0.0)
+        .unwrap_or_else(|| panic!("{name}: no 0 tick in {ticks:?}"));
+    assert!(high > 0.0 && low == -high, "{name}: ticks {high}, {low}");
+    assert!(
+        y_high < zero.0 && zero.0 < y_low,
+        "{name}: tick order {y_high}, {}, {y_low}",
+        zero.0
+    );
+    // Every tick label lies between the extremes, in order of value.
+    let mut ordered = ticks.clone();
+    ordered.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(
+        ordered.windows(2).all(|w| w[0].1 > w[1].1),
+        "{name}: ticks not descending: {ordered:?}"
+    );
+    assert!(picture
+        .labels_in(&key)
+        .iter()
+        .any(|(_, _, t)| t.contains("strain ε")));
+    high
+}
+
+#[test]
+fn shape_plots_keep_their_key_beside_the_network_with_a_strain_colour_bar() {
+    let out = common::fresh_dir("pictures-homework-b");
+    ok(springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--out",
+        s(&out),
+    ]));
+    // Network (b): springs 0–1, 1–2, 0–3, 2–3; rest lengths from the initial positions.
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let strain = |r: &[f64], i: usize, j: usize| {
+        let length = |r: &[f64]| (r[1 + 2 * i] - r[1 + 2 * j]).hypot(r[2 + 2 * i] - r[2 + 2 * j]);
+        length(r) / length(&rows[0]) - 1.0
+    };
+    // The snapshots (t = 0, 0.1, 1, 10, 100 s: frames 0, 1, 10, 100, 1000) share one scale,
+    // the largest |ε| among them.
+    let scale = [0, 1, 10, 100, 1000]
+        .iter()
+        .flat_map(|&f| [(0, 1), (1, 2), (0, 3), (2, 3)].map(|(i, j)| strain(&rows[f], i, j).abs()))
+        .fold(0.0, f64::max);
+    assert!(scale > 0.01, "{scale}");
+    for t in ["0", "0.1", "1", "10", "100"] {
+        let name = format!("shape_t{t}");
+        let shown = check_shape_key(&svg(&out.join(format!("plots/{name}.svg"))), &name);
+        // Printed to three decimals.
+        assert!(
+            (shown - scale).abs() <= 5e-4 + 1e-12,
+            "{name}: colour bar to {shown}, largest strain {scale}"
+        );
+    }
+}
+
+#[test]
+fn a_generated_sheet_fills_its_plot_and_the_key_stays_beside_it() {
+    let dir = common::fresh_dir("pictures-sheet");
+    ok(springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "8",
+        "--ny",
+        "8",
+        "--shear",
+        "--out",
+        s(&dir),
+    ]));
+    let out = dir.join("out");
+    ok(springnet(&[
+        "run",
+        s(&dir.join("scenario.toml")),
+        "--t-end",
+        "0.1",
+        "--out",
+        s(&out),
+    ]));
+    let mut checked = 0;
+    for entry in std::fs::read_dir(out.join("plots")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("shape_t") && name.ends_with(".svg") {
+            assert!(check_shape_key(&svg(&path), &name) > 0.0);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 5);
+}
+
+/// The plot area of a line chart: the extent of its light grid lines.
+fn plot_area(picture: &Svg) -> Rect {
+    let ends = picture
+        .with("line", "stroke", "#EBEBEB")
+        .iter()
+        .flat_map(|a| {
+            let v = |k: &str| a[k].parse::<f64>().unwrap();
+            [(v("x1"), v("y1")), (v("x2"), v("y2"))]
+        })
+        .collect::<Vec<_>>();
+    assert!(!ends.is_empty(), "no grid");
+    Rect::around(ends, 0.0)
+}
+
+/// The y-axis tick values of a line chart (right-aligned numbers left of the plot).
+fn y_ticks(picture: &Svg, area: &Rect) -> Vec<f64> {
+    picture
+        .labels
+        .iter()
+        .filter(|(a, _)| a.get("text-anchor").map(String::as_str) == Some("end"))
+        .filter(|(a, _)| a["x"].parse::<f64>().unwrap() < area.left)
+        .filter_map(|(_, t)| number(t))
+        .collect()
+}
+
+/// `column` of the CSV file `path` (its header names the columns).
+fn column(path: &Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == name).unwrap();
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().trim().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn compare_axes_come_from_the_runs_that_did_not_diverge() {
+    let out = common::fresh_dir("pictures-compare-diverged");
+    // Forward Euler diverges on network (b) at Δt = 0.1 s (t = 3.2 s, energy 3.3e3 J);
+    // compare still succeeds: the divergence is a result.
+    let stdout = ok(springnet(&[
+        "compare",
+        &homework_b_scenario(),
+        "--methods",
+        "implicit-euler,newmark,forward-euler,verlet",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "10",
+        "--out",
+        s(&out),
+    ]));
+    assert!(stdout.contains("diverged at t = 3.2 s"), "{stdout}");
+    let kept = ["implicit-euler_dt0.1", "newmark_dt0.1", "verlet_dt0.1"];
+    let diverged_color = "#2CA02C"; // third run: PALETTE[2]
+    let charts = [
+        ("compare_energy", "energy.csv", "total"),
+        ("compare_y_node1", "trajectory.csv", "y1"),
+        ("compare_y_node3", "trajectory.csv", "y3"),
+    ];
+    for (stem, file, name) in charts {
+        let picture = svg(&out.join(format!("plots/{stem}.svg")));
+        let range = |dir: &str| {
+            let values = column(&out.join(dir).join(file), name);
+            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi)
+        };
+        let (lo, hi) = kept
+            .iter()
+            .map(|d| range(d))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (c, d)| {
+                (a.min(c), b.max(d))
+            });
+        let (bad_lo, bad_hi) = range("forward-euler_dt0.1");
+        let span = hi - lo;
+        assert!(
+            bad_hi > hi + 0.2 * span || bad_lo < lo - 0.2 * span,
+            "{stem}: forward Euler {bad_lo}..{bad_hi} within {lo}..{hi}"
+        );
+        // The axes: the kept runs' range, padded by 5 %, and no more.
+        let area = plot_area(&picture);
+        let ticks = y_ticks(&picture, &area);
+        assert!(ticks.len() >= 3, "{stem}: ticks {ticks:?}");
+        for tick in &ticks {
+            assert!(
+                lo - 0.06 * span <= *tick && *tick <= hi + 0.06 * span,
+                "{stem}: tick {tick} outside {lo}..{hi}"
+            );
+        }
+        // The diverged run is drawn clipped to the plot area and marked (×: two lines)
+        // where it leaves, in the plot and beside its key entry.
+        let key = key_box(&picture, stem);
+        let drawn: Vec<(f64, f64)> = picture
+            .with("polyline", "stroke", diverged_color)
+            .iter()
+            .flat_map(|a| points(&a["points"]))
+            .filter(|&p| !key.contains(p))
+            .collect();
+        let crosses = picture.with("line", "stroke", diverged_color).len();
+        assert!(
+            crosses >= 4 && crosses % 2 == 0,
+            "{stem}: {crosses} cross strokes"
+        );
+        assert!(!drawn.is_empty(), "{stem}: forward Euler not drawn");
+        let slack = Rect {
+            left: area.left - 1.0,
+            top: area.top - 1.0,
+            right: area.right + 1.0,
+            bottom: area.bottom + 1.0,
+        };
+        assert!(
+            drawn.iter().all(|&p| slack.contains(p)),
+            "{stem}: forward Euler drawn outside {area:?}"
+        );
+        // The key, right of the plot, says so.
+        assert!(
+            key.left > area.right,
+            "{stem}: key {key:?} over the plot {area:?}"
+        );
+        let texts: Vec<String> = picture.labels_in(&key).into_iter().map(|l| l.2).collect();
+        assert!(
+            texts.iter().any(|t| t == "forward-euler Δt = 0.1 s"),
+            "{texts:?}"
+        );
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.starts_with("diverged at t = 3.2 s") && t.contains("clipped")),
+            "{stem}: {texts:?}"
+        );
+        assert!(texts.iter().any(|t| t == "newmark Δt = 0.1 s"), "{texts:?}");
+    }
+}
