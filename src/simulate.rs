@@ -452,6 +452,7 @@ fn run_steps(
         let kept = k % every == 0 || k == grid.steps();
         if kept {
             tally.keep(sink, k, state)?;
+            integrator.frame_kept();
         }
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {

@@ -54,6 +54,10 @@ impl Integrator for ImplicitEuler {
         Method::ImplicitEuler
     }
 
+    fn frame_kept(&mut self) {
+        self.newton.invalidate_factorization();
+    }
+
     fn step(
         &mut self,
         network: &Network,
@@ -160,6 +164,12 @@ impl Integrator for Newmark {
 
     fn reset(&mut self) {
         self.ready = false;
+    }
+
+    fn frame_kept(&mut self) {
+        // aₙ is kept in the form a resumed run recomputes from (x, v): the factorisation
+        // is the only history.
+        self.newton.invalidate_factorization();
     }
 
     fn step(

@@ -199,6 +199,11 @@ pub trait Integrator {
     /// out of this integrator's previous step; a new integrator needs no reset.
     fn reset(&mut self) {}
 
+    /// The state has just been kept (written out): from here on depend on nothing but it,
+    /// so that a run resumed from this frame repeats this one bit for bit. The implicit
+    /// methods forget their factorisation ([`NewtonSolver::invalidate_factorization`](crate::solve::NewtonSolver::invalidate_factorization)).
+    fn frame_kept(&mut self) {}
+
     /// Advances `state` by `dt` (s). On error `state` is left as it was.
     fn step(
         &mut self,

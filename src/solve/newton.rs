@@ -364,6 +364,15 @@ impl NewtonSolver {
         })
     }
 
+    /// Forgets the factorisation, so that the next solve refactorises at its first
+    /// iteration: from here on the solver depends on nothing but the state it is given.
+    /// The time loop calls it at every kept frame, so that a run resumed from that frame
+    /// (with a new solver) repeats the uninterrupted one bit for bit.
+    pub fn invalidate_factorization(&mut self) {
+        self.factored_weight = None;
+        self.contracting = false;
+    }
+
     /// The settings.
     pub fn settings(&self) -> &NewtonSettings {
         &self.settings
