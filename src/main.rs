@@ -501,6 +501,7 @@ fn interrupt_flag() -> Result<Arc<AtomicBool>> {
 fn run(args: &RunArgs) -> Result<ExitCode> {
     let scenario = args.scenario()?;
     let out = args.resume.as_ref().unwrap_or(&args.out);
+    let _lock = springnet::io::lock::OutputLock::acquire(out)?;
     let interrupt = interrupt_flag()?;
     let print_warning = |w: &springnet::io::InputWarning| eprintln!("warning: {w}");
     use std::io::IsTerminal;

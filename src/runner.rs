@@ -170,6 +170,7 @@ pub fn run_scenario_with(
         loaded.warnings.iter().for_each(tell);
     }
     let hash = fingerprint(scenario)?;
+    let _lock = crate::io::lock::OutputLock::acquire(out_dir)?;
     guard_output_folder(out_dir, &hash, scenario, control)?;
     let out_error = |source| RunnerError::Output {
         path: out_dir.to_path_buf(),

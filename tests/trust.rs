@@ -1,0 +1,308 @@
+//! Trust, through the real binary: a run interrupted by SIGINT or killed with `kill -9`
+//! on a generated sheet with the default settings (factorisation reuse on) resumes to
+//! files byte-identical with an uninterrupted run; one run per output folder (an OS lock
+//! that dies with its process).
+
+mod common;
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+fn springnet() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_springnet"))
+}
+
+fn run(args: &[&str]) -> Output {
+    springnet().args(args).output().expect("run springnet")
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Complete lines in `path` (0 if it does not exist yet).
+fn lines(path: &Path) -> usize {
+    std::fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+}
+
+/// The generated sheet every test here runs: `springnet generate sheet --nx 24 --ny 24
+/// --shear` (1,104 free DOFs, so `reuse_factorization = "auto"` reuses), its scenario
+/// untouched but for a longer end time. Generated once per test binary.
+fn sheet() -> &'static str {
+    static SHEET: OnceLock<String> = OnceLock::new();
+    SHEET.get_or_init(|| {
+        let dir = common::fresh_dir("trust-sheet");
+        let d = dir.to_str().unwrap();
+        let output = run(&[
+            "generate", "sheet", "--nx", "24", "--ny", "24", "--shear", "--t-end", "6", "--out", d,
+        ]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        let scenario = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+        assert!(
+            !scenario.contains("reuse") && !scenario.contains("linear_solver"),
+            "the solver defaults decide: {scenario}"
+        );
+        dir.join("scenario.toml").to_string_lossy().into_owned()
+    })
+}
+
+/// Extra arguments of each case (after the scenario); `--no-plots` keeps the tests short.
+fn case_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![sheet(), "--no-plots"];
+    args.extend_from_slice(extra);
+    args
+}
+
+/// The uninterrupted run of `extra`, made once per test binary and set of arguments.
+fn whole_run(extra: &[&str]) -> PathBuf {
+    static WHOLE: Mutex<Vec<(String, PathBuf)>> = Mutex::new(Vec::new());
+    let key = extra.join(" ");
+    let mut done = WHOLE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, dir)) = done.iter().find(|(k, _)| *k == key) {
+        return dir.clone();
+    }
+    let dir = common::fresh_dir(&format!("trust-whole-{}", done.len()));
+    let mut args = vec!["run"];
+    args.extend(case_args(extra));
+    args.extend_from_slice(&["--out", dir.to_str().unwrap()]);
+    let output = run(&args);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(summary(&dir)["status"], "completed");
+    done.push((key, dir.clone()));
+    dir
+}
+
+/// Starts `springnet run ARGS --out DIR` and waits until `trajectory.csv` has `rows`
+/// lines (the header included); returns the child, still running.
+fn start_and_wait_for_rows(args: &[&str], out: &Path, rows: usize) -> Child {
+    let mut child = springnet()
+        .arg("run")
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while lines(&out.join("trajectory.csv")) < rows {
+        assert!(Instant::now() < deadline, "no {rows} rows in 120 s");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be interrupted: make it longer"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child
+}
+
+const RESULTS: [&str; 3] = ["trajectory.csv", "velocity.csv", "energy.csv"];
+
+/// `cmp` of every result file of `a` and `b`.
+fn assert_same_files(a: &Path, b: &Path, what: &str) {
+    for file in RESULTS {
+        let (x, y) = (
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+        );
+        if let Some(at) = x.iter().zip(&y).position(|(p, q)| p != q) {
+            let line = x[..at].iter().filter(|&&c| c == b'\n').count() + 1;
+            panic!("{what}: {file} differs from the uninterrupted run at byte {at}, line {line}");
+        }
+        assert_eq!(x.len(), y.len(), "{what}: {file} has another length");
+    }
+    assert_eq!(summary(a)["frames"], summary(b)["frames"], "{what}");
+}
+
+/// Interrupts the run of `extra` with `signal` after `rows` rows, resumes it, and checks
+/// that the files equal the uninterrupted run's byte for byte.
+fn interrupt_resume_and_compare(name: &str, extra: &[&str], signal: &str, rows: usize) {
+    let whole = whole_run(extra);
+    let out = common::fresh_dir(&format!("trust-{signal}-{name}"));
+    let args = case_args(extra);
+    let child = start_and_wait_for_rows(&args, &out, rows);
+    let sent = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let output = child.wait_with_output().unwrap();
+    if signal == "KILL" {
+        assert_eq!(output.status.code(), None, "killed by the signal");
+        assert_eq!(summary(&out)["status"], "running", "{name}: killed mid-run");
+        // Whatever the kill left, add a torn line as a crash mid-write would.
+        let trajectory = out.join("trajectory.csv");
+        let mut torn = std::fs::read(&trajectory).unwrap();
+        torn.extend_from_slice(b"0.25,1.0,-0.");
+        std::fs::write(&trajectory, torn).unwrap();
+    } else {
+        assert_eq!(output.status.code(), Some(130), "{}", stderr(&output));
+        assert_eq!(summary(&out)["status"], "interrupted");
+    }
+    let stopped_at = summary(&out)["steps"].as_u64().unwrap_or(0);
+
+    let mut resume = vec!["run"];
+    resume.extend_from_slice(&args);
+    resume.extend_from_slice(&["--resume", out.to_str().unwrap()]);
+    let output = run(&resume);
+    assert!(output.status.success(), "{name}: {}", stderr(&output));
+    let s = summary(&out);
+    assert_eq!(s["status"], "completed");
+    let from = s["resumed_from"]["step"].as_u64().unwrap();
+    assert!(from > 0, "{name}: resumed from step {from}");
+    if signal != "KILL" {
+        assert!(from <= stopped_at, "{s}");
+    }
+    assert_same_files(
+        &whole,
+        &out,
+        &format!("{name} after SIG{signal} and --resume"),
+    );
+}
+
+#[test]
+fn default_sheet_resumes_byte_identically_after_sigint() {
+    interrupt_resume_and_compare("default", &[], "INT", 12);
+}
+
+#[test]
+fn default_sheet_resumes_byte_identically_after_kill_9() {
+    interrupt_resume_and_compare("default-kill", &[], "KILL", 12);
+}
+
+#[test]
+fn sheet_with_sparse_frames_resumes_byte_identically_after_sigint() {
+    // Interrupted between kept frames: the resumed run recomputes the steps after the
+    // last kept frame, and must make the same reuse choices the whole run made.
+    interrupt_resume_and_compare("every-7", &["--every", "7"], "INT", 4);
+}
+
+#[test]
+fn newmark_with_reuse_always_resumes_byte_identically_after_kill_9() {
+    interrupt_resume_and_compare(
+        "newmark-always",
+        &[
+            "--method",
+            "newmark",
+            "--reuse-factorization",
+            "always",
+            "--damping",
+            "0.2",
+            "--every",
+            "3",
+        ],
+        "KILL",
+        5,
+    );
+}
+
+/// A run of the sheet into `out`, already writing frames.
+fn start_sheet_run(out: &Path) -> Child {
+    start_and_wait_for_rows(&case_args(&[]), out, 5)
+}
+
+#[test]
+fn a_second_run_into_a_busy_folder_exits_2_at_once_and_the_first_completes_intact() {
+    let whole = whole_run(&[]);
+    let out = common::fresh_dir("trust-lock-busy");
+    let o = out.to_str().unwrap();
+    let mut first = start_sheet_run(&out);
+    let pid = first.id().to_string();
+    // The same folder, by other spellings too: a symlink to it and a detour through `..`.
+    let link = common::fresh_dir("trust-lock-link").join("to-busy");
+    std::os::unix::fs::symlink(&out, &link).unwrap();
+    let detour = out.join("..").join(out.file_name().unwrap());
+    let sheet = sheet();
+    let attempts: Vec<Vec<&str>> = vec![
+        vec!["run", sheet, "--no-plots", "--out", o],
+        vec!["run", sheet, "--no-plots", "--out", o, "--force"],
+        vec!["run", sheet, "--no-plots", "--resume", o],
+        vec!["run", sheet, "--no-plots", "--out", link.to_str().unwrap()],
+        vec![
+            "run",
+            sheet,
+            "--no-plots",
+            "--out",
+            detour.to_str().unwrap(),
+        ],
+    ];
+    for (k, args) in attempts.iter().enumerate() {
+        let start = Instant::now();
+        let second = run(args);
+        let took = start.elapsed();
+        let message = stderr(&second);
+        assert_eq!(second.status.code(), Some(2), "{args:?}: {message}");
+        assert!(
+            message.contains("another springnet process")
+                && message.contains(&format!("process id {pid}")),
+            "{args:?}: {message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+        // "At once": no loading, no solving. Generous for a loaded machine.
+        assert!(took < Duration::from_secs(10), "{args:?} took {took:?}");
+        if k == 0 {
+            assert!(
+                first.try_wait().unwrap().is_none(),
+                "refused while the first run was still writing"
+            );
+        }
+    }
+    assert!(first.wait_with_output().unwrap().status.success());
+    assert_eq!(summary(&out)["status"], "completed");
+    assert_same_files(&whole, &out, "the first run, after the refused ones");
+    // Once it is done, the folder is free again.
+    let again = run(&[
+        "run",
+        sheet,
+        "--no-plots",
+        "--t-end",
+        "0.05",
+        "--out",
+        o,
+        "--force",
+    ]);
+    assert!(again.status.success(), "{}", stderr(&again));
+}
+
+#[test]
+fn the_lock_dies_with_a_killed_process() {
+    let out = common::fresh_dir("trust-lock-kill");
+    let o = out.to_str().unwrap();
+    let mut first = start_sheet_run(&out);
+    first.kill().unwrap(); // SIGKILL: no destructor runs
+    first.wait().unwrap();
+    assert_eq!(summary(&out)["status"], "running");
+    // Not refused as busy: the OS dropped the lock with the process.
+    let resumed = run(&["run", sheet(), "--no-plots", "--resume", o]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    assert_eq!(summary(&out)["status"], "completed");
+}
+
+#[test]
+fn a_refused_run_leaves_no_folder_behind() {
+    // `--resume` into a folder that does not exist: refused, and the folder the lock
+    // made is gone again.
+    let parent = common::fresh_dir("trust-lock-nothing");
+    let missing = parent.join("never-written");
+    let refused = run(&["run", sheet(), "--resume", missing.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    assert!(stderr(&refused).contains("nothing to resume"));
+    assert!(!missing.exists());
+    // An output path that is a file is refused with a clear error.
+    let file = parent.join("a-file");
+    std::fs::write(&file, "mine").unwrap();
+    let refused = run(&["run", sheet(), "--out", file.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    assert!(
+        stderr(&refused).contains("not a folder"),
+        "{}",
+        stderr(&refused)
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+}
