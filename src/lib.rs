@@ -62,6 +62,7 @@ pub mod compare;
 pub mod generate;
 pub mod integrate;
 pub mod io;
+pub mod limits;
 pub mod network;
 pub mod physics;
 pub mod plot;

@@ -330,8 +330,7 @@ impl RunArgs {
     fn scenario(&self) -> Result<Scenario> {
         let mut scenario = match &self.scenario {
             Some(path) => Scenario::from_toml(
-                &std::fs::read_to_string(path)
-                    .with_context(|| format!("cannot read scenario file `{}`", path.display()))?,
+                &springnet::limits::read_text(path, springnet::limits::MAX_SCENARIO_BYTES)?,
                 path,
             )?,
             None => {
@@ -910,6 +909,7 @@ fn generate(args: &GenerateArgs) -> Result<ExitCode> {
     if counts.iter().any(|&n| n < 2) {
         bail!("every node count (--nx, --ny, --nz) must be at least 2");
     }
+    springnet::limits::check_generated(&counts).map_err(anyhow::Error::msg)?;
     let nodes: usize = counts.iter().product();
     let total_mass = args.mass.unwrap_or(nodes as f64);
     for (flag, value) in [

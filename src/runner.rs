@@ -165,6 +165,7 @@ pub fn run_scenario_with(
     scenario.validate()?;
     let loaded = load(scenario)?;
     let network = loaded.network;
+    crate::limits::check_run(scenario, &network, out_dir)?;
     let warnings: Vec<String> = loaded.warnings.iter().map(ToString::to_string).collect();
     if let Some(tell) = control.on_warning {
         loaded.warnings.iter().for_each(tell);

@@ -198,7 +198,16 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     }
     drop(pairs);
     duplicates.sort_unstable();
-    for (index, earlier) in duplicates {
+    // The first few one by one, then one warning for the rest: 10⁷ duplicates must not
+    // make 10⁷ lines on the console and in summary.json.
+    let unlisted = duplicates
+        .len()
+        .saturating_sub(crate::limits::LISTED_WARNINGS);
+    for (index, earlier) in duplicates
+        .iter()
+        .copied()
+        .take(crate::limits::LISTED_WARNINGS)
+    {
         let s = &network.springs()[index];
         let (line, earlier_line) = (spring_lines[index], spring_lines[earlier]);
         let message = format!(
@@ -225,6 +234,21 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
                 column: None,
             },
             message: format!("{message} (allowed by allow_duplicate_springs)"),
+        });
+    }
+    if unlisted > 0 {
+        let first = duplicates[crate::limits::LISTED_WARNINGS].0;
+        warnings.push(InputWarning {
+            location: Location::File {
+                path: scenario.springs.clone(),
+                line: Some(spring_lines[first]),
+                column: None,
+            },
+            message: format!(
+                "and {unlisted} more springs, from this line on, join two nodes that an \
+                 earlier spring joins: their stiffnesses add (allowed by \
+                 allow_duplicate_springs)"
+            ),
         });
     }
     let mut touched = vec![false; network.node_count()];

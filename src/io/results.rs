@@ -315,7 +315,7 @@ impl ResultTable {
                 ResultsError::corrupt(
                     &self.path,
                     Some(line_number),
-                    format!("`{field}` is not a number"),
+                    format!("`{}` is not a number", crate::limits::quote(field)),
                 )
             })?;
             values.push(value);

@@ -99,9 +99,12 @@ impl Csv {
                 .map_err(|_| self.corrupt(line_number, "not UTF-8 text".into()))?;
             values.clear();
             for field in text.trim_end().split(',') {
-                let value = field
-                    .parse::<f64>()
-                    .map_err(|_| self.corrupt(line_number, format!("`{field}` is not a number")))?;
+                let value = field.parse::<f64>().map_err(|_| {
+                    self.corrupt(
+                        line_number,
+                        format!("`{}` is not a number", crate::limits::quote(field)),
+                    )
+                })?;
                 values.push(value);
             }
             if values.len() != self.columns {
@@ -139,7 +142,7 @@ impl Csv {
                 1,
                 format!(
                     "the header is not `{}`: these results are of another network",
-                    self.header
+                    crate::limits::quote(&self.header)
                 ),
             ));
         }

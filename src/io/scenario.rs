@@ -213,7 +213,7 @@ pub const DEFAULT_MASS: f64 = 1.0;
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|source| InputError::io(path, source))?;
+        let text = crate::limits::read_text(path, crate::limits::MAX_SCENARIO_BYTES)?;
         let scenario = Self::from_toml(&text, path)?;
         scenario.validate()?;
         Ok(scenario)
@@ -238,7 +238,7 @@ impl Scenario {
                     line,
                     column,
                 },
-                message: e.message().trim_end().to_string(),
+                message: crate::limits::clip(e.message().trim_end()),
             }
         })?;
         let base = path.parent().unwrap_or(Path::new(""));
@@ -373,6 +373,7 @@ impl Scenario {
             );
         }
         self.validate_solver()?;
+        crate::limits::check_scenario(self)?;
         self.plots
             .validate()
             .map_err(|(key, message)| InputError::setting(origin, key, message))

@@ -4,10 +4,17 @@
 //! comment; blank lines, a UTF-8 byte-order mark and Windows line endings are accepted;
 //! a trailing comma is allowed. Every other irregularity is an error that names the
 //! file, the line and the column: nothing is skipped.
-//! The readers stream: memory grows with the records kept, not with the file.
+//! The readers stream: memory grows with the records kept, not with the file. A line
+//! is at most [`MAX_LINE_BYTES`] long and a field at most [`MAX_FIELD_BYTES`]; a file
+//! with more records than the machine's memory could run stops at the line where it
+//! outgrows it ([`crate::limits`]). Messages quote at most
+//! [`QUOTE_CHARS`] characters of a field.
 
 use super::InputError;
-use std::io::BufRead;
+use crate::limits::{
+    human_bytes, quote, RecordBudget, MAX_FIELD_BYTES, MAX_LINE_BYTES, QUOTE_CHARS,
+};
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 /// A field-level problem in one line, before the file and line are attached.
@@ -49,11 +56,18 @@ impl Record<'_> {
     }
     /// Field `k` as a finite number; `what` names it in the error.
     fn number(&self, k: usize, what: &str) -> Result<f64, FieldError> {
-        let text = self.field(k);
-        match text.parse::<f64>() {
+        let field = self.field(k);
+        let parsed = field.parse::<f64>();
+        if let Ok(v) = parsed.as_ref().copied() {
+            if v.is_finite() {
+                return Ok(v);
+            }
+        }
+        let text = quote(field);
+        match parsed {
             Ok(v) if v.is_finite() => Ok(v),
             // `nan`, `inf`, `infinity` have no digits; `1e400` overflowed.
-            Ok(_) if !text.bytes().any(|b| b.is_ascii_digit()) => Err(FieldError::at(
+            Ok(_) if !field.bytes().any(|b| b.is_ascii_digit()) => Err(FieldError::at(
                 k,
                 format!("{what} is `{text}`; it must be a finite number"),
             )),
@@ -69,10 +83,10 @@ impl Record<'_> {
     }
     /// Field `k` as a node index: a whole, non-negative number (`3` or `3.0`).
     fn index(&self, k: usize, what: &str) -> Result<usize, FieldError> {
-        let text = self.field(k);
-        if let Ok(i) = text.parse::<usize>() {
+        if let Ok(i) = self.field(k).parse::<usize>() {
             return Ok(i);
         }
+        let text = quote(self.field(k));
         let value = self.number(k, what)?;
         if value < 0.0 {
             Err(FieldError::at(
@@ -120,6 +134,15 @@ fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<(), Field
             while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() && bytes[pos] != b',' {
                 pos += 1;
             }
+            if pos - start > MAX_FIELD_BYTES {
+                return Err(FieldError::line(format!(
+                    "the field at column {} is {} bytes long (`{}`); a number needs at most \
+                     a few dozen characters, and a field may have {MAX_FIELD_BYTES}",
+                    text[..start].chars().count() + 1,
+                    pos - start,
+                    quote(&text[start..pos])
+                )));
+            }
             spans.push((start, pos));
             after_comma = false;
         }
@@ -127,26 +150,52 @@ fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<(), Field
     Ok(())
 }
 
+/// Records between two checks of the memory budget.
+const BUDGET_INTERVAL: usize = 1 << 12;
+
 /// Reads every data line of `reader` and hands it to `record` with its 1-based line
-/// number. `path` names the file in errors.
+/// number. `path` names the file in errors; `what` the records ("nodes", "springs",
+/// "masses") in the memory budget's.
 pub(crate) fn read_records<R: BufRead>(
     mut reader: R,
     path: &Path,
+    what: &'static str,
     mut record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
 ) -> Result<usize, InputError> {
     let mut bytes = Vec::new();
     let mut spans = Vec::new();
     let mut line = 0;
     let mut records = 0;
+    let budget = RecordBudget::new(what);
     loop {
         bytes.clear();
+        // One byte more than a line may hold, so that a longer one is seen.
         let read = reader
+            .by_ref()
+            .take(MAX_LINE_BYTES as u64 + 2)
             .read_until(b'\n', &mut bytes)
             .map_err(|source| InputError::io(path, source))?;
         if read == 0 {
             return Ok(records);
         }
         line += 1;
+        let content = bytes.strip_suffix(b"\n").unwrap_or(&bytes);
+        let content = content.strip_suffix(b"\r").unwrap_or(content);
+        if content.len() > MAX_LINE_BYTES {
+            return Err(InputError::at(
+                path,
+                line,
+                None,
+                format!(
+                    "the line is longer than {} (`{}…`): a record is one short line; is \
+                     this the right file?",
+                    human_bytes(MAX_LINE_BYTES as u64),
+                    String::from_utf8_lossy(&content[..QUOTE_CHARS])
+                        .trim_end_matches('\u{fffd}')
+                        .escape_debug()
+                ),
+            ));
+        }
         let located = |field: Option<usize>, column: Option<usize>, message: String| {
             InputError::at(path, line, column.or(field), message)
         };
@@ -182,6 +231,11 @@ pub(crate) fn read_records<R: BufRead>(
             located(None, column, message)
         })?;
         records += 1;
+        if records % BUDGET_INTERVAL == 0 {
+            budget
+                .check(records)
+                .map_err(|message| InputError::at(path, line, None, message))?;
+        }
     }
 }
 
@@ -221,7 +275,7 @@ pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, Input
         lines: Vec::new(),
     };
     let mut first_line = 0;
-    read_records(reader, path, |line, record| {
+    read_records(reader, path, "nodes", |line, record| {
         let n = record.len();
         if nodes.dim == 0 {
             if n != 2 && n != 3 {
@@ -277,7 +331,7 @@ pub struct SpringRecord {
 /// ([`crate::network::Network::new`]), and reported with this file's line.
 pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringRecord>, InputError> {
     let mut springs = Vec::new();
-    read_records(reader, path, |line, record| {
+    read_records(reader, path, "springs", |line, record| {
         if record.len() != 3 {
             return Err(FieldError::line(format!(
                 "found {}; a spring is `i j k`: two 0-based node indices and a \
@@ -310,7 +364,7 @@ pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringReco
 /// `> 0` is checked when the network is built.
 pub fn read_masses<R: BufRead>(reader: R, path: &Path) -> Result<Vec<(f64, usize)>, InputError> {
     let mut masses = Vec::new();
-    read_records(reader, path, |line, record| {
+    read_records(reader, path, "masses", |line, record| {
         if record.len() != 1 {
             return Err(FieldError::line(format!(
                 "found {}; expected one mass (kg) per line, in node order",

@@ -351,7 +351,12 @@ impl NewtonSolver {
             residual: vec![0.0; n_free],
             direction: vec![0.0; n_free],
             trial: network.initial_positions().to_vec(),
-            history: Vec::with_capacity(settings.max_iterations + 1),
+            history: Vec::with_capacity(
+                settings
+                    .max_iterations
+                    .min(crate::limits::MAX_NEWTON_ITERATIONS)
+                    + 1,
+            ),
             factored_weight: None,
             contracting: false,
             factorizations: 0,

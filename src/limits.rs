@@ -1,0 +1,557 @@
+//! Sizes springnet checks before it allocates or writes: every size that comes from the
+//! user, and the memory and disk a run will need.
+//!
+//! A size that cannot be met is an error that says what would fit, never an abort:
+//! * counts with a hard bound ([`MAX_NEWTON_ITERATIONS`], [`MAX_SNAPSHOTS`],
+//!   [`MAX_PLOT_NODES`], [`MAX_NODES`]);
+//! * the readers' line and field lengths ([`MAX_LINE_BYTES`], [`MAX_FIELD_BYTES`]) and
+//!   the scenario file's size ([`MAX_SCENARIO_BYTES`]);
+//! * the memory of a network and its run ([`RunMemory`]), against what the machine has
+//!   free ([`available_memory`]: `MemAvailable` of `/proc/meminfo` on Linux, capped by
+//!   the environment variable [`MEMORY_LIMIT_VAR`]; elsewhere no limit);
+//! * the bytes the frame files will take, against the free disk space.
+//!
+//! Error messages quote at most [`QUOTE_CHARS`] characters of what the user wrote
+//! ([`quote`]).
+
+use crate::io::{InputError, Location};
+use std::path::Path;
+
+/// Most Newton iterations per solve (`max_iterations`): each keeps a residual norm, and
+/// a million factorisations per step would not finish anyway.
+pub const MAX_NEWTON_ITERATIONS: usize = 1_000_000;
+/// Most shape snapshots (`[output] snapshots`): each is a panel of one figure.
+pub const MAX_SNAPSHOTS: usize = 100;
+/// Most nodes drawn as lines (`[output] plot_nodes`).
+pub const MAX_PLOT_NODES: usize = 1_000;
+/// Most nodes of a network: node indices are 32-bit in the Hessian pattern.
+pub const MAX_NODES: usize = u32::MAX as usize;
+/// Longest line the nodes, springs and masses readers accept (bytes).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+/// Longest field (one number) the readers accept (bytes); the longest exact decimal of
+/// an `f64` is 767 significant digits, but no file needs more than 40.
+pub const MAX_FIELD_BYTES: usize = 256;
+/// Largest scenario file (bytes).
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+/// Characters of a field or line that an error message quotes.
+pub const QUOTE_CHARS: usize = 80;
+/// Longest scenario `name` (characters): it is printed, stored and drawn in titles.
+pub const MAX_NAME_CHARS: usize = 200;
+/// Warnings of one kind listed one by one, before a count of the rest.
+pub const LISTED_WARNINGS: usize = 5;
+/// Environment variable that caps the memory springnet plans with, in bytes (a plain
+/// number, or with a `K`, `M`, `G` or `T` suffix, powers of 1024): for a shared machine,
+/// or to test the limit.
+pub const MEMORY_LIMIT_VAR: &str = "SPRINGNET_MEMORY_LIMIT";
+
+/// `text` for an error message: itself if short, else its first [`QUOTE_CHARS`]
+/// characters, `…` and its length.
+pub fn quote(text: &str) -> String {
+    match text.char_indices().nth(QUOTE_CHARS) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}… ({} characters)", &text[..cut], text.chars().count()),
+    }
+}
+
+/// `bytes` as `1.5 GiB`, `300 MiB`, `12 KiB`.
+pub fn human_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut value = bytes as f64;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < UNITS.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    if unit == 0 {
+        format!("{bytes} B")
+    } else {
+        format!("{value:.1} {}", UNITS[unit])
+    }
+}
+
+/// Parses `123`, `512M`, `2G`, `1.5T` (powers of 1024; a trailing `B` or `iB` is allowed).
+fn parse_bytes(text: &str) -> Option<u64> {
+    let text = text.trim();
+    let text = text
+        .strip_suffix("iB")
+        .or_else(|| text.strip_suffix('B'))
+        .unwrap_or(text);
+    let (number, scale) = match text.chars().last()? {
+        'k' | 'K' => (&text[..text.len() - 1], 1u64 << 10),
+        'm' | 'M' => (&text[..text.len() - 1], 1 << 20),
+        'g' | 'G' => (&text[..text.len() - 1], 1 << 30),
+        't' | 'T' => (&text[..text.len() - 1], 1 << 40),
+        _ => (text, 1),
+    };
+    let value: f64 = number.trim().parse().ok()?;
+    (value.is_finite() && value >= 0.0).then(|| (value * scale as f64).min(u64::MAX as f64) as u64)
+}
+
+/// The memory (bytes) springnet may plan with: `MemAvailable` from `/proc/meminfo` on
+/// Linux, or [`MEMORY_LIMIT_VAR`] if that is smaller; `None` where neither is known.
+pub fn available_memory() -> Option<u64> {
+    let limit = std::env::var(MEMORY_LIMIT_VAR)
+        .ok()
+        .and_then(|v| parse_bytes(&v));
+    let meminfo = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|text| mem_available(&text));
+    match (limit, meminfo) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
+/// `MemAvailable` (bytes) in the text of `/proc/meminfo`.
+fn mem_available(meminfo: &str) -> Option<u64> {
+    let line = meminfo
+        .lines()
+        .find(|line| line.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
+/// The memory a network and its run take, from its size, as a sum of what every node,
+/// DOF and spring holds: positions, velocities and masses; the integrator's and Newton's
+/// vectors; each spring and its Hessian slots; the Newton matrix and its Cholesky factor
+/// (counted at three times the matrix, a low estimate of the fill of a sheet's or a
+/// lattice's factor). A lower bound in practice: a run that exceeds it cannot fit.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct RunMemory {
+    /// 2 or 3.
+    pub dim: usize,
+    /// Nodes.
+    pub nodes: usize,
+    /// Springs.
+    pub springs: usize,
+}
+
+/// Bytes per DOF: about 16 vectors of `f64` (state, masses, predictors, gradient,
+/// residual, direction, trial, Newmark's acceleration, the writers' rows).
+const BYTES_PER_DOF: u64 = 16 * 8;
+/// Bytes per node besides its DOFs: fixed flag, free-DOF numbering, incidence offsets.
+const BYTES_PER_NODE: u64 = 24;
+
+impl RunMemory {
+    /// Bytes per spring: the spring (nodes, stiffness, rest length), its incidences and
+    /// force, its `(2D)²` Hessian slots, and its share of the Newton matrix (values and
+    /// row indices of a `D × D` off-diagonal block) and of the factor.
+    fn bytes_per_spring(dim: usize) -> u64 {
+        let d = dim as u64;
+        let spring = 32 + 8 + 8 * d;
+        let slots = 4 * d * d * 8;
+        let matrix = d * d * (8 + 8);
+        spring + slots + 4 * matrix
+    }
+
+    /// Bytes per node, its DOFs and its diagonal block of the matrix and factor included.
+    fn bytes_per_node(dim: usize) -> u64 {
+        let d = dim as u64;
+        BYTES_PER_NODE + d * BYTES_PER_DOF + 4 * d * d * 16
+    }
+
+    /// The estimate (bytes).
+    pub fn bytes(&self) -> u64 {
+        (self.nodes as u64)
+            .saturating_mul(Self::bytes_per_node(self.dim))
+            .saturating_add((self.springs as u64).saturating_mul(Self::bytes_per_spring(self.dim)))
+    }
+
+    /// How many times fewer nodes (with as many springs per node) fit in `available`.
+    fn shrink_factor(&self, available: u64) -> f64 {
+        self.bytes() as f64 / available.max(1) as f64
+    }
+
+    /// `Err(message)` if the run cannot fit in [`available_memory`]: what it needs, what
+    /// there is, and how many nodes would fit.
+    pub fn check(&self) -> Result<(), String> {
+        let Some(available) = available_memory() else {
+            return Ok(());
+        };
+        let needed = self.bytes();
+        if needed <= available {
+            return Ok(());
+        }
+        let fit = (self.nodes as f64 / self.shrink_factor(available)).floor() as u64;
+        Err(format!(
+            "a network of {} nodes and {} springs needs at least {} of memory to run, and \
+             this machine has {} available{}: at most about {fit} nodes (with as many \
+             springs per node) would fit",
+            self.nodes,
+            self.springs,
+            human_bytes(needed),
+            human_bytes(available),
+            if std::env::var_os(MEMORY_LIMIT_VAR).is_some() {
+                format!(" (capped by {MEMORY_LIMIT_VAR})")
+            } else {
+                String::new()
+            }
+        ))
+    }
+}
+
+/// Checks that the network of a scenario fits in memory before its run sets up; the
+/// error names the nodes file.
+pub fn check_network(network: &crate::Network, nodes_file: &Path) -> Result<(), InputError> {
+    RunMemory {
+        dim: network.dim(),
+        nodes: network.node_count(),
+        springs: network.springs().len(),
+    }
+    .check()
+    .map_err(|message| InputError::file(nodes_file, message))
+}
+
+/// Counts records as a reader keeps them and stops it, with the file and line, once the
+/// network they make could no longer fit in memory: a 100 GB springs file fails at the
+/// line where it outgrows the machine, not with an out-of-memory kill.
+#[derive(Debug)]
+pub(crate) struct RecordBudget {
+    /// Bytes a run needs per record (a node, a spring or a mass), at the smallest dim.
+    per_record: u64,
+    /// Records allowed; `u64::MAX` where the memory is unknown.
+    allowed: u64,
+    what: &'static str,
+}
+
+impl RecordBudget {
+    /// A budget for records of `what` ("nodes", "springs", "masses").
+    pub(crate) fn new(what: &'static str) -> Self {
+        let per_record = match what {
+            "springs" => RunMemory::bytes_per_spring(2),
+            _ => RunMemory::bytes_per_node(2),
+        };
+        let allowed = available_memory().map_or(u64::MAX, |bytes| bytes / per_record);
+        Self {
+            per_record,
+            allowed,
+            what,
+        }
+    }
+
+    /// `Err` once `records` exceed the budget (called with every record's count).
+    pub(crate) fn check(&self, records: usize) -> Result<(), String> {
+        if (records as u64) <= self.allowed {
+            return Ok(());
+        }
+        Err(format!(
+            "more than {} {} so far: they alone would need more than the {} of memory \
+             this machine has available ({} bytes each in a run); split the network, or \
+             run it on a machine with more memory",
+            self.allowed,
+            self.what,
+            human_bytes(self.allowed.saturating_mul(self.per_record)),
+            self.per_record
+        ))
+    }
+}
+
+/// Checks `max_iterations` (the scenario key `key`).
+pub fn check_max_iterations(
+    max_iterations: usize,
+    scenario: Option<&Path>,
+    key: &str,
+) -> Result<(), InputError> {
+    if max_iterations > MAX_NEWTON_ITERATIONS {
+        return Err(InputError::setting(
+            scenario,
+            key,
+            format!(
+                "max_iterations = {max_iterations}: at most {MAX_NEWTON_ITERATIONS} Newton \
+                 iterations per step (the default is 50; a step that needs more than a few \
+                 hundred wants a smaller dt)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the lists of a scenario's `[output]` table: `snapshots` and `plot_nodes`.
+pub fn check_plot_lists(
+    plots: &crate::plot::PlotSettings,
+    scenario: Option<&Path>,
+) -> Result<(), InputError> {
+    if let Some(snapshots) = plots.snapshots.as_ref().filter(|s| s.len() > MAX_SNAPSHOTS) {
+        return Err(InputError::setting(
+            scenario,
+            "output.snapshots",
+            format!(
+                "{} snapshot times: at most {MAX_SNAPSHOTS} (each is a panel of one figure); \
+                 for a film of the run use animation = true",
+                snapshots.len()
+            ),
+        ));
+    }
+    if let Some(nodes) = plots
+        .plot_nodes
+        .as_ref()
+        .filter(|n| n.len() > MAX_PLOT_NODES)
+    {
+        return Err(InputError::setting(
+            scenario,
+            "output.plot_nodes",
+            format!(
+                "{} nodes: at most {MAX_PLOT_NODES} lines in one figure; leave plot_nodes out \
+                 for the envelope of every free node",
+                nodes.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads a text file of at most `limit` bytes (a scenario), refusing a larger one (or
+/// an endless one such as `/dev/zero`) before it is read into memory.
+pub fn read_text(path: &Path, limit: u64) -> Result<String, InputError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|source| InputError::io(path, source))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|source| InputError::io(path, source))?;
+    if bytes.len() as u64 > limit {
+        return Err(InputError::file(
+            path,
+            format!(
+                "the file is larger than {}: a scenario is a few lines of settings (list \
+                 long node sets in a file, e.g. `masses`)",
+                human_bytes(limit)
+            ),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| InputError::Invalid {
+        location: Location::File {
+            path: path.to_path_buf(),
+            line: None,
+            column: None,
+        },
+        message: format!(
+            "the file is not valid UTF-8 text (at byte {}); save it as plain text",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// What a generated network of `counts` nodes per axis needs, or why it cannot be made:
+/// more nodes than can be numbered, or more memory than the machine has (counted with
+/// one spring per node and axis, the fewest a sheet, cloth or lattice has). Checked
+/// before anything is allocated.
+pub fn check_generated(counts: &[usize]) -> Result<(), String> {
+    let flags = ["--nx", "--ny", "--nz"];
+    let described = || {
+        counts
+            .iter()
+            .zip(flags)
+            .map(|(n, flag)| format!("{flag} {n}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let nodes = counts
+        .iter()
+        .try_fold(1usize, |product, &n| product.checked_mul(n))
+        .filter(|&n| n <= MAX_NODES)
+        .ok_or_else(|| {
+            format!(
+                "{} makes more than {MAX_NODES} nodes, more than springnet can number",
+                described()
+            )
+        })?;
+    let dim = counts.len().clamp(2, 3);
+    let memory = RunMemory {
+        dim,
+        nodes,
+        springs: nodes.saturating_mul(dim),
+    };
+    memory.check().map_err(|message| {
+        let fit = memory.shrink_factor(available_memory().unwrap_or(u64::MAX));
+        let per_axis = (fit.powf(1.0 / counts.len() as f64)).max(1.0);
+        let smaller: Vec<String> = counts
+            .iter()
+            .zip(flags)
+            .map(|(&n, flag)| format!("{flag} {}", ((n as f64 / per_axis).floor() as usize).max(2)))
+            .collect();
+        format!(
+            "{}: {message}; e.g. {} would fit",
+            described(),
+            smaller.join(" ")
+        )
+    })
+}
+
+/// `text` cut to at most four quotes' length ([`QUOTE_CHARS`]), for a message that
+/// embeds what the user wrote (a TOML parser's).
+pub fn clip(text: &str) -> String {
+    match text.char_indices().nth(4 * QUOTE_CHARS) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}… (cut)", &text[..cut]),
+    }
+}
+
+/// The checks of a scenario's sizes that need no input file: its `name`,
+/// `max_iterations` and the `[output]` lists.
+pub fn check_scenario(scenario: &crate::io::scenario::Scenario) -> Result<(), InputError> {
+    let origin = scenario.origin.as_deref();
+    let name_length = scenario.name.chars().count();
+    if name_length > MAX_NAME_CHARS {
+        return Err(InputError::setting(
+            origin,
+            "name",
+            format!(
+                "a name of {name_length} characters (`{}`): at most {MAX_NAME_CHARS} (it \
+                 heads the console report, summary.json and the plots)",
+                quote(&scenario.name)
+            ),
+        ));
+    }
+    check_max_iterations(
+        scenario.newton.max_iterations,
+        origin,
+        "integrator.max_iterations",
+    )?;
+    check_plot_lists(&scenario.plots, origin)
+}
+
+/// The checks of a run before it sets up: the network's memory ([`check_network`]) and
+/// the frame files' disk space ([`check_frame_disk`]).
+pub fn check_run(
+    scenario: &crate::io::scenario::Scenario,
+    network: &crate::Network,
+    out_dir: &Path,
+) -> Result<(), InputError> {
+    check_network(network, &scenario.nodes)?;
+    if scenario.method == crate::integrate::Method::Static {
+        return Ok(());
+    }
+    let steps = scenario.time_grid()?.steps();
+    let nodes = scenario
+        .output_nodes
+        .as_ref()
+        .map_or(network.node_count(), Vec::len);
+    check_frame_disk(
+        out_dir,
+        steps,
+        scenario.output_every,
+        nodes.saturating_mul(network.dim()),
+        scenario.origin.as_deref(),
+    )
+}
+
+/// Bytes the frame files of a run will take at least: `frames` rows of `values` numbers
+/// in `trajectory` and `velocity`, each number at least `min_bytes` long.
+pub fn frame_bytes(frames: u64, values: u64, min_bytes: u64) -> u64 {
+    frames.saturating_mul(values).saturating_mul(2 * min_bytes)
+}
+
+/// The free space (bytes) of the file system holding `dir` (or its nearest existing
+/// parent); `None` where unknown.
+pub fn free_disk(dir: &Path) -> Option<u64> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let mut dir = dir;
+        while !dir.exists() {
+            dir = dir.parent()?;
+        }
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let path = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+        let mut stats = std::mem::MaybeUninit::<libc::statvfs>::uninit();
+        // SAFETY: `path` is NUL-terminated and `stats` is written by the call on success.
+        let status = unsafe { libc::statvfs(path.as_ptr(), stats.as_mut_ptr()) };
+        if status != 0 {
+            return None;
+        }
+        // SAFETY: statvfs succeeded, so it filled `stats`.
+        let stats = unsafe { stats.assume_init() };
+        #[allow(clippy::useless_conversion)]
+        Some(u64::from(stats.f_bavail).saturating_mul(u64::from(stats.f_frsize)))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        None
+    }
+}
+
+/// Checks that the frame files of a run fit on the disk of `out_dir`: `steps` steps
+/// keeping every `every`-th (and the first and last), `values` numbers per row. Counted
+/// at 8 bytes per number, a low estimate (shortest round-trip decimals of moving
+/// coordinates take 15 to 24).
+pub fn check_frame_disk(
+    out_dir: &Path,
+    steps: usize,
+    every: usize,
+    values: usize,
+    scenario: Option<&Path>,
+) -> Result<(), InputError> {
+    let Some(free) = free_disk(out_dir) else {
+        return Ok(());
+    };
+    let frames = (steps / every.max(1)) as u64 + 2;
+    let needed = frame_bytes(frames, values as u64 + 1, 8);
+    if needed <= free {
+        return Ok(());
+    }
+    // The advice counts 24 bytes per number, what moving coordinates take.
+    let per_frame = frame_bytes(1, values as u64 + 1, 24).max(1);
+    let fitting_frames = (free / per_frame).max(1);
+    let every_needed = (steps as u64).div_ceil(fitting_frames).max(2);
+    Err(InputError::setting(
+        scenario,
+        "output.every",
+        format!(
+            "{steps} steps keeping every {every}: {frames} frames of {values} numbers need at \
+             least {} on disk, and `{}` has {} free; keep fewer frames (every = {every_needed} \
+             or more), shorten the run, or write elsewhere",
+            human_bytes(needed),
+            out_dir.display(),
+            human_bytes(free)
+        ),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quotes_are_cut_at_80_characters_on_a_char_boundary() {
+        assert_eq!(quote("1.5x"), "1.5x");
+        let long = "é".repeat(10_000);
+        let quoted = quote(&long);
+        assert!(quoted.starts_with(&"é".repeat(80)));
+        assert!(quoted.ends_with("… (10000 characters)"), "{quoted}");
+        assert!(quoted.chars().count() < 110);
+    }
+
+    #[test]
+    fn memory_sizes_parse() {
+        assert_eq!(parse_bytes("512M"), Some(512 << 20));
+        assert_eq!(parse_bytes("2GiB"), Some(2 << 30));
+        assert_eq!(parse_bytes("1000"), Some(1000));
+        assert_eq!(parse_bytes("lots"), None);
+        assert_eq!(
+            mem_available("MemTotal: 10 kB\nMemAvailable:    2048 kB\n"),
+            Some(2 << 20)
+        );
+    }
+
+    #[test]
+    fn the_run_estimate_grows_with_nodes_and_springs() {
+        let small = RunMemory {
+            dim: 2,
+            nodes: 1000,
+            springs: 4000,
+        };
+        let large = RunMemory {
+            nodes: 2000,
+            springs: 8000,
+            ..small
+        };
+        assert_eq!(large.bytes(), 2 * small.bytes());
+        assert!(RunMemory { dim: 3, ..small }.bytes() > small.bytes());
+    }
+}
