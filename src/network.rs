@@ -146,7 +146,8 @@ pub enum NetworkError {
     },
     /// Gravity has the wrong number of components or a non-finite one.
     #[error(
-        "gravity must be {expected} finite numbers (m/s²) for a {expected}D network, got {found:?}"
+        "gravity must be {expected} finite numbers (m/s²) for a {expected}D network, got {}",
+        crate::limits::quote(&format!("{found:?}"))
     )]
     Gravity {
         /// The dimension.

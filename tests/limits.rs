@@ -472,3 +472,42 @@ fn warnings_are_grouped_on_the_console_and_in_the_summary() {
     assert!(stored[5].as_str().unwrap().contains("99994 more"));
     assert!(std::fs::metadata(out.join("summary.json")).unwrap().len() < 20_000);
 }
+
+#[test]
+fn long_command_line_lists_are_quoted_short() {
+    // 20,000 gravity components, 20,000 fixed nodes, 20,000 output nodes.
+    let dir = common::fresh_dir("limits-flags");
+    std::fs::write(dir.join("n.txt"), "0 0\n1 0\n").unwrap();
+    std::fs::write(dir.join("s.txt"), "0 1 10\n").unwrap();
+    let (n, s) = (dir.join("n.txt"), dir.join("s.txt"));
+    let out = dir.join("out");
+    let many = (0..20_000)
+        .map(|k| k.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let base = [
+        "run",
+        "--nodes",
+        n.to_str().unwrap(),
+        "--springs",
+        s.to_str().unwrap(),
+        "--dt",
+        "0.1",
+        "--t-end",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for (flag, needle) in [
+        ("--gravity", "gravity must be 2"),
+        ("--fixed", "fixed"),
+        ("--output-nodes", "output.nodes"),
+    ] {
+        let mut args = base.to_vec();
+        args.extend_from_slice(&[flag, &many]);
+        if flag != "--fixed" {
+            args.extend_from_slice(&["--fixed", "0"]);
+        }
+        refused_with(&args, &[], &[needle]);
+    }
+}
