@@ -268,10 +268,11 @@ pub fn check_max_iterations(
 
 /// Checks the lists of a scenario's `[output]` table: `snapshots` and `plot_nodes`.
 pub fn check_plot_lists(
-    plots: &crate::plot::PlotSettings,
+    snapshots: Option<&[f64]>,
+    plot_nodes: Option<&[usize]>,
     scenario: Option<&Path>,
 ) -> Result<(), InputError> {
-    if let Some(snapshots) = plots.snapshots.as_ref().filter(|s| s.len() > MAX_SNAPSHOTS) {
+    if let Some(snapshots) = snapshots.filter(|s| s.len() > MAX_SNAPSHOTS) {
         return Err(InputError::setting(
             scenario,
             "output.snapshots",
@@ -282,11 +283,7 @@ pub fn check_plot_lists(
             ),
         ));
     }
-    if let Some(nodes) = plots
-        .plot_nodes
-        .as_ref()
-        .filter(|n| n.len() > MAX_PLOT_NODES)
-    {
+    if let Some(nodes) = plot_nodes.filter(|n| n.len() > MAX_PLOT_NODES) {
         return Err(InputError::setting(
             scenario,
             "output.plot_nodes",
@@ -404,11 +401,15 @@ pub fn check_scenario(scenario: &crate::io::scenario::Scenario) -> Result<(), In
         ));
     }
     check_max_iterations(
-        scenario.newton.max_iterations,
+        scenario.integrator.max_iterations,
         origin,
         "integrator.max_iterations",
     )?;
-    check_plot_lists(&scenario.plots, origin)
+    check_plot_lists(
+        scenario.output.snapshots.as_deref(),
+        scenario.output.plot_nodes.as_deref(),
+        origin,
+    )
 }
 
 /// The checks of a run before it sets up: the network's memory ([`check_network`]) and
@@ -419,18 +420,19 @@ pub fn check_run(
     out_dir: &Path,
 ) -> Result<(), InputError> {
     check_network(network, &scenario.nodes)?;
-    if scenario.method == crate::integrate::Method::Static {
+    if scenario.method() == crate::integrate::Method::Static {
         return Ok(());
     }
     let steps = scenario.time_grid()?.steps();
     let nodes = scenario
-        .output_nodes
+        .output
+        .nodes
         .as_ref()
         .map_or(network.node_count(), Vec::len);
     check_frame_disk(
         out_dir,
         steps,
-        scenario.output_every,
+        scenario.output.every,
         nodes.saturating_mul(network.dim()),
         scenario.origin.as_deref(),
     )

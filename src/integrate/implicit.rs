@@ -55,7 +55,7 @@ impl Integrator for ImplicitEuler {
     }
 
     fn frame_kept(&mut self) {
-        self.newton.invalidate_factorization();
+        self.newton.refactorize_next();
     }
 
     fn step(
@@ -169,7 +169,7 @@ impl Integrator for Newmark {
     fn frame_kept(&mut self) {
         // aₙ is kept in the form a resumed run recomputes from (x, v): the factorisation
         // is the only history.
-        self.newton.invalidate_factorization();
+        self.newton.refactorize_next();
     }
 
     fn step(

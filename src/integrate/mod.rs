@@ -69,6 +69,13 @@ impl Method {
         }
     }
 
+    /// The command-line parser: the names as possible values, so that `--help` lists them.
+    pub fn value_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
+        use clap::builder::TypedValueParser;
+        clap::builder::PossibleValuesParser::new(Method::ALL.map(Method::name))
+            .map(|name| name.parse::<Method>().expect("a listed method name parses"))
+    }
+
     /// Whether the method steps without a linear solve.
     pub fn is_explicit(self) -> bool {
         matches!(
@@ -201,7 +208,7 @@ pub trait Integrator {
 
     /// The state has just been kept (written out): from here on depend on nothing but it,
     /// so that a run resumed from this frame repeats this one bit for bit. The implicit
-    /// methods forget their factorisation ([`NewtonSolver::invalidate_factorization`](crate::solve::NewtonSolver::invalidate_factorization)).
+    /// methods forget their factorisation ([`NewtonSolver::refactorize_next`](crate::solve::NewtonSolver::refactorize_next)).
     fn frame_kept(&mut self) {}
 
     /// Advances `state` by `dt` (s). On error `state` is left as it was.

@@ -65,10 +65,10 @@ impl LockError {
 
 impl From<LockError> for crate::runner::RunnerError {
     fn from(error: LockError) -> Self {
-        Self::OutputFolder {
+        Self::OutputFolder(crate::io::run_dir::RunDirError::Refused {
             path: error.path().to_path_buf(),
             message: error.reason(),
-        }
+        })
     }
 }
 
