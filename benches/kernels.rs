@@ -120,10 +120,53 @@ fn newton_iteration(bencher: Bencher, n: usize) {
     });
 }
 
-/// One symplectic-Euler step; the counter is springs.
-#[divan::bench(args = [224, 708], sample_count = 20, sample_size = 10)]
+/// One symplectic-Euler step (the fused node-block kernel, `physics::gather`) on
+/// sheets of 1e4, 1e5, 1e6 and 4e6 springs; the counter is springs.
+#[divan::bench(args = [50, 158, 500, 1000], sample_count = 20, sample_size = 5)]
 fn explicit_step(bencher: Bencher, n: usize) {
-    let network = hanging_sheet(n, n, 0.01, 1e3).expect("valid sheet");
+    explicit_step_on(
+        bencher,
+        hanging_sheet(n, n, 0.01, 1e3).expect("valid sheet"),
+    );
+}
+
+/// The same step on the 500² sheet with its nodes numbered at random: what a poor node
+/// numbering costs (nearly every spring then lies in two node blocks).
+#[divan::bench(sample_count = 10, sample_size = 5)]
+fn explicit_step_random_numbering(bencher: Bencher) {
+    let sheet = hanging_sheet(500, 500, 0.01, 1e3).expect("valid sheet");
+    let nodes = sheet.node_count();
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut new_of: Vec<usize> = (0..nodes).collect();
+    for k in (1..nodes).rev() {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        new_of.swap(k, (seed % (k as u64 + 1)) as usize);
+    }
+    let mut positions = vec![0.0; 2 * nodes];
+    for (old, &new) in new_of.iter().enumerate() {
+        positions[2 * new..2 * new + 2].copy_from_slice(&sheet.initial_positions()[2 * old..][..2]);
+    }
+    let springs: Vec<_> = sheet
+        .springs()
+        .iter()
+        .map(|s| (new_of[s.i], new_of[s.j], s.stiffness))
+        .collect();
+    let fixed: Vec<usize> = (0..500).map(|n| new_of[n]).collect();
+    let network = Network::new(
+        2,
+        positions,
+        &springs,
+        sheet.node_masses().to_vec(),
+        &fixed,
+        sheet.gravity().to_vec(),
+    )
+    .expect("valid network");
+    explicit_step_on(bencher, network);
+}
+
+fn explicit_step_on(bencher: Bencher, network: Network) {
     let mut integrator = Explicit::new(&network, ExplicitScheme::SymplecticEuler, 0.0);
     let mut state = State::at_rest(&network);
     bencher

@@ -22,6 +22,7 @@ use crate::solve::{
 use serde::Serialize;
 use thiserror::Error;
 
+pub mod bounded_spectrum;
 mod lanczos;
 
 /// The energies of a state (J).
@@ -122,6 +123,9 @@ pub struct StabilityLimit {
     pub omega_max: f64,
     /// `2/ω_max` (s): symplectic Euler and Verlet are stable below it.
     pub dt_crit: f64,
+    /// Whether `omega_max` is the Gershgorin bound (above the true value) or a Lanczos
+    /// estimate (from below).
+    pub source: bounded_spectrum::LimitSource,
 }
 
 /// Most Lanczos steps of an eigenvalue estimate.
@@ -139,6 +143,7 @@ pub fn stability_limit(network: &Network, x: &[f64]) -> Option<StabilityLimit> {
     (omega_max > 0.0).then(|| StabilityLimit {
         omega_max,
         dt_crit: 2.0 / omega_max,
+        source: bounded_spectrum::LimitSource::Lanczos,
     })
 }
 
@@ -148,29 +153,8 @@ pub fn stability_limit(network: &Network, x: &[f64]) -> Option<StabilityLimit> {
 /// `ω_max²` from below; it stops when it changes by less than 1e-11 relative.
 /// `None` when no DOF is free or a value is non-finite.
 pub fn max_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
-    let free = network.free_dofs();
-    if free.is_empty() {
-        return None;
-    }
-    let inverse_sqrt_mass: Vec<f64> = free
-        .iter()
-        .map(|&dof| network.dof_masses()[dof].sqrt().recip())
-        .collect();
-    let mut z = vec![0.0; network.dof_count()];
-    let mut product = vec![0.0; network.dof_count()];
-    let apply = |v: &[f64], out: &mut [f64]| {
-        for ((&dof, vi), s) in free.iter().zip(v).zip(&inverse_sqrt_mass) {
-            z[dof] = vi * s;
-        }
-        product.fill(0.0);
-        add_hessian_product(network, x, HessianMode::Projected, &z, &mut product);
-        for ((&dof, o), s) in free.iter().zip(out.iter_mut()).zip(&inverse_sqrt_mass) {
-            *o = product[dof] * s;
-        }
-    };
-    let (lambda, _) =
-        lanczos::largest_eigenvalue(&start_vector(free.len()), lanczos_steps(free.len()), apply)?;
-    Some(lambda.max(0.0).sqrt())
+    let steps = lanczos_steps(network.free_dofs().len());
+    bounded_spectrum::bounded_max_angular_frequency(network, x, steps).map(|(omega, _)| omega)
 }
 
 /// `ω_min` (rad/s) at positions `x`: one over the square root of the largest eigenvalue of
@@ -179,32 +163,8 @@ pub fn max_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
 /// mechanism, a part tied to nothing); `None` when no DOF is free or a value is
 /// non-finite.
 pub fn min_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
-    let free = network.free_dofs();
-    let (pattern, values) = stiffness_matrix(network, x)?;
-    let mut cholesky = crate::solve::SparseCholesky::try_new(&pattern).ok()?;
-    if cholesky.factorize(&pattern, &values).is_err() {
-        return Some(0.0);
-    }
-    let sqrt_mass: Vec<f64> = free
-        .iter()
-        .map(|&dof| network.dof_masses()[dof].sqrt())
-        .collect();
-    let apply = |v: &[f64], out: &mut [f64]| {
-        for ((o, vi), s) in out.iter_mut().zip(v).zip(&sqrt_mass) {
-            *o = vi * s;
-        }
-        cholesky.solve_in_place(out);
-        for (o, s) in out.iter_mut().zip(&sqrt_mass) {
-            *o *= s;
-        }
-    };
-    let (inverse, _) =
-        lanczos::largest_eigenvalue(&start_vector(free.len()), lanczos_steps(free.len()), apply)?;
-    Some(if inverse > 0.0 {
-        inverse.sqrt().recip()
-    } else {
-        0.0
-    })
+    let steps = lanczos_steps(network.free_dofs().len());
+    bounded_spectrum::bounded_min_angular_frequency(network, x, steps).map(|(omega, _)| omega)
 }
 
 /// A guaranteed upper bound (rad/s) of `ω_max` at positions `x`: the square root of the
@@ -213,26 +173,7 @@ pub fn min_angular_frequency(network: &Network, x: &[f64]) -> Option<f64> {
 /// stably whatever the eigenvalue estimate's error. `None` when no DOF is free or a value
 /// is non-finite.
 pub fn max_angular_frequency_bound(network: &Network, x: &[f64]) -> Option<f64> {
-    let free = network.free_dofs();
-    let (pattern, values) = stiffness_matrix(network, x)?;
-    let inverse_sqrt_mass: Vec<f64> = free
-        .iter()
-        .map(|&dof| network.dof_masses()[dof].sqrt().recip())
-        .collect();
-    let symbolic = pattern.symbolic();
-    let mut row_sums = vec![0.0; free.len()];
-    for column in 0..free.len() {
-        let range = symbolic.col_range(column);
-        for (&row, &value) in symbolic.row_idx()[range.clone()].iter().zip(&values[range]) {
-            let entry = (value * inverse_sqrt_mass[row] * inverse_sqrt_mass[column]).abs();
-            row_sums[row] += entry;
-            if row != column {
-                row_sums[column] += entry;
-            }
-        }
-    }
-    let largest = row_sums.iter().copied().fold(0.0, f64::max);
-    largest.is_finite().then(|| largest.sqrt())
+    bounded_spectrum::max_angular_frequency_bound(network, x)
 }
 
 /// The projected Hessian over the free DOFs at `x` (N/m), lower triangle in its pattern;
@@ -432,8 +373,15 @@ pub struct NetworkInfo {
 }
 
 /// The natural frequencies, stability limit and structural warnings of `network` at its
-/// initial positions (projected Hessian, which is exact there: every spring is at rest).
+/// initial positions (projected Hessian, which is exact there: every spring is at rest),
+/// at a bounded cost ([`bounded_spectrum::info_estimates`]).
 pub fn info(network: &Network) -> NetworkInfo {
+    info_with(network, false)
+}
+
+/// [`info`]; with `full_spectrum`, ω_min also above
+/// [`bounded_spectrum::INFO_OMEGA_MIN_MAX_DOFS`] free DOFs.
+pub fn info_with(network: &Network, full_spectrum: bool) -> NetworkInfo {
     let x = network.initial_positions();
     let springs = network.springs();
     let by_length = |pick: fn(f64, f64) -> bool| {
@@ -455,11 +403,7 @@ pub fn info(network: &Network) -> NetworkInfo {
             eigenvalues.last().copied().map(clamp),
         )
     } else {
-        (
-            "Lanczos, shift-invert for ω_min".to_string(),
-            min_angular_frequency(network, x),
-            max_angular_frequency(network, x),
-        )
+        bounded_spectrum::info_estimates(network, x, full_spectrum)
     };
     let positive = |w: Option<f64>| w.filter(|w| *w > 0.0);
     let tau = std::f64::consts::TAU;

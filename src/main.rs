@@ -217,6 +217,9 @@ struct InfoArgs {
     /// Print the same as JSON.
     #[arg(long)]
     json: bool,
+    /// Also ω_min above 100,000 free DOFs (a sparse factorisation: seconds)
+    #[arg(long)]
+    full: bool,
 }
 
 #[derive(Args, Debug)]
@@ -555,11 +558,7 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
         );
     }
     if let Some(limit) = &s.stability_limit {
-        println!(
-            "  explicit stability limit at t = 0: Δt_crit = 2/ω_max = {:.6} s (ω_max = {:.6} \
-             rad/s)",
-            limit.dt_crit, limit.omega_max
-        );
+        println!("  explicit stability limit at t = 0: {limit}");
     }
     if let (Some(lost), Some(drift)) = (s.energy_lost_fraction, s.energy_drift) {
         println!(
@@ -811,7 +810,7 @@ fn compare(args: &CompareArgs) -> Result<ExitCode> {
 fn info(args: &InfoArgs) -> Result<ExitCode> {
     let scenario = Scenario::from_file(&args.scenario)?;
     let loaded = springnet::io::load(&scenario)?;
-    let info = springnet::analysis::info(&loaded.network);
+    let info = springnet::analysis::info_with(&loaded.network, args.full);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
         return Ok(ExitCode::SUCCESS);

@@ -536,7 +536,11 @@ fn run_dynamic(
     summary.wall_seconds = outcome.wall_seconds;
     summary.final_state = FinalState::from_state(&outcome.final_state, network.dim());
     if scenario.method.is_explicit() {
-        summary.stability_limit = analysis::stability_limit(network, network.initial_positions());
+        summary.stability_limit = analysis::bounded_spectrum::explicit_check(
+            network,
+            network.initial_positions(),
+            grid.dt(),
+        );
     }
     if let Some(Err(first_try)) = &equilibrium {
         let settings = static_settings(scenario.newton);

@@ -14,12 +14,15 @@
 //!
 //! The new state is written into buffers the integrator owns and swapped in only once it
 //! is finite, so a failed step leaves the state untouched and a step allocates nothing.
-//! From [`PARALLEL_MIN_SPRINGS`](crate::physics::assembly::PARALLEL_MIN_SPRINGS) springs the forces are computed on rayon's threads,
-//! bit-identical for any thread count ([`ParallelGradient`]).
+//! The forces come from the gather kernel ([`ParallelGradient`], on rayon's threads at any
+//! size, bit-identical for any thread count). Forward and symplectic Euler fuse the gather
+//! with the update: one pass over the nodes sums each node's spring forces and moves it
+//! (the positions are double-buffered), so the gradient is never stored.
 
 use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
 use crate::physics::assembly::{elastic_gradient, ParallelGradient};
+use rayon::prelude::*;
 
 /// Which explicit update [`Explicit`] makes.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -46,14 +49,21 @@ pub struct Explicit {
     positions: Vec<f64>,
     velocities: Vec<f64>,
     ready: bool,
-    /// Parallel, deterministic forces for large networks.
+    /// The gather kernel (`None` only for networks too large for its `u32` indices).
     parallel: Option<ParallelGradient>,
+    /// Per node chunk of the fused step: its damping work and its finite check, summed
+    /// in chunk order afterwards.
+    partials: Vec<[f64; 2]>,
 }
 
 impl Explicit {
     /// An explicit integrator for `network` with damping `c` (1/s).
     pub fn new(network: &Network, scheme: ExplicitScheme, damping: f64) -> Self {
         let n = network.dof_count();
+        let parallel = ParallelGradient::for_network(network);
+        let blocks = parallel
+            .as_ref()
+            .map_or(0, |p| network.node_count().div_ceil(p.block_nodes()));
         Self {
             scheme,
             damping,
@@ -62,7 +72,8 @@ impl Explicit {
             positions: vec![0.0; n],
             velocities: vec![0.0; n],
             ready: false,
-            parallel: ParallelGradient::for_network(network),
+            parallel,
+            partials: vec![[0.0; 2]; blocks],
         }
     }
 }
@@ -98,7 +109,24 @@ impl Integrator for Explicit {
                 );
             }
         }
+        let c = self.damping;
         if self.scheme != ExplicitScheme::Verlet {
+            if let Some(kernel) = &mut self.parallel {
+                let symplectic = self.scheme == ExplicitScheme::SymplecticEuler;
+                let buffers = EulerBuffers {
+                    x: &state.positions,
+                    v: &state.velocities,
+                    x_new: &mut self.positions,
+                    v_new: &mut self.velocities,
+                    gradient: &mut self.gradient,
+                    partials: &mut self.partials,
+                };
+                let (damping_work, finite_check) = match network.dim() {
+                    2 => fused_euler::<2>(kernel, network, buffers, dt, c, symplectic),
+                    _ => fused_euler::<3>(kernel, network, buffers, dt, c, symplectic),
+                };
+                return self.finish(state, dt, damping_work, finite_check);
+            }
             elastic_gradient(
                 &mut self.parallel,
                 network,
@@ -106,7 +134,6 @@ impl Integrator for Explicit {
                 &mut self.gradient,
             );
         }
-        let c = self.damping;
         let masses = network.dof_masses();
         let (x, v) = (&state.positions, &state.velocities);
         let mut damping_work = 0.0;
@@ -152,6 +179,19 @@ impl Integrator for Explicit {
                 }
             }
         }
+        self.finish(state, dt, damping_work, finite_check)
+    }
+}
+
+impl Explicit {
+    /// Swaps the new state in if `finite_check` (a sum over it) is finite.
+    fn finish(
+        &mut self,
+        state: &mut State,
+        dt: f64,
+        damping_work: f64,
+        finite_check: f64,
+    ) -> Result<StepStats, StepError> {
         if !finite_check.is_finite() {
             // The buffers hold garbage now; the next step starts from the state again.
             self.ready = false;
@@ -170,4 +210,103 @@ impl Integrator for Explicit {
             damping_work,
         })
     }
+}
+
+/// The state a fused Euler step reads and the buffers it writes.
+struct EulerBuffers<'a> {
+    x: &'a [f64],
+    v: &'a [f64],
+    x_new: &'a mut [f64],
+    v_new: &'a mut [f64],
+    gradient: &'a mut [f64],
+    partials: &'a mut [[f64; 2]],
+}
+
+/// One node block of the fused step: its index, its new positions, new velocities,
+/// gradient and partial sums.
+type BlockItem<'a> = (
+    usize,
+    (
+        ((&'a mut [f64], &'a mut [f64]), &'a mut [f64]),
+        &'a mut [f64; 2],
+    ),
+);
+
+/// Forward or symplectic Euler in one parallel pass over the node blocks of `kernel`: each
+/// block's gradient, then its free nodes' update (fixed nodes keep the values the buffers
+/// hold, the state's). Returns the damping work and the finite check, each summed per
+/// block and then over the blocks in order, so the same for any thread count.
+fn fused_euler<const D: usize>(
+    kernel: &mut ParallelGradient,
+    network: &Network,
+    buffers: EulerBuffers<'_>,
+    dt: f64,
+    c: f64,
+    symplectic: bool,
+) -> (f64, f64) {
+    let EulerBuffers {
+        x,
+        v,
+        x_new,
+        v_new,
+        gradient,
+        partials,
+    } = buffers;
+    let kernel = &*kernel;
+    let masses = network.dof_masses();
+    let fixed = network.fixed_nodes();
+    // `external_force(dof)` is `m g[dof % D]`: the same product, without the modulo.
+    let gravity: [f64; D] = network.gravity().try_into().expect("D components");
+    let chunk = kernel.block_nodes() * D;
+    let one_block = |(block, (((x_out, v_out), g_out), partial)): BlockItem<'_>| {
+        kernel.block_gradient::<D>(block, x, g_out);
+        let mut damping_work = 0.0;
+        let mut finite_check = 0.0;
+        let range = block * chunk..block * chunk + x_out.len();
+        let (x, v, m) = (&x[range.clone()], &v[range.clone()], &masses[range]);
+        let first = block * kernel.block_nodes();
+        for (k, ((((xo, vo), (xn, vn)), mn), g)) in x_out
+            .chunks_exact_mut(D)
+            .zip(v_out.chunks_exact_mut(D))
+            .zip(x.chunks_exact(D).zip(v.chunks_exact(D)))
+            .zip(m.chunks_exact(D))
+            .zip(g_out.chunks_exact(D))
+            .enumerate()
+        {
+            if fixed[first + k] {
+                continue;
+            }
+            for a in 0..D {
+                let acc = (mn[a] * gravity[a] - g[a]) / mn[a] - c * vn[a];
+                let v_next = vn[a] + dt * acc;
+                let moved_with = if symplectic { v_next } else { vn[a] };
+                let x_next = xn[a] + dt * moved_with;
+                damping_work += c * mn[a] * vn[a] * (x_next - xn[a]);
+                xo[a] = x_next;
+                vo[a] = v_next;
+                finite_check += x_next + v_next;
+            }
+        }
+        *partial = [damping_work, finite_check];
+    };
+    if kernel.runs_in_parallel() {
+        x_new
+            .par_chunks_mut(chunk)
+            .zip(v_new.par_chunks_mut(chunk))
+            .zip(gradient.par_chunks_mut(chunk))
+            .zip(partials.par_iter_mut())
+            .enumerate()
+            .for_each(one_block);
+    } else {
+        x_new
+            .chunks_mut(chunk)
+            .zip(v_new.chunks_mut(chunk))
+            .zip(gradient.chunks_mut(chunk))
+            .zip(partials.iter_mut())
+            .enumerate()
+            .for_each(one_block);
+    }
+    partials
+        .iter()
+        .fold((0.0, 0.0), |(w, f), p| (w + p[0], f + p[1]))
 }

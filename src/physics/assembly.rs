@@ -62,31 +62,11 @@ pub fn add_elastic_gradient(network: &Network, x: &[f64], gradient: &mut [f64]) 
     by_dim!(network, inner(network, x, gradient))
 }
 
-/// Springs from which the integrators (the explicit ones, and Newton's residual) evaluate
-/// forces with [`ParallelGradient`], whatever the number of threads (so that results do
-/// not depend on it). Measured
-/// (`cargo bench --bench kernels -- assemble_gradient`, 2 cores): at 2,000,810 springs
-/// 13.9 ms on 2 threads against 24.3 ms serial, 25.9 ms on 1 thread; at 199,362 springs
-/// no gain (0.97 against 0.91–0.97 ms).
-pub const PARALLEL_MIN_SPRINGS: usize = 500_000;
+pub use super::gather::ParallelGradient;
 
-/// `∇E` on rayon's threads, deterministic: the spring forces are computed in parallel,
-/// then every node sums the forces of its springs in a fixed order (spring order), so the
-/// result is bit-identical for any number of threads. (It sums in another order than
-/// [`add_elastic_gradient`], so the two differ in the last bits.)
-#[derive(Clone, Debug)]
-pub struct ParallelGradient {
-    /// `D` force components per spring.
-    forces: Vec<f64>,
-    /// Node `n`'s incidences are `incidences[offsets[n]..offsets[n + 1]]`.
-    offsets: Vec<u32>,
-    /// `spring << 1 | 1` where the node is the spring's `j` (it gets `−f`).
-    incidences: Vec<u32>,
-}
-
-/// `∇E(x)` (N) into `gradient` (all DOFs): with `parallel` when there is one, else by
-/// [`add_elastic_gradient`]. Every caller that must reproduce another's gradient bit for
-/// bit (a resumed run) goes through here with the same choice.
+/// `∇E(x)` (N) into `gradient` (all DOFs): with `parallel` (the gather on rayon's
+/// threads, [`ParallelGradient::for_network`]) when there is one, else by
+/// [`add_elastic_gradient`]; the two give the same bits (see [`super::gather`]).
 pub fn elastic_gradient(
     parallel: &mut Option<ParallelGradient>,
     network: &Network,
@@ -99,86 +79,6 @@ pub fn elastic_gradient(
             gradient.fill(0.0);
             add_elastic_gradient(network, x, gradient);
         }
-    }
-}
-
-impl ParallelGradient {
-    /// A `ParallelGradient` for `network` if it has at least [`PARALLEL_MIN_SPRINGS`]
-    /// springs (whatever the number of threads, so results never depend on it).
-    pub fn for_network(network: &Network) -> Option<Self> {
-        (network.springs().len() >= PARALLEL_MIN_SPRINGS).then(|| Self::new(network))
-    }
-
-    /// The incidence lists of `network` and a force buffer.
-    pub fn new(network: &Network) -> Self {
-        let nodes = network.node_count();
-        let mut offsets = vec![0u32; nodes + 1];
-        for s in network.springs() {
-            offsets[s.i + 1] += 1;
-            offsets[s.j + 1] += 1;
-        }
-        for n in 0..nodes {
-            offsets[n + 1] += offsets[n];
-        }
-        let mut next = offsets.clone();
-        let mut incidences = vec![0u32; 2 * network.springs().len()];
-        for (k, s) in network.springs().iter().enumerate() {
-            for (node, side) in [(s.i, 0), (s.j, 1)] {
-                incidences[next[node] as usize] = ((k as u32) << 1) | side;
-                next[node] += 1;
-            }
-        }
-        Self {
-            forces: vec![0.0; network.springs().len() * network.dim()],
-            offsets,
-            incidences,
-        }
-    }
-
-    /// Writes `∇E(x)` (N) into `gradient` (all DOFs).
-    pub fn compute(&mut self, network: &Network, x: &[f64], gradient: &mut [f64]) {
-        fn inner<const D: usize>(
-            this: &mut ParallelGradient,
-            network: &Network,
-            x: &[f64],
-            gradient: &mut [f64],
-        ) {
-            use rayon::prelude::*;
-            const CHUNK: usize = 8192;
-            this.forces
-                .par_chunks_mut(CHUNK * D)
-                .zip(network.springs().par_chunks(CHUNK))
-                .for_each(|(out, springs)| {
-                    for (f, s) in out.chunks_exact_mut(D).zip(springs) {
-                        let g = spring::gradient::<D>(
-                            s.stiffness,
-                            s.rest_length,
-                            node(x, s.i),
-                            node(x, s.j),
-                        );
-                        f.copy_from_slice(&g);
-                    }
-                });
-            let (forces, offsets, incidences) = (&this.forces, &this.offsets, &this.incidences);
-            gradient
-                .par_chunks_mut(CHUNK * D)
-                .enumerate()
-                .for_each(|(chunk, out)| {
-                    for (k, g) in out.chunks_exact_mut(D).enumerate() {
-                        let n = chunk * CHUNK + k;
-                        let mut sum = [0.0; D];
-                        for &e in &incidences[offsets[n] as usize..offsets[n + 1] as usize] {
-                            let f = &forces[(e >> 1) as usize * D..][..D];
-                            let sign = if e & 1 == 0 { 1.0 } else { -1.0 };
-                            for a in 0..D {
-                                sum[a] += sign * f[a];
-                            }
-                        }
-                        g.copy_from_slice(&sum);
-                    }
-                });
-        }
-        by_dim!(network, inner(self, network, x, gradient))
     }
 }
 

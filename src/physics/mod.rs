@@ -1,6 +1,7 @@
 //! The physics: one spring's kernels and their assembly over a network.
 
 pub mod assembly;
+pub mod gather;
 pub mod spring;
 
 pub use spring::HessianMode;

@@ -1,0 +1,363 @@
+//! The explicit stability check at a bounded cost: the Gershgorin bound first, a bounded
+//! Lanczos refinement only when the bound cannot certify the step.
+//!
+//! With `A = M^{-1/2} H M^{-1/2}` (projected spring Hessian `H`, free DOFs), symplectic
+//! Euler and Verlet are stable for `Δt < 2/ω_max`, `ω_max² = λ_max(A)`. Two cheap facts
+//! bracket it:
+//!
+//! * **Gershgorin** (Golub & Van Loan, *Matrix Computations*, 4th ed., Thm. 7.2.1): every
+//!   eigenvalue lies within a row sum `Σⱼ |Aᵢⱼ|` of zero for a positive semidefinite `A`,
+//!   so `ω_G = √max_i Σⱼ |Aᵢⱼ| ≥ ω_max`. One pass over the springs, no matrix formed.
+//!   A `Δt ≤ 2/ω_G` is stable for certain. On homework network (b) at rest it is exact
+//!   (√30 rad/s): each free node's row holds only its own block.
+//! * **Lanczos** Ritz values approach `λ_max` from below, so after any number of steps
+//!   `ω_L ≤ ω_max`: a `Δt > 2/ω_L` is unstable for certain.
+//!
+//! [`explicit_check`] computes `ω_G`; only when the run's Δt lies above `2/ω_G` does it
+//! spend at most [`CHECK_LANCZOS_STEPS`] Lanczos steps on matrix-free products with the
+//! spring blocks computed once ([`MassScaledStiffness`]).
+
+use super::{lanczos, StabilityLimit};
+use crate::network::Network;
+use crate::physics::spring::{hessian_block, HessianMode};
+use serde::Serialize;
+
+/// Most Lanczos steps of [`explicit_check`] (and of `info`'s spectrum estimates, through
+/// [`bounded_max_angular_frequency`]). On the 355² sheet (252,490 free DOFs) 40 steps
+/// take ≈ 0.2 s and leave `ω_max` low by < 2e-3 relative (the top of a sheet's spectrum
+/// is clustered); the Gershgorin bound is reported beside it.
+pub const CHECK_LANCZOS_STEPS: usize = 40;
+
+/// How a [`StabilityLimit`]'s `ω_max` was found.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LimitSource {
+    /// The Gershgorin bound: `omega_max ≥` the true ω_max, so `dt_crit ≤` the true limit
+    /// and every step up to it is stable for certain. Used when it certifies the run's Δt.
+    GershgorinBound,
+    /// Lanczos iteration: `omega_max ≤` the true ω_max (it converges from below), so
+    /// `dt_crit ≥` the true limit; converged to 1e-11 relative, or after the step bound.
+    Lanczos,
+}
+
+/// The projected spring blocks `H_s` (N/m) at fixed positions, computed once, with the
+/// free DOFs' `M^{-1/2}`: the operator `A = M^{-1/2} H M^{-1/2}` for repeated products.
+#[derive(Clone, Debug)]
+pub struct MassScaledStiffness {
+    dim: usize,
+    /// `D × D` numbers per spring, row-major.
+    blocks: Vec<f64>,
+    first: Vec<u32>,
+    second: Vec<u32>,
+    /// `1/√m` per DOF, 0 on fixed DOFs (so fixed DOFs take no part).
+    inverse_sqrt_mass: Vec<f64>,
+    /// Free DOFs, increasing.
+    free: Vec<usize>,
+    scratch_in: Vec<f64>,
+    scratch_out: Vec<f64>,
+}
+
+impl MassScaledStiffness {
+    /// The blocks at positions `x` (all DOFs, m); `None` when a value is non-finite or a
+    /// node index does not fit `u32`.
+    pub fn new(network: &Network, x: &[f64]) -> Option<Self> {
+        let dim = network.dim();
+        let springs = network.springs();
+        u32::try_from(network.node_count()).ok()?;
+        let mut blocks = Vec::with_capacity(springs.len() * dim * dim);
+        fn fill<const D: usize>(network: &Network, x: &[f64], blocks: &mut Vec<f64>) {
+            let node = |n: usize| -> &[f64; D] { x[n * D..][..D].try_into().expect("whole nodes") };
+            for s in network.springs() {
+                let h = hessian_block::<D>(
+                    s.stiffness,
+                    s.rest_length,
+                    node(s.i),
+                    node(s.j),
+                    HessianMode::Projected,
+                );
+                blocks.extend(h.iter().flatten());
+            }
+        }
+        match dim {
+            2 => fill::<2>(network, x, &mut blocks),
+            _ => fill::<3>(network, x, &mut blocks),
+        }
+        if !blocks.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let fixed = network.fixed_nodes();
+        let inverse_sqrt_mass = network
+            .dof_masses()
+            .iter()
+            .enumerate()
+            .map(|(dof, m)| {
+                if fixed[dof / dim] {
+                    0.0
+                } else {
+                    m.sqrt().recip()
+                }
+            })
+            .collect();
+        Some(Self {
+            dim,
+            blocks,
+            first: springs.iter().map(|s| s.i as u32).collect(),
+            second: springs.iter().map(|s| s.j as u32).collect(),
+            inverse_sqrt_mass,
+            free: network.free_dofs().to_vec(),
+            scratch_in: vec![0.0; network.dof_count()],
+            scratch_out: vec![0.0; network.dof_count()],
+        })
+    }
+
+    /// Number of free DOFs (the operator's size).
+    pub fn size(&self) -> usize {
+        self.free.len()
+    }
+
+    /// `out = A v` over the free DOFs.
+    pub fn apply(&mut self, v: &[f64], out: &mut [f64]) {
+        for (&dof, vi) in self.free.iter().zip(v) {
+            self.scratch_in[dof] = vi * self.inverse_sqrt_mass[dof];
+        }
+        self.scratch_out.fill(0.0);
+        match self.dim {
+            2 => self.spring_products::<2>(),
+            _ => self.spring_products::<3>(),
+        }
+        for (&dof, o) in self.free.iter().zip(out.iter_mut()) {
+            *o = self.scratch_out[dof] * self.inverse_sqrt_mass[dof];
+        }
+    }
+
+    fn spring_products<const D: usize>(&mut self) {
+        let (z, y) = (&self.scratch_in, &mut self.scratch_out);
+        for ((h, &i), &j) in self
+            .blocks
+            .chunks_exact(D * D)
+            .zip(&self.first)
+            .zip(&self.second)
+        {
+            let (i, j) = (i as usize * D, j as usize * D);
+            for a in 0..D {
+                let mut hd = 0.0;
+                for b in 0..D {
+                    hd += h[a * D + b] * (z[i + b] - z[j + b]);
+                }
+                y[i + a] += hd;
+                y[j + a] -= hd;
+            }
+        }
+    }
+
+    /// `ω_G = √max_i Σⱼ |Aᵢⱼ|` (rad/s), the Gershgorin bound of `ω_max` (module docs).
+    /// Each free node's own block is summed before its absolute values are taken; the
+    /// coupling blocks are taken spring by spring (a duplicate spring makes the bound no
+    /// tighter, never wrong).
+    pub fn gershgorin_bound(&self) -> f64 {
+        let d = self.dim;
+        let nodes = self.inverse_sqrt_mass.len() / d;
+        let mut own = vec![0.0; nodes * d * d];
+        let mut coupling = vec![0.0; nodes * d];
+        let w = &self.inverse_sqrt_mass;
+        for ((h, &i), &j) in self
+            .blocks
+            .chunks_exact(d * d)
+            .zip(&self.first)
+            .zip(&self.second)
+        {
+            let (i, j) = (i as usize, j as usize);
+            for (n, m) in [(i, j), (j, i)] {
+                for (o, v) in own[n * d * d..][..d * d].iter_mut().zip(h) {
+                    *o += v;
+                }
+                for a in 0..d {
+                    let row: f64 = (0..d).map(|b| h[a * d + b].abs() * w[m * d + b]).sum();
+                    coupling[n * d + a] += row;
+                }
+            }
+        }
+        let mut largest: f64 = 0.0;
+        for &dof in &self.free {
+            let (n, a) = (dof / d, dof % d);
+            let block = &own[n * d * d..][..d * d];
+            let diagonal: f64 = (0..d).map(|b| block[a * d + b].abs() * w[n * d + b]).sum();
+            largest = largest.max(w[dof] * (diagonal + coupling[dof]));
+        }
+        largest.sqrt()
+    }
+
+    /// `(ω_L, steps)`: the Lanczos estimate of `ω_max` (rad/s, from below) after at most
+    /// `max_steps` steps, from the same deterministic start as the unbounded estimate.
+    pub fn lanczos_omega_max(&mut self, max_steps: usize) -> Option<(f64, usize)> {
+        let start = super::start_vector(self.size());
+        let (lambda, steps) =
+            lanczos::largest_eigenvalue(&start, max_steps, |v, out| self.apply(v, out))?;
+        Some((lambda.max(0.0).sqrt(), steps))
+    }
+}
+
+/// The Gershgorin bound `ω_G ≥ ω_max` (rad/s) at positions `x`, in one pass over the
+/// springs; `None` when no DOF is free or a value is non-finite.
+pub fn max_angular_frequency_bound(network: &Network, x: &[f64]) -> Option<f64> {
+    if network.free_dofs().is_empty() {
+        return None;
+    }
+    let bound = MassScaledStiffness::new(network, x)?.gershgorin_bound();
+    bound.is_finite().then_some(bound)
+}
+
+/// `ω_max` (rad/s) at `x` by at most `max_steps` Lanczos steps (a value from below), and
+/// the steps taken; `None` when no DOF is free or a value is non-finite.
+pub fn bounded_max_angular_frequency(
+    network: &Network,
+    x: &[f64],
+    max_steps: usize,
+) -> Option<(f64, usize)> {
+    if network.free_dofs().is_empty() {
+        return None;
+    }
+    MassScaledStiffness::new(network, x)?.lanczos_omega_max(max_steps)
+}
+
+/// The stability limit an explicit run with step `dt` (s) records, at positions `x`:
+/// the Gershgorin bound when it certifies `dt` (`dt ≤ 2/ω_G`, one pass over the springs),
+/// else at most [`CHECK_LANCZOS_STEPS`] Lanczos steps. `None` when nothing is free or
+/// nothing is stiff.
+pub fn explicit_check(network: &Network, x: &[f64], dt: f64) -> Option<StabilityLimit> {
+    if network.free_dofs().is_empty() {
+        return None;
+    }
+    let mut operator = MassScaledStiffness::new(network, x)?;
+    let bound = operator.gershgorin_bound();
+    if !(bound.is_finite() && bound > 0.0) {
+        return None;
+    }
+    if dt <= 2.0 / bound {
+        return Some(StabilityLimit {
+            omega_max: bound,
+            dt_crit: 2.0 / bound,
+            source: LimitSource::GershgorinBound,
+        });
+    }
+    let (omega, _) = operator.lanczos_omega_max(CHECK_LANCZOS_STEPS)?;
+    (omega > 0.0).then(|| StabilityLimit {
+        omega_max: omega,
+        dt_crit: 2.0 / omega,
+        source: LimitSource::Lanczos,
+    })
+}
+
+impl std::fmt::Display for StabilityLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.source {
+            LimitSource::Lanczos => write!(
+                f,
+                "Δt_crit = 2/ω_max = {:.6} s (ω_max = {:.6} rad/s)",
+                self.dt_crit, self.omega_max
+            ),
+            LimitSource::GershgorinBound => write!(
+                f,
+                "Δt ≤ {:.6} s is stable for certain (2/ω_bound, the Gershgorin bound ω_max ≤ \
+                 {:.6} rad/s, which certified this run's Δt; `springnet info` estimates ω_max)",
+                self.dt_crit, self.omega_max
+            ),
+        }
+    }
+}
+
+/// `ω_min` (rad/s) at `x` by at most `max_steps` steps of shift-invert Lanczos on a
+/// sparse Cholesky factorisation of the projected Hessian over the free DOFs (the
+/// largest eigenvalue of `M^{1/2} H⁻¹ M^{1/2}` is `1/ω_min²`; its Ritz value approaches
+/// from below, so the estimate approaches ω_min from above), and the steps taken.
+/// `Some((0.0, 0))` when that Hessian is singular (a mechanism, a part tied to nothing);
+/// `None` when no DOF is free or a value is non-finite.
+pub fn bounded_min_angular_frequency(
+    network: &Network,
+    x: &[f64],
+    max_steps: usize,
+) -> Option<(f64, usize)> {
+    let free = network.free_dofs();
+    let (pattern, values) = super::stiffness_matrix(network, x)?;
+    let mut cholesky = crate::solve::SparseCholesky::try_new(&pattern).ok()?;
+    if cholesky.factorize(&pattern, &values).is_err() {
+        return Some((0.0, 0));
+    }
+    let sqrt_mass: Vec<f64> = free
+        .iter()
+        .map(|&dof| network.dof_masses()[dof].sqrt())
+        .collect();
+    let apply = |v: &[f64], out: &mut [f64]| {
+        for ((o, vi), s) in out.iter_mut().zip(v).zip(&sqrt_mass) {
+            *o = vi * s;
+        }
+        cholesky.solve_in_place(out);
+        for (o, s) in out.iter_mut().zip(&sqrt_mass) {
+            *o *= s;
+        }
+    };
+    let (inverse, steps) =
+        lanczos::largest_eigenvalue(&super::start_vector(free.len()), max_steps, apply)?;
+    Some((
+        if inverse > 0.0 {
+            inverse.sqrt().recip()
+        } else {
+            0.0
+        },
+        steps,
+    ))
+}
+
+/// Free DOFs above which `info` leaves ω_min out unless asked (`springnet info --full`):
+/// the shift-invert needs a sparse Cholesky factorisation, ≈ 2–3 s at 250,000 free DOFs
+/// on one core, where the rest of `info` takes < 1 s.
+pub const INFO_OMEGA_MIN_MAX_DOFS: usize = 100_000;
+
+/// `info`'s Lanczos estimates above its dense limit: `(how, ω_min, ω_max)`, each by at
+/// most [`CHECK_LANCZOS_STEPS`] steps so that `info` stays fast on large networks; ω_min
+/// only up to [`INFO_OMEGA_MIN_MAX_DOFS`] free DOFs unless `full_spectrum`. `how` says
+/// how many steps each took, whether it stopped at the bound (then ω_max is low and ω_min
+/// high by an unknown amount: 4.5e-4 relative for ω_max on the 355² sheet), the Gershgorin
+/// bound that brackets ω_max from above, and whether ω_min was left out.
+pub fn info_estimates(
+    network: &Network,
+    x: &[f64],
+    full_spectrum: bool,
+) -> (String, Option<f64>, Option<f64>) {
+    let limit = CHECK_LANCZOS_STEPS;
+    let free = network.free_dofs().len();
+    let mut operator = MassScaledStiffness::new(network, x);
+    let max = operator.as_mut().and_then(|a| a.lanczos_omega_max(limit));
+    let bound = operator.as_ref().map(MassScaledStiffness::gershgorin_bound);
+    let with_min = full_spectrum || free <= INFO_OMEGA_MIN_MAX_DOFS;
+    let min = with_min
+        .then(|| bounded_min_angular_frequency(network, x, limit))
+        .flatten();
+    let state = |steps: usize| {
+        if steps >= limit {
+            format!("stopped at {limit} steps, not converged")
+        } else {
+            format!("converged in {steps} steps")
+        }
+    };
+    let mut how = String::from("Lanczos");
+    if let Some((_, steps)) = max {
+        how += &format!(" ({}", state(steps));
+        if let Some(bound) = bound.filter(|b| b.is_finite()) {
+            how += &format!("; ω_max ≤ {bound:.6} rad/s by Gershgorin");
+        }
+        how += ")";
+    }
+    if with_min {
+        how += ", shift-invert for ω_min";
+        if let Some((_, steps)) = min.filter(|(_, steps)| *steps > 0) {
+            how += &format!(" ({})", state(steps));
+        }
+    } else {
+        how += &format!(
+            "; ω_min left out above {INFO_OMEGA_MIN_MAX_DOFS} free DOFs (a sparse \
+             factorisation): `springnet info --full` computes it"
+        );
+    }
+    (how, min.map(|m| m.0), max.map(|m| m.0))
+}

@@ -1,0 +1,225 @@
+//! The elastic gradient `∇E(x)` made for the memory system: parallel at any size, with no
+//! atomics, and bit-identical for any thread count by construction.
+//!
+//! The nodes are cut into blocks of consecutive nodes, [`ParallelGradient::block_nodes`]
+//! each, a size that depends on the network only. Each block keeps, in spring order, the
+//! springs with an end among its nodes, as structure of arrays (`u32` node indices,
+//! stiffness, rest length). One task per block computes those springs' forces
+//! `fₛ = k ε u` ([`spring::gradient`], [`LANES`] springs at a time in packed arithmetic)
+//! and adds them into its own nodes only (`+fₛ` at `i`, `−fₛ` at `j`): a gather over the
+//! node → spring adjacency, with the force computed in place. A spring whose ends lie in
+//! two blocks is computed by both (on a row-numbered sheet 5–15 % of the springs).
+//!
+//! No node is written by two tasks, so the result cannot depend on the threads. Every
+//! node sums its springs' forces in spring order from zero, the order in which the serial
+//! scatter [`add_elastic_gradient`](super::assembly::add_elastic_gradient) adds into a
+//! zeroed gradient, with the same `spring::gradient` arithmetic: the two are
+//! bit-identical, and so are the explicit integrators' fused step (which updates each
+//! block's nodes right after its gradient, [`ParallelGradient::block_gradient`]) and
+//! Newton's residual.
+
+use super::spring;
+use crate::network::Network;
+use rayon::prelude::*;
+
+/// Springs computed together: their lane-wise arithmetic (the two divisions and the
+/// square root that bound it) compiles to packed SSE2/AVX instructions.
+pub const LANES: usize = 4;
+
+/// Spring records (springs, plus those counted in two blocks) from which the blocks run on
+/// rayon's threads ([`ParallelGradient::runs_in_parallel`]): a 50 × 50 shear sheet has
+/// 9,702 springs, the 20 × 20 sheet of the allocation test 1,482.
+pub const PARALLEL_MIN_RECORDS: usize = 4096;
+
+/// The elastic gradient by node blocks (module docs): the blocks' spring data and the
+/// block size, built once.
+#[derive(Clone, Debug)]
+pub struct ParallelGradient {
+    dim: usize,
+    nodes: usize,
+    block_nodes: usize,
+    /// Block `b`'s springs are `block_offsets[b]..block_offsets[b + 1]` of the arrays below.
+    block_offsets: Vec<usize>,
+    first: Vec<u32>,
+    second: Vec<u32>,
+    stiffness: Vec<f64>,
+    rest_length: Vec<f64>,
+}
+
+impl ParallelGradient {
+    /// A `ParallelGradient` for `network`; `None` only when its node indices do not fit
+    /// `u32` (then callers use the serial scatter, which gives the same bits).
+    pub fn for_network(network: &Network) -> Option<Self> {
+        u32::try_from(network.node_count())
+            .is_ok()
+            .then(|| Self::new(network))
+    }
+
+    /// The node blocks of `network`. Panics if its node indices do not fit `u32` (see
+    /// [`Self::for_network`]).
+    pub fn new(network: &Network) -> Self {
+        let nodes = network.node_count();
+        assert!(u32::try_from(nodes).is_ok(), "node indices must fit u32");
+        let block_nodes = block_size(nodes);
+        let blocks = nodes.div_ceil(block_nodes);
+        let springs = network.springs();
+        let mut counts = vec![0usize; blocks + 1];
+        for s in springs {
+            let (bi, bj) = (s.i / block_nodes, s.j / block_nodes);
+            counts[bi + 1] += 1;
+            if bj != bi {
+                counts[bj + 1] += 1;
+            }
+        }
+        for b in 0..blocks {
+            counts[b + 1] += counts[b];
+        }
+        let total = counts[blocks];
+        let mut next = counts.clone();
+        let (mut first, mut second) = (vec![0u32; total], vec![0u32; total]);
+        let (mut stiffness, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
+        for s in springs {
+            let (bi, bj) = (s.i / block_nodes, s.j / block_nodes);
+            for b in [bi, bj].into_iter().take(if bi == bj { 1 } else { 2 }) {
+                let at = next[b];
+                first[at] = s.i as u32;
+                second[at] = s.j as u32;
+                stiffness[at] = s.stiffness;
+                rest_length[at] = s.rest_length;
+                next[b] += 1;
+            }
+        }
+        Self {
+            dim: network.dim(),
+            nodes,
+            block_nodes,
+            block_offsets: counts,
+            first,
+            second,
+            stiffness,
+            rest_length,
+        }
+    }
+
+    /// Nodes per block (the last block may hold fewer): `D ·` this many DOFs is the chunk
+    /// of a DOF vector that [`Self::block_gradient`] fills.
+    pub fn block_nodes(&self) -> usize {
+        self.block_nodes
+    }
+
+    /// Spring records over all blocks: the springs plus those counted twice.
+    pub fn spring_records(&self) -> usize {
+        self.first.len()
+    }
+
+    /// Whether the blocks go to rayon's threads: from [`PARALLEL_MIN_RECORDS`] spring
+    /// records and two blocks. Below, one thread takes them in turn (the same bits; a
+    /// hand-over to the pool would cost more than such a network's whole gradient).
+    pub fn runs_in_parallel(&self) -> bool {
+        self.first.len() >= PARALLEL_MIN_RECORDS && self.block_offsets.len() > 2
+    }
+
+    /// Writes `∇E(x)` (N) into `gradient` (all DOFs), one task per block.
+    pub fn compute(&mut self, network: &Network, x: &[f64], gradient: &mut [f64]) {
+        fn inner<const D: usize>(this: &ParallelGradient, x: &[f64], gradient: &mut [f64]) {
+            let chunk = this.block_nodes * D;
+            if this.runs_in_parallel() {
+                gradient
+                    .par_chunks_mut(chunk)
+                    .enumerate()
+                    .for_each(|(block, out)| this.block_gradient::<D>(block, x, out));
+            } else {
+                for (block, out) in gradient.chunks_mut(chunk).enumerate() {
+                    this.block_gradient::<D>(block, x, out);
+                }
+            }
+        }
+        assert_eq!(network.dim(), self.dim);
+        match self.dim {
+            2 => inner::<2>(self, x, gradient),
+            _ => inner::<3>(self, x, gradient),
+        }
+    }
+
+    /// Writes `∂E/∂x` (N) of block `block`'s nodes at positions `x` (all DOFs, m) into
+    /// `out` (their DOFs: chunk `block` of a DOF vector cut every `D · block_nodes`).
+    pub fn block_gradient<const D: usize>(&self, block: usize, x: &[f64], out: &mut [f64]) {
+        assert_eq!(D, self.dim);
+        assert_eq!(x.len(), self.nodes * D, "positions of every node");
+        let low = block * self.block_nodes;
+        assert_eq!(
+            out.len(),
+            self.block_nodes.min(self.nodes - low) * D,
+            "the block's DOFs"
+        );
+        out.fill(0.0);
+        let range = self.block_offsets[block]..self.block_offsets[block + 1];
+        let (first, second) = (&self.first[range.clone()], &self.second[range.clone()]);
+        let (stiffness, rest_length) = (&self.stiffness[range.clone()], &self.rest_length[range]);
+        let node = |n: u32| -> &[f64; D] {
+            x[n as usize * D..][..D]
+                .try_into()
+                .expect("positions hold whole nodes")
+        };
+        let nodes = out.len() / D;
+        // `n − low` wraps to a huge value below the block: one comparison tests both ends.
+        let mut add = |n: u32, f: &[f64; D], sign: f64| {
+            let local = (n as usize).wrapping_sub(low);
+            if local < nodes {
+                for a in 0..D {
+                    // `+ (−1 · f)` is `− f` to the bit.
+                    out[local * D + a] += sign * f[a];
+                }
+            }
+        };
+        let full = first.len() / LANES * LANES;
+        for (((i, j), k), l) in first[..full]
+            .chunks_exact(LANES)
+            .zip(second[..full].chunks_exact(LANES))
+            .zip(stiffness[..full].chunks_exact(LANES))
+            .zip(rest_length[..full].chunks_exact(LANES))
+        {
+            // spring::gradient, lane by lane: d = xᵢ − xⱼ, L = |d|, k (L/l − 1)/L · d.
+            let mut d = [[0.0; LANES]; D];
+            for lane in 0..LANES {
+                let (xi, xj) = (node(i[lane]), node(j[lane]));
+                for a in 0..D {
+                    d[a][lane] = xi[a] - xj[a];
+                }
+            }
+            let mut length = [0.0; LANES];
+            for da in &d {
+                for lane in 0..LANES {
+                    length[lane] += da[lane] * da[lane];
+                }
+            }
+            let mut scale = [0.0; LANES];
+            for lane in 0..LANES {
+                length[lane] = length[lane].sqrt();
+                scale[lane] = k[lane] * (length[lane] / l[lane] - 1.0) / length[lane];
+            }
+            for lane in 0..LANES {
+                let f: [f64; D] = std::array::from_fn(|a| scale[lane] * d[a][lane]);
+                add(i[lane], &f, 1.0);
+                add(j[lane], &f, -1.0);
+            }
+        }
+        for (((&i, &j), &k), &l) in first[full..]
+            .iter()
+            .zip(&second[full..])
+            .zip(&stiffness[full..])
+            .zip(&rest_length[full..])
+        {
+            let f = spring::gradient::<D>(k, l, node(i), node(j));
+            add(i, &f, 1.0);
+            add(j, &f, -1.0);
+        }
+    }
+}
+
+/// Nodes per block for a network of `nodes` nodes: about 32 blocks (so that two or more
+/// threads share the work evenly from 1e4 springs up), between 256 and 8,192 nodes (a
+/// block's DOFs stay in the L2 cache, and few springs straddle two blocks).
+fn block_size(nodes: usize) -> usize {
+    nodes.div_ceil(32).clamp(256, 8192)
+}

@@ -1,0 +1,300 @@
+//! The explicit step's kernels: the node-block gradient (`physics::gather`) against the
+//! serial scatter, bit for bit, for any thread count and any node numbering; the fused
+//! Euler step against a plain reference loop; and the bounded-cost stability check.
+
+use springnet::analysis::bounded_spectrum::{
+    explicit_check, max_angular_frequency_bound, LimitSource, MassScaledStiffness,
+};
+use springnet::generate::{cloth, hanging_sheet, lattice, Generated};
+use springnet::integrate::{integrator_for, IntegratorSettings, Method, State};
+use springnet::network::{default_gravity, Network};
+use springnet::physics::assembly::{add_elastic_gradient, ParallelGradient};
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Deterministic xorshift numbers.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+/// `generated` with its nodes renumbered and its springs reordered and flipped at random,
+/// and a few fixed nodes: nearly every spring straddles two node blocks.
+fn shuffled(generated: &Generated, seed: u64) -> Network {
+    let dim = generated.dim;
+    let nodes = generated.positions.len() / dim;
+    let mut rng = Rng(seed);
+    let mut new_of: Vec<usize> = (0..nodes).collect();
+    for k in (1..nodes).rev() {
+        new_of.swap(k, rng.below(k + 1));
+    }
+    let mut positions = vec![0.0; generated.positions.len()];
+    for (old, &new) in new_of.iter().enumerate() {
+        positions[new * dim..][..dim].copy_from_slice(&generated.positions[old * dim..][..dim]);
+    }
+    let mut springs: Vec<(usize, usize, f64)> = generated
+        .springs
+        .iter()
+        .map(|&(i, j, k)| {
+            let (i, j) = (new_of[i], new_of[j]);
+            if rng.next() & 1 == 0 {
+                (i, j, k * (1.0 + (rng.below(100) as f64) / 100.0))
+            } else {
+                (j, i, k)
+            }
+        })
+        .collect();
+    for k in (1..springs.len()).rev() {
+        springs.swap(k, rng.below(k + 1));
+    }
+    let fixed: Vec<usize> = (0..nodes).step_by(17).collect();
+    let masses: Vec<f64> = (0..nodes).map(|n| 0.5 + (n % 5) as f64 * 0.25).collect();
+    Network::new(
+        dim,
+        positions,
+        &springs,
+        masses,
+        &fixed,
+        default_gravity(dim),
+    )
+    .unwrap()
+}
+
+/// A stretched, irregular state of `network`.
+fn perturbed(network: &Network) -> Vec<f64> {
+    network
+        .initial_positions()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v + 1e-3 * ((k * 7919) % 13) as f64 - 6e-3)
+        .collect()
+}
+
+fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn networks() -> Vec<(&'static str, Network)> {
+    vec![
+        ("sheet 120²", hanging_sheet(120, 120, 0.01, 1e3).unwrap()),
+        ("shuffled sheet 60²", shuffled(&sheet_data(60), 1)),
+        (
+            "shuffled cloth 30²",
+            shuffled(&cloth(30, 30, 0.02, 50.0, 2.0), 2),
+        ),
+        (
+            "shuffled lattice 12³",
+            shuffled(&lattice([12, 12, 12], 0.1, 100.0, 5.0), 3),
+        ),
+        ("sheet 3²", hanging_sheet(3, 3, 0.1, 10.0).unwrap()),
+    ]
+}
+
+fn sheet_data(n: usize) -> Generated {
+    springnet::generate::Sheet {
+        nx: n,
+        ny: n,
+        spacing: 0.05,
+        stiffness: 200.0,
+        total_mass: 3.0,
+        shear: true,
+        bend: true,
+        fix: springnet::generate::Fix::Top,
+    }
+    .generate()
+}
+
+#[test]
+fn block_gradient_is_bit_identical_to_the_serial_scatter_for_any_threads_and_numbering() {
+    for (name, network) in networks() {
+        let x = perturbed(&network);
+        let mut serial = vec![0.0; network.dof_count()];
+        add_elastic_gradient(&network, &x, &mut serial);
+        for threads in [1, 2, 3] {
+            let mut parallel = vec![f64::NAN; network.dof_count()];
+            let mut kernel = ParallelGradient::new(&network);
+            with_threads(threads, || kernel.compute(&network, &x, &mut parallel));
+            assert_eq!(bits(&parallel), bits(&serial), "{name}, {threads} threads");
+        }
+    }
+}
+
+/// Symplectic or forward Euler written out plainly over the free DOFs, with the serial
+/// gradient: the explicit integrator must reproduce it to the bit.
+fn reference_euler(network: &Network, symplectic: bool, dt: f64, steps: usize) -> State {
+    let mut state = State::at_rest(network);
+    let mut gradient = vec![0.0; network.dof_count()];
+    for _ in 0..steps {
+        gradient.fill(0.0);
+        add_elastic_gradient(network, &state.positions, &mut gradient);
+        for &dof in network.free_dofs() {
+            let m = network.dof_masses()[dof];
+            let a = (network.external_force(dof) - gradient[dof]) / m - 0.0 * state.velocities[dof];
+            let v = state.velocities[dof] + dt * a;
+            state.positions[dof] += dt * if symplectic { v } else { state.velocities[dof] };
+            state.velocities[dof] = v;
+        }
+        state.time += dt;
+    }
+    state
+}
+
+#[test]
+fn fused_euler_steps_match_a_plain_reference_loop_bit_for_bit_on_any_threads() {
+    for (name, network) in networks() {
+        for (method, symplectic) in [
+            (Method::SymplecticEuler, true),
+            (Method::ForwardEuler, false),
+        ] {
+            let reference = reference_euler(&network, symplectic, 1e-4, 6);
+            for threads in [1, 2, 3] {
+                let state = with_threads(threads, || {
+                    let mut integrator =
+                        integrator_for(method, &network, &IntegratorSettings::default()).unwrap();
+                    let mut state = State::at_rest(&network);
+                    for _ in 0..6 {
+                        integrator.step(&network, &mut state, 1e-4).unwrap();
+                    }
+                    state
+                });
+                assert_eq!(
+                    bits(&state.positions),
+                    bits(&reference.positions),
+                    "{name}, {method}, {threads} threads"
+                );
+                assert_eq!(bits(&state.velocities), bits(&reference.velocities));
+            }
+        }
+    }
+}
+
+#[test]
+fn damped_explicit_runs_are_bit_identical_for_any_thread_count() {
+    let network = shuffled(&sheet_data(40), 9);
+    let settings = IntegratorSettings {
+        damping: 0.7,
+        ..Default::default()
+    };
+    for method in [
+        Method::SymplecticEuler,
+        Method::ForwardEuler,
+        Method::Verlet,
+    ] {
+        let runs: Vec<State> = [1, 2, 3]
+            .into_iter()
+            .map(|threads| {
+                with_threads(threads, || {
+                    let mut integrator = integrator_for(method, &network, &settings).unwrap();
+                    let mut state = State::at_rest(&network);
+                    for _ in 0..10 {
+                        integrator.step(&network, &mut state, 2e-4).unwrap();
+                    }
+                    state
+                })
+            })
+            .collect();
+        for run in &runs[1..] {
+            assert_eq!(bits(&run.positions), bits(&runs[0].positions), "{method}");
+            assert_eq!(run.dissipated.to_bits(), runs[0].dissipated.to_bits());
+        }
+        assert!(runs[0].dissipated > 0.0, "{method}: damping removed energy");
+    }
+}
+
+/// Homework network (b): nodes (0,0), (1,0), (2,0), (1,−1); springs 0–1 (10 N), 1–2
+/// (20 N), 0–3 and 2–3 (5 N); nodes 0 and 2 fixed; 1 kg each. ω_max = √30 rad/s at rest
+/// (node 1 along x: k/l = 10 + 20 N/m on 1 kg).
+fn network_b() -> Network {
+    Network::new(
+        2,
+        vec![0.0, 0.0, 1.0, 0.0, 2.0, 0.0, 1.0, -1.0],
+        &[(0, 1, 10.0), (1, 2, 20.0), (0, 3, 5.0), (2, 3, 5.0)],
+        vec![1.0; 4],
+        &[0, 2],
+        default_gravity(2),
+    )
+    .unwrap()
+}
+
+/// The largest eigenvalue of `M^{-1/2} H M^{-1/2}` by forming it densely from the operator.
+fn dense_omega_max(network: &Network, x: &[f64]) -> f64 {
+    let mut operator = MassScaledStiffness::new(network, x).unwrap();
+    let n = operator.size();
+    let mut matrix = faer::Mat::<f64>::zeros(n, n);
+    let (mut e, mut column) = (vec![0.0; n], vec![0.0; n]);
+    for j in 0..n {
+        e.fill(0.0);
+        e[j] = 1.0;
+        operator.apply(&e, &mut column);
+        for i in 0..n {
+            matrix[(i, j)] = column[i];
+        }
+    }
+    let values = matrix.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+    values.last().unwrap().sqrt()
+}
+
+#[test]
+fn the_gershgorin_bound_is_exact_on_network_b_and_above_omega_max_elsewhere() {
+    let b = network_b();
+    let bound = max_angular_frequency_bound(&b, b.initial_positions()).unwrap();
+    assert!((bound - 30f64.sqrt()).abs() < 1e-14, "{bound}");
+    for (name, network) in [
+        ("shuffled sheet 12²", shuffled(&sheet_data(12), 4)),
+        (
+            "shuffled lattice 5³",
+            shuffled(&lattice([5, 5, 5], 0.1, 100.0, 5.0), 5),
+        ),
+    ] {
+        let x = perturbed(&network);
+        let exact = dense_omega_max(&network, &x);
+        let bound = max_angular_frequency_bound(&network, &x).unwrap();
+        assert!(bound >= exact * (1.0 - 1e-12), "{name}: {bound} < {exact}");
+        assert!(bound <= 2.5 * exact, "{name}: {bound} vs {exact}");
+    }
+}
+
+#[test]
+fn the_stability_check_uses_the_bound_when_it_certifies_the_step_else_lanczos() {
+    let network = shuffled(&sheet_data(7), 6);
+    let x = network.initial_positions();
+    let exact = dense_omega_max(&network, x);
+    let bound = max_angular_frequency_bound(&network, x).unwrap();
+    assert!(
+        bound > 1.001 * exact,
+        "{bound} vs {exact}: no room between them"
+    );
+    // Below 2/ω_G: certified by the bound alone.
+    let certified = explicit_check(&network, x, 1.9 / bound).unwrap();
+    assert_eq!(certified.source, LimitSource::GershgorinBound);
+    assert_eq!(certified.omega_max, bound);
+    assert!(certified.dt_crit <= 2.0 / exact);
+    // Between 2/ω_G and 2/ω_max: Lanczos, from below and close (92 free DOFs).
+    let refined = explicit_check(&network, x, 2.0 / exact * 0.999).unwrap();
+    assert_eq!(refined.source, LimitSource::Lanczos);
+    assert!(refined.omega_max <= exact * (1.0 + 1e-12));
+    assert!(
+        (refined.omega_max - exact).abs() <= 1e-4 * exact,
+        "{} vs {exact}",
+        refined.omega_max
+    );
+    // Network (b): the bound is exact, so it certifies every stable step.
+    let b = network_b();
+    let limit = explicit_check(&b, b.initial_positions(), 0.3).unwrap();
+    assert_eq!(limit.source, LimitSource::GershgorinBound);
+    assert!((limit.dt_crit - 2.0 / 30f64.sqrt()).abs() < 1e-14);
+}
