@@ -58,7 +58,7 @@ def main():
     parser.add_argument("root")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--curve", default="50,71,100,158,224,354,355,500,708,1000")
-    parser.add_argument("--peers", default="158,500,1000")
+    parser.add_argument("--peers", default="500")
     args = parser.parse_args()
     root = Path(args.root)
     binary = root / "target/release/springnet"
@@ -78,7 +78,7 @@ def main():
     for side in sorted(set(curve) | with_peers):
         scenario = sheet(binary, work, side)
         springs = springs_of(side)
-        steps = max(20, int(TARGET_SECONDS / (springs / 150e6)))
+        steps = max(25, int(TARGET_SECONDS / (springs / 150e6)))
         programs = {f"springnet, {t} thread{'s' if t > 1 else ''}": ("springnet", t) for t in (1, 2)}
         if side in with_peers:
             programs.update({name: ("peer", spec) for name, spec in peers.items()})
@@ -93,23 +93,33 @@ def main():
             agreement[name] = float(np.abs(p - reference).max())
             if agreement[name] > AGREE:
                 sys.exit(f"{name} disagrees with springnet by {agreement[name]} m on {side}²")
+        # Per step from whole processes: (T(steps) − T(steps/5)) / (steps − steps/5), so
+        # that loading, set-up and JIT compilation cancel; every program once per round.
+        short = max(4, steps // 5)
         timings = {name: [] for name in programs}
+        in_loop = {name: [] for name in programs}
         wholes = {name: [] for name in programs}
         for _ in range(args.rounds):
             for name, (kind, spec) in programs.items():
-                if kind == "springnet":
-                    s, w, _ = springnet(binary, scenario, steps, spec, work / "timed")
-                else:
-                    peer_steps = max(10, steps // 4)
-                    s, w, _ = peer(python, spec[0], spec[1], scenario, peer_steps, work / "timed.json")
-                timings[name].append(s)
-                wholes[name].append(w)
+                runs = []
+                for count in (short, steps):
+                    if kind == "springnet":
+                        loop, whole, _ = springnet(binary, scenario, count, spec, work / "timed")
+                    else:
+                        loop, whole, _ = peer(python, spec[0], spec[1], scenario, count,
+                                              work / "timed.json")
+                    runs.append((loop, whole))
+                timings[name].append((runs[1][1] - runs[0][1]) / (steps - short))
+                in_loop[name].append(runs[1][0])
+                wholes[name].append(runs[1][1])
         results[side] = {
-            "springs": springs, "nodes": side * side, "steps": steps,
+            "springs": springs, "nodes": side * side, "steps": steps, "short_steps": short,
             "agreement_m": agreement,
             "seconds_per_step": {n: statistics.median(t) for n, t in timings.items()},
             "all_seconds_per_step": timings,
+            "in_loop_seconds_per_step": {n: statistics.median(t) for n, t in in_loop.items()},
             "whole_process_seconds": {n: statistics.median(t) for n, t in wholes.items()},
+            "load_after": os.getloadavg()[0],
         }
         line = ", ".join(f"{n}: {springs / s / 1e6:.0f} M/s"
                          for n, s in results[side]["seconds_per_step"].items())

@@ -4,7 +4,7 @@
 # symplectic Euler on the same generated shear sheets, same spring law, positions
 # compared before anything is timed.
 #
-#   bash bench/explicit.sh [--rounds R] [--curve SIDES] [--peers SIDES]
+#   bash bench/explicit.sh [--rounds R] [--curve SIDES] [--peers SIDES]   (sheet sides)
 #
 # Installs NumPy, warp-lang, taichi and matplotlib into bench/.venv, builds springnet in
 # release mode, and writes bench/explicit-results.json, a markdown table on stdout and

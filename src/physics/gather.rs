@@ -179,27 +179,13 @@ impl ParallelGradient {
             .zip(stiffness[..full].chunks_exact(LANES))
             .zip(rest_length[..full].chunks_exact(LANES))
         {
-            // spring::gradient, lane by lane: d = xᵢ − xⱼ, L = |d|, k (L/l − 1)/L · d.
-            let mut d = [[0.0; LANES]; D];
+            let (i, j): (&[u32; LANES], &[u32; LANES]) =
+                (i.try_into().expect("LANES"), j.try_into().expect("LANES"));
+            let (k, l): (&[f64; LANES], &[f64; LANES]) =
+                (k.try_into().expect("LANES"), l.try_into().expect("LANES"));
+            let f = lane_forces::<D>(x, i, j, k, l);
             for lane in 0..LANES {
-                let (xi, xj) = (node(i[lane]), node(j[lane]));
-                for a in 0..D {
-                    d[a][lane] = xi[a] - xj[a];
-                }
-            }
-            let mut length = [0.0; LANES];
-            for da in &d {
-                for lane in 0..LANES {
-                    length[lane] += da[lane] * da[lane];
-                }
-            }
-            let mut scale = [0.0; LANES];
-            for lane in 0..LANES {
-                length[lane] = length[lane].sqrt();
-                scale[lane] = k[lane] * (length[lane] / l[lane] - 1.0) / length[lane];
-            }
-            for lane in 0..LANES {
-                let f: [f64; D] = std::array::from_fn(|a| scale[lane] * d[a][lane]);
+                let f: [f64; D] = std::array::from_fn(|a| f[a][lane]);
                 add(i[lane], &f, 1.0);
                 add(j[lane], &f, -1.0);
             }
@@ -215,6 +201,90 @@ impl ParallelGradient {
             add(j, &f, -1.0);
         }
     }
+}
+
+/// [`spring::gradient`] of `LANES` springs, lane by lane (`d = xᵢ − xⱼ`, `L = |d|`,
+/// `k (L/l − 1)/L · d`, the same operations in the same order): each line is one packed
+/// operation on all lanes, so the two divisions and the square root that bound the
+/// kernel go through the divider two (SSE2) or four (AVX) at a time. Returns the force
+/// components `[a][lane]`.
+#[inline(always)]
+fn lane_forces<const D: usize>(
+    x: &[f64],
+    i: &[u32; LANES],
+    j: &[u32; LANES],
+    k: &[f64; LANES],
+    l: &[f64; LANES],
+) -> [[f64; LANES]; D] {
+    let mut d = [[0.0; LANES]; D];
+    for lane in 0..LANES {
+        let (xi, xj) = (
+            &x[i[lane] as usize * D..][..D],
+            &x[j[lane] as usize * D..][..D],
+        );
+        for a in 0..D {
+            d[a][lane] = xi[a] - xj[a];
+        }
+    }
+    let mut length = [0.0; LANES];
+    for da in &d {
+        for lane in 0..LANES {
+            length[lane] += da[lane] * da[lane];
+        }
+    }
+    let scale = lane_scales(&length, k, l);
+    for da in &mut d {
+        for lane in 0..LANES {
+            da[lane] *= scale[lane];
+        }
+    }
+    d
+}
+
+/// `k (L/l − 1)/L` with `L = √length_squared`, for each lane: packed SSE2 two lanes at
+/// a time where LLVM's cost model would keep it scalar; the packed square root and
+/// divisions round exactly as the scalar ones.
+#[inline(always)]
+fn lane_scales(length_squared: &[f64; LANES], k: &[f64; LANES], l: &[f64; LANES]) -> [f64; LANES] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    // SAFETY: the function only needs SSE2, which this build targets (the cfg above).
+    unsafe {
+        lane_scales_sse2(length_squared, k, l)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    std::array::from_fn(|lane| {
+        let length = length_squared[lane].sqrt();
+        k[lane] * (length / l[lane] - 1.0) / length
+    })
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn lane_scales_sse2(
+    length_squared: &[f64; LANES],
+    k: &[f64; LANES],
+    l: &[f64; LANES],
+) -> [f64; LANES] {
+    use std::arch::x86_64::{
+        _mm_cvtsd_f64, _mm_div_pd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_sqrt_pd, _mm_sub_pd,
+        _mm_unpackhi_pd,
+    };
+    let pair = |a: usize| {
+        let length = _mm_sqrt_pd(_mm_set_pd(length_squared[a + 1], length_squared[a]));
+        let ratio = _mm_div_pd(length, _mm_set_pd(l[a + 1], l[a]));
+        let force = _mm_mul_pd(
+            _mm_set_pd(k[a + 1], k[a]),
+            _mm_sub_pd(ratio, _mm_set1_pd(1.0)),
+        );
+        let scale = _mm_div_pd(force, length);
+        [
+            _mm_cvtsd_f64(scale),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(scale, scale)),
+        ]
+    };
+    let ([s0, s1], [s2, s3]) = (pair(0), pair(2));
+    [s0, s1, s2, s3]
 }
 
 /// Nodes per block for a network of `nodes` nodes: about 32 blocks (so that two or more
