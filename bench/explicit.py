@@ -44,9 +44,13 @@ def springnet(binary, scenario, steps, threads, out):
     return summary["wall_seconds"] / steps, whole, positions
 
 
-def peer(python, script, options, scenario, steps, out):
+def peer(command, threads, scenario, steps, out):
+    """(median in-process seconds per step over ten batches, whole-process seconds,
+    final positions) of a peer, or of springnet's `explicit_steps` example timed the
+    same way."""
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
     start = time.perf_counter()
-    subprocess.run([python, str(script), *options, str(scenario), str(steps), repr(DT), str(out)],
+    subprocess.run([*command, str(scenario), str(steps), repr(DT), str(out)], env=env,
                    check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     whole = time.perf_counter() - start
     result = json.loads(Path(out).read_text())
@@ -64,11 +68,18 @@ def main():
     binary = root / "target/release/springnet"
     python = sys.executable
     peers_dir = root / "bench/peers"
+    example = root / "target/release/examples/explicit_steps"
+    subprocess.run(["cargo", "build", "--release", "--locked", "--example", "explicit_steps",
+                    "--manifest-path", str(root / "Cargo.toml")], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    taichi = [python, str(peers_dir / "explicit_taichi.py")]
     peers = {
-        "Warp CPU (atomics, 1 thread)": (peers_dir / "explicit_warp.py", []),
-        "Taichi CPU, serialised, 1 thread": (peers_dir / "explicit_taichi.py", ["--serialize"]),
-        "Taichi CPU, atomics, 1 thread": (peers_dir / "explicit_taichi.py", ["--threads", "1"]),
-        "Taichi CPU, atomics, 2 threads": (peers_dir / "explicit_taichi.py", ["--threads", "2"]),
+        "springnet in process, 1 thread": ([str(example)], 1),
+        "springnet in process, 2 threads": ([str(example)], 2),
+        "Warp CPU (atomics, 1 thread)": ([python, str(peers_dir / "explicit_warp.py")], 1),
+        "Taichi CPU, serialised, 1 thread": ([*taichi, "--serialize"], 1),
+        "Taichi CPU, atomics, 1 thread": ([*taichi, "--threads", "1"], 1),
+        "Taichi CPU, atomics, 2 threads": ([*taichi, "--threads", "2"], 2),
     }
     work = Path(os.environ.get("EXPLICIT_BENCH_DIR", tempfile.gettempdir())) / "springnet-explicit"
     work.mkdir(parents=True, exist_ok=True)
@@ -89,7 +100,7 @@ def main():
             if kind == "springnet":
                 _, _, p = springnet(binary, scenario, AGREE_STEPS, spec, work / "agree-t")
             else:
-                _, _, p = peer(python, spec[0], spec[1], scenario, AGREE_STEPS, work / "agree.json")
+                _, _, p = peer(spec[0], spec[1], scenario, AGREE_STEPS, work / "agree.json")
             agreement[name] = float(np.abs(p - reference).max())
             if agreement[name] > AGREE:
                 sys.exit(f"{name} disagrees with springnet by {agreement[name]} m on {side}²")
@@ -106,7 +117,7 @@ def main():
                     if kind == "springnet":
                         loop, whole, _ = springnet(binary, scenario, count, spec, work / "timed")
                     else:
-                        loop, whole, _ = peer(python, spec[0], spec[1], scenario, count,
+                        loop, whole, _ = peer(spec[0], spec[1], scenario, count,
                                               work / "timed.json")
                     runs.append((loop, whole))
                 timings[name].append((runs[1][1] - runs[0][1]) / (steps - short))

@@ -20,7 +20,7 @@
 use super::{lanczos, StabilityLimit};
 use crate::network::Network;
 use crate::physics::spring::{hessian_block, HessianMode};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Most Lanczos steps of [`explicit_check`] (and of `info`'s spectrum estimates, through
 /// [`bounded_max_angular_frequency`]). On the 355² sheet (252,490 free DOFs) 40 steps
@@ -28,8 +28,9 @@ use serde::Serialize;
 /// is clustered); the Gershgorin bound is reported beside it.
 pub const CHECK_LANCZOS_STEPS: usize = 40;
 
-/// How a [`StabilityLimit`]'s `ω_max` was found.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+/// How a [`StabilityLimit`]'s `ω_max` was found (a `summary.json` written before this
+/// field existed reads as [`LimitSource::Lanczos`], which it was).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LimitSource {
     /// The Gershgorin bound: `omega_max ≥` the true ω_max, so `dt_crit ≤` the true limit
@@ -37,6 +38,7 @@ pub enum LimitSource {
     GershgorinBound,
     /// Lanczos iteration: `omega_max ≤` the true ω_max (it converges from below), so
     /// `dt_crit ≥` the true limit; converged to 1e-11 relative, or after the step bound.
+    #[default]
     Lanczos,
 }
 
