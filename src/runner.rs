@@ -159,6 +159,7 @@ pub fn run_scenario_with(
     out_dir: &Path,
     control: &RunControl<'_>,
 ) -> Result<ScenarioRun, RunnerError> {
+    let _lock = crate::io::lock::OutputLock::acquire(out_dir)?;
     let setup = RunSetup::prepare(scenario, out_dir, control)?;
     if scenario.method() == Method::Static {
         return setup.solve_static();
@@ -183,6 +184,7 @@ impl<'a> RunSetup<'a> {
     ) -> Result<Self, RunnerError> {
         scenario.validate()?;
         let loaded = load(scenario)?;
+        crate::limits::check_run(scenario, &loaded.network, out_dir)?;
         if let Some(tell) = control.on_warning {
             loaded.warnings.iter().for_each(tell);
         }

@@ -110,6 +110,7 @@ impl springnet::simulate::Progress for Bar {
 pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let scenario = Scenario::resolve(args.scenario.as_deref(), &args.overrides)?;
     let out = args.resume.as_ref().unwrap_or(&args.out);
+    let _lock = springnet::io::lock::OutputLock::acquire(out)?;
     let interrupt = interrupt_flag()?;
     let print_warning = |w: &InputWarning| eprintln!("warning: {w}");
     use std::io::IsTerminal;

@@ -354,7 +354,7 @@ fn set<T: Clone>(target: &mut T, value: &Option<T>) {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|source| InputError::io(path, source))?;
+        let text = crate::limits::read_text(path, crate::limits::MAX_SCENARIO_BYTES)?;
         let scenario = Self::from_toml(&text, path)?;
         scenario.validate()?;
         Ok(scenario)
@@ -365,10 +365,7 @@ impl Scenario {
     pub fn resolve(file: Option<&Path>, overrides: &Overrides) -> Result<Self, ScenarioError> {
         let mut scenario = match file {
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-                    path: path.to_path_buf(),
-                    source,
-                })?;
+                let text = crate::limits::read_text(path, crate::limits::MAX_SCENARIO_BYTES)?;
                 Self::from_toml(&text, path)?
             }
             None => Self::from_flags(overrides)?,
@@ -461,7 +458,7 @@ impl Scenario {
                     line,
                     column,
                 },
-                message: e.message().trim_end().to_string(),
+                message: crate::limits::clip(e.message().trim_end()),
             }
         })?;
         if scenario.mass.is_some() && scenario.masses.is_some() {
@@ -579,6 +576,7 @@ impl Scenario {
             );
         }
         self.validate_solver()?;
+        crate::limits::check_scenario(self)?;
         self.output.validate_drawing(origin)
     }
 
