@@ -193,6 +193,7 @@ pub fn compare(
                 .then(b.order(scenario).cmp(&a.order(scenario)))
         })
         .expect("entries is not empty");
+    claim_folder(out_dir, control.force)?;
     let mut rows = Vec::with_capacity(entries.len());
     let mut network = None;
     for entry in entries {
@@ -249,6 +250,7 @@ pub fn compare(
         &reference.label(),
         out_dir,
     )?;
+    record_written(out_dir, &files)?;
     Ok(Comparison {
         rows,
         reference: reference.label(),
@@ -359,6 +361,45 @@ pub fn table(rows: &[Row], reference: &str) -> String {
     out
 }
 
+/// Refuses `out_dir` where `compare.csv`, `compare.json` or a `plots/compare_*` file is
+/// there but was not written by springnet (not in the folder's manifest), unless `force`,
+/// or where one of them is a symbolic link; records them in the manifest.
+fn claim_folder(out_dir: &Path, force: bool) -> Result<(), CompareError> {
+    let mut names = vec!["compare.csv".to_string(), "compare.json".to_string()];
+    let plots = out_dir.join(plot::PLOTS_DIR);
+    crate::io::folder::refuse_link(&plots).map_err(|source| CompareError::Output {
+        path: plots.clone(),
+        source,
+    })?;
+    if let Ok(entries) = std::fs::read_dir(&plots) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with("compare_") {
+                names.push(format!("{}/{name}", plot::PLOTS_DIR));
+            }
+        }
+    }
+    crate::io::folder::claim(out_dir, &names, force)
+        .map(drop)
+        .map_err(CompareError::Invalid)
+}
+
+/// Adds the files compare wrote to `out_dir`'s manifest.
+fn record_written(out_dir: &Path, files: &[PathBuf]) -> Result<(), CompareError> {
+    let path = out_dir.join(crate::io::folder::MANIFEST_FILE);
+    let output = |source| CompareError::Output {
+        path: path.clone(),
+        source,
+    };
+    let mut manifest = crate::io::folder::Manifest::read(out_dir).map_err(output)?;
+    for file in files {
+        if let Ok(relative) = file.strip_prefix(out_dir) {
+            manifest.add(&relative.to_string_lossy().replace('\\', "/"));
+        }
+    }
+    manifest.write(out_dir).map_err(output)
+}
+
 fn write_outputs(
     scenario: &Scenario,
     network: &crate::network::Network,
@@ -369,7 +410,7 @@ fn write_outputs(
 ) -> Result<Vec<PathBuf>, CompareError> {
     let write = |name: &str, text: String| -> Result<PathBuf, CompareError> {
         let path = out_dir.join(name);
-        std::fs::write(&path, text).map_err(|source| CompareError::Output {
+        crate::io::folder::write(&path, text).map_err(|source| CompareError::Output {
             path: path.clone(),
             source,
         })?;

@@ -335,6 +335,9 @@ impl Spec {
     }
 }
 
+/// The files `generate` writes into its folder.
+pub const GENERATED_FILES: [&str; 3] = ["nodes.txt", "springs.txt", "scenario.toml"];
+
 impl Generated {
     /// The network under default gravity.
     pub fn network(&self) -> Result<Network, NetworkError> {
@@ -349,11 +352,14 @@ impl Generated {
     }
 
     /// Writes `nodes.txt`, `springs.txt` and a `scenario.toml` (implicit Euler with
-    /// step `dt` to `end`, s) named `name` into `dir`.
-    pub fn write(&self, dir: &Path, name: &str, dt: f64, end: f64) -> io::Result<()> {
-        std::fs::create_dir_all(dir)?;
+    /// step `dt` to `end`, s) named `name` into `dir`. Refused where `dir` holds one of
+    /// them that springnet did not write (not in its `.springnet-manifest`), unless
+    /// `force`, and where one is a symbolic link.
+    pub fn write(&self, dir: &Path, name: &str, dt: f64, end: f64, force: bool) -> io::Result<()> {
+        let names = GENERATED_FILES.map(String::from);
+        crate::io::folder::claim(dir, &names, force).map_err(io::Error::other)?;
         let mut nodes =
-            BufWriter::with_capacity(1 << 20, std::fs::File::create(dir.join("nodes.txt"))?);
+            BufWriter::with_capacity(1 << 20, crate::io::folder::create(&dir.join("nodes.txt"))?);
         let mut line = String::new();
         for point in self.positions.chunks_exact(self.dim) {
             line.clear();
@@ -364,15 +370,17 @@ impl Generated {
             nodes.write_all(line.as_bytes())?;
         }
         nodes.flush()?;
-        let mut springs =
-            BufWriter::with_capacity(1 << 20, std::fs::File::create(dir.join("springs.txt"))?);
+        let mut springs = BufWriter::with_capacity(
+            1 << 20,
+            crate::io::folder::create(&dir.join("springs.txt"))?,
+        );
         for &(i, j, k) in &self.springs {
             writeln!(springs, "{i} {j} {k:?}")?;
         }
         springs.flush()?;
         let fixed: Vec<String> = self.fixed.iter().map(ToString::to_string).collect();
-        std::fs::write(
-            dir.join("scenario.toml"),
+        crate::io::folder::write(
+            &dir.join("scenario.toml"),
             format!(
                 "# Written by `springnet generate`: {nodes} nodes, {springs} springs.\n\
                  name = \"{name}\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\

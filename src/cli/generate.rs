@@ -28,6 +28,10 @@ pub struct GenerateArgs {
     /// End time of the scenario written, in s.
     #[arg(long = "t-end", global = true, default_value_t = 1.0)]
     t_end: f64,
+    /// Overwrite nodes.txt, springs.txt or scenario.toml in OUT that springnet did not
+    /// write.
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -102,7 +106,7 @@ pub fn execute(args: &GenerateArgs) -> Result<ExitCode> {
     };
     let (label, generated) = spec.generate()?;
     generated
-        .write(&args.out, &label, spec.dt, spec.t_end)
+        .write(&args.out, &label, spec.dt, spec.t_end, args.force)
         .with_context(|| format!("cannot write into `{}`", args.out.display()))?;
     println!(
         "springnet: wrote {label} ({}D, {} nodes, {} springs, {} fixed) into {} in {:.2} s",

@@ -1,5 +1,6 @@
 //! Input and output: the text readers, the scenario file and the result writers.
 
+pub mod folder;
 pub mod lock;
 pub mod output;
 pub mod results;

@@ -35,7 +35,7 @@ struct CsvFile {
 
 impl CsvFile {
     fn create(path: &Path, header: &str) -> io::Result<Self> {
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        let mut out = BufWriter::with_capacity(1 << 16, super::folder::create(path)?);
         out.write_all(header.as_bytes())?;
         out.write_all(b"\n")?;
         Ok(Self {
@@ -46,7 +46,7 @@ impl CsvFile {
 
     /// Opens an existing file to append rows to.
     fn append(path: &Path) -> io::Result<Self> {
-        let file = std::fs::OpenOptions::new().append(true).open(path)?;
+        let file = super::folder::append(path)?;
         Ok(Self {
             out: BufWriter::with_capacity(1 << 16, file),
             row: String::new(),
@@ -135,7 +135,7 @@ fn npy_header(rows: u64, columns: usize) -> Vec<u8> {
 
 impl NpyFile {
     fn create(path: &Path, columns: usize) -> io::Result<Self> {
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        let mut out = BufWriter::with_capacity(1 << 16, super::folder::create(path)?);
         out.write_all(&npy_header(0, columns))?;
         Ok(Self {
             out,
@@ -211,7 +211,7 @@ impl FrameWriter {
         format: OutputFormat,
         nodes: Option<&[usize]>,
     ) -> io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        super::folder::create_dir(dir)?;
         let all: Vec<usize> = (0..node_count).collect();
         let chosen = nodes.unwrap_or(&all);
         let columns = 1 + dim * chosen.len();
@@ -301,7 +301,7 @@ pub fn energy_header(damped: bool) -> &'static str {
 impl<'a> EnergyWriter<'a> {
     /// Creates `dir/energy.csv` for `network`; `damped` adds the `dissipated` column.
     pub fn create(dir: &Path, network: &'a Network, damped: bool) -> io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        super::folder::create_dir(dir)?;
         Ok(Self {
             network,
             file: CsvFile::create(&dir.join(ENERGY_FILE), energy_header(damped))?,
@@ -741,7 +741,7 @@ pub fn write_summary(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {
-        let mut w = BufWriter::new(File::create(&temporary)?);
+        let mut w = BufWriter::new(super::folder::create(&temporary)?);
         serde_json::to_writer_pretty(&mut w, summary)?;
         w.write_all(b"\n")?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;

@@ -6,7 +6,6 @@
 //! line (a run killed mid-write, or one still running) is left out, never misread.
 
 use super::output::Summary;
-use std::fs::File;
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -55,7 +54,12 @@ impl Summary {
     /// Reads `dir/summary.json`.
     pub fn read(dir: &Path) -> Result<Self, ResultsError> {
         let path = dir.join(super::output::SUMMARY_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|e| ResultsError::io(&path, e))?;
+        let mut text = String::new();
+        super::folder::open_read(&path)
+            .and_then(|file| {
+                std::io::Read::read_to_string(&mut std::io::Read::take(file, 64 << 20), &mut text)
+            })
+            .map_err(|e| ResultsError::io(&path, e))?;
         serde_json::from_str(&text).map_err(|e| {
             ResultsError::corrupt(
                 &path,
@@ -109,7 +113,7 @@ pub struct ResultTable {
 impl ResultTable {
     /// Opens a CSV table: reads its header and the time of every complete row.
     pub fn open_csv(path: &Path) -> Result<Self, ResultsError> {
-        let file = File::open(path).map_err(|e| ResultsError::io(path, e))?;
+        let file = super::folder::open_read(path).map_err(|e| ResultsError::io(path, e))?;
         let mut reader = BufReader::with_capacity(1 << 16, file);
         let mut line = Vec::new();
         reader
@@ -164,7 +168,7 @@ impl ResultTable {
 
     /// Opens an NPY table (2-D little-endian float64, C order) and reads every row's time.
     pub fn open_npy(path: &Path) -> Result<Self, ResultsError> {
-        let file = File::open(path).map_err(|e| ResultsError::io(path, e))?;
+        let file = super::folder::open_read(path).map_err(|e| ResultsError::io(path, e))?;
         let length = file
             .metadata()
             .map_err(|e| ResultsError::io(path, e))?
@@ -231,7 +235,8 @@ impl ResultTable {
         rows: &[usize],
         mut each: impl FnMut(usize, &[f64]) -> Result<(), ResultsError>,
     ) -> Result<(), ResultsError> {
-        let file = File::open(&self.path).map_err(|e| ResultsError::io(&self.path, e))?;
+        let file =
+            super::folder::open_read(&self.path).map_err(|e| ResultsError::io(&self.path, e))?;
         let mut reader = BufReader::with_capacity(1 << 16, file);
         let mut values = Vec::with_capacity(self.columns.len());
         let mut bytes = Vec::new();

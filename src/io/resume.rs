@@ -11,7 +11,7 @@ use super::output::{
 use crate::analysis::Energies;
 use crate::integrate::State;
 use crate::network::Network;
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{self, BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -115,17 +115,14 @@ impl Csv {
             }
             each(line_number, &values);
         }
-        let file = OpenOptions::new()
-            .write(true)
-            .open(&self.path)
-            .map_err(|e| self.io(e))?;
+        let file = super::folder::open_write(&self.path).map_err(|e| self.io(e))?;
         let length = file.metadata().map_err(|e| self.io(e))?.len();
         file.set_len(offset).map_err(|e| self.io(e))?;
         Ok(length - offset)
     }
 
     fn open(&self) -> Result<BufReader<File>, ResumeError> {
-        File::open(&self.path)
+        super::folder::open_read(&self.path)
             .map(|f| BufReader::with_capacity(1 << 16, f))
             .map_err(|e| self.io(e))
     }

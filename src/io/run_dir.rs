@@ -13,7 +13,7 @@ use super::output::{
 use super::results::ResultsError;
 use super::scenario::{MassSpec, Scenario};
 use super::vtk::{PVD_FILE, VTK_DIR};
-use super::InputError;
+use super::{folder, InputError};
 use crate::network::Network;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -309,6 +309,7 @@ pub fn guard(
             message,
         })
     };
+    refuse_links(out_dir)?;
     let empty = match std::fs::read_dir(out_dir) {
         Ok(mut entries) => entries.next().is_none(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
@@ -365,23 +366,42 @@ pub fn guard(
     clear_results(out_dir)
 }
 
-/// `--force`: removes springnet's result files, `vtk/` and the drawings from `out_dir`,
-/// and nothing else.
+/// `--force`: removes springnet's result files, its frame files in `vtk/` (and `vtk/`
+/// itself once empty) and the drawings from `out_dir`, and nothing else: no folder is
+/// removed with what it holds, no link is followed.
 pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
     let io_error = |path: PathBuf| move |source| RunDirError::Io { path, source };
-    let absent_is_fine = |result: std::io::Result<()>| match result {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
-        _ => Ok(()),
-    };
-    absent_is_fine(std::fs::remove_dir_all(out_dir.join(VTK_DIR)))
-        .map_err(io_error(out_dir.join(VTK_DIR)))?;
+    refuse_links(out_dir)?;
+    let vtk = out_dir.join(VTK_DIR);
+    super::vtk::remove_frames(out_dir, None)
+        .and_then(|_| folder::remove_dir_if_empty(&vtk))
+        .map_err(io_error(vtk))?;
     crate::plot::remove_drawings(out_dir)
         .map_err(io_error(out_dir.join(crate::plot::PLOTS_DIR)))?;
     for name in RESULT_FILES {
-        absent_is_fine(std::fs::remove_file(out_dir.join(name)))
-            .map_err(io_error(out_dir.join(name)))?;
+        folder::remove_file(&out_dir.join(name)).map_err(io_error(out_dir.join(name)))?;
     }
     Ok(())
+}
+
+/// Refuses an output folder in which a file or folder springnet writes (a result file,
+/// `vtk/`, `plots/`, the animation, or anything inside `vtk/` or `plots/`) is a
+/// symbolic link: springnet never writes, reads or deletes through one.
+pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
+    let mut names: Vec<&str> = RESULT_FILES.to_vec();
+    names.extend([crate::plot::ANIMATION_FILE, folder::MANIFEST_FILE]);
+    let temporaries = [format!(".{SUMMARY_FILE}.tmp"), format!(".{PVD_FILE}.tmp")];
+    names.extend(temporaries.iter().map(String::as_str));
+    match folder::find_link(out_dir, &names, &[VTK_DIR, crate::plot::PLOTS_DIR]) {
+        Some(link) => Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message: format!(
+                "`{}` is a symbolic link: springnet never writes, reads or deletes through                  a link in its output folder; remove the link, or choose another --out",
+                link.display()
+            ),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The scenario and network of the run in `out_dir`: `given`, else the scenario its
@@ -391,6 +411,7 @@ pub fn scenario_of_run(
     out_dir: &Path,
     given: Option<&Path>,
 ) -> Result<(Scenario, Network), RunDirError> {
+    refuse_links(out_dir)?;
     let summary = Summary::read(out_dir)?;
     let path = match given {
         Some(path) => path.to_path_buf(),

@@ -34,14 +34,51 @@ fn frame_name(step: usize) -> String {
     format!("frame_{step:09}.vtp")
 }
 
+/// The step of a frame file springnet writes (`frame_NNNNNNNNN.vtp`, nine digits), or
+/// `None` for any other name.
+fn frame_step(name: &str) -> Option<usize> {
+    let digits = name.strip_prefix("frame_")?.strip_suffix(".vtp")?;
+    (digits.len() == 9 && digits.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| digits.parse().ok())
+        .flatten()
+}
+
+/// Removes from `out_dir/vtk/` the frame files springnet wrote (`frame_NNNNNNNNN.vtp`)
+/// after step `keep_upto` (all of them when `None`), never any other file, and never
+/// through a link (`vtk/` being a link is an error). Returns `(step, name)` of the
+/// frames kept.
+pub fn remove_frames(out_dir: &Path, keep_upto: Option<usize>) -> io::Result<Vec<(usize, String)>> {
+    let dir = out_dir.join(VTK_DIR);
+    super::folder::refuse_link(&dir)?;
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e),
+    };
+    let mut kept = Vec::new();
+    for entry in entries {
+        let entry = entry?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(step) = frame_step(&name) else {
+            continue;
+        };
+        if entry.file_type()?.is_symlink() {
+            return Err(super::folder::link_error(&entry.path()));
+        }
+        match keep_upto {
+            Some(last) if step <= last => kept.push((step, name)),
+            _ => super::folder::remove_file(&entry.path())?,
+        }
+    }
+    Ok(kept)
+}
+
 impl<'a> VtkWriter<'a> {
     /// Writes into `out_dir/vtk/` and `out_dir/run.pvd`.
     pub fn create(out_dir: &Path, network: &'a Network) -> io::Result<Self> {
         let dir = out_dir.join(VTK_DIR);
-        if dir.exists() {
-            std::fs::remove_dir_all(&dir)?;
-        }
-        std::fs::create_dir_all(&dir)?;
+        remove_frames(out_dir, None)?;
+        super::folder::create_dir(&dir)?;
         Ok(Self {
             network,
             dir,
@@ -60,20 +97,8 @@ impl<'a> VtkWriter<'a> {
         time_of: impl Fn(usize) -> f64,
     ) -> io::Result<Self> {
         let dir = out_dir.join(VTK_DIR);
-        std::fs::create_dir_all(&dir)?;
-        let mut frames = Vec::new();
-        for entry in std::fs::read_dir(&dir)? {
-            let name = entry?.file_name().to_string_lossy().into_owned();
-            let step = name
-                .strip_prefix("frame_")
-                .and_then(|n| n.strip_suffix(".vtp"))
-                .and_then(|n| n.parse::<usize>().ok());
-            match step {
-                Some(step) if step <= start_step => frames.push((step, name)),
-                Some(_) => std::fs::remove_file(dir.join(&name))?,
-                None => {}
-            }
-        }
+        super::folder::create_dir(&dir)?;
+        let mut frames = remove_frames(out_dir, Some(start_step))?;
         frames.sort_unstable();
         Ok(Self {
             network,
@@ -99,7 +124,7 @@ impl<'a> VtkWriter<'a> {
         pvd.push_str("  </Collection>\n</VTKFile>\n");
         let out = self.dir.parent().unwrap_or(Path::new("."));
         let temporary = out.join(format!(".{PVD_FILE}.tmp"));
-        std::fs::write(&temporary, pvd)?;
+        super::folder::write(&temporary, pvd)?;
         std::fs::rename(temporary, out.join(PVD_FILE))
     }
 
@@ -163,7 +188,7 @@ impl<'a> VtkWriter<'a> {
         }
         t.push_str("</DataArray>\n      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n");
         let name = frame_name(step);
-        let mut file = io::BufWriter::new(std::fs::File::create(self.dir.join(&name))?);
+        let mut file = io::BufWriter::new(super::folder::create(&self.dir.join(&name))?);
         file.write_all(self.text.as_bytes())?;
         file.flush()?;
         self.frames.push((state.time, name));

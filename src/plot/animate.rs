@@ -185,7 +185,7 @@ fn draw_animation(
         path: path.clone(),
         message,
     };
-    let file = std::fs::File::create(&path).map_err(|e| failed(e.to_string()))?;
+    let file = crate::io::folder::create(&path).map_err(|e| failed(e.to_string()))?;
     let mut encoder = gif::Encoder::new(
         std::io::BufWriter::new(file),
         width as u16,

@@ -211,7 +211,7 @@ pub(crate) fn save(
     stem: &str,
 ) -> Result<[PathBuf; 2], PlotError> {
     ensure_font();
-    std::fs::create_dir_all(dir).map_err(|e| PlotError::Draw {
+    crate::io::folder::create_dir(dir).map_err(|e| PlotError::Draw {
         path: dir.to_path_buf(),
         message: e.to_string(),
     })?;
@@ -221,6 +221,10 @@ pub(crate) fn save(
         let path = path.to_path_buf();
         move |message: String| PlotError::Draw { path, message }
     };
+    // plotters opens the files by name: a link there would be followed, so none may be.
+    for path in [&png, &svg] {
+        crate::io::folder::refuse_link(path).map_err(|e| failed(path)(e.to_string()))?;
+    }
     {
         let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
         figure.draw(&root, false).map_err(failed(&png))?;
@@ -325,6 +329,7 @@ fn is_plot_file(name: &str) -> bool {
 /// Removes the plot files of earlier drawings from `dir` (`plots/`) and, with
 /// `everything`, the folder itself when nothing else is left in it; other files are kept.
 fn remove_plot_files(dir: &Path, everything: bool) -> std::io::Result<()> {
+    crate::io::folder::refuse_link(dir)?;
     let entries = match std::fs::read_dir(dir) {
         Ok(entries) => entries,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
@@ -348,10 +353,7 @@ fn remove_plot_files(dir: &Path, everything: bool) -> std::io::Result<()> {
 /// (`plots/` and `animation.gif`), keeping any other file there.
 pub fn remove_drawings(out_dir: &Path) -> std::io::Result<()> {
     remove_plot_files(&out_dir.join(PLOTS_DIR), true)?;
-    match std::fs::remove_file(out_dir.join(ANIMATION_FILE)) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
-        _ => Ok(()),
-    }
+    crate::io::folder::remove_file(&out_dir.join(ANIMATION_FILE))
 }
 
 /// A static run: `shape_t0` (the initial shape) and `shape_equilibrium`, on shared axes.
