@@ -1,9 +1,11 @@
 //! Result files: `trajectory.csv`, `velocity.csv`, `energy.csv` (streamed as the run
 //! goes) and `summary.json` (written atomically at the start and at the end).
 //!
-//! Floats are written in Rust's shortest round-trip form, so every value reads back
-//! bit-exact. Each frame's rows are handed to the operating system as soon as they are
-//! written, so a killed run loses at most a torn last line (which `--resume` cuts off).
+//! Floats are written in their shortest round-trip form ([`write_float`]: the text of
+//! Rust's `{:?}`), so every value reads back bit-exact. Rows are handed to the operating
+//! system every [`FLUSH_INTERVAL`] of wall time, and at the end of a run whatever stopped
+//! it, so a killed run loses at most that much and a torn last line (which `--resume`
+//! cuts off).
 
 use crate::analysis::{Energies, StabilityLimit};
 use crate::integrate::State;
@@ -14,6 +16,7 @@ use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// Name of the positions file.
 pub const TRAJECTORY_FILE: &str = "trajectory.csv";
@@ -25,11 +28,91 @@ pub const SUMMARY_FILE: &str = "summary.json";
 /// Name of the energies file.
 pub const ENERGY_FILE: &str = "energy.csv";
 
+/// Wall time between flushes of the streamed files: a `kill -9` loses at most the rows
+/// of this long (and a torn last line). A frame that comes this long after the one
+/// before it is flushed at once, so slow steps never leave a frame unwritten for long.
+pub const FLUSH_INTERVAL: Duration = Duration::from_millis(100);
+
+/// When a streamed file is next due to be flushed.
+#[derive(Debug)]
+struct FlushClock {
+    last_flush: Instant,
+    last_row: Instant,
+}
+
+impl FlushClock {
+    fn new() -> Self {
+        let now = Instant::now();
+        Self {
+            last_flush: now,
+            last_row: now,
+        }
+    }
+
+    /// A row was written now: is it time to flush? (Then the clock restarts.)
+    fn due(&mut self) -> bool {
+        let now = Instant::now();
+        let due = now.duration_since(self.last_flush) >= FLUSH_INTERVAL
+            || now.duration_since(self.last_row) >= FLUSH_INTERVAL;
+        self.last_row = now;
+        if due {
+            self.last_flush = now;
+        }
+        due
+    }
+}
+
+/// Appends `value` to `out` in its shortest round-trip form, the same text as Rust's
+/// `{:?}` (`0.1`, `100.0`, `-0.0`, `1e-5`, `1.5e16`, `NaN`, `inf`), without an
+/// intermediate `String`: it reads back bit-exact with `str::parse::<f64>` or NumPy.
+///
+/// zmij writes the digits, about 5× faster than `{:?}`, where its text is the same:
+/// everywhere but `1e-5 ≤ |x| < 1e-4` (zmij writes `0.00001`), `|x| ≥ 1e15` (`1e+16`,
+/// and ties below), and a value exactly halfway between two 17-digit decimals, where zmij
+/// rounds the last digit to even and `{:?}` up. Those few take `{:?}` itself.
+pub fn write_float(out: &mut Vec<u8>, value: f64) {
+    let magnitude = value.abs();
+    if magnitude >= 1e15 || (1e-5..1e-4).contains(&magnitude) || may_be_a_tie(value) {
+        let _ = write!(out, "{value:?}");
+        return;
+    }
+    out.extend_from_slice(zmij::Buffer::new().format(value).as_bytes());
+}
+
+/// Whether the exact decimal expansion of `value` could be as short as 18 significant
+/// digits, so that its shortest round-trip text could be a tie between two 17-digit
+/// decimals. `value = m · 2^e` with `m` odd and `e < 0` is `m · 5^(−e) / 10^(−e)`, of
+/// `digits(m · 5^(−e))` significant digits: only values with few significant bits (0.5,
+/// 1866680.71337890625) qualify, never a typical result of arithmetic.
+fn may_be_a_tie(value: f64) -> bool {
+    const LOG10_2: f64 = std::f64::consts::LOG10_2;
+    const LOG10_5: f64 = 1.0 - std::f64::consts::LOG10_2;
+    let bits = value.to_bits();
+    let biased_exponent = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1 << 52) - 1);
+    let (significand, exponent) = if biased_exponent == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | 1 << 52, biased_exponent - 1075)
+    };
+    if significand == 0 {
+        return false; // ±0
+    }
+    let zeros = significand.trailing_zeros();
+    let (odd, exponent) = (significand >> zeros, exponent + zeros as i32);
+    if exponent >= 0 {
+        return false; // an integer below 1e15: exact in at most 15 digits
+    }
+    let bit_length = f64::from(64 - odd.leading_zeros());
+    bit_length * LOG10_2 + f64::from(-exponent) * LOG10_5 < 19.0
+}
+
 /// One CSV file of float rows, `t` first.
 #[derive(Debug)]
 struct CsvFile {
     out: BufWriter<File>,
-    row: String,
+    row: Vec<u8>,
+    clock: FlushClock,
 }
 
 impl CsvFile {
@@ -39,7 +122,8 @@ impl CsvFile {
         out.write_all(b"\n")?;
         Ok(Self {
             out,
-            row: String::new(),
+            row: Vec::new(),
+            clock: FlushClock::new(),
         })
     }
 
@@ -48,18 +132,25 @@ impl CsvFile {
         let file = std::fs::OpenOptions::new().append(true).open(path)?;
         Ok(Self {
             out: BufWriter::with_capacity(1 << 16, file),
-            row: String::new(),
+            row: Vec::new(),
+            clock: FlushClock::new(),
         })
     }
 
+    /// Writes one row; flushes when [`FLUSH_INTERVAL`] has passed.
     fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
         self.row.clear();
-        let _ = write!(self.row, "{time:?}");
+        write_float(&mut self.row, time);
         for v in values {
-            let _ = write!(self.row, ",{v:?}");
+            self.row.push(b',');
+            write_float(&mut self.row, v);
         }
-        self.row.push('\n');
-        self.out.write_all(self.row.as_bytes())
+        self.row.push(b'\n');
+        self.out.write_all(&self.row)?;
+        if self.clock.due() {
+            self.out.flush()?;
+        }
+        Ok(())
     }
 }
 
@@ -114,6 +205,7 @@ struct NpyFile {
     columns: usize,
     rows: u64,
     bytes: Vec<u8>,
+    clock: FlushClock,
 }
 
 /// NPY header bytes (magic, version 1.0, length, dictionary, padding to 64 bytes) for
@@ -141,6 +233,7 @@ impl NpyFile {
             columns,
             rows: 0,
             bytes: Vec::new(),
+            clock: FlushClock::new(),
         })
     }
 
@@ -152,6 +245,9 @@ impl NpyFile {
         debug_assert_eq!(self.bytes.len(), 8 * self.columns);
         self.out.write_all(&self.bytes)?;
         self.rows += 1;
+        if self.clock.due() {
+            self.flush()?;
+        }
         Ok(())
     }
 
@@ -191,7 +287,8 @@ impl Table {
 }
 
 /// Streams kept frames to `trajectory` and `velocity` files (CSV or NPY), for every node
-/// or for chosen ones.
+/// or for chosen ones, flushed every [`FLUSH_INTERVAL`], by [`flush`](Self::flush) and
+/// when dropped.
 #[derive(Debug)]
 pub struct FrameWriter {
     trajectory: Table,
@@ -262,7 +359,7 @@ impl FrameSink for FrameWriter {
                     .write_row(state.time, dofs.iter().map(|&d| state.velocities[d]))?;
             }
         }
-        self.flush()
+        Ok(())
     }
 }
 
@@ -344,8 +441,7 @@ impl FrameSink for EnergyWriter<'_> {
         let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
         let columns = if self.damped { 5 } else { 4 };
         self.file
-            .write_row(state.time, values[..columns].iter().copied())?;
-        self.flush()
+            .write_row(state.time, values[..columns].iter().copied())
     }
 }
 
