@@ -65,6 +65,7 @@ pub mod io;
 pub mod network;
 pub mod physics;
 pub mod plot;
+pub mod progress;
 pub mod runner;
 pub mod simulate;
 pub mod solve;

@@ -426,59 +426,6 @@ impl RunArgs {
     }
 }
 
-/// A progress bar on stderr that appears once a run has taken a second, on a terminal.
-#[derive(Debug)]
-struct Bar {
-    start: std::time::Instant,
-    bar: std::cell::OnceCell<indicatif::ProgressBar>,
-    last: std::cell::Cell<std::time::Instant>,
-}
-
-impl Bar {
-    fn new() -> Self {
-        let now = std::time::Instant::now();
-        Self {
-            start: now,
-            bar: std::cell::OnceCell::new(),
-            last: std::cell::Cell::new(now),
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(bar) = self.bar.get() {
-            bar.finish_and_clear();
-        }
-    }
-}
-
-impl springnet::simulate::Progress for Bar {
-    fn update(&self, step: usize, steps: usize, time: f64) {
-        let now = std::time::Instant::now();
-        // Redraw at most 20 times a second, and not before the run has taken a second.
-        if now.duration_since(self.last.get()).as_millis() < 50
-            || now.duration_since(self.start).as_secs_f64() < 1.0
-        {
-            return;
-        }
-        self.last.set(now);
-        let bar = self.bar.get_or_init(|| {
-            let bar = indicatif::ProgressBar::with_draw_target(
-                Some(steps as u64),
-                indicatif::ProgressDrawTarget::stderr(),
-            );
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:30} t = {msg} s, step {pos}/{len}, {per_sec}, ETA {eta}",
-                )
-                .expect("a valid template"),
-            );
-            bar
-        });
-        bar.set_position(step as u64);
-        bar.set_message(format!("{time:.4}"));
-    }
-}
-
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT).
 const INTERRUPTED: u8 = 130;
 
@@ -504,7 +451,7 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
     let interrupt = interrupt_flag()?;
     let print_warning = |w: &springnet::io::InputWarning| eprintln!("warning: {w}");
     use std::io::IsTerminal;
-    let bar = Bar::new();
+    let bar = springnet::progress::Bar::stderr();
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let control = RunControl {
         resume: args.resume.is_some(),
