@@ -15,7 +15,10 @@
 //! was computed once, then backtracks on `Φ` (Armijo, halving) until it decreases. The
 //! iteration stops when `‖r‖₂ ≤ tolerance` on the free DOFs — or, where the tolerance is
 //! below what double precision can resolve (very small Δt), when `‖r‖₂` is at its
-//! rounding floor — and fails with a [`NewtonError`] after `max_iterations`.
+//! rounding floor — and fails with a [`NewtonError`] after `max_iterations`. Every solve
+//! makes at least one iteration, even from a start already within the tolerance:
+//! otherwise a trajectory near equilibrium freezes, each step's start being accepted
+//! unchanged (a step that cannot improve such a start keeps it).
 
 use super::linear::{LinearSolveError, SparseCholesky};
 use crate::network::Network;
@@ -473,9 +476,9 @@ impl NewtonSolver {
             if !residual_norm.is_finite() {
                 return Err(NewtonError::NonFinite { iteration });
             }
-            if residual_norm <= self.settings.tolerance
-                || residual_norm <= rounding_floor(phi, x, &self.gradient)
-            {
+            let converged = residual_norm <= self.settings.tolerance
+                || residual_norm <= rounding_floor(phi, x, &self.gradient);
+            if converged && (iteration > 0 || self.settings.max_iterations == 0) {
                 return Ok(NewtonReport {
                     iterations: iteration,
                     residual_norm,
@@ -484,6 +487,8 @@ impl NewtonSolver {
             if iteration == self.settings.max_iterations {
                 break;
             }
+            // From here `converged` means a start within the tolerance: it still gets one
+            // iteration, and if that iteration cannot improve it, the start is the answer.
             let mu = levenberg.as_ref().map_or(0.0, |l| l.mu);
             let weight = phi.mass_weight + mu;
             let reuse = self.reuse
@@ -495,6 +500,12 @@ impl NewtonSolver {
                     Some(l) => {
                         l.stiffen();
                         continue;
+                    }
+                    None if converged => {
+                        return Ok(NewtonReport {
+                            iterations: 0,
+                            residual_norm,
+                        })
                     }
                     None => {
                         return Err(NewtonError::Factorization {
@@ -538,6 +549,20 @@ impl NewtonSolver {
                     // A stale factor gave a poor direction: refactorise and try again.
                     self.contracting = false;
                     continue;
+                }
+                None if converged => {
+                    // `x` is the start; the search may have left a trial's gradient behind.
+                    residual_into(
+                        phi,
+                        x,
+                        &mut self.parallel,
+                        &mut self.gradient,
+                        &mut self.residual,
+                    );
+                    return Ok(NewtonReport {
+                        iterations: iteration + 1,
+                        residual_norm,
+                    });
                 }
                 None => {
                     return Err(NewtonError::LineSearch {
