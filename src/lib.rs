@@ -66,6 +66,7 @@ pub mod network;
 pub mod physics;
 pub mod plot;
 pub mod progress;
+pub mod reference;
 pub mod runner;
 pub mod simulate;
 pub mod solve;

@@ -519,6 +519,9 @@ fn run(args: &RunArgs) -> Result<ExitCode> {
             drift
         );
     }
+    if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
+        println!("  energy: no figures, no reference equilibrium: {reason}");
+    }
     let files: Vec<String> = result
         .files
         .iter()

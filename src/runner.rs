@@ -13,6 +13,7 @@ use crate::io::scenario::{MassSpec, Scenario};
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, InputWarning};
 use crate::network::Network;
+use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
 use std::path::{Path, PathBuf};
@@ -118,25 +119,6 @@ pub fn static_settings(newton: NewtonSettings) -> NewtonSettings {
         max_iterations: newton.max_iterations.max(STATIC_MIN_ITERATIONS),
         ..newton
     }
-}
-
-/// The reference equilibrium of the energy figures tries this many iterations from the
-/// initial positions before the run; if that fails, [`STATIC_MIN_ITERATIONS`] from the
-/// run's last state after it. (A cloth released flat needs hundreds from its start, each a
-/// factorisation; from a damped run's end it needs a few.)
-pub const REFERENCE_QUICK_ITERATIONS: usize = 30;
-
-/// The static equilibrium reached from `start`, or why there is none.
-fn reference_equilibrium(
-    network: &Network,
-    settings: NewtonSettings,
-    start: &[f64],
-) -> Result<Equilibrium, String> {
-    let gravity_pulls = network.gravity().iter().any(|g| *g != 0.0);
-    if gravity_pulls && network.fixed_nodes().iter().all(|fixed| !fixed) {
-        return Err("no node is fixed, so the network falls forever: no equilibrium".into());
-    }
-    analysis::equilibrium(network, settings, start).map_err(|e| e.to_string())
 }
 
 /// Loads `scenario` and runs it into `out_dir`:
@@ -371,13 +353,10 @@ fn run_dynamic(
     let mut integrator = integrator_for(scenario.method, network, &scenario.integrator_settings())?;
     let initial = State::at_rest(network);
 
-    let quick = NewtonSettings {
-        max_iterations: REFERENCE_QUICK_ITERATIONS,
-        ..static_settings(scenario.newton)
-    };
-    let mut equilibrium = scenario
-        .energy
-        .then(|| reference_equilibrium(network, quick, network.initial_positions()));
+    let mut equilibrium = scenario.energy.then(|| {
+        let start = network.initial_positions();
+        reference::equilibrium(network, scenario.newton, start, reference::QUICK_ITERATIONS)
+    });
     let start_energy = Energies::of(network, &initial).total();
     let available = match &equilibrium {
         Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
@@ -539,8 +518,9 @@ fn run_dynamic(
         summary.stability_limit = analysis::stability_limit(network, network.initial_positions());
     }
     if let Some(Err(first_try)) = &equilibrium {
-        let settings = static_settings(scenario.newton);
-        let from_end = reference_equilibrium(network, settings, &outcome.final_state.positions);
+        let last = &outcome.final_state.positions;
+        let from_end =
+            reference::equilibrium(network, scenario.newton, last, reference::RETRY_ITERATIONS);
         equilibrium = Some(from_end.map_err(|e| {
             format!("from the initial positions: {first_try}; from the last state: {e}")
         }));
