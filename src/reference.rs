@@ -17,7 +17,7 @@ use crate::solve::{IncrementalPotential, NewtonError, NewtonSettings, NewtonSolv
 /// The reference converges to this fraction of [`force_scale`].
 pub const RELATIVE_TOLERANCE: f64 = 1e-10;
 /// Plain Newton iterations tried first.
-pub const PLAIN_ITERATIONS: usize = 10;
+pub const PLAIN_ITERATIONS: usize = 5;
 /// Levenberg-damped iterations from the initial positions, before the run. (A cloth
 /// released flat needs hundreds, each a factorisation.)
 pub const QUICK_ITERATIONS: usize = 30;
@@ -25,7 +25,7 @@ pub const QUICK_ITERATIONS: usize = 30;
 /// first failed: a few where the run ended near its equilibrium. More would not find one
 /// where these do not (a cloth hanging from two corners is not reached in 3,000) and would
 /// cost a third of the run.
-pub const RETRY_ITERATIONS: usize = 50;
+pub const RETRY_ITERATIONS: usize = 30;
 
 /// The force scale of `network` (N): the weight `|g| Σ m` of its free nodes, or its
 /// largest stiffness `k` (a spring's force at strain 1), whichever is larger.
