@@ -1,7 +1,7 @@
 //! Runs a [`Scenario`] end to end: load the network, integrate (or find the static
 //! equilibrium), write the result files.
 
-use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
+use crate::analysis::{self, Energies, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
 use crate::io::output::{
     self, EnergySummary, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, HalvingSummary,
