@@ -9,7 +9,8 @@
 
 use super::shape::{max_strain, ShapeView};
 use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATION_FILE};
-use crate::io::results::{nearest_row, RunRecord, Trajectory};
+use crate::io::output::Summary;
+use crate::io::results::{nearest_row, Trajectory};
 use crate::network::Network;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -36,6 +37,27 @@ pub struct AnimationReport {
     pub size: (u32, u32),
     /// For the user.
     pub notes: Vec<String>,
+    /// Wall-clock time of the drawing (s).
+    pub wall_seconds: f64,
+}
+
+impl std::fmt::Display for AnimationReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "  animation: {} ({} frames, {}×{} px, {:.2} frames/s, {:.2} s long; drawn in {:.2} s)",
+            self.file.display(),
+            self.frames,
+            self.size.0,
+            self.size.1,
+            self.fps,
+            self.seconds,
+            self.wall_seconds
+        )?;
+        self.notes
+            .iter()
+            .try_for_each(|note| writeln!(f, "    note: {note}"))
+    }
 }
 
 /// The palette entry that marks a pixel unchanged from the previous frame.
@@ -136,81 +158,26 @@ pub fn animate_results(
     network: &Network,
     settings: &AnimationSettings,
 ) -> Result<AnimationReport, PlotError> {
+    let start = std::time::Instant::now();
+    let mut report = draw_animation(out_dir, network, settings)?;
+    report.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+fn draw_animation(
+    out_dir: &Path,
+    network: &Network,
+    settings: &AnimationSettings,
+) -> Result<AnimationReport, PlotError> {
     ensure_font();
-    let record = RunRecord::read(out_dir)?;
-    if record.equilibrium.is_some() {
-        return Err(PlotError::Setting {
-            key: "integrator.method",
-            message: "a static solve has no motion to animate: `springnet plot` draws its \
-                      equilibrium"
-                .into(),
-        });
-    }
-    let trajectory = Trajectory::open(out_dir, &record)?;
-    super::check_network(&record, network)?;
-    if !trajectory.has_every_node(network.node_count()) {
-        return Err(PlotError::Setting {
-            key: "output.nodes",
-            message: "the frame files hold only some nodes: an animation needs every node \
-                      (leave [output] nodes out)"
-                .into(),
-        });
-    }
-    let times = &trajectory.table.times;
-    if times.is_empty() {
-        return Err(PlotError::Setting {
-            key: "output",
-            message: "no complete frame in the results: nothing to animate".into(),
-        });
-    }
-    let delay = (100.0 / settings.fps).round().max(1.0) as u16;
-    let fps = 100.0 / f64::from(delay);
-    let count = ((settings.seconds * fps).round() as usize).max(2);
-    let (first, last) = (times[0], times[times.len() - 1]);
-    let spacing = (last - first) / (count - 1) as f64;
-    let rows: Vec<usize> = (0..count)
-        .map(|i| nearest_row(times, first + spacing * i as f64))
-        .collect();
-    let mut notes = Vec::new();
-    if (fps - settings.fps).abs() > 1e-9 {
-        notes.push(format!(
-            "GIF delays are whole hundredths of a second: {} frames/s plays at {fps:.2}",
-            settings.fps
-        ));
-    }
-    let distinct = {
-        let mut d = rows.clone();
-        d.dedup();
-        d
-    };
-    if distinct.len() < count {
-        notes.push(format!(
-            "the run kept {} frames for {count} animation frames: some are shown more than once \
-             (keep more with a smaller [output] every)",
-            distinct.len()
-        ));
-    }
+    let (record, trajectory) = animated_run(out_dir, network)?;
+    let plan = FramePlan::new(&trajectory.table.times, settings);
+    let delay = plan.delay;
 
     // Pass 1: the axes that hold every animated frame.
-    let dim = network.dim();
-    let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
-    let mut strain: f64 = 0.0;
-    trajectory.table.visit(&distinct, |_, values| {
-        strain = strain.max(max_strain(network, &values[1..]));
-        for node in values[1..].chunks_exact(dim) {
-            for d in 0..dim {
-                low[d] = low[d].min(node[d]);
-                high[d] = high[d].max(node[d]);
-            }
-        }
-        Ok(())
-    })?;
-    let corners = [low, high];
-    let mut view =
-        ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
-    view.strain_scale = strain;
+    let view = animation_view(network, &trajectory, &plan.distinct)?;
     let (width, height) = view.size();
-    let decimals = stamp_decimals(spacing);
+    let decimals = stamp_decimals(plan.spacing);
 
     // Pass 2: draw and encode a batch at a time.
     let path = out_dir.join(ANIMATION_FILE);
@@ -231,7 +198,7 @@ pub fn animate_results(
         .map_err(|e| failed(e.to_string()))?;
     let title = format!("{}, {}", record.name, record.method);
     let mut previous: Option<Vec<u8>> = None;
-    for batch in rows.chunks(BATCH) {
+    for batch in plan.rows.chunks(BATCH) {
         let mut wanted = batch.to_vec();
         wanted.dedup();
         let mut frames: Vec<(usize, f64, Vec<f64>)> = Vec::with_capacity(wanted.len());
@@ -284,12 +251,131 @@ pub fn animate_results(
     drop(encoder);
     Ok(AnimationReport {
         file: path,
-        frames: count,
-        fps,
-        seconds: count as f64 / fps,
+        frames: plan.count,
+        fps: plan.fps,
+        seconds: plan.count as f64 / plan.fps,
         size: (width, height),
-        notes,
+        notes: plan.notes,
+        wall_seconds: 0.0,
     })
+}
+
+/// Which kept frames an animation shows, and at what pace.
+struct FramePlan {
+    /// GIF delay per frame (1/100 s).
+    delay: u16,
+    /// The rate that delay plays at (frames/s).
+    fps: f64,
+    /// Animation frames.
+    count: usize,
+    /// Run time between animation frames (s).
+    spacing: f64,
+    /// The kept frame (row) of each animation frame.
+    rows: Vec<usize>,
+    /// `rows` without repeats.
+    distinct: Vec<usize>,
+    /// For the user.
+    notes: Vec<String>,
+}
+
+impl FramePlan {
+    /// The plan for `settings` over frames at `times` (not empty).
+    fn new(times: &[f64], settings: &AnimationSettings) -> Self {
+        let delay = (100.0 / settings.fps).round().max(1.0) as u16;
+        let fps = 100.0 / f64::from(delay);
+        let count = ((settings.seconds * fps).round() as usize).max(2);
+        let (first, last) = (times[0], times[times.len() - 1]);
+        let spacing = (last - first) / (count - 1) as f64;
+        let rows: Vec<usize> = (0..count)
+            .map(|i| nearest_row(times, first + spacing * i as f64))
+            .collect();
+        let mut notes = Vec::new();
+        if (fps - settings.fps).abs() > 1e-9 {
+            notes.push(format!(
+                "GIF delays are whole hundredths of a second: {} frames/s plays at {fps:.2}",
+                settings.fps
+            ));
+        }
+        let distinct = {
+            let mut d = rows.clone();
+            d.dedup();
+            d
+        };
+        if distinct.len() < count {
+            notes.push(format!(
+                "the run kept {} frames for {count} animation frames: some are shown more than once \
+                 (keep more with a smaller [output] every)",
+                distinct.len()
+            ));
+        }
+        Self {
+            delay,
+            fps,
+            count,
+            spacing,
+            rows,
+            distinct,
+            notes,
+        }
+    }
+}
+
+/// The run in `out_dir`, if it can be animated: a time integration of `network` with
+/// every node in its frame files and at least one complete frame.
+fn animated_run(out_dir: &Path, network: &Network) -> Result<(Summary, Trajectory), PlotError> {
+    let record = Summary::read(out_dir)?;
+    if record.equilibrium.is_some() {
+        return Err(PlotError::Setting {
+            key: "integrator.method",
+            message: "a static solve has no motion to animate: `springnet plot` draws its \
+                      equilibrium"
+                .into(),
+        });
+    }
+    let trajectory = Trajectory::open(out_dir, &record)?;
+    super::check_network(&record, network)?;
+    if !trajectory.has_every_node(network.node_count()) {
+        return Err(PlotError::Setting {
+            key: "output.nodes",
+            message: "the frame files hold only some nodes: an animation needs every node \
+                      (leave [output] nodes out)"
+                .into(),
+        });
+    }
+    if trajectory.table.times.is_empty() {
+        return Err(PlotError::Setting {
+            key: "output",
+            message: "no complete frame in the results: nothing to animate".into(),
+        });
+    }
+    Ok((record, trajectory))
+}
+
+/// The view whose axes hold every node in the frames `rows`, strains coloured against the
+/// largest strain among them.
+fn animation_view(
+    network: &Network,
+    trajectory: &Trajectory,
+    rows: &[usize],
+) -> Result<ShapeView, PlotError> {
+    let dim = network.dim();
+    let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
+    let mut strain: f64 = 0.0;
+    trajectory.table.visit(rows, |_, values| {
+        strain = strain.max(max_strain(network, &values[1..]));
+        for node in values[1..].chunks_exact(dim) {
+            for d in 0..dim {
+                low[d] = low[d].min(node[d]);
+                high[d] = high[d].max(node[d]);
+            }
+        }
+        Ok(())
+    })?;
+    let corners = [low, high];
+    let mut view =
+        ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
+    view.strain_scale = strain;
+    Ok(view)
 }
 
 #[cfg(test)]

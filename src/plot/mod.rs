@@ -23,16 +23,18 @@
 
 mod animate;
 mod chart;
+mod overlay;
 mod shape;
 
 pub use animate::{animate_results, AnimationReport};
 pub use chart::{Line, LineChart};
+pub use overlay::{overlay_runs, DEFAULT_OVERLAY_NODES};
 pub use shape::{ShapeView, SVG_MAX_SPRINGS};
 
-use crate::io::output::ENERGY_FILE;
-use crate::io::results::{
-    nearest_row, spread_rows, ResultTable, ResultsError, RunRecord, Trajectory,
-};
+use crate::io::output::{Summary, ENERGY_FILE};
+use crate::io::results::{nearest_row, spread_rows, ResultTable, ResultsError, Trajectory};
+use crate::io::scenario::OutputSection;
+pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -65,10 +67,7 @@ pub struct AnimationSettings {
 
 impl Default for AnimationSettings {
     fn default() -> Self {
-        Self {
-            fps: 20.0,
-            seconds: 10.0,
-        }
+        PlotSettings::default().animation
     }
 }
 
@@ -90,59 +89,24 @@ pub struct PlotSettings {
 }
 
 impl Default for PlotSettings {
+    /// The `[output]` defaults.
     fn default() -> Self {
-        Self {
-            plots: true,
-            snapshots: None,
-            plot_nodes: None,
-            animate: false,
-            animation: AnimationSettings::default(),
-        }
+        Self::from(&OutputSection::default())
     }
 }
 
-/// The most frames an animation may have.
-pub const MAX_ANIMATION_FRAMES: usize = 10_000;
-
-impl PlotSettings {
-    /// Checks the values that need no network; `Err((key, message))`.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        if let Some(t) = self
-            .snapshots
-            .iter()
-            .flatten()
-            .find(|t| !t.is_finite() || **t < 0.0)
-        {
-            return Err((
-                "output.snapshots",
-                format!("snapshot time {t}: times must be finite numbers ≥ 0 (s)"),
-            ));
+impl From<&OutputSection> for PlotSettings {
+    fn from(output: &OutputSection) -> Self {
+        Self {
+            plots: output.plots,
+            snapshots: output.snapshots.clone(),
+            plot_nodes: output.plot_nodes.clone(),
+            animate: output.animation,
+            animation: AnimationSettings {
+                fps: output.animation_fps,
+                seconds: output.animation_seconds,
+            },
         }
-        let AnimationSettings { fps, seconds } = self.animation;
-        if !(fps.is_finite() && (0.5..=100.0).contains(&fps)) {
-            return Err((
-                "output.animation_fps",
-                format!(
-                    "animation_fps = {fps}: between 0.5 and 100 frames per second (20 is usual)"
-                ),
-            ));
-        }
-        if !(seconds.is_finite() && seconds > 0.0) {
-            return Err((
-                "output.animation_seconds",
-                format!("animation_seconds = {seconds}: the GIF's length must be > 0 s"),
-            ));
-        }
-        if fps * seconds > MAX_ANIMATION_FRAMES as f64 {
-            return Err((
-                "output.animation_seconds",
-                format!(
-                    "{fps} frames/s × {seconds} s is more than {MAX_ANIMATION_FRAMES} frames: \
-                     shorten the animation or lower the rate"
-                ),
-            ));
-        }
-        Ok(())
     }
 }
 
@@ -177,6 +141,35 @@ pub struct PlotReport {
     pub files: Vec<PathBuf>,
     /// For the user: snapshots moved to the nearest frame, frames or springs thinned out.
     pub notes: Vec<String>,
+    /// The folder drawn into.
+    pub dir: PathBuf,
+    /// Wall-clock time of the drawing (s).
+    pub wall_seconds: f64,
+}
+
+impl std::fmt::Display for PlotReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "  plots: {} files in {} ({:.2} s)",
+            self.files.len(),
+            self.dir.display(),
+            self.wall_seconds
+        )?;
+        self.notes
+            .iter()
+            .try_for_each(|note| writeln!(f, "    note: {note}"))
+    }
+}
+
+impl PlotSettings {
+    /// What to draw after a run of `scenario`: its `[output]` drawing keys, with no
+    /// animation of a static solve (nothing moves).
+    pub fn for_scenario(scenario: &crate::io::scenario::Scenario) -> Self {
+        let mut settings = Self::from(&scenario.output);
+        settings.animate &= scenario.method() != crate::Method::Static;
+        settings
+    }
 }
 
 /// Registers the embedded font once.
@@ -255,13 +248,25 @@ pub fn plot_results(
     network: &Network,
     settings: &PlotSettings,
 ) -> Result<PlotReport, PlotError> {
-    let record = RunRecord::read(out_dir)?;
+    let start = std::time::Instant::now();
+    let mut report = draw_results(out_dir, network, settings)?;
+    report.dir = out_dir.join(PLOTS_DIR);
+    report.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+fn draw_results(
+    out_dir: &Path,
+    network: &Network,
+    settings: &PlotSettings,
+) -> Result<PlotReport, PlotError> {
+    let record = Summary::read(out_dir)?;
     check_network(&record, network)?;
     let dir = out_dir.join(PLOTS_DIR);
     if let Some(equilibrium) = &record.equilibrium {
         return static_shapes(&record, equilibrium, network, &dir);
     }
-    if record.method == "static" {
+    if record.method == crate::Method::Static {
         return Err(PlotError::Setting {
             key: "integrator.method",
             message: format!(
@@ -351,8 +356,8 @@ pub fn remove_drawings(out_dir: &Path) -> std::io::Result<()> {
 
 /// A static run: `shape_t0` (the initial shape) and `shape_equilibrium`, on shared axes.
 fn static_shapes(
-    record: &RunRecord,
-    equilibrium: &crate::io::results::EquilibriumRecord,
+    record: &Summary,
+    equilibrium: &crate::io::output::EquilibriumSummary,
     network: &Network,
     dir: &Path,
 ) -> Result<PlotReport, PlotError> {
@@ -389,7 +394,7 @@ fn static_shapes(
 }
 
 /// The results must be of this network.
-fn check_network(record: &RunRecord, network: &Network) -> Result<(), PlotError> {
+fn check_network(record: &Summary, network: &Network) -> Result<(), PlotError> {
     if record.nodes != network.node_count() || record.dim != network.dim() {
         return Err(PlotError::Setting {
             key: "scenario",
@@ -494,7 +499,7 @@ fn series_rows(rows: usize, values_per_row: usize, report: &mut PlotReport) -> V
 
 /// What the plots of one run are drawn from.
 struct Drawing<'a> {
-    record: &'a RunRecord,
+    record: &'a Summary,
     trajectory: &'a Trajectory,
     network: &'a Network,
     settings: &'a PlotSettings,
@@ -575,8 +580,8 @@ impl Drawing<'_> {
             record,
             trajectory,
             network,
-            settings,
             dir,
+            ..
         } = *self;
         let dim = trajectory.dim;
         let axis = dim - 1; // y in 2D, z in 3D
@@ -584,75 +589,14 @@ impl Drawing<'_> {
         let fixed = network.fixed_nodes();
         // Column of each node's vertical coordinate.
         let column_of = |node: usize| trajectory.column(node, axis);
-        let chosen: Option<Vec<usize>> = match &settings.plot_nodes {
-            Some(nodes) => {
-                for &node in nodes {
-                    if column_of(node).is_none() {
-                        return Err(PlotError::Setting {
-                            key: "output.plot_nodes",
-                            message: format!(
-                                "node {node} is not in the results (the network has {} nodes{})",
-                                network.node_count(),
-                                if trajectory.has_every_node(network.node_count()) {
-                                    ""
-                                } else {
-                                    "; the frame files hold only [output] nodes"
-                                }
-                            ),
-                        });
-                    }
-                }
-                Some(nodes.clone())
-            }
-            None => {
-                let free: Vec<usize> = trajectory
-                    .nodes
-                    .iter()
-                    .copied()
-                    .filter(|&n| !fixed[n])
-                    .collect();
-                (free.len() <= MAX_NODE_LINES).then_some(free)
-            }
-        };
+        let chosen = self.chosen_nodes(axis)?;
         let rows = series_rows(
             trajectory.table.rows(),
             trajectory.table.columns.len(),
             report,
         );
-        let title_axis = format!("{axis_name} (m)");
         let chart = match chosen {
-            Some(nodes) => {
-                let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
-                let mut lines: Vec<Line> = nodes
-                    .iter()
-                    .enumerate()
-                    .map(|(k, n)| Line {
-                        label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
-                        color: PALETTE[k % PALETTE.len()],
-                        points: Vec::with_capacity(rows.len()),
-                        dashed: false,
-                    })
-                    .collect();
-                trajectory.table.visit(&rows, |_, values| {
-                    for (line, &c) in lines.iter_mut().zip(&columns) {
-                        line.points.push((values[0], values[c]));
-                    }
-                    Ok(())
-                })?;
-                LineChart {
-                    title: format!(
-                        "{}, {}: {axis_name}(t) of {} node{}",
-                        record.name,
-                        record.method,
-                        nodes.len(),
-                        if nodes.len() == 1 { "" } else { "s" }
-                    ),
-                    x_label: "t (s)".into(),
-                    y_label: title_axis,
-                    lines,
-                    band: None,
-                }
-            }
+            Some(nodes) => self.node_lines(&nodes, &rows, axis)?,
             None => {
                 // Many nodes span the whole network in y; their displacements from the
                 // initial positions show the motion.
@@ -710,10 +654,98 @@ impl Drawing<'_> {
         report.files.extend(save(&chart, dir, "y_free_nodes")?);
         Ok(())
     }
+
+    /// The nodes `plot_nodes` names (each must be in the results), or every free node in
+    /// the results if there are at most [`MAX_NODE_LINES`]; `None`: draw their envelope.
+    fn chosen_nodes(&self, axis: usize) -> Result<Option<Vec<usize>>, PlotError> {
+        let Drawing {
+            trajectory,
+            network,
+            settings,
+            ..
+        } = *self;
+        let fixed = network.fixed_nodes();
+        let column_of = |node: usize| trajectory.column(node, axis);
+        Ok(match &settings.plot_nodes {
+            Some(nodes) => {
+                for &node in nodes {
+                    if column_of(node).is_none() {
+                        return Err(PlotError::Setting {
+                            key: "output.plot_nodes",
+                            message: format!(
+                                "node {node} is not in the results (the network has {} nodes{})",
+                                network.node_count(),
+                                if trajectory.has_every_node(network.node_count()) {
+                                    ""
+                                } else {
+                                    "; the frame files hold only [output] nodes"
+                                }
+                            ),
+                        });
+                    }
+                }
+                Some(nodes.clone())
+            }
+            None => {
+                let free: Vec<usize> = trajectory
+                    .nodes
+                    .iter()
+                    .copied()
+                    .filter(|&n| !fixed[n])
+                    .collect();
+                (free.len() <= MAX_NODE_LINES).then_some(free)
+            }
+        })
+    }
+
+    /// One line of y(t) (3D: z(t)) per node in `nodes`, over the frames `rows`.
+    fn node_lines(
+        &self,
+        nodes: &[usize],
+        rows: &[usize],
+        axis: usize,
+    ) -> Result<LineChart, PlotError> {
+        let Drawing {
+            record, trajectory, ..
+        } = *self;
+        let axis_name = ["x", "y", "z"][axis];
+        let column_of = |node: usize| trajectory.column(node, axis);
+        let title_axis = format!("{axis_name} (m)");
+        let columns: Vec<usize> = nodes.iter().filter_map(|&n| column_of(n)).collect();
+        let mut lines: Vec<Line> = nodes
+            .iter()
+            .enumerate()
+            .map(|(k, n)| Line {
+                label: (nodes.len() <= MAX_NODE_LINES).then(|| format!("node {n}")),
+                color: PALETTE[k % PALETTE.len()],
+                points: Vec::with_capacity(rows.len()),
+                dashed: false,
+            })
+            .collect();
+        trajectory.table.visit(rows, |_, values| {
+            for (line, &c) in lines.iter_mut().zip(&columns) {
+                line.points.push((values[0], values[c]));
+            }
+            Ok(())
+        })?;
+        Ok(LineChart {
+            title: format!(
+                "{}, {}: {axis_name}(t) of {} node{}",
+                record.name,
+                record.method,
+                nodes.len(),
+                if nodes.len() == 1 { "" } else { "s" }
+            ),
+            x_label: "t (s)".into(),
+            y_label: title_axis,
+            lines,
+            band: None,
+        })
+    }
 }
 
 fn energy_chart(
-    record: &RunRecord,
+    record: &Summary,
     table: &ResultTable,
     report: &mut PlotReport,
 ) -> Result<LineChart, PlotError> {
