@@ -17,6 +17,7 @@ use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Name of the positions file.
@@ -108,12 +109,18 @@ fn may_be_a_tie(value: f64) -> bool {
     bit_length * LOG10_2 + f64::from(-exponent) * LOG10_5 < 19.0
 }
 
-/// One CSV file of float rows, `t` first.
+/// Flushes of frame files so far, in this process: an [`EnergyWriter`] flushes at its next
+/// row after one, so that the files on disk end at the same frame. (Counting another
+/// run's flushes too only makes a flush early, never late.)
+static FRAME_FLUSHES: AtomicUsize = AtomicUsize::new(0);
+
+/// One CSV file of float rows, `t` first. A row is formatted, then pushed whole: the
+/// caller flushes first where it would not fit the buffer, so the file never holds a row
+/// that the others do not (except a torn one from a crash mid-write).
 #[derive(Debug)]
 struct CsvFile {
     out: BufWriter<File>,
     row: Vec<u8>,
-    clock: FlushClock,
 }
 
 impl CsvFile {
@@ -121,10 +128,10 @@ impl CsvFile {
         let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
         out.write_all(header.as_bytes())?;
         out.write_all(b"\n")?;
+        out.flush()?;
         Ok(Self {
             out,
             row: Vec::new(),
-            clock: FlushClock::new(),
         })
     }
 
@@ -134,12 +141,11 @@ impl CsvFile {
         Ok(Self {
             out: BufWriter::with_capacity(1 << 16, file),
             row: Vec::new(),
-            clock: FlushClock::new(),
         })
     }
 
-    /// Writes one row; flushes when [`FLUSH_INTERVAL`] has passed.
-    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+    /// Formats one row, to be pushed by [`push`](Self::push).
+    fn format(&mut self, time: f64, values: impl IntoIterator<Item = f64>) {
         self.row.clear();
         write_float(&mut self.row, time);
         for v in values {
@@ -147,11 +153,19 @@ impl CsvFile {
             write_float(&mut self.row, v);
         }
         self.row.push(b'\n');
-        self.out.write_all(&self.row)?;
-        if self.clock.due() {
-            self.out.flush()?;
-        }
-        Ok(())
+    }
+
+    /// Whether the formatted row fits the buffer without writing part of it through.
+    fn fits(&self) -> bool {
+        self.out.buffer().len() + self.row.len() <= self.out.capacity()
+    }
+
+    fn push(&mut self) -> io::Result<()> {
+        self.out.write_all(&self.row)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
     }
 }
 
@@ -206,7 +220,6 @@ struct NpyFile {
     columns: usize,
     rows: u64,
     bytes: Vec<u8>,
-    clock: FlushClock,
 }
 
 /// NPY header bytes (magic, version 1.0, length, dictionary, padding to 64 bytes) for
@@ -229,26 +242,32 @@ impl NpyFile {
     fn create(path: &Path, columns: usize) -> io::Result<Self> {
         let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
         out.write_all(&npy_header(0, columns))?;
+        out.flush()?;
         Ok(Self {
             out,
             columns,
             rows: 0,
             bytes: Vec::new(),
-            clock: FlushClock::new(),
         })
     }
 
-    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+    /// Formats one row, to be pushed by [`push`](Self::push).
+    fn format(&mut self, time: f64, values: impl IntoIterator<Item = f64>) {
         self.bytes.clear();
         for v in std::iter::once(time).chain(values) {
             self.bytes.extend_from_slice(&v.to_le_bytes());
         }
         debug_assert_eq!(self.bytes.len(), 8 * self.columns);
+    }
+
+    /// Whether the formatted row fits the buffer without writing part of it through.
+    fn fits(&self) -> bool {
+        self.out.buffer().len() + self.bytes.len() <= self.out.capacity()
+    }
+
+    fn push(&mut self) -> io::Result<()> {
         self.out.write_all(&self.bytes)?;
         self.rows += 1;
-        if self.clock.due() {
-            self.flush()?;
-        }
         Ok(())
     }
 
@@ -272,16 +291,30 @@ enum Table {
 }
 
 impl Table {
-    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+    fn format(&mut self, time: f64, values: impl IntoIterator<Item = f64>) {
         match self {
-            Table::Csv(f) => f.write_row(time, values),
-            Table::Npy(f) => f.write_row(time, values),
+            Table::Csv(f) => f.format(time, values),
+            Table::Npy(f) => f.format(time, values),
+        }
+    }
+
+    fn fits(&self) -> bool {
+        match self {
+            Table::Csv(f) => f.fits(),
+            Table::Npy(f) => f.fits(),
+        }
+    }
+
+    fn push(&mut self) -> io::Result<()> {
+        match self {
+            Table::Csv(f) => f.push(),
+            Table::Npy(f) => f.push(),
         }
     }
 
     fn flush(&mut self) -> io::Result<()> {
         match self {
-            Table::Csv(f) => f.out.flush(),
+            Table::Csv(f) => f.flush(),
             Table::Npy(f) => f.flush(),
         }
     }
@@ -296,6 +329,7 @@ pub struct FrameWriter {
     velocity: Table,
     /// The DOFs written, when not all of them.
     dofs: Option<Vec<usize>>,
+    clock: FlushClock,
 }
 
 impl FrameWriter {
@@ -325,6 +359,7 @@ impl FrameWriter {
             trajectory: table(TRAJECTORY_FILE, TRAJECTORY_NPY, "")?,
             velocity: table(VELOCITY_FILE, VELOCITY_NPY, "v")?,
             dofs: nodes.map(|n| n.iter().flat_map(|&k| k * dim..(k + 1) * dim).collect()),
+            clock: FlushClock::new(),
         })
     }
 
@@ -334,11 +369,13 @@ impl FrameWriter {
             trajectory: Table::Csv(CsvFile::append(&dir.join(TRAJECTORY_FILE))?),
             velocity: Table::Csv(CsvFile::append(&dir.join(VELOCITY_FILE))?),
             dofs: None,
+            clock: FlushClock::new(),
         })
     }
 
-    /// Flushes both files.
+    /// Flushes both files (and so, at its next row, the energy file).
     pub fn flush(&mut self) -> io::Result<()> {
+        FRAME_FLUSHES.fetch_add(1, Ordering::Relaxed);
         self.trajectory.flush()?;
         self.velocity.flush()
     }
@@ -349,16 +386,25 @@ impl FrameSink for FrameWriter {
         match &self.dofs {
             None => {
                 self.trajectory
-                    .write_row(state.time, state.positions.iter().copied())?;
+                    .format(state.time, state.positions.iter().copied());
                 self.velocity
-                    .write_row(state.time, state.velocities.iter().copied())?;
+                    .format(state.time, state.velocities.iter().copied());
             }
             Some(dofs) => {
                 self.trajectory
-                    .write_row(state.time, dofs.iter().map(|&d| state.positions[d]))?;
+                    .format(state.time, dofs.iter().map(|&d| state.positions[d]));
                 self.velocity
-                    .write_row(state.time, dofs.iter().map(|&d| state.velocities[d]))?;
+                    .format(state.time, dofs.iter().map(|&d| state.velocities[d]));
             }
+        }
+        // Whole frames only: flush before a row would spill out of its buffer.
+        if !(self.trajectory.fits() && self.velocity.fits()) {
+            self.flush()?;
+        }
+        self.trajectory.push()?;
+        self.velocity.push()?;
+        if self.clock.due() {
+            self.flush()?;
         }
         Ok(())
     }
@@ -384,6 +430,9 @@ pub struct EnergyWriter<'a> {
     pub last: Option<Energies>,
     /// Largest `|total + dissipated − first total|` over the frames (J).
     pub max_drift: f64,
+    clock: FlushClock,
+    /// [`FRAME_FLUSHES`] at this file's last flush.
+    frame_flushes: usize,
 }
 
 /// The energy columns of `energy.csv`.
@@ -406,6 +455,8 @@ impl<'a> EnergyWriter<'a> {
             first: None,
             last: None,
             max_drift: 0.0,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
@@ -423,12 +474,15 @@ impl<'a> EnergyWriter<'a> {
             first: Some(history.first),
             last: Some(history.last),
             max_drift: history.max_drift,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
     /// Flushes the file.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.file.out.flush()
+        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
+        self.file.flush()
     }
 
     /// The figures of the rows written so far (zeros before the first).
@@ -451,7 +505,15 @@ impl FrameSink for EnergyWriter<'_> {
         let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
         let columns = if self.damped { 5 } else { 4 };
         self.file
-            .write_row(state.time, values[..columns].iter().copied())
+            .format(state.time, values[..columns].iter().copied());
+        if !self.file.fits() {
+            self.flush()?;
+        }
+        self.file.push()?;
+        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
+            self.flush()?;
+        }
+        Ok(())
     }
 }
 
