@@ -284,8 +284,11 @@ impl<'a> RunSetup<'a> {
             scenario.integrator.max_halvings,
         );
         if scenario.method().is_explicit() {
-            summary.stability_limit =
-                analysis::stability_limit(&network, network.initial_positions());
+            summary.stability_limit = analysis::bounded_spectrum::explicit_check(
+                &network,
+                network.initial_positions(),
+                grid.dt(),
+            );
         }
         let reference = reference.settle(&network, scenario, &outcome);
         if let Some(history) = energies {
@@ -626,12 +629,7 @@ impl std::fmt::Display for ScenarioRun {
             )?;
         }
         if let Some(limit) = &s.stability_limit {
-            writeln!(
-                f,
-                "  explicit stability limit at t = 0: Δt_crit = 2/ω_max = {:.6} s (ω_max = \
-                 {:.6} rad/s)",
-                limit.dt_crit, limit.omega_max
-            )?;
+            writeln!(f, "  explicit stability limit at t = 0: {limit}")?;
         }
         if let (Some(lost), Some(drift)) = (s.energy_lost_fraction, s.energy_drift) {
             writeln!(

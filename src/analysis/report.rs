@@ -1,6 +1,6 @@
 //! `springnet info`'s report: the [`NetworkInfo`] of a scenario's network, printable.
 
-use super::{info, NetworkInfo};
+use super::NetworkInfo;
 use crate::io::scenario::Scenario;
 use crate::io::{load, InputError};
 use crate::network::Network;
@@ -25,8 +25,14 @@ pub struct InfoReport {
 impl InfoReport {
     /// Loads `scenario`'s network and analyses it.
     pub fn of(scenario: &Scenario) -> Result<Self, InputError> {
+        Self::with(scenario, false)
+    }
+
+    /// [`Self::of`], with ω_min also on large networks when `full_spectrum`
+    /// ([`super::info_with`]).
+    pub fn with(scenario: &Scenario, full_spectrum: bool) -> Result<Self, InputError> {
         let loaded = load(scenario)?;
-        let info = info(&loaded.network);
+        let info = super::info_with(&loaded.network, full_spectrum);
         Ok(Self {
             name: scenario.name.clone(),
             dt: scenario.dt(),
