@@ -1,9 +1,11 @@
 //! Result files: `trajectory.csv`, `velocity.csv`, `energy.csv` (streamed as the run
 //! goes) and `summary.json` (written atomically at the start and at the end).
 //!
-//! Floats are written in Rust's shortest round-trip form, so every value reads back
-//! bit-exact. Each frame's rows are handed to the operating system as soon as they are
-//! written, so a killed run loses at most a torn last line (which `--resume` cuts off).
+//! Floats are written in their shortest round-trip form ([`write_float`]: the text of
+//! Rust's `{:?}`), so every value reads back bit-exact. Rows are handed to the operating
+//! system every [`FLUSH_INTERVAL`] of wall time, and at the end of a run whatever stopped
+//! it, so a killed run loses at most that much and a torn last line (which `--resume`
+//! cuts off).
 
 use crate::analysis::{Energies, Equilibrium, StabilityLimit};
 use crate::integrate::{Method, State};
@@ -15,6 +17,8 @@ use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 /// Name of the positions file.
 pub const TRAJECTORY_FILE: &str = "trajectory.csv";
@@ -26,41 +30,142 @@ pub const SUMMARY_FILE: &str = "summary.json";
 /// Name of the energies file.
 pub const ENERGY_FILE: &str = "energy.csv";
 
-/// One CSV file of float rows, `t` first.
+/// Wall time between flushes of the streamed files: a `kill -9` loses at most the rows
+/// of this long (and a torn last line). A frame that comes this long after the one
+/// before it is flushed at once, so slow steps never leave a frame unwritten for long.
+pub const FLUSH_INTERVAL: Duration = Duration::from_millis(100);
+
+/// When a streamed file is next due to be flushed.
+#[derive(Debug)]
+struct FlushClock {
+    last_flush: Instant,
+    last_row: Instant,
+}
+
+impl FlushClock {
+    fn new() -> Self {
+        let now = Instant::now();
+        Self {
+            last_flush: now,
+            last_row: now,
+        }
+    }
+
+    /// A row was written now: is it time to flush? (Then the clock restarts.)
+    fn due(&mut self) -> bool {
+        let now = Instant::now();
+        let due = now.duration_since(self.last_flush) >= FLUSH_INTERVAL
+            || now.duration_since(self.last_row) >= FLUSH_INTERVAL;
+        self.last_row = now;
+        if due {
+            self.last_flush = now;
+        }
+        due
+    }
+}
+
+/// Appends `value` to `out` in its shortest round-trip form, the same text as Rust's
+/// `{:?}` (`0.1`, `100.0`, `-0.0`, `1e-5`, `1.5e16`, `NaN`, `inf`), without an
+/// intermediate `String`: it reads back bit-exact with `str::parse::<f64>` or NumPy.
+///
+/// zmij writes the digits, about 5× faster than `{:?}`, where its text is the same:
+/// everywhere but `1e-5 ≤ |x| < 1e-4` (zmij writes `0.00001`), `|x| ≥ 1e15` (`1e+16`,
+/// and ties below), and a value exactly halfway between two 17-digit decimals, where zmij
+/// rounds the last digit to even and `{:?}` up. Those few take `{:?}` itself.
+pub fn write_float(out: &mut Vec<u8>, value: f64) {
+    let magnitude = value.abs();
+    if magnitude >= 1e15 || (1e-5..1e-4).contains(&magnitude) || may_be_a_tie(value) {
+        let _ = write!(out, "{value:?}");
+        return;
+    }
+    out.extend_from_slice(zmij::Buffer::new().format(value).as_bytes());
+}
+
+/// Whether the exact decimal expansion of `value` could be as short as 18 significant
+/// digits, so that its shortest round-trip text could be a tie between two 17-digit
+/// decimals. `value = m · 2^e` with `m` odd and `e < 0` is `m · 5^(−e) / 10^(−e)`, of
+/// `digits(m · 5^(−e))` significant digits: only values with few significant bits (0.5,
+/// 1866680.71337890625) qualify, never a typical result of arithmetic.
+fn may_be_a_tie(value: f64) -> bool {
+    const LOG10_2: f64 = std::f64::consts::LOG10_2;
+    const LOG10_5: f64 = 1.0 - std::f64::consts::LOG10_2;
+    let bits = value.to_bits();
+    let biased_exponent = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1 << 52) - 1);
+    let (significand, exponent) = if biased_exponent == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | 1 << 52, biased_exponent - 1075)
+    };
+    if significand == 0 {
+        return false; // ±0
+    }
+    let zeros = significand.trailing_zeros();
+    let (odd, exponent) = (significand >> zeros, exponent + zeros as i32);
+    if exponent >= 0 {
+        return false; // an integer below 1e15: exact in at most 15 digits
+    }
+    let bit_length = f64::from(64 - odd.leading_zeros());
+    bit_length * LOG10_2 + f64::from(-exponent) * LOG10_5 < 19.0
+}
+
+/// Flushes of frame files so far, in this process: an [`EnergyWriter`] flushes at its next
+/// row after one, so that the files on disk end at the same frame. (Counting another
+/// run's flushes too only makes a flush early, never late.)
+static FRAME_FLUSHES: AtomicUsize = AtomicUsize::new(0);
+
+/// One CSV file of float rows, `t` first. A row is formatted, then pushed whole: the
+/// caller flushes first where it would not fit the buffer, so the file never holds a row
+/// that the others do not (except a torn one from a crash mid-write).
 #[derive(Debug)]
 struct CsvFile {
     out: BufWriter<File>,
-    row: String,
+    row: Vec<u8>,
 }
 
 impl CsvFile {
     fn create(path: &Path, header: &str) -> io::Result<Self> {
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        let mut out = BufWriter::with_capacity(1 << 16, super::folder::create(path)?);
         out.write_all(header.as_bytes())?;
         out.write_all(b"\n")?;
+        out.flush()?;
         Ok(Self {
             out,
-            row: String::new(),
+            row: Vec::new(),
         })
     }
 
     /// Opens an existing file to append rows to.
     fn append(path: &Path) -> io::Result<Self> {
-        let file = std::fs::OpenOptions::new().append(true).open(path)?;
+        let file = super::folder::append(path)?;
         Ok(Self {
             out: BufWriter::with_capacity(1 << 16, file),
-            row: String::new(),
+            row: Vec::new(),
         })
     }
 
-    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+    /// Formats one row, to be pushed by [`push`](Self::push).
+    fn format(&mut self, time: f64, values: impl IntoIterator<Item = f64>) {
         self.row.clear();
-        let _ = write!(self.row, "{time:?}");
+        write_float(&mut self.row, time);
         for v in values {
-            let _ = write!(self.row, ",{v:?}");
+            self.row.push(b',');
+            write_float(&mut self.row, v);
         }
-        self.row.push('\n');
-        self.out.write_all(self.row.as_bytes())
+        self.row.push(b'\n');
+    }
+
+    /// Whether the formatted row fits the buffer without writing part of it through.
+    fn fits(&self) -> bool {
+        self.out.buffer().len() + self.row.len() <= self.out.capacity()
+    }
+
+    fn push(&mut self) -> io::Result<()> {
+        self.out.write_all(&self.row)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
     }
 }
 
@@ -135,8 +240,9 @@ fn npy_header(rows: u64, columns: usize) -> Vec<u8> {
 
 impl NpyFile {
     fn create(path: &Path, columns: usize) -> io::Result<Self> {
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        let mut out = BufWriter::with_capacity(1 << 16, super::folder::create(path)?);
         out.write_all(&npy_header(0, columns))?;
+        out.flush()?;
         Ok(Self {
             out,
             columns,
@@ -145,12 +251,21 @@ impl NpyFile {
         })
     }
 
-    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+    /// Formats one row, to be pushed by [`push`](Self::push).
+    fn format(&mut self, time: f64, values: impl IntoIterator<Item = f64>) {
         self.bytes.clear();
         for v in std::iter::once(time).chain(values) {
             self.bytes.extend_from_slice(&v.to_le_bytes());
         }
         debug_assert_eq!(self.bytes.len(), 8 * self.columns);
+    }
+
+    /// Whether the formatted row fits the buffer without writing part of it through.
+    fn fits(&self) -> bool {
+        self.out.buffer().len() + self.bytes.len() <= self.out.capacity()
+    }
+
+    fn push(&mut self) -> io::Result<()> {
         self.out.write_all(&self.bytes)?;
         self.rows += 1;
         Ok(())
@@ -176,29 +291,45 @@ enum Table {
 }
 
 impl Table {
-    fn write_row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+    fn format(&mut self, time: f64, values: impl IntoIterator<Item = f64>) {
         match self {
-            Table::Csv(f) => f.write_row(time, values),
-            Table::Npy(f) => f.write_row(time, values),
+            Table::Csv(f) => f.format(time, values),
+            Table::Npy(f) => f.format(time, values),
+        }
+    }
+
+    fn fits(&self) -> bool {
+        match self {
+            Table::Csv(f) => f.fits(),
+            Table::Npy(f) => f.fits(),
+        }
+    }
+
+    fn push(&mut self) -> io::Result<()> {
+        match self {
+            Table::Csv(f) => f.push(),
+            Table::Npy(f) => f.push(),
         }
     }
 
     fn flush(&mut self) -> io::Result<()> {
         match self {
-            Table::Csv(f) => f.out.flush(),
+            Table::Csv(f) => f.flush(),
             Table::Npy(f) => f.flush(),
         }
     }
 }
 
 /// Streams kept frames to `trajectory` and `velocity` files (CSV or NPY), for every node
-/// or for chosen ones.
+/// or for chosen ones, flushed every [`FLUSH_INTERVAL`], by [`flush`](Self::flush) and
+/// when dropped.
 #[derive(Debug)]
 pub struct FrameWriter {
     trajectory: Table,
     velocity: Table,
     /// The DOFs written, when not all of them.
     dofs: Option<Vec<usize>>,
+    clock: FlushClock,
 }
 
 impl FrameWriter {
@@ -211,7 +342,7 @@ impl FrameWriter {
         format: OutputFormat,
         nodes: Option<&[usize]>,
     ) -> io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        super::folder::create_dir(dir)?;
         let all: Vec<usize> = (0..node_count).collect();
         let chosen = nodes.unwrap_or(&all);
         let columns = 1 + dim * chosen.len();
@@ -228,6 +359,7 @@ impl FrameWriter {
             trajectory: table(TRAJECTORY_FILE, TRAJECTORY_NPY, "")?,
             velocity: table(VELOCITY_FILE, VELOCITY_NPY, "v")?,
             dofs: nodes.map(|n| n.iter().flat_map(|&k| k * dim..(k + 1) * dim).collect()),
+            clock: FlushClock::new(),
         })
     }
 
@@ -237,11 +369,13 @@ impl FrameWriter {
             trajectory: Table::Csv(CsvFile::append(&dir.join(TRAJECTORY_FILE))?),
             velocity: Table::Csv(CsvFile::append(&dir.join(VELOCITY_FILE))?),
             dofs: None,
+            clock: FlushClock::new(),
         })
     }
 
-    /// Flushes both files.
+    /// Flushes both files (and so, at its next row, the energy file).
     pub fn flush(&mut self) -> io::Result<()> {
+        FRAME_FLUSHES.fetch_add(1, Ordering::Relaxed);
         self.trajectory.flush()?;
         self.velocity.flush()
     }
@@ -252,18 +386,27 @@ impl FrameSink for FrameWriter {
         match &self.dofs {
             None => {
                 self.trajectory
-                    .write_row(state.time, state.positions.iter().copied())?;
+                    .format(state.time, state.positions.iter().copied());
                 self.velocity
-                    .write_row(state.time, state.velocities.iter().copied())?;
+                    .format(state.time, state.velocities.iter().copied());
             }
             Some(dofs) => {
                 self.trajectory
-                    .write_row(state.time, dofs.iter().map(|&d| state.positions[d]))?;
+                    .format(state.time, dofs.iter().map(|&d| state.positions[d]));
                 self.velocity
-                    .write_row(state.time, dofs.iter().map(|&d| state.velocities[d]))?;
+                    .format(state.time, dofs.iter().map(|&d| state.velocities[d]));
             }
         }
-        self.flush()
+        // Whole frames only: flush before a row would spill out of its buffer.
+        if !(self.trajectory.fits() && self.velocity.fits()) {
+            self.flush()?;
+        }
+        self.trajectory.push()?;
+        self.velocity.push()?;
+        if self.clock.due() {
+            self.flush()?;
+        }
+        Ok(())
     }
 }
 
@@ -287,6 +430,9 @@ pub struct EnergyWriter<'a> {
     pub last: Option<Energies>,
     /// Largest `|total + dissipated − first total|` over the frames (J).
     pub max_drift: f64,
+    clock: FlushClock,
+    /// [`FRAME_FLUSHES`] at this file's last flush.
+    frame_flushes: usize,
 }
 
 /// The energy columns of `energy.csv`.
@@ -301,7 +447,7 @@ pub fn energy_header(damped: bool) -> &'static str {
 impl<'a> EnergyWriter<'a> {
     /// Creates `dir/energy.csv` for `network`; `damped` adds the `dissipated` column.
     pub fn create(dir: &Path, network: &'a Network, damped: bool) -> io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+        super::folder::create_dir(dir)?;
         Ok(Self {
             network,
             file: CsvFile::create(&dir.join(ENERGY_FILE), energy_header(damped))?,
@@ -309,6 +455,8 @@ impl<'a> EnergyWriter<'a> {
             first: None,
             last: None,
             max_drift: 0.0,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
@@ -326,12 +474,15 @@ impl<'a> EnergyWriter<'a> {
             first: Some(history.first),
             last: Some(history.last),
             max_drift: history.max_drift,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
     /// Flushes the file.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.file.out.flush()
+        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
+        self.file.flush()
     }
 
     /// The figures of the rows written so far (zeros before the first).
@@ -354,8 +505,15 @@ impl FrameSink for EnergyWriter<'_> {
         let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
         let columns = if self.damped { 5 } else { 4 };
         self.file
-            .write_row(state.time, values[..columns].iter().copied())?;
-        self.flush()
+            .format(state.time, values[..columns].iter().copied());
+        if !self.file.fits() {
+            self.flush()?;
+        }
+        self.file.push()?;
+        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
+            self.flush()?;
+        }
+        Ok(())
     }
 }
 
@@ -741,7 +899,7 @@ pub fn write_summary(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {
-        let mut w = BufWriter::new(File::create(&temporary)?);
+        let mut w = BufWriter::new(super::folder::create(&temporary)?);
         serde_json::to_writer_pretty(&mut w, summary)?;
         w.write_all(b"\n")?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
