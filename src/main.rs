@@ -36,12 +36,13 @@ enum Command {
     #[command(verbatim_doc_comment)]
     Run(Box<run::RunArgs>),
     /// Read and check a scenario and its input files without running it: counts, and
-    /// every warning (nodes with no spring, allowed duplicate springs).
+    /// every warning (allowed duplicate springs, nodes with no spring, directions with no
+    /// stiffness, loose or disconnected parts: the same as `info` and `run`).
     ///
     /// Exit code 0 when the input is valid, 2 when it is not.
     Check(inspect::CheckArgs),
     /// The Δt advisor: counts, natural frequencies at t = 0, the explicit stability limit,
-    /// a suggested Δt, and warnings (zero-stiffness directions, loose or disconnected parts).
+    /// a suggested Δt, and the warnings (the same as `check` and `run`).
     Info(inspect::InfoArgs),
     /// Write a generated network (nodes.txt, springs.txt, scenario.toml) into a folder.
     ///

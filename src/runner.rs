@@ -12,7 +12,7 @@ use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
 use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
-use crate::io::{load, InputError, InputWarning};
+use crate::io::{load, InputError, Warning};
 use crate::network::Network;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
@@ -61,8 +61,8 @@ pub struct RunControl<'a> {
     pub force: bool,
     /// When set (by a signal handler), stop after the current step: `"interrupted"`.
     pub interrupt: Option<&'a AtomicBool>,
-    /// Told each input warning before the run starts.
-    pub on_warning: Option<&'a dyn Fn(&InputWarning)>,
+    /// Told each warning about the network ([`crate::warnings`]) before the run starts.
+    pub on_warning: Option<&'a dyn Fn(&Warning)>,
     /// Told after every step.
     pub progress: Option<&'a dyn crate::simulate::Progress>,
 }

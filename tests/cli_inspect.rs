@@ -13,7 +13,7 @@ fn check_reads_a_scenario_without_running_it() {
     assert!(output.status.success());
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
-        stdout.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 0 warnings)"),
+        stdout.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 1 warnings)"),
         "{stdout}"
     );
     let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
@@ -81,7 +81,19 @@ fn generated_networks_are_ready_to_run() {
             "{shape}"
         );
         assert_eq!(s["dim"], dim);
-        assert!(s["warnings"].as_array().unwrap().is_empty(), "{shape}: {s}");
+        // A flat cloth has no stiffness out of its plane at rest: its one warning says so.
+        let warnings = s["warnings"].as_array().unwrap();
+        match shape {
+            "cloth" => assert!(
+                warnings.len() == 1
+                    && warnings[0]
+                        .as_str()
+                        .unwrap()
+                        .starts_with("10 free nodes have a direction with no stiffness at t = 0"),
+                "{shape}: {s}"
+            ),
+            _ => assert!(warnings.is_empty(), "{shape}: {s}"),
+        }
     }
     let bad = springnet(&[
         "generate", "sheet", "--nx", "1", "--ny", "5", "--out", "unused",

@@ -1,5 +1,6 @@
 //! What `springnet info` reports: counts, every natural frequency (dense up to
-//! [`DENSE_EIGEN_MAX`] free DOFs), Δt advice and structural warnings.
+//! [`DENSE_EIGEN_MAX`] free DOFs) and Δt advice. The warnings are
+//! [`crate::warnings`]' (the loader's list), shared with `check` and `run`.
 
 use super::*;
 
@@ -42,12 +43,13 @@ pub struct NetworkInfo {
     pub dt_safe: Option<f64>,
     /// `T_min / 20` (s): a step that resolves the fastest oscillation.
     pub dt_suggested: Option<f64>,
-    /// What deserves attention.
-    pub warnings: Vec<String>,
+    /// Whether the stiffness matrix is singular at t = 0 (`ω_min ≤ 10⁻⁶ ω_max`): a
+    /// mechanism, unless a warning (a direction with no stiffness, a loose part)
+    /// explains it.
+    pub stiffness_singular: bool,
 }
 
-/// The natural frequencies, stability limit and structural warnings of `network` at its
-/// initial positions (projected Hessian, which is exact there: every spring is at rest).
+/// The natural frequencies and stability limit of `network` at its initial positions (projected Hessian, which is exact there: every spring is at rest).
 pub fn info(network: &Network) -> NetworkInfo {
     let x = network.initial_positions();
     let springs = network.springs();
@@ -79,17 +81,6 @@ pub fn info(network: &Network) -> NetworkInfo {
     let positive = |w: Option<f64>| w.filter(|w| *w > 0.0);
     let tau = std::f64::consts::TAU;
     let omega_scale = omega_max.unwrap_or(0.0);
-    let mut warnings = zero_stiffness_warnings(network, x);
-    warnings.extend(component_warnings(network));
-    if let Some(w_min) = omega_min {
-        if w_min <= 1e-6 * omega_scale && warnings.is_empty() {
-            warnings.push(
-                "the stiffness matrix is singular at t = 0 (ω_min = 0): a mechanism moves \
-                 without stretching any spring"
-                    .into(),
-            );
-        }
-    }
     NetworkInfo {
         dim: network.dim(),
         nodes: network.node_count(),
@@ -107,7 +98,7 @@ pub fn info(network: &Network) -> NetworkInfo {
         dt_crit: positive(omega_max).map(|w| 2.0 / w),
         dt_safe: positive(max_angular_frequency_bound(network, x)).map(|w| 2.0 / w),
         dt_suggested: positive(omega_max).map(|w| tau / w / 20.0),
-        warnings,
+        stiffness_singular: omega_min.is_some_and(|w| w <= 1e-6 * omega_scale),
     }
 }
 
@@ -134,134 +125,4 @@ pub(super) fn dense_mass_scaled_eigenvalues(network: &Network, x: &[f64]) -> Vec
     matrix
         .self_adjoint_eigenvalues(faer::Side::Lower)
         .unwrap_or_default()
-}
-
-/// Free nodes whose own stiffness block has a zero direction at `x` (no spring pulls
-/// them that way, e.g. a node between two collinear springs at rest).
-pub(super) fn zero_stiffness_warnings(network: &Network, x: &[f64]) -> Vec<String> {
-    let dim = network.dim();
-    let mut blocks = vec![0.0; network.node_count() * dim * dim];
-    fn add<const D: usize>(network: &Network, x: &[f64], blocks: &mut [f64]) {
-        for s in network.springs() {
-            let xi: &[f64; D] = x[s.i * D..s.i * D + D].try_into().expect("whole nodes");
-            let xj: &[f64; D] = x[s.j * D..s.j * D + D].try_into().expect("whole nodes");
-            let h = crate::physics::spring::hessian_block::<D>(
-                s.stiffness,
-                s.rest_length,
-                xi,
-                xj,
-                HessianMode::Projected,
-            );
-            for n in [s.i, s.j] {
-                for a in 0..D {
-                    for b in 0..D {
-                        blocks[n * D * D + a * D + b] += h[a][b];
-                    }
-                }
-            }
-        }
-    }
-    match dim {
-        2 => add::<2>(network, x, &mut blocks),
-        _ => add::<3>(network, x, &mut blocks),
-    }
-    let mut soft: Vec<(usize, String)> = Vec::new();
-    for n in 0..network.node_count() {
-        if network.fixed_nodes()[n] {
-            continue;
-        }
-        let block = faer::Mat::<f64>::from_fn(dim, dim, |a, b| blocks[n * dim * dim + a * dim + b]);
-        let trace: f64 = (0..dim).map(|a| block[(a, a)]).sum();
-        if trace == 0.0 {
-            continue; // no spring at all: reported with the components
-        }
-        let Ok(eigen) = block.self_adjoint_eigen(faer::Side::Lower) else {
-            continue;
-        };
-        if eigen.S().column_vector()[0] <= 1e-12 * trace {
-            let u = eigen.U();
-            let direction: Vec<String> = (0..dim)
-                .map(|a| format!("{:.3}", u[(a, 0)] + 0.0))
-                .collect();
-            soft.push((n, direction.join(", ")));
-        }
-    }
-    const CONSEQUENCE: &str = "no spring resists that motion until the springs turn; a \
-        static (plain Newton) solve is singular there, and the step's inertia or `static`'s \
-        regularisation carries it";
-    if soft.len() <= 5 {
-        return soft
-            .iter()
-            .map(|(n, d)| format!("node {n} has no stiffness along ({d}) at t = 0: {CONSEQUENCE}"))
-            .collect();
-    }
-    let listed: Vec<String> = soft.iter().take(5).map(|(n, _)| n.to_string()).collect();
-    vec![format!(
-        "{} free nodes have a direction with no stiffness at t = 0 (nodes {}, …; node {} along \
-         ({})): {CONSEQUENCE}",
-        soft.len(),
-        listed.join(", "),
-        soft[0].0,
-        soft[0].1
-    )]
-}
-
-/// Disconnected parts and parts that no fixed node holds.
-pub(super) fn component_warnings(network: &Network) -> Vec<String> {
-    let n = network.node_count();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut a: usize) -> usize {
-        while parent[a] != a {
-            parent[a] = parent[parent[a]];
-            a = parent[a];
-        }
-        a
-    }
-    for s in network.springs() {
-        let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
-        if a != b {
-            parent[a.max(b)] = a.min(b);
-        }
-    }
-    let mut size = vec![0usize; n];
-    let mut held = vec![false; n];
-    let mut has_spring = vec![false; n];
-    for s in network.springs() {
-        has_spring[s.i] = true;
-        has_spring[s.j] = true;
-    }
-    for node in 0..n {
-        let r = root(&mut parent, node);
-        size[r] += 1;
-        held[r] |= network.fixed_nodes()[node];
-    }
-    let roots: Vec<usize> = (0..n)
-        .filter(|&r| parent[r] == r && has_spring[r])
-        .collect();
-    let lonely = (0..n).filter(|&r| !has_spring[r]).count();
-    let mut warnings = Vec::new();
-    if roots.len() > 1 {
-        warnings.push(format!(
-            "the springs form {} disconnected parts (of {} nodes)",
-            roots.len(),
-            roots
-                .iter()
-                .map(|&r| size[r].to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
-    }
-    let loose: Vec<usize> = roots.iter().copied().filter(|&r| !held[r]).collect();
-    if !loose.is_empty() {
-        warnings.push(format!(
-            "{} part(s) are tied to no fixed node (the one with node {}): they fall freely, and \
-             have no static equilibrium",
-            loose.len(),
-            loose[0]
-        ));
-    }
-    if lonely > 0 {
-        warnings.push(format!("{lonely} node(s) have no spring"));
-    }
-    warnings
 }

@@ -32,7 +32,7 @@ mod spectrum;
 pub use energy::*;
 pub use equilibrium::*;
 pub use info::*;
-pub use report::InfoReport;
+pub use report::{InfoJson, InfoReport};
 pub use spectrum::*;
 
 #[cfg(test)]
@@ -148,7 +148,8 @@ mod info_tests {
             "{lanczos_min} vs {omega_min}"
         );
         // A hanging sheet at rest: every free node is held in both directions.
-        assert!(dense.warnings.is_empty(), "{:?}", dense.warnings);
+        let warnings = crate::warnings::structural(&network);
+        assert!(warnings.is_empty(), "{warnings:?}");
         assert!(omega_min > 0.0);
     }
 

@@ -1,13 +1,19 @@
-//! `springnet info`'s report: the [`NetworkInfo`] of a scenario's network, printable.
+//! `springnet info`'s report: the [`NetworkInfo`] of a scenario's network and its
+//! warnings, printable and as JSON.
 
 use super::{info, NetworkInfo};
 use crate::io::scenario::Scenario;
-use crate::io::{load, InputError};
+use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use serde::Serialize;
 use std::fmt;
 
-/// A scenario's network, its [`NetworkInfo`] and the input warnings: what
-/// `springnet info` prints (`Display`) or writes as JSON (`info`).
+/// What `springnet info` says when the stiffness is singular and no warning explains it.
+const SINGULAR_NOTE: &str = "the stiffness matrix is singular at t = 0 (ω_min = 0): a \
+    mechanism moves without stretching any spring";
+
+/// A scenario's network, its [`NetworkInfo`] and its warnings: what `springnet info`
+/// prints (`Display`) or writes as JSON ([`InfoReport::json`]).
 #[derive(Debug)]
 pub struct InfoReport {
     /// The scenario's name.
@@ -16,10 +22,25 @@ pub struct InfoReport {
     pub dt: f64,
     /// The network.
     pub network: Network,
-    /// Its frequencies, limits and structural warnings.
+    /// Its frequencies and limits.
     pub info: NetworkInfo,
-    /// The warnings of reading it (duplicate springs, nodes with no spring).
-    pub input_warnings: Vec<String>,
+    /// Its warnings: the loader's list, the one `check` and `run` report.
+    pub warnings: Vec<Warning>,
+}
+
+/// `springnet info --json`: the [`NetworkInfo`] fields, then `warnings` (each as
+/// `check` and `run` print it) and, when the stiffness is singular with no warning to
+/// explain it, `note`.
+#[derive(Debug, Serialize)]
+pub struct InfoJson<'a> {
+    /// The frequencies and limits.
+    #[serde(flatten)]
+    pub info: &'a NetworkInfo,
+    /// The warnings, as text.
+    pub warnings: Vec<String>,
+    /// The singular-stiffness note, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<&'static str>,
 }
 
 impl InfoReport {
@@ -31,9 +52,23 @@ impl InfoReport {
             name: scenario.name.clone(),
             dt: scenario.dt(),
             info,
-            input_warnings: loaded.warnings.iter().map(ToString::to_string).collect(),
+            warnings: loaded.warnings,
             network: loaded.network,
         })
+    }
+
+    /// The singular-stiffness note: only where no warning explains it.
+    pub fn note(&self) -> Option<&'static str> {
+        (self.info.stiffness_singular && self.warnings.is_empty()).then_some(SINGULAR_NOTE)
+    }
+
+    /// What `springnet info --json` writes.
+    pub fn json(&self) -> InfoJson<'_> {
+        InfoJson {
+            info: &self.info,
+            warnings: self.warnings.iter().map(ToString::to_string).collect(),
+            note: self.note(),
+        }
     }
 }
 
@@ -96,8 +131,11 @@ impl fmt::Display for InfoReport {
             seconds(info.dt_suggested),
             self.dt
         )?;
-        for warning in self.input_warnings.iter().chain(&info.warnings) {
+        for warning in &self.warnings {
             writeln!(f, "  warning: {warning}")?;
+        }
+        if let Some(note) = self.note() {
+            writeln!(f, "  note: {note}")?;
         }
         Ok(())
     }

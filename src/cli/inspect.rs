@@ -25,7 +25,7 @@ pub fn info(args: &InfoArgs) -> Result<ExitCode> {
     let scenario = Scenario::from_file(&args.scenario)?;
     let report = springnet::analysis::InfoReport::of(&scenario)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report.info)?);
+        println!("{}", serde_json::to_string_pretty(&report.json())?);
     } else {
         print!("{report}");
     }

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::Args;
 use springnet::io::scenario::{Overrides, Scenario};
-use springnet::io::InputWarning;
+use springnet::io::Warning;
 use springnet::network::Network;
 use springnet::plot::{animate_results, plot_results, PlotSettings};
 use springnet::runner::{run_scenario_with, RunControl};
@@ -111,7 +111,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let scenario = Scenario::resolve(args.scenario.as_deref(), &args.overrides)?;
     let out = args.resume.as_ref().unwrap_or(&args.out);
     let interrupt = interrupt_flag()?;
-    let print_warning = |w: &InputWarning| eprintln!("warning: {w}");
+    let print_warning = |w: &Warning| eprintln!("warning: {w}");
     use std::io::IsTerminal;
     let bar = Bar::new();
     let show_progress = !args.quiet && std::io::stderr().is_terminal();

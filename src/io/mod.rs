@@ -9,6 +9,7 @@ pub mod text;
 pub mod vtk;
 
 use crate::network::{default_gravity, Network, NetworkError};
+pub use crate::warnings::Warning;
 use scenario::{MassSpec, Scenario};
 use std::fmt;
 use std::fs::File;
@@ -155,8 +156,9 @@ impl fmt::Display for InputWarning {
 pub struct LoadedNetwork {
     /// The network.
     pub network: Network,
-    /// Accepted oddities: duplicate springs (when allowed), nodes with no spring.
-    pub warnings: Vec<InputWarning>,
+    /// Every warning about it, once: duplicate springs (when allowed), nodes with no
+    /// spring, and the [structural](crate::warnings::structural) ones.
+    pub warnings: Vec<Warning>,
 }
 
 /// How many node indices a warning lists before it says "and N more".
@@ -168,12 +170,13 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
     load(scenario).map(|loaded| loaded.network)
 }
 
-/// [`load_network`], with the warnings: springs that join the same two nodes as an
-/// earlier one (an error unless `allow_duplicate_springs`), and nodes that no spring
-/// touches.
+/// [`load_network`], with every warning about the network (the one list `check`,
+/// `info` and `run` report): springs that join the same two nodes as an earlier one (an
+/// error unless `allow_duplicate_springs`), nodes that no spring touches, and the
+/// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
-    let mut warnings = Vec::new();
+    let mut warnings: Vec<Warning> = Vec::new();
     // Springs joining the same pair of nodes, in either order: sort the pairs (with
     // their spring index) and compare neighbours. Cheaper than hashing at 10⁷ springs.
     let mut pairs: Vec<(u64, u32)> = network
@@ -218,14 +221,17 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
                 ),
             ));
         }
-        warnings.push(InputWarning {
-            location: Location::File {
-                path: scenario.springs.clone(),
-                line: Some(line),
-                column: None,
-            },
-            message: format!("{message} (allowed by allow_duplicate_springs)"),
-        });
+        warnings.push(
+            InputWarning {
+                location: Location::File {
+                    path: scenario.springs.clone(),
+                    line: Some(line),
+                    column: None,
+                },
+                message: format!("{message} (allowed by allow_duplicate_springs)"),
+            }
+            .into(),
+        );
     }
     let mut touched = vec![false; network.node_count()];
     for s in network.springs() {
@@ -239,32 +245,22 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
         if lonely.is_empty() {
             continue;
         }
-        let mut listed: Vec<String> = lonely
-            .iter()
-            .take(LISTED)
-            .map(|&n| format!("{n} (line {})", node_lines[n]))
-            .collect();
-        if lonely.len() > LISTED {
-            listed.push(format!("and {} more", lonely.len() - LISTED));
-        }
-        let consequence = if fixed {
-            "they are fixed and take no part"
-        } else {
-            "they fall freely under gravity"
-        };
-        warnings.push(InputWarning {
+        warnings.push(Warning::SpringlessNodes {
             location: Location::File {
                 path: scenario.nodes.clone(),
                 line: Some(node_lines[lonely[0]]),
                 column: None,
             },
-            message: format!(
-                "{} node(s) have no spring: {}; {consequence}",
-                lonely.len(),
-                listed.join(", ")
-            ),
+            fixed,
+            count: lonely.len(),
+            listed: lonely
+                .iter()
+                .take(LISTED)
+                .map(|&n| (n, node_lines[n]))
+                .collect(),
         });
     }
+    warnings.extend(crate::warnings::structural(&network));
     Ok(LoadedNetwork { network, warnings })
 }
 

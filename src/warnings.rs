@@ -1,0 +1,290 @@
+//! Everything about a network that is accepted but probably not meant: one typed list,
+//! computed once by [`crate::io::load`] and reported the same by `springnet check`,
+//! `springnet info` (text and `--json`) and `springnet run` (console and
+//! `summary.json`'s `warnings`).
+//!
+//! Two sources feed it: the input files ([`Warning::Input`]: duplicate springs, where
+//! allowed; [`Warning::SpringlessNodes`], with their lines) and the network's structure at
+//! its initial positions ([`structural`]: directions with no stiffness, disconnected
+//! parts, parts that no fixed node holds).
+
+use crate::io::{InputWarning, Location};
+use crate::network::Network;
+use crate::physics::HessianMode;
+use std::fmt;
+
+/// Free nodes with a direction of no stiffness listed one by one; more are one warning.
+pub const LISTED_SOFT_NODES: usize = 5;
+
+/// One thing about a network that is accepted but probably not meant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Warning {
+    /// A located oddity in an input file: a spring joining two nodes that an earlier
+    /// spring joins (allowed by `allow_duplicate_springs`), or a group of them ("and N
+    /// more").
+    Input(InputWarning),
+    /// Nodes that no spring touches, all free or all fixed.
+    SpringlessNodes {
+        /// The nodes file and the line of the first such node.
+        location: Location,
+        /// Whether these nodes are fixed (else they fall freely).
+        fixed: bool,
+        /// How many there are.
+        count: usize,
+        /// The first few: node and its line in the nodes file.
+        listed: Vec<(usize, usize)>,
+    },
+    /// A free node whose own stiffness block has a zero direction at t = 0 (no spring
+    /// pulls it that way, e.g. a node between two collinear springs at rest).
+    NoStiffness {
+        /// The node.
+        node: usize,
+        /// The unit direction with no stiffness.
+        direction: Vec<f64>,
+    },
+    /// More than [`LISTED_SOFT_NODES`] such nodes: one warning for all.
+    NoStiffnessNodes {
+        /// How many free nodes have a direction with no stiffness.
+        count: usize,
+        /// The first [`LISTED_SOFT_NODES`] of them.
+        first: Vec<usize>,
+        /// The direction of the first.
+        direction: Vec<f64>,
+    },
+    /// The springs form several parts with no spring between them.
+    DisconnectedParts {
+        /// Each part's node count, by its smallest node.
+        sizes: Vec<usize>,
+    },
+    /// Parts that no fixed node holds: they fall freely.
+    UnheldParts {
+        /// How many.
+        count: usize,
+        /// The smallest node of the first.
+        first_node: usize,
+    },
+}
+
+impl From<InputWarning> for Warning {
+    fn from(warning: InputWarning) -> Self {
+        Self::Input(warning)
+    }
+}
+
+/// What a warning about directions with no stiffness means for a run.
+const NO_STIFFNESS_CONSEQUENCE: &str = "no spring resists that motion until the springs \
+    turn; a static (plain Newton) solve is singular there, and the step's inertia or \
+    `static`'s regularisation carries it";
+
+fn join<T: ToString>(items: &[T]) -> String {
+    items
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn direction_text(direction: &[f64]) -> String {
+    join(
+        &direction
+            .iter()
+            .map(|c| format!("{c:.3}"))
+            .collect::<Vec<_>>(),
+    )
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Input(warning) => write!(f, "{warning}"),
+            Self::SpringlessNodes {
+                location,
+                fixed,
+                count,
+                listed,
+            } => {
+                let mut nodes: Vec<String> = listed
+                    .iter()
+                    .map(|(node, line)| format!("{node} (line {line})"))
+                    .collect();
+                if *count > listed.len() {
+                    nodes.push(format!("and {} more", count - listed.len()));
+                }
+                let consequence = if *fixed {
+                    "they are fixed and take no part"
+                } else {
+                    "they fall freely under gravity"
+                };
+                write!(
+                    f,
+                    "{location}: {count} node(s) have no spring: {}; {consequence}",
+                    nodes.join(", ")
+                )
+            }
+            Self::NoStiffness { node, direction } => write!(
+                f,
+                "node {node} has no stiffness along ({}) at t = 0: {NO_STIFFNESS_CONSEQUENCE}",
+                direction_text(direction)
+            ),
+            Self::NoStiffnessNodes {
+                count,
+                first,
+                direction,
+            } => write!(
+                f,
+                "{count} free nodes have a direction with no stiffness at t = 0 (nodes {}, …; \
+                 node {} along ({})): {NO_STIFFNESS_CONSEQUENCE}",
+                join(first),
+                first.first().copied().unwrap_or_default(),
+                direction_text(direction)
+            ),
+            Self::DisconnectedParts { sizes } => write!(
+                f,
+                "the springs form {} disconnected parts (of {} nodes)",
+                sizes.len(),
+                join(sizes)
+            ),
+            Self::UnheldParts { count, first_node } => write!(
+                f,
+                "{count} part(s) are tied to no fixed node (the one with node {first_node}): \
+                 they fall freely, and have no static equilibrium"
+            ),
+        }
+    }
+}
+
+/// The structural warnings of `network` at its initial positions: free nodes with a
+/// direction of no stiffness, then disconnected parts and parts no fixed node holds.
+/// Nodes with no spring at all are the loader's [`Warning::SpringlessNodes`] (with their
+/// lines), not repeated here.
+pub fn structural(network: &Network) -> Vec<Warning> {
+    let mut warnings = no_stiffness(network);
+    warnings.extend(parts(network));
+    warnings
+}
+
+/// Each free node's own stiffness block (`dim × dim`, row-major, node after node) at
+/// the initial positions, projected.
+fn node_stiffness_blocks(network: &Network) -> Vec<f64> {
+    fn add<const D: usize>(network: &Network, blocks: &mut [f64]) {
+        let x = network.initial_positions();
+        for s in network.springs() {
+            let xi: &[f64; D] = x[s.i * D..s.i * D + D].try_into().expect("whole nodes");
+            let xj: &[f64; D] = x[s.j * D..s.j * D + D].try_into().expect("whole nodes");
+            let h = crate::physics::spring::hessian_block::<D>(
+                s.stiffness,
+                s.rest_length,
+                xi,
+                xj,
+                HessianMode::Projected,
+            );
+            for n in [s.i, s.j] {
+                for a in 0..D {
+                    for b in 0..D {
+                        blocks[n * D * D + a * D + b] += h[a][b];
+                    }
+                }
+            }
+        }
+    }
+    let dim = network.dim();
+    let mut blocks = vec![0.0; network.node_count() * dim * dim];
+    match dim {
+        2 => add::<2>(network, &mut blocks),
+        _ => add::<3>(network, &mut blocks),
+    }
+    blocks
+}
+
+/// Free nodes whose own stiffness block has a zero direction at t = 0, each with it.
+fn soft_nodes(network: &Network) -> Vec<(usize, Vec<f64>)> {
+    let dim = network.dim();
+    let blocks = node_stiffness_blocks(network);
+    let mut soft = Vec::new();
+    for n in 0..network.node_count() {
+        if network.fixed_nodes()[n] {
+            continue;
+        }
+        let block = faer::Mat::<f64>::from_fn(dim, dim, |a, b| blocks[n * dim * dim + a * dim + b]);
+        let trace: f64 = (0..dim).map(|a| block[(a, a)]).sum();
+        if trace == 0.0 {
+            continue; // no spring at all: a springless node, warned about by the loader
+        }
+        let Ok(eigen) = block.self_adjoint_eigen(faer::Side::Lower) else {
+            continue;
+        };
+        if eigen.S().column_vector()[0] <= 1e-12 * trace {
+            let u = eigen.U();
+            soft.push((n, (0..dim).map(|a| u[(a, 0)] + 0.0).collect()));
+        }
+    }
+    soft
+}
+
+/// [`soft_nodes`] as warnings: one each, or one for all beyond [`LISTED_SOFT_NODES`].
+fn no_stiffness(network: &Network) -> Vec<Warning> {
+    let mut soft = soft_nodes(network);
+    if soft.len() <= LISTED_SOFT_NODES {
+        return soft
+            .into_iter()
+            .map(|(node, direction)| Warning::NoStiffness { node, direction })
+            .collect();
+    }
+    let first = soft
+        .iter()
+        .take(LISTED_SOFT_NODES)
+        .map(|(n, _)| *n)
+        .collect();
+    vec![Warning::NoStiffnessNodes {
+        count: soft.len(),
+        first,
+        direction: std::mem::take(&mut soft[0].1),
+    }]
+}
+
+/// Disconnected parts and parts that no fixed node holds (nodes with no spring are no
+/// part).
+fn parts(network: &Network) -> Vec<Warning> {
+    let n = network.node_count();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    let mut has_spring = vec![false; n];
+    for s in network.springs() {
+        has_spring[s.i] = true;
+        has_spring[s.j] = true;
+        let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
+        if a != b {
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut size = vec![0usize; n];
+    let mut held = vec![false; n];
+    for node in 0..n {
+        let r = root(&mut parent, node);
+        size[r] += 1;
+        held[r] |= network.fixed_nodes()[node];
+    }
+    let roots: Vec<usize> = (0..n)
+        .filter(|&r| parent[r] == r && has_spring[r])
+        .collect();
+    let mut warnings = Vec::new();
+    if roots.len() > 1 {
+        warnings.push(Warning::DisconnectedParts {
+            sizes: roots.iter().map(|&r| size[r]).collect(),
+        });
+    }
+    let loose: Vec<usize> = roots.iter().copied().filter(|&r| !held[r]).collect();
+    if let Some(&first_node) = loose.first() {
+        warnings.push(Warning::UnheldParts {
+            count: loose.len(),
+            first_node,
+        });
+    }
+    warnings
+}
