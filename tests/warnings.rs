@@ -166,3 +166,27 @@ fn a_mechanism_gets_info_s_note_and_no_warning() {
         "{json}"
     );
 }
+
+#[test]
+fn grouped_duplicate_springs_are_the_same_list_everywhere() {
+    // A triangle held at node 0 with spring 0–1 given 8 times: 7 duplicates, the first 5
+    // listed one by one, then one "and 2 more".
+    let springs = format!("1 2 10\n2 0 10\n{}", "0 1 10\n".repeat(8));
+    let scenario = write_case(
+        "warnings-duplicates",
+        "0 0\n1 0\n0.5 0.8\n",
+        &springs,
+        "fixed = [0]\nallow_duplicate_springs = true",
+        "dt = 0.1\nend = 1",
+    );
+    let warnings = warnings_everywhere(s(&scenario), "duplicates");
+    assert_eq!(warnings.len(), 6, "{warnings:#?}");
+    assert!(warnings[..5]
+        .iter()
+        .all(|w| w.contains("joins nodes 0 and 1, as spring 2 on line 3 does")));
+    assert!(
+        warnings[5].contains("springs.txt:9: and 2 more springs"),
+        "{}",
+        warnings[5]
+    );
+}
