@@ -186,107 +186,19 @@ impl Network {
         fixed: &[usize],
         gravity: Vec<f64>,
     ) -> Result<Self, NetworkError> {
-        if dim != 2 && dim != 3 {
-            return Err(NetworkError::Dimension(dim));
+        let nodes = node_count(dim, &initial_positions)?;
+        check_masses(nodes, &node_masses)?;
+        let gravity = checked_gravity(dim, gravity)?;
+        let fixed_nodes = fixed_mask(fixed, nodes)?;
+        let mut built = Vec::with_capacity(springs.len()); // exact: 10⁷ springs are usual
+        for (index, &spring) in springs.iter().enumerate() {
+            built.push(build_spring(index, spring, &initial_positions, dim)?);
         }
-        if initial_positions.is_empty() {
-            return Err(NetworkError::NoNodes);
-        }
-        if initial_positions.len() % dim != 0 {
-            return Err(NetworkError::PositionsLength {
-                len: initial_positions.len(),
-                dim,
-            });
-        }
-        let nodes = initial_positions.len() / dim;
-        if let Some(at) = initial_positions.iter().position(|x| !x.is_finite()) {
-            return Err(NetworkError::NonFinitePosition { node: at / dim });
-        }
-        if node_masses.len() != nodes {
-            return Err(NetworkError::MassCount {
-                expected: nodes,
-                found: node_masses.len(),
-            });
-        }
-        if let Some((node, &mass)) = node_masses
-            .iter()
-            .enumerate()
-            .find(|(_, m)| !(m.is_finite() && **m > 0.0))
-        {
-            return Err(NetworkError::Mass { node, mass });
-        }
-        if gravity.len() != dim || gravity.iter().any(|g| !g.is_finite()) {
-            return Err(NetworkError::Gravity {
-                expected: dim,
-                found: gravity,
-            });
-        }
-        let mut fixed_nodes = vec![false; nodes];
-        for &node in fixed {
-            if node >= nodes {
-                return Err(NetworkError::FixedOutOfRange { node, nodes });
-            }
-            fixed_nodes[node] = true;
-        }
-
-        let mut built = Vec::with_capacity(springs.len());
-        for (spring, &(i, j, stiffness)) in springs.iter().enumerate() {
-            for node in [i, j] {
-                if node >= nodes {
-                    return Err(NetworkError::SpringNodeOutOfRange {
-                        spring,
-                        node,
-                        nodes,
-                    });
-                }
-            }
-            if i == j {
-                return Err(NetworkError::SelfSpring { spring, node: i });
-            }
-            if !(stiffness.is_finite() && stiffness > 0.0) {
-                return Err(NetworkError::Stiffness { spring, stiffness });
-            }
-            let xi = &initial_positions[i * dim..(i + 1) * dim];
-            let xj = &initial_positions[j * dim..(j + 1) * dim];
-            let rest_length = xi
-                .iter()
-                .zip(xj)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                .sqrt();
-            if rest_length == 0.0 {
-                return Err(NetworkError::ZeroLengthSpring { spring, i, j });
-            }
-            // The energy squares the strain and the solver squares forces: keep the
-            // length's square finite.
-            if !(rest_length * rest_length).is_finite() {
-                return Err(NetworkError::SpringTooLong {
-                    spring,
-                    i,
-                    j,
-                    rest_length,
-                });
-            }
-            built.push(Spring {
-                i,
-                j,
-                stiffness,
-                rest_length,
-            });
-        }
-
         let dof_masses: Vec<f64> = node_masses
             .iter()
             .flat_map(|&m| std::iter::repeat_n(m, dim))
             .collect();
-        let mut free_index = vec![FIXED_DOF; nodes * dim];
-        let mut free_dofs = Vec::new();
-        for dof in 0..nodes * dim {
-            if !fixed_nodes[dof / dim] {
-                free_index[dof] = free_dofs.len() as u32;
-                free_dofs.push(dof);
-            }
-        }
+        let (free_index, free_dofs) = number_free_dofs(&fixed_nodes, dim);
         Ok(Self {
             dim,
             initial_positions,
@@ -349,6 +261,136 @@ impl Network {
     pub fn external_force(&self, dof: usize) -> f64 {
         self.dof_masses[dof] * self.gravity[dof % self.dim]
     }
+}
+
+/// The node count of flat positions in `dim` dimensions, which must be 2 or 3, and
+/// finite, whole nodes.
+fn node_count(dim: usize, positions: &[f64]) -> Result<usize, NetworkError> {
+    if dim != 2 && dim != 3 {
+        return Err(NetworkError::Dimension(dim));
+    }
+    if positions.is_empty() {
+        return Err(NetworkError::NoNodes);
+    }
+    if positions.len() % dim != 0 {
+        return Err(NetworkError::PositionsLength {
+            len: positions.len(),
+            dim,
+        });
+    }
+    if let Some(at) = positions.iter().position(|x| !x.is_finite()) {
+        return Err(NetworkError::NonFinitePosition { node: at / dim });
+    }
+    Ok(positions.len() / dim)
+}
+
+/// One finite, positive mass per node.
+fn check_masses(nodes: usize, masses: &[f64]) -> Result<(), NetworkError> {
+    if masses.len() != nodes {
+        return Err(NetworkError::MassCount {
+            expected: nodes,
+            found: masses.len(),
+        });
+    }
+    match masses
+        .iter()
+        .enumerate()
+        .find(|(_, m)| !(m.is_finite() && **m > 0.0))
+    {
+        Some((node, &mass)) => Err(NetworkError::Mass { node, mass }),
+        None => Ok(()),
+    }
+}
+
+/// `gravity` if it has `dim` finite components.
+fn checked_gravity(dim: usize, gravity: Vec<f64>) -> Result<Vec<f64>, NetworkError> {
+    if gravity.len() != dim || gravity.iter().any(|g| !g.is_finite()) {
+        return Err(NetworkError::Gravity {
+            expected: dim,
+            found: gravity,
+        });
+    }
+    Ok(gravity)
+}
+
+/// Which of `nodes` nodes are fixed.
+fn fixed_mask(fixed: &[usize], nodes: usize) -> Result<Vec<bool>, NetworkError> {
+    let mut mask = vec![false; nodes];
+    for &node in fixed {
+        if node >= nodes {
+            return Err(NetworkError::FixedOutOfRange { node, nodes });
+        }
+        mask[node] = true;
+    }
+    Ok(mask)
+}
+
+/// Spring number `spring`, `(i, j, k)`, checked, with its rest length from the
+/// positions.
+fn build_spring(
+    spring: usize,
+    (i, j, stiffness): (usize, usize, f64),
+    positions: &[f64],
+    dim: usize,
+) -> Result<Spring, NetworkError> {
+    let nodes = positions.len() / dim;
+    for node in [i, j] {
+        if node >= nodes {
+            return Err(NetworkError::SpringNodeOutOfRange {
+                spring,
+                node,
+                nodes,
+            });
+        }
+    }
+    if i == j {
+        return Err(NetworkError::SelfSpring { spring, node: i });
+    }
+    if !(stiffness.is_finite() && stiffness > 0.0) {
+        return Err(NetworkError::Stiffness { spring, stiffness });
+    }
+    let xi = &positions[i * dim..(i + 1) * dim];
+    let xj = &positions[j * dim..(j + 1) * dim];
+    let rest_length = xi
+        .iter()
+        .zip(xj)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    if rest_length == 0.0 {
+        return Err(NetworkError::ZeroLengthSpring { spring, i, j });
+    }
+    // The energy squares the strain and the solver squares forces: keep the length's
+    // square finite.
+    if !(rest_length * rest_length).is_finite() {
+        return Err(NetworkError::SpringTooLong {
+            spring,
+            i,
+            j,
+            rest_length,
+        });
+    }
+    Ok(Spring {
+        i,
+        j,
+        stiffness,
+        rest_length,
+    })
+}
+
+/// Each DOF's index among the free DOFs ([`FIXED_DOF`] for a fixed one), and the free
+/// DOFs in order.
+fn number_free_dofs(fixed_nodes: &[bool], dim: usize) -> (Vec<u32>, Vec<usize>) {
+    let dofs = fixed_nodes.len() * dim;
+    let mut free_index = vec![FIXED_DOF; dofs];
+    let mut free_dofs = Vec::new();
+    for dof in 0..dofs {
+        if !fixed_nodes[dof / dim] {
+            free_index[dof] = free_dofs.len() as u32;
+            free_dofs.push(dof);
+        }
+    }
+    (free_index, free_dofs)
 }
 
 /// The default gravity, `[0, −9.81]` in 2D and `[0, 0, −9.81]` in 3D (m/s²).

@@ -1,7 +1,7 @@
 //! The network's shape: springs as lines, free and fixed nodes with their own markers, in
 //! metres on both axes at an equal scale (3D networks in side view, x against z).
 
-use super::chart::{draw_legend, padded};
+use super::chart::{draw_legend, padded, Chart};
 use super::{drawing, Figure};
 use crate::network::Network;
 use plotters::coord::Shift;
@@ -216,55 +216,12 @@ impl Figure for ShapeFigure<'_> {
     ) -> Result<(), String> {
         root.fill(&WHITE).map_err(drawing)?;
         let (top, body) = root.split_vertically(TITLE_HEIGHT);
-        let centre = (self.view.width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 4);
-        top.draw(&Text::new(
-            self.title.as_str(),
-            centre,
-            ("sans-serif", 20)
-                .into_font()
-                .into_text_style(&top)
-                .pos(Pos::new(HPos::Center, VPos::Center)),
-        ))
-        .map_err(drawing)?;
-        let view = self.view;
-        let mut chart = ChartBuilder::on(&body)
-            .margin(MARGIN)
-            .x_label_area_size(X_LABELS)
-            .y_label_area_size(Y_LABELS)
-            .build_cartesian_2d(view.across.0..view.across.1, view.up.0..view.up.1)
-            .map_err(drawing)?;
-        let names = ["x (m)", "y (m)", "z (m)"];
-        chart
-            .configure_mesh()
-            .x_desc(names[view.axes.0])
-            .y_desc(names[view.axes.1])
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .light_line_style(RGBColor(238, 238, 238))
-            .draw()
-            .map_err(drawing)?;
-
-        let dim = self.network.dim();
-        let point = |node: usize| {
-            let p = &self.positions[node * dim..(node + 1) * dim];
-            (p[view.axes.0], p[view.axes.1])
-        };
-        let springs = self.network.springs();
+        self.draw_title(&top)?;
+        let mut chart = self.chart_on(&body)?;
+        let point = |node: usize| self.point(node);
         let stride = if vector { self.svg_stride() } else { 1 };
-        let scale = view.strain_scale;
-        let width = if springs.len() <= 1_000 { 2 } else { 1 };
-        let color = |s: &crate::network::Spring| {
-            if scale > 0.0 {
-                strain_color(s.strain_at(self.positions, dim) / scale)
-            } else {
-                strain_color(0.0)
-            }
-        };
-        chart
-            .draw_series(springs.iter().step_by(stride).map(|s| {
-                PathElement::new(vec![point(s.i), point(s.j)], color(s).stroke_width(width))
-            }))
-            .map_err(drawing)?;
+        self.draw_springs(&mut chart, stride)?;
+        let scale = self.view.strain_scale;
         let every = if stride > 1 {
             format!(" (every {stride}th)")
         } else {
@@ -327,6 +284,89 @@ impl Figure for ShapeFigure<'_> {
                 .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 7, fixed_color.filled()));
         }
         draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
+        self.draw_stamp(&body)
+    }
+}
+
+/// The steps of [`ShapeFigure`]'s drawing.
+impl ShapeFigure<'_> {
+    /// The title, centred in the strip `top`.
+    fn draw_title<DB: DrawingBackend>(&self, top: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let centre = (self.view.width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 4);
+        top.draw(&Text::new(
+            self.title.as_str(),
+            centre,
+            ("sans-serif", 20)
+                .into_font()
+                .into_text_style(top)
+                .pos(Pos::new(HPos::Center, VPos::Center)),
+        ))
+        .map_err(drawing)
+    }
+
+    /// The chart on `area`: the view's ranges at an equal scale, the mesh and the axis
+    /// names.
+    fn chart_on<'a, DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<Chart<'a, DB>, String> {
+        let view = self.view;
+        let mut chart = ChartBuilder::on(area)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABELS)
+            .y_label_area_size(Y_LABELS)
+            .build_cartesian_2d(view.across.0..view.across.1, view.up.0..view.up.1)
+            .map_err(drawing)?;
+        let names = ["x (m)", "y (m)", "z (m)"];
+        chart
+            .configure_mesh()
+            .x_desc(names[view.axes.0])
+            .y_desc(names[view.axes.1])
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .light_line_style(RGBColor(238, 238, 238))
+            .draw()
+            .map_err(drawing)?;
+        Ok(chart)
+    }
+
+    /// Node `node` in the view's two axes (m).
+    fn point(&self, node: usize) -> (f64, f64) {
+        let dim = self.network.dim();
+        let p = &self.positions[node * dim..(node + 1) * dim];
+        (p[self.view.axes.0], p[self.view.axes.1])
+    }
+
+    /// Every `stride`-th spring as a line coloured by its strain.
+    fn draw_springs<DB: DrawingBackend>(
+        &self,
+        chart: &mut Chart<'_, DB>,
+        stride: usize,
+    ) -> Result<(), String> {
+        let dim = self.network.dim();
+        let springs = self.network.springs();
+        let scale = self.view.strain_scale;
+        let width = if springs.len() <= 1_000 { 2 } else { 1 };
+        let color = |s: &crate::network::Spring| {
+            if scale > 0.0 {
+                strain_color(s.strain_at(self.positions, dim) / scale)
+            } else {
+                strain_color(0.0)
+            }
+        };
+        chart
+            .draw_series(springs.iter().step_by(stride).map(|s| {
+                PathElement::new(
+                    vec![self.point(s.i), self.point(s.j)],
+                    color(s).stroke_width(width),
+                )
+            }))
+            .map_err(drawing)?;
+        Ok(())
+    }
+
+    /// The time stamp, large, in the plot's top-left corner of `body`.
+    fn draw_stamp<DB: DrawingBackend>(&self, body: &DrawingArea<DB, Shift>) -> Result<(), String> {
         if let Some(stamp) = &self.stamp {
             body.draw(&Text::new(
                 stamp.as_str(),
