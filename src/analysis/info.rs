@@ -49,8 +49,16 @@ pub struct NetworkInfo {
     pub stiffness_singular: bool,
 }
 
-/// The natural frequencies and stability limit of `network` at its initial positions (projected Hessian, which is exact there: every spring is at rest).
+/// The natural frequencies and stability limit of `network` at its initial positions
+/// (projected Hessian, which is exact there: every spring is at rest), at a bounded cost
+/// ([`bounded_spectrum::info_estimates`]).
 pub fn info(network: &Network) -> NetworkInfo {
+    info_with(network, false)
+}
+
+/// [`info`]; with `full_spectrum`, ω_min also above
+/// [`bounded_spectrum::INFO_OMEGA_MIN_MAX_DOFS`] free DOFs.
+pub fn info_with(network: &Network, full_spectrum: bool) -> NetworkInfo {
     let x = network.initial_positions();
     let springs = network.springs();
     let by_length = |pick: fn(f64, f64) -> bool| {
@@ -72,11 +80,7 @@ pub fn info(network: &Network) -> NetworkInfo {
             eigenvalues.last().copied().map(clamp),
         )
     } else {
-        (
-            "Lanczos, shift-invert for ω_min".to_string(),
-            min_angular_frequency(network, x),
-            max_angular_frequency(network, x),
-        )
+        bounded_spectrum::info_estimates(network, x, full_spectrum)
     };
     let positive = |w: Option<f64>| w.filter(|w| *w > 0.0);
     let tau = std::f64::consts::TAU;
