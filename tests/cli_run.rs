@@ -555,9 +555,10 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
             "100000",
         ],
     );
+    // Only the network's warnings (node 1 of network (b)), no bar.
+    let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        output.stderr.is_empty(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+        stderr.lines().all(|l| l.starts_with("warning: node 1 ")),
+        "{stderr}"
     );
 }

@@ -177,7 +177,21 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 /// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
-    let mut warnings: Vec<Warning> = Vec::new();
+    let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
+    warnings.extend(springless_nodes(scenario, &network, &node_lines));
+    warnings.extend(crate::warnings::structural(&network));
+    Ok(LoadedNetwork { network, warnings })
+}
+
+/// Springs that join the same two nodes as an earlier one (`spring_lines`: each
+/// spring's line): an error unless `allow_duplicate_springs`, else a warning each for
+/// the first few and one for the rest.
+fn duplicate_springs(
+    scenario: &Scenario,
+    network: &Network,
+    spring_lines: &[usize],
+) -> Result<Vec<Warning>, InputError> {
+    let mut warnings = Vec::new();
     // Springs joining the same pair of nodes, in either order: sort the pairs (with
     // their spring index) and compare neighbours. Cheaper than hashing at 10⁷ springs.
     let mut pairs: Vec<(u64, u32)> = network
@@ -261,6 +275,13 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
             .into(),
         );
     }
+    Ok(warnings)
+}
+
+/// Nodes that no spring touches (`node_lines`: each node's line): one warning for the
+/// free ones, one for the fixed ones.
+fn springless_nodes(scenario: &Scenario, network: &Network, node_lines: &[usize]) -> Vec<Warning> {
+    let mut warnings = Vec::new();
     let mut touched = vec![false; network.node_count()];
     for s in network.springs() {
         touched[s.i] = true;
@@ -288,8 +309,7 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
                 .collect(),
         });
     }
-    warnings.extend(crate::warnings::structural(&network));
-    Ok(LoadedNetwork { network, warnings })
+    warnings
 }
 
 /// The network of a scenario with the file line of every node and spring.
