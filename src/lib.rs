@@ -66,6 +66,8 @@ pub mod limits;
 pub mod network;
 pub mod physics;
 pub mod plot;
+pub mod progress;
+pub mod reference;
 pub mod runner;
 pub mod simulate;
 pub mod solve;

@@ -14,6 +14,7 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
 use std::path::{Path, PathBuf};
@@ -114,25 +115,6 @@ pub fn static_settings(newton: NewtonSettings) -> NewtonSettings {
         max_iterations: newton.max_iterations.max(STATIC_MIN_ITERATIONS),
         ..newton
     }
-}
-
-/// The reference equilibrium of the energy figures tries this many iterations from the
-/// initial positions before the run; if that fails, [`STATIC_MIN_ITERATIONS`] from the
-/// run's last state after it. (A cloth released flat needs hundreds from its start, each a
-/// factorisation; from a damped run's end it needs a few.)
-pub const REFERENCE_QUICK_ITERATIONS: usize = 30;
-
-/// The static equilibrium reached from `start`, or why there is none.
-fn reference_equilibrium(
-    network: &Network,
-    settings: NewtonSettings,
-    start: &[f64],
-) -> Result<Equilibrium, String> {
-    let gravity_pulls = network.gravity().iter().any(|g| *g != 0.0);
-    if gravity_pulls && network.fixed_nodes().iter().all(|fixed| !fixed) {
-        return Err("no node is fixed, so the network falls forever: no equilibrium".into());
-    }
-    analysis::equilibrium(network, settings, start).map_err(|e| e.to_string())
 }
 
 /// Loads `scenario` and runs it into `out_dir`:
@@ -349,8 +331,8 @@ fn check_output_nodes(scenario: &Scenario, network: &Network) -> Result<(), Inpu
 }
 
 /// The energy a run is measured against: the total at t = 0 and the static equilibrium,
-/// first tried quickly from the initial positions ([`REFERENCE_QUICK_ITERATIONS`]), then,
-/// if that failed, fully from the run's last state.
+/// first tried from the initial positions, then, if that failed, from the run's last state
+/// ([`reference::equilibrium`]).
 struct EnergyReference {
     start_energy: f64,
     /// Declare divergence above this total energy (J).
@@ -361,14 +343,15 @@ struct EnergyReference {
 
 impl EnergyReference {
     fn before_run(scenario: &Scenario, network: &Network) -> Self {
-        let quick = NewtonSettings {
-            max_iterations: REFERENCE_QUICK_ITERATIONS,
-            ..static_settings(scenario.newton())
-        };
-        let equilibrium = scenario
-            .output
-            .energy
-            .then(|| reference_equilibrium(network, quick, network.initial_positions()));
+        let equilibrium = scenario.output.energy.then(|| {
+            let start = network.initial_positions();
+            reference::equilibrium(
+                network,
+                scenario.newton(),
+                start,
+                reference::QUICK_ITERATIONS,
+            )
+        });
         let initial = State::at_rest(network);
         let start_energy = Energies::of(network, &initial).total();
         let available = match &equilibrium {
@@ -388,8 +371,13 @@ impl EnergyReference {
     /// After the run: retries a failed equilibrium from the last state.
     fn settle(mut self, network: &Network, scenario: &Scenario, outcome: &RunOutcome) -> Self {
         if let Some(Err(first_try)) = &self.equilibrium {
-            let settings = static_settings(scenario.newton());
-            let from_end = reference_equilibrium(network, settings, &outcome.final_state.positions);
+            let last = &outcome.final_state.positions;
+            let from_end = reference::equilibrium(
+                network,
+                scenario.newton(),
+                last,
+                reference::RETRY_ITERATIONS,
+            );
             self.equilibrium = Some(from_end.map_err(|e| {
                 format!("from the initial positions: {first_try}; from the last state: {e}")
             }));
@@ -654,6 +642,12 @@ impl std::fmt::Display for ScenarioRun {
                     .and_then(|e| e.available)
                     .unwrap_or(f64::NAN),
                 drift
+            )?;
+        }
+        if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
+            writeln!(
+                f,
+                "  energy: no figures, no reference equilibrium: {reason}"
             )?;
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
