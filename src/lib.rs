@@ -71,6 +71,7 @@ pub mod reference;
 pub mod runner;
 pub mod simulate;
 pub mod solve;
+pub mod warnings;
 
 pub use integrate::{Integrator, Method, State};
 pub use io::output::{RunStatus, Summary};

@@ -460,7 +460,8 @@ fn warnings_are_grouped_on_the_console_and_in_the_summary() {
         .lines()
         .filter(|l| l.starts_with("warning:"))
         .collect();
-    assert_eq!(warnings.len(), 6, "{console}");
+    // 5 listed duplicates, the group, and node 1 (no spring holds it vertically).
+    assert_eq!(warnings.len(), 7, "{console}");
     assert!(
         warnings[5].contains("springs.txt:7") && warnings[5].contains("and 99994 more springs"),
         "{}",
@@ -468,7 +469,7 @@ fn warnings_are_grouped_on_the_console_and_in_the_summary() {
     );
     let s = summary(&out);
     let stored = s["warnings"].as_array().unwrap();
-    assert_eq!(stored.len(), 6);
+    assert_eq!(stored.len(), 7);
     assert!(stored[5].as_str().unwrap().contains("99994 more"));
     assert!(std::fs::metadata(out.join("summary.json")).unwrap().len() < 20_000);
 }

@@ -28,7 +28,7 @@ pub fn info(args: &InfoArgs) -> Result<ExitCode> {
     let scenario = Scenario::from_file(&args.scenario)?;
     let report = springnet::analysis::InfoReport::with(&scenario, args.full)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report.info)?);
+        println!("{}", serde_json::to_string_pretty(&report.json())?);
     } else {
         print!("{report}");
     }

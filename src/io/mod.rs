@@ -11,6 +11,7 @@ pub mod text;
 pub mod vtk;
 
 use crate::network::{default_gravity, Network, NetworkError};
+pub use crate::warnings::Warning;
 use scenario::{MassSpec, Scenario};
 use std::fmt;
 use std::fs::File;
@@ -157,8 +158,9 @@ impl fmt::Display for InputWarning {
 pub struct LoadedNetwork {
     /// The network.
     pub network: Network,
-    /// Accepted oddities: duplicate springs (when allowed), nodes with no spring.
-    pub warnings: Vec<InputWarning>,
+    /// Every warning about it, once: duplicate springs (when allowed), nodes with no
+    /// spring, and the [structural](crate::warnings::structural) ones.
+    pub warnings: Vec<Warning>,
 }
 
 /// How many node indices a warning lists before it says "and N more".
@@ -170,11 +172,26 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
     load(scenario).map(|loaded| loaded.network)
 }
 
-/// [`load_network`], with the warnings: springs that join the same two nodes as an
-/// earlier one (an error unless `allow_duplicate_springs`), and nodes that no spring
-/// touches.
+/// [`load_network`], with every warning about the network (the one list `check`,
+/// `info` and `run` report): springs that join the same two nodes as an earlier one (an
+/// error unless `allow_duplicate_springs`), nodes that no spring touches, and the
+/// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
+    let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
+    warnings.extend(springless_nodes(scenario, &network, &node_lines));
+    warnings.extend(crate::warnings::structural(&network));
+    Ok(LoadedNetwork { network, warnings })
+}
+
+/// Springs that join the same two nodes as an earlier one (`spring_lines`: each
+/// spring's line): an error unless `allow_duplicate_springs`, else a warning each for
+/// the first few and one for the rest.
+fn duplicate_springs(
+    scenario: &Scenario,
+    network: &Network,
+    spring_lines: &[usize],
+) -> Result<Vec<Warning>, InputError> {
     let mut warnings = Vec::new();
     // Springs joining the same pair of nodes, in either order: sort the pairs (with
     // their spring index) and compare neighbours. Cheaper than hashing at 10⁷ springs.
@@ -229,30 +246,43 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
                 ),
             ));
         }
-        warnings.push(InputWarning {
-            location: Location::File {
-                path: scenario.springs.clone(),
-                line: Some(line),
-                column: None,
-            },
-            message: format!("{message} (allowed by allow_duplicate_springs)"),
-        });
+        warnings.push(
+            InputWarning {
+                location: Location::File {
+                    path: scenario.springs.clone(),
+                    line: Some(line),
+                    column: None,
+                },
+                message: format!("{message} (allowed by allow_duplicate_springs)"),
+            }
+            .into(),
+        );
     }
     if unlisted > 0 {
         let first = duplicates[crate::limits::LISTED_WARNINGS].0;
-        warnings.push(InputWarning {
-            location: Location::File {
-                path: scenario.springs.clone(),
-                line: Some(spring_lines[first]),
-                column: None,
-            },
-            message: format!(
-                "and {unlisted} more springs, from this line on, join two nodes that an \
-                 earlier spring joins: their stiffnesses add (allowed by \
-                 allow_duplicate_springs)"
-            ),
-        });
+        warnings.push(
+            InputWarning {
+                location: Location::File {
+                    path: scenario.springs.clone(),
+                    line: Some(spring_lines[first]),
+                    column: None,
+                },
+                message: format!(
+                    "and {unlisted} more springs, from this line on, join two nodes that an \
+                     earlier spring joins: their stiffnesses add (allowed by \
+                     allow_duplicate_springs)"
+                ),
+            }
+            .into(),
+        );
     }
+    Ok(warnings)
+}
+
+/// Nodes that no spring touches (`node_lines`: each node's line): one warning for the
+/// free ones, one for the fixed ones.
+fn springless_nodes(scenario: &Scenario, network: &Network, node_lines: &[usize]) -> Vec<Warning> {
+    let mut warnings = Vec::new();
     let mut touched = vec![false; network.node_count()];
     for s in network.springs() {
         touched[s.i] = true;
@@ -265,33 +295,22 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
         if lonely.is_empty() {
             continue;
         }
-        let mut listed: Vec<String> = lonely
-            .iter()
-            .take(LISTED)
-            .map(|&n| format!("{n} (line {})", node_lines[n]))
-            .collect();
-        if lonely.len() > LISTED {
-            listed.push(format!("and {} more", lonely.len() - LISTED));
-        }
-        let consequence = if fixed {
-            "they are fixed and take no part"
-        } else {
-            "they fall freely under gravity"
-        };
-        warnings.push(InputWarning {
+        warnings.push(Warning::SpringlessNodes {
             location: Location::File {
                 path: scenario.nodes.clone(),
                 line: Some(node_lines[lonely[0]]),
                 column: None,
             },
-            message: format!(
-                "{} node(s) have no spring: {}; {consequence}",
-                lonely.len(),
-                listed.join(", ")
-            ),
+            fixed,
+            count: lonely.len(),
+            listed: lonely
+                .iter()
+                .take(LISTED)
+                .map(|&n| (n, node_lines[n]))
+                .collect(),
         });
     }
-    Ok(LoadedNetwork { network, warnings })
+    warnings
 }
 
 /// The network of a scenario with the file line of every node and spring.

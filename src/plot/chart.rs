@@ -1,6 +1,7 @@
 //! Line charts over time: y(t) of nodes, energies, and the overlays of `compare`.
 
 use super::{drawing, Figure};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -65,6 +66,9 @@ pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     };
     (lo - pad, hi + pad)
 }
+
+/// A chart in metres, seconds or joules on both axes.
+pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Width of a line chart's plot side: axes, labels and margins (px); the key is added
 /// to the right of it.
