@@ -195,8 +195,9 @@ impl<'a> RunSetup<'a> {
                 force: control.force,
             }
         };
-        run_dir::guard(out_dir, &hash, scenario.method(), folder_use)?;
+        run_dir::guard(out_dir, scenario, &hash, folder_use)?;
         std::fs::create_dir_all(out_dir).map_err(output_error(out_dir))?;
+        run_dir::write_resolved(out_dir, scenario).map_err(output_error(out_dir))?;
         let tolerance = match scenario.method() {
             Method::Static => static_settings(scenario.newton()).tolerance,
             _ => scenario.integrator.tolerance,
@@ -330,8 +331,7 @@ fn check_output_nodes(scenario: &Scenario, network: &Network) -> Result<(), Inpu
         return Ok(());
     };
     match nodes.iter().find(|&&n| n >= network.node_count()) {
-        Some(&bad) => Err(InputError::setting(
-            scenario.origin.as_deref(),
+        Some(&bad) => Err(scenario.setting_error(
             "output.nodes",
             format!(
                 "node {bad} does not exist: there are {} nodes (0 to {})",

@@ -374,7 +374,7 @@ fn cli_reports_bad_input_without_panicking() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert_mentions(&stderr, &["`time.dt`", "dt = -1"]);
+    assert_mentions(&stderr, &["`--dt -1`", "> 0"]);
 }
 
 #[test]

@@ -449,7 +449,7 @@ fn bad_output_nodes_and_resuming_partial_output_are_refused() {
     assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        stderr.contains("`output.nodes`") && stderr.contains("node 9"),
+        stderr.contains("`--output-nodes 9`") && stderr.contains("node 9"),
         "{stderr}"
     );
     let (out, _) = run_ok(

@@ -361,6 +361,8 @@ fn plotting_a_run_described_by_flags_asks_for_its_scenario() {
     ]));
     // `run` itself has the network, so it draws.
     assert!(stdout.contains("plots: 14 files"), "{stdout}");
+    // A folder of springnet before 0.2 has no resolved scenario (tests/settings.rs: with it).
+    std::fs::remove_file(out.join("scenario.resolved.toml")).unwrap();
     let bad = springnet(&["plot", s(&out)]);
     assert_eq!(bad.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&bad.stderr);

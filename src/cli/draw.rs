@@ -11,7 +11,8 @@ use std::process::ExitCode;
 pub struct PlotArgs {
     /// Output folder of a run.
     out_dir: PathBuf,
-    /// The scenario that made the run [default: the one summary.json names].
+    /// The scenario that made the run [default: OUT_DIR/scenario.resolved.toml, else the
+    /// one summary.json names].
     #[arg(long)]
     scenario: Option<PathBuf>,
     /// Snapshot times in s, comma-separated [default: the scenario's, else 5 spread over
@@ -28,7 +29,8 @@ pub struct PlotArgs {
 pub struct AnimateArgs {
     /// Output folder of a run.
     out_dir: PathBuf,
-    /// The scenario that made the run [default: the one summary.json names].
+    /// The scenario that made the run [default: OUT_DIR/scenario.resolved.toml, else the
+    /// one summary.json names].
     #[arg(long)]
     scenario: Option<PathBuf>,
     /// Frames per second [default: the scenario's animation_fps, else 20].

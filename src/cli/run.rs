@@ -2,6 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
+use springnet::io::run_dir::scenario_to_resume;
 use springnet::io::scenario::{Overrides, Scenario};
 use springnet::io::InputWarning;
 use springnet::network::Network;
@@ -22,7 +23,8 @@ pub struct RunArgs {
     #[arg(long, default_value = "out")]
     out: PathBuf,
     /// Continue the run in OUT_DIR from its last complete frame (after a crash, a kill or
-    /// Ctrl-C); the scenario and input files must be the ones that made it.
+    /// Ctrl-C). Alone, it reads the run's settings from OUT_DIR/scenario.resolved.toml;
+    /// a scenario or flags given must be the ones that made it.
     #[arg(long, value_name = "OUT_DIR", conflicts_with = "force")]
     resume: Option<PathBuf>,
     /// Overwrite an output folder that holds other results.
@@ -108,7 +110,10 @@ impl springnet::simulate::Progress for Bar {
 }
 
 pub fn execute(args: &RunArgs) -> Result<ExitCode> {
-    let scenario = Scenario::resolve(args.scenario.as_deref(), &args.overrides)?;
+    let scenario = match (&args.resume, &args.scenario) {
+        (Some(out_dir), None) => scenario_to_resume(out_dir, &args.overrides)?,
+        _ => Scenario::resolve(args.scenario.as_deref(), &args.overrides)?,
+    };
     let out = args.resume.as_ref().unwrap_or(&args.out);
     let interrupt = interrupt_flag()?;
     let print_warning = |w: &InputWarning| eprintln!("warning: {w}");
@@ -137,10 +142,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
             s.status
         );
         if s.status == RunStatus::Interrupted {
-            eprintln!(
-                "  continue with: springnet run … --resume {}",
-                out.display()
-            );
+            eprintln!("  continue with: springnet run --resume {}", out.display());
             return Ok(ExitCode::from(INTERRUPTED));
         }
         return Ok(ExitCode::FAILURE);

@@ -302,7 +302,6 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
         gravity,
     )
     .map_err(|error| {
-        let origin = scenario.origin.as_deref();
         let message = error.to_string();
         match &error {
             NetworkError::SpringNodeOutOfRange { spring, .. }
@@ -314,7 +313,7 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             }
             NetworkError::Mass { node, .. } => match &mass_lines {
                 Some((path, lines)) => InputError::at(path, lines[*node], None, message),
-                None => InputError::setting(origin, "mass", message),
+                None => scenario.setting_error("mass", message),
             },
             NetworkError::MassCount { .. } => match &mass_lines {
                 Some((path, _)) => InputError::file(
@@ -324,10 +323,10 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
                         scenario.nodes.display()
                     ),
                 ),
-                None => InputError::setting(origin, "mass", message),
+                None => scenario.setting_error("mass", message),
             },
-            NetworkError::FixedOutOfRange { .. } => InputError::setting(origin, "fixed", message),
-            NetworkError::Gravity { .. } => InputError::setting(origin, "gravity", message),
+            NetworkError::FixedOutOfRange { .. } => scenario.setting_error("fixed", message),
+            NetworkError::Gravity { .. } => scenario.setting_error("gravity", message),
             NetworkError::Dimension(_)
             | NetworkError::NoNodes
             | NetworkError::PositionsLength { .. }

@@ -5,13 +5,17 @@
 //!   only by the scenario that made it ([`guard`]), or with `--force` ([`clear_results`]).
 //! * [`network_fingerprint`] hashes what a picture depends on; [`scenario_of_run`] checks
 //!   it before anything is drawn from a run.
+//! * [`RESOLVED_FILE`] is the run's resolved scenario (every setting, flags included,
+//!   input paths absolute): `--resume OUT_DIR`, `plot OUT_DIR` and `animate OUT_DIR` read
+//!   it ([`scenario_to_resume`], [`scenario_of_run`]), and a refusal names each setting
+//!   that differs from it.
 
 use super::output::{
     Summary, ENERGY_FILE, SUMMARY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
     VELOCITY_NPY,
 };
 use super::results::ResultsError;
-use super::scenario::{MassSpec, Scenario};
+use super::scenario::{flag_text, MassSpec, Overrides, Scenario, ScenarioError};
 use super::vtk::{PVD_FILE, VTK_DIR};
 use super::InputError;
 use crate::network::Network;
@@ -270,8 +274,187 @@ impl Fnv1a {
     }
 }
 
+/// The resolved scenario of the run in an output folder: every setting, flags included,
+/// with absolute input paths; a scenario file with the run's fingerprint.
+pub const RESOLVED_FILE: &str = "scenario.resolved.toml";
+
+/// Writes `scenario` (input paths made absolute) into `out_dir` as [`RESOLVED_FILE`],
+/// atomically.
+pub fn write_resolved(out_dir: &Path, scenario: &Scenario) -> std::io::Result<PathBuf> {
+    let path = out_dir.join(RESOLVED_FILE);
+    let temporary = out_dir.join(format!(".{RESOLVED_FILE}.tmp"));
+    let text = format!(
+        "# The resolved scenario of the run in this folder (springnet {}): every setting, flags\n\
+         # included. `springnet run --resume DIR`, `springnet plot DIR` and `springnet animate\n\
+         # DIR` read it; `springnet run {RESOLVED_FILE}` runs it again.\n{}",
+        env!("CARGO_PKG_VERSION"),
+        scenario.with_absolute_paths().to_toml()
+    );
+    std::fs::write(&temporary, text)?;
+    std::fs::rename(&temporary, &path)?;
+    Ok(path)
+}
+
+/// The resolved scenario of the run in `out_dir` (not validated), or `None` where the
+/// folder has none (a run of springnet before 0.2, or no run).
+pub fn read_resolved(out_dir: &Path) -> Result<Option<Scenario>, InputError> {
+    let path = out_dir.join(RESOLVED_FILE);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => Scenario::from_toml(&text, &path).map(Some),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(InputError::io(&path, e)),
+    }
+}
+
+/// The scenario of `springnet run --resume OUT_DIR` given no scenario file: the folder's
+/// resolved scenario with `overrides` applied; in a folder without one, the flags alone
+/// (as [`Scenario::resolve`]).
+pub fn scenario_to_resume(
+    out_dir: &Path,
+    overrides: &Overrides,
+) -> Result<Scenario, ScenarioError> {
+    match read_resolved(out_dir)? {
+        Some(mut scenario) => {
+            scenario.apply(overrides);
+            Ok(scenario)
+        }
+        None => Scenario::resolve(None, overrides),
+    }
+}
+
+/// The drawing keys: they do not shape the results, so the fingerprint leaves them out.
+const DRAWING_KEYS: [&str; 6] = [
+    "output.plots",
+    "output.snapshots",
+    "output.plot_nodes",
+    "output.animation",
+    "output.animation_fps",
+    "output.animation_seconds",
+];
+
+/// The keys of `table` and its tables, dotted (`time.dt`), with their values.
+fn flatten(prefix: &str, table: &toml::Table, into: &mut Vec<(String, toml::Value)>) {
+    for (key, value) in table {
+        let key = format!("{prefix}{key}");
+        match value {
+            toml::Value::Table(inner) => flatten(&format!("{key}."), inner, into),
+            value => into.push((key, value.clone())),
+        }
+    }
+}
+
+/// The settings of `scenario` that shape the results, dotted, input paths absolute.
+fn result_settings(scenario: &Scenario) -> Vec<(String, toml::Value)> {
+    let mut settings = Vec::new();
+    if let Ok(table) = toml::Table::try_from(scenario.with_absolute_paths()) {
+        flatten("", &table, &mut settings);
+    }
+    settings.retain(|(key, _)| !DRAWING_KEYS.contains(&key.as_str()));
+    settings
+}
+
+/// Whether two input files hold the same bytes (false if either cannot be read).
+fn same_contents(a: &toml::Value, b: &toml::Value) -> bool {
+    match (a.as_str(), b.as_str()) {
+        (Some(a), Some(b)) => match (std::fs::read(a), std::fs::read(b)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        },
+        _ => false,
+    }
+}
+
+/// Each setting of `new` that differs from the run's (`old`, from its resolved file),
+/// said with where it came from: "`--dt 0.05`, but the run in out used 0.1", or
+/// "`time.dt = 0.05` in scenario.toml, but …". Input files at other paths with the same
+/// contents are no difference.
+pub fn differences(new: &Scenario, old: &Scenario, out_dir: &Path) -> Vec<String> {
+    let (now, then) = (result_settings(new), result_settings(old));
+    let file_keys = new.origin.as_deref().and_then(|path| {
+        let text = std::fs::read_to_string(path).ok()?;
+        let mut keys = Vec::new();
+        flatten("", &text.parse::<toml::Table>().ok()?, &mut keys);
+        Some((path.display().to_string(), keys))
+    });
+    let value_of = |settings: &[(String, toml::Value)], key: &str| {
+        settings
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.clone())
+    };
+    let mut keys: Vec<&str> = now.iter().map(|(k, _)| k.as_str()).collect();
+    keys.extend(
+        then.iter()
+            .map(|(k, _)| k.as_str())
+            .filter(|k| value_of(&now, k).is_none()),
+    );
+    let mut lines: Vec<String> = Vec::new();
+    for key in keys {
+        let (value, was) = (value_of(&now, key), value_of(&then, key));
+        if value == was {
+            continue;
+        }
+        if ["nodes", "springs", "masses"].contains(&key)
+            && value
+                .as_ref()
+                .zip(was.as_ref())
+                .is_some_and(|(a, b)| same_contents(a, b))
+        {
+            continue;
+        }
+        let given = match (new.flag_of(key), &value) {
+            (Some(flag), _) => format!("`{flag}`"),
+            (None, None) => format!("no `{key}`"),
+            (None, Some(value)) => {
+                let in_file = file_keys
+                    .as_ref()
+                    .filter(|(_, keys)| keys.iter().any(|(k, _)| k == key));
+                match in_file {
+                    Some((file, _)) => format!("`{key} = {value}` in {file}"),
+                    None => format!("`{key} = {value}` (the default)"),
+                }
+            }
+        };
+        let used = was
+            .as_ref()
+            .map_or_else(|| "the default".to_string(), flag_text);
+        let line = format!("{given}, but the run in {} used {used}", out_dir.display());
+        if !lines.contains(&line) {
+            lines.push(line);
+        }
+    }
+    lines
+}
+
+/// Why a folder's fingerprint is not `scenario`'s: each setting that differs, else which
+/// input file changed since the run; `None` where the folder has no resolved scenario.
+fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Option<String> {
+    let old = read_resolved(out_dir).ok()??;
+    let lines = differences(scenario, &old, out_dir);
+    if !lines.is_empty() {
+        return Some(lines.iter().map(|line| format!("\n  {line}")).collect());
+    }
+    let network_same = network_fingerprint(scenario).is_ok_and(|now| now == network_hash);
+    Some(match (network_same, &scenario.masses) {
+        (false, _) => format!(
+            "\n  the settings are the run's, but the nodes or springs file has changed since \
+             (`{}`, `{}`)",
+            scenario.nodes.display(),
+            scenario.springs.display()
+        ),
+        (true, Some(masses)) => format!(
+            "\n  the settings are the run's, but the masses file has changed since (`{}`)",
+            masses.display()
+        ),
+        (true, None) => "\n  the settings and the input files are the run's, but its fingerprint \
+                         differs: it was made by another springnet version"
+            .to_string(),
+    })
+}
+
 /// The result files springnet writes into an output folder.
-pub const RESULT_FILES: [&str; 7] = [
+pub const RESULT_FILES: [&str; 8] = [
+    RESOLVED_FILE,
     PVD_FILE,
     TRAJECTORY_FILE,
     VELOCITY_FILE,
@@ -299,10 +482,11 @@ pub enum FolderUse {
 /// ([`clear_results`]).
 pub fn guard(
     out_dir: &Path,
+    scenario: &Scenario,
     hash: &str,
-    method: crate::Method,
     use_: FolderUse,
 ) -> Result<(), RunDirError> {
+    let method = scenario.method();
     let refuse = |message: String| {
         Err(RunDirError::Refused {
             path: out_dir.to_path_buf(),
@@ -319,10 +503,16 @@ pub fn guard(
             })
         }
     };
-    let recorded = Summary::read(out_dir)
-        .ok()
-        .map(|summary| summary.scenario_hash);
+    let summary = Summary::read(out_dir).ok();
+    let recorded = summary
+        .as_ref()
+        .map(|summary| summary.scenario_hash.clone());
     let same = recorded.as_deref() == Some(hash);
+    let why = || {
+        summary
+            .as_ref()
+            .and_then(|summary| why_different(out_dir, scenario, &summary.network_hash))
+    };
     let force = match use_ {
         FolderUse::Resume => {
             if method == crate::Method::Static {
@@ -338,11 +528,19 @@ pub fn guard(
                     "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not \
                      results springnet can resume"
                 )),
-                Some(recorded) if !same => refuse(format!(
-                    "these results come from a different scenario or different input files \
-                     (fingerprint {recorded}, this one is {hash}): resume with the scenario \
-                     that made them, or run without --resume into another folder"
-                )),
+                Some(recorded) if !same => match why() {
+                    Some(why) => refuse(format!(
+                        "these results come from a different scenario or different input \
+                         files:{why}\nresume with `springnet run --resume {}` alone (it reads \
+                         {RESOLVED_FILE}), or run without --resume into another folder",
+                        out_dir.display()
+                    )),
+                    None => refuse(format!(
+                        "these results come from a different scenario or different input \
+                         files (fingerprint {recorded}, this one is {hash}): resume with the \
+                         scenario that made them, or run without --resume into another folder"
+                    )),
+                },
                 Some(_) => Ok(()),
             };
         }
@@ -352,13 +550,17 @@ pub fn guard(
         return Ok(());
     }
     if !force {
-        let what = if recorded.is_some() {
-            "the results of a different scenario or different input files"
-        } else {
-            "files that are not this scenario's results"
+        let what = match (&recorded, why()) {
+            (Some(_), Some(why)) => {
+                format!("the results of a different scenario or different input files:{why}\n")
+            }
+            (Some(_), None) => {
+                "the results of a different scenario or different input files; ".into()
+            }
+            (None, _) => "files that are not this scenario's results; ".into(),
         };
         return refuse(format!(
-            "the folder holds {what}; pass --force to overwrite them, --resume to continue \
+            "the folder holds {what}pass --force to overwrite them, --resume to continue \
              a run of this scenario, or choose another --out"
         ));
     }
@@ -384,16 +586,19 @@ pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
     Ok(())
 }
 
-/// The scenario and network of the run in `out_dir`: `given`, else the scenario its
-/// summary names; refused if that scenario's network (nodes, springs, fixed nodes) is not
+/// The scenario and network of the run in `out_dir`: `given`, else its resolved scenario
+/// ([`RESOLVED_FILE`]), else (a folder of springnet before 0.2) the scenario its summary
+/// names; refused if that scenario's network (nodes, springs, fixed nodes) is not
 /// the one that made the run, so a picture never shows another network.
 pub fn scenario_of_run(
     out_dir: &Path,
     given: Option<&Path>,
 ) -> Result<(Scenario, Network), RunDirError> {
     let summary = Summary::read(out_dir)?;
+    let resolved = out_dir.join(RESOLVED_FILE);
     let path = match given {
         Some(path) => path.to_path_buf(),
+        None if resolved.is_file() => resolved,
         None => summary
             .scenario
             .clone()

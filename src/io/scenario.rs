@@ -30,6 +30,15 @@ pub const DEFAULT_MASS: f64 = 1.0;
 /// The most frames an animation may have.
 pub const MAX_ANIMATION_FRAMES: usize = 10_000;
 
+/// A setting that a command-line flag gave.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SetByFlag {
+    /// The scenario key, e.g. `time.dt`.
+    pub key: &'static str,
+    /// The flag as given, e.g. `--dt 0.05`.
+    pub flag: String,
+}
+
 /// A complete run description, from a scenario file, the command line, or both: the
 /// top-level keys of the scenario file, then its tables. (`Default` has no input files:
 /// the start of a run described by flags alone.)
@@ -40,6 +49,10 @@ pub struct Scenario {
     /// key).
     #[serde(skip)]
     pub origin: Option<PathBuf>,
+    /// The settings that command-line flags gave (by [`apply`](Self::apply)), so that an
+    /// error or a difference names the flag, not the file (not a key).
+    #[serde(skip)]
+    pub set_by_flags: Vec<SetByFlag>,
     /// A label for the run [default: the scenario's folder name, else the file's stem].
     #[serde(default)]
     pub name: String,
@@ -344,10 +357,51 @@ pub struct Overrides {
     pub animate: bool,
 }
 
-/// `target = value` where a value is given.
-fn set<T: Clone>(target: &mut T, value: &Option<T>) {
-    if let Some(value) = value {
-        target.clone_from(value);
+/// The flags [`Scenario::apply`] has applied, each with its key.
+struct Flagged(Vec<SetByFlag>);
+
+impl Flagged {
+    /// `target = value` where a value is given, remembered as given by `flag`.
+    fn set<T: Clone + Serialize>(
+        &mut self,
+        flag: &str,
+        key: &'static str,
+        target: &mut T,
+        value: &Option<T>,
+    ) {
+        if let Some(value) = value {
+            target.clone_from(value);
+            let text =
+                flag_value(value).map_or_else(|| flag.to_string(), |v| format!("{flag} {v}"));
+            self.0.push(SetByFlag { key, flag: text });
+        }
+    }
+
+    /// A switch: `target = to` where the switch is on.
+    fn switch(&mut self, flag: &str, key: &'static str, target: &mut bool, on: bool, to: bool) {
+        if on {
+            *target = to;
+            self.0.push(SetByFlag {
+                key,
+                flag: flag.to_string(),
+            });
+        }
+    }
+}
+
+/// A value as a flag takes it: numbers and names as they are, lists comma-separated.
+pub(crate) fn flag_value<T: Serialize + ?Sized>(value: &T) -> Option<String> {
+    toml::Value::try_from(value).ok().map(|v| flag_text(&v))
+}
+
+/// A TOML value as a flag takes it: `0.05`, `implicit-euler`, `0,2`, a path.
+pub(crate) fn flag_text(value: &toml::Value) -> String {
+    match value {
+        toml::Value::String(text) => text.clone(),
+        toml::Value::Array(items) => items.iter().map(flag_text).collect::<Vec<_>>().join(","),
+        // Whole numbers as a user types them (`-1`, not `-1.0`).
+        toml::Value::Float(x) if x.fract() == 0.0 && x.abs() < 1e15 => format!("{x}"),
+        other => other.to_string(),
     }
 }
 
@@ -361,7 +415,8 @@ impl Scenario {
     }
 
     /// The scenario file (if any) with `overrides` applied, checked: what `springnet run`
-    /// runs. Without a file, `--nodes`, `--springs`, `--dt` and `--t-end` are required.
+    /// runs. Without a file, `--nodes`, `--springs`, `--dt` and `--t-end` are required
+    /// (`--dt` and `--t-end` not for `--method static`).
     pub fn resolve(file: Option<&Path>, overrides: &Overrides) -> Result<Self, ScenarioError> {
         let mut scenario = match file {
             Some(path) => {
@@ -377,13 +432,15 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The scenario of a run described by flags alone (before they are applied).
+    /// The scenario of a run described by flags alone (before they are applied). A
+    /// static solve has no time, so it needs no `--dt` or `--t-end`.
     fn from_flags(overrides: &Overrides) -> Result<Self, ScenarioError> {
+        let timed = overrides.method != Some(Method::Static);
         let missing: Vec<&'static str> = [
             ("--nodes", overrides.nodes.is_none()),
             ("--springs", overrides.springs.is_none()),
-            ("--dt", overrides.dt.is_none()),
-            ("--t-end", overrides.t_end.is_none()),
+            ("--dt", timed && overrides.dt.is_none()),
+            ("--t-end", timed && overrides.t_end.is_none()),
         ]
         .into_iter()
         .filter_map(|(flag, absent)| absent.then_some(flag))
@@ -398,47 +455,179 @@ impl Scenario {
     }
 
     /// Applies the given flags onto the scenario (paths as given, not relative to the
-    /// scenario file).
+    /// scenario file), and remembers each in [`set_by_flags`](Self::set_by_flags).
     pub fn apply(&mut self, flags: &Overrides) {
-        set(&mut self.nodes, &flags.nodes);
-        set(&mut self.springs, &flags.springs);
-        set(&mut self.fixed, &flags.fixed);
+        let mut given = Flagged(std::mem::take(&mut self.set_by_flags));
+        given.set("--nodes", "nodes", &mut self.nodes, &flags.nodes);
+        given.set("--springs", "springs", &mut self.springs, &flags.springs);
+        given.set("--fixed", "fixed", &mut self.fixed, &flags.fixed);
         if flags.dt.is_some() || flags.t_end.is_some() {
             let time = self.time.get_or_insert(TimeSettings { dt: 0.0, end: 0.0 });
-            set(&mut time.dt, &flags.dt);
-            set(&mut time.end, &flags.t_end);
+            given.set("--dt", "time.dt", &mut time.dt, &flags.dt);
+            given.set("--t-end", "time.end", &mut time.end, &flags.t_end);
         }
         let integrator = &mut self.integrator;
-        set(&mut integrator.method, &flags.method);
-        set(&mut integrator.tolerance, &flags.tolerance);
-        set(&mut integrator.max_iterations, &flags.max_iterations);
-        set(&mut integrator.beta, &flags.beta);
-        set(&mut integrator.gamma, &flags.gamma);
-        set(&mut integrator.damping, &flags.damping);
-        set(&mut integrator.max_halvings, &flags.max_halvings);
-        set(
+        given.set(
+            "--method",
+            "integrator.method",
+            &mut integrator.method,
+            &flags.method,
+        );
+        given.set(
+            "--tolerance",
+            "integrator.tolerance",
+            &mut integrator.tolerance,
+            &flags.tolerance,
+        );
+        given.set(
+            "--max-iterations",
+            "integrator.max_iterations",
+            &mut integrator.max_iterations,
+            &flags.max_iterations,
+        );
+        given.set(
+            "--beta",
+            "integrator.beta",
+            &mut integrator.beta,
+            &flags.beta,
+        );
+        given.set(
+            "--gamma",
+            "integrator.gamma",
+            &mut integrator.gamma,
+            &flags.gamma,
+        );
+        given.set(
+            "--damping",
+            "integrator.damping",
+            &mut integrator.damping,
+            &flags.damping,
+        );
+        given.set(
+            "--max-halvings",
+            "integrator.max_halvings",
+            &mut integrator.max_halvings,
+            &flags.max_halvings,
+        );
+        given.set(
+            "--reuse-factorization",
+            "integrator.reuse_factorization",
             &mut integrator.reuse_factorization,
             &flags.reuse_factorization,
         );
-        set(&mut integrator.linear_solver, &flags.linear_solver);
+        given.set(
+            "--linear-solver",
+            "integrator.linear_solver",
+            &mut integrator.linear_solver,
+            &flags.linear_solver,
+        );
         let output = &mut self.output;
-        set(&mut output.every, &flags.every);
-        set(&mut output.format, &flags.format);
+        given.set("--every", "output.every", &mut output.every, &flags.every);
+        given.set(
+            "--format",
+            "output.format",
+            &mut output.format,
+            &flags.format,
+        );
         if flags.output_nodes.is_some() {
-            output.nodes.clone_from(&flags.output_nodes);
+            given.set(
+                "--output-nodes",
+                "output.nodes",
+                &mut output.nodes,
+                &Some(flags.output_nodes.clone()),
+            );
         }
-        output.vtk |= flags.vtk;
-        output.energy &= !flags.no_energy;
-        output.plots &= !flags.no_plots;
-        output.animation |= flags.animate;
+        given.switch("--vtk", "output.vtk", &mut output.vtk, flags.vtk, true);
+        given.switch(
+            "--no-energy",
+            "output.energy",
+            &mut output.energy,
+            flags.no_energy,
+            false,
+        );
+        given.switch(
+            "--no-plots",
+            "output.plots",
+            &mut output.plots,
+            flags.no_plots,
+            false,
+        );
+        given.switch(
+            "--animate",
+            "output.animation",
+            &mut output.animation,
+            flags.animate,
+            true,
+        );
         if flags.mass.is_some() {
-            (self.mass, self.masses) = (flags.mass, None);
+            self.masses = None;
+            given.set("--mass", "mass", &mut self.mass, &Some(flags.mass));
         }
         if flags.masses.is_some() {
-            (self.mass, self.masses) = (None, flags.masses.clone());
+            self.mass = None;
+            given.set(
+                "--masses",
+                "masses",
+                &mut self.masses,
+                &Some(flags.masses.clone()),
+            );
         }
         if flags.gravity.is_some() {
-            self.gravity.clone_from(&flags.gravity);
+            given.set(
+                "--gravity",
+                "gravity",
+                &mut self.gravity,
+                &Some(flags.gravity.clone()),
+            );
+        }
+        self.set_by_flags = given.0;
+    }
+
+    /// The flag that gave setting `key` (e.g. `--dt 0.05` for `time.dt`), if one did.
+    pub fn flag_of(&self, key: &str) -> Option<&str> {
+        self.set_by_flags
+            .iter()
+            .rev()
+            .find(|given| given.key == key)
+            .map(|given| given.flag.as_str())
+    }
+
+    /// An error about setting `key`: named by its flag where a flag gave it (`command
+    /// line: `--dt -1`: …`), else by the key in the scenario file (`scenario.toml:
+    /// `time.dt`: …`). `message` says what is wrong and what would be right.
+    pub fn setting_error(&self, key: &str, message: impl Into<String>) -> InputError {
+        match self.flag_of(key) {
+            Some(flag) => InputError::setting(None, flag, message),
+            None => InputError::setting(self.origin.as_deref(), key, message),
+        }
+    }
+
+    /// [`setting_error`](Self::setting_error) for the value `value` of `key`: the file's
+    /// message reads `dt = -1: why`, the flag's `` `--dt -1`: why ``.
+    fn invalid(&self, key: &str, value: impl std::fmt::Display, why: &str) -> InputError {
+        match self.flag_of(key) {
+            Some(flag) => InputError::setting(None, flag, why),
+            None => {
+                let leaf = key.rsplit('.').next().unwrap_or(key);
+                InputError::setting(
+                    self.origin.as_deref(),
+                    key,
+                    format!("{leaf} = {value}: {why}"),
+                )
+            }
+        }
+    }
+
+    /// The scenario with absolute input paths (relative ones taken from the current
+    /// folder), as it is written into the output folder.
+    pub fn with_absolute_paths(&self) -> Self {
+        let absolute =
+            |path: &Path| std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        Self {
+            nodes: absolute(&self.nodes),
+            springs: absolute(&self.springs),
+            masses: self.masses.as_deref().map(absolute),
+            ..self.clone()
         }
     }
 
@@ -546,8 +735,6 @@ impl Scenario {
     /// `static`), tolerance, iteration limit, Newmark parameters, damping, output stride,
     /// a uniform mass and the drawing keys.
     pub fn validate(&self) -> Result<(), InputError> {
-        let origin = self.origin.as_deref();
-        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
         if self.method() != Method::Static {
             self.validate_time()?;
         }
@@ -558,90 +745,80 @@ impl Scenario {
             ..
         } = self.integrator;
         if !(beta.is_finite() && beta > 0.0) {
-            return fail(
+            return Err(self.invalid(
                 "integrator.beta",
-                format!(
-                    "beta = {beta}: Newmark's β must be a finite number > 0 (0.25 is the \
-                     average-acceleration rule; for β = 0 use method = \"verlet\")"
-                ),
-            );
+                beta,
+                "Newmark's β must be a finite number > 0 (0.25 is the average-acceleration \
+                 rule; for β = 0 use method = \"verlet\")",
+            ));
         }
         if !(gamma.is_finite() && gamma >= 0.0) {
-            return fail(
+            return Err(self.invalid(
                 "integrator.gamma",
-                format!("gamma = {gamma}: Newmark's γ must be a finite number ≥ 0 (0.5 is usual)"),
-            );
+                gamma,
+                "Newmark's γ must be a finite number ≥ 0 (0.5 is usual)",
+            ));
         }
         if !(damping.is_finite() && damping >= 0.0) {
-            return fail(
+            return Err(self.invalid(
                 "integrator.damping",
-                format!("damping = {damping}: it must be a finite number ≥ 0 (1/s; 0 is off)"),
-            );
+                damping,
+                "it must be a finite number ≥ 0 (1/s; 0 is off)",
+            ));
         }
         self.validate_solver()?;
-        self.output.validate_drawing(origin)
+        self.output.validate_drawing(self.origin.as_deref())
     }
 
     fn validate_time(&self) -> Result<(), InputError> {
-        let origin = self.origin.as_deref();
-        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
         let (dt, end) = (self.dt(), self.t_end());
         if !(dt.is_finite() && dt > 0.0) {
-            return fail(
+            return Err(self.invalid(
                 "time.dt",
-                format!("dt = {dt}: the time step must be a finite number > 0 (s)"),
-            );
+                dt,
+                "the time step must be a finite number > 0 (s)",
+            ));
         }
         if !(end.is_finite() && end >= 0.0) {
-            return fail(
+            return Err(self.invalid(
                 "time.end",
-                format!("end = {end}: the end time must be a finite number ≥ 0 (s)"),
-            );
+                end,
+                "the end time must be a finite number ≥ 0 (s)",
+            ));
         }
         self.time_grid()?;
         Ok(())
     }
 
     fn validate_solver(&self) -> Result<(), InputError> {
-        let origin = self.origin.as_deref();
-        let fail = |key: &str, message: String| Err(InputError::setting(origin, key, message));
         let integrator = &self.integrator;
         if !(integrator.tolerance.is_finite() && integrator.tolerance > 0.0) {
-            return fail(
+            return Err(self.invalid(
                 "integrator.tolerance",
-                format!(
-                    "tolerance = {}: it must be a finite number > 0 (N)",
-                    integrator.tolerance
-                ),
-            );
+                integrator.tolerance,
+                "it must be a finite number > 0 (N)",
+            ));
         }
         if integrator.max_halvings > 30 {
-            return fail(
+            return Err(self.invalid(
                 "integrator.max_halvings",
-                format!(
-                    "max_halvings = {}: at most 30 (2^30 sub-steps per step); 8 is the default",
-                    integrator.max_halvings
-                ),
-            );
+                integrator.max_halvings,
+                "at most 30 (2^30 sub-steps per step); 8 is the default",
+            ));
         }
         if integrator.max_iterations == 0 {
-            return fail(
-                "integrator.max_iterations",
-                "max_iterations must be at least 1".into(),
-            );
+            return Err(self.invalid("integrator.max_iterations", 0, "it must be at least 1"));
         }
         if self.output.every == 0 {
-            return fail(
+            return Err(self.invalid(
                 "output.every",
-                "every must be at least 1 (1 keeps every step)".into(),
-            );
+                0,
+                "it must be at least 1 (1 keeps every step)",
+            ));
         }
         if let MassSpec::Uniform(mass) = self.mass_spec() {
             if !(mass.is_finite() && mass > 0.0) {
-                return fail(
-                    "mass",
-                    format!("mass = {mass}: it must be a finite number > 0 (kg)"),
-                );
+                return Err(self.invalid("mass", mass, "it must be a finite number > 0 (kg)"));
             }
         }
         Ok(())
@@ -649,7 +826,15 @@ impl Scenario {
 
     /// The run's time grid.
     pub fn time_grid(&self) -> Result<TimeGrid, InputError> {
-        TimeGrid::new(self.dt(), self.t_end())
-            .map_err(|e| InputError::setting(self.origin.as_deref(), "time", e.to_string()))
+        TimeGrid::new(self.dt(), self.t_end()).map_err(|e| {
+            let flags: Vec<&str> = ["time.dt", "time.end"]
+                .iter()
+                .filter_map(|key| self.flag_of(key))
+                .collect();
+            match flags.is_empty() {
+                true => InputError::setting(self.origin.as_deref(), "time", e.to_string()),
+                false => InputError::setting(None, &flags.join(" "), e.to_string()),
+            }
+        })
     }
 }

@@ -1,0 +1,427 @@
+//! A run remembers its settings (issue 12, part 4), through the real binary: the
+//! resolved scenario in the output folder, `--resume OUT_DIR` / `plot OUT_DIR` /
+//! `animate OUT_DIR` with nothing else, refusals that name each difference, errors
+//! that name the flag, and `--method static` without a time.
+
+mod common;
+
+use common::{fresh_dir, s, springnet, springnet_command, summary, write_case};
+use springnet::io::run_dir::{fingerprint, RESOLVED_FILE};
+use springnet::io::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::process::{Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A folder with copies of network (b)'s nodes and springs files.
+fn network_b(name: &str) -> PathBuf {
+    let dir = fresh_dir(name);
+    for file in ["nodes.txt", "springs.txt"] {
+        std::fs::copy(common::example("homework-b").join(file), dir.join(file)).unwrap();
+    }
+    dir
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// Complete lines in `path` (0 if it does not exist yet).
+fn lines(path: &Path) -> usize {
+    std::fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+}
+
+/// `cmp A B` succeeds: the two files are byte for byte the same.
+fn cmp(a: &Path, b: &Path) -> bool {
+    std::process::Command::new("cmp")
+        .args([a, b])
+        .status()
+        .expect("run cmp")
+        .success()
+}
+
+/// A flags-only run of network (b) long enough to interrupt (500,000 steps).
+const LONG_RUN: [&str; 11] = [
+    "--nodes",
+    "nodes.txt",
+    "--springs",
+    "springs.txt",
+    "--fixed",
+    "0,2",
+    "--dt",
+    "1e-5",
+    "--t-end",
+    "5",
+    "--every=100",
+];
+
+#[test]
+fn resume_needs_only_the_folder_after_a_flags_only_run_is_interrupted() {
+    let inputs = network_b("settings-resume-inputs");
+    // The uninterrupted run, in the inputs' folder (relative paths, as a user types them).
+    let whole = fresh_dir("settings-resume-whole");
+    let output = springnet_command()
+        .current_dir(&inputs)
+        .arg("run")
+        .args(LONG_RUN)
+        .args(["--no-plots", "--out", s(&whole)])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", stderr(&output));
+
+    for (signal, name) in [(libc::SIGINT, "sigint"), (libc::SIGKILL, "sigkill")] {
+        let out = fresh_dir(&format!("settings-resume-{name}"));
+        let mut child = springnet_command()
+            .current_dir(&inputs)
+            .arg("run")
+            .args(LONG_RUN)
+            .args(["--no-plots", "--out", s(&out)])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(60);
+        while lines(&out.join("trajectory.csv")) < 300 {
+            assert!(Instant::now() < deadline, "no 300 rows in 60 s");
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "the run ended before it could be interrupted: make it longer"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let pid = i32::try_from(child.id()).unwrap();
+        // SAFETY: `pid` is our own child, not yet waited for.
+        assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
+        let status = child.wait().unwrap();
+        let expected = if signal == libc::SIGINT {
+            "interrupted"
+        } else {
+            "running"
+        };
+        assert_eq!(summary(&out)["status"], expected, "{name}: {status:?}");
+        assert!(out.join(RESOLVED_FILE).is_file());
+
+        // From another folder, with the output folder alone: no flag repeated.
+        let resumed = springnet(&["run", "--resume", s(&out), "--no-plots"]);
+        assert!(resumed.status.success(), "{name}: {}", stderr(&resumed));
+        let after = summary(&out);
+        assert_eq!(after["status"], "completed", "{name}");
+        assert!(
+            after["resumed_from"]["step"].as_u64().unwrap() > 0,
+            "{name}"
+        );
+        for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
+            assert!(
+                cmp(&whole.join(file), &out.join(file)),
+                "{name}: {file} differs from the uninterrupted run's"
+            );
+        }
+        assert_eq!(after["frames"], summary(&whole)["frames"]);
+    }
+}
+
+#[test]
+fn the_resolved_scenario_is_a_scenario_with_the_runs_fingerprint() {
+    let inputs = network_b("settings-resolved-inputs");
+    let out = fresh_dir("settings-resolved-out");
+    let output = springnet_command()
+        .current_dir(&inputs)
+        .args(["run", "--nodes", "nodes.txt", "--springs", "springs.txt"])
+        .args([
+            "--fixed", "0,2", "--dt", "0.1", "--t-end", "2", "--mass", "2",
+        ])
+        .args(["--method", "newmark", "--beta", "0.3", "--damping", "0.5"])
+        .args(["--no-plots", "--out", s(&out)])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", stderr(&output));
+    let path = out.join(RESOLVED_FILE);
+    let scenario = Scenario::from_file(&path).unwrap();
+    assert!(scenario.nodes.is_absolute() && scenario.springs.is_absolute());
+    assert_eq!(scenario.nodes, inputs.join("nodes.txt"));
+    assert_eq!((scenario.dt(), scenario.t_end()), (0.1, 2.0));
+    assert_eq!(scenario.mass, Some(2.0));
+    assert_eq!(scenario.integrator.beta, 0.3);
+    assert_eq!(scenario.integrator.damping, 0.5);
+    assert!(!scenario.output.plots);
+    assert_eq!(
+        fingerprint(&scenario).unwrap(),
+        summary(&out)["scenario_hash"].as_str().unwrap()
+    );
+    // Run again as a scenario file, into the same folder: the same run, so no refusal.
+    let again = springnet(&["run", s(&path), "--out", s(&out)]);
+    assert!(again.status.success(), "{}", stderr(&again));
+}
+
+#[test]
+fn plot_and_animate_a_flags_only_run_from_its_folder_alone() {
+    let inputs = network_b("settings-plot-inputs");
+    let out = fresh_dir("settings-plot-out");
+    let output = springnet_command()
+        .current_dir(&inputs)
+        .args(["run", "--nodes", "nodes.txt", "--springs", "springs.txt"])
+        .args([
+            "--fixed",
+            "0,2",
+            "--dt",
+            "0.1",
+            "--t-end",
+            "2",
+            "--no-plots",
+        ])
+        .args(["--out", s(&out)])
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(!out.join("plots").exists());
+    // From another folder, where `nodes.txt` means nothing.
+    let plotted = springnet(&["plot", s(&out)]);
+    assert!(plotted.status.success(), "{}", stderr(&plotted));
+    assert!(String::from_utf8_lossy(&plotted.stdout).contains("plots: 14 files"));
+    assert!(out.join("plots").join("y_free_nodes.png").is_file());
+    let animated = springnet(&["animate", s(&out), "--seconds", "1", "--fps", "5"]);
+    assert!(animated.status.success(), "{}", stderr(&animated));
+    assert!(out.join("animation.gif").is_file());
+    // The network is still checked: a changed springs file is refused, not drawn.
+    std::fs::write(inputs.join("springs.txt"), "0, 1, 10\n1, 2, 20\n0, 3, 5\n").unwrap();
+    let refused = springnet(&["plot", s(&out)]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(stderr(&refused).contains("is not the one that made the results"));
+}
+
+#[test]
+fn a_refused_run_names_each_setting_that_differs() {
+    let inputs = network_b("settings-refusal-inputs");
+    let nodes = inputs.join("nodes.txt");
+    let springs = inputs.join("springs.txt");
+    let flags = |dt: &str, out: &Path| {
+        springnet(&[
+            "run",
+            "--nodes",
+            s(&nodes),
+            "--springs",
+            s(&springs),
+            "--fixed",
+            "0,2",
+            "--dt",
+            dt,
+            "--t-end",
+            "1",
+            "--no-plots",
+            "--out",
+            s(out),
+        ])
+    };
+    let out = fresh_dir("settings-refusal-flags");
+    assert!(flags("0.1", &out).status.success());
+    let before = std::fs::read(out.join("trajectory.csv")).unwrap();
+    let refused = flags("0.05", &out);
+    assert_eq!(refused.status.code(), Some(2));
+    let text = stderr(&refused);
+    let expected = format!("`--dt 0.05`, but the run in {} used 0.1", out.display());
+    assert!(text.contains(&expected), "{text}");
+    assert_eq!(text.matches(", but the run in").count(), 1, "{text}");
+    assert!(text.contains("--force"), "{text}");
+    assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), before);
+    // Resuming with other settings: the same names.
+    let refused = springnet(&[
+        "run",
+        "--resume",
+        s(&out),
+        "--dt",
+        "0.05",
+        "--method",
+        "verlet",
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    let text = stderr(&refused);
+    assert!(text.contains(&expected), "{text}");
+    assert!(
+        text.contains("`--method verlet`, but the run in") && text.contains("used implicit-euler"),
+        "{text}"
+    );
+
+    // Keys of a scenario file are named as keys, with the file.
+    let scenario = write_case(
+        "settings-refusal-file",
+        &std::fs::read_to_string(&nodes).unwrap(),
+        &std::fs::read_to_string(&springs).unwrap(),
+        "fixed = [0, 2]",
+        "dt = 0.1\nend = 1.0",
+    );
+    let out = fresh_dir("settings-refusal-file-out");
+    let run = |out: &Path| springnet(&["run", s(&scenario), "--no-plots", "--out", s(out)]);
+    assert!(run(&out).status.success());
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    std::fs::write(&scenario, text.replace("dt = 0.1", "dt = 0.05")).unwrap();
+    let refused = run(&out);
+    assert_eq!(refused.status.code(), Some(2));
+    let text = stderr(&refused);
+    let expected = format!(
+        "`time.dt = 0.05` in {}, but the run in {} used 0.1",
+        scenario.display(),
+        out.display()
+    );
+    assert!(text.contains(&expected), "{text}");
+    assert_eq!(text.matches(", but the run in").count(), 1, "{text}");
+
+    // Same settings, other input contents: said so.
+    std::fs::write(&scenario, text_with_dt(&scenario, "0.1")).unwrap();
+    let springs_file = scenario.with_file_name("springs.txt");
+    let mut changed = std::fs::read_to_string(&springs_file).unwrap();
+    changed = changed.replacen("10", "11", 1);
+    std::fs::write(&springs_file, changed).unwrap();
+    let refused = run(&out);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("the nodes or springs file has changed"),
+        "{}",
+        stderr(&refused)
+    );
+}
+
+/// The scenario file's text with `dt = …` set to `dt`.
+fn text_with_dt(scenario: &Path, dt: &str) -> String {
+    std::fs::read_to_string(scenario)
+        .unwrap()
+        .lines()
+        .map(|line| match line.starts_with("dt = ") {
+            true => format!("dt = {dt}\n"),
+            false => format!("{line}\n"),
+        })
+        .collect()
+}
+
+#[test]
+fn an_error_about_a_flag_names_the_flag() {
+    let scenario = common::homework_b_scenario();
+    for (flag, value, why) in [
+        (
+            "--dt",
+            "-1",
+            "the time step must be a finite number > 0 (s)",
+        ),
+        (
+            "--t-end",
+            "-2",
+            "the end time must be a finite number ≥ 0 (s)",
+        ),
+        ("--tolerance", "0", "it must be a finite number > 0 (N)"),
+        ("--mass", "-1", "it must be a finite number > 0 (kg)"),
+        ("--fixed", "0,9", "fixed node 9 does not exist"),
+        ("--output-nodes", "7", "node 7 does not exist"),
+    ] {
+        let output = springnet(&[
+            "run",
+            &scenario,
+            flag,
+            value,
+            "--out",
+            s(&fresh_dir("settings-unused")),
+        ]);
+        assert_eq!(output.status.code(), Some(2), "{flag}");
+        let text = stderr(&output);
+        assert!(
+            text.contains(&format!("command line: `{flag} {value}`: {why}")),
+            "{flag}: {text}"
+        );
+        assert!(!text.contains("scenario.toml"), "{flag}: {text}");
+    }
+    // The same value from the file names the file and its key.
+    let dir = network_b("settings-error-file");
+    let path = write_case(
+        "settings-error-file",
+        &std::fs::read_to_string(dir.join("nodes.txt")).unwrap(),
+        &std::fs::read_to_string(dir.join("springs.txt")).unwrap(),
+        "",
+        "dt = -1.0\nend = 1.0",
+    );
+    let output = springnet(&["run", s(&path)]);
+    assert_eq!(output.status.code(), Some(2));
+    let text = stderr(&output);
+    assert!(
+        text.contains(&format!(
+            "{}: `time.dt`: dt = -1: the time step must be a finite number > 0 (s)",
+            path.display()
+        )),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_static_solve_from_flags_needs_no_time() {
+    let inputs = network_b("settings-static-inputs");
+    let out = fresh_dir("settings-static-out");
+    let nodes = inputs.join("nodes.txt");
+    let springs = inputs.join("springs.txt");
+    let network = [
+        "--nodes",
+        s(&nodes),
+        "--springs",
+        s(&springs),
+        "--fixed",
+        "0,2",
+    ];
+    let mut args = vec!["run"];
+    args.extend_from_slice(&network);
+    args.extend_from_slice(&["--method", "static", "--out", s(&out)]);
+    let output = springnet(&args);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let s_json = summary(&out);
+    assert_eq!(s_json["status"], "completed");
+    assert!(s_json["equilibrium"]["residual_norm"].as_f64().unwrap() < 1e-10);
+    let resolved = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
+    assert!(!resolved.contains("[time]"), "{resolved}");
+    assert!(resolved.contains("method = \"static\""), "{resolved}");
+    // A time integration still needs both.
+    let mut args = vec!["run"];
+    args.extend_from_slice(&network);
+    args.extend_from_slice(&["--out", s(&out)]);
+    let refused = springnet(&args);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("without a scenario file, give --dt, --t-end"),
+        "{}",
+        stderr(&refused)
+    );
+}
+
+#[test]
+fn a_folder_without_a_resolved_scenario_works_as_before() {
+    let inputs = network_b("settings-old-inputs");
+    let out = fresh_dir("settings-old-out");
+    let (nodes, springs) = (inputs.join("nodes.txt"), inputs.join("springs.txt"));
+    let args = [
+        "--nodes",
+        s(&nodes),
+        "--springs",
+        s(&springs),
+        "--fixed",
+        "0,2",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "1",
+        "--no-plots",
+    ];
+    let mut run = vec!["run"];
+    run.extend_from_slice(&args);
+    run.extend_from_slice(&["--out", s(&out)]);
+    assert!(springnet(&run).status.success());
+    std::fs::remove_file(out.join(RESOLVED_FILE)).unwrap();
+    // Alone, resume asks for the flags…
+    let alone = springnet(&["run", "--resume", s(&out)]);
+    assert_eq!(alone.status.code(), Some(2));
+    assert!(stderr(&alone).contains("without a scenario file, give --nodes"));
+    // …and with them it goes on, as it always did.
+    let mut resume = vec!["run"];
+    resume.extend_from_slice(&args);
+    resume.extend_from_slice(&["--resume", s(&out)]);
+    let resumed = springnet(&resume);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    // A refusal without the file still refuses, naming no setting.
+    let mut other = run.clone();
+    other[8] = "0.05";
+    let refused = springnet(&other);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(stderr(&refused).contains("different scenario"));
+}
