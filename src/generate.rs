@@ -286,6 +286,7 @@ impl Spec {
                 "every node count (--nx, --ny, --nz) must be at least 2".into(),
             ));
         }
+        crate::limits::check_generated(&counts).map_err(SpecError)?;
         let nodes: usize = counts.iter().product();
         let total_mass = self.total_mass.unwrap_or(nodes as f64);
         for (flag, value) in [

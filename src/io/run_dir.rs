@@ -18,6 +18,7 @@ use super::results::ResultsError;
 use super::scenario::{flag_text, MassSpec, Overrides, Scenario, ScenarioError};
 use super::vtk::{PVD_FILE, VTK_DIR};
 use super::InputError;
+use crate::limits::quote;
 use crate::network::Network;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -410,14 +411,14 @@ pub fn differences(new: &Scenario, old: &Scenario, out_dir: &Path) -> Vec<String
                     .as_ref()
                     .filter(|(_, keys)| keys.iter().any(|(k, _)| k == key));
                 match in_file {
-                    Some((file, _)) => format!("`{key} = {value}` in {file}"),
-                    None => format!("`{key} = {value}` (the default)"),
+                    Some((file, _)) => format!("`{key} = {}` in {file}", quote(&value.to_string())),
+                    None => format!("`{key} = {}` (the default)", quote(&value.to_string())),
                 }
             }
         };
         let used = was
             .as_ref()
-            .map_or_else(|| "the default".to_string(), flag_text);
+            .map_or_else(|| "the default".to_string(), |v| quote(&flag_text(v)));
         let line = format!("{given}, but the run in {} used {used}", out_dir.display());
         if !lines.contains(&line) {
             lines.push(line);

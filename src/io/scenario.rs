@@ -371,8 +371,11 @@ impl Flagged {
     ) {
         if let Some(value) = value {
             target.clone_from(value);
-            let text =
-                flag_value(value).map_or_else(|| flag.to_string(), |v| format!("{flag} {v}"));
+            // Quoted short: a list of 20,000 nodes must not make a 100 kB message.
+            let text = flag_value(value).map_or_else(
+                || flag.to_string(),
+                |v| format!("{flag} {}", crate::limits::quote(&v)),
+            );
             self.0.push(SetByFlag { key, flag: text });
         }
     }
@@ -408,7 +411,7 @@ pub(crate) fn flag_text(value: &toml::Value) -> String {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|source| InputError::io(path, source))?;
+        let text = crate::limits::read_text(path, crate::limits::MAX_SCENARIO_BYTES)?;
         let scenario = Self::from_toml(&text, path)?;
         scenario.validate()?;
         Ok(scenario)
@@ -420,10 +423,7 @@ impl Scenario {
     pub fn resolve(file: Option<&Path>, overrides: &Overrides) -> Result<Self, ScenarioError> {
         let mut scenario = match file {
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-                    path: path.to_path_buf(),
-                    source,
-                })?;
+                let text = crate::limits::read_text(path, crate::limits::MAX_SCENARIO_BYTES)?;
                 Self::from_toml(&text, path)?
             }
             None => Self::from_flags(overrides)?,
@@ -650,7 +650,7 @@ impl Scenario {
                     line,
                     column,
                 },
-                message: e.message().trim_end().to_string(),
+                message: crate::limits::clip(e.message().trim_end()),
             }
         })?;
         if scenario.mass.is_some() && scenario.masses.is_some() {
@@ -767,6 +767,7 @@ impl Scenario {
             ));
         }
         self.validate_solver()?;
+        crate::limits::check_scenario(self)?;
         self.output.validate_drawing(self.origin.as_deref())
     }
 
