@@ -22,6 +22,7 @@ use crate::solve::{
 use serde::Serialize;
 use thiserror::Error;
 
+pub mod bounded_spectrum;
 mod energy;
 mod equilibrium;
 mod info;

@@ -13,6 +13,9 @@ pub struct InfoArgs {
     /// Print the same as JSON.
     #[arg(long)]
     json: bool,
+    /// Also ω_min above 100,000 free DOFs (a sparse factorisation: seconds)
+    #[arg(long)]
+    full: bool,
 }
 
 #[derive(Args, Debug)]
@@ -23,7 +26,7 @@ pub struct CheckArgs {
 
 pub fn info(args: &InfoArgs) -> Result<ExitCode> {
     let scenario = Scenario::from_file(&args.scenario)?;
-    let report = springnet::analysis::InfoReport::of(&scenario)?;
+    let report = springnet::analysis::InfoReport::with(&scenario, args.full)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report.info)?);
     } else {
