@@ -400,11 +400,12 @@ pub fn check_scenario(scenario: &crate::io::scenario::Scenario) -> Result<(), In
             ),
         ));
     }
-    check_max_iterations(
-        scenario.integrator.max_iterations,
-        origin,
-        "integrator.max_iterations",
-    )?;
+    // A value from `--max-iterations` is reported as that flag.
+    let (place, key) = match scenario.flag_of("integrator.max_iterations") {
+        Some(flag) => (None, flag),
+        None => (origin, "integrator.max_iterations"),
+    };
+    check_max_iterations(scenario.integrator.max_iterations, place, key)?;
     check_plot_lists(
         scenario.output.snapshots.as_deref(),
         scenario.output.plot_nodes.as_deref(),

@@ -502,7 +502,7 @@ fn long_command_line_lists_are_quoted_short() {
     for (flag, needle) in [
         ("--gravity", "gravity must be 2"),
         ("--fixed", "fixed"),
-        ("--output-nodes", "output.nodes"),
+        ("--output-nodes", "`--output-nodes 0,1,2,"),
     ] {
         let mut args = base.to_vec();
         args.extend_from_slice(&[flag, &many]);
