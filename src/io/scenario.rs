@@ -380,6 +380,105 @@ impl Flagged {
         }
     }
 
+    /// The `[integrator]` flags.
+    fn integrator(&mut self, integrator: &mut IntegratorSection, flags: &Overrides) {
+        self.set(
+            "--method",
+            "integrator.method",
+            &mut integrator.method,
+            &flags.method,
+        );
+        self.set(
+            "--tolerance",
+            "integrator.tolerance",
+            &mut integrator.tolerance,
+            &flags.tolerance,
+        );
+        self.set(
+            "--max-iterations",
+            "integrator.max_iterations",
+            &mut integrator.max_iterations,
+            &flags.max_iterations,
+        );
+        self.set(
+            "--beta",
+            "integrator.beta",
+            &mut integrator.beta,
+            &flags.beta,
+        );
+        self.set(
+            "--gamma",
+            "integrator.gamma",
+            &mut integrator.gamma,
+            &flags.gamma,
+        );
+        self.set(
+            "--damping",
+            "integrator.damping",
+            &mut integrator.damping,
+            &flags.damping,
+        );
+        self.set(
+            "--max-halvings",
+            "integrator.max_halvings",
+            &mut integrator.max_halvings,
+            &flags.max_halvings,
+        );
+        self.set(
+            "--reuse-factorization",
+            "integrator.reuse_factorization",
+            &mut integrator.reuse_factorization,
+            &flags.reuse_factorization,
+        );
+        self.set(
+            "--linear-solver",
+            "integrator.linear_solver",
+            &mut integrator.linear_solver,
+            &flags.linear_solver,
+        );
+    }
+
+    /// The `[output]` flags.
+    fn output(&mut self, output: &mut OutputSection, flags: &Overrides) {
+        self.set("--every", "output.every", &mut output.every, &flags.every);
+        self.set(
+            "--format",
+            "output.format",
+            &mut output.format,
+            &flags.format,
+        );
+        if flags.output_nodes.is_some() {
+            self.set(
+                "--output-nodes",
+                "output.nodes",
+                &mut output.nodes,
+                &Some(flags.output_nodes.clone()),
+            );
+        }
+        self.switch("--vtk", "output.vtk", &mut output.vtk, flags.vtk, true);
+        self.switch(
+            "--no-energy",
+            "output.energy",
+            &mut output.energy,
+            flags.no_energy,
+            false,
+        );
+        self.switch(
+            "--no-plots",
+            "output.plots",
+            &mut output.plots,
+            flags.no_plots,
+            false,
+        );
+        self.switch(
+            "--animate",
+            "output.animation",
+            &mut output.animation,
+            flags.animate,
+            true,
+        );
+    }
+
     /// A switch: `target = to` where the switch is on.
     fn switch(&mut self, flag: &str, key: &'static str, target: &mut bool, on: bool, to: bool) {
         if on {
@@ -466,99 +565,8 @@ impl Scenario {
             given.set("--dt", "time.dt", &mut time.dt, &flags.dt);
             given.set("--t-end", "time.end", &mut time.end, &flags.t_end);
         }
-        let integrator = &mut self.integrator;
-        given.set(
-            "--method",
-            "integrator.method",
-            &mut integrator.method,
-            &flags.method,
-        );
-        given.set(
-            "--tolerance",
-            "integrator.tolerance",
-            &mut integrator.tolerance,
-            &flags.tolerance,
-        );
-        given.set(
-            "--max-iterations",
-            "integrator.max_iterations",
-            &mut integrator.max_iterations,
-            &flags.max_iterations,
-        );
-        given.set(
-            "--beta",
-            "integrator.beta",
-            &mut integrator.beta,
-            &flags.beta,
-        );
-        given.set(
-            "--gamma",
-            "integrator.gamma",
-            &mut integrator.gamma,
-            &flags.gamma,
-        );
-        given.set(
-            "--damping",
-            "integrator.damping",
-            &mut integrator.damping,
-            &flags.damping,
-        );
-        given.set(
-            "--max-halvings",
-            "integrator.max_halvings",
-            &mut integrator.max_halvings,
-            &flags.max_halvings,
-        );
-        given.set(
-            "--reuse-factorization",
-            "integrator.reuse_factorization",
-            &mut integrator.reuse_factorization,
-            &flags.reuse_factorization,
-        );
-        given.set(
-            "--linear-solver",
-            "integrator.linear_solver",
-            &mut integrator.linear_solver,
-            &flags.linear_solver,
-        );
-        let output = &mut self.output;
-        given.set("--every", "output.every", &mut output.every, &flags.every);
-        given.set(
-            "--format",
-            "output.format",
-            &mut output.format,
-            &flags.format,
-        );
-        if flags.output_nodes.is_some() {
-            given.set(
-                "--output-nodes",
-                "output.nodes",
-                &mut output.nodes,
-                &Some(flags.output_nodes.clone()),
-            );
-        }
-        given.switch("--vtk", "output.vtk", &mut output.vtk, flags.vtk, true);
-        given.switch(
-            "--no-energy",
-            "output.energy",
-            &mut output.energy,
-            flags.no_energy,
-            false,
-        );
-        given.switch(
-            "--no-plots",
-            "output.plots",
-            &mut output.plots,
-            flags.no_plots,
-            false,
-        );
-        given.switch(
-            "--animate",
-            "output.animation",
-            &mut output.animation,
-            flags.animate,
-            true,
-        );
+        given.integrator(&mut self.integrator, flags);
+        given.output(&mut self.output, flags);
         if flags.mass.is_some() {
             self.masses = None;
             given.set("--mass", "mass", &mut self.mass, &Some(flags.mass));
