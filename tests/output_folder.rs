@@ -168,6 +168,25 @@ fn a_symlinked_vtk_folder_is_never_followed() {
     assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 1);
 }
 
+/// Regression (hostile trial): with `--out` a link to a folder, the run was refused, but
+/// only after `scenario.resolved.toml` had been written through the link, over a file
+/// of the user's.
+#[test]
+fn an_output_folder_that_is_a_link_is_refused_before_anything_is_written() {
+    let dir = fresh_dir("folder-out-is-a-link");
+    let real = dir.join("real");
+    std::fs::create_dir(&real).unwrap();
+    let (mine, text) = precious(&real, "scenario.resolved.toml");
+    let link = dir.join("linkout");
+    symlink(&real, &link).unwrap();
+    for extra in [&[][..], &["--force"][..]] {
+        refused_naming(&run(&link, extra), &link);
+        assert_eq!(std::fs::read_to_string(&mine).unwrap(), text);
+        let entries = std::fs::read_dir(&real).unwrap().count();
+        assert_eq!(entries, 1, "nothing else is written into the link's folder");
+    }
+}
+
 #[test]
 fn a_summary_linked_to_dev_zero_is_refused_at_once() {
     let out = fresh_dir("folder-link-summary").join("out");

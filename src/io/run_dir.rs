@@ -591,6 +591,17 @@ pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
 /// `vtk/`, `plots/`, the animation, or anything inside `vtk/` or `plots/`) is a
 /// symbolic link: springnet never writes, reads or deletes through one.
 pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
+    // The folder itself first: every write below would go through it.
+    if std::fs::symlink_metadata(out_dir).is_ok_and(|m| m.file_type().is_symlink()) {
+        return Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message: format!(
+                "`{}` is a symbolic link: springnet never writes, reads or deletes through a \
+                 link as its output folder; give the folder it points to, or choose another --out",
+                out_dir.display()
+            ),
+        });
+    }
     let mut names: Vec<&str> = RESULT_FILES.to_vec();
     names.extend([crate::plot::ANIMATION_FILE, folder::MANIFEST_FILE]);
     let temporaries = [
@@ -603,7 +614,8 @@ pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
         Some(link) => Err(RunDirError::Refused {
             path: out_dir.to_path_buf(),
             message: format!(
-                "`{}` is a symbolic link: springnet never writes, reads or deletes through                  a link in its output folder; remove the link, or choose another --out",
+                "`{}` is a symbolic link: springnet never writes, reads or deletes through \
+                 a link in its output folder; remove the link, or choose another --out",
                 link.display()
             ),
         }),
