@@ -4,41 +4,15 @@
 
 mod common;
 
-use common::{homework_b_scenario, springnet as run, springnet_command as springnet, summary};
+use common::{
+    homework_b_scenario, lines, springnet as run, springnet_command as springnet,
+    start_and_wait_for_rows, summary,
+};
 
 use springnet::io::scenario::Scenario;
 use springnet::runner::run_scenario;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-
-/// Complete lines in `path` (0 if it does not exist yet).
-fn lines(path: &Path) -> usize {
-    std::fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
-}
-
-/// Starts `springnet run ARGS --out DIR` and waits until `trajectory.csv` has `rows`
-/// lines; returns the child, still running.
-fn start_and_wait_for_rows(args: &[&str], out: &Path, rows: usize) -> Child {
-    let mut child = springnet()
-        .arg("run")
-        .args(args)
-        .args(["--out", out.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while lines(&out.join("trajectory.csv")) < rows {
-        assert!(Instant::now() < deadline, "no {rows} rows in 60 s");
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it could be interrupted: make it longer"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    child
-}
+use std::process::{Command, Stdio};
 
 const RESULTS: [&str; 3] = ["trajectory.csv", "velocity.csv", "energy.csv"];
 
@@ -57,7 +31,7 @@ fn kill_and_resume_matches_an_uninterrupted_run(name: &str, args: &[&str], rows:
     );
 
     let killed = common::fresh_dir(&format!("killed-{name}"));
-    let mut child = start_and_wait_for_rows(args, &killed, rows);
+    let mut child = start_and_wait_for_rows(args, &killed, rows, Stdio::null());
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     assert_eq!(
@@ -169,7 +143,7 @@ fn interrupted_by(signal: &str) {
         "--every",
         "10000",
     ];
-    let child = start_and_wait_for_rows(&args, &out, 100);
+    let child = start_and_wait_for_rows(&args, &out, 100, Stdio::null());
     let status = Command::new("sh")
         .args(["-c", &format!("kill -{signal} {}", child.id())])
         .status()

@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::start_and_wait_for_rows;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -25,11 +27,6 @@ fn stderr(output: &Output) -> String {
 
 fn summary(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-/// Complete lines in `path` (0 if it does not exist yet).
-fn lines(path: &Path) -> usize {
-    std::fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
 }
 
 /// The generated sheet every test here runs: `springnet generate sheet --nx 24 --ny 24
@@ -79,29 +76,6 @@ fn whole_run(extra: &[&str]) -> PathBuf {
     dir
 }
 
-/// Starts `springnet run ARGS --out DIR` and waits until `trajectory.csv` has `rows`
-/// lines (the header included); returns the child, still running.
-fn start_and_wait_for_rows(args: &[&str], out: &Path, rows: usize) -> Child {
-    let mut child = springnet()
-        .arg("run")
-        .args(args)
-        .args(["--out", out.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(120);
-    while lines(&out.join("trajectory.csv")) < rows {
-        assert!(Instant::now() < deadline, "no {rows} rows in 120 s");
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it could be interrupted: make it longer"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child
-}
-
 const RESULTS: [&str; 3] = ["trajectory.csv", "velocity.csv", "energy.csv"];
 
 /// `cmp` of every result file of `a` and `b`.
@@ -126,7 +100,7 @@ fn interrupt_resume_and_compare(name: &str, extra: &[&str], signal: &str, rows: 
     let whole = whole_run(extra);
     let out = common::fresh_dir(&format!("trust-{signal}-{name}"));
     let args = case_args(extra);
-    let child = start_and_wait_for_rows(&args, &out, rows);
+    let child = start_and_wait_for_rows(&args, &out, rows, Stdio::piped());
     let sent = Command::new("kill")
         .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
@@ -204,7 +178,7 @@ fn newmark_with_reuse_always_resumes_byte_identically_after_kill_9() {
 
 /// A run of the sheet into `out`, already writing frames.
 fn start_sheet_run(out: &Path) -> Child {
-    start_and_wait_for_rows(&case_args(&[]), out, 5)
+    start_and_wait_for_rows(&case_args(&[]), out, 5, Stdio::piped())
 }
 
 #[test]

@@ -135,3 +135,39 @@ pub fn implicit_euler_at_rest(
     let euler = springnet::integrate::ImplicitEuler::try_new(network, settings).expect("solver");
     (euler, springnet::State::at_rest(network))
 }
+
+/// The number of lines in `path` (0 when it does not exist yet).
+pub fn lines(path: &Path) -> usize {
+    std::fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+}
+
+/// Starts `springnet run ARGS --out DIR` (its stderr to `stderr`) and waits until
+/// `trajectory.csv` has `rows` lines, the header included; returns the child, still running.
+pub fn start_and_wait_for_rows(
+    args: &[&str],
+    out: &Path,
+    rows: usize,
+    stderr: std::process::Stdio,
+) -> std::process::Child {
+    let mut child = springnet_command()
+        .arg("run")
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while lines(&out.join("trajectory.csv")) < rows {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no {rows} rows in 120 s"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be interrupted: make it longer"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child
+}
