@@ -69,6 +69,7 @@ pub mod plot;
 pub mod progress;
 pub mod reference;
 pub mod runner;
+pub mod session;
 pub mod simulate;
 pub mod solve;
 pub mod warnings;

@@ -332,17 +332,18 @@ fn check_output_nodes(scenario: &Scenario, network: &Network) -> Result<(), Inpu
 
 /// The energy a run is measured against: the total at t = 0 and the static equilibrium,
 /// first tried from the initial positions, then, if that failed, from the run's last state
-/// ([`reference::equilibrium`]).
-struct EnergyReference {
-    start_energy: f64,
+/// ([`reference::equilibrium`]). Shared with [`crate::session`].
+#[derive(Clone)]
+pub(crate) struct EnergyReference {
+    pub(crate) start_energy: f64,
     /// Declare divergence above this total energy (J).
-    ceiling: f64,
+    pub(crate) ceiling: f64,
     /// `None` when `[output] energy = false`.
-    equilibrium: Option<Result<Equilibrium, String>>,
+    pub(crate) equilibrium: Option<Result<Equilibrium, String>>,
 }
 
 impl EnergyReference {
-    fn before_run(scenario: &Scenario, network: &Network) -> Self {
+    pub(crate) fn before_run(scenario: &Scenario, network: &Network) -> Self {
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
             reference::equilibrium(
@@ -369,7 +370,12 @@ impl EnergyReference {
     }
 
     /// After the run: retries a failed equilibrium from the last state.
-    fn settle(mut self, network: &Network, scenario: &Scenario, outcome: &RunOutcome) -> Self {
+    pub(crate) fn settle(
+        mut self,
+        network: &Network,
+        scenario: &Scenario,
+        outcome: &RunOutcome,
+    ) -> Self {
         if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium(

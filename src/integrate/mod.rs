@@ -231,12 +231,13 @@ pub enum SetupError {
     NotAnIntegrator,
 }
 
-/// Builds the integrator for `method`.
+/// Builds the integrator for `method`. It is `Send`, so that a caller (the Python
+/// package) may step it with its thread's lock released.
 pub fn integrator_for(
     method: Method,
     network: &Network,
     settings: &IntegratorSettings,
-) -> Result<Box<dyn Integrator>, SetupError> {
+) -> Result<Box<dyn Integrator + Send>, SetupError> {
     let damping = settings.damping;
     Ok(match method {
         Method::ImplicitEuler => {

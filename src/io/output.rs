@@ -444,6 +444,13 @@ pub fn energy_header(damped: bool) -> &'static str {
     }
 }
 
+/// The values of an `energy.csv` row after `t`, in [`energy_header`]'s order (J).
+pub fn energy_row(e: &Energies, damped: bool) -> impl Iterator<Item = f64> {
+    let values = [e.kinetic, e.elastic, e.gravity, e.total(), e.dissipated];
+    let columns = if damped { 5 } else { 4 };
+    values.into_iter().take(columns)
+}
+
 impl<'a> EnergyWriter<'a> {
     /// Creates `dir/energy.csv` for `network`; `damped` adds the `dissipated` column.
     pub fn create(dir: &Path, network: &'a Network, damped: bool) -> io::Result<Self> {
@@ -502,10 +509,7 @@ impl FrameSink for EnergyWriter<'_> {
         let start = self.first.get_or_insert(e).total();
         self.max_drift = self.max_drift.max((total + e.dissipated - start).abs());
         self.last = Some(e);
-        let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
-        let columns = if self.damped { 5 } else { 4 };
-        self.file
-            .format(state.time, values[..columns].iter().copied());
+        self.file.format(state.time, energy_row(&e, self.damped));
         if !self.file.fits() {
             self.flush()?;
         }
