@@ -298,3 +298,94 @@ fn the_stability_check_uses_the_bound_when_it_certifies_the_step_else_lanczos() 
     assert_eq!(limit.source, LimitSource::GershgorinBound);
     assert!((limit.dt_crit - 2.0 / 30f64.sqrt()).abs() < 1e-14);
 }
+
+/// `network` with every spring's stiffness scaled (some nearly to 0, as a breaking spring) and its
+/// rest lengths those of positions moved by `stretch` (as an actuator): same springs,
+/// same nodes, other parameters.
+fn reparametrised(network: &Network, stretch: f64) -> Network {
+    let dim = network.dim();
+    let moved: Vec<f64> = network
+        .initial_positions()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v * (1.0 + stretch * ((k % 3) as f64)))
+        .collect();
+    let springs: Vec<(usize, usize, f64)> = network
+        .springs()
+        .iter()
+        .enumerate()
+        .map(|(n, s)| {
+            (
+                s.i,
+                s.j,
+                if n % 7 == 0 {
+                    1e-9 * s.stiffness
+                } else {
+                    1.5 * s.stiffness
+                },
+            )
+        })
+        .collect();
+    let fixed: Vec<usize> = (0..network.node_count())
+        .filter(|&n| network.fixed_nodes()[n])
+        .collect();
+    Network::new(
+        dim,
+        moved,
+        &springs,
+        network.node_masses().to_vec(),
+        &fixed,
+        network.gravity().to_vec(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn refreshed_spring_parameters_give_the_gradient_and_steps_of_the_changed_network() {
+    for (name, network) in networks() {
+        let changed = reparametrised(&network, 0.01);
+        let x = perturbed(&network);
+        let mut serial = vec![0.0; network.dof_count()];
+        add_elastic_gradient(&changed, &x, &mut serial);
+        let mut kernel = ParallelGradient::new(&network);
+        for threads in [1, 2] {
+            let mut refreshed = vec![f64::NAN; network.dof_count()];
+            with_threads(threads, || {
+                kernel.refresh_springs(&changed);
+                kernel.compute(&changed, &x, &mut refreshed)
+            });
+            assert_eq!(bits(&refreshed), bits(&serial), "{name}, {threads} threads");
+        }
+        for method in [Method::SymplecticEuler, Method::Verlet] {
+            let settings = IntegratorSettings::default();
+            let mut fresh = integrator_for(method, &changed, &settings).unwrap();
+            let mut stale = springnet::integrate::Explicit::new(
+                &network,
+                match method {
+                    Method::Verlet => springnet::integrate::ExplicitScheme::Verlet,
+                    _ => springnet::integrate::ExplicitScheme::SymplecticEuler,
+                },
+                0.0,
+            );
+            let (mut a, mut b) = (State::at_rest(&network), State::at_rest(&network));
+            for step in 0..4 {
+                if step == 2 {
+                    // Parameters change mid-run: before it, `stale` steps the old network.
+                    stale.refresh_springs(&changed);
+                }
+                let stepped = if step < 2 { &network } else { &changed };
+                use springnet::integrate::Integrator;
+                stale.step(stepped, &mut b, 1e-4).unwrap();
+                if step < 2 {
+                    let mut old = integrator_for(method, &network, &settings).unwrap();
+                    old.step(&network, &mut a, 1e-4).unwrap();
+                } else {
+                    fresh.reset();
+                    fresh.step(&changed, &mut a, 1e-4).unwrap();
+                }
+            }
+            assert_eq!(bits(&a.positions), bits(&b.positions), "{name}, {method}");
+            assert_eq!(bits(&a.velocities), bits(&b.velocities), "{name}, {method}");
+        }
+    }
+}

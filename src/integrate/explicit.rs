@@ -21,7 +21,7 @@
 
 use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
-use crate::physics::assembly::{elastic_gradient, ParallelGradient};
+use crate::physics::assembly::{elastic_gradient, refresh_springs, ParallelGradient};
 use rayon::prelude::*;
 
 /// Which explicit update [`Explicit`] makes.
@@ -74,6 +74,17 @@ impl Explicit {
             ready: false,
             parallel,
             partials: vec![[0.0; 2]; blocks],
+        }
+    }
+
+    /// Takes the springs' current stiffnesses and rest lengths from `network` (the one
+    /// this integrator was built for) into the force kernel; call it after changing them
+    /// (actuators, broken springs) and before the next step. Verlet's carried gradient
+    /// `∇E(xₙ)` is recomputed with the new parameters at that step.
+    pub fn refresh_springs(&mut self, network: &Network) {
+        refresh_springs(&mut self.parallel, network);
+        if self.scheme == ExplicitScheme::Verlet {
+            self.ready = false;
         }
     }
 }

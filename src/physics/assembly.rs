@@ -82,6 +82,15 @@ pub fn elastic_gradient(
     }
 }
 
+/// Refreshes `parallel`'s packed spring parameters from `network` after its stiffnesses or
+/// rest lengths changed ([`ParallelGradient::refresh_springs`]); the serial scatter reads
+/// the network directly and needs nothing.
+pub fn refresh_springs(parallel: &mut Option<ParallelGradient>, network: &Network) {
+    if let Some(p) = parallel {
+        p.refresh_springs(network);
+    }
+}
+
 /// Adds `∇²E(x) z` (N) to `product` (all DOFs), the springs' Hessian in `mode` applied to
 /// `z` (all DOFs, m) spring by spring, with no matrix formed. Entries of fixed DOFs in
 /// `z` should be 0 to apply the free-DOF Hessian.

@@ -17,6 +17,11 @@
 //! bit-identical, and so are the explicit integrators' fused step (which updates each
 //! block's nodes right after its gradient, [`ParallelGradient::block_gradient`]) and
 //! Newton's residual.
+//!
+//! Spring parameters that change in time (actuated rest lengths, broken springs'
+//! stiffness 0) reach the packed copies through [`ParallelGradient::refresh_springs`]:
+//! one pass over the records, no adjacency rebuilt. The node ends of a spring must not
+//! change (that needs [`ParallelGradient::new`]).
 
 use super::spring;
 use crate::network::Network;
@@ -37,6 +42,7 @@ pub const PARALLEL_MIN_RECORDS: usize = 4096;
 pub struct ParallelGradient {
     dim: usize,
     nodes: usize,
+    springs: usize,
     block_nodes: usize,
     /// Block `b`'s springs are `block_offsets[b]..block_offsets[b + 1]` of the arrays below.
     block_offsets: Vec<usize>,
@@ -44,6 +50,8 @@ pub struct ParallelGradient {
     second: Vec<u32>,
     stiffness: Vec<f64>,
     rest_length: Vec<f64>,
+    /// The record's spring in [`Network::springs`] (for [`Self::refresh_springs`]).
+    spring: Vec<u32>,
 }
 
 impl ParallelGradient {
@@ -78,7 +86,8 @@ impl ParallelGradient {
         let mut next = counts.clone();
         let (mut first, mut second) = (vec![0u32; total], vec![0u32; total]);
         let (mut stiffness, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
-        for s in springs {
+        let mut spring = vec![0u32; total];
+        for (index, s) in springs.iter().enumerate() {
             let (bi, bj) = (s.i / block_nodes, s.j / block_nodes);
             for b in [bi, bj].into_iter().take(if bi == bj { 1 } else { 2 }) {
                 let at = next[b];
@@ -86,18 +95,54 @@ impl ParallelGradient {
                 second[at] = s.j as u32;
                 stiffness[at] = s.stiffness;
                 rest_length[at] = s.rest_length;
+                spring[at] = u32::try_from(index).expect("spring indices fit u32");
                 next[b] += 1;
             }
         }
         Self {
             dim: network.dim(),
             nodes,
+            springs: springs.len(),
             block_nodes,
             block_offsets: counts,
             first,
             second,
             stiffness,
             rest_length,
+            spring,
+        }
+    }
+
+    /// Copies every spring's stiffness (N) and rest length (m) from `network` into the
+    /// packed records: the hook for spring parameters that change in time (actuators,
+    /// broken springs). O(records), no allocation, parallel over the records from
+    /// [`PARALLEL_MIN_RECORDS`]; about a tenth of a gradient's cost. `network` must be
+    /// the one this kernel was built for, with the same springs between the same nodes
+    /// (only `stiffness` and `rest_length` may differ).
+    pub fn refresh_springs(&mut self, network: &Network) {
+        let springs = network.springs();
+        assert_eq!(
+            (springs.len(), network.node_count()),
+            (self.springs, self.nodes),
+            "the network this kernel was built for"
+        );
+        let copy = |((k, l), &s): ((&mut f64, &mut f64), &u32)| {
+            let s = &springs[s as usize];
+            *k = s.stiffness;
+            *l = s.rest_length;
+        };
+        if self.spring.len() >= PARALLEL_MIN_RECORDS {
+            self.stiffness
+                .par_iter_mut()
+                .zip(self.rest_length.par_iter_mut())
+                .zip(self.spring.par_iter())
+                .for_each(copy);
+        } else {
+            self.stiffness
+                .iter_mut()
+                .zip(self.rest_length.iter_mut())
+                .zip(self.spring.iter())
+                .for_each(copy);
         }
     }
 
