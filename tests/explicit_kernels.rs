@@ -6,7 +6,10 @@ use springnet::analysis::bounded_spectrum::{
     explicit_check, max_angular_frequency_bound, LimitSource, MassScaledStiffness,
 };
 use springnet::generate::{cloth, hanging_sheet, lattice, Generated};
-use springnet::integrate::{integrator_for, IntegratorSettings, Method, State};
+use springnet::integrate::{
+    integrator_for, Explicit, ExplicitScheme, Integrator, IntegratorSettings, Method, NodeOrder,
+    State,
+};
 use springnet::network::{default_gravity, Network};
 use springnet::physics::assembly::{add_elastic_gradient, ParallelGradient};
 
@@ -359,14 +362,7 @@ fn refreshed_spring_parameters_give_the_gradient_and_steps_of_the_changed_networ
         for method in [Method::SymplecticEuler, Method::Verlet] {
             let settings = IntegratorSettings::default();
             let mut fresh = integrator_for(method, &changed, &settings).unwrap();
-            let mut stale = springnet::integrate::Explicit::new(
-                &network,
-                match method {
-                    Method::Verlet => springnet::integrate::ExplicitScheme::Verlet,
-                    _ => springnet::integrate::ExplicitScheme::SymplecticEuler,
-                },
-                0.0,
-            );
+            let mut stale = Explicit::new(&network, scheme_of(method), 0.0);
             let (mut a, mut b) = (State::at_rest(&network), State::at_rest(&network));
             for step in 0..4 {
                 if step == 2 {
@@ -374,7 +370,6 @@ fn refreshed_spring_parameters_give_the_gradient_and_steps_of_the_changed_networ
                     stale.refresh_springs(&changed);
                 }
                 let stepped = if step < 2 { &network } else { &changed };
-                use springnet::integrate::Integrator;
                 stale.step(stepped, &mut b, 1e-4).unwrap();
                 if step < 2 {
                     let mut old = integrator_for(method, &network, &settings).unwrap();
@@ -388,4 +383,156 @@ fn refreshed_spring_parameters_give_the_gradient_and_steps_of_the_changed_networ
             assert_eq!(bits(&a.velocities), bits(&b.velocities), "{name}, {method}");
         }
     }
+}
+
+/// Velocity Verlet written out plainly over the free DOFs with the serial gradient
+/// (damping `c`, closed form in `vₙ₊₁`): the fused two-pass Verlet must reproduce it.
+fn reference_verlet(network: &Network, c: f64, dt: f64, steps: usize) -> State {
+    let mut state = State::at_rest(network);
+    let n = network.dof_count();
+    let gradient_at = |x: &[f64]| {
+        let mut g = vec![0.0; n];
+        add_elastic_gradient(network, x, &mut g);
+        g
+    };
+    let mut g = gradient_at(&state.positions);
+    for _ in 0..steps {
+        let (x, v) = (state.positions.clone(), state.velocities.clone());
+        for &dof in network.free_dofs() {
+            let m = network.dof_masses()[dof];
+            let a = (network.external_force(dof) - g[dof]) / m - c * v[dof];
+            state.velocities[dof] = v[dof] + 0.5 * dt * a;
+            state.positions[dof] = x[dof] + dt * state.velocities[dof];
+        }
+        g = gradient_at(&state.positions);
+        for &dof in network.free_dofs() {
+            let m = network.dof_masses()[dof];
+            state.velocities[dof] = (state.velocities[dof]
+                + 0.5 * dt * ((network.external_force(dof) - g[dof]) / m))
+                / (1.0 + 0.5 * dt * c);
+        }
+        state.time += dt;
+    }
+    state
+}
+
+fn scheme_of(method: Method) -> ExplicitScheme {
+    match method {
+        Method::ForwardEuler => ExplicitScheme::ForwardEuler,
+        Method::Verlet => ExplicitScheme::Verlet,
+        _ => ExplicitScheme::SymplecticEuler,
+    }
+}
+
+fn explicit_run(
+    network: &Network,
+    method: Method,
+    c: f64,
+    order: NodeOrder,
+    threads: usize,
+    steps: usize,
+) -> (State, bool) {
+    with_threads(threads, || {
+        let mut integrator = Explicit::with_order(network, scheme_of(method), c, order);
+        let mut state = State::at_rest(network);
+        for _ in 0..steps {
+            integrator.step(network, &mut state, 1e-4).unwrap();
+        }
+        (state, integrator.is_renumbered())
+    })
+}
+
+#[test]
+fn fused_verlet_matches_a_plain_reference_loop_bit_for_bit_on_any_threads() {
+    for (name, network) in networks() {
+        let reference = reference_verlet(&network, 0.0, 1e-4, 6);
+        for threads in [1, 2, 3] {
+            let (state, _) =
+                explicit_run(&network, Method::Verlet, 0.0, NodeOrder::Auto, threads, 6);
+            assert_eq!(
+                bits(&state.positions),
+                bits(&reference.positions),
+                "{name}, {threads}"
+            );
+            assert_eq!(
+                bits(&state.velocities),
+                bits(&reference.velocities),
+                "{name}"
+            );
+        }
+        // Damped: the same states (the damping work is summed per block, so only it may
+        // differ from the plain loop's sum, in its last bits).
+        let damped = reference_verlet(&network, 0.7, 1e-4, 6);
+        let (state, _) = explicit_run(&network, Method::Verlet, 0.7, NodeOrder::Auto, 2, 6);
+        assert_eq!(
+            bits(&state.positions),
+            bits(&damped.positions),
+            "{name}, damped"
+        );
+        assert_eq!(
+            bits(&state.velocities),
+            bits(&damped.velocities),
+            "{name}, damped"
+        );
+    }
+}
+
+#[test]
+fn renumbered_runs_equal_runs_in_the_users_numbering_to_the_bit() {
+    for (name, network) in networks() {
+        for method in [
+            Method::SymplecticEuler,
+            Method::ForwardEuler,
+            Method::Verlet,
+        ] {
+            for c in [0.0, 0.7] {
+                let (plain, renumbered) =
+                    explicit_run(&network, method, c, NodeOrder::AsGiven, 1, 8);
+                assert!(!renumbered);
+                for threads in [1, 2] {
+                    let (spatial, renumbered) =
+                        explicit_run(&network, method, c, NodeOrder::Spatial, threads, 8);
+                    assert!(renumbered);
+                    let what = format!("{name}, {method}, c = {c}, {threads} threads");
+                    assert_eq!(bits(&spatial.positions), bits(&plain.positions), "{what}");
+                    assert_eq!(bits(&spatial.velocities), bits(&plain.velocities), "{what}");
+                    assert_eq!(
+                        spatial.dissipated.to_bits(),
+                        plain.dissipated.to_bits(),
+                        "{what}"
+                    );
+                    assert_eq!(spatial.time.to_bits(), plain.time.to_bits());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn auto_renumbers_scattered_numberings_only_and_follows_a_reset_state() {
+    let rows = hanging_sheet(120, 120, 0.01, 1e3).unwrap();
+    let scattered = shuffled(&sheet_data(120), 11);
+    let settings = (ExplicitScheme::SymplecticEuler, 0.0);
+    assert!(!Explicit::new(&rows, settings.0, settings.1).is_renumbered());
+    let mut integrator = Explicit::new(&scattered, settings.0, settings.1);
+    assert!(integrator.is_renumbered());
+    // A state changed between steps, announced by `reset`, is what the next step starts
+    // from (the internal renumbered copy is refreshed).
+    let mut plain = Explicit::with_order(&scattered, settings.0, settings.1, NodeOrder::AsGiven);
+    let (mut a, mut b) = (State::at_rest(&scattered), State::at_rest(&scattered));
+    for step in 0..5 {
+        if step == 3 {
+            for s in [&mut a, &mut b] {
+                let free = scattered.free_dofs()[10];
+                s.positions[free] += 1e-3;
+                s.velocities[free] -= 0.5;
+            }
+            integrator.reset();
+            plain.reset();
+        }
+        integrator.step(&scattered, &mut a, 1e-4).unwrap();
+        plain.step(&scattered, &mut b, 1e-4).unwrap();
+    }
+    assert_eq!(bits(&a.positions), bits(&b.positions));
+    assert_eq!(bits(&a.velocities), bits(&b.velocities));
 }

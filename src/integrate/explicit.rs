@@ -17,11 +17,21 @@
 //! The forces come from the gather kernel ([`ParallelGradient`], on rayon's threads at any
 //! size, bit-identical for any thread count). Forward and symplectic Euler fuse the gather
 //! with the update: one pass over the nodes sums each node's spring forces and moves it
-//! (the positions are double-buffered), so the gradient is never stored.
+//! (the positions are double-buffered). Verlet takes two parallel passes: the half kick
+//! and drift, then each block's new gradient with its second half kick.
+//!
+//! A network whose numbering scatters the blocks' springs is stepped in a Morton order of
+//! its nodes ([`crate::physics::renumber`], [`NodeOrder`]), built once; every state is
+//! written back in the user's numbering right after its step. A node sums its springs'
+//! forces in the same spring order either way, and the damping work is summed in the
+//! user's node order, so a renumbered run gives the same bits as an unrenumbered one.
 
 use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
 use crate::physics::assembly::{elastic_gradient, refresh_springs, ParallelGradient};
+use crate::physics::gather::block_size;
+pub use crate::physics::renumber::NodeOrder;
+use crate::physics::renumber::Renumbering;
 use rayon::prelude::*;
 
 /// Which explicit update [`Explicit`] makes.
@@ -40,30 +50,85 @@ pub enum ExplicitScheme {
 pub struct Explicit {
     scheme: ExplicitScheme,
     damping: f64,
-    /// `∇E(xₙ)` (all DOFs); for Verlet carried from the previous step when `ready`.
+    /// `∇E(xₙ)` (all DOFs, the kernel's numbering); for Verlet carried from the previous
+    /// step when `ready`.
     gradient: Vec<f64>,
     /// `∇E(xₙ₊₁)`, Verlet's second evaluation.
     next_gradient: Vec<f64>,
-    /// The next state, swapped with the current one when a step succeeds; its fixed
-    /// DOFs equal the state's.
+    /// The next state (the kernel's numbering), swapped with the current one when a step
+    /// succeeds; its fixed DOFs equal the state's.
     positions: Vec<f64>,
     velocities: Vec<f64>,
     ready: bool,
     /// The gather kernel (`None` only for networks too large for its `u32` indices).
     parallel: Option<ParallelGradient>,
-    /// Per node chunk of the fused step: its damping work and its finite check, summed
-    /// in chunk order afterwards.
+    /// Per node block of the fused step: its damping work and its finite check, summed
+    /// in block order afterwards.
     partials: Vec<[f64; 2]>,
+    /// Stepping in a renumbered order, when it pays.
+    renumbered: Option<Renumbered>,
+}
+
+/// The state and node data of a renumbered run, in the internal numbering.
+#[derive(Debug)]
+struct Renumbered {
+    order: Renumbering,
+    dof_masses: Vec<f64>,
+    fixed_nodes: Vec<bool>,
+    /// The current state's positions and velocities (equal to the state's, renumbered,
+    /// when `ready`).
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    /// Per block of the user's numbering: the damping work, summed as the unrenumbered
+    /// step sums it.
+    partials: Vec<f64>,
 }
 
 impl Explicit {
-    /// An explicit integrator for `network` with damping `c` (1/s).
+    /// An explicit integrator for `network` with damping `c` (1/s), renumbering the nodes
+    /// where that pays ([`NodeOrder::Auto`]).
     pub fn new(network: &Network, scheme: ExplicitScheme, damping: f64) -> Self {
+        Self::with_order(network, scheme, damping, NodeOrder::Auto)
+    }
+
+    /// An explicit integrator stepping the nodes in `order` (the results have the same
+    /// bits in every order).
+    pub fn with_order(
+        network: &Network,
+        scheme: ExplicitScheme,
+        damping: f64,
+        order: NodeOrder,
+    ) -> Self {
         let n = network.dof_count();
-        let parallel = ParallelGradient::for_network(network);
-        let blocks = parallel
-            .as_ref()
-            .map_or(0, |p| network.node_count().div_ceil(p.block_nodes()));
+        let nodes = network.node_count();
+        let fits = u32::try_from(nodes).is_ok();
+        let block_nodes = block_size(nodes);
+        let renumbering = fits
+            .then(|| Renumbering::for_order(network, order, block_nodes))
+            .flatten();
+        let parallel = fits.then(|| {
+            ParallelGradient::renumbered(network, renumbering.as_ref().map(|r| &r.new_of[..]))
+        });
+        let blocks = nodes.div_ceil(block_nodes);
+        let renumbered = renumbering.map(|order| {
+            let dim = network.dim();
+            let mut dof_masses = vec![0.0; n];
+            let mut fixed_nodes = vec![false; nodes];
+            for (new, &old) in order.old_of.iter().enumerate() {
+                let old = old as usize;
+                dof_masses[new * dim..][..dim]
+                    .copy_from_slice(&network.dof_masses()[old * dim..][..dim]);
+                fixed_nodes[new] = network.fixed_nodes()[old];
+            }
+            Renumbered {
+                order,
+                dof_masses,
+                fixed_nodes,
+                positions: vec![0.0; n],
+                velocities: vec![0.0; n],
+                partials: vec![0.0; blocks],
+            }
+        });
         Self {
             scheme,
             damping,
@@ -74,7 +139,13 @@ impl Explicit {
             ready: false,
             parallel,
             partials: vec![[0.0; 2]; blocks],
+            renumbered,
         }
+    }
+
+    /// Whether this integrator steps the nodes in a renumbered order.
+    pub fn is_renumbered(&self) -> bool {
+        self.renumbered.is_some()
     }
 
     /// Takes the springs' current stiffnesses and rest lengths from `network` (the one
@@ -108,6 +179,142 @@ impl Integrator for Explicit {
         state: &mut State,
         dt: f64,
     ) -> Result<StepStats, StepError> {
+        if self.parallel.is_none() {
+            return self.serial_step(network, state, dt);
+        }
+        match network.dim() {
+            2 => self.kernel_step::<2>(network, state, dt),
+            _ => self.kernel_step::<3>(network, state, dt),
+        }
+    }
+}
+
+/// What the fused passes read about the nodes (the kernel's numbering).
+struct Nodes<'a, const D: usize> {
+    dof_masses: &'a [f64],
+    fixed: &'a [bool],
+    /// `external_force(dof)` is `m g[dof % D]`: the same product, without the modulo.
+    gravity: [f64; D],
+}
+
+impl Explicit {
+    /// A step with the gather kernel: fused passes over the node blocks, in the kernel's
+    /// numbering, then (renumbered) the state written back in the user's.
+    fn kernel_step<const D: usize>(
+        &mut self,
+        network: &Network,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepStats, StepError> {
+        let Self {
+            scheme,
+            damping: c,
+            gradient,
+            next_gradient,
+            positions,
+            velocities,
+            ready,
+            parallel,
+            partials,
+            renumbered,
+        } = self;
+        let (scheme, c) = (*scheme, *c);
+        let kernel = parallel.as_ref().expect("kernel_step needs the kernel");
+        let gravity: [f64; D] = network.gravity().try_into().expect("D components");
+        let (x, v, nodes) = match renumbered {
+            Some(r) => {
+                if !*ready {
+                    r.load::<D>(state);
+                }
+                let nodes = Nodes::<D> {
+                    dof_masses: &r.dof_masses,
+                    fixed: &r.fixed_nodes,
+                    gravity,
+                };
+                (&r.positions[..], &r.velocities[..], nodes)
+            }
+            None => {
+                let nodes = Nodes::<D> {
+                    dof_masses: network.dof_masses(),
+                    fixed: network.fixed_nodes(),
+                    gravity,
+                };
+                (&state.positions[..], &state.velocities[..], nodes)
+            }
+        };
+        if !*ready {
+            positions.copy_from_slice(x);
+            velocities.copy_from_slice(v);
+            if scheme == ExplicitScheme::Verlet {
+                kernel.gradient_into::<D>(x, gradient);
+            }
+        }
+        let buffers = StepBuffers {
+            x,
+            v,
+            x_new: positions,
+            v_new: velocities,
+            partials,
+        };
+        let (mut damping_work, finite_check) = match scheme {
+            ExplicitScheme::Verlet => {
+                fused_verlet::<D>(kernel, &nodes, buffers, gradient, next_gradient, dt, c)
+            }
+            _ => fused_euler::<D>(
+                kernel,
+                &nodes,
+                buffers,
+                gradient,
+                dt,
+                c,
+                scheme == ExplicitScheme::SymplecticEuler,
+            ),
+        };
+        if !finite_check.is_finite() {
+            // The buffers hold garbage now; the next step starts from the state again.
+            *ready = false;
+            return Err(StepError::NonFinite);
+        }
+        match renumbered {
+            Some(r) => {
+                damping_work = r.write_back::<D>(
+                    network,
+                    positions,
+                    velocities,
+                    state,
+                    kernel.block_nodes(),
+                    c,
+                    scheme,
+                    kernel.runs_in_parallel(),
+                );
+                std::mem::swap(&mut r.positions, positions);
+                std::mem::swap(&mut r.velocities, velocities);
+            }
+            None => {
+                std::mem::swap(&mut state.positions, positions);
+                std::mem::swap(&mut state.velocities, velocities);
+            }
+        }
+        if scheme == ExplicitScheme::Verlet {
+            std::mem::swap(gradient, next_gradient);
+        }
+        *ready = true;
+        state.time += dt;
+        state.dissipated += damping_work;
+        Ok(StepStats {
+            newton_iterations: 0,
+            damping_work,
+        })
+    }
+
+    /// A step without the kernel (networks whose node indices do not fit `u32`): the
+    /// serial scatter and plain loops over the free DOFs.
+    fn serial_step(
+        &mut self,
+        network: &Network,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepStats, StepError> {
         if !self.ready {
             self.positions.copy_from_slice(&state.positions);
             self.velocities.copy_from_slice(&state.velocities);
@@ -121,30 +328,6 @@ impl Integrator for Explicit {
             }
         }
         let c = self.damping;
-        if self.scheme != ExplicitScheme::Verlet {
-            if let Some(kernel) = &mut self.parallel {
-                let symplectic = self.scheme == ExplicitScheme::SymplecticEuler;
-                let buffers = EulerBuffers {
-                    x: &state.positions,
-                    v: &state.velocities,
-                    x_new: &mut self.positions,
-                    v_new: &mut self.velocities,
-                    gradient: &mut self.gradient,
-                    partials: &mut self.partials,
-                };
-                let (damping_work, finite_check) = match network.dim() {
-                    2 => fused_euler::<2>(kernel, network, buffers, dt, c, symplectic),
-                    _ => fused_euler::<3>(kernel, network, buffers, dt, c, symplectic),
-                };
-                return self.finish(state, dt, damping_work, finite_check);
-            }
-            elastic_gradient(
-                &mut self.parallel,
-                network,
-                &state.positions,
-                &mut self.gradient,
-            );
-        }
         let masses = network.dof_masses();
         let (x, v) = (&state.positions, &state.velocities);
         let mut damping_work = 0.0;
@@ -152,6 +335,7 @@ impl Integrator for Explicit {
         let mut finite_check = 0.0;
         match self.scheme {
             ExplicitScheme::ForwardEuler | ExplicitScheme::SymplecticEuler => {
+                elastic_gradient(&mut self.parallel, network, x, &mut self.gradient);
                 let symplectic = self.scheme == ExplicitScheme::SymplecticEuler;
                 for &dof in network.free_dofs() {
                     let a = force_per_mass(network, &self.gradient, dof) - c * v[dof];
@@ -190,21 +374,7 @@ impl Integrator for Explicit {
                 }
             }
         }
-        self.finish(state, dt, damping_work, finite_check)
-    }
-}
-
-impl Explicit {
-    /// Swaps the new state in if `finite_check` (a sum over it) is finite.
-    fn finish(
-        &mut self,
-        state: &mut State,
-        dt: f64,
-        damping_work: f64,
-        finite_check: f64,
-    ) -> Result<StepStats, StepError> {
         if !finite_check.is_finite() {
-            // The buffers hold garbage now; the next step starts from the state again.
             self.ready = false;
             return Err(StepError::NonFinite);
         }
@@ -223,18 +393,102 @@ impl Explicit {
     }
 }
 
-/// The state a fused Euler step reads and the buffers it writes.
-struct EulerBuffers<'a> {
+impl Renumbered {
+    /// The state's positions and velocities, renumbered, into `positions`/`velocities`.
+    fn load<const D: usize>(&mut self, state: &State) {
+        let old_of = &self.order.old_of;
+        for (field, from) in [
+            (&mut self.positions, &state.positions),
+            (&mut self.velocities, &state.velocities),
+        ] {
+            for (to, &old) in field.chunks_exact_mut(D).zip(old_of) {
+                to.copy_from_slice(&from[old as usize * D..][..D]);
+            }
+        }
+    }
+
+    /// Writes the new state (`x_new`, `v_new`, internal numbering) into `state` (user
+    /// numbering) and returns the step's damping work, summed over the free DOFs per
+    /// block of the user's numbering and then over the blocks in order: the sum, term
+    /// and order of an unrenumbered step, so the same bits.
+    #[allow(clippy::too_many_arguments)]
+    fn write_back<const D: usize>(
+        &mut self,
+        network: &Network,
+        x_new: &[f64],
+        v_new: &[f64],
+        state: &mut State,
+        block_nodes: usize,
+        c: f64,
+        scheme: ExplicitScheme,
+        parallel: bool,
+    ) -> f64 {
+        let (new_of, masses, fixed) = (
+            &self.order.new_of,
+            network.dof_masses(),
+            network.fixed_nodes(),
+        );
+        let verlet = scheme == ExplicitScheme::Verlet;
+        let chunk = block_nodes * D;
+        let one_block = |(block, ((x, v), partial)): WriteItem<'_>| {
+            let first = block * block_nodes;
+            let mut damping_work = 0.0;
+            for (k, (xo, vo)) in x.chunks_exact_mut(D).zip(v.chunks_exact_mut(D)).enumerate() {
+                let user = first + k;
+                let at = new_of[user] as usize * D;
+                let (xn, vn) = (&x_new[at..][..D], &v_new[at..][..D]);
+                // Undamped, every term is ±0 and the unrenumbered sum +0: no reads.
+                if c != 0.0 && !fixed[user] {
+                    for a in 0..D {
+                        let m = masses[user * D + a];
+                        damping_work += if verlet {
+                            c * m * 0.5 * (vo[a] + vn[a]) * (xn[a] - xo[a])
+                        } else {
+                            c * m * vo[a] * (xn[a] - xo[a])
+                        };
+                    }
+                }
+                xo.copy_from_slice(xn);
+                vo.copy_from_slice(vn);
+            }
+            *partial = damping_work;
+        };
+        if parallel {
+            state
+                .positions
+                .par_chunks_mut(chunk)
+                .zip(state.velocities.par_chunks_mut(chunk))
+                .zip(self.partials.par_iter_mut())
+                .enumerate()
+                .for_each(one_block);
+        } else {
+            state
+                .positions
+                .chunks_mut(chunk)
+                .zip(state.velocities.chunks_mut(chunk))
+                .zip(self.partials.iter_mut())
+                .enumerate()
+                .for_each(one_block);
+        }
+        self.partials.iter().fold(0.0, |w, p| w + p)
+    }
+}
+
+/// One block of the user's numbering in [`Renumbered::write_back`]: its index, its
+/// positions and velocities in the state, its damping work.
+type WriteItem<'a> = (usize, ((&'a mut [f64], &'a mut [f64]), &'a mut f64));
+
+/// The state a fused step reads and the buffers it writes.
+struct StepBuffers<'a> {
     x: &'a [f64],
     v: &'a [f64],
     x_new: &'a mut [f64],
     v_new: &'a mut [f64],
-    gradient: &'a mut [f64],
     partials: &'a mut [[f64; 2]],
 }
 
-/// One node block of the fused step: its index, its new positions, new velocities,
-/// gradient and partial sums.
+/// One node block of a fused pass: its index, then its chunks of two DOF vectors, a
+/// third, and its partial sums.
 type BlockItem<'a> = (
     usize,
     (
@@ -243,35 +497,65 @@ type BlockItem<'a> = (
     ),
 );
 
+/// Runs `one_block` on every node block (chunks of `chunk` DOFs of `a`, `b`, `c`, and
+/// one partial each), on rayon's threads when `parallel`.
+fn for_each_block<'a>(
+    parallel: bool,
+    chunk: usize,
+    (a, b, c): (&'a mut [f64], &'a mut [f64], &'a mut [f64]),
+    partials: &'a mut [[f64; 2]],
+    one_block: impl Fn(BlockItem<'_>) + Sync + Send,
+) {
+    if parallel {
+        a.par_chunks_mut(chunk)
+            .zip(b.par_chunks_mut(chunk))
+            .zip(c.par_chunks_mut(chunk))
+            .zip(partials.par_iter_mut())
+            .enumerate()
+            .for_each(one_block);
+    } else {
+        a.chunks_mut(chunk)
+            .zip(b.chunks_mut(chunk))
+            .zip(c.chunks_mut(chunk))
+            .zip(partials.iter_mut())
+            .enumerate()
+            .for_each(one_block);
+    }
+}
+
+/// The partial sums of the blocks, summed in block order (the same for any thread count).
+fn total(partials: &[[f64; 2]]) -> (f64, f64) {
+    partials
+        .iter()
+        .fold((0.0, 0.0), |(w, f), p| (w + p[0], f + p[1]))
+}
+
 /// Forward or symplectic Euler in one parallel pass over the node blocks of `kernel`: each
 /// block's gradient, then its free nodes' update (fixed nodes keep the values the buffers
 /// hold, the state's). Returns the damping work and the finite check, each summed per
 /// block and then over the blocks in order, so the same for any thread count.
 fn fused_euler<const D: usize>(
-    kernel: &mut ParallelGradient,
-    network: &Network,
-    buffers: EulerBuffers<'_>,
+    kernel: &ParallelGradient,
+    nodes: &Nodes<'_, D>,
+    buffers: StepBuffers<'_>,
+    gradient: &mut [f64],
     dt: f64,
     c: f64,
     symplectic: bool,
 ) -> (f64, f64) {
-    let EulerBuffers {
+    let StepBuffers {
         x,
         v,
         x_new,
         v_new,
-        gradient,
         partials,
     } = buffers;
-    let kernel = &*kernel;
-    let masses = network.dof_masses();
-    let fixed = network.fixed_nodes();
-    // `external_force(dof)` is `m g[dof % D]`: the same product, without the modulo.
-    let gravity: [f64; D] = network.gravity().try_into().expect("D components");
+    let (masses, fixed, gravity) = (nodes.dof_masses, nodes.fixed, nodes.gravity);
     let chunk = kernel.block_nodes() * D;
     let one_block = |(block, (((x_out, v_out), g_out), partial)): BlockItem<'_>| {
         kernel.block_gradient::<D>(block, x, g_out);
         let mut damping_work = 0.0;
+        // NaN and infinity propagate into this sum: one test covers the whole state.
         let mut finite_check = 0.0;
         let range = block * chunk..block * chunk + x_out.len();
         let (x, v, m) = (&x[range.clone()], &v[range.clone()], &masses[range]);
@@ -300,24 +584,117 @@ fn fused_euler<const D: usize>(
         }
         *partial = [damping_work, finite_check];
     };
-    if kernel.runs_in_parallel() {
-        x_new
+    let parallel = kernel.runs_in_parallel();
+    for_each_block(
+        parallel,
+        chunk,
+        (x_new, v_new, gradient),
+        partials,
+        one_block,
+    );
+    total(partials)
+}
+
+/// Velocity Verlet in two parallel passes over the node blocks of `kernel`: the half kick
+/// and drift of every free node (from the carried `gradient`), then each block's gradient
+/// at the new positions into `next_gradient` and its free nodes' second half kick, closed
+/// form in the damping. Returns the damping work and the finite check as [`fused_euler`].
+fn fused_verlet<const D: usize>(
+    kernel: &ParallelGradient,
+    nodes: &Nodes<'_, D>,
+    buffers: StepBuffers<'_>,
+    gradient: &mut [f64],
+    next_gradient: &mut [f64],
+    dt: f64,
+    c: f64,
+) -> (f64, f64) {
+    let StepBuffers {
+        x,
+        v,
+        x_new,
+        v_new,
+        partials,
+    } = buffers;
+    let (masses, fixed, gravity) = (nodes.dof_masses, nodes.fixed, nodes.gravity);
+    let block_nodes = kernel.block_nodes();
+    let chunk = block_nodes * D;
+    let parallel = kernel.runs_in_parallel();
+    let drift = |(block, (((x_out, v_out), g), _)): BlockItem<'_>| {
+        let range = block * chunk..block * chunk + x_out.len();
+        let (x, v, m) = (&x[range.clone()], &v[range.clone()], &masses[range]);
+        for (k, ((((xo, vo), (xn, vn)), mn), g)) in x_out
+            .chunks_exact_mut(D)
+            .zip(v_out.chunks_exact_mut(D))
+            .zip(x.chunks_exact(D).zip(v.chunks_exact(D)))
+            .zip(m.chunks_exact(D))
+            .zip(g.chunks_exact(D))
+            .enumerate()
+        {
+            if fixed[block * block_nodes + k] {
+                continue;
+            }
+            for a in 0..D {
+                let acc = (mn[a] * gravity[a] - g[a]) / mn[a] - c * vn[a];
+                let v_half = vn[a] + 0.5 * dt * acc;
+                vo[a] = v_half;
+                xo[a] = xn[a] + dt * v_half;
+            }
+        }
+    };
+    for_each_block(parallel, chunk, (x_new, v_new, gradient), partials, drift);
+    let x_new = &*x_new;
+    let kick = |(block, ((v_out, g_out), partial)): KickItem<'_>| {
+        kernel.block_gradient::<D>(block, x_new, g_out);
+        let mut damping_work = 0.0;
+        let mut finite_check = 0.0;
+        let range = block * chunk..block * chunk + v_out.len();
+        let (x, v, m, xs) = (
+            &x[range.clone()],
+            &v[range.clone()],
+            &masses[range.clone()],
+            &x_new[range],
+        );
+        for (k, ((((vo, (xn, vn)), mn), g), xs)) in v_out
+            .chunks_exact_mut(D)
+            .zip(x.chunks_exact(D).zip(v.chunks_exact(D)))
+            .zip(m.chunks_exact(D))
+            .zip(g_out.chunks_exact(D))
+            .zip(xs.chunks_exact(D))
+            .enumerate()
+        {
+            if fixed[block * block_nodes + k] {
+                continue;
+            }
+            for a in 0..D {
+                let v_half = vo[a];
+                let v_next = (v_half + 0.5 * dt * ((mn[a] * gravity[a] - g[a]) / mn[a]))
+                    / (1.0 + 0.5 * dt * c);
+                // Half the step under −c m vₙ, half under −c m vₙ₊₁.
+                damping_work += c * mn[a] * 0.5 * (vn[a] + v_next) * (xs[a] - xn[a]);
+                vo[a] = v_next;
+                finite_check += xs[a] + v_next;
+            }
+        }
+        *partial = [damping_work, finite_check];
+    };
+    if parallel {
+        v_new
             .par_chunks_mut(chunk)
-            .zip(v_new.par_chunks_mut(chunk))
-            .zip(gradient.par_chunks_mut(chunk))
+            .zip(next_gradient.par_chunks_mut(chunk))
             .zip(partials.par_iter_mut())
             .enumerate()
-            .for_each(one_block);
+            .for_each(kick);
     } else {
-        x_new
+        v_new
             .chunks_mut(chunk)
-            .zip(v_new.chunks_mut(chunk))
-            .zip(gradient.chunks_mut(chunk))
+            .zip(next_gradient.chunks_mut(chunk))
             .zip(partials.iter_mut())
             .enumerate()
-            .for_each(one_block);
+            .for_each(kick);
     }
-    partials
-        .iter()
-        .fold((0.0, 0.0), |(w, f), p| (w + p[0], f + p[1]))
+    total(partials)
 }
+
+/// One node block of Verlet's second pass: its index, its velocities, its gradient and
+/// its partial sums.
+type KickItem<'a> = (usize, ((&'a mut [f64], &'a mut [f64]), &'a mut [f64; 2]));

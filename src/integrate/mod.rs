@@ -13,7 +13,7 @@
 mod explicit;
 mod implicit;
 
-pub use explicit::{Explicit, ExplicitScheme};
+pub use explicit::{Explicit, ExplicitScheme, NodeOrder};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;

@@ -66,14 +66,24 @@ impl ParallelGradient {
     /// The node blocks of `network`. Panics if its node indices do not fit `u32` (see
     /// [`Self::for_network`]).
     pub fn new(network: &Network) -> Self {
+        Self::renumbered(network, None)
+    }
+
+    /// The node blocks of `network` with its nodes numbered by `new_of` (internal index
+    /// of each user node, [`super::renumber::Renumbering`]; `None`: as given). Positions
+    /// and gradients are then in the internal numbering; the springs keep their order, so
+    /// each node's gradient has the same bits in either numbering. Panics if the node
+    /// indices do not fit `u32`.
+    pub fn renumbered(network: &Network, new_of: Option<&[u32]>) -> Self {
         let nodes = network.node_count();
         assert!(u32::try_from(nodes).is_ok(), "node indices must fit u32");
         let block_nodes = block_size(nodes);
         let blocks = nodes.div_ceil(block_nodes);
         let springs = network.springs();
+        let index = |n: usize| new_of.map_or(n, |m| m[n] as usize);
         let mut counts = vec![0usize; blocks + 1];
         for s in springs {
-            let (bi, bj) = (s.i / block_nodes, s.j / block_nodes);
+            let (bi, bj) = (index(s.i) / block_nodes, index(s.j) / block_nodes);
             counts[bi + 1] += 1;
             if bj != bi {
                 counts[bj + 1] += 1;
@@ -87,15 +97,16 @@ impl ParallelGradient {
         let (mut first, mut second) = (vec![0u32; total], vec![0u32; total]);
         let (mut stiffness, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
         let mut spring = vec![0u32; total];
-        for (index, s) in springs.iter().enumerate() {
-            let (bi, bj) = (s.i / block_nodes, s.j / block_nodes);
+        for (number, s) in springs.iter().enumerate() {
+            let (i, j) = (index(s.i), index(s.j));
+            let (bi, bj) = (i / block_nodes, j / block_nodes);
             for b in [bi, bj].into_iter().take(if bi == bj { 1 } else { 2 }) {
                 let at = next[b];
-                first[at] = s.i as u32;
-                second[at] = s.j as u32;
+                first[at] = i as u32;
+                second[at] = j as u32;
                 stiffness[at] = s.stiffness;
                 rest_length[at] = s.rest_length;
-                spring[at] = u32::try_from(index).expect("spring indices fit u32");
+                spring[at] = u32::try_from(number).expect("spring indices fit u32");
                 next[b] += 1;
             }
         }
@@ -166,23 +177,26 @@ impl ParallelGradient {
 
     /// Writes `∇E(x)` (N) into `gradient` (all DOFs), one task per block.
     pub fn compute(&mut self, network: &Network, x: &[f64], gradient: &mut [f64]) {
-        fn inner<const D: usize>(this: &ParallelGradient, x: &[f64], gradient: &mut [f64]) {
-            let chunk = this.block_nodes * D;
-            if this.runs_in_parallel() {
-                gradient
-                    .par_chunks_mut(chunk)
-                    .enumerate()
-                    .for_each(|(block, out)| this.block_gradient::<D>(block, x, out));
-            } else {
-                for (block, out) in gradient.chunks_mut(chunk).enumerate() {
-                    this.block_gradient::<D>(block, x, out);
-                }
-            }
-        }
         assert_eq!(network.dim(), self.dim);
         match self.dim {
-            2 => inner::<2>(self, x, gradient),
-            _ => inner::<3>(self, x, gradient),
+            2 => self.gradient_into::<2>(x, gradient),
+            _ => self.gradient_into::<3>(x, gradient),
+        }
+    }
+
+    /// [`Self::compute`] in dimension `D`, with positions and gradient in this kernel's
+    /// numbering.
+    pub fn gradient_into<const D: usize>(&self, x: &[f64], gradient: &mut [f64]) {
+        let chunk = self.block_nodes * D;
+        if self.runs_in_parallel() {
+            gradient
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .for_each(|(block, out)| self.block_gradient::<D>(block, x, out));
+        } else {
+            for (block, out) in gradient.chunks_mut(chunk).enumerate() {
+                self.block_gradient::<D>(block, x, out);
+            }
         }
     }
 
@@ -335,6 +349,6 @@ fn lane_scales_sse2(
 /// Nodes per block for a network of `nodes` nodes: about 32 blocks (so that two or more
 /// threads share the work evenly from 1e4 springs up), between 256 and 8,192 nodes (a
 /// block's DOFs stay in the L2 cache, and few springs straddle two blocks).
-fn block_size(nodes: usize) -> usize {
+pub fn block_size(nodes: usize) -> usize {
     nodes.div_ceil(32).clamp(256, 8192)
 }

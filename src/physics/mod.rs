@@ -2,6 +2,7 @@
 
 pub mod assembly;
 pub mod gather;
+pub mod renumber;
 pub mod spring;
 
 pub use spring::HessianMode;
