@@ -6,7 +6,7 @@
 //! above [`RunOptions::energy_ceiling`] (checked every [`ENERGY_CHECK_INTERVAL`] steps and
 //! at the last). The error then carries the explicit stability limit `2/ω_max`.
 
-use crate::analysis::{self, Energies, StabilityLimit};
+use crate::analysis::{self, StabilityLimit};
 use crate::integrate::{Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
 use std::fmt;
@@ -456,7 +456,7 @@ fn run_steps(
         }
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
-                let energy = Energies::of(network, state).total();
+                let energy = analysis::total_for_divergence_check(network, state);
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
                         let _ = tally.keep(sink, k, state);
@@ -573,8 +573,9 @@ fn diverged(
     time: f64,
     dt: f64,
 ) -> impl FnOnce(DivergenceCause) -> RunError {
-    let initial_limit = analysis::stability_limit(network, network.initial_positions());
-    let last_limit = analysis::stability_limit(network, &state.positions)
+    let initial_limit =
+        analysis::bounded_spectrum::divergence_limit(network, network.initial_positions());
+    let last_limit = analysis::bounded_spectrum::divergence_limit(network, &state.positions)
         .filter(|_| state.time > 0.0)
         .map(|limit| (limit, state.time));
     move |cause| {

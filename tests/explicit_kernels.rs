@@ -536,3 +536,27 @@ fn auto_renumbers_scattered_numberings_only_and_follows_a_reset_state() {
     assert_eq!(bits(&a.positions), bits(&b.positions));
     assert_eq!(bits(&a.velocities), bits(&b.velocities));
 }
+
+#[test]
+fn the_divergence_checks_energy_is_the_same_for_any_thread_count_and_near_the_serial_sum() {
+    use springnet::analysis::{total_for_divergence_check, Energies};
+    // 160² shear sheet: 101,442 springs, seven leaves of the fixed summation tree.
+    let network = hanging_sheet(160, 160, 0.01, 1e3).unwrap();
+    let mut state = State::at_rest(&network);
+    state.positions = perturbed(&network);
+    state.velocities = (0..network.dof_count())
+        .map(|k| 1e-3 * (k % 11) as f64)
+        .collect();
+    let serial = Energies::of(&network, &state).total();
+    let totals: Vec<u64> = [1, 2, 3]
+        .into_iter()
+        .map(|t| with_threads(t, || total_for_divergence_check(&network, &state)).to_bits())
+        .collect();
+    assert!(totals.iter().all(|&t| t == totals[0]), "{totals:?}");
+    let total = f64::from_bits(totals[0]);
+    assert!(
+        (total - serial).abs() <= 1e-12 * serial.abs().max(1.0),
+        "{total} vs {serial}"
+    );
+    assert!(Energies::of(&network, &state).elastic > 0.0);
+}

@@ -250,6 +250,24 @@ pub fn explicit_check(network: &Network, x: &[f64], dt: f64) -> Option<Stability
     })
 }
 
+/// The stability limit a divergence message quotes, at positions `x`: Lanczos as
+/// [`stability_limit`](super::stability_limit) up to [`INFO_OMEGA_MIN_MAX_DOFS`] free
+/// DOFs, above them at most [`CHECK_LANCZOS_STEPS`] steps (a value of ω_max from below,
+/// so a `dt_crit` at or above the true one: a failed run's Δt above it was unstable for
+/// certain). `None` when nothing is free or nothing is stiff.
+pub fn divergence_limit(network: &Network, x: &[f64]) -> Option<StabilityLimit> {
+    let free = network.free_dofs().len();
+    if free <= INFO_OMEGA_MIN_MAX_DOFS {
+        return super::stability_limit(network, x);
+    }
+    let (omega, _) = bounded_max_angular_frequency(network, x, CHECK_LANCZOS_STEPS)?;
+    (omega > 0.0).then(|| StabilityLimit {
+        omega_max: omega,
+        dt_crit: 2.0 / omega,
+        source: LimitSource::Lanczos,
+    })
+}
+
 impl std::fmt::Display for StabilityLimit {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.source {

@@ -32,6 +32,17 @@ impl Energies {
     }
 }
 
+/// The mechanical energy of `state` (J) for the time loop's divergence check: `kinetic +
+/// elastic + gravity` as [`Energies::total`], with the elastic energy on rayon's threads
+/// ([`elastic_energy_in_chunks`](crate::physics::assembly::elastic_energy_in_chunks): the
+/// same bits for any thread count, possibly not those of [`Energies::of`] in the last
+/// place). energy.csv keeps [`Energies::of`].
+pub fn total_for_divergence_check(network: &Network, state: &State) -> f64 {
+    kinetic_energy(network, &state.velocities)
+        + crate::physics::assembly::elastic_energy_in_chunks(network, &state.positions)
+        + gravity_energy(network, &state.positions)
+}
+
 /// `½ Σ m v²` (J) for velocities `v` (all DOFs).
 pub fn kinetic_energy(network: &Network, v: &[f64]) -> f64 {
     0.5 * network

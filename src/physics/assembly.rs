@@ -6,7 +6,7 @@
 //! over the springs with no search and no allocation.
 
 use super::spring::{self, HessianMode};
-use crate::network::{Network, FIXED_DOF};
+use crate::network::{Network, Spring, FIXED_DOF};
 use faer::sparse::SymbolicSparseColMatRef;
 
 /// Marks a local entry of a spring that lands in the upper triangle or on a fixed DOF.
@@ -39,6 +39,38 @@ pub fn elastic_energy(network: &Network, x: &[f64]) -> f64 {
             .sum()
     }
     by_dim!(network, inner(network, x))
+}
+
+/// Springs summed serially at the leaves of [`elastic_energy_in_chunks`].
+const ENERGY_CHUNK: usize = 16_384;
+
+/// The elastic energy `Σ ½ k l ε²` (J) at `x` like [`elastic_energy`], on rayon's threads:
+/// the springs are halved (at multiples of 16,384) down to leaves summed in spring
+/// order, and each pair of halves is added left + right. The tree depends only on the
+/// spring count, so the result has the same bits for any thread count (not always those
+/// of `elastic_energy`'s one serial sum). No allocation.
+pub fn elastic_energy_in_chunks(network: &Network, x: &[f64]) -> f64 {
+    fn inner<const D: usize>(springs: &[Spring], x: &[f64], parallel: bool) -> f64 {
+        if springs.len() <= ENERGY_CHUNK {
+            return springs
+                .iter()
+                .map(|s| {
+                    spring::energy::<D>(s.stiffness, s.rest_length, node(x, s.i), node(x, s.j))
+                })
+                .sum();
+        }
+        let middle = springs.len().div_ceil(2 * ENERGY_CHUNK) * ENERGY_CHUNK;
+        let (left, right) = springs.split_at(middle);
+        let (left, right) = if parallel {
+            rayon::join(|| inner::<D>(left, x, true), || inner::<D>(right, x, true))
+        } else {
+            (inner::<D>(left, x, false), inner::<D>(right, x, false))
+        };
+        left + right
+    }
+    let springs = network.springs();
+    let parallel = springs.len() >= 4 * ENERGY_CHUNK;
+    by_dim!(network, inner(springs, x, parallel))
 }
 
 /// Gravitational potential energy `−Σ m g·x` of all nodes at positions `x` (J).
