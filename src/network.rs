@@ -144,6 +144,20 @@ pub enum NetworkError {
         /// The number of nodes.
         nodes: usize,
     },
+    /// The initial velocities are not one vector per node.
+    #[error("{found} initial velocity components given for {expected} DOFs; give one per DOF")]
+    VelocitiesLength {
+        /// The number of DOFs.
+        expected: usize,
+        /// The number of components given.
+        found: usize,
+    },
+    /// An initial velocity is NaN or infinite.
+    #[error("node {node} has a non-finite initial velocity")]
+    NonFiniteVelocity {
+        /// The node.
+        node: usize,
+    },
     /// Gravity has the wrong number of components or a non-finite one.
     #[error(
         "gravity must be {expected} finite numbers (m/s²) for a {expected}D network, got {}",
@@ -172,6 +186,8 @@ pub struct Network {
     dof_masses: Vec<f64>,
     free_index: Vec<u32>,
     free_dofs: Vec<usize>,
+    /// Initial velocities (m/s, all DOFs, 0 on held ones); `None`: at rest.
+    initial_velocities: Option<Vec<f64>>,
 }
 
 impl Network {
@@ -209,7 +225,34 @@ impl Network {
             dof_masses,
             free_index,
             free_dofs,
+            initial_velocities: None,
         })
+    }
+
+    /// The network starting with `velocities` (m/s, flat like the positions) instead of
+    /// at rest. Held DOFs do not move: their components are set to 0.
+    pub fn with_initial_velocities(
+        mut self,
+        mut velocities: Vec<f64>,
+    ) -> Result<Self, NetworkError> {
+        if velocities.len() != self.dof_count() {
+            return Err(NetworkError::VelocitiesLength {
+                expected: self.dof_count(),
+                found: velocities.len(),
+            });
+        }
+        if let Some(at) = velocities.iter().position(|v| !v.is_finite()) {
+            return Err(NetworkError::NonFiniteVelocity {
+                node: at / self.dim,
+            });
+        }
+        for (v, &index) in velocities.iter_mut().zip(&self.free_index) {
+            if index == FIXED_DOF {
+                *v = 0.0;
+            }
+        }
+        self.initial_velocities = Some(velocities);
+        Ok(self)
     }
 
     /// Spatial dimension, 2 or 3.
@@ -243,6 +286,10 @@ impl Network {
     /// Whether each node is fixed.
     pub fn fixed_nodes(&self) -> &[bool] {
         &self.fixed_nodes
+    }
+    /// The initial velocities (m/s, all DOFs), if the network does not start at rest.
+    pub fn initial_velocities(&self) -> Option<&[f64]> {
+        self.initial_velocities.as_deref()
     }
     /// Gravity in m/s².
     pub fn gravity(&self) -> &[f64] {

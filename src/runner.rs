@@ -352,7 +352,7 @@ impl EnergyReference {
                 reference::QUICK_ITERATIONS,
             )
         });
-        let initial = State::at_rest(network);
+        let initial = State::initial(network);
         let start_energy = Energies::of(network, &initial).total();
         let available = match &equilibrium {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
@@ -453,7 +453,7 @@ impl<'n> Writers<'n> {
             false => None,
         };
         Ok(Self {
-            start: State::at_rest(network),
+            start: State::initial(network),
             start_step: 0,
             frames,
             energies,

@@ -160,6 +160,16 @@ impl State {
             dissipated: 0.0,
         }
     }
+
+    /// The network at `t = 0`: its initial positions and its initial velocities (at
+    /// rest where it has none, [`Network::initial_velocities`]).
+    pub fn initial(network: &Network) -> Self {
+        let mut state = Self::at_rest(network);
+        if let Some(velocities) = network.initial_velocities() {
+            state.velocities.copy_from_slice(velocities);
+        }
+        state
+    }
 }
 
 /// What one step took.

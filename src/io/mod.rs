@@ -178,7 +178,9 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 /// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
+    let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
+    warnings.append(&mut velocity_warnings);
     warnings.extend(springless_nodes(scenario, &network, &node_lines));
     warnings.extend(crate::warnings::structural(&network));
     Ok(LoadedNetwork { network, warnings })
@@ -313,6 +315,122 @@ fn springless_nodes(scenario: &Scenario, network: &Network, node_lines: &[usize]
     warnings
 }
 
+/// `network` with the scenario's initial velocities (`velocity` or `velocities`), and a
+/// warning for held nodes given a velocity in the file (it is ignored: they do not move).
+fn initial_velocities(
+    scenario: &Scenario,
+    network: Network,
+) -> Result<(Network, Vec<Warning>), InputError> {
+    let (dim, nodes) = (network.dim(), network.node_count());
+    let (velocities, lines) = match (&scenario.velocity, &scenario.velocities) {
+        (None, None) => return Ok((network, Vec::new())),
+        (Some(velocity), _) => {
+            if velocity.len() != dim {
+                return Err(scenario.setting_error(
+                    "velocity",
+                    format!(
+                        "{} components given for a {dim}D network: give [vx, vy{}] (m/s)",
+                        velocity.len(),
+                        if dim == 3 { ", vz" } else { "" }
+                    ),
+                ));
+            }
+            (velocity.repeat(nodes), None)
+        }
+        (None, Some(path)) => {
+            let file = text::read_velocities(open(path)?, path)?;
+            if file.dim != dim {
+                return Err(InputError::at(
+                    path,
+                    file.lines[0],
+                    None,
+                    format!(
+                        "found {} components, but the network is {dim}D (`{}`): give `vx vy{}` \
+                         (m/s) per line",
+                        file.dim,
+                        scenario.nodes.display(),
+                        if dim == 3 { " vz" } else { "" }
+                    ),
+                ));
+            }
+            let rows = file.lines.len();
+            if rows > nodes {
+                return Err(InputError::at(
+                    path,
+                    file.lines[nodes],
+                    None,
+                    format!(
+                        "row {} of a velocities file for {nodes} nodes (`{}`): give one row \
+                         per node, in node order",
+                        nodes + 1,
+                        scenario.nodes.display()
+                    ),
+                ));
+            }
+            if rows < nodes {
+                return Err(InputError::file(
+                    path,
+                    format!(
+                        "{rows} rows for {nodes} nodes (`{}`): give one row per node, in \
+                         node order",
+                        scenario.nodes.display()
+                    ),
+                ));
+            }
+            (file.positions, Some((path, file.lines)))
+        }
+    };
+    let mut warnings = Vec::new();
+    if let Some((path, lines)) = &lines {
+        let moving_held: Vec<usize> = (0..nodes)
+            .filter(|&n| {
+                (0..dim).any(|a| {
+                    network.free_index()[n * dim + a] == crate::network::FIXED_DOF
+                        && velocities[n * dim + a] != 0.0
+                })
+            })
+            .collect();
+        if let Some(&first) = moving_held.first() {
+            let listed: Vec<String> = moving_held
+                .iter()
+                .take(LISTED)
+                .map(usize::to_string)
+                .collect();
+            let more = match moving_held.len().saturating_sub(LISTED) {
+                0 => String::new(),
+                more => format!(" and {more} more"),
+            };
+            warnings.push(
+                InputWarning {
+                    location: Location::File {
+                        path: path.to_path_buf(),
+                        line: Some(lines[first]),
+                        column: None,
+                    },
+                    message: format!(
+                        "held node(s) {}{more} are given a velocity: it is ignored, held DOFs \
+                         do not move",
+                        listed.join(", ")
+                    ),
+                }
+                .into(),
+            );
+        }
+    }
+    let network = network
+        .with_initial_velocities(velocities)
+        .map_err(|error| {
+            let message = error.to_string();
+            match (&error, &lines) {
+                (NetworkError::NonFiniteVelocity { node }, Some((path, lines))) => {
+                    InputError::at(path, lines[*node], None, message)
+                }
+                _ => scenario.setting_error("velocity", message),
+            }
+        })?;
+    Ok((network, warnings))
+}
+
 /// The network of a scenario with the file line of every node and spring.
 fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), InputError> {
     let nodes = text::read_nodes(open(&scenario.nodes)?, &scenario.nodes)?;
@@ -371,6 +489,9 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
                 None => scenario.setting_error("mass", message),
             },
             NetworkError::FixedOutOfRange { .. } => scenario.setting_error("fixed", message),
+            NetworkError::VelocitiesLength { .. } | NetworkError::NonFiniteVelocity { .. } => {
+                scenario.setting_error("velocity", message)
+            }
             NetworkError::Gravity { .. } => scenario.setting_error("gravity", message),
             NetworkError::Dimension(_)
             | NetworkError::NoNodes

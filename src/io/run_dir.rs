@@ -153,13 +153,16 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
             .replacen("Scenario01", "Scenario", 1)
             .as_bytes(),
     );
-    if let Some(newer) = settings_since_01(scenario) {
+    if let Some(newer) = settings_since_01(&scenario.without_further_input_paths()) {
         hash.write(newer.as_bytes());
     }
     hash.write_file(&scenario.nodes)?;
     hash.write_file(&scenario.springs)?;
     if let MassSpec::File(path) = scenario.mass_spec() {
         hash.write_file(&path)?;
+    }
+    for path in scenario.further_inputs() {
+        hash.write_file(path)?;
     }
     Ok(format!("{:016x}", hash.0))
 }

@@ -75,6 +75,15 @@ pub struct Scenario {
     /// Accept springs that join the same two nodes (their stiffnesses add).
     #[serde(default)]
     pub allow_duplicate_springs: bool,
+    /// The same initial velocity (m/s) for every free node, `[vx, vy]` or `[vx, vy, vz]`;
+    /// not with `velocities`. `None` (and no `velocities`): the network starts at rest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// An initial velocities file: one `vx vy` (2D) or `vx vy vz` (3D) row (m/s) per node,
+    /// in node order, like the nodes file; not with `velocity`. A held node's row is
+    /// ignored (a warning says so where it is not zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocities: Option<PathBuf>,
     /// `[time]`: required by every method but `static`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<TimeSettings>,
@@ -308,6 +317,19 @@ pub struct Overrides {
     /// Gravity in m/s², comma-separated [default: 0,-9.81 in 2D; 0,0,-9.81 in 3D].
     #[arg(long, value_delimiter = ',')]
     pub gravity: Option<Vec<f64>>,
+    /// The same initial velocity for every free node in m/s, comma-separated, e.g. 1,0
+    /// [default: at rest].
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "velocities"
+    )]
+    pub velocity: Option<Vec<f64>>,
+    /// Initial velocities file: `vx vy` (2D) or `vx vy vz` (3D) per line in m/s, one
+    /// line per node, like the nodes file.
+    #[arg(long)]
+    pub velocities: Option<PathBuf>,
     /// Newton tolerance on the 2-norm of the free residual force, in N [default: 1e-6].
     #[arg(long)]
     pub tolerance: Option<f64>,
@@ -588,6 +610,24 @@ impl Scenario {
                 &Some(flags.gravity.clone()),
             );
         }
+        if flags.velocity.is_some() {
+            self.velocities = None;
+            given.set(
+                "--velocity",
+                "velocity",
+                &mut self.velocity,
+                &Some(flags.velocity.clone()),
+            );
+        }
+        if flags.velocities.is_some() {
+            self.velocity = None;
+            given.set(
+                "--velocities",
+                "velocities",
+                &mut self.velocities,
+                &Some(flags.velocities.clone()),
+            );
+        }
         self.set_by_flags = given.0;
     }
 
@@ -635,6 +675,7 @@ impl Scenario {
             nodes: absolute(&self.nodes),
             springs: absolute(&self.springs),
             masses: self.masses.as_deref().map(absolute),
+            velocities: self.velocities.as_deref().map(absolute),
             ..self.clone()
         }
     }
@@ -668,6 +709,14 @@ impl Scenario {
                 "give either `mass` (the same for every node) or `masses` (a file), not both",
             ));
         }
+        if scenario.velocity.is_some() && scenario.velocities.is_some() {
+            return Err(InputError::setting(
+                Some(path),
+                "velocities",
+                "give either `velocity` (the same for every free node) or `velocities` (a \
+                 file), not both",
+            ));
+        }
         let method = scenario.integrator.method;
         if scenario.time.is_none() && method != Method::Static {
             return Err(InputError::setting(
@@ -683,6 +732,7 @@ impl Scenario {
         scenario.nodes = base.join(&scenario.nodes);
         scenario.springs = base.join(&scenario.springs);
         scenario.masses = scenario.masses.map(|file| base.join(file));
+        scenario.velocities = scenario.velocities.map(|file| base.join(file));
         // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
         // `homework-b`), else the file's stem.
         if scenario.name.is_empty() {
@@ -727,6 +777,22 @@ impl Scenario {
         match &self.masses {
             Some(file) => MassSpec::File(file.clone()),
             None => MassSpec::Uniform(self.mass.unwrap_or(DEFAULT_MASS)),
+        }
+    }
+
+    /// The input files beyond the nodes, springs and masses files (the initial
+    /// velocities), whose contents the fingerprint hashes.
+    pub fn further_inputs(&self) -> Vec<&Path> {
+        self.velocities.iter().map(PathBuf::as_path).collect()
+    }
+
+    /// The scenario with the paths of [`further_inputs`](Self::further_inputs) emptied:
+    /// where they lie is not a setting (their contents are hashed instead), so a run
+    /// resumed from its folder's absolute paths keeps its fingerprint.
+    pub fn without_further_input_paths(&self) -> Self {
+        Self {
+            velocities: self.velocities.as_ref().map(|_| PathBuf::new()),
+            ..self.clone()
         }
     }
 
@@ -829,6 +895,17 @@ impl Scenario {
             if !(mass.is_finite() && mass > 0.0) {
                 return Err(self.invalid("mass", mass, "it must be a finite number > 0 (kg)"));
             }
+        }
+        if let Some(v) = self
+            .velocity
+            .as_ref()
+            .filter(|v| v.iter().any(|c| !c.is_finite()))
+        {
+            return Err(self.invalid(
+                "velocity",
+                format!("{v:?}"),
+                "every component must be a finite number (m/s)",
+            ));
         }
         Ok(())
     }

@@ -269,18 +269,72 @@ pub struct NodesFile {
 
 /// Reads a nodes file: `x, y` or `x, y, z` per line, the same on every line.
 pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, InputError> {
+    read_vectors(reader, path, &NODE_ROWS)
+}
+
+/// Reads a velocities file: `vx, vy` or `vx, vy, vz` (m/s) per line, one line per node,
+/// in the nodes file's format. That the rows match the nodes is checked by
+/// [`crate::io::load`].
+pub fn read_velocities<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, InputError> {
+    read_vectors(reader, path, &VELOCITY_ROWS)
+}
+
+/// What the rows of a file of one 2D or 3D vector per node are called in its errors.
+struct VectorRows {
+    /// The records, as the memory budget names them.
+    what: &'static str,
+    /// One record, as the messages name it.
+    one: &'static str,
+    /// The components' names.
+    axes: [&'static str; 3],
+    /// The unit.
+    unit: &'static str,
+    /// What the components are called together.
+    parts: &'static str,
+}
+
+const NODE_ROWS: VectorRows = VectorRows {
+    what: "nodes",
+    one: "node",
+    axes: ["x", "y", "z"],
+    unit: "m",
+    parts: "coordinates",
+};
+
+const VELOCITY_ROWS: VectorRows = VectorRows {
+    what: "velocities",
+    one: "velocity",
+    axes: ["vx", "vy", "vz"],
+    unit: "m/s",
+    parts: "components",
+};
+
+/// Reads one 2D or 3D vector per line, the same dimension on every line.
+fn read_vectors<R: BufRead>(
+    reader: R,
+    path: &Path,
+    rows: &VectorRows,
+) -> Result<NodesFile, InputError> {
+    let VectorRows {
+        what,
+        one,
+        axes,
+        unit,
+        parts,
+    } = rows;
+    let [ax, ay, az] = axes;
     let mut nodes = NodesFile {
         dim: 0,
         positions: Vec::new(),
         lines: Vec::new(),
     };
     let mut first_line = 0;
-    read_records(reader, path, "nodes", |line, record| {
+    read_records(reader, path, what, |line, record| {
         let n = record.len();
         if nodes.dim == 0 {
             if n != 2 && n != 3 {
                 return Err(FieldError::line(format!(
-                    "found {}; a node is `x y` (2D) or `x y z` (3D), in m",
+                    "found {}; a {one} is `{ax} {ay}` (2D) or `{ax} {ay} {az}` (3D), in {unit}",
                     fields(n)
                 )));
             }
@@ -288,16 +342,15 @@ pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, Input
             first_line = line;
         } else if n != nodes.dim {
             return Err(FieldError::line(format!(
-                "found {}, but line {first_line} has {}: every node needs the same \
-                 number of coordinates ({} for this {}D network)",
+                "found {}, but line {first_line} has {}: every {one} needs the same \
+                 number of {parts} ({} for this {}D network)",
                 fields(n),
                 nodes.dim,
                 nodes.dim,
                 nodes.dim
             )));
         }
-        for k in 0..n {
-            let axis = ["x", "y", "z"][k];
+        for (k, axis) in axes.iter().enumerate().take(n) {
             nodes.positions.push(record.number(k, axis)?);
         }
         nodes.lines.push(line);
@@ -306,8 +359,10 @@ pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, Input
     if nodes.lines.is_empty() {
         return Err(InputError::file(
             path,
-            "no nodes: the file is empty or holds only comments; expected one `x y` (2D) or \
-             `x y z` (3D) line per node",
+            format!(
+                "no {what}: the file is empty or holds only comments; expected one `{ax} {ay}` \
+                 (2D) or `{ax} {ay} {az}` (3D) line per node"
+            ),
         ));
     }
     Ok(nodes)
