@@ -353,7 +353,7 @@ impl EnergyReference {
                 reference::QUICK_ITERATIONS,
             )
         });
-        let initial = State::at_rest(network);
+        let initial = State::initial(network);
         let start_energy = Energies::of(network, &initial).total();
         let available = match &equilibrium {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
@@ -459,7 +459,7 @@ impl<'n> Writers<'n> {
             false => None,
         };
         Ok(Self {
-            start: State::at_rest(network),
+            start: State::initial(network),
             start_step: 0,
             frames,
             energies,

@@ -13,7 +13,7 @@
 mod explicit;
 mod implicit;
 
-pub use explicit::{Explicit, ExplicitScheme};
+pub use explicit::{Explicit, ExplicitScheme, NodeOrder};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
@@ -159,6 +159,16 @@ impl State {
             velocities: vec![0.0; network.dof_count()],
             dissipated: 0.0,
         }
+    }
+
+    /// The network at `t = 0`: its initial positions and its initial velocities (at
+    /// rest where it has none, [`Network::initial_velocities`]).
+    pub fn initial(network: &Network) -> Self {
+        let mut state = Self::at_rest(network);
+        if let Some(velocities) = network.initial_velocities() {
+            state.velocities.copy_from_slice(velocities);
+        }
+        state
     }
 }
 
