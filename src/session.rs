@@ -102,7 +102,7 @@ impl Session {
         let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
         let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;
         Ok(Self {
-            state: State::at_rest(&network),
+            state: State::initial(&network),
             scenario: scenario.clone(),
             network,
             warnings: loaded.warnings,

@@ -199,3 +199,18 @@ fn a_run_to_an_end_off_the_grid_shortens_its_last_step_as_the_cli_does() {
     ));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn initial_velocities_from_the_scenario_start_the_session_as_they_start_the_cli() {
+    let mut scenario = homework_b();
+    scenario.velocity = Some(vec![0.5, -0.25]);
+    scenario.time = Some(springnet::io::scenario::TimeSettings { dt: 0.1, end: 5.0 });
+    let out = tempdir("session-velocity");
+    let cli = run_scenario(&scenario, &out).unwrap();
+    let mut session = Session::new(&scenario).unwrap();
+    assert_eq!(session.state().velocities[2..4], [0.5, -0.25]);
+    let run = session.run(5.0, 1, &Hooks::default()).unwrap();
+    assert_eq!(run.summary.final_state, cli.summary.final_state);
+    assert_eq!(run.summary.energy, cli.summary.energy);
+    let _ = std::fs::remove_dir_all(&out);
+}

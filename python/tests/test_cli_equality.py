@@ -93,3 +93,15 @@ def test_a_scenario_key_reaches_the_core_unchanged(cli):
     assert "dissipated" in res.energy and res.energy["dissipated"][-1] > 0
     with pytest.raises(sn.InputError, match="unknown field `tolerence`"):
         sn.Simulation(network_b(), dt=0.1, tolerence=1e-6)
+
+
+def test_a_key_added_to_the_scenario_since_is_a_keyword_with_no_python_change(cli):
+    """`velocity` (initial velocities, added by the loads work after this package was
+    written) reaches the core as a top-level key, and the run equals the CLI's."""
+    out = cli(EXAMPLES / "homework-b" / "scenario.toml", "--velocity", "0.5,-0.25", "--method", "newmark")
+    t_cli, x_cli = read(out, "trajectory")
+    _, v_cli = read(out, "velocity")
+    res = sn.Simulation(network_b(), method="newmark", dt=0.1, velocity=[0.5, -0.25]).run(100.0)
+    assert np.array_equal(res.x.reshape(len(res.t), -1), x_cli)
+    assert np.array_equal(res.v.reshape(len(res.t), -1), v_cli)
+    assert res.v[0, 1].tolist() == [0.5, -0.25] and res.v[0, 0].tolist() == [0.0, 0.0]  # node 0 is fixed
