@@ -2,6 +2,7 @@
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -29,32 +30,39 @@ def sheet(binary, work, side):
     return case / "scenario.toml"
 
 
+def children_cpu():
+    """User + system CPU seconds of the finished child processes so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def springnet(binary, scenario, steps, threads, out):
-    """(seconds per step of the time loop, whole-process seconds, final positions)."""
+    """(seconds per step of the time loop, whole-process seconds, final positions,
+    whole-process CPU seconds)."""
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), children_cpu()
     subprocess.run([str(binary), "run", str(scenario), "--method", "symplectic-euler",
                     "--dt", str(DT), "--t-end", repr(steps * DT), "--every", str(10 ** 9),
                     "--no-energy", "--no-plots", "-q", "--force", "--out", str(out)],
                    check=True, stdout=subprocess.DEVNULL, env=env)
-    whole = time.perf_counter() - start
+    whole, cpu = time.perf_counter() - start, children_cpu() - cpu
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] == steps, summary["steps"]
     positions = np.array(summary["final"]["positions"]).reshape(-1)
-    return summary["wall_seconds"] / steps, whole, positions
+    return summary["wall_seconds"] / steps, whole, positions, cpu
 
 
 def peer(command, threads, scenario, steps, out):
     """(median in-process seconds per step over ten batches, whole-process seconds,
-    final positions) of a peer, or of springnet's `explicit_steps` example timed the
-    same way."""
+    final positions, whole-process CPU seconds) of a peer, or of springnet's
+    `explicit_steps` example timed the same way."""
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), children_cpu()
     subprocess.run([*command, str(scenario), str(steps), repr(DT), str(out)], env=env,
                    check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    whole = time.perf_counter() - start
+    whole, cpu = time.perf_counter() - start, children_cpu() - cpu
     result = json.loads(Path(out).read_text())
-    return result["median_seconds_per_step"], whole, np.array(result["positions"])
+    return result["median_seconds_per_step"], whole, np.array(result["positions"]), cpu
 
 
 def main():
@@ -94,13 +102,13 @@ def main():
         if side in with_peers:
             programs.update({name: ("peer", spec) for name, spec in peers.items()})
         # Agreement before timing: AGREE_STEPS steps from rest, final positions.
-        _, _, reference = springnet(binary, scenario, AGREE_STEPS, 1, work / "agree")
+        _, _, reference, _ = springnet(binary, scenario, AGREE_STEPS, 1, work / "agree")
         agreement = {}
         for name, (kind, spec) in programs.items():
             if kind == "springnet":
-                _, _, p = springnet(binary, scenario, AGREE_STEPS, spec, work / "agree-t")
+                _, _, p, _ = springnet(binary, scenario, AGREE_STEPS, spec, work / "agree-t")
             else:
-                _, _, p = peer(spec[0], spec[1], scenario, AGREE_STEPS, work / "agree.json")
+                _, _, p, _ = peer(spec[0], spec[1], scenario, AGREE_STEPS, work / "agree.json")
             agreement[name] = float(np.abs(p - reference).max())
             if agreement[name] > AGREE:
                 sys.exit(f"{name} disagrees with springnet by {agreement[name]} m on {side}²")
@@ -110,17 +118,21 @@ def main():
         timings = {name: [] for name in programs}
         in_loop = {name: [] for name in programs}
         wholes = {name: [] for name in programs}
+        cpus = {name: [] for name in programs}
         for _ in range(args.rounds):
             for name, (kind, spec) in programs.items():
                 runs = []
                 for count in (short, steps):
                     if kind == "springnet":
-                        loop, whole, _ = springnet(binary, scenario, count, spec, work / "timed")
+                        loop, whole, _, cpu = springnet(binary, scenario, count, spec,
+                                                        work / "timed")
                     else:
-                        loop, whole, _ = peer(spec[0], spec[1], scenario, count,
-                                              work / "timed.json")
-                    runs.append((loop, whole))
+                        loop, whole, _, cpu = peer(spec[0], spec[1], scenario, count,
+                                                   work / "timed.json")
+                    runs.append((loop, whole, cpu))
                 timings[name].append((runs[1][1] - runs[0][1]) / (steps - short))
+                # CPU time (all threads) per step: robust to a loaded machine for 1 thread.
+                cpus[name].append((runs[1][2] - runs[0][2]) / (steps - short))
                 in_loop[name].append(runs[1][0])
                 wholes[name].append(runs[1][1])
         results[side] = {
@@ -128,6 +140,8 @@ def main():
             "agreement_m": agreement,
             "seconds_per_step": {n: statistics.median(t) for n, t in timings.items()},
             "all_seconds_per_step": timings,
+            "cpu_seconds_per_step": {n: statistics.median(t) for n, t in cpus.items()},
+            "all_cpu_seconds_per_step": cpus,
             "in_loop_seconds_per_step": {n: statistics.median(t) for n, t in in_loop.items()},
             "whole_process_seconds": {n: statistics.median(t) for n, t in wholes.items()},
             "load_after": os.getloadavg()[0],
@@ -135,6 +149,9 @@ def main():
         line = ", ".join(f"{n}: {springs / s / 1e6:.0f} M/s"
                          for n, s in results[side]["seconds_per_step"].items())
         print(f"{side}² ({springs} springs, {steps} steps): {line}", file=sys.stderr, flush=True)
+        line = ", ".join(f"{n}: {springs / s / 1e6:.0f} M/s"
+                         for n, s in results[side]["cpu_seconds_per_step"].items())
+        print(f"  by CPU time: {line}", file=sys.stderr, flush=True)
     out = root / "bench/explicit-results.json"
     out.write_text(json.dumps({"load": os.getloadavg(), "results": results}, indent=1))
     table(results)

@@ -205,11 +205,15 @@ fn soft_nodes(network: &Network) -> Vec<(usize, Vec<f64>)> {
         if network.fixed_nodes()[n] {
             continue;
         }
-        let block = faer::Mat::<f64>::from_fn(dim, dim, |a, b| blocks[n * dim * dim + a * dim + b]);
-        let trace: f64 = (0..dim).map(|a| block[(a, a)]).sum();
+        let own = &blocks[n * dim * dim..][..dim * dim];
+        let trace: f64 = (0..dim).map(|a| own[a * dim + a]).sum();
         if trace == 0.0 {
             continue; // no spring at all: a springless node, warned about by the loader
         }
+        if clearly_stiff(own, dim, trace) {
+            continue; // most nodes: no eigen-solve needed
+        }
+        let block = faer::Mat::<f64>::from_fn(dim, dim, |a, b| own[a * dim + b]);
         let Ok(eigen) = block.self_adjoint_eigen(faer::Side::Lower) else {
             continue;
         };
@@ -219,6 +223,29 @@ fn soft_nodes(network: &Network) -> Vec<(usize, Vec<f64>)> {
         }
     }
     soft
+}
+
+/// Whether the symmetric `dim × dim` block `own` (trace `trace`) has its smallest
+/// eigenvalue clearly above `soft_nodes`' threshold `1e-12 · trace`: a lower bound of it
+/// (2D: the closed form `(a + c)/2 − √(((a − c)/2)² + b²)`; 3D: Gershgorin's
+/// `minᵢ (aᵢᵢ − Σⱼ≠ᵢ |aᵢⱼ|)`) above `1e-10 · trace`, a margin far beyond any rounding,
+/// so the eigen-solve it saves would have found nothing.
+fn clearly_stiff(own: &[f64], dim: usize, trace: f64) -> bool {
+    let lower = if dim == 2 {
+        let (a, b, c) = (own[0], 0.5 * (own[1] + own[2]), own[3]);
+        0.5 * (a + c) - (0.5 * (a - c)).hypot(b)
+    } else {
+        (0..dim)
+            .map(|r| {
+                let off: f64 = (0..dim)
+                    .filter(|&k| k != r)
+                    .map(|k| own[r * dim + k].abs())
+                    .sum();
+                own[r * dim + r] - off
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    lower > 1e-10 * trace
 }
 
 /// [`soft_nodes`] as warnings: one each, or one for all beyond [`LISTED_SOFT_NODES`].

@@ -560,3 +560,41 @@ fn the_divergence_checks_energy_is_the_same_for_any_thread_count_and_near_the_se
     );
     assert!(Energies::of(&network, &state).elastic > 0.0);
 }
+
+#[test]
+fn soft_node_warnings_survive_the_eigen_solve_prefilter_in_2d_and_3d() {
+    use springnet::warnings::{structural, Warning};
+    let soft = |network: &Network| -> Vec<usize> {
+        structural(network)
+            .into_iter()
+            .flat_map(|w| match w {
+                Warning::NoStiffness { node, .. } => vec![node],
+                Warning::NoStiffnessNodes { first, .. } => first,
+                _ => vec![],
+            })
+            .collect()
+    };
+    // Stiff everywhere: a 3D lattice and a 2D shear sheet.
+    assert!(soft(&lattice([4, 4, 4], 0.1, 100.0, 5.0).network().unwrap()).is_empty());
+    assert!(soft(&hanging_sheet(12, 12, 0.1, 10.0).unwrap()).is_empty());
+    // A straight chain has no stiffness across it at rest: every free node is soft.
+    for dim in [2, 3] {
+        let positions: Vec<f64> = (0..4)
+            .flat_map(|n| {
+                let mut p = vec![0.0; dim];
+                p[0] = n as f64;
+                p
+            })
+            .collect();
+        let chain = Network::new(
+            dim,
+            positions,
+            &[(0, 1, 10.0), (1, 2, 20.0), (2, 3, 10.0)],
+            vec![1.0; 4],
+            &[0, 3],
+            default_gravity(dim),
+        )
+        .unwrap();
+        assert_eq!(soft(&chain), vec![1, 2], "{dim}D");
+    }
+}

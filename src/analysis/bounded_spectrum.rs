@@ -87,19 +87,7 @@ impl MassScaledStiffness {
         if !blocks.iter().all(|v| v.is_finite()) {
             return None;
         }
-        let fixed = network.fixed_nodes();
-        let inverse_sqrt_mass = network
-            .dof_masses()
-            .iter()
-            .enumerate()
-            .map(|(dof, m)| {
-                if fixed[dof / dim] {
-                    0.0
-                } else {
-                    m.sqrt().recip()
-                }
-            })
-            .collect();
+        let inverse_sqrt_mass = inverse_sqrt_masses(network);
         Some(Self {
             dim,
             blocks,
@@ -152,43 +140,6 @@ impl MassScaledStiffness {
         }
     }
 
-    /// `ω_G = √max_i Σⱼ |Aᵢⱼ|` (rad/s), the Gershgorin bound of `ω_max` (module docs).
-    /// Each free node's own block is summed before its absolute values are taken; the
-    /// coupling blocks are taken spring by spring (a duplicate spring makes the bound no
-    /// tighter, never wrong).
-    pub fn gershgorin_bound(&self) -> f64 {
-        let d = self.dim;
-        let nodes = self.inverse_sqrt_mass.len() / d;
-        let mut own = vec![0.0; nodes * d * d];
-        let mut coupling = vec![0.0; nodes * d];
-        let w = &self.inverse_sqrt_mass;
-        for ((h, &i), &j) in self
-            .blocks
-            .chunks_exact(d * d)
-            .zip(&self.first)
-            .zip(&self.second)
-        {
-            let (i, j) = (i as usize, j as usize);
-            for (n, m) in [(i, j), (j, i)] {
-                for (o, v) in own[n * d * d..][..d * d].iter_mut().zip(h) {
-                    *o += v;
-                }
-                for a in 0..d {
-                    let row: f64 = (0..d).map(|b| h[a * d + b].abs() * w[m * d + b]).sum();
-                    coupling[n * d + a] += row;
-                }
-            }
-        }
-        let mut largest: f64 = 0.0;
-        for &dof in &self.free {
-            let (n, a) = (dof / d, dof % d);
-            let block = &own[n * d * d..][..d * d];
-            let diagonal: f64 = (0..d).map(|b| block[a * d + b].abs() * w[n * d + b]).sum();
-            largest = largest.max(w[dof] * (diagonal + coupling[dof]));
-        }
-        largest.sqrt()
-    }
-
     /// `(ω_L, steps)`: the Lanczos estimate of `ω_max` (rad/s, from below) after at most
     /// `max_steps` steps, from the same deterministic start as the unbounded estimate.
     pub fn lanczos_omega_max(&mut self, max_steps: usize) -> Option<(f64, usize)> {
@@ -199,13 +150,83 @@ impl MassScaledStiffness {
     }
 }
 
+/// `ω_G = √max_i Σⱼ |Aᵢⱼ|` (rad/s), the Gershgorin bound of `ω_max` (module docs), at
+/// positions `x` in one pass over the springs, no spring block stored. Each free node's
+/// own block is summed before its absolute values are taken; the coupling blocks are
+/// taken spring by spring (a duplicate spring makes the bound no tighter, never wrong).
+/// `None` when a block is non-finite or a node index does not fit `u32`.
+fn streamed_gershgorin_bound(network: &Network, x: &[f64]) -> Option<f64> {
+    fn inner<const D: usize>(network: &Network, x: &[f64], w: &[f64]) -> Option<f64> {
+        let nodes = network.node_count();
+        let mut own = vec![0.0; nodes * D * D];
+        let mut coupling = vec![0.0; nodes * D];
+        let node = |n: usize| -> &[f64; D] { x[n * D..][..D].try_into().expect("whole nodes") };
+        let mut finite = true;
+        for s in network.springs() {
+            let h = hessian_block::<D>(
+                s.stiffness,
+                s.rest_length,
+                node(s.i),
+                node(s.j),
+                HessianMode::Projected,
+            );
+            finite &= h.iter().flatten().all(|v| v.is_finite());
+            for (n, m) in [(s.i, s.j), (s.j, s.i)] {
+                for a in 0..D {
+                    for b in 0..D {
+                        own[n * D * D + a * D + b] += h[a][b];
+                    }
+                }
+                for a in 0..D {
+                    let row: f64 = (0..D).map(|b| h[a][b].abs() * w[m * D + b]).sum();
+                    coupling[n * D + a] += row;
+                }
+            }
+        }
+        if !finite {
+            return None;
+        }
+        let mut largest: f64 = 0.0;
+        for &dof in network.free_dofs() {
+            let (n, a) = (dof / D, dof % D);
+            let block = &own[n * D * D..][..D * D];
+            let diagonal: f64 = (0..D).map(|b| block[a * D + b].abs() * w[n * D + b]).sum();
+            largest = largest.max(w[dof] * (diagonal + coupling[dof]));
+        }
+        Some(largest.sqrt())
+    }
+    u32::try_from(network.node_count()).ok()?;
+    let w = inverse_sqrt_masses(network);
+    match network.dim() {
+        2 => inner::<2>(network, x, &w),
+        _ => inner::<3>(network, x, &w),
+    }
+}
+
+/// `1/√m` per DOF, 0 on fixed DOFs.
+fn inverse_sqrt_masses(network: &Network) -> Vec<f64> {
+    let (dim, fixed) = (network.dim(), network.fixed_nodes());
+    network
+        .dof_masses()
+        .iter()
+        .enumerate()
+        .map(|(dof, m)| {
+            if fixed[dof / dim] {
+                0.0
+            } else {
+                m.sqrt().recip()
+            }
+        })
+        .collect()
+}
+
 /// The Gershgorin bound `ω_G ≥ ω_max` (rad/s) at positions `x`, in one pass over the
 /// springs; `None` when no DOF is free or a value is non-finite.
 pub fn max_angular_frequency_bound(network: &Network, x: &[f64]) -> Option<f64> {
     if network.free_dofs().is_empty() {
         return None;
     }
-    let bound = MassScaledStiffness::new(network, x)?.gershgorin_bound();
+    let bound = streamed_gershgorin_bound(network, x)?;
     bound.is_finite().then_some(bound)
 }
 
@@ -230,8 +251,8 @@ pub fn explicit_check(network: &Network, x: &[f64], dt: f64) -> Option<Stability
     if network.free_dofs().is_empty() {
         return None;
     }
-    let mut operator = MassScaledStiffness::new(network, x)?;
-    let bound = operator.gershgorin_bound();
+    // The bound streams over the springs; the stored blocks only if Lanczos is needed.
+    let bound = streamed_gershgorin_bound(network, x)?;
     if !(bound.is_finite() && bound > 0.0) {
         return None;
     }
@@ -242,7 +263,8 @@ pub fn explicit_check(network: &Network, x: &[f64], dt: f64) -> Option<Stability
             source: LimitSource::GershgorinBound,
         });
     }
-    let (omega, _) = operator.lanczos_omega_max(CHECK_LANCZOS_STEPS)?;
+    let (omega, _) =
+        MassScaledStiffness::new(network, x)?.lanczos_omega_max(CHECK_LANCZOS_STEPS)?;
     (omega > 0.0).then(|| StabilityLimit {
         omega_max: omega,
         dt_crit: 2.0 / omega,
@@ -348,7 +370,7 @@ pub fn info_estimates(
     let free = network.free_dofs().len();
     let mut operator = MassScaledStiffness::new(network, x);
     let max = operator.as_mut().and_then(|a| a.lanczos_omega_max(limit));
-    let bound = operator.as_ref().map(MassScaledStiffness::gershgorin_bound);
+    let bound = streamed_gershgorin_bound(network, x);
     let with_min = full_spectrum || free <= INFO_OMEGA_MIN_MAX_DOFS;
     let min = with_min
         .then(|| bounded_min_angular_frequency(network, x, limit))
