@@ -193,6 +193,9 @@ pub fn compare(
                 .then(b.order(scenario).cmp(&a.order(scenario)))
         })
         .expect("entries is not empty");
+    // One writer per folder: each run also locks its own subfolder.
+    let _lock = crate::io::lock::OutputLock::acquire(out_dir)
+        .map_err(|e| CompareError::Invalid(e.to_string()))?;
     claim_folder(out_dir, control.force)?;
     let mut rows = Vec::with_capacity(entries.len());
     let mut network = None;

@@ -357,6 +357,9 @@ impl Generated {
     /// `force`, and where one is a symbolic link.
     pub fn write(&self, dir: &Path, name: &str, dt: f64, end: f64, force: bool) -> io::Result<()> {
         let names = GENERATED_FILES.map(String::from);
+        // One writer per folder, as for a run; it also records what is written here.
+        let _lock = crate::io::lock::OutputLock::acquire(dir)
+            .map_err(|e| io::Error::other(e.to_string()))?;
         crate::io::folder::claim(dir, &names, force).map_err(io::Error::other)?;
         let mut nodes =
             BufWriter::with_capacity(1 << 20, crate::io::folder::create(&dir.join("nodes.txt"))?);

@@ -61,6 +61,7 @@ pub mod analysis;
 pub mod compare;
 pub mod generate;
 pub mod integrate;
+pub mod interrupt;
 pub mod io;
 pub mod limits;
 pub mod network;

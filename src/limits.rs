@@ -301,7 +301,7 @@ pub fn check_plot_lists(
 /// an endless one such as `/dev/zero`) before it is read into memory.
 pub fn read_text(path: &Path, limit: u64) -> Result<String, InputError> {
     use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|source| InputError::io(path, source))?;
+    let file = crate::io::open_input(path)?;
     let mut bytes = Vec::new();
     file.take(limit + 1)
         .read_to_end(&mut bytes)

@@ -108,6 +108,17 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    use springnet::interrupt::{install, Mode, EXIT_CODE};
+    // `check` and `info` write nothing: a signal ends them at once. The others stop at
+    // their next check and keep what they have.
+    let mode = match &cli.command {
+        Command::Check(_) | Command::Info(_) => Mode::Exit,
+        _ => Mode::Stop,
+    };
+    if let Err(error) = install(mode) {
+        eprintln!("error: cannot handle SIGINT and SIGTERM: {error}");
+        return ExitCode::from(2);
+    }
     let result = match &cli.command {
         Command::Run(args) => run::execute(args),
         Command::Check(args) => inspect::check(args),
@@ -121,7 +132,10 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {}", describe(&error));
-            ExitCode::from(2)
+            match springnet::interrupt::requested() {
+                true => ExitCode::from(EXIT_CODE),
+                false => ExitCode::from(2),
+            }
         }
     }
 }

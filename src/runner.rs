@@ -90,8 +90,16 @@ pub enum Failure {
     #[error(transparent)]
     Run(#[from] RunError),
     /// The static solve failed.
-    #[error(transparent)]
-    Static(#[from] EquilibriumError),
+    #[error(
+        "{error}{}",
+        likely_cause.as_ref().map(|c| format!("; likely cause: {c}")).unwrap_or_default()
+    )]
+    Static {
+        /// What failed.
+        error: EquilibriumError,
+        /// What probably caused it (a free-floating part, named), and what to do.
+        likely_cause: Option<String>,
+    },
 }
 
 /// A finished run: what it wrote and, if it stopped early, why.
@@ -164,13 +172,14 @@ impl<'a> RunSetup<'a> {
         out_dir: &'a Path,
         control: &RunControl<'_>,
     ) -> Result<Self, RunnerError> {
+        crate::interrupt::enter(crate::interrupt::Phase::Reading);
         scenario.validate()?;
         let loaded = load(scenario)?;
         crate::limits::check_run(scenario, &loaded.network, out_dir)?;
         if let Some(tell) = control.on_warning {
             loaded.warnings.iter().for_each(tell);
         }
-        check_output_nodes(scenario, &loaded.network)?;
+        check_settings(scenario, &loaded.network)?;
         let hash = run_dir::fingerprint(scenario)?;
         let folder_use = if control.resume {
             FolderUse::Resume
@@ -207,6 +216,7 @@ impl<'a> RunSetup<'a> {
             mut summary,
         } = self;
         let start = Instant::now();
+        crate::interrupt::enter(crate::interrupt::Phase::Static);
         let result = analysis::equilibrium(
             &network,
             static_settings(scenario.newton()),
@@ -231,9 +241,24 @@ impl<'a> RunSetup<'a> {
                 None
             }
             Err(error) => {
-                summary.status = RunStatus::Failed;
-                summary.error = Some(error.to_string());
-                Some(Failure::Static(error))
+                use crate::solve::NewtonError;
+                let likely_cause = match &error {
+                    EquilibriumError::Newton(NewtonError::Interrupted) => None,
+                    EquilibriumError::Newton(newton) => {
+                        Some(crate::solve::newton::likely_static_cause(newton, &network))
+                    }
+                    EquilibriumError::Setup(_) => None,
+                };
+                summary.status = match likely_cause {
+                    None if matches!(error, EquilibriumError::Newton(_)) => RunStatus::Interrupted,
+                    _ => RunStatus::Failed,
+                };
+                let failure = Failure::Static {
+                    error,
+                    likely_cause,
+                };
+                summary.error = Some(failure.to_string());
+                Some(failure)
             }
         };
         summary.final_state = FinalState::from_state(&state, network.dim());
@@ -268,6 +293,7 @@ impl<'a> RunSetup<'a> {
         summary.steps_planned = grid.steps();
         output::write_summary(out_dir, &summary).map_err(output_error(out_dir))?;
         let frames_before = writers.frames_before;
+        crate::interrupt::enter(crate::interrupt::Phase::Stepping);
         let (start, mut sinks) = writers.into_sinks();
         let outcome = simulate::run(
             &network,
@@ -277,6 +303,7 @@ impl<'a> RunSetup<'a> {
             &options,
             &mut sinks,
         );
+        crate::interrupt::enter(crate::interrupt::Phase::Writing);
         let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
         summary.record(
             &outcome,
@@ -284,7 +311,7 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
-        if scenario.method().is_explicit() {
+        if scenario.method().is_explicit() && !crate::interrupt::requested() {
             summary.stability_limit = analysis::bounded_spectrum::explicit_check(
                 &network,
                 network.initial_positions(),
@@ -309,6 +336,50 @@ fn output_error(out_dir: &Path) -> impl Fn(std::io::Error) -> RunnerError + '_ {
     move |source| RunnerError::Output {
         path: out_dir.to_path_buf(),
         source,
+    }
+}
+
+/// Every check of `scenario` against its `network` that `run` makes before anything is
+/// written, and `check` reports: `[output] nodes` and `plot_nodes` name nodes of the
+/// network (and `plot_nodes` nodes that the frame files hold), and the time grid can
+/// be made. The settings alone are checked by [`Scenario::validate`].
+pub fn check_settings(scenario: &Scenario, network: &Network) -> Result<(), InputError> {
+    check_output_nodes(scenario, network)?;
+    check_plot_nodes(scenario, network)?;
+    if scenario.method() != Method::Static {
+        scenario.time_grid()?;
+    }
+    Ok(())
+}
+
+/// `[output] plot_nodes` must name nodes of the network that the frame files hold.
+fn check_plot_nodes(scenario: &Scenario, network: &Network) -> Result<(), InputError> {
+    let Some(nodes) = &scenario.output.plot_nodes else {
+        return Ok(());
+    };
+    if let Some(&bad) = nodes.iter().find(|&&n| n >= network.node_count()) {
+        return Err(scenario.setting_error(
+            "output.plot_nodes",
+            format!(
+                "node {bad} does not exist: there are {} nodes (0 to {})",
+                network.node_count(),
+                network.node_count() - 1
+            ),
+        ));
+    }
+    let kept = scenario.output.nodes.as_deref();
+    match nodes
+        .iter()
+        .find(|n| kept.is_some_and(|kept| !kept.contains(n)))
+    {
+        Some(&missing) => Err(scenario.setting_error(
+            "output.plot_nodes",
+            format!(
+                "node {missing} is not among [output] nodes, so the frame files will not \
+                 hold it: add it there, or plot another node"
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -343,6 +414,7 @@ struct EnergyReference {
 
 impl EnergyReference {
     fn before_run(scenario: &Scenario, network: &Network) -> Self {
+        crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
             reference::equilibrium(
@@ -370,6 +442,9 @@ impl EnergyReference {
 
     /// After the run: retries a failed equilibrium from the last state.
     fn settle(mut self, network: &Network, scenario: &Scenario, outcome: &RunOutcome) -> Self {
+        if crate::interrupt::requested() {
+            return self;
+        }
         if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium(

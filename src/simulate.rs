@@ -420,11 +420,29 @@ fn run_steps(
     if options.start_step == 0 {
         tally.keep(sink, 0, state)?;
     }
+    let stop_asked = || {
+        crate::interrupt::requested()
+            || options
+                .interrupt
+                .is_some_and(|flag| flag.load(Ordering::Relaxed))
+    };
+    if stop_asked() {
+        // Asked before the first step (while reading, or in the reference solve).
+        return Err(RunError::Interrupted {
+            step: options.start_step,
+            time: state.time,
+        });
+    }
     for k in options.start_step + 1..=grid.steps() {
         let time = state.time;
         let dt = grid.step_length(k);
         let stats = match step_with_halving(network, integrator, state, dt, options, tally) {
             Ok(stats) => stats,
+            // Stopped inside a Newton solve: the state is step k − 1's; the frames kept
+            // so far are where a resume starts.
+            Err((source, _)) if source.is_interrupt() => {
+                return Err(RunError::Interrupted { step: k - 1, time })
+            }
             Err((source, halvings)) => {
                 // Keep the last completed state unless it was kept already (a multiple
                 // of `every`); the step's failure is the error to report.
@@ -470,10 +488,7 @@ fn run_steps(
         if let Some(progress) = options.progress {
             progress.update(k, grid.steps(), state.time);
         }
-        if options
-            .interrupt
-            .is_some_and(|flag| flag.load(Ordering::Relaxed))
-        {
+        if stop_asked() {
             return Err(RunError::Interrupted {
                 step: k,
                 time: state.time,
@@ -497,7 +512,7 @@ fn step_with_halving(
     match integrator.step(network, state, dt) {
         Ok(stats) => return Ok(stats),
         Err(error @ StepError::NonFinite) => return Err((error, 0)),
-        Err(error) if options.max_halvings == 0 => return Err((error, 0)),
+        Err(error) if error.is_interrupt() || options.max_halvings == 0 => return Err((error, 0)),
         Err(_) => {}
     }
     // The failed step left the state as it was. Copying it costs an allocation, on this
@@ -547,7 +562,7 @@ fn halves(
                 stats
             }
             Err(error @ StepError::NonFinite) => return Err((error, depth)),
-            Err(error) if depth == max => return Err((error, depth)),
+            Err(error) if error.is_interrupt() || depth == max => return Err((error, depth)),
             Err(_) => halves(
                 network,
                 integrator,

@@ -242,44 +242,84 @@ fn no_stiffness(network: &Network) -> Vec<Warning> {
     }]
 }
 
+/// The parts the springs join nodes into: each node's part (named by its smallest
+/// node), whether the node has a spring, and, by part, whether a fixed node holds it.
+struct Parts {
+    part: Vec<usize>,
+    has_spring: Vec<bool>,
+    held: Vec<bool>,
+    size: Vec<usize>,
+}
+
+impl Parts {
+    fn of(network: &Network) -> Self {
+        let n = network.node_count();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        let mut has_spring = vec![false; n];
+        for s in network.springs() {
+            has_spring[s.i] = true;
+            has_spring[s.j] = true;
+            let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
+            if a != b {
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+        let mut size = vec![0usize; n];
+        let mut held = vec![false; n];
+        let part: Vec<usize> = (0..n).map(|node| root(&mut parent, node)).collect();
+        for (node, &r) in part.iter().enumerate() {
+            size[r] += 1;
+            held[r] |= network.fixed_nodes()[node];
+        }
+        Self {
+            part,
+            has_spring,
+            held,
+            size,
+        }
+    }
+
+    /// The parts with springs, by their smallest node.
+    fn roots(&self) -> Vec<usize> {
+        (0..self.part.len())
+            .filter(|&r| self.part[r] == r && self.has_spring[r])
+            .collect()
+    }
+}
+
+/// The nodes of each part that no fixed node holds (free nodes with no spring are parts
+/// of one node), smallest node first: they have no static equilibrium.
+pub fn unheld_parts(network: &Network) -> Vec<Vec<usize>> {
+    let parts = Parts::of(network);
+    let mut nodes: Vec<Vec<usize>> = vec![Vec::new(); parts.part.len()];
+    for (node, &r) in parts.part.iter().enumerate() {
+        if !parts.held[r] {
+            nodes[r].push(node);
+        }
+    }
+    nodes.retain(|part| !part.is_empty());
+    nodes
+}
+
 /// Disconnected parts and parts that no fixed node holds (nodes with no spring are no
 /// part).
 fn parts(network: &Network) -> Vec<Warning> {
-    let n = network.node_count();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut a: usize) -> usize {
-        while parent[a] != a {
-            parent[a] = parent[parent[a]];
-            a = parent[a];
-        }
-        a
-    }
-    let mut has_spring = vec![false; n];
-    for s in network.springs() {
-        has_spring[s.i] = true;
-        has_spring[s.j] = true;
-        let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
-        if a != b {
-            parent[a.max(b)] = a.min(b);
-        }
-    }
-    let mut size = vec![0usize; n];
-    let mut held = vec![false; n];
-    for node in 0..n {
-        let r = root(&mut parent, node);
-        size[r] += 1;
-        held[r] |= network.fixed_nodes()[node];
-    }
-    let roots: Vec<usize> = (0..n)
-        .filter(|&r| parent[r] == r && has_spring[r])
-        .collect();
+    let parts = Parts::of(network);
+    let roots = parts.roots();
     let mut warnings = Vec::new();
     if roots.len() > 1 {
         warnings.push(Warning::DisconnectedParts {
-            sizes: roots.iter().map(|&r| size[r]).collect(),
+            sizes: roots.iter().map(|&r| parts.size[r]).collect(),
         });
     }
-    let loose: Vec<usize> = roots.iter().copied().filter(|&r| !held[r]).collect();
+    let loose: Vec<usize> = roots.iter().copied().filter(|&r| !parts.held[r]).collect();
     if let Some(&first_node) = loose.first() {
         warnings.push(Warning::UnheldParts {
             count: loose.len(),

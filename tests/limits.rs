@@ -295,7 +295,9 @@ fn the_readers_bound_lines_and_fields() {
         &[],
         &["nodes.txt:2", "longer than 64.0 KiB", "7777…`"],
     );
-    // Endless inputs: every file of a scenario, and the scenario itself.
+    // Endless inputs: every file of a scenario, and the scenario itself. A device is
+    // no regular file: refused before a byte is read (tests/manifest.rs has FIFOs,
+    // sockets and folders).
     for key in ["nodes", "springs", "masses"] {
         let extra = if key == "masses" {
             "masses = \"/dev/zero\"\nfixed = [0]".to_string()
@@ -317,13 +319,21 @@ fn the_readers_bound_lines_and_fields() {
         refused_with(
             &["check", scenario.to_str().unwrap()],
             &[],
-            &["/dev/zero:1", "longer than"],
+            &["/dev/zero", "a character device, not a regular file"],
         );
     }
     refused_with(
         &["run", "/dev/zero", "--out", "never"],
         &[],
-        &["/dev/zero", "larger than 16.0 MiB"],
+        &["/dev/zero", "a character device, not a regular file"],
+    );
+    // A regular scenario file too large to be one.
+    let huge = common::fresh_dir("limits-huge-scenario").join("scenario.toml");
+    std::fs::write(&huge, vec![b'#'; 17 << 20]).unwrap();
+    refused_with(
+        &["run", huge.to_str().unwrap(), "--out", "never"],
+        &[],
+        &["scenario.toml", "larger than 16.0 MiB"],
     );
     // Random bytes: not text.
     refused_with(

@@ -52,7 +52,9 @@ impl InfoReport {
     /// [`Self::of`], with ω_min also on large networks when `full_spectrum`
     /// ([`super::info_with`]).
     pub fn with(scenario: &Scenario, full_spectrum: bool) -> Result<Self, InputError> {
+        crate::interrupt::enter(crate::interrupt::Phase::Reading);
         let loaded = load(scenario)?;
+        crate::interrupt::enter(crate::interrupt::Phase::Spectrum);
         let info = super::info_with(&loaded.network, full_spectrum);
         Ok(Self {
             name: scenario.name.clone(),

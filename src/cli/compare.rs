@@ -41,10 +41,9 @@ pub fn execute(args: &CompareArgs) -> Result<ExitCode> {
         scenario.validate()?;
     }
     let entries = entries(&args.methods, args.dt.as_deref(), scenario.dt())?;
-    let interrupt = super::run::interrupt_flag()?;
     let control = RunControl {
         force: args.force,
-        interrupt: Some(&interrupt),
+        interrupt: Some(springnet::interrupt::flag()),
         ..RunControl::default()
     };
     println!(

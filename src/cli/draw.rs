@@ -42,6 +42,7 @@ pub struct AnimateArgs {
 }
 
 pub fn plot(args: &PlotArgs) -> Result<ExitCode> {
+    let _lock = springnet::io::lock::OutputLock::acquire(&args.out_dir)?;
     let (mut scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
     let output = &mut scenario.output;
     if args.snapshots.is_some() {
@@ -57,6 +58,7 @@ pub fn plot(args: &PlotArgs) -> Result<ExitCode> {
 }
 
 pub fn animate(args: &AnimateArgs) -> Result<ExitCode> {
+    let _lock = springnet::io::lock::OutputLock::acquire(&args.out_dir)?;
     let (mut scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
     let output = &mut scenario.output;
     if let Some(fps) = args.fps {

@@ -38,8 +38,10 @@ pub fn info(args: &InfoArgs) -> Result<ExitCode> {
 pub fn check(args: &CheckArgs) -> Result<ExitCode> {
     let start = std::time::Instant::now();
     let scenario = Scenario::from_file(&args.scenario)?;
+    springnet::interrupt::enter(springnet::interrupt::Phase::Reading);
     let loaded = springnet::io::load(&scenario)?;
     let network = &loaded.network;
+    springnet::runner::check_settings(&scenario, network)?;
     for warning in &loaded.warnings {
         eprintln!("warning: {warning}");
     }

@@ -11,8 +11,6 @@ use springnet::runner::{run_scenario_with, RunControl};
 use springnet::RunStatus;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
@@ -37,25 +35,6 @@ pub struct RunArgs {
     overrides: Overrides,
 }
 
-/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT).
-const INTERRUPTED: u8 = 130;
-
-/// A flag that SIGINT and SIGTERM set; a second signal ends the process at once.
-pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
-    use signal_hook::consts::{SIGINT, SIGTERM};
-    let flag = Arc::new(AtomicBool::new(false));
-    for signal in [SIGINT, SIGTERM] {
-        // Registered first, so it sees the flag already set by an earlier signal.
-        signal_hook::flag::register_conditional_shutdown(
-            signal,
-            i32::from(INTERRUPTED),
-            Arc::clone(&flag),
-        )?;
-        signal_hook::flag::register(signal, Arc::clone(&flag))?;
-    }
-    Ok(flag)
-}
-
 pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let scenario = match (&args.resume, &args.scenario) {
         (Some(out_dir), None) => scenario_to_resume(out_dir, &args.overrides)?,
@@ -63,7 +42,6 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     };
     let out = args.resume.as_ref().unwrap_or(&args.out);
     let _lock = springnet::io::lock::OutputLock::acquire(out)?;
-    let interrupt = interrupt_flag()?;
     let print_warning = |w: &Warning| eprintln!("warning: {w}");
     use std::io::IsTerminal;
     let bar = springnet::progress::Bar::stderr();
@@ -71,7 +49,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let control = RunControl {
         resume: args.resume.is_some(),
         force: args.force,
-        interrupt: Some(&interrupt),
+        interrupt: Some(springnet::interrupt::flag()),
         on_warning: Some(&print_warning),
         progress: show_progress.then_some(&bar as &dyn springnet::simulate::Progress),
     };
@@ -79,7 +57,11 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     bar.finish();
     let result = result?;
     print!("{result}");
-    let drawn = draw_after_run(out, &result.network, &PlotSettings::for_scenario(&scenario));
+    let drawn = match springnet::interrupt::requested() {
+        // Drawing a stopped run would keep the process long after the signal.
+        true => true,
+        false => draw_after_run(out, &result.network, &PlotSettings::for_scenario(&scenario)),
+    };
     let s = &result.summary;
     if let Some(error) = &result.error {
         eprintln!("error: {error}");
@@ -90,10 +72,23 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
             s.status
         );
         if s.status == RunStatus::Interrupted {
-            eprintln!("  continue with: springnet run --resume {}", out.display());
-            return Ok(ExitCode::from(INTERRUPTED));
+            match s.method {
+                springnet::Method::Static => {
+                    eprintln!("  a static solve starts again from the beginning: run it again")
+                }
+                _ => eprintln!("  continue with: springnet run --resume {}", out.display()),
+            }
+            return Ok(ExitCode::from(springnet::interrupt::EXIT_CODE));
         }
         return Ok(ExitCode::FAILURE);
+    }
+    if springnet::interrupt::requested() {
+        eprintln!(
+            "error: interrupted while drawing: the results in {} are complete; draw them with \
+             `springnet plot {0}` (and `springnet animate {0}`)",
+            out.display()
+        );
+        return Ok(ExitCode::from(springnet::interrupt::EXIT_CODE));
     }
     Ok(if drawn {
         ExitCode::SUCCESS

@@ -184,6 +184,13 @@ pub enum StepError {
     NonFinite,
 }
 
+impl StepError {
+    /// Whether the step stopped because a stop was asked for ([`crate::interrupt`]).
+    pub fn is_interrupt(&self) -> bool {
+        matches!(self, Self::Newton(failure) if failure.error == NewtonError::Interrupted)
+    }
+}
+
 impl From<NewtonError> for StepError {
     fn from(error: NewtonError) -> Self {
         Self::Newton(Box::new(error.into()))

@@ -12,6 +12,9 @@
 //! returns another guard on the same lock (the CLI holds it across a run and its plots,
 //! the runner holds it for library callers).
 //!
+//! While it is held, every file springnet creates in the folder is recorded in its
+//! manifest ([`super::folder`]).
+//!
 //! On systems other than Unix the folder is not locked.
 
 use std::path::{Path, PathBuf};
@@ -89,10 +92,13 @@ struct Held {
     _file: Option<std::fs::File>,
     /// The folder, if this process created it (then removed again if still empty).
     created: Option<PathBuf>,
+    /// The folder: what is created in it is recorded in its manifest while it is held.
+    dir: PathBuf,
 }
 
 impl Drop for Held {
     fn drop(&mut self) {
+        super::folder::stop_recording(&self.dir);
         if let Some(path) = &self.created {
             // Only an empty folder goes: a run that stopped before writing anything.
             let _ = std::fs::remove_dir(path);
@@ -135,10 +141,12 @@ impl OutputLock {
             return Ok(Self { _held: existing });
         }
         let file = lock_folder(dir)?;
+        super::folder::start_recording(dir).map_err(io)?;
         let guard = Arc::new(Held {
             id,
             _file: file,
             created,
+            dir: dir.to_path_buf(),
         });
         held.push(Arc::downgrade(&guard));
         Ok(Self { _held: guard })

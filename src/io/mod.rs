@@ -133,9 +133,75 @@ impl InputError {
 }
 
 fn open(path: &Path) -> Result<BufReader<File>, InputError> {
-    File::open(path)
-        .map(BufReader::new)
-        .map_err(|source| InputError::io(path, source))
+    open_input(path).map(BufReader::new)
+}
+
+/// Opens the input file `path` for reading; refused unless it is a regular file (a
+/// link to one is fine). A FIFO, a device, a socket or a folder would block forever,
+/// never end, or not be text: the error says which it is. The file is opened without
+/// blocking (`O_NONBLOCK`, which regular files ignore), so a FIFO is refused at once.
+pub fn open_input(path: &Path) -> Result<File, InputError> {
+    // A socket cannot be opened at all: look first (the check after opening closes the
+    // race with a FIFO put there meanwhile).
+    if let Ok(meta) = std::fs::metadata(path) {
+        refuse_special(path, &meta.file_type())?;
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options
+        .open(path)
+        .map_err(|source| InputError::io(path, source))?;
+    let kind = file
+        .metadata()
+        .map_err(|source| InputError::io(path, source))?
+        .file_type();
+    refuse_special(path, &kind)?;
+    Ok(file)
+}
+
+/// `Err` unless `kind` is a regular file's, naming what `path` is.
+fn refuse_special(path: &Path, kind: &std::fs::FileType) -> Result<(), InputError> {
+    if kind.is_file() {
+        return Ok(());
+    }
+    let what = if kind.is_dir() {
+        "a folder"
+    } else {
+        special_file_kind(kind)
+    };
+    Err(InputError::file(
+        path,
+        format!(
+            "it is {what}, not a regular file: springnet reads its input from files (save \
+             the data to a file and give that)"
+        ),
+    ))
+}
+
+#[cfg(unix)]
+fn special_file_kind(kind: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if kind.is_char_device() {
+        "a character device"
+    } else if kind.is_block_device() {
+        "a block device"
+    } else if kind.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_file_kind(_: &std::fs::FileType) -> &'static str {
+    "not a file"
 }
 
 /// Something in the input that is accepted but probably not meant.

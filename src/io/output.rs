@@ -904,6 +904,6 @@ pub fn write_summary(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
         w.write_all(b"\n")?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     }
-    std::fs::rename(&temporary, &path)?;
+    super::folder::rename(&temporary, &path)?;
     Ok(path)
 }

@@ -253,9 +253,15 @@ impl Default for Fnv1a {
 impl Fnv1a {
     /// Hashes a file's contents, then a separator.
     fn write_file(&mut self, path: &Path) -> Result<(), InputError> {
-        let mut file = std::fs::File::open(path).map_err(|e| InputError::io(path, e))?;
+        let mut file = super::open_input(path)?;
         let mut buffer = vec![0; 1 << 16];
         loop {
+            crate::interrupt::check().map_err(|stop| {
+                InputError::io(
+                    path,
+                    std::io::Error::new(std::io::ErrorKind::Interrupted, stop),
+                )
+            })?;
             let n =
                 std::io::Read::read(&mut file, &mut buffer).map_err(|e| InputError::io(path, e))?;
             if n == 0 {
@@ -291,8 +297,8 @@ pub fn write_resolved(out_dir: &Path, scenario: &Scenario) -> std::io::Result<Pa
         env!("CARGO_PKG_VERSION"),
         scenario.with_absolute_paths().to_toml()
     );
-    std::fs::write(&temporary, text)?;
-    std::fs::rename(&temporary, &path)?;
+    folder::write(&temporary, text)?;
+    folder::rename(&temporary, &path)?;
     Ok(path)
 }
 
@@ -300,11 +306,11 @@ pub fn write_resolved(out_dir: &Path, scenario: &Scenario) -> std::io::Result<Pa
 /// folder has none (a run of springnet before 0.2, or no run).
 pub fn read_resolved(out_dir: &Path) -> Result<Option<Scenario>, InputError> {
     let path = out_dir.join(RESOLVED_FILE);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => Scenario::from_toml(&text, &path).map(Some),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(InputError::io(&path, e)),
+    if std::fs::symlink_metadata(&path).is_err() {
+        return Ok(None);
     }
+    let text = crate::limits::read_text(&path, crate::limits::MAX_SCENARIO_BYTES)?;
+    Scenario::from_toml(&text, &path).map(Some)
 }
 
 /// The scenario of `springnet run --resume OUT_DIR` given no scenario file: the folder's
@@ -495,6 +501,7 @@ pub fn guard(
         })
     };
     refuse_links(out_dir)?;
+    adopt_legacy(out_dir)?;
     let empty = match std::fs::read_dir(out_dir) {
         Ok(mut entries) => entries.next().is_none(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
@@ -548,8 +555,11 @@ pub fn guard(
         }
         FolderUse::Write { force } => force,
     };
-    if empty || same {
+    if empty {
         return Ok(());
+    }
+    if same {
+        return clear_for_rerun(out_dir);
     }
     if !force {
         let what = match (&recorded, why()) {
@@ -569,23 +579,70 @@ pub fn guard(
     clear_results(out_dir)
 }
 
-/// `--force`: removes springnet's result files, its frame files in `vtk/` (and `vtk/`
-/// itself once empty) and the drawings from `out_dir`, and nothing else: no folder is
-/// removed with what it holds, no link is followed.
+/// `--force`: removes every file springnet recorded in `out_dir`'s manifest (results,
+/// VTK frames, drawings, and whatever a later writer adds), and each folder that leaves
+/// empty; nothing else: no folder is removed with what it holds, no link is followed.
 pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
-    let io_error = |path: PathBuf| move |source| RunDirError::Io { path, source };
-    refuse_links(out_dir)?;
-    let vtk = out_dir.join(VTK_DIR);
-    super::vtk::remove_frames(out_dir, None)
-        .and_then(|_| folder::remove_dir_if_empty(&vtk))
-        .map_err(io_error(vtk))?;
-    crate::plot::remove_drawings(out_dir)
-        .map_err(io_error(out_dir.join(crate::plot::PLOTS_DIR)))?;
-    for name in RESULT_FILES {
-        folder::remove_file(&out_dir.join(name)).map_err(io_error(out_dir.join(name)))?;
-    }
-    Ok(())
+    remove_recorded(out_dir, |_| true)
 }
+
+/// A rerun of the scenario in `out_dir`: removes what the last run recorded but its
+/// drawings (`plots/`, the animation), which the new drawing swaps out only once its
+/// own pictures are made.
+fn clear_for_rerun(out_dir: &Path) -> Result<(), RunDirError> {
+    remove_recorded(out_dir, |name| {
+        !(name.starts_with("plots/") || name == crate::plot::ANIMATION_FILE)
+    })
+}
+
+fn remove_recorded(out_dir: &Path, remove: impl Fn(&str) -> bool) -> Result<(), RunDirError> {
+    refuse_links(out_dir)?;
+    adopt_legacy(out_dir)?;
+    folder::remove_recorded(out_dir, remove).map_err(|source| RunDirError::Io {
+        path: out_dir.to_path_buf(),
+        source,
+    })
+}
+
+/// A folder of springnet 0.2 or older has a `summary.json` but no manifest: records the
+/// files there that carry the names that version wrote (its result files, temporaries,
+/// `vtk/frame_*.vtp`, the plot names in `plots/`, the animation), so that they, and
+/// only they, are overwritten or removed from then on. A user's file that happens to
+/// carry such a name in such a folder cannot be told apart; in a folder made since, it
+/// is never touched. Nothing is recorded where this process holds no lock on `out_dir`.
+pub fn adopt_legacy(out_dir: &Path) -> Result<(), RunDirError> {
+    if folder::has_manifest(out_dir) || Summary::read(out_dir).is_err() {
+        return Ok(());
+    }
+    let record =
+        |path: PathBuf| folder::record(&path).map_err(|source| RunDirError::Io { path, source });
+    let mut names: Vec<String> = RESULT_FILES.iter().map(|n| n.to_string()).collect();
+    names.extend(TEMPORARIES.iter().map(|n| format!(".{n}.tmp")));
+    names.push(crate::plot::ANIMATION_FILE.to_string());
+    for name in names {
+        let path = out_dir.join(name);
+        if std::fs::symlink_metadata(&path).is_ok() {
+            record(path)?;
+        }
+    }
+    let named = |folder: &str, ours: fn(&str) -> bool| -> Vec<PathBuf> {
+        std::fs::read_dir(out_dir.join(folder))
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .filter(|e| ours(&e.file_name().to_string_lossy()))
+                    .map(|e| e.path())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let frames = named(VTK_DIR, |name| super::vtk::frame_step(name).is_some());
+    let plots = named(crate::plot::PLOTS_DIR, crate::plot::is_plot_file);
+    frames.into_iter().chain(plots).try_for_each(record)
+}
+
+/// The result files whose temporaries (`.NAME.tmp`) are renamed into place.
+const TEMPORARIES: [&str; 3] = [SUMMARY_FILE, PVD_FILE, RESOLVED_FILE];
 
 /// Refuses an output folder in which a file or folder springnet writes (a result file,
 /// `vtk/`, `plots/`, the animation, or anything inside `vtk/` or `plots/`) is a
@@ -604,11 +661,7 @@ pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
     }
     let mut names: Vec<&str> = RESULT_FILES.to_vec();
     names.extend([crate::plot::ANIMATION_FILE, folder::MANIFEST_FILE]);
-    let temporaries = [
-        format!(".{SUMMARY_FILE}.tmp"),
-        format!(".{PVD_FILE}.tmp"),
-        format!(".{RESOLVED_FILE}.tmp"),
-    ];
+    let temporaries = TEMPORARIES.map(|name| format!(".{name}.tmp"));
     names.extend(temporaries.iter().map(String::as_str));
     match folder::find_link(out_dir, &names, &[VTK_DIR, crate::plot::PLOTS_DIR]) {
         Some(link) => Err(RunDirError::Refused {
@@ -632,6 +685,7 @@ pub fn scenario_of_run(
     given: Option<&Path>,
 ) -> Result<(Scenario, Network), RunDirError> {
     refuse_links(out_dir)?;
+    adopt_legacy(out_dir)?;
     let summary = Summary::read(out_dir)?;
     let resolved = out_dir.join(RESOLVED_FILE);
     let path = match given {

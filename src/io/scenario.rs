@@ -225,6 +225,22 @@ impl OutputSection {
                 format!("snapshot time {t}: times must be finite numbers ≥ 0 (s)"),
             );
         }
+        // Each snapshot is a file `shape_t<T>`: two times that make one name would draw
+        // one picture over the other.
+        let mut names: Vec<(String, f64)> = Vec::new();
+        for &t in self.snapshots.iter().flatten() {
+            let name = format!("shape_t{}", crate::plot::format_time(t));
+            if let Some((_, earlier)) = names.iter().find(|(n, _)| *n == name) {
+                return fail(
+                    "output.snapshots",
+                    format!(
+                        "snapshot times {earlier} and {t} both make the file name {name}.png \
+                         (times are named to 12 significant digits): list each time once"
+                    ),
+                );
+            }
+            names.push((name, t));
+        }
         let (fps, seconds) = (self.animation_fps, self.animation_seconds);
         if !(fps.is_finite() && (0.5..=100.0).contains(&fps)) {
             return fail(

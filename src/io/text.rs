@@ -168,6 +168,12 @@ pub(crate) fn read_records<R: BufRead>(
     let mut records = 0;
     let budget = RecordBudget::new(what);
     loop {
+        crate::interrupt::check().map_err(|stop| {
+            InputError::io(
+                path,
+                std::io::Error::new(std::io::ErrorKind::Interrupted, stop),
+            )
+        })?;
         bytes.clear();
         // One byte more than a line may hold, so that a longer one is seen.
         let read = reader

@@ -36,7 +36,7 @@ fn frame_name(step: usize) -> String {
 
 /// The step of a frame file springnet writes (`frame_NNNNNNNNN.vtp`, nine digits), or
 /// `None` for any other name.
-fn frame_step(name: &str) -> Option<usize> {
+pub(crate) fn frame_step(name: &str) -> Option<usize> {
     let digits = name.strip_prefix("frame_")?.strip_suffix(".vtp")?;
     (digits.len() == 9 && digits.bytes().all(|b| b.is_ascii_digit()))
         .then(|| digits.parse().ok())
@@ -62,6 +62,9 @@ pub fn remove_frames(out_dir: &Path, keep_upto: Option<usize>) -> io::Result<Vec
         let Some(step) = frame_step(&name) else {
             continue;
         };
+        if !super::folder::is_recorded(&entry.path()) {
+            continue; // named like a frame, but not written by springnet
+        }
         if entry.file_type()?.is_symlink() {
             return Err(super::folder::link_error(&entry.path()));
         }
@@ -125,7 +128,7 @@ impl<'a> VtkWriter<'a> {
         let out = self.dir.parent().unwrap_or(Path::new("."));
         let temporary = out.join(format!(".{PVD_FILE}.tmp"));
         super::folder::write(&temporary, pvd)?;
-        std::fs::rename(temporary, out.join(PVD_FILE))
+        super::folder::rename(&temporary, &out.join(PVD_FILE))
     }
 
     fn write_frame(&mut self, step: usize, state: &State) -> io::Result<()> {

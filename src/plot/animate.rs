@@ -159,7 +159,32 @@ pub fn animate_results(
     settings: &AnimationSettings,
 ) -> Result<AnimationReport, PlotError> {
     let start = std::time::Instant::now();
-    let mut report = draw_animation(out_dir, network, settings)?;
+    crate::interrupt::enter(crate::interrupt::Phase::Animating);
+    let _lock = crate::io::lock::OutputLock::acquire(out_dir)?;
+    // Drawn under a staged name and swapped in whole: a failed or interrupted animation
+    // leaves the earlier one in place.
+    let path = out_dir.join(ANIMATION_FILE);
+    let staged = super::staged(&path);
+    let drawn = draw_animation(out_dir, network, settings, &staged).and_then(|report| {
+        crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
+        if path.exists() && !crate::io::folder::is_recorded(&path) {
+            return Err(PlotError::Draw {
+                path: path.clone(),
+                message: "not written by springnet, and springnet overwrites only its own \
+                          animation: move it away"
+                    .into(),
+            });
+        }
+        crate::io::folder::rename(&staged, &path).map_err(|e| PlotError::Draw {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(report)
+    });
+    if drawn.is_err() && crate::io::folder::is_recorded(&staged) {
+        let _ = crate::io::folder::remove_file(&staged);
+    }
+    let mut report = drawn?;
     report.wall_seconds = start.elapsed().as_secs_f64();
     Ok(report)
 }
@@ -168,6 +193,7 @@ fn draw_animation(
     out_dir: &Path,
     network: &Network,
     settings: &AnimationSettings,
+    staged: &Path,
 ) -> Result<AnimationReport, PlotError> {
     ensure_font();
     let (record, trajectory) = animated_run(out_dir, network)?;
@@ -185,7 +211,7 @@ fn draw_animation(
         path: path.clone(),
         message,
     };
-    let file = crate::io::folder::create(&path).map_err(|e| failed(e.to_string()))?;
+    let file = crate::io::folder::create(staged).map_err(|e| failed(e.to_string()))?;
     let mut encoder = gif::Encoder::new(
         std::io::BufWriter::new(file),
         width as u16,
@@ -199,6 +225,7 @@ fn draw_animation(
     let title = format!("{}, {}", record.name, record.method);
     let mut previous: Option<Vec<u8>> = None;
     for batch in plan.rows.chunks(BATCH) {
+        crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
         let mut wanted = batch.to_vec();
         wanted.dedup();
         let mut frames: Vec<(usize, f64, Vec<f64>)> = Vec::with_capacity(wanted.len());
@@ -209,6 +236,7 @@ fn draw_animation(
         let pictures: Vec<Result<Vec<u8>, String>> = batch
             .par_iter()
             .map(|row| {
+                crate::interrupt::check().map_err(|stop| stop.to_string())?;
                 let (_, time, positions) = frames
                     .iter()
                     .find(|(r, _, _)| r == row)
@@ -228,6 +256,7 @@ fn draw_animation(
                     .collect())
             })
             .collect();
+        crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
         for picture in pictures {
             let indices = picture.map_err(&failed)?;
             let frame = match &previous {
@@ -248,7 +277,9 @@ fn draw_animation(
             previous = Some(indices);
         }
     }
-    drop(encoder);
+    let mut file = encoder.into_inner().map_err(|e| failed(e.to_string()))?;
+    std::io::Write::flush(&mut file).map_err(|e| failed(e.to_string()))?;
+    drop(file);
     Ok(AnimationReport {
         file: path,
         frames: plan.count,

@@ -124,6 +124,12 @@ pub enum PlotError {
         /// What is wrong and what would be right.
         message: String,
     },
+    /// Another process is writing into the output folder.
+    #[error(transparent)]
+    Busy(#[from] crate::io::lock::LockError),
+    /// SIGINT or SIGTERM arrived ([`crate::interrupt`]); the earlier pictures are kept.
+    #[error("interrupted (SIGINT or SIGTERM) while drawing: the earlier pictures are kept")]
+    Interrupted,
     /// A picture could not be drawn or written.
     #[error("cannot draw `{}`: {message}", path.display())]
     Draw {
@@ -204,12 +210,104 @@ pub(crate) fn drawing<E: std::error::Error + Send + Sync>(
     error.to_string()
 }
 
-/// Writes `figure` as `dir/stem.png` and `dir/stem.svg`.
+/// The name a picture is drawn under before [`swap_in`] puts it in place: `.tmp-NAME`
+/// in the same folder (the extension kept: plotters picks the format from it).
+pub(crate) fn staged(path: &Path) -> PathBuf {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    path.with_file_name(format!("{STAGED_PREFIX}{name}"))
+}
+
+const STAGED_PREFIX: &str = ".tmp-";
+
+/// Puts the pictures `files` (drawn under their [`staged`] names) in place, after
+/// removing the pictures of earlier drawings in `dir` that `stale` names and that are
+/// not redrawn (only files springnet recorded: a user's own file stays).
+pub(crate) fn swap_in(
+    dir: &Path,
+    files: &[PathBuf],
+    stale: impl Fn(&str) -> bool,
+) -> Result<(), PlotError> {
+    let failed = |path: &Path| {
+        let path = path.to_path_buf();
+        move |e: std::io::Error| PlotError::Draw {
+            path,
+            message: e.to_string(),
+        }
+    };
+    let theirs: Vec<String> = files
+        .iter()
+        .filter(|f| f.exists() && !crate::io::folder::is_recorded(f))
+        .map(|f| format!("`{}`", f.display()))
+        .collect();
+    if !theirs.is_empty() {
+        return Err(PlotError::Draw {
+            path: dir.to_path_buf(),
+            message: format!(
+                "{} not written by springnet, and springnet overwrites only its own \
+                 pictures: move {} away (or ask for other snapshot times)",
+                theirs.join(", "),
+                if theirs.len() == 1 { "it" } else { "them" }
+            ),
+        });
+    }
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let old = stale(&name) && is_plot_file(&name) && !files.contains(&path);
+            if old && crate::io::folder::is_recorded(&path) {
+                crate::io::folder::remove_file(&path).map_err(failed(&path))?;
+            }
+        }
+    }
+    for file in files {
+        crate::io::folder::rename(&staged(file), file).map_err(failed(file))?;
+    }
+    Ok(())
+}
+
+/// Removes the staged pictures a failed drawing left in `dir` (only springnet's).
+pub(crate) fn discard_staged(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let ours = name.strip_prefix(STAGED_PREFIX).is_some_and(is_plot_file);
+        if ours && crate::io::folder::is_recorded(&path) {
+            let _ = crate::io::folder::remove_file(&path);
+        }
+    }
+}
+
+/// [`swap_in`] the pictures of a drawing that worked, or [`discard_staged`] those of
+/// one that failed: either way the folder holds one whole drawing.
+pub(crate) fn conclude<T>(
+    dir: &Path,
+    drawn: Result<T, PlotError>,
+    files: impl Fn(&T) -> &[PathBuf],
+    stale: impl Fn(&str) -> bool,
+) -> Result<T, PlotError> {
+    let swapped = drawn.and_then(|done| {
+        crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
+        swap_in(dir, files(&done), stale).map(|()| done)
+    });
+    if swapped.is_err() {
+        discard_staged(dir);
+    }
+    swapped
+}
+
+/// Draws `figure` as `dir/stem.png` and `dir/stem.svg`, under their [`staged`] names:
+/// [`swap_in`] puts them in place once the whole drawing is done. Returns the final
+/// names.
 pub(crate) fn save(
     figure: &impl Figure,
     dir: &Path,
     stem: &str,
 ) -> Result<[PathBuf; 2], PlotError> {
+    crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
     ensure_font();
     crate::io::folder::create_dir(dir).map_err(|e| PlotError::Draw {
         path: dir.to_path_buf(),
@@ -221,17 +319,22 @@ pub(crate) fn save(
         let path = path.to_path_buf();
         move |message: String| PlotError::Draw { path, message }
     };
+    let (png_staged, svg_staged) = (staged(&png), staged(&svg));
     // plotters opens the files by name: a link there would be followed, so none may be.
-    for path in [&png, &svg] {
+    for path in [&png, &svg, &png_staged, &svg_staged] {
         crate::io::folder::refuse_link(path).map_err(|e| failed(path)(e.to_string()))?;
     }
+    for path in [&png_staged, &svg_staged] {
+        crate::io::folder::record(path).map_err(|e| failed(path)(e.to_string()))?;
+    }
     {
-        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+        let root = BitMapBackend::new(&png_staged, figure.size()).into_drawing_area();
         figure.draw(&root, false).map_err(failed(&png))?;
         root.present().map_err(drawing).map_err(failed(&png))?;
     }
+    crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
     {
-        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+        let root = SVGBackend::new(&svg_staged, figure.size()).into_drawing_area();
         figure.draw(&root, true).map_err(failed(&svg))?;
         root.present().map_err(drawing).map_err(failed(&svg))?;
     }
@@ -253,8 +356,19 @@ pub fn plot_results(
     settings: &PlotSettings,
 ) -> Result<PlotReport, PlotError> {
     let start = std::time::Instant::now();
-    let mut report = draw_results(out_dir, network, settings)?;
-    report.dir = out_dir.join(PLOTS_DIR);
+    crate::interrupt::enter(crate::interrupt::Phase::Plotting);
+    // Never draw from files another process is writing (this process's run shares it).
+    let _lock = crate::io::lock::OutputLock::acquire(out_dir)?;
+    let dir = out_dir.join(PLOTS_DIR);
+    let drawn = draw_results(out_dir, network, settings);
+    // Snapshots of earlier drawings may be at other times: they would look current.
+    let mut report = conclude(
+        &dir,
+        drawn,
+        |r| &r.files,
+        |name| name.starts_with("shape_t"),
+    )?;
+    report.dir = dir;
     report.wall_seconds = start.elapsed().as_secs_f64();
     Ok(report)
 }
@@ -280,11 +394,6 @@ fn draw_results(
         });
     }
     let trajectory = Trajectory::open(out_dir, &record)?;
-    // Snapshots of earlier drawings may be at other times: they would look current.
-    remove_plot_files(&dir, false).map_err(|e| PlotError::Draw {
-        path: dir.clone(),
-        message: e.to_string(),
-    })?;
     let mut report = PlotReport::default();
     if trajectory.table.rows() == 0 {
         report
@@ -311,7 +420,7 @@ fn draw_results(
 }
 
 /// Whether `name` is a file springnet's plots write into `plots/`.
-fn is_plot_file(name: &str) -> bool {
+pub(crate) fn is_plot_file(name: &str) -> bool {
     let stem = match name
         .strip_suffix(".png")
         .or_else(|| name.strip_suffix(".svg"))
@@ -324,36 +433,6 @@ fn is_plot_file(name: &str) -> bool {
         || stem == "shape_equilibrium"
         || stem == "y_free_nodes"
         || stem == "energy"
-}
-
-/// Removes the plot files of earlier drawings from `dir` (`plots/`) and, with
-/// `everything`, the folder itself when nothing else is left in it; other files are kept.
-fn remove_plot_files(dir: &Path, everything: bool) -> std::io::Result<()> {
-    crate::io::folder::refuse_link(dir)?;
-    let entries = match std::fs::read_dir(dir) {
-        Ok(entries) => entries,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(e),
-    };
-    for entry in entries {
-        let entry = entry?;
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        if (everything || name.starts_with("shape_t")) && is_plot_file(&name) {
-            std::fs::remove_file(entry.path())?;
-        }
-    }
-    if everything && std::fs::read_dir(dir)?.next().is_none() {
-        std::fs::remove_dir(dir)?;
-    }
-    Ok(())
-}
-
-/// Removes what plotting and animating wrote into the output folder `out_dir`
-/// (`plots/` and `animation.gif`), keeping any other file there.
-pub fn remove_drawings(out_dir: &Path) -> std::io::Result<()> {
-    remove_plot_files(&out_dir.join(PLOTS_DIR), true)?;
-    crate::io::folder::remove_file(&out_dir.join(ANIMATION_FILE))
 }
 
 /// A static run: `shape_t0` (the initial shape) and `shape_equilibrium`, on shared axes.

@@ -33,6 +33,18 @@ pub fn overlay_runs(
     name: &str,
     plots_dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    // Drawn under staged names and swapped in whole (see `super::swap_in`).
+    let drawn = draw_overlays(runs, network, plot_nodes, name, plots_dir);
+    super::conclude(plots_dir, drawn, |files| files, |_| false)
+}
+
+fn draw_overlays(
+    runs: &[OverlayRun],
+    network: &Network,
+    plot_nodes: Option<&[usize]>,
+    name: &str,
+    plots_dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
     let dim = network.dim();
     let axis_name = ["x", "y", "z"][dim - 1];
     let nodes: Vec<usize> = match plot_nodes {

@@ -148,7 +148,7 @@ pub enum NewtonError {
     /// The residual stayed above the tolerance for `max_iterations` iterations.
     #[error(
         "Newton did not converge in {iterations} iterations: residual {residual_norm:e} N is \
-         above the tolerance {tolerance:e} N (raise max_iterations or lower dt)"
+         above the tolerance {tolerance:e} N"
     )]
     MaxIterations {
         /// Iterations taken.
@@ -161,7 +161,7 @@ pub enum NewtonError {
     /// No step length decreased the incremental potential.
     #[error(
         "the line search found no decrease of the incremental potential in iteration \
-         {iteration} (residual {residual_norm:e} N); lower dt or loosen the tolerance"
+         {iteration} (residual {residual_norm:e} N)"
     )]
     LineSearch {
         /// The iteration.
@@ -188,6 +188,9 @@ pub enum NewtonError {
         /// The iteration.
         iteration: usize,
     },
+    /// SIGINT or SIGTERM arrived ([`crate::interrupt`]); the iterate is left as it was.
+    #[error("interrupted (SIGINT or SIGTERM)")]
+    Interrupted,
 }
 
 /// A failed solve with what it went through.
@@ -240,6 +243,49 @@ impl From<NewtonError> for NewtonFailure {
 /// Relative length `L/l` below which a spring counts as collapsing.
 const COLLAPSED: f64 = 0.05;
 
+/// A likely cause of a failed static solve (no inertia: a part no fixed node holds
+/// has no equilibrium at all), and what to do; never "lower dt", which a static solve
+/// has not.
+pub fn likely_static_cause(error: &NewtonError, network: &Network) -> String {
+    let unheld = crate::warnings::unheld_parts(network);
+    if let Some(first) = unheld.first() {
+        let shown: Vec<String> = first.iter().take(8).map(ToString::to_string).collect();
+        let nodes = match first.len() {
+            1 => format!("node {}", shown[0]),
+            n if n <= 8 => format!("the part of nodes {}", shown.join(", ")),
+            n => format!("the part of {n} nodes {}, …", shown.join(", ")),
+        };
+        let others = match unheld.len() {
+            1 => String::new(),
+            n => format!(" ({} more such parts)", n - 1),
+        };
+        return format!(
+            "{nodes}{others} is held by no fixed node and no spring to one: it floats freely, \
+             so it has no static equilibrium (under gravity it falls forever); fix one of its \
+             nodes, or join it to the held part by a spring"
+        );
+    }
+    match error {
+        NewtonError::Interrupted => "a stop was asked for (SIGINT or SIGTERM)".into(),
+        NewtonError::MaxIterations { .. } => {
+            "the equilibrium is far from the start or the network is very soft: raise \
+             max_iterations, or start nearer to it"
+                .into()
+        }
+        NewtonError::Factorization { .. } | NewtonError::LineSearch { .. } => {
+            "the stiffness matrix is singular or the potential has no minimum near the start \
+             (a mechanism: a node or part that can move without stretching a spring); \
+             check the fixed nodes and the springs"
+                .into()
+        }
+        NewtonError::NonFinite { .. } => {
+            "a value overflowed or a spring reached zero length: check the stiffnesses, the \
+             masses and the loads"
+                .into()
+        }
+    }
+}
+
 /// A likely cause of `error`, judged from the iterate `x` and the residual `history`.
 fn likely_cause(
     error: &NewtonError,
@@ -273,6 +319,7 @@ fn likely_cause(
         }
     }
     match error {
+        NewtonError::Interrupted => "a stop was asked for (SIGINT or SIGTERM)".into(),
         NewtonError::NonFinite { .. } => {
             "a value overflowed or a spring reached zero length; lower dt".into()
         }
@@ -472,6 +519,7 @@ impl NewtonSolver {
         let mut residual_norm = self.residual_at(phi, x);
         self.history.clear();
         for iteration in 0..=self.settings.max_iterations {
+            crate::interrupt::check()?;
             // Within the capacity reserved in `try_new`: no allocation.
             self.history.push(residual_norm);
             if !residual_norm.is_finite() {
