@@ -10,8 +10,9 @@ use std::process::ExitCode;
 /// equilibrium on one sparse Newton core.
 ///
 /// Nodes come from a text file (`x y` or `x y z` per line), springs from another
-/// (`i j k`: 0-based node indices, stiffness in N). The rest length of each spring is
-/// its initial length; its energy is ½ k l ε² with ε = L/l − 1. SI units throughout.
+/// (`i j k`: 0-based node indices, stiffness in N; or `i j k l` with the rest length l in
+/// m). Without the 4th column the rest length of each spring is its initial length; its
+/// energy is ½ k l ε² with ε = L/l − 1. SI units throughout.
 #[derive(Parser, Debug)]
 #[command(name = "springnet", version, about, long_about)]
 struct Cli {

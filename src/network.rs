@@ -14,7 +14,9 @@ pub struct Spring {
     pub j: usize,
     /// Stiffness `k` in N: the force magnitude is `k ε`.
     pub stiffness: f64,
-    /// Rest length `l` in m, taken from the initial positions.
+    /// Rest length `l` in m: the springs file's 4th column where it has one, else the
+    /// initial length. During a run it is the current rest length (an actuated spring's
+    /// changes in time), and a broken spring's stiffness is 0.
     pub rest_length: f64,
 }
 
@@ -80,10 +82,12 @@ pub enum NetworkError {
         /// The node.
         node: usize,
     },
-    /// The two nodes of a spring start at the same place, so its rest length is zero.
+    /// The two nodes of a spring start at the same place: it has no direction, and
+    /// without a given rest length, a zero one.
     #[error(
         "spring {spring} joins nodes {i} and {j}, which start at the same position: its rest \
-         length would be zero; the rest length is taken from the initial positions"
+         length would be zero (without a 4th column the rest length is the initial length), \
+         and a spring of zero length has no direction; move one of the nodes"
     )]
     ZeroLengthSpring {
         /// The spring.
@@ -116,6 +120,22 @@ pub enum NetworkError {
         spring: usize,
         /// The stiffness given.
         stiffness: f64,
+    },
+    /// The number of rest lengths is not the number of springs.
+    #[error("{found} rest lengths given for {expected} springs; give one per spring")]
+    RestLengthCount {
+        /// Number of springs.
+        expected: usize,
+        /// Number of rest lengths.
+        found: usize,
+    },
+    /// A rest length is zero, negative or not finite.
+    #[error("spring {spring} has rest length {rest_length}; it must be a finite number > 0 (m)")]
+    RestLength {
+        /// The spring.
+        spring: usize,
+        /// The rest length given.
+        rest_length: f64,
     },
     /// The number of masses is not the number of nodes.
     #[error("{found} masses given for {expected} nodes; give one mass per node, in node order")]
@@ -210,6 +230,46 @@ impl Network {
             free_index,
             free_dofs,
         })
+    }
+
+    /// The network with the given rest lengths `l` (m, one per spring, in spring order)
+    /// instead of the initial lengths: springs may start stretched or compressed.
+    pub fn with_rest_lengths(mut self, rest_lengths: &[f64]) -> Result<Self, NetworkError> {
+        if rest_lengths.len() != self.springs.len() {
+            return Err(NetworkError::RestLengthCount {
+                expected: self.springs.len(),
+                found: rest_lengths.len(),
+            });
+        }
+        for (spring, &rest_length) in rest_lengths.iter().enumerate() {
+            self.set_rest_length(spring, rest_length)?;
+        }
+        Ok(self)
+    }
+
+    /// Sets the rest length of spring `spring` to `rest_length` (m, finite and > 0): a
+    /// spring parameter that changes in time (an actuator). Panics if there is no such
+    /// spring.
+    pub fn set_rest_length(&mut self, spring: usize, rest_length: f64) -> Result<(), NetworkError> {
+        if !(rest_length.is_finite() && rest_length > 0.0) {
+            return Err(NetworkError::RestLength {
+                spring,
+                rest_length,
+            });
+        }
+        self.springs[spring].rest_length = rest_length;
+        Ok(())
+    }
+
+    /// Sets the stiffness of spring `spring` to `stiffness` (N, finite and ≥ 0; 0 is a
+    /// broken spring, which keeps its place in every pattern). Panics if there is no such
+    /// spring.
+    pub fn set_stiffness(&mut self, spring: usize, stiffness: f64) -> Result<(), NetworkError> {
+        if !(stiffness.is_finite() && stiffness >= 0.0) {
+            return Err(NetworkError::Stiffness { spring, stiffness });
+        }
+        self.springs[spring].stiffness = stiffness;
+        Ok(())
     }
 
     /// Spatial dimension, 2 or 3.

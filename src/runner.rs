@@ -3,10 +3,11 @@
 
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
+use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat,
-    ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
-    VELOCITY_NPY,
+    self, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts,
+    OutputFormat, ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY,
+    VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -14,6 +15,7 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::schedule::SpringSchedule;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
@@ -155,6 +157,8 @@ struct RunSetup<'a> {
     scenario: &'a Scenario,
     out_dir: &'a Path,
     network: Network,
+    /// The actuators and the break strain, with the network's rest lengths at `t = 0`.
+    schedule: SpringSchedule,
     summary: Summary,
 }
 
@@ -165,7 +169,8 @@ impl<'a> RunSetup<'a> {
         control: &RunControl<'_>,
     ) -> Result<Self, RunnerError> {
         scenario.validate()?;
-        let loaded = load(scenario)?;
+        let mut loaded = load(scenario)?;
+        let schedule = crate::io::spring_schedule(scenario, &mut loaded.network)?;
         crate::limits::check_run(scenario, &loaded.network, out_dir)?;
         if let Some(tell) = control.on_warning {
             loaded.warnings.iter().for_each(tell);
@@ -194,6 +199,7 @@ impl<'a> RunSetup<'a> {
             scenario,
             out_dir,
             network: loaded.network,
+            schedule,
             summary,
         })
     }
@@ -203,15 +209,15 @@ impl<'a> RunSetup<'a> {
         let Self {
             scenario,
             out_dir,
-            network,
+            mut network,
+            mut schedule,
             mut summary,
         } = self;
         let start = Instant::now();
-        let result = analysis::equilibrium(
-            &network,
-            static_settings(scenario.newton()),
-            network.initial_positions(),
-        );
+        let result = static_with_breaks(scenario, &mut network, &mut schedule);
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
         summary.wall_seconds = start.elapsed().as_secs_f64();
         let mut state = State::at_rest(&network);
         let error = match result {
@@ -237,6 +243,7 @@ impl<'a> RunSetup<'a> {
             }
         };
         summary.final_state = FinalState::from_state(&state, network.dim());
+        schedule.rewind(&mut network);
         finish(network, summary, Vec::new(), error, out_dir)
     }
 
@@ -245,14 +252,29 @@ impl<'a> RunSetup<'a> {
         let Self {
             scenario,
             out_dir,
-            network,
+            mut network,
+            mut schedule,
             mut summary,
         } = self;
         let grid = scenario.time_grid()?;
         let mut integrator =
             integrator_for(scenario.method(), &network, &scenario.integrator_settings())?;
-        let reference = EnergyReference::before_run(scenario, &network);
-        let writers = Writers::open(scenario, &network, out_dir, &grid, control.resume)?;
+        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        if scenario.method().is_explicit() {
+            summary.stability_limit = analysis::bounded_spectrum::explicit_check(
+                &network,
+                network.initial_positions(),
+                grid.dt(),
+            );
+        }
+        let writers = Writers::open(
+            scenario,
+            &mut network,
+            &mut schedule,
+            out_dir,
+            &grid,
+            control.resume,
+        )?;
         let options = RunOptions {
             every: scenario.output.every,
             max_halvings: scenario.integrator.max_halvings,
@@ -269,8 +291,9 @@ impl<'a> RunSetup<'a> {
         output::write_summary(out_dir, &summary).map_err(output_error(out_dir))?;
         let frames_before = writers.frames_before;
         let (start, mut sinks) = writers.into_sinks();
-        let outcome = simulate::run(
-            &network,
+        let outcome = simulate::run_scheduled(
+            &mut network,
+            &mut schedule,
             integrator.as_mut(),
             start,
             &grid,
@@ -284,13 +307,11 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
-        if scenario.method().is_explicit() {
-            summary.stability_limit = analysis::bounded_spectrum::explicit_check(
-                &network,
-                network.initial_positions(),
-                grid.dt(),
-            );
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
         }
+        // The network as it was at t = 0: the reference and the caller see that one.
+        schedule.rewind(&mut network);
         let reference = reference.settle(&network, scenario, &outcome);
         if let Some(history) = energies {
             summary.record_energy(&history, reference.start_energy, reference.equilibrium);
@@ -303,6 +324,29 @@ impl<'a> RunSetup<'a> {
             out_dir,
         )
     }
+}
+
+/// Most rounds of breaking and solving again in a static solve with `break_strain`.
+pub const MAX_STATIC_BREAK_ROUNDS: usize = 100;
+
+/// The static equilibrium from the initial positions. With `break_strain`, the springs
+/// strained past it there break (at `t = 0`) and the equilibrium is found again from
+/// there, until none breaks, or for [`MAX_STATIC_BREAK_ROUNDS`] rounds.
+fn static_with_breaks(
+    scenario: &Scenario,
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+) -> Result<Equilibrium, EquilibriumError> {
+    let settings = static_settings(scenario.newton());
+    let mut equilibrium = analysis::equilibrium(network, settings, network.initial_positions())?;
+    for _ in 0..MAX_STATIC_BREAK_ROUNDS {
+        let (broke, _) = schedule.break_overstrained(network, 0.0, &equilibrium.positions);
+        if broke == 0 {
+            break;
+        }
+        equilibrium = analysis::equilibrium(network, settings, &equilibrium.positions)?;
+    }
+    Ok(equilibrium)
 }
 
 fn output_error(out_dir: &Path) -> impl Fn(std::io::Error) -> RunnerError + '_ {
@@ -342,7 +386,7 @@ struct EnergyReference {
 }
 
 impl EnergyReference {
-    fn before_run(scenario: &Scenario, network: &Network) -> Self {
+    fn before_run(scenario: &Scenario, network: &Network, schedule: &SpringSchedule) -> Self {
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
             reference::equilibrium(
@@ -358,9 +402,13 @@ impl EnergyReference {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
             _ => None,
         };
-        let scale = available
+        let mut scale = available
             .filter(|a| *a > 0.0)
             .unwrap_or_else(|| analysis::energy_scale(network, &initial));
+        // Actuators may drive a network that starts with no energy at all.
+        if let Some(actuation) = schedule.actuation() {
+            scale += actuation.energy_scale(network);
+        }
         Self {
             start_energy,
             ceiling: start_energy + DIVERGENCE_FACTOR * scale,
@@ -386,34 +434,38 @@ impl EnergyReference {
     }
 }
 
-/// The frame, energy and VTK writers of a run, created or (with `--resume`) reopened
-/// after the last complete frame.
-struct Writers<'n> {
+/// The frame, energy, VTK and broken-spring writers of a run, created or (with
+/// `--resume`) reopened after the last complete frame.
+struct Writers {
     start: State,
     start_step: usize,
     frames: FrameWriter,
-    energies: Option<EnergyWriter<'n>>,
-    vtk: Option<VtkWriter<'n>>,
+    energies: Option<EnergyWriter>,
+    vtk: Option<VtkWriter>,
+    broken: Option<BrokenWriter>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
 }
 
 /// What [`simulate::run`] writes into.
-type Sinks<'n> = (
-    (FrameWriter, Option<EnergyWriter<'n>>),
-    Option<VtkWriter<'n>>,
+type Sinks = (
+    (FrameWriter, Option<EnergyWriter>),
+    (Option<VtkWriter>, Option<BrokenWriter>),
 );
 
-impl<'n> Writers<'n> {
+impl Writers {
+    /// The writers; a resumed run also puts the springs (actuated rest lengths, breaks)
+    /// back as they were at its last complete frame.
     fn open(
         scenario: &Scenario,
-        network: &'n Network,
+        network: &mut Network,
+        schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
         resume: bool,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            true => Self::resume(scenario, network, out_dir, grid)?,
+            true => Self::resume(scenario, network, schedule, out_dir, grid)?,
             false => None,
         };
         let mut writers = match resumed {
@@ -424,8 +476,8 @@ impl<'n> Writers<'n> {
         if scenario.output.vtk {
             writers.vtk = Some(
                 match writers.start_step {
-                    0 => VtkWriter::create(out_dir, network),
-                    step => VtkWriter::resume(out_dir, network, step, |k| grid.time(k)),
+                    0 => VtkWriter::create(out_dir),
+                    step => VtkWriter::resume(out_dir, step, |k| grid.time(k)),
                 }
                 .map_err(&out_error)?,
             );
@@ -433,12 +485,7 @@ impl<'n> Writers<'n> {
         Ok(writers)
     }
 
-    fn create(
-        scenario: &Scenario,
-        network: &'n Network,
-        out_dir: &Path,
-    ) -> Result<Self, RunnerError> {
-        let damped = scenario.integrator.damping > 0.0;
+    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -449,8 +496,14 @@ impl<'n> Writers<'n> {
         )
         .map_err(&out_error)?;
         let energies = match scenario.output.energy {
-            true => Some(EnergyWriter::create(out_dir, network, damped).map_err(&out_error)?),
+            true => Some(
+                EnergyWriter::create(out_dir, EnergyColumns::of(scenario)).map_err(&out_error)?,
+            ),
             false => None,
+        };
+        let broken = match scenario.break_strain {
+            Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
+            None => None,
         };
         Ok(Self {
             start: State::at_rest(network),
@@ -458,6 +511,7 @@ impl<'n> Writers<'n> {
             frames,
             energies,
             vtk: None,
+            broken,
             resumed_from: None,
             frames_before: 0,
         })
@@ -467,7 +521,8 @@ impl<'n> Writers<'n> {
     /// must lie on this scenario's time grid; `None` when there is none to resume from.
     fn resume(
         scenario: &Scenario,
-        network: &'n Network,
+        network: &mut Network,
+        schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
     ) -> Result<Option<Self>, RunnerError> {
@@ -484,8 +539,15 @@ impl<'n> Writers<'n> {
                     .into(),
             ));
         }
-        let damped = scenario.integrator.damping > 0.0;
-        let energy = scenario.output.energy.then_some(damped);
+        if schedule.is_actuated() && !scenario.output.energy {
+            return Err(refuse(
+                "--resume of a run with actuators needs energy.csv, which holds the \
+                 actuators' work so far: [output] energy = true"
+                    .into(),
+            ));
+        }
+        let columns = EnergyColumns::of(scenario);
+        let energy = scenario.output.energy.then_some(columns);
         let Some(point) = resume::prepare(out_dir, network, energy)? else {
             return Ok(None);
         };
@@ -506,10 +568,22 @@ impl<'n> Writers<'n> {
                 grid.dt()
             )));
         }
+        let mut bytes_cut = point.bytes_cut;
+        let (breaks, broken) = match scenario.break_strain {
+            Some(_) => {
+                let springs = network.springs().len();
+                let (breaks, cut) = read_broken(out_dir, time, springs)?;
+                bytes_cut += cut;
+                let writer = BrokenWriter::append(out_dir, breaks.len());
+                (breaks, Some(writer.map_err(output_error(out_dir))?))
+            }
+            None => (Vec::new(), None),
+        };
+        schedule.resume(network, time, &point.state.positions, breaks);
         let out_error = output_error(out_dir);
         let energies = match &point.energy {
             Some(history) => {
-                Some(EnergyWriter::append(out_dir, network, damped, history).map_err(&out_error)?)
+                Some(EnergyWriter::append(out_dir, columns, history).map_err(&out_error)?)
             }
             None => None,
         };
@@ -519,28 +593,32 @@ impl<'n> Writers<'n> {
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
             vtk: None,
+            broken,
             resumed_from: Some(ResumedFrom {
                 step: step as usize,
                 t: time,
                 frames_kept: point.frames,
-                bytes_cut: point.bytes_cut,
+                bytes_cut,
             }),
             frames_before: point.frames,
         }))
     }
 
-    fn into_sinks(self) -> (State, Sinks<'n>) {
-        (self.start, ((self.frames, self.energies), self.vtk))
+    fn into_sinks(self) -> (State, Sinks) {
+        (
+            self.start,
+            ((self.frames, self.energies), (self.vtk, self.broken)),
+        )
     }
 
     /// Flushes the writers; the files written (`summary.json` comes last, later) and the
     /// energy history.
     fn close(
-        sinks: Sinks<'n>,
+        sinks: Sinks,
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), vtk) = sinks;
+        let ((mut frames, mut energies), (vtk, broken)) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -560,6 +638,9 @@ impl<'n> Writers<'n> {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if broken.is_some() {
+            files.push(out_dir.join(BROKEN_FILE));
+        }
         Ok((files, history))
     }
 }

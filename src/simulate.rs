@@ -9,6 +9,8 @@
 use crate::analysis::{self, Energies, StabilityLimit};
 use crate::integrate::{Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
+use crate::physics::fracture::Break;
+use crate::physics::schedule::SpringSchedule;
 use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -100,10 +102,24 @@ impl TimeGrid {
     }
 }
 
+/// A kept frame: the state, and the network as it is at the state's time (its springs'
+/// current rest lengths and stiffnesses: actuated springs at `l(t)`, broken ones at 0).
+#[derive(Copy, Clone, Debug)]
+pub struct Frame<'a> {
+    /// The step index, 0 for the initial state.
+    pub step: usize,
+    /// The state.
+    pub state: &'a State,
+    /// The network at `state.time`.
+    pub network: &'a Network,
+    /// Every spring broken by then, in time order (empty without `break_strain`).
+    pub broken: &'a [Break],
+}
+
 /// Receives the frames a run keeps.
 pub trait FrameSink {
-    /// Called for every kept frame: `step` is the step index, 0 for the initial state.
-    fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()>;
+    /// Called for every kept frame.
+    fn frame(&mut self, frame: &Frame<'_>) -> std::io::Result<()>;
 }
 
 /// A sink that keeps nothing.
@@ -111,23 +127,23 @@ pub trait FrameSink {
 pub struct DiscardFrames;
 
 impl FrameSink for DiscardFrames {
-    fn frame(&mut self, _: usize, _: &State) -> std::io::Result<()> {
+    fn frame(&mut self, _: &Frame<'_>) -> std::io::Result<()> {
         Ok(())
     }
 }
 
 /// Both sinks get every frame.
 impl<A: FrameSink, B: FrameSink> FrameSink for (A, B) {
-    fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
-        self.0.frame(step, state)?;
-        self.1.frame(step, state)
+    fn frame(&mut self, frame: &Frame<'_>) -> std::io::Result<()> {
+        self.0.frame(frame)?;
+        self.1.frame(frame)
     }
 }
 
 /// A sink that may be absent.
 impl<A: FrameSink> FrameSink for Option<A> {
-    fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
-        self.as_mut().map_or(Ok(()), |sink| sink.frame(step, state))
+    fn frame(&mut self, frame: &Frame<'_>) -> std::io::Result<()> {
+        self.as_mut().map_or(Ok(()), |sink| sink.frame(frame))
     }
 }
 
@@ -351,6 +367,44 @@ pub struct RunOutcome {
 pub fn run(
     network: &Network,
     integrator: &mut dyn Integrator,
+    state: State,
+    grid: &TimeGrid,
+    options: &RunOptions<'_>,
+    sink: &mut dyn FrameSink,
+) -> RunOutcome {
+    run_springs(
+        Springs::Fixed(network),
+        integrator,
+        state,
+        grid,
+        options,
+        sink,
+    )
+}
+
+/// [`run`] with spring parameters that `schedule` changes during the run (actuated rest
+/// lengths, broken springs: [`crate::physics::schedule`]). `network` holds them, and at
+/// the end holds them as they are at the last completed state; `schedule` has every
+/// break.
+pub fn run_scheduled(
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+    integrator: &mut dyn Integrator,
+    state: State,
+    grid: &TimeGrid,
+    options: &RunOptions<'_>,
+    sink: &mut dyn FrameSink,
+) -> RunOutcome {
+    let springs = match schedule.is_active() {
+        true => Springs::Scheduled(network, schedule),
+        false => Springs::Fixed(network),
+    };
+    run_springs(springs, integrator, state, grid, options, sink)
+}
+
+fn run_springs(
+    mut springs: Springs<'_>,
+    integrator: &mut dyn Integrator,
     mut state: State,
     grid: &TimeGrid,
     options: &RunOptions<'_>,
@@ -366,7 +420,13 @@ pub fn run(
         ..*options
     };
     let error = run_steps(
-        network, integrator, &mut state, grid, &options, sink, &mut tally,
+        &mut springs,
+        integrator,
+        &mut state,
+        grid,
+        &options,
+        sink,
+        &mut tally,
     )
     .err();
     RunOutcome {
@@ -379,6 +439,91 @@ pub fn run(
         wall_seconds: start.elapsed().as_secs_f64(),
         final_state: state,
         error,
+    }
+}
+
+/// The network as the time loop steps it: with fixed springs, or with a schedule that
+/// changes their parameters between steps.
+enum Springs<'a> {
+    Fixed(&'a Network),
+    Scheduled(&'a mut Network, &'a mut SpringSchedule),
+}
+
+impl Springs<'_> {
+    fn network(&self) -> &Network {
+        match self {
+            Springs::Fixed(network) => network,
+            Springs::Scheduled(network, _) => network,
+        }
+    }
+
+    fn broken(&self) -> &[Break] {
+        match self {
+            Springs::Fixed(_) => &[],
+            Springs::Scheduled(_, schedule) => schedule.broken(),
+        }
+    }
+
+    /// One step of `dt` ending at `end` (s): the springs as `integrator`'s forces see
+    /// them in it, the step, then the springs at the time the state is at, and the
+    /// springs strained past breaking at the end of a completed step broken.
+    fn step(
+        &mut self,
+        integrator: &mut dyn Integrator,
+        state: &mut State,
+        dt: f64,
+        end: f64,
+    ) -> Result<StepStats, StepError> {
+        let (network, schedule) = match self {
+            Springs::Fixed(network) => return integrator.step(network, state, dt),
+            Springs::Scheduled(network, schedule) => (&mut **network, &mut **schedule),
+        };
+        let start = state.time;
+        let force_time = SpringSchedule::force_time(integrator.method(), start, end);
+        move_springs(network, schedule, force_time, state, integrator);
+        let result = integrator.step(network, state, dt);
+        let now = if result.is_ok() { end } else { start };
+        move_springs(network, schedule, now, state, integrator);
+        if result.is_ok() {
+            let (broke, released) = schedule.break_overstrained(network, end, &state.positions);
+            if broke > 0 {
+                state.fracture += released;
+                integrator.springs_changed(network);
+            }
+        }
+        result
+    }
+
+    /// The springs at the state's time (where the grid's time of a step differs in its last
+    /// bits from the sum of its sub-steps).
+    fn settle(&mut self, state: &mut State, integrator: &mut dyn Integrator) {
+        if let Springs::Scheduled(network, schedule) = self {
+            move_springs(network, schedule, state.time, state, integrator);
+        }
+    }
+
+    /// A step failed for good and `state` is back where it started: the breaks of its
+    /// completed sub-steps did not happen.
+    fn undo_after(&mut self, state: &mut State, integrator: &mut dyn Integrator) {
+        if let Springs::Scheduled(network, schedule) = self {
+            schedule.undo_after(network, state.time);
+            move_springs(network, schedule, state.time, state, integrator);
+            integrator.springs_changed(network);
+        }
+    }
+}
+
+/// The actuated rest lengths at `t`, their work added to the state, the integrator told.
+fn move_springs(
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+    t: f64,
+    state: &mut State,
+    integrator: &mut dyn Integrator,
+) {
+    if let Some(work) = schedule.move_to(network, t, &state.positions) {
+        state.actuation += work;
+        integrator.springs_changed(network);
     }
 }
 
@@ -397,10 +542,17 @@ impl Tally {
     fn keep(
         &mut self,
         sink: &mut dyn FrameSink,
+        springs: &Springs<'_>,
         step: usize,
         state: &State,
     ) -> Result<(), RunError> {
-        sink.frame(step, state)
+        let frame = Frame {
+            step,
+            state,
+            network: springs.network(),
+            broken: springs.broken(),
+        };
+        sink.frame(&frame)
             .map_err(|source| RunError::Output { step, source })?;
         self.frames_written += 1;
         Ok(())
@@ -408,7 +560,7 @@ impl Tally {
 }
 
 fn run_steps(
-    network: &Network,
+    springs: &mut Springs<'_>,
     integrator: &mut dyn Integrator,
     state: &mut State,
     grid: &TimeGrid,
@@ -418,20 +570,29 @@ fn run_steps(
 ) -> Result<(), RunError> {
     let every = options.every;
     if options.start_step == 0 {
-        tally.keep(sink, 0, state)?;
+        tally.keep(sink, springs, 0, state)?;
     }
     for k in options.start_step + 1..=grid.steps() {
         let time = state.time;
         let dt = grid.step_length(k);
-        let stats = match step_with_halving(network, integrator, state, dt, options, tally) {
-            Ok(stats) => stats,
+        let step = step_with_halving(springs, integrator, state, dt, grid.time(k), options);
+        let stats = match step {
+            Ok((stats, halved)) => {
+                if let Some(smallest) = halved {
+                    tally.steps_halved += 1;
+                    tally.smallest_dt =
+                        Some(tally.smallest_dt.map_or(smallest, |s| s.min(smallest)));
+                }
+                stats
+            }
             Err((source, halvings)) => {
                 // Keep the last completed state unless it was kept already (a multiple
                 // of `every`); the step's failure is the error to report.
                 if tally.steps_completed % every != 0 {
-                    let _ = tally.keep(sink, tally.steps_completed, state);
+                    let _ = tally.keep(sink, springs, tally.steps_completed, state);
                 }
                 if source == StepError::NonFinite {
+                    let network = springs.network();
                     let divergence =
                         diverged(network, integrator.method(), state, k, grid.time(k), dt);
                     return Err(divergence(DivergenceCause::NonFinite));
@@ -446,23 +607,32 @@ fn run_steps(
             }
         };
         state.time = grid.time(k);
+        springs.settle(state, integrator);
         tally.steps_completed = k;
         tally.newton_iterations_total += stats.newton_iterations;
         tally.newton_iterations_max = tally.newton_iterations_max.max(stats.newton_iterations);
         let kept = k % every == 0 || k == grid.steps();
         if kept {
-            tally.keep(sink, k, state)?;
+            tally.keep(sink, springs, k, state)?;
             integrator.frame_kept();
         }
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
-                let energy = Energies::of(network, state).total();
+                // The actuators' work is energy put in, not a divergence.
+                let energies = Energies::of(springs.network(), state);
+                let energy = energies.total() - energies.actuation;
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
-                        let _ = tally.keep(sink, k, state);
+                        let _ = tally.keep(sink, springs, k, state);
                     }
-                    let divergence =
-                        diverged(network, integrator.method(), state, k, state.time, dt);
+                    let divergence = diverged(
+                        springs.network(),
+                        integrator.method(),
+                        state,
+                        k,
+                        state.time,
+                        dt,
+                    );
                     return Err(divergence(DivergenceCause::Energy { energy, ceiling }));
                 }
             }
@@ -483,19 +653,20 @@ fn run_steps(
     Ok(())
 }
 
-/// Steps `state` by `dt`; where the Newton solve fails, retries as two half steps,
-/// recursively up to `options.max_halvings` deep. On failure `state` is as it was, and
-/// the error comes with the number of halvings tried.
+/// Steps `state` by `dt` to `end` (s); where the Newton solve fails, retries as two half
+/// steps, recursively up to `options.max_halvings` deep. Returns the step's stats and, if
+/// it was halved, its shortest sub-step (s). On failure `state` is as it was, and the
+/// error comes with the number of halvings tried.
 fn step_with_halving(
-    network: &Network,
+    springs: &mut Springs<'_>,
     integrator: &mut dyn Integrator,
     state: &mut State,
     dt: f64,
+    end: f64,
     options: &RunOptions<'_>,
-    tally: &mut Tally,
-) -> Result<StepStats, (StepError, usize)> {
-    match integrator.step(network, state, dt) {
-        Ok(stats) => return Ok(stats),
+) -> Result<(StepStats, Option<f64>), (StepError, usize)> {
+    match springs.step(integrator, state, dt, end) {
+        Ok(stats) => return Ok((stats, None)),
         Err(error @ StepError::NonFinite) => return Err((error, 0)),
         Err(error) if options.max_halvings == 0 => return Err((error, 0)),
         Err(_) => {}
@@ -505,7 +676,7 @@ fn step_with_halving(
     let backup = state.clone();
     let mut smallest = dt;
     match halves(
-        network,
+        springs,
         integrator,
         state,
         dt / 2.0,
@@ -513,13 +684,10 @@ fn step_with_halving(
         options.max_halvings,
         &mut smallest,
     ) {
-        Ok(stats) => {
-            tally.steps_halved += 1;
-            tally.smallest_dt = Some(tally.smallest_dt.map_or(smallest, |s| s.min(smallest)));
-            Ok(stats)
-        }
+        Ok(stats) => Ok((stats, Some(smallest))),
         Err(failure) => {
             *state = backup;
+            springs.undo_after(state, integrator);
             integrator.reset();
             Err(failure)
         }
@@ -528,7 +696,7 @@ fn step_with_halving(
 
 /// Two steps of `half` (s), each halved again where it fails, down to `max` halvings.
 fn halves(
-    network: &Network,
+    springs: &mut Springs<'_>,
     integrator: &mut dyn Integrator,
     state: &mut State,
     half: f64,
@@ -541,7 +709,8 @@ fn halves(
         damping_work: 0.0,
     };
     for _ in 0..2 {
-        let stats = match integrator.step(network, state, half) {
+        let end = state.time + half;
+        let stats = match springs.step(integrator, state, half, end) {
             Ok(stats) => {
                 *smallest = smallest.min(half);
                 stats
@@ -549,7 +718,7 @@ fn halves(
             Err(error @ StepError::NonFinite) => return Err((error, depth)),
             Err(error) if depth == max => return Err((error, depth)),
             Err(_) => halves(
-                network,
+                springs,
                 integrator,
                 state,
                 half / 2.0,
@@ -634,8 +803,8 @@ mod tests {
     struct Recorder(Vec<(usize, f64)>);
 
     impl FrameSink for Recorder {
-        fn frame(&mut self, step: usize, state: &State) -> std::io::Result<()> {
-            self.0.push((step, state.time));
+        fn frame(&mut self, frame: &Frame<'_>) -> std::io::Result<()> {
+            self.0.push((frame.step, frame.state.time));
             Ok(())
         }
     }

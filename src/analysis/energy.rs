@@ -13,6 +13,10 @@ pub struct Energies {
     pub gravity: f64,
     /// Removed by damping since `t = 0`.
     pub dissipated: f64,
+    /// Work the actuators did since `t = 0`.
+    pub actuation: f64,
+    /// Held by springs when they broke, since `t = 0`.
+    pub fracture: f64,
 }
 
 impl Energies {
@@ -23,7 +27,17 @@ impl Energies {
             elastic: elastic_energy(network, &state.positions),
             gravity: gravity_energy(network, &state.positions),
             dissipated: state.dissipated,
+            actuation: state.actuation,
+            fracture: state.fracture,
         }
+    }
+
+    /// `total + dissipated + fracture − actuation` (J): the mechanical energy with what
+    /// left the network added back and what the actuators put in taken out. Every method
+    /// would keep it at its initial value if it were exact; its change is the method's
+    /// energy error (`energy_drift`).
+    pub fn balance(&self) -> f64 {
+        self.total() + self.dissipated + self.fracture - self.actuation
     }
 
     /// The mechanical energy `kinetic + elastic + gravity` (J).

@@ -26,6 +26,10 @@ pub struct NetworkInfo {
     pub shortest_spring: Option<(usize, f64)>,
     /// The longest spring: index and rest length (m).
     pub longest_spring: Option<(usize, f64)>,
+    /// The springs that start strained (rest lengths from the springs file's 4th column):
+    /// `None` when every spring starts at its rest length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prestrain: Option<Prestrain>,
     /// How the frequencies were found: `dense`, or Lanczos above 1,000 free DOFs.
     pub frequencies_by: String,
     /// Smallest natural angular frequency (rad/s); 0 when the stiffness is singular.
@@ -49,8 +53,47 @@ pub struct NetworkInfo {
     pub stiffness_singular: bool,
 }
 
+/// Springs that start away from their rest length.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Prestrain {
+    /// Springs that start stretched (`ε > 0`).
+    pub stretched: usize,
+    /// Springs that start compressed (`ε < 0`).
+    pub compressed: usize,
+    /// The spring of the largest `|ε|`, and its `ε`.
+    pub largest: (usize, f64),
+}
+
+/// The springs of `network` that start strained, if any.
+pub fn prestrain(network: &Network) -> Option<Prestrain> {
+    let x = network.initial_positions();
+    let dim = network.dim();
+    let mut found = Prestrain {
+        stretched: 0,
+        compressed: 0,
+        largest: (0, 0.0),
+    };
+    for (index, s) in network.springs().iter().enumerate() {
+        let strain = s.strain_at(x, dim);
+        // Lengths computed from the same coordinates differ from the 4th column's by
+        // rounding only: that is at rest.
+        if strain.abs() <= 1e-12 {
+            continue;
+        }
+        match strain > 0.0 {
+            true => found.stretched += 1,
+            false => found.compressed += 1,
+        }
+        if strain.abs() > found.largest.1.abs() {
+            found.largest = (index, strain);
+        }
+    }
+    (found.stretched + found.compressed > 0).then_some(found)
+}
+
 /// The natural frequencies and stability limit of `network` at its initial positions
-/// (projected Hessian, which is exact there: every spring is at rest), at a bounded cost
+/// (projected Hessian, which is exact there when every spring starts at its rest length or
+/// stretched; a compressed spring's negative geometric stiffness is left out), at a bounded cost
 /// ([`bounded_spectrum::info_estimates`]).
 pub fn info(network: &Network) -> NetworkInfo {
     info_with(network, false)
@@ -94,6 +137,7 @@ pub fn info_with(network: &Network, full_spectrum: bool) -> NetworkInfo {
         total_mass: network.node_masses().iter().sum(),
         shortest_spring: by_length(|a, b| a < b),
         longest_spring: by_length(|a, b| a > b),
+        prestrain: prestrain(network),
         frequencies_by,
         omega_min,
         omega_max,

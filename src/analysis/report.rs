@@ -107,6 +107,21 @@ impl fmt::Display for InfoReport {
             spring(info.shortest_spring),
             spring(info.longest_spring)
         )?;
+        if let Some(p) = &info.prestrain {
+            let springs = |n: usize| match n {
+                1 => "1 spring".to_string(),
+                n => format!("{n} springs"),
+            };
+            writeln!(
+                f,
+                "  rest lengths from the springs file: {} start stretched, {} compressed \
+                 (largest ε = {:.6}, spring {})",
+                springs(p.stretched),
+                springs(p.compressed),
+                p.largest.1,
+                p.largest.0
+            )?;
+        }
         writeln!(
             f,
             "  natural frequencies at t = 0 ({}): ω_min = {}, ω_max = {}",

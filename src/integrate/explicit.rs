@@ -91,6 +91,16 @@ impl Integrator for Explicit {
         self.ready = false;
     }
 
+    fn springs_changed(&mut self, network: &Network) {
+        if let Some(kernel) = &mut self.parallel {
+            kernel.refresh_springs(network);
+        }
+        // Verlet's carried ∇E(xₙ) is of the old springs: evaluate it again.
+        if self.scheme == ExplicitScheme::Verlet {
+            self.ready = false;
+        }
+    }
+
     fn step(
         &mut self,
         network: &Network,

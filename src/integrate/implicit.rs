@@ -58,6 +58,10 @@ impl Integrator for ImplicitEuler {
         self.newton.refactorize_next();
     }
 
+    fn springs_changed(&mut self, network: &Network) {
+        self.newton.springs_changed(network);
+    }
+
     fn step(
         &mut self,
         network: &Network,
@@ -170,6 +174,12 @@ impl Integrator for Newmark {
         // aₙ is kept in the form a resumed run recomputes from (x, v): the factorisation
         // is the only history.
         self.newton.refactorize_next();
+    }
+
+    fn springs_changed(&mut self, network: &Network) {
+        self.newton.springs_changed(network);
+        // aₙ again from (xₙ, vₙ) with the springs as they are now.
+        self.ready = false;
     }
 
     fn step(

@@ -148,6 +148,12 @@ pub struct State {
     pub velocities: Vec<f64>,
     /// Energy removed by damping since `t = 0` (J).
     pub dissipated: f64,
+    /// Work the actuators did on the network since `t = 0` (J): the elastic energy their
+    /// changes of rest length added ([`crate::physics::actuators`]).
+    pub actuation: f64,
+    /// Elastic energy the broken springs held when they broke, since `t = 0` (J)
+    /// ([`crate::physics::fracture`]).
+    pub fracture: f64,
 }
 
 impl State {
@@ -158,6 +164,8 @@ impl State {
             positions: network.initial_positions().to_vec(),
             velocities: vec![0.0; network.dof_count()],
             dissipated: 0.0,
+            actuation: 0.0,
+            fracture: 0.0,
         }
     }
 }
@@ -210,6 +218,15 @@ pub trait Integrator {
     /// so that a run resumed from this frame repeats this one bit for bit. The implicit
     /// methods forget their factorisation ([`NewtonSolver::refactorize_next`](crate::solve::NewtonSolver::refactorize_next)).
     fn frame_kept(&mut self) {}
+
+    /// The network's spring parameters (rest lengths, stiffnesses) changed since the last
+    /// step ([`crate::physics::schedule`]): refresh every packed copy of them, and forget
+    /// what was derived from the old ones (Newmark's and Verlet's acceleration), so that
+    /// the next step sees only the network as it is now.
+    fn springs_changed(&mut self, network: &Network) {
+        let _ = network;
+        self.reset();
+    }
 
     /// Advances `state` by `dt` (s). On error `state` is left as it was.
     fn step(

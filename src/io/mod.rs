@@ -1,5 +1,6 @@
 //! Input and output: the text readers, the scenario file and the result writers.
 
+pub mod broken;
 pub mod folder;
 pub mod lock;
 pub mod output;
@@ -11,6 +12,7 @@ pub mod text;
 pub mod vtk;
 
 use crate::network::{default_gravity, Network, NetworkError};
+use crate::physics::schedule::SpringSchedule;
 pub use crate::warnings::Warning;
 use scenario::{MassSpec, Scenario};
 use std::fmt;
@@ -178,10 +180,33 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 /// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
+    // The actuators' springs must exist: `check` and `info` say so too.
+    if !scenario.actuator.is_empty() {
+        crate::physics::actuators::Actuation::new(&scenario.actuator, &network)
+            .map_err(actuator_error(scenario))?;
+    }
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
     warnings.extend(springless_nodes(scenario, &network, &node_lines));
     warnings.extend(crate::warnings::structural(&network));
     Ok(LoadedNetwork { network, warnings })
+}
+
+/// The spring schedule of `scenario` on its loaded `network` (its `[[actuator]]` tables
+/// and `break_strain`), with the actuated rest lengths set to `l(0)`. An actuator's
+/// spring that does not exist is an error of its key (`actuator[0].springs`).
+pub fn spring_schedule(
+    scenario: &Scenario,
+    network: &mut Network,
+) -> Result<SpringSchedule, InputError> {
+    SpringSchedule::new(network, &scenario.actuator, scenario.break_strain)
+        .map_err(actuator_error(scenario))
+}
+
+/// An actuator's problem as an error of its key (`actuator[0].springs`).
+fn actuator_error(
+    scenario: &Scenario,
+) -> impl Fn(crate::physics::actuators::ActuatorError) -> InputError + '_ {
+    |error| scenario.setting_error(&error.key(), error.to_string())
 }
 
 /// Springs that join the same two nodes as an earlier one (`spring_lines`: each
@@ -337,6 +362,8 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
     // Split the records (and let them go) before the network copies the springs.
     let spring_lines: Vec<usize> = springs.iter().map(|s| s.line).collect();
     let triples: Vec<_> = springs.iter().map(|s| (s.i, s.j, s.stiffness)).collect();
+    // The reader insists on one column count: all rest lengths are given, or none.
+    let rest_lengths: Option<Vec<f64>> = springs.iter().map(|s| s.rest_length).collect();
     drop(springs);
     let network = Network::new(
         nodes.dim,
@@ -346,6 +373,10 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
         &scenario.fixed,
         gravity,
     )
+    .and_then(|network| match &rest_lengths {
+        Some(lengths) => network.with_rest_lengths(lengths),
+        None => Ok(network),
+    })
     .map_err(|error| {
         let message = error.to_string();
         match &error {
@@ -356,6 +387,10 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             | NetworkError::Stiffness { spring, .. } => {
                 InputError::at(&scenario.springs, spring_lines[*spring], None, message)
             }
+            NetworkError::RestLength { spring, .. } => {
+                InputError::at(&scenario.springs, spring_lines[*spring], None, message)
+            }
+            NetworkError::RestLengthCount { .. } => InputError::file(&scenario.springs, message),
             NetworkError::Mass { node, .. } => match &mass_lines {
                 Some((path, lines)) => InputError::at(path, lines[*node], None, message),
                 None => scenario.setting_error("mass", message),
@@ -378,6 +413,6 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             | NetworkError::NonFinitePosition { .. } => InputError::file(&scenario.nodes, message),
         }
     })?;
-    drop(triples);
+    drop((triples, rest_lengths));
     Ok((network, nodes.lines, spring_lines))
 }

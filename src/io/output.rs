@@ -11,7 +11,7 @@ use crate::analysis::{Energies, Equilibrium, StabilityLimit};
 use crate::integrate::{Method, State};
 use crate::io::scenario::Scenario;
 use crate::network::Network;
-use crate::simulate::{FrameSink, RunError, RunOutcome};
+use crate::simulate::{Frame, FrameSink, RunError, RunOutcome};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::fs::File;
@@ -382,7 +382,8 @@ impl FrameWriter {
 }
 
 impl FrameSink for FrameWriter {
-    fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
+    fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
+        let state = frame.state;
         match &self.dofs {
             None => {
                 self.trajectory
@@ -416,42 +417,106 @@ impl Drop for FrameWriter {
     }
 }
 
-/// Streams the energies of kept frames to `energy.csv`
-/// (`t,kinetic,elastic,gravity,total`, and `dissipated` when damping is on) and keeps
-/// the figures `summary.json` reports.
+/// Streams the energies of kept frames to `energy.csv` (the columns of
+/// [`EnergyColumns`]) and keeps the figures `summary.json` reports.
 #[derive(Debug)]
-pub struct EnergyWriter<'a> {
-    network: &'a Network,
+pub struct EnergyWriter {
     file: CsvFile,
-    damped: bool,
+    columns: EnergyColumns,
     /// Energies of the first frame.
     pub first: Option<Energies>,
     /// Energies of the latest frame.
     pub last: Option<Energies>,
-    /// Largest `|total + dissipated − first total|` over the frames (J).
+    /// Largest `|balance − first balance|` over the frames (J), [`Energies::balance`].
     pub max_drift: f64,
     clock: FlushClock,
     /// [`FRAME_FLUSHES`] at this file's last flush.
     frame_flushes: usize,
 }
 
-/// The energy columns of `energy.csv`.
-pub fn energy_header(damped: bool) -> &'static str {
-    if damped {
-        "t,kinetic,elastic,gravity,total,dissipated"
-    } else {
-        "t,kinetic,elastic,gravity,total"
+/// The columns of `energy.csv`: `t,kinetic,elastic,gravity,total`, then `dissipated`
+/// when damping is on, `actuation` when springs are actuated and `fracture` when springs
+/// can break (a run that uses none of these writes the same file as before them).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct EnergyColumns {
+    /// `dissipated`: the energy removed by damping (J).
+    pub dissipated: bool,
+    /// `actuation`: the work the actuators did (J).
+    pub actuation: bool,
+    /// `fracture`: the elastic energy broken springs held when they broke (J).
+    pub fracture: bool,
+}
+
+impl EnergyColumns {
+    /// The columns of `scenario`'s `energy.csv`.
+    pub fn of(scenario: &Scenario) -> Self {
+        Self {
+            dissipated: scenario.integrator.damping > 0.0,
+            actuation: !scenario.actuator.is_empty(),
+            fracture: scenario.break_strain.is_some(),
+        }
+    }
+
+    /// The optional columns in file order, each with whether it is written.
+    fn optional(&self) -> [(&'static str, bool); 3] {
+        [
+            ("dissipated", self.dissipated),
+            ("actuation", self.actuation),
+            ("fracture", self.fracture),
+        ]
+    }
+
+    /// The header line (without its newline).
+    pub fn header(&self) -> String {
+        let mut header = String::from("t,kinetic,elastic,gravity,total");
+        for (name, _) in self.optional().iter().filter(|(_, on)| *on) {
+            header.push(',');
+            header.push_str(name);
+        }
+        header
+    }
+
+    /// Values per row, `t` included.
+    pub fn count(&self) -> usize {
+        5 + self.optional().iter().filter(|(_, on)| *on).count()
+    }
+
+    /// The values of a row after `t`.
+    fn values(&self, e: &Energies) -> impl Iterator<Item = f64> {
+        let optional = [e.dissipated, e.actuation, e.fracture];
+        let on = self.optional().map(|(_, on)| on);
+        [e.kinetic, e.elastic, e.gravity, e.total()]
+            .into_iter()
+            .chain(
+                optional
+                    .into_iter()
+                    .zip(on)
+                    .filter_map(|(value, on)| on.then_some(value)),
+            )
+    }
+
+    /// The energies of a row read back (`row[0]` is `t`); absent columns are 0.
+    pub fn energies(&self, row: &[f64]) -> Energies {
+        let mut next = row.iter().skip(5).copied();
+        let mut take = |on: bool| if on { next.next().unwrap_or(0.0) } else { 0.0 };
+        Energies {
+            kinetic: row[1],
+            elastic: row[2],
+            gravity: row[3],
+            dissipated: take(self.dissipated),
+            actuation: take(self.actuation),
+            fracture: take(self.fracture),
+        }
     }
 }
 
-impl<'a> EnergyWriter<'a> {
-    /// Creates `dir/energy.csv` for `network`; `damped` adds the `dissipated` column.
-    pub fn create(dir: &Path, network: &'a Network, damped: bool) -> io::Result<Self> {
+impl EnergyWriter {
+    /// Creates `dir/energy.csv` with `columns`.
+    pub fn create(dir: &Path, columns: EnergyColumns) -> io::Result<Self> {
         super::folder::create_dir(dir)?;
         Ok(Self {
-            network,
-            file: CsvFile::create(&dir.join(ENERGY_FILE), energy_header(damped))?,
-            damped,
+            file: CsvFile::create(&dir.join(ENERGY_FILE), &columns.header())?,
+            columns,
             first: None,
             last: None,
             max_drift: 0.0,
@@ -461,16 +526,10 @@ impl<'a> EnergyWriter<'a> {
     }
 
     /// Opens `dir/energy.csv` to append to, with the figures of the rows it holds.
-    pub fn append(
-        dir: &Path,
-        network: &'a Network,
-        damped: bool,
-        history: &EnergyHistory,
-    ) -> io::Result<Self> {
+    pub fn append(dir: &Path, columns: EnergyColumns, history: &EnergyHistory) -> io::Result<Self> {
         Ok(Self {
-            network,
             file: CsvFile::append(&dir.join(ENERGY_FILE))?,
-            damped,
+            columns,
             first: Some(history.first),
             last: Some(history.last),
             max_drift: history.max_drift,
@@ -488,6 +547,7 @@ impl<'a> EnergyWriter<'a> {
     /// The figures of the rows written so far (zeros before the first).
     pub fn history(&self) -> EnergyHistory {
         EnergyHistory {
+            columns: self.columns,
             first: self.first.unwrap_or_default(),
             last: self.last.unwrap_or_default(),
             max_drift: self.max_drift,
@@ -495,17 +555,14 @@ impl<'a> EnergyWriter<'a> {
     }
 }
 
-impl FrameSink for EnergyWriter<'_> {
-    fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
-        let e = Energies::of(self.network, state);
-        let total = e.total();
-        let start = self.first.get_or_insert(e).total();
-        self.max_drift = self.max_drift.max((total + e.dissipated - start).abs());
+impl FrameSink for EnergyWriter {
+    fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
+        let state = frame.state;
+        let e = Energies::of(frame.network, state);
+        let start = self.first.get_or_insert(e).balance();
+        self.max_drift = self.max_drift.max((e.balance() - start).abs());
         self.last = Some(e);
-        let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
-        let columns = if self.damped { 5 } else { 4 };
-        self.file
-            .format(state.time, values[..columns].iter().copied());
+        self.file.format(state.time, self.columns.values(&e));
         if !self.file.fits() {
             self.flush()?;
         }
@@ -517,7 +574,7 @@ impl FrameSink for EnergyWriter<'_> {
     }
 }
 
-impl Drop for EnergyWriter<'_> {
+impl Drop for EnergyWriter {
     fn drop(&mut self) {
         let _ = self.flush();
     }
@@ -526,11 +583,13 @@ impl Drop for EnergyWriter<'_> {
 /// What `energy.csv` held when a run resumed.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct EnergyHistory {
+    /// Its columns.
+    pub columns: EnergyColumns,
     /// The first row.
     pub first: Energies,
     /// The last row.
     pub last: Energies,
-    /// Largest `|total + dissipated − first total|` over the rows (J).
+    /// Largest `|balance − first balance|` over the rows (J), [`Energies::balance`].
     pub max_drift: f64,
 }
 
@@ -664,12 +723,14 @@ pub struct Summary {
     /// Wall-clock time of the time loop (s).
     #[serde(default)]
     pub wall_seconds: f64,
-    /// `(E_end + dissipated − E₀) / (E₀ − E_eq)`: the energy error of the method, as a
-    /// share of the energy available above the static equilibrium (negative: lost).
+    /// `(E_end + dissipated + fracture − actuation − E₀) / (E₀ − E_eq)`: the energy error
+    /// of the method, as a share of the energy available above the static equilibrium
+    /// (negative: lost). `fracture` and `actuation` are 0 without breaking springs and
+    /// actuators.
     #[serde(default)]
     pub energy_drift: Option<f64>,
-    /// `(E₀ − E_end) / (E₀ − E_eq)`: the share of the available energy the run lost by
-    /// its end (to numerical damping and to damping).
+    /// `(E₀ − E_end + actuation − fracture) / (E₀ − E_eq)`: the share of the available
+    /// energy the run lost by its end (to numerical damping and to damping).
     #[serde(default)]
     pub energy_lost_fraction: Option<f64>,
     /// The energy figures behind those two.
@@ -684,6 +745,10 @@ pub struct Summary {
     /// Steps that needed halving (time integrators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub halving: Option<HalvingSummary>,
+    /// The springs that broke, in time order (runs with `break_strain`); also in
+    /// `broken.csv`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub broken: Option<Vec<crate::physics::fracture::Break>>,
     /// What in the input was accepted but is probably not meant.
     #[serde(default)]
     pub warnings: Vec<String>,
@@ -727,11 +792,18 @@ pub struct EnergySummary {
     pub last: f64,
     /// Removed by damping by the last frame.
     pub dissipated: f64,
+    /// Work the actuators did by the last frame (runs with actuators).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuation: Option<f64>,
+    /// Held by springs when they broke, by the last frame (runs with `break_strain`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fracture: Option<f64>,
     /// Potential energy of the static equilibrium reached from the initial positions.
     pub equilibrium: Option<f64>,
     /// `initial − equilibrium`.
     pub available: Option<f64>,
-    /// Largest `|total + dissipated − initial| / available` over the frames.
+    /// Largest `|total + dissipated + fracture − actuation − initial| / available` over
+    /// the frames.
     pub max_relative_drift: Option<f64>,
     /// Why `equilibrium` is missing, if it is.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -816,6 +888,7 @@ impl Summary {
             stability_limit: None,
             equilibrium: None,
             halving: None,
+            broken: scenario.break_strain.map(|_| Vec::new()),
             warnings: Vec::new(),
             scenario_hash: String::new(),
             network_hash: String::new(),
@@ -867,6 +940,7 @@ impl Summary {
             first,
             last,
             max_drift,
+            ..
         } = *history;
         let available = match &equilibrium {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
@@ -874,12 +948,17 @@ impl Summary {
         }
         .filter(|a| *a > 0.0);
         let relative = |x: f64| available.map(|a| x / a);
-        self.energy_drift = relative(last.total() + last.dissipated - first.total());
-        self.energy_lost_fraction = relative(first.total() - last.total());
+        self.energy_drift = relative(last.balance() - first.balance());
+        // What the actuators put in was available too; what broke away was not lost by
+        // the method.
+        self.energy_lost_fraction =
+            relative(first.total() - last.total() + last.actuation - last.fracture);
         self.energy = Some(EnergySummary {
             initial: first.total(),
             last: last.total(),
             dissipated: last.dissipated,
+            actuation: history.columns.actuation.then_some(last.actuation),
+            fracture: history.columns.fracture.then_some(last.fracture),
             equilibrium: match &equilibrium {
                 Some(Ok(eq)) => Some(eq.potential_energy),
                 _ => None,

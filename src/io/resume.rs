@@ -6,9 +6,8 @@
 //! the resumed run repeats the uninterrupted one.
 
 use super::output::{
-    energy_header, header, EnergyHistory, ENERGY_FILE, TRAJECTORY_FILE, VELOCITY_FILE,
+    header, EnergyColumns, EnergyHistory, ENERGY_FILE, TRAJECTORY_FILE, VELOCITY_FILE,
 };
-use crate::analysis::Energies;
 use crate::integrate::State;
 use crate::network::Network;
 use std::fs::File;
@@ -163,12 +162,12 @@ impl Csv {
 }
 
 /// Prepares `dir` to resume a run of `network`: cuts every CSV file to the frames all of
-/// them hold complete, and reads the last one. `energy` is `Some(damped)` when the run
-/// keeps `energy.csv`. `None` when no frame is complete: the run starts over.
+/// them hold complete, and reads the last one. `energy` has the columns of `energy.csv`
+/// when the run keeps it. `None` when no frame is complete: the run starts over.
 pub fn prepare(
     dir: &Path,
     network: &Network,
-    energy: Option<bool>,
+    energy: Option<EnergyColumns>,
 ) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
     let frames_of = |name: &str, prefix: &str| Csv {
@@ -178,10 +177,10 @@ pub fn prepare(
     };
     let trajectory = frames_of(TRAJECTORY_FILE, "");
     let velocity = frames_of(VELOCITY_FILE, "v");
-    let energy_csv = energy.map(|damped| Csv {
+    let energy_csv = energy.map(|columns| Csv {
         path: dir.join(ENERGY_FILE),
-        header: energy_header(damped).into(),
-        columns: if damped { 6 } else { 5 },
+        header: columns.header(),
+        columns: columns.count(),
     });
     let mut files = vec![&trajectory, &velocity];
     files.extend(energy_csv.as_ref());
@@ -211,24 +210,18 @@ pub fn prepare(
         check_time(line, v[0]);
     })?;
     let mut history: Option<EnergyHistory> = None;
-    if let Some(csv) = &energy_csv {
+    if let (Some(csv), Some(columns)) = (&energy_csv, energy) {
         bytes_cut += csv.cut_after(rows, |line, v| {
             check_time(line, v[0]);
-            let e = Energies {
-                kinetic: v[1],
-                elastic: v[2],
-                gravity: v[3],
-                dissipated: v.get(5).copied().unwrap_or(0.0),
-            };
+            let e = columns.energies(v);
             let h = history.get_or_insert(EnergyHistory {
+                columns,
                 first: e,
                 last: e,
                 max_drift: 0.0,
             });
             h.last = e;
-            h.max_drift = h
-                .max_drift
-                .max((e.total() + e.dissipated - h.first.total()).abs());
+            h.max_drift = h.max_drift.max((e.balance() - h.first.balance()).abs());
         })?;
     }
     if let Some((line, time)) = mismatch {
@@ -249,6 +242,8 @@ pub fn prepare(
             positions,
             velocities,
             dissipated: history.map_or(0.0, |h| h.last.dissipated),
+            actuation: history.map_or(0.0, |h| h.last.actuation),
+            fracture: history.map_or(0.0, |h| h.last.fracture),
         },
         energy: history,
         bytes_cut,

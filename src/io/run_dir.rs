@@ -454,7 +454,7 @@ fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Opt
 }
 
 /// The result files springnet writes into an output folder.
-pub const RESULT_FILES: [&str; 8] = [
+pub const RESULT_FILES: [&str; 9] = [
     RESOLVED_FILE,
     PVD_FILE,
     TRAJECTORY_FILE,
@@ -462,6 +462,7 @@ pub const RESULT_FILES: [&str; 8] = [
     TRAJECTORY_NPY,
     VELOCITY_NPY,
     ENERGY_FILE,
+    super::broken::BROKEN_FILE,
     SUMMARY_FILE,
 ];
 

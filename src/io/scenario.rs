@@ -10,6 +10,7 @@
 use super::InputError;
 use crate::integrate::{IntegratorSettings, Method, NewmarkParameters};
 use crate::io::output::OutputFormat;
+use crate::physics::actuators::Actuator;
 use crate::simulate::TimeGrid;
 use crate::solve::{LinearSolver, NewtonSettings, Reuse};
 use serde::{Deserialize, Serialize};
@@ -75,6 +76,10 @@ pub struct Scenario {
     /// Accept springs that join the same two nodes (their stiffnesses add).
     #[serde(default)]
     pub allow_duplicate_springs: bool,
+    /// A spring whose strain `|ε|` exceeds this at the end of a step breaks for good
+    /// (stiffness 0); `None`: springs never break.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub break_strain: Option<f64>,
     /// `[time]`: required by every method but `static`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<TimeSettings>,
@@ -84,6 +89,10 @@ pub struct Scenario {
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSection,
+    /// `[[actuator]]` tables: springs whose rest length follows
+    /// `l(t) = l₀ (1 + amplitude sin(2π frequency t + phase))`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub actuator: Vec<Actuator>,
 }
 
 /// `[time]`: both keys are required.
@@ -293,7 +302,8 @@ pub struct Overrides {
     /// Nodes file: `x y` (2D) or `x y z` (3D) per line, in m.
     #[arg(long)]
     pub nodes: Option<PathBuf>,
-    /// Springs file: `i j k` per line (0-based node indices, stiffness k in N).
+    /// Springs file: `i j k` per line (0-based node indices, stiffness k in N), or `i j k l`
+    /// with the rest length l in m (without it, the initial length).
     #[arg(long)]
     pub springs: Option<PathBuf>,
     /// Fixed nodes, comma-separated 0-based indices, e.g. 0,2.
@@ -775,6 +785,7 @@ impl Scenario {
             ));
         }
         self.validate_solver()?;
+        self.validate_springs()?;
         crate::limits::check_scenario(self)?;
         self.output.validate_drawing(self.origin.as_deref())
     }
@@ -828,6 +839,28 @@ impl Scenario {
         if let MassSpec::Uniform(mass) = self.mass_spec() {
             if !(mass.is_finite() && mass > 0.0) {
                 return Err(self.invalid("mass", mass, "it must be a finite number > 0 (kg)"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The spring keys that need no network: `break_strain` and the numbers of each
+    /// `[[actuator]]` (their spring indices are checked against the network when it is
+    /// loaded).
+    fn validate_springs(&self) -> Result<(), InputError> {
+        if let Some(strain) = self.break_strain {
+            if !(strain.is_finite() && strain > 0.0) {
+                return Err(self.invalid(
+                    "break_strain",
+                    strain,
+                    "the strain |ε| past which a spring breaks must be a finite number > 0 \
+                     (e.g. 0.3 for 30 %)",
+                ));
+            }
+        }
+        for (table, actuator) in self.actuator.iter().enumerate() {
+            if let Some((key, value, why)) = actuator.problem() {
+                return Err(self.invalid(&format!("actuator[{table}].{key}"), value, why));
             }
         }
         Ok(())

@@ -322,30 +322,54 @@ pub struct SpringRecord {
     pub j: usize,
     /// Stiffness, N.
     pub stiffness: f64,
+    /// Rest length `l` (m) from the 4th column; `None` in a 3-column file, where `l` is
+    /// the initial length.
+    pub rest_length: Option<f64>,
     /// The line.
     pub line: usize,
 }
 
-/// Reads a springs file: `i, j, k` per line with 0-based node indices. Whether the
-/// indices exist, differ and `k > 0` is checked when the network is built
-/// ([`crate::network::Network::new`]), and reported with this file's line.
+/// Reads a springs file: `i, j, k` per line with 0-based node indices, or `i, j, k, l`
+/// with the rest length `l` (m), the same on every line. Whether the indices exist,
+/// differ, `k > 0` and `l > 0` is checked when the network is built
+/// ([`crate::network::Network::new`], [`crate::network::Network::with_rest_lengths`]),
+/// and reported with this file's line.
 pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringRecord>, InputError> {
     let mut springs = Vec::new();
+    // The column count of the first spring, and its line.
+    let mut columns = (0, 0);
     read_records(reader, path, "springs", |line, record| {
-        if record.len() != 3 {
+        let n = record.len();
+        if columns.0 == 0 {
+            if n != 3 && n != 4 {
+                return Err(FieldError::line(format!(
+                    "found {}; a spring is `i j k` (two 0-based node indices and a \
+                     stiffness in N) or `i j k l` (and its rest length in m)",
+                    fields(n)
+                )));
+            }
+            columns = (n, line);
+        } else if n != columns.0 {
             return Err(FieldError::line(format!(
-                "found {}; a spring is `i j k`: two 0-based node indices and a \
-                 stiffness in N",
-                fields(record.len())
+                "found {}, but line {} has {}: every spring needs the same columns, `i j k` \
+                 (rest length = initial length) or `i j k l` (rest length l in m) on every line",
+                fields(n),
+                columns.1,
+                columns.0
             )));
         }
         let i = record.index(0, "node index i")?;
         let j = record.index(1, "node index j")?;
         let stiffness = record.number(2, "stiffness k")?;
+        let rest_length = match n {
+            4 => Some(record.number(3, "rest length l")?),
+            _ => None,
+        };
         springs.push(SpringRecord {
             i,
             j,
             stiffness,
+            rest_length,
             line,
         });
         Ok(())
@@ -353,8 +377,8 @@ pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringReco
     if springs.is_empty() {
         return Err(InputError::file(
             path,
-            "no springs: the file is empty or holds only comments; expected one `i j k` line \
-             per spring",
+            "no springs: the file is empty or holds only comments; expected one `i j k` (or \
+             `i j k l`) line per spring",
         ));
     }
     Ok(springs)

@@ -3,12 +3,13 @@
 //! time, so ParaView opens a run as a time series.
 //!
 //! Point data: `velocity` (m/s) and `fixed` (1 or 0). Cell data, per spring: `strain`
-//! `ε = L/l − 1` and `force` `k ε` (N, positive in tension). Points always have three
+//! `ε = L/l − 1` and `force` `k ε` (N, positive in tension; 0 for a broken spring), with
+//! the rest lengths and stiffnesses of the frame's time. Points always have three
 //! coordinates (z = 0 in 2D).
 
 use crate::integrate::State;
 use crate::network::Network;
-use crate::simulate::FrameSink;
+use crate::simulate::{Frame, FrameSink};
 use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -20,8 +21,7 @@ pub const VTK_DIR: &str = "vtk";
 
 /// Writes a `.vtp` file per kept frame and keeps `run.pvd` listing them.
 #[derive(Debug)]
-pub struct VtkWriter<'a> {
-    network: &'a Network,
+pub struct VtkWriter {
     dir: PathBuf,
     /// `(time, file name)` of every frame written.
     frames: Vec<(f64, String)>,
@@ -73,14 +73,13 @@ pub fn remove_frames(out_dir: &Path, keep_upto: Option<usize>) -> io::Result<Vec
     Ok(kept)
 }
 
-impl<'a> VtkWriter<'a> {
+impl VtkWriter {
     /// Writes into `out_dir/vtk/` and `out_dir/run.pvd`.
-    pub fn create(out_dir: &Path, network: &'a Network) -> io::Result<Self> {
+    pub fn create(out_dir: &Path) -> io::Result<Self> {
         let dir = out_dir.join(VTK_DIR);
         remove_frames(out_dir, None)?;
         super::folder::create_dir(&dir)?;
         Ok(Self {
-            network,
             dir,
             frames: Vec::new(),
             text: String::new(),
@@ -92,7 +91,6 @@ impl<'a> VtkWriter<'a> {
     /// `time_of`) and deletes the later ones.
     pub fn resume(
         out_dir: &Path,
-        network: &'a Network,
         start_step: usize,
         time_of: impl Fn(usize) -> f64,
     ) -> io::Result<Self> {
@@ -101,7 +99,6 @@ impl<'a> VtkWriter<'a> {
         let mut frames = remove_frames(out_dir, Some(start_step))?;
         frames.sort_unstable();
         Ok(Self {
-            network,
             dir,
             frames: frames.into_iter().map(|(s, n)| (time_of(s), n)).collect(),
             text: String::new(),
@@ -128,8 +125,7 @@ impl<'a> VtkWriter<'a> {
         std::fs::rename(temporary, out.join(PVD_FILE))
     }
 
-    fn write_frame(&mut self, step: usize, state: &State) -> io::Result<()> {
-        let network = self.network;
+    fn write_frame(&mut self, step: usize, state: &State, network: &Network) -> io::Result<()> {
         let dim = network.dim();
         let springs = network.springs();
         let t = &mut self.text;
@@ -196,11 +192,11 @@ impl<'a> VtkWriter<'a> {
     }
 }
 
-impl FrameSink for VtkWriter<'_> {
+impl FrameSink for VtkWriter {
     /// Writes the frame; rewrites `run.pvd` for the first 100 frames and then at most once
     /// a second (call [`VtkWriter::write_collection`] at the end).
-    fn frame(&mut self, step: usize, state: &State) -> io::Result<()> {
-        self.write_frame(step, state)?;
+    fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
+        self.write_frame(frame.step, frame.state, frame.network)?;
         if self.frames.len() <= 100 || self.listed.elapsed().as_secs_f64() >= 1.0 {
             self.write_collection()?;
             self.listed = std::time::Instant::now();

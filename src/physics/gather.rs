@@ -101,6 +101,23 @@ impl ParallelGradient {
         }
     }
 
+    /// Copies the springs' stiffnesses and rest lengths from `network` again, into the
+    /// same places: for spring parameters that change during a run
+    /// ([`crate::physics::schedule`]). The network must be the one this was built for.
+    pub fn refresh_springs(&mut self, network: &Network) {
+        let springs = network.springs();
+        let mut next = self.block_offsets.clone();
+        for s in springs {
+            let (bi, bj) = (s.i / self.block_nodes, s.j / self.block_nodes);
+            for b in [bi, bj].into_iter().take(if bi == bj { 1 } else { 2 }) {
+                let at = next[b];
+                self.stiffness[at] = s.stiffness;
+                self.rest_length[at] = s.rest_length;
+                next[b] += 1;
+            }
+        }
+    }
+
     /// Nodes per block (the last block may hold fewer): `D ·` this many DOFs is the chunk
     /// of a DOF vector that [`Self::block_gradient`] fills.
     pub fn block_nodes(&self) -> usize {

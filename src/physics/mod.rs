@@ -1,7 +1,11 @@
-//! The physics: one spring's kernels and their assembly over a network.
+//! The physics: one spring's kernels and their assembly over a network, and the spring
+//! parameters that change in time (actuators, breaking springs).
 
+pub mod actuators;
 pub mod assembly;
+pub mod fracture;
 pub mod gather;
+pub mod schedule;
 pub mod spring;
 
 pub use spring::HessianMode;

@@ -12,6 +12,7 @@ use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATIO
 use crate::io::output::Summary;
 use crate::io::results::{nearest_row, Trajectory};
 use crate::network::Network;
+use crate::physics::schedule::SpringHistory;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use std::borrow::Cow;
@@ -171,11 +172,12 @@ fn draw_animation(
 ) -> Result<AnimationReport, PlotError> {
     ensure_font();
     let (record, trajectory) = animated_run(out_dir, network)?;
+    let history = super::spring_history(out_dir, &record, network);
     let plan = FramePlan::new(&trajectory.table.times, settings);
     let delay = plan.delay;
 
     // Pass 1: the axes that hold every animated frame.
-    let view = animation_view(network, &trajectory, &plan.distinct)?;
+    let view = animation_view(network, &history, &trajectory, &plan.distinct)?;
     let (width, height) = view.size();
     let decimals = stamp_decimals(plan.spacing);
 
@@ -213,7 +215,8 @@ fn draw_animation(
                     .iter()
                     .find(|(r, _, _)| r == row)
                     .expect("every row of the batch was read");
-                let mut figure = view.figure(network, positions, title.clone());
+                let at = history.network_at(network, *time);
+                let mut figure = view.figure(&at, positions, title.clone());
                 figure.stamp = Some(format!("t = {time:.decimals$} s"));
                 let mut rgb = vec![0u8; (width * height * 3) as usize];
                 {
@@ -355,6 +358,7 @@ fn animated_run(out_dir: &Path, network: &Network) -> Result<(Summary, Trajector
 /// largest strain among them.
 fn animation_view(
     network: &Network,
+    history: &SpringHistory,
     trajectory: &Trajectory,
     rows: &[usize],
 ) -> Result<ShapeView, PlotError> {
@@ -362,7 +366,8 @@ fn animation_view(
     let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
     let mut strain: f64 = 0.0;
     trajectory.table.visit(rows, |_, values| {
-        strain = strain.max(max_strain(network, &values[1..]));
+        let at = history.network_at(network, values[0]);
+        strain = strain.max(max_strain(&at, &values[1..]));
         for node in values[1..].chunks_exact(dim) {
             for d in 0..dim {
                 low[d] = low[d].min(node[d]);

@@ -29,6 +29,7 @@ mod shape;
 pub use animate::{animate_results, AnimationReport};
 pub use chart::{Line, LineChart};
 pub use overlay::{overlay_runs, OverlayRun, DEFAULT_OVERLAY_NODES};
+use shape::max_strain;
 pub use shape::{ShapeView, SVG_MAX_SPRINGS};
 
 use crate::io::output::{Summary, ENERGY_FILE};
@@ -36,6 +37,7 @@ use crate::io::results::{nearest_row, spread_rows, ResultTable, ResultsError, Tr
 use crate::io::scenario::OutputSection;
 pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
+use crate::physics::schedule::SpringHistory;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -292,10 +294,12 @@ fn draw_results(
             .push("no complete frame in the results: nothing to plot".into());
         return Ok(report);
     }
+    let history = spring_history(out_dir, &record, network);
     let drawing = Drawing {
         record: &record,
         trajectory: &trajectory,
         network,
+        history: &history,
         settings,
         dir: &dir,
     };
@@ -308,6 +312,21 @@ fn draw_results(
         report.files.extend(save(&chart, &dir, "energy")?);
     }
     Ok(report)
+}
+
+/// How the springs of the run in `out_dir` changed: its actuators (from its resolved
+/// scenario) and its breaks (from its summary). A run whose actuators cannot be read back
+/// is drawn with its springs as loaded.
+pub(crate) fn spring_history(out_dir: &Path, record: &Summary, network: &Network) -> SpringHistory {
+    let actuators = crate::io::run_dir::read_resolved(out_dir)
+        .ok()
+        .flatten()
+        .map(|scenario| scenario.actuator)
+        .unwrap_or_default();
+    let broken = record.broken.clone().unwrap_or_default();
+    SpringHistory::new(network, &actuators, broken.clone())
+        .or_else(|_| SpringHistory::new(network, &[], broken))
+        .unwrap_or_default()
 }
 
 /// Whether `name` is a file springnet's plots write into `plots/`.
@@ -504,6 +523,8 @@ struct Drawing<'a> {
     record: &'a Summary,
     trajectory: &'a Trajectory,
     network: &'a Network,
+    /// The springs at each time (actuated rest lengths, breaks).
+    history: &'a SpringHistory,
     settings: &'a PlotSettings,
     /// `plots/`.
     dir: &'a Path,
@@ -515,6 +536,7 @@ impl Drawing<'_> {
             record,
             trajectory,
             network,
+            history,
             settings,
             dir,
         } = *self;
@@ -534,7 +556,14 @@ impl Drawing<'_> {
             frames.push((row, values[1..].to_vec()));
             Ok(())
         })?;
-        let view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
+        let mut view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
+        if !history.is_empty() {
+            // Strains against each frame's rest lengths, its broken springs left out.
+            view.strain_scale = frames
+                .iter()
+                .map(|(row, p)| max_strain(&history.network_at(network, times[*row]), p))
+                .fold(0.0, f64::max);
+        }
         let spacing = frame_spacing(times);
         for snapshot in &picked {
             let positions = &frames
@@ -565,7 +594,8 @@ impl Drawing<'_> {
                 snapshot.row,
                 times.len() - 1
             );
-            let figure = view.figure(network, positions, title);
+            let at = history.network_at(network, snapshot.time);
+            let figure = view.figure(&at, positions, title);
             if let Some(note) = figure.svg_note() {
                 if !report.notes.contains(&note) {
                     report.notes.push(note);

@@ -42,12 +42,14 @@ pub struct ShapeView {
     pub strain_scale: f64,
 }
 
-/// The largest `|ε|` of any spring of `network` at `positions`.
+/// The largest `|ε|` of any spring of `network` at `positions` (broken springs, of
+/// stiffness 0, left out).
 pub fn max_strain(network: &Network, positions: &[f64]) -> f64 {
     let dim = network.dim();
     network
         .springs()
         .iter()
+        .filter(|s| s.stiffness > 0.0)
         .map(|s| s.strain_at(positions, dim).abs())
         .filter(|e| e.is_finite())
         .fold(0.0, f64::max)
@@ -245,9 +247,16 @@ impl ShapeFigure<'_> {
         let fixed = self.network.fixed_nodes();
         let fixed_count = fixed.iter().filter(|f| **f).count();
         let free_count = fixed.len() - fixed_count;
+        let broken = self.network.springs().iter().filter(|s| s.stiffness == 0.0);
+        let broken_label = match broken.count() {
+            0 => None,
+            1 => Some("1 broken spring: not drawn".to_string()),
+            n => Some(format!("{n} broken springs: not drawn")),
+        };
         let markers: Vec<&str> = [
             (free_count > 0 && free_count <= MAX_FREE_MARKERS).then_some("free nodes"),
             (fixed_count > 0).then_some("fixed nodes"),
+            broken_label.as_deref(),
         ]
         .into_iter()
         .flatten()
@@ -309,10 +318,12 @@ impl ShapeFigure<'_> {
             y += row;
         }
         for label in markers {
-            if label == "free nodes" {
-                area.draw(&Circle::new((x + 9, y), 5, FREE_COLOR.filled()))
-            } else {
-                area.draw(&TriangleMarker::new((x + 9, y), 7, FIXED_COLOR.filled()))
+            match label {
+                "free nodes" => area.draw(&Circle::new((x + 9, y), 5, FREE_COLOR.filled())),
+                "fixed nodes" => {
+                    area.draw(&TriangleMarker::new((x + 9, y), 7, FIXED_COLOR.filled()))
+                }
+                _ => Ok(()), // the broken springs: words only, nothing drawn
             }
             .map_err(drawing)?;
             text(label, (x + 25, y))?;
@@ -423,7 +434,7 @@ impl ShapeFigure<'_> {
         (p[self.view.axes.0], p[self.view.axes.1])
     }
 
-    /// Every `stride`-th spring as a line coloured by its strain.
+    /// Every `stride`-th spring as a line coloured by its strain, but broken ones.
     fn draw_springs<DB: DrawingBackend>(
         &self,
         chart: &mut Chart<'_, DB>,
@@ -440,13 +451,20 @@ impl ShapeFigure<'_> {
                 strain_color(0.0)
             }
         };
+        // Broken springs (stiffness 0) are left out; the key says how many.
         chart
-            .draw_series(springs.iter().step_by(stride).map(|s| {
-                PathElement::new(
-                    vec![self.point(s.i), self.point(s.j)],
-                    color(s).stroke_width(width),
-                )
-            }))
+            .draw_series(
+                springs
+                    .iter()
+                    .step_by(stride)
+                    .filter(|s| s.stiffness > 0.0)
+                    .map(|s| {
+                        PathElement::new(
+                            vec![self.point(s.i), self.point(s.j)],
+                            color(s).stroke_width(width),
+                        )
+                    }),
+            )
             .map_err(drawing)?;
         Ok(())
     }

@@ -394,6 +394,15 @@ impl NewtonSolver {
         self.reuse.invalidate();
     }
 
+    /// The network's spring parameters changed ([`crate::physics::schedule`]): its
+    /// kernels' packed copies follow. (The Hessian is refilled from the network at every
+    /// factorisation; a reused one is a chord-Newton approximation as it is across steps.)
+    pub fn springs_changed(&mut self, network: &Network) {
+        if let Some(parallel) = &mut self.parallel {
+            parallel.refresh_springs(network);
+        }
+    }
+
     /// Numeric factorisations performed so far (fewer than iterations with
     /// [`NewtonSettings::reuse_factorization`]).
     pub fn factorizations(&self) -> usize {

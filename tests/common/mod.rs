@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod pictures;
+pub mod resume;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,0 +1,269 @@
+//! Actuators: springs whose rest length follows `l(t) = l₀ (1 + a sin(2π f t + φ))`.
+//! An actuated spring with a tiny mass follows `l(t)`; the work the actuators do closes
+//! the energy bookkeeping; bad tables are errors of their key; resume stays exact.
+
+mod common;
+
+use springnet::io::{load_network, scenario::Scenario};
+use springnet::runner::run_scenario;
+use std::f64::consts::TAU;
+
+/// The rest length of the one actuated spring of the tests (l₀ = 1 m, a = 0.2, f = 1 Hz,
+/// φ = 0.5 rad).
+fn rest_length(t: f64) -> f64 {
+    1.0 + 0.2 * (TAU * t + 0.5).sin()
+}
+
+const ACTUATOR: &str =
+    "[[actuator]]\nsprings = [0]\namplitude = 0.2\nfrequency = 1.0\nphase = 0.5\n";
+
+/// Runs the scenario `extra` (TOML before `[time]`) of nodes `nodes` and springs `springs`
+/// with `time`; returns the output folder.
+fn run_case(name: &str, nodes: &str, springs: &str, extra: &str, time: &str) -> std::path::PathBuf {
+    let path = common::write_case(name, nodes, springs, extra, time);
+    let scenario = Scenario::from_file(&path).unwrap();
+    let out = common::fresh_dir(&format!("{name}-out"));
+    let run = run_scenario(&scenario, &out).unwrap();
+    assert!(run.error.is_none(), "{name}: {:?}", run.error);
+    out
+}
+
+#[test]
+fn an_actuated_spring_with_a_tiny_mass_follows_its_rest_length() {
+    // Node 0 fixed, node 1 of 10⁻⁸ kg on the actuated spring (k = 100 N, l₀ = 1 m from the
+    // 4th column), no gravity. In the quasi-static limit m → 0 the free node sits where
+    // the spring's force k ε vanishes, ε = 0: its length is l(t). The lag of implicit
+    // Euler is (m/Δt²)/(k/l) ≈ 10⁻⁴ of a step's travel |l̇| Δt ≈ 1.3e-3 m: below 1e-6 m.
+    // Node 1 starts at l(0), so the spring starts at rest. (Implicit Euler damps the
+    // node's own fast oscillation, ω = √(k/(l m)) = 10⁵ rad/s, as a quasi-static limit
+    // needs; Newmark's average-acceleration rule keeps it undamped, ±1 mm here.)
+    let nodes = format!("0, 0\n{:?}, 0\n", rest_length(0.0));
+    let method = "implicit-euler";
+    let extra = format!(
+        "fixed = [0]\ngravity = [0.0, 0.0]\nmass = 1e-8\n[integrator]\nmethod = \
+         \"{method}\"\ntolerance = 1e-9\n[output]\nplots = false\n{ACTUATOR}"
+    );
+    let out = run_case(
+        &format!("act-follow-{method}"),
+        &nodes,
+        "0, 1, 100, 1.0\n",
+        &extra,
+        "dt = 1e-3\nend = 1.0",
+    );
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    assert_eq!(rows.len(), 1001);
+    let worst = rows
+        .iter()
+        .map(|r| {
+            let length = ((r[3] - r[1]).powi(2) + (r[4] - r[2]).powi(2)).sqrt();
+            (length - rest_length(r[0])).abs()
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "{method}: |L − l(t)| up to {worst:e} m");
+    // It moves: l(t) spans 0.8 to 1.2 m over the second.
+    let lengths: Vec<f64> = rows.iter().map(|r| r[3]).collect();
+    let span = lengths.iter().cloned().fold(f64::MIN, f64::max)
+        - lengths.iter().cloned().fold(f64::MAX, f64::min);
+    assert!((span - 0.4).abs() < 1e-3, "{method}: span {span}");
+}
+
+/// `max |balance − balance₀|` over the frames of `energy.csv` (J), with
+/// `balance = total − actuation` (no damping, no fracture), and the largest `|actuation|`.
+fn bookkeeping(out: &std::path::Path) -> (f64, f64, f64) {
+    let (header, rows) = common::read_csv(&out.join("energy.csv"));
+    assert_eq!(
+        header,
+        ["t", "kinetic", "elastic", "gravity", "total", "actuation"]
+    );
+    let balance = |r: &Vec<f64>| r[4] - r[5];
+    let start = balance(&rows[0]);
+    let error = rows
+        .iter()
+        .map(|r| (balance(r) - start).abs())
+        .fold(0.0, f64::max);
+    let actuation = rows.iter().map(|r| r[5].abs()).fold(0.0, f64::max);
+    let unbooked = rows
+        .iter()
+        .map(|r| (r[4] - rows[0][4]).abs())
+        .fold(0.0, f64::max);
+    (error, actuation, unbooked)
+}
+
+/// Runs the 1 kg mass on the actuated spring (k = 100 N, ω ≈ 10 rad/s) from `start`
+/// with Newmark (average acceleration) at `dt` for 3 s; returns the output folder.
+fn newmark_case(name: &str, start: (f64, f64), dt: f64) -> std::path::PathBuf {
+    run_case(
+        name,
+        &format!("0, 0\n{:?}, {:?}\n", start.0, start.1),
+        "0, 1, 100, 1.0\n",
+        &format!(
+            "fixed = [0]\n[integrator]\nmethod = \"newmark\"\ntolerance = 1e-10\n[output]\n\
+             plots = false\n{ACTUATOR}"
+        ),
+        &format!("dt = {dt}\nend = 3.0"),
+    )
+}
+
+#[test]
+fn the_actuators_work_closes_the_energy_bookkeeping_of_a_hanging_spring() {
+    // The mass hangs straight down: the spring is linear along its line, and the
+    // trapezoidal rule (Newmark β = ¼, γ = ½) conserves a linear system's energy exactly
+    // (Newmark 1959). Each change of rest length is booked as work at the positions of
+    // the moment, so `total − actuation` keeps its start to rounding, while the
+    // mechanical energy alone changes by the actuators' work.
+    let out = newmark_case("act-energy-line", (0.0, -rest_length(0.0)), 0.004);
+    let (error, actuation, unbooked) = bookkeeping(&out);
+    assert!(actuation > 1.0, "the actuators work: {actuation} J");
+    assert!(unbooked > 0.5 * actuation, "{unbooked} J vs {actuation} J");
+    assert!(error < 1e-10 * actuation, "{error:e} J vs {actuation} J");
+    let summary = common::summary(&out);
+    assert!(summary["energy_drift"].as_f64().unwrap().abs() < 1e-10);
+    assert!(summary["energy"]["actuation"].as_f64().unwrap().abs() > 0.1);
+}
+
+#[test]
+fn the_actuators_work_closes_the_energy_bookkeeping_at_the_methods_own_order() {
+    // The mass swings as a pendulum on the actuated spring, started 0.6 m aside: now the
+    // spring is nonlinear and Newmark's energy error is its own, second order in Δt;
+    // with the actuators' work booked, `total − actuation` drifts by that error only.
+    let mut errors = Vec::new();
+    for (k, dt) in [0.004, 0.002].into_iter().enumerate() {
+        let l = rest_length(0.0);
+        let out = newmark_case(&format!("act-energy-swing-{k}"), (0.6 * l, -0.8 * l), dt);
+        let (error, actuation, unbooked) = bookkeeping(&out);
+        assert!(actuation > 1.0, "the actuators work: {actuation} J");
+        assert!(unbooked > 0.5 * actuation, "{unbooked} J vs {actuation} J");
+        assert!(
+            error < 1e-2 * actuation,
+            "dt = {dt}: {error:e} J vs {actuation} J"
+        );
+        errors.push(error);
+    }
+    let order = (errors[0] / errors[1]).log2();
+    assert!(
+        (1.7..2.3).contains(&order),
+        "observed order {order} ({errors:?})"
+    );
+}
+
+#[test]
+fn implicit_euler_loses_energy_but_books_the_actuators_work() {
+    // Implicit Euler damps numerically: with the work booked, `total − actuation` only
+    // falls (its dissipation), never rises past its start by more than rounding.
+    let out = run_case(
+        "act-energy-euler",
+        &format!("0, 0\n0, {:?}\n", -rest_length(0.0)),
+        "0, 1, 100, 1.0\n",
+        &format!("fixed = [0]\n[output]\nplots = false\n{ACTUATOR}"),
+        "dt = 0.002\nend = 3.0",
+    );
+    let (_, rows) = common::read_csv(&out.join("energy.csv"));
+    let start = rows[0][4] - rows[0][5];
+    let highest = rows
+        .iter()
+        .map(|r| r[4] - r[5] - start)
+        .fold(f64::MIN, f64::max);
+    assert!(highest < 1e-9, "rose by {highest} J");
+}
+
+fn error_of(name: &str, springs: &str, extra: &str) -> String {
+    let path = common::write_case(
+        name,
+        "0, 0\n1, 0\n2, 0\n",
+        springs,
+        extra,
+        "dt = 0.1\nend = 1.0",
+    );
+    let result = Scenario::from_file(&path).and_then(|s| {
+        let mut network = load_network(&s)?;
+        springnet::io::spring_schedule(&s, &mut network)
+    });
+    match result {
+        Ok(_) => panic!("{name}: expected an error"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(message: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(
+            message.contains(part),
+            "`{message}` should mention `{part}`"
+        );
+    }
+}
+
+#[test]
+fn an_amplitude_of_1_or_more_is_an_error_of_its_key() {
+    let table = |amplitude: &str| {
+        format!("[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0\n[[actuator]]\nsprings = [0]\namplitude = {amplitude}\nfrequency = 1.0\n")
+    };
+    for amplitude in ["1.0", "1.5", "-1.0", "nan"] {
+        let m = error_of("act-amplitude", "0, 1, 10\n1, 2, 10\n", &table(amplitude));
+        assert_mentions(
+            &m,
+            &[
+                "scenario.toml",
+                "`actuator[1].amplitude`",
+                "|amplitude| < 1",
+                "> 0",
+            ],
+        );
+    }
+}
+
+#[test]
+fn an_actuator_spring_out_of_range_is_an_error_of_its_key() {
+    let m = error_of(
+        "act-range",
+        "0, 1, 10\n1, 2, 10\n",
+        "[[actuator]]\nsprings = [0, 2]\namplitude = 0.1\nfrequency = 1.0\n",
+    );
+    assert_mentions(
+        &m,
+        &[
+            "scenario.toml",
+            "`actuator[0].springs`",
+            "spring 2 does not exist",
+            "0 to 1",
+        ],
+    );
+    let m = error_of(
+        "act-twice",
+        "0, 1, 10\n1, 2, 10\n",
+        "[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 2.0\n",
+    );
+    assert_mentions(&m, &["`actuator[1].springs`", "spring 1 is driven twice"]);
+    let m = error_of(
+        "act-frequency",
+        "0, 1, 10\n",
+        "[[actuator]]\nsprings = [0]\namplitude = 0.1\nfrequency = -1.0\n",
+    );
+    assert_mentions(&m, &["`actuator[0].frequency`", "≥ 0 (Hz)"]);
+    let m = error_of(
+        "act-key",
+        "0, 1, 10\n",
+        "[[actuator]]\nsprings = [0]\namplitude = 0.1\nfrequency = 1.0\nphaze = 1.0\n",
+    );
+    assert_mentions(&m, &["scenario.toml:", "phaze"]);
+}
+
+#[test]
+fn an_actuated_sheet_resumes_byte_identically_after_sigint() {
+    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
+    let scenario = common::resume::sheet_with(
+        "act-resume-sheet",
+        &format!(
+            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\nphase = 0.25\n",
+            springs.join(", ")
+        ),
+    );
+    for method in ["implicit-euler", "newmark"] {
+        common::resume::interrupt_resume_and_compare(
+            &format!("act-resume-{method}"),
+            &[&scenario, "--no-plots", "--method", method],
+            12,
+            &["trajectory.csv", "velocity.csv", "energy.csv"],
+        );
+    }
+}

@@ -1,0 +1,90 @@
+//! Interrupt a run with SIGINT, resume it, and compare its files with the uninterrupted
+//! run's, byte for byte.
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+
+/// Runs `springnet run ARGS` uninterrupted into `NAME-whole`, then into `NAME-resumed`
+/// interrupted by SIGINT once `trajectory.csv` has `rows` lines and resumed with
+/// `--resume`; insists that every file in `files` is the same in both, byte for byte.
+/// Returns both folders.
+pub fn interrupt_resume_and_compare(
+    name: &str,
+    args: &[&str],
+    rows: usize,
+    files: &[&str],
+) -> (PathBuf, PathBuf) {
+    let whole = super::fresh_dir(&format!("{name}-whole"));
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", super::s(&whole)]);
+    super::ok(super::springnet(&all));
+
+    let out = super::fresh_dir(&format!("{name}-resumed"));
+    let child = super::start_and_wait_for_rows(args, &out, rows, Stdio::piped());
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(
+        output.status.code(),
+        Some(130),
+        "{name}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(super::summary(&out)["status"], "interrupted", "{name}");
+    let mut resume = vec!["run"];
+    resume.extend_from_slice(args);
+    resume.extend_from_slice(&["--resume", super::s(&out)]);
+    super::ok(super::springnet(&resume));
+    let summary = super::summary(&out);
+    assert_eq!(summary["status"], "completed", "{name}");
+    assert!(
+        summary["resumed_from"]["step"].as_u64().unwrap() > 0,
+        "{name}: {summary}"
+    );
+    for file in files {
+        assert_same_file(&whole, &out, file, name);
+    }
+    (whole, out)
+}
+
+/// `cmp` of `dir/file` in `a` and `b`.
+pub fn assert_same_file(a: &Path, b: &Path, file: &str, what: &str) {
+    let (x, y) = (
+        std::fs::read(a.join(file)).unwrap(),
+        std::fs::read(b.join(file)).unwrap(),
+    );
+    if let Some(at) = x.iter().zip(&y).position(|(p, q)| p != q) {
+        let line = x[..at].iter().filter(|&&c| c == b'\n').count() + 1;
+        panic!("{what}: {file} differs from the uninterrupted run at byte {at}, line {line}");
+    }
+    assert_eq!(x.len(), y.len(), "{what}: {file} has another length");
+}
+
+/// The generated 24 × 24 shear sheet (`springnet generate sheet --nx 24 --ny 24 --shear
+/// --t-end 3`: 576 nodes, 2,162 springs, the top row fixed) with `extra` appended to its
+/// scenario, in a fresh folder `name`; returns the scenario's path.
+pub fn sheet_with(name: &str, extra: &str) -> String {
+    let dir = super::fresh_dir(name);
+    super::ok(super::springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "24",
+        "--ny",
+        "24",
+        "--shear",
+        "--t-end",
+        "3",
+        "--out",
+        super::s(&dir),
+    ]));
+    let path = dir.join("scenario.toml");
+    let mut scenario = std::fs::read_to_string(&path).unwrap();
+    scenario.push_str(extra);
+    std::fs::write(&path, scenario).unwrap();
+    path.to_string_lossy().into_owned()
+}

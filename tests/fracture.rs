@@ -1,0 +1,199 @@
+//! Breaking springs: past `break_strain` a spring breaks for good (stiffness 0), each break
+//! is in `summary.json` and `broken.csv`, a network that falls apart is a result, a bad
+//! `break_strain` is an error of its key, and resume stays byte-identical.
+
+mod common;
+
+use springnet::io::scenario::Scenario;
+use springnet::runner::run_scenario;
+
+const G: f64 = 9.81;
+
+fn run_case(
+    name: &str,
+    nodes: &str,
+    springs: &str,
+    extra: &str,
+    time: &str,
+) -> (std::path::PathBuf, springnet::runner::ScenarioRun) {
+    let path = common::write_case(name, nodes, springs, extra, time);
+    let scenario = Scenario::from_file(&path).unwrap();
+    let out = common::fresh_dir(&format!("{name}-out"));
+    let run = run_scenario(&scenario, &out).unwrap();
+    (out, run)
+}
+
+#[test]
+fn a_hanging_spring_breaks_past_its_strain_and_the_mass_then_falls_freely() {
+    // 1 kg released at rest from the end of a spring at its rest length (k = 100 N,
+    // l = 1 m): it would swing down to ε ≈ 2 m g / k = 0.196; past 0.15 the spring breaks,
+    // and from then on the mass falls freely: each implicit Euler step adds exactly −g Δt
+    // to its velocity (no force but gravity: v = vₙ + Δt g).
+    let dt = 1e-3;
+    let (out, run) = run_case(
+        "frac-hanging",
+        "0, 0\n0, -1\n",
+        "0, 1, 100\n",
+        "fixed = [0]\nbreak_strain = 0.15\n[output]\nplots = false",
+        &format!("dt = {dt}\nend = 0.6"),
+    );
+    assert!(
+        run.error.is_none(),
+        "a break is not an error: {:?}",
+        run.error
+    );
+    let broken = run.summary.broken.as_ref().expect("summary `broken`");
+    assert_eq!(broken.len(), 1, "{broken:?}");
+    let b = broken[0];
+    assert_eq!(b.spring, 0);
+    assert!(b.strain > 0.15 && b.strain < 0.16, "{b:?}");
+
+    // broken.csv holds the same break, in the same digits.
+    let (header, rows) = common::read_csv(&out.join("broken.csv"));
+    assert_eq!(header, ["spring", "t", "strain"]);
+    assert_eq!(rows, vec![vec![0.0, b.t, b.strain]]);
+
+    // The trajectory: below the break strain before t_b, past it at t_b (the strain
+    // recorded), then free fall.
+    let (_, x) = common::read_csv(&out.join("trajectory.csv"));
+    let (_, v) = common::read_csv(&out.join("velocity.csv"));
+    let strain = |r: &Vec<f64>| ((r[1] - r[3]).powi(2) + (r[2] - r[4]).powi(2)).sqrt() - 1.0;
+    let at = x
+        .iter()
+        .position(|r| r[0] == b.t)
+        .expect("the break's frame");
+    assert!(x[..at].iter().all(|r| strain(r).abs() <= 0.15));
+    assert!((strain(&x[at]) - b.strain).abs() < 1e-12);
+    for k in at + 1..v.len() {
+        let dv = v[k][4] - v[k - 1][4];
+        assert!((dv + G * dt).abs() < 1e-9, "t = {}: Δv = {dv}", v[k][0]);
+    }
+    // The energy the spring held leaves the network as `fracture`: ½ k l ε².
+    let (header, e) = common::read_csv(&out.join("energy.csv"));
+    assert_eq!(header.last().unwrap(), "fracture");
+    let released = 0.5 * 100.0 * b.strain * b.strain;
+    assert!((e.last().unwrap()[5] - released).abs() < 1e-12);
+    assert_eq!(e[at - 1][5], 0.0);
+    assert_eq!(e[at][2], 0.0, "no elastic energy left");
+}
+
+#[test]
+fn static_breaks_the_overstrained_spring_and_finds_the_equilibrium_without_it() {
+    // Node 1 hangs from fixed nodes 0 (spring a: l = 1 m, k = 10 N) and 2 (spring b:
+    // l = 2 m, k = 100 N), straight below both. Both stretch by δ:
+    // k_a δ/l_a + k_b δ/l_b = m g gives δ = 9.81/60, ε_a = 0.1635 > 0.12 > ε_b: a breaks.
+    // Then b alone holds the weight, ε_b = m g/k_b = 0.0981 < 0.12, and node 1 hangs at
+    // y = −1 − l_b ε_b = −1.1962.
+    let (_, run) = run_case(
+        "frac-static",
+        "0, 0\n0, -1\n0, 1\n",
+        "0, 1, 10\n2, 1, 100\n",
+        "fixed = [0, 2]\nbreak_strain = 0.12\n[integrator]\nmethod = \"static\"\n[output]\nplots = false",
+        "dt = 0.1\nend = 1",
+    );
+    assert!(run.error.is_none(), "{:?}", run.error);
+    let broken = run.summary.broken.as_ref().unwrap();
+    assert_eq!(broken.len(), 1);
+    assert_eq!((broken[0].spring, broken[0].t), (0, 0.0));
+    assert!((broken[0].strain - 9.81 / 60.0).abs() < 1e-9, "{broken:?}");
+    let eq = run.summary.equilibrium.as_ref().unwrap();
+    assert!(
+        (eq.positions[1][1] + 1.1962).abs() < 1e-10,
+        "{:?}",
+        eq.positions
+    );
+}
+
+#[test]
+fn a_sheet_that_tears_off_is_a_result() {
+    // The 24 × 24 sheet hanging from its top row, its springs breaking past 2 %: the top
+    // row's springs break in the first tenth of a second and the sheet falls.
+    let scenario = common::resume::sheet_with("frac-tear", "");
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    std::fs::write(
+        &scenario,
+        text.replace("mass = 1.0\n", "mass = 1.0\nbreak_strain = 0.02\n"),
+    )
+    .unwrap();
+    let out = common::fresh_dir("frac-tear-out");
+    let output = common::springnet(&[
+        "run",
+        &scenario,
+        "--t-end",
+        "0.5",
+        "--no-plots",
+        "--out",
+        common::s(&out),
+    ]);
+    let stdout = common::ok(output);
+    let summary = common::summary(&out);
+    assert_eq!(summary["status"], "completed", "{stdout}");
+    let broken = summary["broken"].as_array().unwrap();
+    assert!(broken.len() > 20, "{}", broken.len());
+    let (_, rows) = common::read_csv(&out.join("broken.csv"));
+    assert_eq!(rows.len(), broken.len());
+}
+
+#[test]
+fn a_break_strain_that_is_not_positive_and_finite_is_an_error_of_its_key() {
+    for value in ["-0.3", "0.0", "nan", "inf"] {
+        let path = common::write_case(
+            "frac-bad",
+            "0, 0\n1, 0\n",
+            "0, 1, 10\n",
+            &format!("fixed = [0]\nbreak_strain = {value}"),
+            "dt = 0.1\nend = 1.0",
+        );
+        let message = Scenario::from_file(&path).unwrap_err().to_string();
+        for part in ["scenario.toml", "`break_strain`", "finite number > 0"] {
+            assert!(
+                message.contains(part),
+                "{value}: `{message}` lacks `{part}`"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_tearing_actuated_sheet_resumes_byte_identically_after_sigint() {
+    // The sheet's springs 1000–1099 actuated (±30 % at 1 Hz), every spring breaking past
+    // 10 %: breaks all through the run, before and after the interruption.
+    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
+    let scenario = common::resume::sheet_with(
+        "frac-resume-sheet",
+        &format!(
+            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\n",
+            springs.join(", ")
+        ),
+    );
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    std::fs::write(
+        &scenario,
+        text.replace("mass = 1.0\n", "mass = 1.0\nbreak_strain = 0.1\n"),
+    )
+    .unwrap();
+    for method in ["implicit-euler", "newmark"] {
+        let (whole, resumed) = common::resume::interrupt_resume_and_compare(
+            &format!("frac-resume-{method}"),
+            &[&scenario, "--no-plots", "--method", method],
+            12,
+            &["trajectory.csv", "velocity.csv", "energy.csv", "broken.csv"],
+        );
+        let interrupted_at = common::summary(&resumed)["resumed_from"]["t"]
+            .as_f64()
+            .unwrap();
+        let (_, breaks) = common::read_csv(&whole.join("broken.csv"));
+        assert!(
+            breaks.iter().any(|b| b[1] <= interrupted_at),
+            "{method}: breaks before"
+        );
+        assert!(
+            breaks.iter().any(|b| b[1] > interrupted_at),
+            "{method}: breaks after"
+        );
+        assert_eq!(
+            common::summary(&whole)["broken"],
+            common::summary(&resumed)["broken"]
+        );
+    }
+}
