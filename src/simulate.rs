@@ -6,7 +6,7 @@
 //! above [`RunOptions::energy_ceiling`] (checked every [`ENERGY_CHECK_INTERVAL`] steps and
 //! at the last). The error then carries the explicit stability limit `2/ω_max`.
 
-use crate::analysis::{self, Energies, StabilityLimit};
+use crate::analysis::{self, StabilityLimit};
 use crate::integrate::{Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
 use crate::physics::fracture::Break;
@@ -619,8 +619,8 @@ fn run_steps(
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
                 // The actuators' work is energy put in, not a divergence.
-                let energies = Energies::of(springs.network(), state);
-                let energy = energies.total() - energies.actuation;
+                let energy = analysis::total_for_divergence_check(springs.network(), state)
+                    - state.actuation;
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
                         let _ = tally.keep(sink, springs, k, state);
@@ -742,8 +742,9 @@ fn diverged(
     time: f64,
     dt: f64,
 ) -> impl FnOnce(DivergenceCause) -> RunError {
-    let initial_limit = analysis::stability_limit(network, network.initial_positions());
-    let last_limit = analysis::stability_limit(network, &state.positions)
+    let initial_limit =
+        analysis::bounded_spectrum::divergence_limit(network, network.initial_positions());
+    let last_limit = analysis::bounded_spectrum::divergence_limit(network, &state.positions)
         .filter(|_| state.time > 0.0)
         .map(|limit| (limit, state.time));
     move |cause| {

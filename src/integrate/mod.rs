@@ -13,7 +13,7 @@
 mod explicit;
 mod implicit;
 
-pub use explicit::{Explicit, ExplicitScheme};
+pub use explicit::{Explicit, ExplicitScheme, NodeOrder};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
@@ -168,6 +168,16 @@ impl State {
             fracture: 0.0,
         }
     }
+
+    /// The network at `t = 0`: its initial positions and its initial velocities (at
+    /// rest where it has none, [`Network::initial_velocities`]).
+    pub fn initial(network: &Network) -> Self {
+        let mut state = Self::at_rest(network);
+        if let Some(velocities) = network.initial_velocities() {
+            state.velocities.copy_from_slice(velocities);
+        }
+        state
+    }
 }
 
 /// What one step took.
@@ -248,12 +258,13 @@ pub enum SetupError {
     NotAnIntegrator,
 }
 
-/// Builds the integrator for `method`.
+/// Builds the integrator for `method`. It is `Send`, so that a caller (the Python
+/// package) may step it with its thread's lock released.
 pub fn integrator_for(
     method: Method,
     network: &Network,
     settings: &IntegratorSettings,
-) -> Result<Box<dyn Integrator>, SetupError> {
+) -> Result<Box<dyn Integrator + Send>, SetupError> {
     let damping = settings.damping;
     Ok(match method {
         Method::ImplicitEuler => {

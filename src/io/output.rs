@@ -481,8 +481,8 @@ impl EnergyColumns {
         5 + self.optional().iter().filter(|(_, on)| *on).count()
     }
 
-    /// The values of a row after `t`.
-    fn values(&self, e: &Energies) -> impl Iterator<Item = f64> {
+    /// The values of a row after `t`, in the header's order (J).
+    pub fn values(&self, e: &Energies) -> impl Iterator<Item = f64> {
         let optional = [e.dissipated, e.actuation, e.fracture];
         let on = self.optional().map(|(_, on)| on);
         [e.kinetic, e.elastic, e.gravity, e.total()]
