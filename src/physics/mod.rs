@@ -1,8 +1,12 @@
-//! The physics: one spring's kernels and their assembly over a network.
+//! The physics: one spring's kernels and their assembly over a network, and the spring
+//! parameters that change in time (actuators, breaking springs).
 
+pub mod actuators;
 pub mod assembly;
+pub mod fracture;
 pub mod gather;
 pub mod renumber;
+pub mod schedule;
 pub mod spring;
 
 pub use spring::HessianMode;
