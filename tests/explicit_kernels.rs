@@ -6,7 +6,10 @@ use springnet::analysis::bounded_spectrum::{
     explicit_check, max_angular_frequency_bound, LimitSource, MassScaledStiffness,
 };
 use springnet::generate::{cloth, hanging_sheet, lattice, Generated};
-use springnet::integrate::{integrator_for, IntegratorSettings, Method, State};
+use springnet::integrate::{
+    integrator_for, Explicit, ExplicitScheme, Integrator, IntegratorSettings, Method, NodeOrder,
+    State,
+};
 use springnet::network::{default_gravity, Network};
 use springnet::physics::assembly::{add_elastic_gradient, ParallelGradient};
 
@@ -297,4 +300,263 @@ fn the_stability_check_uses_the_bound_when_it_certifies_the_step_else_lanczos() 
     let limit = explicit_check(&b, b.initial_positions(), 0.3).unwrap();
     assert_eq!(limit.source, LimitSource::GershgorinBound);
     assert!((limit.dt_crit - 2.0 / 30f64.sqrt()).abs() < 1e-14);
+}
+
+/// `network` with every spring's stiffness scaled (some nearly to 0, as a breaking spring) and its
+/// rest lengths those of positions moved by `stretch` (as an actuator): same springs,
+/// same nodes, other parameters.
+fn reparametrised(network: &Network, stretch: f64) -> Network {
+    let dim = network.dim();
+    let moved: Vec<f64> = network
+        .initial_positions()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| v * (1.0 + stretch * ((k % 3) as f64)))
+        .collect();
+    let springs: Vec<(usize, usize, f64)> = network
+        .springs()
+        .iter()
+        .enumerate()
+        .map(|(n, s)| {
+            (
+                s.i,
+                s.j,
+                if n % 7 == 0 {
+                    1e-9 * s.stiffness
+                } else {
+                    1.5 * s.stiffness
+                },
+            )
+        })
+        .collect();
+    let fixed: Vec<usize> = (0..network.node_count())
+        .filter(|&n| network.fixed_nodes()[n])
+        .collect();
+    Network::new(
+        dim,
+        moved,
+        &springs,
+        network.node_masses().to_vec(),
+        &fixed,
+        network.gravity().to_vec(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn refreshed_spring_parameters_give_the_gradient_and_steps_of_the_changed_network() {
+    for (name, network) in networks() {
+        let changed = reparametrised(&network, 0.01);
+        let x = perturbed(&network);
+        let mut serial = vec![0.0; network.dof_count()];
+        add_elastic_gradient(&changed, &x, &mut serial);
+        let mut kernel = ParallelGradient::new(&network);
+        for threads in [1, 2] {
+            let mut refreshed = vec![f64::NAN; network.dof_count()];
+            with_threads(threads, || {
+                kernel.refresh_springs(&changed);
+                kernel.compute(&changed, &x, &mut refreshed)
+            });
+            assert_eq!(bits(&refreshed), bits(&serial), "{name}, {threads} threads");
+        }
+        for method in [Method::SymplecticEuler, Method::Verlet] {
+            let settings = IntegratorSettings::default();
+            let mut fresh = integrator_for(method, &changed, &settings).unwrap();
+            let mut stale = Explicit::new(&network, scheme_of(method), 0.0);
+            let (mut a, mut b) = (State::at_rest(&network), State::at_rest(&network));
+            for step in 0..4 {
+                if step == 2 {
+                    // Parameters change mid-run: before it, `stale` steps the old network.
+                    stale.refresh_springs(&changed);
+                }
+                let stepped = if step < 2 { &network } else { &changed };
+                stale.step(stepped, &mut b, 1e-4).unwrap();
+                if step < 2 {
+                    let mut old = integrator_for(method, &network, &settings).unwrap();
+                    old.step(&network, &mut a, 1e-4).unwrap();
+                } else {
+                    fresh.reset();
+                    fresh.step(&changed, &mut a, 1e-4).unwrap();
+                }
+            }
+            assert_eq!(bits(&a.positions), bits(&b.positions), "{name}, {method}");
+            assert_eq!(bits(&a.velocities), bits(&b.velocities), "{name}, {method}");
+        }
+    }
+}
+
+/// Velocity Verlet written out plainly over the free DOFs with the serial gradient
+/// (damping `c`, closed form in `vₙ₊₁`): the fused two-pass Verlet must reproduce it.
+fn reference_verlet(network: &Network, c: f64, dt: f64, steps: usize) -> State {
+    let mut state = State::at_rest(network);
+    let n = network.dof_count();
+    let gradient_at = |x: &[f64]| {
+        let mut g = vec![0.0; n];
+        add_elastic_gradient(network, x, &mut g);
+        g
+    };
+    let mut g = gradient_at(&state.positions);
+    for _ in 0..steps {
+        let (x, v) = (state.positions.clone(), state.velocities.clone());
+        for &dof in network.free_dofs() {
+            let m = network.dof_masses()[dof];
+            let a = (network.external_force(dof) - g[dof]) / m - c * v[dof];
+            state.velocities[dof] = v[dof] + 0.5 * dt * a;
+            state.positions[dof] = x[dof] + dt * state.velocities[dof];
+        }
+        g = gradient_at(&state.positions);
+        for &dof in network.free_dofs() {
+            let m = network.dof_masses()[dof];
+            state.velocities[dof] = (state.velocities[dof]
+                + 0.5 * dt * ((network.external_force(dof) - g[dof]) / m))
+                / (1.0 + 0.5 * dt * c);
+        }
+        state.time += dt;
+    }
+    state
+}
+
+fn scheme_of(method: Method) -> ExplicitScheme {
+    match method {
+        Method::ForwardEuler => ExplicitScheme::ForwardEuler,
+        Method::Verlet => ExplicitScheme::Verlet,
+        _ => ExplicitScheme::SymplecticEuler,
+    }
+}
+
+fn explicit_run(
+    network: &Network,
+    method: Method,
+    c: f64,
+    order: NodeOrder,
+    threads: usize,
+    steps: usize,
+) -> (State, bool) {
+    with_threads(threads, || {
+        let mut integrator = Explicit::with_order(network, scheme_of(method), c, order);
+        let mut state = State::at_rest(network);
+        for _ in 0..steps {
+            integrator.step(network, &mut state, 1e-4).unwrap();
+        }
+        (state, integrator.is_renumbered())
+    })
+}
+
+#[test]
+fn fused_verlet_matches_a_plain_reference_loop_bit_for_bit_on_any_threads() {
+    for (name, network) in networks() {
+        let reference = reference_verlet(&network, 0.0, 1e-4, 6);
+        for threads in [1, 2, 3] {
+            let (state, _) =
+                explicit_run(&network, Method::Verlet, 0.0, NodeOrder::Auto, threads, 6);
+            assert_eq!(
+                bits(&state.positions),
+                bits(&reference.positions),
+                "{name}, {threads}"
+            );
+            assert_eq!(
+                bits(&state.velocities),
+                bits(&reference.velocities),
+                "{name}"
+            );
+        }
+        // Damped: the same states (the damping work is summed per block, so only it may
+        // differ from the plain loop's sum, in its last bits).
+        let damped = reference_verlet(&network, 0.7, 1e-4, 6);
+        let (state, _) = explicit_run(&network, Method::Verlet, 0.7, NodeOrder::Auto, 2, 6);
+        assert_eq!(
+            bits(&state.positions),
+            bits(&damped.positions),
+            "{name}, damped"
+        );
+        assert_eq!(
+            bits(&state.velocities),
+            bits(&damped.velocities),
+            "{name}, damped"
+        );
+    }
+}
+
+#[test]
+fn renumbered_runs_equal_runs_in_the_users_numbering_to_the_bit() {
+    for (name, network) in networks() {
+        for method in [
+            Method::SymplecticEuler,
+            Method::ForwardEuler,
+            Method::Verlet,
+        ] {
+            for c in [0.0, 0.7] {
+                let (plain, renumbered) =
+                    explicit_run(&network, method, c, NodeOrder::AsGiven, 1, 8);
+                assert!(!renumbered);
+                for threads in [1, 2] {
+                    let (spatial, renumbered) =
+                        explicit_run(&network, method, c, NodeOrder::Spatial, threads, 8);
+                    assert!(renumbered);
+                    let what = format!("{name}, {method}, c = {c}, {threads} threads");
+                    assert_eq!(bits(&spatial.positions), bits(&plain.positions), "{what}");
+                    assert_eq!(bits(&spatial.velocities), bits(&plain.velocities), "{what}");
+                    assert_eq!(
+                        spatial.dissipated.to_bits(),
+                        plain.dissipated.to_bits(),
+                        "{what}"
+                    );
+                    assert_eq!(spatial.time.to_bits(), plain.time.to_bits());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn auto_renumbers_scattered_numberings_only_and_follows_a_reset_state() {
+    let rows = hanging_sheet(120, 120, 0.01, 1e3).unwrap();
+    let scattered = shuffled(&sheet_data(120), 11);
+    let settings = (ExplicitScheme::SymplecticEuler, 0.0);
+    assert!(!Explicit::new(&rows, settings.0, settings.1).is_renumbered());
+    let mut integrator = Explicit::new(&scattered, settings.0, settings.1);
+    assert!(integrator.is_renumbered());
+    // A state changed between steps, announced by `reset`, is what the next step starts
+    // from (the internal renumbered copy is refreshed).
+    let mut plain = Explicit::with_order(&scattered, settings.0, settings.1, NodeOrder::AsGiven);
+    let (mut a, mut b) = (State::at_rest(&scattered), State::at_rest(&scattered));
+    for step in 0..5 {
+        if step == 3 {
+            for s in [&mut a, &mut b] {
+                let free = scattered.free_dofs()[10];
+                s.positions[free] += 1e-3;
+                s.velocities[free] -= 0.5;
+            }
+            integrator.reset();
+            plain.reset();
+        }
+        integrator.step(&scattered, &mut a, 1e-4).unwrap();
+        plain.step(&scattered, &mut b, 1e-4).unwrap();
+    }
+    assert_eq!(bits(&a.positions), bits(&b.positions));
+    assert_eq!(bits(&a.velocities), bits(&b.velocities));
+}
+
+#[test]
+fn the_divergence_checks_energy_is_the_same_for_any_thread_count_and_near_the_serial_sum() {
+    use springnet::analysis::{total_for_divergence_check, Energies};
+    // 160² shear sheet: 101,442 springs, seven leaves of the fixed summation tree.
+    let network = hanging_sheet(160, 160, 0.01, 1e3).unwrap();
+    let mut state = State::at_rest(&network);
+    state.positions = perturbed(&network);
+    state.velocities = (0..network.dof_count())
+        .map(|k| 1e-3 * (k % 11) as f64)
+        .collect();
+    let serial = Energies::of(&network, &state).total();
+    let totals: Vec<u64> = [1, 2, 3]
+        .into_iter()
+        .map(|t| with_threads(t, || total_for_divergence_check(&network, &state)).to_bits())
+        .collect();
+    assert!(totals.iter().all(|&t| t == totals[0]), "{totals:?}");
+    let total = f64::from_bits(totals[0]);
+    assert!(
+        (total - serial).abs() <= 1e-12 * serial.abs().max(1.0),
+        "{total} vs {serial}"
+    );
+    assert!(Energies::of(&network, &state).elastic > 0.0);
 }
