@@ -66,6 +66,7 @@ pub mod limits;
 pub mod network;
 pub mod physics;
 pub mod plot;
+pub mod plural;
 pub mod progress;
 pub mod reference;
 pub mod runner;

@@ -4,10 +4,16 @@
 //! It converges to [`RELATIVE_TOLERANCE`] of the network's [`force_scale`], not to a
 //! fixed tolerance in newtons: that is below the rounding floor of a large network's
 //! residual (a 100 × 100 sheet stalls at 1e-9 N) and needlessly tight for a small one.
-//! Its cost is bounded: plain Newton first (a sheet converges in one or two iterations,
-//! where the fading Levenberg–Marquardt damping of [`analysis::equilibrium`] needs six),
-//! then the damped solve, with iteration limits rather than a clock, so that the same
-//! run always reports the same figures.
+//! Its cost is bounded: plain Newton first (a sheet converges in one or two iterations),
+//! then the indefinite-aware minimiser of [`analysis::equilibrium`] (exact Hessian,
+//! Levenberg–Marquardt shift until it factorises, line search on the energy), which
+//! brings a cloth released flat to a local minimum of its energy where it hangs: 35
+//! iterations for 10 × 10, 121 for 50 × 50. Limits are iteration counts rather than a
+//! clock, so that the same run always reports the same figures.
+//!
+//! A cloth's energy has many local minima close together (folds): two starts a
+//! micrometre apart can reach minima that differ by 1e-5 of the energy available,
+//! which moves the energy fractions by as little.
 
 use crate::analysis::{self, Equilibrium, EquilibriumError};
 use crate::network::Network;
@@ -18,14 +24,12 @@ use crate::solve::{IncrementalPotential, NewtonError, NewtonSettings, NewtonSolv
 pub const RELATIVE_TOLERANCE: f64 = 1e-10;
 /// Plain Newton iterations tried first.
 pub const PLAIN_ITERATIONS: usize = 5;
-/// Levenberg-damped iterations from the initial positions, before the run. (A cloth
-/// released flat needs hundreds, each a factorisation.)
-pub const QUICK_ITERATIONS: usize = 30;
-/// Levenberg-damped iterations of the second try, from the run's last state, where the
-/// first failed: a few where the run ended near its equilibrium. More would not find one
-/// where these do not (a cloth hanging from two corners is not reached in 3,000) and would
-/// cost a third of the run.
-pub const RETRY_ITERATIONS: usize = 30;
+/// Iterations of the indefinite-aware minimiser ([`analysis::equilibrium`]) from the
+/// initial positions, before the run: a cloth released flat needs 35 (10 × 10) to 121
+/// (50 × 50), each a factorisation.
+pub const QUICK_ITERATIONS: usize = 150;
+/// Iterations of the second try, from the run's last state, where the first failed.
+pub const RETRY_ITERATIONS: usize = 50;
 
 /// The force scale of `network` (N): the weight `|g| Σ m` of its free nodes, or its
 /// largest stiffness `k` (a spring's force at strain 1), whichever is larger.
@@ -57,8 +61,8 @@ pub fn settings(network: &Network, run: NewtonSettings, max_iterations: usize) -
 }
 
 /// The static equilibrium reached from `start` (all DOFs, m) within [`PLAIN_ITERATIONS`]
-/// of plain Newton, or else `damped_iterations` of Levenberg-damped Newton
-/// ([`analysis::equilibrium`]); or why there is none, in one line.
+/// of plain Newton, or else `damped_iterations` of the minimiser of
+/// [`analysis::equilibrium`]; or why there is none, in one line.
 pub fn equilibrium(
     network: &Network,
     run: NewtonSettings,
@@ -97,8 +101,9 @@ pub fn equilibrium(
                 residual_norm,
                 tolerance,
             }) => format!(
-                "{iterations} Newton iterations left a residual of {residual_norm:.3e} N, above \
-                 the tolerance {tolerance:.3e} N"
+                "{} left a residual of {residual_norm:.3e} N, above the tolerance \
+                 {tolerance:.3e} N",
+                crate::plural::count(iterations, "Newton iteration")
             ),
             other => other.to_string(),
         },

@@ -14,6 +14,7 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::plural::count;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
@@ -22,10 +23,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use thiserror::Error;
 
-/// A static solve converges to at most this residual (N), or to its rounding floor:
-/// one solve is cheap, and its energy is the reference of every energy fraction.
-pub const STATIC_TOLERANCE: f64 = 1e-10;
-/// A static solve may take at least this many (Levenberg-damped) iterations.
+/// A static solve may take at least this many iterations.
 pub const STATIC_MIN_ITERATIONS: usize = 200;
 
 /// Why a run could not start, or could not record its result.
@@ -107,11 +105,16 @@ pub struct ScenarioRun {
     pub error: Option<Failure>,
 }
 
-/// The Newton settings of a static solve: the scenario's, tightened to
-/// [`STATIC_TOLERANCE`] and allowed [`STATIC_MIN_ITERATIONS`].
-pub fn static_settings(newton: NewtonSettings) -> NewtonSettings {
+/// The Newton settings of a static solve of `network`: the scenario's, tightened to
+/// [`reference::RELATIVE_TOLERANCE`] of the network's [`reference::force_scale`] where
+/// that is smaller (one solve is cheap), and allowed [`STATIC_MIN_ITERATIONS`]. A
+/// tolerance relative to the forces can be met where a fixed one cannot: a 100 × 100
+/// sheet's residual stalls near 1e-9 N, in rounding, against its 97 kN weight.
+pub fn static_settings(network: &Network, newton: NewtonSettings) -> NewtonSettings {
     NewtonSettings {
-        tolerance: newton.tolerance.min(STATIC_TOLERANCE),
+        tolerance: newton
+            .tolerance
+            .min(reference::RELATIVE_TOLERANCE * reference::force_scale(network)),
         max_iterations: newton.max_iterations.max(STATIC_MIN_ITERATIONS),
         ..newton
     }
@@ -183,7 +186,7 @@ impl<'a> RunSetup<'a> {
         std::fs::create_dir_all(out_dir).map_err(output_error(out_dir))?;
         run_dir::write_resolved(out_dir, scenario).map_err(output_error(out_dir))?;
         let tolerance = match scenario.method() {
-            Method::Static => static_settings(scenario.newton()).tolerance,
+            Method::Static => static_settings(&loaded.network, scenario.newton()).tolerance,
             _ => scenario.integrator.tolerance,
         };
         let mut summary = Summary::start(scenario, &loaded.network, tolerance);
@@ -209,7 +212,7 @@ impl<'a> RunSetup<'a> {
         let start = Instant::now();
         let result = analysis::equilibrium(
             &network,
-            static_settings(scenario.newton()),
+            static_settings(&network, scenario.newton()),
             network.initial_positions(),
         );
         summary.wall_seconds = start.elapsed().as_secs_f64();
@@ -587,27 +590,34 @@ impl std::fmt::Display for ScenarioRun {
         let s = &self.summary;
         writeln!(
             f,
-            "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}",
-            s.name, s.dim, s.nodes, s.springs, s.free_dofs, s.method
+            "springnet: {} ({}D, {}, {}, {}), {}",
+            s.name,
+            s.dim,
+            count(s.nodes, "node"),
+            count(s.springs, "spring"),
+            count(s.free_dofs, "free DOF"),
+            s.method
         )?;
         let is_static = s.method == Method::Static;
         match &s.equilibrium {
             Some(eq) => writeln!(
                 f,
-                "  static equilibrium: residual {:.3e} N after {} Newton iterations, potential \
-                 energy {:.6} J, {:.3} s",
-                eq.residual_norm, eq.iterations, eq.potential_energy, s.wall_seconds
+                "  static equilibrium: residual {:.3e} N after {}, potential energy {:.6} J, \
+                 {:.3} s",
+                eq.residual_norm,
+                count(eq.iterations, "Newton iteration"),
+                eq.potential_energy,
+                s.wall_seconds
             )?,
             None if is_static => {}
             None => writeln!(
                 f,
-                "  {} of {} steps of dt = {} s to t = {} s, {} Newton iterations (max {} per \
-                 step), {:.3} s",
+                "  {} of {} of dt = {} s to t = {} s, {} (max {} per step), {:.3} s",
                 s.steps,
-                s.steps_planned,
+                count(s.steps_planned, "step"),
                 s.dt,
                 s.final_state.t,
-                s.newton_iterations.total,
+                count(s.newton_iterations.total, "Newton iteration"),
                 s.newton_iterations.max,
                 s.wall_seconds
             )?,
@@ -615,17 +625,20 @@ impl std::fmt::Display for ScenarioRun {
         if let Some(h) = s.halving.as_ref().filter(|h| h.steps_halved > 0) {
             writeln!(
                 f,
-                "  {} steps converged only as halved sub-steps (shortest {} s)",
-                h.steps_halved,
+                "  {} converged only as halved sub-steps (shortest {} s)",
+                count(h.steps_halved, "step"),
                 h.smallest_dt.unwrap_or(f64::NAN)
             )?;
         }
         if let Some(r) = &s.resumed_from {
             writeln!(
                 f,
-                "  resumed from step {} (t = {} s; {} frames were on disk, {} bytes of torn \
-                 lines cut)",
-                r.step, r.t, r.frames_kept, r.bytes_cut
+                "  resumed from step {} (t = {} s; {} {} on disk, {} of torn lines cut)",
+                r.step,
+                r.t,
+                count(r.frames_kept, "frame"),
+                if r.frames_kept == 1 { "was" } else { "were" },
+                count(r.bytes_cut, "byte")
             )?;
         }
         if let Some(limit) = &s.stability_limit {
@@ -653,7 +666,12 @@ impl std::fmt::Display for ScenarioRun {
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
         match is_static {
             true => writeln!(f, "  wrote {}", files.join(", ")),
-            false => writeln!(f, "  wrote {} ({} frames)", files.join(", "), s.frames),
+            false => writeln!(
+                f,
+                "  wrote {} ({})",
+                files.join(", "),
+                count(s.frames, "frame")
+            ),
         }
     }
 }

@@ -280,7 +280,7 @@ pub enum RunError {
     #[error(
         "step {step} (t = {time} s → {target} s) failed{}: {source}",
         if *halvings > 0 {
-            format!(" also when split into sub-steps down to {} s ({halvings} halvings)", target_dt(*time, *target, *halvings))
+            format!(" also when split into sub-steps down to {} s ({})", target_dt(*time, *target, *halvings), crate::plural::count(*halvings, "halving"))
         } else {
             String::new()
         }

@@ -13,7 +13,7 @@ fn check_reads_a_scenario_without_running_it() {
     assert!(output.status.success());
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
-        stdout.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 1 warnings)"),
+        stdout.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 1 warning)"),
         "{stdout}"
     );
     let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");

@@ -150,7 +150,7 @@ fn a_failing_run_keeps_what_it_computed() {
         "{stderr}"
     );
     assert!(
-        stderr.contains("did not converge in 1 iterations"),
+        stderr.contains("did not converge in 1 iteration:"),
         "{stderr}"
     );
     let s = summary(&out);
@@ -255,7 +255,8 @@ fn static_method_writes_the_equilibrium_to_the_summary() {
     assert_eq!(s["status"], "completed");
     assert_eq!(s["method"], "static");
     let residual = s["equilibrium"]["residual_norm"].as_f64().unwrap();
-    assert!(residual < 1e-10, "{residual}");
+    // Within 1e-10 of the force scale, the stiffest spring's 20 N (issue 12).
+    assert!(residual <= 2e-9, "{residual}");
     // Node 1 hangs below its start; the fixed nodes stay.
     let positions = &s["equilibrium"]["positions"];
     assert!(positions[1][1].as_f64().unwrap() < -1.0);

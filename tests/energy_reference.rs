@@ -1,6 +1,7 @@
 //! The reference equilibrium of the energy figures on the generated networks: a
-//! tolerance relative to the network's force scale (issue 12, part 3), met on sheets and
-//! lattices, and said in one line where it cannot be met.
+//! tolerance relative to the network's force scale (issue 12, part 3), met on sheets,
+//! lattices and cloths (tests/reference_cloth.rs), and said in one line where there is
+//! none.
 
 use springnet::analysis;
 use springnet::generate::{self, Fix, Sheet};
@@ -110,7 +111,7 @@ fn generate_and_run(name: &str, kind_and_size: &[&str]) -> String {
 }
 
 #[test]
-fn generated_sheets_and_lattices_print_their_energy_line() {
+fn generated_sheets_lattices_and_cloths_print_their_energy_line() {
     for (name, args) in [
         ("sheet", &["sheet", "--nx", "40", "--ny", "40"][..]),
         (
@@ -121,6 +122,7 @@ fn generated_sheets_and_lattices_print_their_energy_line() {
             "lattice",
             &["lattice", "--nx", "5", "--ny", "5", "--nz", "5"][..],
         ),
+        ("cloth", &["cloth", "--nx", "10", "--ny", "10"][..]),
     ] {
         let stdout = generate_and_run(name, args);
         assert!(
@@ -131,22 +133,22 @@ fn generated_sheets_and_lattices_print_their_energy_line() {
 }
 
 #[test]
-fn a_cloth_without_a_reference_says_why_in_one_line() {
-    // A cloth pinned at two corners has no bending stiffness: its hanging equilibrium is
-    // not reached by the bounded reference solve, and the run says so.
-    let stdout = generate_and_run("cloth", &["cloth", "--nx", "10", "--ny", "10"]);
+fn a_network_without_a_reference_says_why_in_one_line() {
+    // A sheet with no fixed node falls forever under gravity: it has no equilibrium, and
+    // the run says so, once, with the reason of each try.
+    let stdout = generate_and_run(
+        "free-sheet",
+        &["sheet", "--nx", "6", "--ny", "6", "--fix", "none"],
+    );
     let lines: Vec<&str> = stdout
         .lines()
         .filter(|l| l.trim_start().starts_with("energy:"))
         .collect();
     assert_eq!(lines.len(), 1, "{stdout}");
-    assert!(
-        lines[0].starts_with(
-            "  energy: no figures, no reference equilibrium: from the initial \
-                              positions: "
-        ) && lines[0].contains("; from the last state: ")
-            && lines[0].contains("Newton iterations left a residual of"),
-        "{}",
-        lines[0]
+    assert_eq!(
+        lines[0],
+        "  energy: no figures, no reference equilibrium: from the initial positions: no node \
+         is fixed, so the network falls forever: no equilibrium; from the last state: no node \
+         is fixed, so the network falls forever: no equilibrium"
     );
 }

@@ -368,7 +368,9 @@ fn a_static_solve_from_flags_needs_no_time() {
     assert!(output.status.success(), "{}", stderr(&output));
     let s_json = summary(&out);
     assert_eq!(s_json["status"], "completed");
-    assert!(s_json["equilibrium"]["residual_norm"].as_f64().unwrap() < 1e-10);
+    // Within 1e-10 of the force scale: the stiffest spring's 20 N (issue 12).
+    assert_eq!(s_json["tolerance"].as_f64(), Some(2e-9));
+    assert!(s_json["equilibrium"]["residual_norm"].as_f64().unwrap() <= 2e-9);
     let resolved = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
     assert!(!resolved.contains("[time]"), "{resolved}");
     assert!(resolved.contains("method = \"static\""), "{resolved}");

@@ -31,7 +31,10 @@ fn warnings_everywhere(scenario: &str, name: &str) -> Vec<String> {
     let check_stdout = ok(check.clone());
     let from_check = prefixed(&String::from_utf8_lossy(&check.stderr), "warning: ");
     assert!(
-        check_stdout.contains(&format!("{} warnings)", from_check.len())),
+        check_stdout.contains(&format!(
+            "{})",
+            springnet::plural::count(from_check.len(), "warning")
+        )),
         "{check_stdout}"
     );
     let from_info = prefixed(&ok(springnet(&["info", scenario])), "  warning: ");
@@ -71,7 +74,7 @@ fn network_b_node_1_is_warned_about_by_check_info_and_run() {
     );
     let text = ok(springnet(&["check", &homework_b_scenario()]));
     assert!(
-        text.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 1 warnings)"),
+        text.contains("valid (2D, 4 nodes, 4 springs, 4 free DOFs, 1 warning)"),
         "{text}"
     );
 }

@@ -26,10 +26,13 @@ pub enum EquilibriumError {
     Newton(#[from] NewtonError),
 }
 
-/// The static equilibrium reached from `start` (all DOFs, m): the positions where the
-/// spring forces balance gravity, found by Levenberg-damped Newton with line search on
-/// the potential `E(x) − f_ext·x`. It converges from a start where the stiffness matrix
-/// is singular (a node between collinear springs has none across them).
+/// The static equilibrium reached from `start` (all DOFs, m): a local minimum of the
+/// potential `E(x) − f_ext·x`, where the spring forces balance gravity, found by
+/// [`NewtonSolver::minimize`] (exact Hessian shifted by `μ M` until it factorises, line
+/// search on the potential). It converges from a start where the stiffness matrix is
+/// singular (a node between collinear springs has none across them) or indefinite (a
+/// cloth released flat, whose springs buckle as it falls), to `settings.tolerance` or,
+/// where rounding leaves more, to the smallest residual double precision resolves.
 pub fn equilibrium(
     network: &Network,
     settings: NewtonSettings,
@@ -42,7 +45,7 @@ pub fn equilibrium(
         predictor: start,
         mass_weight: 0.0,
     };
-    let report = solver.solve_regularized(&potential, &mut positions)?;
+    let report = solver.minimize(&potential, &mut positions)?;
     let potential_energy =
         elastic_energy(network, &positions) + gravity_energy(network, &positions);
     Ok(Equilibrium {

@@ -4,9 +4,9 @@
 //! * Energies (J): kinetic `½ Σ m v²`, elastic `Σ ½ k l ε²` and gravitational `−Σ m g·x`
 //!   (zero at `x = 0`); their sum is the total, which an undamped continuous network
 //!   conserves. Damping removes `State::dissipated`.
-//! * The static equilibrium minimises `E(x) − f_ext·x` by Levenberg-damped Newton
-//!   ([`NewtonSolver::solve_regularized`]); the energy above it, `E₀ − E_eq`, is what a
-//!   run has available to lose.
+//! * The static equilibrium is a local minimum of `E(x) − f_ext·x`, found by Newton on
+//!   the exact Hessian shifted until it factorises ([`NewtonSolver::minimize`]); the
+//!   energy above it, `E₀ − E_eq`, is what a run has available to lose.
 //! * The explicit stability limit is `Δt_crit = 2/ω_max`, with `ω_max²` the largest
 //!   eigenvalue of the mass-scaled Hessian `M^{-1/2} ∇²E M^{-1/2}` over the free DOFs,
 //!   found by Lanczos iteration on Hessian-vector products; `ω_min` by shift-invert
@@ -104,7 +104,8 @@ mod tests {
             "{:?}",
             eq.positions
         );
-        assert_eq!(eq.positions[2], 0.0);
+        // Straight below its support, to rounding (the solve starts from a nudged start).
+        assert!(eq.positions[2].abs() < 1e-12, "{:?}", eq.positions);
         // E = ½ k l ε² + m g y
         let expected = 0.5 * 100.0 * 0.0981f64.powi(2) - 9.81 * 1.0981;
         assert!((eq.potential_energy - expected).abs() < 1e-12);

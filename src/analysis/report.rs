@@ -92,13 +92,13 @@ impl fmt::Display for InfoReport {
         let frequency = |w: Option<f64>| w.map_or("–".into(), |w| format!("{w:.6} rad/s"));
         writeln!(
             f,
-            "{}: {}D, {} nodes ({} fixed), {} springs, {} free DOFs, total mass {} kg",
+            "{}: {}D, {} ({} fixed), {}, {}, total mass {} kg",
             self.name,
             info.dim,
-            info.nodes,
+            crate::plural::count(info.nodes, "node"),
             info.fixed_nodes,
-            info.springs,
-            info.free_dofs,
+            crate::plural::count(info.springs, "spring"),
+            crate::plural::count(info.free_dofs, "free DOF"),
             info.total_mass
         )?;
         writeln!(

@@ -48,15 +48,19 @@ pub fn execute(args: &CompareArgs) -> Result<ExitCode> {
         ..RunControl::default()
     };
     println!(
-        "springnet compare: {} with {} runs into {}",
+        "springnet compare: {} with {} into {}",
         scenario.name,
-        entries.len(),
+        springnet::plural::count(entries.len(), "run"),
         args.out.display()
     );
     let comparison = compare(&scenario, &entries, &args.out, &control, |row| {
         println!(
-            "  {} dt = {} s: {} steps, {:.3} s, {}",
-            row.method, row.dt, row.steps, row.wall_seconds, row.status
+            "  {} dt = {} s: {}, {:.3} s, {}",
+            row.method,
+            row.dt,
+            springnet::plural::count(row.steps, "step"),
+            row.wall_seconds,
+            row.status
         );
         if let Some(error) = &row.error {
             println!("    {error}");

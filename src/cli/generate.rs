@@ -3,6 +3,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use springnet::generate::{Fix, Shape, Spec};
+use springnet::plural::count;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -109,10 +110,10 @@ pub fn execute(args: &GenerateArgs) -> Result<ExitCode> {
         .write(&args.out, &label, spec.dt, spec.t_end, args.force)
         .with_context(|| format!("cannot write into `{}`", args.out.display()))?;
     println!(
-        "springnet: wrote {label} ({}D, {} nodes, {} springs, {} fixed) into {} in {:.2} s",
+        "springnet: wrote {label} ({}D, {}, {}, {} fixed) into {} in {:.2} s",
         generated.dim,
-        generated.positions.len() / generated.dim,
-        generated.springs.len(),
+        count(generated.positions.len() / generated.dim, "node"),
+        count(generated.springs.len(), "spring"),
         generated.fixed.len(),
         args.out.display(),
         start.elapsed().as_secs_f64()

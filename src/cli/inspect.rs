@@ -3,6 +3,7 @@
 use anyhow::Result;
 use clap::Args;
 use springnet::io::scenario::Scenario;
+use springnet::plural::count;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -44,13 +45,13 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode> {
         eprintln!("warning: {warning}");
     }
     println!(
-        "{}: valid ({}D, {} nodes, {} springs, {} free DOFs, {} warnings), read in {:.3} s",
+        "{}: valid ({}D, {}, {}, {}, {}), read in {:.3} s",
         args.scenario.display(),
         network.dim(),
-        network.node_count(),
-        network.springs().len(),
-        network.free_dofs().len(),
-        loaded.warnings.len(),
+        count(network.node_count(), "node"),
+        count(network.springs().len(), "spring"),
+        count(network.free_dofs().len(), "free DOF"),
+        count(loaded.warnings.len(), "warning"),
         start.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)

@@ -125,6 +125,7 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
         MassSpec::File(_) => MassSpec::File(PathBuf::new()),
         uniform => uniform,
     };
+    let gravity = scenario.gravity.clone().filter(|g| !is_default_gravity(g));
     let canonical = Scenario01 {
         origin: None,
         name: &scenario.name,
@@ -132,7 +133,7 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
         springs: PathBuf::new(),
         fixed: &scenario.fixed,
         masses,
-        gravity: &scenario.gravity,
+        gravity: &gravity,
         dt: scenario.dt(),
         t_end: scenario.t_end(),
         method: scenario.method(),
@@ -162,6 +163,12 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
         hash.write_file(&path)?;
     }
     Ok(format!("{:016x}", hash.0))
+}
+
+/// Whether `gravity` is the default of its dimension: given or not, the same run (so an
+/// absent `gravity` and `gravity = [0, -9.81]` hash, and compare, alike).
+fn is_default_gravity(gravity: &[f64]) -> bool {
+    matches!(gravity.len(), 2 | 3) && gravity == crate::network::default_gravity(gravity.len())
 }
 
 /// The keys [`Scenario01`] covers, by table (`""`: the top level).
@@ -351,6 +358,15 @@ fn result_settings(scenario: &Scenario) -> Vec<(String, toml::Value)> {
         flatten("", &table, &mut settings);
     }
     settings.retain(|(key, _)| !DRAWING_KEYS.contains(&key.as_str()));
+    // A default given explicitly is no setting of its own: compare it as absent.
+    settings.retain(|(key, value)| match key.as_str() {
+        "gravity" => value.as_array().is_none_or(|g| {
+            let g: Option<Vec<f64>> = g.iter().map(toml::Value::as_float).collect();
+            g.is_none_or(|g| !is_default_gravity(&g))
+        }),
+        "mass" => value.as_float() != Some(super::scenario::DEFAULT_MASS),
+        _ => true,
+    });
     settings
 }
 

@@ -38,6 +38,7 @@ pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -151,8 +152,8 @@ impl std::fmt::Display for PlotReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "  plots: {} files in {} ({:.2} s)",
-            self.files.len(),
+            "  plots: {} in {} ({:.2} s)",
+            crate::plural::count(self.files.len(), "file"),
             self.dir.display(),
             self.wall_seconds
         )?;
@@ -204,9 +205,10 @@ pub(crate) fn drawing<E: std::error::Error + Send + Sync>(
     error.to_string()
 }
 
-/// Writes `figure` as `dir/stem.png` and `dir/stem.svg`.
+/// Writes `figure` as `dir/stem.png` and `dir/stem.svg`, the two on rayon's threads side
+/// by side (each file is drawn by one thread, so its bytes do not depend on the threads).
 pub(crate) fn save(
-    figure: &impl Figure,
+    figure: &(impl Figure + Sync),
     dir: &Path,
     stem: &str,
 ) -> Result<[PathBuf; 2], PlotError> {
@@ -225,16 +227,20 @@ pub(crate) fn save(
     for path in [&png, &svg] {
         crate::io::folder::refuse_link(path).map_err(|e| failed(path)(e.to_string()))?;
     }
-    {
-        let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
-        figure.draw(&root, false).map_err(failed(&png))?;
-        root.present().map_err(drawing).map_err(failed(&png))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
-        figure.draw(&root, true).map_err(failed(&svg))?;
-        root.present().map_err(drawing).map_err(failed(&svg))?;
-    }
+    let (bitmap, vector) = rayon::join(
+        || {
+            let root = BitMapBackend::new(&png, figure.size()).into_drawing_area();
+            figure.draw(&root, false)?;
+            root.present().map_err(drawing)
+        },
+        || {
+            let root = SVGBackend::new(&svg, figure.size()).into_drawing_area();
+            figure.draw(&root, true)?;
+            root.present().map_err(drawing)
+        },
+    );
+    bitmap.map_err(failed(&png))?;
+    vector.map_err(failed(&svg))?;
     Ok([png, svg])
 }
 
@@ -536,6 +542,7 @@ impl Drawing<'_> {
         })?;
         let view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
         let spacing = frame_spacing(times);
+        let mut figures = Vec::with_capacity(picked.len());
         for snapshot in &picked {
             let positions = &frames
                 .iter()
@@ -572,7 +579,21 @@ impl Drawing<'_> {
                 }
             }
             let stem = format!("shape_t{}", format_time(snapshot.asked));
-            report.files.extend(save(&figure, dir, &stem)?);
+            figures.push((figure, stem));
+        }
+        // Drawn on rayon's threads, each file once (the last snapshot of a time asked
+        // twice, as drawn one after the other before), listed in the snapshots' order.
+        let last_of_stem = |k: usize| figures[k + 1..].iter().all(|(_, s)| *s != figures[k].1);
+        let saved: Vec<Option<Result<[PathBuf; 2], PlotError>>> = (0..figures.len())
+            .into_par_iter()
+            .map(|k| last_of_stem(k).then(|| save(&figures[k].0, dir, &figures[k].1)))
+            .collect();
+        for (k, files) in saved.into_iter().enumerate() {
+            let files = match files {
+                Some(files) => files?,
+                None => [".png", ".svg"].map(|ext| dir.join(format!("{}{ext}", figures[k].1))),
+            };
+            report.files.extend(files);
         }
         Ok(())
     }

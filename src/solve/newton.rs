@@ -147,8 +147,9 @@ pub struct NewtonReport {
 pub enum NewtonError {
     /// The residual stayed above the tolerance for `max_iterations` iterations.
     #[error(
-        "Newton did not converge in {iterations} iterations: residual {residual_norm:e} N is \
-         above the tolerance {tolerance:e} N (raise max_iterations or lower dt)"
+        "Newton did not converge in {}: residual {residual_norm:e} N is above the tolerance \
+         {tolerance:e} N (raise max_iterations or lower dt)",
+        crate::plural::count(*iterations, "iteration")
     )]
     MaxIterations {
         /// Iterations taken.
@@ -218,7 +219,11 @@ impl std::fmt::Display for NewtonFailure {
             } else {
                 shown.join(", ")
             };
-            write!(f, "; residual history over {n} iterates (N): {shown}")?;
+            write!(
+                f,
+                "; residual history over {} (N): {shown}",
+                crate::plural::count(n, "iterate")
+            )?;
         }
         write!(f, "; likely cause: {}", self.likely_cause)
     }
@@ -454,6 +459,107 @@ impl NewtonSolver {
     ) -> Result<NewtonReport, NewtonError> {
         let levenberg = Levenberg::new(phi.network);
         self.iterate(phi, x, Some(levenberg))
+    }
+
+    /// Finds a local minimum of `phi` — for a static equilibrium, of the potential
+    /// energy — from `x` (all DOFs, m), where the Newton matrix may be indefinite: a
+    /// cloth released flat, a slack or compressed membrane. Unlike
+    /// [`solve_regularized`](Self::solve_regularized), each iteration uses the *exact*
+    /// Hessian `H` (no projection, which keeps a compressed spring's negative
+    /// stiffness out and makes the convergence linear near such a minimum) and solves
+    /// `(H + μ M) Δx = −r` with μ (1/s²) raised ×10 until the matrix factorises — a
+    /// positive definite matrix means the step goes downhill and follows negative
+    /// curvature — and after a step that had to be shortened; μ falls ÷3 after every
+    /// full step, to 0 (plain Newton, quadratic convergence) once below `1e-12` of its
+    /// start `1e-3 · max k/(l m)`. Each step backtracks on `phi` (Armijo).
+    ///
+    /// Stops, converged, when
+    /// * `‖r‖₂ ≤ tolerance`, or `‖r‖₂` is at the rounding floor of its terms; or
+    /// * the undamped Newton step (μ = 0, `H` positive definite, so a strict local
+    ///   minimum is this close) changes no position by more than
+    ///   [`ROUNDING_ULPS`] ulps of the largest coordinate: no representable iterate is
+    ///   closer, and the residual left is what rounding leaves of the spring forces
+    ///   (on a 100 × 100 sheet about 1e-9 N, where 1e-10 N cannot be reached).
+    ///
+    /// A start already within the tolerance is the answer (0 iterations). Otherwise the
+    /// free DOFs of the start are first moved by a fixed pseudo-random pattern of
+    /// [`SYMMETRY_NUDGE`] of the shortest rest length: from an exactly symmetric start
+    /// (a flat cloth) Newton keeps the symmetry to rounding and heads for the symmetric
+    /// saddle instead of a minimum. Every factorisation tried counts as an iteration.
+    /// On error `x` holds the last iterate.
+    pub fn minimize(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+    ) -> Result<NewtonReport, NewtonError> {
+        self.history.clear();
+        if self.pattern.size() == 0 {
+            return Ok(NewtonReport {
+                iterations: 0,
+                residual_norm: 0.0,
+            });
+        }
+        let mut residual_norm = self.residual_at(phi, x);
+        self.history.push(residual_norm);
+        if residual_norm <= self.settings.tolerance {
+            return Ok(NewtonReport {
+                iterations: 0,
+                residual_norm,
+            });
+        }
+        nudge(phi.network, x);
+        residual_norm = self.residual_at(phi, x);
+        self.history[0] = residual_norm;
+        let mut levenberg = Levenberg::new(phi.network);
+        for iteration in 0..self.settings.max_iterations {
+            if !residual_norm.is_finite() {
+                return Err(NewtonError::NonFinite { iteration });
+            }
+            if iteration > 0
+                && (residual_norm <= self.settings.tolerance
+                    || residual_norm <= rounding_floor(phi, x, &self.gradient)
+                    || residual_norm <= stiffness_floor(phi, x, &mut self.trial))
+            {
+                return Ok(NewtonReport {
+                    iterations: iteration,
+                    residual_norm,
+                });
+            }
+            let weight = phi.mass_weight + levenberg.mu;
+            if self.exact_direction(phi, x, weight).is_err() {
+                levenberg.stiffen();
+                continue;
+            }
+            if levenberg.mu == 0.0 && below_rounding(x, &self.direction) {
+                return Ok(NewtonReport {
+                    iterations: iteration + 1,
+                    residual_norm,
+                });
+            }
+            match self.line_search(phi, x, residual_norm) {
+                Some((how, full_step)) => {
+                    residual_norm = match how {
+                        Accepted::Decrease => self.residual_at(phi, x),
+                        Accepted::Residual(norm) => norm,
+                    };
+                    match full_step {
+                        true => levenberg.relax_by(3.0),
+                        false => levenberg.stiffen(),
+                    }
+                }
+                None => {
+                    // The search may have left a trial's residual behind.
+                    residual_norm = self.residual_at(phi, x);
+                    levenberg.stiffen();
+                }
+            }
+            self.history.push(residual_norm);
+        }
+        Err(NewtonError::MaxIterations {
+            iterations: self.settings.max_iterations,
+            residual_norm,
+            tolerance: self.settings.tolerance,
+        })
     }
 
     fn iterate(
@@ -700,11 +806,50 @@ impl Levenberg {
 
     /// Less damping after a full Newton step.
     fn relax(&mut self) {
-        self.mu /= 10.0;
+        self.relax_by(10.0);
+    }
+
+    /// Damping divided by `factor`, and 0 once below `1e-12` of its start.
+    fn relax_by(&mut self, factor: f64) {
+        self.mu /= factor;
         if self.mu < 1e-12 * self.initial {
             self.mu = 0.0;
         }
     }
+}
+
+/// [`NewtonSolver::minimize`] moves each free DOF of its start by up to this fraction of
+/// the shortest rest length, in a fixed pseudo-random pattern, to break a symmetry.
+pub const SYMMETRY_NUDGE: f64 = 1e-6;
+
+/// Moves the free DOFs of `x` by a fixed pseudo-random pattern (xorshift) of amplitude
+/// [`SYMMETRY_NUDGE`] × the shortest rest length.
+fn nudge(network: &Network, x: &mut [f64]) {
+    let shortest = network
+        .springs()
+        .iter()
+        .map(|s| s.rest_length)
+        .fold(f64::INFINITY, f64::min);
+    if !shortest.is_finite() {
+        return;
+    }
+    let amplitude = SYMMETRY_NUDGE * shortest;
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    for &dof in network.free_dofs() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        x[dof] += 2.0 * amplitude * unit;
+    }
+}
+
+/// Whether the step `direction` (free DOFs) moves no coordinate of `x` (all DOFs) by
+/// more than [`ROUNDING_ULPS`] ulps of its largest coordinate.
+fn below_rounding(x: &[f64], direction: &[f64]) -> bool {
+    let largest = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let step = direction.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    step <= ROUNDING_ULPS * f64::EPSILON * largest
 }
 
 /// How the line search accepted a step.
@@ -751,6 +896,35 @@ impl NewtonSolver {
                 self.factorizations += 1;
                 self.reuse.factored(Some(weight));
             }
+        }
+        self.backend.solve(
+            &self.pattern,
+            &self.hessian_values,
+            &self.residual,
+            &mut self.direction,
+        )
+    }
+
+    /// Solves `(∇²E(x) + weight·M) Δx = −r` into `self.direction` with the exact spring
+    /// Hessian, `r` being `self.residual`; an error where that matrix is not positive
+    /// definite.
+    fn exact_direction(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &[f64],
+        weight: f64,
+    ) -> Result<(), LinearSolveError> {
+        self.reuse.factored(None);
+        self.pattern.fill(
+            phi.network,
+            x,
+            weight,
+            HessianMode::Exact,
+            &mut self.hessian_values,
+        );
+        self.backend.update(&self.pattern, &self.hessian_values)?;
+        if self.backend.factorizes() {
+            self.factorizations += 1;
         }
         self.backend.solve(
             &self.pattern,
@@ -824,6 +998,47 @@ fn rounding_floor(phi: &IncrementalPotential<'_>, x: &[f64], gradient: &[f64]) -
         .map(|&dof| {
             let size = phi.mass_weight * masses[dof] * x[dof].abs()
                 + gradient[dof].abs()
+                + network.external_force(dof).abs();
+            (ROUNDING_ULPS * f64::EPSILON * size).powi(2)
+        })
+        .sum();
+    sum_squared.sqrt()
+}
+
+/// The smallest free residual norm (N) reachable at `x` when the spring forces dominate
+/// (a static solve): besides the rounding of each spring force `k ε` summed at a node,
+/// a coordinate can move by no less than one ulp, which changes the residual by the
+/// springs' stiffness `k/l + |k ε|/L` times that ulp. On a 100 × 100 sheet hanging
+/// under its weight that is about 1e-8 N, where its iterates stall near 1e-9 N.
+/// `scratch` (all DOFs, dimension ≥ 2) is overwritten.
+fn stiffness_floor(phi: &IncrementalPotential<'_>, x: &[f64], scratch: &mut [f64]) -> f64 {
+    let network = phi.network;
+    let dim = network.dim();
+    let (force_sum, rest) = scratch.split_at_mut(network.node_count());
+    let stiffness_sum = &mut rest[..network.node_count()];
+    force_sum.fill(0.0);
+    stiffness_sum.fill(0.0);
+    for s in network.springs() {
+        let length = (0..dim)
+            .map(|a| (x[s.i * dim + a] - x[s.j * dim + a]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let force = (s.stiffness * (length / s.rest_length - 1.0)).abs();
+        let stiffness = s.stiffness / s.rest_length + force / length;
+        for node in [s.i, s.j] {
+            force_sum[node] += force;
+            stiffness_sum[node] += stiffness;
+        }
+    }
+    let masses = network.dof_masses();
+    let sum_squared: f64 = network
+        .free_dofs()
+        .iter()
+        .map(|&dof| {
+            let node = dof / dim;
+            let size = force_sum[node]
+                + stiffness_sum[node] * x[dof].abs()
+                + phi.mass_weight * masses[dof] * x[dof].abs()
                 + network.external_force(dof).abs();
             (ROUNDING_ULPS * f64::EPSILON * size).powi(2)
         })
