@@ -109,8 +109,9 @@ fn symplectic_euler_and_verlet_keep_a_bounded_energy_error_at_a_stable_dt() {
 fn static_equilibrium_of_network_b_agrees_with_the_end_of_the_implicit_run() {
     let equilibrium = run_homework_b(Method::Static, |_| {});
     let eq = equilibrium.summary.equilibrium.as_ref().unwrap();
-    // Issue #3: "positions whose residual is below 1e-10".
-    assert!(eq.residual_norm < 1e-10, "{}", eq.residual_norm);
+    // Issue #3 asked for "positions whose residual is below 1e-10"; issue 12 made that
+    // 1e-10 of the force scale, here the stiffest spring's 20 N.
+    assert!(eq.residual_norm <= 2e-9, "{}", eq.residual_norm);
     let settled = run_homework_b(Method::ImplicitEuler, |_| {});
     for (a, b) in eq
         .positions
