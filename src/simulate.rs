@@ -6,7 +6,7 @@
 //! above [`RunOptions::energy_ceiling`] (checked every [`ENERGY_CHECK_INTERVAL`] steps and
 //! at the last). The error then carries the explicit stability limit `2/ω_max`.
 
-use crate::analysis::{self, Energies, StabilityLimit};
+use crate::analysis::{self, StabilityLimit};
 use crate::integrate::{Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
 use std::fmt;
@@ -420,11 +420,29 @@ fn run_steps(
     if options.start_step == 0 {
         tally.keep(sink, 0, state)?;
     }
+    let stop_asked = || {
+        crate::interrupt::requested()
+            || options
+                .interrupt
+                .is_some_and(|flag| flag.load(Ordering::Relaxed))
+    };
+    if stop_asked() {
+        // Asked before the first step (while reading, or in the reference solve).
+        return Err(RunError::Interrupted {
+            step: options.start_step,
+            time: state.time,
+        });
+    }
     for k in options.start_step + 1..=grid.steps() {
         let time = state.time;
         let dt = grid.step_length(k);
         let stats = match step_with_halving(network, integrator, state, dt, options, tally) {
             Ok(stats) => stats,
+            // Stopped inside a Newton solve: the state is step k − 1's; the frames kept
+            // so far are where a resume starts.
+            Err((source, _)) if source.is_interrupt() => {
+                return Err(RunError::Interrupted { step: k - 1, time })
+            }
             Err((source, halvings)) => {
                 // Keep the last completed state unless it was kept already (a multiple
                 // of `every`); the step's failure is the error to report.
@@ -456,7 +474,7 @@ fn run_steps(
         }
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
-                let energy = Energies::of(network, state).total();
+                let energy = analysis::total_for_divergence_check(network, state);
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
                         let _ = tally.keep(sink, k, state);
@@ -470,10 +488,7 @@ fn run_steps(
         if let Some(progress) = options.progress {
             progress.update(k, grid.steps(), state.time);
         }
-        if options
-            .interrupt
-            .is_some_and(|flag| flag.load(Ordering::Relaxed))
-        {
+        if stop_asked() {
             return Err(RunError::Interrupted {
                 step: k,
                 time: state.time,
@@ -497,7 +512,7 @@ fn step_with_halving(
     match integrator.step(network, state, dt) {
         Ok(stats) => return Ok(stats),
         Err(error @ StepError::NonFinite) => return Err((error, 0)),
-        Err(error) if options.max_halvings == 0 => return Err((error, 0)),
+        Err(error) if error.is_interrupt() || options.max_halvings == 0 => return Err((error, 0)),
         Err(_) => {}
     }
     // The failed step left the state as it was. Copying it costs an allocation, on this
@@ -547,7 +562,7 @@ fn halves(
                 stats
             }
             Err(error @ StepError::NonFinite) => return Err((error, depth)),
-            Err(error) if depth == max => return Err((error, depth)),
+            Err(error) if error.is_interrupt() || depth == max => return Err((error, depth)),
             Err(_) => halves(
                 network,
                 integrator,
@@ -573,8 +588,9 @@ fn diverged(
     time: f64,
     dt: f64,
 ) -> impl FnOnce(DivergenceCause) -> RunError {
-    let initial_limit = analysis::stability_limit(network, network.initial_positions());
-    let last_limit = analysis::stability_limit(network, &state.positions)
+    let initial_limit =
+        analysis::bounded_spectrum::divergence_limit(network, network.initial_positions());
+    let last_limit = analysis::bounded_spectrum::divergence_limit(network, &state.positions)
         .filter(|_| state.time > 0.0)
         .map(|limit| (limit, state.time));
     move |cause| {
