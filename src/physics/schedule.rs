@@ -110,8 +110,9 @@ impl SpringSchedule {
     /// Breaks the springs strained past the break strain at positions `x` at time `t`
     /// (the end of a step); returns how many broke and the elastic energy they held (J).
     pub fn break_overstrained(&mut self, network: &mut Network, t: f64, x: &[f64]) -> (usize, f64) {
+        let actuated = self.actuation.is_some();
         match &mut self.fracture {
-            Some(fracture) => fracture.break_overstrained(network, t, x),
+            Some(fracture) => fracture.break_overstrained(network, t, x, actuated),
             None => (0, 0.0),
         }
     }
