@@ -197,3 +197,26 @@ fn a_tearing_actuated_sheet_resumes_byte_identically_after_sigint() {
         );
     }
 }
+
+#[test]
+fn the_notched_sheet_example_tears_from_its_notch() {
+    // examples/notched-sheet: the first spring to break is at the notch's tip (node 8 of
+    // row 7, x = 0.9 m: the notch cuts the springs between rows 7 and 8 left of it),
+    // where the pulled sheet's strain concentrates; none of the pull springs breaks.
+    let path = common::example("notched-sheet").join("scenario.toml");
+    let mut scenario = Scenario::from_file(&path).unwrap();
+    scenario.output.plots = false;
+    let out = common::fresh_dir("frac-notched-example");
+    let run = run_scenario(&scenario, &out).unwrap();
+    assert!(run.error.is_none(), "{:?}", run.error);
+    let broken = run.summary.broken.as_ref().unwrap();
+    assert!(broken.len() > 30, "{}", broken.len());
+    let network = &run.network;
+    let x = network.initial_positions();
+    let first = network.springs()[broken[0].spring];
+    let tip = |n: usize| ((x[2 * n] - 0.9).abs() < 0.11) && ((x[2 * n + 1] + 0.75).abs() < 0.11);
+    assert!(tip(first.i) || tip(first.j), "first break {:?}", broken[0]);
+    assert!(broken
+        .iter()
+        .all(|b| network.springs()[b.spring].stiffness == 1000.0));
+}

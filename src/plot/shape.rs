@@ -250,8 +250,8 @@ impl ShapeFigure<'_> {
         let broken = self.network.springs().iter().filter(|s| s.stiffness == 0.0);
         let broken_label = match broken.count() {
             0 => None,
-            1 => Some("1 broken spring: not drawn".to_string()),
-            n => Some(format!("{n} broken springs: not drawn")),
+            1 => Some("1 broken, not drawn".to_string()),
+            n => Some(format!("{n} broken, not drawn")),
         };
         let markers: Vec<&str> = [
             (free_count > 0 && free_count <= MAX_FREE_MARKERS).then_some("free nodes"),
