@@ -533,21 +533,30 @@ fn pictures_are_byte_identical_across_runs_and_thread_counts() {
 
 #[test]
 fn a_run_whose_plots_fail_keeps_its_results_and_exits_1() {
+    // A bad plot setting (plot_nodes = [99]) is refused before the run now
+    // (tests/manifest.rs); a picture that cannot be put in place still fails after it:
+    // a user's own file where a snapshot would go is never overwritten.
     let dir = common::example("homework-b");
     let scenario = common::write_case(
         "plots-fail-after-run",
         &std::fs::read_to_string(dir.join("nodes.txt")).unwrap(),
         &std::fs::read_to_string(dir.join("springs.txt")).unwrap(),
-        "fixed = [0, 2]\n[output]\nplot_nodes = [99]",
+        "fixed = [0, 2]",
         "dt = 0.1\nend = 1.0",
     );
     let out = common::fresh_dir("plots-fail-after-run-out");
-    let output = springnet(&["run", s(&scenario), "--out", s(&out)]);
+    std::fs::create_dir_all(out.join("plots")).unwrap();
+    std::fs::write(out.join("plots/shape_t0.png"), "mine").unwrap();
+    let output = springnet(&["run", s(&scenario), "--out", s(&out), "--force"]);
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        stderr.contains("error: plots: output.plot_nodes: node 99 is not in the results"),
+        stderr.contains("error: plots: ") && stderr.contains("not written by springnet"),
         "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("plots/shape_t0.png")).unwrap(),
+        "mine"
     );
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
     assert_eq!(rows.len(), 11);
