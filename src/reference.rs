@@ -90,6 +90,7 @@ pub fn equilibrium(
             });
         }
     }
+    crate::interrupt::check().map_err(|stop| stop.to_string())?;
     analysis::equilibrium(network, settings(network, run, damped_iterations), start).map_err(
         |error| match error {
             EquilibriumError::Newton(NewtonError::MaxIterations {

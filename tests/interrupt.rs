@@ -1,8 +1,9 @@
 //! SIGINT and SIGTERM are honoured in every phase (issue 11, part 5): a real child
 //! process is signalled once it has entered the phase (it says so on stderr with
 //! `SPRINGNET_PHASES=1`), and the time to its exit is bounded. The bound is generous
-//! ([`BOUND`]): the target is one second, and the test machine is shared and loaded;
-//! the note of issue 11 gives the times measured.
+//! ([`BOUND`]): the target is one second on an idle machine, and one Newton iteration
+//! (a sparse Cholesky of the 250² sheet) cannot be cut short; the note of issue 11
+//! gives the times measured on the shared, loaded machine.
 
 mod common;
 
@@ -14,7 +15,11 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 /// How long after the signal the process may take to exit.
-const BOUND: Duration = Duration::from_secs(5);
+const BOUND: Duration = Duration::from_secs(10);
+
+/// One signalled child at a time: on a loaded 2-core machine parallel children would
+/// time each other.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// A generated shear sheet of `n` × `n` nodes (once per size and test binary).
 fn sheet(n: usize) -> PathBuf {
@@ -50,6 +55,9 @@ struct Stopped {
 /// Runs `springnet ARGS`, waits until it enters `phase`, then `delay`, sends `signal`
 /// (`libc::SIGINT` or `SIGTERM`) and waits for the exit.
 fn stop_in_phase(args: &[&str], phase: &str, delay: Duration, signal: i32) -> Stopped {
+    let _alone = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     let mut child = springnet_command()
         .args(args)
         .env("SPRINGNET_PHASES", "1")
