@@ -9,7 +9,7 @@
 //! [`Manifest`] records the files springnet wrote into a folder (`.springnet-manifest`),
 //! so that a later call overwrites or deletes those and no other. It is kept in one
 //! place, here: while a process holds an output folder's lock ([`super::lock`]), every
-//! file created in it through this module ([`create`], [`write`], [`rename`], or
+//! file created in it through this module ([`create`], [`write()`], [`rename`], or
 //! [`record`] for a file another library opens by name) is added to that folder's
 //! manifest before it is created, so a writer added later is covered with no work of
 //! its own, and a crash leaves no file unrecorded.
@@ -359,7 +359,7 @@ fn recording_of<'a>(all: &'a mut [Recording], path: &Path) -> Option<(&'a mut Re
 
 /// Adds `path` (a file about to be created) to the manifest of the recorded output
 /// folder that holds it; nothing when none does. Call it before another library
-/// creates a file by name (plotters); [`create`], [`write`] and [`rename`] call it.
+/// creates a file by name (plotters); [`create`], [`write()`] and [`rename`] call it.
 pub fn record(path: &Path) -> io::Result<()> {
     let mut all = recordings();
     let Some((recording, name)) = recording_of(&mut all, path) else {
