@@ -38,7 +38,6 @@ pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -300,12 +299,11 @@ pub(crate) fn conclude<T>(
     swapped
 }
 
-/// Draws `figure` as `dir/stem.png` and `dir/stem.svg`, under their [`staged`] names,
-/// the two on rayon's threads side by side (each file is drawn by one thread, so its
-/// bytes do not depend on the threads): [`swap_in`] puts them in place once the whole
-/// drawing is done. Returns the final names.
+/// Draws `figure` as `dir/stem.png` and `dir/stem.svg`, under their [`staged`] names:
+/// [`swap_in`] puts them in place once the whole drawing is done. Returns the final
+/// names.
 pub(crate) fn save(
-    figure: &(impl Figure + Sync),
+    figure: &impl Figure,
     dir: &Path,
     stem: &str,
 ) -> Result<[PathBuf; 2], PlotError> {
@@ -329,21 +327,17 @@ pub(crate) fn save(
     for path in [&png_staged, &svg_staged] {
         crate::io::folder::record(path).map_err(|e| failed(path)(e.to_string()))?;
     }
-    let (bitmap, vector) = rayon::join(
-        || {
-            let root = BitMapBackend::new(&png_staged, figure.size()).into_drawing_area();
-            figure.draw(&root, false)?;
-            root.present().map_err(drawing)
-        },
-        || {
-            let root = SVGBackend::new(&svg_staged, figure.size()).into_drawing_area();
-            figure.draw(&root, true)?;
-            root.present().map_err(drawing)
-        },
-    );
-    bitmap.map_err(failed(&png))?;
-    vector.map_err(failed(&svg))?;
+    {
+        let root = BitMapBackend::new(&png_staged, figure.size()).into_drawing_area();
+        figure.draw(&root, false).map_err(failed(&png))?;
+        root.present().map_err(drawing).map_err(failed(&png))?;
+    }
     crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
+    {
+        let root = SVGBackend::new(&svg_staged, figure.size()).into_drawing_area();
+        figure.draw(&root, true).map_err(failed(&svg))?;
+        root.present().map_err(drawing).map_err(failed(&svg))?;
+    }
     Ok([png, svg])
 }
 
@@ -621,7 +615,6 @@ impl Drawing<'_> {
         })?;
         let view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
         let spacing = frame_spacing(times);
-        let mut figures = Vec::with_capacity(picked.len());
         for snapshot in &picked {
             let positions = &frames
                 .iter()
@@ -658,21 +651,7 @@ impl Drawing<'_> {
                 }
             }
             let stem = format!("shape_t{}", format_time(snapshot.asked));
-            figures.push((figure, stem));
-        }
-        // Drawn on rayon's threads, each file once (the last snapshot of a time asked
-        // twice, as drawn one after the other before), listed in the snapshots' order.
-        let last_of_stem = |k: usize| figures[k + 1..].iter().all(|(_, s)| *s != figures[k].1);
-        let saved: Vec<Option<Result<[PathBuf; 2], PlotError>>> = (0..figures.len())
-            .into_par_iter()
-            .map(|k| last_of_stem(k).then(|| save(&figures[k].0, dir, &figures[k].1)))
-            .collect();
-        for (k, files) in saved.into_iter().enumerate() {
-            let files = match files {
-                Some(files) => files?,
-                None => [".png", ".svg"].map(|ext| dir.join(format!("{}{ext}", figures[k].1))),
-            };
-            report.files.extend(files);
+            report.files.extend(save(&figure, dir, &stem)?);
         }
         Ok(())
     }
