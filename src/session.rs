@@ -15,18 +15,23 @@
 
 use crate::analysis::Energies;
 use crate::integrate::{integrator_for, Integrator, Method, SetupError, State};
-use crate::io::output::{energy_header, energy_row, EnergyHistory, Summary};
+use crate::io::output::{EnergyColumns, EnergyHistory, Summary};
 use crate::io::scenario::{Scenario, TimeSettings};
 use crate::io::{load, Warning};
 use crate::network::Network;
+use crate::physics::schedule::SpringSchedule;
 use crate::runner::{EnergyReference, RunnerError};
-use crate::simulate::{self, FrameSink, Progress, RunError, RunOptions, TimeGrid};
+use crate::simulate::{self, Frame, FrameSink, Progress, RunError, RunOptions, TimeGrid};
 use std::sync::atomic::AtomicBool;
 
 /// A scenario's network, integrator and state, stepped on request.
 pub struct Session {
     scenario: Scenario,
+    /// The network, its springs as they are at the current state (actuated rest lengths,
+    /// broken springs: [`crate::physics::schedule`]).
     network: Network,
+    /// The scenario's actuators and break strain.
+    schedule: SpringSchedule,
     warnings: Vec<Warning>,
     integrator: Box<dyn Integrator + Send>,
     state: State,
@@ -96,15 +101,17 @@ impl Session {
             return Err(SetupError::NotAnIntegrator.into());
         }
         let loaded = load(scenario)?;
-        let network = loaded.network;
+        let mut network = loaded.network;
+        let schedule = crate::io::spring_schedule(scenario, &mut network)?;
         let integrator = integrator_for(method, &network, &scenario.integrator_settings())?;
-        let reference = EnergyReference::before_run(scenario, &network);
+        let reference = EnergyReference::before_run(scenario, &network, &schedule);
         let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
         let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;
         Ok(Self {
             state: State::initial(&network),
             scenario: scenario.clone(),
             network,
+            schedule,
             warnings: loaded.warnings,
             integrator,
             step: 0,
@@ -172,6 +179,14 @@ impl Session {
         self.step = k as usize;
         self.state.time = time;
         self.on_grid = true;
+        // The actuated rest lengths of the new time (a jump of the clock, not work).
+        if self
+            .schedule
+            .move_to(&mut self.network, time, &self.state.positions)
+            .is_some()
+        {
+            self.integrator.springs_changed(&self.network);
+        }
         self.integrator.reset();
         Ok(())
     }
@@ -208,15 +223,18 @@ impl Session {
         every: usize,
         hooks: &Hooks<'_>,
     ) -> Result<SessionRun, SessionError> {
-        let damped = self.scenario.integrator.damping > 0.0;
-        let energy = self.scenario.output.energy.then_some(damped);
+        let energy = self
+            .scenario
+            .output
+            .energy
+            .then(|| EnergyColumns::of(&self.scenario));
         // `simulate::run` keeps the first frame of a run from t = 0 only.
         let first = (self.step > 0).then(|| self.state.clone());
         let frames_before = usize::from(first.is_some());
-        let make = |network| {
-            let mut keeper = Keeper::new(network, energy);
+        let make = |network: &Network| {
+            let mut keeper = Keeper::new(energy);
             if let Some(state) = &first {
-                keeper.keep(state);
+                keeper.keep(state, network);
             }
             keeper
         };
@@ -242,6 +260,9 @@ impl Session {
             self.network.dim(),
             self.scenario.integrator.max_halvings,
         );
+        if self.schedule.breaks() {
+            summary.broken = Some(self.schedule.broken().to_vec());
+        }
         if self.scenario.method().is_explicit() {
             summary.stability_limit = crate::analysis::bounded_spectrum::explicit_check(
                 &self.network,
@@ -271,7 +292,7 @@ impl Session {
         end: f64,
         every: usize,
         hooks: &Hooks<'_>,
-        make: impl FnOnce(&'s Network) -> S,
+        make: impl FnOnce(&Network) -> S,
         finish: impl FnOnce(S) -> T,
     ) -> Result<(Advanced, T), SessionError> {
         if !self.on_grid {
@@ -305,8 +326,9 @@ impl Session {
         };
         let start = std::mem::replace(&mut self.state, placeholder());
         let mut sink = make(&self.network);
-        let mut outcome = simulate::run(
-            &self.network,
+        let mut outcome = simulate::run_scheduled(
+            &mut self.network,
+            &mut self.schedule,
             self.integrator.as_mut(),
             start,
             &grid,
@@ -333,6 +355,8 @@ fn placeholder() -> State {
         positions: Vec::new(),
         velocities: Vec::new(),
         dissipated: 0.0,
+        actuation: 0.0,
+        fracture: 0.0,
     }
 }
 
@@ -343,26 +367,25 @@ struct Advanced {
 }
 
 /// Keeps frames in memory, with the energy figures `EnergyWriter` keeps.
-struct Keeper<'n> {
-    network: &'n Network,
-    /// `Some(damped)` when energies are kept.
-    energy: Option<bool>,
+struct Keeper {
+    /// The columns of `energy.csv`, when energies are kept.
+    energy: Option<EnergyColumns>,
     frames: Frames,
     history: Option<EnergyHistory>,
 }
 
-impl<'n> Keeper<'n> {
-    fn new(network: &'n Network, energy: Option<bool>) -> Self {
+impl Keeper {
+    fn new(energy: Option<EnergyColumns>) -> Self {
         let mut frames = Frames::default();
-        if let Some(damped) = energy {
-            frames.energies = energy_header(damped)
+        if let Some(columns) = energy {
+            frames.energies = columns
+                .header()
                 .split(',')
                 .skip(1)
                 .map(|name| (name.to_string(), Vec::new()))
                 .collect();
         }
         Self {
-            network,
             energy,
             frames,
             history: None,
@@ -373,32 +396,34 @@ impl<'n> Keeper<'n> {
         (self.frames, self.history)
     }
 
-    fn keep(&mut self, state: &State) {
+    /// Keeps `state`, with its energies in `network` (its springs at the state's time).
+    fn keep(&mut self, state: &State, network: &Network) {
         self.frames.times.push(state.time);
         self.frames.positions.extend_from_slice(&state.positions);
         self.frames.velocities.extend_from_slice(&state.velocities);
-        let Some(damped) = self.energy else {
+        let Some(columns) = self.energy else {
             return;
         };
-        let e = Energies::of(self.network, state);
-        for ((_, column), value) in self.frames.energies.iter_mut().zip(energy_row(&e, damped)) {
+        let e = Energies::of(network, state);
+        for ((_, column), value) in self.frames.energies.iter_mut().zip(columns.values(&e)) {
             column.push(value);
         }
         let history = self.history.get_or_insert(EnergyHistory {
+            columns,
             first: e,
             last: e,
             max_drift: 0.0,
         });
-        // As `EnergyWriter` measures it: the largest |total + dissipated − first total|.
-        let drift = (e.total() + e.dissipated - history.first.total()).abs();
+        // As `EnergyWriter` measures it: the largest |balance − first balance|.
+        let drift = (e.balance() - history.first.balance()).abs();
         history.max_drift = history.max_drift.max(drift);
         history.last = e;
     }
 }
 
-impl FrameSink for Keeper<'_> {
-    fn frame(&mut self, _step: usize, state: &State) -> std::io::Result<()> {
-        self.keep(state);
+impl FrameSink for Keeper {
+    fn frame(&mut self, frame: &Frame<'_>) -> std::io::Result<()> {
+        self.keep(frame.state, frame.network);
         Ok(())
     }
 }
