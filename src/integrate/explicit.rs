@@ -174,13 +174,7 @@ impl Integrator for Explicit {
     }
 
     fn springs_changed(&mut self, network: &Network) {
-        if let Some(kernel) = &mut self.parallel {
-            kernel.refresh_springs(network);
-        }
-        // Verlet's carried ∇E(xₙ) is of the old springs: evaluate it again.
-        if self.scheme == ExplicitScheme::Verlet {
-            self.ready = false;
-        }
+        self.refresh_springs(network);
     }
 
     fn step(
