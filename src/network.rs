@@ -1,5 +1,6 @@
 //! The spring network: nodes, masses, springs, fixed nodes, gravity and DOF numbering.
 
+use crate::physics::loads::Loading;
 use thiserror::Error;
 
 /// Sentinel in [`Network::free_index`] for a fixed DOF.
@@ -158,6 +159,48 @@ pub enum NetworkError {
         /// The node.
         node: usize,
     },
+    /// A load names a node that does not exist.
+    #[error(
+        "load {load} names node {node}, but there are {nodes} nodes: indices run from 0 to {} \
+         (0-based)", nodes - 1
+    )]
+    LoadNodeOutOfRange {
+        /// The load (0-based, in order).
+        load: usize,
+        /// The node it names.
+        node: usize,
+        /// The number of nodes.
+        nodes: usize,
+    },
+    /// A motion names a node that does not exist.
+    #[error(
+        "motion {motion} names node {node}, but there are {nodes} nodes: indices run from 0 \
+         to {} (0-based)", nodes - 1
+    )]
+    MotionNodeOutOfRange {
+        /// The motion (0-based, in order).
+        motion: usize,
+        /// The node it names.
+        node: usize,
+        /// The number of nodes.
+        nodes: usize,
+    },
+    /// Two motions (or a motion and `fixed`) prescribe the same DOF.
+    #[error(
+        "motion {motion} prescribes {} of node {node}, which {} prescribes already: a DOF \
+         may have one motion", ["x", "y", "z"][*axis],
+        match earlier { Some(m) => format!("motion {m}"), None => "`fixed`".to_string() }
+    )]
+    MotionOverlap {
+        /// The later motion.
+        motion: usize,
+        /// The node.
+        node: usize,
+        /// The axis (0 = x).
+        axis: usize,
+        /// The earlier motion, or `None` for `fixed`.
+        earlier: Option<usize>,
+    },
     /// Gravity has the wrong number of components or a non-finite one.
     #[error(
         "gravity must be {expected} finite numbers (m/s²) for a {expected}D network, got {}",
@@ -188,6 +231,8 @@ pub struct Network {
     free_dofs: Vec<usize>,
     /// Initial velocities (m/s, all DOFs, 0 on held ones); `None`: at rest.
     initial_velocities: Option<Vec<f64>>,
+    /// Nodal loads and prescribed motion ([`Network::with_loading`]).
+    loading: Loading,
 }
 
 impl Network {
@@ -214,7 +259,11 @@ impl Network {
             .iter()
             .flat_map(|&m| std::iter::repeat_n(m, dim))
             .collect();
-        let (free_index, free_dofs) = number_free_dofs(&fixed_nodes, dim);
+        let held: Vec<bool> = fixed_nodes
+            .iter()
+            .flat_map(|&f| std::iter::repeat_n(f, dim))
+            .collect();
+        let (free_index, free_dofs) = number_free_dofs(&held);
         Ok(Self {
             dim,
             initial_positions,
@@ -226,7 +275,72 @@ impl Network {
             free_index,
             free_dofs,
             initial_velocities: None,
+            loading: Loading::default(),
         })
+    }
+
+    /// The network with nodal loads and prescribed motion. Each DOF a motion prescribes
+    /// leaves the free DOFs (numbered again, DOF by DOF); a node all of whose DOFs are
+    /// prescribed counts among [`fixed_nodes`](Self::fixed_nodes). A DOF may have one
+    /// motion, and may not be both fixed and moved. Give the initial velocities after
+    /// this.
+    pub fn with_loading(mut self, mut loading: Loading) -> Result<Self, NetworkError> {
+        let (dim, nodes) = (self.dim, self.node_count());
+        for (load, l) in loading.loads().iter().enumerate() {
+            if let Some(&node) = l.nodes.iter().find(|&&n| n >= nodes) {
+                return Err(NetworkError::LoadNodeOutOfRange { load, node, nodes });
+            }
+        }
+        // Which motion holds each DOF (usize::MAX: `fixed`).
+        let mut owner: Vec<Option<usize>> = vec![None; self.dof_count()];
+        for (node, _) in self.fixed_nodes.iter().enumerate().filter(|(_, f)| **f) {
+            owner[node * dim..(node + 1) * dim].fill(Some(usize::MAX));
+        }
+        for (motion, m) in loading.motions().iter().enumerate() {
+            for &node in &m.nodes {
+                if node >= nodes {
+                    return Err(NetworkError::MotionNodeOutOfRange {
+                        motion,
+                        node,
+                        nodes,
+                    });
+                }
+                for axis in (0..dim).filter(|&a| m.axes[a]) {
+                    let dof = node * dim + axis;
+                    if let Some(earlier) = owner[dof] {
+                        return Err(NetworkError::MotionOverlap {
+                            motion,
+                            node,
+                            axis,
+                            earlier: (earlier != usize::MAX).then_some(earlier),
+                        });
+                    }
+                    owner[dof] = Some(motion);
+                }
+            }
+        }
+        let held: Vec<bool> = owner.iter().map(Option::is_some).collect();
+        self.fixed_nodes = held
+            .chunks_exact(dim)
+            .map(|h| h.iter().all(|&h| h))
+            .collect();
+        (self.free_index, self.free_dofs) = number_free_dofs(&held);
+        loading.complete(&self, &held);
+        self.loading = loading;
+        Ok(self)
+    }
+
+    /// The nodal loads and prescribed motion.
+    pub fn loading(&self) -> &Loading {
+        &self.loading
+    }
+
+    /// Whether some node has some DOFs prescribed and others free.
+    pub fn has_partial_holds(&self) -> bool {
+        self.free_index
+            .chunks_exact(self.dim)
+            .zip(&self.fixed_nodes)
+            .any(|(dofs, &fixed)| !fixed && dofs.contains(&FIXED_DOF))
     }
 
     /// The network starting with `velocities` (m/s, flat like the positions) instead of
@@ -283,7 +397,7 @@ impl Network {
     pub fn dof_masses(&self) -> &[f64] {
         &self.dof_masses
     }
-    /// Whether each node is fixed.
+    /// Whether each node is fixed: every DOF of it held (by `fixed` or motions).
     pub fn fixed_nodes(&self) -> &[bool] {
         &self.fixed_nodes
     }
@@ -425,14 +539,14 @@ fn build_spring(
     })
 }
 
-/// Each DOF's index among the free DOFs ([`FIXED_DOF`] for a fixed one), and the free
+/// Each DOF's index among the free DOFs ([`FIXED_DOF`] for a `held` one), and the free
 /// DOFs in order.
-fn number_free_dofs(fixed_nodes: &[bool], dim: usize) -> (Vec<u32>, Vec<usize>) {
-    let dofs = fixed_nodes.len() * dim;
+fn number_free_dofs(held: &[bool]) -> (Vec<u32>, Vec<usize>) {
+    let dofs = held.len();
     let mut free_index = vec![FIXED_DOF; dofs];
     let mut free_dofs = Vec::new();
     for dof in 0..dofs {
-        if !fixed_nodes[dof / dim] {
+        if !held[dof] {
             free_index[dof] = free_dofs.len() as u32;
             free_dofs.push(dof);
         }

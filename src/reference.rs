@@ -71,11 +71,7 @@ pub fn equilibrium(
     }
     let plain = settings(network, run, PLAIN_ITERATIONS);
     if let Ok(mut solver) = NewtonSolver::try_new(network, plain) {
-        let potential = IncrementalPotential {
-            network,
-            predictor: start,
-            mass_weight: 0.0,
-        };
+        let potential = IncrementalPotential::new(network, start, 0.0);
         let mut positions = start.to_vec();
         // A failure here (a singular start, too few iterations) leaves it to the damped
         // solve.

@@ -5,8 +5,8 @@ use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
 use crate::io::output::{
     self, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat,
-    ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
-    VELOCITY_NPY,
+    ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -14,6 +14,7 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::loads::When;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
@@ -207,10 +208,26 @@ impl<'a> RunSetup<'a> {
             mut summary,
         } = self;
         let start = Instant::now();
-        let result = analysis::equilibrium(
+        // The full load, and each motion at its end (a table's last row).
+        let loading = network.loading();
+        let mut from = network.initial_positions().to_vec();
+        let _ = loading.prescribe(
+            network.dim(),
+            When::End,
+            network.initial_positions(),
+            &mut from,
+            None,
+        );
+        let load = loading.has_loads().then(|| {
+            let mut load = vec![0.0; network.dof_count()];
+            loading.load_into(network.dim(), When::End, &mut load);
+            load
+        });
+        let result = analysis::equilibrium_under(
             &network,
             static_settings(scenario.newton()),
-            network.initial_positions(),
+            &from,
+            load.as_deref(),
         );
         summary.wall_seconds = start.elapsed().as_secs_f64();
         let mut state = State::at_rest(&network);
@@ -222,6 +239,10 @@ impl<'a> RunSetup<'a> {
                     max: eq.iterations,
                 };
                 state.positions.clone_from(&eq.positions);
+                if !loading.is_empty() {
+                    summary.reactions =
+                        Some(ReactionsSummary::of(&network, When::End, &eq.positions));
+                }
                 summary.equilibrium = Some(EquilibriumSummary {
                     residual_norm: eq.residual_norm,
                     iterations: eq.iterations,
@@ -294,6 +315,22 @@ impl<'a> RunSetup<'a> {
         let reference = reference.settle(&network, scenario, &outcome);
         if let Some(history) = energies {
             summary.record_energy(&history, reference.start_energy, reference.equilibrium);
+            if let Some(energy) = summary
+                .energy
+                .as_mut()
+                .filter(|_| !network.loading().is_empty())
+            {
+                energy.external = Some(history.last.external);
+                energy.supports = Some(history.last.supports);
+            }
+        }
+        if !network.loading().is_empty() {
+            let last = &outcome.final_state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &network,
+                When::At(last.time),
+                &last.positions,
+            ));
         }
         finish(
             network,
@@ -394,14 +431,18 @@ struct Writers<'n> {
     frames: FrameWriter,
     energies: Option<EnergyWriter<'n>>,
     vtk: Option<VtkWriter<'n>>,
+    reactions: Option<ReactionWriter<'n>>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
 }
 
 /// What [`simulate::run`] writes into.
 type Sinks<'n> = (
-    (FrameWriter, Option<EnergyWriter<'n>>),
-    Option<VtkWriter<'n>>,
+    (
+        (FrameWriter, Option<EnergyWriter<'n>>),
+        Option<VtkWriter<'n>>,
+    ),
+    Option<ReactionWriter<'n>>,
 );
 
 impl<'n> Writers<'n> {
@@ -452,12 +493,17 @@ impl<'n> Writers<'n> {
             true => Some(EnergyWriter::create(out_dir, network, damped).map_err(&out_error)?),
             false => None,
         };
+        let reactions = match network.loading().is_empty() {
+            true => None,
+            false => Some(ReactionWriter::create(out_dir, network).map_err(&out_error)?),
+        };
         Ok(Self {
             start: State::initial(network),
             start_step: 0,
             frames,
             energies,
             vtk: None,
+            reactions,
             resumed_from: None,
             frames_before: 0,
         })
@@ -513,12 +559,17 @@ impl<'n> Writers<'n> {
             }
             None => None,
         };
+        let reactions = match network.loading().is_empty() {
+            true => None,
+            false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
+        };
         Ok(Some(Self {
             start: point.state,
             start_step: step as usize,
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
             vtk: None,
+            reactions,
             resumed_from: Some(ResumedFrom {
                 step: step as usize,
                 t: time,
@@ -530,7 +581,10 @@ impl<'n> Writers<'n> {
     }
 
     fn into_sinks(self) -> (State, Sinks<'n>) {
-        (self.start, ((self.frames, self.energies), self.vtk))
+        (
+            self.start,
+            (((self.frames, self.energies), self.vtk), self.reactions),
+        )
     }
 
     /// Flushes the writers; the files written (`summary.json` comes last, later) and the
@@ -540,7 +594,7 @@ impl<'n> Writers<'n> {
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), vtk) = sinks;
+        let (((mut frames, mut energies), vtk), mut reactions) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -555,6 +609,10 @@ impl<'n> Writers<'n> {
         };
         if vtk.is_some() {
             files.push(out_dir.join(PVD_FILE));
+        }
+        if let Some(r) = reactions.as_mut() {
+            r.flush().map_err(&out_error)?;
+            files.push(out_dir.join(REACTIONS_FILE));
         }
         let history = energies.map(|writer| {
             files.push(out_dir.join(ENERGY_FILE));
@@ -643,6 +701,15 @@ impl std::fmt::Display for ScenarioRun {
                     .unwrap_or(f64::NAN),
                 drift
             )?;
+        }
+        if let (None, Some(drift), Some(e)) = (s.energy_lost_fraction, s.energy_drift, &s.energy) {
+            if let (Some(external), Some(supports)) = (e.external, e.supports) {
+                writeln!(
+                    f,
+                    "  energy: loads did {external:.6} J, moving supports {supports:.6} J; \
+                     balance drift {drift:+.3e}"
+                )?;
+            }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
             writeln!(

@@ -456,7 +456,12 @@ fn run_steps(
         }
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
-                let energy = Energies::of(network, state).total();
+                let energy = Energies::of(network, state);
+                // With loads and moving supports, what they put in is not a divergence.
+                let energy = match network.loading().is_empty() {
+                    true => energy.total(),
+                    false => energy.total() - energy.external - energy.supports,
+                };
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
                         let _ = tally.keep(sink, k, state);

@@ -137,11 +137,7 @@ fn plain_newton_fails_on_network_b_at_rest_and_the_regularised_solve_does_not() 
     let scenario =
         Scenario::from_file(&common::example("homework-b").join("scenario.toml")).unwrap();
     let network = springnet::io::load_network(&scenario).unwrap();
-    let phi = IncrementalPotential {
-        network: &network,
-        predictor: network.initial_positions(),
-        mass_weight: 0.0,
-    };
+    let phi = IncrementalPotential::new(&network, network.initial_positions(), 0.0);
     let settings = NewtonSettings {
         tolerance: 1e-10,
         max_iterations: 200,

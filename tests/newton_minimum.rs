@@ -43,11 +43,7 @@ fn a_start_within_the_tolerance_still_gets_one_iteration() {
     // x = x_eq the residual is w m δ = 100 · 1 · 1e-9 = 1e-7 N, below the 1e-6 N tolerance.
     let mut predictor = x_eq.clone();
     predictor[7] += 1e-9; // node 3, y
-    let phi = IncrementalPotential {
-        network: &network,
-        predictor: &predictor,
-        mass_weight: 100.0,
-    };
+    let phi = IncrementalPotential::new(&network, &predictor, 100.0);
     let mut solver = NewtonSolver::try_new(&network, NewtonSettings::default()).expect("solver");
     let mut x = x_eq.clone();
     let report = solver.solve(&phi, &mut x).expect("converges");

@@ -18,11 +18,7 @@ fn two_solves(refactorize_between: bool) -> (usize, usize, Vec<f64>) {
     let dt: f64 = 0.01;
     let mut x = network.initial_positions().to_vec();
     let predictor = x.clone();
-    let phi = IncrementalPotential {
-        network: &network,
-        predictor: &predictor,
-        mass_weight: 1.0 / (dt * dt),
-    };
+    let phi = IncrementalPotential::new(&network, &predictor, 1.0 / (dt * dt));
     solver.solve(&phi, &mut x).unwrap();
     let first = solver.factorizations();
     // The next step's predictor: x₁ + Δt v₁ with v₁ = (x₁ − x₀)/Δt.

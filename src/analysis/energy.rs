@@ -13,6 +13,16 @@ pub struct Energies {
     pub gravity: f64,
     /// Removed by damping since `t = 0`.
     pub dissipated: f64,
+    /// Done on the network by the nodal loads since `t = 0`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub external: f64,
+    /// Done on the network by the moving supports since `t = 0`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub supports: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Energies {
@@ -23,7 +33,15 @@ impl Energies {
             elastic: elastic_energy(network, &state.positions),
             gravity: gravity_energy(network, &state.positions),
             dissipated: state.dissipated,
+            external: state.load_work,
+            supports: state.support_work,
         }
+    }
+
+    /// `total + dissipated − external − supports` (J): constant in an exact solution, so
+    /// its change is the method's energy error.
+    pub fn balance(&self) -> f64 {
+        self.total() + self.dissipated - self.external - self.supports
     }
 
     /// The mechanical energy `kinetic + elastic + gravity` (J).

@@ -35,16 +35,30 @@ pub fn equilibrium(
     settings: NewtonSettings,
     start: &[f64],
 ) -> Result<Equilibrium, EquilibriumError> {
+    equilibrium_under(network, settings, start, None)
+}
+
+/// [`equilibrium`] under nodal loads `load` besides gravity (N, all DOFs), the prescribed
+/// DOFs where `start` has them. Its potential energy then counts the loads' potential
+/// `−f·x` too.
+pub fn equilibrium_under(
+    network: &Network,
+    settings: NewtonSettings,
+    start: &[f64],
+    load: Option<&[f64]>,
+) -> Result<Equilibrium, EquilibriumError> {
     let mut solver = NewtonSolver::try_new(network, settings)?;
     let mut positions = start.to_vec();
     let potential = IncrementalPotential {
-        network,
-        predictor: start,
-        mass_weight: 0.0,
+        load,
+        ..IncrementalPotential::new(network, start, 0.0)
     };
     let report = solver.solve_regularized(&potential, &mut positions)?;
-    let potential_energy =
+    let mut potential_energy =
         elastic_energy(network, &positions) + gravity_energy(network, &positions);
+    if let Some(load) = load {
+        potential_energy -= load.iter().zip(&positions).map(|(f, x)| f * x).sum::<f64>();
+    }
     Ok(Equilibrium {
         positions,
         residual_norm: report.residual_norm,

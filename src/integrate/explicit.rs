@@ -19,7 +19,10 @@
 //! with the update: one pass over the nodes sums each node's spring forces and moves it
 //! (the positions are double-buffered), so the gradient is never stored.
 
-use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
+use super::{
+    account_work, force_per_mass, prescribe, Integrator, Method, State, StepError, StepLoading,
+    StepStats,
+};
 use crate::network::Network;
 use crate::physics::assembly::{elastic_gradient, ParallelGradient};
 use rayon::prelude::*;
@@ -54,6 +57,8 @@ pub struct Explicit {
     /// Per node chunk of the fused step: its damping work and its finite check, summed
     /// in chunk order afterwards.
     partials: Vec<[f64; 2]>,
+    /// The loads of a step (empty without loads).
+    loading: StepLoading,
 }
 
 impl Explicit {
@@ -74,6 +79,7 @@ impl Explicit {
             ready: false,
             parallel,
             partials: vec![[0.0; 2]; blocks],
+            loading: StepLoading::new(network),
         }
     }
 }
@@ -110,8 +116,12 @@ impl Integrator for Explicit {
             }
         }
         let c = self.damping;
+        let t0 = state.time;
+        // Loads and prescribed motion take the plain loops below (the fused kernel knows
+        // gravity and whole fixed nodes only).
+        let plain = !network.loading().is_empty();
         if self.scheme != ExplicitScheme::Verlet {
-            if let Some(kernel) = &mut self.parallel {
+            if let Some(kernel) = self.parallel.as_mut().filter(|_| !plain) {
                 let symplectic = self.scheme == ExplicitScheme::SymplecticEuler;
                 let buffers = EulerBuffers {
                     x: &state.positions,
@@ -135,6 +145,7 @@ impl Integrator for Explicit {
             );
         }
         let masses = network.dof_masses();
+        let load = self.loading.load_at(network, t0);
         let (x, v) = (&state.positions, &state.velocities);
         let mut damping_work = 0.0;
         // NaN and infinity propagate into this sum: one test covers the whole state.
@@ -143,7 +154,7 @@ impl Integrator for Explicit {
             ExplicitScheme::ForwardEuler | ExplicitScheme::SymplecticEuler => {
                 let symplectic = self.scheme == ExplicitScheme::SymplecticEuler;
                 for &dof in network.free_dofs() {
-                    let a = force_per_mass(network, &self.gradient, dof) - c * v[dof];
+                    let a = force_per_mass(network, &self.gradient, load, dof) - c * v[dof];
                     let v_new = v[dof] + dt * a;
                     let moved_with = if symplectic { v_new } else { v[dof] };
                     let x_new = x[dof] + dt * moved_with;
@@ -152,24 +163,27 @@ impl Integrator for Explicit {
                     self.velocities[dof] = v_new;
                     finite_check += x_new + v_new;
                 }
+                prescribe(network, t0 + dt, &mut self.positions, &mut self.velocities);
             }
             ExplicitScheme::Verlet => {
                 for &dof in network.free_dofs() {
-                    let a = force_per_mass(network, &self.gradient, dof) - c * v[dof];
+                    let a = force_per_mass(network, &self.gradient, load, dof) - c * v[dof];
                     let v_half = v[dof] + 0.5 * dt * a;
                     self.velocities[dof] = v_half;
                     self.positions[dof] = x[dof] + dt * v_half;
                 }
+                prescribe(network, t0 + dt, &mut self.positions, &mut self.velocities);
                 elastic_gradient(
                     &mut self.parallel,
                     network,
                     &self.positions,
                     &mut self.next_gradient,
                 );
+                let load = self.loading.load_at(network, t0 + dt);
                 for &dof in network.free_dofs() {
                     let v_half = self.velocities[dof];
                     let v_new = (v_half
-                        + 0.5 * dt * force_per_mass(network, &self.next_gradient, dof))
+                        + 0.5 * dt * force_per_mass(network, &self.next_gradient, load, dof))
                         / (1.0 + 0.5 * dt * c);
                     let x_new = self.positions[dof];
                     // Half the step under −c m vₙ, half under −c m vₙ₊₁.
@@ -179,7 +193,13 @@ impl Integrator for Explicit {
                 }
             }
         }
-        self.finish(state, dt, damping_work, finite_check)
+        self.finish(state, dt, damping_work, finite_check)?;
+        // After the swap the buffers hold the state before the step.
+        account_work(network, t0, dt, &self.positions, state);
+        Ok(StepStats {
+            newton_iterations: 0,
+            damping_work,
+        })
     }
 }
 

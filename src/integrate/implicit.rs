@@ -11,7 +11,10 @@
 //!
 //! (for `c = 0`, `w = 1/(cΔt²)` with `c = 1` or `β`, and `p = x̃`).
 
-use super::{force_per_mass, Integrator, Method, NewmarkParameters, State, StepError, StepStats};
+use super::{
+    account_work, force_per_mass, prescribe, Integrator, Method, NewmarkParameters, State,
+    StepError, StepLoading, StepStats,
+};
 use crate::network::Network;
 use crate::solve::{IncrementalPotential, LinearSolveError, NewtonSettings, NewtonSolver};
 
@@ -24,6 +27,7 @@ pub struct ImplicitEuler {
     damping: f64,
     previous: Vec<f64>,
     predictor: Vec<f64>,
+    loading: StepLoading,
 }
 
 impl ImplicitEuler {
@@ -34,6 +38,7 @@ impl ImplicitEuler {
             damping: 0.0,
             previous: vec![0.0; network.dof_count()],
             predictor: vec![0.0; network.dof_count()],
+            loading: StepLoading::new(network),
         })
     }
 
@@ -76,10 +81,14 @@ impl Integrator for ImplicitEuler {
         {
             *p = x + dt * v - pullback * v;
         }
+        let t0 = state.time;
+        self.loading.load_at(network, t0 + dt);
+        self.loading.prescribed_at(network, t0 + dt);
         let phi = IncrementalPotential {
-            network,
-            predictor: &self.predictor,
-            mass_weight: (1.0 + c * dt) / (dt * dt),
+            load: self.loading.load(),
+            prescribed: (!self.loading.prescribed.is_empty())
+                .then_some(&self.loading.prescribed[..]),
+            ..IncrementalPotential::new(network, &self.predictor, (1.0 + c * dt) / (dt * dt))
         };
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
@@ -97,6 +106,13 @@ impl Integrator for ImplicitEuler {
             // The damping force −c m vₙ₊₁ acts over the displacement Δt vₙ₊₁.
             damping_work += c * masses[dof] * v * v * dt;
         }
+        prescribe(
+            network,
+            t0 + dt,
+            &mut state.positions,
+            &mut state.velocities,
+        );
+        account_work(network, t0, dt, &self.previous, state);
         state.time += dt;
         state.dissipated += damping_work;
         Ok(StepStats {
@@ -123,6 +139,7 @@ pub struct Newmark {
     predictor: Vec<f64>,
     /// `ṽ = vₙ + Δt(1 − γ) aₙ`.
     velocity_predictor: Vec<f64>,
+    loading: StepLoading,
 }
 
 impl Newmark {
@@ -142,6 +159,7 @@ impl Newmark {
             previous: vec![0.0; n],
             predictor: vec![0.0; n],
             velocity_predictor: vec![0.0; n],
+            loading: StepLoading::new(network),
         })
     }
 
@@ -180,18 +198,22 @@ impl Integrator for Newmark {
     ) -> Result<StepStats, StepError> {
         let NewmarkParameters { beta, gamma } = self.parameters;
         let c = self.damping;
+        let t0 = state.time;
         if !self.ready {
             // a₀ = M⁻¹ f(x₀) − c v₀, with the solver's own gradient routine, so that a
             // resumed run starts from the bits an uninterrupted one carries.
+            let load = self.loading.load_at(network, t0);
             let gradient = self
                 .newton
                 .compute_elastic_gradient(network, &state.positions);
             for &dof in network.free_dofs() {
                 self.acceleration[dof] =
-                    force_per_mass(network, gradient, dof) - c * state.velocities[dof];
+                    force_per_mass(network, gradient, load, dof) - c * state.velocities[dof];
             }
             self.ready = true;
         }
+        self.loading.load_at(network, t0 + dt);
+        self.loading.prescribed_at(network, t0 + dt);
         let weight = (1.0 + c * gamma * dt) / (beta * dt * dt);
         self.previous.copy_from_slice(&state.positions);
         self.predictor.copy_from_slice(&state.positions);
@@ -207,9 +229,10 @@ impl Integrator for Newmark {
             self.predictor[dof] = x_tilde - c * v_tilde / weight;
         }
         let phi = IncrementalPotential {
-            network,
-            predictor: &self.predictor,
-            mass_weight: weight,
+            load: self.loading.load(),
+            prescribed: (!self.loading.prescribed.is_empty())
+                .then_some(&self.loading.prescribed[..]),
+            ..IncrementalPotential::new(network, &self.predictor, weight)
         };
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
@@ -225,7 +248,7 @@ impl Integrator for Newmark {
         let mut damping_work = 0.0;
         for &dof in network.free_dofs() {
             // aₙ₊₁ = f(xₙ₊₁)/m − c vₙ₊₁ with vₙ₊₁ = ṽ + γΔt aₙ₊₁, solved for aₙ₊₁.
-            let force = force_per_mass(network, gradient, dof);
+            let force = force_per_mass(network, gradient, self.loading.load(), dof);
             let a_new = (force - c * self.velocity_predictor[dof]) / (1.0 + c * gamma * dt);
             let v_old = state.velocities[dof];
             let v_new = v_old + dt * ((1.0 - gamma) * self.acceleration[dof] + gamma * a_new);
@@ -241,6 +264,13 @@ impl Integrator for Newmark {
             self.acceleration[dof] = a_new;
             state.velocities[dof] = v_new;
         }
+        prescribe(
+            network,
+            t0 + dt,
+            &mut state.positions,
+            &mut state.velocities,
+        );
+        account_work(network, t0, dt, &self.previous, state);
         state.time += dt;
         state.dissipated += damping_work;
         Ok(StepStats {

@@ -17,6 +17,7 @@ pub use explicit::{Explicit, ExplicitScheme};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
+use crate::physics::loads::When;
 use crate::solve::{LinearSolveError, NewtonError, NewtonFailure, NewtonSettings};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -148,6 +149,10 @@ pub struct State {
     pub velocities: Vec<f64>,
     /// Energy removed by damping since `t = 0` (J).
     pub dissipated: f64,
+    /// Work done on the network by the nodal loads since `t = 0` (J).
+    pub load_work: f64,
+    /// Work done on the network by the moving supports since `t = 0` (J).
+    pub support_work: f64,
 }
 
 impl State {
@@ -158,16 +163,27 @@ impl State {
             positions: network.initial_positions().to_vec(),
             velocities: vec![0.0; network.dof_count()],
             dissipated: 0.0,
+            load_work: 0.0,
+            support_work: 0.0,
         }
     }
 
     /// The network at `t = 0`: its initial positions and its initial velocities (at
-    /// rest where it has none, [`Network::initial_velocities`]).
+    /// rest where it has none, [`Network::initial_velocities`]), the moving prescribed
+    /// DOFs where their motion puts them at `t = 0`.
     pub fn initial(network: &Network) -> Self {
         let mut state = Self::at_rest(network);
         if let Some(velocities) = network.initial_velocities() {
             state.velocities.copy_from_slice(velocities);
         }
+        // A motion at a time always has a place.
+        let _ = network.loading().prescribe(
+            network.dim(),
+            When::At(0.0),
+            network.initial_positions(),
+            &mut state.positions,
+            Some(&mut state.velocities),
+        );
         state
     }
 }
@@ -271,8 +287,99 @@ pub fn integrator_for(
 }
 
 /// The conservative force `f_ext − ∇E(x)` per unit mass on free DOF `dof` (m/s²), given
-/// the elastic gradient `gradient` (all DOFs).
+/// the elastic gradient `gradient` (all DOFs) and the nodal loads `load` besides gravity
+/// (all DOFs, N; `None`: gravity alone).
 #[inline]
-fn force_per_mass(network: &Network, gradient: &[f64], dof: usize) -> f64 {
-    (network.external_force(dof) - gradient[dof]) / network.dof_masses()[dof]
+fn force_per_mass(network: &Network, gradient: &[f64], load: Option<&[f64]>, dof: usize) -> f64 {
+    match load {
+        None => (network.external_force(dof) - gradient[dof]) / network.dof_masses()[dof],
+        Some(load) => {
+            (network.external_force(dof) + load[dof] - gradient[dof]) / network.dof_masses()[dof]
+        }
+    }
+}
+
+/// The loads and prescribed motion of the steps of an integrator: the load vector and
+/// the prescribed positions at a time, in buffers sized once (empty when unused).
+#[derive(Debug, Default)]
+struct StepLoading {
+    /// The loads (N, all DOFs) at the time last asked for.
+    load: Vec<f64>,
+    /// The prescribed positions (m, all DOFs) at the end of the step.
+    prescribed: Vec<f64>,
+}
+
+impl StepLoading {
+    fn new(network: &Network) -> Self {
+        let loading = network.loading();
+        let n = network.dof_count();
+        Self {
+            load: if loading.has_loads() {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
+            prescribed: if loading.has_moving() {
+                network.initial_positions().to_vec()
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// The loads at `t` (s), `None` without loads.
+    fn load_at(&mut self, network: &Network, t: f64) -> Option<&[f64]> {
+        let loading = network.loading();
+        if !loading.has_loads() {
+            return None;
+        }
+        loading.load_into(network.dim(), When::At(t), &mut self.load);
+        Some(&self.load)
+    }
+
+    /// The loads last computed by [`load_at`](Self::load_at).
+    fn load(&self) -> Option<&[f64]> {
+        (!self.load.is_empty()).then_some(&self.load[..])
+    }
+
+    /// The prescribed positions at `t` (s), `None` without moving DOFs.
+    fn prescribed_at(&mut self, network: &Network, t: f64) -> Option<&[f64]> {
+        let loading = network.loading();
+        if !loading.has_moving() {
+            return None;
+        }
+        let _ = loading.prescribe(
+            network.dim(),
+            When::At(t),
+            network.initial_positions(),
+            &mut self.prescribed,
+            None,
+        );
+        Some(&self.prescribed)
+    }
+}
+
+/// Puts the moving prescribed DOFs of `x` and `v` at their place and velocity at `t`.
+fn prescribe(network: &Network, t: f64, x: &mut [f64], v: &mut [f64]) {
+    let loading = network.loading();
+    if loading.has_moving() {
+        let _ = loading.prescribe(
+            network.dim(),
+            When::At(t),
+            network.initial_positions(),
+            x,
+            Some(v),
+        );
+    }
+}
+
+/// Adds the work the loads and the moving supports did over the step from `(t0, x0)` to
+/// the state (at `t0 + dt`).
+fn account_work(network: &Network, t0: f64, dt: f64, x0: &[f64], state: &mut State) {
+    let loading = network.loading();
+    if !loading.is_empty() {
+        let (external, supports) = loading.step_work(network, t0, t0 + dt, x0, &state.positions);
+        state.load_work += external;
+        state.support_work += supports;
+    }
 }

@@ -1,6 +1,7 @@
 //! Input and output: the text readers, the scenario file and the result writers.
 
 pub mod folder;
+pub mod loads;
 pub mod lock;
 pub mod output;
 pub mod results;
@@ -178,6 +179,7 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 /// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
+    let network = loads::with_loading(scenario, network)?;
     let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
     warnings.append(&mut velocity_warnings);
@@ -492,6 +494,9 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             NetworkError::VelocitiesLength { .. } | NetworkError::NonFiniteVelocity { .. } => {
                 scenario.setting_error("velocity", message)
             }
+            NetworkError::LoadNodeOutOfRange { .. }
+            | NetworkError::MotionNodeOutOfRange { .. }
+            | NetworkError::MotionOverlap { .. } => scenario.setting_error("motion", message),
             NetworkError::Gravity { .. } => scenario.setting_error("gravity", message),
             NetworkError::Dimension(_)
             | NetworkError::NoNodes

@@ -428,19 +428,22 @@ pub struct EnergyWriter<'a> {
     pub first: Option<Energies>,
     /// Energies of the latest frame.
     pub last: Option<Energies>,
-    /// Largest `|total + dissipated − first total|` over the frames (J).
+    /// Largest `|total + dissipated − external − supports − first total|` over the
+    /// frames (J).
     pub max_drift: f64,
     clock: FlushClock,
     /// [`FRAME_FLUSHES`] at this file's last flush.
     frame_flushes: usize,
 }
 
-/// The energy columns of `energy.csv`.
-pub fn energy_header(damped: bool) -> &'static str {
-    if damped {
-        "t,kinetic,elastic,gravity,total,dissipated"
-    } else {
-        "t,kinetic,elastic,gravity,total"
+/// The energy columns of `energy.csv`: `dissipated` when `damped`, then `external` and
+/// `supports` (the work of the loads and of the moving supports) when `loaded`.
+pub fn energy_header(damped: bool, loaded: bool) -> &'static str {
+    match (damped, loaded) {
+        (true, false) => "t,kinetic,elastic,gravity,total,dissipated",
+        (false, false) => "t,kinetic,elastic,gravity,total",
+        (true, true) => "t,kinetic,elastic,gravity,total,dissipated,external,supports",
+        (false, true) => "t,kinetic,elastic,gravity,total,external,supports",
     }
 }
 
@@ -450,7 +453,10 @@ impl<'a> EnergyWriter<'a> {
         super::folder::create_dir(dir)?;
         Ok(Self {
             network,
-            file: CsvFile::create(&dir.join(ENERGY_FILE), energy_header(damped))?,
+            file: CsvFile::create(
+                &dir.join(ENERGY_FILE),
+                energy_header(damped, !network.loading().is_empty()),
+            )?,
             damped,
             first: None,
             last: None,
@@ -500,12 +506,20 @@ impl FrameSink for EnergyWriter<'_> {
         let e = Energies::of(self.network, state);
         let total = e.total();
         let start = self.first.get_or_insert(e).total();
-        self.max_drift = self.max_drift.max((total + e.dissipated - start).abs());
+        self.max_drift = self
+            .max_drift
+            .max((total + e.dissipated - e.external - e.supports - start).abs());
         self.last = Some(e);
         let values = [e.kinetic, e.elastic, e.gravity, total, e.dissipated];
         let columns = if self.damped { 5 } else { 4 };
-        self.file
-            .format(state.time, values[..columns].iter().copied());
+        if self.network.loading().is_empty() {
+            self.file
+                .format(state.time, values[..columns].iter().copied());
+        } else {
+            let work = [e.external, e.supports];
+            self.file
+                .format(state.time, values[..columns].iter().chain(&work).copied());
+        }
         if !self.file.fits() {
             self.flush()?;
         }
@@ -520,6 +534,143 @@ impl FrameSink for EnergyWriter<'_> {
 impl Drop for EnergyWriter<'_> {
     fn drop(&mut self) {
         let _ = self.flush();
+    }
+}
+
+/// Name of the reaction forces file.
+pub const REACTIONS_FILE: &str = "reactions.csv";
+
+/// The columns of `reactions.csv`: `t`, then `rx0, ry0, …` for each prescribed DOF in
+/// DOF order (named by axis and node).
+pub fn reactions_header(network: &Network) -> String {
+    let dim = network.dim();
+    let mut header = String::from("t");
+    for &dof in network.loading().support_dofs() {
+        header.push_str(&format!(",r{}{}", ["x", "y", "z"][dof % dim], dof / dim));
+    }
+    header
+}
+
+/// Streams the reaction forces at the prescribed DOFs of kept frames to
+/// `reactions.csv` ([`crate::physics::loads`]: `R = ∇E(x) − f_ext(t)`, N).
+#[derive(Debug)]
+pub struct ReactionWriter<'a> {
+    network: &'a Network,
+    file: CsvFile,
+    reactions: Vec<f64>,
+    clock: FlushClock,
+    frame_flushes: usize,
+}
+
+impl<'a> ReactionWriter<'a> {
+    /// Creates `dir/reactions.csv` for `network`.
+    pub fn create(dir: &Path, network: &'a Network) -> io::Result<Self> {
+        let file = CsvFile::create(&dir.join(REACTIONS_FILE), &reactions_header(network))?;
+        Ok(Self::with(network, file))
+    }
+
+    /// Opens `dir/reactions.csv` to append to.
+    pub fn append(dir: &Path, network: &'a Network) -> io::Result<Self> {
+        Ok(Self::with(
+            network,
+            CsvFile::append(&dir.join(REACTIONS_FILE))?,
+        ))
+    }
+
+    fn with(network: &'a Network, file: CsvFile) -> Self {
+        Self {
+            network,
+            file,
+            reactions: vec![0.0; network.loading().support_dofs().len()],
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Flushes the file.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
+        self.file.flush()
+    }
+}
+
+impl FrameSink for ReactionWriter<'_> {
+    fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
+        self.network.loading().reactions_into(
+            self.network,
+            crate::physics::loads::When::At(state.time),
+            &state.positions,
+            &mut self.reactions,
+        );
+        self.file.format(state.time, self.reactions.iter().copied());
+        if !self.file.fits() {
+            self.flush()?;
+        }
+        self.file.push()?;
+        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
+            self.flush()?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for ReactionWriter<'_> {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+/// The reaction forces at the end of a run, in `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ReactionsSummary {
+    /// The time (s); absent for `static`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t: Option<f64>,
+    /// The reaction at each prescribed DOF, in DOF order.
+    pub forces: Vec<ReactionForce>,
+    /// Their sum along each axis (N).
+    pub sum: Vec<f64>,
+}
+
+/// One reaction force.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ReactionForce {
+    /// The node (0-based).
+    pub node: usize,
+    /// The axis: `x`, `y` or `z`.
+    pub dof: String,
+    /// The force the support exerts on the network along it (N).
+    pub force: f64,
+}
+
+impl ReactionsSummary {
+    /// The reactions of `network` at positions `x` and `when`.
+    pub fn of(network: &Network, when: crate::physics::loads::When, x: &[f64]) -> Self {
+        let loading = network.loading();
+        let dim = network.dim();
+        let mut forces = vec![0.0; loading.support_dofs().len()];
+        loading.reactions_into(network, when, x, &mut forces);
+        let mut sum = vec![0.0; dim];
+        for (&dof, &force) in loading.support_dofs().iter().zip(&forces) {
+            sum[dof % dim] += force;
+        }
+        Self {
+            t: match when {
+                crate::physics::loads::When::At(t) => Some(t),
+                crate::physics::loads::When::End => None,
+            },
+            forces: loading
+                .support_dofs()
+                .iter()
+                .zip(forces)
+                .map(|(&dof, force)| ReactionForce {
+                    node: dof / dim,
+                    dof: ["x", "y", "z"][dof % dim].into(),
+                    force,
+                })
+                .collect(),
+            sum,
+        }
     }
 }
 
@@ -665,7 +816,9 @@ pub struct Summary {
     #[serde(default)]
     pub wall_seconds: f64,
     /// `(E_end + dissipated − E₀) / (E₀ − E_eq)`: the energy error of the method, as a
-    /// share of the energy available above the static equilibrium (negative: lost).
+    /// share of the energy available above the static equilibrium (negative: lost). With
+    /// loads or moving supports, `E_end + dissipated − external − supports − E₀` over the
+    /// larger of that energy and the work they did.
     #[serde(default)]
     pub energy_drift: Option<f64>,
     /// `(E₀ − E_end) / (E₀ − E_eq)`: the share of the available energy the run lost by
@@ -681,6 +834,9 @@ pub struct Summary {
     /// The equilibrium (`static`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub equilibrium: Option<EquilibriumSummary>,
+    /// The reaction forces at the end (runs with `[[load]]` or `[[motion]]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reactions: Option<ReactionsSummary>,
     /// Steps that needed halving (time integrators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub halving: Option<HalvingSummary>,
@@ -727,6 +883,12 @@ pub struct EnergySummary {
     pub last: f64,
     /// Removed by damping by the last frame.
     pub dissipated: f64,
+    /// Work done by the loads by the last frame (runs with loads or motion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<f64>,
+    /// Work done by the moving supports by the last frame (runs with loads or motion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supports: Option<f64>,
     /// Potential energy of the static equilibrium reached from the initial positions.
     pub equilibrium: Option<f64>,
     /// `initial − equilibrium`.
@@ -815,6 +977,7 @@ impl Summary {
             energy: None,
             stability_limit: None,
             equilibrium: None,
+            reactions: None,
             halving: None,
             warnings: Vec::new(),
             scenario_hash: String::new(),
@@ -873,13 +1036,25 @@ impl Summary {
             _ => None,
         }
         .filter(|a| *a > 0.0);
-        let relative = |x: f64| available.map(|a| x / a);
-        self.energy_drift = relative(last.total() + last.dissipated - first.total());
-        self.energy_lost_fraction = relative(first.total() - last.total());
+        // Loads and moving supports put energy in: the drift is then measured against
+        // that work where it is larger, and "lost" means nothing.
+        let work = last.external.abs() + last.supports.abs();
+        let scale = match work > 0.0 {
+            true => Some(available.map_or(work, |a| a.max(work))),
+            false => available,
+        };
+        let relative = |x: f64| scale.map(|a| x / a);
+        self.energy_drift = relative(last.balance() - first.total());
+        self.energy_lost_fraction = match work > 0.0 {
+            true => None,
+            false => relative(first.total() - last.total()),
+        };
         self.energy = Some(EnergySummary {
             initial: first.total(),
             last: last.total(),
             dissipated: last.dissipated,
+            external: None,
+            supports: None,
             equilibrium: match &equilibrium {
                 Some(Ok(eq)) => Some(eq.potential_energy),
                 _ => None,

@@ -6,7 +6,8 @@
 //! the resumed run repeats the uninterrupted one.
 
 use super::output::{
-    energy_header, header, EnergyHistory, ENERGY_FILE, TRAJECTORY_FILE, VELOCITY_FILE,
+    energy_header, header, reactions_header, EnergyHistory, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, VELOCITY_FILE,
 };
 use crate::analysis::Energies;
 use crate::integrate::State;
@@ -171,6 +172,7 @@ pub fn prepare(
     energy: Option<bool>,
 ) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
+    let loaded = !network.loading().is_empty();
     let frames_of = |name: &str, prefix: &str| Csv {
         path: dir.join(name),
         header: header(dim, nodes, prefix),
@@ -180,11 +182,17 @@ pub fn prepare(
     let velocity = frames_of(VELOCITY_FILE, "v");
     let energy_csv = energy.map(|damped| Csv {
         path: dir.join(ENERGY_FILE),
-        header: energy_header(damped).into(),
-        columns: if damped { 6 } else { 5 },
+        header: energy_header(damped, loaded).into(),
+        columns: 5 + usize::from(damped) + 2 * usize::from(loaded),
+    });
+    let reactions_csv = loaded.then(|| Csv {
+        path: dir.join(REACTIONS_FILE),
+        header: reactions_header(network),
+        columns: 1 + network.loading().support_dofs().len(),
     });
     let mut files = vec![&trajectory, &velocity];
     files.extend(energy_csv.as_ref());
+    files.extend(reactions_csv.as_ref());
     let mut rows = usize::MAX;
     for file in &files {
         rows = rows.min(file.complete_rows()?);
@@ -214,11 +222,14 @@ pub fn prepare(
     if let Some(csv) = &energy_csv {
         bytes_cut += csv.cut_after(rows, |line, v| {
             check_time(line, v[0]);
+            let work = 5 + usize::from(energy == Some(true));
             let e = Energies {
                 kinetic: v[1],
                 elastic: v[2],
                 gravity: v[3],
-                dissipated: v.get(5).copied().unwrap_or(0.0),
+                dissipated: if energy == Some(true) { v[5] } else { 0.0 },
+                external: if loaded { v[work] } else { 0.0 },
+                supports: if loaded { v[work + 1] } else { 0.0 },
             };
             let h = history.get_or_insert(EnergyHistory {
                 first: e,
@@ -226,10 +237,11 @@ pub fn prepare(
                 max_drift: 0.0,
             });
             h.last = e;
-            h.max_drift = h
-                .max_drift
-                .max((e.total() + e.dissipated - h.first.total()).abs());
+            h.max_drift = h.max_drift.max((e.balance() - h.first.total()).abs());
         })?;
+    }
+    if let Some(csv) = &reactions_csv {
+        bytes_cut += csv.cut_after(rows, |line, v| check_time(line, v[0]))?;
     }
     if let Some((line, time)) = mismatch {
         return Err(ResumeError::Corrupt {
@@ -249,6 +261,8 @@ pub fn prepare(
             positions,
             velocities,
             dissipated: history.map_or(0.0, |h| h.last.dissipated),
+            load_work: history.map_or(0.0, |h| h.last.external),
+            support_work: history.map_or(0.0, |h| h.last.supports),
         },
         energy: history,
         bytes_cut,

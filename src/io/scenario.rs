@@ -93,6 +93,53 @@ pub struct Scenario {
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSection,
+    /// `[[load]]` tables: nodal loads, on top of gravity.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub load: Vec<LoadSection>,
+    /// `[[motion]]` tables: DOFs held or moved (prescribed motion, partial supports).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<MotionSection>,
+}
+
+/// One `[[load]]`: the same force on each of its nodes, on top of gravity. Give `force`
+/// (optionally with `ramp`) or `table`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSection {
+    /// The loaded nodes (0-based).
+    pub nodes: Vec<usize>,
+    /// The force on each node (N), `[fx, fy]` or `[fx, fy, fz]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<Vec<f64>>,
+    /// The force grows linearly from 0 to `force` over this time (s), then stays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<f64>,
+    /// Instead of `force`: a CSV file of rows `t, fx, fy(, fz)` (s, N), increasing in t;
+    /// linear between rows, the first row held before it and the last after it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<PathBuf>,
+}
+
+/// One `[[motion]]`: DOFs of its nodes held at their initial position (neither
+/// `velocity` nor `table`), moved at a constant velocity, or displaced by a table.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSection {
+    /// The nodes (0-based).
+    pub nodes: Vec<usize>,
+    /// Which DOFs are prescribed: any of `x`, `y`, `z`, e.g. `"x"` or `"xz"` [default:
+    /// all].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dofs: Option<String>,
+    /// The prescribed DOFs move at this velocity (m/s) from their initial position,
+    /// `[vx, vy(, vz)]` (components of DOFs not prescribed must be 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// Instead of `velocity`: a CSV file of rows `t, dx, dy(, dz)` (s, m), displacements
+    /// from the initial position, increasing in t, linear between rows, held outside them.
+    /// A `static` solve imposes its last row.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<PathBuf>,
 }
 
 /// `[time]`: both keys are required.
@@ -678,6 +725,21 @@ impl Scenario {
             velocities: self.velocities.as_deref().map(absolute),
             ..self.clone()
         }
+        .with_table_paths(absolute)
+    }
+
+    /// The scenario with `change` applied to the path of every `[[load]]` and `[[motion]]`
+    /// table.
+    fn with_table_paths(mut self, change: impl Fn(&Path) -> PathBuf) -> Self {
+        self.map_table_paths(|p| change(&p));
+        self
+    }
+
+    fn map_table_paths(&mut self, change: impl Fn(PathBuf) -> PathBuf) {
+        let tables = self.load.iter_mut().map(|l| &mut l.table);
+        for table in tables.chain(self.motion.iter_mut().map(|m| &mut m.table)) {
+            *table = table.take().map(&change);
+        }
     }
 
     /// Parses scenario TOML `text` as if read from `path` (which names it in errors and
@@ -733,6 +795,7 @@ impl Scenario {
         scenario.springs = base.join(&scenario.springs);
         scenario.masses = scenario.masses.map(|file| base.join(file));
         scenario.velocities = scenario.velocities.map(|file| base.join(file));
+        scenario.map_table_paths(|file| base.join(file));
         // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
         // `homework-b`), else the file's stem.
         if scenario.name.is_empty() {
@@ -781,9 +844,15 @@ impl Scenario {
     }
 
     /// The input files beyond the nodes, springs and masses files (the initial
-    /// velocities), whose contents the fingerprint hashes.
+    /// velocities, the load and motion tables), whose contents the fingerprint hashes.
     pub fn further_inputs(&self) -> Vec<&Path> {
-        self.velocities.iter().map(PathBuf::as_path).collect()
+        let tables = self.load.iter().filter_map(|l| l.table.as_deref());
+        let tables = tables.chain(self.motion.iter().filter_map(|m| m.table.as_deref()));
+        self.velocities
+            .as_deref()
+            .into_iter()
+            .chain(tables)
+            .collect()
     }
 
     /// The scenario with the paths of [`further_inputs`](Self::further_inputs) emptied:
@@ -794,6 +863,7 @@ impl Scenario {
             velocities: self.velocities.as_ref().map(|_| PathBuf::new()),
             ..self.clone()
         }
+        .with_table_paths(|_| PathBuf::new())
     }
 
     /// The settings an integrator is built with.

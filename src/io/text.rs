@@ -438,3 +438,68 @@ pub fn read_masses<R: BufRead>(reader: R, path: &Path) -> Result<Vec<(f64, usize
     }
     Ok(masses)
 }
+
+/// A table of rows `t, v₁, …, v_width` read from a `[[load]]` or `[[motion]]` table file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableFile {
+    /// The times (s), strictly increasing.
+    pub times: Vec<f64>,
+    /// The values, `width` per row.
+    pub values: Vec<f64>,
+}
+
+/// Reads a table file: rows `t, c₁, …` with `columns` (e.g. `["fx", "fy"]`) after `t`,
+/// in `unit`, strictly increasing in `t`. A first line of names (a CSV header such as
+/// `t,fx,fy`) is skipped; any other line that is not numbers is an error.
+pub fn read_table<R: BufRead>(
+    reader: R,
+    path: &Path,
+    columns: &[&str],
+    unit: &str,
+) -> Result<TableFile, InputError> {
+    let mut table = TableFile {
+        times: Vec::new(),
+        values: Vec::new(),
+    };
+    let row = format!("`t {}` (s, then {unit})", columns.join(" "));
+    let mut previous_line = 0;
+    read_records(reader, path, "table rows", |line, record| {
+        let names = (0..record.len()).all(|k| record.field(k).parse::<f64>().is_err());
+        if table.times.is_empty() && previous_line == 0 && names {
+            previous_line = line;
+            return Ok(());
+        }
+        if record.len() != 1 + columns.len() {
+            return Err(FieldError::line(format!(
+                "found {}; a row is {row}",
+                fields(record.len())
+            )));
+        }
+        let t = record.number(0, "t")?;
+        if let Some(&before) = table.times.last() {
+            if t <= before {
+                return Err(FieldError::at(
+                    0,
+                    format!(
+                        "t = {t} s is not after t = {before} s on line {previous_line}: rows \
+                         must be in increasing t"
+                    ),
+                ));
+            }
+        }
+        for (k, name) in columns.iter().enumerate() {
+            let value = record.number(k + 1, name)?;
+            table.values.push(value);
+        }
+        table.times.push(t);
+        previous_line = line;
+        Ok(())
+    })?;
+    if table.times.is_empty() {
+        return Err(InputError::file(
+            path,
+            format!("no rows: the file is empty or holds only comments; expected rows {row}"),
+        ));
+    }
+    Ok(table)
+}

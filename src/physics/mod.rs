@@ -2,6 +2,7 @@
 
 pub mod assembly;
 pub mod gather;
+pub mod loads;
 pub mod spring;
 
 pub use spring::HessianMode;

@@ -23,6 +23,7 @@
 
 mod animate;
 mod chart;
+mod force_displacement;
 mod overlay;
 mod shape;
 
@@ -307,6 +308,7 @@ fn draw_results(
         let chart = energy_chart(&record, &table, &mut report)?;
         report.files.extend(save(&chart, &dir, "energy")?);
     }
+    force_displacement::draw(out_dir, network, &record, &dir, &mut report)?;
     Ok(report)
 }
 
@@ -324,6 +326,7 @@ fn is_plot_file(name: &str) -> bool {
         || stem == "shape_equilibrium"
         || stem == "y_free_nodes"
         || stem == "energy"
+        || stem == "force_displacement"
 }
 
 /// Removes the plot files of earlier drawings from `dir` (`plots/`) and, with

@@ -123,6 +123,10 @@ impl Default for NewtonSettings {
 }
 
 /// The incremental potential `Φ` that a solve minimises.
+///
+/// With nodal loads `f` (besides gravity) and prescribed DOFs at `x_p`, it is
+/// `Φ(x) = w/2 ‖x − x̃‖²_M + E(x) − (m g + f)·x` over the free DOFs, the prescribed ones
+/// set to `x_p` first: their values enter the free residual through the springs.
 #[derive(Copy, Clone, Debug)]
 pub struct IncrementalPotential<'a> {
     /// The network.
@@ -131,6 +135,44 @@ pub struct IncrementalPotential<'a> {
     pub predictor: &'a [f64],
     /// The weight `w = 1 / (c Δt²)` of the inertia term (1/s²); 0 for a static solve.
     pub mass_weight: f64,
+    /// The nodal loads at the end of the step besides gravity (N, all DOFs); `None`:
+    /// gravity alone.
+    pub load: Option<&'a [f64]>,
+    /// The positions of the moving prescribed DOFs at the end of the step (m, all DOFs;
+    /// only the entries of [`Loading::moving_dofs`](crate::physics::loads::Loading::moving_dofs)
+    /// are read), which a solve puts into `x` before it starts; `None`: they stay.
+    pub prescribed: Option<&'a [f64]>,
+}
+
+impl<'a> IncrementalPotential<'a> {
+    /// `Φ` with gravity alone and no prescribed motion.
+    pub fn new(network: &'a Network, predictor: &'a [f64], mass_weight: f64) -> Self {
+        Self {
+            network,
+            predictor,
+            mass_weight,
+            load: None,
+            prescribed: None,
+        }
+    }
+
+    /// The external force on DOF `dof` (N): gravity plus the load.
+    #[inline]
+    fn external_force(&self, dof: usize) -> f64 {
+        match self.load {
+            None => self.network.external_force(dof),
+            Some(load) => self.network.external_force(dof) + load[dof],
+        }
+    }
+
+    /// Puts the prescribed DOFs of `x` at their values.
+    fn prescribe(&self, x: &mut [f64]) {
+        if let Some(values) = self.prescribed {
+            for &(dof, _) in self.network.loading().moving_dofs() {
+                x[dof] = values[dof];
+            }
+        }
+    }
 }
 
 /// What a converged solve took.
@@ -436,6 +478,7 @@ impl NewtonSolver {
         phi: &IncrementalPotential<'_>,
         x: &mut [f64],
     ) -> Result<NewtonReport, NewtonError> {
+        phi.prescribe(x);
         self.iterate(phi, x, None)
     }
 
@@ -453,6 +496,7 @@ impl NewtonSolver {
         x: &mut [f64],
     ) -> Result<NewtonReport, NewtonError> {
         let levenberg = Levenberg::new(phi.network);
+        phi.prescribe(x);
         self.iterate(phi, x, Some(levenberg))
     }
 
@@ -824,14 +868,15 @@ fn rounding_floor(phi: &IncrementalPotential<'_>, x: &[f64], gradient: &[f64]) -
         .map(|&dof| {
             let size = phi.mass_weight * masses[dof] * x[dof].abs()
                 + gradient[dof].abs()
-                + network.external_force(dof).abs();
+                + phi.external_force(dof).abs();
             (ROUNDING_ULPS * f64::EPSILON * size).powi(2)
         })
         .sum();
     sum_squared.sqrt()
 }
 
-/// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` at `x` into `residual`
+/// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` (`f_ext`: gravity and
+/// the loads) at `x` into `residual`
 /// (using `gradient`, all DOFs, as scratch) and returns its 2-norm (N).
 fn residual_into(
     phi: &IncrementalPotential<'_>,
@@ -844,10 +889,22 @@ fn residual_into(
     assembly::elastic_gradient(parallel, network, x, gradient);
     let masses = network.dof_masses();
     let mut norm_squared = 0.0;
-    for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
-        *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
-            - network.external_force(dof);
-        norm_squared += *r * *r;
+    // Two loops, so that the run with gravity alone does exactly what it did before loads.
+    match phi.load {
+        None => {
+            for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
+                *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
+                    - network.external_force(dof);
+                norm_squared += *r * *r;
+            }
+        }
+        Some(load) => {
+            for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
+                *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
+                    - (network.external_force(dof) + load[dof]);
+                norm_squared += *r * *r;
+            }
+        }
     }
     norm_squared.sqrt()
 }
@@ -862,7 +919,7 @@ fn potential(phi: &IncrementalPotential<'_>, x: &[f64]) -> (f64, f64) {
     for &dof in network.free_dofs() {
         let dx = x[dof] - phi.predictor[dof];
         inertia += masses[dof] * dx * dx;
-        let w = network.external_force(dof) * x[dof];
+        let w = phi.external_force(dof) * x[dof];
         work += w;
         work_magnitude += w.abs();
     }
