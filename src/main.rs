@@ -10,8 +10,9 @@ use std::process::ExitCode;
 /// equilibrium on one sparse Newton core.
 ///
 /// Nodes come from a text file (`x y` or `x y z` per line), springs from another
-/// (`i j k`: 0-based node indices, stiffness in N). The rest length of each spring is
-/// its initial length; its energy is ½ k l ε² with ε = L/l − 1. SI units throughout.
+/// (`i j k`: 0-based node indices, stiffness in N; or `i j k l` with the rest length l in
+/// m). Without the 4th column the rest length of each spring is its initial length; its
+/// energy is ½ k l ε² with ε = L/l − 1. SI units throughout.
 #[derive(Parser, Debug)]
 #[command(name = "springnet", version, about, long_about)]
 struct Cli {
@@ -108,6 +109,17 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    use springnet::interrupt::{install, Mode, EXIT_CODE};
+    // `check` and `info` write nothing: a signal ends them at once. The others stop at
+    // their next check and keep what they have.
+    let mode = match &cli.command {
+        Command::Check(_) | Command::Info(_) => Mode::Exit,
+        _ => Mode::Stop,
+    };
+    if let Err(error) = install(mode) {
+        eprintln!("error: cannot handle SIGINT and SIGTERM: {error}");
+        return ExitCode::from(2);
+    }
     let result = match &cli.command {
         Command::Run(args) => run::execute(args),
         Command::Check(args) => inspect::check(args),
@@ -121,7 +133,10 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {}", describe(&error));
-            ExitCode::from(2)
+            match springnet::interrupt::requested() {
+                true => ExitCode::from(EXIT_CODE),
+                false => ExitCode::from(2),
+            }
         }
     }
 }

@@ -3,10 +3,11 @@
 
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
+use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat,
-    ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE, REACTIONS_FILE,
-    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    self, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts,
+    OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE,
+    REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -15,6 +16,7 @@ use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
 use crate::physics::loads::When;
+use crate::physics::schedule::SpringSchedule;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
@@ -91,8 +93,16 @@ pub enum Failure {
     #[error(transparent)]
     Run(#[from] RunError),
     /// The static solve failed.
-    #[error(transparent)]
-    Static(#[from] EquilibriumError),
+    #[error(
+        "{error}{}",
+        likely_cause.as_ref().map(|c| format!("; likely cause: {c}")).unwrap_or_default()
+    )]
+    Static {
+        /// What failed.
+        error: EquilibriumError,
+        /// What probably caused it (a free-floating part, named), and what to do.
+        likely_cause: Option<String>,
+    },
 }
 
 /// A finished run: what it wrote and, if it stopped early, why.
@@ -156,6 +166,8 @@ struct RunSetup<'a> {
     scenario: &'a Scenario,
     out_dir: &'a Path,
     network: Network,
+    /// The actuators and the break strain, with the network's rest lengths at `t = 0`.
+    schedule: SpringSchedule,
     summary: Summary,
 }
 
@@ -165,13 +177,15 @@ impl<'a> RunSetup<'a> {
         out_dir: &'a Path,
         control: &RunControl<'_>,
     ) -> Result<Self, RunnerError> {
+        crate::interrupt::enter(crate::interrupt::Phase::Reading);
         scenario.validate()?;
-        let loaded = load(scenario)?;
+        let mut loaded = load(scenario)?;
+        let schedule = crate::io::spring_schedule(scenario, &mut loaded.network)?;
         crate::limits::check_run(scenario, &loaded.network, out_dir)?;
         if let Some(tell) = control.on_warning {
             loaded.warnings.iter().for_each(tell);
         }
-        check_output_nodes(scenario, &loaded.network)?;
+        check_settings(scenario, &loaded.network)?;
         let hash = run_dir::fingerprint(scenario)?;
         let folder_use = if control.resume {
             FolderUse::Resume
@@ -195,6 +209,7 @@ impl<'a> RunSetup<'a> {
             scenario,
             out_dir,
             network: loaded.network,
+            schedule,
             summary,
         })
     }
@@ -204,31 +219,16 @@ impl<'a> RunSetup<'a> {
         let Self {
             scenario,
             out_dir,
-            network,
+            mut network,
+            mut schedule,
             mut summary,
         } = self;
         let start = Instant::now();
-        // The full load, and each motion at its end (a table's last row).
-        let loading = network.loading();
-        let mut from = network.initial_positions().to_vec();
-        let _ = loading.prescribe(
-            network.dim(),
-            When::End,
-            network.initial_positions(),
-            &mut from,
-            None,
-        );
-        let load = loading.has_loads().then(|| {
-            let mut load = vec![0.0; network.dof_count()];
-            loading.load_into(network.dim(), When::End, &mut load);
-            load
-        });
-        let result = analysis::equilibrium_under(
-            &network,
-            static_settings(scenario.newton()),
-            &from,
-            load.as_deref(),
-        );
+        crate::interrupt::enter(crate::interrupt::Phase::Static);
+        let result = static_with_breaks(scenario, &mut network, &mut schedule);
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
         summary.wall_seconds = start.elapsed().as_secs_f64();
         let mut state = State::at_rest(&network);
         let error = match result {
@@ -239,7 +239,7 @@ impl<'a> RunSetup<'a> {
                     max: eq.iterations,
                 };
                 state.positions.clone_from(&eq.positions);
-                if !loading.is_empty() {
+                if !network.loading().is_empty() {
                     summary.reactions =
                         Some(ReactionsSummary::of(&network, When::End, &eq.positions));
                 }
@@ -252,12 +252,28 @@ impl<'a> RunSetup<'a> {
                 None
             }
             Err(error) => {
-                summary.status = RunStatus::Failed;
-                summary.error = Some(error.to_string());
-                Some(Failure::Static(error))
+                use crate::solve::NewtonError;
+                let likely_cause = match &error {
+                    EquilibriumError::Newton(NewtonError::Interrupted) => None,
+                    EquilibriumError::Newton(newton) => {
+                        Some(crate::solve::newton::likely_static_cause(newton, &network))
+                    }
+                    EquilibriumError::Setup(_) => None,
+                };
+                summary.status = match likely_cause {
+                    None if matches!(error, EquilibriumError::Newton(_)) => RunStatus::Interrupted,
+                    _ => RunStatus::Failed,
+                };
+                let failure = Failure::Static {
+                    error,
+                    likely_cause,
+                };
+                summary.error = Some(failure.to_string());
+                Some(failure)
             }
         };
         summary.final_state = FinalState::from_state(&state, network.dim());
+        schedule.rewind(&mut network);
         finish(network, summary, Vec::new(), error, out_dir)
     }
 
@@ -266,14 +282,22 @@ impl<'a> RunSetup<'a> {
         let Self {
             scenario,
             out_dir,
-            network,
+            mut network,
+            mut schedule,
             mut summary,
         } = self;
         let grid = scenario.time_grid()?;
         let mut integrator =
             integrator_for(scenario.method(), &network, &scenario.integrator_settings())?;
-        let reference = EnergyReference::before_run(scenario, &network);
-        let writers = Writers::open(scenario, &network, out_dir, &grid, control.resume)?;
+        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        let writers = Writers::open(
+            scenario,
+            &mut network,
+            &mut schedule,
+            out_dir,
+            &grid,
+            control.resume,
+        )?;
         let options = RunOptions {
             every: scenario.output.every,
             max_halvings: scenario.integrator.max_halvings,
@@ -289,15 +313,18 @@ impl<'a> RunSetup<'a> {
         summary.steps_planned = grid.steps();
         output::write_summary(out_dir, &summary).map_err(output_error(out_dir))?;
         let frames_before = writers.frames_before;
+        crate::interrupt::enter(crate::interrupt::Phase::Stepping);
         let (start, mut sinks) = writers.into_sinks();
-        let outcome = simulate::run(
-            &network,
+        let outcome = simulate::run_scheduled(
+            &mut network,
+            &mut schedule,
             integrator.as_mut(),
             start,
             &grid,
             &options,
             &mut sinks,
         );
+        crate::interrupt::enter(crate::interrupt::Phase::Writing);
         let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
         summary.record(
             &outcome,
@@ -305,7 +332,21 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
-        if scenario.method().is_explicit() {
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
+        if !network.loading().is_empty() {
+            let last = &outcome.final_state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &network,
+                When::At(last.time),
+                &last.positions,
+            ));
+        }
+        // The network as it was at t = 0: the stability check, the reference and the
+        // caller see that one.
+        schedule.rewind(&mut network);
+        if scenario.method().is_explicit() && !crate::interrupt::requested() {
             summary.stability_limit = analysis::bounded_spectrum::explicit_check(
                 &network,
                 network.initial_positions(),
@@ -315,22 +356,6 @@ impl<'a> RunSetup<'a> {
         let reference = reference.settle(&network, scenario, &outcome);
         if let Some(history) = energies {
             summary.record_energy(&history, reference.start_energy, reference.equilibrium);
-            if let Some(energy) = summary
-                .energy
-                .as_mut()
-                .filter(|_| !network.loading().is_empty())
-            {
-                energy.external = Some(history.last.external);
-                energy.supports = Some(history.last.supports);
-            }
-        }
-        if !network.loading().is_empty() {
-            let last = &outcome.final_state;
-            summary.reactions = Some(ReactionsSummary::of(
-                &network,
-                When::At(last.time),
-                &last.positions,
-            ));
         }
         finish(
             network,
@@ -342,10 +367,93 @@ impl<'a> RunSetup<'a> {
     }
 }
 
+/// Most rounds of breaking and solving again in a static solve with `break_strain`.
+pub const MAX_STATIC_BREAK_ROUNDS: usize = 100;
+
+/// The static equilibrium from the initial positions. With `break_strain`, the springs
+/// strained past it there break (at `t = 0`) and the equilibrium is found again from
+/// there, until none breaks, or for [`MAX_STATIC_BREAK_ROUNDS`] rounds.
+fn static_with_breaks(
+    scenario: &Scenario,
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+) -> Result<Equilibrium, EquilibriumError> {
+    let settings = static_settings(scenario.newton());
+    // The full load, and each motion at its end (a table's last row).
+    let loading = network.loading();
+    let mut from = network.initial_positions().to_vec();
+    let _ = loading.prescribe(
+        network.dim(),
+        When::End,
+        network.initial_positions(),
+        &mut from,
+        None,
+    );
+    let load = loading.has_loads().then(|| {
+        let mut load = vec![0.0; network.dof_count()];
+        loading.load_into(network.dim(), When::End, &mut load);
+        load
+    });
+    let load = load.as_deref();
+    let mut equilibrium = analysis::equilibrium_under(network, settings, &from, load)?;
+    for _ in 0..MAX_STATIC_BREAK_ROUNDS {
+        let (broke, _) = schedule.break_overstrained(network, 0.0, &equilibrium.positions);
+        if broke == 0 {
+            break;
+        }
+        equilibrium = analysis::equilibrium_under(network, settings, &equilibrium.positions, load)?;
+    }
+    Ok(equilibrium)
+}
+
 fn output_error(out_dir: &Path) -> impl Fn(std::io::Error) -> RunnerError + '_ {
     move |source| RunnerError::Output {
         path: out_dir.to_path_buf(),
         source,
+    }
+}
+
+/// Every check of `scenario` against its `network` that `run` makes before anything is
+/// written, and `check` reports: `[output] nodes` and `plot_nodes` name nodes of the
+/// network (and `plot_nodes` nodes that the frame files hold), and the time grid can
+/// be made. The settings alone are checked by [`Scenario::validate`].
+pub fn check_settings(scenario: &Scenario, network: &Network) -> Result<(), InputError> {
+    check_output_nodes(scenario, network)?;
+    check_plot_nodes(scenario, network)?;
+    if scenario.method() != Method::Static {
+        scenario.time_grid()?;
+    }
+    Ok(())
+}
+
+/// `[output] plot_nodes` must name nodes of the network that the frame files hold.
+fn check_plot_nodes(scenario: &Scenario, network: &Network) -> Result<(), InputError> {
+    let Some(nodes) = &scenario.output.plot_nodes else {
+        return Ok(());
+    };
+    if let Some(&bad) = nodes.iter().find(|&&n| n >= network.node_count()) {
+        return Err(scenario.setting_error(
+            "output.plot_nodes",
+            format!(
+                "node {bad} does not exist: there are {} nodes (0 to {})",
+                network.node_count(),
+                network.node_count() - 1
+            ),
+        ));
+    }
+    let kept = scenario.output.nodes.as_deref();
+    match nodes
+        .iter()
+        .find(|n| kept.is_some_and(|kept| !kept.contains(n)))
+    {
+        Some(&missing) => Err(scenario.setting_error(
+            "output.plot_nodes",
+            format!(
+                "node {missing} is not among [output] nodes, so the frame files will not \
+                 hold it: add it there, or plot another node"
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -369,17 +477,23 @@ fn check_output_nodes(scenario: &Scenario, network: &Network) -> Result<(), Inpu
 
 /// The energy a run is measured against: the total at t = 0 and the static equilibrium,
 /// first tried from the initial positions, then, if that failed, from the run's last state
-/// ([`reference::equilibrium`]).
-struct EnergyReference {
-    start_energy: f64,
+/// ([`reference::equilibrium`]). Shared with [`crate::session`].
+#[derive(Clone)]
+pub(crate) struct EnergyReference {
+    pub(crate) start_energy: f64,
     /// Declare divergence above this total energy (J).
-    ceiling: f64,
+    pub(crate) ceiling: f64,
     /// `None` when `[output] energy = false`.
-    equilibrium: Option<Result<Equilibrium, String>>,
+    pub(crate) equilibrium: Option<Result<Equilibrium, String>>,
 }
 
 impl EnergyReference {
-    fn before_run(scenario: &Scenario, network: &Network) -> Self {
+    pub(crate) fn before_run(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+    ) -> Self {
+        crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
             reference::equilibrium(
@@ -395,9 +509,13 @@ impl EnergyReference {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
             _ => None,
         };
-        let scale = available
+        let mut scale = available
             .filter(|a| *a > 0.0)
             .unwrap_or_else(|| analysis::energy_scale(network, &initial));
+        // Actuators may drive a network that starts with no energy at all.
+        if let Some(actuation) = schedule.actuation() {
+            scale += actuation.energy_scale(network);
+        }
         Self {
             start_energy,
             ceiling: start_energy + DIVERGENCE_FACTOR * scale,
@@ -406,7 +524,15 @@ impl EnergyReference {
     }
 
     /// After the run: retries a failed equilibrium from the last state.
-    fn settle(mut self, network: &Network, scenario: &Scenario, outcome: &RunOutcome) -> Self {
+    pub(crate) fn settle(
+        mut self,
+        network: &Network,
+        scenario: &Scenario,
+        outcome: &RunOutcome,
+    ) -> Self {
+        if crate::interrupt::requested() {
+            return self;
+        }
         if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium(
@@ -423,38 +549,42 @@ impl EnergyReference {
     }
 }
 
-/// The frame, energy and VTK writers of a run, created or (with `--resume`) reopened
-/// after the last complete frame.
-struct Writers<'n> {
+/// The frame, energy, VTK and broken-spring writers of a run, created or (with
+/// `--resume`) reopened after the last complete frame.
+struct Writers {
     start: State,
     start_step: usize,
     frames: FrameWriter,
-    energies: Option<EnergyWriter<'n>>,
-    vtk: Option<VtkWriter<'n>>,
-    reactions: Option<ReactionWriter<'n>>,
+    energies: Option<EnergyWriter>,
+    vtk: Option<VtkWriter>,
+    broken: Option<BrokenWriter>,
+    reactions: Option<ReactionWriter>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
 }
 
 /// What [`simulate::run`] writes into.
-type Sinks<'n> = (
+type Sinks = (
+    (FrameWriter, Option<EnergyWriter>),
     (
-        (FrameWriter, Option<EnergyWriter<'n>>),
-        Option<VtkWriter<'n>>,
+        (Option<VtkWriter>, Option<BrokenWriter>),
+        Option<ReactionWriter>,
     ),
-    Option<ReactionWriter<'n>>,
 );
 
-impl<'n> Writers<'n> {
+impl Writers {
+    /// The writers; a resumed run also puts the springs (actuated rest lengths, breaks)
+    /// back as they were at its last complete frame.
     fn open(
         scenario: &Scenario,
-        network: &'n Network,
+        network: &mut Network,
+        schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
         resume: bool,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            true => Self::resume(scenario, network, out_dir, grid)?,
+            true => Self::resume(scenario, network, schedule, out_dir, grid)?,
             false => None,
         };
         let mut writers = match resumed {
@@ -465,8 +595,8 @@ impl<'n> Writers<'n> {
         if scenario.output.vtk {
             writers.vtk = Some(
                 match writers.start_step {
-                    0 => VtkWriter::create(out_dir, network),
-                    step => VtkWriter::resume(out_dir, network, step, |k| grid.time(k)),
+                    0 => VtkWriter::create(out_dir),
+                    step => VtkWriter::resume(out_dir, step, |k| grid.time(k)),
                 }
                 .map_err(&out_error)?,
             );
@@ -474,12 +604,7 @@ impl<'n> Writers<'n> {
         Ok(writers)
     }
 
-    fn create(
-        scenario: &Scenario,
-        network: &'n Network,
-        out_dir: &Path,
-    ) -> Result<Self, RunnerError> {
-        let damped = scenario.integrator.damping > 0.0;
+    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -490,8 +615,14 @@ impl<'n> Writers<'n> {
         )
         .map_err(&out_error)?;
         let energies = match scenario.output.energy {
-            true => Some(EnergyWriter::create(out_dir, network, damped).map_err(&out_error)?),
+            true => Some(
+                EnergyWriter::create(out_dir, EnergyColumns::of(scenario)).map_err(&out_error)?,
+            ),
             false => None,
+        };
+        let broken = match scenario.break_strain {
+            Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
+            None => None,
         };
         let reactions = match network.loading().is_empty() {
             true => None,
@@ -503,6 +634,7 @@ impl<'n> Writers<'n> {
             frames,
             energies,
             vtk: None,
+            broken,
             reactions,
             resumed_from: None,
             frames_before: 0,
@@ -513,7 +645,8 @@ impl<'n> Writers<'n> {
     /// must lie on this scenario's time grid; `None` when there is none to resume from.
     fn resume(
         scenario: &Scenario,
-        network: &'n Network,
+        network: &mut Network,
+        schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
     ) -> Result<Option<Self>, RunnerError> {
@@ -530,8 +663,15 @@ impl<'n> Writers<'n> {
                     .into(),
             ));
         }
-        let damped = scenario.integrator.damping > 0.0;
-        let energy = scenario.output.energy.then_some(damped);
+        if schedule.is_actuated() && !scenario.output.energy {
+            return Err(refuse(
+                "--resume of a run with actuators needs energy.csv, which holds the \
+                 actuators' work so far: [output] energy = true"
+                    .into(),
+            ));
+        }
+        let columns = EnergyColumns::of(scenario);
+        let energy = scenario.output.energy.then_some(columns);
         let Some(point) = resume::prepare(out_dir, network, energy)? else {
             return Ok(None);
         };
@@ -552,10 +692,22 @@ impl<'n> Writers<'n> {
                 grid.dt()
             )));
         }
+        let mut bytes_cut = point.bytes_cut;
+        let (breaks, broken) = match scenario.break_strain {
+            Some(_) => {
+                let springs = network.springs().len();
+                let (breaks, cut) = read_broken(out_dir, time, springs)?;
+                bytes_cut += cut;
+                let writer = BrokenWriter::append(out_dir, breaks.len());
+                (breaks, Some(writer.map_err(output_error(out_dir))?))
+            }
+            None => (Vec::new(), None),
+        };
+        schedule.resume(network, time, &point.state.positions, breaks);
         let out_error = output_error(out_dir);
         let energies = match &point.energy {
             Some(history) => {
-                Some(EnergyWriter::append(out_dir, network, damped, history).map_err(&out_error)?)
+                Some(EnergyWriter::append(out_dir, columns, history).map_err(&out_error)?)
             }
             None => None,
         };
@@ -569,32 +721,36 @@ impl<'n> Writers<'n> {
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
             vtk: None,
+            broken,
             reactions,
             resumed_from: Some(ResumedFrom {
                 step: step as usize,
                 t: time,
                 frames_kept: point.frames,
-                bytes_cut: point.bytes_cut,
+                bytes_cut,
             }),
             frames_before: point.frames,
         }))
     }
 
-    fn into_sinks(self) -> (State, Sinks<'n>) {
+    fn into_sinks(self) -> (State, Sinks) {
         (
             self.start,
-            (((self.frames, self.energies), self.vtk), self.reactions),
+            (
+                (self.frames, self.energies),
+                ((self.vtk, self.broken), self.reactions),
+            ),
         )
     }
 
     /// Flushes the writers; the files written (`summary.json` comes last, later) and the
     /// energy history.
     fn close(
-        sinks: Sinks<'n>,
+        sinks: Sinks,
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let (((mut frames, mut energies), vtk), mut reactions) = sinks;
+        let ((mut frames, mut energies), ((vtk, broken), mut reactions)) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -610,14 +766,17 @@ impl<'n> Writers<'n> {
         if vtk.is_some() {
             files.push(out_dir.join(PVD_FILE));
         }
-        if let Some(r) = reactions.as_mut() {
-            r.flush().map_err(&out_error)?;
-            files.push(out_dir.join(REACTIONS_FILE));
-        }
         let history = energies.map(|writer| {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if broken.is_some() {
+            files.push(out_dir.join(BROKEN_FILE));
+        }
+        if let Some(r) = reactions.as_mut() {
+            r.flush().map_err(&out_error)?;
+            files.push(out_dir.join(REACTIONS_FILE));
+        }
         Ok((files, history))
     }
 }

@@ -205,11 +205,15 @@ fn soft_nodes(network: &Network) -> Vec<(usize, Vec<f64>)> {
         if network.fixed_nodes()[n] {
             continue;
         }
-        let block = faer::Mat::<f64>::from_fn(dim, dim, |a, b| blocks[n * dim * dim + a * dim + b]);
-        let trace: f64 = (0..dim).map(|a| block[(a, a)]).sum();
+        let own = &blocks[n * dim * dim..][..dim * dim];
+        let trace: f64 = (0..dim).map(|a| own[a * dim + a]).sum();
         if trace == 0.0 {
             continue; // no spring at all: a springless node, warned about by the loader
         }
+        if clearly_stiff(own, dim, trace) {
+            continue; // most nodes: no eigen-solve needed
+        }
+        let block = faer::Mat::<f64>::from_fn(dim, dim, |a, b| own[a * dim + b]);
         let Ok(eigen) = block.self_adjoint_eigen(faer::Side::Lower) else {
             continue;
         };
@@ -219,6 +223,29 @@ fn soft_nodes(network: &Network) -> Vec<(usize, Vec<f64>)> {
         }
     }
     soft
+}
+
+/// Whether the symmetric `dim × dim` block `own` (trace `trace`) has its smallest
+/// eigenvalue clearly above `soft_nodes`' threshold `1e-12 · trace`: a lower bound of it
+/// (2D: the closed form `(a + c)/2 − √(((a − c)/2)² + b²)`; 3D: Gershgorin's
+/// `minᵢ (aᵢᵢ − Σⱼ≠ᵢ |aᵢⱼ|)`) above `1e-10 · trace`, a margin far beyond any rounding,
+/// so the eigen-solve it saves would have found nothing.
+fn clearly_stiff(own: &[f64], dim: usize, trace: f64) -> bool {
+    let lower = if dim == 2 {
+        let (a, b, c) = (own[0], 0.5 * (own[1] + own[2]), own[3]);
+        0.5 * (a + c) - (0.5 * (a - c)).hypot(b)
+    } else {
+        (0..dim)
+            .map(|r| {
+                let off: f64 = (0..dim)
+                    .filter(|&k| k != r)
+                    .map(|k| own[r * dim + k].abs())
+                    .sum();
+                own[r * dim + r] - off
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    lower > 1e-10 * trace
 }
 
 /// [`soft_nodes`] as warnings: one each, or one for all beyond [`LISTED_SOFT_NODES`].
@@ -242,44 +269,84 @@ fn no_stiffness(network: &Network) -> Vec<Warning> {
     }]
 }
 
+/// The parts the springs join nodes into: each node's part (named by its smallest
+/// node), whether the node has a spring, and, by part, whether a fixed node holds it.
+struct Parts {
+    part: Vec<usize>,
+    has_spring: Vec<bool>,
+    held: Vec<bool>,
+    size: Vec<usize>,
+}
+
+impl Parts {
+    fn of(network: &Network) -> Self {
+        let n = network.node_count();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        let mut has_spring = vec![false; n];
+        for s in network.springs() {
+            has_spring[s.i] = true;
+            has_spring[s.j] = true;
+            let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
+            if a != b {
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+        let mut size = vec![0usize; n];
+        let mut held = vec![false; n];
+        let part: Vec<usize> = (0..n).map(|node| root(&mut parent, node)).collect();
+        for (node, &r) in part.iter().enumerate() {
+            size[r] += 1;
+            held[r] |= network.fixed_nodes()[node];
+        }
+        Self {
+            part,
+            has_spring,
+            held,
+            size,
+        }
+    }
+
+    /// The parts with springs, by their smallest node.
+    fn roots(&self) -> Vec<usize> {
+        (0..self.part.len())
+            .filter(|&r| self.part[r] == r && self.has_spring[r])
+            .collect()
+    }
+}
+
+/// The nodes of each part that no fixed node holds (free nodes with no spring are parts
+/// of one node), smallest node first: they have no static equilibrium.
+pub fn unheld_parts(network: &Network) -> Vec<Vec<usize>> {
+    let parts = Parts::of(network);
+    let mut nodes: Vec<Vec<usize>> = vec![Vec::new(); parts.part.len()];
+    for (node, &r) in parts.part.iter().enumerate() {
+        if !parts.held[r] {
+            nodes[r].push(node);
+        }
+    }
+    nodes.retain(|part| !part.is_empty());
+    nodes
+}
+
 /// Disconnected parts and parts that no fixed node holds (nodes with no spring are no
 /// part).
 fn parts(network: &Network) -> Vec<Warning> {
-    let n = network.node_count();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut a: usize) -> usize {
-        while parent[a] != a {
-            parent[a] = parent[parent[a]];
-            a = parent[a];
-        }
-        a
-    }
-    let mut has_spring = vec![false; n];
-    for s in network.springs() {
-        has_spring[s.i] = true;
-        has_spring[s.j] = true;
-        let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
-        if a != b {
-            parent[a.max(b)] = a.min(b);
-        }
-    }
-    let mut size = vec![0usize; n];
-    let mut held = vec![false; n];
-    for node in 0..n {
-        let r = root(&mut parent, node);
-        size[r] += 1;
-        held[r] |= network.fixed_nodes()[node];
-    }
-    let roots: Vec<usize> = (0..n)
-        .filter(|&r| parent[r] == r && has_spring[r])
-        .collect();
+    let parts = Parts::of(network);
+    let roots = parts.roots();
     let mut warnings = Vec::new();
     if roots.len() > 1 {
         warnings.push(Warning::DisconnectedParts {
-            sizes: roots.iter().map(|&r| size[r]).collect(),
+            sizes: roots.iter().map(|&r| parts.size[r]).collect(),
         });
     }
-    let loose: Vec<usize> = roots.iter().copied().filter(|&r| !held[r]).collect();
+    let loose: Vec<usize> = roots.iter().copied().filter(|&r| !parts.held[r]).collect();
     if let Some(&first_node) = loose.first() {
         warnings.push(Warning::UnheldParts {
             count: loose.len(),

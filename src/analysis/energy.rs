@@ -13,6 +13,10 @@ pub struct Energies {
     pub gravity: f64,
     /// Removed by damping since `t = 0`.
     pub dissipated: f64,
+    /// Work the actuators did since `t = 0`.
+    pub actuation: f64,
+    /// Held by springs when they broke, since `t = 0`.
+    pub fracture: f64,
     /// Done on the network by the nodal loads since `t = 0`.
     #[serde(skip_serializing_if = "is_zero")]
     pub external: f64,
@@ -33,21 +37,40 @@ impl Energies {
             elastic: elastic_energy(network, &state.positions),
             gravity: gravity_energy(network, &state.positions),
             dissipated: state.dissipated,
+            actuation: state.actuation,
+            fracture: state.fracture,
             external: state.load_work,
             supports: state.support_work,
         }
     }
 
-    /// `total + dissipated − external − supports` (J): constant in an exact solution, so
-    /// its change is the method's energy error.
+    /// `total + dissipated + fracture − actuation − external − supports` (J): the
+    /// mechanical energy with what left the network added back and what the actuators,
+    /// the loads and the moving supports put in taken out. Every method would keep it at
+    /// its initial value if it were exact; its change is the method's energy error
+    /// (`energy_drift`).
     pub fn balance(&self) -> f64 {
-        self.total() + self.dissipated - self.external - self.supports
+        self.total() + self.dissipated + self.fracture
+            - self.actuation
+            - self.external
+            - self.supports
     }
 
     /// The mechanical energy `kinetic + elastic + gravity` (J).
     pub fn total(&self) -> f64 {
         self.kinetic + self.elastic + self.gravity
     }
+}
+
+/// The mechanical energy of `state` (J) for the time loop's divergence check: `kinetic +
+/// elastic + gravity` as [`Energies::total`], with the elastic energy on rayon's threads
+/// ([`elastic_energy_in_chunks`](crate::physics::assembly::elastic_energy_in_chunks): the
+/// same bits for any thread count, possibly not those of [`Energies::of`] in the last
+/// place). energy.csv keeps [`Energies::of`].
+pub fn total_for_divergence_check(network: &Network, state: &State) -> f64 {
+    kinetic_energy(network, &state.velocities)
+        + crate::physics::assembly::elastic_energy_in_chunks(network, &state.positions)
+        + gravity_energy(network, &state.positions)
 }
 
 /// `½ Σ m v²` (J) for velocities `v` (all DOFs).

@@ -52,7 +52,9 @@ impl InfoReport {
     /// [`Self::of`], with ω_min also on large networks when `full_spectrum`
     /// ([`super::info_with`]).
     pub fn with(scenario: &Scenario, full_spectrum: bool) -> Result<Self, InputError> {
+        crate::interrupt::enter(crate::interrupt::Phase::Reading);
         let loaded = load(scenario)?;
+        crate::interrupt::enter(crate::interrupt::Phase::Spectrum);
         let info = super::info_with(&loaded.network, full_spectrum);
         Ok(Self {
             name: scenario.name.clone(),
@@ -107,6 +109,21 @@ impl fmt::Display for InfoReport {
             spring(info.shortest_spring),
             spring(info.longest_spring)
         )?;
+        if let Some(p) = &info.prestrain {
+            let springs = |n: usize| match n {
+                1 => "1 spring".to_string(),
+                n => format!("{n} springs"),
+            };
+            writeln!(
+                f,
+                "  rest lengths from the springs file: {} start stretched, {} compressed \
+                 (largest ε = {:.6}, spring {})",
+                springs(p.stretched),
+                springs(p.compressed),
+                p.largest.1,
+                p.largest.0
+            )?;
+        }
         writeln!(
             f,
             "  natural frequencies at t = 0 ({}): ω_min = {}, ω_max = {}",

@@ -13,7 +13,7 @@
 mod explicit;
 mod implicit;
 
-pub use explicit::{Explicit, ExplicitScheme};
+pub use explicit::{Explicit, ExplicitScheme, NodeOrder};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
@@ -153,6 +153,12 @@ pub struct State {
     pub load_work: f64,
     /// Work done on the network by the moving supports since `t = 0` (J).
     pub support_work: f64,
+    /// Work the actuators did on the network since `t = 0` (J): the elastic energy their
+    /// changes of rest length added ([`crate::physics::actuators`]).
+    pub actuation: f64,
+    /// Elastic energy the broken springs held when they broke, since `t = 0` (J)
+    /// ([`crate::physics::fracture`]).
+    pub fracture: f64,
 }
 
 impl State {
@@ -165,6 +171,8 @@ impl State {
             dissipated: 0.0,
             load_work: 0.0,
             support_work: 0.0,
+            actuation: 0.0,
+            fracture: 0.0,
         }
     }
 
@@ -210,6 +218,13 @@ pub enum StepError {
     NonFinite,
 }
 
+impl StepError {
+    /// Whether the step stopped because a stop was asked for ([`crate::interrupt`]).
+    pub fn is_interrupt(&self) -> bool {
+        matches!(self, Self::Newton(failure) if failure.error == NewtonError::Interrupted)
+    }
+}
+
 impl From<NewtonError> for StepError {
     fn from(error: NewtonError) -> Self {
         Self::Newton(Box::new(error.into()))
@@ -237,6 +252,15 @@ pub trait Integrator {
     /// methods forget their factorisation ([`NewtonSolver::refactorize_next`](crate::solve::NewtonSolver::refactorize_next)).
     fn frame_kept(&mut self) {}
 
+    /// The network's spring parameters (rest lengths, stiffnesses) changed since the last
+    /// step ([`crate::physics::schedule`]): refresh every packed copy of them, and forget
+    /// what was derived from the old ones (Newmark's and Verlet's acceleration), so that
+    /// the next step sees only the network as it is now.
+    fn springs_changed(&mut self, network: &Network) {
+        let _ = network;
+        self.reset();
+    }
+
     /// Advances `state` by `dt` (s). On error `state` is left as it was.
     fn step(
         &mut self,
@@ -257,12 +281,13 @@ pub enum SetupError {
     NotAnIntegrator,
 }
 
-/// Builds the integrator for `method`.
+/// Builds the integrator for `method`. It is `Send`, so that a caller (the Python
+/// package) may step it with its thread's lock released.
 pub fn integrator_for(
     method: Method,
     network: &Network,
     settings: &IntegratorSettings,
-) -> Result<Box<dyn Integrator>, SetupError> {
+) -> Result<Box<dyn Integrator + Send>, SetupError> {
     let damping = settings.damping;
     Ok(match method {
         Method::ImplicitEuler => {

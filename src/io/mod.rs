@@ -1,5 +1,6 @@
 //! Input and output: the text readers, the scenario file and the result writers.
 
+pub mod broken;
 pub mod folder;
 pub mod loads;
 pub mod lock;
@@ -12,6 +13,7 @@ pub mod text;
 pub mod vtk;
 
 use crate::network::{default_gravity, Network, NetworkError};
+use crate::physics::schedule::SpringSchedule;
 pub use crate::warnings::Warning;
 use scenario::{MassSpec, Scenario};
 use std::fmt;
@@ -134,9 +136,75 @@ impl InputError {
 }
 
 fn open(path: &Path) -> Result<BufReader<File>, InputError> {
-    File::open(path)
-        .map(BufReader::new)
-        .map_err(|source| InputError::io(path, source))
+    open_input(path).map(BufReader::new)
+}
+
+/// Opens the input file `path` for reading; refused unless it is a regular file (a
+/// link to one is fine). A FIFO, a device, a socket or a folder would block forever,
+/// never end, or not be text: the error says which it is. The file is opened without
+/// blocking (`O_NONBLOCK`, which regular files ignore), so a FIFO is refused at once.
+pub fn open_input(path: &Path) -> Result<File, InputError> {
+    // A socket cannot be opened at all: look first (the check after opening closes the
+    // race with a FIFO put there meanwhile).
+    if let Ok(meta) = std::fs::metadata(path) {
+        refuse_special(path, &meta.file_type())?;
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options
+        .open(path)
+        .map_err(|source| InputError::io(path, source))?;
+    let kind = file
+        .metadata()
+        .map_err(|source| InputError::io(path, source))?
+        .file_type();
+    refuse_special(path, &kind)?;
+    Ok(file)
+}
+
+/// `Err` unless `kind` is a regular file's, naming what `path` is.
+fn refuse_special(path: &Path, kind: &std::fs::FileType) -> Result<(), InputError> {
+    if kind.is_file() {
+        return Ok(());
+    }
+    let what = if kind.is_dir() {
+        "a folder"
+    } else {
+        special_file_kind(kind)
+    };
+    Err(InputError::file(
+        path,
+        format!(
+            "it is {what}, not a regular file: springnet reads its input from files (save \
+             the data to a file and give that)"
+        ),
+    ))
+}
+
+#[cfg(unix)]
+fn special_file_kind(kind: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if kind.is_char_device() {
+        "a character device"
+    } else if kind.is_block_device() {
+        "a block device"
+    } else if kind.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_file_kind(_: &std::fs::FileType) -> &'static str {
+    "not a file"
 }
 
 /// Something in the input that is accepted but probably not meant.
@@ -179,6 +247,11 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 /// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
+    // The actuators' springs must exist: `check` and `info` say so too.
+    if !scenario.actuator.is_empty() {
+        crate::physics::actuators::Actuation::new(&scenario.actuator, &network)
+            .map_err(actuator_error(scenario))?;
+    }
     let network = loads::with_loading(scenario, network)?;
     let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
@@ -186,6 +259,24 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     warnings.extend(springless_nodes(scenario, &network, &node_lines));
     warnings.extend(crate::warnings::structural(&network));
     Ok(LoadedNetwork { network, warnings })
+}
+
+/// The spring schedule of `scenario` on its loaded `network` (its `[[actuator]]` tables
+/// and `break_strain`), with the actuated rest lengths set to `l(0)`. An actuator's
+/// spring that does not exist is an error of its key (`actuator[0].springs`).
+pub fn spring_schedule(
+    scenario: &Scenario,
+    network: &mut Network,
+) -> Result<SpringSchedule, InputError> {
+    SpringSchedule::new(network, &scenario.actuator, scenario.break_strain)
+        .map_err(actuator_error(scenario))
+}
+
+/// An actuator's problem as an error of its key (`actuator[0].springs`).
+fn actuator_error(
+    scenario: &Scenario,
+) -> impl Fn(crate::physics::actuators::ActuatorError) -> InputError + '_ {
+    |error| scenario.setting_error(&error.key(), error.to_string())
 }
 
 /// Springs that join the same two nodes as an earlier one (`spring_lines`: each
@@ -457,6 +548,8 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
     // Split the records (and let them go) before the network copies the springs.
     let spring_lines: Vec<usize> = springs.iter().map(|s| s.line).collect();
     let triples: Vec<_> = springs.iter().map(|s| (s.i, s.j, s.stiffness)).collect();
+    // The reader insists on one column count: all rest lengths are given, or none.
+    let rest_lengths: Option<Vec<f64>> = springs.iter().map(|s| s.rest_length).collect();
     drop(springs);
     let network = Network::new(
         nodes.dim,
@@ -466,6 +559,10 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
         &scenario.fixed,
         gravity,
     )
+    .and_then(|network| match &rest_lengths {
+        Some(lengths) => network.with_rest_lengths(lengths),
+        None => Ok(network),
+    })
     .map_err(|error| {
         let message = error.to_string();
         match &error {
@@ -476,6 +573,10 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             | NetworkError::Stiffness { spring, .. } => {
                 InputError::at(&scenario.springs, spring_lines[*spring], None, message)
             }
+            NetworkError::RestLength { spring, .. } => {
+                InputError::at(&scenario.springs, spring_lines[*spring], None, message)
+            }
+            NetworkError::RestLengthCount { .. } => InputError::file(&scenario.springs, message),
             NetworkError::Mass { node, .. } => match &mass_lines {
                 Some((path, lines)) => InputError::at(path, lines[*node], None, message),
                 None => scenario.setting_error("mass", message),
@@ -504,6 +605,6 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             | NetworkError::NonFinitePosition { .. } => InputError::file(&scenario.nodes, message),
         }
     })?;
-    drop(triples);
+    drop((triples, rest_lengths));
     Ok((network, nodes.lines, spring_lines))
 }

@@ -6,10 +6,9 @@
 //! the resumed run repeats the uninterrupted one.
 
 use super::output::{
-    energy_header, header, reactions_header, EnergyHistory, ENERGY_FILE, REACTIONS_FILE,
+    header, reactions_header, EnergyColumns, EnergyHistory, ENERGY_FILE, REACTIONS_FILE,
     TRAJECTORY_FILE, VELOCITY_FILE,
 };
-use crate::analysis::Energies;
 use crate::integrate::State;
 use crate::network::Network;
 use std::fs::File;
@@ -164,15 +163,14 @@ impl Csv {
 }
 
 /// Prepares `dir` to resume a run of `network`: cuts every CSV file to the frames all of
-/// them hold complete, and reads the last one. `energy` is `Some(damped)` when the run
-/// keeps `energy.csv`. `None` when no frame is complete: the run starts over.
+/// them hold complete, and reads the last one. `energy` has the columns of `energy.csv`
+/// when the run keeps it. `None` when no frame is complete: the run starts over.
 pub fn prepare(
     dir: &Path,
     network: &Network,
-    energy: Option<bool>,
+    energy: Option<EnergyColumns>,
 ) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
-    let loaded = !network.loading().is_empty();
     let frames_of = |name: &str, prefix: &str| Csv {
         path: dir.join(name),
         header: header(dim, nodes, prefix),
@@ -180,12 +178,12 @@ pub fn prepare(
     };
     let trajectory = frames_of(TRAJECTORY_FILE, "");
     let velocity = frames_of(VELOCITY_FILE, "v");
-    let energy_csv = energy.map(|damped| Csv {
+    let energy_csv = energy.map(|columns| Csv {
         path: dir.join(ENERGY_FILE),
-        header: energy_header(damped, loaded).into(),
-        columns: 5 + usize::from(damped) + 2 * usize::from(loaded),
+        header: columns.header(),
+        columns: columns.count(),
     });
-    let reactions_csv = loaded.then(|| Csv {
+    let reactions_csv = (!network.loading().is_empty()).then(|| Csv {
         path: dir.join(REACTIONS_FILE),
         header: reactions_header(network),
         columns: 1 + network.loading().support_dofs().len(),
@@ -219,25 +217,18 @@ pub fn prepare(
         check_time(line, v[0]);
     })?;
     let mut history: Option<EnergyHistory> = None;
-    if let Some(csv) = &energy_csv {
+    if let (Some(csv), Some(columns)) = (&energy_csv, energy) {
         bytes_cut += csv.cut_after(rows, |line, v| {
             check_time(line, v[0]);
-            let work = 5 + usize::from(energy == Some(true));
-            let e = Energies {
-                kinetic: v[1],
-                elastic: v[2],
-                gravity: v[3],
-                dissipated: if energy == Some(true) { v[5] } else { 0.0 },
-                external: if loaded { v[work] } else { 0.0 },
-                supports: if loaded { v[work + 1] } else { 0.0 },
-            };
+            let e = columns.energies(v);
             let h = history.get_or_insert(EnergyHistory {
+                columns,
                 first: e,
                 last: e,
                 max_drift: 0.0,
             });
             h.last = e;
-            h.max_drift = h.max_drift.max((e.balance() - h.first.total()).abs());
+            h.max_drift = h.max_drift.max((e.balance() - h.first.balance()).abs());
         })?;
     }
     if let Some(csv) = &reactions_csv {
@@ -261,8 +252,10 @@ pub fn prepare(
             positions,
             velocities,
             dissipated: history.map_or(0.0, |h| h.last.dissipated),
+            actuation: history.map_or(0.0, |h| h.last.actuation),
             load_work: history.map_or(0.0, |h| h.last.external),
             support_work: history.map_or(0.0, |h| h.last.supports),
+            fracture: history.map_or(0.0, |h| h.last.fracture),
         },
         energy: history,
         bytes_cut,
