@@ -6,8 +6,8 @@ use crate::integrate::{integrator_for, Method, SetupError, State};
 use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
     self, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts,
-    OutputFormat, ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY,
-    VELOCITY_FILE, VELOCITY_NPY,
+    OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE,
+    REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -15,6 +15,7 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::loads::When;
 use crate::physics::schedule::SpringSchedule;
 use crate::plural::count;
 use crate::reference;
@@ -241,6 +242,10 @@ impl<'a> RunSetup<'a> {
                     max: eq.iterations,
                 };
                 state.positions.clone_from(&eq.positions);
+                if !network.loading().is_empty() {
+                    summary.reactions =
+                        Some(ReactionsSummary::of(&network, When::End, &eq.positions));
+                }
                 summary.equilibrium = Some(EquilibriumSummary {
                     residual_norm: eq.residual_norm,
                     iterations: eq.iterations,
@@ -333,6 +338,14 @@ impl<'a> RunSetup<'a> {
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
+        if !network.loading().is_empty() {
+            let last = &outcome.final_state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &network,
+                When::At(last.time),
+                &last.positions,
+            ));
+        }
         // The network as it was at t = 0: the stability check, the reference and the
         // caller see that one.
         schedule.rewind(&mut network);
@@ -369,13 +382,29 @@ fn static_with_breaks(
     schedule: &mut SpringSchedule,
 ) -> Result<Equilibrium, EquilibriumError> {
     let settings = static_settings(network, scenario.newton());
-    let mut equilibrium = analysis::equilibrium(network, settings, network.initial_positions())?;
+    // The full load, and each motion at its end (a table's last row).
+    let loading = network.loading();
+    let mut from = network.initial_positions().to_vec();
+    let _ = loading.prescribe(
+        network.dim(),
+        When::End,
+        network.initial_positions(),
+        &mut from,
+        None,
+    );
+    let load = loading.has_loads().then(|| {
+        let mut load = vec![0.0; network.dof_count()];
+        loading.load_into(network.dim(), When::End, &mut load);
+        load
+    });
+    let load = load.as_deref();
+    let mut equilibrium = analysis::equilibrium_under(network, settings, &from, load)?;
     for _ in 0..MAX_STATIC_BREAK_ROUNDS {
         let (broke, _) = schedule.break_overstrained(network, 0.0, &equilibrium.positions);
         if broke == 0 {
             break;
         }
-        equilibrium = analysis::equilibrium(network, settings, &equilibrium.positions)?;
+        equilibrium = analysis::equilibrium_under(network, settings, &equilibrium.positions, load)?;
     }
     Ok(equilibrium)
 }
@@ -532,6 +561,7 @@ struct Writers {
     energies: Option<EnergyWriter>,
     vtk: Option<VtkWriter>,
     broken: Option<BrokenWriter>,
+    reactions: Option<ReactionWriter>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
 }
@@ -539,7 +569,10 @@ struct Writers {
 /// What [`simulate::run`] writes into.
 type Sinks = (
     (FrameWriter, Option<EnergyWriter>),
-    (Option<VtkWriter>, Option<BrokenWriter>),
+    (
+        (Option<VtkWriter>, Option<BrokenWriter>),
+        Option<ReactionWriter>,
+    ),
 );
 
 impl Writers {
@@ -594,6 +627,10 @@ impl Writers {
             Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
             None => None,
         };
+        let reactions = match network.loading().is_empty() {
+            true => None,
+            false => Some(ReactionWriter::create(out_dir, network).map_err(&out_error)?),
+        };
         Ok(Self {
             start: State::initial(network),
             start_step: 0,
@@ -601,6 +638,7 @@ impl Writers {
             energies,
             vtk: None,
             broken,
+            reactions,
             resumed_from: None,
             frames_before: 0,
         })
@@ -676,6 +714,10 @@ impl Writers {
             }
             None => None,
         };
+        let reactions = match network.loading().is_empty() {
+            true => None,
+            false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
+        };
         Ok(Some(Self {
             start: point.state,
             start_step: step as usize,
@@ -683,6 +725,7 @@ impl Writers {
             energies,
             vtk: None,
             broken,
+            reactions,
             resumed_from: Some(ResumedFrom {
                 step: step as usize,
                 t: time,
@@ -696,7 +739,10 @@ impl Writers {
     fn into_sinks(self) -> (State, Sinks) {
         (
             self.start,
-            ((self.frames, self.energies), (self.vtk, self.broken)),
+            (
+                (self.frames, self.energies),
+                ((self.vtk, self.broken), self.reactions),
+            ),
         )
     }
 
@@ -707,7 +753,7 @@ impl Writers {
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), (vtk, broken)) = sinks;
+        let ((mut frames, mut energies), ((vtk, broken), mut reactions)) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -729,6 +775,10 @@ impl Writers {
         });
         if broken.is_some() {
             files.push(out_dir.join(BROKEN_FILE));
+        }
+        if let Some(r) = reactions.as_mut() {
+            r.flush().map_err(&out_error)?;
+            files.push(out_dir.join(REACTIONS_FILE));
         }
         Ok((files, history))
     }
@@ -823,6 +873,15 @@ impl std::fmt::Display for ScenarioRun {
                     .unwrap_or(f64::NAN),
                 drift
             )?;
+        }
+        if let (None, Some(drift), Some(e)) = (s.energy_lost_fraction, s.energy_drift, &s.energy) {
+            if let (Some(external), Some(supports)) = (e.external, e.supports) {
+                writeln!(
+                    f,
+                    "  energy: loads did {external:.6} J, moving supports {supports:.6} J; \
+                     balance drift {drift:+.3e}"
+                )?;
+            }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
             writeln!(

@@ -638,7 +638,9 @@ fn run_steps(
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
                 // The actuators' work is energy put in, not a divergence.
                 let energy = analysis::total_for_divergence_check(springs.network(), state)
-                    - state.actuation;
+                    - state.actuation
+                    // So is what the loads and the moving supports put in.
+                    - (state.load_work + state.support_work);
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
                         let _ = tally.keep(sink, springs, k, state);

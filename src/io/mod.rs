@@ -2,6 +2,7 @@
 
 pub mod broken;
 pub mod folder;
+pub mod loads;
 pub mod lock;
 pub mod output;
 pub mod results;
@@ -251,6 +252,7 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
         crate::physics::actuators::Actuation::new(&scenario.actuator, &network)
             .map_err(actuator_error(scenario))?;
     }
+    let network = loads::with_loading(scenario, network)?;
     let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
     warnings.append(&mut velocity_warnings);
@@ -593,6 +595,9 @@ fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), Input
             NetworkError::VelocitiesLength { .. } | NetworkError::NonFiniteVelocity { .. } => {
                 scenario.setting_error("velocity", message)
             }
+            NetworkError::LoadNodeOutOfRange { .. }
+            | NetworkError::MotionNodeOutOfRange { .. }
+            | NetworkError::MotionOverlap { .. } => scenario.setting_error("motion", message),
             NetworkError::Gravity { .. } => scenario.setting_error("gravity", message),
             NetworkError::Dimension(_)
             | NetworkError::NoNodes

@@ -441,6 +441,9 @@ pub struct EnergyWriter {
 pub struct EnergyColumns {
     /// `dissipated`: the energy removed by damping (J).
     pub dissipated: bool,
+    /// `external` and `supports`: the work the nodal loads and the moving supports did
+    /// (J), with `[[load]]` or `[[motion]]`.
+    pub work: bool,
     /// `actuation`: the work the actuators did (J).
     pub actuation: bool,
     /// `fracture`: the elastic energy broken springs held when they broke (J).
@@ -452,15 +455,18 @@ impl EnergyColumns {
     pub fn of(scenario: &Scenario) -> Self {
         Self {
             dissipated: scenario.integrator.damping > 0.0,
+            work: !(scenario.load.is_empty() && scenario.motion.is_empty()),
             actuation: !scenario.actuator.is_empty(),
             fracture: scenario.break_strain.is_some(),
         }
     }
 
     /// The optional columns in file order, each with whether it is written.
-    fn optional(&self) -> [(&'static str, bool); 3] {
+    fn optional(&self) -> [(&'static str, bool); 5] {
         [
             ("dissipated", self.dissipated),
+            ("external", self.work),
+            ("supports", self.work),
             ("actuation", self.actuation),
             ("fracture", self.fracture),
         ]
@@ -483,7 +489,13 @@ impl EnergyColumns {
 
     /// The values of a row after `t`, in the header's order (J).
     pub fn values(&self, e: &Energies) -> impl Iterator<Item = f64> {
-        let optional = [e.dissipated, e.actuation, e.fracture];
+        let optional = [
+            e.dissipated,
+            e.external,
+            e.supports,
+            e.actuation,
+            e.fracture,
+        ];
         let on = self.optional().map(|(_, on)| on);
         [e.kinetic, e.elastic, e.gravity, e.total()]
             .into_iter()
@@ -504,6 +516,8 @@ impl EnergyColumns {
             elastic: row[2],
             gravity: row[3],
             dissipated: take(self.dissipated),
+            external: take(self.work),
+            supports: take(self.work),
             actuation: take(self.actuation),
             fracture: take(self.fracture),
         }
@@ -577,6 +591,142 @@ impl FrameSink for EnergyWriter {
 impl Drop for EnergyWriter {
     fn drop(&mut self) {
         let _ = self.flush();
+    }
+}
+
+/// Name of the reaction forces file.
+pub const REACTIONS_FILE: &str = "reactions.csv";
+
+/// The columns of `reactions.csv`: `t`, then `rx0, ry0, …` for each prescribed DOF in
+/// DOF order (named by axis and node).
+pub fn reactions_header(network: &Network) -> String {
+    let dim = network.dim();
+    let mut header = String::from("t");
+    for &dof in network.loading().support_dofs() {
+        header.push_str(&format!(",r{}{}", ["x", "y", "z"][dof % dim], dof / dim));
+    }
+    header
+}
+
+/// Streams the reaction forces at the prescribed DOFs of kept frames to
+/// `reactions.csv` ([`crate::physics::loads`]: `R = ∇E(x) − f_ext(t)`, N).
+#[derive(Debug)]
+pub struct ReactionWriter {
+    file: CsvFile,
+    reactions: Vec<f64>,
+    clock: FlushClock,
+    frame_flushes: usize,
+}
+
+impl ReactionWriter {
+    /// Creates `dir/reactions.csv` for `network`.
+    pub fn create(dir: &Path, network: &Network) -> io::Result<Self> {
+        let file = CsvFile::create(&dir.join(REACTIONS_FILE), &reactions_header(network))?;
+        Ok(Self::with(network, file))
+    }
+
+    /// Opens `dir/reactions.csv` to append to.
+    pub fn append(dir: &Path, network: &Network) -> io::Result<Self> {
+        Ok(Self::with(
+            network,
+            CsvFile::append(&dir.join(REACTIONS_FILE))?,
+        ))
+    }
+
+    fn with(network: &Network, file: CsvFile) -> Self {
+        Self {
+            file,
+            reactions: vec![0.0; network.loading().support_dofs().len()],
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Flushes the file.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
+        self.file.flush()
+    }
+}
+
+impl FrameSink for ReactionWriter {
+    fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
+        let (state, network) = (frame.state, frame.network);
+        network.loading().reactions_into(
+            network,
+            crate::physics::loads::When::At(state.time),
+            &state.positions,
+            &mut self.reactions,
+        );
+        self.file.format(state.time, self.reactions.iter().copied());
+        if !self.file.fits() {
+            self.flush()?;
+        }
+        self.file.push()?;
+        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
+            self.flush()?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for ReactionWriter {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+/// The reaction forces at the end of a run, in `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ReactionsSummary {
+    /// The time (s); absent for `static`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t: Option<f64>,
+    /// The reaction at each prescribed DOF, in DOF order.
+    pub forces: Vec<ReactionForce>,
+    /// Their sum along each axis (N).
+    pub sum: Vec<f64>,
+}
+
+/// One reaction force.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ReactionForce {
+    /// The node (0-based).
+    pub node: usize,
+    /// The axis: `x`, `y` or `z`.
+    pub dof: String,
+    /// The force the support exerts on the network along it (N).
+    pub force: f64,
+}
+
+impl ReactionsSummary {
+    /// The reactions of `network` at positions `x` and `when`.
+    pub fn of(network: &Network, when: crate::physics::loads::When, x: &[f64]) -> Self {
+        let loading = network.loading();
+        let dim = network.dim();
+        let mut forces = vec![0.0; loading.support_dofs().len()];
+        loading.reactions_into(network, when, x, &mut forces);
+        let mut sum = vec![0.0; dim];
+        for (&dof, &force) in loading.support_dofs().iter().zip(&forces) {
+            sum[dof % dim] += force;
+        }
+        Self {
+            t: match when {
+                crate::physics::loads::When::At(t) => Some(t),
+                crate::physics::loads::When::End => None,
+            },
+            forces: loading
+                .support_dofs()
+                .iter()
+                .zip(forces)
+                .map(|(&dof, force)| ReactionForce {
+                    node: dof / dim,
+                    dof: ["x", "y", "z"][dof % dim].into(),
+                    force,
+                })
+                .collect(),
+            sum,
+        }
     }
 }
 
@@ -742,6 +892,9 @@ pub struct Summary {
     /// The equilibrium (`static`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub equilibrium: Option<EquilibriumSummary>,
+    /// The reaction forces at the end (runs with `[[load]]` or `[[motion]]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reactions: Option<ReactionsSummary>,
     /// Steps that needed halving (time integrators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub halving: Option<HalvingSummary>,
@@ -792,6 +945,12 @@ pub struct EnergySummary {
     pub last: f64,
     /// Removed by damping by the last frame.
     pub dissipated: f64,
+    /// Work done by the loads by the last frame (runs with loads or motion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<f64>,
+    /// Work done by the moving supports by the last frame (runs with loads or motion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supports: Option<f64>,
     /// Work the actuators did by the last frame (runs with actuators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuation: Option<f64>,
@@ -887,6 +1046,7 @@ impl Summary {
             energy: None,
             stability_limit: None,
             equilibrium: None,
+            reactions: None,
             halving: None,
             broken: scenario.break_strain.map(|_| Vec::new()),
             warnings: Vec::new(),
@@ -947,16 +1107,27 @@ impl Summary {
             _ => None,
         }
         .filter(|a| *a > 0.0);
-        let relative = |x: f64| available.map(|a| x / a);
+        // Loads and moving supports put energy in: the drift is then measured against
+        // that work where it is larger, and "lost" means nothing.
+        let work = last.external.abs() + last.supports.abs();
+        let scale = match work > 0.0 {
+            true => Some(available.map_or(work, |a| a.max(work))),
+            false => available,
+        };
+        let relative = |x: f64| scale.map(|a| x / a);
         self.energy_drift = relative(last.balance() - first.balance());
         // What the actuators put in was available too; what broke away was not lost by
         // the method.
-        self.energy_lost_fraction =
-            relative(first.total() - last.total() + last.actuation - last.fracture);
+        self.energy_lost_fraction = match work > 0.0 {
+            true => None,
+            false => relative(first.total() - last.total() + last.actuation - last.fracture),
+        };
         self.energy = Some(EnergySummary {
             initial: first.total(),
             last: last.total(),
             dissipated: last.dissipated,
+            external: history.columns.work.then_some(last.external),
+            supports: history.columns.work.then_some(last.supports),
             actuation: history.columns.actuation.then_some(last.actuation),
             fracture: history.columns.fracture.then_some(last.fracture),
             equilibrium: match &equilibrium {

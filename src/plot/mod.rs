@@ -23,6 +23,7 @@
 
 mod animate;
 mod chart;
+mod force_displacement;
 mod overlay;
 mod shape;
 
@@ -420,6 +421,7 @@ fn draw_results(
         let chart = energy_chart(&record, &table, &mut report)?;
         report.files.extend(save(&chart, &dir, "energy")?);
     }
+    force_displacement::draw(out_dir, network, &record, &dir, &mut report)?;
     Ok(report)
 }
 
@@ -452,6 +454,7 @@ pub(crate) fn is_plot_file(name: &str) -> bool {
         || stem == "shape_equilibrium"
         || stem == "y_free_nodes"
         || stem == "energy"
+        || stem == "force_displacement"
 }
 
 /// A static run: `shape_t0` (the initial shape) and `shape_equilibrium`, on shared axes.
