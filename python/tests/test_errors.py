@@ -72,7 +72,7 @@ CHILD = textwrap.dedent(
     sim = sn.Simulation(net, dt=1e-3)
     print("ready", flush=True)
     try:
-        sim.run(t_end=1e4)
+        sim.run(t_end=1e4, every=50)  # 10^7 steps: only Ctrl-C ends it
         print(json.dumps({"interrupted": False}))
     except KeyboardInterrupt as e:
         t_stop, kept = sim.t, len(e.result.t)
