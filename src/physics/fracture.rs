@@ -197,9 +197,15 @@ mod tests {
         let n = 21;
         let x0: Vec<f64> = (0..n).flat_map(|k| [k as f64, 0.0]).collect();
         let springs: Vec<(usize, usize, f64)> = (0..n - 1).map(|k| (k, k + 1, 10.0)).collect();
-        let network =
-            Network::new(2, x0.clone(), &springs, vec![1.0; n], &[0], default_gravity(2))
-                .unwrap();
+        let network = Network::new(
+            2,
+            x0.clone(),
+            &springs,
+            vec![1.0; n],
+            &[0],
+            default_gravity(2),
+        )
+        .unwrap();
         let (mut every, mut skipping) = (network.clone(), network);
         let (mut a, mut b) = (Fracture::new(0.05), Fracture::new(0.05));
         let mut skipped = 0;
