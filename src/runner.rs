@@ -3,10 +3,11 @@
 
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_for, Method, SetupError, State};
+use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat,
-    ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
-    VELOCITY_NPY,
+    self, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts,
+    OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE,
+    REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -14,6 +15,9 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::loads::When;
+use crate::physics::schedule::SpringSchedule;
+use crate::plural::count;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
 use crate::solve::{LinearSolveError, NewtonSettings};
@@ -22,10 +26,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use thiserror::Error;
 
-/// A static solve converges to at most this residual (N), or to its rounding floor:
-/// one solve is cheap, and its energy is the reference of every energy fraction.
-pub const STATIC_TOLERANCE: f64 = 1e-10;
-/// A static solve may take at least this many (Levenberg-damped) iterations.
+/// A static solve may take at least this many iterations.
 pub const STATIC_MIN_ITERATIONS: usize = 200;
 
 /// Why a run could not start, or could not record its result.
@@ -115,11 +116,16 @@ pub struct ScenarioRun {
     pub error: Option<Failure>,
 }
 
-/// The Newton settings of a static solve: the scenario's, tightened to
-/// [`STATIC_TOLERANCE`] and allowed [`STATIC_MIN_ITERATIONS`].
-pub fn static_settings(newton: NewtonSettings) -> NewtonSettings {
+/// The Newton settings of a static solve of `network`: the scenario's, tightened to
+/// [`reference::RELATIVE_TOLERANCE`] of the network's [`reference::force_scale`] where
+/// that is smaller (one solve is cheap), and allowed [`STATIC_MIN_ITERATIONS`]. A
+/// tolerance relative to the forces can be met where a fixed one cannot: a 100 × 100
+/// sheet's residual stalls near 1e-9 N, in rounding, against its 97 kN weight.
+pub fn static_settings(network: &Network, newton: NewtonSettings) -> NewtonSettings {
     NewtonSettings {
-        tolerance: newton.tolerance.min(STATIC_TOLERANCE),
+        tolerance: newton
+            .tolerance
+            .min(reference::RELATIVE_TOLERANCE * reference::force_scale(network)),
         max_iterations: newton.max_iterations.max(STATIC_MIN_ITERATIONS),
         ..newton
     }
@@ -163,6 +169,8 @@ struct RunSetup<'a> {
     scenario: &'a Scenario,
     out_dir: &'a Path,
     network: Network,
+    /// The actuators and the break strain, with the network's rest lengths at `t = 0`.
+    schedule: SpringSchedule,
     summary: Summary,
 }
 
@@ -174,7 +182,8 @@ impl<'a> RunSetup<'a> {
     ) -> Result<Self, RunnerError> {
         crate::interrupt::enter(crate::interrupt::Phase::Reading);
         scenario.validate()?;
-        let loaded = load(scenario)?;
+        let mut loaded = load(scenario)?;
+        let schedule = crate::io::spring_schedule(scenario, &mut loaded.network)?;
         crate::limits::check_run(scenario, &loaded.network, out_dir)?;
         if let Some(tell) = control.on_warning {
             loaded.warnings.iter().for_each(tell);
@@ -192,7 +201,7 @@ impl<'a> RunSetup<'a> {
         std::fs::create_dir_all(out_dir).map_err(output_error(out_dir))?;
         run_dir::write_resolved(out_dir, scenario).map_err(output_error(out_dir))?;
         let tolerance = match scenario.method() {
-            Method::Static => static_settings(scenario.newton()).tolerance,
+            Method::Static => static_settings(&loaded.network, scenario.newton()).tolerance,
             _ => scenario.integrator.tolerance,
         };
         let mut summary = Summary::start(scenario, &loaded.network, tolerance);
@@ -203,6 +212,7 @@ impl<'a> RunSetup<'a> {
             scenario,
             out_dir,
             network: loaded.network,
+            schedule,
             summary,
         })
     }
@@ -212,16 +222,16 @@ impl<'a> RunSetup<'a> {
         let Self {
             scenario,
             out_dir,
-            network,
+            mut network,
+            mut schedule,
             mut summary,
         } = self;
         let start = Instant::now();
         crate::interrupt::enter(crate::interrupt::Phase::Static);
-        let result = analysis::equilibrium(
-            &network,
-            static_settings(scenario.newton()),
-            network.initial_positions(),
-        );
+        let result = static_with_breaks(scenario, &mut network, &mut schedule);
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
         summary.wall_seconds = start.elapsed().as_secs_f64();
         let mut state = State::at_rest(&network);
         let error = match result {
@@ -232,6 +242,10 @@ impl<'a> RunSetup<'a> {
                     max: eq.iterations,
                 };
                 state.positions.clone_from(&eq.positions);
+                if !network.loading().is_empty() {
+                    summary.reactions =
+                        Some(ReactionsSummary::of(&network, When::End, &eq.positions));
+                }
                 summary.equilibrium = Some(EquilibriumSummary {
                     residual_norm: eq.residual_norm,
                     iterations: eq.iterations,
@@ -262,6 +276,7 @@ impl<'a> RunSetup<'a> {
             }
         };
         summary.final_state = FinalState::from_state(&state, network.dim());
+        schedule.rewind(&mut network);
         finish(network, summary, Vec::new(), error, out_dir)
     }
 
@@ -270,14 +285,22 @@ impl<'a> RunSetup<'a> {
         let Self {
             scenario,
             out_dir,
-            network,
+            mut network,
+            mut schedule,
             mut summary,
         } = self;
         let grid = scenario.time_grid()?;
         let mut integrator =
             integrator_for(scenario.method(), &network, &scenario.integrator_settings())?;
-        let reference = EnergyReference::before_run(scenario, &network);
-        let writers = Writers::open(scenario, &network, out_dir, &grid, control.resume)?;
+        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        let writers = Writers::open(
+            scenario,
+            &mut network,
+            &mut schedule,
+            out_dir,
+            &grid,
+            control.resume,
+        )?;
         let options = RunOptions {
             every: scenario.output.every,
             max_halvings: scenario.integrator.max_halvings,
@@ -295,8 +318,9 @@ impl<'a> RunSetup<'a> {
         let frames_before = writers.frames_before;
         crate::interrupt::enter(crate::interrupt::Phase::Stepping);
         let (start, mut sinks) = writers.into_sinks();
-        let outcome = simulate::run(
-            &network,
+        let outcome = simulate::run_scheduled(
+            &mut network,
+            &mut schedule,
             integrator.as_mut(),
             start,
             &grid,
@@ -311,6 +335,20 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
+        if !network.loading().is_empty() {
+            let last = &outcome.final_state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &network,
+                When::At(last.time),
+                &last.positions,
+            ));
+        }
+        // The network as it was at t = 0: the stability check, the reference and the
+        // caller see that one.
+        schedule.rewind(&mut network);
         if scenario.method().is_explicit() && !crate::interrupt::requested() {
             summary.stability_limit = analysis::bounded_spectrum::explicit_check(
                 &network,
@@ -330,6 +368,45 @@ impl<'a> RunSetup<'a> {
             out_dir,
         )
     }
+}
+
+/// Most rounds of breaking and solving again in a static solve with `break_strain`.
+pub const MAX_STATIC_BREAK_ROUNDS: usize = 100;
+
+/// The static equilibrium from the initial positions. With `break_strain`, the springs
+/// strained past it there break (at `t = 0`) and the equilibrium is found again from
+/// there, until none breaks, or for [`MAX_STATIC_BREAK_ROUNDS`] rounds.
+fn static_with_breaks(
+    scenario: &Scenario,
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+) -> Result<Equilibrium, EquilibriumError> {
+    let settings = static_settings(network, scenario.newton());
+    // The full load, and each motion at its end (a table's last row).
+    let loading = network.loading();
+    let mut from = network.initial_positions().to_vec();
+    let _ = loading.prescribe(
+        network.dim(),
+        When::End,
+        network.initial_positions(),
+        &mut from,
+        None,
+    );
+    let load = loading.has_loads().then(|| {
+        let mut load = vec![0.0; network.dof_count()];
+        loading.load_into(network.dim(), When::End, &mut load);
+        load
+    });
+    let load = load.as_deref();
+    let mut equilibrium = analysis::equilibrium_under(network, settings, &from, load)?;
+    for _ in 0..MAX_STATIC_BREAK_ROUNDS {
+        let (broke, _) = schedule.break_overstrained(network, 0.0, &equilibrium.positions);
+        if broke == 0 {
+            break;
+        }
+        equilibrium = analysis::equilibrium_under(network, settings, &equilibrium.positions, load)?;
+    }
+    Ok(equilibrium)
 }
 
 fn output_error(out_dir: &Path) -> impl Fn(std::io::Error) -> RunnerError + '_ {
@@ -414,7 +491,11 @@ pub(crate) struct EnergyReference {
 }
 
 impl EnergyReference {
-    pub(crate) fn before_run(scenario: &Scenario, network: &Network) -> Self {
+    pub(crate) fn before_run(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+    ) -> Self {
         crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
@@ -431,9 +512,13 @@ impl EnergyReference {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
             _ => None,
         };
-        let scale = available
+        let mut scale = available
             .filter(|a| *a > 0.0)
             .unwrap_or_else(|| analysis::energy_scale(network, &initial));
+        // Actuators may drive a network that starts with no energy at all.
+        if let Some(actuation) = schedule.actuation() {
+            scale += actuation.energy_scale(network);
+        }
         Self {
             start_energy,
             ceiling: start_energy + DIVERGENCE_FACTOR * scale,
@@ -467,34 +552,42 @@ impl EnergyReference {
     }
 }
 
-/// The frame, energy and VTK writers of a run, created or (with `--resume`) reopened
-/// after the last complete frame.
-struct Writers<'n> {
+/// The frame, energy, VTK and broken-spring writers of a run, created or (with
+/// `--resume`) reopened after the last complete frame.
+struct Writers {
     start: State,
     start_step: usize,
     frames: FrameWriter,
-    energies: Option<EnergyWriter<'n>>,
-    vtk: Option<VtkWriter<'n>>,
+    energies: Option<EnergyWriter>,
+    vtk: Option<VtkWriter>,
+    broken: Option<BrokenWriter>,
+    reactions: Option<ReactionWriter>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
 }
 
 /// What [`simulate::run`] writes into.
-type Sinks<'n> = (
-    (FrameWriter, Option<EnergyWriter<'n>>),
-    Option<VtkWriter<'n>>,
+type Sinks = (
+    (FrameWriter, Option<EnergyWriter>),
+    (
+        (Option<VtkWriter>, Option<BrokenWriter>),
+        Option<ReactionWriter>,
+    ),
 );
 
-impl<'n> Writers<'n> {
+impl Writers {
+    /// The writers; a resumed run also puts the springs (actuated rest lengths, breaks)
+    /// back as they were at its last complete frame.
     fn open(
         scenario: &Scenario,
-        network: &'n Network,
+        network: &mut Network,
+        schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
         resume: bool,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            true => Self::resume(scenario, network, out_dir, grid)?,
+            true => Self::resume(scenario, network, schedule, out_dir, grid)?,
             false => None,
         };
         let mut writers = match resumed {
@@ -505,8 +598,8 @@ impl<'n> Writers<'n> {
         if scenario.output.vtk {
             writers.vtk = Some(
                 match writers.start_step {
-                    0 => VtkWriter::create(out_dir, network),
-                    step => VtkWriter::resume(out_dir, network, step, |k| grid.time(k)),
+                    0 => VtkWriter::create(out_dir),
+                    step => VtkWriter::resume(out_dir, step, |k| grid.time(k)),
                 }
                 .map_err(&out_error)?,
             );
@@ -514,12 +607,7 @@ impl<'n> Writers<'n> {
         Ok(writers)
     }
 
-    fn create(
-        scenario: &Scenario,
-        network: &'n Network,
-        out_dir: &Path,
-    ) -> Result<Self, RunnerError> {
-        let damped = scenario.integrator.damping > 0.0;
+    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -530,8 +618,18 @@ impl<'n> Writers<'n> {
         )
         .map_err(&out_error)?;
         let energies = match scenario.output.energy {
-            true => Some(EnergyWriter::create(out_dir, network, damped).map_err(&out_error)?),
+            true => Some(
+                EnergyWriter::create(out_dir, EnergyColumns::of(scenario)).map_err(&out_error)?,
+            ),
             false => None,
+        };
+        let broken = match scenario.break_strain {
+            Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
+            None => None,
+        };
+        let reactions = match network.loading().is_empty() {
+            true => None,
+            false => Some(ReactionWriter::create(out_dir, network).map_err(&out_error)?),
         };
         Ok(Self {
             start: State::initial(network),
@@ -539,6 +637,8 @@ impl<'n> Writers<'n> {
             frames,
             energies,
             vtk: None,
+            broken,
+            reactions,
             resumed_from: None,
             frames_before: 0,
         })
@@ -548,7 +648,8 @@ impl<'n> Writers<'n> {
     /// must lie on this scenario's time grid; `None` when there is none to resume from.
     fn resume(
         scenario: &Scenario,
-        network: &'n Network,
+        network: &mut Network,
+        schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
     ) -> Result<Option<Self>, RunnerError> {
@@ -565,8 +666,15 @@ impl<'n> Writers<'n> {
                     .into(),
             ));
         }
-        let damped = scenario.integrator.damping > 0.0;
-        let energy = scenario.output.energy.then_some(damped);
+        if schedule.is_actuated() && !scenario.output.energy {
+            return Err(refuse(
+                "--resume of a run with actuators needs energy.csv, which holds the \
+                 actuators' work so far: [output] energy = true"
+                    .into(),
+            ));
+        }
+        let columns = EnergyColumns::of(scenario);
+        let energy = scenario.output.energy.then_some(columns);
         let Some(point) = resume::prepare(out_dir, network, energy)? else {
             return Ok(None);
         };
@@ -587,12 +695,28 @@ impl<'n> Writers<'n> {
                 grid.dt()
             )));
         }
+        let mut bytes_cut = point.bytes_cut;
+        let (breaks, broken) = match scenario.break_strain {
+            Some(_) => {
+                let springs = network.springs().len();
+                let (breaks, cut) = read_broken(out_dir, time, springs)?;
+                bytes_cut += cut;
+                let writer = BrokenWriter::append(out_dir, breaks.len());
+                (breaks, Some(writer.map_err(output_error(out_dir))?))
+            }
+            None => (Vec::new(), None),
+        };
+        schedule.resume(network, time, &point.state.positions, breaks);
         let out_error = output_error(out_dir);
         let energies = match &point.energy {
             Some(history) => {
-                Some(EnergyWriter::append(out_dir, network, damped, history).map_err(&out_error)?)
+                Some(EnergyWriter::append(out_dir, columns, history).map_err(&out_error)?)
             }
             None => None,
+        };
+        let reactions = match network.loading().is_empty() {
+            true => None,
+            false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
         };
         Ok(Some(Self {
             start: point.state,
@@ -600,28 +724,36 @@ impl<'n> Writers<'n> {
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
             vtk: None,
+            broken,
+            reactions,
             resumed_from: Some(ResumedFrom {
                 step: step as usize,
                 t: time,
                 frames_kept: point.frames,
-                bytes_cut: point.bytes_cut,
+                bytes_cut,
             }),
             frames_before: point.frames,
         }))
     }
 
-    fn into_sinks(self) -> (State, Sinks<'n>) {
-        (self.start, ((self.frames, self.energies), self.vtk))
+    fn into_sinks(self) -> (State, Sinks) {
+        (
+            self.start,
+            (
+                (self.frames, self.energies),
+                ((self.vtk, self.broken), self.reactions),
+            ),
+        )
     }
 
     /// Flushes the writers; the files written (`summary.json` comes last, later) and the
     /// energy history.
     fn close(
-        sinks: Sinks<'n>,
+        sinks: Sinks,
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), vtk) = sinks;
+        let ((mut frames, mut energies), ((vtk, broken), mut reactions)) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -641,6 +773,13 @@ impl<'n> Writers<'n> {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if broken.is_some() {
+            files.push(out_dir.join(BROKEN_FILE));
+        }
+        if let Some(r) = reactions.as_mut() {
+            r.flush().map_err(&out_error)?;
+            files.push(out_dir.join(REACTIONS_FILE));
+        }
         Ok((files, history))
     }
 }
@@ -668,27 +807,34 @@ impl std::fmt::Display for ScenarioRun {
         let s = &self.summary;
         writeln!(
             f,
-            "springnet: {} ({}D, {} nodes, {} springs, {} free DOFs), {}",
-            s.name, s.dim, s.nodes, s.springs, s.free_dofs, s.method
+            "springnet: {} ({}D, {}, {}, {}), {}",
+            s.name,
+            s.dim,
+            count(s.nodes, "node"),
+            count(s.springs, "spring"),
+            count(s.free_dofs, "free DOF"),
+            s.method
         )?;
         let is_static = s.method == Method::Static;
         match &s.equilibrium {
             Some(eq) => writeln!(
                 f,
-                "  static equilibrium: residual {:.3e} N after {} Newton iterations, potential \
-                 energy {:.6} J, {:.3} s",
-                eq.residual_norm, eq.iterations, eq.potential_energy, s.wall_seconds
+                "  static equilibrium: residual {:.3e} N after {}, potential energy {:.6} J, \
+                 {:.3} s",
+                eq.residual_norm,
+                count(eq.iterations, "Newton iteration"),
+                eq.potential_energy,
+                s.wall_seconds
             )?,
             None if is_static => {}
             None => writeln!(
                 f,
-                "  {} of {} steps of dt = {} s to t = {} s, {} Newton iterations (max {} per \
-                 step), {:.3} s",
+                "  {} of {} of dt = {} s to t = {} s, {} (max {} per step), {:.3} s",
                 s.steps,
-                s.steps_planned,
+                count(s.steps_planned, "step"),
                 s.dt,
                 s.final_state.t,
-                s.newton_iterations.total,
+                count(s.newton_iterations.total, "Newton iteration"),
                 s.newton_iterations.max,
                 s.wall_seconds
             )?,
@@ -696,17 +842,20 @@ impl std::fmt::Display for ScenarioRun {
         if let Some(h) = s.halving.as_ref().filter(|h| h.steps_halved > 0) {
             writeln!(
                 f,
-                "  {} steps converged only as halved sub-steps (shortest {} s)",
-                h.steps_halved,
+                "  {} converged only as halved sub-steps (shortest {} s)",
+                count(h.steps_halved, "step"),
                 h.smallest_dt.unwrap_or(f64::NAN)
             )?;
         }
         if let Some(r) = &s.resumed_from {
             writeln!(
                 f,
-                "  resumed from step {} (t = {} s; {} frames were on disk, {} bytes of torn \
-                 lines cut)",
-                r.step, r.t, r.frames_kept, r.bytes_cut
+                "  resumed from step {} (t = {} s; {} {} on disk, {} of torn lines cut)",
+                r.step,
+                r.t,
+                count(r.frames_kept, "frame"),
+                if r.frames_kept == 1 { "was" } else { "were" },
+                count(r.bytes_cut, "byte")
             )?;
         }
         if let Some(limit) = &s.stability_limit {
@@ -725,6 +874,15 @@ impl std::fmt::Display for ScenarioRun {
                 drift
             )?;
         }
+        if let (None, Some(drift), Some(e)) = (s.energy_lost_fraction, s.energy_drift, &s.energy) {
+            if let (Some(external), Some(supports)) = (e.external, e.supports) {
+                writeln!(
+                    f,
+                    "  energy: loads did {external:.6} J, moving supports {supports:.6} J; \
+                     balance drift {drift:+.3e}"
+                )?;
+            }
+        }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
             writeln!(
                 f,
@@ -734,7 +892,12 @@ impl std::fmt::Display for ScenarioRun {
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
         match is_static {
             true => writeln!(f, "  wrote {}", files.join(", ")),
-            false => writeln!(f, "  wrote {} ({} frames)", files.join(", "), s.frames),
+            false => writeln!(
+                f,
+                "  wrote {} ({})",
+                files.join(", "),
+                count(s.frames, "frame")
+            ),
         }
     }
 }

@@ -26,25 +26,42 @@ pub enum EquilibriumError {
     Newton(#[from] NewtonError),
 }
 
-/// The static equilibrium reached from `start` (all DOFs, m): the positions where the
-/// spring forces balance gravity, found by Levenberg-damped Newton with line search on
-/// the potential `E(x) − f_ext·x`. It converges from a start where the stiffness matrix
-/// is singular (a node between collinear springs has none across them).
+/// The static equilibrium reached from `start` (all DOFs, m): a local minimum of the
+/// potential `E(x) − f_ext·x`, where the spring forces balance gravity, found by
+/// [`NewtonSolver::minimize`] (exact Hessian shifted by `μ M` until it factorises, line
+/// search on the potential). It converges from a start where the stiffness matrix is
+/// singular (a node between collinear springs has none across them) or indefinite (a
+/// cloth released flat, whose springs buckle as it falls), to `settings.tolerance` or,
+/// where rounding leaves more, to the smallest residual double precision resolves.
 pub fn equilibrium(
     network: &Network,
     settings: NewtonSettings,
     start: &[f64],
 ) -> Result<Equilibrium, EquilibriumError> {
+    equilibrium_under(network, settings, start, None)
+}
+
+/// [`equilibrium`] under nodal loads `load` besides gravity (N, all DOFs), the prescribed
+/// DOFs where `start` has them. Its potential energy then counts the loads' potential
+/// `−f·x` too.
+pub fn equilibrium_under(
+    network: &Network,
+    settings: NewtonSettings,
+    start: &[f64],
+    load: Option<&[f64]>,
+) -> Result<Equilibrium, EquilibriumError> {
     let mut solver = NewtonSolver::try_new(network, settings)?;
     let mut positions = start.to_vec();
     let potential = IncrementalPotential {
-        network,
-        predictor: start,
-        mass_weight: 0.0,
+        load,
+        ..IncrementalPotential::new(network, start, 0.0)
     };
-    let report = solver.solve_regularized(&potential, &mut positions)?;
-    let potential_energy =
+    let report = solver.minimize(&potential, &mut positions)?;
+    let mut potential_energy =
         elastic_energy(network, &positions) + gravity_energy(network, &positions);
+    if let Some(load) = load {
+        potential_energy -= load.iter().zip(&positions).map(|(f, x)| f * x).sum::<f64>();
+    }
     Ok(Equilibrium {
         positions,
         residual_norm: report.residual_norm,

@@ -94,13 +94,13 @@ impl fmt::Display for InfoReport {
         let frequency = |w: Option<f64>| w.map_or("–".into(), |w| format!("{w:.6} rad/s"));
         writeln!(
             f,
-            "{}: {}D, {} nodes ({} fixed), {} springs, {} free DOFs, total mass {} kg",
+            "{}: {}D, {} ({} fixed), {}, {}, total mass {} kg",
             self.name,
             info.dim,
-            info.nodes,
+            crate::plural::count(info.nodes, "node"),
             info.fixed_nodes,
-            info.springs,
-            info.free_dofs,
+            crate::plural::count(info.springs, "spring"),
+            crate::plural::count(info.free_dofs, "free DOF"),
             info.total_mass
         )?;
         writeln!(
@@ -109,6 +109,21 @@ impl fmt::Display for InfoReport {
             spring(info.shortest_spring),
             spring(info.longest_spring)
         )?;
+        if let Some(p) = &info.prestrain {
+            let springs = |n: usize| match n {
+                1 => "1 spring".to_string(),
+                n => format!("{n} springs"),
+            };
+            writeln!(
+                f,
+                "  rest lengths from the springs file: {} start stretched, {} compressed \
+                 (largest ε = {:.6}, spring {})",
+                springs(p.stretched),
+                springs(p.compressed),
+                p.largest.1,
+                p.largest.0
+            )?;
+        }
         writeln!(
             f,
             "  natural frequencies at t = 0 ({}): ω_min = {}, ω_max = {}",

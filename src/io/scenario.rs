@@ -10,6 +10,7 @@
 use super::InputError;
 use crate::integrate::{IntegratorSettings, Method, NewmarkParameters};
 use crate::io::output::OutputFormat;
+use crate::physics::actuators::Actuator;
 use crate::simulate::TimeGrid;
 use crate::solve::{LinearSolver, NewtonSettings, Reuse};
 use serde::{Deserialize, Serialize};
@@ -75,6 +76,10 @@ pub struct Scenario {
     /// Accept springs that join the same two nodes (their stiffnesses add).
     #[serde(default)]
     pub allow_duplicate_springs: bool,
+    /// A spring whose strain `|ε|` exceeds this at the end of a step breaks for good
+    /// (stiffness 0); `None`: springs never break.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub break_strain: Option<f64>,
     /// The same initial velocity (m/s) for every free node, `[vx, vy]` or `[vx, vy, vz]`;
     /// not with `velocities`. `None` (and no `velocities`): the network starts at rest.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -93,6 +98,57 @@ pub struct Scenario {
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSection,
+    /// `[[actuator]]` tables: springs whose rest length follows
+    /// `l(t) = l₀ (1 + amplitude sin(2π frequency t + phase))`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub actuator: Vec<Actuator>,
+    /// `[[load]]` tables: nodal loads, on top of gravity.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub load: Vec<LoadSection>,
+    /// `[[motion]]` tables: DOFs held or moved (prescribed motion, partial supports).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<MotionSection>,
+}
+
+/// One `[[load]]`: the same force on each of its nodes, on top of gravity. Give `force`
+/// (optionally with `ramp`) or `table`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSection {
+    /// The loaded nodes (0-based).
+    pub nodes: Vec<usize>,
+    /// The force on each node (N), `[fx, fy]` or `[fx, fy, fz]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<Vec<f64>>,
+    /// The force grows linearly from 0 to `force` over this time (s), then stays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<f64>,
+    /// Instead of `force`: a CSV file of rows `t, fx, fy(, fz)` (s, N), increasing in t;
+    /// linear between rows, the first row held before it and the last after it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<PathBuf>,
+}
+
+/// One `[[motion]]`: DOFs of its nodes held at their initial position (neither
+/// `velocity` nor `table`), moved at a constant velocity, or displaced by a table.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSection {
+    /// The nodes (0-based).
+    pub nodes: Vec<usize>,
+    /// Which DOFs are prescribed: any of `x`, `y`, `z`, e.g. `"x"` or `"xz"` [default:
+    /// all].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dofs: Option<String>,
+    /// The prescribed DOFs move at this velocity (m/s) from their initial position,
+    /// `[vx, vy(, vz)]` (components of DOFs not prescribed must be 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// Instead of `velocity`: a CSV file of rows `t, dx, dy(, dz)` (s, m), displacements
+    /// from the initial position, increasing in t, linear between rows, held outside them.
+    /// A `static` solve imposes its last row.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<PathBuf>,
 }
 
 /// `[time]`: both keys are required.
@@ -318,7 +374,8 @@ pub struct Overrides {
     /// Nodes file: `x y` (2D) or `x y z` (3D) per line, in m.
     #[arg(long)]
     pub nodes: Option<PathBuf>,
-    /// Springs file: `i j k` per line (0-based node indices, stiffness k in N).
+    /// Springs file: `i j k` per line (0-based node indices, stiffness k in N), or `i j k l`
+    /// with the rest length l in m (without it, the initial length).
     #[arg(long)]
     pub springs: Option<PathBuf>,
     /// Fixed nodes, comma-separated 0-based indices, e.g. 0,2.
@@ -694,6 +751,21 @@ impl Scenario {
             velocities: self.velocities.as_deref().map(absolute),
             ..self.clone()
         }
+        .with_table_paths(absolute)
+    }
+
+    /// The scenario with `change` applied to the path of every `[[load]]` and `[[motion]]`
+    /// table.
+    fn with_table_paths(mut self, change: impl Fn(&Path) -> PathBuf) -> Self {
+        self.map_table_paths(|p| change(&p));
+        self
+    }
+
+    fn map_table_paths(&mut self, change: impl Fn(PathBuf) -> PathBuf) {
+        let tables = self.load.iter_mut().map(|l| &mut l.table);
+        for table in tables.chain(self.motion.iter_mut().map(|m| &mut m.table)) {
+            *table = table.take().map(&change);
+        }
     }
 
     /// Parses scenario TOML `text` as if read from `path` (which names it in errors and
@@ -749,6 +821,7 @@ impl Scenario {
         scenario.springs = base.join(&scenario.springs);
         scenario.masses = scenario.masses.map(|file| base.join(file));
         scenario.velocities = scenario.velocities.map(|file| base.join(file));
+        scenario.map_table_paths(|file| base.join(file));
         // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
         // `homework-b`), else the file's stem.
         if scenario.name.is_empty() {
@@ -797,9 +870,15 @@ impl Scenario {
     }
 
     /// The input files beyond the nodes, springs and masses files (the initial
-    /// velocities), whose contents the fingerprint hashes.
+    /// velocities, the load and motion tables), whose contents the fingerprint hashes.
     pub fn further_inputs(&self) -> Vec<&Path> {
-        self.velocities.iter().map(PathBuf::as_path).collect()
+        let tables = self.load.iter().filter_map(|l| l.table.as_deref());
+        let tables = tables.chain(self.motion.iter().filter_map(|m| m.table.as_deref()));
+        self.velocities
+            .as_deref()
+            .into_iter()
+            .chain(tables)
+            .collect()
     }
 
     /// The scenario with the paths of [`further_inputs`](Self::further_inputs) emptied:
@@ -810,6 +889,7 @@ impl Scenario {
             velocities: self.velocities.as_ref().map(|_| PathBuf::new()),
             ..self.clone()
         }
+        .with_table_paths(|_| PathBuf::new())
     }
 
     /// The settings an integrator is built with.
@@ -857,6 +937,7 @@ impl Scenario {
             ));
         }
         self.validate_solver()?;
+        self.validate_springs()?;
         crate::limits::check_scenario(self)?;
         self.output.validate_drawing(self.origin.as_deref())
     }
@@ -922,6 +1003,28 @@ impl Scenario {
                 format!("{v:?}"),
                 "every component must be a finite number (m/s)",
             ));
+        }
+        Ok(())
+    }
+
+    /// The spring keys that need no network: `break_strain` and the numbers of each
+    /// `[[actuator]]` (their spring indices are checked against the network when it is
+    /// loaded).
+    fn validate_springs(&self) -> Result<(), InputError> {
+        if let Some(strain) = self.break_strain {
+            if !(strain.is_finite() && strain > 0.0) {
+                return Err(self.invalid(
+                    "break_strain",
+                    strain,
+                    "the strain |ε| past which a spring breaks must be a finite number > 0 \
+                     (e.g. 0.3 for 30 %)",
+                ));
+            }
+        }
+        for (table, actuator) in self.actuator.iter().enumerate() {
+            if let Some((key, value, why)) = actuator.problem() {
+                return Err(self.invalid(&format!("actuator[{table}].{key}"), value, why));
+            }
         }
         Ok(())
     }

@@ -123,6 +123,10 @@ impl Default for NewtonSettings {
 }
 
 /// The incremental potential `Φ` that a solve minimises.
+///
+/// With nodal loads `f` (besides gravity) and prescribed DOFs at `x_p`, it is
+/// `Φ(x) = w/2 ‖x − x̃‖²_M + E(x) − (m g + f)·x` over the free DOFs, the prescribed ones
+/// set to `x_p` first: their values enter the free residual through the springs.
 #[derive(Copy, Clone, Debug)]
 pub struct IncrementalPotential<'a> {
     /// The network.
@@ -131,6 +135,44 @@ pub struct IncrementalPotential<'a> {
     pub predictor: &'a [f64],
     /// The weight `w = 1 / (c Δt²)` of the inertia term (1/s²); 0 for a static solve.
     pub mass_weight: f64,
+    /// The nodal loads at the end of the step besides gravity (N, all DOFs); `None`:
+    /// gravity alone.
+    pub load: Option<&'a [f64]>,
+    /// The positions of the moving prescribed DOFs at the end of the step (m, all DOFs;
+    /// only the entries of [`Loading::moving_dofs`](crate::physics::loads::Loading::moving_dofs)
+    /// are read), which a solve puts into `x` before it starts; `None`: they stay.
+    pub prescribed: Option<&'a [f64]>,
+}
+
+impl<'a> IncrementalPotential<'a> {
+    /// `Φ` with gravity alone and no prescribed motion.
+    pub fn new(network: &'a Network, predictor: &'a [f64], mass_weight: f64) -> Self {
+        Self {
+            network,
+            predictor,
+            mass_weight,
+            load: None,
+            prescribed: None,
+        }
+    }
+
+    /// The external force on DOF `dof` (N): gravity plus the load.
+    #[inline]
+    fn external_force(&self, dof: usize) -> f64 {
+        match self.load {
+            None => self.network.external_force(dof),
+            Some(load) => self.network.external_force(dof) + load[dof],
+        }
+    }
+
+    /// Puts the prescribed DOFs of `x` at their values.
+    fn prescribe(&self, x: &mut [f64]) {
+        if let Some(values) = self.prescribed {
+            for &(dof, _) in self.network.loading().moving_dofs() {
+                x[dof] = values[dof];
+            }
+        }
+    }
 }
 
 /// What a converged solve took.
@@ -147,8 +189,9 @@ pub struct NewtonReport {
 pub enum NewtonError {
     /// The residual stayed above the tolerance for `max_iterations` iterations.
     #[error(
-        "Newton did not converge in {iterations} iterations: residual {residual_norm:e} N is \
-         above the tolerance {tolerance:e} N"
+        "Newton did not converge in {}: residual {residual_norm:e} N is above the tolerance \
+         {tolerance:e} N",
+        crate::plural::count(*iterations, "iteration")
     )]
     MaxIterations {
         /// Iterations taken.
@@ -221,7 +264,11 @@ impl std::fmt::Display for NewtonFailure {
             } else {
                 shown.join(", ")
             };
-            write!(f, "; residual history over {n} iterates (N): {shown}")?;
+            write!(
+                f,
+                "; residual history over {} (N): {shown}",
+                crate::plural::count(n, "iterate")
+            )?;
         }
         write!(f, "; likely cause: {}", self.likely_cause)
     }
@@ -441,6 +488,15 @@ impl NewtonSolver {
         self.reuse.invalidate();
     }
 
+    /// The network's spring parameters changed ([`crate::physics::schedule`]): its
+    /// kernels' packed copies follow. (The Hessian is refilled from the network at every
+    /// factorisation; a reused one is a chord-Newton approximation as it is across steps.)
+    pub fn springs_changed(&mut self, network: &Network) {
+        if let Some(parallel) = &mut self.parallel {
+            parallel.refresh_springs(network);
+        }
+    }
+
     /// Numeric factorisations performed so far (fewer than iterations with
     /// [`NewtonSettings::reuse_factorization`]).
     pub fn factorizations(&self) -> usize {
@@ -483,6 +539,7 @@ impl NewtonSolver {
         phi: &IncrementalPotential<'_>,
         x: &mut [f64],
     ) -> Result<NewtonReport, NewtonError> {
+        phi.prescribe(x);
         self.iterate(phi, x, None)
     }
 
@@ -500,7 +557,111 @@ impl NewtonSolver {
         x: &mut [f64],
     ) -> Result<NewtonReport, NewtonError> {
         let levenberg = Levenberg::new(phi.network);
+        phi.prescribe(x);
         self.iterate(phi, x, Some(levenberg))
+    }
+
+    /// Finds a local minimum of `phi` — for a static equilibrium, of the potential
+    /// energy — from `x` (all DOFs, m), where the Newton matrix may be indefinite: a
+    /// cloth released flat, a slack or compressed membrane. Unlike
+    /// [`solve_regularized`](Self::solve_regularized), each iteration uses the *exact*
+    /// Hessian `H` (no projection, which keeps a compressed spring's negative
+    /// stiffness out and makes the convergence linear near such a minimum) and solves
+    /// `(H + μ M) Δx = −r` with μ (1/s²) raised ×10 until the matrix factorises — a
+    /// positive definite matrix means the step goes downhill and follows negative
+    /// curvature — and after a step that had to be shortened; μ falls ÷3 after every
+    /// full step, to 0 (plain Newton, quadratic convergence) once below `1e-12` of its
+    /// start `1e-3 · max k/(l m)`. Each step backtracks on `phi` (Armijo).
+    ///
+    /// Stops, converged, when
+    /// * `‖r‖₂ ≤ tolerance`, or `‖r‖₂` is at the rounding floor of its terms; or
+    /// * the undamped Newton step (μ = 0, `H` positive definite, so a strict local
+    ///   minimum is this close) changes no position by more than
+    ///   [`ROUNDING_ULPS`] ulps of the largest coordinate: no representable iterate is
+    ///   closer, and the residual left is what rounding leaves of the spring forces
+    ///   (on a 100 × 100 sheet about 1e-9 N, where 1e-10 N cannot be reached).
+    ///
+    /// A start already within the tolerance is the answer (0 iterations). Otherwise the
+    /// free DOFs of the start are first moved by a fixed pseudo-random pattern of
+    /// [`SYMMETRY_NUDGE`] of the shortest rest length: from an exactly symmetric start
+    /// (a flat cloth) Newton keeps the symmetry to rounding and heads for the symmetric
+    /// saddle instead of a minimum. Every factorisation tried counts as an iteration.
+    /// On error `x` holds the last iterate.
+    pub fn minimize(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+    ) -> Result<NewtonReport, NewtonError> {
+        phi.prescribe(x);
+        self.history.clear();
+        if self.pattern.size() == 0 {
+            return Ok(NewtonReport {
+                iterations: 0,
+                residual_norm: 0.0,
+            });
+        }
+        let mut residual_norm = self.residual_at(phi, x);
+        self.history.push(residual_norm);
+        if residual_norm <= self.settings.tolerance {
+            return Ok(NewtonReport {
+                iterations: 0,
+                residual_norm,
+            });
+        }
+        nudge(phi.network, x);
+        residual_norm = self.residual_at(phi, x);
+        self.history[0] = residual_norm;
+        let mut levenberg = Levenberg::new(phi.network);
+        for iteration in 0..self.settings.max_iterations {
+            crate::interrupt::check()?;
+            if !residual_norm.is_finite() {
+                return Err(NewtonError::NonFinite { iteration });
+            }
+            if iteration > 0
+                && (residual_norm <= self.settings.tolerance
+                    || residual_norm <= rounding_floor(phi, x, &self.gradient)
+                    || residual_norm <= stiffness_floor(phi, x, &mut self.trial))
+            {
+                return Ok(NewtonReport {
+                    iterations: iteration,
+                    residual_norm,
+                });
+            }
+            let weight = phi.mass_weight + levenberg.mu;
+            if self.exact_direction(phi, x, weight).is_err() {
+                levenberg.stiffen();
+                continue;
+            }
+            if levenberg.mu == 0.0 && below_rounding(x, &self.direction) {
+                return Ok(NewtonReport {
+                    iterations: iteration + 1,
+                    residual_norm,
+                });
+            }
+            match self.line_search(phi, x, residual_norm) {
+                Some((how, full_step)) => {
+                    residual_norm = match how {
+                        Accepted::Decrease => self.residual_at(phi, x),
+                        Accepted::Residual(norm) => norm,
+                    };
+                    match full_step {
+                        true => levenberg.relax_by(3.0),
+                        false => levenberg.stiffen(),
+                    }
+                }
+                None => {
+                    // The search may have left a trial's residual behind.
+                    residual_norm = self.residual_at(phi, x);
+                    levenberg.stiffen();
+                }
+            }
+            self.history.push(residual_norm);
+        }
+        Err(NewtonError::MaxIterations {
+            iterations: self.settings.max_iterations,
+            residual_norm,
+            tolerance: self.settings.tolerance,
+        })
     }
 
     fn iterate(
@@ -748,11 +909,50 @@ impl Levenberg {
 
     /// Less damping after a full Newton step.
     fn relax(&mut self) {
-        self.mu /= 10.0;
+        self.relax_by(10.0);
+    }
+
+    /// Damping divided by `factor`, and 0 once below `1e-12` of its start.
+    fn relax_by(&mut self, factor: f64) {
+        self.mu /= factor;
         if self.mu < 1e-12 * self.initial {
             self.mu = 0.0;
         }
     }
+}
+
+/// [`NewtonSolver::minimize`] moves each free DOF of its start by up to this fraction of
+/// the shortest rest length, in a fixed pseudo-random pattern, to break a symmetry.
+pub const SYMMETRY_NUDGE: f64 = 1e-6;
+
+/// Moves the free DOFs of `x` by a fixed pseudo-random pattern (xorshift) of amplitude
+/// [`SYMMETRY_NUDGE`] × the shortest rest length.
+fn nudge(network: &Network, x: &mut [f64]) {
+    let shortest = network
+        .springs()
+        .iter()
+        .map(|s| s.rest_length)
+        .fold(f64::INFINITY, f64::min);
+    if !shortest.is_finite() {
+        return;
+    }
+    let amplitude = SYMMETRY_NUDGE * shortest;
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    for &dof in network.free_dofs() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        x[dof] += 2.0 * amplitude * unit;
+    }
+}
+
+/// Whether the step `direction` (free DOFs) moves no coordinate of `x` (all DOFs) by
+/// more than [`ROUNDING_ULPS`] ulps of its largest coordinate.
+fn below_rounding(x: &[f64], direction: &[f64]) -> bool {
+    let largest = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let step = direction.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    step <= ROUNDING_ULPS * f64::EPSILON * largest
 }
 
 /// How the line search accepted a step.
@@ -799,6 +999,35 @@ impl NewtonSolver {
                 self.factorizations += 1;
                 self.reuse.factored(Some(weight));
             }
+        }
+        self.backend.solve(
+            &self.pattern,
+            &self.hessian_values,
+            &self.residual,
+            &mut self.direction,
+        )
+    }
+
+    /// Solves `(∇²E(x) + weight·M) Δx = −r` into `self.direction` with the exact spring
+    /// Hessian, `r` being `self.residual`; an error where that matrix is not positive
+    /// definite.
+    fn exact_direction(
+        &mut self,
+        phi: &IncrementalPotential<'_>,
+        x: &[f64],
+        weight: f64,
+    ) -> Result<(), LinearSolveError> {
+        self.reuse.factored(None);
+        self.pattern.fill(
+            phi.network,
+            x,
+            weight,
+            HessianMode::Exact,
+            &mut self.hessian_values,
+        );
+        self.backend.update(&self.pattern, &self.hessian_values)?;
+        if self.backend.factorizes() {
+            self.factorizations += 1;
         }
         self.backend.solve(
             &self.pattern,
@@ -872,14 +1101,56 @@ fn rounding_floor(phi: &IncrementalPotential<'_>, x: &[f64], gradient: &[f64]) -
         .map(|&dof| {
             let size = phi.mass_weight * masses[dof] * x[dof].abs()
                 + gradient[dof].abs()
-                + network.external_force(dof).abs();
+                + phi.external_force(dof).abs();
             (ROUNDING_ULPS * f64::EPSILON * size).powi(2)
         })
         .sum();
     sum_squared.sqrt()
 }
 
-/// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` at `x` into `residual`
+/// The smallest free residual norm (N) reachable at `x` when the spring forces dominate
+/// (a static solve): besides the rounding of each spring force `k ε` summed at a node,
+/// a coordinate can move by no less than one ulp, which changes the residual by the
+/// springs' stiffness `k/l + |k ε|/L` times that ulp. On a 100 × 100 sheet hanging
+/// under its weight that is about 1e-8 N, where its iterates stall near 1e-9 N.
+/// `scratch` (all DOFs, dimension ≥ 2) is overwritten.
+fn stiffness_floor(phi: &IncrementalPotential<'_>, x: &[f64], scratch: &mut [f64]) -> f64 {
+    let network = phi.network;
+    let dim = network.dim();
+    let (force_sum, rest) = scratch.split_at_mut(network.node_count());
+    let stiffness_sum = &mut rest[..network.node_count()];
+    force_sum.fill(0.0);
+    stiffness_sum.fill(0.0);
+    for s in network.springs() {
+        let length = (0..dim)
+            .map(|a| (x[s.i * dim + a] - x[s.j * dim + a]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let force = (s.stiffness * (length / s.rest_length - 1.0)).abs();
+        let stiffness = s.stiffness / s.rest_length + force / length;
+        for node in [s.i, s.j] {
+            force_sum[node] += force;
+            stiffness_sum[node] += stiffness;
+        }
+    }
+    let masses = network.dof_masses();
+    let sum_squared: f64 = network
+        .free_dofs()
+        .iter()
+        .map(|&dof| {
+            let node = dof / dim;
+            let size = force_sum[node]
+                + stiffness_sum[node] * x[dof].abs()
+                + phi.mass_weight * masses[dof] * x[dof].abs()
+                + phi.external_force(dof).abs();
+            (ROUNDING_ULPS * f64::EPSILON * size).powi(2)
+        })
+        .sum();
+    sum_squared.sqrt()
+}
+
+/// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` (`f_ext`: gravity and
+/// the loads) at `x` into `residual`
 /// (using `gradient`, all DOFs, as scratch) and returns its 2-norm (N).
 fn residual_into(
     phi: &IncrementalPotential<'_>,
@@ -892,10 +1163,22 @@ fn residual_into(
     assembly::elastic_gradient(parallel, network, x, gradient);
     let masses = network.dof_masses();
     let mut norm_squared = 0.0;
-    for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
-        *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
-            - network.external_force(dof);
-        norm_squared += *r * *r;
+    // Two loops, so that the run with gravity alone does exactly what it did before loads.
+    match phi.load {
+        None => {
+            for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
+                *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
+                    - network.external_force(dof);
+                norm_squared += *r * *r;
+            }
+        }
+        Some(load) => {
+            for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
+                *r = phi.mass_weight * masses[dof] * (x[dof] - phi.predictor[dof]) + gradient[dof]
+                    - (network.external_force(dof) + load[dof]);
+                norm_squared += *r * *r;
+            }
+        }
     }
     norm_squared.sqrt()
 }
@@ -910,7 +1193,7 @@ fn potential(phi: &IncrementalPotential<'_>, x: &[f64]) -> (f64, f64) {
     for &dof in network.free_dofs() {
         let dx = x[dof] - phi.predictor[dof];
         inertia += masses[dof] * dx * dx;
-        let w = network.external_force(dof) * x[dof];
+        let w = phi.external_force(dof) * x[dof];
         work += w;
         work_magnitude += w.abs();
     }
