@@ -357,6 +357,8 @@ fn placeholder() -> State {
         dissipated: 0.0,
         actuation: 0.0,
         fracture: 0.0,
+        load_work: 0.0,
+        support_work: 0.0,
     }
 }
 

@@ -26,7 +26,10 @@
 //! forces in the same spring order either way, and the damping work is summed in the
 //! user's node order, so a renumbered run gives the same bits as an unrenumbered one.
 
-use super::{force_per_mass, Integrator, Method, State, StepError, StepStats};
+use super::{
+    account_work, force_per_mass, prescribe, Integrator, Method, State, StepError, StepLoading,
+    StepStats,
+};
 use crate::network::Network;
 use crate::physics::assembly::{elastic_gradient, refresh_springs, ParallelGradient};
 use crate::physics::gather::block_size;
@@ -67,6 +70,8 @@ pub struct Explicit {
     partials: Vec<[f64; 2]>,
     /// Stepping in a renumbered order, when it pays.
     renumbered: Option<Renumbered>,
+    /// The loads of a step (empty without loads).
+    loading: StepLoading,
 }
 
 /// The state and node data of a renumbered run, in the internal numbering.
@@ -103,7 +108,10 @@ impl Explicit {
         let nodes = network.node_count();
         let fits = u32::try_from(nodes).is_ok();
         let block_nodes = block_size(nodes);
-        let renumbering = fits
+        // Loads and prescribed motion take the plain loops of `serial_step` (the fused
+        // kernels know gravity and whole fixed nodes only), in the user's numbering.
+        let plain = !network.loading().is_empty();
+        let renumbering = (fits && !plain)
             .then(|| Renumbering::for_order(network, order, block_nodes))
             .flatten();
         let parallel = fits.then(|| {
@@ -140,6 +148,7 @@ impl Explicit {
             parallel,
             partials: vec![[0.0; 2]; blocks],
             renumbered,
+            loading: StepLoading::new(network),
         }
     }
 
@@ -174,13 +183,7 @@ impl Integrator for Explicit {
     }
 
     fn springs_changed(&mut self, network: &Network) {
-        if let Some(kernel) = &mut self.parallel {
-            kernel.refresh_springs(network);
-        }
-        // Verlet's carried ∇E(xₙ) is of the old springs: evaluate it again.
-        if self.scheme == ExplicitScheme::Verlet {
-            self.ready = false;
-        }
+        self.refresh_springs(network);
     }
 
     fn step(
@@ -189,7 +192,7 @@ impl Integrator for Explicit {
         state: &mut State,
         dt: f64,
     ) -> Result<StepStats, StepError> {
-        if self.parallel.is_none() {
+        if self.parallel.is_none() || !network.loading().is_empty() {
             return self.serial_step(network, state, dt);
         }
         match network.dim() {
@@ -227,6 +230,7 @@ impl Explicit {
             parallel,
             partials,
             renumbered,
+            ..
         } = self;
         let (scheme, c) = (*scheme, *c);
         let kernel = parallel.as_ref().expect("kernel_step needs the kernel");
@@ -317,8 +321,9 @@ impl Explicit {
         })
     }
 
-    /// A step without the kernel (networks whose node indices do not fit `u32`): the
-    /// serial scatter and plain loops over the free DOFs.
+    /// A step without the fused kernel (networks whose node indices do not fit `u32`, and
+    /// networks with loads or prescribed motion): plain loops over the free DOFs, the
+    /// forces at tₙ (Verlet's second at tₙ₊₁, with the moving DOFs already there).
     fn serial_step(
         &mut self,
         network: &Network,
@@ -338,7 +343,9 @@ impl Explicit {
             }
         }
         let c = self.damping;
+        let t0 = state.time;
         let masses = network.dof_masses();
+        let load = self.loading.load_at(network, t0);
         let (x, v) = (&state.positions, &state.velocities);
         let mut damping_work = 0.0;
         // NaN and infinity propagate into this sum: one test covers the whole state.
@@ -348,7 +355,7 @@ impl Explicit {
                 elastic_gradient(&mut self.parallel, network, x, &mut self.gradient);
                 let symplectic = self.scheme == ExplicitScheme::SymplecticEuler;
                 for &dof in network.free_dofs() {
-                    let a = force_per_mass(network, &self.gradient, dof) - c * v[dof];
+                    let a = force_per_mass(network, &self.gradient, load, dof) - c * v[dof];
                     let v_new = v[dof] + dt * a;
                     let moved_with = if symplectic { v_new } else { v[dof] };
                     let x_new = x[dof] + dt * moved_with;
@@ -357,24 +364,27 @@ impl Explicit {
                     self.velocities[dof] = v_new;
                     finite_check += x_new + v_new;
                 }
+                prescribe(network, t0 + dt, &mut self.positions, &mut self.velocities);
             }
             ExplicitScheme::Verlet => {
                 for &dof in network.free_dofs() {
-                    let a = force_per_mass(network, &self.gradient, dof) - c * v[dof];
+                    let a = force_per_mass(network, &self.gradient, load, dof) - c * v[dof];
                     let v_half = v[dof] + 0.5 * dt * a;
                     self.velocities[dof] = v_half;
                     self.positions[dof] = x[dof] + dt * v_half;
                 }
+                prescribe(network, t0 + dt, &mut self.positions, &mut self.velocities);
                 elastic_gradient(
                     &mut self.parallel,
                     network,
                     &self.positions,
                     &mut self.next_gradient,
                 );
+                let load = self.loading.load_at(network, t0 + dt);
                 for &dof in network.free_dofs() {
                     let v_half = self.velocities[dof];
                     let v_new = (v_half
-                        + 0.5 * dt * force_per_mass(network, &self.next_gradient, dof))
+                        + 0.5 * dt * force_per_mass(network, &self.next_gradient, load, dof))
                         / (1.0 + 0.5 * dt * c);
                     let x_new = self.positions[dof];
                     // Half the step under −c m vₙ, half under −c m vₙ₊₁.
@@ -394,6 +404,8 @@ impl Explicit {
             std::mem::swap(&mut self.gradient, &mut self.next_gradient);
         }
         self.ready = true;
+        // After the swap the buffers hold the state before the step.
+        account_work(network, t0, dt, &self.positions, state);
         state.time += dt;
         state.dissipated += damping_work;
         Ok(StepStats {

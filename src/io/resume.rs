@@ -6,7 +6,8 @@
 //! the resumed run repeats the uninterrupted one.
 
 use super::output::{
-    header, EnergyColumns, EnergyHistory, ENERGY_FILE, TRAJECTORY_FILE, VELOCITY_FILE,
+    header, reactions_header, EnergyColumns, EnergyHistory, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, VELOCITY_FILE,
 };
 use crate::integrate::State;
 use crate::network::Network;
@@ -182,8 +183,14 @@ pub fn prepare(
         header: columns.header(),
         columns: columns.count(),
     });
+    let reactions_csv = (!network.loading().is_empty()).then(|| Csv {
+        path: dir.join(REACTIONS_FILE),
+        header: reactions_header(network),
+        columns: 1 + network.loading().support_dofs().len(),
+    });
     let mut files = vec![&trajectory, &velocity];
     files.extend(energy_csv.as_ref());
+    files.extend(reactions_csv.as_ref());
     let mut rows = usize::MAX;
     for file in &files {
         rows = rows.min(file.complete_rows()?);
@@ -224,6 +231,9 @@ pub fn prepare(
             h.max_drift = h.max_drift.max((e.balance() - h.first.balance()).abs());
         })?;
     }
+    if let Some(csv) = &reactions_csv {
+        bytes_cut += csv.cut_after(rows, |line, v| check_time(line, v[0]))?;
+    }
     if let Some((line, time)) = mismatch {
         return Err(ResumeError::Corrupt {
             path: dir.to_path_buf(),
@@ -243,6 +253,8 @@ pub fn prepare(
             velocities,
             dissipated: history.map_or(0.0, |h| h.last.dissipated),
             actuation: history.map_or(0.0, |h| h.last.actuation),
+            load_work: history.map_or(0.0, |h| h.last.external),
+            support_work: history.map_or(0.0, |h| h.last.supports),
             fracture: history.map_or(0.0, |h| h.last.fracture),
         },
         energy: history,

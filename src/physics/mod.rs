@@ -5,6 +5,7 @@ pub mod actuators;
 pub mod assembly;
 pub mod fracture;
 pub mod gather;
+pub mod loads;
 pub mod renumber;
 pub mod schedule;
 pub mod spring;
