@@ -150,7 +150,7 @@ fn info(py: Python<'_>, json: &str) -> PyResult<String> {
 fn equilibrium<'py>(py: Python<'py>, json: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let scenario = scenario_from_json(json)?;
     let network = springnet::io::load_network(&scenario).map_err(input_error)?;
-    let settings = runner::static_settings(scenario.newton());
+    let settings = runner::static_settings(&network, scenario.newton());
     let found = py.detach(|| {
         springnet::analysis::equilibrium(&network, settings, network.initial_positions())
     });

@@ -76,3 +76,12 @@ def test_every_keeps_the_grid_steps_counted_from_zero():
     assert np.allclose(res.t, [0.3, 0.5, 1.0, 1.5, 2.0])
     assert res.x.shape == (5, 4, 2) and res.energy["total"].shape == (5,)
     assert res.summary["status"] == "completed"
+
+
+def test_springs_with_a_rest_length_column():
+    """An (m, 4) springs array gives each spring its rest length: here 2 m for nodes 1 m
+    apart, so ε = −½ and E = ½ k l ε² = ½ · 100 · 2 · ¼ = 25 J at t = 0."""
+    net = sn.Network(positions=[[0.0, 0.0], [1.0, 0.0]], springs=[[0, 1, 100.0, 2.0]], fixed=[0], gravity=[0.0, 0.0])
+    res = sn.Simulation(net, dt=0.01).run(t_end=0.1)
+    assert res.energy["elastic"][0] == pytest.approx(25.0, rel=1e-12)
+    assert res.x[-1, 1, 0] > 1.0  # the compressed spring pushes node 1 away
