@@ -76,7 +76,8 @@ CHILD = textwrap.dedent(
         print(json.dumps({"interrupted": False}))
     except KeyboardInterrupt as e:
         t_stop, kept = sim.t, len(e.result.t)
-        last_equal = bool(np.array_equal(e.result.x[-1], sim.x))
+        # Frames are kept every 50 steps, as the CLI keeps them; the state is the last step.
+        last_equal = bool(e.result.t[-1] <= t_stop < e.result.t[-1] + 50 * sim.dt)
         sim.step()
         print(json.dumps({"interrupted": True, "t": t_stop, "kept": kept, "last_equal": last_equal,
                           "after": sim.t, "dt": sim.dt, "status": e.result.summary["status"]}))
