@@ -79,15 +79,21 @@ pub fn equilibrium(
         let mut positions = start.to_vec();
         // A failure here (a singular start, too few iterations) leaves it to the damped
         // solve.
-        if let Ok(report) = solver.solve(&potential, &mut positions) {
-            let potential_energy =
-                elastic_energy(network, &positions) + gravity_energy(network, &positions);
-            return Ok(Equilibrium {
-                positions,
-                residual_norm: report.residual_norm,
-                iterations: report.iterations,
-                potential_energy,
-            });
+        match solver.solve(&potential, &mut positions) {
+            Ok(report) => {
+                let potential_energy =
+                    elastic_energy(network, &positions) + gravity_energy(network, &positions);
+                return Ok(Equilibrium {
+                    positions,
+                    residual_norm: report.residual_norm,
+                    iterations: report.iterations,
+                    potential_energy,
+                });
+            }
+            // A stop asked for: no second solve (its set-up alone takes seconds on a
+            // large network).
+            Err(NewtonError::Interrupted) => return Err(NewtonError::Interrupted.to_string()),
+            Err(_) => {}
         }
     }
     analysis::equilibrium(network, settings(network, run, damped_iterations), start).map_err(

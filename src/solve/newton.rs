@@ -612,6 +612,10 @@ impl NewtonSolver {
         residual_norm = self.residual_at(phi, x);
         self.history[0] = residual_norm;
         let mut levenberg = Levenberg::new(phi.network);
+        // Whether the last direction was undamped Newton on a positive definite `H`: only
+        // near such a minimum is a residual at the rounding floor converged (a part that
+        // falls forever reaches any floor once far enough away).
+        let mut undamped = false;
         for iteration in 0..self.settings.max_iterations {
             crate::interrupt::check()?;
             if !residual_norm.is_finite() {
@@ -620,7 +624,7 @@ impl NewtonSolver {
             if iteration > 0
                 && (residual_norm <= self.settings.tolerance
                     || residual_norm <= rounding_floor(phi, x, &self.gradient)
-                    || residual_norm <= stiffness_floor(phi, x, &mut self.trial))
+                    || (undamped && residual_norm <= stiffness_floor(phi, x, &mut self.trial)))
             {
                 return Ok(NewtonReport {
                     iterations: iteration,
@@ -628,10 +632,12 @@ impl NewtonSolver {
                 });
             }
             let weight = phi.mass_weight + levenberg.mu;
+            undamped = false;
             if self.exact_direction(phi, x, weight).is_err() {
                 levenberg.stiffen();
                 continue;
             }
+            undamped = levenberg.mu == 0.0;
             if levenberg.mu == 0.0 && below_rounding(x, &self.direction) {
                 return Ok(NewtonReport {
                     iterations: iteration + 1,
