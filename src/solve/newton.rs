@@ -577,7 +577,7 @@ impl NewtonSolver {
     /// * `‖r‖₂ ≤ tolerance`, or `‖r‖₂` is at the rounding floor of its terms; or
     /// * the undamped Newton step (μ = 0, `H` positive definite, so a strict local
     ///   minimum is this close) changes no position by more than
-    ///   [`ROUNDING_ULPS`] ulps of the largest coordinate: no representable iterate is
+    ///   `ROUNDING_ULPS` ulps of the largest coordinate: no representable iterate is
     ///   closer, and the residual left is what rounding leaves of the spring forces
     ///   (on a 100 × 100 sheet about 1e-9 N, where 1e-10 N cannot be reached).
     ///
