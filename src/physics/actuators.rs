@@ -115,6 +115,26 @@ pub enum ActuatorError {
         /// The table that drives it first.
         first: usize,
     },
+    /// A driven spring's actuated rest length `l₀ (1 ± a)` leaves the float range: it
+    /// overflows to infinity or underflows to 0 (or a subnormal).
+    #[error(
+        "spring {spring} has rest length l₀ = {base:e} m, and its actuated rest length \
+         l₀(1±amplitude) = l₀(1±{amplitude}) reaches {extreme:e} m, which leaves the float \
+         range (it overflows to inf or becomes 0): give that spring a rest length nearer \
+         1 m (rescale the units) or a smaller amplitude"
+    )]
+    RestLengthRange {
+        /// The table (0-based).
+        table: usize,
+        /// The spring.
+        spring: usize,
+        /// Its rest length `l₀` (m).
+        base: f64,
+        /// The table's amplitude `|a|`.
+        amplitude: f64,
+        /// The extreme `l₀ (1 ± a)` that leaves the range (m).
+        extreme: f64,
+    },
     /// Numbers that make no rest length (see [`Actuator::problem`]).
     #[error("{key} = {value}: {why}")]
     Value {
@@ -133,7 +153,9 @@ impl ActuatorError {
     /// The scenario key of the problem, e.g. `actuator[1].springs`.
     pub fn key(&self) -> String {
         match self {
-            Self::SpringOutOfRange { table, .. } | Self::Twice { table, .. } => {
+            Self::SpringOutOfRange { table, .. }
+            | Self::Twice { table, .. }
+            | Self::RestLengthRange { table, .. } => {
                 format!("actuator[{table}].springs")
             }
             Self::Value { table, key, .. } => format!("actuator[{table}].{key}"),
@@ -183,6 +205,22 @@ impl Actuation {
                     });
                 }
                 driver[spring] = table;
+                // l(t) = l₀ (1 + a sin …) lies between l₀ (1 − |a|) and l₀ (1 + |a|)
+                // (rounding is monotonic): both must be normal floats, so that every
+                // l(t) is a valid rest length and `apply` cannot fail.
+                let base = network.springs()[spring].rest_length;
+                let amplitude = actuator.amplitude.abs();
+                for extreme in [base * (1.0 - amplitude), base * (1.0 + amplitude)] {
+                    if !(extreme.is_finite() && extreme >= f64::MIN_POSITIVE) {
+                        return Err(ActuatorError::RestLengthRange {
+                            table,
+                            spring,
+                            base,
+                            amplitude,
+                            extreme,
+                        });
+                    }
+                }
             }
         }
         let springs = driver
@@ -224,9 +262,8 @@ impl Actuation {
                 2 => energy_change::<2>(&s, rest_length, x),
                 _ => energy_change::<3>(&s, rest_length, x),
             };
-            network
-                .set_rest_length(index, rest_length)
-                .expect("|amplitude| < 1 keeps the rest length > 0");
+            // `new` checked that l₀ (1 ± |a|) are normal floats, so this cannot fail.
+            let _ = network.set_rest_length(index, rest_length);
         }
         work
     }
@@ -250,9 +287,8 @@ impl Actuation {
     pub fn set_rest_lengths(&self, network: &mut Network, t: f64) {
         for &(index, base, table) in &self.springs {
             let rest_length = base * self.actuators[table].factor(t);
-            network
-                .set_rest_length(index, rest_length)
-                .expect("|amplitude| < 1 keeps the rest length > 0");
+            // `new` checked that l₀ (1 ± |a|) are normal floats, so this cannot fail.
+            let _ = network.set_rest_length(index, rest_length);
         }
     }
 }
