@@ -508,7 +508,7 @@ mod tests {
             TimeTable::new(vec![0.0, 1.0, 3.0], vec![0.0, 2.0, 2.0, 0.0, 6.0, 4.0], 2).unwrap();
         assert_eq!(table.value(-1.0, 0), 0.0);
         assert_eq!(table.value(0.5, 0), 1.0);
-        assert_eq!(table.value(2.0, 1), 1.0);
+        assert_eq!(table.value(2.0, 1), 2.0);
         assert_eq!(table.value(5.0, 0), 6.0);
         assert_eq!(table.slope(0.5, 0), 2.0);
         assert_eq!(table.slope(1.0, 0), 2.0);
