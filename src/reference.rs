@@ -75,6 +75,7 @@ pub fn equilibrium(
             network,
             predictor: start,
             mass_weight: 0.0,
+            terms: &[],
         };
         let mut positions = start.to_vec();
         // A failure here (a singular start, too few iterations) leaves it to the damped

@@ -2,7 +2,7 @@
 //! equilibrium), write the result files.
 
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
-use crate::integrate::{integrator_for, Method, SetupError, State};
+use crate::integrate::{integrator_with_contact, Method, SetupError, State};
 use crate::io::output::{
     self, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat,
     ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
@@ -14,8 +14,10 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::contact::Contact;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
+use crate::solve::PotentialTerm;
 use crate::solve::{LinearSolveError, NewtonSettings};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -74,11 +76,9 @@ impl From<SetupError> for RunnerError {
             SetupError::Linear(e) => Self::Setup(e),
             // `run_scenario` solves `static` without an integrator; should another caller
             // ask for one, say so instead of panicking.
-            SetupError::NotAnIntegrator => Self::Input(InputError::setting(
-                None,
-                "integrator.method",
-                error.to_string(),
-            )),
+            SetupError::NotAnIntegrator | SetupError::ContactNeedsImplicit(_) => Self::Input(
+                InputError::setting(None, "integrator.method", error.to_string()),
+            ),
         }
     }
 }
@@ -156,6 +156,8 @@ struct RunSetup<'a> {
     out_dir: &'a Path,
     network: Network,
     summary: Summary,
+    /// The obstacles' terms of `Φ`, if the scenario has any.
+    contact: Option<Contact>,
 }
 
 impl<'a> RunSetup<'a> {
@@ -171,6 +173,7 @@ impl<'a> RunSetup<'a> {
             loaded.warnings.iter().for_each(tell);
         }
         check_output_nodes(scenario, &loaded.network)?;
+        let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
         let hash = run_dir::fingerprint(scenario)?;
         let folder_use = if control.resume {
             FolderUse::Resume
@@ -195,6 +198,7 @@ impl<'a> RunSetup<'a> {
             out_dir,
             network: loaded.network,
             summary,
+            contact,
         })
     }
 
@@ -205,12 +209,19 @@ impl<'a> RunSetup<'a> {
             out_dir,
             network,
             mut summary,
+            mut contact,
         } = self;
         let start = Instant::now();
-        let result = analysis::equilibrium(
+        // A static solve has no step to lag friction over: the barrier alone.
+        if let Some(contact) = contact.as_mut() {
+            contact.set_friction(false);
+        }
+        let term = contact.as_ref().map(|c| c as &dyn PotentialTerm);
+        let result = analysis::equilibrium_with(
             &network,
             static_settings(scenario.newton()),
             network.initial_positions(),
+            term.as_slice(),
         );
         summary.wall_seconds = start.elapsed().as_secs_f64();
         let mut state = State::at_rest(&network);
@@ -247,10 +258,15 @@ impl<'a> RunSetup<'a> {
             out_dir,
             network,
             mut summary,
+            contact,
         } = self;
         let grid = scenario.time_grid()?;
-        let mut integrator =
-            integrator_for(scenario.method(), &network, &scenario.integrator_settings())?;
+        let mut integrator = integrator_with_contact(
+            scenario.method(),
+            &network,
+            &scenario.integrator_settings(),
+            contact,
+        )?;
         let reference = EnergyReference::before_run(scenario, &network);
         let writers = Writers::open(scenario, &network, out_dir, &grid, control.resume)?;
         let options = RunOptions {

@@ -141,6 +141,7 @@ fn plain_newton_fails_on_network_b_at_rest_and_the_regularised_solve_does_not() 
         network: &network,
         predictor: network.initial_positions(),
         mass_weight: 0.0,
+        terms: &[],
     };
     let settings = NewtonSettings {
         tolerance: 1e-10,

@@ -47,6 +47,7 @@ fn a_start_within_the_tolerance_still_gets_one_iteration() {
         network: &network,
         predictor: &predictor,
         mass_weight: 100.0,
+        terms: &[],
     };
     let mut solver = NewtonSolver::try_new(&network, NewtonSettings::default()).expect("solver");
     let mut x = x_eq.clone();

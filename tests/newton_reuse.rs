@@ -22,6 +22,7 @@ fn two_solves(refactorize_between: bool) -> (usize, usize, Vec<f64>) {
         network: &network,
         predictor: &predictor,
         mass_weight: 1.0 / (dt * dt),
+        terms: &[],
     };
     solver.solve(&phi, &mut x).unwrap();
     let first = solver.factorizations();

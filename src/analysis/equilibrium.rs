@@ -1,6 +1,7 @@
 //! Where the network comes to rest: the static equilibrium under gravity.
 
 use super::*;
+use crate::solve::PotentialTerm;
 
 /// A static equilibrium.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,12 +36,24 @@ pub fn equilibrium(
     settings: NewtonSettings,
     start: &[f64],
 ) -> Result<Equilibrium, EquilibriumError> {
+    equilibrium_with(network, settings, start, &[])
+}
+
+/// [`equilibrium`] with further terms of the potential (a contact barrier): their energy
+/// is not part of [`Equilibrium::potential_energy`].
+pub fn equilibrium_with(
+    network: &Network,
+    settings: NewtonSettings,
+    start: &[f64],
+    terms: &[&dyn PotentialTerm],
+) -> Result<Equilibrium, EquilibriumError> {
     let mut solver = NewtonSolver::try_new(network, settings)?;
     let mut positions = start.to_vec();
     let potential = IncrementalPotential {
         network,
         predictor: start,
         mass_weight: 0.0,
+        terms,
     };
     let report = solver.solve_regularized(&potential, &mut positions)?;
     let potential_energy =

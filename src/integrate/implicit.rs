@@ -13,7 +13,10 @@
 
 use super::{force_per_mass, Integrator, Method, NewmarkParameters, State, StepError, StepStats};
 use crate::network::Network;
-use crate::solve::{IncrementalPotential, LinearSolveError, NewtonSettings, NewtonSolver};
+use crate::physics::contact::Contact;
+use crate::solve::{
+    IncrementalPotential, LinearSolveError, NewtonSettings, NewtonSolver, PotentialTerm,
+};
 
 /// Backward Euler: solves `M/Δt² (x − xₙ − Δt vₙ) + c M (x − xₙ)/Δt + ∇E(x) − f_ext = 0`
 /// by Newton from `xₙ`, then `vₙ₊₁ = (xₙ₊₁ − xₙ)/Δt`. First order, unconditionally
@@ -24,6 +27,7 @@ pub struct ImplicitEuler {
     damping: f64,
     previous: Vec<f64>,
     predictor: Vec<f64>,
+    contact: Option<Contact>,
 }
 
 impl ImplicitEuler {
@@ -34,6 +38,7 @@ impl ImplicitEuler {
             damping: 0.0,
             previous: vec![0.0; network.dof_count()],
             predictor: vec![0.0; network.dof_count()],
+            contact: None,
         })
     }
 
@@ -41,6 +46,17 @@ impl ImplicitEuler {
     pub fn with_damping(mut self, damping: f64) -> Self {
         self.damping = damping;
         self
+    }
+
+    /// Adds contact with obstacles (barrier and friction terms of `Φ`).
+    pub fn with_contact(mut self, contact: Option<Contact>) -> Self {
+        self.contact = contact;
+        self
+    }
+
+    /// The contact terms, if any.
+    pub fn contact(&self) -> Option<&Contact> {
+        self.contact.as_ref()
     }
 
     /// The Newton solver.
@@ -76,10 +92,15 @@ impl Integrator for ImplicitEuler {
         {
             *p = x + dt * v - pullback * v;
         }
+        if let Some(contact) = self.contact.as_mut() {
+            contact.begin_step(&state.positions, dt);
+        }
+        let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
         let phi = IncrementalPotential {
             network,
             predictor: &self.predictor,
             mass_weight: (1.0 + c * dt) / (dt * dt),
+            terms: term.as_slice(),
         };
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
@@ -123,6 +144,7 @@ pub struct Newmark {
     predictor: Vec<f64>,
     /// `ṽ = vₙ + Δt(1 − γ) aₙ`.
     velocity_predictor: Vec<f64>,
+    contact: Option<Contact>,
 }
 
 impl Newmark {
@@ -142,6 +164,7 @@ impl Newmark {
             previous: vec![0.0; n],
             predictor: vec![0.0; n],
             velocity_predictor: vec![0.0; n],
+            contact: None,
         })
     }
 
@@ -149,6 +172,17 @@ impl Newmark {
     pub fn with_damping(mut self, damping: f64) -> Self {
         self.damping = damping;
         self
+    }
+
+    /// Adds contact with obstacles (barrier and friction terms of `Φ`).
+    pub fn with_contact(mut self, contact: Option<Contact>) -> Self {
+        self.contact = contact;
+        self
+    }
+
+    /// The contact terms, if any.
+    pub fn contact(&self) -> Option<&Contact> {
+        self.contact.as_ref()
     }
 
     /// The Newton solver.
@@ -183,12 +217,21 @@ impl Integrator for Newmark {
         if !self.ready {
             // a₀ = M⁻¹ f(x₀) − c v₀, with the solver's own gradient routine, so that a
             // resumed run starts from the bits an uninterrupted one carries.
+            // With contact, the barrier's force joins in, as in the solver's residual
+            // (`previous` serves as scratch). The lagged friction of the step before is
+            // not part of the state, so a Newmark run with friction resumes from a₀
+            // without it.
             let gradient = self
                 .newton
                 .compute_elastic_gradient(network, &state.positions);
+            self.previous.copy_from_slice(gradient);
+            if let Some(contact) = self.contact.as_mut() {
+                contact.begin_step(&state.positions, 0.0);
+                contact.add_gradient(&state.positions, &mut self.previous);
+            }
             for &dof in network.free_dofs() {
                 self.acceleration[dof] =
-                    force_per_mass(network, gradient, dof) - c * state.velocities[dof];
+                    force_per_mass(network, &self.previous, dof) - c * state.velocities[dof];
             }
             self.ready = true;
         }
@@ -206,10 +249,15 @@ impl Integrator for Newmark {
             self.velocity_predictor[dof] = v_tilde;
             self.predictor[dof] = x_tilde - c * v_tilde / weight;
         }
+        if let Some(contact) = self.contact.as_mut() {
+            contact.begin_step(&state.positions, dt);
+        }
+        let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
         let phi = IncrementalPotential {
             network,
             predictor: &self.predictor,
             mass_weight: weight,
+            terms: term.as_slice(),
         };
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,

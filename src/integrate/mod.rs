@@ -17,6 +17,7 @@ pub use explicit::{Explicit, ExplicitScheme};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
+use crate::physics::contact::Contact;
 use crate::solve::{LinearSolveError, NewtonError, NewtonFailure, NewtonSettings};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -239,6 +240,12 @@ pub enum SetupError {
     /// `static` finds an equilibrium and does not step in time.
     #[error("`static` is not a time integrator: use analysis::equilibrium")]
     NotAnIntegrator,
+    /// An explicit method was asked to take obstacles.
+    #[error(
+        "{0} cannot take obstacles (contact needs the Newton solve of an implicit step): \
+         use method = \"implicit-euler\" or \"newmark\""
+    )]
+    ContactNeedsImplicit(Method),
 }
 
 /// Builds the integrator for `method`.
@@ -247,13 +254,31 @@ pub fn integrator_for(
     network: &Network,
     settings: &IntegratorSettings,
 ) -> Result<Box<dyn Integrator>, SetupError> {
+    integrator_with_contact(method, network, settings, None)
+}
+
+/// Builds the integrator for `method` with contact against obstacles (`None`: none). Only
+/// the implicit methods take contact.
+pub fn integrator_with_contact(
+    method: Method,
+    network: &Network,
+    settings: &IntegratorSettings,
+    contact: Option<Contact>,
+) -> Result<Box<dyn Integrator>, SetupError> {
     let damping = settings.damping;
+    if contact.is_some() && method.is_explicit() {
+        return Err(SetupError::ContactNeedsImplicit(method));
+    }
     Ok(match method {
-        Method::ImplicitEuler => {
-            Box::new(ImplicitEuler::try_new(network, settings.newton)?.with_damping(damping))
-        }
+        Method::ImplicitEuler => Box::new(
+            ImplicitEuler::try_new(network, settings.newton)?
+                .with_damping(damping)
+                .with_contact(contact),
+        ),
         Method::Newmark => Box::new(
-            Newmark::try_new(network, settings.newton, settings.newmark)?.with_damping(damping),
+            Newmark::try_new(network, settings.newton, settings.newmark)?
+                .with_damping(damping)
+                .with_contact(contact),
         ),
         Method::ForwardEuler => Box::new(Explicit::new(
             network,

@@ -2,6 +2,7 @@
 
 pub mod folder;
 pub mod lock;
+pub mod obstacles;
 pub mod output;
 pub mod results;
 pub mod resume;
@@ -179,6 +180,8 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let (network, node_lines, spring_lines) = build(scenario)?;
     let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
+    // Obstacles of the wrong dimension and nodes starting inside one are input errors.
+    obstacles::contact_for(scenario, &network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
     warnings.append(&mut velocity_warnings);
     warnings.extend(springless_nodes(scenario, &network, &node_lines));

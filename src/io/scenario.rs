@@ -93,6 +93,13 @@ pub struct Scenario {
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSection,
+    /// `[[obstacle]]`: rigid obstacles the network cannot pass (see
+    /// [`ObstacleSpec`](super::obstacles::ObstacleSpec)); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacle: Vec<super::obstacles::ObstacleSpec>,
+    /// `[contact]`: the barrier's reach and stiffness and the friction smoothing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<super::obstacles::ContactSection>,
 }
 
 /// `[time]`: both keys are required.
@@ -841,6 +848,7 @@ impl Scenario {
             ));
         }
         self.validate_solver()?;
+        super::obstacles::validate(self)?;
         crate::limits::check_scenario(self)?;
         self.output.validate_drawing(self.origin.as_deref())
     }

@@ -217,6 +217,14 @@ impl HessianPattern {
         self.col_ptr.len() - 1
     }
 
+    /// The slot of entry (`row`, `col`) (free-DOF indices, `row ≥ col`), if the pattern
+    /// holds it (a binary search in the column).
+    pub fn slot(&self, row: usize, col: usize) -> Option<usize> {
+        let start = self.col_ptr[col];
+        let rows = &self.row_idx[start..self.col_ptr[col + 1]];
+        rows.binary_search(&row).ok().map(|offset| start + offset)
+    }
+
     /// Number of stored entries (lower triangle).
     pub fn nnz(&self) -> usize {
         self.row_idx.len()

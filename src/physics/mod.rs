@@ -1,6 +1,8 @@
-//! The physics: one spring's kernels and their assembly over a network.
+//! The physics: one spring's kernels and their assembly over a network; contact with
+//! obstacles.
 
 pub mod assembly;
+pub mod contact;
 pub mod gather;
 pub mod spring;
 

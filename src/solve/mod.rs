@@ -7,5 +7,5 @@ pub mod newton;
 pub use linear::{LinearSolveError, SparseCholesky};
 pub use newton::{
     IncrementalPotential, LinearSolver, NewtonError, NewtonFailure, NewtonReport, NewtonSettings,
-    NewtonSolver, Reuse,
+    NewtonSolver, PotentialTerm, Reuse,
 };

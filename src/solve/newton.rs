@@ -131,6 +131,28 @@ pub struct IncrementalPotential<'a> {
     pub predictor: &'a [f64],
     /// The weight `w = 1 / (c Δt²)` of the inertia term (1/s²); 0 for a static solve.
     pub mass_weight: f64,
+    /// Further terms of `Φ` (contact barrier, friction); `&[]` for none.
+    pub terms: &'a [&'a dyn PotentialTerm],
+}
+
+/// A term of `Φ` beyond inertia, springs and loads: its energy, gradient and
+/// positive semi-definite Hessian, and how far a Newton step may go
+/// (STYLE.md, "Adding physics: terms of Φ"). Every method sees positions of all DOFs.
+pub trait PotentialTerm: std::fmt::Debug + Sync {
+    /// The term's energy at `x` (J).
+    fn energy(&self, x: &[f64]) -> f64;
+    /// Adds its gradient at `x` (N) into `gradient` (all DOFs; entries of fixed DOFs are
+    /// ignored by the solver).
+    fn add_gradient(&self, x: &[f64], gradient: &mut [f64]);
+    /// Adds its Hessian at `x` (N/m), projected positive semi-definite, into the values
+    /// of `pattern` (lower triangle over the free DOFs).
+    fn add_hessian(&self, x: &[f64], pattern: &HessianPattern, values: &mut [f64]);
+    /// The largest step length in `(0, 1]` that the term allows along `direction` (over
+    /// the free DOFs, in [`Network::free_dofs`] order) from `x`: the line search starts
+    /// from the smallest of these.
+    fn max_step(&self, _x: &[f64], _direction: &[f64]) -> f64 {
+        1.0
+    }
 }
 
 /// What a converged solve took.
@@ -423,8 +445,9 @@ impl NewtonSolver {
         &self.gradient
     }
 
-    /// `∇E` (N, all DOFs) at the last iterate of the last solve: after a converged solve,
-    /// at its answer.
+    /// `∇E` (N, all DOFs) at the last iterate of the last solve — plus the gradient of
+    /// [`IncrementalPotential::terms`], where it had any: after a converged solve, at its
+    /// answer.
     pub fn elastic_gradient(&self) -> &[f64] {
         &self.gradient
     }
@@ -746,6 +769,9 @@ impl NewtonSolver {
                 self.settings.hessian,
                 &mut self.hessian_values,
             );
+            for term in phi.terms {
+                term.add_hessian(x, &self.pattern, &mut self.hessian_values);
+            }
             self.backend.update(&self.pattern, &self.hessian_values)?;
             if self.backend.factorizes() {
                 self.factorizations += 1;
@@ -760,7 +786,8 @@ impl NewtonSolver {
         )
     }
 
-    /// Backtracks along `self.direction` from `x` by halving until `Φ` decreases enough,
+    /// Backtracks along `self.direction` from `x` — from the smallest
+    /// [`PotentialTerm::max_step`], at most 1 — by halving until `Φ` decreases enough,
     /// and moves `x` there; says how, and whether the full step was taken. `None` if no
     /// step length down to `2^-MAX_BACKTRACKS` does.
     fn line_search(
@@ -778,7 +805,11 @@ impl NewtonSolver {
             .sum();
         let (phi_now, phi_scale) = potential(phi, x);
         self.trial.copy_from_slice(x);
-        let mut step = 1.0;
+        let mut step = phi
+            .terms
+            .iter()
+            .map(|term| term.max_step(x, &self.direction))
+            .fold(1.0, f64::min);
         for _ in 0..MAX_BACKTRACKS {
             for (&dof, d) in free.iter().zip(&self.direction) {
                 self.trial[dof] = x[dof] + step * d;
@@ -831,8 +862,8 @@ fn rounding_floor(phi: &IncrementalPotential<'_>, x: &[f64], gradient: &[f64]) -
     sum_squared.sqrt()
 }
 
-/// Writes the free residual force `w M (x − x̃) + ∇E(x) − f_ext` at `x` into `residual`
-/// (using `gradient`, all DOFs, as scratch) and returns its 2-norm (N).
+/// Writes the free residual force `w M (x − x̃) + ∇E(x) + ∇(terms) − f_ext` at `x` into
+/// `residual` (using `gradient`, all DOFs, for `∇E + ∇(terms)`) and returns its 2-norm (N).
 fn residual_into(
     phi: &IncrementalPotential<'_>,
     x: &[f64],
@@ -842,6 +873,9 @@ fn residual_into(
 ) -> f64 {
     let network = phi.network;
     assembly::elastic_gradient(parallel, network, x, gradient);
+    for term in phi.terms {
+        term.add_gradient(x, gradient);
+    }
     let masses = network.dof_masses();
     let mut norm_squared = 0.0;
     for (r, &dof) in residual.iter_mut().zip(network.free_dofs()) {
@@ -868,5 +902,12 @@ fn potential(phi: &IncrementalPotential<'_>, x: &[f64]) -> (f64, f64) {
     }
     let inertia = 0.5 * phi.mass_weight * inertia;
     let elastic = assembly::elastic_energy(network, x);
-    (inertia + elastic - work, inertia + elastic + work_magnitude)
+    let (terms, terms_magnitude) = phi.terms.iter().fold((0.0, 0.0), |(sum, size), term| {
+        let e = term.energy(x);
+        (sum + e, size + e.abs())
+    });
+    (
+        inertia + elastic + terms - work,
+        inertia + elastic + terms_magnitude + work_magnitude,
+    )
 }

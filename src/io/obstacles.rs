@@ -1,0 +1,306 @@
+//! The scenario's `[[obstacle]]` and `[contact]` tables, their checks, and the
+//! [`Contact`] terms they make for a network.
+
+use super::scenario::Scenario;
+use super::InputError;
+use crate::network::Network;
+use crate::physics::contact::{
+    Contact, ContactParameters, Obstacle, Shape, DEFAULT_DISTANCE_FRACTION,
+};
+use serde::{Deserialize, Serialize};
+
+/// One `[[obstacle]]`: a half-space (`kind = "plane"`, with `point` and `normal`) or the
+/// outside of a sphere (`kind = "sphere"`, or `"circle"` in 2D, with `center` and
+/// `radius`), with Coulomb friction `friction`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// `"plane"`, `"sphere"` or `"circle"`.
+    pub kind: String,
+    /// A point on the plane (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point: Option<Vec<f64>>,
+    /// The plane's normal, towards the side the network stays on; normalised on reading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<Vec<f64>>,
+    /// The sphere's centre (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<Vec<f64>>,
+    /// The sphere's radius (m), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Coulomb coefficient μ ≥ 0 [default: 0].
+    #[serde(default)]
+    pub friction: f64,
+}
+
+/// `[contact]`: how the obstacles push back.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactSection {
+    /// `d̂` (m): the barrier acts closer than this [default: 1e-3 of the network's
+    /// bounding-box diagonal].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
+    /// `κ` (J/m²); 0 chooses it from the force scale [default: 0].
+    pub stiffness: f64,
+    /// `ε_v` (m/s): below this sliding speed friction is smoothed [default: 1e-3].
+    pub friction_velocity: f64,
+}
+
+impl Default for ContactSection {
+    fn default() -> Self {
+        Self {
+            distance: None,
+            stiffness: 0.0,
+            friction_velocity: 1e-3,
+        }
+    }
+}
+
+/// The key of field `field` of obstacle `index`.
+fn key(index: usize, field: &str) -> String {
+    format!("obstacle[{index}].{field}")
+}
+
+/// Checks the `[[obstacle]]` and `[contact]` tables on their own (the network is
+/// [`contact_for`]'s): kinds, dimensions, normals, radii, friction, the method.
+pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
+    let fail = |key: String, message: String| scenario.setting_error(&key, message);
+    let mut dim = None;
+    for (index, o) in scenario.obstacle.iter().enumerate() {
+        let need = |field: &str, value: &Option<Vec<f64>>| -> Result<usize, InputError> {
+            match value {
+                None => Err(fail(
+                    key(index, field),
+                    format!("a {} needs `{field}`", o.kind),
+                )),
+                Some(v) if v.len() != 2 && v.len() != 3 => Err(fail(
+                    key(index, field),
+                    format!("{field} has {} coordinates: give 2 (2D) or 3 (3D)", v.len()),
+                )),
+                Some(v) if v.iter().any(|c| !c.is_finite()) => Err(fail(
+                    key(index, field),
+                    format!("{field} = {v:?}: coordinates must be finite numbers (m)"),
+                )),
+                Some(v) => Ok(v.len()),
+            }
+        };
+        let refuse = |field: &str, given: bool| -> Result<(), InputError> {
+            if given {
+                Err(fail(
+                    key(index, field),
+                    format!("a {} takes no `{field}`", o.kind),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let d = match o.kind.as_str() {
+            "plane" => {
+                refuse("center", o.center.is_some())?;
+                refuse("radius", o.radius.is_some())?;
+                let d = need("point", &o.point)?;
+                if need("normal", &o.normal)? != d {
+                    return Err(fail(
+                        key(index, "normal"),
+                        "point and normal must have the same number of coordinates".into(),
+                    ));
+                }
+                let normal = o.normal.as_deref().unwrap_or_default();
+                if normal.iter().map(|c| c * c).sum::<f64>().sqrt() <= f64::MIN_POSITIVE {
+                    return Err(fail(
+                        key(index, "normal"),
+                        format!(
+                            "normal = {normal:?} is zero: give the direction the network \
+                             stays on, e.g. [0.0, 1.0]"
+                        ),
+                    ));
+                }
+                d
+            }
+            "sphere" | "circle" => {
+                refuse("point", o.point.is_some())?;
+                refuse("normal", o.normal.is_some())?;
+                let d = need("center", &o.center)?;
+                match o.radius {
+                    None => {
+                        return Err(fail(
+                            key(index, "radius"),
+                            format!("a {} needs `radius`", o.kind),
+                        ))
+                    }
+                    Some(r) if !(r.is_finite() && r > 0.0) => {
+                        return Err(fail(
+                            key(index, "radius"),
+                            format!("radius = {r}: it must be a finite number > 0 (m)"),
+                        ))
+                    }
+                    Some(_) => {}
+                }
+                d
+            }
+            other => {
+                return Err(fail(
+                    key(index, "kind"),
+                    format!(
+                        "unknown obstacle kind `{}`: expected \"plane\", \"sphere\" or \
+                         \"circle\"",
+                        crate::limits::quote(other)
+                    ),
+                ))
+            }
+        };
+        if !(o.friction.is_finite() && o.friction >= 0.0) {
+            return Err(fail(
+                key(index, "friction"),
+                format!(
+                    "friction = {}: the Coulomb coefficient μ must be a finite number ≥ 0",
+                    o.friction
+                ),
+            ));
+        }
+        if let Some(first) = dim.replace(d) {
+            if first != d {
+                return Err(fail(
+                    key(index, "kind"),
+                    format!("obstacle {index} is {d}D but obstacle 0 is {first}D"),
+                ));
+            }
+        }
+    }
+    let section = scenario.contact.unwrap_or_default();
+    if let Some(d) = section.distance {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(fail(
+                "contact.distance".into(),
+                format!("distance = {d}: d̂ must be a finite number > 0 (m)"),
+            ));
+        }
+    }
+    if !(section.stiffness.is_finite() && section.stiffness >= 0.0) {
+        return Err(fail(
+            "contact.stiffness".into(),
+            format!(
+                "stiffness = {}: κ must be a finite number ≥ 0 (0 chooses it)",
+                section.stiffness
+            ),
+        ));
+    }
+    let v = section.friction_velocity;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(fail(
+            "contact.friction_velocity".into(),
+            format!("friction_velocity = {v}: ε_v must be a finite number > 0 (m/s)"),
+        ));
+    }
+    let method = scenario.method();
+    if !scenario.obstacle.is_empty() && method.is_explicit() {
+        return Err(fail(
+            "integrator.method".into(),
+            format!(
+                "method = \"{method}\" cannot take obstacles (contact needs the Newton solve \
+                 of an implicit step): use \"implicit-euler\", \"newmark\" or \"static\""
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The contact terms of `scenario` for `network`: `None` without obstacles. Errors name
+/// an obstacle whose dimension is not the network's and a node that starts on or inside an
+/// obstacle.
+pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Contact>, InputError> {
+    if scenario.obstacle.is_empty() {
+        return Ok(None);
+    }
+    let dim = network.dim();
+    let mut obstacles = Vec::with_capacity(scenario.obstacle.len());
+    for (index, o) in scenario.obstacle.iter().enumerate() {
+        let coordinates = o.point.as_ref().or(o.center.as_ref()).map_or(dim, Vec::len);
+        if coordinates != dim {
+            let field = if o.kind == "plane" { "point" } else { "center" };
+            return Err(scenario.setting_error(
+                &key(index, field),
+                format!("obstacle {index} has {coordinates} coordinates but the network is {dim}D"),
+            ));
+        }
+        let shape = match o.kind.as_str() {
+            "plane" => {
+                let normal = o.normal.clone().unwrap_or_default();
+                let length = normal.iter().map(|c| c * c).sum::<f64>().sqrt();
+                Shape::Plane {
+                    point: o.point.clone().unwrap_or_default(),
+                    normal: normal.iter().map(|c| c / length).collect(),
+                }
+            }
+            _ => Shape::Sphere {
+                center: o.center.clone().unwrap_or_default(),
+                radius: o.radius.unwrap_or(1.0),
+            },
+        };
+        obstacles.push(Obstacle {
+            shape,
+            friction: o.friction,
+        });
+    }
+    let section = scenario.contact.unwrap_or_default();
+    let distance = section
+        .distance
+        .unwrap_or_else(|| DEFAULT_DISTANCE_FRACTION * bounding_diagonal(network));
+    let stiffness = match section.stiffness {
+        0.0 => Contact::default_stiffness(network, distance),
+        k => k,
+    };
+    let contact = Contact::new(
+        network,
+        obstacles,
+        ContactParameters {
+            distance,
+            stiffness,
+            friction_velocity: section.friction_velocity,
+        },
+    );
+    let start = network.initial_positions();
+    for index in 0..contact.obstacles().len() {
+        if let Some((node, d)) = contact.nearest_to(index, start) {
+            if d <= 0.0 {
+                return Err(scenario.setting_error(
+                    &format!("obstacle[{index}]"),
+                    format!(
+                        "node {node} starts {} obstacle {index} ({} {:.3e} m): move the \
+                         obstacle or the node; every free node must start outside",
+                        if d == 0.0 { "on" } else { "inside" },
+                        if d == 0.0 { "distance" } else { "depth" },
+                        d.abs(),
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(Some(contact))
+}
+
+/// The diagonal of the network's initial bounding box (m); 1 m for a single point.
+fn bounding_diagonal(network: &Network) -> f64 {
+    let dim = network.dim();
+    let x = network.initial_positions();
+    let diagonal = (0..dim)
+        .map(|a| {
+            let (lo, hi) = x
+                .iter()
+                .skip(a)
+                .step_by(dim)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            (hi - lo).powi(2)
+        })
+        .sum::<f64>()
+        .sqrt();
+    if diagonal > 0.0 {
+        diagonal
+    } else {
+        1.0
+    }
+}

@@ -1,0 +1,558 @@
+//! Contact with rigid obstacles, free of penetration by construction: Incremental
+//! Potential Contact (Li et al. 2020, "Incremental Potential Contact"; the course
+//! "Physics-Based Simulation", Li, Lan, Jiang et al., chapters on the barrier, its
+//! line-search filter and friction).
+//!
+//! Every free node `i` and obstacle `k` at signed distance `d = dₖ(xᵢ)` closer than `d̂`
+//! add the barrier
+//!
+//! ```text
+//! b(d) = −κ (d − d̂)² ln(d/d̂),            0 < d < d̂   (0 beyond d̂)
+//! b′(d) = −κ [2 (d − d̂) ln(d/d̂) + (d − d̂)²/d]                 (≤ 0: it pushes out)
+//! b″(d) = −κ [2 ln(d/d̂) + 4 (d − d̂)/d − (d − d̂)²/d²]          (≥ 0)
+//! ```
+//!
+//! to the incremental potential. Its gradient is `b′ ∇d` and its Hessian
+//! `b″ ∇d ∇dᵀ + b′ ∇²d`. A plane has `∇²d = 0`; a sphere's curvature term
+//! `b′ (I − n nᵀ)/|x − c|` is negative semi-definite (`b′ ≤ 0`) and is clamped to zero,
+//! so each node's block is `b″ n nᵀ`, positive semi-definite. The blocks are diagonal node
+//! blocks, which the Hessian pattern already holds.
+//!
+//! The line search never leaves the feasible set: [`Contact::max_step`] is the largest
+//! `α ≤ 1` with `d(x + α Δx) ≥ s d(x)` for every node and obstacle (`s = 0.1`), in closed
+//! form for a plane and from a quadratic for a sphere. Since every Newton solve starts
+//! from a feasible `xₙ`, no iterate ever has a node on or beyond a surface.
+//!
+//! Friction is IPC's lagged smoothed Coulomb potential. At the start of each step
+//! ([`Contact::begin_step`]) every contact within `d̂` at `xₙ` fixes its normal force
+//! `λ = −b′(d(xₙ))` and its tangent projector `T = I − n nᵀ` (with `n = ∇d(xₙ)`). Over the
+//! step the node's tangential displacement is `u = T (x − xₙ)` and the friction term is
+//!
+//! ```text
+//! D(x) = μ λ f₀(‖u‖),   f₀(y) = −y³/(3ε²) + y²/ε + ε/3  (y < ε),   f₀(y) = y  (y ≥ ε)
+//! ```
+//!
+//! with `ε = ε_v Δt`: the Coulomb force `μ λ` once the node slides faster than `ε_v`, a
+//! stiff spring (static friction, approximated) below. `∇D = μ λ f₁(y)/y · u` with
+//! `f₁ = f₀′`, and its Hessian `μ λ [f₁/y · T − c u uᵀ]` (`c = 1/(ε² y)` below `ε`,
+//! `1/y³` above) is positive semi-definite as it stands (its eigenvalues are
+//! `μ λ (2/ε − 2y/ε²)`, `μ λ f₁/y` and 0 below `ε`; 0 and `μ λ/y` above). The lagging
+//! makes `λ` and `T` one step late: see docs/contact.md for the error it makes.
+
+#![allow(clippy::needless_range_loop)] // small dense node blocks read best by index
+
+use crate::network::{Network, FIXED_DOF};
+use crate::physics::assembly::HessianPattern;
+use crate::solve::PotentialTerm;
+
+/// The fraction of its distance a node may close in one line-search step (IPC's `s`).
+pub const CCD_FRACTION: f64 = 0.1;
+
+/// The default `d̂` as a fraction of the network's bounding-box diagonal.
+pub const DEFAULT_DISTANCE_FRACTION: f64 = 1e-3;
+
+/// The shape of an obstacle, in the network's dimension (2 or 3 coordinates).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// The half-space `n·(x − p) ≥ 0`, `n` unit length.
+    Plane {
+        /// A point on the plane (m).
+        point: Vec<f64>,
+        /// The unit normal, pointing to the side the network stays on.
+        normal: Vec<f64>,
+    },
+    /// The outside of a sphere (a circle in 2D).
+    Sphere {
+        /// The centre (m).
+        center: Vec<f64>,
+        /// The radius (m), > 0.
+        radius: f64,
+    },
+}
+
+/// A rigid, fixed obstacle with its Coulomb friction coefficient.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Where it is.
+    pub shape: Shape,
+    /// Coulomb coefficient `μ ≥ 0`.
+    pub friction: f64,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+impl Obstacle {
+    /// The signed distance of point `p` from the surface (m): positive on the side the
+    /// network stays on.
+    pub fn distance(&self, p: &[f64]) -> f64 {
+        match &self.shape {
+            Shape::Plane { point, normal } => p
+                .iter()
+                .zip(point)
+                .zip(normal)
+                .map(|((p, q), n)| (p - q) * n)
+                .sum(),
+            Shape::Sphere { center, radius } => {
+                let r2: f64 = p.iter().zip(center).map(|(p, c)| (p - c) * (p - c)).sum();
+                r2.sqrt() - radius
+            }
+        }
+    }
+
+    /// `∇d` at `p`: the unit outward normal (written into `n`).
+    pub fn normal_at(&self, p: &[f64], n: &mut [f64]) {
+        match &self.shape {
+            Shape::Plane { normal, .. } => n.copy_from_slice(normal),
+            Shape::Sphere { center, .. } => {
+                for ((n, p), c) in n.iter_mut().zip(p).zip(center) {
+                    *n = p - c;
+                }
+                let length = dot(n, n).sqrt();
+                n.iter_mut().for_each(|n| *n /= length);
+            }
+        }
+    }
+
+    /// The largest `α ∈ (0, 1]` with `d(p + α dp) ≥ s·d(p)` for all smaller `α` too, from a
+    /// `p` with `d(p) > 0`.
+    pub fn max_step(&self, p: &[f64], dp: &[f64], s: f64) -> f64 {
+        let d0 = self.distance(p);
+        match &self.shape {
+            Shape::Plane { normal, .. } => {
+                let approach = -dot(normal, dp);
+                if approach <= 0.0 {
+                    1.0
+                } else {
+                    ((1.0 - s) * d0 / approach).min(1.0)
+                }
+            }
+            Shape::Sphere { center, radius } => {
+                // |y + α dp|² = R², R = r + s d₀, with |y| > R: the smaller root.
+                let mut yd = 0.0;
+                let mut yy = 0.0;
+                let mut dd = 0.0;
+                for ((p, c), d) in p.iter().zip(center).zip(dp) {
+                    let y = p - c;
+                    yd += y * d;
+                    yy += y * y;
+                    dd += d * d;
+                }
+                let target = radius + s * d0;
+                let gap = yy - target * target;
+                let discriminant = yd * yd - dd * gap;
+                if yd >= 0.0 || discriminant < 0.0 || gap <= 0.0 {
+                    return 1.0;
+                }
+                // The smaller root (|y|² − R²)/(−y·dp + √D), free of cancellation.
+                (gap / (-yd + discriminant.sqrt())).min(1.0)
+            }
+        }
+    }
+}
+
+/// `b(d)`, `b′(d)`, `b″(d)` of the barrier with stiffness `kappa` and reach `dhat`;
+/// zero at and beyond `dhat`.
+pub fn barrier(d: f64, dhat: f64, kappa: f64) -> (f64, f64, f64) {
+    if d >= dhat {
+        return (0.0, 0.0, 0.0);
+    }
+    let gap = d - dhat;
+    let log = (d / dhat).ln();
+    (
+        -kappa * gap * gap * log,
+        -kappa * (2.0 * gap * log + gap * gap / d),
+        -kappa * (2.0 * log + 4.0 * gap / d - gap * gap / (d * d)),
+    )
+}
+
+/// IPC's smoothed friction magnitude `f₀(y)` and `f₁(y)/y` (with `f₁ = f₀′`), `ε > 0`.
+pub fn friction_profile(y: f64, epsilon: f64) -> (f64, f64) {
+    if y >= epsilon {
+        (y, 1.0 / y)
+    } else {
+        (
+            -y * y * y / (3.0 * epsilon * epsilon) + y * y / epsilon + epsilon / 3.0,
+            -y / (epsilon * epsilon) + 2.0 / epsilon,
+        )
+    }
+}
+
+/// The `[contact]` settings, resolved for a network.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ContactParameters {
+    /// `d̂` (m): the barrier acts closer than this.
+    pub distance: f64,
+    /// `κ` (J/m²): the barrier's scale.
+    pub stiffness: f64,
+    /// `ε_v` (m/s): below this sliding speed friction is smoothed.
+    pub friction_velocity: f64,
+}
+
+/// One contact's lagged friction data, fixed at the start of a step.
+#[derive(Copy, Clone, Debug)]
+struct Lagged {
+    node: usize,
+    obstacle: usize,
+    /// `μ λ` (N).
+    force: f64,
+    /// `n = ∇d(xₙ)` (only the first `dim` entries).
+    normal: [f64; 3],
+    /// `xₙ` of the node.
+    start: [f64; 3],
+}
+
+/// Per-obstacle totals at a state: active contacts, normal force, friction force.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct ObstacleLoad {
+    /// Nodes within `d̂`.
+    pub active: usize,
+    /// Total normal force `Σ −b′(d)` (N).
+    pub normal_force: f64,
+    /// Total magnitude of the friction forces (N).
+    pub friction_force: f64,
+}
+
+/// The contact terms of `Φ` for one network: barrier against every obstacle and (when
+/// friction is on and the step is lagged) smoothed Coulomb friction.
+#[derive(Clone, Debug)]
+pub struct Contact {
+    dim: usize,
+    obstacles: Vec<Obstacle>,
+    parameters: ContactParameters,
+    /// Nodes with at least one free DOF.
+    nodes: Vec<usize>,
+    /// Free index of each DOF ([`FIXED_DOF`] where fixed).
+    free_index: Vec<u32>,
+    /// Friction contacts of the current step (empty when friction is off).
+    lagged: Vec<Lagged>,
+    /// `ε_v Δt` of the current step (m).
+    epsilon: f64,
+    friction_on: bool,
+}
+
+impl Contact {
+    /// The contact terms of `network` against `obstacles`.
+    pub fn new(network: &Network, obstacles: Vec<Obstacle>, parameters: ContactParameters) -> Self {
+        let dim = network.dim();
+        let free_index = network.free_index().to_vec();
+        let nodes = (0..network.node_count())
+            .filter(|&n| (0..dim).any(|a| free_index[n * dim + a] != FIXED_DOF))
+            .collect();
+        let friction_on = obstacles.iter().any(|o| o.friction > 0.0);
+        Self {
+            dim,
+            obstacles,
+            parameters,
+            nodes,
+            free_index,
+            lagged: Vec::new(),
+            epsilon: 0.0,
+            friction_on,
+        }
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The resolved parameters.
+    pub fn parameters(&self) -> ContactParameters {
+        self.parameters
+    }
+
+    /// Turns friction off (a static solve), or back on where some obstacle has `μ > 0`.
+    pub fn set_friction(&mut self, on: bool) {
+        self.friction_on = on && self.obstacles.iter().any(|o| o.friction > 0.0);
+        self.lagged.clear();
+    }
+
+    /// The default `κ`: the barrier's force at `d̂/2` (`≈ 1.19 κ d̂`) equals the largest
+    /// weight (or external force) on one node, so a resting node sits about `d̂/2` from
+    /// the surface; for a weightless network the largest spring force scale `k·l`.
+    pub fn default_stiffness(network: &Network, distance: f64) -> f64 {
+        let dim = network.dim();
+        let mut force: f64 = 0.0;
+        for n in 0..network.node_count() {
+            let f: f64 = (0..dim)
+                .map(|a| network.external_force(n * dim + a).powi(2))
+                .sum();
+            force = force.max(f.sqrt());
+        }
+        if force == 0.0 {
+            force = network
+                .springs()
+                .iter()
+                .map(|s| s.stiffness * s.rest_length)
+                .fold(0.0, f64::max);
+        }
+        if force == 0.0 {
+            force = 1.0;
+        }
+        let (_, slope, _) = barrier(0.5, 1.0, 1.0);
+        force / (-slope * distance)
+    }
+
+    /// Fixes the lagged friction data (normal forces, tangent bases) at `start` for a
+    /// step of `dt` (s). Call before each step's solve.
+    pub fn begin_step(&mut self, start: &[f64], dt: f64) {
+        self.lagged.clear();
+        self.epsilon = self.parameters.friction_velocity * dt;
+        if !self.friction_on || self.epsilon <= 0.0 {
+            return;
+        }
+        let dim = self.dim;
+        let p = self.parameters;
+        for &node in &self.nodes {
+            let x = &start[node * dim..node * dim + dim];
+            for (k, obstacle) in self.obstacles.iter().enumerate() {
+                if obstacle.friction == 0.0 {
+                    continue;
+                }
+                let d = obstacle.distance(x);
+                let (_, slope, _) = barrier(d, p.distance, p.stiffness);
+                if slope == 0.0 {
+                    continue;
+                }
+                let mut normal = [0.0; 3];
+                obstacle.normal_at(x, &mut normal[..dim]);
+                let mut at = [0.0; 3];
+                at[..dim].copy_from_slice(x);
+                self.lagged.push(Lagged {
+                    node,
+                    obstacle: k,
+                    force: obstacle.friction * -slope,
+                    normal,
+                    start: at,
+                });
+            }
+        }
+    }
+
+    /// The barrier energy at `x` (J).
+    pub fn barrier_energy(&self, x: &[f64]) -> f64 {
+        let mut sum = 0.0;
+        self.for_each_contact(x, |_, _, d, _| {
+            sum += barrier(d, self.parameters.distance, self.parameters.stiffness).0;
+        });
+        sum
+    }
+
+    /// The lagged friction potential `Σ μ λ f₀(‖u‖)` at `x` (J).
+    pub fn friction_energy(&self, x: &[f64]) -> f64 {
+        let mut sum = 0.0;
+        for c in &self.lagged {
+            let (y, _) = self.tangential(c, x);
+            sum += c.force * friction_profile(y, self.epsilon).0;
+        }
+        sum
+    }
+
+    /// The work friction takes out over the step from the lagged start to `x` (J, ≥ 0):
+    /// `Σ μ λ f₁(‖u‖) ‖u‖`, the friction force dotted with the displacement.
+    pub fn friction_work(&self, x: &[f64]) -> f64 {
+        self.lagged
+            .iter()
+            .map(|c| {
+                let (y, _) = self.tangential(c, x);
+                c.force * friction_profile(y, self.epsilon).1 * y * y
+            })
+            .sum()
+    }
+
+    /// Per obstacle at `x`: active contacts, normal force and (with the current step's
+    /// lagged data) friction force.
+    pub fn loads(&self, x: &[f64]) -> Vec<ObstacleLoad> {
+        let mut loads = vec![ObstacleLoad::default(); self.obstacles.len()];
+        self.for_each_contact(x, |_, k, d, _| {
+            let (_, slope, _) = barrier(d, self.parameters.distance, self.parameters.stiffness);
+            loads[k].active += 1;
+            loads[k].normal_force -= slope;
+        });
+        for c in &self.lagged {
+            let (y, _) = self.tangential(c, x);
+            loads[c.obstacle].friction_force += c.force * friction_profile(y, self.epsilon).1 * y;
+        }
+        loads
+    }
+
+    /// The smallest signed distance of any contact node from any obstacle at `x`, with
+    /// the node and the obstacle; `None` without nodes or obstacles.
+    pub fn nearest(&self, x: &[f64]) -> Option<(usize, usize, f64)> {
+        let dim = self.dim;
+        let mut best: Option<(usize, usize, f64)> = None;
+        for &node in &self.nodes {
+            let p = &x[node * dim..node * dim + dim];
+            for (k, o) in self.obstacles.iter().enumerate() {
+                let d = o.distance(p);
+                if best.is_none_or(|(_, _, b)| d < b) {
+                    best = Some((node, k, d));
+                }
+            }
+        }
+        best
+    }
+
+    /// The nearest contact node to obstacle `k` at `x`: `(node, distance)`.
+    pub fn nearest_to(&self, k: usize, x: &[f64]) -> Option<(usize, f64)> {
+        let dim = self.dim;
+        self.nodes
+            .iter()
+            .map(|&n| (n, self.obstacles[k].distance(&x[n * dim..n * dim + dim])))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// Calls `f(node, obstacle, d, x_node)` for every node and obstacle closer than `d̂`.
+    fn for_each_contact(&self, x: &[f64], mut f: impl FnMut(usize, usize, f64, &[f64])) {
+        let dim = self.dim;
+        let dhat = self.parameters.distance;
+        for &node in &self.nodes {
+            let p = &x[node * dim..node * dim + dim];
+            for (k, o) in self.obstacles.iter().enumerate() {
+                let d = o.distance(p);
+                if d < dhat {
+                    f(node, k, d, p);
+                }
+            }
+        }
+    }
+
+    /// `(‖u‖, u)` of a lagged contact at `x`, `u = T (x − xₙ)`.
+    fn tangential(&self, c: &Lagged, x: &[f64]) -> (f64, [f64; 3]) {
+        let dim = self.dim;
+        let mut u = [0.0; 3];
+        for a in 0..dim {
+            u[a] = x[c.node * dim + a] - c.start[a];
+        }
+        let along = dot(&u[..dim], &c.normal[..dim]);
+        for a in 0..dim {
+            u[a] -= along * c.normal[a];
+        }
+        (dot(&u[..dim], &u[..dim]).sqrt(), u)
+    }
+
+    /// Adds `h` (a `dim × dim` block, symmetric) into node `node`'s diagonal block.
+    fn add_block(
+        &self,
+        node: usize,
+        h: &[[f64; 3]; 3],
+        pattern: &HessianPattern,
+        values: &mut [f64],
+    ) {
+        let dim = self.dim;
+        for a in 0..dim {
+            let row = self.free_index[node * dim + a];
+            if row == FIXED_DOF {
+                continue;
+            }
+            for b in 0..=a {
+                let col = self.free_index[node * dim + b];
+                if col == FIXED_DOF {
+                    continue;
+                }
+                // A node with no spring has only its diagonal in the pattern: its
+                // off-diagonal entries are dropped, which keeps the block PSD.
+                if let Some(slot) = pattern.slot(row as usize, col as usize) {
+                    values[slot] += h[a][b];
+                }
+            }
+        }
+    }
+}
+
+impl PotentialTerm for Contact {
+    fn energy(&self, x: &[f64]) -> f64 {
+        self.barrier_energy(x) + self.friction_energy(x)
+    }
+
+    fn add_gradient(&self, x: &[f64], gradient: &mut [f64]) {
+        let dim = self.dim;
+        let p = self.parameters;
+        let mut n = [0.0; 3];
+        for &node in &self.nodes {
+            let at = &x[node * dim..node * dim + dim];
+            for o in &self.obstacles {
+                let d = o.distance(at);
+                if d < p.distance {
+                    let (_, slope, _) = barrier(d, p.distance, p.stiffness);
+                    o.normal_at(at, &mut n[..dim]);
+                    for a in 0..dim {
+                        gradient[node * dim + a] += slope * n[a];
+                    }
+                }
+            }
+        }
+        for c in &self.lagged {
+            let (y, u) = self.tangential(c, x);
+            let scale = c.force * friction_profile(y, self.epsilon).1;
+            for a in 0..dim {
+                gradient[c.node * dim + a] += scale * u[a];
+            }
+        }
+    }
+
+    fn add_hessian(&self, x: &[f64], pattern: &HessianPattern, values: &mut [f64]) {
+        let dim = self.dim;
+        let p = self.parameters;
+        let mut n = [0.0; 3];
+        for &node in &self.nodes {
+            let at = &x[node * dim..node * dim + dim];
+            for o in &self.obstacles {
+                let d = o.distance(at);
+                if d < p.distance {
+                    let (_, _, curvature) = barrier(d, p.distance, p.stiffness);
+                    o.normal_at(at, &mut n[..dim]);
+                    let mut h = [[0.0; 3]; 3];
+                    for a in 0..dim {
+                        for b in 0..dim {
+                            h[a][b] = curvature * n[a] * n[b];
+                        }
+                    }
+                    self.add_block(node, &h, pattern, values);
+                }
+            }
+        }
+        for c in &self.lagged {
+            let (y, u) = self.tangential(c, x);
+            let (_, f1_over_y) = friction_profile(y, self.epsilon);
+            let along = if y >= self.epsilon {
+                1.0 / (y * y * y)
+            } else if y > 0.0 {
+                1.0 / (self.epsilon * self.epsilon * y)
+            } else {
+                0.0
+            };
+            let mut h = [[0.0; 3]; 3];
+            for a in 0..dim {
+                for b in 0..dim {
+                    let projector = f64::from(u8::from(a == b)) - c.normal[a] * c.normal[b];
+                    h[a][b] = c.force * (f1_over_y * projector - along * u[a] * u[b]);
+                }
+            }
+            self.add_block(c.node, &h, pattern, values);
+        }
+    }
+
+    fn max_step(&self, x: &[f64], direction: &[f64]) -> f64 {
+        let dim = self.dim;
+        let mut step: f64 = 1.0;
+        let mut dp = [0.0; 3];
+        for &node in &self.nodes {
+            for (a, d) in dp.iter_mut().enumerate().take(dim) {
+                let f = self.free_index[node * dim + a];
+                *d = if f == FIXED_DOF {
+                    0.0
+                } else {
+                    direction[f as usize]
+                };
+            }
+            let at = &x[node * dim..node * dim + dim];
+            for o in &self.obstacles {
+                step = step.min(o.max_step(at, &dp[..dim], CCD_FRACTION));
+            }
+        }
+        step
+    }
+}

@@ -1,0 +1,148 @@
+//! Runs with obstacles through the CLI: a net thrown onto a floor with friction never
+//! passes it in any frame, and resumes byte-identically after SIGINT; `static` rests it
+//! on the floor.
+
+mod common;
+
+use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
+use std::process::{Command, Stdio};
+
+/// A 2D net of `nx × ny` nodes, spacing 0.1 m, its lowest row `lift` above a floor at
+/// y = 0 with friction 0.4; `extra` more scenario lines.
+fn net_on_floor(
+    name: &str,
+    nx: usize,
+    ny: usize,
+    lift: f64,
+    extra: &str,
+    time: &str,
+) -> std::path::PathBuf {
+    let mut nodes = String::new();
+    let mut springs = String::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            nodes.push_str(&format!("{} {}\n", 0.1 * i as f64, lift + 0.1 * j as f64));
+            let k = j * nx + i;
+            if i + 1 < nx {
+                springs.push_str(&format!("{k} {} 200\n", k + 1));
+            }
+            if j + 1 < ny {
+                springs.push_str(&format!("{k} {} 200\n", k + nx));
+            }
+            if i + 1 < nx && j + 1 < ny {
+                springs.push_str(&format!("{k} {} 100\n", k + nx + 1));
+                springs.push_str(&format!("{} {} 100\n", k + 1, k + nx));
+            }
+        }
+    }
+    write_case(
+        name,
+        &nodes,
+        &springs,
+        &format!(
+            "mass = 0.01\n{extra}\n[[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\n\
+             normal = [0.0, 2.0]\nfriction = 0.4\n"
+        ),
+        time,
+    )
+}
+
+#[test]
+fn a_thrown_net_never_passes_the_floor_in_any_frame() {
+    let scenario = net_on_floor(
+        "contact-thrown",
+        6,
+        3,
+        0.05,
+        "velocity = [3.0, -6.0]\n[output]\nplots = false",
+        "dt = 0.01\nend = 0.5",
+    );
+    let out = fresh_dir("contact-thrown-out");
+    common::ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let (_, rows) = read_csv(&out.join("trajectory.csv"));
+    assert_eq!(rows.len(), 51);
+    let lowest = rows
+        .iter()
+        .flat_map(|r| r[1..].chunks(2).map(|p| p[1]))
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest > 0.0, "a node reached y = {lowest}");
+    // It landed: the lowest row ends within the barrier's reach of the floor.
+    let last = rows.last().unwrap();
+    assert!(last[2] < 0.05, "never landed: y₀ = {}", last[2]);
+    assert_eq!(summary(&out)["status"], "completed");
+}
+
+#[test]
+fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
+    let scenario = net_on_floor(
+        "contact-resume",
+        12,
+        4,
+        0.02,
+        "velocity = [1.5, -1.0]\n[output]\nplots = false",
+        "dt = 0.002\nend = 3.0",
+    );
+    let args = [s(&scenario), "--no-plots"];
+    let whole = fresh_dir("contact-resume-whole");
+    common::ok(springnet(&[
+        "run",
+        args[0],
+        "--no-plots",
+        "--out",
+        s(&whole),
+    ]));
+
+    let out = fresh_dir("contact-resume-interrupted");
+    let child = common::start_and_wait_for_rows(&args, &out, 40, Stdio::null());
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(130));
+    assert_eq!(summary(&out)["status"], "interrupted");
+    common::ok(springnet(&["run", "--resume", s(&out), "--no-plots"]));
+    let after = summary(&out);
+    assert_eq!(after["status"], "completed");
+    assert!(
+        after["resumed_from"]["step"].as_u64().unwrap() > 0,
+        "{after}"
+    );
+    for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
+        assert!(
+            std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
+            "{file} differs from the uninterrupted run after SIGINT and --resume"
+        );
+    }
+    // Friction acted: the net slid and stopped short of where 1.5 m/s would carry it.
+    let (_, rows) = read_csv(&whole.join("trajectory.csv"));
+    let travelled = rows.last().unwrap()[1] - rows[0][1];
+    assert!(
+        travelled > 0.05 && travelled < 1.5 * 3.0 * 0.5,
+        "slid {travelled} m"
+    );
+}
+
+#[test]
+fn static_rests_the_net_on_the_floor_with_the_barrier_and_no_friction() {
+    let scenario = net_on_floor(
+        "contact-static",
+        5,
+        2,
+        0.0005,
+        "[integrator]\nmethod = \"static\"\n[contact]\ndistance = 0.001",
+        "dt = 0.01\nend = 0.1",
+    );
+    let out = fresh_dir("contact-static-out");
+    common::ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let sum = summary(&out);
+    assert_eq!(sum["status"], "completed", "{sum}");
+    let positions = sum["equilibrium"]["positions"].as_array().unwrap();
+    for p in positions {
+        let y = p[1].as_f64().unwrap();
+        assert!(y > 0.0, "a node at y = {y}");
+    }
+    // The bottom row rests inside the barrier's reach.
+    assert!(positions[0][1].as_f64().unwrap() < 0.001);
+}
