@@ -13,7 +13,7 @@
 mod explicit;
 mod implicit;
 
-pub use explicit::{Explicit, ExplicitScheme};
+pub use explicit::{Explicit, ExplicitScheme, NodeOrder};
 pub use implicit::{ImplicitEuler, Newmark};
 
 use crate::network::Network;
@@ -195,6 +195,13 @@ pub enum StepError {
     NonFinite,
 }
 
+impl StepError {
+    /// Whether the step stopped because a stop was asked for ([`crate::interrupt`]).
+    pub fn is_interrupt(&self) -> bool {
+        matches!(self, Self::Newton(failure) if failure.error == NewtonError::Interrupted)
+    }
+}
+
 impl From<NewtonError> for StepError {
     fn from(error: NewtonError) -> Self {
         Self::Newton(Box::new(error.into()))
@@ -248,12 +255,13 @@ pub enum SetupError {
     ContactNeedsImplicit(Method),
 }
 
-/// Builds the integrator for `method`.
+/// Builds the integrator for `method`. It is `Send`, so that a caller (the Python
+/// package) may step it with its thread's lock released.
 pub fn integrator_for(
     method: Method,
     network: &Network,
     settings: &IntegratorSettings,
-) -> Result<Box<dyn Integrator>, SetupError> {
+) -> Result<Box<dyn Integrator + Send>, SetupError> {
     integrator_with_contact(method, network, settings, None)
 }
 
@@ -264,7 +272,7 @@ pub fn integrator_with_contact(
     network: &Network,
     settings: &IntegratorSettings,
     contact: Option<Contact>,
-) -> Result<Box<dyn Integrator>, SetupError> {
+) -> Result<Box<dyn Integrator + Send>, SetupError> {
     let damping = settings.damping;
     if contact.is_some() && method.is_explicit() {
         return Err(SetupError::ContactNeedsImplicit(method));

@@ -4,6 +4,7 @@
 pub mod assembly;
 pub mod contact;
 pub mod gather;
+pub mod renumber;
 pub mod spring;
 
 pub use spring::HessianMode;
