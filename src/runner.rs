@@ -4,9 +4,9 @@
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_with_contact, Method, SetupError, State};
 use crate::io::output::{
-    self, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat,
-    ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
-    VELOCITY_NPY,
+    self, ContactWriter, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts,
+    OutputFormat, ResumedFrom, RunStatus, Summary, ENERGY_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY,
+    VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -286,6 +286,14 @@ impl<'a> RunSetup<'a> {
             contact,
         } = self;
         let grid = scenario.time_grid()?;
+        let writers = Writers::open(
+            scenario,
+            &network,
+            out_dir,
+            &grid,
+            control.resume,
+            contact.as_ref(),
+        )?;
         let mut integrator = integrator_with_contact(
             scenario.method(),
             &network,
@@ -293,7 +301,6 @@ impl<'a> RunSetup<'a> {
             contact,
         )?;
         let reference = EnergyReference::before_run(scenario, &network);
-        let writers = Writers::open(scenario, &network, out_dir, &grid, control.resume)?;
         let options = RunOptions {
             every: scenario.output.every,
             max_halvings: scenario.integrator.max_halvings,
@@ -493,12 +500,13 @@ struct Writers<'n> {
     vtk: Option<VtkWriter<'n>>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
+    contacts: Option<ContactWriter>,
 }
 
 /// What [`simulate::run`] writes into.
 type Sinks<'n> = (
     (FrameWriter, Option<EnergyWriter<'n>>),
-    Option<VtkWriter<'n>>,
+    (Option<VtkWriter<'n>>, Option<ContactWriter>),
 );
 
 impl<'n> Writers<'n> {
@@ -508,6 +516,7 @@ impl<'n> Writers<'n> {
         out_dir: &Path,
         grid: &TimeGrid,
         resume: bool,
+        contact: Option<&Contact>,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
             true => Self::resume(scenario, network, out_dir, grid)?,
@@ -523,6 +532,15 @@ impl<'n> Writers<'n> {
                 match writers.start_step {
                     0 => VtkWriter::create(out_dir, network),
                     step => VtkWriter::resume(out_dir, network, step, |k| grid.time(k)),
+                }
+                .map_err(&out_error)?,
+            );
+        }
+        if let Some(contact) = contact {
+            writers.contacts = Some(
+                match writers.start_step {
+                    0 => ContactWriter::create(out_dir, contact.clone(), grid.dt()),
+                    _ => ContactWriter::append(out_dir, contact.clone(), grid.dt()),
                 }
                 .map_err(&out_error)?,
             );
@@ -557,6 +575,7 @@ impl<'n> Writers<'n> {
             vtk: None,
             resumed_from: None,
             frames_before: 0,
+            contacts: None,
         })
     }
 
@@ -583,7 +602,9 @@ impl<'n> Writers<'n> {
         }
         let damped = scenario.integrator.damping > 0.0;
         let energy = scenario.output.energy.then_some(damped);
-        let Some(point) = resume::prepare(out_dir, network, energy)? else {
+        let obstacles = scenario.obstacle.len();
+        let Some(point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        else {
             return Ok(None);
         };
         let time = point.state.time;
@@ -623,11 +644,15 @@ impl<'n> Writers<'n> {
                 bytes_cut: point.bytes_cut,
             }),
             frames_before: point.frames,
+            contacts: None,
         }))
     }
 
     fn into_sinks(self) -> (State, Sinks<'n>) {
-        (self.start, ((self.frames, self.energies), self.vtk))
+        (
+            self.start,
+            ((self.frames, self.energies), (self.vtk, self.contacts)),
+        )
     }
 
     /// Flushes the writers; the files written (`summary.json` comes last, later) and the
@@ -637,7 +662,7 @@ impl<'n> Writers<'n> {
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), vtk) = sinks;
+        let ((mut frames, mut energies), (vtk, mut contacts)) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -646,12 +671,18 @@ impl<'n> Writers<'n> {
         if let Some(e) = energies.as_mut() {
             e.flush().map_err(&out_error)?;
         }
+        if let Some(c) = contacts.as_mut() {
+            c.flush().map_err(&out_error)?;
+        }
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
         };
         if vtk.is_some() {
             files.push(out_dir.join(PVD_FILE));
+        }
+        if contacts.is_some() {
+            files.push(out_dir.join(output::CONTACTS_FILE));
         }
         let history = energies.map(|writer| {
             files.push(out_dir.join(ENERGY_FILE));

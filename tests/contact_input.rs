@@ -140,3 +140,22 @@ fn the_cli_says_the_same_with_the_key() {
     assert_mentions(&stderr, &["obstacle[0].normal", "is zero"]);
     assert!(!stderr.contains("panicked"));
 }
+
+#[test]
+fn info_reports_each_obstacles_nearest_node_and_distance() {
+    let path = common::write_case(
+        "obstacle-info",
+        "0, 1\n1, 0.5\n",
+        SPRINGS,
+        &format!("{FLOOR}[[obstacle]]\nkind = \"circle\"\ncenter = [3.0, 0.5]\nradius = 1.0\n"),
+        TIME,
+    );
+    let out = common::ok(common::springnet(&["info", common::s(&path)]));
+    assert_mentions(
+        &out,
+        &[
+            "obstacle 0: nearest node 1 at 5.000000e-1 m",
+            "obstacle 1: nearest node 1 at 1.000000e0 m",
+        ],
+    );
+}

@@ -109,7 +109,12 @@ fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
         after["resumed_from"]["step"].as_u64().unwrap() > 0,
         "{after}"
     );
-    for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
+    for file in [
+        "trajectory.csv",
+        "velocity.csv",
+        "energy.csv",
+        "contacts.csv",
+    ] {
         assert!(
             std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
             "{file} differs from the uninterrupted run after SIGINT and --resume"

@@ -26,6 +26,19 @@ pub struct InfoReport {
     pub info: NetworkInfo,
     /// Its warnings: the loader's list, the one `check` and `run` report.
     pub warnings: Vec<Warning>,
+    /// Each obstacle's nearest node at the initial positions.
+    pub obstacles: Vec<ObstacleGap>,
+}
+
+/// An obstacle's nearest node (one with a free DOF) at the initial positions.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObstacleGap {
+    /// The obstacle's index in `[[obstacle]]`.
+    pub obstacle: usize,
+    /// The nearest node.
+    pub node: usize,
+    /// Its signed distance from the surface (m).
+    pub distance: f64,
 }
 
 /// `springnet info --json`: the [`NetworkInfo`] fields, then `warnings` (each as
@@ -41,6 +54,9 @@ pub struct InfoJson<'a> {
     /// The singular-stiffness note, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<&'static str>,
+    /// Each obstacle's nearest node (none without obstacles).
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    pub obstacles: &'a [ObstacleGap],
 }
 
 impl InfoReport {
@@ -56,12 +72,26 @@ impl InfoReport {
         let loaded = load(scenario)?;
         crate::interrupt::enter(crate::interrupt::Phase::Spectrum);
         let info = super::info_with(&loaded.network, full_spectrum);
+        let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
+        let start = loaded.network.initial_positions();
+        let obstacles = contact.map_or_else(Vec::new, |c| {
+            (0..c.obstacles().len())
+                .filter_map(|k| {
+                    c.nearest_to(k, start).map(|(node, distance)| ObstacleGap {
+                        obstacle: k,
+                        node,
+                        distance,
+                    })
+                })
+                .collect()
+        });
         Ok(Self {
             name: scenario.name.clone(),
             dt: scenario.dt(),
             info,
             warnings: loaded.warnings,
             network: loaded.network,
+            obstacles,
         })
     }
 
@@ -76,6 +106,7 @@ impl InfoReport {
             info: &self.info,
             warnings: self.warnings.iter().map(ToString::to_string).collect(),
             note: self.note(),
+            obstacles: &self.obstacles,
         }
     }
 }
@@ -139,6 +170,13 @@ impl fmt::Display for InfoReport {
             seconds(info.dt_suggested),
             self.dt
         )?;
+        for gap in &self.obstacles {
+            writeln!(
+                f,
+                "  obstacle {}: nearest node {} at {:.6e} m",
+                gap.obstacle, gap.node, gap.distance
+            )?;
+        }
         for warning in &self.warnings {
             writeln!(f, "  warning: {warning}")?;
         }

@@ -527,6 +527,98 @@ impl Drop for EnergyWriter<'_> {
     }
 }
 
+/// The file of per-obstacle contact totals.
+pub const CONTACTS_FILE: &str = "contacts.csv";
+
+/// The columns of `contacts.csv` for `obstacles` obstacles:
+/// `t,active0,normal0,friction0,active1,…`.
+pub fn contacts_header(obstacles: usize) -> String {
+    let mut header = String::from("t");
+    for k in 0..obstacles {
+        let _ = write!(header, ",active{k},normal{k},friction{k}");
+    }
+    header
+}
+
+/// Streams `contacts.csv`: per kept frame and obstacle, the number of nodes within `d̂`,
+/// the total normal force (N) and the total friction force (N), computed from the frame's
+/// state ([`Contact::state_loads`](crate::physics::contact::Contact::state_loads)).
+#[derive(Debug)]
+pub struct ContactWriter {
+    contact: crate::physics::contact::Contact,
+    dt: f64,
+    file: CsvFile,
+    clock: FlushClock,
+    frame_flushes: usize,
+}
+
+impl ContactWriter {
+    /// Creates `dir/contacts.csv` for `contact`'s obstacles, with the run's step `dt` (s).
+    pub fn create(
+        dir: &Path,
+        contact: crate::physics::contact::Contact,
+        dt: f64,
+    ) -> io::Result<Self> {
+        let header = contacts_header(contact.obstacles().len());
+        Ok(Self {
+            file: CsvFile::create(&dir.join(CONTACTS_FILE), &header)?,
+            contact,
+            dt,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
+        })
+    }
+
+    /// Opens `dir/contacts.csv` (already cut to the resumed frames) to append to.
+    pub fn append(
+        dir: &Path,
+        contact: crate::physics::contact::Contact,
+        dt: f64,
+    ) -> io::Result<Self> {
+        Ok(Self {
+            file: CsvFile::append(&dir.join(CONTACTS_FILE))?,
+            contact,
+            dt,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
+        })
+    }
+
+    /// Flushes the file.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
+        self.file.flush()
+    }
+}
+
+impl FrameSink for ContactWriter {
+    fn frame(&mut self, _step: usize, state: &State) -> io::Result<()> {
+        let loads = self
+            .contact
+            .state_loads(&state.positions, &state.velocities, self.dt);
+        self.file.format(
+            state.time,
+            loads
+                .iter()
+                .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force]),
+        );
+        if !self.file.fits() {
+            self.flush()?;
+        }
+        self.file.push()?;
+        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
+            self.flush()?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for ContactWriter {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
 /// What `energy.csv` held when a run resumed.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct EnergyHistory {

@@ -170,6 +170,16 @@ pub fn prepare(
     network: &Network,
     energy: Option<bool>,
 ) -> Result<Option<ResumePoint>, ResumeError> {
+    prepare_with_contacts(dir, network, energy, 0)
+}
+
+/// [`prepare`], cutting `contacts.csv` too when the run has `obstacles` > 0 obstacles.
+pub fn prepare_with_contacts(
+    dir: &Path,
+    network: &Network,
+    energy: Option<bool>,
+    obstacles: usize,
+) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
     let frames_of = |name: &str, prefix: &str| Csv {
         path: dir.join(name),
@@ -183,8 +193,14 @@ pub fn prepare(
         header: energy_header(damped).into(),
         columns: if damped { 6 } else { 5 },
     });
+    let contacts_csv = (obstacles > 0).then(|| Csv {
+        path: dir.join(super::output::CONTACTS_FILE),
+        header: super::output::contacts_header(obstacles),
+        columns: 1 + 3 * obstacles,
+    });
     let mut files = vec![&trajectory, &velocity];
     files.extend(energy_csv.as_ref());
+    files.extend(contacts_csv.as_ref());
     let mut rows = usize::MAX;
     for file in &files {
         rows = rows.min(file.complete_rows()?);
@@ -230,6 +246,9 @@ pub fn prepare(
                 .max_drift
                 .max((e.total() + e.dissipated - h.first.total()).abs());
         })?;
+    }
+    if let Some(csv) = &contacts_csv {
+        bytes_cut += csv.cut_after(rows, |line, v| check_time(line, v[0]))?;
     }
     if let Some((line, time)) = mismatch {
         return Err(ResumeError::Corrupt {

@@ -378,6 +378,35 @@ impl Contact {
         loads
     }
 
+    /// Per obstacle at the state `(x, v)`, for output: active contacts, normal force
+    /// `Σ −b′(d)`, and the friction force `Σ μ N f₁(Δt ‖T v‖)` the smoothed law gives the
+    /// tangential velocity `T v` over a step of `dt` (what the lagged step applied, up to
+    /// the one-step lag of `N` and `T`).
+    pub fn state_loads(&self, x: &[f64], v: &[f64], dt: f64) -> Vec<ObstacleLoad> {
+        let dim = self.dim;
+        let epsilon = self.parameters.friction_velocity * dt;
+        let mut loads = vec![ObstacleLoad::default(); self.obstacles.len()];
+        let mut n = [0.0; 3];
+        self.for_each_contact(x, |node, k, d, p| {
+            let (_, slope, _) = barrier(d, self.parameters.distance, self.parameters.stiffness);
+            loads[k].active += 1;
+            loads[k].normal_force -= slope;
+            let mu = self.obstacles[k].friction;
+            if mu > 0.0 && epsilon > 0.0 {
+                self.obstacles[k].normal_at(p, &mut n[..dim]);
+                let velocity = &v[node * dim..node * dim + dim];
+                let along = dot(velocity, &n[..dim]);
+                let tangential: f64 = (0..dim)
+                    .map(|a| (velocity[a] - along * n[a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let y = dt * tangential;
+                loads[k].friction_force += mu * -slope * friction_profile(y, epsilon).1 * y;
+            }
+        });
+        loads
+    }
+
     /// The smallest signed distance of any contact node from any obstacle at `x`, with
     /// the node and the obstacle; `None` without nodes or obstacles.
     pub fn nearest(&self, x: &[f64]) -> Option<(usize, usize, f64)> {
