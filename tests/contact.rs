@@ -389,10 +389,8 @@ fn step_halving(
     let start = x.to_vec();
     let term: &dyn PotentialTerm = watched;
     let phi = IncrementalPotential {
-        network,
-        predictor: &predictor,
-        mass_weight: 1.0 / (dt * dt),
         terms: &[term],
+        ..IncrementalPotential::new(network, &predictor, 1.0 / (dt * dt))
     };
     match solver.solve(&phi, x) {
         Ok(_) => {
@@ -713,6 +711,7 @@ fn a_sheet_at_rest_on_the_ground_is_held_by_its_weight_to_the_solver_tolerance()
         &network,
         settings,
         network.initial_positions(),
+        None,
         &[term],
     )
     .unwrap();

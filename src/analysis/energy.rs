@@ -13,6 +13,20 @@ pub struct Energies {
     pub gravity: f64,
     /// Removed by damping since `t = 0`.
     pub dissipated: f64,
+    /// Work the actuators did since `t = 0`.
+    pub actuation: f64,
+    /// Held by springs when they broke, since `t = 0`.
+    pub fracture: f64,
+    /// Done on the network by the nodal loads since `t = 0`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub external: f64,
+    /// Done on the network by the moving supports since `t = 0`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub supports: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Energies {
@@ -23,7 +37,23 @@ impl Energies {
             elastic: elastic_energy(network, &state.positions),
             gravity: gravity_energy(network, &state.positions),
             dissipated: state.dissipated,
+            actuation: state.actuation,
+            fracture: state.fracture,
+            external: state.load_work,
+            supports: state.support_work,
         }
+    }
+
+    /// `total + dissipated + fracture − actuation − external − supports` (J): the
+    /// mechanical energy with what left the network added back and what the actuators,
+    /// the loads and the moving supports put in taken out. Every method would keep it at
+    /// its initial value if it were exact; its change is the method's energy error
+    /// (`energy_drift`).
+    pub fn balance(&self) -> f64 {
+        self.total() + self.dissipated + self.fracture
+            - self.actuation
+            - self.external
+            - self.supports
     }
 
     /// The mechanical energy `kinetic + elastic + gravity` (J).

@@ -11,7 +11,10 @@
 //!
 //! (for `c = 0`, `w = 1/(cΔt²)` with `c = 1` or `β`, and `p = x̃`).
 
-use super::{force_per_mass, Integrator, Method, NewmarkParameters, State, StepError, StepStats};
+use super::{
+    account_work, force_per_mass, prescribe, Integrator, Method, NewmarkParameters, State,
+    StepError, StepLoading, StepStats,
+};
 use crate::network::Network;
 use crate::physics::contact::Contact;
 use crate::solve::{
@@ -28,6 +31,7 @@ pub struct ImplicitEuler {
     previous: Vec<f64>,
     predictor: Vec<f64>,
     contact: Option<Contact>,
+    loading: StepLoading,
 }
 
 impl ImplicitEuler {
@@ -39,6 +43,7 @@ impl ImplicitEuler {
             previous: vec![0.0; network.dof_count()],
             predictor: vec![0.0; network.dof_count()],
             contact: None,
+            loading: StepLoading::new(network),
         })
     }
 
@@ -74,6 +79,10 @@ impl Integrator for ImplicitEuler {
         self.newton.refactorize_next();
     }
 
+    fn springs_changed(&mut self, network: &Network) {
+        self.newton.springs_changed(network);
+    }
+
     fn step(
         &mut self,
         network: &Network,
@@ -96,11 +105,15 @@ impl Integrator for ImplicitEuler {
             contact.begin_step(&state.positions, dt);
         }
         let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
+        let t0 = state.time;
+        self.loading.load_at(network, t0 + dt);
+        self.loading.prescribed_at(network, t0 + dt);
         let phi = IncrementalPotential {
-            network,
-            predictor: &self.predictor,
-            mass_weight: (1.0 + c * dt) / (dt * dt),
             terms: term.as_slice(),
+            load: self.loading.load(),
+            prescribed: (!self.loading.prescribed.is_empty())
+                .then_some(&self.loading.prescribed[..]),
+            ..IncrementalPotential::new(network, &self.predictor, (1.0 + c * dt) / (dt * dt))
         };
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
@@ -118,6 +131,13 @@ impl Integrator for ImplicitEuler {
             // The damping force −c m vₙ₊₁ acts over the displacement Δt vₙ₊₁.
             damping_work += c * masses[dof] * v * v * dt;
         }
+        prescribe(
+            network,
+            t0 + dt,
+            &mut state.positions,
+            &mut state.velocities,
+        );
+        account_work(network, t0, dt, &self.previous, state);
         state.time += dt;
         state.dissipated += damping_work;
         Ok(StepStats {
@@ -145,6 +165,7 @@ pub struct Newmark {
     /// `ṽ = vₙ + Δt(1 − γ) aₙ`.
     velocity_predictor: Vec<f64>,
     contact: Option<Contact>,
+    loading: StepLoading,
 }
 
 impl Newmark {
@@ -165,6 +186,7 @@ impl Newmark {
             predictor: vec![0.0; n],
             velocity_predictor: vec![0.0; n],
             contact: None,
+            loading: StepLoading::new(network),
         })
     }
 
@@ -206,6 +228,12 @@ impl Integrator for Newmark {
         self.newton.refactorize_next();
     }
 
+    fn springs_changed(&mut self, network: &Network) {
+        self.newton.springs_changed(network);
+        // aₙ again from (xₙ, vₙ) with the springs as they are now.
+        self.ready = false;
+    }
+
     fn step(
         &mut self,
         network: &Network,
@@ -214,6 +242,7 @@ impl Integrator for Newmark {
     ) -> Result<StepStats, StepError> {
         let NewmarkParameters { beta, gamma } = self.parameters;
         let c = self.damping;
+        let t0 = state.time;
         if !self.ready {
             // a₀ = M⁻¹ f(x₀) − c v₀, with the solver's own gradient routine, so that a
             // resumed run starts from the bits an uninterrupted one carries.
@@ -221,6 +250,7 @@ impl Integrator for Newmark {
             // (`previous` serves as scratch). The lagged friction of the step before is
             // not part of the state, so a Newmark run with friction resumes from a₀
             // without it.
+            let load = self.loading.load_at(network, t0);
             let gradient = self
                 .newton
                 .compute_elastic_gradient(network, &state.positions);
@@ -231,10 +261,12 @@ impl Integrator for Newmark {
             }
             for &dof in network.free_dofs() {
                 self.acceleration[dof] =
-                    force_per_mass(network, &self.previous, dof) - c * state.velocities[dof];
+                    force_per_mass(network, &self.previous, load, dof) - c * state.velocities[dof];
             }
             self.ready = true;
         }
+        self.loading.load_at(network, t0 + dt);
+        self.loading.prescribed_at(network, t0 + dt);
         let weight = (1.0 + c * gamma * dt) / (beta * dt * dt);
         self.previous.copy_from_slice(&state.positions);
         self.predictor.copy_from_slice(&state.positions);
@@ -254,10 +286,11 @@ impl Integrator for Newmark {
         }
         let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
         let phi = IncrementalPotential {
-            network,
-            predictor: &self.predictor,
-            mass_weight: weight,
             terms: term.as_slice(),
+            load: self.loading.load(),
+            prescribed: (!self.loading.prescribed.is_empty())
+                .then_some(&self.loading.prescribed[..]),
+            ..IncrementalPotential::new(network, &self.predictor, weight)
         };
         let report = match self.newton.solve(&phi, &mut state.positions) {
             Ok(report) => report,
@@ -273,7 +306,7 @@ impl Integrator for Newmark {
         let mut damping_work = 0.0;
         for &dof in network.free_dofs() {
             // aₙ₊₁ = f(xₙ₊₁)/m − c vₙ₊₁ with vₙ₊₁ = ṽ + γΔt aₙ₊₁, solved for aₙ₊₁.
-            let force = force_per_mass(network, gradient, dof);
+            let force = force_per_mass(network, gradient, self.loading.load(), dof);
             let a_new = (force - c * self.velocity_predictor[dof]) / (1.0 + c * gamma * dt);
             let v_old = state.velocities[dof];
             let v_new = v_old + dt * ((1.0 - gamma) * self.acceleration[dof] + gamma * a_new);
@@ -289,6 +322,13 @@ impl Integrator for Newmark {
             self.acceleration[dof] = a_new;
             state.velocities[dof] = v_new;
         }
+        prescribe(
+            network,
+            t0 + dt,
+            &mut state.positions,
+            &mut state.velocities,
+        );
+        account_work(network, t0, dt, &self.previous, state);
         state.time += dt;
         state.dissipated += damping_work;
         Ok(StepStats {
