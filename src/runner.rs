@@ -2,12 +2,12 @@
 //! equilibrium), write the result files.
 
 use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
-use crate::integrate::{integrator_for, Method, SetupError, State};
+use crate::integrate::{integrator_with_contact, Method, SetupError, State};
 use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter, NewtonCounts,
-    OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE,
-    REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
+    NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
+    ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -15,11 +15,13 @@ use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::contact::Contact;
 use crate::physics::loads::When;
 use crate::physics::schedule::SpringSchedule;
 use crate::plural::count;
 use crate::reference;
 use crate::simulate::{self, RunError, RunOptions, RunOutcome, TimeGrid, DIVERGENCE_FACTOR};
+use crate::solve::PotentialTerm;
 use crate::solve::{LinearSolveError, NewtonSettings};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -75,11 +77,9 @@ impl From<SetupError> for RunnerError {
             SetupError::Linear(e) => Self::Setup(e),
             // `run_scenario` solves `static` without an integrator; should another caller
             // ask for one, say so instead of panicking.
-            SetupError::NotAnIntegrator => Self::Input(InputError::setting(
-                None,
-                "integrator.method",
-                error.to_string(),
-            )),
+            SetupError::NotAnIntegrator | SetupError::ContactNeedsImplicit(_) => Self::Input(
+                InputError::setting(None, "integrator.method", error.to_string()),
+            ),
         }
     }
 }
@@ -172,6 +172,8 @@ struct RunSetup<'a> {
     /// The actuators and the break strain, with the network's rest lengths at `t = 0`.
     schedule: SpringSchedule,
     summary: Summary,
+    /// The obstacles' terms of `Φ`, if the scenario has any.
+    contact: Option<Contact>,
 }
 
 impl<'a> RunSetup<'a> {
@@ -189,6 +191,7 @@ impl<'a> RunSetup<'a> {
             loaded.warnings.iter().for_each(tell);
         }
         check_settings(scenario, &loaded.network)?;
+        let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
         let hash = run_dir::fingerprint(scenario)?;
         let folder_use = if control.resume {
             FolderUse::Resume
@@ -214,6 +217,7 @@ impl<'a> RunSetup<'a> {
             network: loaded.network,
             schedule,
             summary,
+            contact,
         })
     }
 
@@ -225,10 +229,16 @@ impl<'a> RunSetup<'a> {
             mut network,
             mut schedule,
             mut summary,
+            mut contact,
         } = self;
         let start = Instant::now();
         crate::interrupt::enter(crate::interrupt::Phase::Static);
-        let result = static_with_breaks(scenario, &mut network, &mut schedule);
+        // A static solve has no step to lag friction over: the barrier alone.
+        if let Some(contact) = contact.as_mut() {
+            contact.set_friction(false);
+        }
+        let term = contact.as_ref().map(|c| c as &dyn PotentialTerm);
+        let result = static_with_breaks(scenario, &mut network, &mut schedule, term.as_slice());
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -288,10 +298,15 @@ impl<'a> RunSetup<'a> {
             mut network,
             mut schedule,
             mut summary,
+            contact,
         } = self;
         let grid = scenario.time_grid()?;
-        let mut integrator =
-            integrator_for(scenario.method(), &network, &scenario.integrator_settings())?;
+        let mut integrator = integrator_with_contact(
+            scenario.method(),
+            &network,
+            &scenario.integrator_settings(),
+            contact.clone(),
+        )?;
         let reference = EnergyReference::before_run(scenario, &network, &schedule);
         let writers = Writers::open(
             scenario,
@@ -300,6 +315,7 @@ impl<'a> RunSetup<'a> {
             out_dir,
             &grid,
             control.resume,
+            contact.as_ref(),
         )?;
         let options = RunOptions {
             every: scenario.output.every,
@@ -380,6 +396,7 @@ fn static_with_breaks(
     scenario: &Scenario,
     network: &mut Network,
     schedule: &mut SpringSchedule,
+    terms: &[&dyn PotentialTerm],
 ) -> Result<Equilibrium, EquilibriumError> {
     let settings = static_settings(network, scenario.newton());
     // The full load, and each motion at its end (a table's last row).
@@ -398,13 +415,14 @@ fn static_with_breaks(
         load
     });
     let load = load.as_deref();
-    let mut equilibrium = analysis::equilibrium_under(network, settings, &from, load)?;
+    let mut equilibrium = analysis::equilibrium_with(network, settings, &from, load, terms)?;
     for _ in 0..MAX_STATIC_BREAK_ROUNDS {
         let (broke, _) = schedule.break_overstrained(network, 0.0, &equilibrium.positions);
         if broke == 0 {
             break;
         }
-        equilibrium = analysis::equilibrium_under(network, settings, &equilibrium.positions, load)?;
+        equilibrium =
+            analysis::equilibrium_with(network, settings, &equilibrium.positions, load, terms)?;
     }
     Ok(equilibrium)
 }
@@ -564,14 +582,18 @@ struct Writers {
     reactions: Option<ReactionWriter>,
     resumed_from: Option<ResumedFrom>,
     frames_before: usize,
+    contacts: Option<ContactWriter>,
 }
 
 /// What [`simulate::run`] writes into.
 type Sinks = (
     (FrameWriter, Option<EnergyWriter>),
     (
-        (Option<VtkWriter>, Option<BrokenWriter>),
-        Option<ReactionWriter>,
+        (
+            (Option<VtkWriter>, Option<BrokenWriter>),
+            Option<ReactionWriter>,
+        ),
+        Option<ContactWriter>,
     ),
 );
 
@@ -585,6 +607,7 @@ impl Writers {
         out_dir: &Path,
         grid: &TimeGrid,
         resume: bool,
+        contact: Option<&Contact>,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
             true => Self::resume(scenario, network, schedule, out_dir, grid)?,
@@ -600,6 +623,15 @@ impl Writers {
                 match writers.start_step {
                     0 => VtkWriter::create(out_dir),
                     step => VtkWriter::resume(out_dir, step, |k| grid.time(k)),
+                }
+                .map_err(&out_error)?,
+            );
+        }
+        if let Some(contact) = contact {
+            writers.contacts = Some(
+                match writers.start_step {
+                    0 => ContactWriter::create(out_dir, contact.clone(), grid.dt()),
+                    _ => ContactWriter::append(out_dir, contact.clone(), grid.dt()),
                 }
                 .map_err(&out_error)?,
             );
@@ -641,6 +673,7 @@ impl Writers {
             reactions,
             resumed_from: None,
             frames_before: 0,
+            contacts: None,
         })
     }
 
@@ -675,7 +708,9 @@ impl Writers {
         }
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
-        let Some(point) = resume::prepare(out_dir, network, energy)? else {
+        let obstacles = scenario.obstacle.len();
+        let Some(point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        else {
             return Ok(None);
         };
         let time = point.state.time;
@@ -733,6 +768,7 @@ impl Writers {
                 bytes_cut,
             }),
             frames_before: point.frames,
+            contacts: None,
         }))
     }
 
@@ -741,7 +777,7 @@ impl Writers {
             self.start,
             (
                 (self.frames, self.energies),
-                ((self.vtk, self.broken), self.reactions),
+                (((self.vtk, self.broken), self.reactions), self.contacts),
             ),
         )
     }
@@ -753,7 +789,7 @@ impl Writers {
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), ((vtk, broken), mut reactions)) = sinks;
+        let ((mut frames, mut energies), (((vtk, broken), mut reactions), mut contacts)) = sinks;
         let out_error = output_error(out_dir);
         if let Some(vtk) = &vtk {
             vtk.write_collection().map_err(&out_error)?;
@@ -762,12 +798,18 @@ impl Writers {
         if let Some(e) = energies.as_mut() {
             e.flush().map_err(&out_error)?;
         }
+        if let Some(c) = contacts.as_mut() {
+            c.flush().map_err(&out_error)?;
+        }
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
         };
         if vtk.is_some() {
             files.push(out_dir.join(PVD_FILE));
+        }
+        if contacts.is_some() {
+            files.push(out_dir.join(output::CONTACTS_FILE));
         }
         let history = energies.map(|writer| {
             files.push(out_dir.join(ENERGY_FILE));

@@ -14,7 +14,7 @@
 //! off the grid and steps no further.
 
 use crate::analysis::Energies;
-use crate::integrate::{integrator_for, Integrator, Method, SetupError, State};
+use crate::integrate::{integrator_with_contact, Integrator, Method, SetupError, State};
 use crate::io::output::{EnergyColumns, EnergyHistory, Summary};
 use crate::io::scenario::{Scenario, TimeSettings};
 use crate::io::{load, Warning};
@@ -103,7 +103,9 @@ impl Session {
         let loaded = load(scenario)?;
         let mut network = loaded.network;
         let schedule = crate::io::spring_schedule(scenario, &mut network)?;
-        let integrator = integrator_for(method, &network, &scenario.integrator_settings())?;
+        let contact = crate::io::obstacles::contact_for(scenario, &network)?;
+        let integrator =
+            integrator_with_contact(method, &network, &scenario.integrator_settings(), contact)?;
         let reference = EnergyReference::before_run(scenario, &network, &schedule);
         let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
         let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;

@@ -1,6 +1,7 @@
 //! Where the network comes to rest: the static equilibrium under gravity.
 
 use super::*;
+use crate::solve::PotentialTerm;
 
 /// A static equilibrium.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,10 +51,23 @@ pub fn equilibrium_under(
     start: &[f64],
     load: Option<&[f64]>,
 ) -> Result<Equilibrium, EquilibriumError> {
+    equilibrium_with(network, settings, start, load, &[])
+}
+
+/// [`equilibrium_under`] with further terms of the potential (a contact barrier): their
+/// energy is not part of [`Equilibrium::potential_energy`].
+pub fn equilibrium_with(
+    network: &Network,
+    settings: NewtonSettings,
+    start: &[f64],
+    load: Option<&[f64]>,
+    terms: &[&dyn PotentialTerm],
+) -> Result<Equilibrium, EquilibriumError> {
     let mut solver = NewtonSolver::try_new(network, settings)?;
     let mut positions = start.to_vec();
     let potential = IncrementalPotential {
         load,
+        terms,
         ..IncrementalPotential::new(network, start, 0.0)
     };
     let report = solver.minimize(&potential, &mut positions)?;

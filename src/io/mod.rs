@@ -4,6 +4,7 @@ pub mod broken;
 pub mod folder;
 pub mod loads;
 pub mod lock;
+pub mod obstacles;
 pub mod output;
 pub mod results;
 pub mod resume;
@@ -254,6 +255,8 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     }
     let network = loads::with_loading(scenario, network)?;
     let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
+    // Obstacles of the wrong dimension and nodes starting inside one are input errors.
+    obstacles::contact_for(scenario, &network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
     warnings.append(&mut velocity_warnings);
     warnings.extend(springless_nodes(scenario, &network, &node_lines));

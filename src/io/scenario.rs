@@ -108,6 +108,13 @@ pub struct Scenario {
     /// `[[motion]]` tables: DOFs held or moved (prescribed motion, partial supports).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub motion: Vec<MotionSection>,
+    /// `[[obstacle]]`: rigid obstacles the network cannot pass (see
+    /// [`ObstacleSpec`](super::obstacles::ObstacleSpec)); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacle: Vec<super::obstacles::ObstacleSpec>,
+    /// `[contact]`: the barrier's reach and stiffness and the friction smoothing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<super::obstacles::ContactSection>,
 }
 
 /// One `[[load]]`: the same force on each of its nodes, on top of gravity. Give `force`
@@ -937,6 +944,7 @@ impl Scenario {
             ));
         }
         self.validate_solver()?;
+        super::obstacles::validate(self)?;
         self.validate_springs()?;
         crate::limits::check_scenario(self)?;
         self.output.validate_drawing(self.origin.as_deref())
