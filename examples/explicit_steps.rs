@@ -68,18 +68,21 @@ fn median(values: &[f64]) -> Option<f64> {
     sorted.get(sorted.len() / 2).copied()
 }
 
-/// User + system CPU time of this process (all threads), s, from `/proc/self/stat`
-/// (clock ticks of 10 ms); NaN where that file is missing.
+/// CPU time of this process (all its threads), s: the sum of the first field of
+/// `/proc/self/task/*/schedstat` (nanoseconds on a CPU); NaN where that is missing.
 fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
         return f64::NAN;
     };
-    // Fields after the command name `(…)`: utime and stime are the 12th and 13th.
-    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
-    let fields: Vec<&str> = after.split_whitespace().collect();
-    let ticks = |k: usize| fields.get(k).and_then(|f| f.parse::<f64>().ok());
-    match (ticks(11), ticks(12)) {
-        (Some(user), Some(system)) => (user + system) / 100.0,
-        _ => f64::NAN,
+    let mut nanoseconds = 0u64;
+    for task in tasks.flatten() {
+        let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) else {
+            return f64::NAN;
+        };
+        match stat.split_whitespace().next().map(str::parse::<u64>) {
+            Some(Ok(ns)) => nanoseconds += ns,
+            _ => return f64::NAN,
+        }
     }
+    nanoseconds as f64 * 1e-9
 }

@@ -419,6 +419,9 @@ fn run_springs(
         every: options.every.max(1),
         ..*options
     };
+    // Scheduled springs read the positions after every step; otherwise the state is read
+    // only where `run_steps` syncs it.
+    integrator.defer_state(matches!(springs, Springs::Fixed(_)));
     let error = run_steps(
         &mut springs,
         integrator,
@@ -429,6 +432,8 @@ fn run_springs(
         &mut tally,
     )
     .err();
+    integrator.sync_state(&mut state);
+    integrator.defer_state(false);
     RunOutcome {
         steps_completed: tally.steps_completed,
         steps_halved: tally.steps_halved,
@@ -604,6 +609,7 @@ fn run_steps(
                 return Err(RunError::Interrupted { step: k - 1, time })
             }
             Err((source, halvings)) => {
+                integrator.sync_state(state);
                 // Keep the last completed state unless it was kept already (a multiple
                 // of `every`); the step's failure is the error to report.
                 if tally.steps_completed % every != 0 {
@@ -630,12 +636,17 @@ fn run_steps(
         tally.newton_iterations_total += stats.newton_iterations;
         tally.newton_iterations_max = tally.newton_iterations_max.max(stats.newton_iterations);
         let kept = k % every == 0 || k == grid.steps();
+        let energy_check = options.energy_ceiling.is_some()
+            && (k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps());
+        if kept || energy_check {
+            integrator.sync_state(state);
+        }
         if kept {
             tally.keep(sink, springs, k, state)?;
             integrator.frame_kept();
         }
         if let Some(ceiling) = options.energy_ceiling {
-            if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {
+            if energy_check {
                 // The actuators' work is energy put in, not a divergence.
                 let energy = analysis::total_for_divergence_check(springs.network(), state)
                     - state.actuation
@@ -686,7 +697,7 @@ fn step_with_halving(
         Ok(stats) => return Ok((stats, None)),
         Err(error @ StepError::NonFinite) => return Err((error, 0)),
         Err(error) if error.is_interrupt() || options.max_halvings == 0 => return Err((error, 0)),
-        Err(_) => {}
+        Err(_) => integrator.sync_state(state),
     }
     // The failed step left the state as it was. Copying it costs an allocation, on this
     // path only.

@@ -598,3 +598,148 @@ fn soft_node_warnings_survive_the_eigen_solve_prefilter_in_2d_and_3d() {
         assert_eq!(soft(&chain), vec![1, 2], "{dim}D");
     }
 }
+
+/// The kept frames of a run: step, time, positions and velocities (bits).
+#[derive(Default)]
+struct Frames(Vec<(usize, u64, Vec<u64>, Vec<u64>)>);
+
+impl springnet::simulate::FrameSink for Frames {
+    fn frame(&mut self, frame: &springnet::simulate::Frame<'_>) -> std::io::Result<()> {
+        let s = frame.state;
+        self.0.push((
+            frame.step,
+            s.time.to_bits(),
+            bits(&s.positions),
+            bits(&s.velocities),
+        ));
+        Ok(())
+    }
+}
+
+/// A run's frames, final state (bits of positions, velocities, time, dissipated), steps
+/// completed and error text.
+type RunResult = (
+    Frames,
+    (Vec<u64>, Vec<u64>, u64, u64),
+    usize,
+    Option<String>,
+);
+
+/// A whole `simulate::run` of `network` in `order`.
+fn time_loop(
+    network: &Network,
+    method: Method,
+    c: f64,
+    order: NodeOrder,
+    (dt, steps, every): (f64, usize, usize),
+    ceiling: Option<f64>,
+    stop_after: Option<usize>,
+) -> RunResult {
+    use springnet::simulate::{run, Progress, RunOptions, TimeGrid};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    /// Raises the interrupt flag after step `at`.
+    #[derive(Debug)]
+    struct StopAt<'a>(usize, &'a AtomicBool);
+    impl Progress for StopAt<'_> {
+        fn update(&self, step: usize, _: usize, _: f64) {
+            if step == self.0 {
+                self.1.store(true, Ordering::Relaxed);
+            }
+        }
+    }
+    let flag = AtomicBool::new(false);
+    let stop = stop_after.map(|at| StopAt(at, &flag));
+    let mut integrator = Explicit::with_order(network, scheme_of(method), c, order);
+    assert_eq!(integrator.is_renumbered(), order == NodeOrder::Spatial);
+    let grid = TimeGrid::new(dt, dt * steps as f64).unwrap();
+    let options = RunOptions {
+        every,
+        energy_ceiling: ceiling,
+        interrupt: Some(&flag),
+        progress: stop.as_ref().map(|s| s as &dyn Progress),
+        ..RunOptions::default()
+    };
+    let mut frames = Frames::default();
+    let outcome = run(
+        network,
+        &mut integrator,
+        State::at_rest(network),
+        &grid,
+        &options,
+        &mut frames,
+    );
+    let s = &outcome.final_state;
+    let last = (
+        bits(&s.positions),
+        bits(&s.velocities),
+        s.time.to_bits(),
+        s.dissipated.to_bits(),
+    );
+    let error = outcome.error.map(|e| e.to_string());
+    (frames, last, outcome.steps_completed, error)
+}
+
+#[test]
+fn renumbered_runs_that_write_back_only_when_read_keep_the_same_frames_to_the_bit() {
+    // A renumbered undamped run writes its state back into the user's numbering only at
+    // kept frames, energy checks, failures and the end (`Integrator::defer_state`): every
+    // frame, the final state and the error must still be those of the run in the user's
+    // numbering.
+    let network = shuffled(&sheet_data(60), 5);
+    for method in [
+        Method::SymplecticEuler,
+        Method::ForwardEuler,
+        Method::Verlet,
+    ] {
+        for c in [0.0, 0.7] {
+            for (ceiling, stop) in [(None, None), (Some(1e9), None), (None, Some(12))] {
+                let what = format!("{method}, c = {c}, ceiling {ceiling:?}, stop {stop:?}");
+                let grid = (1e-4, 37, 5);
+                let plain = time_loop(&network, method, c, NodeOrder::AsGiven, grid, ceiling, stop);
+                let renumbered =
+                    time_loop(&network, method, c, NodeOrder::Spatial, grid, ceiling, stop);
+                assert_eq!(
+                    plain.0 .0.len(),
+                    if stop.is_some() { 3 } else { 9 },
+                    "{what}"
+                );
+                assert!(plain.0 .0 == renumbered.0 .0, "frames differ: {what}");
+                assert!(plain.1 == renumbered.1, "final state differs: {what}");
+                assert_eq!(plain.2, renumbered.2, "{what}");
+                assert_eq!(plain.3, renumbered.3, "{what}");
+                assert_eq!(plain.2, stop.unwrap_or(37), "{what}");
+            }
+        }
+    }
+    // A run that diverges (symplectic Euler far above its stability limit) fails at the
+    // same step with the same message, its last finite state kept as the last frame.
+    let too_large = (2e-2, 400, 7);
+    for ceiling in [None, Some(1e3)] {
+        let plain = time_loop(
+            &network,
+            Method::SymplecticEuler,
+            0.0,
+            NodeOrder::AsGiven,
+            too_large,
+            ceiling,
+            None,
+        );
+        let renumbered = time_loop(
+            &network,
+            Method::SymplecticEuler,
+            0.0,
+            NodeOrder::Spatial,
+            too_large,
+            ceiling,
+            None,
+        );
+        let error = plain.3.as_deref().expect("the run diverges");
+        assert!(error.contains("diverged"), "{error}");
+        assert!(plain.2 < 400 && plain.2 % 7 != 0, "{}", plain.2);
+        assert_eq!(plain.3, renumbered.3);
+        assert_eq!(plain.2, renumbered.2);
+        assert!(plain.0 .0 == renumbered.0 .0, "frames differ ({ceiling:?})");
+        assert_eq!(plain.0 .0.last().unwrap().0, plain.2);
+        assert!(plain.1 == renumbered.1);
+    }
+}

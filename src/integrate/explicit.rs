@@ -70,6 +70,11 @@ pub struct Explicit {
     partials: Vec<[f64; 2]>,
     /// Stepping in a renumbered order, when it pays.
     renumbered: Option<Renumbered>,
+    /// Whether undamped renumbered steps may leave the state behind
+    /// ([`Integrator::defer_state`]).
+    defer: bool,
+    /// Whether the state is behind `renumbered`'s copy of it.
+    stale: bool,
     /// The loads of a step (empty without loads).
     loading: StepLoading,
 }
@@ -78,7 +83,8 @@ pub struct Explicit {
 #[derive(Debug)]
 struct Renumbered {
     order: Renumbering,
-    dof_masses: Vec<f64>,
+    dim: usize,
+    node_masses: Vec<f64>,
     fixed_nodes: Vec<bool>,
     /// The current state's positions and velocities (equal to the state's, renumbered,
     /// when `ready`).
@@ -119,18 +125,20 @@ impl Explicit {
         });
         let blocks = nodes.div_ceil(block_nodes);
         let renumbered = renumbering.map(|order| {
-            let dim = network.dim();
-            let mut dof_masses = vec![0.0; n];
-            let mut fixed_nodes = vec![false; nodes];
-            for (new, &old) in order.old_of.iter().enumerate() {
-                let old = old as usize;
-                dof_masses[new * dim..][..dim]
-                    .copy_from_slice(&network.dof_masses()[old * dim..][..dim]);
-                fixed_nodes[new] = network.fixed_nodes()[old];
-            }
+            let node_masses = order
+                .old_of
+                .iter()
+                .map(|&old| network.node_masses()[old as usize])
+                .collect();
+            let fixed_nodes = order
+                .old_of
+                .iter()
+                .map(|&old| network.fixed_nodes()[old as usize])
+                .collect();
             Renumbered {
                 order,
-                dof_masses,
+                dim: network.dim(),
+                node_masses,
                 fixed_nodes,
                 positions: vec![0.0; n],
                 velocities: vec![0.0; n],
@@ -148,6 +156,8 @@ impl Explicit {
             parallel,
             partials: vec![[0.0; 2]; blocks],
             renumbered,
+            defer: false,
+            stale: false,
             loading: StepLoading::new(network),
         }
     }
@@ -179,7 +189,20 @@ impl Integrator for Explicit {
     }
 
     fn reset(&mut self) {
+        // The caller's state is the one to step from (it synced before replacing it).
         self.ready = false;
+        self.stale = false;
+    }
+
+    fn defer_state(&mut self, defer: bool) {
+        self.defer = defer;
+    }
+
+    fn sync_state(&mut self, state: &mut State) {
+        if let (true, Some(r)) = (self.stale, &self.renumbered) {
+            r.store(state);
+        }
+        self.stale = false;
     }
 
     fn springs_changed(&mut self, network: &Network) {
@@ -204,9 +227,9 @@ impl Integrator for Explicit {
 
 /// What the fused passes read about the nodes (the kernel's numbering).
 struct Nodes<'a, const D: usize> {
-    dof_masses: &'a [f64],
+    /// Node masses (kg).
+    masses: &'a [f64],
     fixed: &'a [bool],
-    /// `external_force(dof)` is `m g[dof % D]`: the same product, without the modulo.
     gravity: [f64; D],
 }
 
@@ -230,6 +253,8 @@ impl Explicit {
             parallel,
             partials,
             renumbered,
+            defer,
+            stale,
             ..
         } = self;
         let (scheme, c) = (*scheme, *c);
@@ -237,11 +262,12 @@ impl Explicit {
         let gravity: [f64; D] = network.gravity().try_into().expect("D components");
         let (x, v, nodes) = match renumbered {
             Some(r) => {
-                if !*ready {
+                // A stale state is behind `r`'s copy, which is the one to step from.
+                if !*ready && !*stale {
                     r.load::<D>(state);
                 }
                 let nodes = Nodes::<D> {
-                    dof_masses: &r.dof_masses,
+                    masses: &r.node_masses,
                     fixed: &r.fixed_nodes,
                     gravity,
                 };
@@ -249,7 +275,7 @@ impl Explicit {
             }
             None => {
                 let nodes = Nodes::<D> {
-                    dof_masses: network.dof_masses(),
+                    masses: network.node_masses(),
                     fixed: network.fixed_nodes(),
                     gravity,
                 };
@@ -272,15 +298,14 @@ impl Explicit {
         };
         let (mut damping_work, finite_check) = match scheme {
             ExplicitScheme::Verlet => {
-                fused_verlet::<D>(kernel, &nodes, buffers, gradient, next_gradient, dt, c)
+                fused_verlet::<D>(kernel, &nodes, buffers, (gradient, next_gradient), (dt, c))
             }
             _ => fused_euler::<D>(
                 kernel,
                 &nodes,
                 buffers,
                 gradient,
-                dt,
-                c,
+                (dt, c),
                 scheme == ExplicitScheme::SymplecticEuler,
             ),
         };
@@ -290,7 +315,16 @@ impl Explicit {
             return Err(StepError::NonFinite);
         }
         match renumbered {
+            // Undamped, the damping work is +0 without reading the state (see
+            // `write_back`): the state can wait until it is read.
+            Some(r) if *defer && c == 0.0 => {
+                damping_work = 0.0;
+                *stale = true;
+                std::mem::swap(&mut r.positions, positions);
+                std::mem::swap(&mut r.velocities, velocities);
+            }
             Some(r) => {
+                *stale = false;
                 damping_work = r.write_back::<D>(
                     network,
                     positions,
@@ -416,6 +450,19 @@ impl Explicit {
 }
 
 impl Renumbered {
+    /// `positions`/`velocities` into the state's, in the user's numbering.
+    fn store(&self, state: &mut State) {
+        let dim = self.dim;
+        for (to, from) in [
+            (&mut state.positions, &self.positions),
+            (&mut state.velocities, &self.velocities),
+        ] {
+            for (to, &new) in to.chunks_exact_mut(dim).zip(&self.order.new_of) {
+                to.copy_from_slice(&from[new as usize * dim..][..dim]);
+            }
+        }
+    }
+
     /// The state's positions and velocities, renumbered, into `positions`/`velocities`.
     fn load<const D: usize>(&mut self, state: &State) {
         let old_of = &self.order.old_of;
@@ -552,17 +599,98 @@ fn total(partials: &[[f64; 2]]) -> (f64, f64) {
         .fold((0.0, 0.0), |(w, f), p| (w + p[0], f + p[1]))
 }
 
+/// What one node block of a fused pass reads: its nodes' slices of the current state,
+/// masses and fixed flags (the kernel's numbering), and what every block shares.
+struct Block<'a, const D: usize> {
+    x: &'a [f64],
+    v: &'a [f64],
+    /// Node masses (kg): the DOF masses are these, repeated `D` times.
+    masses: &'a [f64],
+    fixed: &'a [bool],
+    /// `external_force(dof)` is `m g[dof % D]`: the same product, without the modulo.
+    gravity: [f64; D],
+    /// Damping (1/s).
+    c: f64,
+}
+
+impl<'a, const D: usize> Block<'a, D> {
+    /// Block `block` of `kernel`, whose DOF chunk holds `dofs` DOFs.
+    fn of(
+        kernel: &ParallelGradient,
+        nodes: &Nodes<'a, D>,
+        (x, v): (&'a [f64], &'a [f64]),
+        block: usize,
+        dofs: usize,
+        c: f64,
+    ) -> Self {
+        let first = block * kernel.block_nodes();
+        let count = dofs / D;
+        let dof_range = first * D..first * D + dofs;
+        Self {
+            x: &x[dof_range.clone()],
+            v: &v[dof_range],
+            masses: &nodes.masses[first..first + count],
+            fixed: &nodes.fixed[first..first + count],
+            gravity: nodes.gravity,
+            c,
+        }
+    }
+
+    /// `(m g − ∂E/∂x)/m` of node `k`'s axis `a` (m/s²), with `g` the block's gradient.
+    #[inline(always)]
+    fn elastic_acceleration(&self, gradient: &[f64], k: usize, a: usize) -> f64 {
+        let m = self.masses[k];
+        (m * self.gravity[a] - gradient[k * D + a]) / m
+    }
+
+    /// The damping work of the step over the block's free nodes (J), in DOF order:
+    /// `c m v̄ (xₙ₊₁ − xₙ)` with `v̄ = vₙ`, or `½(vₙ + vₙ₊₁)` when `v_new` is given
+    /// (Verlet). Zero without damping (every term is then ±0, and a sum of ±0 from +0 is
+    /// +0, so the bits of the sum over every term).
+    fn damping_work(&self, x_new: &[f64], v_new: Option<&[f64]>) -> f64 {
+        let c = self.c;
+        if c == 0.0 {
+            return 0.0;
+        }
+        let mut work = 0.0;
+        for (k, &m) in self.masses.iter().enumerate() {
+            if self.fixed[k] {
+                continue;
+            }
+            for a in 0..D {
+                let dof = k * D + a;
+                let moved = x_new[dof] - self.x[dof];
+                work += match v_new {
+                    None => c * m * self.v[dof] * moved,
+                    Some(v_new) => c * m * 0.5 * (self.v[dof] + v_new[dof]) * moved,
+                };
+            }
+        }
+        work
+    }
+}
+
+/// A block's partial finite check: `0` when every new value is finite, else NaN (which
+/// survives the sum over the blocks).
+fn finite_check(all_finite: bool) -> f64 {
+    if all_finite {
+        0.0
+    } else {
+        f64::NAN
+    }
+}
+
 /// Forward or symplectic Euler in one parallel pass over the node blocks of `kernel`: each
 /// block's gradient, then its free nodes' update (fixed nodes keep the values the buffers
-/// hold, the state's). Returns the damping work and the finite check, each summed per
-/// block and then over the blocks in order, so the same for any thread count.
+/// hold, the state's). Returns the damping work, summed per block and then over the
+/// blocks in order (so the same for any thread count), and the finite check (NaN when a
+/// new value is not finite).
 fn fused_euler<const D: usize>(
     kernel: &ParallelGradient,
     nodes: &Nodes<'_, D>,
     buffers: StepBuffers<'_>,
     gradient: &mut [f64],
-    dt: f64,
-    c: f64,
+    (dt, c): (f64, f64),
     symplectic: bool,
 ) -> (f64, f64) {
     let StepBuffers {
@@ -572,39 +700,31 @@ fn fused_euler<const D: usize>(
         v_new,
         partials,
     } = buffers;
-    let (masses, fixed, gravity) = (nodes.dof_masses, nodes.fixed, nodes.gravity);
     let chunk = kernel.block_nodes() * D;
-    let one_block = |(block, (((x_out, v_out), g_out), partial)): BlockItem<'_>| {
-        kernel.block_gradient::<D>(block, x, g_out);
-        let mut damping_work = 0.0;
-        // NaN and infinity propagate into this sum: one test covers the whole state.
-        let mut finite_check = 0.0;
-        let range = block * chunk..block * chunk + x_out.len();
-        let (x, v, m) = (&x[range.clone()], &v[range.clone()], &masses[range]);
-        let first = block * kernel.block_nodes();
-        for (k, ((((xo, vo), (xn, vn)), mn), g)) in x_out
+    let one_block = |(block, (((x_out, v_out), g), partial)): BlockItem<'_>| {
+        kernel.block_gradient::<D>(block, x, g);
+        let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
+        // No sum in this loop: the compiler packs each node's axes into one vector.
+        let mut all_finite = true;
+        for (k, (xo, vo)) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
-            .zip(x.chunks_exact(D).zip(v.chunks_exact(D)))
-            .zip(m.chunks_exact(D))
-            .zip(g_out.chunks_exact(D))
             .enumerate()
         {
-            if fixed[first + k] {
+            if b.fixed[k] {
                 continue;
             }
             for a in 0..D {
-                let acc = (mn[a] * gravity[a] - g[a]) / mn[a] - c * vn[a];
-                let v_next = vn[a] + dt * acc;
-                let moved_with = if symplectic { v_next } else { vn[a] };
-                let x_next = xn[a] + dt * moved_with;
-                damping_work += c * mn[a] * vn[a] * (x_next - xn[a]);
+                let (xn, vn) = (b.x[k * D + a], b.v[k * D + a]);
+                let acc = b.elastic_acceleration(g, k, a) - c * vn;
+                let v_next = vn + dt * acc;
+                let x_next = xn + dt * if symplectic { v_next } else { vn };
                 xo[a] = x_next;
                 vo[a] = v_next;
-                finite_check += x_next + v_next;
+                all_finite &= x_next.is_finite() & v_next.is_finite();
             }
         }
-        *partial = [damping_work, finite_check];
+        *partial = [b.damping_work(x_out, None), finite_check(all_finite)];
     };
     let parallel = kernel.runs_in_parallel();
     for_each_block(
@@ -625,10 +745,8 @@ fn fused_verlet<const D: usize>(
     kernel: &ParallelGradient,
     nodes: &Nodes<'_, D>,
     buffers: StepBuffers<'_>,
-    gradient: &mut [f64],
-    next_gradient: &mut [f64],
-    dt: f64,
-    c: f64,
+    (gradient, next_gradient): (&mut [f64], &mut [f64]),
+    (dt, c): (f64, f64),
 ) -> (f64, f64) {
     let StepBuffers {
         x,
@@ -637,67 +755,47 @@ fn fused_verlet<const D: usize>(
         v_new,
         partials,
     } = buffers;
-    let (masses, fixed, gravity) = (nodes.dof_masses, nodes.fixed, nodes.gravity);
-    let block_nodes = kernel.block_nodes();
-    let chunk = block_nodes * D;
+    let chunk = kernel.block_nodes() * D;
     let parallel = kernel.runs_in_parallel();
     let drift = |(block, (((x_out, v_out), g), _)): BlockItem<'_>| {
-        let range = block * chunk..block * chunk + x_out.len();
-        let (x, v, m) = (&x[range.clone()], &v[range.clone()], &masses[range]);
-        for (k, ((((xo, vo), (xn, vn)), mn), g)) in x_out
+        let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
+        for (k, (xo, vo)) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
-            .zip(x.chunks_exact(D).zip(v.chunks_exact(D)))
-            .zip(m.chunks_exact(D))
-            .zip(g.chunks_exact(D))
             .enumerate()
         {
-            if fixed[block * block_nodes + k] {
+            if b.fixed[k] {
                 continue;
             }
             for a in 0..D {
-                let acc = (mn[a] * gravity[a] - g[a]) / mn[a] - c * vn[a];
-                let v_half = vn[a] + 0.5 * dt * acc;
+                let (xn, vn) = (b.x[k * D + a], b.v[k * D + a]);
+                let acc = b.elastic_acceleration(g, k, a) - c * vn;
+                let v_half = vn + 0.5 * dt * acc;
                 vo[a] = v_half;
-                xo[a] = xn[a] + dt * v_half;
+                xo[a] = xn + dt * v_half;
             }
         }
     };
     for_each_block(parallel, chunk, (x_new, v_new, gradient), partials, drift);
     let x_new = &*x_new;
-    let kick = |(block, ((v_out, g_out), partial)): KickItem<'_>| {
-        kernel.block_gradient::<D>(block, x_new, g_out);
-        let mut damping_work = 0.0;
-        let mut finite_check = 0.0;
-        let range = block * chunk..block * chunk + v_out.len();
-        let (x, v, m, xs) = (
-            &x[range.clone()],
-            &v[range.clone()],
-            &masses[range.clone()],
-            &x_new[range],
-        );
-        for (k, ((((vo, (xn, vn)), mn), g), xs)) in v_out
-            .chunks_exact_mut(D)
-            .zip(x.chunks_exact(D).zip(v.chunks_exact(D)))
-            .zip(m.chunks_exact(D))
-            .zip(g_out.chunks_exact(D))
-            .zip(xs.chunks_exact(D))
-            .enumerate()
-        {
-            if fixed[block * block_nodes + k] {
+    let kick = |(block, ((v_out, g), partial)): KickItem<'_>| {
+        kernel.block_gradient::<D>(block, x_new, g);
+        let b = Block::of(kernel, nodes, (x, v), block, v_out.len(), c);
+        let xs = &x_new[block * chunk..][..v_out.len()];
+        let mut all_finite = true;
+        for (k, vo) in v_out.chunks_exact_mut(D).enumerate() {
+            if b.fixed[k] {
                 continue;
             }
             for a in 0..D {
                 let v_half = vo[a];
-                let v_next = (v_half + 0.5 * dt * ((mn[a] * gravity[a] - g[a]) / mn[a]))
-                    / (1.0 + 0.5 * dt * c);
-                // Half the step under −c m vₙ, half under −c m vₙ₊₁.
-                damping_work += c * mn[a] * 0.5 * (vn[a] + v_next) * (xs[a] - xn[a]);
+                let v_next =
+                    (v_half + 0.5 * dt * b.elastic_acceleration(g, k, a)) / (1.0 + 0.5 * dt * c);
                 vo[a] = v_next;
-                finite_check += xs[a] + v_next;
+                all_finite &= xs[k * D + a].is_finite() & v_next.is_finite();
             }
         }
-        *partial = [damping_work, finite_check];
+        *partial = [b.damping_work(xs, Some(v_out)), finite_check(all_finite)];
     };
     if parallel {
         v_new

@@ -262,6 +262,22 @@ pub trait Integrator {
         self.reset();
     }
 
+    /// From now on (`true`), the steps may leave `state`'s positions and velocities behind
+    /// the integrator's own copy of them, where that saves work, until
+    /// [`Self::sync_state`]; its time and energy totals stay current. A renumbered
+    /// explicit run then writes its state back in the user's numbering only when asked
+    /// (undamped runs only: the damping work is summed in the user's order). `false`,
+    /// every integrator's default, brings each step's state up to date.
+    fn defer_state(&mut self, defer: bool) {
+        let _ = defer;
+    }
+
+    /// Brings `state` up to date with the last step (see [`Self::defer_state`]). Call it
+    /// before reading `state`'s positions or velocities and before replacing them.
+    fn sync_state(&mut self, state: &mut State) {
+        let _ = state;
+    }
+
     /// Advances `state` by `dt` (s). On error `state` is left as it was.
     fn step(
         &mut self,
