@@ -636,11 +636,16 @@ impl<'a, const D: usize> Block<'a, D> {
         }
     }
 
-    /// `(m g − ∂E/∂x)/m` of node `k`'s axis `a` (m/s²), with `g` the block's gradient.
+    /// Per node of the block: its positions and velocities, its mass, its chunk of the
+    /// block's `gradient`, and whether it is fixed (zipped, so no index is checked).
     #[inline(always)]
-    fn elastic_acceleration(&self, gradient: &[f64], k: usize, a: usize) -> f64 {
-        let m = self.masses[k];
-        (m * self.gravity[a] - gradient[k * D + a]) / m
+    fn nodes<'g>(&'g self, gradient: &'g [f64]) -> impl Iterator<Item = NodeItem<'g>> + 'g {
+        self.x
+            .chunks_exact(D)
+            .zip(self.v.chunks_exact(D))
+            .zip(self.masses.iter().copied().zip(gradient.chunks_exact(D)))
+            .zip(self.fixed.iter().copied())
+            .map(|(((x, v), (m, g)), fixed)| (x, v, m, g, fixed))
     }
 
     /// The damping work of the step over the block's free nodes (J), in DOF order:
@@ -653,21 +658,34 @@ impl<'a, const D: usize> Block<'a, D> {
             return 0.0;
         }
         let mut work = 0.0;
-        for (k, &m) in self.masses.iter().enumerate() {
-            if self.fixed[k] {
+        let v_new = v_new.unwrap_or(&[]);
+        let nodes = self.x.chunks_exact(D).zip(self.v.chunks_exact(D));
+        for (k, ((x, v), (&m, &fixed))) in nodes.zip(self.masses.iter().zip(self.fixed)).enumerate()
+        {
+            if fixed {
                 continue;
             }
             for a in 0..D {
                 let dof = k * D + a;
-                let moved = x_new[dof] - self.x[dof];
-                work += match v_new {
-                    None => c * m * self.v[dof] * moved,
-                    Some(v_new) => c * m * 0.5 * (self.v[dof] + v_new[dof]) * moved,
+                let moved = x_new[dof] - x[a];
+                work += match v_new.get(dof) {
+                    None => c * m * v[a] * moved,
+                    Some(v_next) => c * m * 0.5 * (v[a] + v_next) * moved,
                 };
             }
         }
         work
     }
+}
+
+/// One node of [`Block::nodes`]: positions (m), velocities (m/s), mass (kg), gradient
+/// (N), fixed.
+type NodeItem<'g> = (&'g [f64], &'g [f64], f64, &'g [f64], bool);
+
+/// `(m g − ∂E/∂x)/m` (m/s²) of one DOF: the acceleration without damping.
+#[inline(always)]
+fn elastic_acceleration(m: f64, gravity: f64, gradient: f64) -> f64 {
+    (m * gravity - gradient) / m
 }
 
 /// A block's partial finite check: `0` when every new value is finite, else NaN (which
@@ -706,19 +724,19 @@ fn fused_euler<const D: usize>(
         let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
         // No sum in this loop: the compiler packs each node's axes into one vector.
         let mut all_finite = true;
-        for (k, (xo, vo)) in x_out
+        let gravity = b.gravity;
+        for ((xo, vo), (xn, vn, m, g, fixed)) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
-            .enumerate()
+            .zip(b.nodes(g))
         {
-            if b.fixed[k] {
+            if fixed {
                 continue;
             }
             for a in 0..D {
-                let (xn, vn) = (b.x[k * D + a], b.v[k * D + a]);
-                let acc = b.elastic_acceleration(g, k, a) - c * vn;
-                let v_next = vn + dt * acc;
-                let x_next = xn + dt * if symplectic { v_next } else { vn };
+                let acc = elastic_acceleration(m, gravity[a], g[a]) - c * vn[a];
+                let v_next = vn[a] + dt * acc;
+                let x_next = xn[a] + dt * if symplectic { v_next } else { vn[a] };
                 xo[a] = x_next;
                 vo[a] = v_next;
                 all_finite &= x_next.is_finite() & v_next.is_finite();
@@ -759,20 +777,20 @@ fn fused_verlet<const D: usize>(
     let parallel = kernel.runs_in_parallel();
     let drift = |(block, (((x_out, v_out), g), _)): BlockItem<'_>| {
         let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
-        for (k, (xo, vo)) in x_out
+        let gravity = b.gravity;
+        for ((xo, vo), (xn, vn, m, g, fixed)) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
-            .enumerate()
+            .zip(b.nodes(g))
         {
-            if b.fixed[k] {
+            if fixed {
                 continue;
             }
             for a in 0..D {
-                let (xn, vn) = (b.x[k * D + a], b.v[k * D + a]);
-                let acc = b.elastic_acceleration(g, k, a) - c * vn;
-                let v_half = vn + 0.5 * dt * acc;
+                let acc = elastic_acceleration(m, gravity[a], g[a]) - c * vn[a];
+                let v_half = vn[a] + 0.5 * dt * acc;
                 vo[a] = v_half;
-                xo[a] = xn + dt * v_half;
+                xo[a] = xn[a] + dt * v_half;
             }
         }
     };
@@ -783,16 +801,21 @@ fn fused_verlet<const D: usize>(
         let b = Block::of(kernel, nodes, (x, v), block, v_out.len(), c);
         let xs = &x_new[block * chunk..][..v_out.len()];
         let mut all_finite = true;
-        for (k, vo) in v_out.chunks_exact_mut(D).enumerate() {
-            if b.fixed[k] {
+        let gravity = b.gravity;
+        for ((vo, xs), (_, _, m, g, fixed)) in v_out
+            .chunks_exact_mut(D)
+            .zip(xs.chunks_exact(D))
+            .zip(b.nodes(g))
+        {
+            if fixed {
                 continue;
             }
             for a in 0..D {
                 let v_half = vo[a];
-                let v_next =
-                    (v_half + 0.5 * dt * b.elastic_acceleration(g, k, a)) / (1.0 + 0.5 * dt * c);
+                let v_next = (v_half + 0.5 * dt * elastic_acceleration(m, gravity[a], g[a]))
+                    / (1.0 + 0.5 * dt * c);
                 vo[a] = v_next;
-                all_finite &= xs[k * D + a].is_finite() & v_next.is_finite();
+                all_finite &= xs[a].is_finite() & v_next.is_finite();
             }
         }
         *partial = [b.damping_work(xs, Some(v_out)), finite_check(all_finite)];

@@ -221,7 +221,16 @@ impl ParallelGradient {
                 .expect("positions hold whole nodes")
         };
         let nodes = out.len() / D;
-        let mut held = Held::<D>::new();
+        // `n − low` wraps to a huge value below the block: one comparison tests both ends.
+        let mut add = |n: u32, f: &[f64; D], sign: f64| {
+            let local = (n as usize).wrapping_sub(low);
+            if local < nodes {
+                for a in 0..D {
+                    // `+ (−1 · f)` is `− f` to the bit.
+                    out[local * D + a] += sign * f[a];
+                }
+            }
+        };
         let full = first.len() / LANES * LANES;
         for (((i, j), k), l) in first[..full]
             .chunks_exact(LANES)
@@ -236,8 +245,8 @@ impl ParallelGradient {
             let f = lane_forces::<D>(x, i, j, k, l);
             for lane in 0..LANES {
                 let f: [f64; D] = std::array::from_fn(|a| f[a][lane]);
-                held.add_first(out, (i[lane] as usize).wrapping_sub(low), nodes, &f);
-                held.add_second(out, (j[lane] as usize).wrapping_sub(low), nodes, &f);
+                add(i[lane], &f, 1.0);
+                add(j[lane], &f, -1.0);
             }
         }
         for (((&i, &j), &k), &l) in first[full..]
@@ -247,70 +256,8 @@ impl ParallelGradient {
             .zip(&rest_length[full..])
         {
             let f = spring::gradient::<D>(k, l, node(i), node(j));
-            held.add_first(out, (i as usize).wrapping_sub(low), nodes, &f);
-            held.add_second(out, (j as usize).wrapping_sub(low), nodes, &f);
-        }
-        held.flush(out);
-    }
-}
-
-/// The running gradient of one node of a block, held in registers while consecutive
-/// springs share their first end (a sheet's springs come in runs of 3–4 per node): the
-/// same additions in the same order as into the block's DOFs, without a store and a
-/// reload between them. Local node indices are `n − low`, wrapped: one comparison with
-/// the block's node count tests both ends of the block.
-struct Held<const D: usize> {
-    /// The local node whose gradient is `sum` instead of its DOFs in `out` (`usize::MAX`:
-    /// none).
-    node: usize,
-    sum: [f64; D],
-}
-
-impl<const D: usize> Held<D> {
-    #[inline(always)]
-    fn new() -> Self {
-        Self {
-            node: usize::MAX,
-            sum: [0.0; D],
-        }
-    }
-
-    /// Adds `f` to the gradient of local node `local` (a spring's first end).
-    #[inline(always)]
-    fn add_first(&mut self, out: &mut [f64], local: usize, nodes: usize, f: &[f64; D]) {
-        if local != self.node {
-            if local >= nodes {
-                return;
-            }
-            self.flush(out);
-            self.node = local;
-            self.sum = out[local * D..][..D].try_into().expect("D components");
-        }
-        for (sum, f) in self.sum.iter_mut().zip(f) {
-            *sum += f;
-        }
-    }
-
-    /// Subtracts `f` from the gradient of local node `local` (a spring's second end).
-    #[inline(always)]
-    fn add_second(&mut self, out: &mut [f64], local: usize, nodes: usize, f: &[f64; D]) {
-        // `+ (−f)` is the serial scatter's `+ (−1 · f)` to the bit.
-        if local == self.node {
-            for (sum, f) in self.sum.iter_mut().zip(f) {
-                *sum += -f;
-            }
-        } else if local < nodes {
-            for (out, f) in out[local * D..][..D].iter_mut().zip(f) {
-                *out += -f;
-            }
-        }
-    }
-
-    /// Writes the held gradient back into `out`.
-    #[inline(always)]
-    fn flush(&mut self, out: &mut [f64]) {
-        if self.node != usize::MAX {
-            out[self.node * D..][..D].copy_from_slice(&self.sum);
+            add(i, &f, 1.0);
+            add(j, &f, -1.0);
         }
     }
 }
