@@ -233,12 +233,7 @@ impl<'a> RunSetup<'a> {
         } = self;
         let start = Instant::now();
         crate::interrupt::enter(crate::interrupt::Phase::Static);
-        // A static solve has no step to lag friction over: the barrier alone.
-        if let Some(contact) = contact.as_mut() {
-            contact.set_friction(false);
-        }
-        let term = contact.as_ref().map(|c| c as &dyn PotentialTerm);
-        let result = static_with_breaks(scenario, &mut network, &mut schedule, term.as_slice());
+        let result = static_equilibrium(scenario, &mut network, &mut schedule, contact.as_mut());
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -384,6 +379,23 @@ impl<'a> RunSetup<'a> {
             out_dir,
         )
     }
+}
+
+/// The static equilibrium of `scenario`'s loaded `network` as `springnet run --method
+/// static` finds it ([`static_with_breaks`]), against the obstacles of `contact` without
+/// friction (a static solve has no step to lag it over: the barrier alone). The springs
+/// that break are in `schedule`. Shared with the Python package's `equilibrium`.
+pub fn static_equilibrium(
+    scenario: &Scenario,
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+    contact: Option<&mut Contact>,
+) -> Result<Equilibrium, EquilibriumError> {
+    let contact = contact.map(|contact| {
+        contact.set_friction(false);
+        &*contact as &dyn PotentialTerm
+    });
+    static_with_breaks(scenario, network, schedule, contact.as_slice())
 }
 
 /// Most rounds of breaking and solving again in a static solve with `break_strain`.

@@ -15,10 +15,14 @@
 
 use crate::analysis::Energies;
 use crate::integrate::{integrator_with_contact, Integrator, Method, SetupError, State};
-use crate::io::output::{EnergyColumns, EnergyHistory, Summary};
+use crate::io::output::{
+    contacts_header, reactions_header, EnergyColumns, EnergyHistory, ReactionsSummary, Summary,
+};
 use crate::io::scenario::{Scenario, TimeSettings};
 use crate::io::{load, Warning};
 use crate::network::Network;
+use crate::physics::contact::Contact;
+use crate::physics::loads::When;
 use crate::physics::schedule::SpringSchedule;
 use crate::runner::{EnergyReference, RunnerError};
 use crate::simulate::{self, Frame, FrameSink, Progress, RunError, RunOptions, TimeGrid};
@@ -34,6 +38,9 @@ pub struct Session {
     schedule: SpringSchedule,
     warnings: Vec<Warning>,
     integrator: Box<dyn Integrator + Send>,
+    /// The obstacles, for the contact forces of kept frames (`contacts.csv`'s columns);
+    /// the integrator holds its own copy.
+    contact: Option<Contact>,
     state: State,
     /// The step `state` is at: its time is `step·dt` while `on_grid`.
     step: usize,
@@ -64,6 +71,13 @@ pub struct Frames {
     /// The columns of `energy.csv` after `t`, each with one value per frame (J); empty
     /// with `[output] energy = false`.
     pub energies: Vec<(String, Vec<f64>)>,
+    /// The columns of `reactions.csv` after `t` (`rx0`, `ry0`, …: the reaction at each
+    /// prescribed DOF, N), each with one value per frame; empty without `[[load]]` or
+    /// `[[motion]]`, as the CLI then writes no `reactions.csv`.
+    pub reactions: Vec<(String, Vec<f64>)>,
+    /// The columns of `contacts.csv` after `t` (`active0`, `normal0` (N), `friction0`
+    /// (N), … per obstacle), each with one value per frame; empty without obstacles.
+    pub contacts: Vec<(String, Vec<f64>)>,
 }
 
 /// A finished [`Session::run`]: its frames, its summary (`summary.json`'s fields) and,
@@ -104,8 +118,12 @@ impl Session {
         let mut network = loaded.network;
         let schedule = crate::io::spring_schedule(scenario, &mut network)?;
         let contact = crate::io::obstacles::contact_for(scenario, &network)?;
-        let integrator =
-            integrator_with_contact(method, &network, &scenario.integrator_settings(), contact)?;
+        let integrator = integrator_with_contact(
+            method,
+            &network,
+            &scenario.integrator_settings(),
+            contact.clone(),
+        )?;
         let reference = EnergyReference::before_run(scenario, &network, &schedule);
         let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
         let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;
@@ -116,6 +134,7 @@ impl Session {
             schedule,
             warnings: loaded.warnings,
             integrator,
+            contact,
             step: 0,
             on_grid: true,
             reference,
@@ -233,8 +252,10 @@ impl Session {
         // `simulate::run` keeps the first frame of a run from t = 0 only.
         let first = (self.step > 0).then(|| self.state.clone());
         let frames_before = usize::from(first.is_some());
+        // One copy per run (not per step), as the CLI's `ContactWriter` has.
+        let contact = self.contact.clone().map(|c| (c, self.dt()));
         let make = |network: &Network| {
-            let mut keeper = Keeper::new(energy);
+            let mut keeper = Keeper::new(energy, network, contact);
             if let Some(state) = &first {
                 keeper.keep(state, network);
             }
@@ -264,6 +285,14 @@ impl Session {
         );
         if self.schedule.breaks() {
             summary.broken = Some(self.schedule.broken().to_vec());
+        }
+        if !self.network.loading().is_empty() {
+            let last = &self.state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &self.network,
+                When::At(last.time),
+                &last.positions,
+            ));
         }
         if self.scenario.method().is_explicit() {
             summary.stability_limit = crate::analysis::bounded_spectrum::explicit_check(
@@ -370,29 +399,52 @@ struct Advanced {
     steps_planned: usize,
 }
 
-/// Keeps frames in memory, with the energy figures `EnergyWriter` keeps.
+/// Keeps frames in memory: what the CLI's frame, energy, reaction and contact writers
+/// write, with the energy figures `EnergyWriter` keeps.
 struct Keeper {
     /// The columns of `energy.csv`, when energies are kept.
     energy: Option<EnergyColumns>,
     frames: Frames,
     history: Option<EnergyHistory>,
+    /// One reaction per prescribed DOF (N), when `reactions.csv` would be written.
+    reactions: Option<Vec<f64>>,
+    /// The obstacles and the step `dt` (s), as `ContactWriter` has them.
+    contact: Option<(Contact, f64)>,
+}
+
+/// Empty columns named as a CSV header's, after its `t`.
+fn columns(header: &str) -> Vec<(String, Vec<f64>)> {
+    header
+        .split(',')
+        .skip(1)
+        .map(|name| (name.to_string(), Vec::new()))
+        .collect()
 }
 
 impl Keeper {
-    fn new(energy: Option<EnergyColumns>) -> Self {
+    fn new(
+        energy: Option<EnergyColumns>,
+        network: &Network,
+        contact: Option<(Contact, f64)>,
+    ) -> Self {
         let mut frames = Frames::default();
-        if let Some(columns) = energy {
-            frames.energies = columns
-                .header()
-                .split(',')
-                .skip(1)
-                .map(|name| (name.to_string(), Vec::new()))
-                .collect();
+        if let Some(energy) = energy {
+            frames.energies = columns(&energy.header());
+        }
+        let loading = network.loading();
+        let reactions = (!loading.is_empty()).then(|| {
+            frames.reactions = columns(&reactions_header(network));
+            vec![0.0; loading.support_dofs().len()]
+        });
+        if let Some((contact, _)) = &contact {
+            frames.contacts = columns(&contacts_header(contact.obstacles().len()));
         }
         Self {
             energy,
             frames,
             history: None,
+            reactions,
+            contact,
         }
     }
 
@@ -405,6 +457,25 @@ impl Keeper {
         self.frames.times.push(state.time);
         self.frames.positions.extend_from_slice(&state.positions);
         self.frames.velocities.extend_from_slice(&state.velocities);
+        if let Some(reactions) = self.reactions.as_mut() {
+            // As `ReactionWriter` finds them.
+            let when = When::At(state.time);
+            let loading = network.loading();
+            loading.reactions_into(network, when, &state.positions, reactions);
+            for ((_, column), value) in self.frames.reactions.iter_mut().zip(reactions.iter()) {
+                column.push(*value);
+            }
+        }
+        if let Some((contact, dt)) = &self.contact {
+            // As `ContactWriter` finds them.
+            let loads = contact.state_loads(&state.positions, &state.velocities, *dt);
+            let values = loads
+                .iter()
+                .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force]);
+            for ((_, column), value) in self.frames.contacts.iter_mut().zip(values) {
+                column.push(value);
+            }
+        }
         let Some(columns) = self.energy else {
             return;
         };

@@ -11,7 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use springnet::analysis::InfoReport;
 use springnet::integrate::StepError;
+use springnet::io::output::ReactionsSummary;
 use springnet::io::scenario::{IntegratorSection, OutputSection, Scenario};
+use springnet::physics::loads::When;
 use springnet::physics::spring::{gradient, hessian_block, HessianMode};
 use springnet::runner::{self, RunnerError};
 use springnet::session::{Hooks, Session, SessionError, SessionRun};
@@ -37,8 +39,10 @@ create_exception!(
 /// How often a long call takes the interpreter's lock back to look for Ctrl-C.
 const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 
+/// An [`InputError`]; a setting the core locates on the "command line" (a scenario with
+/// no file) came from a keyword argument here, and says so.
 fn input_error(message: impl std::fmt::Display) -> PyErr {
-    InputError::new_err(message.to_string())
+    InputError::new_err(message.to_string().replace("command line: `", "keyword `"))
 }
 
 fn runner_error(error: RunnerError) -> PyErr {
@@ -145,19 +149,45 @@ fn info(py: Python<'_>, json: &str) -> PyResult<String> {
     .map_err(input_error)
 }
 
-/// The static equilibrium as `springnet run --method static` finds it: `(n, D)`.
+/// The static equilibrium as `springnet run --method static` finds it (the full loads,
+/// the motions' last rows, the obstacles' barrier, the springs that break past
+/// `break_strain`): `((n, D) positions, JSON of its summary.json fields and warnings)`.
 #[pyfunction]
-fn equilibrium<'py>(py: Python<'py>, json: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn equilibrium<'py>(py: Python<'py>, json: &str) -> PyResult<(Bound<'py, PyArray2<f64>>, String)> {
     let scenario = scenario_from_json(json)?;
-    let network = springnet::io::load_network(&scenario).map_err(input_error)?;
-    let settings = runner::static_settings(&network, scenario.newton());
+    let loaded = springnet::io::load(&scenario).map_err(input_error)?;
+    let warnings: Vec<String> = loaded.warnings.iter().map(ToString::to_string).collect();
+    let mut network = loaded.network;
+    let mut schedule =
+        springnet::io::spring_schedule(&scenario, &mut network).map_err(input_error)?;
+    let mut contact =
+        springnet::io::obstacles::contact_for(&scenario, &network).map_err(input_error)?;
     let found = py.detach(|| {
-        springnet::analysis::equilibrium(&network, settings, network.initial_positions())
+        runner::static_equilibrium(&scenario, &mut network, &mut schedule, contact.as_mut())
     });
-    match found {
-        Ok(eq) => Ok(rows(py, eq.positions, network.dim())),
-        Err(e) => Err(SolverError::new_err(e.to_string())),
-    }
+    let eq = match found {
+        Ok(eq) => eq,
+        Err(error) => {
+            let mut message = error.to_string();
+            if let springnet::analysis::EquilibriumError::Newton(newton) = &error {
+                let cause = springnet::solve::newton::likely_static_cause(newton, &network);
+                message.push_str(&format!("; likely cause: {cause}"));
+            }
+            return Err(SolverError::new_err(message));
+        }
+    };
+    let reactions = (!network.loading().is_empty())
+        .then(|| ReactionsSummary::of(&network, When::End, &eq.positions));
+    let broken = schedule.breaks().then(|| schedule.broken().to_vec());
+    let details = serde_json::json!({
+        "residual_norm": eq.residual_norm,
+        "iterations": eq.iterations,
+        "potential_energy": eq.potential_energy,
+        "reactions": reactions,
+        "broken": broken,
+        "warnings": warnings,
+    });
+    Ok((rows(py, eq.positions, network.dim()), details.to_string()))
 }
 
 /// Runs a scenario into `out` as `springnet run` does (every file it writes); returns
@@ -407,7 +437,8 @@ impl NativeSession {
         result.map_err(|e| session_error(py, e, &watch))
     }
 
-    /// Runs to `t_end`: `(t, x, v, energy, summary JSON, error or None)`.
+    /// Runs to `t_end`: `(t, x, v, {"energy", "reactions", "contacts"} columns, summary
+    /// JSON, error or None)`.
     #[allow(clippy::type_complexity)]
     fn run<'py>(
         &self,
@@ -437,10 +468,17 @@ impl NativeSession {
                 .expect("whole frames")
                 .into_pyarray(py)
         };
-        let energy = PyDict::new(py);
-        for (name, column) in frames.energies {
-            energy.set_item(name, Array1::from(column).into_pyarray(py))?;
-        }
+        let table = |columns: Vec<(String, Vec<f64>)>| -> PyResult<Bound<'py, PyDict>> {
+            let dict = PyDict::new(py);
+            for (name, column) in columns {
+                dict.set_item(name, Array1::from(column).into_pyarray(py))?;
+            }
+            Ok(dict)
+        };
+        let tables = PyDict::new(py);
+        tables.set_item("energy", table(frames.energies)?)?;
+        tables.set_item("reactions", table(frames.reactions)?)?;
+        tables.set_item("contacts", table(frames.contacts)?)?;
         let summary = serde_json::to_string(&run.summary)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         let error = run.error.map(|e| run_error(py, e, &watch));
@@ -448,7 +486,7 @@ impl NativeSession {
             Array1::from(frames.times).into_pyarray(py),
             cube(frames.positions),
             cube(frames.velocities),
-            energy,
+            tables,
             summary,
             error,
         ))

@@ -21,6 +21,13 @@ key (``allow_duplicate_springs=True``, or the tables the CLI reads such as
 ``load=[{...}]``). A key the CLI does not know raises :class:`InputError` listing
 the valid ones, exactly as a scenario file would.
 
+Warnings: what the CLI prints as ``warning: …`` (a node with no spring, a part no fixed
+node holds, duplicate springs where allowed) is a :class:`SpringnetWarning`, raised when
+a run or a solve is set up (:class:`Simulation`, :func:`run`, :func:`equilibrium`,
+:func:`run_scenario`: about the network with all its settings, as ``springnet run``
+prints them), listed in ``Network.warnings`` (the network alone) and
+``Result.summary["warnings"]`` (as in ``summary.json``).
+
 Errors: :class:`InputError` (a :class:`ValueError`) carries the CLI's ``file:line``
 message; :class:`SolverError` (a :class:`RuntimeError`) carries ``step``, ``time``,
 ``residual_history`` and ``likely_cause``, and ``result`` with the frames computed
@@ -34,6 +41,7 @@ import json
 import os
 import pathlib
 import tempfile
+import warnings as _warnings
 from typing import Any, Dict, Iterable, Optional
 
 import numpy as np
@@ -44,6 +52,7 @@ from ._springnet import InputError, SolverError
 __all__ = [
     "InputError",
     "SolverError",
+    "SpringnetWarning",
     "Network",
     "Simulation",
     "Result",
@@ -59,6 +68,19 @@ __version__ = _native.__version__
 #: The keys of the scenario's ``[integrator]`` and ``[output]`` tables, from the core's
 #: own schema: each is also a flat keyword of :class:`Simulation`.
 _TABLE_KEYS: Dict[str, list] = _native.table_keys()
+
+
+class SpringnetWarning(UserWarning):
+    """What the CLI prints as ``warning: …``: accepted, but probably not meant (a node
+    with no spring, a part that no fixed node holds, duplicate springs where allowed).
+    The core groups them as the CLI does: one warning per kind, its first few nodes and
+    then a count (``and 12 more``)."""
+
+
+def _warn(messages: Iterable[str]) -> None:
+    """Raises each message as a :class:`SpringnetWarning`, located at the caller's line."""
+    for message in messages:
+        _warnings.warn(message, SpringnetWarning, stacklevel=3)
 
 
 def _plain(value: Any) -> Any:
@@ -183,17 +205,21 @@ class Network:
         self.dim: int = loaded["dim"]
         self.spring_count: int = loaded["springs"]
         self.free_dofs: int = loaded["free_dofs"]
-        self.warnings: list = loaded["warnings"]
+        self.warnings: list = [self._rename(w) for w in loaded["warnings"]]
 
     def _call(self, function, scenario: Dict[str, Any]):
         """Calls the core; an error about a temporary file names the array instead."""
         try:
             return function(_json(scenario))
         except InputError as error:
-            message = str(error)
-            for path, name in self._renames.items():
-                message = message.replace(path, name)
-            raise InputError(message) from None
+            raise InputError(self._rename(str(error))) from None
+
+    def _rename(self, message: str) -> str:
+        """``message`` with the temporary files of a network from arrays named as the
+        arrays (``positions array:3`` is row 2)."""
+        for path, name in self._renames.items():
+            message = message.replace(path, name)
+        return message
 
     def scenario(self, **settings: Any) -> Dict[str, Any]:
         """The scenario (as the CLI's TOML, in a dict) of this network with ``settings``
@@ -245,22 +271,49 @@ class Network:
         )
 
 
+def _broken(summary: Dict[str, Any]) -> Dict[str, np.ndarray]:
+    """``broken.csv``'s columns from ``summary.json``'s ``broken`` (``{}`` without it)."""
+    breaks = summary.get("broken")
+    if breaks is None:
+        return {}
+    return {
+        "spring": np.array([b["spring"] for b in breaks], dtype=np.int64),
+        "t": np.array([b["t"] for b in breaks], dtype=np.float64),
+        "strain": np.array([b["strain"] for b in breaks], dtype=np.float64),
+    }
+
+
 class Result:
-    """The frames a run kept and its summary.
+    """The frames a run kept and its summary: what the CLI's files hold.
 
     ``t`` ``(F,)`` times (s); ``x``, ``v`` ``(F, n, D)`` positions (m) and velocities
-    (m/s); ``energy`` a dict of ``(F,)`` arrays (J), the columns of the CLI's
-    ``energy.csv`` (``kinetic``, ``elastic``, ``gravity``, ``total``, and
-    ``dissipated`` with damping); ``summary`` the dict of the CLI's ``summary.json``.
-    The arrays are the core's buffers, handed over without a copy.
+    (m/s); ``summary`` the dict of the CLI's ``summary.json``. The tables are dicts of
+    ``(F,)`` arrays, one per frame, keyed by the CLI's column names (whatever columns
+    the CLI writes, so a column it adds appears here with no change):
+
+    - ``energy``: ``energy.csv`` (J): ``kinetic``, ``elastic``, ``gravity``, ``total``,
+      then ``dissipated`` (damping), ``external`` and ``supports`` (loads, motions),
+      ``actuation`` (actuators), ``fracture`` (``break_strain``), as the scenario has them;
+    - ``reactions``: ``reactions.csv`` (N), the reaction at each prescribed DOF
+      (``rx0``, ``ry0``, … for node 0), with ``load`` or ``motion``; else ``{}``;
+    - ``contacts``: ``contacts.csv``, per obstacle ``k``: ``activek`` (nodes in
+      contact), ``normalk`` and ``frictionk`` (total forces, N), with ``obstacle``;
+      else ``{}``;
+    - ``broken``: ``broken.csv``, one entry per broken spring in time order:
+      ``spring`` (0-based), ``t`` (s), ``strain``, with ``break_strain``; else ``{}``.
+
+    The frame arrays are the core's buffers, handed over without a copy.
     """
 
-    def __init__(self, t, x, v, energy, summary) -> None:
+    def __init__(self, t, x, v, energy, summary, reactions=None, contacts=None) -> None:
         self.t: np.ndarray = t
         self.x: np.ndarray = x
         self.v: np.ndarray = v
         self.energy: Dict[str, np.ndarray] = energy
         self.summary: Dict[str, Any] = summary
+        self.reactions: Dict[str, np.ndarray] = {} if reactions is None else reactions
+        self.contacts: Dict[str, np.ndarray] = {} if contacts is None else contacts
+        self.broken: Dict[str, np.ndarray] = _broken(summary)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -304,6 +357,7 @@ class Simulation:
         scenario = net.scenario(method=method, dt=dt, **settings)
         self._every = int(scenario.get("output", {}).get("every", 1))
         self._native = net._call(_native.NativeSession, scenario)
+        _warn(self.warnings)
 
     @classmethod
     def _wrap(cls, native, every: int, net: Optional[Network] = None) -> "Simulation":
@@ -326,10 +380,12 @@ class Simulation:
         On a failing step or a divergence raises :class:`SolverError`, on Ctrl-C
         ``KeyboardInterrupt``; either has ``.result``, the frames up to the last
         completed step, where the simulation stays."""
-        t, x, v, energy, summary, error = self._native.run(
+        t, x, v, tables, summary, error = self._native.run(
             float(t_end), int(self._every if every is None else every)
         )
-        result = Result(t, x, v, energy, json.loads(summary))
+        summary = json.loads(summary)
+        summary["warnings"] = self.warnings
+        result = Result(t, x, v, tables["energy"], summary, tables["reactions"], tables["contacts"])
         if error is not None:
             error.result = result
             raise error
@@ -374,8 +430,10 @@ class Simulation:
 
     @property
     def warnings(self) -> list:
-        """The warnings about the network, as the CLI prints them."""
-        return self._native.warnings
+        """The warnings about the network with these settings, as ``springnet run``
+        prints them (raised as :class:`SpringnetWarning` when the simulation was made)."""
+        rename = self.network._rename if self.network is not None else (lambda w: w)
+        return [rename(w) for w in self._native.warnings]
 
     def _flat(self, value: Any, name: str) -> np.ndarray:
         array = np.ascontiguousarray(value, dtype=np.float64)
@@ -437,13 +495,14 @@ def run_scenario(
     ``out`` (or use :func:`equilibrium`)."""
     if out is None:
         native, t_end, every = _native.NativeSession.from_file(os.fspath(path))
+        _warn(native.warnings)
         return Simulation._wrap(native, every).run(t_end, every)
     summary = json.loads(_native.run_scenario_into(os.fspath(path), os.fspath(out), force))
+    _warn(summary.get("warnings", []))
     folder = pathlib.Path(out)
     dim = summary["dim"]
     _, trajectory = _read_table(folder, "trajectory")
     _, velocity = _read_table(folder, "velocity")
-    header, energy_table = _read_table(folder, "energy")
     if trajectory is None:
         final = np.asarray(summary["final"]["positions"], dtype=np.float64)
         t = np.array([summary["final"]["t"]])
@@ -453,10 +512,13 @@ def run_scenario(
         t = trajectory[:, 0].copy()
         x = trajectory[:, 1:].reshape(len(t), -1, dim)
         v = velocity[:, 1:].reshape(len(t), -1, dim)
-    energy = {}
-    if header is not None and energy_table is not None:
-        energy = {name: energy_table[:, k].copy() for k, name in enumerate(header) if k > 0}
-    result = Result(t, x, v, energy, summary)
+    tables = {}
+    for stem in ("energy", "reactions", "contacts"):
+        header, table = _read_table(folder, stem)
+        tables[stem] = {}
+        if header is not None and table is not None:
+            tables[stem] = {name: table[:, k].copy() for k, name in enumerate(header) if k > 0}
+    result = Result(t, x, v, tables["energy"], summary, tables["reactions"], tables["contacts"])
     if summary.get("status") == "failed":
         error = SolverError(summary.get("error", "the run failed"))
         error.result = result
@@ -464,10 +526,28 @@ def run_scenario(
     return result
 
 
-def equilibrium(net: Network, **settings: Any) -> np.ndarray:
+def equilibrium(net: Network, full: bool = False, **settings: Any) -> Any:
     """The static equilibrium ``(n, D)`` (m) from the initial positions, as
-    ``springnet run --method static`` finds it (Newton settings as keywords)."""
-    return net._call(_native.equilibrium, net.scenario(method="static", **settings))
+    ``springnet run --method static`` finds it, by the same code: the full loads, each
+    motion's last table row, the obstacles' barrier (no friction), and with
+    ``break_strain`` the springs strained past it broken and the equilibrium found again
+    until none breaks. ``settings`` are scenario keys (``tolerance``, ``load=[…]``,
+    ``obstacle=[…]``, ``break_strain``, …).
+
+    ``full=True`` returns a dict instead: ``positions`` and ``summary.json``'s
+    ``equilibrium`` figures (``residual_norm``, ``iterations``, ``potential_energy``),
+    ``reactions`` (its ``reactions``, or None) and ``broken`` (as
+    :attr:`Result.broken`). A failing solve raises :class:`SolverError` with its
+    likely cause."""
+    scenario = net.scenario(method="static", **settings)
+    positions, details = net._call(_native.equilibrium, scenario)
+    details = json.loads(details)
+    _warn([net._rename(w) for w in details.pop("warnings")])
+    if not full:
+        return positions
+    details["positions"] = positions
+    details["broken"] = _broken(details)
+    return details
 
 
 def info(net: Network) -> Dict[str, Any]:

@@ -1,7 +1,7 @@
 """Type stubs of springnet (see the docstrings in __init__.py for the full text)."""
 
 import os
-from typing import Any, Dict, Iterable, List, Literal, Optional, Union
+from typing import Any, Dict, Iterable, List, Literal, Optional, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -14,6 +14,9 @@ __version__: str
 
 class InputError(ValueError):
     """Bad input; the message names the file and line (or the setting)."""
+
+class SpringnetWarning(UserWarning):
+    """What the CLI prints as `warning: …` (a node with no spring, an unheld part)."""
 
 class SolverError(RuntimeError):
     """A step failed (also halved) or the run diverged."""
@@ -66,6 +69,9 @@ class Result:
     x: _Array
     v: _Array
     energy: Dict[str, _Array]
+    reactions: Dict[str, _Array]
+    contacts: Dict[str, _Array]
+    broken: Dict[str, npt.NDArray[Any]]
     summary: Dict[str, Any]
     def __len__(self) -> int: ...
 
@@ -126,7 +132,10 @@ def run(
     **settings: Any,
 ) -> Result: ...
 def run_scenario(path: _Path, out: Optional[_Path] = ..., force: bool = ...) -> Result: ...
-def equilibrium(net: Network, **settings: Any) -> _Array: ...
+@overload
+def equilibrium(net: Network, full: Literal[False] = ..., **settings: Any) -> _Array: ...
+@overload
+def equilibrium(net: Network, full: Literal[True], **settings: Any) -> Dict[str, Any]: ...
 def info(net: Network) -> Dict[str, Any]: ...
 def spring_gradient(xi: npt.ArrayLike, xj: npt.ArrayLike, l: float, k: float) -> _Array: ...
 def spring_hessian(xi: npt.ArrayLike, xj: npt.ArrayLike, l: float, k: float) -> _Array: ...
