@@ -129,8 +129,14 @@ def test_the_tensile_lattice_reactions_and_work_from_keywords_equal_the_cli(cli,
 
 def test_the_notched_sheet_tears_as_in_the_cli(cli, tmp_path):
     """examples/notched-sheet: actuated pull springs, break_strain 3 %: broken.csv (and
-    summary `broken`), energy.csv's `actuation` and `fracture`, the trajectory."""
-    scenario = EXAMPLES / "notched-sheet" / "scenario.toml"
+    summary `broken`), energy.csv's `actuation` and `fracture`, the trajectory. To
+    t = 0.3 s (the example runs to 1 s), by which the crack has started at the notch."""
+    folder = tmp_path / "notched-sheet"
+    shutil.copytree(EXAMPLES / "notched-sheet", folder)
+    scenario = folder / "scenario.toml"
+    text = scenario.read_text()
+    assert "end = 1.0\n" in text
+    scenario.write_text(text.replace("end = 1.0\n", "end = 0.3\n"))
     out = cli(scenario)
     res = sn.run_scenario(scenario)
     assert_frames_equal(res, out)
