@@ -98,6 +98,10 @@ def test_obstacle_and_contact_keys_are_checked_as_in_a_scenario_file():
         sn.Simulation(net, dt=0.005, obstacle=[dict(FLOOR[0], point=[0.0, 0.0, 0.0], normal=[0.0, 1.0, 0.0])])
     with pytest.raises(sn.InputError, match="unknown field `distanse`"):
         sn.Simulation(net, dt=0.005, obstacle=FLOOR, contact={"distanse": 1e-3})
+    with pytest.raises(sn.InputError, match=r'"forward-euler" cannot take obstacles'):
+        sn.Simulation(net, method="forward-euler", dt=0.005, obstacle=FLOOR)
+    with pytest.raises(sn.InputError, match=r"not a time integrator: sn\.equilibrium"):
+        sn.Simulation(net, method="static", dt=0.005, obstacle=FLOOR)
 
 
 def test_the_tensile_lattice_reactions_and_work_from_keywords_equal_the_cli(cli, tmp_path):

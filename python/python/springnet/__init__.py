@@ -352,6 +352,11 @@ class Simulation:
                 "dt: the time step (s) is required; sn.info(net)['dt_suggested'] is T_min/20, "
                 "and explicit methods need dt below sn.info(net)['dt_crit']"
             )
+        if method == "static":
+            raise InputError(
+                "method='static' is not a time integrator: sn.equilibrium(net, …) solves "
+                "the static equilibrium as `springnet run --method static` does"
+            )
         self.network = net
         settings.setdefault("t_end", 0.0)
         scenario = net.scenario(method=method, dt=dt, **settings)
