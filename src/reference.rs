@@ -18,7 +18,10 @@
 use crate::analysis::{self, Equilibrium, EquilibriumError};
 use crate::network::Network;
 use crate::physics::assembly::{elastic_energy, gravity_energy};
-use crate::solve::{IncrementalPotential, NewtonError, NewtonSettings, NewtonSolver};
+use crate::physics::contact::Contact;
+use crate::solve::{
+    IncrementalPotential, NewtonError, NewtonSettings, NewtonSolver, PotentialTerm,
+};
 
 /// The reference converges to this fraction of [`force_scale`].
 pub const RELATIVE_TOLERANCE: f64 = 1e-10;
@@ -60,6 +63,30 @@ pub fn settings(network: &Network, run: NewtonSettings, max_iterations: usize) -
     }
 }
 
+/// [`equilibrium`] against obstacles (`None`: none): the barrier (no friction) is part
+/// of the potential, and its energy of [`Equilibrium::potential_energy`]. A free network
+/// comes to rest on an obstacle, so it has an equilibrium too.
+pub fn equilibrium_against(
+    network: &Network,
+    run: NewtonSettings,
+    start: &[f64],
+    damped_iterations: usize,
+    contact: Option<&Contact>,
+) -> Result<Equilibrium, String> {
+    let Some(contact) = contact else {
+        return equilibrium(network, run, start, damped_iterations);
+    };
+    crate::interrupt::check().map_err(|stop| stop.to_string())?;
+    let mut barrier = contact.clone();
+    barrier.set_friction(false);
+    let terms: [&dyn PotentialTerm; 1] = [&barrier];
+    let settings = settings(network, run, damped_iterations);
+    let mut eq = analysis::equilibrium_with(network, settings, start, None, &terms)
+        .map_err(|error| describe(&error))?;
+    eq.potential_energy += barrier.barrier_energy(&eq.positions);
+    Ok(eq)
+}
+
 /// The static equilibrium reached from `start` (all DOFs, m) within [`PLAIN_ITERATIONS`]
 /// of plain Newton, or else `damped_iterations` of the minimiser of
 /// [`analysis::equilibrium`]; or why there is none, in one line.
@@ -97,18 +124,22 @@ pub fn equilibrium(
         }
     }
     crate::interrupt::check().map_err(|stop| stop.to_string())?;
-    analysis::equilibrium(network, settings(network, run, damped_iterations), start).map_err(
-        |error| match error {
-            EquilibriumError::Newton(NewtonError::MaxIterations {
-                iterations,
-                residual_norm,
-                tolerance,
-            }) => format!(
-                "{} left a residual of {residual_norm:.3e} N, above the tolerance \
-                 {tolerance:.3e} N",
-                crate::plural::count(iterations, "Newton iteration")
-            ),
-            other => other.to_string(),
-        },
-    )
+    analysis::equilibrium(network, settings(network, run, damped_iterations), start)
+        .map_err(|error| describe(&error))
+}
+
+/// Why a reference equilibrium failed, in one line.
+fn describe(error: &EquilibriumError) -> String {
+    match error {
+        EquilibriumError::Newton(NewtonError::MaxIterations {
+            iterations,
+            residual_norm,
+            tolerance,
+        }) => format!(
+            "{} left a residual of {residual_norm:.3e} N, above the tolerance \
+             {tolerance:.3e} N",
+            crate::plural::count(*iterations, "Newton iteration")
+        ),
+        other => other.to_string(),
+    }
 }

@@ -307,7 +307,8 @@ impl<'a> RunSetup<'a> {
             &scenario.integrator_settings(),
             contact.clone(),
         )?;
-        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        let reference =
+            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
         let writers = Writers::open(
             scenario,
             &mut network,
@@ -506,6 +507,8 @@ pub(crate) struct EnergyReference {
     pub(crate) ceiling: f64,
     /// `None` when `[output] energy = false`.
     pub(crate) equilibrium: Option<Result<Equilibrium, String>>,
+    /// The obstacles' terms the equilibrium rests against, if any.
+    contact: Option<Contact>,
 }
 
 impl EnergyReference {
@@ -513,19 +516,22 @@ impl EnergyReference {
         scenario: &Scenario,
         network: &Network,
         schedule: &SpringSchedule,
+        contact: Option<&Contact>,
     ) -> Self {
         crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
-            reference::equilibrium(
+            reference::equilibrium_against(
                 network,
                 scenario.newton(),
                 start,
                 reference::QUICK_ITERATIONS,
+                contact,
             )
         });
         let initial = State::initial(network);
-        let start_energy = Energies::of(network, &initial).total();
+        let start = Energies::with_contact(network, &initial, contact);
+        let start_energy = start.total() + start.contact;
         let available = match &equilibrium {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
             _ => None,
@@ -541,6 +547,7 @@ impl EnergyReference {
             start_energy,
             ceiling: start_energy + DIVERGENCE_FACTOR * scale,
             equilibrium,
+            contact: contact.cloned(),
         }
     }
 
@@ -556,11 +563,12 @@ impl EnergyReference {
         }
         if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
-            let from_end = reference::equilibrium(
+            let from_end = reference::equilibrium_against(
                 network,
                 scenario.newton(),
                 last,
                 reference::RETRY_ITERATIONS,
+                self.contact.as_ref(),
             );
             self.equilibrium = Some(from_end.map_err(|e| {
                 format!("from the initial positions: {first_try}; from the last state: {e}")
@@ -628,6 +636,10 @@ impl Writers {
             );
         }
         if let Some(contact) = contact {
+            writers.energies = writers
+                .energies
+                .take()
+                .map(|e| e.with_contact(Some(contact.clone())));
             writers.contacts = Some(
                 match writers.start_step {
                     0 => ContactWriter::create(out_dir, contact.clone(), grid.dt()),

@@ -34,6 +34,8 @@ pub struct Session {
     schedule: SpringSchedule,
     warnings: Vec<Warning>,
     integrator: Box<dyn Integrator + Send>,
+    /// The obstacles' terms (a copy of the integrator's), for the barrier energy.
+    contact: Option<crate::physics::contact::Contact>,
     state: State,
     /// The step `state` is at: its time is `step·dt` while `on_grid`.
     step: usize,
@@ -104,9 +106,14 @@ impl Session {
         let mut network = loaded.network;
         let schedule = crate::io::spring_schedule(scenario, &mut network)?;
         let contact = crate::io::obstacles::contact_for(scenario, &network)?;
-        let integrator =
-            integrator_with_contact(method, &network, &scenario.integrator_settings(), contact)?;
-        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        let integrator = integrator_with_contact(
+            method,
+            &network,
+            &scenario.integrator_settings(),
+            contact.clone(),
+        )?;
+        let reference =
+            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
         let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
         let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;
         Ok(Self {
@@ -116,6 +123,7 @@ impl Session {
             schedule,
             warnings: loaded.warnings,
             integrator,
+            contact,
             step: 0,
             on_grid: true,
             reference,
@@ -233,8 +241,9 @@ impl Session {
         // `simulate::run` keeps the first frame of a run from t = 0 only.
         let first = (self.step > 0).then(|| self.state.clone());
         let frames_before = usize::from(first.is_some());
+        let contact = self.contact.clone();
         let make = |network: &Network| {
-            let mut keeper = Keeper::new(energy);
+            let mut keeper = Keeper::new(energy, contact);
             if let Some(state) = &first {
                 keeper.keep(state, network);
             }
@@ -361,6 +370,7 @@ fn placeholder() -> State {
         fracture: 0.0,
         load_work: 0.0,
         support_work: 0.0,
+        friction: 0.0,
     }
 }
 
@@ -376,10 +386,15 @@ struct Keeper {
     energy: Option<EnergyColumns>,
     frames: Frames,
     history: Option<EnergyHistory>,
+    /// The obstacles' terms, for the barrier energy.
+    contact: Option<crate::physics::contact::Contact>,
 }
 
 impl Keeper {
-    fn new(energy: Option<EnergyColumns>) -> Self {
+    fn new(
+        energy: Option<EnergyColumns>,
+        contact: Option<crate::physics::contact::Contact>,
+    ) -> Self {
         let mut frames = Frames::default();
         if let Some(columns) = energy {
             frames.energies = columns
@@ -393,6 +408,7 @@ impl Keeper {
             energy,
             frames,
             history: None,
+            contact,
         }
     }
 
@@ -408,7 +424,7 @@ impl Keeper {
         let Some(columns) = self.energy else {
             return;
         };
-        let e = Energies::of(network, state);
+        let e = Energies::with_contact(network, state, self.contact.as_ref());
         for ((_, column), value) in self.frames.energies.iter_mut().zip(columns.values(&e)) {
             column.push(value);
         }

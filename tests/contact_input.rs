@@ -126,6 +126,15 @@ fn explicit_methods_refuse_obstacles_and_name_the_implicit_ones() {
 }
 
 #[test]
+fn newmark_with_gamma_zero_refuses_friction_and_says_why() {
+    let m = error_of(
+        "obstacle-gamma-zero",
+        &format!("{FLOOR}friction = 0.3\n[integrator]\nmethod = \"newmark\"\ngamma = 0.0\n"),
+    );
+    assert_mentions(&m, &["integrator.gamma", "friction", "> 0"]);
+}
+
+#[test]
 fn the_cli_says_the_same_with_the_key() {
     let path = common::write_case(
         "obstacle-cli",

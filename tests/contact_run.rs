@@ -72,18 +72,20 @@ fn a_thrown_net_never_passes_the_floor_in_any_frame() {
     assert_eq!(summary(&out)["status"], "completed");
 }
 
-#[test]
-fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
+/// A net thrown onto the floor with friction, run whole and (under another name) stopped
+/// by SIGINT and resumed: every file is the same. `integrator` is the `[integrator]`
+/// section's lines.
+fn resumes_byte_identically(name: &str, integrator: &str) {
     let scenario = net_on_floor(
-        "contact-resume",
+        name,
         12,
         4,
         0.02,
-        "velocity = [1.5, -1.0]\n[output]\nplots = false",
+        &format!("velocity = [1.5, -1.0]\n[integrator]\n{integrator}\n[output]\nplots = false"),
         "dt = 0.002\nend = 3.0",
     );
     let args = [s(&scenario), "--no-plots"];
-    let whole = fresh_dir("contact-resume-whole");
+    let whole = fresh_dir(&format!("{name}-whole"));
     common::ok(springnet(&[
         "run",
         args[0],
@@ -92,7 +94,7 @@ fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
         s(&whole),
     ]));
 
-    let out = fresh_dir("contact-resume-interrupted");
+    let out = fresh_dir(&format!("{name}-interrupted"));
     let child = common::start_and_wait_for_rows(&args, &out, 40, Stdio::null());
     let sent = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -120,13 +122,73 @@ fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
             "{file} differs from the uninterrupted run after SIGINT and --resume"
         );
     }
-    // Friction acted: the net slid and stopped short of where 1.5 m/s would carry it.
+    // Friction acted: the net slid and stopped short of where 1.5 m/s would carry it,
+    // and the friction column counts its work.
     let (_, rows) = read_csv(&whole.join("trajectory.csv"));
     let travelled = rows.last().unwrap()[1] - rows[0][1];
     assert!(
         travelled > 0.05 && travelled < 1.5 * 3.0 * 0.5,
         "slid {travelled} m"
     );
+    let (header, energy) = read_csv(&whole.join("energy.csv"));
+    let friction = header.iter().position(|h| h == "friction").unwrap();
+    assert!(energy.last().unwrap()[friction] > 0.0);
+}
+
+#[test]
+fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
+    resumes_byte_identically("contact-resume", "method = \"implicit-euler\"");
+}
+
+#[test]
+fn a_newmark_run_with_friction_resumes_byte_identically_after_sigint() {
+    // Newmark's aₙ holds no friction (the impulse is whole within its step), so (x, v)
+    // on disk is its whole state.
+    resumes_byte_identically("contact-resume-newmark", "method = \"newmark\"");
+}
+
+#[test]
+fn energy_csv_gets_the_contact_and_friction_columns_only_with_obstacles() {
+    let scenario = net_on_floor(
+        "contact-columns",
+        4,
+        2,
+        0.01,
+        "velocity = [1.0, -0.5]\n[output]\nplots = false",
+        "dt = 0.005\nend = 0.3",
+    );
+    let out = fresh_dir("contact-columns-out");
+    common::ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let (header, rows) = read_csv(&out.join("energy.csv"));
+    assert_eq!(
+        header.join(","),
+        "t,kinetic,elastic,gravity,total,contact,friction"
+    );
+    // The columns hold the run's barrier energy and friction work, and the balance with
+    // them is what summary.json's energy figures report.
+    let last = rows.last().unwrap();
+    assert!(last[5] > 0.0 && last[6] > 0.0, "{last:?}");
+    let sum = summary(&out);
+    assert_eq!(sum["energy"]["contact"].as_f64(), Some(last[5]));
+    assert_eq!(sum["energy"]["friction"].as_f64(), Some(last[6]));
+    // The reference equilibrium rests on the floor, so the drift has a scale.
+    assert!(sum["energy_drift"].is_number(), "{sum}");
+    let (contacts, _) = read_csv(&out.join("contacts.csv"));
+    assert_eq!(contacts.join(","), "t,active0,normal0,friction0");
+
+    // Without the obstacle: the columns of before.
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    let plain = scenario.with_file_name("no-obstacle.toml");
+    let (obstacle, time) = (
+        text.find("[[obstacle]]").unwrap(),
+        text.find("[time]").unwrap(),
+    );
+    std::fs::write(&plain, format!("{}{}", &text[..obstacle], &text[time..])).unwrap();
+    let out = fresh_dir("contact-columns-plain");
+    common::ok(springnet(&["run", s(&plain), "--out", s(&out)]));
+    let (header, _) = read_csv(&out.join("energy.csv"));
+    assert_eq!(header.join(","), "t,kinetic,elastic,gravity,total");
+    assert!(!out.join("contacts.csv").exists());
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! How much energy a state holds, and the scale a run's energy is judged by.
 
 use super::*;
+use crate::physics::contact::Contact;
 
 /// The energies of a state (J).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
@@ -23,6 +24,12 @@ pub struct Energies {
     /// Done on the network by the moving supports since `t = 0`.
     #[serde(skip_serializing_if = "is_zero")]
     pub supports: f64,
+    /// The contact barrier's energy `Σ b(d)` at the state (runs with obstacles).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub contact: f64,
+    /// Taken out by friction with the obstacles since `t = 0` (≥ 0).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub friction: f64,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -30,7 +37,16 @@ fn is_zero(x: &f64) -> bool {
 }
 
 impl Energies {
-    /// The energies of `state`.
+    /// The energies of `state`, with the barrier energy of `contact` where there are
+    /// obstacles.
+    pub fn with_contact(network: &Network, state: &State, contact: Option<&Contact>) -> Self {
+        Self {
+            contact: contact.map_or(0.0, |c| c.barrier_energy(&state.positions)),
+            ..Self::of(network, state)
+        }
+    }
+
+    /// The energies of `state` (no barrier energy: see [`with_contact`](Self::with_contact)).
     pub fn of(network: &Network, state: &State) -> Self {
         Self {
             kinetic: kinetic_energy(network, &state.velocities),
@@ -41,16 +57,18 @@ impl Energies {
             fracture: state.fracture,
             external: state.load_work,
             supports: state.support_work,
+            contact: 0.0,
+            friction: state.friction,
         }
     }
 
-    /// `total + dissipated + fracture − actuation − external − supports` (J): the
-    /// mechanical energy with what left the network added back and what the actuators,
-    /// the loads and the moving supports put in taken out. Every method would keep it at
-    /// its initial value if it were exact; its change is the method's energy error
-    /// (`energy_drift`).
+    /// `total + contact + dissipated + friction + fracture − actuation − external −
+    /// supports` (J): the mechanical energy with the barrier's, what left the network
+    /// added back and what the actuators, the loads and the moving supports put in taken
+    /// out. Every method would keep it at its initial value if it were exact; its change
+    /// is the method's energy error (`energy_drift`).
     pub fn balance(&self) -> f64 {
-        self.total() + self.dissipated + self.fracture
+        self.total() + self.contact + self.dissipated + self.friction + self.fracture
             - self.actuation
             - self.external
             - self.supports

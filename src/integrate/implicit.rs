@@ -123,6 +123,9 @@ impl Integrator for ImplicitEuler {
                 return Err(failure.into());
             }
         };
+        if let Some(contact) = &self.contact {
+            state.friction += contact.friction_work(&state.positions);
+        }
         let masses = network.dof_masses();
         let mut damping_work = 0.0;
         for &dof in network.free_dofs() {
@@ -152,6 +155,13 @@ impl Integrator for ImplicitEuler {
 /// `vₙ₊₁ = vₙ + Δt((1 − γ) aₙ + γ aₙ₊₁)`. The first step takes `a₀` from the initial
 /// state. With β = ¼, γ = ½ it is second order and conserves the energy of a linear
 /// network exactly.
+///
+/// With friction, `aₙ` holds the conservative forces only (springs, gravity, loads, the
+/// barrier: a function of `(xₙ, vₙ)`, so a resumed run takes up the same bits), and the
+/// step's lagged friction force `F` is a whole impulse `Δt F` on `vₙ₊₁`, as in implicit
+/// Euler: the friction term enters `Φ` weighted by `1/γ`
+/// ([`Contact::set_friction_weight`]), so `γ aₙ₊₁` carries all of it. With β = ¼, γ = ½
+/// the kinetic energy it takes is then exactly its work `F·(xₙ₊₁ − xₙ)`.
 #[derive(Debug)]
 pub struct Newmark {
     newton: NewtonSolver,
@@ -164,6 +174,8 @@ pub struct Newmark {
     predictor: Vec<f64>,
     /// `ṽ = vₙ + Δt(1 − γ) aₙ`.
     velocity_predictor: Vec<f64>,
+    /// A gradient (all DOFs) for [`state_acceleration`](Self::state_acceleration).
+    scratch: Vec<f64>,
     contact: Option<Contact>,
     loading: StepLoading,
 }
@@ -185,6 +197,7 @@ impl Newmark {
             previous: vec![0.0; n],
             predictor: vec![0.0; n],
             velocity_predictor: vec![0.0; n],
+            scratch: vec![0.0; n],
             contact: None,
             loading: StepLoading::new(network),
         })
@@ -196,9 +209,13 @@ impl Newmark {
         self
     }
 
-    /// Adds contact with obstacles (barrier and friction terms of `Φ`).
+    /// Adds contact with obstacles (barrier and friction terms of `Φ`). γ must be > 0
+    /// where an obstacle has friction (the scenario checks it).
     pub fn with_contact(mut self, contact: Option<Contact>) -> Self {
-        self.contact = contact;
+        self.contact = contact.map(|mut c| {
+            c.set_friction_weight(1.0 / self.parameters.gamma);
+            c
+        });
         self
     }
 
@@ -210,6 +227,22 @@ impl Newmark {
     /// The Newton solver.
     pub fn newton(&self) -> &NewtonSolver {
         &self.newton
+    }
+
+    /// `aₙ = M⁻¹ f(x) − c v` on the free DOFs from the state alone: the springs, the
+    /// loads at `t` and the barrier, with the solver's own gradient routine, so that a
+    /// resumed run starts from the bits an uninterrupted one carries.
+    fn state_acceleration(&mut self, network: &Network, t: f64, x: &[f64], v: &[f64]) {
+        let load = self.loading.load_at(network, t);
+        let gradient = self.newton.compute_elastic_gradient(network, x);
+        self.scratch.copy_from_slice(gradient);
+        if let Some(contact) = &self.contact {
+            contact.add_barrier_gradient(x, &mut self.scratch);
+        }
+        let c = self.damping;
+        for &dof in network.free_dofs() {
+            self.acceleration[dof] = force_per_mass(network, &self.scratch, load, dof) - c * v[dof];
+        }
     }
 }
 
@@ -244,25 +277,8 @@ impl Integrator for Newmark {
         let c = self.damping;
         let t0 = state.time;
         if !self.ready {
-            // a₀ = M⁻¹ f(x₀) − c v₀, with the solver's own gradient routine, so that a
-            // resumed run starts from the bits an uninterrupted one carries.
-            // With contact, the barrier's force joins in, as in the solver's residual
-            // (`previous` serves as scratch). The lagged friction of the step before is
-            // not part of the state, so a Newmark run with friction resumes from a₀
-            // without it.
-            let load = self.loading.load_at(network, t0);
-            let gradient = self
-                .newton
-                .compute_elastic_gradient(network, &state.positions);
-            self.previous.copy_from_slice(gradient);
-            if let Some(contact) = self.contact.as_mut() {
-                contact.begin_step(&state.positions, 0.0);
-                contact.add_gradient(&state.positions, &mut self.previous);
-            }
-            for &dof in network.free_dofs() {
-                self.acceleration[dof] =
-                    force_per_mass(network, &self.previous, load, dof) - c * state.velocities[dof];
-            }
+            // a₀ = M⁻¹ f(x₀) − c v₀ from the state alone.
+            self.state_acceleration(network, t0, &state.positions, &state.velocities);
             self.ready = true;
         }
         self.loading.load_at(network, t0 + dt);
@@ -300,7 +316,8 @@ impl Integrator for Newmark {
                 return Err(failure.into());
             }
         };
-        // The solver leaves ∇E at its last iterate, xₙ₊₁.
+        // The solver leaves ∇E (and the terms' gradient, friction's weighted by 1/γ) at
+        // its last iterate, xₙ₊₁.
         let gradient = self.newton.elastic_gradient();
         let masses = network.dof_masses();
         let mut damping_work = 0.0;
@@ -321,6 +338,11 @@ impl Integrator for Newmark {
                 * (state.positions[dof] - self.previous[dof]);
             self.acceleration[dof] = a_new;
             state.velocities[dof] = v_new;
+        }
+        if let Some(contact) = self.contact.as_ref().filter(|c| c.has_lagged_friction()) {
+            state.friction += contact.friction_work(&state.positions);
+            // aₙ₊₁ without the friction impulse, from (xₙ₊₁, vₙ₊₁) alone.
+            self.state_acceleration(network, t0 + dt, &state.positions, &state.velocities);
         }
         prescribe(
             network,

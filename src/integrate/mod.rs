@@ -160,6 +160,10 @@ pub struct State {
     /// Elastic energy the broken springs held when they broke, since `t = 0` (J)
     /// ([`crate::physics::fracture`]).
     pub fracture: f64,
+    /// Work friction with the obstacles took out since `t = 0` (J, ≥ 0): each step's
+    /// friction force dotted with its displacement
+    /// ([`Contact::friction_work`](crate::physics::contact::Contact::friction_work)).
+    pub friction: f64,
 }
 
 impl State {
@@ -174,6 +178,7 @@ impl State {
             support_work: 0.0,
             actuation: 0.0,
             fracture: 0.0,
+            friction: 0.0,
         }
     }
 

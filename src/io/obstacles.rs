@@ -3,6 +3,7 @@
 
 use super::scenario::Scenario;
 use super::InputError;
+use crate::integrate::Method;
 use crate::network::Network;
 use crate::physics::contact::{
     Contact, ContactParameters, Obstacle, Shape, DEFAULT_DISTANCE_FRACTION,
@@ -202,6 +203,18 @@ pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
                 "method = \"{method}\" cannot take obstacles (contact needs the Newton solve \
                  of an implicit step): use \"implicit-euler\", \"newmark\" or \"static\""
             ),
+        ));
+    }
+    let gamma = scenario.integrator.gamma;
+    if method == Method::Newmark
+        && gamma == 0.0
+        && scenario.obstacle.iter().any(|o| o.friction > 0.0)
+    {
+        return Err(fail(
+            "integrator.gamma".into(),
+            "gamma = 0 with friction: Newmark applies the friction impulse through γ aₙ₊₁, \
+             so γ must be > 0 (0.5 is usual)"
+                .into(),
         ));
     }
     Ok(())

@@ -169,6 +169,56 @@ impl CsvFile {
     }
 }
 
+/// A CSV file written beside the frame files (`energy.csv`, `reactions.csv`,
+/// `contacts.csv`): whole rows only, flushed every [`FLUSH_INTERVAL`] and at its next row
+/// after the frame files were flushed, so that the files on disk end at the same frame.
+#[derive(Debug)]
+struct SideFile {
+    file: CsvFile,
+    clock: FlushClock,
+    /// [`FRAME_FLUSHES`] at this file's last flush.
+    frame_flushes: usize,
+}
+
+impl SideFile {
+    fn new(file: CsvFile) -> Self {
+        Self {
+            file,
+            clock: FlushClock::new(),
+            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Creates `path` with its header line.
+    fn create(path: &Path, header: &str) -> io::Result<Self> {
+        CsvFile::create(path, header).map(Self::new)
+    }
+
+    /// Opens `path` (already cut to the resumed frames) to append rows to.
+    fn append(path: &Path) -> io::Result<Self> {
+        CsvFile::append(path).map(Self::new)
+    }
+
+    /// Writes the row `time, values…`: flushed first where it would not fit the buffer,
+    /// and after it when the clock or a frame flush says so.
+    fn row(&mut self, time: f64, values: impl IntoIterator<Item = f64>) -> io::Result<()> {
+        self.file.format(time, values);
+        if !self.file.fits() {
+            self.flush()?;
+        }
+        self.file.push()?;
+        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
+        self.file.flush()
+    }
+}
+
 /// How `trajectory` and `velocity` are written.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default, serde::Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -421,22 +471,23 @@ impl Drop for FrameWriter {
 /// [`EnergyColumns`]) and keeps the figures `summary.json` reports.
 #[derive(Debug)]
 pub struct EnergyWriter {
-    file: CsvFile,
+    file: SideFile,
     columns: EnergyColumns,
+    /// The obstacles' terms, for the barrier energy (runs with obstacles).
+    contact: Option<crate::physics::contact::Contact>,
     /// Energies of the first frame.
     pub first: Option<Energies>,
     /// Energies of the latest frame.
     pub last: Option<Energies>,
     /// Largest `|balance − first balance|` over the frames (J), [`Energies::balance`].
     pub max_drift: f64,
-    clock: FlushClock,
-    /// [`FRAME_FLUSHES`] at this file's last flush.
-    frame_flushes: usize,
 }
 
 /// The columns of `energy.csv`: `t,kinetic,elastic,gravity,total`, then `dissipated`
-/// when damping is on, `actuation` when springs are actuated and `fracture` when springs
-/// can break (a run that uses none of these writes the same file as before them).
+/// when damping is on, `external` and `supports` with loads or moving supports,
+/// `actuation` when springs are actuated, `fracture` when springs can break, and
+/// `contact` and `friction` with obstacles (a run that uses none of these writes the same
+/// file as before them).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct EnergyColumns {
     /// `dissipated`: the energy removed by damping (J).
@@ -448,6 +499,9 @@ pub struct EnergyColumns {
     pub actuation: bool,
     /// `fracture`: the elastic energy broken springs held when they broke (J).
     pub fracture: bool,
+    /// `contact` and `friction`: the barrier energy at the frame and the work friction
+    /// took out so far (J), with `[[obstacle]]`.
+    pub contact: bool,
 }
 
 impl EnergyColumns {
@@ -458,17 +512,20 @@ impl EnergyColumns {
             work: !(scenario.load.is_empty() && scenario.motion.is_empty()),
             actuation: !scenario.actuator.is_empty(),
             fracture: scenario.break_strain.is_some(),
+            contact: !scenario.obstacle.is_empty(),
         }
     }
 
     /// The optional columns in file order, each with whether it is written.
-    fn optional(&self) -> [(&'static str, bool); 5] {
+    fn optional(&self) -> [(&'static str, bool); 7] {
         [
             ("dissipated", self.dissipated),
             ("external", self.work),
             ("supports", self.work),
             ("actuation", self.actuation),
             ("fracture", self.fracture),
+            ("contact", self.contact),
+            ("friction", self.contact),
         ]
     }
 
@@ -495,6 +552,8 @@ impl EnergyColumns {
             e.supports,
             e.actuation,
             e.fracture,
+            e.contact,
+            e.friction,
         ];
         let on = self.optional().map(|(_, on)| on);
         [e.kinetic, e.elastic, e.gravity, e.total()]
@@ -520,6 +579,8 @@ impl EnergyColumns {
             supports: take(self.work),
             actuation: take(self.actuation),
             fracture: take(self.fracture),
+            contact: take(self.contact),
+            friction: take(self.contact),
         }
     }
 }
@@ -529,32 +590,35 @@ impl EnergyWriter {
     pub fn create(dir: &Path, columns: EnergyColumns) -> io::Result<Self> {
         super::folder::create_dir(dir)?;
         Ok(Self {
-            file: CsvFile::create(&dir.join(ENERGY_FILE), &columns.header())?,
+            file: SideFile::create(&dir.join(ENERGY_FILE), &columns.header())?,
             columns,
+            contact: None,
             first: None,
             last: None,
             max_drift: 0.0,
-            clock: FlushClock::new(),
-            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
     /// Opens `dir/energy.csv` to append to, with the figures of the rows it holds.
     pub fn append(dir: &Path, columns: EnergyColumns, history: &EnergyHistory) -> io::Result<Self> {
         Ok(Self {
-            file: CsvFile::append(&dir.join(ENERGY_FILE))?,
+            file: SideFile::append(&dir.join(ENERGY_FILE))?,
             columns,
+            contact: None,
             first: Some(history.first),
             last: Some(history.last),
             max_drift: history.max_drift,
-            clock: FlushClock::new(),
-            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
+    }
+
+    /// Measures the barrier energy of `contact`'s obstacles (the `contact` column).
+    pub fn with_contact(mut self, contact: Option<crate::physics::contact::Contact>) -> Self {
+        self.contact = contact;
+        self
     }
 
     /// Flushes the file.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
         self.file.flush()
     }
 
@@ -572,19 +636,11 @@ impl EnergyWriter {
 impl FrameSink for EnergyWriter {
     fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
         let state = frame.state;
-        let e = Energies::of(frame.network, state);
+        let e = Energies::with_contact(frame.network, state, self.contact.as_ref());
         let start = self.first.get_or_insert(e).balance();
         self.max_drift = self.max_drift.max((e.balance() - start).abs());
         self.last = Some(e);
-        self.file.format(state.time, self.columns.values(&e));
-        if !self.file.fits() {
-            self.flush()?;
-        }
-        self.file.push()?;
-        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
-            self.flush()?;
-        }
-        Ok(())
+        self.file.row(state.time, self.columns.values(&e))
     }
 }
 
@@ -612,16 +668,14 @@ pub fn reactions_header(network: &Network) -> String {
 /// `reactions.csv` ([`crate::physics::loads`]: `R = ∇E(x) − f_ext(t)`, N).
 #[derive(Debug)]
 pub struct ReactionWriter {
-    file: CsvFile,
+    file: SideFile,
     reactions: Vec<f64>,
-    clock: FlushClock,
-    frame_flushes: usize,
 }
 
 impl ReactionWriter {
     /// Creates `dir/reactions.csv` for `network`.
     pub fn create(dir: &Path, network: &Network) -> io::Result<Self> {
-        let file = CsvFile::create(&dir.join(REACTIONS_FILE), &reactions_header(network))?;
+        let file = SideFile::create(&dir.join(REACTIONS_FILE), &reactions_header(network))?;
         Ok(Self::with(network, file))
     }
 
@@ -629,22 +683,19 @@ impl ReactionWriter {
     pub fn append(dir: &Path, network: &Network) -> io::Result<Self> {
         Ok(Self::with(
             network,
-            CsvFile::append(&dir.join(REACTIONS_FILE))?,
+            SideFile::append(&dir.join(REACTIONS_FILE))?,
         ))
     }
 
-    fn with(network: &Network, file: CsvFile) -> Self {
+    fn with(network: &Network, file: SideFile) -> Self {
         Self {
             file,
             reactions: vec![0.0; network.loading().support_dofs().len()],
-            clock: FlushClock::new(),
-            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         }
     }
 
     /// Flushes the file.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
         self.file.flush()
     }
 }
@@ -658,15 +709,7 @@ impl FrameSink for ReactionWriter {
             &state.positions,
             &mut self.reactions,
         );
-        self.file.format(state.time, self.reactions.iter().copied());
-        if !self.file.fits() {
-            self.flush()?;
-        }
-        self.file.push()?;
-        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
-            self.flush()?;
-        }
-        Ok(())
+        self.file.row(state.time, self.reactions.iter().copied())
     }
 }
 
@@ -750,9 +793,7 @@ pub fn contacts_header(obstacles: usize) -> String {
 pub struct ContactWriter {
     contact: crate::physics::contact::Contact,
     dt: f64,
-    file: CsvFile,
-    clock: FlushClock,
-    frame_flushes: usize,
+    file: SideFile,
 }
 
 impl ContactWriter {
@@ -764,11 +805,9 @@ impl ContactWriter {
     ) -> io::Result<Self> {
         let header = contacts_header(contact.obstacles().len());
         Ok(Self {
-            file: CsvFile::create(&dir.join(CONTACTS_FILE), &header)?,
+            file: SideFile::create(&dir.join(CONTACTS_FILE), &header)?,
             contact,
             dt,
-            clock: FlushClock::new(),
-            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
@@ -779,17 +818,14 @@ impl ContactWriter {
         dt: f64,
     ) -> io::Result<Self> {
         Ok(Self {
-            file: CsvFile::append(&dir.join(CONTACTS_FILE))?,
+            file: SideFile::append(&dir.join(CONTACTS_FILE))?,
             contact,
             dt,
-            clock: FlushClock::new(),
-            frame_flushes: FRAME_FLUSHES.load(Ordering::Relaxed),
         })
     }
 
     /// Flushes the file.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.frame_flushes = FRAME_FLUSHES.load(Ordering::Relaxed);
         self.file.flush()
     }
 }
@@ -800,20 +836,12 @@ impl FrameSink for ContactWriter {
         let loads = self
             .contact
             .state_loads(&state.positions, &state.velocities, self.dt);
-        self.file.format(
+        self.file.row(
             state.time,
             loads
                 .iter()
                 .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force]),
-        );
-        if !self.file.fits() {
-            self.flush()?;
-        }
-        self.file.push()?;
-        if self.clock.due() || FRAME_FLUSHES.load(Ordering::Relaxed) != self.frame_flushes {
-            self.flush()?;
-        }
-        Ok(())
+        )
     }
 }
 
@@ -969,7 +997,8 @@ pub struct Summary {
     /// `(E_end + dissipated + fracture − actuation − E₀) / (E₀ − E_eq)`: the energy error
     /// of the method, as a share of the energy available above the static equilibrium
     /// (negative: lost). `fracture` and `actuation` are 0 without breaking springs and
-    /// actuators.
+    /// actuators; with obstacles `E` includes the barrier energy and `friction` is added
+    /// like `dissipated` ([`Energies::balance`]).
     #[serde(default)]
     pub energy_drift: Option<f64>,
     /// `(E₀ − E_end + actuation − fracture) / (E₀ − E_eq)`: the share of the available
@@ -1050,12 +1079,19 @@ pub struct EnergySummary {
     /// Held by springs when they broke, by the last frame (runs with `break_strain`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fracture: Option<f64>,
+    /// The contact barrier's energy at the last frame (runs with obstacles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<f64>,
+    /// Taken out by friction by the last frame (runs with obstacles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
     /// Potential energy of the static equilibrium reached from the initial positions.
     pub equilibrium: Option<f64>,
     /// `initial − equilibrium`.
     pub available: Option<f64>,
-    /// Largest `|total + dissipated + fracture − actuation − initial| / available` over
-    /// the frames.
+    /// Largest `|balance − initial balance| / available` over the frames
+    /// ([`Energies::balance`]: `total + contact + dissipated + friction + fracture −
+    /// actuation − external − supports`).
     pub max_relative_drift: Option<f64>,
     /// Why `equilibrium` is missing, if it is.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -1213,7 +1249,10 @@ impl Summary {
         // the method.
         self.energy_lost_fraction = match work > 0.0 {
             true => None,
-            false => relative(first.total() - last.total() + last.actuation - last.fracture),
+            false => relative(
+                first.total() + first.contact - last.total() - last.contact + last.actuation
+                    - last.fracture,
+            ),
         };
         self.energy = Some(EnergySummary {
             initial: first.total(),
@@ -1223,6 +1262,8 @@ impl Summary {
             supports: history.columns.work.then_some(last.supports),
             actuation: history.columns.actuation.then_some(last.actuation),
             fracture: history.columns.fracture.then_some(last.fracture),
+            contact: history.columns.contact.then_some(last.contact),
+            friction: history.columns.contact.then_some(last.friction),
             equilibrium: match &equilibrium {
                 Some(Ok(eq)) => Some(eq.potential_energy),
                 _ => None,

@@ -275,6 +275,7 @@ pub fn prepare_with_contacts(
             load_work: history.map_or(0.0, |h| h.last.external),
             support_work: history.map_or(0.0, |h| h.last.supports),
             fracture: history.map_or(0.0, |h| h.last.fracture),
+            friction: history.map_or(0.0, |h| h.last.friction),
         },
         energy: history,
         bytes_cut,

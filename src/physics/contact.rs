@@ -230,6 +230,8 @@ pub struct Contact {
     /// `ε_v Δt` of the current step (m).
     epsilon: f64,
     friction_on: bool,
+    /// The factor on the friction term in `Φ` (1; Newmark's `1/γ`, [`set_friction_weight`](Self::set_friction_weight)).
+    friction_weight: f64,
 }
 
 impl Contact {
@@ -250,7 +252,21 @@ impl Contact {
             lagged: Vec::new(),
             epsilon: 0.0,
             friction_on,
+            friction_weight: 1.0,
         }
+    }
+
+    /// Scales the friction term of `Φ` by `weight` (> 0). Newmark-β weighs the forces at
+    /// the end of a step by γ; with `weight = 1/γ` the step's friction impulse is whole,
+    /// `Δt` times the friction force, as in implicit Euler ([`crate::integrate::Newmark`]).
+    /// [`friction_work`](Self::friction_work) is the unweighted force's work.
+    pub fn set_friction_weight(&mut self, weight: f64) {
+        self.friction_weight = weight;
+    }
+
+    /// Whether the current step has friction contacts (lagged at its start).
+    pub fn has_lagged_friction(&self) -> bool {
+        !self.lagged.is_empty()
     }
 
     /// The obstacles.
@@ -491,31 +507,33 @@ impl Contact {
     }
 }
 
-impl PotentialTerm for Contact {
-    fn energy(&self, x: &[f64]) -> f64 {
-        self.barrier_energy(x) + self.friction_energy(x)
-    }
-
-    fn add_gradient(&self, x: &[f64], gradient: &mut [f64]) {
+impl Contact {
+    /// Adds the barrier's gradient `Σ b′(d) ∇d` at `x` (no friction) to `gradient`.
+    pub fn add_barrier_gradient(&self, x: &[f64], gradient: &mut [f64]) {
         let dim = self.dim;
         let p = self.parameters;
         let mut n = [0.0; 3];
-        for &node in &self.nodes {
-            let at = &x[node * dim..node * dim + dim];
-            for o in &self.obstacles {
-                let d = o.distance(at);
-                if d < p.distance {
-                    let (_, slope, _) = barrier(d, p.distance, p.stiffness);
-                    o.normal_at(at, &mut n[..dim]);
-                    for a in 0..dim {
-                        gradient[node * dim + a] += slope * n[a];
-                    }
-                }
+        self.for_each_contact(x, |node, k, d, at| {
+            let (_, slope, _) = barrier(d, p.distance, p.stiffness);
+            self.obstacles[k].normal_at(at, &mut n[..dim]);
+            for a in 0..dim {
+                gradient[node * dim + a] += slope * n[a];
             }
-        }
+        });
+    }
+}
+
+impl PotentialTerm for Contact {
+    fn energy(&self, x: &[f64]) -> f64 {
+        self.barrier_energy(x) + self.friction_weight * self.friction_energy(x)
+    }
+
+    fn add_gradient(&self, x: &[f64], gradient: &mut [f64]) {
+        self.add_barrier_gradient(x, gradient);
+        let dim = self.dim;
         for c in &self.lagged {
             let (y, u) = self.tangential(c, x);
-            let scale = c.force * friction_profile(y, self.epsilon).1;
+            let scale = self.friction_weight * c.force * friction_profile(y, self.epsilon).1;
             for a in 0..dim {
                 gradient[c.node * dim + a] += scale * u[a];
             }
@@ -526,23 +544,17 @@ impl PotentialTerm for Contact {
         let dim = self.dim;
         let p = self.parameters;
         let mut n = [0.0; 3];
-        for &node in &self.nodes {
-            let at = &x[node * dim..node * dim + dim];
-            for o in &self.obstacles {
-                let d = o.distance(at);
-                if d < p.distance {
-                    let (_, _, curvature) = barrier(d, p.distance, p.stiffness);
-                    o.normal_at(at, &mut n[..dim]);
-                    let mut h = [[0.0; 3]; 3];
-                    for a in 0..dim {
-                        for b in 0..dim {
-                            h[a][b] = curvature * n[a] * n[b];
-                        }
-                    }
-                    self.add_block(node, &h, pattern, values);
+        self.for_each_contact(x, |node, k, d, at| {
+            let (_, _, curvature) = barrier(d, p.distance, p.stiffness);
+            self.obstacles[k].normal_at(at, &mut n[..dim]);
+            let mut h = [[0.0; 3]; 3];
+            for a in 0..dim {
+                for b in 0..dim {
+                    h[a][b] = curvature * n[a] * n[b];
                 }
             }
-        }
+            self.add_block(node, &h, pattern, values);
+        });
         for c in &self.lagged {
             let (y, u) = self.tangential(c, x);
             let (_, f1_over_y) = friction_profile(y, self.epsilon);
@@ -553,11 +565,12 @@ impl PotentialTerm for Contact {
             } else {
                 0.0
             };
+            let force = self.friction_weight * c.force;
             let mut h = [[0.0; 3]; 3];
             for a in 0..dim {
                 for b in 0..dim {
                     let projector = f64::from(u8::from(a == b)) - c.normal[a] * c.normal[b];
-                    h[a][b] = c.force * (f1_over_y * projector - along * u[a] * u[b]);
+                    h[a][b] = force * (f1_over_y * projector - along * u[a] * u[b]);
                 }
             }
             self.add_block(c.node, &h, pattern, values);
