@@ -1,10 +1,16 @@
 #!/usr/bin/env bash
-# The drop on a 100 × 100 sheet, with and without the floor: Newton iterations per step
-# and wall time per step (medians of interleaved rounds), from each run's summary.json.
-# Usage: bench/contact_drop.sh [springnet binary] [rounds]
+# Contact's cost, in CPU seconds (perf stat's task-clock, so that a loaded machine's
+# waiting does not count) and Newton iterations, medians of interleaved rounds:
+#  * the drop of a 100 × 100 sheet (10⁴ nodes, 1 g each, thrown at (0.5, −1) m/s from
+#    2 cm, implicit Euler, Δt = 5 ms, 60 steps: it lands) with and without the floor;
+#  * "obstacles absent cost nothing": with a BASELINE binary (say, main's), the sheet
+#    without the floor and examples/homework-b, each run by both binaries.
+# Usage: bench/contact_drop.sh [springnet binary] [rounds] [baseline binary]
 set -euo pipefail
 bin=${1:-target/release/springnet}
 rounds=${2:-3}
+baseline=${3:-}
+root=$(cd "$(dirname "$0")/.." && pwd)
 dir=$(mktemp -d /tmp/contact-drop-bench.XXXXXX)
 python3 - "$dir" <<'PY'
 import sys
@@ -42,20 +48,63 @@ normal = [0.0, 1.0]
 friction = 0.3
 ''')
 PY
-for r in $(seq "$rounds"); do
-  for case in free floor; do
-    "$bin" run "$dir/$case.toml" --out "$dir/out-$case-$r" --force > /dev/null 2>&1
-    python3 - "$dir/out-$case-$r/summary.json" "$case" <<'PY'
+mkdir "$dir/homework-b"
+cp "$root"/examples/homework-b/*.txt "$dir/homework-b/"
+sed 's/^snapshots.*//' "$root/examples/homework-b/scenario.toml" > "$dir/homework-b/scenario.toml"
+
+# One run: prints "label cpu_seconds steps newton_iterations_total newton_max status", the
+# CPU time from `perf stat` (task-clock, all threads).
+one() {
+  local label=$1 binary=$2 scenario=$3 out=$4
+  perf stat -x, -e task-clock -o "$out.perf" "$binary" run "$scenario" --out "$out" --force \
+    --no-plots > /dev/null 2>&1
+  python3 - "$out/summary.json" "$out.perf" "$label" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
-steps = s.get("steps_taken") or s.get("steps_planned")
+ms = next(float(l.split(",")[0]) for l in open(sys.argv[2]) if "task-clock" in l)
 n = s["newton_iterations"]
-print(f"{sys.argv[2]} {s['wall_seconds']/steps*1e3:.3f} ms/step {n['total']/steps:.2f} it/step (max {n['max']}) {steps} steps {s['status']}")
+print(sys.argv[3], ms / 1e3, s["steps"], n["total"], n["max"], s["status"])
 PY
-  done
+}
+
+for r in $(seq "$rounds"); do
+  one free "$bin" "$dir/free.toml" "$dir/out-free-$r"
+  one floor "$bin" "$dir/floor.toml" "$dir/out-floor-$r"
+  if [ -n "$baseline" ]; then
+    one free-baseline "$baseline" "$dir/free.toml" "$dir/out-free-base-$r"
+    one homework-b "$bin" "$dir/homework-b/scenario.toml" "$dir/out-hb-$r"
+    one homework-b-baseline "$baseline" "$dir/homework-b/scenario.toml" "$dir/out-hb-base-$r"
+  fi
 done | tee "$dir/results.txt"
-echo "medians:"
-for case in free floor; do
-  grep "^$case " "$dir/results.txt" | awk '{print $2, $4}' | sort -n | awk -v c="$case" '{a[NR]=$1; b[NR]=$2} END {m=int((NR+1)/2); print c, a[m], "ms/step", b[m], "it/step (median of", NR, "rounds)"}'
-done
+echo "medians over $rounds rounds (CPU s per run, ms per step, Newton iterations per step):"
+python3 - "$dir/results.txt" <<'PY'
+import sys, statistics
+rows = {}
+for line in open(sys.argv[1]):
+    label, cpu, steps, total, most, status = line.split()
+    rows.setdefault(label, []).append((float(cpu), int(steps), int(total), int(most), status))
+median = {}
+for label, runs in rows.items():
+    cpu = statistics.median(r[0] for r in runs)
+    steps = runs[0][1]
+    median[label] = cpu
+    print(f"{label:20s} {cpu:8.3f} s  {cpu / steps * 1e3:9.3f} ms/step  "
+          f"{runs[0][2] / steps:6.2f} it/step (max {runs[0][3]})  {runs[0][4]}")
+for label in ("free", "homework-b"):
+    if label + "-baseline" in median:
+        print(f"{label}: this binary / baseline = {median[label] / median[label + '-baseline']:.3f}")
+if "free" in median and "floor" in median:
+    f, g = rows["free"][0], rows["floor"][0]
+    print(f"per Newton iteration: floor / free = "
+          f"{(median['floor'] / g[2]) / (median['free'] / f[2]):.2f}")
+PY
+uptime
+if [ -n "$baseline" ] && command -v valgrind > /dev/null; then
+  echo "instructions (valgrind --tool=callgrind, Ir) of examples/homework-b without plots:"
+  for b in "$bin" "$baseline"; do
+    valgrind --tool=callgrind --callgrind-out-file="$dir/callgrind.out" "$b" run \
+      "$dir/homework-b/scenario.toml" --out "$dir/out-hb-callgrind" --force --no-plots \
+      2>&1 >/dev/null | sed -n 's/.*Collected : \([0-9]*\).*/\1/p' | sed "s|^|$b |"
+  done
+fi
 uptime

@@ -9,7 +9,7 @@ use springnet::integrate::{ImplicitEuler, Integrator, Newmark, NewmarkParameters
 use springnet::network::Network;
 use springnet::physics::assembly::HessianPattern;
 use springnet::physics::contact::{
-    barrier, Contact, ContactParameters, Obstacle, Shape, CCD_FRACTION,
+    barrier, resting_distance, Contact, ContactParameters, Obstacle, Shape, CCD_FRACTION,
 };
 use springnet::solve::{IncrementalPotential, NewtonSettings, NewtonSolver, PotentialTerm};
 use std::sync::Mutex;
@@ -572,20 +572,6 @@ fn a_dropped_mass_comes_to_rest_where_the_barrier_holds_its_weight() {
         assert_abs_diff_eq!(-slope, mass * 9.81, epsilon = 1e-4 * mass * 9.81);
         assert!(rest.velocities[1].abs() < 1e-6, "{name}: still moving");
     }
-}
-
-/// The height `d` where the barrier holds a weight `w`: `−b′(d) = w`, by bisection.
-fn resting_distance(w: f64, dhat: f64, kappa: f64) -> f64 {
-    let (mut lo, mut hi) = (1e-12 * dhat, dhat);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if -barrier(mid, dhat, kappa).1 > w {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 /// One node resting on a plane through the origin with unit normal `normal`, friction

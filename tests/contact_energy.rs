@@ -5,7 +5,7 @@
 use springnet::analysis::Energies;
 use springnet::integrate::{ImplicitEuler, Integrator, Newmark, NewmarkParameters, State};
 use springnet::network::Network;
-use springnet::physics::contact::{barrier, Contact, ContactParameters, Obstacle, Shape};
+use springnet::physics::contact::{resting_distance, Contact, ContactParameters, Obstacle, Shape};
 use springnet::solve::NewtonSettings;
 
 const G: f64 = 9.81;
@@ -77,18 +77,12 @@ fn newmark(network: &Network, contact: &Contact) -> Newmark {
         .with_contact(Some(contact.clone()))
 }
 
-/// The height where the barrier holds a weight `w`: `−b′(d) = w`, by bisection.
-fn resting_distance(w: f64, dhat: f64, kappa: f64) -> f64 {
-    let (mut lo, mut hi) = (1e-12 * dhat, dhat);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if -barrier(mid, dhat, kappa).1 > w {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
+/// A 1 kg node resting on a floor of friction `mu` (barrier reach `dhat`, default κ)
+/// where the barrier holds its weight, sliding at `v0`.
+fn sliding_node(v0: f64, mu: f64, dhat: f64) -> (Network, Contact) {
+    let (probe, _) = node_over_floor(1.0, [0.0, 0.0], mu, dhat);
+    let kappa = Contact::default_stiffness(&probe, dhat);
+    node_over_floor(resting_distance(G, dhat, kappa), [v0, 0.0], mu, dhat)
 }
 
 #[test]
@@ -135,11 +129,8 @@ fn newmark_friction_takes_exactly_the_kinetic_energy_of_a_sliding_node() {
     // Newmark applies the lagged friction force F as a whole impulse Δt F; with β = ¼,
     // γ = ½ the kinetic energy it takes per step is exactly F·Δx, the friction column's
     // increment, so the balance closes to rounding.
-    let (v0, mu, dhat, dt) = (2.0, 0.5, 1e-4, 1e-3);
-    let (probe, _) = node_over_floor(1.0, [0.0, 0.0], mu, dhat);
-    let kappa = Contact::default_stiffness(&probe, dhat);
-    let rest = resting_distance(G, dhat, kappa);
-    let (network, contact) = node_over_floor(rest, [v0, 0.0], mu, dhat);
+    let (v0, mu, dt) = (2.0, 0.5, 1e-3);
+    let (network, contact) = sliding_node(v0, mu, 1e-4);
     let (drift, _, state) = run(
         &mut newmark(&network, &contact),
         &network,
@@ -169,11 +160,8 @@ fn implicit_euler_friction_takes_the_kinetic_energy_less_the_methods_own_damping
     // Implicit Euler moves by Δt vₙ₊₁: friction's work per step is μ m g Δt vₙ₊₁ while the
     // kinetic energy drops by μ m g Δt (vₙ + vₙ₊₁)/2, so over the slide the method itself
     // takes μ m g Δt v₀/2 (a share μ g Δt/v₀ of ½ m v₀²) and friction the rest.
-    let (v0, mu, dhat, dt) = (2.0, 0.5, 1e-4, 1e-3);
-    let (probe, _) = node_over_floor(1.0, [0.0, 0.0], mu, dhat);
-    let kappa = Contact::default_stiffness(&probe, dhat);
-    let rest = resting_distance(G, dhat, kappa);
-    let (network, contact) = node_over_floor(rest, [v0, 0.0], mu, dhat);
+    let (v0, mu, dt) = (2.0, 0.5, 1e-3);
+    let (network, contact) = sliding_node(v0, mu, 1e-4);
     let mut euler = ImplicitEuler::try_new(&network, settings())
         .unwrap()
         .with_contact(Some(contact.clone()));

@@ -167,6 +167,22 @@ pub fn barrier(d: f64, dhat: f64, kappa: f64) -> (f64, f64, f64) {
     )
 }
 
+/// The distance `d ∈ (0, d̂)` where the barrier pushes with `force` (N, > 0):
+/// `−b′(d) = force`, by bisection (`−b′` falls from ∞ at 0 to 0 at `d̂`). A node of
+/// weight `force` rests there.
+pub fn resting_distance(force: f64, dhat: f64, kappa: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, dhat);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if -barrier(mid, dhat, kappa).1 > force {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// IPC's smoothed friction magnitude `f₀(y)` and `f₁(y)/y` (with `f₁ = f₀′`), `ε > 0`.
 pub fn friction_profile(y: f64, epsilon: f64) -> (f64, f64) {
     if y >= epsilon {
