@@ -100,11 +100,13 @@ if "free" in median and "floor" in median:
 PY
 uptime
 if [ -n "$baseline" ] && command -v valgrind > /dev/null; then
-  echo "instructions (valgrind --tool=callgrind, Ir) of examples/homework-b without plots:"
-  for b in "$bin" "$baseline"; do
-    valgrind --tool=callgrind --callgrind-out-file="$dir/callgrind.out" "$b" run \
-      "$dir/homework-b/scenario.toml" --out "$dir/out-hb-callgrind" --force --no-plots \
-      2>&1 >/dev/null | sed -n 's/.*Collected : \([0-9]*\).*/\1/p' | sed "s|^|$b |"
+  echo "instructions (valgrind --tool=callgrind, Ir), no obstacle, no plots:"
+  for scenario in "$dir/homework-b/scenario.toml" "$dir/free.toml"; do
+    for b in "$bin" "$baseline"; do
+      valgrind --tool=callgrind --callgrind-out-file="$dir/callgrind.out" "$b" run \
+        "$scenario" --out "$dir/out-callgrind" --force --no-plots 2>&1 >/dev/null \
+        | sed -n 's/.*Collected : \([0-9]*\).*/\1/p' | sed "s|^|$scenario $b |"
+    done
   done
 fi
 uptime
