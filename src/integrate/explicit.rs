@@ -688,14 +688,11 @@ fn elastic_acceleration(m: f64, gravity: f64, gradient: f64) -> f64 {
     (m * gravity - gradient) / m
 }
 
-/// A block's partial finite check: `0` when every new value is finite, else NaN (which
-/// survives the sum over the blocks).
-fn finite_check(all_finite: bool) -> f64 {
-    if all_finite {
-        0.0
-    } else {
-        f64::NAN
-    }
+/// A block's partial finite check from its sums of new values per axis: NaN or infinite
+/// when a new value was (the sums of finite values stay far below overflow), and it
+/// survives the sum over the blocks. One sum per axis keeps the chains of additions short.
+fn finite_check<const D: usize>(sums: [f64; D]) -> f64 {
+    sums.iter().fold(0.0, |total, s| total + s)
 }
 
 /// Forward or symplectic Euler in one parallel pass over the node blocks of `kernel`: each
@@ -719,11 +716,11 @@ fn fused_euler<const D: usize>(
         partials,
     } = buffers;
     let chunk = kernel.block_nodes() * D;
-    let one_block = |(block, (((x_out, v_out), g), partial)): BlockItem<'_>| {
+    let one_block = move |(block, (((x_out, v_out), g), partial)): BlockItem<'_>| {
         kernel.block_gradient::<D>(block, x, g);
         let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
-        // No sum in this loop: the compiler packs each node's axes into one vector.
-        let mut all_finite = true;
+        // The finite check sums per axis: two short chains of additions, not one long one.
+        let mut sums = [0.0; D];
         let gravity = b.gravity;
         for ((xo, vo), (xn, vn, m, g, fixed)) in x_out
             .chunks_exact_mut(D)
@@ -739,10 +736,10 @@ fn fused_euler<const D: usize>(
                 let x_next = xn[a] + dt * if symplectic { v_next } else { vn[a] };
                 xo[a] = x_next;
                 vo[a] = v_next;
-                all_finite &= x_next.is_finite() & v_next.is_finite();
+                sums[a] += x_next + v_next;
             }
         }
-        *partial = [b.damping_work(x_out, None), finite_check(all_finite)];
+        *partial = [b.damping_work(x_out, None), finite_check(sums)];
     };
     let parallel = kernel.runs_in_parallel();
     for_each_block(
@@ -775,7 +772,7 @@ fn fused_verlet<const D: usize>(
     } = buffers;
     let chunk = kernel.block_nodes() * D;
     let parallel = kernel.runs_in_parallel();
-    let drift = |(block, (((x_out, v_out), g), _)): BlockItem<'_>| {
+    let drift = move |(block, (((x_out, v_out), g), _)): BlockItem<'_>| {
         let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
         let gravity = b.gravity;
         for ((xo, vo), (xn, vn, m, g, fixed)) in x_out
@@ -796,11 +793,11 @@ fn fused_verlet<const D: usize>(
     };
     for_each_block(parallel, chunk, (x_new, v_new, gradient), partials, drift);
     let x_new = &*x_new;
-    let kick = |(block, ((v_out, g), partial)): KickItem<'_>| {
+    let kick = move |(block, ((v_out, g), partial)): KickItem<'_>| {
         kernel.block_gradient::<D>(block, x_new, g);
         let b = Block::of(kernel, nodes, (x, v), block, v_out.len(), c);
         let xs = &x_new[block * chunk..][..v_out.len()];
-        let mut all_finite = true;
+        let mut sums = [0.0; D];
         let gravity = b.gravity;
         for ((vo, xs), (_, _, m, g, fixed)) in v_out
             .chunks_exact_mut(D)
@@ -815,10 +812,10 @@ fn fused_verlet<const D: usize>(
                 let v_next = (v_half + 0.5 * dt * elastic_acceleration(m, gravity[a], g[a]))
                     / (1.0 + 0.5 * dt * c);
                 vo[a] = v_next;
-                all_finite &= xs[a].is_finite() & v_next.is_finite();
+                sums[a] += xs[a] + v_next;
             }
         }
-        *partial = [b.damping_work(xs, Some(v_out)), finite_check(all_finite)];
+        *partial = [b.damping_work(xs, Some(v_out)), finite_check(sums)];
     };
     if parallel {
         v_new
