@@ -72,16 +72,19 @@ fn a_thrown_net_never_passes_the_floor_in_any_frame() {
     assert_eq!(summary(&out)["status"], "completed");
 }
 
-/// A net thrown onto the floor with friction, run whole and (under another name) stopped
-/// by SIGINT and resumed: every file is the same. `integrator` is the `[integrator]`
-/// section's lines.
-fn resumes_byte_identically(name: &str, integrator: &str) {
+/// A net sliding at `speed` (m/s) on the floor with friction (its bottom row starting
+/// inside the barrier's reach), run whole and (under another name) stopped by SIGINT while
+/// it still slides and resumed: every file is the same. `integrator` is the
+/// `[integrator]` section's lines.
+fn resumes_byte_identically(name: &str, integrator: &str, speed: f64) {
     let scenario = net_on_floor(
         name,
         12,
         4,
-        0.02,
-        &format!("velocity = [1.5, -1.0]\n[integrator]\n{integrator}\n[output]\nplots = false"),
+        0.0005,
+        &format!(
+            "velocity = [{speed:?}, 0.0]\n[integrator]\n{integrator}\n[output]\nplots = false"
+        ),
         "dt = 0.002\nend = 3.0",
     );
     let args = [s(&scenario), "--no-plots"];
@@ -111,6 +114,20 @@ fn resumes_byte_identically(name: &str, integrator: &str) {
         after["resumed_from"]["step"].as_u64().unwrap() > 0,
         "{after}"
     );
+    // It resumed while the net still slid (it stops after about v₀/(μ g) = 3 s), where
+    // the lagged friction force is not zero: at rest a run resumes exactly anyway.
+    let resumed_at = after["resumed_from"]["t"].as_f64().unwrap();
+    assert!(
+        resumed_at < 0.8 * speed / (0.4 * 9.81),
+        "resumed at {resumed_at} s"
+    );
+    let (_, contacts) = read_csv(&out.join("contacts.csv"));
+    assert!(
+        contacts
+            .iter()
+            .any(|row| row[0] > resumed_at && row[0] < resumed_at + 0.1 && row[3] > 0.0),
+        "no friction in the 0.1 s after the resume point"
+    );
     for file in [
         "trajectory.csv",
         "velocity.csv",
@@ -122,12 +139,11 @@ fn resumes_byte_identically(name: &str, integrator: &str) {
             "{file} differs from the uninterrupted run after SIGINT and --resume"
         );
     }
-    // Friction acted: the net slid and stopped short of where 1.5 m/s would carry it,
-    // and the friction column counts its work.
+    // Friction acted: the net slid, braked, and the friction column counts its work.
     let (_, rows) = read_csv(&whole.join("trajectory.csv"));
     let travelled = rows.last().unwrap()[1] - rows[0][1];
     assert!(
-        travelled > 0.05 && travelled < 1.5 * 3.0 * 0.5,
+        travelled > 0.05 && travelled < 0.95 * speed * 3.0,
         "slid {travelled} m"
     );
     let (header, energy) = read_csv(&whole.join("energy.csv"));
@@ -137,14 +153,15 @@ fn resumes_byte_identically(name: &str, integrator: &str) {
 
 #[test]
 fn a_run_with_contact_and_friction_resumes_byte_identically_after_sigint() {
-    resumes_byte_identically("contact-resume", "method = \"implicit-euler\"");
+    resumes_byte_identically("contact-resume", "method = \"implicit-euler\"", 12.0);
 }
 
 #[test]
 fn a_newmark_run_with_friction_resumes_byte_identically_after_sigint() {
     // Newmark's aₙ holds no friction (the impulse is whole within its step), so (x, v)
-    // on disk is its whole state.
-    resumes_byte_identically("contact-resume-newmark", "method = \"newmark\"");
+    // on disk is its whole state. (The binary of 89b893a, whose aₙ carried the lagged
+    // friction force, wrote other trajectory and energy files after the resume here.)
+    resumes_byte_identically("contact-resume-newmark", "method = \"newmark\"", 12.0);
 }
 
 #[test]
