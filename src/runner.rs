@@ -383,7 +383,7 @@ impl<'a> RunSetup<'a> {
 }
 
 /// The static equilibrium of `scenario`'s loaded `network` as `springnet run --method
-/// static` finds it ([`static_with_breaks`]), against the obstacles of `contact` without
+/// static` finds it (`static_with_breaks`), against the obstacles of `contact` without
 /// friction (a static solve has no step to lag it over: the barrier alone). The springs
 /// that break are in `schedule`. Shared with the Python package's `equilibrium`.
 pub fn static_equilibrium(
