@@ -481,8 +481,7 @@ impl Keeper {
         let Some(columns) = self.energy else {
             return;
         };
-        let contact = self.contact.as_ref().map(|(c, _)| c);
-        let e = Energies::with_contact(network, state, contact);
+        let e = Energies::with_contact(network, state, self.contact.as_ref().map(|(c, _)| c));
         for ((_, column), value) in self.frames.energies.iter_mut().zip(columns.values(&e)) {
             column.push(value);
         }

@@ -98,6 +98,10 @@ def test_obstacle_and_contact_keys_are_checked_as_in_a_scenario_file():
         sn.Simulation(net, dt=0.005, obstacle=[dict(FLOOR[0], point=[0.0, 0.0, 0.0], normal=[0.0, 1.0, 0.0])])
     with pytest.raises(sn.InputError, match="unknown field `distanse`"):
         sn.Simulation(net, dt=0.005, obstacle=FLOOR, contact={"distanse": 1e-3})
+    with pytest.raises(sn.InputError, match=r'"forward-euler" cannot take obstacles'):
+        sn.Simulation(net, method="forward-euler", dt=0.005, obstacle=FLOOR)
+    with pytest.raises(sn.InputError, match=r"not a time integrator: sn\.equilibrium"):
+        sn.Simulation(net, method="static", dt=0.005, obstacle=FLOOR)
 
 
 def test_the_tensile_lattice_reactions_and_work_from_keywords_equal_the_cli(cli, tmp_path):
@@ -129,8 +133,14 @@ def test_the_tensile_lattice_reactions_and_work_from_keywords_equal_the_cli(cli,
 
 def test_the_notched_sheet_tears_as_in_the_cli(cli, tmp_path):
     """examples/notched-sheet: actuated pull springs, break_strain 3 %: broken.csv (and
-    summary `broken`), energy.csv's `actuation` and `fracture`, the trajectory."""
-    scenario = EXAMPLES / "notched-sheet" / "scenario.toml"
+    summary `broken`), energy.csv's `actuation` and `fracture`, the trajectory. To
+    t = 0.3 s (the example runs to 1 s), by which the crack has started at the notch."""
+    folder = tmp_path / "notched-sheet"
+    shutil.copytree(EXAMPLES / "notched-sheet", folder)
+    scenario = folder / "scenario.toml"
+    text = scenario.read_text()
+    assert "end = 1.0\n" in text
+    scenario.write_text(text.replace("end = 1.0\n", "end = 0.3\n"))
     out = cli(scenario)
     res = sn.run_scenario(scenario)
     assert_frames_equal(res, out)
