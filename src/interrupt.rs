@@ -11,13 +11,30 @@
 //!
 //! A second signal ends the process at once with the same code. Commands that write
 //! nothing (`check`, `info`) install [`Mode::Exit`]: the first signal ends them at once.
+//!
+//! **The watchdog.** One sparse factorisation of a large network cannot be cut short,
+//! so a check per Newton iteration can come seconds after the signal. [`Mode::Stop`]
+//! therefore also starts a watchdog thread: if the process has not reached a check
+//! [`grace`] after the signal, the watchdog does the phase's last resort ([`on_stuck`]:
+//! the time loop's flushes its writers and writes `"status": "interrupted"` for the last
+//! kept frame; the drawings remove their staged pictures), says so on stderr and ends
+//! the process with [`EXIT_CODE`]. It never acts inside a [`critical`] section (a file
+//! being written or renamed), so the files on disk are always whole, and `--resume`
+//! continues from them exactly as after an orderly stop. The folder's lock goes with
+//! the process.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 /// The exit code of a command stopped by SIGINT or SIGTERM (128 + SIGINT).
 pub const EXIT_CODE: u8 = 130;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Set once a check of this process has seen the stop: it is stopping in order, and the
+/// watchdog stands down.
+static NOTICED: AtomicBool = AtomicBool::new(false);
 
 /// The flag itself, for [`crate::simulate::RunOptions::interrupt`] and
 /// [`crate::runner::RunControl::interrupt`].
@@ -28,7 +45,11 @@ pub fn flag() -> &'static AtomicBool {
 /// Whether a stop was asked for (a signal arrived, or [`request`] was called).
 #[inline]
 pub fn requested() -> bool {
-    REQUESTED.load(Ordering::Relaxed)
+    let requested = REQUESTED.load(Ordering::Relaxed);
+    if requested {
+        NOTICED.store(true, Ordering::Relaxed);
+    }
+    requested
 }
 
 /// Asks every long loop of this process to stop at its next check.
@@ -89,7 +110,119 @@ pub fn install(mode: Mode) -> std::io::Result<()> {
     }
     #[cfg(not(unix))]
     let _ = mode;
+    if mode == Mode::Stop {
+        std::thread::Builder::new()
+            .name("springnet-watchdog".into())
+            .spawn(watch)?;
+    }
     Ok(())
+}
+
+/// How long the watchdog waits after a signal for a check to see it, before it ends the
+/// process itself: 0.5 s, or `SPRINGNET_STOP_GRACE_MS` milliseconds.
+pub fn grace() -> Duration {
+    let millis = std::env::var("SPRINGNET_STOP_GRACE_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .unwrap_or(500);
+    Duration::from_millis(millis.min(60_000))
+}
+
+/// How often the watchdog looks at the flag.
+const WATCH_PERIOD: Duration = Duration::from_millis(10);
+
+/// What the watchdog does before it ends a process that is stuck: returns what it left
+/// on disk, for the message.
+type LastResort = Box<dyn FnOnce() -> String + Send>;
+
+/// The last resort of the current phase ([`on_stuck`]).
+static LAST_RESORT: Mutex<Option<LastResort>> = Mutex::new(None);
+
+/// Held while a file is written or renamed ([`critical`]), and by the watchdog while it
+/// acts.
+static CRITICAL: Mutex<()> = Mutex::new(());
+
+std::thread_local! {
+    /// How deep this thread is in [`critical`] sections (they nest).
+    static CRITICAL_DEPTH: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+fn lock<T>(mutex: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // Each holder leaves the data whole at every point: a poisoned lock is still sound.
+    mutex
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Runs `f` with the watchdog held off: it cannot end the process in the middle of it.
+/// For writing and renaming files; sections nest.
+pub fn critical<R>(f: impl FnOnce() -> R) -> R {
+    let outer = CRITICAL_DEPTH.with(|depth| depth.get() == 0);
+    let _held = outer.then(|| lock(&CRITICAL));
+    CRITICAL_DEPTH.with(|depth| depth.set(depth.get() + 1));
+    let result = f();
+    CRITICAL_DEPTH.with(|depth| depth.set(depth.get() - 1));
+    result
+}
+
+/// Sets what the watchdog does if the process is stuck after a signal, until the guard
+/// is dropped (then it only ends the process). `action` returns what it left on disk.
+#[must_use = "the last resort lasts as long as the guard"]
+pub fn on_stuck(action: impl FnOnce() -> String + Send + 'static) -> LastResortGuard {
+    *lock(&LAST_RESORT) = Some(Box::new(action));
+    LastResortGuard(())
+}
+
+/// Clears the last resort set by [`on_stuck`] when dropped.
+#[derive(Debug)]
+pub struct LastResortGuard(());
+
+impl Drop for LastResortGuard {
+    fn drop(&mut self) {
+        let action = lock(&LAST_RESORT).take();
+        drop(action);
+    }
+}
+
+/// The watchdog: waits for the flag, then [`grace`] for a check to see it; if none did,
+/// does the last resort (outside any critical section) and ends the process.
+fn watch() {
+    while !REQUESTED.load(Ordering::Relaxed) {
+        std::thread::sleep(WATCH_PERIOD);
+    }
+    let signalled = Instant::now();
+    let deadline = signalled + grace();
+    while Instant::now() < deadline {
+        if NOTICED.load(Ordering::Relaxed) {
+            return;
+        }
+        std::thread::sleep(WATCH_PERIOD.min(deadline.saturating_duration_since(Instant::now())));
+    }
+    // As a critical section of its own: the main thread cannot start writing a file
+    // meanwhile, and the last resort's own writes nest.
+    critical(last_resort);
+}
+
+/// Does the last resort and ends the process, unless a check has seen the stop by now.
+fn last_resort() {
+    if NOTICED.load(Ordering::Relaxed) {
+        return;
+    }
+    let action = lock(&LAST_RESORT).take();
+    let left = match action {
+        Some(action) => action(),
+        None => "nothing was being written".to_string(),
+    };
+    let doing = phase().map_or("working", Phase::doing);
+    eprintln!(
+        "error: interrupted (SIGINT or SIGTERM) while {doing}; still busy {:.1} s after the \
+         signal (one linear solve cannot be cut short), so springnet ended itself: {left}",
+        grace().as_secs_f64()
+    );
+    #[cfg(unix)]
+    signal_hook::low_level::exit(i32::from(EXIT_CODE));
+    #[cfg(not(unix))]
+    std::process::exit(i32::from(EXIT_CODE));
 }
 
 /// The phases of a command, for the message of a stop ("interrupted while …").

@@ -233,6 +233,23 @@ impl<'a> RunSetup<'a> {
         } = self;
         let start = Instant::now();
         crate::interrupt::enter(crate::interrupt::Phase::Static);
+        let _stuck = {
+            let mut stopped = summary.clone();
+            stopped.status = RunStatus::Interrupted;
+            stopped.error = Some(
+                Failure::Static {
+                    error: EquilibriumError::Newton(crate::solve::NewtonError::Interrupted),
+                    likely_cause: None,
+                }
+                .to_string(),
+            );
+            stopped.final_state = FinalState::from_state(&State::at_rest(&network), network.dim());
+            last_resort_summary(
+                out_dir,
+                stopped,
+                "a static solve starts again: run it again",
+            )
+        };
         // A static solve has no step to lag friction over: the barrier alone.
         if let Some(contact) = contact.as_mut() {
             contact.set_friction(false);
@@ -307,14 +324,26 @@ impl<'a> RunSetup<'a> {
             &scenario.integrator_settings(),
             contact.clone(),
         )?;
-        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        let reference = {
+            let mut stopped = summary.clone();
+            stopped.status = RunStatus::Interrupted;
+            stopped.error = Some(format!(
+                "interrupted while {} (before the first step)",
+                crate::interrupt::Phase::Reference.doing()
+            ));
+            stopped.dt = grid.dt();
+            stopped.t_end = grid.end();
+            stopped.steps_planned = grid.steps();
+            let _stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
+            EnergyReference::before_run(scenario, &network, &schedule)
+        };
         let writers = Writers::open(
             scenario,
             &mut network,
             &mut schedule,
             out_dir,
             &grid,
-            control.resume,
+            control.resume.then_some(integrator.carries_history()),
             contact.as_ref(),
         )?;
         let options = RunOptions {
@@ -333,7 +362,16 @@ impl<'a> RunSetup<'a> {
         output::write_summary(out_dir, &summary).map_err(output_error(out_dir))?;
         let frames_before = writers.frames_before;
         crate::interrupt::enter(crate::interrupt::Phase::Stepping);
-        let (start, mut sinks) = writers.into_sinks();
+        let (start, sinks) = writers.into_sinks();
+        let shared = SharedSinks::new(sinks, &start, options.start_step);
+        let stepping = shared.last_resort(
+            scenario,
+            out_dir,
+            &summary,
+            frames_before,
+            network.dim(),
+            &reference,
+        );
         let outcome = simulate::run_scheduled(
             &mut network,
             &mut schedule,
@@ -341,10 +379,14 @@ impl<'a> RunSetup<'a> {
             start,
             &grid,
             &options,
-            &mut sinks,
+            &mut shared.clone(),
         );
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
-        let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
+        let (files, energies) = crate::interrupt::critical(|| {
+            drop(stepping);
+            let sinks = shared.take().map_err(output_error(out_dir))?;
+            Writers::close(sinks, scenario, out_dir)
+        })?;
         summary.record(
             &outcome,
             frames_before,
@@ -362,6 +404,23 @@ impl<'a> RunSetup<'a> {
                 &last.positions,
             ));
         }
+        // The results are on disk: from here a process stuck in the checks below writes
+        // the summary as it stands.
+        let _stuck = {
+            let mut so_far = summary.clone();
+            if let Some(history) = &energies {
+                so_far.record_energy(
+                    history,
+                    reference.start_energy,
+                    reference.equilibrium.clone(),
+                );
+            }
+            let advice = match so_far.status {
+                RunStatus::Interrupted => continue_with(out_dir),
+                _ => String::new(),
+            };
+            last_resort_summary(out_dir, so_far, &advice)
+        };
         // The network as it was at t = 0: the stability check, the reference and the
         // caller see that one.
         schedule.rewind(&mut network);
@@ -598,20 +657,21 @@ type Sinks = (
 );
 
 impl Writers {
-    /// The writers; a resumed run also puts the springs (actuated rest lengths, breaks)
-    /// back as they were at its last complete frame.
+    /// The writers; a resumed run (`resume` says whether its integrator carries history
+    /// from step to step) also puts the springs (actuated rest lengths, breaks) back as
+    /// they were at its last complete frame, or its last checkpoint.
     fn open(
         scenario: &Scenario,
         network: &mut Network,
         schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
-        resume: bool,
+        resume: Option<bool>,
         contact: Option<&Contact>,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            true => Self::resume(scenario, network, schedule, out_dir, grid)?,
-            false => None,
+            Some(history) => Self::resume(scenario, network, schedule, out_dir, grid, history)?,
+            None => None,
         };
         let mut writers = match resumed {
             Some(writers) => writers,
@@ -679,12 +739,16 @@ impl Writers {
 
     /// Reopens the files of an interrupted run after their last complete frame, which
     /// must lie on this scenario's time grid; `None` when there is none to resume from.
+    /// Where the integrator carries `history` from step to step, the files are cut back
+    /// to the last checkpoint ([`simulate::is_checkpoint`]) instead: what follows is
+    /// recomputed, bit for bit.
     fn resume(
         scenario: &Scenario,
         network: &mut Network,
         schedule: &mut SpringSchedule,
         out_dir: &Path,
         grid: &TimeGrid,
+        history: bool,
     ) -> Result<Option<Self>, RunnerError> {
         let refuse = |message: String| {
             RunnerError::OutputFolder(RunDirError::Refused {
@@ -706,13 +770,32 @@ impl Writers {
                     .into(),
             ));
         }
+        if std::fs::symlink_metadata(out_dir.join(TRAJECTORY_FILE)).is_err() {
+            // Stopped before its first frame was written (in the reference solve): it
+            // starts from the beginning.
+            return Ok(None);
+        }
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
         let obstacles = scenario.obstacle.len();
-        let Some(point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
         else {
             return Ok(None);
         };
+        let every = scenario.output.every;
+        let last = (point.state.time / grid.dt()).round();
+        if history && last >= 0.0 && last <= grid.steps() as f64 {
+            let checkpoint = simulate::last_checkpoint(last as usize, every);
+            let rows = checkpoint / every + 1;
+            if rows < point.frames {
+                let earlier = resume::prepare_at_most(out_dir, network, energy, obstacles, rows)?;
+                let cut = point.bytes_cut;
+                point = earlier.ok_or_else(|| {
+                    refuse("the checkpoint to resume from could not be read".into())
+                })?;
+                point.bytes_cut += cut;
+            }
+        }
         let time = point.state.time;
         // The shortened last step of an uneven grid ends at `end`, off the `k·dt` grid.
         let step = if time.to_bits() == grid.end().to_bits() {
@@ -789,18 +872,9 @@ impl Writers {
         scenario: &Scenario,
         out_dir: &Path,
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
-        let ((mut frames, mut energies), (((vtk, broken), mut reactions), mut contacts)) = sinks;
-        let out_error = output_error(out_dir);
-        if let Some(vtk) = &vtk {
-            vtk.write_collection().map_err(&out_error)?;
-        }
-        frames.flush().map_err(&out_error)?;
-        if let Some(e) = energies.as_mut() {
-            e.flush().map_err(&out_error)?;
-        }
-        if let Some(c) = contacts.as_mut() {
-            c.flush().map_err(&out_error)?;
-        }
+        let mut sinks = sinks;
+        Self::flush(&mut sinks).map_err(output_error(out_dir))?;
+        let ((_, energies), (((vtk, broken), reactions), contacts)) = sinks;
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
@@ -818,11 +892,196 @@ impl Writers {
         if broken.is_some() {
             files.push(out_dir.join(BROKEN_FILE));
         }
-        if let Some(r) = reactions.as_mut() {
-            r.flush().map_err(&out_error)?;
+        if reactions.is_some() {
             files.push(out_dir.join(REACTIONS_FILE));
         }
         Ok((files, history))
+    }
+
+    /// Puts every frame handed to the writers into their files (and the VTK frames into
+    /// `run.pvd`): the files on disk then end at the last kept frame.
+    fn flush(sinks: &mut Sinks) -> std::io::Result<()> {
+        let ((frames, energies), (((vtk, _broken), reactions), contacts)) = sinks;
+        if let Some(vtk) = vtk {
+            vtk.write_collection()?;
+        }
+        frames.flush()?;
+        if let Some(e) = energies.as_mut() {
+            e.flush()?;
+        }
+        if let Some(c) = contacts.as_mut() {
+            c.flush()?;
+        }
+        if let Some(r) = reactions.as_mut() {
+            r.flush()?;
+        }
+        Ok(())
+    }
+}
+
+/// "continue with: springnet run --resume OUT".
+fn continue_with(out_dir: &Path) -> String {
+    format!(
+        "continue with: springnet run --resume {}",
+        out_dir.display()
+    )
+}
+
+/// The watchdog's last resort while `summary` is what a stop now should leave: writes
+/// it ([`crate::interrupt::on_stuck`]); `advice` ends the message.
+fn last_resort_summary(
+    out_dir: &Path,
+    summary: Summary,
+    advice: &str,
+) -> crate::interrupt::LastResortGuard {
+    let (out_dir, advice) = (out_dir.to_path_buf(), advice.to_string());
+    crate::interrupt::on_stuck(move || match output::write_summary(&out_dir, &summary) {
+        Ok(_) => format!(
+            "{}/summary.json has \"status\": \"{}\"; {advice}",
+            out_dir.display(),
+            summary.status
+        ),
+        Err(e) => format!("cannot write {}/summary.json: {e}", out_dir.display()),
+    })
+}
+
+/// The run's writers behind a lock, so that the watchdog can flush them while the time
+/// loop is stuck in a step ([`crate::interrupt`]), with the last frame they were given.
+#[derive(Clone)]
+struct SharedSinks(std::sync::Arc<std::sync::Mutex<Kept>>);
+
+struct Kept {
+    sinks: Option<Sinks>,
+    /// The last kept frame's step and state.
+    step: usize,
+    state: State,
+    /// Frames kept by this process.
+    frames: usize,
+}
+
+impl SharedSinks {
+    fn new(sinks: Sinks, start: &State, start_step: usize) -> Self {
+        Self(std::sync::Arc::new(std::sync::Mutex::new(Kept {
+            sinks: Some(sinks),
+            step: start_step,
+            state: start.clone(),
+            frames: 0,
+        })))
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Kept> {
+        // Every change is whole before the lock is let go: a poisoned lock is sound.
+        self.0
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// The writers, for closing; after this no frame can be kept.
+    fn take(&self) -> std::io::Result<Sinks> {
+        self.lock()
+            .sinks
+            .take()
+            .ok_or_else(|| std::io::Error::other("the results were closed already"))
+    }
+
+    /// The last resort of the time loop: flush the writers and write the summary of a
+    /// run interrupted at the last kept frame, so `--resume` continues from the files.
+    fn last_resort(
+        &self,
+        scenario: &Scenario,
+        out_dir: &Path,
+        summary: &Summary,
+        frames_before: usize,
+        dim: usize,
+        reference: &EnergyReference,
+    ) -> crate::interrupt::LastResortGuard {
+        let shared = self.clone();
+        let (out_dir, mut summary) = (out_dir.to_path_buf(), summary.clone());
+        let (max_halvings, reference) = (scenario.integrator.max_halvings, reference.clone());
+        let started = Instant::now();
+        crate::interrupt::on_stuck(move || {
+            let mut kept = shared.lock();
+            let Kept {
+                sinks,
+                step,
+                state,
+                frames,
+            } = &mut *kept;
+            let Some(sinks) = sinks.as_mut() else {
+                return "the results were already closed".into();
+            };
+            if let Err(e) = Writers::flush(sinks) {
+                return format!("cannot write the results to {}: {e}", out_dir.display());
+            }
+            let outcome = RunOutcome {
+                steps_completed: *step,
+                steps_halved: 0,
+                smallest_dt: None,
+                frames_written: *frames,
+                newton_iterations_total: 0,
+                newton_iterations_max: 0,
+                wall_seconds: started.elapsed().as_secs_f64(),
+                final_state: state.clone(),
+                error: Some(RunError::Interrupted {
+                    step: *step,
+                    time: state.time,
+                }),
+            };
+            summary.record(&outcome, frames_before, dim, max_halvings);
+            summary.error = Some(format!(
+                "interrupted inside step {} (the watchdog ended the process): the frames up \
+                 to step {step} (t = {} s) are on disk; the Newton and halving counts of \
+                 this process were not recorded",
+                *step + 1,
+                outcome.final_state.time
+            ));
+            let (_, energies) = &sinks.0;
+            if let Some(energies) = energies {
+                summary.record_energy(
+                    &energies.history(),
+                    reference.start_energy,
+                    reference.equilibrium.clone(),
+                );
+            }
+            match output::write_summary(&out_dir, &summary) {
+                Ok(_) => format!(
+                    "the frames up to t = {} s are in {} (summary.json has \"status\": \
+                     \"interrupted\"); {}",
+                    outcome.final_state.time,
+                    out_dir.display(),
+                    continue_with(&out_dir)
+                ),
+                Err(e) => format!("cannot write {}/summary.json: {e}", out_dir.display()),
+            }
+        })
+    }
+}
+
+impl simulate::FrameSink for SharedSinks {
+    fn frame(&mut self, frame: &simulate::Frame<'_>) -> std::io::Result<()> {
+        let mut kept = self.lock();
+        let Kept {
+            sinks,
+            step,
+            state,
+            frames,
+        } = &mut *kept;
+        match sinks.as_mut() {
+            Some(sinks) => sinks.frame(frame)?,
+            None => return Err(std::io::Error::other("the results are closed")),
+        }
+        *step = frame.step;
+        *frames += 1;
+        // Into the buffers kept (no allocation per frame).
+        state.time = frame.state.time;
+        state.positions.clone_from(&frame.state.positions);
+        state.velocities.clone_from(&frame.state.velocities);
+        state.dissipated = frame.state.dissipated;
+        state.load_work = frame.state.load_work;
+        state.support_work = frame.state.support_work;
+        state.actuation = frame.state.actuation;
+        state.fracture = frame.state.fracture;
+        Ok(())
     }
 }
 

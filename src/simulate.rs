@@ -527,6 +527,28 @@ fn move_springs(
     }
 }
 
+/// Steps, at least, between two checkpoints: kept frames after which the implicit
+/// methods factorise afresh ([`Integrator::frame_kept`]), so that a run resumed from
+/// one repeats the uninterrupted run bit for bit. `--resume` starts from the last
+/// checkpoint on disk, recomputing (identically) the kept frames after it.
+pub const CHECKPOINT_STEPS: usize = 10;
+
+/// Whether the kept frame of step `step` (a multiple of `every`) is a checkpoint: the
+/// kept frames at least [`CHECKPOINT_STEPS`] steps apart, counted from `t = 0`.
+pub fn is_checkpoint(step: usize, every: usize) -> bool {
+    step % checkpoint_interval(every) == 0
+}
+
+/// The last checkpoint at or before `step` ([`is_checkpoint`]).
+pub fn last_checkpoint(step: usize, every: usize) -> usize {
+    step - step % checkpoint_interval(every)
+}
+
+fn checkpoint_interval(every: usize) -> usize {
+    let every = every.max(1);
+    every * CHECKPOINT_STEPS.div_ceil(every)
+}
+
 /// Counts of a run in progress.
 #[derive(Default)]
 struct Tally {
@@ -632,7 +654,9 @@ fn run_steps(
         let kept = k % every == 0 || k == grid.steps();
         if kept {
             tally.keep(sink, springs, k, state)?;
-            integrator.frame_kept();
+            if is_checkpoint(k, every) {
+                integrator.frame_kept();
+            }
         }
         if let Some(ceiling) = options.energy_ceiling {
             if k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps() {

@@ -1,9 +1,10 @@
 //! SIGINT and SIGTERM are honoured in every phase (issue 11, part 5): a real child
 //! process is signalled once it has entered the phase (it says so on stderr with
-//! `SPRINGNET_PHASES=1`), and the time to its exit is bounded. The bound is generous
-//! ([`BOUND`]): the target is one second on an idle machine, and one Newton iteration
-//! (a sparse Cholesky of the 250² sheet) cannot be cut short; the note of issue 11
-//! gives the times measured on the shared, loaded machine.
+//! `SPRINGNET_PHASES=1`), and the time to its exit is bounded. One table of phases
+//! ([`CASES`]) is run twice: with the default grace of the watchdog (0.5 s: a process
+//! that has not reached a check by then ends itself), and with none, so that the
+//! watchdog's own stop is what is checked. The bound is generous ([`BOUND`]) for a
+//! loaded CI machine; the note of issue 11 gives the medians measured.
 
 mod common;
 
@@ -53,12 +54,23 @@ struct Stopped {
 }
 
 /// Runs `springnet ARGS`, waits until it enters `phase`, then `delay`, sends `signal`
-/// (`libc::SIGINT` or `SIGTERM`) and waits for the exit.
-fn stop_in_phase(args: &[&str], phase: &str, delay: Duration, signal: i32) -> Stopped {
+/// (`libc::SIGINT` or `SIGTERM`) and waits for the exit; `grace` is the watchdog's
+/// (`SPRINGNET_STOP_GRACE_MS`), if given.
+fn stop_in_phase(
+    args: &[&str],
+    phase: &str,
+    delay: Duration,
+    signal: i32,
+    grace: Option<&str>,
+) -> Stopped {
     let _alone = ONE_AT_A_TIME
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
-    let mut child = springnet_command()
+    let mut command = springnet_command();
+    if let Some(grace) = grace {
+        command.env("SPRINGNET_STOP_GRACE_MS", grace);
+    }
+    let mut child = command
         .args(args)
         .env("SPRINGNET_PHASES", "1")
         .stdout(Stdio::null())
@@ -118,155 +130,232 @@ fn assert_prompt_130(stopped: &Stopped, what: &str) {
     );
 }
 
-fn run_args<'a>(scenario: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+fn run_args(scenario: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
     let mut args = vec!["run", s(scenario), "--out", s(out), "--quiet"];
     args.extend_from_slice(extra);
-    args
+    args.into_iter().map(str::to_owned).collect()
 }
 
-#[test]
-fn sigint_while_reading_a_large_input_stops_at_once_and_writes_nothing() {
-    let scenario = sheet(700);
-    let out = fresh_dir("interrupt-reading").join("out");
-    let stopped = stop_in_phase(
-        &run_args(&scenario, &out, &[]),
-        "reading",
-        Duration::ZERO,
-        libc::SIGINT,
-    );
-    assert_prompt_130(&stopped, "reading");
-    assert!(
-        stopped.stderr.contains("interrupted (SIGINT or SIGTERM)"),
-        "{}",
-        stopped.stderr
-    );
-    assert!(
-        !out.join("summary.json").exists(),
-        "nothing was computed, so nothing is written"
-    );
+/// One phase of the table: the command, where and how it is signalled, and what it
+/// must have left behind.
+struct Case {
+    /// Also the test folder's name.
+    name: &'static str,
+    /// The arguments of `springnet`, given the case's fresh output folder.
+    args: fn(&Path) -> Vec<String>,
+    /// The phase (`SPRINGNET_PHASES=1`) in which the signal is sent, after `delay`.
+    phase: &'static str,
+    delay: Duration,
+    signal: i32,
+    /// What must hold afterwards (exit code 130 within [`BOUND`] is checked for all).
+    check: fn(&Path, &Stopped),
 }
 
-#[test]
-fn sigint_in_the_reference_equilibrium_stops_before_the_first_step() {
-    // The issue's case: SIGINT during the pre-run solve of a 250 × 250 sheet took 74 s.
-    let scenario = sheet(250);
-    let out = fresh_dir("interrupt-reference").join("out");
-    let stopped = stop_in_phase(
-        &run_args(&scenario, &out, &[]),
-        "reference",
-        Duration::from_millis(300),
-        libc::SIGINT,
-    );
-    assert_prompt_130(&stopped, "reference equilibrium");
-    let record = summary(&out);
-    assert_eq!(record["status"], "interrupted");
-    assert_eq!(record["steps"], 0);
-    // The initial frame is kept, and no step was taken after the signal.
-    assert_eq!(common::lines(&out.join("trajectory.csv")), 2);
-}
+/// The phases of issue 11, part 5: reading, the reference equilibrium, a Newton solve,
+/// a static solve, writing frames, a run's plots, `plot`, `animate`, `info`.
+const CASES: [Case; 9] = [
+    Case {
+        name: "reading",
+        args: |out| run_args(&sheet(700), out, &[]),
+        phase: "reading",
+        delay: Duration::ZERO,
+        signal: libc::SIGINT,
+        check: |out, stopped| {
+            assert!(
+                stopped.stderr.contains("interrupted (SIGINT or SIGTERM)"),
+                "{}",
+                stopped.stderr
+            );
+            assert!(
+                !out.join("summary.json").exists(),
+                "nothing was computed, so nothing is written"
+            );
+        },
+    },
+    Case {
+        // The issue's case: SIGINT during the pre-run solve of a 250 × 250 sheet took 74 s.
+        name: "reference",
+        args: |out| run_args(&sheet(250), out, &[]),
+        phase: "reference",
+        delay: Duration::from_millis(300),
+        signal: libc::SIGINT,
+        check: |out, _| {
+            let record = summary(out);
+            assert_eq!(record["status"], "interrupted");
+            assert_eq!(record["steps"], 0);
+            // No step was taken after the signal: the initial frame alone is kept (an
+            // orderly stop), or none (the watchdog ended the process in the solve).
+            let trajectory = out.join("trajectory.csv");
+            if trajectory.exists() {
+                assert_eq!(common::lines(&trajectory), 2);
+            }
+        },
+    },
+    Case {
+        name: "newton",
+        args: |out| run_args(&sheet(250), out, &["--no-energy", "--no-plots"]),
+        phase: "stepping",
+        delay: Duration::from_millis(1500),
+        signal: libc::SIGTERM,
+        check: |out, stopped| {
+            let record = summary(out);
+            assert_eq!(record["status"], "interrupted");
+            let steps = record["steps"].as_u64().unwrap();
+            assert!(steps < 100, "the run went on to step {steps}");
+            // Every completed step's frame is on disk (every = 1), and `--resume` takes
+            // it up.
+            assert_eq!(
+                common::lines(&out.join("trajectory.csv")) as u64,
+                steps + 2,
+                "a header, t = 0 and one frame per completed step"
+            );
+            assert!(stopped
+                .stderr
+                .contains("continue with: springnet run --resume"));
+        },
+    },
+    Case {
+        name: "static",
+        args: |out| run_args(&sheet(250), out, &["--method", "static"]),
+        phase: "static",
+        delay: Duration::from_millis(200),
+        signal: libc::SIGINT,
+        check: |out, stopped| {
+            assert_eq!(summary(out)["status"], "interrupted");
+            assert!(
+                !stopped.stderr.contains("--resume"),
+                "a static solve cannot be resumed: {}",
+                stopped.stderr
+            );
+        },
+    },
+    Case {
+        name: "writing",
+        args: |out| {
+            run_args(
+                &sheet(250),
+                out,
+                &[
+                    "--method",
+                    "symplectic-euler",
+                    "--dt",
+                    "1e-5",
+                    "--t-end",
+                    "0.05",
+                    "--every",
+                    "100",
+                    "--vtk",
+                    "--no-plots",
+                ],
+            )
+        },
+        phase: "stepping",
+        delay: Duration::from_millis(800),
+        signal: libc::SIGTERM,
+        check: |out, _| {
+            let record = summary(out);
+            assert_eq!(record["status"], "interrupted");
+            let frames = std::fs::read_dir(out.join("vtk")).unwrap().count();
+            let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
+            assert_eq!(pvd.matches("<DataSet").count(), frames);
+            assert_eq!(frames as u64, record["frames"].as_u64().unwrap());
+        },
+    },
+    Case {
+        name: "run-plots",
+        args: |out| run_args(&sheet(250), out, &SHORT_EXPLICIT),
+        phase: "plotting",
+        delay: Duration::from_millis(200),
+        signal: libc::SIGINT,
+        check: |out, stopped| {
+            // The results were complete before the drawing started.
+            assert_eq!(summary(out)["status"], "completed");
+            assert!(
+                stopped.stderr.contains("springnet plot"),
+                "{}",
+                stopped.stderr
+            );
+            let staged = std::fs::read_dir(out.join("plots"))
+                .map(|entries| {
+                    entries
+                        .flatten()
+                        .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp-"))
+                        .count()
+                })
+                .unwrap_or(0);
+            assert_eq!(staged, 0, "no staged picture is left behind");
+        },
+    },
+    Case {
+        name: "plot",
+        args: |out| {
+            drawn_run(out, false);
+            let pictures = contents(&out.join("plots"));
+            assert!(pictures.len() >= 12);
+            std::fs::write(out.with_extension("before"), format!("{pictures:?}")).unwrap();
+            let snapshots = "0,0.0002,0.0004,0.0006,0.0008,0.001";
+            ["plot", s(out), "--snapshots", snapshots]
+                .map(str::to_owned)
+                .to_vec()
+        },
+        phase: "plotting",
+        delay: Duration::from_millis(300),
+        signal: libc::SIGTERM,
+        check: |out, stopped| {
+            assert!(stopped.stderr.contains("earlier pictures are kept"));
+            // Not one picture changed, none was removed, and no staged picture is left.
+            let before = std::fs::read_to_string(out.with_extension("before")).unwrap();
+            assert_eq!(format!("{:?}", contents(&out.join("plots"))), before);
+        },
+    },
+    Case {
+        name: "animate",
+        args: |out| {
+            drawn_run(out, true);
+            let gif = std::fs::read(out.join("animation.gif")).unwrap();
+            std::fs::write(out.with_extension("gif-before"), gif).unwrap();
+            ["animate", s(out), "--fps", "20", "--seconds", "10"]
+                .map(str::to_owned)
+                .to_vec()
+        },
+        phase: "animating",
+        delay: Duration::from_millis(300),
+        signal: libc::SIGTERM,
+        check: |out, _| {
+            let before = std::fs::read(out.with_extension("gif-before")).unwrap();
+            assert_eq!(std::fs::read(out.join("animation.gif")).unwrap(), before);
+            assert!(!out.join(".tmp-animation.gif").exists());
+        },
+    },
+    Case {
+        name: "info-spectrum",
+        args: |_| ["info", s(&sheet(250))].map(str::to_owned).to_vec(),
+        phase: "spectrum",
+        delay: Duration::ZERO,
+        signal: libc::SIGINT,
+        check: |_, _| {},
+    },
+];
 
-#[test]
-fn sigterm_inside_a_newton_solve_of_a_big_sheet_keeps_the_frames_and_resumes() {
-    let scenario = sheet(250);
-    let out = fresh_dir("interrupt-newton").join("out");
-    let stopped = stop_in_phase(
-        &run_args(&scenario, &out, &["--no-energy", "--no-plots"]),
-        "stepping",
-        Duration::from_millis(1500),
-        libc::SIGTERM,
-    );
-    assert_prompt_130(&stopped, "Newton iterations");
-    let record = summary(&out);
-    assert_eq!(record["status"], "interrupted");
-    let steps = record["steps"].as_u64().unwrap();
-    assert!(steps < 100, "the run went on to step {steps}");
-    // Every completed step's frame is on disk (every = 1), and `--resume` takes it up.
-    assert_eq!(
-        common::lines(&out.join("trajectory.csv")) as u64,
-        steps + 2,
-        "a header, t = 0 and one frame per completed step"
-    );
-    assert!(stopped
-        .stderr
-        .contains("continue with: springnet run --resume"));
-}
+/// A short explicit run of the 250 × 250 sheet, with its plots.
+const SHORT_EXPLICIT: [&str; 7] = [
+    "--method",
+    "symplectic-euler",
+    "--dt",
+    "1e-4",
+    "--t-end",
+    "1e-3",
+    "--no-energy",
+];
 
-#[test]
-fn sigint_in_a_static_solve_stops_it() {
-    let scenario = sheet(250);
-    let out = fresh_dir("interrupt-static").join("out");
-    let stopped = stop_in_phase(
-        &run_args(&scenario, &out, &["--method", "static"]),
-        "static",
-        Duration::from_millis(200),
-        libc::SIGINT,
-    );
-    assert_prompt_130(&stopped, "static solve");
-    assert_eq!(summary(&out)["status"], "interrupted");
-    assert!(
-        !stopped.stderr.contains("--resume"),
-        "a static solve cannot be resumed: {}",
-        stopped.stderr
-    );
-}
-
-#[test]
-fn sigterm_while_writing_vtk_frames_leaves_a_collection_of_the_frames_on_disk() {
-    let scenario = sheet(250);
-    let out = fresh_dir("interrupt-writing").join("out");
-    let stopped = stop_in_phase(
-        &run_args(
-            &scenario,
-            &out,
-            &[
-                "--method",
-                "symplectic-euler",
-                "--dt",
-                "1e-5",
-                "--t-end",
-                "0.05",
-                "--every",
-                "100",
-                "--vtk",
-                "--no-plots",
-            ],
-        ),
-        "stepping",
-        Duration::from_millis(800),
-        libc::SIGTERM,
-    );
-    assert_prompt_130(&stopped, "writing frames");
-    let record = summary(&out);
-    assert_eq!(record["status"], "interrupted");
-    let frames = std::fs::read_dir(out.join("vtk")).unwrap().count();
-    let pvd = std::fs::read_to_string(out.join("run.pvd")).unwrap();
-    assert_eq!(pvd.matches("<DataSet").count(), frames);
-    assert_eq!(frames as u64, record["frames"].as_u64().unwrap());
-}
-
-/// A short explicit run of the 250 × 250 sheet, with its plots (and the animation).
-fn drawn_run(name: &str, animation: bool) -> PathBuf {
-    let scenario = sheet(250);
-    let out = fresh_dir(name).join("out");
-    let mut args = run_args(
-        &scenario,
-        &out,
-        &[
-            "--method",
-            "symplectic-euler",
-            "--dt",
-            "1e-4",
-            "--t-end",
-            "1e-3",
-            "--no-energy",
-        ],
-    );
+/// [`SHORT_EXPLICIT`] into `out`, with its plots (and the animation).
+fn drawn_run(out: &Path, animation: bool) {
+    let mut args = run_args(&sheet(250), out, &SHORT_EXPLICIT);
     if animation {
-        args.push("--animate");
+        args.push("--animate".into());
     }
     let output = springnet_command().args(&args).output().unwrap();
     assert!(output.status.success(), "{output:?}");
-    out
 }
 
 /// Every file in `dir` with its bytes.
@@ -285,94 +374,40 @@ fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
     files
 }
 
-#[test]
-fn sigterm_while_plotting_keeps_every_earlier_picture() {
-    let out = drawn_run("interrupt-plot", false);
-    let before = contents(&out.join("plots"));
-    assert!(before.len() >= 12);
-    let stopped = stop_in_phase(
-        &[
-            "plot",
-            s(&out),
-            "--snapshots",
-            "0,0.0002,0.0004,0.0006,0.0008,0.001",
-        ],
-        "plotting",
-        Duration::from_millis(300),
-        libc::SIGTERM,
-    );
-    assert_prompt_130(&stopped, "plotting");
-    assert!(stopped.stderr.contains("earlier pictures are kept"));
-    // Not one picture changed, none was removed, and no staged picture is left.
-    assert_eq!(contents(&out.join("plots")), before);
+/// Each case of [`CASES`], with `SPRINGNET_STOP_GRACE_MS` set to `grace` where given.
+fn run_cases(grace: Option<&str>) {
+    for case in &CASES {
+        let out = fresh_dir(&format!(
+            "interrupt-{}-{}",
+            case.name,
+            grace.unwrap_or("default")
+        ))
+        .join("out");
+        let args = (case.args)(&out);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let stopped = stop_in_phase(&args, case.phase, case.delay, case.signal, grace);
+        eprintln!(
+            "case {}: exit {:?} {:.3} s after the signal (grace {})",
+            case.name,
+            stopped.code,
+            stopped.exit_after.as_secs_f64(),
+            grace.unwrap_or("default")
+        );
+        assert_prompt_130(&stopped, case.name);
+        (case.check)(&out, &stopped);
+    }
 }
 
 #[test]
-fn sigint_while_a_run_draws_its_plots_exits_130_with_complete_results() {
-    let scenario = sheet(250);
-    let out = fresh_dir("interrupt-run-plots").join("out");
-    let stopped = stop_in_phase(
-        &run_args(
-            &scenario,
-            &out,
-            &[
-                "--method",
-                "symplectic-euler",
-                "--dt",
-                "1e-4",
-                "--t-end",
-                "1e-3",
-                "--no-energy",
-            ],
-        ),
-        "plotting",
-        Duration::from_millis(200),
-        libc::SIGINT,
-    );
-    assert_prompt_130(&stopped, "a run's plots");
-    // The results were complete before the drawing started.
-    assert_eq!(summary(&out)["status"], "completed");
-    assert!(
-        stopped.stderr.contains("springnet plot"),
-        "{}",
-        stopped.stderr
-    );
-    let staged = std::fs::read_dir(out.join("plots"))
-        .map(|entries| {
-            entries
-                .flatten()
-                .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp-"))
-                .count()
-        })
-        .unwrap_or(0);
-    assert_eq!(staged, 0, "no staged picture is left behind");
+fn a_signal_in_every_phase_exits_130_promptly_and_keeps_what_was_computed() {
+    run_cases(None);
 }
 
 #[test]
-fn sigterm_while_animating_keeps_the_earlier_animation() {
-    let out = drawn_run("interrupt-animate", true);
-    let before = std::fs::read(out.join("animation.gif")).unwrap();
-    let stopped = stop_in_phase(
-        &["animate", s(&out), "--fps", "20", "--seconds", "10"],
-        "animating",
-        Duration::from_millis(300),
-        libc::SIGTERM,
-    );
-    assert_prompt_130(&stopped, "animating");
-    assert_eq!(std::fs::read(out.join("animation.gif")).unwrap(), before);
-    assert!(!out.join(".tmp-animation.gif").exists());
-}
-
-#[test]
-fn sigint_in_infos_spectrum_exits_at_once() {
-    let scenario = sheet(250);
-    let stopped = stop_in_phase(
-        &["info", s(&scenario)],
-        "spectrum",
-        Duration::ZERO,
-        libc::SIGINT,
-    );
-    assert_prompt_130(&stopped, "info's spectrum");
+fn the_watchdog_ending_a_stuck_process_leaves_the_same_files_in_every_phase() {
+    // With no grace the watchdog acts at once wherever the process has not reached a
+    // check yet: what it leaves must pass the same checks as an orderly stop.
+    run_cases(Some("0"));
 }
 
 #[test]

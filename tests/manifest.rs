@@ -530,3 +530,120 @@ fn a_static_solve_of_a_network_with_a_free_floating_part_names_the_part() {
     let error = summary(&out)["error"].as_str().unwrap().to_owned();
     assert!(error.contains("nodes 2, 3"), "{error}");
 }
+
+#[test]
+fn a_fifo_socket_or_device_link_in_the_output_folder_is_refused_at_once() {
+    // Hostile trial: a FIFO at a result name or at the manifest made `run --force` block
+    // in open(2), where SIGTERM could not reach it.
+    let b = homework_b_scenario();
+    let template = fresh_dir("manifest-special-template").join("out");
+    assert_ok(&run(&[&b, "--out", s(&template), "--no-plots", "--vtk"]));
+    type Plant = fn(&Path);
+    let cases: [(&str, &str, Plant); 6] = [
+        ("summary.json", "FIFO", fifo),
+        (".springnet-manifest", "FIFO", fifo),
+        ("trajectory.csv", "FIFO", fifo),
+        ("vtk/frame_000000001.vtp", "FIFO", fifo),
+        ("velocity.csv", "socket", |path| {
+            let listener = std::os::unix::net::UnixListener::bind(path).unwrap();
+            std::mem::forget(listener);
+        }),
+        ("energy.csv", "symbolic link", |path| {
+            std::os::unix::fs::symlink("/dev/zero", path).unwrap()
+        }),
+    ];
+    for (name, kind, plant) in cases {
+        let out = fresh_dir(&format!("manifest-special-{}", name.replace('/', "-"))).join("out");
+        std::fs::create_dir_all(out.join("vtk")).unwrap();
+        for file in files_under(&template) {
+            std::fs::copy(template.join(&file), out.join(&file)).unwrap();
+        }
+        let path = out.join(name);
+        std::fs::remove_file(&path).unwrap();
+        plant(&path);
+        let variants = [
+            ["--out", s(&out), "--force"].to_vec(),
+            ["--out", s(&out)].to_vec(),
+            ["--resume", s(&out)].to_vec(),
+        ];
+        for extra in &variants {
+            let mut args = vec!["run", &b, "--no-plots", "--vtk"];
+            args.extend(extra.iter().copied());
+            let (output, took) = bounded(&args);
+            let message = stderr(&output);
+            assert_eq!(output.status.code(), Some(2), "{name} {extra:?}: {message}");
+            assert!(
+                took < Duration::from_secs(10),
+                "{name} {extra:?} took {took:?}"
+            );
+            assert!(
+                message.contains(kind) && message.contains(s(&path)),
+                "{name} {extra:?}: {message}"
+            );
+        }
+        // What was planted is still there, untouched: nothing was removed either.
+        let planted = std::fs::symlink_metadata(&path).unwrap().file_type();
+        assert!(!planted.is_file(), "{name}");
+        assert!(out.join("run.pvd").exists(), "{name}: nothing was removed");
+    }
+}
+
+#[test]
+fn force_refuses_a_users_file_at_a_result_name_that_the_record_does_not_name() {
+    let b = homework_b_scenario();
+    // (a) A folder of the user's, with a file at exactly a result name.
+    let out = fresh_dir("manifest-foreign-result").join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("trajectory.csv"), "my own data\n").unwrap();
+    std::fs::write(out.join("notes.txt"), "my notes\n").unwrap();
+    let refused = run(&[&b, "--out", s(&out), "--force", "--no-plots"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains(s(&out.join("trajectory.csv")))
+            && message.contains("not written by springnet")
+            && message.contains("move it away"),
+        "{message}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("trajectory.csv")).unwrap(),
+        "my own data\n"
+    );
+    assert!(!out.join("summary.json").exists(), "nothing was written");
+    // (b) A folder springnet wrote (its record names trajectory.npy, not .csv), where the
+    // user then saved a trajectory.csv of their own.
+    let out = fresh_dir("manifest-foreign-after-run").join("out");
+    assert_ok(&run(&[
+        &b,
+        "--out",
+        s(&out),
+        "--no-plots",
+        "--format",
+        "npy",
+    ]));
+    std::fs::write(out.join("trajectory.csv"), "mine\n").unwrap();
+    for extra in [&["--force"][..], &["--format", "npy"]] {
+        let mut args = vec![b.as_str(), "--out", s(&out), "--no-plots"];
+        args.extend_from_slice(extra);
+        let refused = run(&args);
+        assert_eq!(
+            refused.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            stderr(&refused)
+        );
+        assert!(
+            stderr(&refused).contains("trajectory.csv"),
+            "{}",
+            stderr(&refused)
+        );
+    }
+    assert_eq!(
+        std::fs::read_to_string(out.join("trajectory.csv")).unwrap(),
+        "mine\n"
+    );
+    // Moved away, the same command works, and removes only what springnet wrote.
+    std::fs::rename(out.join("trajectory.csv"), out.with_extension("mine")).unwrap();
+    assert_ok(&run(&[&b, "--out", s(&out), "--no-plots", "--force"]));
+    assert!(!out.join("trajectory.npy").exists());
+}

@@ -97,10 +97,26 @@ fn assert_same_files(a: &Path, b: &Path, what: &str) {
 /// Interrupts the run of `extra` with `signal` after `rows` rows, resumes it, and checks
 /// that the files equal the uninterrupted run's byte for byte.
 fn interrupt_resume_and_compare(name: &str, extra: &[&str], signal: &str, rows: usize) {
+    interrupt_resume_and_compare_with(name, extra, signal, rows, None);
+}
+
+/// [`interrupt_resume_and_compare`] with the watchdog's grace (`SPRINGNET_STOP_GRACE_MS`)
+/// set to `grace` where given.
+fn interrupt_resume_and_compare_with(
+    name: &str,
+    extra: &[&str],
+    signal: &str,
+    rows: usize,
+    grace: Option<&str>,
+) {
     let whole = whole_run(extra);
     let out = common::fresh_dir(&format!("trust-{signal}-{name}"));
     let args = case_args(extra);
-    let child = start_and_wait_for_rows(&args, &out, rows, Stdio::piped());
+    let mut command = springnet();
+    if let Some(grace) = grace {
+        command.env("SPRINGNET_STOP_GRACE_MS", grace);
+    }
+    let child = common::wait_for_rows(command, &args, &out, rows, Stdio::piped());
     let sent = Command::new("kill")
         .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
@@ -130,6 +146,16 @@ fn interrupt_resume_and_compare(name: &str, extra: &[&str], signal: &str, rows: 
     assert_eq!(s["status"], "completed");
     let from = s["resumed_from"]["step"].as_u64().unwrap();
     assert!(from > 0, "{name}: resumed from step {from}");
+    // The sheet reuses its factorisation: the resume starts at a checkpoint, a kept
+    // frame at least 10 steps after the last (springnet::simulate::is_checkpoint).
+    let every: usize = extra
+        .iter()
+        .position(|a| *a == "--every")
+        .map_or(1, |i| extra[i + 1].parse().unwrap());
+    assert!(
+        springnet::simulate::is_checkpoint(from as usize, every),
+        "{name}: resumed from step {from}, which is no checkpoint"
+    );
     if signal != "KILL" {
         assert!(from <= stopped_at, "{s}");
     }
@@ -143,6 +169,14 @@ fn interrupt_resume_and_compare(name: &str, extra: &[&str], signal: &str, rows: 
 #[test]
 fn default_sheet_resumes_byte_identically_after_sigint() {
     interrupt_resume_and_compare("default", &[], "INT", 12);
+}
+
+#[test]
+fn a_run_the_watchdog_ends_resumes_byte_identically() {
+    // No grace: the watchdog flushes the writers and writes the summary itself, while
+    // the time loop is inside a step.
+    interrupt_resume_and_compare_with("watchdog", &[], "TERM", 12, Some("0"));
+    interrupt_resume_and_compare_with("watchdog-every-7", &["--every", "7"], "INT", 4, Some("0"));
 }
 
 #[test]
@@ -279,4 +313,147 @@ fn a_refused_run_leaves_no_folder_behind() {
         stderr(&refused)
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+}
+
+/// Every file under `dir` (relative paths), sorted.
+fn files_under(dir: &Path) -> Vec<String> {
+    fn walk(root: &Path, dir: &Path, into: &mut Vec<String>) {
+        for entry in std::fs::read_dir(dir).unwrap().flatten() {
+            let path = entry.path();
+            match entry.file_type().unwrap().is_dir() {
+                true => walk(root, &path, into),
+                false => into.push(path.strip_prefix(root).unwrap().display().to_string()),
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(dir, dir, &mut files);
+    files.sort();
+    files
+}
+
+/// The names the manifest of `dir` records.
+fn recorded(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join(".springnet-manifest"))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn a_vtk_folder_swapped_for_a_link_during_a_run_is_never_written_through() {
+    let out = common::fresh_dir("trust-swap-vtk");
+    let elsewhere = common::fresh_dir("trust-swap-elsewhere");
+    let child = start_and_wait_for_rows(&case_args(&["--vtk"]), &out, 5, Stdio::piped());
+    std::fs::rename(out.join("vtk"), out.with_extension("moved")).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.join("vtk")).unwrap();
+    let output = child.wait_with_output().unwrap();
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "the run fails: {message}");
+    assert!(message.contains("symbolic link"), "{message}");
+    assert_eq!(
+        std::fs::read_dir(&elsewhere).unwrap().count(),
+        0,
+        "nothing was written through the link"
+    );
+    assert_eq!(summary(&out)["status"], "failed");
+    // The link itself is refused by the next command, and left alone.
+    let again = run(&[
+        "run",
+        sheet(),
+        "--no-plots",
+        "--vtk",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
+    assert!(out.join("vtk").is_symlink());
+}
+
+#[test]
+fn a_signal_during_force_cleanup_leaves_every_remaining_file_recorded() {
+    // A folder of many recorded files (VTK frames) and a user's files; a --force run of
+    // other settings is stopped while it clears the folder (the watchdog at once).
+    let out = common::fresh_dir("trust-force-signal");
+    let o = out.to_str().unwrap();
+    let made = run(&[
+        "run",
+        sheet(),
+        "--no-plots",
+        "--vtk",
+        "--t-end",
+        "3",
+        "--out",
+        o,
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    std::fs::write(out.join("vtk/mine.txt"), "mine").unwrap();
+    std::fs::write(out.join("notes.txt"), "notes").unwrap();
+    for delay_ms in [0, 2, 5, 10, 20] {
+        let mut child = springnet()
+            .args([
+                "run",
+                sheet(),
+                "--no-plots",
+                "--dt",
+                "0.02",
+                "--force",
+                "--out",
+                o,
+            ])
+            .env("SPRINGNET_STOP_GRACE_MS", "0")
+            .env("SPRINGNET_PHASES", "1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        // SAFETY: kill(2) of our own child.
+        unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+        let status = child.wait().unwrap();
+        // Exit 130 (or 0 if it finished first); at 0 ms the signal may come before the
+        // handler is installed, and end the process before it touched anything.
+        let before_handler = std::os::unix::process::ExitStatusExt::signal(&status);
+        assert!(
+            matches!(status.code(), Some(0) | Some(130)) || before_handler == Some(libc::SIGTERM),
+            "{delay_ms} ms: {status:?}"
+        );
+        let recorded = recorded(&out);
+        for file in files_under(&out) {
+            assert!(
+                file.starts_with(".springnet-manifest")
+                    || recorded.contains(&file)
+                    || file == "vtk/mine.txt"
+                    || file == "notes.txt",
+                "{delay_ms} ms: {file} is neither recorded nor the user's"
+            );
+        }
+        assert_eq!(
+            std::fs::read_to_string(out.join("vtk/mine.txt")).unwrap(),
+            "mine"
+        );
+        assert_eq!(
+            std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+            "notes"
+        );
+    }
+    // The folder is still usable: --force of the first settings clears it and runs.
+    let again = run(&[
+        "run",
+        sheet(),
+        "--no-plots",
+        "--t-end",
+        "0.1",
+        "--force",
+        "--out",
+        o,
+    ]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(!out.join("run.pvd").exists());
+    assert_eq!(
+        std::fs::read_to_string(out.join("vtk/mine.txt")).unwrap(),
+        "mine"
+    );
 }

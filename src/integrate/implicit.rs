@@ -79,6 +79,10 @@ impl Integrator for ImplicitEuler {
         self.newton.refactorize_next();
     }
 
+    fn carries_history(&self) -> bool {
+        self.newton.reuses_factorizations()
+    }
+
     fn springs_changed(&mut self, network: &Network) {
         self.newton.springs_changed(network);
     }
@@ -226,6 +230,10 @@ impl Integrator for Newmark {
         // aₙ is kept in the form a resumed run recomputes from (x, v): the factorisation
         // is the only history.
         self.newton.refactorize_next();
+    }
+
+    fn carries_history(&self) -> bool {
+        self.newton.reuses_factorizations()
     }
 
     fn springs_changed(&mut self, network: &Network) {

@@ -248,10 +248,17 @@ pub trait Integrator {
     /// out of this integrator's previous step; a new integrator needs no reset.
     fn reset(&mut self) {}
 
-    /// The state has just been kept (written out): from here on depend on nothing but it,
-    /// so that a run resumed from this frame repeats this one bit for bit. The implicit
+    /// The state has just been kept (written out) as a checkpoint
+    /// ([`crate::simulate::is_checkpoint`]): from here on depend on nothing but it, so
+    /// that a run resumed from this frame repeats this one bit for bit. The implicit
     /// methods forget their factorisation ([`NewtonSolver::refactorize_next`](crate::solve::NewtonSolver::refactorize_next)).
     fn frame_kept(&mut self) {}
+
+    /// Whether a step depends on more than the state it starts from (a factorisation
+    /// reused from an earlier step): then a run resumes only from a checkpoint.
+    fn carries_history(&self) -> bool {
+        false
+    }
 
     /// The network's spring parameters (rest lengths, stiffnesses) changed since the last
     /// step ([`crate::physics::schedule`]): refresh every packed copy of them, and forget

@@ -43,68 +43,128 @@ pub fn is_link(path: &Path) -> bool {
     std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink())
 }
 
+/// What an entry that springnet must not open as its own file is ("a FIFO (named
+/// pipe)", "a socket", …), judged without following a link; `None` for a regular file,
+/// a folder, or nothing at all.
+pub fn special_kind(path: &Path) -> Option<&'static str> {
+    let kind = std::fs::symlink_metadata(path).ok()?.file_type();
+    if kind.is_symlink() {
+        return Some("a symbolic link");
+    }
+    (!kind.is_file() && !kind.is_dir()).then(|| super::special_file_kind(&kind))
+}
+
+/// The error for a FIFO, socket or device where springnet would write, read or delete
+/// one of its files: opening it could block forever, or write into a device.
+pub fn special_error(path: &Path, what: &str) -> io::Error {
+    io::Error::other(format!(
+        "`{}` is {what}, not a regular file: springnet writes, reads and removes only \
+         regular files in an output folder (opening this one could block forever); remove \
+         it, or choose another --out",
+        path.display()
+    ))
+}
+
+/// `Err` (naming `path` and what it is) when `path` is a symbolic link, a FIFO, a
+/// socket or a device; `Ok` when it is a regular file, a folder, or does not exist.
+pub fn refuse_special(path: &Path) -> io::Result<()> {
+    match special_kind(path) {
+        Some("a symbolic link") => Err(link_error(path)),
+        Some(what) => Err(special_error(path, what)),
+        None => Ok(()),
+    }
+}
+
+/// `extra` open flags plus `O_NOFOLLOW` and `O_NONBLOCK` (a FIFO put there after the
+/// check fails at once instead of blocking; regular files ignore it). One call: the
+/// flags of `custom_flags` replace each other.
 fn no_follow(options: &mut OpenOptions) -> &mut OpenOptions {
     #[cfg(unix)]
     {
         use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NOFOLLOW);
+        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
     }
     options
 }
 
-/// Creates (or truncates) the file `path` for writing; refused if it is a link.
+/// After the open: the file is a regular one (closes the race with a FIFO or a device
+/// put at `path` between the check and the open).
+fn regular(path: &Path, file: File) -> io::Result<File> {
+    let kind = file.metadata()?.file_type();
+    match kind.is_file() {
+        true => Ok(file),
+        false => Err(special_error(path, super::special_file_kind(&kind))),
+    }
+}
+
+/// The error for a file at a name springnet writes that its record does not name.
+pub fn foreign_error(path: &Path) -> io::Error {
+    io::Error::other(format!(
+        "`{}` was not written by springnet (the folder's {MANIFEST_FILE} does not name it), \
+         and springnet overwrites only its own files: move it away, or choose another --out",
+        path.display()
+    ))
+}
+
+/// Creates (or truncates) the file `path` for writing; refused if it is a link, a FIFO,
+/// a socket or a device, or a file of the user's in a recorded output folder.
 pub fn create(path: &Path) -> io::Result<File> {
-    refuse_link(path)?;
+    refuse_special(path)?;
+    refuse_linked_folder(path)?;
+    if std::fs::symlink_metadata(path).is_ok() && !is_recorded(path) {
+        return Err(foreign_error(path));
+    }
     record(path)?;
-    no_follow(OpenOptions::new().write(true).create(true).truncate(true))
+    let file = no_follow(OpenOptions::new().write(true).create(true).truncate(true))
         .open(path)
-        .map_err(|e| nofollow_error(path, e))
+        .map_err(|e| nofollow_error(path, e))?;
+    regular(path, file)
 }
 
-/// Opens the existing file `path` to append to it; refused if it is a link.
+/// Opens the existing file `path` to append to it; refused if it is a link, a FIFO, a
+/// socket or a device.
 pub fn append(path: &Path) -> io::Result<File> {
-    refuse_link(path)?;
-    no_follow(OpenOptions::new().append(true))
+    refuse_special(path)?;
+    let file = no_follow(OpenOptions::new().append(true))
         .open(path)
-        .map_err(|e| nofollow_error(path, e))
+        .map_err(|e| nofollow_error(path, e))?;
+    regular(path, file)
 }
 
-/// Opens the existing file `path` for writing (not truncated); refused if it is a link.
+/// Opens the existing file `path` for writing (not truncated); refused if it is a link,
+/// a FIFO, a socket or a device.
 pub fn open_write(path: &Path) -> io::Result<File> {
-    refuse_link(path)?;
-    no_follow(OpenOptions::new().write(true))
+    refuse_special(path)?;
+    let file = no_follow(OpenOptions::new().write(true))
         .open(path)
-        .map_err(|e| nofollow_error(path, e))
+        .map_err(|e| nofollow_error(path, e))?;
+    regular(path, file)
 }
 
 /// Opens the file `path` for reading; refused if it is a link, or anything but a
 /// regular file (opened without blocking, so a FIFO is refused at once).
 pub fn open_read(path: &Path) -> io::Result<File> {
-    refuse_link(path)?;
-    let mut options = OpenOptions::new();
-    options.read(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NONBLOCK);
-    }
-    let file = no_follow(&mut options)
+    refuse_special(path)?;
+    let file = no_follow(OpenOptions::new().read(true))
         .open(path)
         .map_err(|e| nofollow_error(path, e))?;
-    if !file.metadata()?.is_file() {
+    if file.metadata()?.is_dir() {
         return Err(io::Error::other(format!(
-            "`{}` is not a regular file: springnet reads only the files it wrote here",
+            "`{}` is a folder, not a regular file: springnet reads only the files it wrote here",
             path.display()
         )));
     }
-    Ok(file)
+    regular(path, file)
 }
 
-/// A link that appeared between the check and the open (`ELOOP`) is named as such.
+/// A link that appeared between the check and the open (`ELOOP`) is named as such; so
+/// is a FIFO with no reader that appeared meanwhile (`ENXIO`, opened without blocking).
 fn nofollow_error(path: &Path, error: io::Error) -> io::Error {
     #[cfg(unix)]
-    if error.raw_os_error() == Some(libc::ELOOP) {
-        return link_error(path);
+    match error.raw_os_error() {
+        Some(libc::ELOOP) => return link_error(path),
+        Some(libc::ENXIO) => return special_error(path, "a FIFO (named pipe) or a socket"),
+        _ => {}
     }
     let _ = path;
     error
@@ -118,8 +178,12 @@ pub fn write(path: &Path, bytes: impl AsRef<[u8]>) -> io::Result<()> {
 /// Renames the file `from` to `to` (replacing it), recording `to`; refused if either is
 /// a link.
 pub fn rename(from: &Path, to: &Path) -> io::Result<()> {
-    refuse_link(from)?;
-    refuse_link(to)?;
+    refuse_special(from)?;
+    refuse_special(to)?;
+    refuse_linked_folder(to)?;
+    if std::fs::symlink_metadata(to).is_ok() && !is_recorded(to) {
+        return Err(foreign_error(to));
+    }
     record(to)?;
     std::fs::rename(from, to)
 }
@@ -148,13 +212,19 @@ pub fn remove_dir_if_empty(path: &Path) -> io::Result<()> {
     }
 }
 
-/// The first symbolic link in `out_dir` where springnet would write: an entry of
-/// `out_dir` named in `names`, or any entry of its subfolders named in `folders`.
-pub fn find_link(out_dir: &Path, names: &[&str], folders: &[&str]) -> Option<PathBuf> {
+/// The first entry of `out_dir` where springnet would write that is a symbolic link, a
+/// FIFO, a socket or a device (with what it is): an entry of `out_dir` named in
+/// `names`, or any entry of its subfolders named in `folders`. Found by `lstat` alone:
+/// nothing is opened, so nothing can block.
+pub fn find_special(
+    out_dir: &Path,
+    names: &[&str],
+    folders: &[&str],
+) -> Option<(PathBuf, &'static str)> {
     for name in names.iter().chain(folders) {
         let path = out_dir.join(name);
-        if is_link(&path) {
-            return Some(path);
+        if let Some(what) = special_kind(&path) {
+            return Some((path, what));
         }
     }
     for folder in folders {
@@ -162,8 +232,8 @@ pub fn find_link(out_dir: &Path, names: &[&str], folders: &[&str]) -> Option<Pat
             continue;
         };
         for entry in entries.flatten() {
-            if entry.file_type().is_ok_and(|t| t.is_symlink()) {
-                return Some(entry.path());
+            if let Some(what) = special_kind(&entry.path()) {
+                return Some((entry.path(), what));
             }
         }
     }
@@ -172,6 +242,9 @@ pub fn find_link(out_dir: &Path, names: &[&str], folders: &[&str]) -> Option<Pat
 
 /// The name of the record of what springnet wrote into a folder.
 pub const MANIFEST_FILE: &str = ".springnet-manifest";
+
+/// The record's temporary while it is rewritten ([`Manifest::write`]).
+pub const MANIFEST_TEMPORARY: &str = ".springnet-manifest.tmp";
 
 /// The record of the files (paths relative to the folder, `/`-separated) that
 /// springnet wrote into a folder.
@@ -219,14 +292,23 @@ impl Manifest {
         }
     }
 
-    /// Writes the record to `dir/.springnet-manifest`.
+    /// Writes the record to `dir/.springnet-manifest`, atomically (a temporary renamed
+    /// over it), so a process ended meanwhile leaves the old record or the new one.
     pub fn write(&self, dir: &Path) -> io::Result<()> {
         let mut text = format!("{MANIFEST_HEADER}\n");
         for file in &self.files {
             text.push_str(file);
             text.push('\n');
         }
-        write(&dir.join(MANIFEST_FILE), text)?;
+        let (path, temporary) = (dir.join(MANIFEST_FILE), dir.join(MANIFEST_TEMPORARY));
+        refuse_special(&path)?;
+        refuse_special(&temporary)?;
+        let mut file = no_follow(OpenOptions::new().write(true).create(true).truncate(true))
+            .open(&temporary)
+            .map_err(|e| nofollow_error(&temporary, e))?;
+        io::Write::write_all(&mut file, text.as_bytes())?;
+        drop(file);
+        std::fs::rename(&temporary, &path)?;
         reload(dir)
     }
 }
@@ -365,11 +447,11 @@ pub fn record(path: &Path) -> io::Result<()> {
     let Some((recording, name)) = recording_of(&mut all, path) else {
         return Ok(());
     };
-    if name == MANIFEST_FILE || recording.recorded.contains(&name) {
+    if is_record(&name) || recording.recorded.contains(&name) {
         return Ok(());
     }
     let manifest = recording.dir.join(MANIFEST_FILE);
-    refuse_link(&manifest)?;
+    refuse_special(&manifest)?;
     let fresh = !manifest.exists();
     let mut file = no_follow(OpenOptions::new().append(true).create(true))
         .open(&manifest)
@@ -388,9 +470,36 @@ pub fn record(path: &Path) -> io::Result<()> {
 pub fn is_recorded(path: &Path) -> bool {
     let mut all = recordings();
     match recording_of(&mut all, path) {
-        Some((recording, name)) => recording.recorded.contains(&name),
+        Some((recording, name)) => is_record(&name) || recording.recorded.contains(&name),
         None => true,
     }
+}
+
+/// Refuses `path` when its folder is a symbolic link inside a recorded output folder
+/// (`out/vtk` swapped for a link while a run writes): the file would land elsewhere.
+fn refuse_linked_folder(path: &Path) -> io::Result<()> {
+    let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) else {
+        return Ok(());
+    };
+    if !is_link(folder) {
+        return Ok(());
+    }
+    let above = match folder.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Ok(above) = above.canonicalize() else {
+        return Ok(());
+    };
+    match recordings().iter().any(|r| above.starts_with(&r.dir)) {
+        true => Err(link_error(folder)),
+        false => Ok(()),
+    }
+}
+
+/// Whether `name` (relative to a folder) is the record itself or its temporary.
+fn is_record(name: &str) -> bool {
+    name == MANIFEST_FILE || name == MANIFEST_TEMPORARY
 }
 
 /// Whether `dir` has a manifest.
@@ -401,8 +510,11 @@ pub fn has_manifest(dir: &Path) -> bool {
 /// Removes every file the manifest of `dir` names for which `remove` says so (through
 /// no link: a recorded name whose folder is a link is refused), then each folder they
 /// leave empty, and drops them from the manifest. Nothing else in `dir` is touched.
+///
+/// A stop asked for meanwhile ([`crate::interrupt`]) ends it between two files with an
+/// `Interrupted` error; the record still names every file not yet removed.
 pub fn remove_recorded(dir: &Path, remove: impl Fn(&str) -> bool) -> io::Result<()> {
-    refuse_link(&dir.join(MANIFEST_FILE))?;
+    refuse_special(&dir.join(MANIFEST_FILE))?;
     let manifest = Manifest::read(dir)?;
     let (gone, kept): (Vec<String>, Vec<String>) =
         manifest.files.into_iter().partition(|name| remove(name));
@@ -423,6 +535,8 @@ pub fn remove_recorded(dir: &Path, remove: impl Fn(&str) -> bool) -> io::Result<
             }
             parent = folder.parent();
         }
+        crate::interrupt::check()
+            .map_err(|stop| io::Error::new(io::ErrorKind::Interrupted, stop))?;
         remove_file(&dir.join(relative))?;
     }
     // Deepest first, so a folder emptied by its subfolder's removal goes too.

@@ -188,7 +188,7 @@ fn refuse_special(path: &Path, kind: &std::fs::FileType) -> Result<(), InputErro
 }
 
 #[cfg(unix)]
-fn special_file_kind(kind: &std::fs::FileType) -> &'static str {
+pub(crate) fn special_file_kind(kind: &std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
     if kind.is_fifo() {
         "a FIFO (named pipe)"
@@ -204,7 +204,7 @@ fn special_file_kind(kind: &std::fs::FileType) -> &'static str {
 }
 
 #[cfg(not(unix))]
-fn special_file_kind(_: &std::fs::FileType) -> &'static str {
+pub(crate) fn special_file_kind(_: &std::fs::FileType) -> &'static str {
     "not a file"
 }
 

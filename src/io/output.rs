@@ -1239,6 +1239,11 @@ impl Summary {
 
 /// Writes `summary` to `dir/summary.json` atomically: a temporary file, then a rename.
 pub fn write_summary(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
+    // Whole, even when a signal's watchdog ends the process ([`crate::interrupt`]).
+    crate::interrupt::critical(|| write_summary_now(dir, summary))
+}
+
+fn write_summary_now(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {

@@ -180,6 +180,18 @@ pub fn prepare_with_contacts(
     energy: Option<EnergyColumns>,
     obstacles: usize,
 ) -> Result<Option<ResumePoint>, ResumeError> {
+    prepare_at_most(dir, network, energy, obstacles, usize::MAX)
+}
+
+/// [`prepare_with_contacts`], keeping at most `max_rows` frames (to resume from an
+/// earlier frame than the last complete one).
+pub fn prepare_at_most(
+    dir: &Path,
+    network: &Network,
+    energy: Option<EnergyColumns>,
+    obstacles: usize,
+    max_rows: usize,
+) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
     let frames_of = |name: &str, prefix: &str| Csv {
         path: dir.join(name),
@@ -207,7 +219,7 @@ pub fn prepare_with_contacts(
     files.extend(energy_csv.as_ref());
     files.extend(contacts_csv.as_ref());
     files.extend(reactions_csv.as_ref());
-    let mut rows = usize::MAX;
+    let mut rows = max_rows;
     for file in &files {
         rows = rows.min(file.complete_rows()?);
     }

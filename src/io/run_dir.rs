@@ -578,6 +578,7 @@ pub fn guard(
     if empty {
         return Ok(());
     }
+    refuse_foreign(out_dir)?;
     if same {
         return clear_for_rerun(out_dir);
     }
@@ -597,6 +598,50 @@ pub fn guard(
         ));
     }
     clear_results(out_dir)
+}
+
+/// Refuses a folder in which a file at a name springnet writes (`trajectory.csv`,
+/// `summary.json`, …) is not in the folder's record: `--force` and reruns overwrite or
+/// remove only what springnet wrote, so the user's file must be moved away first. A
+/// folder of springnet 0.2 or older has had its files adopted by name ([`adopt_legacy`]).
+fn refuse_foreign(out_dir: &Path) -> Result<(), RunDirError> {
+    let manifest = folder::Manifest::read(out_dir).map_err(|source| RunDirError::Io {
+        path: out_dir.join(folder::MANIFEST_FILE),
+        source,
+    })?;
+    let temporaries = TEMPORARIES.map(|name| format!(".{name}.tmp"));
+    let mut names: Vec<&str> = RESULT_FILES.to_vec();
+    names.extend([
+        crate::plot::ANIMATION_FILE,
+        super::output::CONTACTS_FILE,
+        super::output::REACTIONS_FILE,
+    ]);
+    names.extend(temporaries.iter().map(String::as_str));
+    let foreign: Vec<&str> = names
+        .into_iter()
+        .filter(|name| std::fs::symlink_metadata(out_dir.join(name)).is_ok())
+        .filter(|name| !manifest.holds(name))
+        .collect();
+    if foreign.is_empty() {
+        return Ok(());
+    }
+    let files = foreign
+        .iter()
+        .map(|name| format!("`{}`", out_dir.join(name).display()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    Err(RunDirError::Refused {
+        path: out_dir.to_path_buf(),
+        message: format!(
+            "{files} {} not written by springnet (the folder's {} does not name {}), and \
+             springnet overwrites or removes only its own files, even with --force: move {} \
+             away, or choose another --out",
+            if foreign.len() == 1 { "was" } else { "were" },
+            folder::MANIFEST_FILE,
+            if foreign.len() == 1 { "it" } else { "them" },
+            if foreign.len() == 1 { "it" } else { "them" },
+        ),
+    })
 }
 
 /// `--force`: removes every file springnet recorded in `out_dir`'s manifest (results,
@@ -665,8 +710,10 @@ pub fn adopt_legacy(out_dir: &Path) -> Result<(), RunDirError> {
 const TEMPORARIES: [&str; 3] = [SUMMARY_FILE, PVD_FILE, RESOLVED_FILE];
 
 /// Refuses an output folder in which a file or folder springnet writes (a result file,
-/// `vtk/`, `plots/`, the animation, or anything inside `vtk/` or `plots/`) is a
-/// symbolic link: springnet never writes, reads or deletes through one.
+/// its record, `vtk/`, `plots/`, the animation, or anything inside `vtk/` or `plots/`)
+/// is a symbolic link, a FIFO, a socket or a device (looked at with `lstat`, before
+/// anything is opened): springnet never writes, reads or deletes through a link, and
+/// opening a FIFO would block.
 pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
     // The folder itself first: every write below would go through it.
     if std::fs::symlink_metadata(out_dir).is_ok_and(|m| m.file_type().is_symlink()) {
@@ -680,17 +727,32 @@ pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
         });
     }
     let mut names: Vec<&str> = RESULT_FILES.to_vec();
-    names.extend([crate::plot::ANIMATION_FILE, folder::MANIFEST_FILE]);
+    names.extend([
+        crate::plot::ANIMATION_FILE,
+        folder::MANIFEST_FILE,
+        folder::MANIFEST_TEMPORARY,
+        super::output::CONTACTS_FILE,
+        super::output::REACTIONS_FILE,
+    ]);
     let temporaries = TEMPORARIES.map(|name| format!(".{name}.tmp"));
     names.extend(temporaries.iter().map(String::as_str));
-    match folder::find_link(out_dir, &names, &[VTK_DIR, crate::plot::PLOTS_DIR]) {
-        Some(link) => Err(RunDirError::Refused {
+    let message = |path: PathBuf, what: &str| match what {
+        "a symbolic link" => format!(
+            "`{}` is a symbolic link: springnet never writes, reads or deletes through \
+             a link in its output folder; remove the link, or choose another --out",
+            path.display()
+        ),
+        what => format!(
+            "`{}` is {what}, not a regular file: springnet writes, reads and removes only \
+             regular files in its output folder (opening this one could block forever); \
+             remove it, or choose another --out",
+            path.display()
+        ),
+    };
+    match folder::find_special(out_dir, &names, &[VTK_DIR, crate::plot::PLOTS_DIR]) {
+        Some((path, what)) => Err(RunDirError::Refused {
             path: out_dir.to_path_buf(),
-            message: format!(
-                "`{}` is a symbolic link: springnet never writes, reads or deletes through \
-                 a link in its output folder; remove the link, or choose another --out",
-                link.display()
-            ),
+            message: message(path, what),
         }),
         None => Ok(()),
     }

@@ -166,6 +166,16 @@ pub fn animate_results(
     // leaves the earlier one in place.
     let path = out_dir.join(ANIMATION_FILE);
     let staged = super::staged(&path);
+    // A process stuck in one frame after a signal drops the staged animation and ends.
+    let _stuck = crate::interrupt::on_stuck({
+        let staged = staged.clone();
+        move || {
+            if crate::io::folder::is_recorded(&staged) {
+                let _ = crate::io::folder::remove_file(&staged);
+            }
+            "the earlier animation is kept".into()
+        }
+    });
     let drawn = draw_animation(out_dir, network, settings, &staged).and_then(|report| {
         crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
         if path.exists() && !crate::io::folder::is_recorded(&path) {
@@ -176,9 +186,11 @@ pub fn animate_results(
                     .into(),
             });
         }
-        crate::io::folder::rename(&staged, &path).map_err(|e| PlotError::Draw {
-            path: path.clone(),
-            message: e.to_string(),
+        crate::interrupt::critical(|| crate::io::folder::rename(&staged, &path)).map_err(|e| {
+            PlotError::Draw {
+                path: path.clone(),
+                message: e.to_string(),
+            }
         })?;
         Ok(report)
     });

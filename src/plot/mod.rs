@@ -294,7 +294,7 @@ pub(crate) fn conclude<T>(
 ) -> Result<T, PlotError> {
     let swapped = drawn.and_then(|done| {
         crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
-        swap_in(dir, files(&done), stale).map(|()| done)
+        crate::interrupt::critical(|| swap_in(dir, files(&done), stale)).map(|()| done)
     });
     if swapped.is_err() {
         discard_staged(dir);
@@ -363,6 +363,14 @@ pub fn plot_results(
     // Never draw from files another process is writing (this process's run shares it).
     let _lock = crate::io::lock::OutputLock::acquire(out_dir)?;
     let dir = out_dir.join(PLOTS_DIR);
+    // A process stuck in one picture after a signal drops the staged ones and ends.
+    let _stuck = crate::interrupt::on_stuck({
+        let (dir, out) = (dir.clone(), out_dir.display().to_string());
+        move || {
+            discard_staged(&dir);
+            format!("the earlier pictures are kept; draw them with `springnet plot {out}`")
+        }
+    });
     let drawn = draw_results(out_dir, network, settings);
     // Snapshots of earlier drawings may be at other times: they would look current.
     let mut report = conclude(

@@ -511,6 +511,13 @@ impl NewtonSolver {
         self.reuse.invalidate();
     }
 
+    /// Whether a factorisation may serve more than one iteration (and so more than one
+    /// step): [`NewtonSettings::reuse_factorization`] allows it for this network and the
+    /// linear solver factorises.
+    pub fn reuses_factorizations(&self) -> bool {
+        self.reuse.enabled && self.backend.factorizes()
+    }
+
     /// The network's spring parameters changed ([`crate::physics::schedule`]): its
     /// kernels' packed copies follow. (The Hessian is refilled from the network at every
     /// factorisation; a reused one is a chord-Newton approximation as it is across steps.)

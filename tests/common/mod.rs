@@ -150,7 +150,19 @@ pub fn start_and_wait_for_rows(
     rows: usize,
     stderr: std::process::Stdio,
 ) -> std::process::Child {
-    let mut child = springnet_command()
+    wait_for_rows(springnet_command(), args, out, rows, stderr)
+}
+
+/// [`start_and_wait_for_rows`] with `command` (a `springnet` command, its environment
+/// set) instead of a plain one.
+pub fn wait_for_rows(
+    mut command: std::process::Command,
+    args: &[&str],
+    out: &Path,
+    rows: usize,
+    stderr: std::process::Stdio,
+) -> std::process::Child {
+    let mut child = command
         .arg("run")
         .args(args)
         .args(["--out", out.to_str().unwrap()])
