@@ -347,7 +347,8 @@ fn a_vtk_folder_swapped_for_a_link_during_a_run_is_never_written_through() {
     let out = common::fresh_dir("trust-swap-vtk");
     let elsewhere = common::fresh_dir("trust-swap-elsewhere");
     let child = start_and_wait_for_rows(&case_args(&["--vtk"]), &out, 5, Stdio::piped());
-    std::fs::rename(out.join("vtk"), out.with_extension("moved")).unwrap();
+    let moved = common::fresh_dir("trust-swap-moved").join("vtk");
+    std::fs::rename(out.join("vtk"), moved).unwrap();
     std::os::unix::fs::symlink(&elsewhere, out.join("vtk")).unwrap();
     let output = child.wait_with_output().unwrap();
     let message = stderr(&output);
