@@ -250,12 +250,7 @@ impl<'a> RunSetup<'a> {
                 "a static solve starts again: run it again",
             )
         };
-        // A static solve has no step to lag friction over: the barrier alone.
-        if let Some(contact) = contact.as_mut() {
-            contact.set_friction(false);
-        }
-        let term = contact.as_ref().map(|c| c as &dyn PotentialTerm);
-        let result = static_with_breaks(scenario, &mut network, &mut schedule, term.as_slice());
+        let result = static_equilibrium(scenario, &mut network, &mut schedule, contact.as_mut());
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -335,7 +330,7 @@ impl<'a> RunSetup<'a> {
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
             let _stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
-            EnergyReference::before_run(scenario, &network, &schedule)
+            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
         };
         let writers = Writers::open(
             scenario,
@@ -443,6 +438,23 @@ impl<'a> RunSetup<'a> {
             out_dir,
         )
     }
+}
+
+/// The static equilibrium of `scenario`'s loaded `network` as `springnet run --method
+/// static` finds it (`static_with_breaks`), against the obstacles of `contact` without
+/// friction (a static solve has no step to lag it over: the barrier alone). The springs
+/// that break are in `schedule`. Shared with the Python package's `equilibrium`.
+pub fn static_equilibrium(
+    scenario: &Scenario,
+    network: &mut Network,
+    schedule: &mut SpringSchedule,
+    contact: Option<&mut Contact>,
+) -> Result<Equilibrium, EquilibriumError> {
+    let contact = contact.map(|contact| {
+        contact.set_friction(false);
+        &*contact as &dyn PotentialTerm
+    });
+    static_with_breaks(scenario, network, schedule, contact.as_slice())
 }
 
 /// Most rounds of breaking and solving again in a static solve with `break_strain`.
@@ -565,6 +577,8 @@ pub(crate) struct EnergyReference {
     pub(crate) ceiling: f64,
     /// `None` when `[output] energy = false`.
     pub(crate) equilibrium: Option<Result<Equilibrium, String>>,
+    /// The obstacles' terms the equilibrium rests against, if any.
+    contact: Option<Contact>,
 }
 
 impl EnergyReference {
@@ -572,19 +586,22 @@ impl EnergyReference {
         scenario: &Scenario,
         network: &Network,
         schedule: &SpringSchedule,
+        contact: Option<&Contact>,
     ) -> Self {
         crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let equilibrium = scenario.output.energy.then(|| {
             let start = network.initial_positions();
-            reference::equilibrium(
+            reference::equilibrium_against(
                 network,
                 scenario.newton(),
                 start,
                 reference::QUICK_ITERATIONS,
+                contact,
             )
         });
         let initial = State::initial(network);
-        let start_energy = Energies::of(network, &initial).total();
+        let start = Energies::with_contact(network, &initial, contact);
+        let start_energy = start.total() + start.contact;
         let available = match &equilibrium {
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
             _ => None,
@@ -600,6 +617,7 @@ impl EnergyReference {
             start_energy,
             ceiling: start_energy + DIVERGENCE_FACTOR * scale,
             equilibrium,
+            contact: contact.cloned(),
         }
     }
 
@@ -615,11 +633,12 @@ impl EnergyReference {
         }
         if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
-            let from_end = reference::equilibrium(
+            let from_end = reference::equilibrium_against(
                 network,
                 scenario.newton(),
                 last,
                 reference::RETRY_ITERATIONS,
+                self.contact.as_ref(),
             );
             self.equilibrium = Some(from_end.map_err(|e| {
                 format!("from the initial positions: {first_try}; from the last state: {e}")
@@ -688,6 +707,10 @@ impl Writers {
             );
         }
         if let Some(contact) = contact {
+            writers.energies = writers
+                .energies
+                .take()
+                .map(|e| e.with_contact(Some(contact.clone())));
             writers.contacts = Some(
                 match writers.start_step {
                     0 => ContactWriter::create(out_dir, contact.clone(), grid.dt()),
