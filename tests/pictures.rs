@@ -36,10 +36,9 @@ fn centre(tag: &str, a: &std::collections::HashMap<String, String>) -> (f64, f64
 fn check_shape_key(picture: &Svg, name: &str) -> f64 {
     let key = key_box(picture, name);
     let springs: Vec<(f64, f64)> = picture
-        .elements
-        .iter()
-        .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
-        .flat_map(|(_, a)| points(&a["points"]))
+        .segments("springs")
+        .into_iter()
+        .flat_map(|(_, a, b)| [a, b])
         .collect();
     assert!(!springs.is_empty(), "{name}: no springs drawn");
     let network = Rect::around(springs, 8.0);
@@ -47,20 +46,28 @@ fn check_shape_key(picture: &Svg, name: &str) -> f64 {
         !network.intersects(&key),
         "{name}: the key {key:?} covers the network {network:?}"
     );
-    for (tag, fill) in [("circle", FREE), ("polygon", FIXED)] {
-        let markers: Vec<(f64, f64)> = picture
+    for (tag, fill, class) in [
+        ("circle", FREE, "free-nodes"),
+        ("polygon", FIXED, "fixed-nodes"),
+    ] {
+        // One sample in the key (drawn by plotters), the markers beside it.
+        let samples: Vec<(f64, f64)> = picture
             .with(tag, "fill", fill)
             .iter()
             .map(|a| centre(tag, a))
             .collect();
-        let in_key = markers.iter().filter(|&&m| key.contains(m)).count();
-        assert_eq!(in_key, 1, "{name}: {tag} samples in the key");
+        assert_eq!(samples.len(), 1, "{name}: {tag} samples");
+        assert!(
+            key.contains(samples[0]),
+            "{name}: the {tag} sample is not in the key"
+        );
+        let markers = picture.marks(class);
+        assert!(!markers.is_empty(), "{name}: no {class}");
         assert!(
             markers
                 .iter()
-                .filter(|&&m| !key.contains(m))
-                .all(|&m| network.contains(m)),
-            "{name}: a {tag} marker outside the network's extent"
+                .all(|&m| network.contains(m) && !key.contains(m)),
+            "{name}: a {class} marker outside the network's extent or in the key"
         );
     }
 
@@ -142,6 +149,7 @@ fn shape_plots_keep_their_key_beside_the_network_with_a_strain_colour_bar() {
         &homework_b_scenario(),
         "--out",
         s(&out),
+        "--svg",
     ]));
     // Network (b): springs 0–1, 1–2, 0–3, 2–3; rest lengths from the initial positions.
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
@@ -189,6 +197,7 @@ fn a_generated_sheet_fills_its_plot_and_the_key_stays_beside_it() {
         "0.1",
         "--out",
         s(&out),
+        "--svg",
     ]));
     let mut checked = 0;
     for entry in std::fs::read_dir(out.join("plots")).unwrap() {
@@ -336,4 +345,109 @@ fn compare_axes_come_from_the_runs_that_did_not_diverge() {
         );
         assert!(texts.iter().any(|t| t == "newmark Δt = 0.1 s"), "{texts:?}");
     }
+}
+
+/// Issue 12 part 8: a shape SVG is well-formed XML in which every spring is one segment
+/// of a `springs` path (coloured by strain class), each broken spring one dashed segment,
+/// the free and fixed nodes one mark each, and the colour bar's ends the largest strain
+/// among the springs drawn (computed here from trajectory.csv).
+#[test]
+fn a_shape_svg_draws_every_spring_once_broken_ones_dashed_with_the_colour_bar_of_its_strains() {
+    // A chain 0–1–2–3 along x, 0 held, 3 pulled at 1 m/s; the weak middle spring (k = 1
+    // against 100) takes nearly all the stretch and breaks past ε = 0.2 (at t ≈ 0.2 s),
+    // while the long spring 0–3 beside the chain stays whole (ε = 0.5/3 at t = 0.5 s).
+    let scenario = common::write_case(
+        "pictures-broken-chain",
+        "0, 0\n1, 0\n2, 0\n3, 0\n",
+        "0, 1, 100\n1, 2, 1\n2, 3, 100\n0, 3, 10\n",
+        "fixed = [0]\nmass = 0.01\ngravity = [0.0, 0.0]\nbreak_strain = 0.2\n\
+         [output]\nsnapshots = [0.5]\n\
+         [[motion]]\nnodes = [3]\ndofs = \"x\"\nvelocity = [1.0, 0.0]\n",
+        "dt = 0.01\nend = 0.5",
+    );
+    let out = common::fresh_dir("pictures-broken-chain-out");
+    ok(springnet(&["run", s(&scenario), "--out", s(&out), "--svg"]));
+    let broken = std::fs::read_to_string(out.join("broken.csv")).unwrap();
+    assert_eq!(broken.lines().count(), 2, "one break: {broken}");
+    let picture = svg(&out.join("plots/shape_t0.5.svg"));
+    let springs = picture.segments("springs");
+    let dashed = picture.paths("broken-springs");
+    assert_eq!(springs.len(), 3, "{springs:?}");
+    assert_eq!(dashed.len(), 1);
+    assert_eq!(dashed[0].1.len(), 1, "one broken spring");
+    assert!(dashed[0].0.contains_key("stroke-dasharray"));
+    // Node 0 held; node 3, moved by a [[motion]], is drawn as a free node.
+    assert_eq!(picture.marks("free-nodes").len(), 3);
+    assert_eq!(picture.marks("fixed-nodes").len(), 1);
+    assert!(
+        picture.has_text("broken (dashed): 1"),
+        "{:?}",
+        picture.texts
+    );
+    // The colour bar's end: the largest |ε| of springs 0–1, 2–3 and 0–3 at t = 0.5 s
+    // (the broken one left out), printed to three decimals.
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let last = rows.last().unwrap();
+    assert!((last[0] - 0.5).abs() < 1e-9);
+    let strain = |i: usize, j: usize, rest: f64| {
+        ((last[1 + 2 * i] - last[1 + 2 * j]).hypot(last[2 + 2 * i] - last[2 + 2 * j]) / rest - 1.0)
+            .abs()
+    };
+    let largest = strain(0, 1, 1.0)
+        .max(strain(2, 3, 1.0))
+        .max(strain(0, 3, 3.0));
+    assert!((largest - 0.5 / 3.0).abs() < 0.01, "{largest}");
+    let shown = check_shape_key(&picture, "broken chain");
+    assert!(
+        (shown - largest).abs() <= 5e-4 + 1e-12,
+        "colour bar to {shown}, largest strain {largest}"
+    );
+}
+
+/// Issue 15 part 6: the drop example's ground (the plane y = 0) is drawn as a line across
+/// the plot at y = 0, with hatching below it (the solid side), and named in the key.
+#[test]
+fn the_drop_examples_ground_line_is_drawn_at_y_0_with_hatching_below() {
+    let out = common::fresh_dir("pictures-drop");
+    ok(springnet(&[
+        "run",
+        s(&common::example("drop").join("scenario.toml")),
+        "--t-end",
+        "0.05",
+        "--out",
+        s(&out),
+        "--svg",
+    ]));
+    let picture = svg(&out.join("plots/shape_t0.svg"));
+    // Pixels from metres, fitted on two free nodes at different heights at t = 0 (node
+    // markers are in node order).
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let first = &rows[0];
+    let marks = picture.marks("free-nodes");
+    let (low, high) = (0, marks.len() - 1);
+    let (y_low, y_high) = (first[2 + 2 * low], first[2 + 2 * high]);
+    assert!((y_high - y_low).abs() > 0.05);
+    let per_metre = (marks[high].1 - marks[low].1) / (y_high - y_low);
+    let ground_pixel = marks[low].1 - per_metre * y_low;
+    let segments = picture.segments("obstacle");
+    let (_, a, b) = &segments[0];
+    assert!(
+        (a.1 - ground_pixel).abs() < 1.0 && (b.1 - ground_pixel).abs() < 1.0,
+        "ground at {a:?}–{b:?}, y = 0 is pixel row {ground_pixel}"
+    );
+    // Across the plot: at least as wide as the sheet.
+    let xs: Vec<f64> = marks.iter().map(|m| m.0).collect();
+    let (left, right) = (
+        xs.iter().copied().fold(f64::INFINITY, f64::min),
+        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    assert!(a.0.min(b.0) < left && a.0.max(b.0) > right, "{a:?}–{b:?}");
+    // Hatches: short strokes starting on the line and going down (pixels grow down).
+    let hatches = &segments[1..];
+    assert!(hatches.len() > 10, "{} hatches", hatches.len());
+    for (_, p, q) in hatches {
+        assert!((p.1 - ground_pixel).abs() < 1.0, "{p:?}");
+        assert!(q.1 > p.1 + 3.0, "hatch {p:?}–{q:?} not below the line");
+    }
+    assert!(picture.has_text("ground, μ 0.3"), "{:?}", picture.texts);
 }

@@ -14,6 +14,7 @@ fn run_draws_the_homework_plots_as_png_and_svg() {
         &homework_b_scenario(),
         "--out",
         s(&out),
+        "--svg",
     ]));
     assert!(stdout.contains("plots: 14 files"), "{stdout}");
     let plots = out.join("plots");
@@ -29,62 +30,46 @@ fn run_draws_the_homework_plots_as_png_and_svg() {
         let shape = check_pair(&plots, &format!("shape_t{t}"));
         assert!(shape.has_text(title), "shape_t{t}: {:?}", shape.texts);
         assert!(shape.has_text("x (m)") && shape.has_text("y (m)"));
-        // Four springs coloured by strain (the key's colour bar is boxes, not lines); two
-        // markers of each kind, plus one of each in the key.
-        let springs = shape
-            .elements
-            .iter()
-            .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
-            .count();
-        assert_eq!(springs, 4, "t = {t}");
-        assert_eq!(shape.with("circle", "fill", FREE).len(), 2 + 1, "t = {t}");
-        assert_eq!(shape.with("polygon", "fill", FIXED).len(), 2 + 1, "t = {t}");
+        // Four springs coloured by strain; two markers of each kind, and one of each in
+        // the key.
+        assert_eq!(shape.segments("springs").len(), 4, "t = {t}");
+        assert_eq!(shape.marks("free-nodes").len(), 2, "t = {t}");
+        assert_eq!(shape.marks("fixed-nodes").len(), 2, "t = {t}");
+        assert_eq!(shape.with("circle", "fill", FREE).len(), 1, "t = {t}");
+        assert_eq!(shape.with("polygon", "fill", FIXED).len(), 1, "t = {t}");
     }
 
     // Equal scale: metres per pixel across (fixed nodes 0 and 2, 2 m apart) and up (free
     // nodes 1 and 3 at t = 10 s) agree to a pixel's rounding.
     let shape = svg(&plots.join("shape_t10.svg"));
-    let centres = |tag: &str, fill: &str| -> Vec<(f64, f64)> {
-        shape
-            .with(tag, "fill", fill)
-            .iter()
-            .map(|a| match tag {
-                "circle" => (a["cx"].parse().unwrap(), a["cy"].parse().unwrap()),
-                _ => {
-                    let p: Vec<f64> = a["points"]
-                        .split([' ', ','])
-                        .filter(|v| !v.is_empty())
-                        .map(|v| v.parse().unwrap())
-                        .collect();
-                    ((p[0] + p[2] + p[4]) / 3.0, (p[1] + p[3] + p[5]) / 3.0)
-                }
-            })
-            .collect()
-    };
-    // Springs are drawn first, in file order, red when stretched and blue when compressed.
+    let fixed = shape.marks("fixed-nodes");
+    let free = shape.marks("free-nodes");
+    // Red when stretched, blue when compressed: each spring found by its end nodes'
+    // markers (markers in node order: fixed 0, 2; free 1, 3).
     let initial = &rows[0];
     let frame = &rows[100];
     let length = |r: &[f64], i: usize, j: usize| {
         (r[1 + 2 * i] - r[1 + 2 * j]).hypot(r[2 + 2 * i] - r[2 + 2 * j])
     };
-    let strokes: Vec<&String> = shape
-        .elements
-        .iter()
-        .filter(|(tag, a)| tag == "polyline" && a["stroke"] != "#000000")
-        .map(|(_, a)| &a["stroke"])
-        .collect();
-    for (k, (i, j)) in [(0, 1), (1, 2), (0, 3), (2, 3)].into_iter().enumerate() {
+    let pixel = [fixed[0], free[0], fixed[1], free[1]];
+    let near = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1) < 1.0;
+    let segments = shape.segments("springs");
+    for (i, j) in [(0, 1), (1, 2), (0, 3), (2, 3)] {
         let strain = length(frame, i, j) / length(initial, i, j) - 1.0;
-        let channel = |c: usize| u8::from_str_radix(&strokes[k][1 + 2 * c..3 + 2 * c], 16).unwrap();
+        let (stroke, _, _) = segments
+            .iter()
+            .find(|(_, a, b)| {
+                (near(*a, pixel[i]) && near(*b, pixel[j]))
+                    || (near(*a, pixel[j]) && near(*b, pixel[i]))
+            })
+            .unwrap_or_else(|| panic!("spring {i}–{j} not drawn: {segments:?}"));
+        let channel = |c: usize| u8::from_str_radix(&stroke[1 + 2 * c..3 + 2 * c], 16).unwrap();
         let (red, blue) = (channel(0), channel(2));
         assert!(
             (strain > 0.0 && red > blue) || (strain < 0.0 && blue > red),
-            "spring {k}: ε = {strain}, stroke {}",
-            strokes[k]
+            "spring {i}–{j}: ε = {strain}, stroke {stroke}"
         );
     }
-    let fixed = centres("polygon", FIXED);
-    let free = centres("circle", FREE);
     let across = (fixed[1].0 - fixed[0].0) / 2.0;
     let (y1, y3) = (frame[4], frame[8]);
     let up = (free[1].1 - free[0].1) / (y1 - y3);
@@ -119,7 +104,7 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
         "dt = 0.3\nend = 3.0",
     );
     let out = common::fresh_dir("plots-uneven-snapshots-out");
-    let stdout = ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let stdout = ok(springnet(&["run", s(&scenario), "--out", s(&out), "--svg"]));
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
     let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     for asked in [1.0, 0.1, 2.0, 5.0] {
@@ -152,6 +137,7 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
         s(&out),
         "--every",
         "10",
+        "--svg",
     ]));
     assert!(
         stdout.contains("snapshot t = 0.1 s: the nearest kept frame is t = 0 s, since the run kept one step in 10"),
@@ -185,6 +171,7 @@ fn y_free_nodes_is_an_envelope_above_a_dozen_nodes_and_single_nodes_on_request()
         s(&net.join("scenario.toml")),
         "--out",
         s(&out),
+        "--svg",
     ]));
     assert!(stdout.contains("30 free nodes"), "{stdout}");
     let y = check_pair(&out.join("plots"), "y_free_nodes");
@@ -217,7 +204,7 @@ fn y_free_nodes_is_an_envelope_above_a_dozen_nodes_and_single_nodes_on_request()
 }
 
 #[test]
-fn a_3d_cloth_is_drawn_side_on_with_z_of_its_free_nodes() {
+fn a_3d_cloth_is_drawn_in_an_oblique_view_with_z_of_its_free_nodes() {
     let net = common::fresh_dir("plots-cloth");
     ok(springnet(&[
         "generate",
@@ -239,14 +226,24 @@ fn a_3d_cloth_is_drawn_side_on_with_z_of_its_free_nodes() {
         s(&net.join("scenario.toml")),
         "--out",
         s(&out),
+        "--svg",
     ]));
     let plots = out.join("plots");
     let shape = check_pair(&plots, "shape_t0.2");
+    // Seen from 30° about z and 20° up (a side view would hide the cloth's depth), with
+    // the directions of x, y and z drawn in the key.
     assert!(
-        shape.has_text("x (m)") && shape.has_text("z (m)"),
+        shape.has_text("seen from 30° about z, 20° up") && shape.has_text("up the view (m)"),
         "{:?}",
         shape.texts
     );
+    for axis in ["x", "y", "z"] {
+        assert!(
+            shape.texts.iter().any(|t| t.trim() == axis),
+            "{:?}",
+            shape.texts
+        );
+    }
     let y = check_pair(&plots, "y_free_nodes");
     assert!(y.has_text("z(t) of 10 nodes"), "{:?}", y.texts);
 }
@@ -271,8 +268,7 @@ fn stale_snapshots_are_replaced_and_force_removes_the_drawings() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with("shape_t"))
         .collect();
-    assert_eq!(plots.len(), 2, "{plots:?}");
-    assert!(out.join("plots/shape_t0.5.svg").exists());
+    assert_eq!(plots, ["shape_t0.5.png"], "{plots:?}");
 
     // Another scenario with --force: the old drawings go, a file of the user's stays.
     std::fs::write(out.join("plots/notes.txt"), "mine").unwrap();
@@ -359,8 +355,8 @@ fn plotting_a_run_described_by_flags_asks_for_its_scenario() {
         "--out",
         s(&out),
     ]));
-    // `run` itself has the network, so it draws.
-    assert!(stdout.contains("plots: 14 files"), "{stdout}");
+    // `run` itself has the network, so it draws (PNGs: 5 snapshots, y(t), energy).
+    assert!(stdout.contains("plots: 7 files"), "{stdout}");
     // A folder of springnet before 0.2 has no resolved scenario (tests/settings.rs: with it).
     std::fs::remove_file(out.join("scenario.resolved.toml")).unwrap();
     let bad = springnet(&["plot", s(&out)]);
@@ -383,6 +379,7 @@ fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
         "3",
         "--t-end",
         "5",
+        "--svg",
     ]));
     // No shapes (the springs' other ends are not in the files), y(t) of node 3 only.
     assert!(stdout.contains("no shape snapshots"), "{stdout}");
@@ -406,6 +403,7 @@ fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
         "npy",
         "--t-end",
         "5",
+        "--svg",
     ]));
     let shape = check_pair(&all.join("plots"), "shape_t1");
     assert!(
@@ -426,6 +424,7 @@ fn a_static_run_draws_its_initial_shape_and_its_equilibrium() {
         "--out",
         s(&out),
         "--animate",
+        "--svg",
     ]));
     assert!(stdout.contains("plots: 4 files"), "{stdout}");
     let plots = out.join("plots");
@@ -438,12 +437,7 @@ fn a_static_run_draws_its_initial_shape_and_its_equilibrium() {
         equilibrium.texts
     );
     // Both on the same axes: the fixed nodes sit on the same pixels.
-    let fixed = |svg: &Svg| -> Vec<String> {
-        svg.with("polygon", "fill", FIXED)
-            .iter()
-            .map(|a| a["points"].clone())
-            .collect()
-    };
+    let fixed = |svg: &Svg| svg.marks("fixed-nodes");
     assert_eq!(fixed(&initial), fixed(&equilibrium));
     assert!(!out.join("animation.gif").exists());
     let bad = springnet(&["animate", s(&out)]);
@@ -505,6 +499,7 @@ fn pictures_are_byte_identical_across_runs_and_thread_counts() {
         "--t-end",
         "5",
         "--animate",
+        "--svg",
     ]));
     let read = |name: &str| std::fs::read(out.join(name)).unwrap();
     let names = [

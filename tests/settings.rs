@@ -176,7 +176,7 @@ fn plot_and_animate_a_flags_only_run_from_its_folder_alone() {
     // From another folder, where `nodes.txt` means nothing.
     let plotted = springnet(&["plot", s(&out)]);
     assert!(plotted.status.success(), "{}", stderr(&plotted));
-    assert!(String::from_utf8_lossy(&plotted.stdout).contains("plots: 14 files"));
+    assert!(String::from_utf8_lossy(&plotted.stdout).contains("plots: 7 files"));
     assert!(out.join("plots").join("y_free_nodes.png").is_file());
     let animated = springnet(&["animate", s(&out), "--seconds", "1", "--fps", "5"]);
     assert!(animated.status.success(), "{}", stderr(&animated));

@@ -23,6 +23,9 @@ pub struct PlotArgs {
     /// envelope above 12].
     #[arg(long = "plot-nodes", value_delimiter = ',')]
     plot_nodes: Option<Vec<usize>>,
+    /// Also write each plot as SVG beside its PNG [default: the scenario's [output] svg].
+    #[arg(long)]
+    svg: bool,
 }
 
 #[derive(Args, Debug)]
@@ -51,6 +54,7 @@ pub fn plot(args: &PlotArgs) -> Result<ExitCode> {
     if args.plot_nodes.is_some() {
         output.plot_nodes.clone_from(&args.plot_nodes);
     }
+    output.svg |= args.svg;
     output.validate_drawing(None).map_err(without_origin)?;
     let report = plot_results(&args.out_dir, &network, &PlotSettings::from(&*output))?;
     print!("{report}");

@@ -250,6 +250,10 @@ pub struct OutputSection {
     pub vtk: bool,
     /// Draw the shape, y(t) and energy plots after the run.
     pub plots: bool,
+    /// Also write each plot as SVG, beside its PNG (left out of the resolved scenario when
+    /// false, so older folders' scenarios read the same).
+    #[serde(skip_serializing_if = "is_false")]
+    pub svg: bool,
     /// Times (s) of the shape snapshots; `None`: five spread over the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub snapshots: Option<Vec<f64>>,
@@ -273,6 +277,7 @@ impl Default for OutputSection {
             nodes: None,
             vtk: false,
             plots: true,
+            svg: false,
             snapshots: None,
             plot_nodes: None,
             animation: false,
@@ -457,6 +462,9 @@ pub struct Overrides {
     /// Also write animation.gif after the run ([output] animation = true).
     #[arg(long)]
     pub animate: bool,
+    /// Also write each plot as SVG beside its PNG ([output] svg = true).
+    #[arg(long)]
+    pub svg: bool,
 }
 
 /// The flags [`Scenario::apply`] has applied, each with its key.
@@ -579,6 +587,7 @@ impl Flagged {
             flags.animate,
             true,
         );
+        self.switch("--svg", "output.svg", &mut output.svg, flags.svg, true);
     }
 
     /// A switch: `target = to` where the switch is on.
@@ -1050,4 +1059,9 @@ impl Scenario {
             }
         })
     }
+}
+
+/// For `skip_serializing_if`: a switch left off.
+fn is_false(value: &bool) -> bool {
+    !*value
 }

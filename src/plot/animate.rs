@@ -7,7 +7,7 @@
 //! pixels that did not change there transparent (palette entry 255), so the axes and grid
 //! are encoded once.
 
-use super::shape::{max_strain, ShapeView};
+use super::shape::{ShapeView, StrainRange};
 use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATION_FILE};
 use crate::io::output::Summary;
 use crate::io::results::{nearest_row, Trajectory};
@@ -203,7 +203,8 @@ fn draw_animation(
     let delay = plan.delay;
 
     // Pass 1: the axes that hold every animated frame.
-    let view = animation_view(network, &history, &trajectory, &plan.distinct)?;
+    let obstacles = super::obstacles(out_dir, network);
+    let view = animation_view(network, &history, &trajectory, &plan.distinct, obstacles)?;
     let (width, height) = view.size();
     let decimals = stamp_decimals(plan.spacing);
 
@@ -251,6 +252,15 @@ fn draw_animation(
                     let root =
                         BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
                     figure.draw(&root, false)?;
+                    root.present().map_err(drawing)?;
+                }
+                if let Some(scene) = figure.scene() {
+                    scene.rasterise(&mut rgb, width);
+                }
+                {
+                    let root =
+                        BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+                    figure.draw_stamp(&root)?;
                     root.present().map_err(drawing)?;
                 }
                 Ok(rgb
@@ -385,20 +395,21 @@ fn animated_run(out_dir: &Path, network: &Network) -> Result<(Summary, Trajector
     Ok((record, trajectory))
 }
 
-/// The view whose axes hold every node in the frames `rows`, strains coloured against the
-/// largest strain among them.
+/// The view whose axes hold every node in the frames `rows` and the `obstacles`, strains
+/// coloured against the strains among them.
 fn animation_view(
     network: &Network,
     history: &SpringHistory,
     trajectory: &Trajectory,
     rows: &[usize],
+    obstacles: Vec<crate::physics::contact::Obstacle>,
 ) -> Result<ShapeView, PlotError> {
     let dim = network.dim();
     let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
-    let mut strain: f64 = 0.0;
+    let mut strain = StrainRange::default();
     trajectory.table.visit(rows, |_, values| {
         let at = history.network_at(network, values[0]);
-        strain = strain.max(max_strain(&at, &values[1..]));
+        strain = strain.merge(StrainRange::of(&at, &values[1..]));
         for node in values[1..].chunks_exact(dim) {
             for d in 0..dim {
                 low[d] = low[d].min(node[d]);
@@ -407,10 +418,22 @@ fn animation_view(
         }
         Ok(())
     })?;
-    let corners = [low, high];
-    let mut view =
-        ShapeView::fit_width(network, corners.iter().map(Vec::as_slice), ANIMATION_WIDTH);
-    view.strain_scale = strain;
+    // Every corner of the box that holds the nodes: in an oblique view any may be the
+    // extreme one.
+    let corners: Vec<Vec<f64>> = (0..1usize << dim)
+        .map(|k| {
+            (0..dim)
+                .map(|d| if k >> d & 1 == 0 { low[d] } else { high[d] })
+                .collect()
+        })
+        .collect();
+    let mut view = ShapeView::fit_around(
+        network,
+        corners.iter().map(Vec::as_slice),
+        obstacles,
+        ANIMATION_WIDTH,
+    );
+    view.set_strains(strain);
     Ok(view)
 }
 

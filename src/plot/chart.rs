@@ -97,6 +97,49 @@ pub(crate) fn text_width(text: &str, size: u32) -> u32 {
 /// Points of a polyline, in chart coordinates.
 pub(crate) type Polyline = Vec<(f64, f64)>;
 
+/// Pixel columns of a line chart's plot area (about: the chart less its labels).
+const PLOT_COLUMNS: usize = CHART_WIDTH as usize - 104;
+/// A line that turns (from rising to falling or back) more often than once per this many
+/// pixels across is drawn as the envelope of its peaks: its zigzags would merge into a
+/// solid block.
+pub(crate) const DENSE_PIXELS: usize = 16;
+
+/// The lower and upper envelopes of `points` (x ascending): its troughs and its peaks,
+/// each joined by a line from the first point, when the points turn more than
+/// `columns / DENSE_PIXELS` times; `None` when they can be drawn as a line.
+pub(crate) fn envelope(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    columns: usize,
+) -> Option<(Polyline, Polyline)> {
+    let finite: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    let &first = finite.first()?;
+    let (mut lower, mut upper) = (vec![first], vec![first]);
+    let mut last_sign = 0.0;
+    for k in 1..finite.len() {
+        let d = finite[k].1 - finite[k - 1].1;
+        if d == 0.0 {
+            continue;
+        }
+        let sign = d.signum();
+        if last_sign > 0.0 && sign < 0.0 {
+            upper.push(finite[k - 1]);
+        } else if last_sign < 0.0 && sign > 0.0 {
+            lower.push(finite[k - 1]);
+        }
+        last_sign = sign;
+    }
+    let turns = lower.len() + upper.len() - 2;
+    if turns <= columns / DENSE_PIXELS || x.1 <= x.0 {
+        return None;
+    }
+    Some((lower, upper))
+}
+
 /// The parts of the polyline `points` inside `[x.0, x.1] × [y.0, y.1]`, and each point
 /// where it leaves that box (on its edge; the last finite point when it goes non-finite).
 pub(crate) fn clip_to(
@@ -218,8 +261,26 @@ impl LineChart {
         (x, padded(y0, y1))
     }
 
-    /// The key's entries, given which lines leave the axes.
-    fn key(&self, leaves: &[bool]) -> Vec<KeyEntry> {
+    /// For each line that oscillates too densely to draw as a line (more than one turn
+    /// per [`DENSE_PIXELS`] pixels across), its lower and upper envelope. Clipped
+    /// (diverged) lines are drawn as lines.
+    fn envelopes(&self) -> Vec<Option<(Polyline, Polyline)>> {
+        let (x, _) = self.bounds();
+        self.lines
+            .iter()
+            .map(|line| {
+                if line.clipped.is_some() {
+                    None
+                } else {
+                    envelope(&line.points, x, PLOT_COLUMNS)
+                }
+            })
+            .collect()
+    }
+
+    /// The key's entries, given which lines leave the axes and which are drawn as their
+    /// envelopes.
+    fn key(&self, leaves: &[bool], dense: &[bool]) -> Vec<KeyEntry> {
         let mut entries = Vec::new();
         if let Some(band) = &self.band {
             entries.push(KeyEntry {
@@ -227,9 +288,12 @@ impl LineChart {
                 text: vec![band.label.clone()],
             });
         }
-        for (line, &left) in self.lines.iter().zip(leaves) {
+        for ((line, &left), &dense) in self.lines.iter().zip(leaves).zip(dense) {
             let Some(label) = &line.label else { continue };
             let mut text = vec![label.clone()];
+            if dense {
+                text.push("dense oscillation: envelope of its peaks".into());
+            }
             if let Some(why) = &line.clipped {
                 text.push(if left {
                     format!("{why}: clipped, × where it leaves")
@@ -252,8 +316,9 @@ impl LineChart {
     /// Width of the key column right of the plot (px); 0 without a key.
     fn key_width(&self) -> u32 {
         let leaves: Vec<bool> = self.lines.iter().map(|l| l.clipped.is_some()).collect();
+        let dense: Vec<bool> = self.envelopes().iter().map(Option::is_some).collect();
         let widest = self
-            .key(&leaves)
+            .key(&leaves, &dense)
             .iter()
             .flat_map(|e| &e.text)
             .map(|t| text_width(t, KEY_FONT))
@@ -367,8 +432,18 @@ impl Figure for LineChart {
                 .map_err(drawing)?;
         }
         let mut leaves = Vec::with_capacity(self.lines.len());
-        for line in &self.lines {
+        let envelopes = self.envelopes();
+        for (line, envelope) in self.lines.iter().zip(&envelopes) {
             let style = line.color.stroke_width(2);
+            if let Some((lower, upper)) = envelope {
+                for edge in [lower, upper] {
+                    chart
+                        .draw_series(LineSeries::new(edge.iter().copied(), style))
+                        .map_err(drawing)?;
+                }
+                leaves.push(false);
+                continue;
+            }
             let (pieces, exits) = if line.clipped.is_some() {
                 clip_to(&line.points, (x0, x1), (y0, y1))
             } else {
@@ -392,7 +467,8 @@ impl Figure for LineChart {
             leaves.push(!exits.is_empty());
         }
         let top = chart.plotting_area().get_base_pixel().1;
-        draw_key(&key_area, &self.key(&leaves), top)?;
+        let dense: Vec<bool> = envelopes.iter().map(Option::is_some).collect();
+        draw_key(&key_area, &self.key(&leaves, &dense), top)?;
         Ok(())
     }
 }

@@ -11,13 +11,14 @@ use std::path::Path;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// Draws `plots/force_displacement.png` and `.svg` from `reactions.csv` in `out_dir`,
+/// Draws `plots/force_displacement.png` (and `.svg` with `svg`) from `reactions.csv` in `out_dir`,
 /// when the network has a moving motion and the file is there.
 pub(crate) fn draw(
     out_dir: &Path,
     network: &Network,
     record: &Summary,
     dir: &Path,
+    svg: bool,
     report: &mut PlotReport,
 ) -> Result<(), PlotError> {
     let loading = network.loading();
@@ -28,28 +29,32 @@ pub(crate) fn draw(
     let dim = network.dim();
     let table = ResultTable::open_csv(&path)?;
     let supports = loading.support_dofs();
-    // One line per (motion, axis) that moves: the columns it sums, and a DOF of it.
-    let mut curves: Vec<(usize, usize, Vec<usize>, usize)> = Vec::new();
+    // One line per (motion, axis) that moves: the columns it sums, a DOF of it, and its
+    // nodes.
+    type Curve = (usize, usize, Vec<usize>, usize, Vec<usize>);
+    let mut curves: Vec<Curve> = Vec::new();
     for &(dof, motion) in loading.moving_dofs() {
         let axis = dof % dim;
         let column = 1 + supports
             .binary_search(&dof)
             .expect("a moving DOF is a support");
         match curves.iter_mut().find(|c| c.0 == motion && c.1 == axis) {
-            Some(curve) => curve.2.push(column),
-            None => curves.push((motion, axis, vec![column], dof)),
+            Some(curve) => {
+                curve.2.push(column);
+                curve.4.push(dof / dim);
+            }
+            None => curves.push((motion, axis, vec![column], dof, vec![dof / dim])),
         }
     }
     let rows = series_rows(table.rows(), table.columns.len(), report);
     let mut lines: Vec<Line> = curves
         .iter()
         .enumerate()
-        .map(|(k, (motion, axis, columns, _))| Line {
+        .map(|(k, (motion, axis, _, _, nodes))| Line {
             label: Some(format!(
-                "motion {motion}, {}: {} node{}",
+                "{} of {} (motion[{motion}])",
                 AXES[*axis],
-                columns.len(),
-                if columns.len() == 1 { "" } else { "s" }
+                node_list(nodes)
             )),
             color: PALETTE[k % PALETTE.len()],
             points: Vec::with_capacity(rows.len()),
@@ -58,7 +63,7 @@ pub(crate) fn draw(
         })
         .collect();
     table.visit(&rows, |_, values| {
-        for (line, (motion, _, columns, dof)) in lines.iter_mut().zip(&curves) {
+        for (line, (motion, _, columns, dof, _)) in lines.iter_mut().zip(&curves) {
             let force: f64 = columns.iter().map(|&c| values[c]).sum();
             let displacement = loading.displacement(*motion, *dof, dim, values[0]);
             line.points.push((displacement, force));
@@ -74,6 +79,46 @@ pub(crate) fn draw(
     };
     report
         .files
-        .extend(save(&chart, dir, "force_displacement")?);
+        .extend(save(&chart, dir, "force_displacement", svg)?);
     Ok(())
+}
+
+/// `node 3`, `nodes 480–509` (a run), `nodes 2, 5, 9` or `nodes 2, 5, …, 40 (12)`.
+fn node_list(nodes: &[usize]) -> String {
+    let mut sorted = nodes.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    match sorted.as_slice() {
+        [] => "no node".into(),
+        [one] => format!("node {one}"),
+        [first, .., last] if last - first + 1 == sorted.len() => {
+            format!("nodes {first}–{last}")
+        }
+        few if few.len() <= 4 => format!(
+            "nodes {}",
+            few.iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        [first, second, .., last] => {
+            format!(
+                "nodes {first}, {second}, …, {last} ({} nodes)",
+                sorted.len()
+            )
+        }
+        _ => unreachable!("two or more nodes are a run or at most four"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn nodes_are_listed_by_run_or_by_the_first_few() {
+        use super::node_list;
+        assert_eq!(node_list(&[3]), "node 3");
+        assert_eq!(node_list(&[481, 480, 482]), "nodes 480–482");
+        assert_eq!(node_list(&[2, 5, 9]), "nodes 2, 5, 9");
+        assert_eq!(node_list(&[2, 5, 9, 11, 40]), "nodes 2, 5, …, 40 (5 nodes)");
+    }
 }

@@ -25,13 +25,13 @@ mod animate;
 mod chart;
 mod force_displacement;
 mod overlay;
+mod scene;
 mod shape;
 
 pub use animate::{animate_results, AnimationReport};
 pub use chart::{Line, LineChart};
 pub use overlay::{overlay_runs, OverlayRun, DEFAULT_OVERLAY_NODES};
-use shape::max_strain;
-pub use shape::{ShapeView, SVG_MAX_SPRINGS};
+pub use shape::{Projection, ShapeView, StrainRange, STRAIN_QUANTILE, SVG_MAX_SPRINGS};
 
 use crate::io::output::{Summary, ENERGY_FILE};
 use crate::io::results::{nearest_row, spread_rows, ResultTable, ResultsError, Trajectory};
@@ -41,6 +41,7 @@ use crate::network::Network;
 use crate::physics::schedule::SpringHistory;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -74,9 +75,9 @@ impl Default for AnimationSettings {
     }
 }
 
-/// What to draw after a run (`[output]` keys `plots`, `snapshots`, `plot_nodes`,
+/// What to draw after a run (`[output]` keys `plots`, `svg`, `snapshots`, `plot_nodes`,
 /// `animation`, `animation_fps`, `animation_seconds`).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct PlotSettings {
     /// Draw the shape, y(t) and energy plots after the run.
     pub plots: bool,
@@ -89,6 +90,25 @@ pub struct PlotSettings {
     pub animate: bool,
     /// Its pace.
     pub animation: AnimationSettings,
+    /// Also write each plot as SVG (beside its PNG).
+    pub svg: bool,
+}
+
+/// The derived format, leaving out `svg: false`: run fingerprints print the default
+/// settings, and stay those of springnet 0.1, which had no `svg`.
+impl std::fmt::Debug for PlotSettings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut s = f.debug_struct("PlotSettings");
+        s.field("plots", &self.plots)
+            .field("snapshots", &self.snapshots)
+            .field("plot_nodes", &self.plot_nodes)
+            .field("animate", &self.animate)
+            .field("animation", &self.animation);
+        if self.svg {
+            s.field("svg", &self.svg);
+        }
+        s.finish()
+    }
 }
 
 impl Default for PlotSettings {
@@ -109,6 +129,7 @@ impl From<&OutputSection> for PlotSettings {
                 fps: output.animation_fps,
                 seconds: output.animation_seconds,
             },
+            svg: output.svg,
         }
     }
 }
@@ -204,6 +225,17 @@ pub(crate) trait Figure {
         root: &DrawingArea<DB, Shift>,
         vector: bool,
     ) -> Result<(), String>;
+    /// Draws into the 8-bit RGB pixels `rgb` of a picture of [`size`](Self::size).
+    fn draw_bitmap(&self, rgb: &mut [u8]) -> Result<(), String> {
+        let root = BitMapBackend::with_buffer(rgb, self.size()).into_drawing_area();
+        self.draw(&root, false)?;
+        root.present().map_err(drawing)
+    }
+    /// What [`draw`](Self::draw) left to springnet's own drawing, in the pixels of the
+    /// picture `draw` drew last ([`scene`]).
+    fn scene(&self) -> Option<scene::Scene> {
+        None
+    }
 }
 
 /// Turns a plotters error into text.
@@ -302,20 +334,22 @@ pub(crate) fn conclude<T>(
     swapped
 }
 
-/// Draws `figure` as `dir/stem.png` and `dir/stem.svg`, under their [`staged`] names:
-/// [`swap_in`] puts them in place once the whole drawing is done. Returns the final
-/// names.
+/// Draws `figure` as `dir/stem.png` and, with `svg`, `dir/stem.svg`, under their
+/// [`staged`] names: [`swap_in`] puts them in place once the whole drawing is done.
+/// Returns the final names.
 pub(crate) fn save(
     figure: &impl Figure,
     dir: &Path,
     stem: &str,
-) -> Result<[PathBuf; 2], PlotError> {
+    svg: bool,
+) -> Result<Vec<PathBuf>, PlotError> {
     crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
     ensure_font();
     crate::io::folder::create_dir(dir).map_err(|e| PlotError::Draw {
         path: dir.to_path_buf(),
         message: e.to_string(),
     })?;
+    let with_svg = svg;
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     let failed = |path: &Path| {
@@ -323,25 +357,66 @@ pub(crate) fn save(
         move |message: String| PlotError::Draw { path, message }
     };
     let (png_staged, svg_staged) = (staged(&png), staged(&svg));
-    // plotters opens the files by name: a link there would be followed, so none may be.
     for path in [&png, &svg, &png_staged, &svg_staged] {
         crate::io::folder::refuse_link(path).map_err(|e| failed(path)(e.to_string()))?;
     }
-    for path in [&png_staged, &svg_staged] {
+    let written: &[&PathBuf] = if with_svg {
+        &[&png_staged, &svg_staged]
+    } else {
+        &[&png_staged]
+    };
+    for path in written {
         crate::io::folder::record(path).map_err(|e| failed(path)(e.to_string()))?;
     }
-    {
-        let root = BitMapBackend::new(&png_staged, figure.size()).into_drawing_area();
-        figure.draw(&root, false).map_err(failed(&png))?;
-        root.present().map_err(drawing).map_err(failed(&png))?;
+    let size = figure.size();
+    let mut rgb = vec![255u8; 3 * size.0 as usize * size.1 as usize];
+    figure.draw_bitmap(&mut rgb).map_err(failed(&png))?;
+    if let Some(scene) = figure.scene() {
+        scene.rasterise(&mut rgb, size.0);
+    }
+    write_png(&png_staged, &rgb, size).map_err(failed(&png))?;
+    if !with_svg {
+        return Ok(vec![png]);
     }
     crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
+    let mut text = String::new();
     {
-        let root = SVGBackend::new(&svg_staged, figure.size()).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         figure.draw(&root, true).map_err(failed(&svg))?;
         root.present().map_err(drawing).map_err(failed(&svg))?;
     }
-    Ok([png, svg])
+    let mut bytes = text.into_bytes();
+    if let Some(scene) = figure.scene() {
+        // The scene goes last, before the closing tag: over the grid, beside the key.
+        let end = bytes
+            .windows(6)
+            .rposition(|w| w == b"</svg>")
+            .unwrap_or(bytes.len());
+        let tail = bytes.split_off(end);
+        scene.write_svg(&mut bytes);
+        bytes.extend_from_slice(&tail);
+    }
+    crate::io::folder::write(&svg_staged, &bytes).map_err(|e| failed(&svg)(e.to_string()))?;
+    Ok(vec![png, svg])
+}
+
+/// Encodes the 8-bit RGB pixels `rgb` of a `size` picture as the PNG file `path`.
+///
+/// Fast deflate with the Paeth filter on every row: the adaptive filter (the `image`
+/// crate's default) tries five filters per row, taking 1.7× as long for files 6 % smaller
+/// (measured on a 900 × 700 shape snapshot: 3.7 against 2.2 ms); the other fixed filters
+/// give files twice as large or more.
+pub(crate) fn write_png(path: &Path, rgb: &[u8], size: (u32, u32)) -> Result<(), String> {
+    let file = crate::io::folder::create(path).map_err(|e| e.to_string())?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::FilterType::Paeth);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())
 }
 
 /// A time for a file name or a message, to 12 significant digits: `0.15`, not the
@@ -364,12 +439,15 @@ pub fn plot_results(
     let _lock = crate::io::lock::OutputLock::acquire(out_dir)?;
     let dir = out_dir.join(PLOTS_DIR);
     let drawn = draw_results(out_dir, network, settings);
-    // Snapshots of earlier drawings may be at other times: they would look current.
+    // Snapshots of earlier drawings may be at other times, and their SVGs may not be
+    // redrawn: they would look current.
     let mut report = conclude(
         &dir,
         drawn,
         |r| &r.files,
-        |name| name.starts_with("shape_t"),
+        |name| {
+            name.starts_with("shape_t") || (name.ends_with(".svg") && !name.starts_with("compare_"))
+        },
     )?;
     report.dir = dir;
     report.wall_seconds = start.elapsed().as_secs_f64();
@@ -385,7 +463,7 @@ fn draw_results(
     check_network(&record, network)?;
     let dir = out_dir.join(PLOTS_DIR);
     if let Some(equilibrium) = &record.equilibrium {
-        return static_shapes(&record, equilibrium, network, &dir);
+        return static_shapes(&record, equilibrium, network, &dir, settings.svg);
     }
     if record.method == crate::Method::Static {
         return Err(PlotError::Setting {
@@ -413,15 +491,31 @@ fn draw_results(
         settings,
         dir: &dir,
     };
-    drawing.snapshots(&mut report)?;
-    drawing.free_node_series(&mut report)?;
-    let energy = out_dir.join(ENERGY_FILE);
-    if energy.exists() {
-        let table = ResultTable::open_csv(&energy)?;
-        let chart = energy_chart(&record, &table, &mut report)?;
-        report.files.extend(save(&chart, &dir, "energy")?);
+    // The snapshots on one thread, the time series on another: each picture is drawn
+    // whole by one thread, so the files are the same for any thread count.
+    let (shapes, series) = rayon::join(
+        || {
+            let mut part = PlotReport::default();
+            drawing.snapshots(&mut part).map(|()| part)
+        },
+        || {
+            let mut part = PlotReport::default();
+            drawing.free_node_series(&mut part)?;
+            let energy = out_dir.join(ENERGY_FILE);
+            if energy.exists() {
+                let table = ResultTable::open_csv(&energy)?;
+                let chart = energy_chart(&record, &table, &mut part)?;
+                part.files
+                    .extend(save(&chart, &dir, "energy", settings.svg)?);
+            }
+            force_displacement::draw(out_dir, network, &record, &dir, settings.svg, &mut part)?;
+            Ok::<_, PlotError>(part)
+        },
+    );
+    for part in [shapes?, series?] {
+        report.files.extend(part.files);
+        report.notes.extend(part.notes);
     }
-    force_displacement::draw(out_dir, network, &record, &dir, &mut report)?;
     Ok(report)
 }
 
@@ -438,6 +532,26 @@ pub(crate) fn spring_history(out_dir: &Path, record: &Summary, network: &Network
     SpringHistory::new(network, &actuators, broken.clone())
         .or_else(|_| SpringHistory::new(network, &[], broken))
         .unwrap_or_default()
+}
+
+/// The obstacles of the run in `out_dir` (from its resolved scenario), to draw with the
+/// network; none when the scenario cannot be read back.
+pub(crate) fn obstacles(
+    out_dir: &Path,
+    network: &Network,
+) -> Vec<crate::physics::contact::Obstacle> {
+    crate::io::run_dir::read_resolved(out_dir)
+        .ok()
+        .flatten()
+        .and_then(|scenario| crate::io::obstacles::contact_for(&scenario, network).ok())
+        .flatten()
+        .map(|contact| contact.obstacles().to_vec())
+        .unwrap_or_default()
+}
+
+/// The output folder of the plots folder `plots_dir`.
+fn out_dir_of(plots_dir: &Path) -> &Path {
+    plots_dir.parent().unwrap_or(plots_dir)
 }
 
 /// Whether `name` is a file springnet's plots write into `plots/`.
@@ -463,6 +577,7 @@ fn static_shapes(
     equilibrium: &crate::io::output::EquilibriumSummary,
     network: &Network,
     dir: &Path,
+    svg: bool,
 ) -> Result<PlotReport, PlotError> {
     let positions: Vec<f64> = equilibrium.positions.iter().flatten().copied().collect();
     if positions.len() != network.dof_count() {
@@ -476,13 +591,22 @@ fn static_shapes(
         });
     }
     let initial = network.initial_positions();
-    let view = ShapeView::fit(network, [initial, positions.as_slice()]);
+    let mut view = ShapeView::fit_around(
+        network,
+        [initial, positions.as_slice()],
+        obstacles(out_dir_of(dir), network),
+        900,
+    );
+    // Strains coloured against the equilibrium's: a pre-tensioned start would grey it
+    // out (the initial shape may saturate, its key says so).
+    view.set_strains(StrainRange::of(network, &positions));
     let mut report = PlotReport::default();
     let title = format!("{}: initial shape, t = 0", record.name);
     report.files.extend(save(
         &view.figure(network, initial, title),
         dir,
         "shape_t0",
+        svg,
     )?);
     let title = format!(
         "{}: static equilibrium (residual {:.1e} N)",
@@ -492,6 +616,7 @@ fn static_shapes(
         &view.figure(network, &positions, title),
         dir,
         "shape_equilibrium",
+        svg,
     )?);
     Ok(report)
 }
@@ -638,21 +763,33 @@ impl Drawing<'_> {
             frames.push((row, values[1..].to_vec()));
             Ok(())
         })?;
-        let mut view = ShapeView::fit(network, frames.iter().map(|(_, p)| p.as_slice()));
+        let mut view = ShapeView::fit_around(
+            network,
+            frames.iter().map(|(_, p)| p.as_slice()),
+            obstacles(out_dir_of(dir), network),
+            900,
+        );
         if !history.is_empty() {
             // Strains against each frame's rest lengths, its broken springs left out.
-            view.strain_scale = frames
-                .iter()
-                .map(|(row, p)| max_strain(&history.network_at(network, times[*row]), p))
-                .fold(0.0, f64::max);
+            view.set_strains(
+                frames
+                    .iter()
+                    .map(|(row, p)| StrainRange::of(&history.network_at(network, times[*row]), p))
+                    .fold(StrainRange::default(), StrainRange::merge),
+            );
+        }
+        if view.strain_saturated {
+            report.notes.push(format!(
+                "strain colours: a few springs are over 2× more strained than the rest; the \
+                 colour scale ends at the {}th percentile of |ε| ({:.3e}), beyond it the end \
+                 colours (the key says ≥)",
+                (100.0 * STRAIN_QUANTILE).round(),
+                view.strain_scale
+            ));
         }
         let spacing = frame_spacing(times);
+        let mut pictures = Vec::with_capacity(picked.len());
         for snapshot in &picked {
-            let positions = &frames
-                .iter()
-                .find(|(row, _)| *row == snapshot.row)
-                .expect("every picked row was read")
-                .1;
             let off_by = (snapshot.time - snapshot.asked).abs();
             let (first, last) = (times[0], times[times.len() - 1]);
             if off_by > 0.5 * spacing * (1.0 + 1e-9) {
@@ -676,16 +813,35 @@ impl Drawing<'_> {
                 snapshot.row,
                 times.len() - 1
             );
-            let at = history.network_at(network, snapshot.time);
-            let figure = view.figure(&at, positions, title);
-            if let Some(note) = figure.svg_note() {
-                if !report.notes.contains(&note) {
-                    report.notes.push(note);
-                }
-            }
             let stem = format!("shape_t{}", format_time(snapshot.asked));
-            report.files.extend(save(&figure, dir, &stem)?);
+            pictures.push((snapshot, title, stem));
         }
+        if settings.svg {
+            if let Some(note) = view
+                .figure(network, network.initial_positions(), String::new())
+                .svg_note()
+            {
+                report.notes.push(note);
+            }
+        }
+        // The snapshots share their axes and key: one frame, drawn once, under each title.
+        let cache = shape::FrameCache::default();
+        let drawn: Vec<Vec<PathBuf>> = pictures
+            .par_iter()
+            .map(|(snapshot, title, stem)| {
+                let positions = &frames
+                    .iter()
+                    .find(|(row, _)| *row == snapshot.row)
+                    .expect("every picked row was read")
+                    .1;
+                let at = history.network_at(network, snapshot.time);
+                let figure = view
+                    .figure(&at, positions, title.clone())
+                    .with_cache(&cache);
+                save(&figure, dir, stem, settings.svg)
+            })
+            .collect::<Result<_, _>>()?;
+        report.files.extend(drawn.into_iter().flatten());
         Ok(())
     }
 
@@ -766,7 +922,9 @@ impl Drawing<'_> {
                 }
             }
         };
-        report.files.extend(save(&chart, dir, "y_free_nodes")?);
+        report
+            .files
+            .extend(save(&chart, dir, "y_free_nodes", self.settings.svg)?);
         Ok(())
     }
 

@@ -24,8 +24,8 @@ pub struct OverlayRun {
 
 /// Draws `compare_y_node<N>` for each of `plot_nodes` (default: the first
 /// [`DEFAULT_OVERLAY_NODES`] free nodes) and `compare_energy` (from the runs that wrote
-/// `energy.csv`) into `plots_dir`, one line per run, titled `name`. The axes are those
-/// of the runs that did not diverge.
+/// `energy.csv`) into `plots_dir`, one line per run, titled `name`, as PNG and SVG. The
+/// axes are those of the runs that did not diverge.
 pub fn overlay_runs(
     runs: &[OverlayRun],
     network: &Network,
@@ -120,7 +120,12 @@ fn draw_overlays(
             lines,
             band: None,
         };
-        files.extend(save(&chart, plots_dir, &format!("compare_y_node{node}"))?);
+        files.extend(save(
+            &chart,
+            plots_dir,
+            &format!("compare_y_node{node}"),
+            true,
+        )?);
     }
     if !energy_lines.is_empty() {
         let chart = LineChart {
@@ -130,7 +135,7 @@ fn draw_overlays(
             lines: energy_lines,
             band: None,
         };
-        files.extend(save(&chart, plots_dir, "compare_energy")?);
+        files.extend(save(&chart, plots_dir, "compare_energy", true)?);
     }
     Ok(files)
 }

@@ -1,18 +1,32 @@
-//! The network's shape: springs as lines, free and fixed nodes with their own markers, in
-//! metres on both axes at an equal scale (3D networks in side view, x against z).
+//! The network's shape: springs as lines coloured by strain, free and fixed nodes with
+//! their own markers, the obstacles, in metres on both axes at an equal scale. A 3D
+//! network is drawn in a fixed oblique view ([`Projection::OBLIQUE`]), so that its depth
+//! shows: a side view (x against z) draws a tensegrity prism as a flat rectangle.
+//!
+//! plotters draws the title, axes and key; the springs, markers and obstacles are a
+//! [`Scene`] springnet draws itself (see [`super::scene`]).
 
 use super::chart::{padded, Chart, KEY_BORDER};
+use super::scene::{Layer, Mark, PixelRect, Scene};
 use super::{drawing, Figure};
 use crate::network::Network;
+use crate::physics::contact::{Obstacle, Shape};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::cell::Cell;
 
 /// An SVG draws at most this many springs (every n-th beyond it), so that a snapshot of a
 /// large network stays a file a browser opens; the PNG draws every spring.
 pub const SVG_MAX_SPRINGS: usize = 20_000;
-/// Free nodes get markers up to this many (beyond it the springs show them).
-pub const MAX_FREE_MARKERS: usize = 2_000;
+/// Free nodes get markers up to this many (beyond it the springs show them, and markers
+/// would hide the springs' colours).
+pub const MAX_FREE_MARKERS: usize = 300;
+/// The share of springs whose strain sets the colour scale when a few springs are far
+/// more strained than the rest (see [`StrainRange::scale`]).
+pub const STRAIN_QUANTILE: f64 = 0.95;
+/// Strain colours: this many classes on each side of 0 (an SVG path each).
+const STRAIN_CLASSES: i32 = 32;
 
 const TITLE_HEIGHT: u32 = 40;
 const MARGIN: u32 = 12;
@@ -24,11 +38,76 @@ const KEY_WIDTH: u32 = 180;
 /// Font size of the key's text.
 const KEY_FONT: u32 = 14;
 
+/// How positions are seen: two of their coordinates, or a 3D network from an angle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Coordinate `across` across, coordinate `up` up (2D: x and y).
+    Plane {
+        /// Coordinate drawn across.
+        across: usize,
+        /// Coordinate drawn up.
+        up: usize,
+    },
+    /// An orthographic view of a 3D network from `azimuth` degrees about z (0: looking
+    /// along +y) and `elevation` degrees above the x–y plane; z stays up, lengths along
+    /// the screen are true lengths.
+    Oblique {
+        /// Turn about z (degrees).
+        azimuth: f64,
+        /// Height of the eye (degrees).
+        elevation: f64,
+    },
+}
+
+impl Projection {
+    /// The view of 3D networks: from 30° about z and 20° above, so that x, y and z all
+    /// show (a 3-strut prism shows both triangles and its twist).
+    pub const OBLIQUE: Projection = Projection::Oblique {
+        azimuth: 30.0,
+        elevation: 20.0,
+    };
+
+    /// The view springnet draws a `dim`-D network in.
+    pub fn for_dim(dim: usize) -> Self {
+        if dim == 3 {
+            Self::OBLIQUE
+        } else {
+            Projection::Plane { across: 0, up: 1 }
+        }
+    }
+
+    /// `p` (m) across and up the view (m).
+    pub fn project(&self, p: &[f64]) -> (f64, f64) {
+        match *self {
+            Projection::Plane { across, up } => (p[across], p[up]),
+            Projection::Oblique { azimuth, elevation } => {
+                let (sa, ca) = azimuth.to_radians().sin_cos();
+                let (se, ce) = elevation.to_radians().sin_cos();
+                let across = p[0] * ca - p[1] * sa;
+                let depth = p[0] * sa + p[1] * ca;
+                (across, p[2] * ce + depth * se)
+            }
+        }
+    }
+
+    /// The axis names of the picture.
+    fn axis_names(&self) -> (String, String) {
+        let names = ["x (m)", "y (m)", "z (m)"];
+        match *self {
+            Projection::Plane { across, up } => (names[across].into(), names[up].into()),
+            Projection::Oblique { azimuth, elevation } => (
+                format!("across the view (m): seen from {azimuth}° about z, {elevation}° up"),
+                "up the view (m)".into(),
+            ),
+        }
+    }
+}
+
 /// Axes shared by every snapshot of a run, at an equal scale.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShapeView {
-    /// The coordinates drawn across and up: (x, y) in 2D, (x, z) in 3D.
-    pub axes: (usize, usize),
+    /// How positions become the picture's two axes.
+    pub projection: Projection,
     /// Range across (m).
     pub across: (f64, f64),
     /// Range up (m).
@@ -40,19 +119,64 @@ pub struct ShapeView {
     /// The strain `|ε|` drawn fully blue (compressed) or red (stretched); springs at
     /// `ε = 0` are grey. 0 when no spring is strained.
     pub strain_scale: f64,
+    /// Some springs are more strained than `strain_scale` (drawn in the end colours; the
+    /// key says `≥`).
+    pub strain_saturated: bool,
+    /// Obstacles drawn with the network.
+    pub obstacles: Vec<Obstacle>,
 }
 
-/// The largest `|ε|` of any spring of `network` at `positions` (broken springs, of
-/// stiffness 0, left out).
-pub fn max_strain(network: &Network, positions: &[f64]) -> f64 {
-    let dim = network.dim();
-    network
-        .springs()
-        .iter()
-        .filter(|s| s.stiffness > 0.0)
-        .map(|s| s.strain_at(positions, dim).abs())
-        .filter(|e| e.is_finite())
-        .fold(0.0, f64::max)
+/// The largest and a typical (the [`STRAIN_QUANTILE`]) `|ε|` of a network's springs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StrainRange {
+    /// The largest `|ε|`.
+    pub largest: f64,
+    /// `|ε|` of the spring at [`STRAIN_QUANTILE`] in order of `|ε|`.
+    pub typical: f64,
+}
+
+impl StrainRange {
+    /// The strains of `network`'s springs at `positions` (broken springs, of stiffness
+    /// 0, left out).
+    pub fn of(network: &Network, positions: &[f64]) -> Self {
+        let dim = network.dim();
+        let mut strains: Vec<f64> = network
+            .springs()
+            .iter()
+            .filter(|s| s.stiffness > 0.0)
+            .map(|s| s.strain_at(positions, dim).abs())
+            .filter(|e| e.is_finite())
+            .collect();
+        if strains.is_empty() {
+            return Self::default();
+        }
+        let largest = strains.iter().copied().fold(0.0, f64::max);
+        let k = ((strains.len() - 1) as f64 * STRAIN_QUANTILE).round() as usize;
+        let (_, typical, _) = strains.select_nth_unstable_by(k, f64::total_cmp);
+        Self {
+            largest,
+            typical: *typical,
+        }
+    }
+
+    /// Both ranges together (the larger of each).
+    pub fn merge(self, other: Self) -> Self {
+        Self {
+            largest: self.largest.max(other.largest),
+            typical: self.typical.max(other.typical),
+        }
+    }
+
+    /// The colour scale and whether springs beyond it are saturated: the largest `|ε|`,
+    /// unless it is over 2× the typical one (a crack tip, a pulled row); then the
+    /// typical, so that the rest of the network is not all grey.
+    pub fn scale(&self) -> (f64, bool) {
+        if self.typical > 0.0 && self.largest > 2.0 * self.typical {
+            (self.typical, true)
+        } else {
+            (self.largest, false)
+        }
+    }
 }
 
 /// A strain for a legend: `0.012`, `3.4e-5`.
@@ -90,26 +214,65 @@ impl ShapeView {
         frames: impl IntoIterator<Item = &'a [f64]>,
         width: u32,
     ) -> Self {
+        Self::fit_around(network, frames, Vec::new(), width)
+    }
+
+    /// [`fit_width`](Self::fit_width), the axes also holding `obstacles` (drawn with the
+    /// network): a sphere or circle whole, a plane where it is nearest the network's
+    /// middle.
+    pub fn fit_around<'a>(
+        network: &Network,
+        frames: impl IntoIterator<Item = &'a [f64]>,
+        obstacles: Vec<Obstacle>,
+        width: u32,
+    ) -> Self {
         let dim = network.dim();
-        let axes = (0, dim - 1);
+        let projection = Projection::for_dim(dim);
         let (mut a0, mut a1, mut u0, mut u1) = (
             f64::INFINITY,
             f64::NEG_INFINITY,
             f64::INFINITY,
             f64::NEG_INFINITY,
         );
-        let mut strain_scale: f64 = 0.0;
+        let (mut low, mut high) = (vec![f64::INFINITY; dim], vec![f64::NEG_INFINITY; dim]);
+        let mut strains = StrainRange::default();
+        let mut hold = |(a, u): (f64, f64)| {
+            if a.is_finite() && u.is_finite() {
+                a0 = a0.min(a);
+                a1 = a1.max(a);
+                u0 = u0.min(u);
+                u1 = u1.max(u);
+            }
+        };
         for positions in frames {
             if positions.len() == network.dof_count() {
-                strain_scale = strain_scale.max(max_strain(network, positions));
+                strains = strains.merge(StrainRange::of(network, positions));
             }
             for node in positions.chunks_exact(dim) {
-                let (a, u) = (node[axes.0], node[axes.1]);
-                if a.is_finite() && u.is_finite() {
-                    a0 = a0.min(a);
-                    a1 = a1.max(a);
-                    u0 = u0.min(u);
-                    u1 = u1.max(u);
+                if node.iter().all(|v| v.is_finite()) {
+                    for d in 0..dim {
+                        low[d] = low[d].min(node[d]);
+                        high[d] = high[d].max(node[d]);
+                    }
+                }
+                hold(projection.project(node));
+            }
+        }
+        if low[0].is_finite() {
+            let middle: Vec<f64> = (0..dim).map(|d| 0.5 * (low[d] + high[d])).collect();
+            for obstacle in &obstacles {
+                match &obstacle.shape {
+                    Shape::Plane { point, normal } => {
+                        let off: f64 = (0..dim).map(|d| (middle[d] - point[d]) * normal[d]).sum();
+                        let foot: Vec<f64> =
+                            (0..dim).map(|d| middle[d] - off * normal[d]).collect();
+                        hold(projection.project(&foot));
+                    }
+                    Shape::Sphere { center, radius } => {
+                        let (a, u) = projection.project(center);
+                        hold((a - radius, u - radius));
+                        hold((a + radius, u + radius));
+                    }
                 }
             }
         }
@@ -138,14 +301,23 @@ impl ShapeView {
             let centre = 0.5 * (up.0 + up.1);
             up = (centre - half, centre + half);
         }
-        Self {
-            axes,
+        let mut view = Self {
+            projection,
             across,
             up,
             width,
             area: (plot_width, plot_height),
-            strain_scale,
-        }
+            strain_scale: 0.0,
+            strain_saturated: false,
+            obstacles,
+        };
+        view.set_strains(strains);
+        view
+    }
+
+    /// Colours strains against `strains` ([`StrainRange::scale`]).
+    pub fn set_strains(&mut self, strains: StrainRange) {
+        (self.strain_scale, self.strain_saturated) = strains.scale();
     }
 
     /// The figure of `positions` (a full position vector, m) titled `title`.
@@ -161,6 +333,8 @@ impl ShapeView {
             positions,
             title,
             stamp: None,
+            pixels: Cell::new(None),
+            cache: None,
         }
     }
 
@@ -181,6 +355,20 @@ impl ShapeView {
     }
 }
 
+/// Where the plot area's corners `(across.0, up.0)` and `(across.1, up.1)` landed (px).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlotPixels {
+    low: (f64, f64),
+    high: (f64, f64),
+    /// Every `stride`-th spring is drawn (SVGs of very large networks).
+    stride: usize,
+}
+
+/// The bitmap of a shape picture without its title, shared by the snapshots of one view
+/// (they differ only in their title and, after breaks, the key): drawn once, copied.
+#[derive(Debug, Default)]
+pub struct FrameCache(std::sync::Mutex<Option<(usize, PlotPixels, Vec<u8>)>>);
+
 /// One drawn shape.
 pub struct ShapeFigure<'a> {
     view: &'a ShapeView,
@@ -189,6 +377,18 @@ pub struct ShapeFigure<'a> {
     title: String,
     /// Large text in the plot's top-left corner (the animation's time stamp).
     pub stamp: Option<String>,
+    /// The plot area of the last drawing, for the scene.
+    pixels: Cell<Option<PlotPixels>>,
+    /// Where the bitmap without the title is kept between snapshots.
+    cache: Option<&'a FrameCache>,
+}
+
+impl<'a> ShapeFigure<'a> {
+    /// The figure, its bitmap drawn over the copy `cache` keeps of its frame.
+    pub fn with_cache(mut self, cache: &'a FrameCache) -> Self {
+        self.cache = Some(cache);
+        self
+    }
 }
 
 impl ShapeFigure<'_> {
@@ -217,11 +417,23 @@ impl ShapeFigure<'_> {
 const FREE_COLOR: RGBColor = RGBColor(31, 119, 180);
 /// Colour of the fixed nodes' markers.
 const FIXED_COLOR: RGBColor = RGBColor(214, 39, 40);
+/// Colour of broken springs (dashed).
+const BROKEN_COLOR: RGBColor = RGBColor(170, 170, 170);
+/// Colour of obstacles.
+const OBSTACLE_COLOR: RGBColor = RGBColor(60, 60, 60);
+
+/// What the key lists below the strain colours.
+enum KeyItem {
+    Free,
+    Fixed,
+    Broken(usize),
+    Obstacle(String),
+}
 
 impl ShapeFigure<'_> {
     /// The key in `area`, the column right of the plot, in a framed box: the strain
-    /// colour bar with its values (`−scale`, 0, `+scale`, and halfway when there is room)
-    /// and the node markers drawn.
+    /// colour bar with its values (`−scale`, 0, `+scale`, and halfway when there is room),
+    /// the node markers, broken springs, obstacles and, in 3D, the directions of x, y, z.
     fn draw_key<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
@@ -247,20 +459,36 @@ impl ShapeFigure<'_> {
         let fixed = self.network.fixed_nodes();
         let fixed_count = fixed.iter().filter(|f| **f).count();
         let free_count = fixed.len() - fixed_count;
-        let broken = self.network.springs().iter().filter(|s| s.stiffness == 0.0);
-        let broken_label = match broken.count() {
-            0 => None,
-            1 => Some("1 broken, not drawn".to_string()),
-            n => Some(format!("{n} broken, not drawn")),
-        };
-        let markers: Vec<&str> = [
-            (free_count > 0 && free_count <= MAX_FREE_MARKERS).then_some("free nodes"),
-            (fixed_count > 0).then_some("fixed nodes"),
-            broken_label.as_deref(),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
+        let broken = self.broken_count();
+        let mut items = Vec::new();
+        if free_count > 0 && free_count <= MAX_FREE_MARKERS {
+            items.push(KeyItem::Free);
+        }
+        if fixed_count > 0 {
+            items.push(KeyItem::Fixed);
+        }
+        if broken > 0 {
+            items.push(KeyItem::Broken(broken));
+        }
+        for (k, o) in self.view.obstacles.iter().enumerate() {
+            let kind = match (&o.shape, self.network.dim()) {
+                (Shape::Plane { .. }, 2) => "ground",
+                (Shape::Plane { .. }, _) => "plane",
+                (Shape::Sphere { .. }, 2) => "circle",
+                (Shape::Sphere { .. }, _) => "sphere",
+            };
+            let number = if self.view.obstacles.len() > 1 {
+                format!(" {k}")
+            } else {
+                String::new()
+            };
+            items.push(KeyItem::Obstacle(format!(
+                "{kind}{number}, μ {}",
+                o.friction
+            )));
+        }
+        let triad = matches!(self.view.projection, Projection::Oblique { .. });
+        let below = items.len() as i32 * row + if triad { 70 } else { 0 };
         let x = left + 10;
         let mut y = top + 14;
         let every = if stride > 1 {
@@ -272,7 +500,7 @@ impl ShapeFigure<'_> {
         if scale > 0.0 {
             text(&format!("spring strain ε{every}"), (x, y))?;
             let bar_top = y + 18;
-            let bar_bottom = (bottom - 10 - row * markers.len() as i32 - 8).max(bar_top + 20);
+            let bar_bottom = (bottom - 10 - below - 8).max(bar_top + 20);
             let bar_height = bar_bottom - bar_top;
             let steps = (bar_height / 3).clamp(8, 64);
             for k in 0..steps {
@@ -289,10 +517,15 @@ impl ShapeFigure<'_> {
             }
             let e = format_strain(scale);
             let half = format_strain(0.5 * scale);
+            let (over, under) = if self.view.strain_saturated {
+                ("≥ ", "≤ ")
+            } else {
+                ("", "")
+            };
             let mut ticks = vec![
-                (1.0, format!("+{e} stretched")),
+                (1.0, format!("{over}+{e} stretched")),
                 (0.0, "0".to_string()),
-                (-1.0, format!("−{e} compressed")),
+                (-1.0, format!("{under}−{e} compressed")),
             ];
             if bar_height >= 120 {
                 ticks.push((0.5, format!("+{half}")));
@@ -317,17 +550,59 @@ impl ShapeFigure<'_> {
             text(&format!("springs{every}, unstrained"), (x + 25, y))?;
             y += row;
         }
-        for label in markers {
-            match label {
-                "free nodes" => area.draw(&Circle::new((x + 9, y), 5, FREE_COLOR.filled())),
-                "fixed nodes" => {
-                    area.draw(&TriangleMarker::new((x + 9, y), 7, FIXED_COLOR.filled()))
+        for item in &items {
+            let label = match item {
+                KeyItem::Free => {
+                    area.draw(&Circle::new((x + 9, y), 5, FREE_COLOR.filled()))
+                        .map_err(drawing)?;
+                    "free nodes".to_string()
                 }
-                _ => Ok(()), // the broken springs: words only, nothing drawn
-            }
-            .map_err(drawing)?;
-            text(label, (x + 25, y))?;
+                KeyItem::Fixed => {
+                    area.draw(&TriangleMarker::new((x + 9, y), 7, FIXED_COLOR.filled()))
+                        .map_err(drawing)?;
+                    "fixed nodes".to_string()
+                }
+                KeyItem::Broken(n) => {
+                    for dx in [0, 10] {
+                        area.draw(&PathElement::new(
+                            vec![(x + dx, y), (x + dx + 6, y)],
+                            BROKEN_COLOR.stroke_width(2),
+                        ))
+                        .map_err(drawing)?;
+                    }
+                    format!("broken (dashed): {n}")
+                }
+                KeyItem::Obstacle(label) => {
+                    area.draw(&PathElement::new(
+                        vec![(x, y), (x + 18, y)],
+                        OBSTACLE_COLOR.stroke_width(2),
+                    ))
+                    .map_err(drawing)?;
+                    label.clone()
+                }
+            };
+            text(&label, (x + 25, y))?;
             y += row;
+        }
+        if triad {
+            // The directions of x, y and z in the view, from one corner.
+            let origin = (x + 30, y + 30);
+            for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+                let mut unit = [0.0; 3];
+                unit[axis] = 1.0;
+                let (a, u) = self.view.projection.project(&unit);
+                let tip = (
+                    origin.0 + (24.0 * a).round() as i32,
+                    origin.1 - (24.0 * u).round() as i32,
+                );
+                area.draw(&PathElement::new(vec![origin, tip], BLACK.stroke_width(1)))
+                    .map_err(drawing)?;
+                let label = (
+                    origin.0 + (32.0 * a).round() as i32 - 4,
+                    origin.1 - (32.0 * u).round() as i32,
+                );
+                text(name, label)?;
+            }
         }
         Ok(())
     }
@@ -343,50 +618,220 @@ impl Figure for ShapeFigure<'_> {
         root: &DrawingArea<DB, Shift>,
         vector: bool,
     ) -> Result<(), String> {
-        root.fill(&WHITE).map_err(drawing)?;
-        let (top, body) = root.split_vertically(TITLE_HEIGHT);
-        self.draw_title(&top)?;
-        let (plot, key) = body.split_horizontally(self.view.width.saturating_sub(KEY_WIDTH));
-        let mut chart = self.chart_on(&plot)?;
-        let point = |node: usize| self.point(node);
-        let stride = if vector { self.svg_stride() } else { 1 };
-        self.draw_springs(&mut chart, stride)?;
+        self.draw_frame(root, vector)?;
+        self.draw_title(&root.split_vertically(TITLE_HEIGHT).0)
+    }
 
+    /// The title over a copy of the rest (axes, grid, key), drawn once per
+    /// [`FrameCache`] and key.
+    fn draw_bitmap(&self, rgb: &mut [u8]) -> Result<(), String> {
+        let size = self.size();
+        let Some(cache) = self.cache else {
+            let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+            self.draw(&root, false)?;
+            return root.present().map_err(drawing);
+        };
+        let key = self.broken_count();
+        let mut cached = cache.0.lock().unwrap_or_else(|e| e.into_inner());
+        match &*cached {
+            Some((k, pixels, frame)) if *k == key && frame.len() == rgb.len() => {
+                rgb.copy_from_slice(frame);
+                self.pixels.set(Some(*pixels));
+            }
+            _ => {
+                {
+                    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+                    self.draw_frame(&root, false)?;
+                    root.present().map_err(drawing)?;
+                }
+                if let Some(pixels) = self.pixels.get() {
+                    *cached = Some((key, pixels, rgb.to_vec()));
+                }
+            }
+        }
+        drop(cached);
+        let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+        self.draw_title(&root.split_vertically(TITLE_HEIGHT).0)?;
+        root.present().map_err(drawing)
+    }
+
+    fn scene(&self) -> Option<Scene> {
+        let pixels = self.pixels.get()?;
+        let view = self.view;
+        let sx = (pixels.high.0 - pixels.low.0) / (view.across.1 - view.across.0);
+        let sy = (pixels.high.1 - pixels.low.1) / (view.up.1 - view.up.0);
+        let to_pixels = |(a, u): (f64, f64)| {
+            (
+                pixels.low.0 + (a - view.across.0) * sx,
+                pixels.low.1 + (u - view.up.0) * sy,
+            )
+        };
+        let dim = self.network.dim();
+        let point = |node: usize| {
+            to_pixels(
+                view.projection
+                    .project(&self.positions[node * dim..(node + 1) * dim]),
+            )
+        };
+        let springs = self.network.springs();
+        let scale = view.strain_scale;
+        let width = match springs.len() {
+            0..=1_000 => 2.0,
+            1_001..=5_000 => 1.5,
+            _ => 1.0,
+        };
+        // One layer per colour class, from most compressed to most stretched.
+        let classes = (2 * STRAIN_CLASSES + 1) as usize;
+        let mut by_class: Vec<Vec<[f64; 4]>> = vec![Vec::new(); classes];
+        let mut broken = Vec::new();
+        let mut lengths = Vec::with_capacity(springs.len().min(4096));
+        for s in springs.iter().step_by(pixels.stride) {
+            let (a, b) = (point(s.i), point(s.j));
+            let segment = [a.0, a.1, b.0, b.1];
+            if !segment.iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            if lengths.len() < 4096 {
+                lengths.push((b.0 - a.0).hypot(b.1 - a.1));
+            }
+            if s.stiffness == 0.0 {
+                broken.push(segment);
+                continue;
+            }
+            let relative = if scale > 0.0 {
+                (s.strain_at(self.positions, dim) / scale).clamp(-1.0, 1.0)
+            } else {
+                0.0
+            };
+            let class = (relative * f64::from(STRAIN_CLASSES)).round() as i32 + STRAIN_CLASSES;
+            by_class[class.clamp(0, 2 * STRAIN_CLASSES) as usize].push(segment);
+        }
+        let mut layers: Vec<Layer> = by_class
+            .into_iter()
+            .enumerate()
+            .map(|(class, segments)| Layer {
+                class: "springs",
+                color: strain_color(
+                    (class as f64 - f64::from(STRAIN_CLASSES)) / f64::from(STRAIN_CLASSES),
+                ),
+                width,
+                dashed: false,
+                mark: Mark::Segments(segments),
+            })
+            .collect();
+        layers.push(Layer {
+            class: "broken-springs",
+            color: BROKEN_COLOR,
+            width,
+            dashed: true,
+            mark: Mark::Segments(broken),
+        });
+        let clip = PixelRect {
+            left: pixels.low.0.min(pixels.high.0),
+            right: pixels.low.0.max(pixels.high.0),
+            top: pixels.low.1.min(pixels.high.1),
+            bottom: pixels.low.1.max(pixels.high.1),
+        };
+        for obstacle in &view.obstacles {
+            layers.push(Layer {
+                class: "obstacle",
+                color: OBSTACLE_COLOR,
+                width: 2.0,
+                dashed: false,
+                mark: Mark::Segments(self.obstacle_segments(obstacle, &to_pixels, sx)),
+            });
+        }
+        // Markers no wider than about a third of a typical spring, so that they never
+        // hide the springs between neighbours (a row of anchors).
+        let typical = if lengths.is_empty() {
+            f64::INFINITY
+        } else {
+            let k = lengths.len() / 2;
+            *lengths.select_nth_unstable_by(k, f64::total_cmp).1
+        };
         let fixed = self.network.fixed_nodes();
         let free_count = fixed.iter().filter(|f| !**f).count();
-        let free_color = FREE_COLOR;
-        if free_count <= MAX_FREE_MARKERS && free_count > 0 {
-            let radius = if free_count <= 200 { 5 } else { 2 };
-            chart
-                .draw_series(
-                    (0..self.network.node_count())
+        let fixed_count = fixed.len() - free_count;
+        let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        if free_count > 0 && free_count <= MAX_FREE_MARKERS {
+            let radius = if free_count <= 200 { 5.0 } else { 2.0 };
+            layers.push(Layer {
+                class: "free-nodes",
+                color: FREE_COLOR,
+                width: 1.0,
+                dashed: false,
+                mark: Mark::Discs(
+                    f64::min(radius, (0.2 * typical).max(1.5)),
+                    (0..fixed.len())
                         .filter(|&n| !fixed[n])
-                        .map(|n| Circle::new(point(n), radius, free_color.filled())),
-                )
-                .map_err(drawing)?;
+                        .map(point)
+                        .filter(finite)
+                        .collect(),
+                ),
+            });
         }
-        let fixed_color = FIXED_COLOR;
-        if free_count < fixed.len() {
-            let size = if fixed.len() - free_count <= 200 {
-                8
-            } else {
-                4
-            };
-            chart
-                .draw_series(
-                    (0..self.network.node_count())
-                        .filter(|&n| fixed[n])
-                        .map(|n| TriangleMarker::new(point(n), size, fixed_color.filled())),
-                )
-                .map_err(drawing)?;
+        if fixed_count > 0 {
+            let size = if fixed_count <= 200 { 7.0 } else { 3.5 };
+            // Under the springs and free nodes: a row of nodes pulled close to its
+            // anchors stays in sight.
+            layers.insert(
+                0,
+                Layer {
+                    class: "fixed-nodes",
+                    color: FIXED_COLOR,
+                    width: 1.0,
+                    dashed: false,
+                    mark: Mark::Triangles(
+                        f64::min(size, (0.3 * typical).max(2.0)),
+                        (0..fixed.len())
+                            .filter(|&n| fixed[n])
+                            .map(point)
+                            .filter(finite)
+                            .collect(),
+                    ),
+                },
+            );
         }
-        self.draw_key(&key, stride)?;
-        self.draw_stamp(&body)
+        Some(Scene { clip, layers })
     }
 }
 
 /// The steps of [`ShapeFigure`]'s drawing.
 impl ShapeFigure<'_> {
+    /// Everything but the title: the white ground, axes, grid and key; remembers where
+    /// the plot area landed for [`Figure::scene`].
+    fn draw_frame<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        vector: bool,
+    ) -> Result<(), String> {
+        root.fill(&WHITE).map_err(drawing)?;
+        let body = root.split_vertically(TITLE_HEIGHT).1;
+        let (plot, key) = body.split_horizontally(self.view.width.saturating_sub(KEY_WIDTH));
+        let chart = self.chart_on(&plot)?;
+        let view = self.view;
+        let corner = |a: f64, u: f64| {
+            let (px, py) = chart.backend_coord(&(a, u));
+            (f64::from(px), f64::from(py))
+        };
+        let stride = if vector { self.svg_stride() } else { 1 };
+        self.pixels.set(Some(PlotPixels {
+            low: corner(view.across.0, view.up.0),
+            high: corner(view.across.1, view.up.1),
+            stride,
+        }));
+        self.draw_key(&key, stride)
+    }
+
+    /// Springs of stiffness 0 (broken), which the key counts.
+    fn broken_count(&self) -> usize {
+        self.network
+            .springs()
+            .iter()
+            .filter(|s| s.stiffness == 0.0)
+            .count()
+    }
+
     /// The title, centred in the strip `top`.
     fn draw_title<DB: DrawingBackend>(&self, top: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let centre = (self.view.width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 4);
@@ -414,11 +859,11 @@ impl ShapeFigure<'_> {
             .y_label_area_size(Y_LABELS)
             .build_cartesian_2d(view.across.0..view.across.1, view.up.0..view.up.1)
             .map_err(drawing)?;
-        let names = ["x (m)", "y (m)", "z (m)"];
+        let (across, up) = view.projection.axis_names();
         chart
             .configure_mesh()
-            .x_desc(names[view.axes.0])
-            .y_desc(names[view.axes.1])
+            .x_desc(across)
+            .y_desc(up)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(238, 238, 238))
@@ -427,60 +872,148 @@ impl ShapeFigure<'_> {
         Ok(chart)
     }
 
-    /// Node `node` in the view's two axes (m).
-    fn point(&self, node: usize) -> (f64, f64) {
-        let dim = self.network.dim();
-        let p = &self.positions[node * dim..(node + 1) * dim];
-        (p[self.view.axes.0], p[self.view.axes.1])
-    }
-
-    /// Every `stride`-th spring as a line coloured by its strain, but broken ones.
-    fn draw_springs<DB: DrawingBackend>(
+    /// The outline of `obstacle` in pixels, as segments: a 2D plane's ground line across
+    /// the view with hatching on its solid side; a circle or a 3D sphere's outline; a 3D
+    /// plane's square patch with a grid, under the network.
+    fn obstacle_segments(
         &self,
-        chart: &mut Chart<'_, DB>,
-        stride: usize,
-    ) -> Result<(), String> {
-        let dim = self.network.dim();
-        let springs = self.network.springs();
-        let scale = self.view.strain_scale;
-        let width = if springs.len() <= 1_000 { 2 } else { 1 };
-        let color = |s: &crate::network::Spring| {
-            if scale > 0.0 {
-                strain_color(s.strain_at(self.positions, dim) / scale)
-            } else {
-                strain_color(0.0)
-            }
+        obstacle: &Obstacle,
+        to_pixels: &impl Fn((f64, f64)) -> (f64, f64),
+        pixels_per_metre: f64,
+    ) -> Vec<[f64; 4]> {
+        let view = self.view;
+        let projection = view.projection;
+        let mut segments = Vec::new();
+        let mut line = |a: (f64, f64), b: (f64, f64)| {
+            let (a, b) = (to_pixels(a), to_pixels(b));
+            segments.push([a.0, a.1, b.0, b.1]);
         };
-        // Broken springs (stiffness 0) are left out; the key says how many.
-        chart
-            .draw_series(
-                springs
-                    .iter()
-                    .step_by(stride)
-                    .filter(|s| s.stiffness > 0.0)
-                    .map(|s| {
-                        PathElement::new(
-                            vec![self.point(s.i), self.point(s.j)],
-                            color(s).stroke_width(width),
-                        )
-                    }),
-            )
-            .map_err(drawing)?;
-        Ok(())
+        match (&obstacle.shape, self.network.dim()) {
+            (Shape::Plane { point, normal }, 2) => {
+                let tangent = (-normal[1], normal[0]);
+                let Some((s0, s1)) = clip_line((point[0], point[1]), tangent, view.across, view.up)
+                else {
+                    return segments;
+                };
+                let at = |s: f64| (point[0] + s * tangent.0, point[1] + s * tangent.1);
+                line(at(s0), at(s1));
+                // Hatches every 12 px into the solid side (against the normal), at 45°.
+                let metre = 1.0 / pixels_per_metre.abs();
+                let (spacing, depth) = (12.0 * metre, 9.0 * metre);
+                let mut s = (s0 / spacing).ceil() * spacing;
+                let mut hatches = 0;
+                while s <= s1 && hatches < 2000 {
+                    hatches += 1;
+                    let p = at(s);
+                    let q = (
+                        p.0 + depth * (-normal[0] - tangent.0) / 2f64.sqrt(),
+                        p.1 + depth * (-normal[1] - tangent.1) / 2f64.sqrt(),
+                    );
+                    line(p, q);
+                    s += spacing;
+                }
+            }
+            (Shape::Sphere { center, radius }, _) => {
+                let c = projection.project(center);
+                let n = 128;
+                let at = |k: usize| {
+                    let angle = std::f64::consts::TAU * k as f64 / n as f64;
+                    (c.0 + radius * angle.cos(), c.1 + radius * angle.sin())
+                };
+                for k in 0..n {
+                    line(at(k), at(k + 1));
+                }
+            }
+            (Shape::Plane { point, normal }, _) => {
+                // A square of the plane under the network's middle, twice its size.
+                let dim = 3;
+                let nodes = self.positions.chunks_exact(dim);
+                let (mut low, mut high) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+                for p in nodes.filter(|p| p.iter().all(|v| v.is_finite())) {
+                    for d in 0..3 {
+                        low[d] = low[d].min(p[d]);
+                        high[d] = high[d].max(p[d]);
+                    }
+                }
+                if !low[0].is_finite() {
+                    return segments;
+                }
+                let middle: Vec<f64> = (0..3).map(|d| 0.5 * (low[d] + high[d])).collect();
+                let size = (0..3)
+                    .map(|d| (high[d] - low[d]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+                    .max(1e-9);
+                let off: f64 = (0..3).map(|d| (middle[d] - point[d]) * normal[d]).sum();
+                let centre: Vec<f64> = (0..3).map(|d| middle[d] - off * normal[d]).collect();
+                let least = (0..3)
+                    .min_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs()))
+                    .unwrap_or(0);
+                let mut e = [0.0; 3];
+                e[least] = 1.0;
+                let cross = |a: &[f64], b: &[f64]| {
+                    [
+                        a[1] * b[2] - a[2] * b[1],
+                        a[2] * b[0] - a[0] * b[2],
+                        a[0] * b[1] - a[1] * b[0],
+                    ]
+                };
+                let t1 = cross(normal, &e);
+                let length = t1.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let t1 = t1.map(|v| v / length);
+                let t2 = cross(normal, &t1);
+                let half = size;
+                let at = |a: f64, b: f64| {
+                    let p: Vec<f64> = (0..3).map(|d| centre[d] + a * t1[d] + b * t2[d]).collect();
+                    projection.project(&p)
+                };
+                let lines = 6;
+                for k in 0..=lines {
+                    let s = -half + 2.0 * half * k as f64 / lines as f64;
+                    line(at(s, -half), at(s, half));
+                    line(at(-half, s), at(half, s));
+                }
+            }
+        }
+        segments
     }
 
-    /// The time stamp, large, in the plot's top-left corner of `body`.
-    fn draw_stamp<DB: DrawingBackend>(&self, body: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    /// The time stamp, large, in the plot's top-left corner of `root` (the whole
+    /// picture): drawn last, over the network.
+    pub(crate) fn draw_stamp<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), String> {
         if let Some(stamp) = &self.stamp {
-            body.draw(&Text::new(
+            root.draw(&Text::new(
                 stamp.as_str(),
-                ((MARGIN + Y_LABELS + 10) as i32, (MARGIN + 8) as i32),
+                (
+                    (MARGIN + Y_LABELS + 10) as i32,
+                    (TITLE_HEIGHT + MARGIN + 8) as i32,
+                ),
                 ("sans-serif", 26).into_font().color(&BLACK),
             ))
             .map_err(drawing)?;
         }
         Ok(())
     }
+}
+
+/// The part `s0..s1` of the line `p + s·t` inside `[x.0, x.1] × [y.0, y.1]`, if any.
+fn clip_line(p: (f64, f64), t: (f64, f64), x: (f64, f64), y: (f64, f64)) -> Option<(f64, f64)> {
+    let (mut s0, mut s1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (start, direction, (low, high)) in [(p.0, t.0, x), (p.1, t.1, y)] {
+        if direction == 0.0 {
+            if start < low || start > high {
+                return None;
+            }
+        } else {
+            let (a, b) = ((low - start) / direction, (high - start) / direction);
+            s0 = s0.max(a.min(b));
+            s1 = s1.min(a.max(b));
+        }
+    }
+    (s0 < s1 && s0.is_finite() && s1.is_finite()).then_some((s0, s1))
 }
 
 #[cfg(test)]
@@ -526,16 +1059,70 @@ mod tests {
     }
 
     #[test]
-    fn a_3d_network_is_seen_side_on_and_strain_sets_the_colour_scale() {
+    fn a_3d_network_is_seen_obliquely_and_strain_sets_the_colour_scale() {
         let start = vec![0.0, 0.0, 0.0, 1.0, 5.0, -2.0];
         let network = chain(3, start.clone());
         let stretched = vec![0.0, 0.0, 0.0, 2.0, 10.0, -4.0];
         let view = ShapeView::fit(&network, [start.as_slice(), stretched.as_slice()]);
-        assert_eq!(view.axes, (0, 2));
+        assert_eq!(view.projection, Projection::OBLIQUE);
         assert!((view.strain_scale - 1.0).abs() < 1e-12); // twice as long: ε = 1
-        assert!(view.up.0 < -4.0 && view.up.1 > 0.0);
+        assert!(!view.strain_saturated);
+        for node in stretched.chunks_exact(3).chain(start.chunks_exact(3)) {
+            let (a, u) = view.projection.project(node);
+            assert!(view.across.0 < a && a < view.across.1);
+            assert!(view.up.0 < u && u < view.up.1);
+        }
         assert_eq!(strain_color(0.0), RGBColor(110, 115, 125));
         assert_eq!(strain_color(1.0), RGBColor(202, 0, 32));
         assert_eq!(strain_color(-3.0), RGBColor(33, 102, 172));
+    }
+
+    #[test]
+    fn the_oblique_view_keeps_lengths_along_the_screen_and_shows_depth() {
+        let p = Projection::OBLIQUE;
+        // z is straight up, shortened by cos(elevation) only.
+        let (a, u) = p.project(&[0.0, 0.0, 1.0]);
+        assert!(a.abs() < 1e-15 && (u - 20f64.to_radians().cos()).abs() < 1e-15);
+        // A horizontal unit vector across the screen keeps its length.
+        let (sa, ca) = 30f64.to_radians().sin_cos();
+        let (a, u) = p.project(&[ca, -sa, 0.0]);
+        assert!((a - 1.0).abs() < 1e-15 && u.abs() < 1e-15);
+        // Depth (away from the eye) rises on the screen: the view is from above.
+        let (_, u) = p.project(&[sa, ca, 0.0]);
+        assert!((u - 20f64.to_radians().sin()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_few_very_strained_springs_do_not_grey_out_the_rest() {
+        // 99 springs at ε = 0.01, one at 0.5: the scale is the typical strain (the 95th
+        // percentile), saturated.
+        let n = 101;
+        let positions: Vec<f64> = (0..n).flat_map(|i| [i as f64, 0.0]).collect();
+        let network = chain(2, positions.clone());
+        let mut moved = positions.clone();
+        let mut x = 0.0;
+        for i in 0..n {
+            moved[2 * i] = x;
+            x += if i == 50 { 1.5 } else { 1.01 };
+        }
+        let range = StrainRange::of(&network, &moved);
+        assert!((range.largest - 0.5).abs() < 1e-12);
+        assert!((range.typical - 0.01).abs() < 1e-12);
+        assert_eq!(range.scale(), (range.typical, true));
+        // Evenly strained: the largest, not saturated.
+        let even = StrainRange {
+            largest: 0.02,
+            typical: 0.019,
+        };
+        assert_eq!(even.scale(), (0.02, false));
+    }
+
+    #[test]
+    fn a_line_is_clipped_to_the_view() {
+        let (s0, s1) = clip_line((0.0, 0.5), (1.0, 0.0), (-2.0, 3.0), (0.0, 1.0)).unwrap();
+        assert_eq!((s0, s1), (-2.0, 3.0));
+        assert!(clip_line((0.0, 5.0), (1.0, 0.0), (-2.0, 3.0), (0.0, 1.0)).is_none());
+        let (s0, s1) = clip_line((0.0, 0.0), (0.6, 0.8), (-3.0, 3.0), (-0.8, 0.8)).unwrap();
+        assert!((s0 + 1.0).abs() < 1e-12 && (s1 - 1.0).abs() < 1e-12);
     }
 }

@@ -185,3 +185,100 @@ pub const KEY_BORDER: &str = "#A0A0A0";
 pub fn number(text: &str) -> Option<f64> {
     text.replace('−', "-").trim_start_matches('+').parse().ok()
 }
+
+/// The subpaths of an SVG path's `d` as springnet writes it (`M`, `L`, `Z`, and the
+/// relative arcs `a` of its discs): the points each visits, absolute.
+pub fn subpaths(d: &str) -> Vec<Vec<(f64, f64)>> {
+    let mut tokens: Vec<String> = Vec::new();
+    let mut number = String::new();
+    for c in d.chars() {
+        if c.is_ascii_alphabetic() {
+            if !number.is_empty() {
+                tokens.push(std::mem::take(&mut number));
+            }
+            tokens.push(c.to_string());
+        } else if c == ',' || c == ' ' {
+            if !number.is_empty() {
+                tokens.push(std::mem::take(&mut number));
+            }
+        } else {
+            number.push(c);
+        }
+    }
+    if !number.is_empty() {
+        tokens.push(number);
+    }
+    let mut paths: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut k = 0;
+    let value = |k: usize| -> f64 { tokens[k].parse().unwrap_or_else(|_| panic!("{d}")) };
+    while k < tokens.len() {
+        match tokens[k].as_str() {
+            "M" => {
+                paths.push(vec![(value(k + 1), value(k + 2))]);
+                k += 3;
+            }
+            "L" => {
+                paths.last_mut().unwrap().push((value(k + 1), value(k + 2)));
+                k += 3;
+            }
+            "a" => {
+                let path = paths.last_mut().unwrap();
+                let (x, y) = *path.last().unwrap();
+                path.push((x + value(k + 6), y + value(k + 7)));
+                k += 8;
+            }
+            "Z" => k += 1,
+            other => panic!("unexpected `{other}` in {d}"),
+        }
+    }
+    paths
+}
+
+/// A point in pixels.
+pub type Point = (f64, f64);
+/// A path element's attributes and its subpaths.
+pub type PathElement<'a> = (&'a HashMap<String, String>, Vec<Vec<Point>>);
+
+impl Svg {
+    /// The `<path class="…">` elements of a class: their attributes and subpaths.
+    pub fn paths(&self, class: &str) -> Vec<PathElement<'_>> {
+        self.with("path", "class", class)
+            .into_iter()
+            .map(|a| (a, subpaths(&a["d"])))
+            .collect()
+    }
+
+    /// The segments of the paths of `class` (springs, obstacles), with their stroke.
+    pub fn segments(&self, class: &str) -> Vec<(String, Point, Point)> {
+        self.paths(class)
+            .into_iter()
+            .flat_map(|(a, subpaths)| {
+                let stroke = a["stroke"].clone();
+                subpaths
+                    .into_iter()
+                    .map(move |p| (stroke.clone(), p[0], p[p.len() - 1]))
+            })
+            .collect()
+    }
+
+    /// The centres of the marks (discs, triangles) of the paths of `class`.
+    pub fn marks(&self, class: &str) -> Vec<(f64, f64)> {
+        self.paths(class)
+            .into_iter()
+            .flat_map(|(_, subpaths)| subpaths)
+            .map(|p| {
+                if p.len() == 3 && (p[0].0 - p[2].0).abs() < 1e-9 && (p[0].1 - p[2].1).abs() < 1e-9
+                {
+                    // A disc: two half-circle arcs from its leftmost point.
+                    (0.5 * (p[0].0 + p[1].0), 0.5 * (p[0].1 + p[1].1))
+                } else {
+                    let n = p.len() as f64;
+                    (
+                        p.iter().map(|q| q.0).sum::<f64>() / n,
+                        p.iter().map(|q| q.1).sum::<f64>() / n,
+                    )
+                }
+            })
+            .collect()
+    }
+}
