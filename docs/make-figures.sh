@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Remakes the README's pictures of network (b) with springnet itself.
+# Remakes the pictures of the README and docs/ with springnet itself: network (b)
+# (shape, y(t), the compare overlay, the animation), the tensile lattice's
+# force–displacement curve, the tensegrity prism, the notched sheet and the drop.
 #
 #   bash docs/make-figures.sh
 set -euo pipefail
@@ -17,4 +19,16 @@ cp "$work/run/plots/shape_t1.png" docs/homework-b-shape_t1.png
 cp "$work/run/plots/y_free_nodes.png" docs/homework-b-y_free_nodes.png
 cp "$work/compare/plots/compare_y_node3.png" docs/homework-b-compare_y_node3.png
 cp "$work/run/animation.gif" docs/homework-b-animation.gif
+"$bin" run examples/tensile-lattice/scenario.toml --out "$work/lattice" --quiet >/dev/null
+cp "$work/lattice/plots/force_displacement.png" docs/tensile-lattice-force_displacement.png
+"$bin" run examples/tensegrity/scenario.toml --out "$work/tensegrity" --quiet >/dev/null
+cp "$work/tensegrity/plots/shape_equilibrium.png" docs/tensegrity-equilibrium.png
+cp "$work/tensegrity/plots/shape_t0.png" docs/tensegrity-t0.png
+"$bin" run examples/notched-sheet/scenario.toml --out "$work/notched" --quiet >/dev/null
+cp "$work/notched/plots/shape_t0.3.png" docs/notched-sheet-t0.3.png
+cp "$work/notched/plots/shape_t1.png" docs/notched-sheet-t1.png
+# The drop (issue 15): the ground drawn in a snapshot and in the animation.
+"$bin" run examples/drop/scenario.toml --out "$work/drop" --quiet --animate >/dev/null
+cp "$work/drop/plots/shape_t0.5.png" docs/drop-shape_t0.5.png
+cp "$work/drop/animation.gif" docs/drop-animation.gif
 ls -la docs
