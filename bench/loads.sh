@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 14's performance and identity checks for loads and prescribed motion, on the
-# 224 × 224 hanging sheet (`generate sheet --nx 224 --ny 224 --shear`, 3 implicit Euler
-# steps, no plots, no energy figures):
+# 224 × 224 hanging sheet (`generate sheet --nx 224 --ny 224 --shear`; 3 implicit Euler
+# steps of its dt = 0.01 s, and 60 symplectic Euler steps of dt = 1e-4 s; no plots, no
+# energy figures):
 #   bash bench/loads.sh [BASELINE_BINARY] [ROUNDS]
 # * without `[[load]]`/`[[motion]]`: this build against BASELINE_BINARY (a build from
 #   before loads existed), which must write byte-identical trajectory/velocity/energy
@@ -45,24 +46,40 @@ uptime
 python3 - "$new" "$base" "$work" "$rounds" <<'PY'
 import os, resource, statistics, subprocess, sys
 new, base, work, rounds = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+methods = {
+    "implicit-euler": [],
+    "symplectic-euler": ["--dt", "1e-4", "--t-end", "0.006"],
+}
 cases = []
 if base:
     cases.append(("baseline build, no loads", base, f"{work}/sheet/scenario.toml"))
 cases.append(("this build, no loads", new, f"{work}/sheet/scenario.toml"))
 cases.append(("this build, loads + motion", new, f"{work}/loaded/scenario.toml"))
-times = {name: [] for name, _, _ in cases}
+times = {}
 for _ in range(rounds):
-    for name, binary, scenario in cases:
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        subprocess.run([binary, "run", scenario, "--no-plots", "--no-energy", "--out",
-                        f"{work}/out", "--force"], check=True, capture_output=True)
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        times[name].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
-medians = {name: statistics.median(t) for name, t in times.items()}
-for name, m in medians.items():
-    print(f"{m:8.3f} s CPU (median of {rounds})  {name}   runs: {', '.join(f'{t:.2f}' for t in times[name])}")
-plain = medians["this build, no loads"]
-if base:
-    print(f"no loads, this build / baseline: {plain / medians['baseline build, no loads']:.3f}")
-print(f"loads + motion / no loads: {medians['this build, loads + motion'] / plain:.3f}")
+    for method, flags in methods.items():
+        for name, binary, scenario in cases:
+            child = subprocess.Popen([binary, "run", scenario, "--method", method, "--no-plots",
+                                      "--no-energy", "--quiet", "--out", f"{work}/out",
+                                      "--force"] + flags,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            _, status, usage = os.wait4(child.pid, 0)
+            err = child.stderr.read().decode()
+            child.stderr.close()
+            if os.waitstatus_to_exitcode(status) != 0:
+                sys.exit(f"{name} {method} failed:\n{err}")
+            times.setdefault((method, name), []).append(usage.ru_utime + usage.ru_stime)
+load = os.getloadavg()
+print(f"{rounds} interleaved rounds; load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}")
+for method in methods:
+    medians = {name: statistics.median(times[(method, name)]) for name, _, _ in cases}
+    for name, m in medians.items():
+        runs = ", ".join(f"{t:.2f}" for t in times[(method, name)])
+        print(f"{method:17} {m:8.3f} s CPU (median)  {name}   runs: {runs}")
+    plain = medians["this build, no loads"]
+    if base:
+        print(f"{method:17} no loads, this build / baseline: "
+              f"{plain / medians['baseline build, no loads']:.3f}")
+    print(f"{method:17} loads + motion / no loads: "
+          f"{medians['this build, loads + motion'] / plain:.3f}")
 PY

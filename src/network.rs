@@ -130,8 +130,14 @@ pub enum NetworkError {
         /// Number of rest lengths.
         found: usize,
     },
-    /// A rest length is zero, negative or not finite.
-    #[error("spring {spring} has rest length {rest_length}; it must be a finite number > 0 (m)")]
+    /// A rest length is zero, negative, not finite, or or outside the range of
+    /// [`is_rest_length`].
+    #[error(
+        "spring {spring} has rest length {rest_length:?}; it must be a number > 0 (m) whose \
+         square double precision holds, between about 1.5e-154 and 1.3e154 m, as the springs' \
+         lengths must (the energy squares the strain): rescale the lengths, e.g. to another \
+         unit"
+    )]
     RestLength {
         /// The spring.
         spring: usize,
@@ -173,11 +179,18 @@ pub enum NetworkError {
         /// The number of components given.
         found: usize,
     },
-    /// An initial velocity is NaN or infinite.
-    #[error("node {node} has a non-finite initial velocity")]
+    /// An initial velocity is NaN or infinite, or so large that its square (the kinetic
+    /// energy) overflows double precision.
+    #[error(
+        "node {node} has initial velocity component {component:?}; it must be a finite \
+         number whose square double precision holds (|v| below about 1.3e154 m/s: the \
+         kinetic energy squares it): rescale the units"
+    )]
     NonFiniteVelocity {
         /// The node.
         node: usize,
+        /// The component given (m/s).
+        component: f64,
     },
     /// A load names a node that does not exist.
     #[error(
@@ -378,11 +391,11 @@ impl Network {
         Ok(self)
     }
 
-    /// Sets the rest length of spring `spring` to `rest_length` (m, finite and > 0): a
-    /// spring parameter that changes in time (an actuator). Panics if there is no such
-    /// spring.
+    /// Sets the rest length of spring `spring` to `rest_length` (m, > 0, its square a
+    /// normal float: [`is_rest_length`]): a spring parameter that changes in time (an
+    /// actuator). Panics if there is no such spring.
     pub fn set_rest_length(&mut self, spring: usize, rest_length: f64) -> Result<(), NetworkError> {
-        if !(rest_length.is_finite() && rest_length > 0.0) {
+        if !is_rest_length(rest_length) {
             return Err(NetworkError::RestLength {
                 spring,
                 rest_length,
@@ -415,9 +428,10 @@ impl Network {
                 found: velocities.len(),
             });
         }
-        if let Some(at) = velocities.iter().position(|v| !v.is_finite()) {
+        if let Some(at) = velocities.iter().position(|v| !(v * v).is_finite()) {
             return Err(NetworkError::NonFiniteVelocity {
                 node: at / self.dim,
+                component: velocities[at],
             });
         }
         for (v, &index) in velocities.iter_mut().zip(&self.free_index) {
@@ -548,6 +562,14 @@ fn fixed_mask(fixed: &[usize], nodes: usize) -> Result<Vec<bool>, NetworkError> 
 
 /// Spring number `spring`, `(i, j, k)`, checked, with its rest length from the
 /// positions.
+/// Whether `length` (m) can be a rest length: > 0, with a square that is a normal
+/// float (about 1.5e-154 to 1.3e154 m), as every spring's initial length must be, since
+/// the energy `½ k l ε²` and the solver square lengths and strains.
+pub fn is_rest_length(length: f64) -> bool {
+    let square = length * length;
+    length > 0.0 && square.is_finite() && square >= f64::MIN_POSITIVE
+}
+
 fn build_spring(
     spring: usize,
     (i, j, stiffness): (usize, usize, f64),

@@ -69,20 +69,40 @@ pub fn equilibrium(
     start: &[f64],
     damped_iterations: usize,
 ) -> Result<Equilibrium, String> {
+    equilibrium_under(network, run, start, None, damped_iterations)
+}
+
+/// [`equilibrium`] under nodal loads `load` besides gravity (N, all DOFs), with the
+/// prescribed DOFs where `start` has them; its potential energy counts the loads'
+/// potential `−f·x` too ([`analysis::equilibrium_under`]).
+pub fn equilibrium_under(
+    network: &Network,
+    run: NewtonSettings,
+    start: &[f64],
+    load: Option<&[f64]>,
+    damped_iterations: usize,
+) -> Result<Equilibrium, String> {
     let gravity_pulls = network.gravity().iter().any(|g| *g != 0.0);
     if gravity_pulls && network.fixed_nodes().iter().all(|fixed| !fixed) {
         return Err("no node is fixed, so the network falls forever: no equilibrium".into());
     }
     let plain = settings(network, run, PLAIN_ITERATIONS);
     if let Ok(mut solver) = NewtonSolver::try_new(network, plain) {
-        let potential = IncrementalPotential::new(network, start, 0.0);
+        let potential = IncrementalPotential {
+            load,
+            ..IncrementalPotential::new(network, start, 0.0)
+        };
         let mut positions = start.to_vec();
         // A failure here (a singular start, too few iterations) leaves it to the damped
         // solve.
         match solver.solve(&potential, &mut positions) {
             Ok(report) => {
-                let potential_energy =
+                let mut potential_energy =
                     elastic_energy(network, &positions) + gravity_energy(network, &positions);
+                if let Some(load) = load {
+                    potential_energy -=
+                        load.iter().zip(&positions).map(|(f, x)| f * x).sum::<f64>();
+                }
                 return Ok(Equilibrium {
                     positions,
                     residual_norm: report.residual_norm,
@@ -97,18 +117,17 @@ pub fn equilibrium(
         }
     }
     crate::interrupt::check().map_err(|stop| stop.to_string())?;
-    analysis::equilibrium(network, settings(network, run, damped_iterations), start).map_err(
-        |error| match error {
-            EquilibriumError::Newton(NewtonError::MaxIterations {
-                iterations,
-                residual_norm,
-                tolerance,
-            }) => format!(
-                "{} left a residual of {residual_norm:.3e} N, above the tolerance \
+    let settings = settings(network, run, damped_iterations);
+    analysis::equilibrium_under(network, settings, start, load).map_err(|error| match error {
+        EquilibriumError::Newton(NewtonError::MaxIterations {
+            iterations,
+            residual_norm,
+            tolerance,
+        }) => format!(
+            "{} left a residual of {residual_norm:.3e} N, above the tolerance \
                  {tolerance:.3e} N",
-                crate::plural::count(iterations, "Newton iteration")
-            ),
-            other => other.to_string(),
-        },
-    )
+            crate::plural::count(iterations, "Newton iteration")
+        ),
+        other => other.to_string(),
+    })
 }

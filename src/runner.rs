@@ -268,9 +268,12 @@ impl<'a> RunSetup<'a> {
                 use crate::solve::NewtonError;
                 let likely_cause = match &error {
                     EquilibriumError::Newton(NewtonError::Interrupted) => None,
-                    EquilibriumError::Newton(newton) => {
-                        Some(crate::solve::newton::likely_static_cause(newton, &network))
-                    }
+                    EquilibriumError::Newton(newton) => Some(static_cause(
+                        newton,
+                        &network,
+                        schedule.broken().len(),
+                        scenario.break_strain,
+                    )),
                     EquilibriumError::Setup(_) => None,
                 };
                 summary.status = match likely_cause {
@@ -362,8 +365,10 @@ impl<'a> RunSetup<'a> {
                 &last.positions,
             ));
         }
-        // The network as it was at t = 0: the stability check, the reference and the
-        // caller see that one.
+        // The reference of a driven run is the network's as it is at the end.
+        let driven = EnergyReference::is_driven(&network, &schedule);
+        let reference = reference.settle(&network, scenario, &outcome, driven);
+        // The network as it was at t = 0: the stability check and the caller see that one.
         schedule.rewind(&mut network);
         if scenario.method().is_explicit() && !crate::interrupt::requested() {
             summary.stability_limit = analysis::bounded_spectrum::explicit_check(
@@ -372,9 +377,13 @@ impl<'a> RunSetup<'a> {
                 grid.dt(),
             );
         }
-        let reference = reference.settle(&network, scenario, &outcome);
         if let Some(history) = energies {
-            summary.record_energy(&history, reference.start_energy, reference.equilibrium);
+            summary.record_energy(
+                &history,
+                reference.start_energy,
+                reference.equilibrium,
+                reference.at_end,
+            );
         }
         finish(
             network,
@@ -383,6 +392,51 @@ impl<'a> RunSetup<'a> {
             outcome.error.map(Failure::from),
             out_dir,
         )
+    }
+}
+
+/// Why a static solve failed: with springs broken at an equilibrium, the parts they tore
+/// off (held by nothing, so no equilibrium exists) or the network they left; else
+/// [`likely_static_cause`](crate::solve::newton::likely_static_cause).
+fn static_cause(
+    error: &crate::solve::NewtonError,
+    network: &Network,
+    broken: usize,
+    break_strain: Option<f64>,
+) -> String {
+    let (Some(break_strain), true) = (break_strain, broken > 0) else {
+        return crate::solve::newton::likely_static_cause(error, network);
+    };
+    let springs = crate::plural::count(broken, "spring");
+    let torn = crate::physics::fracture::torn_off_nodes(network);
+    match torn.len() {
+        0 => format!(
+            "{springs} broke past break_strain = {break_strain:?} at the equilibrium of the \
+             springs before {}; in the network they left, {}",
+            if broken == 1 { "it" } else { "them" },
+            crate::solve::newton::likely_static_cause(error, network)
+        ),
+        n => {
+            let shown: Vec<String> = torn.iter().take(8).map(ToString::to_string).collect();
+            let more = if n > 8 { ", …" } else { "" };
+            format!(
+                "{springs} broke past break_strain = {break_strain:?} at the equilibrium, and \
+                 that tore {} ({}{more}) off every support: a torn network has no static \
+                 equilibrium; raise break_strain, or watch it tear with a time method (e.g. \
+                 --method implicit-euler)",
+                crate::plural::count(n, "node"),
+                shown.join(", ")
+            )
+        }
+    }
+}
+
+/// `a`, `a and b`, `a, b and c`; `nothing` for none.
+fn list(items: &[String]) -> String {
+    match items {
+        [] => "nothing".into(),
+        [one] => one.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
     }
 }
 
@@ -499,6 +553,15 @@ fn check_output_nodes(scenario: &Scenario, network: &Network) -> Result<(), Inpu
 /// The energy a run is measured against: the total at t = 0 and the static equilibrium,
 /// first tried from the initial positions, then, if that failed, from the run's last state
 /// ([`reference::equilibrium`]). Shared with [`crate::session`].
+///
+/// A *driven* run (loads, moving supports, actuators, or springs that broke) ends in
+/// another network than it started with: its reference is the equilibrium of the network
+/// as it is at the end (the loads and supports at the last time, the rest lengths then,
+/// the broken springs broken), reached from the last state ([`Self::settle`]). Its
+/// [`Equilibrium::potential_energy`] is then `E(x_eq) − f·(x_eq − x_end)`: the energy the
+/// network would hold at rest there, credited with the work the end's loads `f` would do
+/// on the way from the last state to it, so that the energy left above it,
+/// `E_end − E_ref`, is what the method could still lose (≥ 0 at a minimum).
 #[derive(Clone)]
 pub(crate) struct EnergyReference {
     pub(crate) start_energy: f64,
@@ -506,6 +569,8 @@ pub(crate) struct EnergyReference {
     pub(crate) ceiling: f64,
     /// `None` when `[output] energy = false`.
     pub(crate) equilibrium: Option<Result<Equilibrium, String>>,
+    /// Whether `equilibrium` is the end's (a driven run, after [`Self::settle`]).
+    pub(crate) at_end: bool,
 }
 
 impl EnergyReference {
@@ -541,17 +606,36 @@ impl EnergyReference {
             start_energy,
             ceiling: start_energy + DIVERGENCE_FACTOR * scale,
             equilibrium,
+            at_end: false,
         }
     }
 
-    /// After the run: retries a failed equilibrium from the last state.
+    /// Whether a run of `network` with `schedule` (after it) is driven: loads, moving
+    /// supports, actuators, or springs that broke.
+    pub(crate) fn is_driven(network: &Network, schedule: &SpringSchedule) -> bool {
+        let loading = network.loading();
+        loading.has_loads()
+            || loading.has_moving()
+            || schedule.is_actuated()
+            || !schedule.broken().is_empty()
+    }
+
+    /// After the run, with `network` as it is at its end: a driven run
+    /// ([`Self::is_driven`]) takes the end's equilibrium as its reference; another retries
+    /// a failed equilibrium from the last state.
     pub(crate) fn settle(
         mut self,
         network: &Network,
         scenario: &Scenario,
         outcome: &RunOutcome,
+        driven: bool,
     ) -> Self {
         if crate::interrupt::requested() {
+            return self;
+        }
+        if driven && self.equilibrium.is_some() {
+            self.equilibrium = Some(end_equilibrium(network, scenario, &outcome.final_state));
+            self.at_end = true;
             return self;
         }
         if let Some(Err(first_try)) = &self.equilibrium {
@@ -568,6 +652,39 @@ impl EnergyReference {
         }
         self
     }
+}
+
+/// The reference of a driven run: the equilibrium of `network` as it is at the end of
+/// the run, under the loads of the last time, reached from the last state `last` (whose
+/// prescribed DOFs are at their last place), its potential energy credited with the
+/// loads' work from `last` to it (see [`EnergyReference`]).
+fn end_equilibrium(
+    network: &Network,
+    scenario: &Scenario,
+    last: &State,
+) -> Result<Equilibrium, String> {
+    let loading = network.loading();
+    let load = loading.has_loads().then(|| {
+        let mut load = vec![0.0; network.dof_count()];
+        loading.load_into(network.dim(), When::At(last.time), &mut load);
+        load
+    });
+    let mut equilibrium = reference::equilibrium_under(
+        network,
+        scenario.newton(),
+        &last.positions,
+        load.as_deref(),
+        reference::QUICK_ITERATIONS,
+    )?;
+    // Π(x_eq) = E(x_eq) − f·x_eq; the credited energy is E(x_eq) − f·(x_eq − x_end).
+    if let Some(load) = &load {
+        equilibrium.potential_energy += load
+            .iter()
+            .zip(&last.positions)
+            .map(|(f, x)| f * x)
+            .sum::<f64>();
+    }
+    Ok(equilibrium)
 }
 
 /// The frame, energy, VTK and broken-spring writers of a run, created or (with
@@ -903,26 +1020,51 @@ impl std::fmt::Display for ScenarioRun {
         if let Some(limit) = &s.stability_limit {
             writeln!(f, "  explicit stability limit at t = 0: {limit}")?;
         }
-        if let (Some(lost), Some(drift)) = (s.energy_lost_fraction, s.energy_drift) {
-            writeln!(
-                f,
-                "  energy: lost {:.2} % of the {:.6} J available above equilibrium; drift \
-                 {:+.3e}",
-                100.0 * lost,
-                s.energy
-                    .as_ref()
-                    .and_then(|e| e.available)
-                    .unwrap_or(f64::NAN),
-                drift
-            )?;
-        }
-        if let (None, Some(drift), Some(e)) = (s.energy_lost_fraction, s.energy_drift, &s.energy) {
-            if let (Some(external), Some(supports)) = (e.external, e.supports) {
+        let finite = |x: Option<f64>| x.filter(|x| x.is_finite());
+        let shown = match (
+            finite(s.energy_lost_fraction),
+            finite(s.energy_drift),
+            &s.energy,
+        ) {
+            (Some(lost), Some(drift), Some(e)) => {
+                let above = match e.reference_at_end {
+                    true => "above the equilibrium at the end",
+                    false => "above equilibrium",
+                };
                 writeln!(
                     f,
-                    "  energy: loads did {external:.6} J, moving supports {supports:.6} J; \
-                     balance drift {drift:+.3e}"
+                    "  energy: lost {:.2} % of the {:.6} J available {above}; drift {drift:+.3e}",
+                    100.0 * lost,
+                    e.available.unwrap_or(f64::NAN),
                 )?;
+                true
+            }
+            _ => false,
+        };
+        if let (Some(drift), Some(e)) = (finite(s.energy_drift), &s.energy) {
+            let inputs: Vec<String> = [
+                ("loads", e.external),
+                ("moving supports", e.supports),
+                ("actuators", e.actuation),
+            ]
+            .into_iter()
+            .filter_map(|(what, work)| {
+                work.filter(|w| *w != 0.0)
+                    .map(|w| format!("{what} {w:.6} J"))
+            })
+            .collect();
+            let mut parts = Vec::new();
+            if !inputs.is_empty() {
+                parts.push(format!("work done by {}", list(&inputs)));
+            }
+            if let Some(j) = e.fracture.filter(|j| *j != 0.0) {
+                parts.push(format!("broken springs took {j:.6} J"));
+            }
+            if !shown && !parts.is_empty() {
+                parts.push(format!("balance drift {drift:+.3e}"));
+            }
+            if !parts.is_empty() {
+                writeln!(f, "  energy: {}", parts.join("; "))?;
             }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {

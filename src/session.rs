@@ -272,12 +272,18 @@ impl Session {
                 self.dt(),
             );
         }
+        let driven = EnergyReference::is_driven(&self.network, &self.schedule);
         let reference =
             self.reference
                 .clone()
-                .settle(&self.network, &self.scenario, &outcome.outcome);
+                .settle(&self.network, &self.scenario, &outcome.outcome, driven);
         if let Some(history) = history {
-            summary.record_energy(&history, reference.start_energy, reference.equilibrium);
+            summary.record_energy(
+                &history,
+                reference.start_energy,
+                reference.equilibrium,
+                reference.at_end,
+            );
         }
         Ok(SessionRun {
             frames,

@@ -242,7 +242,8 @@ impl fmt::Display for Divergence {
             DivergenceCause::Energy { energy, ceiling } => write!(
                 f,
                 "the total energy rose to {energy:.4e} J, above the divergence ceiling \
-                 {ceiling:.4e} J (its start plus {DIVERGENCE_FACTOR}× the energy available)"
+                 {ceiling:.4e} J (its start plus {DIVERGENCE_FACTOR}× the energy available \
+                 and the work done)"
             )?,
         }
         write!(f, ". dt = {} s", self.dt)?;
@@ -641,6 +642,14 @@ fn run_steps(
                     - state.actuation
                     // So is what the loads and the moving supports put in.
                     - (state.load_work + state.support_work);
+                // The balance may stray in proportion to the work done, too: a run that
+                // starts at rest with no gravity has a ceiling of 0 J before it (plus 0 for
+                // a run that does no work: the same ceiling, to the bit).
+                let ceiling = ceiling
+                    + DIVERGENCE_FACTOR
+                        * (state.actuation.abs()
+                            + state.load_work.abs()
+                            + state.support_work.abs());
                 if energy > ceiling || energy.is_nan() {
                     if !kept {
                         let _ = tally.keep(sink, springs, k, state);

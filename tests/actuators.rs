@@ -4,7 +4,8 @@
 
 mod common;
 
-use springnet::io::{load_network, scenario::Scenario};
+use common::case::{assert_mentions, Case};
+use springnet::io::scenario::Scenario;
 use springnet::runner::run_scenario;
 use std::f64::consts::TAU;
 
@@ -167,30 +168,10 @@ fn implicit_euler_loses_energy_but_books_the_actuators_work() {
 }
 
 fn error_of(name: &str, springs: &str, extra: &str) -> String {
-    let path = common::write_case(
-        name,
-        "0, 0\n1, 0\n2, 0\n",
-        springs,
-        extra,
-        "dt = 0.1\nend = 1.0",
-    );
-    let result = Scenario::from_file(&path).and_then(|s| {
-        let mut network = load_network(&s)?;
-        springnet::io::spring_schedule(&s, &mut network)
-    });
-    match result {
-        Ok(_) => panic!("{name}: expected an error"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn assert_mentions(message: &str, parts: &[&str]) {
-    for part in parts {
-        assert!(
-            message.contains(part),
-            "`{message}` should mention `{part}`"
-        );
-    }
+    Case::new(name, "0, 0\n1, 0\n2, 0\n", springs)
+        .toml(extra)
+        .time("dt = 0.1\nend = 1.0")
+        .load_error()
 }
 
 #[test]
@@ -266,4 +247,57 @@ fn an_actuated_sheet_resumes_byte_identically_after_sigint() {
             &["trajectory.csv", "velocity.csv", "energy.csv"],
         );
     }
+}
+
+#[test]
+fn a_run_with_actuators_and_no_energy_figures_is_told_before_it_starts_that_it_cannot_resume() {
+    // `--resume` needs the actuators' work so far, which only energy.csv keeps: the run
+    // (and `check`) say so at the start, naming the flag or the key, not only at resume.
+    let path = Case::new(
+        "act-no-energy",
+        "0, 0\n1, 0\n2, 0\n",
+        "0, 1, 10\n1, 2, 10\n",
+    )
+    .toml("fixed = [0]\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0")
+    .write();
+    let out = common::fresh_dir("act-no-energy-out");
+    let run = common::springnet(&[
+        "run",
+        common::s(&path),
+        "--no-plots",
+        "--no-energy",
+        "--quiet",
+        "--out",
+        common::s(&out),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert_mentions(
+        &stderr,
+        &[
+            "warning:",
+            "`--no-energy`",
+            "`--resume` of this run will be refused",
+        ],
+    );
+    let file = Case::new(
+        "act-no-energy-file",
+        "0, 0\n1, 0\n2, 0\n",
+        "0, 1, 10\n1, 2, 10\n",
+    )
+    .toml(
+        "fixed = [0]\n[output]\nenergy = false\n\
+             [[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0",
+    )
+    .write();
+    let check = common::springnet(&["check", common::s(&file)]);
+    let stderr = String::from_utf8_lossy(&check.stderr);
+    assert!(check.status.success(), "{stderr}");
+    assert_mentions(&stderr, &["`output.energy`", "will be refused"]);
+    // With the energy figures on: no such warning.
+    let plain = Case::new("act-energy", "0, 0\n1, 0\n2, 0\n", "0, 1, 10\n1, 2, 10\n")
+        .toml("fixed = [0]\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0")
+        .write();
+    let check = common::springnet(&["check", common::s(&plain)]);
+    assert!(!String::from_utf8_lossy(&check.stderr).contains("will be refused"));
 }

@@ -199,24 +199,76 @@ fn a_tearing_actuated_sheet_resumes_byte_identically_after_sigint() {
 }
 
 #[test]
-fn the_notched_sheet_example_tears_from_its_notch() {
-    // examples/notched-sheet: the first spring to break is at the notch's tip (node 8 of
-    // row 7, x = 0.9 m: the notch cuts the springs between rows 7 and 8 left of it),
-    // where the pulled sheet's strain concentrates; none of the pull springs breaks.
+fn the_notched_sheet_example_tears_from_its_notch_and_the_grip_force_drops() {
+    // examples/notched-sheet, through the binary: its bottom row is a grip pulled down at
+    // 0.1 m/s (a [[motion]]). The first spring to break is at the notch's tip (node 9 of
+    // row 7, x = 0.9 m, y = -0.7 m: the notch cuts the springs between rows 7 and 8 left
+    // of it), where the strain concentrates. The force on the grip first grows as the
+    // sheet's stiffness times the pull (linear elasticity, before any break: F ∝ v t),
+    // then drops as the sheet tears: at the end it is below a tenth of its peak.
     let path = common::example("notched-sheet").join("scenario.toml");
-    let mut scenario = Scenario::from_file(&path).unwrap();
-    scenario.output.plots = false;
-    let out = common::fresh_dir("frac-notched-example");
-    let run = run_scenario(&scenario, &out).unwrap();
-    assert!(run.error.is_none(), "{:?}", run.error);
-    let broken = run.summary.broken.as_ref().unwrap();
+    let (out, output) = common::run_ok(
+        "frac-notched-example",
+        &[common::s(&path), "--no-plots", "--quiet"],
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    // The energy figures, measured against the torn sheet's equilibrium at the end.
+    assert!(
+        stdout.contains("energy: lost ") && stdout.contains("above the equilibrium at the end"),
+        "{stdout}"
+    );
+    let summary = common::summary(&out);
+    let lost = summary["energy_lost_fraction"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&lost), "{lost}");
+    assert_eq!(summary["energy"]["reference_at_end"], true);
+    let broken = summary["broken"].as_array().unwrap();
     assert!(broken.len() > 30, "{}", broken.len());
-    let network = &run.network;
+    let network =
+        springnet::io::load_network(&springnet::io::scenario::Scenario::from_file(&path).unwrap())
+            .unwrap();
     let x = network.initial_positions();
-    let first = network.springs()[broken[0].spring];
+    let first = network.springs()[broken[0]["spring"].as_u64().unwrap() as usize];
     let tip = |n: usize| ((x[2 * n] - 0.9).abs() < 0.11) && ((x[2 * n + 1] + 0.75).abs() < 0.11);
     assert!(tip(first.i) || tip(first.j), "first break {:?}", broken[0]);
-    assert!(broken
+    // The total vertical reaction on the grip (nodes 450–479), from reactions.csv.
+    let (header, rows) = common::read_csv(&out.join("reactions.csv"));
+    let grip: Vec<usize> = (1..header.len())
+        .filter(|&c| {
+            header[c]
+                .strip_prefix("ry")
+                .is_some_and(|n| n.parse::<usize>().unwrap() >= 450)
+        })
+        .collect();
+    assert_eq!(grip.len(), 30);
+    let pull: Vec<(f64, f64)> = rows
         .iter()
-        .all(|b| network.springs()[b.spring].stiffness == 1000.0));
+        .map(|r| (r[0], -grip.iter().map(|&c| r[c]).sum::<f64>()))
+        .collect();
+    let first_break = broken[0]["t"].as_f64().unwrap();
+    let (t_peak, peak) = pull
+        .iter()
+        .copied()
+        .fold((0.0, 0.0), |a, b| match b.1 > a.1 {
+            true => b,
+            false => a,
+        });
+    assert!(peak > 500.0, "peak {peak} N at {t_peak} s");
+    // Before the first break the force grows in proportion to the pull.
+    let early: Vec<(f64, f64)> = pull
+        .iter()
+        .copied()
+        .filter(|(t, _)| *t > 0.05 && *t < 0.9 * first_break)
+        .collect();
+    let slope = early[0].1 / early[0].0;
+    for (t, f) in &early {
+        assert!(
+            (f / (slope * t) - 1.0).abs() < 0.05,
+            "{f} N at {t} s, slope {slope}"
+        );
+    }
+    let last = pull.last().unwrap().1;
+    assert!(
+        last.abs() < 0.1 * peak,
+        "{last} N at the end, peak {peak} N"
+    );
 }

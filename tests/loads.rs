@@ -4,40 +4,8 @@
 
 mod common;
 
-use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
-use springnet::io::{load_network, scenario::Scenario};
-use std::path::{Path, PathBuf};
-
-/// Runs `scenario` into a fresh folder `name`, insisting on success; the folder.
-fn run(name: &str, scenario: &Path, extra: &[&str]) -> PathBuf {
-    let out = fresh_dir(name);
-    let mut args = vec!["run", s(scenario), "--no-plots", "--out", s(&out)];
-    args.extend_from_slice(extra);
-    common::ok(springnet(&args));
-    out
-}
-
-/// `summary.json`'s static equilibrium positions, flat.
-fn equilibrium(out: &Path) -> Vec<f64> {
-    summary(out)["equilibrium"]["positions"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|p| p.as_array().unwrap().iter().map(|c| c.as_f64().unwrap()))
-        .collect()
-}
-
-/// The reaction along `dof` ("x", "y", "z") of `node` in `summary.json`.
-fn reaction(out: &Path, node: u64, dof: &str) -> f64 {
-    summary(out)["reactions"]["forces"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["node"] == node && r["dof"] == dof)
-        .unwrap_or_else(|| panic!("no reaction {dof}{node}"))["force"]
-        .as_f64()
-        .unwrap()
-}
+use common::case::{assert_mentions, equilibrium, reaction, run, Case};
+use common::{read_csv, summary, write_case};
 
 /// A point load `F` on the free end of one spring (k = 10 N, l = 1 m): the force in the
 /// spring is `k ε` (the brief's convention, Hooke's law), so equilibrium is `ε = F/k`,
@@ -309,37 +277,16 @@ fn reactions_and_external_forces_are_the_rate_of_change_of_momentum() {
     }
 }
 
-/// Loads an input case expecting failure; the message.
-fn error_of(path: &Path) -> String {
-    match Scenario::from_file(path).and_then(|s| load_network(&s)) {
-        Ok(_) => panic!("{}: expected an error", path.display()),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn assert_mentions(message: &str, parts: &[&str]) {
-    for part in parts {
-        assert!(
-            message.contains(part),
-            "`{message}` should mention `{part}`"
-        );
-    }
-}
-
 /// A case with two nodes on one spring, and `load` as its `[[load]]` table (and
 /// `table`'s contents as `load.csv`, if any).
 fn load_error(name: &str, load: &str, table: Option<&str>) -> String {
-    let path = write_case(
-        name,
-        "0 0\n1 0\n",
-        "0 1 10\n",
-        &format!("fixed = [0]\n[[load]]\n{load}"),
-        "dt = 0.1\nend = 1",
-    );
-    if let Some(rows) = table {
-        std::fs::write(path.parent().unwrap().join("load.csv"), rows).unwrap();
+    let case =
+        Case::new(name, "0 0\n1 0\n", "0 1 10\n").toml(&format!("fixed = [0]\n[[load]]\n{load}"));
+    match table {
+        Some(rows) => case.file("load.csv", rows),
+        None => case,
     }
-    error_of(&path)
+    .load_error()
 }
 
 #[test]
@@ -436,5 +383,42 @@ fn a_bad_force_ramp_or_pair_of_keys_names_the_key() {
         ),
     ] {
         assert_mentions(&load_error(name, load, None), parts);
+    }
+}
+
+/// The energy figures of a loaded run are measured against the equilibrium at the end
+/// (docs/loads.md). One spring (k = 10 N, l = 1 m) and 1 kg, no gravity, pulled from rest
+/// by a constant F = 2 N: the conserved energy is K + E − F x, so the energy available
+/// above the loaded equilibrium (ε = F/k, E = ½ k l ε²) is
+/// `F·(x_eq − x₀) − ½ k l ε² = F² l / (2k) = 0.2 J`, whatever the last state is.
+/// Newmark (average acceleration) conserves the energy of this linear spring, so it
+/// loses none of it; implicit Euler damps the oscillation (ω Δt = 0.32) away over 400
+/// steps, so it loses nearly all.
+#[test]
+fn a_loaded_runs_energy_is_measured_against_the_loaded_equilibrium_at_the_end() {
+    let (f, k, l) = (2.0, 10.0, 1.0);
+    let available = f * f * l / (2.0 * k);
+    for (method, dt, lost_range) in [
+        ("newmark", "0.01", -1e-9..1e-9),
+        ("implicit-euler", "0.1", 0.999..1.0 + 1e-9),
+    ] {
+        let path = Case::new(&format!("load-energy-{method}"), "0 0\n1 0\n", "0 1 10\n")
+            .toml(&format!(
+                "fixed = [0]\nmass = 1.0\ngravity = [0.0, 0.0]\n\
+                 [integrator]\nmethod = \"{method}\"\n[[load]]\nnodes = [1]\nforce = [{f}, 0.0]"
+            ))
+            .time(&format!("dt = {dt}\nend = 40.0"))
+            .write();
+        let out = run(&format!("load-energy-{method}-out"), &path, &["--quiet"]);
+        let s = summary(&out);
+        let energy = &s["energy"];
+        assert_eq!(energy["reference_at_end"], true, "{method}");
+        let got = energy["available"].as_f64().unwrap();
+        assert!(
+            (got / available - 1.0).abs() < 1e-9,
+            "{method}: available {got} J, closed form {available} J"
+        );
+        let lost = s["energy_lost_fraction"].as_f64().unwrap();
+        assert!(lost_range.contains(&lost), "{method}: lost {lost}");
     }
 }

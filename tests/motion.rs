@@ -5,18 +5,10 @@
 
 mod common;
 
+use common::case::{assert_mentions, run, Case};
 use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
 use springnet::io::{load_network, scenario::Scenario};
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-
-fn run(name: &str, scenario: &Path, extra: &[&str]) -> PathBuf {
-    let out = fresh_dir(name);
-    let mut args = vec!["run", s(scenario), "--no-plots", "--out", s(&out)];
-    args.extend_from_slice(extra);
-    common::ok(springnet(&args));
-    out
-}
 
 const CHAIN_NODES: &str = "0 0\n1 0\n2 0\n3 0\n4 0\n";
 const CHAIN_SPRINGS: &str = "0 1 10\n1 2 10\n2 3 10\n3 4 10\n";
@@ -236,29 +228,14 @@ fn fixed_is_shorthand_for_a_holding_motion() {
     assert_eq!(summary(&a).get("reactions"), None);
 }
 
-fn error_of(path: &Path) -> String {
-    match Scenario::from_file(path).and_then(|s| load_network(&s)) {
-        Ok(_) => panic!("{}: expected an error", path.display()),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn assert_mentions(message: &str, parts: &[&str]) {
-    for part in parts {
-        assert!(
-            message.contains(part),
-            "`{message}` should mention `{part}`"
-        );
-    }
-}
-
 /// The chain with `extra` scenario lines (and `table` as `pull.csv`).
 fn motion_error(name: &str, extra: &str, table: Option<&str>) -> String {
-    let path = write_case(name, CHAIN_NODES, CHAIN_SPRINGS, extra, "dt = 0.1\nend = 1");
-    if let Some(rows) = table {
-        std::fs::write(path.parent().unwrap().join("pull.csv"), rows).unwrap();
+    let case = Case::new(name, CHAIN_NODES, CHAIN_SPRINGS).toml(extra);
+    match table {
+        Some(rows) => case.file("pull.csv", rows),
+        None => case,
     }
-    error_of(&path)
+    .load_error()
 }
 
 #[test]

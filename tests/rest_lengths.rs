@@ -4,25 +4,15 @@
 
 mod common;
 
-use springnet::io::{load_network, scenario::Scenario};
+use common::case::{assert_mentions, Case};
+use springnet::io::scenario::Scenario;
 use springnet::runner::run_scenario;
 
 /// Loads the scenario of `nodes`/`springs` (TOML `extra`), expecting failure: the message.
 fn error_of(name: &str, nodes: &str, springs: &str) -> String {
-    let path = common::write_case(name, nodes, springs, "", "dt = 0.1\nend = 1.0");
-    match Scenario::from_file(&path).and_then(|s| load_network(&s)) {
-        Ok(_) => panic!("{name}: expected an error"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn assert_mentions(message: &str, parts: &[&str]) {
-    for part in parts {
-        assert!(
-            message.contains(part),
-            "`{message}` should mention `{part}`"
-        );
-    }
+    Case::new(name, nodes, springs)
+        .time("dt = 0.1\nend = 1.0")
+        .load_error()
 }
 
 /// The static equilibrium's positions of a scenario (flat).
@@ -163,10 +153,7 @@ fn mixed_3_and_4_column_springs_are_an_error_with_file_and_line() {
 fn a_rest_length_that_is_not_positive_and_finite_is_an_error_with_file_and_line() {
     let nodes = "0, 0\n1, 0\n2, 0\n";
     let m = error_of("rest-zero", nodes, "0, 1, 10, 1\n1, 2, 20, 0\n");
-    assert_mentions(
-        &m,
-        &["springs.txt:2", "rest length 0", "finite number > 0 (m)"],
-    );
+    assert_mentions(&m, &["springs.txt:2", "rest length 0", "a number > 0 (m)"]);
     let m = error_of("rest-negative", nodes, "0, 1, 10, -1\n1, 2, 20, 1\n");
     assert_mentions(&m, &["springs.txt:1", "rest length -1"]);
     let m = error_of("rest-nan", nodes, "0, 1, 10, nan\n1, 2, 20, 1\n");

@@ -5,9 +5,8 @@
 
 mod common;
 
+use common::case::{self, assert_mentions, Case};
 use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
-use springnet::io::{load_network, scenario::Scenario};
-use std::path::Path;
 use std::process::{Command, Stdio};
 
 const G: f64 = 9.81;
@@ -145,31 +144,10 @@ fn velocity_moves_every_free_node_and_the_flag_equals_the_key() {
 /// Loads a case with a velocities file `rows` (nodes `0 0`, `1 0`, `2 0`), expecting
 /// failure; the message.
 fn velocities_error(name: &str, rows: &str, extra: &str) -> String {
-    let path = write_case(
-        name,
-        "0 0\n1 0\n2 0\n",
-        "0 1 10\n1 2 10\n",
-        &format!("velocities = \"velocities.txt\"\n{extra}"),
-        "dt = 0.1\nend = 1",
-    );
-    std::fs::write(path.parent().unwrap().join("velocities.txt"), rows).unwrap();
-    error_of(&path)
-}
-
-fn error_of(path: &Path) -> String {
-    match Scenario::from_file(path).and_then(|s| load_network(&s)) {
-        Ok(_) => panic!("{}: expected an error", path.display()),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn assert_mentions(message: &str, parts: &[&str]) {
-    for part in parts {
-        assert!(
-            message.contains(part),
-            "`{message}` should mention `{part}`"
-        );
-    }
+    Case::new(name, "0 0\n1 0\n2 0\n", "0 1 10\n1 2 10\n")
+        .toml(&format!("velocities = \"velocities.txt\"\n{extra}"))
+        .file("velocities.txt", rows)
+        .load_error()
 }
 
 #[test]
@@ -223,7 +201,7 @@ fn a_missing_velocities_file_and_both_keys_are_errors() {
         "velocities = \"nowhere.txt\"",
         "dt = 0.1\nend = 1",
     );
-    assert_mentions(&error_of(&path), &["cannot read", "nowhere.txt"]);
+    assert_mentions(&case::load_error(&path), &["cannot read", "nowhere.txt"]);
     let m = velocities_error(
         "velocities-both",
         "0 0\n0 0\n0 0\n",
@@ -258,7 +236,7 @@ fn a_velocity_of_the_wrong_length_or_not_finite_names_the_key() {
             &format!("velocity = {value}"),
             "dt = 0.1\nend = 1",
         );
-        assert_mentions(&error_of(&path), parts);
+        assert_mentions(&case::load_error(&path), parts);
     }
     // And from the command line, the flag is named.
     let path = write_case(

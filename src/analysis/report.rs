@@ -111,18 +111,28 @@ impl InfoReport {
     }
 }
 
+/// `x` with 6 decimals where that reads well (0, or 1e-4 ≤ |x| < 1e9), else in
+/// scientific notation with 6 (a rest length of 1e150 m is not 151 digits).
+fn decimal(x: f64) -> String {
+    match x == 0.0 || (1e-4..1e9).contains(&x.abs()) {
+        true => format!("{x:.6}"),
+        false => format!("{x:.6e}"),
+    }
+}
+
 impl fmt::Display for InfoReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let info = &self.info;
         let spring = |s: Option<(usize, f64)>| match s {
             Some((k, l)) => {
                 let sp = &self.network.springs()[k];
-                format!("{l:.6} m (spring {k}, nodes {}–{})", sp.i, sp.j)
+                format!("{} m (spring {k}, nodes {}–{})", decimal(l), sp.i, sp.j)
             }
             None => "–".into(),
         };
-        let seconds = |t: Option<f64>| t.map_or("–".into(), |t| format!("{t:.6} s"));
-        let frequency = |w: Option<f64>| w.map_or("–".into(), |w| format!("{w:.6} rad/s"));
+        let seconds = |t: Option<f64>| t.map_or("–".into(), |t| format!("{} s", decimal(t)));
+        let frequency =
+            |w: Option<f64>| w.map_or("–".into(), |w| format!("{} rad/s", decimal(w)));
         writeln!(
             f,
             "{}: {}D, {} ({} fixed), {}, {}, total mass {} kg",
@@ -148,10 +158,10 @@ impl fmt::Display for InfoReport {
             writeln!(
                 f,
                 "  rest lengths from the springs file: {} start stretched, {} compressed \
-                 (largest ε = {:.6}, spring {})",
+                 (largest ε = {}, spring {})",
                 springs(p.stretched),
                 springs(p.compressed),
-                p.largest.1,
+                decimal(p.largest.1),
                 p.largest.0
             )?;
         }

@@ -38,9 +38,21 @@ pub fn info(args: &InfoArgs) -> Result<ExitCode> {
 
 pub fn check(args: &CheckArgs) -> Result<ExitCode> {
     let start = std::time::Instant::now();
-    let scenario = Scenario::from_file(&args.scenario)?;
+    let text = springnet::limits::read_text(&args.scenario, springnet::limits::MAX_SCENARIO_BYTES)?;
+    let scenario = Scenario::from_toml(&text, &args.scenario)?;
     springnet::interrupt::enter(springnet::interrupt::Phase::Reading);
-    let loaded = springnet::io::load(&scenario)?;
+    // The data files' errors first, then the settings' (a missing [time], a bad dt):
+    // when both are wrong, both are reported.
+    let settings = scenario.validate();
+    let loaded = match (springnet::io::load(&scenario), settings) {
+        (Ok(loaded), Ok(())) => loaded,
+        (Ok(_), Err(settings)) => return Err(settings.into()),
+        (Err(data), Ok(())) => return Err(data.into()),
+        (Err(data), Err(settings)) => {
+            eprintln!("error: {data}");
+            return Err(settings.into());
+        }
+    };
     let network = &loaded.network;
     springnet::runner::check_settings(&scenario, network)?;
     for warning in &loaded.warnings {

@@ -2,7 +2,7 @@
 //! [`Loading`]: every error names the key (`load[0].force`) or the table file and line.
 
 use super::scenario::{LoadSection, MotionSection, Scenario};
-use super::{open, text, InputError};
+use super::{open_named, text, InputError};
 use crate::integrate::Method;
 use crate::network::{Network, NetworkError};
 use crate::physics::loads::{LoadProfile, Loading, Motion, MotionKind, NodalLoad, TimeTable};
@@ -96,7 +96,9 @@ fn nodal_load(
                 }
             }
         }
-        (None, Some(path), None) => LoadProfile::Table(table(path, dim, "f", "N")?),
+        (None, Some(path), None) => {
+            LoadProfile::Table(table(scenario, &key("table"), path, dim, "f", "N")?)
+        }
     };
     Ok(NodalLoad {
         nodes: load.nodes.clone(),
@@ -166,7 +168,9 @@ fn prescribed_motion(
             }
             MotionKind::Velocity(velocity.clone())
         }
-        (None, Some(path)) => MotionKind::Table(table(path, dim, "d", "m")?),
+        (None, Some(path)) => {
+            MotionKind::Table(table(scenario, &key("table"), path, dim, "d", "m")?)
+        }
     };
     Ok(Motion {
         nodes: motion.nodes.clone(),
@@ -215,10 +219,18 @@ fn vector(
 }
 
 /// Reads the table file `path`: rows `t` and one column per axis (`prefix` + axis).
-fn table(path: &Path, dim: usize, prefix: &str, unit: &str) -> Result<TimeTable, InputError> {
+/// `key` is the scenario key that names it.
+fn table(
+    scenario: &Scenario,
+    key: &str,
+    path: &Path,
+    dim: usize,
+    prefix: &str,
+    unit: &str,
+) -> Result<TimeTable, InputError> {
     let columns: Vec<String> = AXES[..dim].iter().map(|a| format!("{prefix}{a}")).collect();
     let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
-    let file = text::read_table(open(path)?, path, &columns, unit)?;
+    let file = text::read_table(open_named(scenario, key, path)?, path, &columns, unit)?;
     TimeTable::new(file.times, file.values, dim)
         .ok_or_else(|| InputError::file(path, "the rows do not make a table"))
 }

@@ -140,6 +140,17 @@ fn open(path: &Path) -> Result<BufReader<File>, InputError> {
     open_input(path).map(BufReader::new)
 }
 
+/// [`open`] for the file that scenario key `key` names: an unreadable file's error names
+/// the key too.
+fn open_named(scenario: &Scenario, key: &str, path: &Path) -> Result<BufReader<File>, InputError> {
+    open(path).map_err(|error| match error {
+        InputError::Io { path, source } => {
+            scenario.setting_error(key, format!("cannot read `{}`: {source}", path.display()))
+        }
+        other => other,
+    })
+}
+
 /// Opens the input file `path` for reading; refused unless it is a regular file (a
 /// link to one is fine). A FIFO, a device, a socket or a folder would block forever,
 /// never end, or not be text: the error says which it is. The file is opened without
@@ -261,7 +272,71 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     warnings.append(&mut velocity_warnings);
     warnings.extend(springless_nodes(scenario, &network, &node_lines));
     warnings.extend(crate::warnings::structural(&network));
+    warnings.extend(setting_warnings(scenario));
     Ok(LoadedNetwork { network, warnings })
+}
+
+/// Settings that are accepted but probably not meant: initial velocities under the
+/// `static` method (which has no time, so they are ignored), actuators without the energy
+/// figures (such a run cannot be resumed), and an actuator whose period is shorter than
+/// two steps (the steps sample `l(t)` at aliased points).
+fn setting_warnings(scenario: &Scenario) -> Vec<Warning> {
+    let warning = |key: &str, message: String| -> Warning {
+        let location = match scenario.flag_of(key) {
+            Some(flag) => Location::Setting {
+                scenario: None,
+                key: flag.to_string(),
+            },
+            None => Location::Setting {
+                scenario: scenario.origin.clone(),
+                key: key.to_string(),
+            },
+        };
+        InputWarning { location, message }.into()
+    };
+    let mut warnings = Vec::new();
+    if scenario.method() == crate::integrate::Method::Static {
+        let given = [
+            ("velocity", scenario.velocity.is_some()),
+            ("velocities", scenario.velocities.is_some()),
+        ];
+        for (key, _) in given.into_iter().filter(|(_, given)| *given) {
+            warnings.push(warning(
+                key,
+                "ignored: the static method has no time, so no initial velocity; a time \
+                 method (e.g. --method implicit-euler) starts from it"
+                    .into(),
+            ));
+        }
+        return warnings;
+    }
+    if !scenario.actuator.is_empty() && !scenario.output.energy {
+        warnings.push(warning(
+            "output.energy",
+            "off, with [[actuator]] tables: `--resume` of this run will be refused, since \
+             only energy.csv keeps the actuators' work so far (which the divergence check \
+             needs); turn the energy figures on to be able to resume it"
+                .into(),
+        ));
+    }
+    let dt = scenario.dt();
+    for (table, actuator) in scenario.actuator.iter().enumerate() {
+        let f = actuator.frequency;
+        if actuator.amplitude != 0.0 && f * dt > 0.5 {
+            warnings.push(warning(
+                &format!("actuator[{table}].frequency"),
+                format!(
+                    "frequency = {f:?} Hz: its period {:.3e} s is shorter than two steps \
+                     of dt = {dt:?} s, so the steps see l(t) at aliased points and the \
+                     actuators' work means nothing; dt ≤ {:.3e} s (20 steps per period) \
+                     resolves it",
+                    1.0 / f,
+                    1.0 / (20.0 * f)
+                ),
+            ));
+        }
+    }
+    warnings
 }
 
 /// The spring schedule of `scenario` on its loaded `network` (its `[[actuator]]` tables
@@ -434,7 +509,7 @@ fn initial_velocities(
             (velocity.repeat(nodes), None)
         }
         (None, Some(path)) => {
-            let file = text::read_velocities(open(path)?, path)?;
+            let file = text::read_velocities(open_named(scenario, "velocities", path)?, path)?;
             if file.dim != dim {
                 return Err(InputError::at(
                     path,
@@ -518,7 +593,7 @@ fn initial_velocities(
         .map_err(|error| {
             let message = error.to_string();
             match (&error, &lines) {
-                (NetworkError::NonFiniteVelocity { node }, Some((path, lines))) => {
+                (NetworkError::NonFiniteVelocity { node, .. }, Some((path, lines))) => {
                     InputError::at(path, lines[*node], None, message)
                 }
                 _ => scenario.setting_error("velocity", message),

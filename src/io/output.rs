@@ -972,8 +972,10 @@ pub struct Summary {
     /// actuators.
     #[serde(default)]
     pub energy_drift: Option<f64>,
-    /// `(E₀ − E_end + actuation − fracture) / (E₀ − E_eq)`: the share of the available
-    /// energy the run lost by its end (to numerical damping and to damping).
+    /// `(E₀ − E_end + actuation + external + supports − fracture) / available`: the
+    /// share of the available energy ([`EnergySummary::available`]) the run lost by its
+    /// end (to numerical damping and to damping). Absent where loads or moving supports
+    /// did work but no end reference was found.
     #[serde(default)]
     pub energy_lost_fraction: Option<f64>,
     /// The energy figures behind those two.
@@ -1050,10 +1052,19 @@ pub struct EnergySummary {
     /// Held by springs when they broke, by the last frame (runs with `break_strain`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fracture: Option<f64>,
-    /// Potential energy of the static equilibrium reached from the initial positions.
+    /// Potential energy of the static equilibrium reached from the initial positions; of a
+    /// driven run (loads, moving supports, actuators or broken springs:
+    /// `reference_at_end`), of the network as it is at the end, reached from the last
+    /// state, credited with the end's loads' work from there: `E(x_eq) − f·(x_eq −
+    /// x_end)`.
     pub equilibrium: Option<f64>,
-    /// `initial − equilibrium`.
+    /// `initial − equilibrium`; with `reference_at_end`, `initial + actuation +
+    /// external + supports − fracture − equilibrium`: the energy above the end's
+    /// equilibrium that the run started with and was given.
     pub available: Option<f64>,
+    /// Whether `equilibrium` is the end's (a driven run).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reference_at_end: bool,
     /// Largest `|total + dissipated + fracture − actuation − initial| / available` over
     /// the frames.
     pub max_relative_drift: Option<f64>,
@@ -1182,12 +1193,15 @@ impl Summary {
     }
 
     /// Records the energy figures: `history` of the rows written, measured against the
-    /// total at t = 0 (`start_energy`) and the static `equilibrium` (or why there is none).
+    /// total at t = 0 (`start_energy`) and the static `equilibrium` (or why there is none):
+    /// the start's, or with `at_end` the end's of a driven run (see
+    /// [`EnergySummary::equilibrium`]).
     pub fn record_energy(
         &mut self,
         history: &EnergyHistory,
         start_energy: f64,
         equilibrium: Option<Result<Equilibrium, String>>,
+        at_end: bool,
     ) {
         let EnergyHistory {
             first,
@@ -1195,13 +1209,18 @@ impl Summary {
             max_drift,
             ..
         } = *history;
+        // What the actuators, the loads and the moving supports put in, less what broke
+        // away (not lost by the method).
+        let put_in = last.actuation + last.external + last.supports - last.fracture;
         let available = match &equilibrium {
+            // Above the end's equilibrium: what the network started with and was given.
+            Some(Ok(eq)) if at_end => Some(start_energy - eq.potential_energy + put_in),
             Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
             _ => None,
         }
         .filter(|a| *a > 0.0);
         // Loads and moving supports put energy in: the drift is then measured against
-        // that work where it is larger, and "lost" means nothing.
+        // that work where it is larger.
         let work = last.external.abs() + last.supports.abs();
         let scale = match work > 0.0 {
             true => Some(available.map_or(work, |a| a.max(work))),
@@ -1209,11 +1228,13 @@ impl Summary {
         };
         let relative = |x: f64| scale.map(|a| x / a);
         self.energy_drift = relative(last.balance() - first.balance());
-        // What the actuators put in was available too; what broke away was not lost by
-        // the method.
-        self.energy_lost_fraction = match work > 0.0 {
-            true => None,
-            false => relative(first.total() - last.total() + last.actuation - last.fracture),
+        let lost = first.total() - last.total() + put_in;
+        self.energy_lost_fraction = match (at_end, work > 0.0) {
+            (true, _) => available.map(|a| lost / a),
+            // Measured against the start's equilibrium, "lost" means nothing once loads
+            // or supports have done work.
+            (false, true) => None,
+            (false, false) => relative(lost),
         };
         self.energy = Some(EnergySummary {
             initial: first.total(),
@@ -1228,6 +1249,7 @@ impl Summary {
                 _ => None,
             },
             available,
+            reference_at_end: at_end,
             max_relative_drift: relative(max_drift),
             equilibrium_error: match equilibrium {
                 Some(Err(reason)) => Some(reason),

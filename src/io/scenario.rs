@@ -62,7 +62,7 @@ pub struct Scenario {
     /// The springs file.
     pub springs: PathBuf,
     /// Fixed nodes (0-based): every DOF of each is held at its initial position.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::physics::loads::node_indices")]
     pub fixed: Vec<usize>,
     /// The same mass for every node (kg) [default: [`DEFAULT_MASS`]]; not with `masses`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -123,6 +123,7 @@ pub struct Scenario {
 #[serde(deny_unknown_fields)]
 pub struct LoadSection {
     /// The loaded nodes (0-based).
+    #[serde(deserialize_with = "crate::physics::loads::node_indices")]
     pub nodes: Vec<usize>,
     /// The force on each node (N), `[fx, fy]` or `[fx, fy, fz]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -142,6 +143,7 @@ pub struct LoadSection {
 #[serde(deny_unknown_fields)]
 pub struct MotionSection {
     /// The nodes (0-based).
+    #[serde(deserialize_with = "crate::physics::loads::node_indices")]
     pub nodes: Vec<usize>,
     /// Which DOFs are prescribed: any of `x`, `y`, `z`, e.g. `"x"` or `"xz"` [default:
     /// all].
@@ -812,17 +814,6 @@ impl Scenario {
                  file), not both",
             ));
         }
-        let method = scenario.integrator.method;
-        if scenario.time.is_none() && method != Method::Static {
-            return Err(InputError::setting(
-                Some(path),
-                "time",
-                format!(
-                    "missing the [time] table: method `{method}` needs `dt` and `end` (s), \
-                     e.g. [time] dt = 0.01, end = 10"
-                ),
-            ));
-        }
         let base = path.parent().unwrap_or(Path::new(""));
         scenario.nodes = base.join(&scenario.nodes);
         scenario.springs = base.join(&scenario.springs);
@@ -912,7 +903,17 @@ impl Scenario {
     /// `static`), tolerance, iteration limit, Newmark parameters, damping, output stride,
     /// a uniform mass and the drawing keys.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.method() != Method::Static {
+        let method = self.method();
+        if self.time.is_none() && method != Method::Static {
+            return Err(self.setting_error(
+                "time",
+                format!(
+                    "missing the [time] table: method `{method}` needs `dt` and `end` (s), \
+                     e.g. [time] dt = 0.01, end = 10"
+                ),
+            ));
+        }
+        if method != Method::Static {
             self.validate_time()?;
         }
         let IntegratorSection {

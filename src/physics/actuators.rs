@@ -26,6 +26,7 @@ use thiserror::Error;
 #[serde(deny_unknown_fields)]
 pub struct Actuator {
     /// The springs driven (0-based, in springs-file order).
+    #[serde(deserialize_with = "super::loads::spring_indices")]
     pub springs: Vec<usize>,
     /// Relative amplitude `a` of the rest length, `|a| < 1` (dimensionless).
     pub amplitude: f64,
@@ -102,11 +103,13 @@ pub enum ActuatorError {
         /// The number of springs.
         springs: usize,
     },
-    /// A spring driven by two tables (or listed twice).
-    #[error(
-        "spring {spring} is driven twice (also by [[actuator]] table {first}, 0-based): \
-         give each spring one actuator"
-    )]
+    /// A spring driven by two tables (or listed twice in one).
+    #[error("{}", match first == table {
+        true => format!("spring {spring} is listed twice in actuator[{table}].springs: list each \
+                         spring once"),
+        false => format!("spring {spring} is driven twice (also by actuator[{first}], 0-based): \
+                          give each spring one actuator"),
+    })]
     Twice {
         /// The table.
         table: usize,
@@ -115,13 +118,13 @@ pub enum ActuatorError {
         /// The table that drives it first.
         first: usize,
     },
-    /// A driven spring's actuated rest length `l₀ (1 ± a)` leaves the float range: it
-    /// overflows to infinity or underflows to 0 (or a subnormal).
+    /// A driven spring's actuated rest length `l₀ (1 ± a)` leaves the range of rest
+    /// lengths ([`crate::network::is_rest_length`]).
     #[error(
         "spring {spring} has rest length l₀ = {base:e} m, and its actuated rest length \
-         l₀(1±amplitude) = l₀(1±{amplitude}) reaches {extreme:e} m, which leaves the float \
-         range (it overflows to inf or becomes 0): give that spring a rest length nearer \
-         1 m (rescale the units) or a smaller amplitude"
+         l₀(1±amplitude) = l₀(1±{amplitude}) reaches {extreme:e} m, which leaves the range \
+         of rest lengths (about 1.5e-154 to 1.3e154 m, whose squares are normal floats): \
+         give that spring a rest length nearer 1 m (rescale the units) or a smaller amplitude"
     )]
     RestLengthRange {
         /// The table (0-based).
@@ -206,12 +209,12 @@ impl Actuation {
                 }
                 driver[spring] = table;
                 // l(t) = l₀ (1 + a sin …) lies between l₀ (1 − |a|) and l₀ (1 + |a|)
-                // (rounding is monotonic): both must be normal floats, so that every
-                // l(t) is a valid rest length and `apply` cannot fail.
+                // (rounding is monotonic): both must be rest lengths, so that every
+                // l(t) is one and `apply` cannot fail.
                 let base = network.springs()[spring].rest_length;
                 let amplitude = actuator.amplitude.abs();
                 for extreme in [base * (1.0 - amplitude), base * (1.0 + amplitude)] {
-                    if !(extreme.is_finite() && extreme >= f64::MIN_POSITIVE) {
+                    if !crate::network::is_rest_length(extreme) {
                         return Err(ActuatorError::RestLengthRange {
                             table,
                             spring,
@@ -262,7 +265,7 @@ impl Actuation {
                 2 => energy_change::<2>(&s, rest_length, x),
                 _ => energy_change::<3>(&s, rest_length, x),
             };
-            // `new` checked that l₀ (1 ± |a|) are normal floats, so this cannot fail.
+            // `new` checked that l₀ (1 ± |a|) are rest lengths, so this cannot fail.
             let _ = network.set_rest_length(index, rest_length);
         }
         work
@@ -287,7 +290,7 @@ impl Actuation {
     pub fn set_rest_lengths(&self, network: &mut Network, t: f64) {
         for &(index, base, table) in &self.springs {
             let rest_length = base * self.actuators[table].factor(t);
-            // `new` checked that l₀ (1 ± |a|) are normal floats, so this cannot fail.
+            // `new` checked that l₀ (1 ± |a|) are rest lengths, so this cannot fail.
             let _ = network.set_rest_length(index, rest_length);
         }
     }

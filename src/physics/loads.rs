@@ -30,6 +30,74 @@
 use super::spring;
 use crate::network::Network;
 
+/// Deserializes a list of 0-based node indices (`[[load]]`/`[[motion]]` `nodes`): a
+/// negative or fractional entry is refused with what an index is, not serde's
+/// "expected usize".
+pub fn node_indices<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<usize>, D::Error> {
+    d.deserialize_seq(Indices("node index", "0-based, in nodes-file order"))
+}
+
+/// [`node_indices`] for spring indices (`[[actuator]]` `springs`).
+pub fn spring_indices<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<usize>, D::Error> {
+    d.deserialize_seq(Indices("spring index", "0-based, in springs-file order"))
+}
+
+/// A list of indices: what one is called, and how they count.
+#[derive(Clone, Copy)]
+struct Indices(&'static str, &'static str);
+
+impl<'de> serde::de::Visitor<'de> for Indices {
+    type Value = Vec<usize>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "a list of {}es (whole numbers ≥ 0, {})", self.0, self.1)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<usize>, A::Error> {
+        let mut indices = Vec::new();
+        while let Some(index) = seq.next_element_seed(self)? {
+            indices.push(index);
+        }
+        Ok(indices)
+    }
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Indices {
+    type Value = usize;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<usize, D::Error> {
+        d.deserialize_any(Index(self))
+    }
+}
+
+/// One entry of an [`Indices`] list.
+struct Index(Indices);
+
+impl Index {
+    fn refuse<E: serde::de::Error>(&self, value: impl std::fmt::Display) -> E {
+        let Indices(what, counted) = self.0;
+        E::custom(format!(
+            "{value} is not a {what}: give a {what} ≥ 0 (a whole number, {counted})"
+        ))
+    }
+}
+
+impl serde::de::Visitor<'_> for Index {
+    type Value = usize;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "a {} ≥ 0 ({})", self.0 .0, self.0 .1)
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<usize, E> {
+        usize::try_from(v).map_err(|_| self.refuse(v))
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<usize, E> {
+        usize::try_from(v).map_err(|_| self.refuse(v))
+    }
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<usize, E> {
+        Err(self.refuse(v))
+    }
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<usize, E> {
+        Err(self.refuse(format!("{v:?}")))
+    }
+}
+
 /// Rows `t, v₀, v₁, …` (s, then `width` values), strictly increasing in `t`; linear
 /// between rows, held before the first and after the last.
 #[derive(Clone, Debug, PartialEq)]
