@@ -124,7 +124,8 @@ impl Session {
             &scenario.integrator_settings(),
             contact.clone(),
         )?;
-        let reference = EnergyReference::before_run(scenario, &network, &schedule);
+        let reference =
+            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
         let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
         let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;
         Ok(Self {
@@ -396,6 +397,7 @@ fn placeholder() -> State {
         fracture: 0.0,
         load_work: 0.0,
         support_work: 0.0,
+        friction: 0.0,
     }
 }
 
@@ -485,7 +487,7 @@ impl Keeper {
         let Some(columns) = self.energy else {
             return;
         };
-        let e = Energies::of(network, state);
+        let e = Energies::with_contact(network, state, self.contact.as_ref().map(|(c, _)| c));
         for ((_, column), value) in self.frames.energies.iter_mut().zip(columns.values(&e)) {
             column.push(value);
         }

@@ -160,6 +160,10 @@ pub struct State {
     /// Elastic energy the broken springs held when they broke, since `t = 0` (J)
     /// ([`crate::physics::fracture`]).
     pub fracture: f64,
+    /// Work friction with the obstacles took out since `t = 0` (J, ≥ 0): each step's
+    /// friction force dotted with its displacement
+    /// ([`Contact::friction_work`](crate::physics::contact::Contact::friction_work)).
+    pub friction: f64,
 }
 
 impl State {
@@ -174,6 +178,7 @@ impl State {
             support_work: 0.0,
             actuation: 0.0,
             fracture: 0.0,
+            friction: 0.0,
         }
     }
 
@@ -248,10 +253,17 @@ pub trait Integrator {
     /// out of this integrator's previous step; a new integrator needs no reset.
     fn reset(&mut self) {}
 
-    /// The state has just been kept (written out): from here on depend on nothing but it,
-    /// so that a run resumed from this frame repeats this one bit for bit. The implicit
+    /// The state has just been kept (written out) as a checkpoint
+    /// ([`crate::simulate::is_checkpoint`]): from here on depend on nothing but it, so
+    /// that a run resumed from this frame repeats this one bit for bit. The implicit
     /// methods forget their factorisation ([`NewtonSolver::refactorize_next`](crate::solve::NewtonSolver::refactorize_next)).
     fn frame_kept(&mut self) {}
+
+    /// Whether a step depends on more than the state it starts from (a factorisation
+    /// reused from an earlier step): then a run resumes only from a checkpoint.
+    fn carries_history(&self) -> bool {
+        false
+    }
 
     /// The network's spring parameters (rest lengths, stiffnesses) changed since the last
     /// step ([`crate::physics::schedule`]): refresh every packed copy of them, and forget
@@ -260,6 +272,22 @@ pub trait Integrator {
     fn springs_changed(&mut self, network: &Network) {
         let _ = network;
         self.reset();
+    }
+
+    /// From now on (`true`), the steps may leave `state`'s positions and velocities behind
+    /// the integrator's own copy of them, where that saves work, until
+    /// [`Self::sync_state`]; its time and energy totals stay current. A renumbered
+    /// explicit run then writes its state back in the user's numbering only when asked
+    /// (undamped runs only: the damping work is summed in the user's order). `false`,
+    /// every integrator's default, brings each step's state up to date.
+    fn defer_state(&mut self, defer: bool) {
+        let _ = defer;
+    }
+
+    /// Brings `state` up to date with the last step (see [`Self::defer_state`]). Call it
+    /// before reading `state`'s positions or velocities and before replacing them.
+    fn sync_state(&mut self, state: &mut State) {
+        let _ = state;
     }
 
     /// Advances `state` by `dt` (s). On error `state` is left as it was.
