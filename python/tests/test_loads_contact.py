@@ -132,19 +132,20 @@ def test_the_tensile_lattice_reactions_and_work_from_keywords_equal_the_cli(cli,
 
 
 def test_the_notched_sheet_tears_as_in_the_cli(cli, tmp_path):
-    """examples/notched-sheet: actuated pull springs, break_strain 3 %: broken.csv (and
-    summary `broken`), energy.csv's `actuation` and `fracture`, the trajectory. To
-    t = 0.3 s (the example runs to 1 s), by which the crack has started at the notch."""
+    """examples/notched-sheet: a grip pulled by a [[motion]], break_strain 3 %: broken.csv
+    (and summary `broken`), energy.csv's `supports` and `fracture`, reactions.csv, the
+    trajectory. To t = 0.35 s (the example runs to 0.8 s), by which the crack has started
+    at the notch."""
     folder = tmp_path / "notched-sheet"
     shutil.copytree(EXAMPLES / "notched-sheet", folder)
     scenario = folder / "scenario.toml"
     text = scenario.read_text()
-    assert "end = 1.0\n" in text
-    scenario.write_text(text.replace("end = 1.0\n", "end = 0.3\n"))
+    assert "end = 0.8\n" in text
+    scenario.write_text(text.replace("end = 0.8\n", "end = 0.35\n"))
     out = cli(scenario)
     res = sn.run_scenario(scenario)
     assert_frames_equal(res, out)
-    assert {"actuation", "fracture"} <= set(res.energy)
+    assert {"supports", "fracture"} <= set(res.energy)
     header, breaks = table(out, "broken")
     assert header == ["spring", "t", "strain"] == list(res.broken)
     assert len(breaks) > 10
@@ -154,7 +155,8 @@ def test_the_notched_sheet_tears_as_in_the_cli(cli, tmp_path):
     assert np.all(np.abs(res.broken["strain"]) > 0.03)
     summary = json.loads((out / "summary.json").read_text())
     assert res.summary["broken"] == summary["broken"]
-    assert res.reactions == {} and res.contacts == {}
+    assert_table_equals(res.reactions, out, "reactions")
+    assert res.contacts == {}
     written = sn.run_scenario(scenario, out=tmp_path / "sheet")
     assert all(np.array_equal(written.broken[k], res.broken[k]) for k in res.broken)
 
