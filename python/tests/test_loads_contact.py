@@ -69,6 +69,10 @@ def test_a_drop_on_a_floor_with_friction_from_keywords_equals_the_cli(cli):
     assert res.contacts["active0"][-1] > 0
     assert res.contacts["normal0"][-1] == pytest.approx(105 * 0.01 * 9.81, rel=1e-3)
     assert res.contacts["friction0"].max() > 0
+    # energy.csv's `contact` (barrier energy) and `friction` (work friction took out so
+    # far) columns, which the CLI writes with obstacles, reach Python by name.
+    assert list(res.energy)[-2:] == ["contact", "friction"]
+    assert res.energy["friction"][-1] > 0 and np.all(np.diff(res.energy["friction"]) >= 0)
     summary = json.loads((out / "summary.json").read_text())
     for key in ["steps", "frames", "newton_iterations", "final", "warnings"]:
         assert res.summary[key] == summary[key], key

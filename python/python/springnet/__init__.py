@@ -293,7 +293,9 @@ class Result:
 
     - ``energy``: ``energy.csv`` (J): ``kinetic``, ``elastic``, ``gravity``, ``total``,
       then ``dissipated`` (damping), ``external`` and ``supports`` (loads, motions),
-      ``actuation`` (actuators), ``fracture`` (``break_strain``), as the scenario has them;
+      ``actuation`` (actuators), ``fracture`` (``break_strain``), ``contact`` (barrier
+      energy) and ``friction`` (work friction took out) with obstacles, as the scenario
+      has them;
     - ``reactions``: ``reactions.csv`` (N), the reaction at each prescribed DOF
       (``rx0``, ``ry0``, … for node 0), with ``load`` or ``motion``; else ``{}``;
     - ``contacts``: ``contacts.csv``, per obstacle ``k``: ``activek`` (nodes in
