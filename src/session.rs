@@ -226,8 +226,10 @@ impl Session {
     }
 
     /// `steps` more steps of `dt`, through the CLI's time loop (halving failing steps,
-    /// watching for divergence). The state each call ends at counts as a kept frame:
-    /// the implicit methods refactorise after it, so a run resumed there repeats it.
+    /// watching for divergence), keeping every step (`every = 1`): the implicit methods
+    /// factorise afresh at the checkpoints of that grid (every tenth step,
+    /// [`simulate::is_checkpoint`]), as a CLI run with `every = 1` does, so steps taken
+    /// one call at a time give that run's numbers.
     pub fn step(&mut self, steps: usize, hooks: &Hooks<'_>) -> Result<(), SessionError> {
         let end = (self.step + steps) as f64 * self.dt();
         let (advanced, ()) = self.advance(end, 1, hooks, |_| simulate::DiscardFrames, drop)?;
