@@ -259,6 +259,7 @@ fn drawn_run(name: &str, animation: bool) -> PathBuf {
             "--t-end",
             "1e-3",
             "--no-energy",
+            "--svg",
         ],
     );
     if animation {
