@@ -27,11 +27,6 @@ cp "$work/tensegrity/plots/shape_t0.png" docs/tensegrity-t0.png
 "$bin" run examples/notched-sheet/scenario.toml --out "$work/notched" --quiet >/dev/null
 cp "$work/notched/plots/shape_t0.3.png" docs/notched-sheet-t0.3.png
 cp "$work/notched/plots/shape_t1.png" docs/notched-sheet-t1.png
-# The drop (issue 15): the ground drawn in a snapshot and in the animation.
-"$bin" run examples/drop/scenario.toml --out "$work/drop" --quiet --animate >/dev/null
-cp "$work/drop/plots/shape_t0.5.png" docs/drop-shape_t0.5.png
-cp "$work/drop/animation.gif" docs/drop-animation.gif
-ls -la docs
 
 # Contact (docs/contact.md): the drop, the drape and the walker, each with its animation.
 for example in drop drape walker; do
@@ -42,3 +37,4 @@ cp "$work/drop/plots/shape_t0.5.png" docs/drop-shape_t0.5.png
 cp "$work/drop/plots/shape_t3.png" docs/drop-shape_t3.png
 cp "$work/drape/plots/shape_t2.png" docs/drape-shape_t2.png
 cp "$work/walker/plots/shape_t10.png" docs/walker-shape_t10.png
+ls -la docs
