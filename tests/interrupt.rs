@@ -348,9 +348,10 @@ const SHORT_EXPLICIT: [&str; 7] = [
     "--no-energy",
 ];
 
-/// [`SHORT_EXPLICIT`] into `out`, with its plots (and the animation).
+/// [`SHORT_EXPLICIT`] into `out`, with its plots as PNG and SVG (and the animation).
 fn drawn_run(out: &Path, animation: bool) {
     let mut args = run_args(&sheet(250), out, &SHORT_EXPLICIT);
+    args.push("--svg".into());
     if animation {
         args.push("--animate".into());
     }
