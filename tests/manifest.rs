@@ -301,8 +301,12 @@ fn plot_animate_generate_and_compare_are_refused_while_a_run_writes_the_folder()
     ]));
     let out = fresh_dir("manifest-lock").join("out");
     let scenario = dir.join("scenario.toml");
-    let mut child =
-        common::start_and_wait_for_rows(&[s(&scenario), "--t-end", "1000"], &out, 3, Stdio::null());
+    let mut child = common::start_and_wait_for_rows(
+        &[s(&scenario), "--t-end", "1000", "--every", "10"],
+        &out,
+        3,
+        Stdio::null(),
+    );
     let pid = child.id().to_string();
     let b = homework_b_scenario();
     for args in [
