@@ -25,8 +25,8 @@ cp "$work/lattice/plots/force_displacement.png" docs/tensile-lattice-force_displ
 cp "$work/tensegrity/plots/shape_equilibrium.png" docs/tensegrity-equilibrium.png
 cp "$work/tensegrity/plots/shape_t0.png" docs/tensegrity-t0.png
 "$bin" run examples/notched-sheet/scenario.toml --out "$work/notched" --quiet >/dev/null
-cp "$work/notched/plots/shape_t0.3.png" docs/notched-sheet-t0.3.png
-cp "$work/notched/plots/shape_t1.png" docs/notched-sheet-t1.png
+cp "$work/notched/plots/shape_t0.5.png" docs/notched-sheet-t0.5.png
+cp "$work/notched/plots/force_displacement.png" docs/notched-sheet-force_displacement.png
 # The drop (issue 15): the ground drawn in a snapshot and in the animation.
 "$bin" run examples/drop/scenario.toml --out "$work/drop" --quiet --animate >/dev/null
 cp "$work/drop/plots/shape_t0.5.png" docs/drop-shape_t0.5.png
