@@ -105,7 +105,7 @@ const PLOT_COLUMNS: usize = CHART_WIDTH as usize - 104;
 pub(crate) const DENSE_PIXELS: usize = 16;
 
 /// The lower and upper envelopes of `points` (x ascending): its troughs and its peaks,
-/// each joined by a line from the first point, when the points turn more than
+/// each joined by a line from the first point to the last, when the points turn more than
 /// `columns / DENSE_PIXELS` times; `None` when they can be drawn as a line.
 pub(crate) fn envelope(
     points: &[(f64, f64)],
@@ -118,25 +118,53 @@ pub(crate) fn envelope(
         .filter(|p| p.0.is_finite() && p.1.is_finite())
         .collect();
     let &first = finite.first()?;
+    // Turns count only past 1 % of the line's range (rounding wiggles at rest are no
+    // oscillation): `extreme` is the farthest point since the last turn.
+    let (low, high) = finite
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+            (l.min(p.1), h.max(p.1))
+        });
+    let threshold = 0.01 * (high - low);
     let (mut lower, mut upper) = (vec![first], vec![first]);
-    let mut last_sign = 0.0;
-    for k in 1..finite.len() {
-        let d = finite[k].1 - finite[k - 1].1;
-        if d == 0.0 {
-            continue;
+    let mut extreme = first;
+    let mut rising: Option<bool> = None;
+    for &p in &finite[1..] {
+        match rising {
+            None => {
+                if (p.1 - first.1).abs() > threshold {
+                    rising = Some(p.1 > first.1);
+                    extreme = p;
+                }
+            }
+            Some(true) => {
+                if p.1 >= extreme.1 {
+                    extreme = p;
+                } else if extreme.1 - p.1 > threshold {
+                    upper.push(extreme);
+                    rising = Some(false);
+                    extreme = p;
+                }
+            }
+            Some(false) => {
+                if p.1 <= extreme.1 {
+                    extreme = p;
+                } else if p.1 - extreme.1 > threshold {
+                    lower.push(extreme);
+                    rising = Some(true);
+                    extreme = p;
+                }
+            }
         }
-        let sign = d.signum();
-        if last_sign > 0.0 && sign < 0.0 {
-            upper.push(finite[k - 1]);
-        } else if last_sign < 0.0 && sign > 0.0 {
-            lower.push(finite[k - 1]);
-        }
-        last_sign = sign;
     }
     let turns = lower.len() + upper.len() - 2;
     if turns <= columns / DENSE_PIXELS || x.1 <= x.0 {
         return None;
     }
+    // Both edges run to the end of the line.
+    let &last = finite.last()?;
+    lower.push(last);
+    upper.push(last);
     Some((lower, upper))
 }
 
@@ -470,5 +498,38 @@ impl Figure for LineChart {
         let dense: Vec<bool> = envelopes.iter().map(Option::is_some).collect();
         draw_key(&key_area, &self.key(&leaves, &dense), top)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::envelope;
+
+    #[test]
+    fn only_visible_dense_oscillation_is_drawn_as_its_envelope() {
+        let columns = 896;
+        // 200 periods of a unit sine over 100 s: dense; its envelope is ±1.
+        let sine: Vec<(f64, f64)> = (0..=40_000)
+            .map(|k| {
+                let t = k as f64 * 100.0 / 40_000.0;
+                (t, (std::f64::consts::TAU * 2.0 * t).sin())
+            })
+            .collect();
+        let (lower, upper) = envelope(&sine, (0.0, 100.0), columns).expect("dense");
+        assert!(upper[1..upper.len() - 1]
+            .iter()
+            .all(|p| (p.1 - 1.0).abs() < 1e-3));
+        assert!(lower[1..lower.len() - 1]
+            .iter()
+            .all(|p| (p.1 + 1.0).abs() < 1e-3));
+        // A decay to rest with wiggles of 1e-9 at the end: drawn as a line.
+        let settled: Vec<(f64, f64)> = (0..=4_000)
+            .map(|k| {
+                let t = k as f64 * 0.025;
+                let wiggle = if k % 2 == 0 { 1e-9 } else { -1e-9 };
+                (t, (-t).exp() * (3.0 * t).cos() + wiggle)
+            })
+            .collect();
+        assert!(envelope(&settled, (0.0, 100.0), columns).is_none());
     }
 }
