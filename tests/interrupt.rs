@@ -184,10 +184,15 @@ const CASES: [Case; 9] = [
             assert_eq!(record["status"], "interrupted");
             assert_eq!(record["steps"], 0);
             // No step was taken after the signal: the initial frame alone is kept (an
-            // orderly stop), or none (the watchdog ended the process in the solve).
+            // orderly stop), or none (the watchdog ended the process in the solve, after
+            // the header was written or before the file was made).
             let trajectory = out.join("trajectory.csv");
             if trajectory.exists() {
-                assert_eq!(common::lines(&trajectory), 2);
+                let lines = common::lines(&trajectory);
+                assert!(
+                    (1..=2).contains(&lines),
+                    "{lines} lines: a header and at most t = 0"
+                );
             }
         },
     },
