@@ -42,7 +42,16 @@ const SIGNAL_CHECK: Duration = Duration::from_millis(50);
 /// An [`InputError`]; a setting the core locates on the "command line" (a scenario with
 /// no file) came from a keyword argument here, and says so.
 fn input_error(message: impl std::fmt::Display) -> PyErr {
-    InputError::new_err(message.to_string().replace("command line: `", "keyword `"))
+    let mut message = message.to_string().replace("command line: `", "keyword `");
+    for (key, keyword) in [
+        ("time.dt", "dt"),
+        ("time.end", "t_end"),
+        ("integrator.", ""),
+        ("output.", ""),
+    ] {
+        message = message.replace(&format!("keyword `{key}"), &format!("keyword `{keyword}"));
+    }
+    InputError::new_err(message)
 }
 
 fn runner_error(error: RunnerError) -> PyErr {
@@ -59,7 +68,11 @@ fn runner_error(error: RunnerError) -> PyErr {
 /// schema as the TOML file, so every key of the file is a keyword.
 fn scenario_from_json(json: &str) -> PyResult<Scenario> {
     let mut scenario: Scenario = serde_json::from_str(json).map_err(|e| {
-        let mut message = format!("settings: {}", strip_position(&e));
+        let place = serde_json::from_str::<serde_json::Value>(json)
+            .ok()
+            .and_then(|value| culprit(&value, &strip_position(&e)))
+            .map_or("settings".to_string(), |key| format!("keyword `{key}`"));
+        let mut message = format!("{place}: {}", strip_position(&e));
         if message.contains("unknown field") {
             message.push_str(&format!(
                 "; the keys of [integrator] ({}) and [output] ({}) are keywords too",
@@ -74,6 +87,68 @@ fn scenario_from_json(json: &str) -> PyResult<Scenario> {
     }
     scenario.validate().map_err(input_error)?;
     Ok(scenario)
+}
+
+/// The keyword whose value makes the scenario fail to deserialise with `error`
+/// (`dt`, `obstacle[0].normal`): the first entry, depth first, whose removal changes the
+/// error. serde stops at the first bad value, so removing any other entry leaves the
+/// error as it was.
+fn culprit(value: &serde_json::Value, error: &str) -> Option<String> {
+    use serde_json::Value;
+    let error_of = |candidate: &Value| {
+        serde_json::from_value::<Scenario>(candidate.clone())
+            .err()
+            .map(|e| strip_position(&e))
+    };
+    // serde_json words an error from a `Value` as from text, but compare like with like.
+    let error = error_of(value).unwrap_or_else(|| error.to_string());
+    let fails_alike = |candidate: &Value| error_of(candidate).as_deref() == Some(error.as_str());
+    let mut path: Vec<String> = Vec::new();
+    let mut pointer = String::new();
+    loop {
+        let here = value.pointer(&pointer)?;
+        let entries: Vec<(String, String)> = match here {
+            Value::Object(map) => map.keys().map(|k| (k.clone(), k.clone())).collect(),
+            Value::Array(items) if items.iter().any(|i| i.is_object() || i.is_array()) => (0
+                ..items.len())
+                .map(|i| (i.to_string(), format!("[{i}]")))
+                .collect(),
+            _ => break,
+        };
+        let found = entries.into_iter().find(|(entry, _)| {
+            let mut candidate = value.clone();
+            match candidate.pointer_mut(&pointer) {
+                Some(Value::Object(map)) => {
+                    map.remove(entry);
+                }
+                Some(Value::Array(items)) => {
+                    items.remove(entry.parse::<usize>().unwrap_or(0));
+                }
+                _ => return false,
+            }
+            !fails_alike(&candidate)
+        });
+        let Some((entry, name)) = found else { break };
+        pointer.push('/');
+        pointer.push_str(&entry.replace('~', "~0").replace('/', "~1"));
+        path.push(name);
+    }
+    let mut key = String::new();
+    for name in path {
+        if !key.is_empty() && !name.starts_with('[') {
+            key.push('.');
+        }
+        key.push_str(&name);
+    }
+    let key = match key.as_str() {
+        "time.dt" => "dt".to_string(),
+        "time.end" => "t_end".to_string(),
+        _ => key
+            .strip_prefix("integrator.")
+            .or_else(|| key.strip_prefix("output."))
+            .map_or(key.clone(), str::to_string),
+    };
+    (!key.is_empty()).then_some(key)
 }
 
 /// serde_json's message without its "at line 1 column 93" (of JSON the user never saw).

@@ -100,8 +100,61 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _keyword(path: list) -> str:
+    """The keyword of a scenario entry: ``time.dt`` is ``dt``, ``integrator.beta`` is
+    ``beta``, ``obstacle[0].normal`` stays as it is."""
+    key = ""
+    for name in path:
+        key += f"[{name}]" if isinstance(name, int) else (f".{name}" if key else name)
+    if key in ("time.dt", "time.end"):
+        return "dt" if key == "time.dt" else "t_end"
+    for table in ("integrator.", "output."):
+        if key.startswith(table):
+            return key[len(table):]
+    return key
+
+
+def _finite(value: Any, path: list) -> None:
+    """Refuses a NaN or infinite number anywhere in the settings, naming its keyword."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _finite(v, path + [k])
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _finite(v, path + [i])
+    elif isinstance(value, float) and not np.isfinite(value):
+        raise InputError(f"keyword `{_keyword(path)}`: {value} is not a finite number; give a finite value")
+
+
 def _json(scenario: Dict[str, Any]) -> str:
-    return json.dumps(_plain(scenario), allow_nan=True)
+    plain = _plain(scenario)
+    _finite(plain, [])
+    return json.dumps(plain, allow_nan=False)
+
+
+def _count(value: Any, name: str, least: int) -> int:
+    """A whole number ≥ ``least`` for the argument ``name`` (no silent truncation of
+    ``2.5``, no bare OverflowError for ``-1``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name} = {value!r}: give a whole number ≥ {least} (an int)")
+    if value < least:
+        raise InputError(f"{name} = {value}: give a whole number ≥ {least}")
+    return int(value)
+
+
+def _nodes(fixed: Any) -> list:
+    """The ``fixed`` keyword as a list of node indices."""
+    if isinstance(fixed, (str, bytes, dict)) or not isinstance(fixed, Iterable):
+        raise InputError(f"fixed = {fixed!r}: give the fixed nodes as a list of 0-based node indices, e.g. fixed=[0, 3]")
+    nodes = []
+    for node in np.asarray(list(fixed), dtype=object).reshape(-1).tolist():
+        whole = isinstance(node, (int, np.integer)) and not isinstance(node, bool)
+        if not whole and isinstance(node, float) and node.is_integer():
+            whole, node = True, int(node)
+        if not whole:
+            raise InputError(f"fixed: {node!r} is not a node index; give 0-based node indices (whole numbers ≥ 0), e.g. fixed=[0, 3]")
+        nodes.append(int(node))
+    return nodes
 
 
 class Network:
@@ -188,13 +241,14 @@ class Network:
         return net
 
     def _setup(self, nodes, springs, fixed, mass, masses, gravity, scenario) -> None:
-        settings: Dict[str, Any] = {"nodes": nodes, "springs": springs, "fixed": [int(n) for n in fixed]}
+        settings: Dict[str, Any] = {"nodes": nodes, "springs": springs, "fixed": _nodes(fixed)}
         if mass is not None:
             settings["mass"] = mass
         if masses is not None:
             settings["masses"] = masses
         if gravity is not None:
-            settings["gravity"] = [float(g) for g in gravity]
+            # The core checks the entries (a wrong one is an error at keyword `gravity`).
+            settings["gravity"] = list(gravity) if isinstance(gravity, Iterable) and not isinstance(gravity, str) else gravity
         settings.update(scenario)
         self._settings = settings
         loaded = self._call(_native.load_network, self.scenario(method="static"))
@@ -362,7 +416,7 @@ class Simulation:
         self.network = net
         settings.setdefault("t_end", 0.0)
         scenario = net.scenario(method=method, dt=dt, **settings)
-        self._every = int(scenario.get("output", {}).get("every", 1))
+        self._every = _count(scenario.get("output", {}).get("every", 1), "every", 1)
         self._native = net._call(_native.NativeSession, scenario)
         _warn(self.warnings)
 
@@ -377,7 +431,7 @@ class Simulation:
     def step(self, n: int = 1) -> None:
         """Advances ``n`` steps of ``dt``. Raises :class:`SolverError` if a step fails
         (also halved); the state is then at the last completed step."""
-        self._native.step(int(n))
+        self._native.step(_count(n, "step: n", 0))
 
     def run(self, t_end: float, every: Optional[int] = None) -> Result:
         """Runs from the current ``t`` to ``t_end`` (s), keeping every ``every``-th step
@@ -388,7 +442,7 @@ class Simulation:
         ``KeyboardInterrupt``; either has ``.result``, the frames up to the last
         completed step, where the simulation stays."""
         t, x, v, tables, summary, error = self._native.run(
-            float(t_end), int(self._every if every is None else every)
+            float(t_end), _count(self._every if every is None else every, "every", 1)
         )
         summary = json.loads(summary)
         summary["warnings"] = self.warnings
