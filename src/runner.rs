@@ -954,6 +954,12 @@ impl Writers {
                 grid.dt()
             )));
         }
+        if step == 0.0 {
+            // Only the initial frame is on disk (stopped before the first step, or cut back
+            // to the first checkpoint): a fresh start writes the same bytes, and a resumed
+            // one would keep t = 0 twice.
+            return Ok(None);
+        }
         let mut bytes_cut = point.bytes_cut;
         let (breaks, broken) = match scenario.break_strain {
             Some(_) => {

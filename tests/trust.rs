@@ -458,3 +458,57 @@ fn a_signal_during_force_cleanup_leaves_every_remaining_file_recorded() {
         "mine"
     );
 }
+
+/// A resume whose point is the initial frame — stopped before the first step, or cut back
+/// to the first checkpoint of a run that reuses factorisations — starts afresh: the files
+/// equal an uninterrupted run's, with t = 0 once (it was kept twice before).
+#[test]
+fn a_resume_cut_back_to_the_initial_frame_keeps_it_once() {
+    let dir = common::fresh_dir("resume-initial-frame");
+    let b = common::homework_b_scenario();
+    let whole = dir.join("whole");
+    let cut = dir.join("cut");
+    let args = |out: &Path| {
+        vec![
+            "run".to_string(),
+            b.clone(),
+            "--t-end".into(),
+            "1".into(),
+            "--no-plots".into(),
+            "--reuse-factorization".into(),
+            "always".into(),
+            "--out".into(),
+            out.to_str().unwrap().to_string(),
+        ]
+    };
+    let status = springnet().args(args(&whole)).output().unwrap();
+    assert!(status.status.success(), "{status:?}");
+    // The run as a kill after step 3 leaves it: frames 0..=3 on disk, "interrupted".
+    std::fs::create_dir_all(&cut).unwrap();
+    for name in ["trajectory.csv", "velocity.csv", "energy.csv"] {
+        let text = std::fs::read_to_string(whole.join(name)).unwrap();
+        let head: String = text.lines().take(5).map(|l| format!("{l}\n")).collect();
+        std::fs::write(cut.join(name), head).unwrap();
+    }
+    for name in ["scenario.resolved.toml", ".springnet-manifest"] {
+        std::fs::copy(whole.join(name), cut.join(name)).unwrap();
+    }
+    let summary = std::fs::read_to_string(whole.join("summary.json")).unwrap();
+    std::fs::write(
+        cut.join("summary.json"),
+        summary.replace("\"status\": \"completed\"", "\"status\": \"interrupted\""),
+    )
+    .unwrap();
+    let resumed = springnet()
+        .args(["run", "--resume", cut.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(resumed.status.success(), "{resumed:?}");
+    for name in ["trajectory.csv", "velocity.csv", "energy.csv"] {
+        assert_eq!(
+            std::fs::read(whole.join(name)).unwrap(),
+            std::fs::read(cut.join(name)).unwrap(),
+            "{name} differs from the uninterrupted run's"
+        );
+    }
+}
