@@ -364,7 +364,7 @@ fn run_error(py: Python<'_>, error: RunError, watch: &SignalWatch) -> PyErr {
                 StepError::Newton(failure) => {
                     (failure.history.clone(), Some(failure.likely_cause.clone()))
                 }
-                StepError::NonFinite => (Vec::new(), None),
+                StepError::NonFinite | StepError::CrossesObstacle { .. } => (Vec::new(), None),
             };
             (*step, *time, history, cause, "step")
         }

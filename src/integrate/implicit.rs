@@ -127,6 +127,14 @@ impl Integrator for ImplicitEuler {
                 return Err(failure.into());
             }
         };
+        if let Some((node, obstacle)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.crossing(&self.previous, &state.positions))
+        {
+            state.positions.copy_from_slice(&self.previous);
+            return Err(StepError::CrossesObstacle { node, obstacle });
+        }
         if let Some(contact) = &self.contact {
             state.friction += contact.friction_work(&state.positions);
         }
@@ -324,6 +332,14 @@ impl Integrator for Newmark {
                 return Err(failure.into());
             }
         };
+        if let Some((node, obstacle)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.crossing(&self.previous, &state.positions))
+        {
+            state.positions.copy_from_slice(&self.previous);
+            return Err(StepError::CrossesObstacle { node, obstacle });
+        }
         // The solver leaves ∇E (and the terms' gradient, friction's weighted by 1/γ) at
         // its last iterate, xₙ₊₁.
         let gradient = self.newton.elastic_gradient();

@@ -222,6 +222,19 @@ pub enum StepError {
     /// An explicit step produced a NaN or infinite position or velocity.
     #[error("the state became non-finite (NaN or infinite)")]
     NonFinite,
+    /// An implicit step converged, but a node's straight path `xₙ → xₙ₊₁` crosses a
+    /// circle or sphere (the solve slid the node round it): the step is not taken, and the
+    /// time loop retakes it in halves ([`crate::physics::contact::Contact::crossing`]).
+    #[error(
+        "node {node}'s straight path in the step crosses obstacle {obstacle} (the Newton \
+         iterates slid round it); lower time.dt or raise integrator.max_halvings"
+    )]
+    CrossesObstacle {
+        /// The node (0-based).
+        node: usize,
+        /// The obstacle (0-based, in input order).
+        obstacle: usize,
+    },
 }
 
 impl StepError {

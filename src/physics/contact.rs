@@ -115,6 +115,35 @@ impl Obstacle {
         }
     }
 
+    /// Whether the straight segment `p → q`, both outside, passes through the obstacle.
+    /// A plane cannot be crossed so (a segment between two points on its side stays on
+    /// its side); a sphere's is the quadratic `|p − c + α(q − p)|² < r²` for some
+    /// `α ∈ (0, 1)`: the segment's closest point to the centre is inside.
+    pub fn segment_crosses(&self, p: &[f64], q: &[f64]) -> bool {
+        match &self.shape {
+            Shape::Plane { .. } => false,
+            Shape::Sphere { center, .. } => {
+                let mut yd = 0.0;
+                let mut dd = 0.0;
+                for ((p, q), c) in p.iter().zip(q).zip(center) {
+                    let d = q - p;
+                    yd += (p - c) * d;
+                    dd += d * d;
+                }
+                if dd == 0.0 || yd >= 0.0 || -yd >= dd {
+                    // Closest point at an end, which is outside.
+                    return false;
+                }
+                let alpha = -yd / dd;
+                let mut closest = [0.0; 3];
+                for ((x, p), q) in closest.iter_mut().zip(p).zip(q) {
+                    *x = p + alpha * (q - p);
+                }
+                self.distance(&closest[..p.len()]) < 0.0
+            }
+        }
+    }
+
     /// The largest `α ∈ (0, 1]` with `d(p + α dp) ≥ s·d(p)` for all smaller `α` too, from a
     /// `p` with `d(p) > 0`.
     pub fn max_step(&self, p: &[f64], dp: &[f64], s: f64) -> f64 {
@@ -251,6 +280,26 @@ pub struct Contact {
 }
 
 impl Contact {
+    /// The first (node, obstacle) whose straight path from `start` to `end` (all
+    /// positions) crosses the obstacle ([`Obstacle::segment_crosses`]), if any: each
+    /// iterate of a step can be outside every obstacle while the step as a whole passes
+    /// through a circle or sphere.
+    pub fn crossing(&self, start: &[f64], end: &[f64]) -> Option<(usize, usize)> {
+        let dim = self.dim;
+        for &node in &self.nodes {
+            let (p, q) = (
+                &start[node * dim..node * dim + dim],
+                &end[node * dim..node * dim + dim],
+            );
+            for (k, o) in self.obstacles.iter().enumerate() {
+                if o.segment_crosses(p, q) {
+                    return Some((node, k));
+                }
+            }
+        }
+        None
+    }
+
     /// The contact terms of `network` against `obstacles`.
     pub fn new(network: &Network, obstacles: Vec<Obstacle>, parameters: ContactParameters) -> Self {
         let dim = network.dim();
