@@ -96,3 +96,82 @@ fn a_fast_node_off_the_axis_does_not_pass_a_sphere_with_implicit_euler() {
 fn a_fast_node_off_the_axis_does_not_pass_a_sphere_with_newmark() {
     thrown_at_ball("hostile-ball-3d-newmark", true, "newmark");
 }
+
+/// A triangle 0.1 m above y = 0 with `obstacle` (its lines) and `extra` lines; the
+/// output of `springnet run`.
+fn triangle_run(
+    name: &str,
+    obstacle: &str,
+    extra: &str,
+) -> (std::process::Output, std::path::PathBuf) {
+    let scenario = write_case(
+        name,
+        "0 0.1\n1 0.1\n0.5 0.2\n",
+        "0 1 100\n1 2 100\n0 2 100\n",
+        &format!("{extra}\n[output]\nplots = false\n[[obstacle]]\n{obstacle}\n"),
+        "dt = 0.01\nend = 0.2",
+    );
+    let out = fresh_dir(&format!("{name}-out"));
+    (springnet(&["run", s(&scenario), "--out", s(&out)]), out)
+}
+
+fn refused(output: &std::process::Output, parts: &[&str]) {
+    assert!(!output.status.success(), "accepted");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    for part in parts {
+        assert!(stderr.contains(part), "`{part}` not in: {stderr}");
+    }
+}
+
+#[test]
+fn an_obstacle_too_large_for_squared_distances_is_refused_by_key() {
+    // §3: |p − c|² overflowed to inf for r = 1e200, and the nodes fell through.
+    let (output, _) = triangle_run(
+        "hostile-huge-sphere",
+        "kind = \"sphere\"\ncenter = [0.0, -1e200]\nradius = 1e200",
+        "",
+    );
+    refused(&output, &["obstacle[0].center", "1e100"]);
+    let (output, _) = triangle_run(
+        "hostile-huge-radius",
+        "kind = \"sphere\"\ncenter = [0.0, -1.0]\nradius = 1e200",
+        "",
+    );
+    refused(&output, &["obstacle[0].radius", "1e100"]);
+}
+
+#[test]
+fn a_plane_normal_of_any_size_gives_the_same_run() {
+    // §3: [1e200, 1e200] overflowed (a false "starts on obstacle 0") and [1e-200, 1e-200]
+    // was refused as zero; both are the direction (1, 1)/√2, as [1, 1] is.
+    let plane = |n: &str| format!("kind = \"plane\"\npoint = [0.0, -0.05]\nnormal = [{n}, {n}]");
+    let (output, reference) = triangle_run("hostile-normal-1", &plane("1.0"), "");
+    common::ok(output);
+    let expected = std::fs::read(reference.join("trajectory.csv")).unwrap();
+    for (name, n) in [
+        ("hostile-normal-big", "1e200"),
+        ("hostile-normal-tiny", "1e-200"),
+    ] {
+        let (output, out) = triangle_run(name, &plane(n), "");
+        common::ok(output);
+        assert_eq!(
+            std::fs::read(out.join("trajectory.csv")).unwrap(),
+            expected,
+            "normal [{n}, {n}] gave another trajectory"
+        );
+    }
+}
+
+#[test]
+fn a_friction_velocity_that_would_underflow_is_refused_with_the_range() {
+    // §4: ε_v = 5e-324 made ε_v·Δt = 0, and friction silently switched off.
+    let (output, _) = triangle_run(
+        "hostile-tiny-friction-velocity",
+        "kind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\nfriction = 0.5",
+        "[contact]\nfriction_velocity = 5e-324",
+    );
+    refused(
+        &output,
+        &["contact.friction_velocity", "1e-100", "1e100", "underflow"],
+    );
+}

@@ -59,6 +59,15 @@ impl Default for ContactSection {
     }
 }
 
+/// The largest size of an obstacle's point, centre or radius component (m): squared
+/// distances of nodes from it stay finite.
+pub const COORDINATE_BOUND: f64 = 1e100;
+
+/// The accepted range of `[contact] friction_velocity` ε_v (m/s): ε_v·Δt stays a normal
+/// number for any Δt above 1e-200 s, and below the top friction is not already
+/// meaningless.
+pub const FRICTION_VELOCITY_RANGE: (f64, f64) = (1e-100, 1e100);
+
 /// The key of field `field` of obstacle `index`.
 fn key(index: usize, field: &str) -> String {
     format!("obstacle[{index}].{field}")
@@ -84,6 +93,16 @@ pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
                     key(index, field),
                     format!("{field} = {v:?}: coordinates must be finite numbers (m)"),
                 )),
+                // |p − c|² of a node stays finite: coordinates up to 1e100 m.
+                Some(v) if field != "normal" && v.iter().any(|c| c.abs() > COORDINATE_BOUND) => {
+                    Err(fail(
+                        key(index, field),
+                        format!(
+                            "{field} = {v:?}: coordinates must be at most {COORDINATE_BOUND:e} m \
+                             in size (squared distances overflow beyond)"
+                        ),
+                    ))
+                }
                 Some(v) => Ok(v.len()),
             }
         };
@@ -109,7 +128,7 @@ pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
                     ));
                 }
                 let normal = o.normal.as_deref().unwrap_or_default();
-                if normal.iter().map(|c| c * c).sum::<f64>().sqrt() <= f64::MIN_POSITIVE {
+                if normal.iter().all(|&c| c == 0.0) {
                     return Err(fail(
                         key(index, "normal"),
                         format!(
@@ -131,10 +150,13 @@ pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
                             format!("a {} needs `radius`", o.kind),
                         ))
                     }
-                    Some(r) if !(r.is_finite() && r > 0.0) => {
+                    Some(r) if !(r.is_finite() && r > 0.0 && r <= COORDINATE_BOUND) => {
                         return Err(fail(
                             key(index, "radius"),
-                            format!("radius = {r}: it must be a finite number > 0 (m)"),
+                            format!(
+                                "radius = {r}: it must be a number > 0 and at most \
+                                 {COORDINATE_BOUND:e} (m)"
+                            ),
                         ))
                     }
                     Some(_) => {}
@@ -189,10 +211,14 @@ pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
         ));
     }
     let v = section.friction_velocity;
-    if !(v.is_finite() && v > 0.0) {
+    if !(v.is_finite() && (FRICTION_VELOCITY_RANGE.0..=FRICTION_VELOCITY_RANGE.1).contains(&v)) {
+        let (low, high) = FRICTION_VELOCITY_RANGE;
         return Err(fail(
             "contact.friction_velocity".into(),
-            format!("friction_velocity = {v}: ε_v must be a finite number > 0 (m/s)"),
+            format!(
+                "friction_velocity = {v}: ε_v must be between {low:e} and {high:e} m/s (a \
+                 smaller one makes ε_v·Δt underflow to 0, which would switch friction off)"
+            ),
         ));
     }
     let method = scenario.method();
@@ -240,7 +266,11 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
         }
         let shape = match o.kind.as_str() {
             "plane" => {
+                // Scaled by its largest component first: a normal of 1e200s or 1e-200s
+                // normalises without overflow or underflow.
                 let normal = o.normal.clone().unwrap_or_default();
+                let largest = normal.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+                let normal: Vec<f64> = normal.iter().map(|c| c / largest).collect();
                 let length = normal.iter().map(|c| c * c).sum::<f64>().sqrt();
                 Shape::Plane {
                     point: o.point.clone().unwrap_or_default(),
