@@ -25,8 +25,8 @@ cp "$work/lattice/plots/force_displacement.png" docs/tensile-lattice-force_displ
 cp "$work/tensegrity/plots/shape_equilibrium.png" docs/tensegrity-equilibrium.png
 cp "$work/tensegrity/plots/shape_t0.png" docs/tensegrity-t0.png
 "$bin" run examples/notched-sheet/scenario.toml --out "$work/notched" --quiet >/dev/null
-cp "$work/notched/plots/shape_t0.3.png" docs/notched-sheet-t0.3.png
-cp "$work/notched/plots/shape_t1.png" docs/notched-sheet-t1.png
+cp "$work/notched/plots/shape_t0.5.png" docs/notched-sheet-t0.5.png
+cp "$work/notched/plots/force_displacement.png" docs/notched-sheet-force_displacement.png
 
 # Contact (docs/contact.md): the drape and the walker with their animations (the drop is
 # made above), and the drop at rest.
