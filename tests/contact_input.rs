@@ -94,7 +94,10 @@ fn contact_settings_are_checked() {
         "contact-epsilon",
         &format!("{FLOOR}[contact]\nfriction_velocity = 0.0\n"),
     );
-    assert_mentions(&m, &["contact.friction_velocity", "between 1e-100 and 1e100"]);
+    assert_mentions(
+        &m,
+        &["contact.friction_velocity", "between 1e-100 and 1e100"],
+    );
 }
 
 #[test]
