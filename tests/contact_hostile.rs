@@ -175,3 +175,51 @@ fn a_friction_velocity_that_would_underflow_is_refused_with_the_range() {
         &["contact.friction_velocity", "1e-100", "1e100", "underflow"],
     );
 }
+
+/// §2's two nodes 0.1 m above a floor, node 0 moved by `motion` (its lines); `method`
+/// and `time` lines.
+fn driven_into_floor(name: &str, motion: &str, method: &str, time: &str) -> std::process::Output {
+    let scenario = write_case(
+        name,
+        "0 0.1\n1 0.1\n",
+        "0 1 100\n",
+        &format!(
+            "mass = 0.1\n[integrator]\nmethod = \"{method}\"\n[output]\nplots = false\n\
+             [[motion]]\nnodes = [0]\n{motion}\n[[obstacle]]\nkind = \"plane\"\n\
+             point = [0.0, 0.0]\nnormal = [0.0, 1.0]\nfriction = 0.3\n"
+        ),
+        time,
+    );
+    std::fs::write(scenario.with_file_name("m.csv"), "0,0,0\n1,0,-0.5\n").unwrap();
+    let out = fresh_dir(&format!("{name}-out"));
+    springnet(&["run", s(&scenario), "--out", s(&out)])
+}
+
+#[test]
+fn a_motion_driving_a_node_through_a_floor_is_an_error_naming_it() {
+    // §2: node 0 at y = 0.1 moved down at 1 m/s reaches the floor at t = 0.1 s; before,
+    // the run completed with it at y = −0.9.
+    for (name, motion) in [
+        ("hostile-motion-all", "velocity = [0.0, -1.0]"),
+        ("hostile-motion-y", "dofs = \"y\"\nvelocity = [0.0, -1.0]"),
+    ] {
+        let output = driven_into_floor(name, motion, "implicit-euler", "dt = 0.01\nend = 1.0");
+        refused(
+            &output,
+            &["motion[0]", "node 0", "obstacle 0", "t = 0.11 s"],
+        );
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!stderr.contains("collapsed"), "{stderr}");
+    }
+    // The static target (the table's last row, y = 0.1 − 0.5) is refused before solving.
+    let output = driven_into_floor(
+        "hostile-motion-static",
+        "table = \"m.csv\"",
+        "static",
+        "dt = 0.01\nend = 1.0",
+    );
+    refused(
+        &output,
+        &["motion[0]", "node 0", "obstacle 0", "static target"],
+    );
+}

@@ -364,7 +364,9 @@ fn run_error(py: Python<'_>, error: RunError, watch: &SignalWatch) -> PyErr {
                 StepError::Newton(failure) => {
                     (failure.history.clone(), Some(failure.likely_cause.clone()))
                 }
-                StepError::NonFinite | StepError::CrossesObstacle { .. } => (Vec::new(), None),
+                StepError::NonFinite
+                | StepError::CrossesObstacle { .. }
+                | StepError::PrescribedIntoObstacle { .. } => (Vec::new(), None),
             };
             (*step, *time, history, cause, "step")
         }

@@ -111,7 +111,18 @@ impl Integrator for ImplicitEuler {
         let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
         let t0 = state.time;
         self.loading.load_at(network, t0 + dt);
-        self.loading.prescribed_at(network, t0 + dt);
+        if let Some(target) = self.loading.prescribed_at(network, t0 + dt) {
+            if let Some((node, motion, obstacle)) = self.contact.as_ref().and_then(|c| {
+                c.prescribed_crossing(network.loading().moving_dofs(), &state.positions, target)
+            }) {
+                return Err(StepError::PrescribedIntoObstacle {
+                    node,
+                    motion,
+                    obstacle,
+                    time: t0 + dt,
+                });
+            }
+        }
         let phi = IncrementalPotential {
             terms: term.as_slice(),
             load: self.loading.load(),
@@ -298,7 +309,18 @@ impl Integrator for Newmark {
             self.ready = true;
         }
         self.loading.load_at(network, t0 + dt);
-        self.loading.prescribed_at(network, t0 + dt);
+        if let Some(target) = self.loading.prescribed_at(network, t0 + dt) {
+            if let Some((node, motion, obstacle)) = self.contact.as_ref().and_then(|c| {
+                c.prescribed_crossing(network.loading().moving_dofs(), &state.positions, target)
+            }) {
+                return Err(StepError::PrescribedIntoObstacle {
+                    node,
+                    motion,
+                    obstacle,
+                    time: t0 + dt,
+                });
+            }
+        }
         let weight = (1.0 + c * gamma * dt) / (beta * dt * dt);
         self.previous.copy_from_slice(&state.positions);
         self.predictor.copy_from_slice(&state.positions);

@@ -222,6 +222,22 @@ pub enum StepError {
     /// An explicit step produced a NaN or infinite position or velocity.
     #[error("the state became non-finite (NaN or infinite)")]
     NonFinite,
+    /// A prescribed node (`[[motion]]`) would be driven onto or through an obstacle.
+    #[error(
+        "motion[{motion}] drives node {node} onto or through obstacle {obstacle} at t = \
+         {time} s: a prescribed node cannot be held off an obstacle; change the motion or \
+         the obstacle"
+    )]
+    PrescribedIntoObstacle {
+        /// The node (0-based).
+        node: usize,
+        /// The `[[motion]]` table (0-based).
+        motion: usize,
+        /// The obstacle (0-based).
+        obstacle: usize,
+        /// The time the node was to reach (s).
+        time: f64,
+    },
     /// An implicit step converged, but a node's straight path `xₙ → xₙ₊₁` crosses a
     /// circle or sphere (the solve slid the node round it): the step is not taken, and the
     /// time loop retakes it in halves ([`crate::physics::contact::Contact::crossing`]).

@@ -8,6 +8,7 @@ use crate::network::Network;
 use crate::physics::contact::{
     Contact, ContactParameters, Obstacle, Shape, DEFAULT_DISTANCE_FRACTION,
 };
+use crate::physics::loads::When;
 use serde::{Deserialize, Serialize};
 
 /// One `[[obstacle]]`: a half-space (`kind = "plane"`, with `point` and `normal`) or the
@@ -319,6 +320,25 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
                     ),
                 ));
             }
+        }
+    }
+    // A static solve holds each motion at its end (a table's last row): a prescribed
+    // node put on or through an obstacle there cannot be held off it.
+    let loading = network.loading();
+    if scenario.method() == Method::Static && loading.has_moving() {
+        let mut target = start.to_vec();
+        let _ = loading.prescribe(network.dim(), When::End, start, &mut target, None);
+        if let Some((node, motion, obstacle)) =
+            contact.prescribed_crossing(loading.moving_dofs(), start, &target)
+        {
+            return Err(scenario.setting_error(
+                &format!("motion[{motion}]"),
+                format!(
+                    "motion {motion} puts node {node} onto or through obstacle {obstacle} at \
+                     its end (the static target): a prescribed node cannot be held off an \
+                     obstacle; change the motion or the obstacle"
+                ),
+            ));
         }
     }
     Ok(Some(contact))

@@ -300,6 +300,39 @@ impl Contact {
         None
     }
 
+    /// The first node moved by a `[[motion]]` (`moving`: `(dof, motion)` pairs) that its
+    /// prescribed positions `target` (all DOFs; the moving ones read) put on or beyond an
+    /// obstacle, or whose straight path from `start` crosses one; its other DOFs stay at
+    /// `start`. Returns `(node, motion, obstacle)`.
+    pub fn prescribed_crossing(
+        &self,
+        moving: &[(usize, usize)],
+        start: &[f64],
+        target: &[f64],
+    ) -> Option<(usize, usize, usize)> {
+        let dim = self.dim;
+        let mut node_at = [0.0; 3];
+        let mut i = 0;
+        while i < moving.len() {
+            let (dof, motion) = moving[i];
+            let node = dof / dim;
+            let p = &start[node * dim..node * dim + dim];
+            node_at[..dim].copy_from_slice(p);
+            while i < moving.len() && moving[i].0 / dim == node {
+                let d = moving[i].0;
+                node_at[d % dim] = target[d];
+                i += 1;
+            }
+            let q = &node_at[..dim];
+            for (k, o) in self.obstacles.iter().enumerate() {
+                if o.distance(p) > 0.0 && (o.distance(q) <= 0.0 || o.segment_crosses(p, q)) {
+                    return Some((node, motion, k));
+                }
+            }
+        }
+        None
+    }
+
     /// The contact terms of `network` against `obstacles`.
     pub fn new(network: &Network, obstacles: Vec<Obstacle>, parameters: ContactParameters) -> Self {
         let dim = network.dim();
