@@ -439,7 +439,9 @@ fn run_error(py: Python<'_>, error: RunError, watch: &SignalWatch) -> PyErr {
                 StepError::Newton(failure) => {
                     (failure.history.clone(), Some(failure.likely_cause.clone()))
                 }
-                StepError::NonFinite => (Vec::new(), None),
+                StepError::NonFinite
+                | StepError::CrossesObstacle { .. }
+                | StepError::PrescribedIntoObstacle { .. } => (Vec::new(), None),
             };
             (*step, *time, history, cause, "step")
         }

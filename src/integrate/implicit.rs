@@ -111,7 +111,18 @@ impl Integrator for ImplicitEuler {
         let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
         let t0 = state.time;
         self.loading.load_at(network, t0 + dt);
-        self.loading.prescribed_at(network, t0 + dt);
+        if let Some(target) = self.loading.prescribed_at(network, t0 + dt) {
+            if let Some((node, motion, obstacle)) = self.contact.as_ref().and_then(|c| {
+                c.prescribed_crossing(network.loading().moving_dofs(), &state.positions, target)
+            }) {
+                return Err(StepError::PrescribedIntoObstacle {
+                    node,
+                    motion,
+                    obstacle,
+                    time: t0 + dt,
+                });
+            }
+        }
         let phi = IncrementalPotential {
             terms: term.as_slice(),
             load: self.loading.load(),
@@ -127,6 +138,14 @@ impl Integrator for ImplicitEuler {
                 return Err(failure.into());
             }
         };
+        if let Some((node, obstacle)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.crossing(&self.previous, &state.positions))
+        {
+            state.positions.copy_from_slice(&self.previous);
+            return Err(StepError::CrossesObstacle { node, obstacle });
+        }
         if let Some(contact) = &self.contact {
             state.friction += contact.friction_work(&state.positions);
         }
@@ -290,7 +309,18 @@ impl Integrator for Newmark {
             self.ready = true;
         }
         self.loading.load_at(network, t0 + dt);
-        self.loading.prescribed_at(network, t0 + dt);
+        if let Some(target) = self.loading.prescribed_at(network, t0 + dt) {
+            if let Some((node, motion, obstacle)) = self.contact.as_ref().and_then(|c| {
+                c.prescribed_crossing(network.loading().moving_dofs(), &state.positions, target)
+            }) {
+                return Err(StepError::PrescribedIntoObstacle {
+                    node,
+                    motion,
+                    obstacle,
+                    time: t0 + dt,
+                });
+            }
+        }
         let weight = (1.0 + c * gamma * dt) / (beta * dt * dt);
         self.previous.copy_from_slice(&state.positions);
         self.predictor.copy_from_slice(&state.positions);
@@ -324,6 +354,14 @@ impl Integrator for Newmark {
                 return Err(failure.into());
             }
         };
+        if let Some((node, obstacle)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.crossing(&self.previous, &state.positions))
+        {
+            state.positions.copy_from_slice(&self.previous);
+            return Err(StepError::CrossesObstacle { node, obstacle });
+        }
         // The solver leaves ∇E (and the terms' gradient, friction's weighted by 1/γ) at
         // its last iterate, xₙ₊₁.
         let gradient = self.newton.elastic_gradient();
