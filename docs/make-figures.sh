@@ -28,12 +28,13 @@ cp "$work/tensegrity/plots/shape_t0.png" docs/tensegrity-t0.png
 cp "$work/notched/plots/shape_t0.5.png" docs/notched-sheet-t0.5.png
 cp "$work/notched/plots/force_displacement.png" docs/notched-sheet-force_displacement.png
 
-# Contact (docs/contact.md): the drape and the walker with their animations (the drop is
-# made above), and the drop at rest.
-for example in drape walker; do
+# Contact (docs/contact.md): the drop, the drape and the walker with their animations,
+# and the drop landing and at rest.
+for example in drop drape walker; do
   "$bin" run "examples/$example/scenario.toml" --out "$work/$example" --quiet --animate >/dev/null
   cp "$work/$example/animation.gif" "docs/$example-animation.gif"
 done
+cp "$work/drop/plots/shape_t0.5.png" docs/drop-shape_t0.5.png
 cp "$work/drop/plots/shape_t3.png" docs/drop-shape_t3.png
 cp "$work/drape/plots/shape_t2.png" docs/drape-shape_t2.png
 cp "$work/walker/plots/shape_t10.png" docs/walker-shape_t10.png
