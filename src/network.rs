@@ -463,6 +463,25 @@ impl Network {
     pub fn springs(&self) -> &[Spring] {
         &self.springs
     }
+    /// The parts that the springs for which `joins` holds connect the nodes into: each
+    /// node's part, named by the part's smallest node (a union–find over the springs).
+    pub fn parts(&self, joins: impl Fn(&Spring) -> bool) -> Vec<usize> {
+        let mut parent: Vec<usize> = (0..self.node_count()).collect();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        for s in self.springs.iter().filter(|s| joins(s)) {
+            let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
+            parent[a.max(b)] = a.min(b);
+        }
+        (0..parent.len())
+            .map(|node| root(&mut parent, node))
+            .collect()
+    }
     /// Mass of each node in kg.
     pub fn node_masses(&self) -> &[f64] {
         &self.node_masses

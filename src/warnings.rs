@@ -281,26 +281,14 @@ struct Parts {
 impl Parts {
     fn of(network: &Network) -> Self {
         let n = network.node_count();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn root(parent: &mut [usize], mut a: usize) -> usize {
-            while parent[a] != a {
-                parent[a] = parent[parent[a]];
-                a = parent[a];
-            }
-            a
-        }
         let mut has_spring = vec![false; n];
         for s in network.springs() {
             has_spring[s.i] = true;
             has_spring[s.j] = true;
-            let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
-            if a != b {
-                parent[a.max(b)] = a.min(b);
-            }
         }
         let mut size = vec![0usize; n];
         let mut held = vec![false; n];
-        let part: Vec<usize> = (0..n).map(|node| root(&mut parent, node)).collect();
+        let part = network.parts(|_| true);
         for (node, &r) in part.iter().enumerate() {
             size[r] += 1;
             held[r] |= network.fixed_nodes()[node];

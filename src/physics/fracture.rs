@@ -26,33 +26,20 @@ pub struct Break {
 /// rest before it broke (a node that never had a spring is not torn off). In node order.
 pub fn torn_off_nodes(network: &Network) -> Vec<usize> {
     let n = network.node_count();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut a: usize) -> usize {
-        while parent[a] != a {
-            parent[a] = parent[parent[a]];
-            a = parent[a];
-        }
-        a
-    }
+    let part = network.parts(|s| s.stiffness > 0.0);
     let mut had_spring = vec![false; n];
     for s in network.springs() {
         had_spring[s.i] = true;
         had_spring[s.j] = true;
-        if s.stiffness > 0.0 {
-            let (a, b) = (root(&mut parent, s.i), root(&mut parent, s.j));
-            parent[a.max(b)] = a.min(b);
-        }
     }
     let dim = network.dim();
     let mut held = vec![false; n];
     for node in 0..n {
-        let any_held =
+        held[part[node]] |=
             network.free_index()[node * dim..(node + 1) * dim].contains(&crate::network::FIXED_DOF);
-        let r = root(&mut parent, node);
-        held[r] |= any_held;
     }
     (0..n)
-        .filter(|&node| had_spring[node] && !held[root(&mut parent, node)])
+        .filter(|&node| had_spring[node] && !held[part[node]])
         .collect()
 }
 
