@@ -9,8 +9,11 @@
 //! written so far, records `"status": "interrupted"` and the CLI exits with
 //! [`EXIT_CODE`] (130, 128 + SIGINT).
 //!
-//! A second signal ends the process at once with the same code. Commands that write
-//! nothing (`check`, `info`) install [`Mode::Exit`]: the first signal ends them at once.
+//! A second signal does not wait for a check: the watchdog (below) does the phase's last
+//! resort at once and ends the process with the same code, saying so on stderr; a third
+//! ends it on the spot (summary.json then says what it said before; `--resume` still
+//! continues from the whole frames on disk). Commands that write nothing (`check`,
+//! `info`) install [`Mode::Exit`]: the first signal ends them at once, with one line.
 //!
 //! **The watchdog.** One sparse factorisation of a large network cannot be cut short,
 //! so a check per Newton iteration can come seconds after the signal. [`Mode::Stop`]
@@ -23,7 +26,7 @@
 //! continues from them exactly as after an orderly stop. The folder's lock goes with
 //! the process.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -31,6 +34,9 @@ use std::time::{Duration, Instant};
 pub const EXIT_CODE: u8 = 130;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// How many SIGINT/SIGTERM this process has had.
+static SIGNALS: AtomicUsize = AtomicUsize::new(0);
 
 /// Set once a check of this process has seen the stop: it is stopping in order, and the
 /// watchdog stands down.
@@ -88,7 +94,8 @@ impl From<Interrupted> for crate::solve::NewtonError {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
     /// Set the flag; the command stops at its next check and keeps what it has. A second
-    /// signal ends the process at once.
+    /// signal has the watchdog do the phase's last resort and end the process at once; a
+    /// third ends it on the spot.
     Stop,
     /// End the process at once (a command that writes nothing).
     Exit,
@@ -99,13 +106,25 @@ pub fn install(mode: Mode) -> std::io::Result<()> {
     #[cfg(unix)]
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let handler = move || {
-            // Both calls are async-signal-safe: an atomic swap and `_exit`.
-            if REQUESTED.swap(true, Ordering::SeqCst) || mode == Mode::Exit {
-                signal_hook::low_level::exit(i32::from(EXIT_CODE));
+            // Every call is async-signal-safe: lock-free atomics, write(2) of a constant
+            // and `_exit`.
+            let count = SIGNALS.fetch_add(1, Ordering::SeqCst) + 1;
+            REQUESTED.store(true, Ordering::SeqCst);
+            match (mode, count) {
+                (Mode::Exit, _) => {
+                    say(b"springnet: interrupted (SIGINT or SIGTERM): ended\n");
+                    signal_hook::low_level::exit(i32::from(EXIT_CODE));
+                }
+                (Mode::Stop, 1) => {}
+                (Mode::Stop, 2) => say(SECOND_SIGNAL.as_bytes()),
+                (Mode::Stop, _) => {
+                    say(THIRD_SIGNAL.as_bytes());
+                    signal_hook::low_level::exit(i32::from(EXIT_CODE));
+                }
             }
         };
-        // SAFETY: the handler only swaps an atomic and calls `_exit`, both
-        // async-signal-safe.
+        // SAFETY: the handler only touches atomics, writes a constant to stderr and
+        // calls `_exit`, all async-signal-safe.
         unsafe { signal_hook::low_level::register(signal, handler) }?;
     }
     #[cfg(not(unix))]
@@ -116,6 +135,23 @@ pub fn install(mode: Mode) -> std::io::Result<()> {
             .spawn(watch)?;
     }
     Ok(())
+}
+
+/// What a second signal says at once (the watchdog then says what it left).
+const SECOND_SIGNAL: &str = "springnet: a second signal: stopping now, without waiting for \
+                             a check (a third ends the process on the spot)\n";
+
+/// What a third signal says as it ends the process.
+const THIRD_SIGNAL: &str = "springnet: a third signal: ended on the spot; summary.json may \
+                            still say \"running\": `springnet run --resume OUT` continues \
+                            from the whole frames on disk\n";
+
+/// Writes `bytes` to stderr with one write(2): usable in a signal handler.
+#[cfg(unix)]
+fn say(bytes: &[u8]) {
+    // SAFETY: write(2) of a valid buffer to fd 2; async-signal-safe. A failed write is
+    // not worth reporting from a handler.
+    let _ = unsafe { libc::write(2, bytes.as_ptr().cast(), bytes.len()) };
 }
 
 /// How long the watchdog waits after a signal for a check to see it, before it ends the
@@ -135,8 +171,12 @@ const WATCH_PERIOD: Duration = Duration::from_millis(10);
 /// on disk, for the message.
 type LastResort = Box<dyn FnOnce() -> String + Send>;
 
-/// The last resort of the current phase ([`on_stuck`]).
-static LAST_RESORT: Mutex<Option<LastResort>> = Mutex::new(None);
+/// The last resort of the current phase ([`on_stuck`]), with the number of the guard
+/// that set it.
+static LAST_RESORT: Mutex<Option<(u64, LastResort)>> = Mutex::new(None);
+
+/// The number of the last [`on_stuck`] guard.
+static LAST_GUARD: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Held while a file is written or renamed ([`critical`]), and by the watchdog while it
 /// acts.
@@ -165,60 +205,124 @@ pub fn critical<R>(f: impl FnOnce() -> R) -> R {
     result
 }
 
-/// Sets what the watchdog does if the process is stuck after a signal, until the guard
-/// is dropped (then it only ends the process). `action` returns what it left on disk.
+/// Sets what the watchdog does if the process is stuck after a signal (or at a second
+/// signal), in place of any earlier one, until the guard is dropped (then it only ends
+/// the process). `action` returns what it left on disk. Setting the next phase's last
+/// resort before dropping this one's leaves no moment without one: dropping a guard
+/// whose last resort was replaced clears nothing.
 #[must_use = "the last resort lasts as long as the guard"]
 pub fn on_stuck(action: impl FnOnce() -> String + Send + 'static) -> LastResortGuard {
-    *lock(&LAST_RESORT) = Some(Box::new(action));
-    LastResortGuard(())
+    let number = LAST_GUARD.fetch_add(1, Ordering::Relaxed) + 1;
+    *lock(&LAST_RESORT) = Some((number, Box::new(action)));
+    LastResortGuard(number)
 }
 
-/// Clears the last resort set by [`on_stuck`] when dropped.
+/// Clears the last resort set by [`on_stuck`] when dropped, unless a later one replaced it.
 #[derive(Debug)]
-pub struct LastResortGuard(());
+pub struct LastResortGuard(u64);
 
 impl Drop for LastResortGuard {
     fn drop(&mut self) {
-        let action = lock(&LAST_RESORT).take();
-        drop(action);
+        let mut current = lock(&LAST_RESORT);
+        if current
+            .as_ref()
+            .is_some_and(|(number, _)| *number == self.0)
+        {
+            let action = current.take();
+            drop(current);
+            drop(action);
+        }
+    }
+}
+
+/// Whether a second signal came: stop now, without waiting for a check.
+fn second_signal() -> bool {
+    SIGNALS.load(Ordering::Relaxed) >= 2
+}
+
+/// How long after a signal a drawing that has begun to stop may keep drawing the
+/// pictures already in progress (several are drawn at once, and one cannot be cut
+/// short): then the watchdog ends it, as its staged pictures may simply go.
+pub const DRAWING_LIMIT: Duration = Duration::from_secs(1);
+
+/// Why the watchdog acts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Why {
+    /// No check has seen the stop within [`grace`].
+    Stuck,
+    /// A second signal came.
+    SecondSignal,
+    /// A drawing that has begun to stop is still drawing at [`DRAWING_LIMIT`].
+    SlowDrawing,
+}
+
+/// Whether the watchdog must act now, and why.
+fn why_act(deadline: Instant, drawing_limit: Instant) -> Option<Why> {
+    let now = Instant::now();
+    let noticed = NOTICED.load(Ordering::Relaxed);
+    let drawing = phase().is_some_and(|p| matches!(p, Phase::Plotting | Phase::Animating));
+    if second_signal() {
+        Some(Why::SecondSignal)
+    } else if !noticed && now >= deadline {
+        Some(Why::Stuck)
+    } else if noticed && drawing && now >= drawing_limit {
+        Some(Why::SlowDrawing)
+    } else {
+        None
     }
 }
 
 /// The watchdog: waits for the flag, then [`grace`] for a check to see it; if none did,
-/// does the last resort (outside any critical section) and ends the process.
+/// at a second signal (even during an orderly stop), or when a drawing that is stopping
+/// is still drawing at [`DRAWING_LIMIT`], does the last resort (outside any critical
+/// section) and ends the process.
 fn watch() {
     while !REQUESTED.load(Ordering::Relaxed) {
         std::thread::sleep(WATCH_PERIOD);
     }
     let signalled = Instant::now();
-    let deadline = signalled + grace();
-    while Instant::now() < deadline {
-        if NOTICED.load(Ordering::Relaxed) {
-            return;
+    let (deadline, drawing_limit) = (signalled + grace(), signalled + DRAWING_LIMIT);
+    loop {
+        if why_act(deadline, drawing_limit).is_some() {
+            // As a critical section of its own: the main thread cannot start writing a
+            // file meanwhile, and the last resort's own writes nest.
+            critical(|| last_resort(deadline, drawing_limit));
         }
-        std::thread::sleep(WATCH_PERIOD.min(deadline.saturating_duration_since(Instant::now())));
+        std::thread::sleep(WATCH_PERIOD);
     }
-    // As a critical section of its own: the main thread cannot start writing a file
-    // meanwhile, and the last resort's own writes nest.
-    critical(last_resort);
 }
 
-/// Does the last resort and ends the process, unless a check has seen the stop by now.
-fn last_resort() {
-    if NOTICED.load(Ordering::Relaxed) {
+/// Does the last resort and ends the process, unless, now that no file is being
+/// written, there is no longer a reason to ([`why_act`]).
+fn last_resort(deadline: Instant, drawing_limit: Instant) {
+    let Some(why) = why_act(deadline, drawing_limit) else {
         return;
-    }
+    };
     let action = lock(&LAST_RESORT).take();
     let left = match action {
-        Some(action) => action(),
+        Some((_, action)) => action(),
         None => "nothing was being written".to_string(),
     };
-    let doing = phase().map_or("working", Phase::doing);
-    eprintln!(
-        "error: interrupted (SIGINT or SIGTERM) while {doing}; still busy {:.1} s after the \
-         signal (one linear solve cannot be cut short), so springnet ended itself: {left}",
-        grace().as_secs_f64()
-    );
+    let current = phase();
+    let doing = current.map_or("working", Phase::doing);
+    let uncut = current.map_or("it reached no check", Phase::uncut);
+    match why {
+        Why::SecondSignal => eprintln!(
+            "error: interrupted (SIGINT or SIGTERM) while {doing}; a second signal came, so \
+             springnet ended itself without waiting for a check: {left}"
+        ),
+        Why::Stuck => eprintln!(
+            "error: interrupted (SIGINT or SIGTERM) while {doing}; still busy {:.1} s after \
+             the signal ({uncut}), so springnet ended itself: {left}",
+            grace().as_secs_f64()
+        ),
+        Why::SlowDrawing => eprintln!(
+            "error: interrupted (SIGINT or SIGTERM) while {doing}; the pictures in progress \
+             were still being drawn {:.1} s after the signal ({uncut}), so springnet ended \
+             itself: {left}",
+            DRAWING_LIMIT.as_secs_f64()
+        ),
+    }
     #[cfg(unix)]
     signal_hook::low_level::exit(i32::from(EXIT_CODE));
     #[cfg(not(unix))]
@@ -245,10 +349,13 @@ pub enum Phase {
     Animating,
     /// `info`'s natural frequencies and stability limit.
     Spectrum,
+    /// Removing an earlier run's files (`--force`, or a rerun of the same scenario).
+    Clearing,
 }
 
 impl Phase {
-    const ALL: [Phase; 8] = [
+    /// Every phase.
+    pub const ALL: [Phase; 9] = [
         Phase::Reading,
         Phase::Reference,
         Phase::Stepping,
@@ -257,6 +364,7 @@ impl Phase {
         Phase::Plotting,
         Phase::Animating,
         Phase::Spectrum,
+        Phase::Clearing,
     ];
 
     /// What the command was doing, for a message: "reading the input".
@@ -270,6 +378,25 @@ impl Phase {
             Phase::Plotting => "drawing the plots",
             Phase::Animating => "drawing the animation",
             Phase::Spectrum => "computing the spectrum",
+            Phase::Clearing => "removing the old results",
+        }
+    }
+
+    /// What in this phase can keep the process from its next check, for the watchdog's
+    /// message: "one sparse factorisation cannot be cut short".
+    pub fn uncut(self) -> &'static str {
+        match self {
+            Phase::Reading => "a part of loading the input has no check: hashing, building or checking the network",
+            Phase::Reference | Phase::Stepping | Phase::Static => {
+                "one sparse factorisation or linear solve cannot be cut short"
+            }
+            Phase::Writing => {
+                "writing one file, or the stability check after the run, cannot be cut short"
+            }
+            Phase::Plotting => "drawing one picture cannot be cut short",
+            Phase::Animating => "drawing one animation frame cannot be cut short",
+            Phase::Spectrum => "one eigenvalue iteration cannot be cut short",
+            Phase::Clearing => "removing one file did not return",
         }
     }
 
@@ -284,6 +411,7 @@ impl Phase {
             Phase::Plotting => "plotting",
             Phase::Animating => "animating",
             Phase::Spectrum => "spectrum",
+            Phase::Clearing => "clearing",
         }
     }
 }
@@ -297,6 +425,25 @@ pub fn enter(phase: Phase) {
     PHASE.store(phase as u8, Ordering::Relaxed);
     if std::env::var_os("SPRINGNET_PHASES").is_some_and(|v| v == "1") {
         eprintln!("springnet: phase {}", phase.name());
+    }
+}
+
+/// Enters `phase` until the guard is dropped, then goes back (quietly) to the phase
+/// before it.
+#[must_use = "the phase lasts as long as the guard"]
+pub fn enter_for_now(phase: Phase) -> PhaseGuard {
+    let before = PHASE.load(Ordering::Relaxed);
+    enter(phase);
+    PhaseGuard(before)
+}
+
+/// Restores the phase before [`enter_for_now`] when dropped.
+#[derive(Debug)]
+pub struct PhaseGuard(u8);
+
+impl Drop for PhaseGuard {
+    fn drop(&mut self) {
+        PHASE.store(self.0, Ordering::Relaxed);
     }
 }
 

@@ -322,7 +322,9 @@ impl<'a> RunSetup<'a> {
             &scenario.integrator_settings(),
             contact.clone(),
         )?;
-        let reference = {
+        // Each phase's last resort is set before the one before it goes: at no moment
+        // can the watchdog end the run without its summary.
+        let (reference, _before_steps) = {
             let mut stopped = summary.clone();
             stopped.status = RunStatus::Interrupted;
             stopped.error = Some(format!(
@@ -332,8 +334,10 @@ impl<'a> RunSetup<'a> {
             stopped.dt = grid.dt();
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
-            let _stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
-            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
+            let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
+            let reference =
+                EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
+            (reference, stuck)
         };
         let writers = Writers::open(
             scenario,
@@ -380,17 +384,33 @@ impl<'a> RunSetup<'a> {
             &mut shared.clone(),
         );
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
-        let (files, energies) = crate::interrupt::critical(|| {
-            drop(stepping);
-            let sinks = shared.take().map_err(output_error(out_dir))?;
-            Writers::close(sinks, scenario, out_dir)
-        })?;
         summary.record(
             &outcome,
             frames_before,
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        let (files, energies, _closed) = crate::interrupt::critical(|| {
+            let sinks = shared.take().map_err(output_error(out_dir))?;
+            let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
+            // The files are closed: a stop from here writes the summary as it stands.
+            let mut so_far = summary.clone();
+            if let Some(history) = &energies {
+                so_far.record_energy(
+                    history,
+                    reference.start_energy,
+                    reference.equilibrium.clone(),
+                    reference.at_end,
+                );
+            }
+            let advice = match so_far.status {
+                RunStatus::Interrupted => continue_with(out_dir),
+                _ => String::new(),
+            };
+            let closed = last_resort_summary(out_dir, so_far, &advice);
+            drop(stepping);
+            Ok::<_, RunnerError>((files, energies, closed))
+        })?;
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -1099,9 +1119,10 @@ struct SharedSinks(std::sync::Arc<std::sync::Mutex<Kept>>);
 
 struct Kept {
     sinks: Option<Sinks>,
-    /// The last kept frame's step and state.
+    /// The last kept frame's step, state and the loop's counts up to it.
     step: usize,
     state: State,
+    counts: simulate::Counts,
     /// Frames kept by this process.
     frames: usize,
 }
@@ -1112,6 +1133,7 @@ impl SharedSinks {
             sinks: Some(sinks),
             step: start_step,
             state: start.clone(),
+            counts: simulate::Counts::default(),
             frames: 0,
         })))
     }
@@ -1152,6 +1174,7 @@ impl SharedSinks {
                 sinks,
                 step,
                 state,
+                counts,
                 frames,
             } = &mut *kept;
             let Some(sinks) = sinks.as_mut() else {
@@ -1162,11 +1185,11 @@ impl SharedSinks {
             }
             let outcome = RunOutcome {
                 steps_completed: *step,
-                steps_halved: 0,
-                smallest_dt: None,
+                steps_halved: counts.steps_halved,
+                smallest_dt: counts.smallest_dt,
                 frames_written: *frames,
-                newton_iterations_total: 0,
-                newton_iterations_max: 0,
+                newton_iterations_total: counts.newton_iterations_total,
+                newton_iterations_max: counts.newton_iterations_max,
                 wall_seconds: started.elapsed().as_secs_f64(),
                 final_state: state.clone(),
                 error: Some(RunError::Interrupted {
@@ -1177,8 +1200,7 @@ impl SharedSinks {
             summary.record(&outcome, frames_before, dim, max_halvings);
             summary.error = Some(format!(
                 "interrupted inside step {} (the watchdog ended the process): the frames up \
-                 to step {step} (t = {} s) are on disk; the Newton and halving counts of \
-                 this process were not recorded",
+                 to step {step} (t = {} s) are on disk, and the counts are those up to it",
                 *step + 1,
                 outcome.final_state.time
             ));
@@ -1212,6 +1234,7 @@ impl simulate::FrameSink for SharedSinks {
             sinks,
             step,
             state,
+            counts,
             frames,
         } = &mut *kept;
         match sinks.as_mut() {
@@ -1219,6 +1242,7 @@ impl simulate::FrameSink for SharedSinks {
             None => return Err(std::io::Error::other("the results are closed")),
         }
         *step = frame.step;
+        *counts = frame.counts;
         *frames += 1;
         // Into the buffers kept (no allocation per frame).
         state.time = frame.state.time;

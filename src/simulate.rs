@@ -114,6 +114,22 @@ pub struct Frame<'a> {
     pub network: &'a Network,
     /// Every spring broken by then, in time order (empty without `break_strain`).
     pub broken: &'a [Break],
+    /// The loop's counts up to this frame's step, in this process (a resumed run counts
+    /// from where it resumed).
+    pub counts: Counts,
+}
+
+/// What the time loop has counted so far in this process.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct Counts {
+    /// Newton iterations over all steps.
+    pub newton_iterations_total: usize,
+    /// Most Newton iterations in one step.
+    pub newton_iterations_max: usize,
+    /// Steps that converged only as halved sub-steps.
+    pub steps_halved: usize,
+    /// The shortest sub-step taken (s), if any step was halved.
+    pub smallest_dt: Option<f64>,
 }
 
 /// Receives the frames a run keeps.
@@ -579,6 +595,12 @@ impl Tally {
             state,
             network: springs.network(),
             broken: springs.broken(),
+            counts: Counts {
+                newton_iterations_total: self.newton_iterations_total,
+                newton_iterations_max: self.newton_iterations_max,
+                steps_halved: self.steps_halved,
+                smallest_dt: self.smallest_dt,
+            },
         };
         sink.frame(&frame)
             .map_err(|source| RunError::Output { step, source })?;

@@ -380,6 +380,33 @@ fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
     files
 }
 
+/// Where the watchdog ended the process, its message names the phase and what in that
+/// phase cannot be cut short: a linear solve only where one runs (it said "one linear
+/// solve cannot be cut short" while reading too).
+fn assert_watchdog_says_what_the_phase_was_doing(stderr: &str, case: &str) {
+    use springnet::interrupt::Phase;
+    let slow_drawing = stderr.find("; the pictures in progress were still being drawn");
+    let Some(at) = stderr.find("; still busy ").or(slow_drawing) else {
+        return; // stopped in order, at a check
+    };
+    let phase = Phase::ALL
+        .into_iter()
+        .find(|p| stderr[..at].ends_with(&format!("while {}", p.doing())))
+        .unwrap_or_else(|| panic!("{case}: no phase named: {stderr}"));
+    assert!(
+        stderr.contains(&format!("after the signal ({})", phase.uncut())),
+        "{case}: {stderr}"
+    );
+    if slow_drawing.is_some() {
+        assert!(
+            matches!(phase, Phase::Plotting | Phase::Animating),
+            "{case}: {stderr}"
+        );
+    }
+    let solving = matches!(phase, Phase::Reference | Phase::Stepping | Phase::Static);
+    assert_eq!(stderr.contains("linear solve"), solving, "{case}: {stderr}");
+}
+
 /// Each case of [`CASES`], with `SPRINGNET_STOP_GRACE_MS` set to `grace` where given.
 fn run_cases(grace: Option<&str>) {
     for case in &CASES {
@@ -400,6 +427,7 @@ fn run_cases(grace: Option<&str>) {
             grace.unwrap_or("default")
         );
         assert_prompt_130(&stopped, case.name);
+        assert_watchdog_says_what_the_phase_was_doing(&stopped.stderr, case.name);
         (case.check)(&out, &stopped);
     }
 }
@@ -417,24 +445,67 @@ fn the_watchdog_ending_a_stuck_process_leaves_the_same_files_in_every_phase() {
 }
 
 #[test]
-fn a_second_signal_ends_the_process_at_once() {
+fn a_second_signal_ends_the_process_at_once_with_a_line_and_an_interrupted_summary() {
+    // Inside a step of a 250 × 250 sheet (one factorisation takes longer than the gap):
+    // the first signal waits for a check, the second does not. It used to end the
+    // process silently with "status": "running".
+    let _alone = ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     let scenario = sheet(250);
     let out = fresh_dir("interrupt-twice").join("out");
     let mut child = springnet_command()
         .args(run_args(&scenario, &out, &["--no-energy"]))
+        .env("SPRINGNET_PHASES", "1")
+        .env("SPRINGNET_STOP_GRACE_MS", "60000")
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let pid = child.id() as i32;
-    // SAFETY: kill(2) of our own child.
-    unsafe {
-        libc::kill(pid, libc::SIGINT);
-        libc::kill(pid, libc::SIGINT);
+    let stderr = child.stderr.take().unwrap();
+    let (tell, stepping) = mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        let mut seen = String::new();
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if line == "springnet: phase stepping" {
+                let _ = tell.send(());
+            }
+            seen.push_str(&line);
+            seen.push('\n');
+        }
+        seen
+    });
+    stepping.recv_timeout(Duration::from_secs(300)).unwrap();
+    // Two frames on disk first (the header, t = 0, step 1).
+    while common::lines(&out.join("trajectory.csv")) < 3 {
+        std::thread::sleep(Duration::from_millis(5));
     }
+    let pid = child.id() as i32;
+    // SAFETY: kill(2) of our own child; apart, so that they are not merged into one.
+    unsafe { libc::kill(pid, libc::SIGINT) };
+    std::thread::sleep(Duration::from_millis(30));
     let signalled = Instant::now();
+    unsafe { libc::kill(pid, libc::SIGINT) };
     let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
-    assert!(signalled.elapsed() < BOUND);
+    let took = signalled.elapsed();
+    let message = reader.join().unwrap();
+    eprintln!(
+        "second signal: exit {:?} {:.3} s after it",
+        status.code(),
+        took.as_secs_f64()
+    );
+    assert_eq!(status.code(), Some(130), "{message}");
+    assert!(took < BOUND, "{took:?}");
+    assert!(message.contains("springnet: a second signal"), "{message}");
+    let summary = summary(&out);
+    assert_eq!(summary["status"], "interrupted", "{message}");
+    // The summary's last frame is the trajectory's last row.
+    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
+    let last = rows.last().unwrap()[0];
+    assert_eq!(summary["final"]["t"].as_f64().unwrap(), last, "{summary}");
+    assert_eq!(
+        summary["frames"].as_u64().unwrap() as usize,
+        rows.len(),
+        "{summary}"
+    );
 }

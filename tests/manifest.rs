@@ -543,20 +543,56 @@ fn a_fifo_socket_or_device_link_in_the_output_folder_is_refused_at_once() {
     let template = fresh_dir("manifest-special-template").join("out");
     assert_ok(&run(&[&b, "--out", s(&template), "--no-plots", "--vtk"]));
     type Plant = fn(&Path);
-    let cases: [(&str, &str, Plant); 6] = [
-        ("summary.json", "FIFO", fifo),
-        (".springnet-manifest", "FIFO", fifo),
-        ("trajectory.csv", "FIFO", fifo),
-        ("vtk/frame_000000001.vtp", "FIFO", fifo),
-        ("velocity.csv", "socket", |path| {
-            let listener = std::os::unix::net::UnixListener::bind(path).unwrap();
-            std::mem::forget(listener);
-        }),
-        ("energy.csv", "symbolic link", |path| {
-            std::os::unix::fs::symlink("/dev/zero", path).unwrap()
-        }),
+    // Each kind with its own reason (a socket's refusal once spoke of blocking forever,
+    // a FIFO's wording; a folder at summary.json was reported as the output folder).
+    const FIFO_WHY: &str = "waits, possibly forever, for another process to open its other end";
+    let cases: [(&str, &str, &str, Plant); 8] = [
+        ("summary.json", "is a FIFO (named pipe)", FIFO_WHY, fifo),
+        (
+            ".springnet-manifest",
+            "is a FIFO (named pipe)",
+            FIFO_WHY,
+            fifo,
+        ),
+        ("trajectory.csv", "is a FIFO (named pipe)", FIFO_WHY, fifo),
+        (
+            "vtk/frame_000000001.vtp",
+            "is a FIFO (named pipe)",
+            FIFO_WHY,
+            fifo,
+        ),
+        (
+            "velocity.csv",
+            "is a socket",
+            "a socket cannot be opened, read or written as a file",
+            |path| {
+                let listener = std::os::unix::net::UnixListener::bind(path).unwrap();
+                std::mem::forget(listener);
+            },
+        ),
+        (
+            "energy.csv",
+            "is a symbolic link",
+            "never writes, reads or deletes through a link",
+            |path| std::os::unix::fs::symlink("/dev/zero", path).unwrap(),
+        ),
+        (
+            "summary.json",
+            "is a folder",
+            "springnet writes a file of that name there: move the folder away",
+            |path| std::fs::create_dir(path).unwrap(),
+        ),
+        (
+            "run.pvd",
+            "is a folder",
+            "springnet writes a file of that name there: move the folder away",
+            |path| {
+                std::fs::create_dir(path).unwrap();
+                std::fs::write(path.join("mine.txt"), "mine").unwrap();
+            },
+        ),
     ];
-    for (name, kind, plant) in cases {
+    for (name, kind, why, plant) in cases {
         let out = fresh_dir(&format!("manifest-special-{}", name.replace('/', "-"))).join("out");
         std::fs::create_dir_all(out.join("vtk")).unwrap();
         for file in files_under(&template) {
@@ -580,15 +616,28 @@ fn a_fifo_socket_or_device_link_in_the_output_folder_is_refused_at_once() {
                 took < Duration::from_secs(10),
                 "{name} {extra:?} took {took:?}"
             );
+            let named = format!("`{}` {kind}", s(&path));
             assert!(
-                message.contains(kind) && message.contains(s(&path)),
+                message.contains(&named) && message.contains(why),
                 "{name} {extra:?}: {message}"
             );
+            // Each kind is worded as itself.
+            for (other, wording) in [("FIFO", FIFO_WHY), ("socket", "a socket cannot")] {
+                assert!(
+                    kind.contains(other) || !message.contains(wording),
+                    "{name} {extra:?}: {message}"
+                );
+            }
         }
         // What was planted is still there, untouched: nothing was removed either.
         let planted = std::fs::symlink_metadata(&path).unwrap().file_type();
         assert!(!planted.is_file(), "{name}");
-        assert!(out.join("run.pvd").exists(), "{name}: nothing was removed");
+        let kept = if name == "run.pvd" {
+            "trajectory.csv"
+        } else {
+            "run.pvd"
+        };
+        assert!(out.join(kept).exists(), "{name}: nothing was removed");
     }
 }
 

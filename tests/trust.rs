@@ -117,11 +117,13 @@ fn interrupt_resume_and_compare_with(
         command.env("SPRINGNET_STOP_GRACE_MS", grace);
     }
     let child = common::wait_for_rows(command, &args, &out, rows, Stdio::piped());
-    let sent = Command::new("kill")
-        .args([&format!("-{signal}"), &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
+    let number = match signal {
+        "INT" => libc::SIGINT,
+        "TERM" => libc::SIGTERM,
+        _ => libc::SIGKILL,
+    };
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, number) }, 0);
     let output = child.wait_with_output().unwrap();
     if signal == "KILL" {
         assert_eq!(output.status.code(), None, "killed by the signal");
@@ -136,6 +138,9 @@ fn interrupt_resume_and_compare_with(
         assert_eq!(summary(&out)["status"], "interrupted");
     }
     let stopped_at = summary(&out)["steps"].as_u64().unwrap_or(0);
+    if signal != "KILL" {
+        assert_counts_are_those_of_a_run_to(&summary(&out), extra);
+    }
 
     let mut resume = vec!["run"];
     resume.extend_from_slice(&args);
@@ -164,6 +169,40 @@ fn interrupt_resume_and_compare_with(
         &out,
         &format!("{name} after SIG{signal} and --resume"),
     );
+}
+
+/// The Newton iteration and halving counts of the interrupted run `stopped` (whoever
+/// wrote its summary: the time loop, or the watchdog from the writers' record) equal
+/// those of an uninterrupted run of `extra` that ends at its last step: the same steps,
+/// so the same iterations (the runs are deterministic).
+fn assert_counts_are_those_of_a_run_to(stopped: &Value, extra: &[&str]) {
+    let steps = stopped["steps"].as_u64().unwrap();
+    if steps == 0 {
+        return;
+    }
+    let dt = stopped["dt"].as_f64().unwrap();
+    let to = common::fresh_dir(&format!("trust-counts-{steps}-{}", extra.join("")));
+    let t_end = format!("{:?}", steps as f64 * dt);
+    let mut args = vec!["run"];
+    args.extend(case_args(extra));
+    args.extend_from_slice(&["--t-end", &t_end, "--out", to.to_str().unwrap()]);
+    let output = run(&args);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let reference = summary(&to);
+    assert_eq!(reference["steps"], steps, "{reference}");
+    let total = stopped["newton_iterations"]["total"].as_u64().unwrap();
+    assert!(total >= steps, "at least one iteration per step: {stopped}");
+    for (what, key) in [
+        ("newton_iterations", "total"),
+        ("newton_iterations", "max"),
+        ("halving", "steps_halved"),
+    ] {
+        assert_eq!(
+            stopped[what][key], reference[what][key],
+            "{what}.{key} of the run stopped at step {steps}: {stopped}\nthe run to that \
+             step: {reference}"
+        );
+    }
 }
 
 #[test]
@@ -373,90 +412,244 @@ fn a_vtk_folder_swapped_for_a_link_during_a_run_is_never_written_through() {
     assert!(out.join("vtk").is_symlink());
 }
 
-#[test]
-fn a_signal_during_force_cleanup_leaves_every_remaining_file_recorded() {
-    // A folder of many recorded files (VTK frames) and a user's files; a --force run of
-    // other settings is stopped while it clears the folder (the watchdog at once).
-    let out = common::fresh_dir("trust-force-signal");
+/// The files under `dir` with their sizes.
+fn sizes_under(dir: &Path) -> Vec<(String, u64)> {
+    files_under(dir)
+        .into_iter()
+        .map(|f| {
+            let size = std::fs::metadata(dir.join(&f)).unwrap().len();
+            (f, size)
+        })
+        .collect()
+}
+
+/// Makes the old run of the cleanup tests in `out`: homework (b) with 5,001 VTK frames
+/// (so removing them takes a while), next to a user's files; returns its files.
+fn make_old_run(out: &Path) -> Vec<(String, u64)> {
     let o = out.to_str().unwrap();
+    let b = common::homework_b_scenario();
     let made = run(&[
         "run",
-        sheet(),
+        &b,
         "--no-plots",
         "--vtk",
+        "--dt",
+        "0.01",
         "--t-end",
-        "3",
-        "--out",
-        o,
-    ]);
-    assert!(made.status.success(), "{}", stderr(&made));
-    std::fs::write(out.join("vtk/mine.txt"), "mine").unwrap();
-    std::fs::write(out.join("notes.txt"), "notes").unwrap();
-    for delay_ms in [0, 2, 5, 10, 20] {
-        let mut child = springnet()
-            .args([
-                "run",
-                sheet(),
-                "--no-plots",
-                "--dt",
-                "0.02",
-                "--force",
-                "--out",
-                o,
-            ])
-            .env("SPRINGNET_STOP_GRACE_MS", "0")
-            .env("SPRINGNET_PHASES", "1")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(delay_ms));
-        // SAFETY: kill(2) of our own child.
-        unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-        let status = child.wait().unwrap();
-        // Exit 130 (or 0 if it finished first); at 0 ms the signal may come before the
-        // handler is installed, and end the process before it touched anything.
-        let before_handler = std::os::unix::process::ExitStatusExt::signal(&status);
-        assert!(
-            matches!(status.code(), Some(0) | Some(130)) || before_handler == Some(libc::SIGTERM),
-            "{delay_ms} ms: {status:?}"
-        );
-        let recorded = recorded(&out);
-        for file in files_under(&out) {
-            assert!(
-                file.starts_with(".springnet-manifest")
-                    || recorded.contains(&file)
-                    || file == "vtk/mine.txt"
-                    || file == "notes.txt",
-                "{delay_ms} ms: {file} is neither recorded nor the user's"
-            );
-        }
-        assert_eq!(
-            std::fs::read_to_string(out.join("vtk/mine.txt")).unwrap(),
-            "mine"
-        );
-        assert_eq!(
-            std::fs::read_to_string(out.join("notes.txt")).unwrap(),
-            "notes"
-        );
-    }
-    // The folder is still usable: --force of the first settings clears it and runs.
-    let again = run(&[
-        "run",
-        sheet(),
-        "--no-plots",
-        "--t-end",
-        "0.1",
+        "50",
+        "-q",
         "--force",
         "--out",
         o,
     ]);
-    assert!(again.status.success(), "{}", stderr(&again));
-    assert!(!out.join("run.pvd").exists());
-    assert_eq!(
-        std::fs::read_to_string(out.join("vtk/mine.txt")).unwrap(),
-        "mine"
+    assert!(made.status.success(), "{}", stderr(&made));
+    assert_eq!(summary(out)["status"], "completed");
+    std::fs::write(out.join("vtk/mine.txt"), "mine").unwrap();
+    std::fs::write(out.join("notes.txt"), "notes").unwrap();
+    sizes_under(out)
+}
+
+/// Spawns `springnet ARGS` with `SPRINGNET_PHASES=1`; its stderr lines go to the
+/// returned channel's thread, which also sends `true` once `phase` is entered.
+fn spawn_watching_phase(
+    args: &[&str],
+    grace: &str,
+    phase: &'static str,
+) -> (
+    Child,
+    std::sync::mpsc::Receiver<bool>,
+    std::thread::JoinHandle<String>,
+) {
+    use std::io::BufRead;
+    let mut child = springnet()
+        .args(args)
+        .env("SPRINGNET_STOP_GRACE_MS", grace)
+        .env("SPRINGNET_PHASES", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tell, entered) = std::sync::mpsc::channel();
+    let lines = std::io::BufReader::new(child.stderr.take().unwrap());
+    let reader = std::thread::spawn(move || {
+        let mut seen = String::new();
+        for line in lines.lines().map_while(Result::ok) {
+            if line == format!("springnet: phase {phase}") {
+                let _ = tell.send(true);
+            }
+            seen.push_str(&line);
+            seen.push('\n');
+        }
+        seen
+    });
+    (child, entered, reader)
+}
+
+#[test]
+fn a_signal_during_force_cleanup_leaves_the_old_run_whole_or_clearly_no_run() {
+    // A --force run of other settings is stopped while it removes an old run's 5,000
+    // recorded files: at no moment may the folder look like the old complete run with
+    // files missing (its summary.json went first). Signals before the cleanup, at
+    // several moments inside it (after `springnet: phase clearing`), and after it; by
+    // the orderly stop (a check per file) and by the watchdog (grace 0).
+    let out = common::fresh_dir("trust-force-signal");
+    let o = out.to_str().unwrap();
+    let force: Vec<&str> = vec![
+        "run",
+        sheet(),
+        "--no-plots",
+        "--t-end",
+        "0.05",
+        "--force",
+        "--out",
+        o,
+    ];
+    // (wait for the phase, then ms); `None`: that many ms after the start.
+    let timings: [(bool, u64); 9] = [
+        (false, 0),
+        (false, 5),
+        (true, 0),
+        (true, 0),
+        (true, 1),
+        (true, 3),
+        (true, 10),
+        (true, 30),
+        (true, 2000),
+    ];
+    let mut mid_way = 0;
+    for (k, &(after_phase, delay_ms)) in timings.iter().enumerate() {
+        for grace in ["500", "0"] {
+            let what = format!("case {k} (phase {after_phase}, {delay_ms} ms, grace {grace})");
+            let old = make_old_run(&out);
+            let old_hash = summary(&out)["scenario_hash"].clone();
+            let (mut child, entered, reader) = spawn_watching_phase(&force, grace, "clearing");
+            if after_phase {
+                let seen = entered.recv_timeout(Duration::from_secs(120));
+                assert!(seen.is_ok(), "{what}: never cleared");
+            }
+            std::thread::sleep(Duration::from_millis(delay_ms));
+            // SAFETY: kill(2) of our own child.
+            unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+            let status = child.wait().unwrap();
+            let message = reader.join().unwrap();
+            // At 0 ms the signal may come before the handler is installed.
+            let before_handler = std::os::unix::process::ExitStatusExt::signal(&status);
+            assert!(
+                matches!(status.code(), Some(0) | Some(130)) || before_handler.is_some(),
+                "{what}: {status:?} {message}"
+            );
+            assert!(!message.contains("panicked"), "{what}: {message}");
+            let now = sizes_under(&out);
+            match std::fs::read_to_string(out.join("summary.json")) {
+                // The old run, whole: nothing of it is gone.
+                Ok(_) if summary(&out)["scenario_hash"] == old_hash => {
+                    assert_eq!(now, old, "{what}: the old run's summary with files gone");
+                    assert_eq!(summary(&out)["status"], "completed", "{what}");
+                    if message.contains("removing the old results") {
+                        assert!(
+                            message.contains("before any of the old results"),
+                            "{message}"
+                        );
+                    }
+                }
+                // The new run's own summary: the old files are all gone.
+                Ok(_) => {
+                    assert!(
+                        now.iter().all(|(f, _)| !f.starts_with("vtk/frame")),
+                        "{what}: {now:?}"
+                    );
+                    assert_ne!(summary(&out)["status"], "running", "{what}");
+                }
+                // No summary: clearly no run, and both commands that read one say why.
+                Err(_) => {
+                    mid_way += 1;
+                    assert!(
+                        message.contains("while removing the old results")
+                            && message.contains("now holds no complete run")
+                            && message.contains("run the same command again"),
+                        "{what}: {message}"
+                    );
+                    let plot = run(&["plot", o]);
+                    let resume = run(&["run", "--resume", o]);
+                    for (refused, command) in [(&plot, "plot"), (&resume, "--resume")] {
+                        assert_eq!(refused.status.code(), Some(2), "{what}: {command}");
+                        assert!(
+                            stderr(refused).contains("holds no complete run"),
+                            "{what}: {command}: {}",
+                            stderr(refused)
+                        );
+                    }
+                }
+            }
+            // Every file left is recorded, or the user's (intact).
+            let recorded = recorded(&out);
+            for (file, _) in &now {
+                assert!(
+                    file.starts_with(".springnet-manifest")
+                        || recorded.contains(file)
+                        || file == "vtk/mine.txt"
+                        || file == "notes.txt",
+                    "{what}: {file} is neither recorded nor the user's"
+                );
+            }
+            assert_eq!(
+                std::fs::read_to_string(out.join("vtk/mine.txt")).unwrap(),
+                "mine"
+            );
+            assert_eq!(
+                std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+                "notes"
+            );
+            // The folder is still usable: the same --force clears what is left and runs.
+            let again = run(&force);
+            assert!(again.status.success(), "{what}: {}", stderr(&again));
+            assert!(!out.join("run.pvd").exists());
+            assert_eq!(summary(&out)["status"], "completed");
+        }
+    }
+    // The cleanup takes tens of ms: some signals must have landed inside it.
+    assert!(
+        mid_way > 0,
+        "no signal came while the old files were removed"
     );
+}
+
+#[test]
+fn an_output_folder_swapped_during_a_run_is_never_written_through() {
+    // The folder itself (an ancestor of vtk/frame_….vtp), not only vtk/, is swapped:
+    // for a link to a folder that has a vtk/ of its own, and for a new folder.
+    for swap in ["link", "folder"] {
+        let base = common::fresh_dir(&format!("trust-swap-out-{swap}"));
+        let out = base.join("out");
+        let elsewhere = base.join("elsewhere");
+        std::fs::create_dir_all(elsewhere.join("vtk")).unwrap();
+        let child = start_and_wait_for_rows(&case_args(&["--vtk"]), &out, 5, Stdio::piped());
+        let moved = base.join("moved");
+        std::fs::rename(&out, &moved).unwrap();
+        match swap {
+            "link" => std::os::unix::fs::symlink(&elsewhere, &out).unwrap(),
+            _ => std::fs::create_dir_all(out.join("vtk")).unwrap(),
+        }
+        let output = child.wait_with_output().unwrap();
+        let message = stderr(&output);
+        assert!(!output.status.success(), "{swap}: the run fails: {message}");
+        assert!(
+            message.contains("is no longer the output folder"),
+            "{swap}: {message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+        let written_elsewhere = match swap {
+            "link" => files_under(&elsewhere),
+            _ => files_under(&out),
+        };
+        assert!(
+            written_elsewhere.is_empty(),
+            "{swap}: written through the swap: {written_elsewhere:?}"
+        );
+        // What was written before the swap is in the folder that was moved.
+        assert!(moved.join("vtk").read_dir().unwrap().count() >= 4, "{swap}");
+        assert!(common::lines(&moved.join("trajectory.csv")) >= 5, "{swap}");
+    }
 }
 
 /// A resume whose point is the initial frame — stopped before the first step, or cut back

@@ -54,15 +54,56 @@ pub fn special_kind(path: &Path) -> Option<&'static str> {
     (!kind.is_file() && !kind.is_dir()).then(|| super::special_file_kind(&kind))
 }
 
-/// The error for a FIFO, socket or device where springnet would write, read or delete
-/// one of its files: opening it could block forever, or write into a device.
-pub fn special_error(path: &Path, what: &str) -> io::Error {
-    io::Error::other(format!(
+/// Why springnet does not open an entry of kind `what` ([`special_kind`]) as one of its
+/// files, for a message.
+pub fn why_not_opened(what: &str) -> &'static str {
+    match what {
+        "a FIFO (named pipe)" => {
+            "opening a FIFO waits, possibly forever, for another process to open its other end"
+        }
+        "a socket" => "a socket cannot be opened, read or written as a file",
+        "a character device" | "a block device" => {
+            "writing to a device writes into the device itself, and reading one may never end"
+        }
+        "a FIFO (named pipe) or a socket" => {
+            "it appeared after springnet looked, and cannot be opened as a file"
+        }
+        _ => "it cannot be opened as a file",
+    }
+}
+
+/// The message for a FIFO, socket or device at `path` where springnet would write, read
+/// or delete one of its files, with why ([`why_not_opened`]).
+pub fn special_message(path: &Path, what: &str) -> String {
+    format!(
         "`{}` is {what}, not a regular file: springnet writes, reads and removes only \
-         regular files in an output folder (opening this one could block forever); remove \
-         it, or choose another --out",
+         regular files in its output folder ({}); remove it, or choose another --out",
+        path.display(),
+        why_not_opened(what)
+    )
+}
+
+/// The error for a FIFO, socket or device where springnet would write, read or delete
+/// one of its files ([`special_message`]).
+pub fn special_error(path: &Path, what: &str) -> io::Error {
+    io::Error::other(special_message(path, what))
+}
+
+/// The message for a folder at `path`, where springnet writes a file.
+pub fn folder_message(path: &Path) -> String {
+    format!(
+        "`{}` is a folder, but springnet writes a file of that name there: move the folder \
+         away (springnet never removes a folder with what it holds), or choose another --out",
         path.display()
-    ))
+    )
+}
+
+/// `Err` (naming `path`) when `path` is a folder: springnet is about to write a file there.
+fn refuse_folder(path: &Path) -> io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(meta) if meta.is_dir() => Err(io::Error::other(folder_message(path))),
+        _ => Ok(()),
+    }
 }
 
 /// `Err` (naming `path` and what it is) when `path` is a symbolic link, a FIFO, a
@@ -110,6 +151,7 @@ pub fn foreign_error(path: &Path) -> io::Error {
 /// a socket or a device, or a file of the user's in a recorded output folder.
 pub fn create(path: &Path) -> io::Result<File> {
     refuse_special(path)?;
+    refuse_folder(path)?;
     refuse_linked_folder(path)?;
     if std::fs::symlink_metadata(path).is_ok() && !is_recorded(path) {
         return Err(foreign_error(path));
@@ -180,6 +222,7 @@ pub fn write(path: &Path, bytes: impl AsRef<[u8]>) -> io::Result<()> {
 pub fn rename(from: &Path, to: &Path) -> io::Result<()> {
     refuse_special(from)?;
     refuse_special(to)?;
+    refuse_folder(to)?;
     refuse_linked_folder(to)?;
     if std::fs::symlink_metadata(to).is_ok() && !is_recorded(to) {
         return Err(foreign_error(to));
@@ -191,6 +234,7 @@ pub fn rename(from: &Path, to: &Path) -> io::Result<()> {
 /// Creates the folder `path` (and its parents) if needed; refused if it is a link.
 pub fn create_dir(path: &Path) -> io::Result<()> {
     refuse_link(path)?;
+    refuse_linked_way(path)?;
     std::fs::create_dir_all(path)?;
     refuse_link(path)
 }
@@ -360,6 +404,10 @@ pub fn claim(dir: &Path, names: &[String], force: bool) -> Result<Manifest, Stri
 struct Recording {
     /// The folder, canonical.
     dir: PathBuf,
+    /// The folder as this process names it (made absolute, links not resolved).
+    given: PathBuf,
+    /// Its device and inode when recording began: the folder at `given` must stay it.
+    id: Option<(u64, u64)>,
     /// What its manifest holds.
     recorded: HashSet<String>,
     /// Guards of this process on it ([`super::lock::OutputLock`]s).
@@ -387,6 +435,8 @@ pub(crate) fn start_recording(dir: &Path) -> io::Result<()> {
     }
     let manifest = Manifest::read(&canonical)?;
     all.push(Recording {
+        given: std::path::absolute(dir)?,
+        id: folder_id(dir),
         dir: canonical,
         recorded: manifest.files.into_iter().collect(),
         holders: 1,
@@ -475,26 +525,81 @@ pub fn is_recorded(path: &Path) -> bool {
     }
 }
 
-/// Refuses `path` when its folder is a symbolic link inside a recorded output folder
-/// (`out/vtk` swapped for a link while a run writes): the file would land elsewhere.
+/// The device and inode of the folder at `path` (links followed).
+fn folder_id(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// The error for a recorded output folder that is no longer the folder at its path.
+fn swapped_error(given: &Path) -> io::Error {
+    io::Error::other(format!(
+        "`{}` is no longer the output folder this command began writing into (it was moved, \
+         or replaced by another folder or a link): springnet writes no file elsewhere; the \
+         files written so far are in the folder that was moved",
+        given.display()
+    ))
+}
+
+/// Refuses `path` when a folder on its way inside a recorded output folder is a symbolic
+/// link (`out/vtk`, or any folder deeper, swapped for a link while a run writes), or when
+/// the output folder itself was moved or replaced (by a link, or another folder) since
+/// recording began: the file would land elsewhere.
 fn refuse_linked_folder(path: &Path) -> io::Result<()> {
-    let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) else {
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(folder) => refuse_linked_way(folder),
+        None => Ok(()),
+    }
+}
+
+/// [`refuse_linked_folder`] for the folder `folder` itself (about to be written into or
+/// created).
+fn refuse_linked_way(folder: &Path) -> io::Result<()> {
+    let Ok(folder) = std::path::absolute(folder) else {
         return Ok(());
     };
-    if !is_link(folder) {
+    let watched: Vec<(PathBuf, Option<(u64, u64)>)> = recordings()
+        .iter()
+        .filter(|r| folder.starts_with(&r.given))
+        .map(|r| (r.given.clone(), r.id))
+        .collect();
+    for (given, id) in &watched {
+        // Every folder from the file's up to (not including) the output folder: none may
+        // be a link. The output folder itself must still be the one recorded.
+        for ancestor in folder.ancestors().take_while(|a| a != given) {
+            if is_link(ancestor) {
+                return Err(link_error(ancestor));
+            }
+        }
+        if is_link(given) || folder_id(given) != *id {
+            return Err(swapped_error(given));
+        }
+    }
+    if !watched.is_empty() {
         return Ok(());
     }
-    let above = match folder.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let Ok(above) = above.canonicalize() else {
-        return Ok(());
-    };
-    match recordings().iter().any(|r| above.starts_with(&r.dir)) {
-        true => Err(link_error(folder)),
-        false => Ok(()),
+    // The path names the folder otherwise (another spelling): each link on its way
+    // whose own folder lies inside a recorded output folder is refused.
+    for ancestor in folder.ancestors() {
+        if !is_link(ancestor) {
+            continue;
+        }
+        let Some(above) = ancestor.parent().and_then(|a| a.canonicalize().ok()) else {
+            continue;
+        };
+        if recordings().iter().any(|r| above.starts_with(&r.dir)) {
+            return Err(link_error(ancestor));
+        }
     }
+    Ok(())
 }
 
 /// Whether `name` (relative to a folder) is the record itself or its temporary.
@@ -507,17 +612,44 @@ pub fn has_manifest(dir: &Path) -> bool {
     std::fs::symlink_metadata(dir.join(MANIFEST_FILE)).is_ok()
 }
 
+/// The files the manifest of `dir` names for which `remove` says so, in the order
+/// [`remove_recorded`] removes them: by `rank`, then as recorded.
+pub fn recorded_to_remove(
+    dir: &Path,
+    remove: impl Fn(&str) -> bool,
+    rank: impl Fn(&str) -> u8,
+) -> io::Result<Vec<String>> {
+    refuse_special(&dir.join(MANIFEST_FILE))?;
+    let mut gone: Vec<String> = Manifest::read(dir)?
+        .files
+        .into_iter()
+        .filter(|name| remove(name))
+        .collect();
+    gone.sort_by_key(|name| rank(name));
+    Ok(gone)
+}
+
 /// Removes every file the manifest of `dir` names for which `remove` says so (through
-/// no link: a recorded name whose folder is a link is refused), then each folder they
-/// leave empty, and drops them from the manifest. Nothing else in `dir` is touched.
+/// no link: a recorded name whose folder is a link is refused), lowest `rank` first
+/// (then in the order recorded), then each folder they leave empty, and drops them from
+/// the manifest. Nothing else in `dir` is touched. `removed` counts the files gone so
+/// far; each removal and its count are one [`crate::interrupt::critical`] section, so
+/// the watchdog reads a true count.
 ///
 /// A stop asked for meanwhile ([`crate::interrupt`]) ends it between two files with an
 /// `Interrupted` error; the record still names every file not yet removed.
-pub fn remove_recorded(dir: &Path, remove: impl Fn(&str) -> bool) -> io::Result<()> {
-    refuse_special(&dir.join(MANIFEST_FILE))?;
-    let manifest = Manifest::read(dir)?;
-    let (gone, kept): (Vec<String>, Vec<String>) =
-        manifest.files.into_iter().partition(|name| remove(name));
+pub fn remove_recorded(
+    dir: &Path,
+    remove: impl Fn(&str) -> bool,
+    rank: impl Fn(&str) -> u8,
+    removed: &std::sync::atomic::AtomicUsize,
+) -> io::Result<()> {
+    let gone = recorded_to_remove(dir, &remove, rank)?;
+    let kept: Vec<String> = Manifest::read(dir)?
+        .files
+        .into_iter()
+        .filter(|name| !remove(name))
+        .collect();
     let mut folders: Vec<PathBuf> = Vec::new();
     for name in &gone {
         let relative = Path::new(name.as_str());
@@ -537,7 +669,11 @@ pub fn remove_recorded(dir: &Path, remove: impl Fn(&str) -> bool) -> io::Result<
         }
         crate::interrupt::check()
             .map_err(|stop| io::Error::new(io::ErrorKind::Interrupted, stop))?;
-        remove_file(&dir.join(relative))?;
+        crate::interrupt::critical(|| {
+            remove_file(&dir.join(relative))?;
+            removed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            io::Result::Ok(())
+        })?;
     }
     // Deepest first, so a folder emptied by its subfolder's removal goes too.
     folders.sort_by_key(|f| std::cmp::Reverse(f.components().count()));
@@ -550,4 +686,45 @@ pub fn remove_recorded(dir: &Path, remove: impl Fn(&str) -> bool) -> io::Result<
         false => return Manifest { files: kept }.write(dir),
     }
     reload(dir)
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_link_anywhere_between_the_output_folder_and_a_file_is_refused() {
+        let base = std::env::temp_dir().join(format!("springnet-deep-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        let (out, elsewhere) = (base.join("out"), base.join("elsewhere"));
+        std::fs::create_dir_all(out.join("a/b")).unwrap();
+        std::fs::create_dir_all(elsewhere.join("b")).unwrap();
+        start_recording(&out).unwrap();
+        write(&out.join("a/b/first.txt"), "1").unwrap();
+        // Two levels above the file: `out/a` becomes a link to a folder with a `b/`.
+        std::fs::rename(out.join("a"), base.join("a-moved")).unwrap();
+        std::os::unix::fs::symlink(&elsewhere, out.join("a")).unwrap();
+        let refused = write(&out.join("a/b/second.txt"), "2").unwrap_err();
+        assert!(
+            refused.to_string().contains("is a symbolic link"),
+            "{refused}"
+        );
+        assert!(refused
+            .to_string()
+            .contains(&format!("{}", out.join("a").display())));
+        assert!(create_dir(&out.join("a/b/c")).is_err());
+        assert_eq!(std::fs::read_dir(elsewhere.join("b")).unwrap().count(), 0);
+        // The output folder itself replaced by another folder: refused too.
+        std::fs::remove_file(out.join("a")).unwrap();
+        std::fs::rename(&out, base.join("out-moved")).unwrap();
+        std::fs::create_dir_all(out.join("a/b")).unwrap();
+        let refused = write(&out.join("a/b/third.txt"), "3").unwrap_err();
+        assert!(
+            refused.to_string().contains("no longer the output folder"),
+            "{refused}"
+        );
+        assert_eq!(std::fs::read_dir(out.join("a/b")).unwrap().count(), 0);
+        stop_recording(&out);
+        let _ = std::fs::remove_dir_all(&base);
+    }
 }

@@ -335,7 +335,15 @@ pub fn scenario_to_resume(
             scenario.apply(overrides);
             Ok(scenario)
         }
-        None => Scenario::resolve(None, overrides),
+        None => match no_run_here(out_dir) {
+            // Flags alone would be asked for a folder that has nothing to resume.
+            Some(message) if overrides.nodes.is_none() => Err(InputError::file(
+                out_dir,
+                format!("nothing to resume: the folder {message}"),
+            )
+            .into()),
+            _ => Scenario::resolve(None, overrides),
+        },
     }
 }
 
@@ -553,10 +561,12 @@ pub fn guard(
                 None if empty => {
                     refuse("there is nothing to resume here: run without --resume".into())
                 }
-                None => refuse(format!(
-                    "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not \
-                     results springnet can resume"
-                )),
+                None => refuse(no_run_here(out_dir).unwrap_or_else(|| {
+                    format!(
+                        "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not \
+                         results springnet can resume"
+                    )
+                })),
                 Some(recorded) if !same => match why() {
                     Some(why) => refuse(format!(
                         "these results come from a different scenario or different input \
@@ -660,12 +670,83 @@ fn clear_for_rerun(out_dir: &Path) -> Result<(), RunDirError> {
     })
 }
 
+/// Removes the recorded files of `out_dir` that `remove` names: `summary.json` (and its
+/// temporary) first, so that at every moment the folder holds either the old run, whole,
+/// or no run at all (no summary: `plot` and `--resume` refuse it, and say why); the
+/// resolved scenario last. A stop meanwhile (orderly, or by the watchdog) says how far
+/// it got and what to do.
 fn remove_recorded(out_dir: &Path, remove: impl Fn(&str) -> bool) -> Result<(), RunDirError> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
     refuse_links(out_dir)?;
     adopt_legacy(out_dir)?;
-    folder::remove_recorded(out_dir, remove).map_err(|source| RunDirError::Io {
+    let io = |source| RunDirError::Io {
         path: out_dir.to_path_buf(),
         source,
+    };
+    let summary_temporary = format!(".{SUMMARY_FILE}.tmp");
+    let rank = |name: &str| match name {
+        SUMMARY_FILE => 0,
+        name if name == summary_temporary => 1,
+        RESOLVED_FILE => 3,
+        _ => 2,
+    };
+    let total = folder::recorded_to_remove(out_dir, &remove, rank)
+        .map_err(io)?
+        .len();
+    if total == 0 {
+        return Ok(());
+    }
+    let _phase = crate::interrupt::enter_for_now(crate::interrupt::Phase::Clearing);
+    let removed = std::sync::Arc::new(AtomicUsize::new(0));
+    let _stuck = {
+        let (removed, out_dir) = (removed.clone(), out_dir.to_path_buf());
+        crate::interrupt::on_stuck(move || {
+            clearing_stopped(&out_dir, removed.load(Ordering::Relaxed), total)
+        })
+    };
+    folder::remove_recorded(out_dir, remove, rank, &removed).map_err(|source| {
+        match source.kind() == std::io::ErrorKind::Interrupted && crate::interrupt::requested() {
+            true => RunDirError::Refused {
+                path: out_dir.to_path_buf(),
+                message: clearing_stopped(out_dir, removed.load(Ordering::Relaxed), total),
+            },
+            false => io(source),
+        }
+    })
+}
+
+/// What a stop while removing the old results of `out_dir` left: `removed` of `total`
+/// recorded files gone (the summary first), and what to do.
+fn clearing_stopped(out_dir: &Path, removed: usize, total: usize) -> String {
+    match removed {
+        0 => format!(
+            "interrupted (SIGINT or SIGTERM) before any of the old results was removed: the \
+             run in `{}` is as it was",
+            out_dir.display()
+        ),
+        n => format!(
+            "interrupted (SIGINT or SIGTERM) while removing the old results: {n} of {total} \
+             recorded files are gone ({SUMMARY_FILE} first), so `{}` now holds no complete \
+             run (`springnet plot` and `--resume` refuse it); the files left are springnet's \
+             and still recorded: run the same command again to remove them and run afresh",
+            out_dir.display()
+        ),
+    }
+}
+
+/// Why `out_dir` holds no run to draw or resume, where it has springnet's record but no
+/// `summary.json`: what leaves a folder so, and what to do. `None` where it has a
+/// summary, or no record.
+fn no_run_here(out_dir: &Path) -> Option<String> {
+    let summary = out_dir.join(SUMMARY_FILE);
+    (folder::has_manifest(out_dir) && std::fs::symlink_metadata(summary).is_err()).then(|| {
+        format!(
+            "holds no complete run: it has no {SUMMARY_FILE} (a `springnet run` stopped while \
+             it removed the old results, or killed before it began, leaves a folder so); run \
+             the scenario afresh there with `springnet run SCENARIO --out {} --force` (it \
+             removes only springnet's recorded files)",
+            out_dir.display()
+        )
     })
 }
 
@@ -742,20 +823,37 @@ pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
              a link in its output folder; remove the link, or choose another --out",
             path.display()
         ),
-        what => format!(
-            "`{}` is {what}, not a regular file: springnet writes, reads and removes only \
-             regular files in its output folder (opening this one could block forever); \
-             remove it, or choose another --out",
-            path.display()
-        ),
+        what => folder::special_message(&path, what),
     };
-    match folder::find_special(out_dir, &names, &[VTK_DIR, crate::plot::PLOTS_DIR]) {
-        Some((path, what)) => Err(RunDirError::Refused {
+    let folders = [VTK_DIR, crate::plot::PLOTS_DIR];
+    if let Some((path, what)) = folder::find_special(out_dir, &names, &folders) {
+        return Err(RunDirError::Refused {
             path: out_dir.to_path_buf(),
             message: message(path, what),
-        }),
-        None => Ok(()),
+        });
     }
+    // A folder where springnet writes a file, or a file where it makes a folder.
+    let is_dir = |name: &str| std::fs::symlink_metadata(out_dir.join(name)).map(|m| m.is_dir());
+    if let Some(name) = names.iter().find(|name| matches!(is_dir(name), Ok(true))) {
+        return Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message: folder::folder_message(&out_dir.join(name)),
+        });
+    }
+    if let Some(name) = folders
+        .iter()
+        .find(|name| matches!(is_dir(name), Ok(false)))
+    {
+        return Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message: format!(
+                "`{}` is a file, but springnet makes a folder of that name there: move the \
+                 file away, or choose another --out",
+                out_dir.join(name).display()
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The scenario and network of the run in `out_dir`: `given`, else its resolved scenario
@@ -768,6 +866,12 @@ pub fn scenario_of_run(
 ) -> Result<(Scenario, Network), RunDirError> {
     refuse_links(out_dir)?;
     adopt_legacy(out_dir)?;
+    if let Some(message) = no_run_here(out_dir) {
+        return Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message,
+        });
+    }
     let summary = Summary::read(out_dir)?;
     let resolved = out_dir.join(RESOLVED_FILE);
     let path = match given {
