@@ -7,7 +7,8 @@ use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
     self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
     NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
-    ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    WorkWriter, ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
+    VELOCITY_NPY, WORK_FILE,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -773,6 +774,7 @@ struct Writers {
     start_step: usize,
     frames: FrameWriter,
     energies: Option<EnergyWriter>,
+    work: Option<WorkWriter>,
     vtk: Option<VtkWriter>,
     broken: Option<BrokenWriter>,
     reactions: Option<ReactionWriter>,
@@ -783,7 +785,7 @@ struct Writers {
 
 /// What [`simulate::run`] writes into.
 type Sinks = (
-    (FrameWriter, Option<EnergyWriter>),
+    (FrameWriter, (Option<EnergyWriter>, Option<WorkWriter>)),
     (
         (
             (Option<VtkWriter>, Option<BrokenWriter>),
@@ -812,7 +814,7 @@ impl Writers {
         };
         let mut writers = match resumed {
             Some(writers) => writers,
-            None => Self::create(scenario, network, out_dir)?,
+            None => Self::create(scenario, network, schedule, out_dir)?,
         };
         let out_error = output_error(out_dir);
         if scenario.output.vtk {
@@ -840,7 +842,12 @@ impl Writers {
         Ok(writers)
     }
 
-    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
+    fn create(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+        out_dir: &Path,
+    ) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -856,6 +863,10 @@ impl Writers {
             ),
             false => None,
         };
+        let work = match keeps_work(scenario, network, schedule) {
+            true => Some(WorkWriter::create(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let broken = match scenario.break_strain {
             Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
             None => None,
@@ -869,6 +880,7 @@ impl Writers {
             start_step: 0,
             frames,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -904,13 +916,6 @@ impl Writers {
                     .into(),
             ));
         }
-        if schedule.is_actuated() && !scenario.output.energy {
-            return Err(refuse(
-                "--resume of a run with actuators needs energy.csv, which holds the \
-                 actuators' work so far: [output] energy = true"
-                    .into(),
-            ));
-        }
         if std::fs::symlink_metadata(out_dir.join(TRAJECTORY_FILE)).is_err() {
             // Stopped before its first frame was written (in the reference solve): it
             // starts from the beginning.
@@ -919,7 +924,9 @@ impl Writers {
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
         let obstacles = scenario.obstacle.len();
-        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        let work = keeps_work(scenario, network, schedule);
+        let Some(mut point) =
+            resume::prepare_at_most(out_dir, network, energy, obstacles, work, usize::MAX)?
         else {
             return Ok(None);
         };
@@ -929,7 +936,8 @@ impl Writers {
             let checkpoint = simulate::last_checkpoint(last as usize, every);
             let rows = checkpoint / every + 1;
             if rows < point.frames {
-                let earlier = resume::prepare_at_most(out_dir, network, energy, obstacles, rows)?;
+                let earlier =
+                    resume::prepare_at_most(out_dir, network, energy, obstacles, work, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())
@@ -979,6 +987,10 @@ impl Writers {
             }
             None => None,
         };
+        let work = match work {
+            true => Some(WorkWriter::append(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let reactions = match network.loading().is_empty() {
             true => None,
             false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
@@ -988,6 +1000,7 @@ impl Writers {
             start_step: step as usize,
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -1006,7 +1019,7 @@ impl Writers {
         (
             self.start,
             (
-                (self.frames, self.energies),
+                (self.frames, (self.energies, self.work)),
                 (((self.vtk, self.broken), self.reactions), self.contacts),
             ),
         )
@@ -1021,7 +1034,7 @@ impl Writers {
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
         let mut sinks = sinks;
         Self::flush(&mut sinks).map_err(output_error(out_dir))?;
-        let ((_, energies), (((vtk, broken), reactions), contacts)) = sinks;
+        let ((_, (energies, work)), (((vtk, broken), reactions), contacts)) = sinks;
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
@@ -1036,6 +1049,9 @@ impl Writers {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if work.is_some() {
+            files.push(out_dir.join(WORK_FILE));
+        }
         if broken.is_some() {
             files.push(out_dir.join(BROKEN_FILE));
         }
@@ -1048,13 +1064,16 @@ impl Writers {
     /// Puts every frame handed to the writers into their files (and the VTK frames into
     /// `run.pvd`): the files on disk then end at the last kept frame.
     fn flush(sinks: &mut Sinks) -> std::io::Result<()> {
-        let ((frames, energies), (((vtk, _broken), reactions), contacts)) = sinks;
+        let ((frames, (energies, work)), (((vtk, _broken), reactions), contacts)) = sinks;
         if let Some(vtk) = vtk {
             vtk.write_collection()?;
         }
         frames.flush()?;
         if let Some(e) = energies.as_mut() {
             e.flush()?;
+        }
+        if let Some(w) = work.as_mut() {
+            w.flush()?;
         }
         if let Some(c) = contacts.as_mut() {
             c.flush()?;
@@ -1064,6 +1083,15 @@ impl Writers {
         }
         Ok(())
     }
+}
+
+/// Whether a run keeps `work.csv`: it does work (loads, moving supports, actuators) and
+/// keeps no `energy.csv`, which would hold that work. The work so far is part of the
+/// state a resumed run needs (the divergence check counts it).
+fn keeps_work(scenario: &Scenario, network: &Network, schedule: &SpringSchedule) -> bool {
+    let loading = network.loading();
+    !scenario.output.energy
+        && (loading.has_loads() || loading.has_moving() || schedule.is_actuated())
 }
 
 /// "continue with: springnet run --resume OUT".
@@ -1182,7 +1210,7 @@ impl SharedSinks {
                 *step + 1,
                 outcome.final_state.time
             ));
-            let (_, energies) = &sinks.0;
+            let (_, (energies, _)) = &sinks.0;
             if let Some(energies) = energies {
                 summary.record_energy(
                     &energies.history(),

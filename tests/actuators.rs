@@ -250,54 +250,52 @@ fn an_actuated_sheet_resumes_byte_identically_after_sigint() {
 }
 
 #[test]
-fn a_run_with_actuators_and_no_energy_figures_is_told_before_it_starts_that_it_cannot_resume() {
-    // `--resume` needs the actuators' work so far, which only energy.csv keeps: the run
-    // (and `check`) say so at the start, naming the flag or the key, not only at resume.
-    let path = Case::new(
-        "act-no-energy",
-        "0, 0\n1, 0\n2, 0\n",
-        "0, 1, 10\n1, 2, 10\n",
-    )
-    .toml("fixed = [0]\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0")
-    .write();
-    let out = common::fresh_dir("act-no-energy-out");
-    let run = common::springnet(&[
-        "run",
-        common::s(&path),
-        "--no-plots",
-        "--no-energy",
-        "--quiet",
-        "--out",
-        common::s(&out),
-    ]);
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert!(run.status.success(), "{stderr}");
-    assert_mentions(
-        &stderr,
-        &[
-            "warning:",
-            "`--no-energy`",
-            "`--resume` of this run will be refused",
-        ],
+fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigint_and_kill_9() {
+    // No energy.csv: the actuators' work so far (which the divergence check counts) is
+    // kept in work.csv at each frame, and read back from there by `--resume`.
+    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
+    let scenario = common::resume::sheet_with(
+        "act-resume-no-energy-sheet",
+        &format!(
+            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\nphase = 0.25\n",
+            springs.join(", ")
+        ),
     );
-    let file = Case::new(
-        "act-no-energy-file",
-        "0, 0\n1, 0\n2, 0\n",
-        "0, 1, 10\n1, 2, 10\n",
-    )
-    .toml(
-        "fixed = [0]\n[output]\nenergy = false\n\
-             [[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0",
-    )
-    .write();
-    let check = common::springnet(&["check", common::s(&file)]);
-    let stderr = String::from_utf8_lossy(&check.stderr);
-    assert!(check.status.success(), "{stderr}");
-    assert_mentions(&stderr, &["`output.energy`", "will be refused"]);
-    // With the energy figures on: no such warning.
-    let plain = Case::new("act-energy", "0, 0\n1, 0\n2, 0\n", "0, 1, 10\n1, 2, 10\n")
-        .toml("fixed = [0]\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0")
-        .write();
-    let check = common::springnet(&["check", common::s(&plain)]);
-    assert!(!String::from_utf8_lossy(&check.stderr).contains("will be refused"));
+    let args = [&scenario[..], "--no-plots", "--no-energy"];
+    for signal in ["INT", "KILL"] {
+        let (whole, resumed) = common::resume::stop_resume_and_compare(
+            &format!("act-resume-no-energy-{signal}"),
+            &args,
+            signal,
+            12,
+            &["trajectory.csv", "velocity.csv", "work.csv"],
+        );
+        assert!(!resumed.join("energy.csv").exists());
+        assert_eq!(
+            common::summary(&whole)["final_state"],
+            common::summary(&resumed)["final_state"]
+        );
+    }
+    // work.csv holds, to the bit, the work columns energy.csv has in a run with them.
+    let (with_energy, _) = common::run_ok(
+        "act-resume-energy-on",
+        &[&scenario, "--no-plots", "--t-end", "0.5"],
+    );
+    let (no_energy, run) = common::run_ok(
+        "act-resume-energy-off",
+        &[&scenario, "--no-plots", "--no-energy", "--t-end", "0.5"],
+    );
+    assert!(!with_energy.join("work.csv").exists(), "energy.csv has it");
+    let (header, work) = common::read_csv(&no_energy.join("work.csv"));
+    assert_eq!(header, ["t", "external", "supports", "actuation"]);
+    let (energy_header, energy) = common::read_csv(&with_energy.join("energy.csv"));
+    let column = |name: &str| energy_header.iter().position(|h| h == name).unwrap();
+    assert_eq!(work.len(), energy.len());
+    assert!(work.last().unwrap()[3] > 0.0, "the actuators did work");
+    for (w, e) in work.iter().zip(&energy) {
+        assert_eq!(w[0].to_bits(), e[0].to_bits());
+        assert_eq!(w[3].to_bits(), e[column("actuation")].to_bits());
+    }
+    // And the run no longer warns that it cannot be resumed.
+    assert!(!String::from_utf8_lossy(&run.stderr).contains("resume"));
 }

@@ -6,9 +6,8 @@
 mod common;
 
 use common::case::{assert_mentions, run, Case};
-use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
+use common::{read_csv, summary, write_case};
 use springnet::io::{load_network, scenario::Scenario};
-use std::process::{Command, Stdio};
 
 const CHAIN_NODES: &str = "0 0\n1 0\n2 0\n3 0\n4 0\n";
 const CHAIN_SPRINGS: &str = "0 1 10\n1 2 10\n2 3 10\n3 4 10\n";
@@ -357,64 +356,92 @@ fn bad_motion_keys_name_the_key() {
     }
 }
 
-/// A sheet whose bottom row is pulled down at constant speed, with a ramped load and a
-/// roller, interrupted by SIGINT and resumed: every result file — reactions.csv and the
-/// energy columns of the work included — is byte-identical with an uninterrupted run.
+/// The 24 × 24 sheet (t_end 3 s) with its bottom row pulled down at 2 cm/s, node 300
+/// held in x (a roller), a load ramped over 1 s on nodes 310, 311, and `extra`; returns
+/// the scenario's path.
+fn pulled_sheet(name: &str, extra: &str) -> String {
+    let bottom: Vec<String> = (552..576).map(|n| n.to_string()).collect();
+    common::resume::sheet_with(
+        name,
+        &format!(
+            "\n[[motion]]\nnodes = [{}]\nvelocity = [0.0, -0.02]\n[[motion]]\nnodes = [300]\n\
+             dofs = \"x\"\n[[load]]\nnodes = [310, 311]\nforce = [0.5, 0.0]\nramp = 1.0\n{extra}",
+            bottom.join(", ")
+        ),
+    )
+}
+
+/// The pulled sheet, interrupted by SIGINT and resumed: every result file —
+/// reactions.csv and the energy columns of the work included — is byte-identical with
+/// an uninterrupted run.
 #[test]
 fn a_run_with_loads_and_motion_resumes_byte_identically_after_sigint() {
-    let dir = fresh_dir("motion-sheet");
-    common::ok(springnet(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "24",
-        "--ny",
-        "24",
-        "--shear",
-        "--t-end",
-        "6",
-        "--out",
-        s(&dir),
-    ]));
-    let scenario = dir.join("scenario.toml");
-    let mut text = std::fs::read_to_string(&scenario).unwrap();
-    let bottom: Vec<String> = (552..576).map(|n| n.to_string()).collect();
-    text.push_str(&format!(
-        "\n[[motion]]\nnodes = [{}]\nvelocity = [0.0, -0.02]\n[[motion]]\nnodes = [300]\n\
-         dofs = \"x\"\n[[load]]\nnodes = [310, 311]\nforce = [0.5, 0.0]\nramp = 1.0\n",
-        bottom.join(", ")
-    ));
-    std::fs::write(&scenario, text).unwrap();
-    let args = [s(&scenario), "--no-plots"];
-
-    let whole = fresh_dir("motion-sheet-whole");
-    common::ok(springnet(&["run", args[0], args[1], "--out", s(&whole)]));
-    let out = fresh_dir("motion-sheet-interrupted");
-    let child = common::start_and_wait_for_rows(&args, &out, 12, Stdio::null());
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let output = child.wait_with_output().unwrap();
-    assert_eq!(output.status.code(), Some(130));
-    common::ok(springnet(&["run", "--resume", s(&out), "--no-plots"]));
-    let after = summary(&out);
-    assert_eq!(after["status"], "completed");
-    assert!(
-        after["resumed_from"]["step"].as_u64().unwrap() > 0,
-        "{after}"
+    let scenario = pulled_sheet("motion-sheet", "");
+    let (whole, resumed) = common::resume::interrupt_resume_and_compare(
+        "motion-sheet",
+        &[&scenario, "--no-plots"],
+        12,
+        &[
+            "trajectory.csv",
+            "velocity.csv",
+            "energy.csv",
+            "reactions.csv",
+        ],
     );
-    for file in [
-        "trajectory.csv",
-        "velocity.csv",
-        "energy.csv",
-        "reactions.csv",
-    ] {
-        assert!(
-            std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
-            "{file} differs from the uninterrupted run after SIGINT and --resume"
+    assert_eq!(summary(&resumed)["reactions"], summary(&whole)["reactions"]);
+}
+
+/// The pulled sheet with actuated springs (1000–1099, ±30 % at 1 Hz) that break past
+/// 10 % strain (breaks from t = 0.06 s to past 1 s), and no energy figures: the work of
+/// the loads, the supports and the actuators so far is kept in work.csv, and a run
+/// stopped by SIGINT or kill -9 resumes from it byte-identically (work.csv included: the
+/// work does not restart at 0, so the divergence check counts all of it).
+#[test]
+fn a_pulled_tearing_sheet_without_energy_figures_resumes_byte_identically() {
+    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
+    let scenario = pulled_sheet(
+        "motion-tear-sheet",
+        &format!(
+            "[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\n",
+            springs.join(", ")
+        ),
+    );
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    std::fs::write(
+        &scenario,
+        text.replace("mass = 1.0\n", "mass = 1.0\nbreak_strain = 0.1\n"),
+    )
+    .unwrap();
+    for signal in ["INT", "KILL"] {
+        let (whole, resumed) = common::resume::stop_resume_and_compare(
+            &format!("motion-tear-{signal}"),
+            &[&scenario, "--no-plots", "--no-energy"],
+            signal,
+            12,
+            &[
+                "trajectory.csv",
+                "velocity.csv",
+                "reactions.csv",
+                "broken.csv",
+                "work.csv",
+            ],
         );
+        assert!(!resumed.join("energy.csv").exists());
+        let from = summary(&resumed)["resumed_from"]["t"].as_f64().unwrap();
+        let (_, breaks) = read_csv(&whole.join("broken.csv"));
+        assert!(
+            breaks.iter().any(|b| b[1] <= from),
+            "{signal}: breaks before"
+        );
+        assert!(breaks.iter().any(|b| b[1] > from), "{signal}: breaks after");
+        let (_, work) = read_csv(&whole.join("work.csv"));
+        let last = work.last().unwrap();
+        // Every kind of work was done, and none of it is zero at the end.
+        assert!(
+            last[1] != 0.0 && last[2] != 0.0 && last[3] != 0.0,
+            "{last:?}"
+        );
+        assert_eq!(summary(&resumed)["broken"], summary(&whole)["broken"]);
+        assert_eq!(summary(&resumed)["reactions"], summary(&whole)["reactions"]);
     }
-    assert_eq!(after["reactions"], summary(&whole)["reactions"]);
 }

@@ -277,9 +277,8 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
 }
 
 /// Settings that are accepted but probably not meant: initial velocities under the
-/// `static` method (which has no time, so they are ignored), actuators without the energy
-/// figures (such a run cannot be resumed), and an actuator whose period is shorter than
-/// two steps (the steps sample `l(t)` at aliased points).
+/// `static` method (which has no time, so they are ignored), and an actuator whose period
+/// is shorter than two steps (the steps sample `l(t)` at aliased points).
 fn setting_warnings(scenario: &Scenario) -> Vec<Warning> {
     let warning = |key: &str, message: String| -> Warning {
         let location = match scenario.flag_of(key) {
@@ -309,15 +308,6 @@ fn setting_warnings(scenario: &Scenario) -> Vec<Warning> {
             ));
         }
         return warnings;
-    }
-    if !scenario.actuator.is_empty() && !scenario.output.energy {
-        warnings.push(warning(
-            "output.energy",
-            "off, with [[actuator]] tables: `--resume` of this run will be refused, since \
-             only energy.csv keeps the actuators' work so far (which the divergence check \
-             needs); turn the energy figures on to be able to resume it"
-                .into(),
-        ));
     }
     let dt = scenario.dt();
     for (table, actuator) in scenario.actuator.iter().enumerate() {

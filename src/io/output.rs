@@ -719,6 +719,54 @@ impl Drop for ReactionWriter {
     }
 }
 
+/// Name of the file of the work done on the network, written when `energy.csv` is not.
+pub const WORK_FILE: &str = "work.csv";
+
+/// Its header: the work columns of `energy.csv`.
+pub const WORK_HEADER: &str = "t,external,supports,actuation";
+
+/// Streams the work the loads, the moving supports and the actuators did on the network
+/// since `t = 0` (J) at each kept frame to `work.csv`, for a run that does work but keeps
+/// no `energy.csv`: it is part of the state (the divergence check counts it), so a
+/// resumed run reads it back from here ([`crate::io::resume`]).
+#[derive(Debug)]
+pub struct WorkWriter {
+    file: SideFile,
+}
+
+impl WorkWriter {
+    /// Creates `dir/work.csv` with its header.
+    pub fn create(dir: &Path) -> io::Result<Self> {
+        let file = SideFile::create(&dir.join(WORK_FILE), WORK_HEADER)?;
+        Ok(Self { file })
+    }
+
+    /// Opens `dir/work.csv` (cut to the resumed frames) to append to.
+    pub fn append(dir: &Path) -> io::Result<Self> {
+        let file = SideFile::append(&dir.join(WORK_FILE))?;
+        Ok(Self { file })
+    }
+
+    /// Flushes the file.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl FrameSink for WorkWriter {
+    fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
+        let state = frame.state;
+        let work = [state.load_work, state.support_work, state.actuation];
+        self.file.row(state.time, work)
+    }
+}
+
+impl Drop for WorkWriter {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
 /// The reaction forces at the end of a run, in `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ReactionsSummary {

@@ -7,7 +7,7 @@
 
 use super::output::{
     header, reactions_header, EnergyColumns, EnergyHistory, ENERGY_FILE, REACTIONS_FILE,
-    TRAJECTORY_FILE, VELOCITY_FILE,
+    TRAJECTORY_FILE, VELOCITY_FILE, WORK_FILE, WORK_HEADER,
 };
 use crate::integrate::State;
 use crate::network::Network;
@@ -180,16 +180,18 @@ pub fn prepare_with_contacts(
     energy: Option<EnergyColumns>,
     obstacles: usize,
 ) -> Result<Option<ResumePoint>, ResumeError> {
-    prepare_at_most(dir, network, energy, obstacles, usize::MAX)
+    prepare_at_most(dir, network, energy, obstacles, false, usize::MAX)
 }
 
-/// [`prepare_with_contacts`], keeping at most `max_rows` frames (to resume from an
-/// earlier frame than the last complete one).
+/// [`prepare_with_contacts`], cutting `work.csv` too where `work` (a run that does work
+/// and keeps no `energy.csv`: the work so far is read from it), and keeping at most
+/// `max_rows` frames (to resume from an earlier frame than the last complete one).
 pub fn prepare_at_most(
     dir: &Path,
     network: &Network,
     energy: Option<EnergyColumns>,
     obstacles: usize,
+    work: bool,
     max_rows: usize,
 ) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
@@ -215,8 +217,14 @@ pub fn prepare_at_most(
         header: super::output::contacts_header(obstacles),
         columns: 1 + 3 * obstacles,
     });
+    let work_csv = work.then(|| Csv {
+        path: dir.join(WORK_FILE),
+        header: WORK_HEADER.to_string(),
+        columns: 4,
+    });
     let mut files = vec![&trajectory, &velocity];
     files.extend(energy_csv.as_ref());
+    files.extend(work_csv.as_ref());
     files.extend(contacts_csv.as_ref());
     files.extend(reactions_csv.as_ref());
     let mut rows = max_rows;
@@ -259,6 +267,14 @@ pub fn prepare_at_most(
             h.max_drift = h.max_drift.max((e.balance() - h.first.balance()).abs());
         })?;
     }
+    // `[external, supports, actuation]` at the last frame, from `work.csv`.
+    let mut work_done = None;
+    if let Some(csv) = &work_csv {
+        bytes_cut += csv.cut_after(rows, |line, v| {
+            check_time(line, v[0]);
+            work_done = Some([v[1], v[2], v[3]]);
+        })?;
+    }
     if let Some(csv) = &reactions_csv {
         bytes_cut += csv.cut_after(rows, |line, v| check_time(line, v[0]))?;
     }
@@ -276,6 +292,11 @@ pub fn prepare_at_most(
         return Ok(None);
     }
     let time = *times.last().expect("rows > 0");
+    let [load_work, support_work, actuation] = match (work_done, history) {
+        (Some(work), _) => work,
+        (None, Some(h)) => [h.last.external, h.last.supports, h.last.actuation],
+        (None, None) => [0.0; 3],
+    };
     Ok(Some(ResumePoint {
         frames: rows,
         state: State {
@@ -283,9 +304,9 @@ pub fn prepare_at_most(
             positions,
             velocities,
             dissipated: history.map_or(0.0, |h| h.last.dissipated),
-            actuation: history.map_or(0.0, |h| h.last.actuation),
-            load_work: history.map_or(0.0, |h| h.last.external),
-            support_work: history.map_or(0.0, |h| h.last.supports),
+            actuation,
+            load_work,
+            support_work,
             fracture: history.map_or(0.0, |h| h.last.fracture),
             friction: history.map_or(0.0, |h| h.last.friction),
         },

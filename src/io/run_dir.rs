@@ -615,6 +615,7 @@ fn refuse_foreign(out_dir: &Path) -> Result<(), RunDirError> {
         crate::plot::ANIMATION_FILE,
         super::output::CONTACTS_FILE,
         super::output::REACTIONS_FILE,
+        super::output::WORK_FILE,
     ]);
     names.extend(temporaries.iter().map(String::as_str));
     let foreign: Vec<&str> = names
@@ -733,6 +734,7 @@ pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
         folder::MANIFEST_TEMPORARY,
         super::output::CONTACTS_FILE,
         super::output::REACTIONS_FILE,
+        super::output::WORK_FILE,
     ]);
     let temporaries = TEMPORARIES.map(|name| format!(".{name}.tmp"));
     names.extend(temporaries.iter().map(String::as_str));

@@ -14,6 +14,19 @@ pub fn interrupt_resume_and_compare(
     rows: usize,
     files: &[&str],
 ) -> (PathBuf, PathBuf) {
+    stop_resume_and_compare(name, args, "INT", rows, files)
+}
+
+/// [`interrupt_resume_and_compare`] with `signal` (`INT`, `TERM` or `KILL`). A killed run
+/// leaves `summary.json` at `"running"`; a torn line is added to its `trajectory.csv`, as
+/// a crash in the middle of a write would leave.
+pub fn stop_resume_and_compare(
+    name: &str,
+    args: &[&str],
+    signal: &str,
+    rows: usize,
+    files: &[&str],
+) -> (PathBuf, PathBuf) {
     let whole = super::fresh_dir(&format!("{name}-whole"));
     let mut all = vec!["run"];
     all.extend_from_slice(args);
@@ -23,18 +36,23 @@ pub fn interrupt_resume_and_compare(
     let out = super::fresh_dir(&format!("{name}-resumed"));
     let child = super::start_and_wait_for_rows(args, &out, rows, Stdio::piped());
     let sent = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(sent.success());
     let output = child.wait_with_output().unwrap();
-    assert_eq!(
-        output.status.code(),
-        Some(130),
-        "{name}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    assert_eq!(super::summary(&out)["status"], "interrupted", "{name}");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    if signal == "KILL" {
+        assert_eq!(output.status.code(), None, "{name}: killed by the signal");
+        assert_eq!(super::summary(&out)["status"], "running", "{name}");
+        let trajectory = out.join("trajectory.csv");
+        let mut torn = std::fs::read(&trajectory).unwrap();
+        torn.extend_from_slice(b"0.25,1.0,-0.");
+        std::fs::write(&trajectory, torn).unwrap();
+    } else {
+        assert_eq!(output.status.code(), Some(130), "{name}: {stderr}");
+        assert_eq!(super::summary(&out)["status"], "interrupted", "{name}");
+    }
     let mut resume = vec!["run"];
     resume.extend_from_slice(args);
     resume.extend_from_slice(&["--resume", super::s(&out)]);
@@ -46,7 +64,7 @@ pub fn interrupt_resume_and_compare(
         "{name}: {summary}"
     );
     for file in files {
-        assert_same_file(&whole, &out, file, name);
+        assert_same_file(&whole, &out, file, &format!("{name} after SIG{signal}"));
     }
     (whole, out)
 }
