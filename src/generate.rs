@@ -338,6 +338,29 @@ impl Spec {
 /// The files `generate` writes into its folder.
 pub const GENERATED_FILES: [&str; 3] = ["nodes.txt", "springs.txt", "scenario.toml"];
 
+/// Removes the first `begun` of [`GENERATED_FILES`] from `dir` (a write stopped part-way);
+/// says what is left.
+fn remove_begun(dir: &Path, begun: usize) -> String {
+    let begun = &GENERATED_FILES[..begun.min(GENERATED_FILES.len())];
+    for name in begun {
+        if let Err(e) = crate::io::folder::remove_file(&dir.join(name)) {
+            return format!(
+                "cannot remove the half-written `{}`: {e}",
+                dir.join(name).display()
+            );
+        }
+    }
+    match begun.is_empty() {
+        true => format!("nothing was written into `{}`", dir.display()),
+        false => format!(
+            "the files begun ({}) were removed from `{}`, so none is left half-written; run \
+             `springnet generate` again",
+            begun.join(", "),
+            dir.display()
+        ),
+    }
+}
+
 impl Generated {
     /// The network under default gravity.
     pub fn network(&self) -> Result<Network, NetworkError> {
@@ -351,20 +374,23 @@ impl Generated {
         )
     }
 
-    /// Writes `nodes.txt`, `springs.txt` and a `scenario.toml` (implicit Euler with
-    /// step `dt` to `end`, s) named `name` into `dir`. Refused where `dir` holds one of
-    /// them that springnet did not write (not in its `.springnet-manifest`), unless
-    /// `force`, and where one is a symbolic link.
-    pub fn write(&self, dir: &Path, name: &str, dt: f64, end: f64, force: bool) -> io::Result<()> {
-        let names = GENERATED_FILES.map(String::from);
-        // One writer per folder, as for a run; it also records what is written here.
-        let _lock = crate::io::lock::OutputLock::acquire(dir)
-            .map_err(|e| io::Error::other(e.to_string()))?;
-        crate::io::folder::claim(dir, &names, force).map_err(io::Error::other)?;
-        let mut nodes =
-            BufWriter::with_capacity(1 << 20, crate::io::folder::create(&dir.join("nodes.txt"))?);
+    /// Writes nodes.txt and springs.txt into `dir`, counting in `begun` the files begun;
+    /// a stop asked for meanwhile ([`crate::interrupt`]) ends it with an `Interrupted`
+    /// error (checked every 65,536 lines).
+    fn write_network(&self, dir: &Path, begun: &std::sync::atomic::AtomicUsize) -> io::Result<()> {
+        let stop = |line: usize| match line % (1 << 16) == 0 {
+            true => crate::interrupt::check()
+                .map_err(|stop| io::Error::new(io::ErrorKind::Interrupted, stop)),
+            false => Ok(()),
+        };
+        let create = |name: &str| {
+            begun.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            crate::io::folder::create(&dir.join(name)).map(|f| BufWriter::with_capacity(1 << 20, f))
+        };
+        let mut nodes = create(GENERATED_FILES[0])?;
         let mut line = String::new();
-        for point in self.positions.chunks_exact(self.dim) {
+        for (n, point) in self.positions.chunks_exact(self.dim).enumerate() {
+            stop(n)?;
             line.clear();
             for (a, c) in point.iter().enumerate() {
                 let _ = write!(line, "{}{c:?}", if a > 0 { " " } else { "" });
@@ -373,14 +399,47 @@ impl Generated {
             nodes.write_all(line.as_bytes())?;
         }
         nodes.flush()?;
-        let mut springs = BufWriter::with_capacity(
-            1 << 20,
-            crate::io::folder::create(&dir.join("springs.txt"))?,
-        );
-        for &(i, j, k) in &self.springs {
+        let mut springs = create(GENERATED_FILES[1])?;
+        for (n, &(i, j, k)) in self.springs.iter().enumerate() {
+            stop(n)?;
             writeln!(springs, "{i} {j} {k:?}")?;
         }
         springs.flush()?;
+        begun.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Writes `nodes.txt`, `springs.txt` and a `scenario.toml` (implicit Euler with
+    /// step `dt` to `end`, s) named `name` into `dir`. Refused where `dir` holds one of
+    /// them that springnet did not write (not in its `.springnet-manifest`), unless
+    /// `force`, and where one is a symbolic link. Stopped by a signal while the network is written, it
+    /// removes the files it began (none is left half-written).
+    pub fn write(&self, dir: &Path, name: &str, dt: f64, end: f64, force: bool) -> io::Result<()> {
+        let names = GENERATED_FILES.map(String::from);
+        // One writer per folder, as for a run; it also records what is written here.
+        let _lock = crate::io::lock::OutputLock::acquire(dir)
+            .map_err(|e| io::Error::other(e.to_string()))?;
+        crate::io::folder::claim(dir, &names, force).map_err(io::Error::other)?;
+        // A stop while the files are written removes the ones this call began: a
+        // half-written nodes.txt must not pass for a network.
+        let begun = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let _stuck = {
+            let (begun, dir) = (begun.clone(), dir.to_path_buf());
+            crate::interrupt::on_stuck(move || {
+                remove_begun(&dir, begun.load(std::sync::atomic::Ordering::Relaxed))
+            })
+        };
+        let written = self.write_network(dir, &begun);
+        if let Err(error) = written {
+            if error.kind() != io::ErrorKind::Interrupted {
+                return Err(error);
+            }
+            let left = remove_begun(dir, begun.load(std::sync::atomic::Ordering::Relaxed));
+            return Err(io::Error::new(
+                io::ErrorKind::Interrupted,
+                format!("interrupted (SIGINT or SIGTERM) while writing the network: {left}"),
+            ));
+        }
         let fixed: Vec<String> = self.fixed.iter().map(ToString::to_string).collect();
         crate::io::folder::write(
             &dir.join("scenario.toml"),

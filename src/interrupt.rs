@@ -351,11 +351,13 @@ pub enum Phase {
     Spectrum,
     /// Removing an earlier run's files (`--force`, or a rerun of the same scenario).
     Clearing,
+    /// `generate`: building a network and writing its files.
+    Generating,
 }
 
 impl Phase {
     /// Every phase.
-    pub const ALL: [Phase; 9] = [
+    pub const ALL: [Phase; 10] = [
         Phase::Reading,
         Phase::Reference,
         Phase::Stepping,
@@ -365,6 +367,7 @@ impl Phase {
         Phase::Animating,
         Phase::Spectrum,
         Phase::Clearing,
+        Phase::Generating,
     ];
 
     /// What the command was doing, for a message: "reading the input".
@@ -379,6 +382,7 @@ impl Phase {
             Phase::Animating => "drawing the animation",
             Phase::Spectrum => "computing the spectrum",
             Phase::Clearing => "removing the old results",
+            Phase::Generating => "generating the network",
         }
     }
 
@@ -397,6 +401,7 @@ impl Phase {
             Phase::Animating => "drawing one animation frame cannot be cut short",
             Phase::Spectrum => "one eigenvalue iteration cannot be cut short",
             Phase::Clearing => "removing one file did not return",
+            Phase::Generating => "building the network in memory has no check",
         }
     }
 
@@ -412,6 +417,7 @@ impl Phase {
             Phase::Animating => "animating",
             Phase::Spectrum => "spectrum",
             Phase::Clearing => "clearing",
+            Phase::Generating => "generating",
         }
     }
 }

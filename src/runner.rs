@@ -391,10 +391,22 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
+        if !network.loading().is_empty() {
+            let last = &outcome.final_state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &network,
+                When::At(last.time),
+                &last.positions,
+            ));
+        }
         let (files, energies, _closed) = crate::interrupt::critical(|| {
             let sinks = shared.take().map_err(output_error(out_dir))?;
             let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
-            // The files are closed: a stop from here writes the summary as it stands.
+            // The results are on disk: from here a stop (a process stuck in the checks
+            // below, or a second signal) writes the summary as it stands.
             let mut so_far = summary.clone();
             if let Some(history) = &energies {
                 so_far.record_energy(
@@ -412,35 +424,6 @@ impl<'a> RunSetup<'a> {
             drop(stepping);
             Ok::<_, RunnerError>((files, energies, closed))
         })?;
-        if schedule.breaks() {
-            summary.broken = Some(schedule.broken().to_vec());
-        }
-        if !network.loading().is_empty() {
-            let last = &outcome.final_state;
-            summary.reactions = Some(ReactionsSummary::of(
-                &network,
-                When::At(last.time),
-                &last.positions,
-            ));
-        }
-        // The results are on disk: from here a process stuck in the checks below writes
-        // the summary as it stands.
-        let _stuck = {
-            let mut so_far = summary.clone();
-            if let Some(history) = &energies {
-                so_far.record_energy(
-                    history,
-                    reference.start_energy,
-                    reference.equilibrium.clone(),
-                    reference.at_end,
-                );
-            }
-            let advice = match so_far.status {
-                RunStatus::Interrupted => continue_with(out_dir),
-                _ => String::new(),
-            };
-            last_resort_summary(out_dir, so_far, &advice)
-        };
         // The reference of a driven run is the network's as it is at the end.
         let driven = EnergyReference::is_driven(&network, &schedule);
         let reference = reference.settle(&network, scenario, &outcome, driven);

@@ -315,3 +315,75 @@ fn compare_refuses_a_foreign_compare_csv() {
     refused_naming(&compare(&cmp, &["--force"]), &cmp.join("compare.json"));
     assert_eq!(std::fs::read_to_string(&target).unwrap(), text);
 }
+
+#[test]
+fn generate_stopped_by_a_signal_leaves_no_half_written_network() {
+    // Hostile trial of trust's work: SIGINT while `generate` wrote a large sheet left a
+    // 4 MB head of nodes.txt and no springs.txt or scenario.toml, ended by the watchdog
+    // "while working". Now the files it began are removed; a whole set is never touched.
+    let parent = fresh_dir("generate-signal");
+    let args = |out: &Path| {
+        ["generate", "sheet", "--nx", "700", "--ny", "700", "--out"]
+            .iter()
+            .map(|a| a.to_string())
+            .chain([s(out).to_string()])
+            .collect::<Vec<_>>()
+    };
+    let whole = parent.join("whole");
+    let started = std::time::Instant::now();
+    ok(springnet(
+        &args(&whole).iter().map(String::as_str).collect::<Vec<_>>(),
+    ));
+    let took = started.elapsed();
+    let mut stopped_mid_way = 0;
+    for (k, fraction) in [0.3, 0.6, 0.8, 0.9, 0.95].into_iter().enumerate() {
+        let out = parent.join(format!("cut-{k}"));
+        let child = common::springnet_command()
+            .args(args(&out))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(took.mul_f64(fraction));
+        // SAFETY: kill(2) of our own child.
+        unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+        let output = child.wait_with_output().unwrap();
+        let message = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert!(
+            matches!(output.status.code(), Some(0) | Some(130)),
+            "{message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+        let present: Vec<&str> = ["nodes.txt", "springs.txt", "scenario.toml"]
+            .into_iter()
+            .filter(|name| out.join(name).exists())
+            .collect();
+        match present.len() {
+            0 => {}
+            3 => {
+                // Whole: the same bytes as the uninterrupted generate's.
+                for name in present {
+                    assert_eq!(
+                        std::fs::read(out.join(name)).unwrap(),
+                        std::fs::read(whole.join(name)).unwrap(),
+                        "{name} at {fraction}"
+                    );
+                }
+                continue;
+            }
+            _ => panic!("{fraction}: half a network: {present:?}; {message}"),
+        }
+        if message.contains("the files begun") {
+            stopped_mid_way += 1;
+            assert!(
+                message.contains("run `springnet generate` again"),
+                "{message}"
+            );
+        }
+        assert_eq!(output.status.code(), Some(130), "{message}");
+    }
+    assert!(
+        stopped_mid_way > 0,
+        "no signal came while the files were written"
+    );
+}

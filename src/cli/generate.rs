@@ -80,6 +80,7 @@ enum ShapeArgs {
 
 pub fn execute(args: &GenerateArgs) -> Result<ExitCode> {
     let start = std::time::Instant::now();
+    springnet::interrupt::enter(springnet::interrupt::Phase::Generating);
     let shape = match args.shape {
         ShapeArgs::Sheet {
             nx,

@@ -659,16 +659,17 @@ fn refuse_foreign(out_dir: &Path) -> Result<(), RunDirError> {
 /// VTK frames, drawings, and whatever a later writer adds), and each folder that leaves
 /// empty; nothing else: no folder is removed with what it holds, no link is followed.
 pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
-    remove_recorded(out_dir, |_| true)
+    remove_recorded(out_dir, |_| true, "run the same command again")
 }
 
 /// A rerun of the scenario in `out_dir`: removes what the last run recorded but its
 /// drawings (`plots/`, the animation), which the new drawing swaps out only once its
 /// own pictures are made.
 fn clear_for_rerun(out_dir: &Path) -> Result<(), RunDirError> {
-    remove_recorded(out_dir, |name| {
-        !(name.starts_with("plots/") || name == crate::plot::ANIMATION_FILE)
-    })
+    let keep = |name: &str| name.starts_with("plots/") || name == crate::plot::ANIMATION_FILE;
+    // Once its summary is gone the folder no longer shows this scenario's run.
+    let again = "run the same command again with --force";
+    remove_recorded(out_dir, |name| !keep(name), again)
 }
 
 /// Removes the recorded files of `out_dir` that `remove` names: `summary.json` (and its
@@ -676,7 +677,11 @@ fn clear_for_rerun(out_dir: &Path) -> Result<(), RunDirError> {
 /// or no run at all (no summary: `plot` and `--resume` refuse it, and say why); the
 /// resolved scenario last. A stop meanwhile (orderly, or by the watchdog) says how far
 /// it got and what to do.
-fn remove_recorded(out_dir: &Path, remove: impl Fn(&str) -> bool) -> Result<(), RunDirError> {
+fn remove_recorded(
+    out_dir: &Path,
+    remove: impl Fn(&str) -> bool,
+    again: &'static str,
+) -> Result<(), RunDirError> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     refuse_links(out_dir)?;
     adopt_legacy(out_dir)?;
@@ -702,14 +707,14 @@ fn remove_recorded(out_dir: &Path, remove: impl Fn(&str) -> bool) -> Result<(), 
     let _stuck = {
         let (removed, out_dir) = (removed.clone(), out_dir.to_path_buf());
         crate::interrupt::on_stuck(move || {
-            clearing_stopped(&out_dir, removed.load(Ordering::Relaxed), total)
+            clearing_stopped(&out_dir, removed.load(Ordering::Relaxed), total, again)
         })
     };
     folder::remove_recorded(out_dir, remove, rank, &removed).map_err(|source| {
         match source.kind() == std::io::ErrorKind::Interrupted && crate::interrupt::requested() {
             true => RunDirError::Refused {
                 path: out_dir.to_path_buf(),
-                message: clearing_stopped(out_dir, removed.load(Ordering::Relaxed), total),
+                message: clearing_stopped(out_dir, removed.load(Ordering::Relaxed), total, again),
             },
             false => io(source),
         }
@@ -717,8 +722,8 @@ fn remove_recorded(out_dir: &Path, remove: impl Fn(&str) -> bool) -> Result<(), 
 }
 
 /// What a stop while removing the old results of `out_dir` left: `removed` of `total`
-/// recorded files gone (the summary first), and what to do.
-fn clearing_stopped(out_dir: &Path, removed: usize, total: usize) -> String {
+/// recorded files gone (the summary first), and what to do (`again`).
+fn clearing_stopped(out_dir: &Path, removed: usize, total: usize, again: &str) -> String {
     match removed {
         0 => format!(
             "interrupted (SIGINT or SIGTERM) before any of the old results was removed: the \
@@ -729,7 +734,7 @@ fn clearing_stopped(out_dir: &Path, removed: usize, total: usize) -> String {
             "interrupted (SIGINT or SIGTERM) while removing the old results: {n} of {total} \
              recorded files are gone ({SUMMARY_FILE} first), so `{}` now holds no complete \
              run (`springnet plot` and `--resume` refuse it); the files left are springnet's \
-             and still recorded: run the same command again to remove them and run afresh",
+             and still recorded: {again} to remove them and run afresh",
             out_dir.display()
         ),
     }
