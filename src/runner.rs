@@ -278,17 +278,7 @@ impl<'a> RunSetup<'a> {
                 None
             }
             Err(error) => {
-                use crate::solve::NewtonError;
-                let likely_cause = match &error {
-                    EquilibriumError::Newton(NewtonError::Interrupted) => None,
-                    EquilibriumError::Newton(newton) => Some(static_cause(
-                        newton,
-                        &network,
-                        schedule.broken().len(),
-                        scenario.break_strain,
-                    )),
-                    EquilibriumError::Setup(_) => None,
-                };
+                let likely_cause = static_failure_cause(&error, scenario, &network, &schedule);
                 summary.status = match likely_cause {
                     None if matches!(error, EquilibriumError::Newton(_)) => RunStatus::Interrupted,
                     _ => RunStatus::Failed,
@@ -448,6 +438,27 @@ impl<'a> RunSetup<'a> {
             outcome.error.map(Failure::from),
             out_dir,
         )
+    }
+}
+
+/// The likely cause of `error`, a failure of [`static_equilibrium`] on `network` with
+/// the springs `schedule` broke: `None` where the solve was interrupted or never set up.
+/// The CLI's summary and the Python package's `equilibrium` both give this one.
+pub fn static_failure_cause(
+    error: &EquilibriumError,
+    scenario: &Scenario,
+    network: &Network,
+    schedule: &SpringSchedule,
+) -> Option<String> {
+    match error {
+        EquilibriumError::Newton(crate::solve::NewtonError::Interrupted) => None,
+        EquilibriumError::Newton(newton) => Some(static_cause(
+            newton,
+            network,
+            schedule.broken().len(),
+            scenario.break_strain,
+        )),
+        EquilibriumError::Setup(_) => None,
     }
 }
 
@@ -1386,10 +1397,12 @@ impl std::fmt::Display for ScenarioRun {
             }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
-            writeln!(
-                f,
-                "  energy: no figures, no reference equilibrium: {reason}"
-            )?;
+            // A driven run's drift is measured against the work done (shown above).
+            let missing = match finite(s.energy_drift) {
+                Some(_) => "no lost fraction",
+                None => "no figures",
+            };
+            writeln!(f, "  energy: {missing}, no reference equilibrium: {reason}")?;
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
         match is_static {

@@ -493,16 +493,8 @@ impl Keeper {
         for ((_, column), value) in self.frames.energies.iter_mut().zip(columns.values(&e)) {
             column.push(value);
         }
-        let history = self.history.get_or_insert(EnergyHistory {
-            columns,
-            first: e,
-            last: e,
-            max_drift: 0.0,
-        });
-        // As `EnergyWriter` measures it: the largest |balance − first balance|.
-        let drift = (e.balance() - history.first.balance()).abs();
-        history.max_drift = history.max_drift.max(drift);
-        history.last = e;
+        // As `EnergyWriter` keeps them.
+        EnergyHistory::push(&mut self.history, columns, e);
     }
 }
 

@@ -127,7 +127,7 @@ fn the_actuators_work_closes_the_energy_bookkeeping_at_the_methods_own_order() {
     // The mass swings as a pendulum on the actuated spring, started 0.6 m aside: now the
     // spring is nonlinear and Newmark's energy error is its own, second order in Δt;
     // with the actuators' work booked, `total − actuation` drifts by that error only.
-    let mut errors = Vec::new();
+    let (mut errors, mut relatives) = (Vec::new(), Vec::new());
     for (k, dt) in [0.004, 0.002].into_iter().enumerate() {
         let l = rest_length(0.0);
         let out = newmark_case(&format!("act-energy-swing-{k}"), (0.6 * l, -0.8 * l), dt);
@@ -139,11 +139,34 @@ fn the_actuators_work_closes_the_energy_bookkeeping_at_the_methods_own_order() {
             "dt = {dt}: {error:e} J vs {actuation} J"
         );
         errors.push(error);
+        // summary.json measures the drift against the actuators' largest work (it is
+        // larger than what is left above the end's equilibrium here), so its figures are
+        // this error over that work: the method's own level, second order too.
+        let summary = common::summary(&out);
+        let relative = summary["energy"]["max_relative_drift"].as_f64().unwrap();
+        let available = summary["energy"]["available"].as_f64().unwrap();
+        let scale = available.max(actuation);
+        assert!(
+            (relative - error / scale).abs() <= 1e-12 * relative,
+            "dt = {dt}: {relative:e} vs {error:e} J / {scale} J"
+        );
+        let drift = summary["energy_drift"].as_f64().unwrap();
+        assert!(drift.abs() <= relative, "{drift:e} vs {relative:e}");
+        println!(
+            "dt = {dt}: energy_drift {drift:e}, max_relative_drift {relative:e}, \
+             max |actuation| {actuation} J, available {available} J"
+        );
+        relatives.push(relative);
     }
     let order = (errors[0] / errors[1]).log2();
     assert!(
         (1.7..2.3).contains(&order),
         "observed order {order} ({errors:?})"
+    );
+    let order = (relatives[0] / relatives[1]).log2();
+    assert!(
+        (1.7..2.3).contains(&order),
+        "observed order of max_relative_drift {order} ({relatives:?})"
     );
 }
 
@@ -298,4 +321,50 @@ fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigin
     }
     // And the run no longer warns that it cannot be resumed.
     assert!(!String::from_utf8_lossy(&run.stderr).contains("resume"));
+}
+
+#[test]
+fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_first_order() {
+    // examples/walker, 2 s: three actuated legs on a floor with friction, no fixed node
+    // (so no reference equilibrium). The actuators put in far more than the network ever
+    // holds (8.7 J vs 0.19 J), so `energy_drift` is measured against their largest work:
+    // then it is the share of that work the method lost, not 1e4 times it. Implicit Euler
+    // loses it by its numerical damping, which is first order in Δt (Hairer & Wanner,
+    // Solving ODEs II, §IV.3: implicit Euler is order 1): the loss halves as Δt halves.
+    let scenario = common::example("walker").join("scenario.toml");
+    let mut losses = Vec::new();
+    for dt in ["0.002", "0.001"] {
+        let (out, _) = common::run_ok(
+            &format!("act-walker-{dt}"),
+            &[
+                common::s(&scenario),
+                "--no-plots",
+                "--quiet",
+                "--t-end",
+                "2",
+                "--dt",
+                dt,
+            ],
+        );
+        let (header, rows) = common::read_csv(&out.join("energy.csv"));
+        let at = |row: &[f64], name: &str| row[header.iter().position(|h| h == name).unwrap()];
+        let balance =
+            |r: &[f64]| at(r, "total") + at(r, "contact") + at(r, "friction") - at(r, "actuation");
+        let loss = balance(&rows[0]) - balance(rows.last().unwrap());
+        let work = rows
+            .iter()
+            .map(|r| at(r, "actuation").abs())
+            .fold(0.0, f64::max);
+        let summary = common::summary(&out);
+        assert!(summary["energy"]["available"].is_null(), "no equilibrium");
+        let drift = summary["energy_drift"].as_f64().unwrap();
+        assert!(
+            (drift + loss / work).abs() <= 1e-12 * drift.abs(),
+            "dt = {dt}: drift {drift} vs loss {loss} J / work {work} J"
+        );
+        assert!(drift < 0.0 && drift > -1.0, "dt = {dt}: drift {drift}");
+        losses.push(loss);
+    }
+    let ratio = losses[0] / losses[1];
+    assert!((1.8..2.2).contains(&ratio), "losses {losses:?}");
 }

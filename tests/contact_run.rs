@@ -5,7 +5,6 @@
 mod common;
 
 use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
-use std::process::{Command, Stdio};
 
 /// A 2D net of `nx × ny` nodes, spacing 0.1 m, its lowest row `lift` above a floor at
 /// y = 0 with friction 0.4; `extra` more scenario lines.
@@ -87,33 +86,18 @@ fn resumes_byte_identically(name: &str, integrator: &str, speed: f64) {
         ),
         "dt = 0.002\nend = 3.0",
     );
-    let args = [s(&scenario), "--no-plots"];
-    let whole = fresh_dir(&format!("{name}-whole"));
-    common::ok(springnet(&[
-        "run",
-        args[0],
-        "--no-plots",
-        "--out",
-        s(&whole),
-    ]));
-
-    let out = fresh_dir(&format!("{name}-interrupted"));
-    let child = common::start_and_wait_for_rows(&args, &out, 40, Stdio::null());
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let output = child.wait_with_output().unwrap();
-    assert_eq!(output.status.code(), Some(130));
-    assert_eq!(summary(&out)["status"], "interrupted");
-    common::ok(springnet(&["run", "--resume", s(&out), "--no-plots"]));
-    let after = summary(&out);
-    assert_eq!(after["status"], "completed");
-    assert!(
-        after["resumed_from"]["step"].as_u64().unwrap() > 0,
-        "{after}"
+    let (whole, out) = common::resume::interrupt_resume_and_compare(
+        name,
+        &[s(&scenario), "--no-plots"],
+        40,
+        &[
+            "trajectory.csv",
+            "velocity.csv",
+            "energy.csv",
+            "contacts.csv",
+        ],
     );
+    let after = summary(&out);
     // It resumed while the net still slid (it stops after about v₀/(μ g) = 3 s), where
     // the lagged friction force is not zero: at rest a run resumes exactly anyway.
     let resumed_at = after["resumed_from"]["t"].as_f64().unwrap();
@@ -128,17 +112,6 @@ fn resumes_byte_identically(name: &str, integrator: &str, speed: f64) {
             .any(|row| row[0] > resumed_at && row[0] < resumed_at + 0.1 && row[3] > 0.0),
         "no friction in the 0.1 s after the resume point"
     );
-    for file in [
-        "trajectory.csv",
-        "velocity.csv",
-        "energy.csv",
-        "contacts.csv",
-    ] {
-        assert!(
-            std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
-            "{file} differs from the uninterrupted run after SIGINT and --resume"
-        );
-    }
     // Friction acted: the net slid, braked, and the friction column counts its work.
     let (_, rows) = read_csv(&whole.join("trajectory.csv"));
     let travelled = rows.last().unwrap()[1] - rows[0][1];

@@ -4,9 +4,8 @@
 
 mod common;
 
-use common::{fresh_dir, s, springnet, summary, write_case};
+use common::{s, summary, write_case};
 use springnet::integrate::{Explicit, ExplicitScheme};
-use std::process::{Command, Stdio};
 
 /// A 48 × 48 shear-and-bend sheet with its nodes numbered at random and its springs
 /// shuffled (xorshift, fixed seed): nearly every spring straddles two node blocks, so
@@ -78,32 +77,12 @@ fn a_renumbered_explicit_run_resumes_byte_identically_after_sigint() {
         Explicit::new(&network, ExplicitScheme::SymplecticEuler, 0.0).is_renumbered(),
         "the scattered sheet must be stepped renumbered"
     );
-    let whole = fresh_dir("explicit-resume-whole");
-    common::ok(springnet(&["run", s(&scenario), "--out", s(&whole)]));
-    assert_eq!(summary(&whole)["status"], "completed");
-
-    let out = fresh_dir("explicit-resume-interrupted");
-    let child = common::start_and_wait_for_rows(&[s(&scenario)], &out, 12, Stdio::null());
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let output = child.wait_with_output().unwrap();
-    assert_eq!(output.status.code(), Some(130));
-    assert_eq!(summary(&out)["status"], "interrupted");
-    common::ok(springnet(&["run", "--resume", s(&out)]));
-    let after = summary(&out);
-    assert_eq!(after["status"], "completed");
-    assert!(
-        after["resumed_from"]["step"].as_u64().unwrap() > 0,
-        "{after}"
+    let (whole, out) = common::resume::interrupt_resume_and_compare(
+        "explicit-resume",
+        &[s(&scenario)],
+        12,
+        &["trajectory.csv", "velocity.csv", "energy.csv"],
     );
-    for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
-        assert!(
-            std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
-            "{file} differs from the uninterrupted run after SIGINT and --resume"
-        );
-    }
-    assert_eq!(after["final"], summary(&whole)["final"]);
+    assert_eq!(summary(&whole)["status"], "completed");
+    assert_eq!(summary(&out)["final"], summary(&whole)["final"]);
 }

@@ -270,3 +270,48 @@ fn messages_name_the_index_the_key_and_the_number_as_a_reader_would() {
     assert!(info.contains("longest 1.000000e150 m (spring 0"), "{info}");
     assert!(!info.contains("0000000000"), "{info}");
 }
+
+#[test]
+fn bad_output_node_indices_are_errors_of_their_key_with_line_and_column() {
+    // `[output] nodes` and `plot_nodes` are node lists like `[[load]] nodes`: a negative,
+    // fractional or quoted entry is refused with what a node index is, at its line and
+    // column, not serde's "expected usize".
+    for key in ["nodes", "plot_nodes"] {
+        for (bad, shown) in [("-1", "-1"), ("2.5", "2.5"), ("\"a\"", "\"a\"")] {
+            let name = format!("hostile-output-{key}-{}", shown.len());
+            let path = common::write_case(
+                &name,
+                NODES,
+                "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
+                &format!("fixed = [0, 2]\n[output]\nplots = false\n{key} = [1, {bad}]"),
+                "dt = 0.1\nend = 1.0",
+            );
+            for output in run_and_check(&path, &name) {
+                input_error(
+                    &output,
+                    &[
+                        "scenario.toml:6:",
+                        &format!("{shown} is not a node index"),
+                        "give a node index ≥ 0 (a whole number, 0-based, in nodes-file order)",
+                    ],
+                );
+                let stderr = String::from_utf8_lossy(&output.stderr);
+                assert!(!stderr.contains("usize"), "{key} = [1, {bad}]: {stderr}");
+            }
+        }
+        // A good list is still read, and an index past the last node is still named.
+        let path = common::write_case(
+            &format!("hostile-output-{key}-range"),
+            NODES,
+            "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
+            &format!("fixed = [0, 2]\n[output]\nplots = false\n{key} = [1, 9]"),
+            "dt = 0.1\nend = 1.0",
+        );
+        for output in run_and_check(&path, &format!("hostile-output-{key}-range")) {
+            input_error(
+                &output,
+                &[&format!("output.{key}"), "node 9 does not exist"],
+            );
+        }
+    }
+}

@@ -7,7 +7,6 @@ mod common;
 
 use common::case::{self, assert_mentions, Case};
 use common::{fresh_dir, read_csv, s, springnet, summary, write_case};
-use std::process::{Command, Stdio};
 
 const G: f64 = 9.81;
 
@@ -279,38 +278,12 @@ fn a_run_with_initial_velocities_resumes_byte_identically_after_sigint() {
     let velocities = dir.join("velocities.txt");
     std::fs::write(&velocities, field).unwrap();
     let scenario = dir.join("scenario.toml");
-    let args = [s(&scenario), "--no-plots", "--velocities", s(&velocities)];
-
-    let whole = fresh_dir("velocities-sheet-whole");
-    let mut run = vec!["run"];
-    run.extend_from_slice(&args);
-    run.extend_from_slice(&["--out", s(&whole)]);
-    common::ok(springnet(&run));
-
-    let out = fresh_dir("velocities-sheet-interrupted");
-    let child = common::start_and_wait_for_rows(&args, &out, 12, Stdio::null());
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let output = child.wait_with_output().unwrap();
-    assert_eq!(output.status.code(), Some(130));
-    assert_eq!(summary(&out)["status"], "interrupted");
-    let resumed = springnet(&["run", "--resume", s(&out), "--no-plots"]);
-    common::ok(resumed);
-    let after = summary(&out);
-    assert_eq!(after["status"], "completed");
-    assert!(
-        after["resumed_from"]["step"].as_u64().unwrap() > 0,
-        "{after}"
+    let (whole, _) = common::resume::interrupt_resume_and_compare(
+        "velocities-sheet",
+        &[s(&scenario), "--no-plots", "--velocities", s(&velocities)],
+        12,
+        &["trajectory.csv", "velocity.csv", "energy.csv"],
     );
-    for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
-        assert!(
-            std::fs::read(whole.join(file)).unwrap() == std::fs::read(out.join(file)).unwrap(),
-            "{file} differs from the uninterrupted run after SIGINT and --resume"
-        );
-    }
     // The velocities are not at rest: the first velocity row is the file's field.
     let (_, v) = read_csv(&whole.join("velocity.csv"));
     assert!(v[0][1..].iter().any(|&c| c != 0.0));

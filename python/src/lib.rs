@@ -244,8 +244,10 @@ fn equilibrium<'py>(py: Python<'py>, json: &str) -> PyResult<(Bound<'py, PyArray
         Ok(eq) => eq,
         Err(error) => {
             let mut message = error.to_string();
-            if let springnet::analysis::EquilibriumError::Newton(newton) = &error {
-                let cause = springnet::solve::newton::likely_static_cause(newton, &network);
+            // The cause `springnet run --method static` gives (torn-off parts included).
+            if let Some(cause) =
+                runner::static_failure_cause(&error, &scenario, &network, &schedule)
+            {
                 message.push_str(&format!("; likely cause: {cause}"));
             }
             return Err(SolverError::new_err(message));

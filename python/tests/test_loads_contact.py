@@ -6,13 +6,14 @@ break_strain, loads, motions and obstacles (`--method static`)."""
 
 import json
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
 
 import springnet as sn
 
-from conftest import EXAMPLES
+from conftest import EXAMPLES, cli_binary
 
 
 def table(folder, stem):
@@ -206,3 +207,33 @@ def test_equilibrium_on_a_floor_equals_the_cli_static(cli):
     # Its bottom row above the floor, by less than d̂ (1e-3 of the 1 m × 0.2 m sheet's
     # diagonal), where the barrier acts.
     assert 0.0 < x[:, 1].min() < 1e-3 * np.hypot(1.0, 0.2)
+
+
+def test_equilibrium_names_the_nodes_a_break_tore_off_as_the_cli_does(tmp_path):
+    """1 kg on a spring (k = 100 N, l = 1 m) under gravity: at the equilibrium
+    ε = m g / k = 0.0981 > break_strain = 0.05, so the spring breaks and node 1 hangs by
+    nothing: there is no equilibrium. `sn.equilibrium` gives the cause
+    `springnet run --method static` gives (one function, `runner::static_failure_cause`),
+    not "raise max_iterations"."""
+    net = sn.Network(positions=[[0.0, 0.0], [0.0, -1.0]], springs=[[0, 1, 100.0]], fixed=[0], mass=1.0)
+    with pytest.raises(sn.SolverError) as caught:
+        sn.equilibrium(net, break_strain=0.05)
+    message = str(caught.value)
+    assert "1 spring broke past break_strain = 0.05" in message, message
+    assert "tore 1 node (1) off every support" in message, message
+    assert "raise max_iterations" not in message, message
+
+    folder = tmp_path / "torn"
+    folder.mkdir()
+    (folder / "nodes.txt").write_text("0 0\n0 -1\n")
+    (folder / "springs.txt").write_text("0 1 100\n")
+    (folder / "scenario.toml").write_text(
+        'nodes = "nodes.txt"\nsprings = "springs.txt"\nfixed = [0]\nmass = 1.0\nbreak_strain = 0.05\n'
+        '[time]\ndt = 0.1\nend = 1.0\n[integrator]\nmethod = "static"\n[output]\nplots = false\n'
+    )
+    out = tmp_path / "torn-out"
+    run = subprocess.run([str(cli_binary()), "run", str(folder / "scenario.toml"), "--out", str(out)],
+                         capture_output=True, text=True)
+    assert run.returncode != 0
+    cli_cause = json.loads((out / "summary.json").read_text())["error"].split("likely cause: ", 1)[1]
+    assert cli_cause in message, (message, cli_cause)

@@ -74,6 +74,12 @@ impl Energies {
             - self.supports
     }
 
+    /// The work done on the network since `t = 0` by its drivers (J, ≥ 0):
+    /// `|actuation| + |external| + |supports|`, as the divergence check counts it.
+    pub fn work_done(&self) -> f64 {
+        self.actuation.abs() + self.external.abs() + self.supports.abs()
+    }
+
     /// The mechanical energy `kinetic + elastic + gravity` (J).
     pub fn total(&self) -> f64 {
         self.kinetic + self.elastic + self.gravity

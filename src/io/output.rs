@@ -475,12 +475,8 @@ pub struct EnergyWriter {
     columns: EnergyColumns,
     /// The obstacles' terms, for the barrier energy (runs with obstacles).
     contact: Option<crate::physics::contact::Contact>,
-    /// Energies of the first frame.
-    pub first: Option<Energies>,
-    /// Energies of the latest frame.
-    pub last: Option<Energies>,
-    /// Largest `|balance − first balance|` over the frames (J), [`Energies::balance`].
-    pub max_drift: f64,
+    /// The figures of the frames written so far; `None` before the first.
+    history: Option<EnergyHistory>,
 }
 
 /// The columns of `energy.csv`: `t,kinetic,elastic,gravity,total`, then `dissipated`
@@ -593,9 +589,7 @@ impl EnergyWriter {
             file: SideFile::create(&dir.join(ENERGY_FILE), &columns.header())?,
             columns,
             contact: None,
-            first: None,
-            last: None,
-            max_drift: 0.0,
+            history: None,
         })
     }
 
@@ -605,9 +599,7 @@ impl EnergyWriter {
             file: SideFile::append(&dir.join(ENERGY_FILE))?,
             columns,
             contact: None,
-            first: Some(history.first),
-            last: Some(history.last),
-            max_drift: history.max_drift,
+            history: Some(*history),
         })
     }
 
@@ -624,12 +616,8 @@ impl EnergyWriter {
 
     /// The figures of the rows written so far (zeros before the first).
     pub fn history(&self) -> EnergyHistory {
-        EnergyHistory {
-            columns: self.columns,
-            first: self.first.unwrap_or_default(),
-            last: self.last.unwrap_or_default(),
-            max_drift: self.max_drift,
-        }
+        self.history
+            .unwrap_or_else(|| EnergyHistory::starting(self.columns, Energies::default()))
     }
 }
 
@@ -637,9 +625,7 @@ impl FrameSink for EnergyWriter {
     fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
         let state = frame.state;
         let e = Energies::with_contact(frame.network, state, self.contact.as_ref());
-        let start = self.first.get_or_insert(e).balance();
-        self.max_drift = self.max_drift.max((e.balance() - start).abs());
-        self.last = Some(e);
+        EnergyHistory::push(&mut self.history, self.columns, e);
         self.file.row(state.time, self.columns.values(&e))
     }
 }
@@ -899,7 +885,8 @@ impl Drop for ContactWriter {
     }
 }
 
-/// What `energy.csv` held when a run resumed.
+/// The figures of the rows of `energy.csv` written so far (or read back by a resumed
+/// run) that `summary.json` reports.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct EnergyHistory {
     /// Its columns.
@@ -910,6 +897,31 @@ pub struct EnergyHistory {
     pub last: Energies,
     /// Largest `|balance − first balance|` over the rows (J), [`Energies::balance`].
     pub max_drift: f64,
+    /// Largest work done on the network so far over the rows (J):
+    /// `|actuation| + |external| + |supports|` ([`Energies::work_done`]).
+    pub max_work: f64,
+}
+
+impl EnergyHistory {
+    /// The history of one row, `e`.
+    pub fn starting(columns: EnergyColumns, e: Energies) -> Self {
+        Self {
+            columns,
+            first: e,
+            last: e,
+            max_drift: 0.0,
+            max_work: e.work_done(),
+        }
+    }
+
+    /// Adds the row `e` to `history` (started with it if `None`): the one place the
+    /// writer, a resumed run and the Python session keep these figures.
+    pub fn push(history: &mut Option<Self>, columns: EnergyColumns, e: Energies) {
+        let h = history.get_or_insert_with(|| Self::starting(columns, e));
+        h.max_drift = h.max_drift.max((e.balance() - h.first.balance()).abs());
+        h.max_work = h.max_work.max(e.work_done());
+        h.last = e;
+    }
 }
 
 /// Newton iteration counts of a run.
@@ -1291,6 +1303,7 @@ impl Summary {
             first,
             last,
             max_drift,
+            max_work,
             ..
         } = *history;
         // What the actuators, the loads and the moving supports put in, less what broke
@@ -1303,11 +1316,13 @@ impl Summary {
             _ => None,
         }
         .filter(|a| *a > 0.0);
-        // Loads and moving supports put energy in: the drift is then measured against
-        // that work where it is larger.
+        // Actuators, loads and moving supports put energy in: the drift is then measured
+        // against the largest work they had done at a frame where that is larger, so
+        // that it stays at the method's own level (the work, not only what is left
+        // above the equilibrium, is what the method integrates).
         let work = last.external.abs() + last.supports.abs();
-        let scale = match work > 0.0 {
-            true => Some(available.map_or(work, |a| a.max(work))),
+        let scale = match max_work > 0.0 {
+            true => Some(available.map_or(max_work, |a| a.max(max_work))),
             false => available,
         };
         let relative = |x: f64| scale.map(|a| x / a);

@@ -256,15 +256,7 @@ pub fn prepare_at_most(
     if let (Some(csv), Some(columns)) = (&energy_csv, energy) {
         bytes_cut += csv.cut_after(rows, |line, v| {
             check_time(line, v[0]);
-            let e = columns.energies(v);
-            let h = history.get_or_insert(EnergyHistory {
-                columns,
-                first: e,
-                last: e,
-                max_drift: 0.0,
-            });
-            h.last = e;
-            h.max_drift = h.max_drift.max((e.balance() - h.first.balance()).abs());
+            EnergyHistory::push(&mut history, columns, columns.energies(v));
         })?;
     }
     // `[external, supports, actuation]` at the last frame, from `work.csv`.

@@ -246,7 +246,10 @@ pub struct OutputSection {
     /// CSV or NPY frame files.
     pub format: OutputFormat,
     /// Write only these nodes (0-based) to the frame files; `None` writes every node.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::physics::loads::optional_node_indices"
+    )]
     pub nodes: Option<Vec<usize>>,
     /// Write a ParaView `.vtp` file per kept frame and `run.pvd`.
     pub vtk: bool,
@@ -260,7 +263,10 @@ pub struct OutputSection {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub snapshots: Option<Vec<f64>>,
     /// Nodes whose y(t) to draw; `None`: every free node, or their envelope above 12.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::physics::loads::optional_node_indices"
+    )]
     pub plot_nodes: Option<Vec<usize>>,
     /// Write `animation.gif` after the run.
     pub animation: bool,

@@ -37,6 +37,17 @@ pub fn node_indices<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<usize>
     d.deserialize_seq(Indices("node index", "0-based, in nodes-file order"))
 }
 
+/// [`node_indices`] for a list that may be absent (`[output] nodes`, `plot_nodes`; a JSON
+/// `null` from Python is absent too).
+pub fn optional_node_indices<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<Vec<usize>>, D::Error> {
+    #[derive(serde::Deserialize)]
+    struct Nodes(#[serde(deserialize_with = "node_indices")] Vec<usize>);
+    let nodes: Option<Nodes> = serde::Deserialize::deserialize(d)?;
+    Ok(nodes.map(|Nodes(nodes)| nodes))
+}
+
 /// [`node_indices`] for spring indices (`[[actuator]]` `springs`).
 pub fn spring_indices<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<usize>, D::Error> {
     d.deserialize_seq(Indices("spring index", "0-based, in springs-file order"))
