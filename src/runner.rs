@@ -5,9 +5,10 @@ use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_with_contact, Method, SetupError, State};
 use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
-    NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
-    ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    self, ContactColumns, ContactSummary, ContactWriter, EnergyColumns, EnergyWriter,
+    EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat, ReactionWriter,
+    ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -211,6 +212,9 @@ impl<'a> RunSetup<'a> {
         summary.scenario_hash = hash;
         summary.network_hash = run_dir::network_fingerprint(scenario)?;
         summary.warnings = loaded.warnings.iter().map(ToString::to_string).collect();
+        summary.contact = contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &State::at_rest(&loaded.network)));
         Ok(Self {
             scenario,
             out_dir,
@@ -391,6 +395,9 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        summary.contact = contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &outcome.final_state));
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -807,7 +814,9 @@ impl Writers {
         contact: Option<&Contact>,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            Some(history) => Self::resume(scenario, network, schedule, out_dir, grid, history)?,
+            Some(history) => {
+                Self::resume(scenario, network, schedule, out_dir, grid, history, contact)?
+            }
             None => None,
         };
         let mut writers = match resumed {
@@ -890,6 +899,7 @@ impl Writers {
         out_dir: &Path,
         grid: &TimeGrid,
         history: bool,
+        contact: Option<&Contact>,
     ) -> Result<Option<Self>, RunnerError> {
         let refuse = |message: String| {
             RunnerError::OutputFolder(RunDirError::Refused {
@@ -918,8 +928,8 @@ impl Writers {
         }
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
-        let obstacles = scenario.obstacle.len();
-        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        let contacts = contact.map(ContactColumns::of).unwrap_or_default();
+        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, contacts)?
         else {
             return Ok(None);
         };
@@ -929,7 +939,7 @@ impl Writers {
             let checkpoint = simulate::last_checkpoint(last as usize, every);
             let rows = checkpoint / every + 1;
             if rows < point.frames {
-                let earlier = resume::prepare_at_most(out_dir, network, energy, obstacles, rows)?;
+                let earlier = resume::prepare_at_most(out_dir, network, energy, contacts, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())

@@ -16,7 +16,8 @@
 use crate::analysis::Energies;
 use crate::integrate::{integrator_with_contact, Integrator, Method, SetupError, State};
 use crate::io::output::{
-    contacts_header, reactions_header, EnergyColumns, EnergyHistory, ReactionsSummary, Summary,
+    contact_values, reactions_header, ContactColumns, ContactSummary, EnergyColumns, EnergyHistory,
+    ReactionsSummary, Summary,
 };
 use crate::io::scenario::{Scenario, TimeSettings};
 use crate::io::{load, Warning};
@@ -286,6 +287,10 @@ impl Session {
             self.network.dim(),
             self.scenario.integrator.max_halvings,
         );
+        summary.contact = self
+            .contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &self.state));
         if self.schedule.breaks() {
             summary.broken = Some(self.schedule.broken().to_vec());
         }
@@ -400,6 +405,8 @@ fn placeholder() -> State {
         load_work: 0.0,
         support_work: 0.0,
         friction: 0.0,
+        barrier_stiffness: 0.0,
+        stiffening: 0.0,
     }
 }
 
@@ -447,7 +454,7 @@ impl Keeper {
             vec![0.0; loading.support_dofs().len()]
         });
         if let Some((contact, _)) = &contact {
-            frames.contacts = columns(&contacts_header(contact.obstacles().len()));
+            frames.contacts = columns(&ContactColumns::of(contact).header());
         }
         Self {
             energy,
@@ -478,10 +485,7 @@ impl Keeper {
         }
         if let Some((contact, dt)) = &self.contact {
             // As `ContactWriter` finds them.
-            let loads = contact.state_loads(&state.positions, &state.velocities, *dt);
-            let values = loads
-                .iter()
-                .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force]);
+            let values = contact_values(contact, state, *dt);
             for ((_, column), value) in self.frames.contacts.iter_mut().zip(values) {
                 column.push(value);
             }

@@ -177,9 +177,10 @@ fn energy_csv_gets_the_contact_and_friction_columns_only_with_obstacles() {
     let out = fresh_dir("contact-columns-out");
     common::ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
     let (header, rows) = read_csv(&out.join("energy.csv"));
+    // The automatic κ adapts: its raises' work is a column too (tests/contact_stiffness.rs).
     assert_eq!(
         header.join(","),
-        "t,kinetic,elastic,gravity,total,contact,friction"
+        "t,kinetic,elastic,gravity,total,contact,friction,stiffening"
     );
     // The columns hold the run's barrier energy and friction work, and the balance with
     // them is what summary.json's energy figures report.
@@ -191,7 +192,7 @@ fn energy_csv_gets_the_contact_and_friction_columns_only_with_obstacles() {
     // The reference equilibrium rests on the floor, so the drift has a scale.
     assert!(sum["energy_drift"].is_number(), "{sum}");
     let (contacts, _) = read_csv(&out.join("contacts.csv"));
-    assert_eq!(contacts.join(","), "t,active0,normal0,friction0");
+    assert_eq!(contacts.join(","), "t,active0,normal0,friction0,kappa");
 
     // Without the obstacle: the columns of before.
     let text = std::fs::read_to_string(&scenario).unwrap();

@@ -30,6 +30,10 @@ pub struct Energies {
     /// Taken out by friction with the obstacles since `t = 0` (≥ 0).
     #[serde(skip_serializing_if = "is_zero")]
     pub friction: f64,
+    /// Done on the network by raising the adaptive barrier stiffness `κ` since `t = 0`
+    /// (the barrier energy each raise added at its state).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub stiffening: f64,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -41,7 +45,7 @@ impl Energies {
     /// obstacles.
     pub fn with_contact(network: &Network, state: &State, contact: Option<&Contact>) -> Self {
         Self {
-            contact: contact.map_or(0.0, |c| c.barrier_energy(&state.positions)),
+            contact: contact.map_or(0.0, |c| c.state_barrier_energy(state)),
             ..Self::of(network, state)
         }
     }
@@ -59,19 +63,22 @@ impl Energies {
             supports: state.support_work,
             contact: 0.0,
             friction: state.friction,
+            stiffening: state.stiffening,
         }
     }
 
     /// `total + contact + dissipated + friction + fracture − actuation − external −
-    /// supports` (J): the mechanical energy with the barrier's, what left the network
-    /// added back and what the actuators, the loads and the moving supports put in taken
-    /// out. Every method would keep it at its initial value if it were exact; its change
-    /// is the method's energy error (`energy_drift`).
+    /// supports − stiffening` (J): the mechanical energy with the barrier's, what left the
+    /// network added back and what the actuators, the loads, the moving supports and the
+    /// raises of an adaptive `κ` put in taken out. Every method would keep it at its
+    /// initial value if it were exact; its change is the method's energy error
+    /// (`energy_drift`).
     pub fn balance(&self) -> f64 {
         self.total() + self.contact + self.dissipated + self.friction + self.fracture
             - self.actuation
             - self.external
             - self.supports
+            - self.stiffening
     }
 
     /// The mechanical energy `kinetic + elastic + gravity` (J).

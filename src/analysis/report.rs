@@ -28,6 +28,19 @@ pub struct InfoReport {
     pub warnings: Vec<Warning>,
     /// Each obstacle's nearest node at the initial positions.
     pub obstacles: Vec<ObstacleGap>,
+    /// The contact barrier's reach and stiffness (with obstacles).
+    pub barrier: Option<Barrier>,
+}
+
+/// The contact barrier of a scenario with obstacles, as a run starts it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Barrier {
+    /// `d̂` (m).
+    pub distance: f64,
+    /// `κ` at `t = 0` (J/m²).
+    pub stiffness: f64,
+    /// Whether `κ` adapts (it was chosen from the force scale: `[contact] stiffness = 0`).
+    pub adaptive: bool,
 }
 
 /// An obstacle's nearest node (one with a free DOF) at the initial positions.
@@ -57,6 +70,9 @@ pub struct InfoJson<'a> {
     /// Each obstacle's nearest node (none without obstacles).
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     pub obstacles: &'a [ObstacleGap],
+    /// The contact barrier (none without obstacles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub barrier: Option<Barrier>,
 }
 
 impl InfoReport {
@@ -74,6 +90,11 @@ impl InfoReport {
         let info = super::info_with(&loaded.network, full_spectrum);
         let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
         let start = loaded.network.initial_positions();
+        let barrier = contact.as_ref().map(|c| Barrier {
+            distance: c.parameters().distance,
+            stiffness: c.parameters().stiffness,
+            adaptive: c.adapts(),
+        });
         let obstacles = contact.map_or_else(Vec::new, |c| {
             (0..c.obstacles().len())
                 .filter_map(|k| {
@@ -92,6 +113,7 @@ impl InfoReport {
             warnings: loaded.warnings,
             network: loaded.network,
             obstacles,
+            barrier,
         })
     }
 
@@ -107,6 +129,7 @@ impl InfoReport {
             warnings: self.warnings.iter().map(ToString::to_string).collect(),
             note: self.note(),
             obstacles: &self.obstacles,
+            barrier: self.barrier,
         }
     }
 }
@@ -200,6 +223,22 @@ impl fmt::Display for InfoReport {
                 f,
                 "  obstacle {}: nearest node {} at {:.6e} m",
                 gap.obstacle, gap.node, gap.distance
+            )?;
+        }
+        if let Some(b) = &self.barrier {
+            writeln!(
+                f,
+                "  contact barrier: d̂ = {:.6e} m, κ = {:.6e} J/m² ({})",
+                b.distance,
+                b.stiffness,
+                match b.adaptive {
+                    true => format!(
+                        "chosen from the largest weight and load on a node; doubles where a \
+                         contact closes below {} d̂",
+                        crate::physics::contact::ADAPTIVE_CLOSE_FRACTION
+                    ),
+                    false => "[contact] stiffness, fixed".to_string(),
+                }
             )?;
         }
         for warning in &self.warnings {

@@ -32,6 +32,9 @@ pub struct ImplicitEuler {
     predictor: Vec<f64>,
     contact: Option<Contact>,
     loading: StepLoading,
+    /// The forces at the start of a step (N, all DOFs) for an adaptive κ
+    /// ([`adapt_stiffness`]); empty until contact is added.
+    force: Vec<f64>,
 }
 
 impl ImplicitEuler {
@@ -44,6 +47,7 @@ impl ImplicitEuler {
             predictor: vec![0.0; network.dof_count()],
             contact: None,
             loading: StepLoading::new(network),
+            force: Vec::new(),
         })
     }
 
@@ -55,6 +59,9 @@ impl ImplicitEuler {
 
     /// Adds contact with obstacles (barrier and friction terms of `Φ`).
     pub fn with_contact(mut self, contact: Option<Contact>) -> Self {
+        if contact.as_ref().is_some_and(Contact::adapts) {
+            self.force = vec![0.0; self.previous.len()];
+        }
         self.contact = contact;
         self
     }
@@ -106,6 +113,8 @@ impl Integrator for ImplicitEuler {
             *p = x + dt * v - pullback * v;
         }
         if let Some(contact) = self.contact.as_mut() {
+            let (newton, loading, force) = (&mut self.newton, &mut self.loading, &mut self.force);
+            adapt_stiffness(contact, newton, loading, network, state, force);
             contact.begin_step(&state.positions, dt);
         }
         let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
@@ -303,6 +312,15 @@ impl Integrator for Newmark {
         let NewmarkParameters { beta, gamma } = self.parameters;
         let c = self.damping;
         let t0 = state.time;
+        // An adaptive κ is set for the step first: where it changed, so did the barrier's
+        // force at xₙ, and aₙ is found again from (xₙ, vₙ) with it (as a resumed run,
+        // which reads κ back, finds it).
+        if let Some(contact) = self.contact.as_mut() {
+            let (newton, loading, force) = (&mut self.newton, &mut self.loading, &mut self.scratch);
+            if adapt_stiffness(contact, newton, loading, network, state, force) {
+                self.ready = false;
+            }
+        }
         if !self.ready {
             // a₀ = M⁻¹ f(x₀) − c v₀ from the state alone.
             self.state_acceleration(network, t0, &state.positions, &state.velocities);
@@ -404,4 +422,27 @@ impl Integrator for Newmark {
             damping_work,
         })
     }
+}
+
+/// Sets `contact`'s κ for the step that starts at `state` ([`Contact::adapt`]); where a
+/// raise is possible ([`Contact::may_raise`]), with the forces at the state in `force`
+/// (all DOFs, N): gravity, the loads at its time and the springs (`−∇E`, by `newton`'s
+/// own gradient routine). Returns whether κ changed.
+fn adapt_stiffness(
+    contact: &mut Contact,
+    newton: &mut NewtonSolver,
+    loading: &mut StepLoading,
+    network: &Network,
+    state: &mut State,
+    force: &mut [f64],
+) -> bool {
+    if !contact.may_raise(state) {
+        return contact.adapt(state, None);
+    }
+    let load = loading.load_at(network, state.time);
+    let gradient = newton.compute_elastic_gradient(network, &state.positions);
+    for (dof, f) in force.iter_mut().enumerate() {
+        *f = network.external_force(dof) + load.map_or(0.0, |l| l[dof]) - gradient[dof];
+    }
+    contact.adapt(state, Some(force))
 }

@@ -164,6 +164,13 @@ pub struct State {
     /// friction force dotted with its displacement
     /// ([`Contact::friction_work`](crate::physics::contact::Contact::friction_work)).
     pub friction: f64,
+    /// The contact barrier's adapted stiffness `κ` at this state (J/m²), with the
+    /// obstacles' automatic `κ` ([`Contact::adapt`](crate::physics::contact::Contact::adapt));
+    /// 0 where `κ` is fixed or not adapted yet (then the contact's initial `κ` holds).
+    pub barrier_stiffness: f64,
+    /// Work done on the network by raising the adaptive `κ` since `t = 0` (J): the barrier
+    /// energy each raise added at the state it was made in.
+    pub stiffening: f64,
 }
 
 impl State {
@@ -179,6 +186,8 @@ impl State {
             actuation: 0.0,
             fracture: 0.0,
             friction: 0.0,
+            barrier_stiffness: 0.0,
+            stiffening: 0.0,
         }
     }
 

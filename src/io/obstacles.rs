@@ -247,6 +247,13 @@ pub fn validate(scenario: &Scenario) -> Result<(), InputError> {
     Ok(())
 }
 
+/// Whether `scenario`'s barrier stiffness adapts: it has obstacles and `[contact]
+/// stiffness` is 0 (the default), so κ is chosen and raised where contacts get very close
+/// ([`Contact::adapt`]).
+pub fn adapts_stiffness(scenario: &Scenario) -> bool {
+    !scenario.obstacle.is_empty() && scenario.contact.unwrap_or_default().stiffness == 0.0
+}
+
 /// The contact terms of `scenario` for `network`: `None` without obstacles. Errors name
 /// an obstacle whose dimension is not the network's and a node that starts on or inside an
 /// obstacle.
@@ -305,6 +312,10 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
             friction_velocity: section.friction_velocity,
         },
     );
+    let contact = match adapts_stiffness(scenario) {
+        true => contact.with_adaptive_stiffness(),
+        false => contact,
+    };
     let start = network.initial_positions();
     for index in 0..contact.obstacles().len() {
         if let Some((node, d)) = contact.nearest_to(index, start) {

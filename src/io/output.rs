@@ -11,6 +11,7 @@ use crate::analysis::{Energies, Equilibrium, StabilityLimit};
 use crate::integrate::{Method, State};
 use crate::io::scenario::Scenario;
 use crate::network::Network;
+use crate::physics::contact::Contact;
 use crate::simulate::{Frame, FrameSink, RunError, RunOutcome};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -474,7 +475,7 @@ pub struct EnergyWriter {
     file: SideFile,
     columns: EnergyColumns,
     /// The obstacles' terms, for the barrier energy (runs with obstacles).
-    contact: Option<crate::physics::contact::Contact>,
+    contact: Option<Contact>,
     /// Energies of the first frame.
     pub first: Option<Energies>,
     /// Energies of the latest frame.
@@ -502,6 +503,9 @@ pub struct EnergyColumns {
     /// `contact` and `friction`: the barrier energy at the frame and the work friction
     /// took out so far (J), with `[[obstacle]]`.
     pub contact: bool,
+    /// `stiffening`: the work the raises of an adaptive barrier stiffness did so far (J),
+    /// with `[[obstacle]]` and the automatic `κ`.
+    pub stiffening: bool,
 }
 
 impl EnergyColumns {
@@ -513,11 +517,12 @@ impl EnergyColumns {
             actuation: !scenario.actuator.is_empty(),
             fracture: scenario.break_strain.is_some(),
             contact: !scenario.obstacle.is_empty(),
+            stiffening: crate::io::obstacles::adapts_stiffness(scenario),
         }
     }
 
     /// The optional columns in file order, each with whether it is written.
-    fn optional(&self) -> [(&'static str, bool); 7] {
+    fn optional(&self) -> [(&'static str, bool); 8] {
         [
             ("dissipated", self.dissipated),
             ("external", self.work),
@@ -526,6 +531,7 @@ impl EnergyColumns {
             ("fracture", self.fracture),
             ("contact", self.contact),
             ("friction", self.contact),
+            ("stiffening", self.stiffening),
         ]
     }
 
@@ -554,6 +560,7 @@ impl EnergyColumns {
             e.fracture,
             e.contact,
             e.friction,
+            e.stiffening,
         ];
         let on = self.optional().map(|(_, on)| on);
         [e.kinetic, e.elastic, e.gravity, e.total()]
@@ -581,6 +588,7 @@ impl EnergyColumns {
             fracture: take(self.fracture),
             contact: take(self.contact),
             friction: take(self.contact),
+            stiffening: take(self.stiffening),
         }
     }
 }
@@ -612,7 +620,7 @@ impl EnergyWriter {
     }
 
     /// Measures the barrier energy of `contact`'s obstacles (the `contact` column).
-    pub fn with_contact(mut self, contact: Option<crate::physics::contact::Contact>) -> Self {
+    pub fn with_contact(mut self, contact: Option<Contact>) -> Self {
         self.contact = contact;
         self
     }
@@ -776,34 +784,70 @@ impl ReactionsSummary {
 /// The file of per-obstacle contact totals.
 pub const CONTACTS_FILE: &str = "contacts.csv";
 
-/// The columns of `contacts.csv` for `obstacles` obstacles:
-/// `t,active0,normal0,friction0,active1,…`.
-pub fn contacts_header(obstacles: usize) -> String {
-    let mut header = String::from("t");
-    for k in 0..obstacles {
-        let _ = write!(header, ",active{k},normal{k},friction{k}");
+/// The columns of `contacts.csv`: `t,active0,normal0,friction0,active1,…`, then `kappa`
+/// when the barrier stiffness adapts (a run with a fixed `κ` writes the file it wrote
+/// before adaptation).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct ContactColumns {
+    /// The obstacles (0: no file).
+    pub obstacles: usize,
+    /// `kappa`: the barrier stiffness `κ` at the frame (J/m²).
+    pub kappa: bool,
+}
+
+impl ContactColumns {
+    /// The columns of `contact`'s file.
+    pub fn of(contact: &Contact) -> Self {
+        Self {
+            obstacles: contact.obstacles().len(),
+            kappa: contact.adapts(),
+        }
     }
-    header
+
+    /// The header line (without its newline).
+    pub fn header(&self) -> String {
+        let mut header = String::from("t");
+        for k in 0..self.obstacles {
+            let _ = write!(header, ",active{k},normal{k},friction{k}");
+        }
+        if self.kappa {
+            header.push_str(",kappa");
+        }
+        header
+    }
+
+    /// Values per row, `t` included.
+    pub fn count(&self) -> usize {
+        1 + 3 * self.obstacles + usize::from(self.kappa)
+    }
+}
+
+/// The values of `contacts.csv`'s row for `state` after `t`, in the header's order
+/// ([`ContactColumns`]), with the run's step `dt` (s) for the friction force
+/// ([`Contact::state_loads`]).
+pub fn contact_values(contact: &Contact, state: &State, dt: f64) -> impl Iterator<Item = f64> {
+    let loads = contact.state_loads(state, dt);
+    let kappa = contact.adapts().then(|| contact.stiffness_at(state));
+    loads
+        .into_iter()
+        .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force])
+        .chain(kappa)
 }
 
 /// Streams `contacts.csv`: per kept frame and obstacle, the number of nodes within `d̂`,
 /// the total normal force (N) and the total friction force (N), computed from the frame's
-/// state ([`Contact::state_loads`](crate::physics::contact::Contact::state_loads)).
+/// state ([`Contact::state_loads`]), and `κ` where it adapts.
 #[derive(Debug)]
 pub struct ContactWriter {
-    contact: crate::physics::contact::Contact,
+    contact: Contact,
     dt: f64,
     file: SideFile,
 }
 
 impl ContactWriter {
     /// Creates `dir/contacts.csv` for `contact`'s obstacles, with the run's step `dt` (s).
-    pub fn create(
-        dir: &Path,
-        contact: crate::physics::contact::Contact,
-        dt: f64,
-    ) -> io::Result<Self> {
-        let header = contacts_header(contact.obstacles().len());
+    pub fn create(dir: &Path, contact: Contact, dt: f64) -> io::Result<Self> {
+        let header = ContactColumns::of(&contact).header();
         Ok(Self {
             file: SideFile::create(&dir.join(CONTACTS_FILE), &header)?,
             contact,
@@ -812,11 +856,7 @@ impl ContactWriter {
     }
 
     /// Opens `dir/contacts.csv` (already cut to the resumed frames) to append to.
-    pub fn append(
-        dir: &Path,
-        contact: crate::physics::contact::Contact,
-        dt: f64,
-    ) -> io::Result<Self> {
+    pub fn append(dir: &Path, contact: Contact, dt: f64) -> io::Result<Self> {
         Ok(Self {
             file: SideFile::append(&dir.join(CONTACTS_FILE))?,
             contact,
@@ -833,15 +873,8 @@ impl ContactWriter {
 impl FrameSink for ContactWriter {
     fn frame(&mut self, frame: &Frame<'_>) -> io::Result<()> {
         let state = frame.state;
-        let loads = self
-            .contact
-            .state_loads(&state.positions, &state.velocities, self.dt);
-        self.file.row(
-            state.time,
-            loads
-                .iter()
-                .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force]),
-        )
+        self.file
+            .row(state.time, contact_values(&self.contact, state, self.dt))
     }
 }
 
@@ -1022,6 +1055,9 @@ pub struct Summary {
     /// Steps that needed halving (time integrators).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub halving: Option<HalvingSummary>,
+    /// The contact barrier's reach and stiffness (runs with obstacles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactSummary>,
     /// The springs that broke, in time order (runs with `break_strain`); also in
     /// `broken.csv`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -1060,6 +1096,32 @@ pub struct NewmarkSummary {
     pub gamma: f64,
 }
 
+/// The contact barrier of a run with obstacles.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ContactSummary {
+    /// `d̂` (m): the barrier acts closer than this.
+    pub distance: f64,
+    /// `κ` at `t = 0` (J/m²): `[contact] stiffness`, or the one chosen from the force scale.
+    pub stiffness: f64,
+    /// Whether `κ` adapts (it was chosen): raised where contacts get very close.
+    pub adaptive: bool,
+    /// `κ` at the last state (J/m²); `stiffness` unless it adapted.
+    pub final_stiffness: f64,
+}
+
+impl ContactSummary {
+    /// `contact`'s barrier, with `κ` at `state`.
+    pub fn of(contact: &Contact, state: &State) -> Self {
+        let parameters = contact.parameters();
+        Self {
+            distance: parameters.distance,
+            stiffness: parameters.stiffness,
+            adaptive: contact.adapts(),
+            final_stiffness: contact.stiffness_at(state),
+        }
+    }
+}
+
 /// Energies of a run (J).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EnergySummary {
@@ -1087,6 +1149,10 @@ pub struct EnergySummary {
     /// Taken out by friction by the last frame (runs with obstacles).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<f64>,
+    /// Put in by raising the adaptive barrier stiffness by the last frame (runs with
+    /// obstacles and the automatic `κ`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffening: Option<f64>,
     /// Potential energy of the static equilibrium reached from the initial positions; of a
     /// driven run (loads, moving supports, actuators or broken springs:
     /// `reference_at_end`), of the network as it is at the end, reached from the last
@@ -1188,6 +1254,7 @@ impl Summary {
             equilibrium: None,
             reactions: None,
             halving: None,
+            contact: None,
             broken: scenario.break_strain.map(|_| Vec::new()),
             warnings: Vec::new(),
             scenario_hash: String::new(),
@@ -1265,7 +1332,9 @@ impl Summary {
         let relative = |x: f64| scale.map(|a| x / a);
         self.energy_drift = relative(last.balance() - first.balance());
         // With obstacles the barrier's energy counts as potential energy.
-        let lost = first.total() + first.contact - last.total() - last.contact + put_in;
+        // So is what raising an adaptive κ put into the barrier.
+        let lost =
+            first.total() + first.contact - last.total() - last.contact + put_in + last.stiffening;
         self.energy_lost_fraction = match (at_end, work > 0.0) {
             (true, _) => available.map(|a| lost / a),
             // Measured against the start's equilibrium, "lost" means nothing once loads
@@ -1283,6 +1352,7 @@ impl Summary {
             fracture: history.columns.fracture.then_some(last.fracture),
             contact: history.columns.contact.then_some(last.contact),
             friction: history.columns.contact.then_some(last.friction),
+            stiffening: history.columns.stiffening.then_some(last.stiffening),
             equilibrium: match &equilibrium {
                 Some(Ok(eq)) => Some(eq.potential_energy),
                 _ => None,

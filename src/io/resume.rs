@@ -6,8 +6,8 @@
 //! the resumed run repeats the uninterrupted one.
 
 use super::output::{
-    header, reactions_header, EnergyColumns, EnergyHistory, ENERGY_FILE, REACTIONS_FILE,
-    TRAJECTORY_FILE, VELOCITY_FILE,
+    header, reactions_header, ContactColumns, EnergyColumns, EnergyHistory, CONTACTS_FILE,
+    ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, VELOCITY_FILE,
 };
 use crate::integrate::State;
 use crate::network::Network;
@@ -170,17 +170,18 @@ pub fn prepare(
     network: &Network,
     energy: Option<EnergyColumns>,
 ) -> Result<Option<ResumePoint>, ResumeError> {
-    prepare_with_contacts(dir, network, energy, 0)
+    prepare_with_contacts(dir, network, energy, ContactColumns::default())
 }
 
-/// [`prepare`], cutting `contacts.csv` too when the run has `obstacles` > 0 obstacles.
+/// [`prepare`], cutting `contacts.csv` too when the run has obstacles (`contacts`'
+/// columns), and reading the adaptive barrier stiffness back from its `kappa` column.
 pub fn prepare_with_contacts(
     dir: &Path,
     network: &Network,
     energy: Option<EnergyColumns>,
-    obstacles: usize,
+    contacts: ContactColumns,
 ) -> Result<Option<ResumePoint>, ResumeError> {
-    prepare_at_most(dir, network, energy, obstacles, usize::MAX)
+    prepare_at_most(dir, network, energy, contacts, usize::MAX)
 }
 
 /// [`prepare_with_contacts`], keeping at most `max_rows` frames (to resume from an
@@ -189,7 +190,7 @@ pub fn prepare_at_most(
     dir: &Path,
     network: &Network,
     energy: Option<EnergyColumns>,
-    obstacles: usize,
+    contacts: ContactColumns,
     max_rows: usize,
 ) -> Result<Option<ResumePoint>, ResumeError> {
     let (dim, nodes) = (network.dim(), network.node_count());
@@ -210,10 +211,10 @@ pub fn prepare_at_most(
         header: reactions_header(network),
         columns: 1 + network.loading().support_dofs().len(),
     });
-    let contacts_csv = (obstacles > 0).then(|| Csv {
-        path: dir.join(super::output::CONTACTS_FILE),
-        header: super::output::contacts_header(obstacles),
-        columns: 1 + 3 * obstacles,
+    let contacts_csv = (contacts.obstacles > 0).then(|| Csv {
+        path: dir.join(CONTACTS_FILE),
+        header: contacts.header(),
+        columns: contacts.count(),
     });
     let mut files = vec![&trajectory, &velocity];
     files.extend(energy_csv.as_ref());
@@ -262,8 +263,26 @@ pub fn prepare_at_most(
     if let Some(csv) = &reactions_csv {
         bytes_cut += csv.cut_after(rows, |line, v| check_time(line, v[0]))?;
     }
+    // κ of the last frame where it adapts (its last column), else 0: the fixed κ.
+    let mut barrier_stiffness = 0.0;
     if let Some(csv) = &contacts_csv {
-        bytes_cut += csv.cut_after(rows, |line, v| check_time(line, v[0]))?;
+        bytes_cut += csv.cut_after(rows, |line, v| {
+            check_time(line, v[0]);
+            if contacts.kappa {
+                barrier_stiffness = v[v.len() - 1];
+            }
+        })?;
+    }
+    if let Some(csv) = contacts_csv.as_ref().filter(|_| contacts.kappa && rows > 0) {
+        if !(barrier_stiffness.is_finite() && barrier_stiffness > 0.0) {
+            return Err(csv.corrupt(
+                rows + 1,
+                format!(
+                    "kappa = {barrier_stiffness}: the barrier stiffness must be a finite \
+                     number > 0 (J/m²)"
+                ),
+            ));
+        }
     }
     if let Some((line, time)) = mismatch {
         return Err(ResumeError::Corrupt {
@@ -288,6 +307,8 @@ pub fn prepare_at_most(
             support_work: history.map_or(0.0, |h| h.last.supports),
             fracture: history.map_or(0.0, |h| h.last.fracture),
             friction: history.map_or(0.0, |h| h.last.friction),
+            barrier_stiffness,
+            stiffening: history.map_or(0.0, |h| h.last.stiffening),
         },
         energy: history,
         bytes_cut,

@@ -38,15 +38,38 @@
 //! `1/y³` above) is positive semi-definite as it stands (its eigenvalues are
 //! `μ λ (2/ε − 2y/ε²)`, `μ λ f₁/y` and 0 below `ε`; 0 and `μ λ/y` above). The lagging
 //! makes `λ` and `T` one step late: see docs/contact.md for the error it makes.
+//!
+//! `κ` is chosen ([`Contact::default_stiffness`]) so that the barrier balances the largest
+//! force a node carries (its weight and its `[[load]]`s) at `d̂/2`, and, when chosen so,
+//! adapted between steps as IPC does ([`Contact::adapt`]): where a contact is closer than
+//! [`ADAPTIVE_CLOSE_FRACTION`]` · d̂`, still closing and pressed into the obstacle by the
+//! other forces at the start of a step, `κ` doubles, up to [`ADAPTIVE_MAX_FACTOR`] times
+//! its initial value. `κ` only grows, so it
+//! cannot switch back and forth; it is part of the run's state
+//! ([`State::barrier_stiffness`]), and the barrier energy a raise adds at the fixed state
+//! is booked as work ([`State::stiffening`]).
 
 #![allow(clippy::needless_range_loop)] // small dense node blocks read best by index
 
+use crate::integrate::State;
 use crate::network::{Network, FIXED_DOF};
 use crate::physics::assembly::HessianPattern;
+use crate::physics::loads::LoadProfile;
 use crate::solve::PotentialTerm;
 
 /// The fraction of its distance a node may close in one line-search step (IPC's `s`).
 pub const CCD_FRACTION: f64 = 0.1;
+
+/// An adaptive `κ` doubles at the start of a step where a contact is closer than this
+/// fraction of `d̂` and closing (IPC's "barrier having difficulty pushing apart" test,
+/// Li et al. 2020, supplement: there `d < 10⁻⁹` of the bounding box, about `10⁻⁶ d̂`;
+/// here a resting contact is to stay resolvable, so the threshold is higher).
+pub const ADAPTIVE_CLOSE_FRACTION: f64 = 1e-2;
+
+/// An adaptive `κ` stays at most this factor above its initial value (IPC caps it at
+/// 100 times its smallest value; here the initial value already balances the known
+/// forces, and the cap only bounds a runaway).
+pub const ADAPTIVE_MAX_FACTOR: f64 = 1e4;
 
 /// The default `d̂` as a fraction of the network's bounding-box diagonal.
 pub const DEFAULT_DISTANCE_FRACTION: f64 = 1e-3;
@@ -212,6 +235,21 @@ pub fn resting_distance(force: f64, dhat: f64, kappa: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// The largest magnitude (N) of a load's force per node over the run: a steady force, a
+/// ramp's full force, a table's largest row (linear between rows, so its magnitude is
+/// largest at one).
+fn largest_load(profile: &LoadProfile, dim: usize) -> f64 {
+    let norm = |f: &dyn Fn(usize) -> f64| (0..dim).map(|a| f(a).powi(2)).sum::<f64>().sqrt();
+    match profile {
+        LoadProfile::Steady(force) | LoadProfile::Ramp { force, .. } => norm(&|a| force[a]),
+        LoadProfile::Table(table) => table
+            .times()
+            .iter()
+            .map(|&t| norm(&|a| table.value(t, a)))
+            .fold(0.0, f64::max),
+    }
+}
+
 /// IPC's smoothed friction magnitude `f₀(y)` and `f₁(y)/y` (with `f₁ = f₀′`), `ε > 0`.
 pub fn friction_profile(y: f64, epsilon: f64) -> (f64, f64) {
     if y >= epsilon {
@@ -277,6 +315,11 @@ pub struct Contact {
     friction_on: bool,
     /// The factor on the friction term in `Φ` (1; Newmark's `1/γ`, [`set_friction_weight`](Self::set_friction_weight)).
     friction_weight: f64,
+    /// `κ` of the current step (J/m²): `parameters.stiffness` until [`adapt`](Self::adapt)
+    /// sets it from a state.
+    kappa: f64,
+    /// Whether `κ` adapts ([`adapt`](Self::adapt)).
+    adaptive: bool,
 }
 
 impl Contact {
@@ -351,7 +394,116 @@ impl Contact {
             epsilon: 0.0,
             friction_on,
             friction_weight: 1.0,
+            kappa: parameters.stiffness,
+            adaptive: false,
         }
+    }
+
+    /// Lets `κ` adapt between steps ([`adapt`](Self::adapt)), from `parameters.stiffness`.
+    pub fn with_adaptive_stiffness(mut self) -> Self {
+        self.adaptive = true;
+        self
+    }
+
+    /// Whether `κ` adapts.
+    pub fn adapts(&self) -> bool {
+        self.adaptive
+    }
+
+    /// `κ` of the current step (J/m²).
+    pub fn stiffness(&self) -> f64 {
+        self.kappa
+    }
+
+    /// The largest `κ` adaptation reaches (J/m²): [`ADAPTIVE_MAX_FACTOR`] times the initial.
+    pub fn max_stiffness(&self) -> f64 {
+        ADAPTIVE_MAX_FACTOR * self.parameters.stiffness
+    }
+
+    /// `κ` at `state` (J/m²): its adapted value, or the initial one where it has none
+    /// (fixed `κ`, or before the first step).
+    pub fn stiffness_at(&self, state: &State) -> f64 {
+        if state.barrier_stiffness > 0.0 {
+            state.barrier_stiffness
+        } else {
+            self.parameters.stiffness
+        }
+    }
+
+    /// Whether an adaptive `κ` may be raised at `state` ([`adapt`](Self::adapt)): some node
+    /// is closer to an obstacle than [`ADAPTIVE_CLOSE_FRACTION`]` · d̂` and approaching it
+    /// (`∇d · v < 0`), and `κ` is below its cap. Only then does `adapt` need the forces.
+    pub fn may_raise(&self, state: &State) -> bool {
+        self.adaptive
+            && self.stiffness_at(state) < self.max_stiffness()
+            && self.closing(state, None, 0.0)
+    }
+
+    /// Sets `κ` for the step that starts at `state`; call before
+    /// [`begin_step`](Self::begin_step). A fixed `κ` stays. An adaptive `κ` is taken from
+    /// the state, and doubled (to at most [`max_stiffness`](Self::max_stiffness)) where a
+    /// node closer to an obstacle than [`ADAPTIVE_CLOSE_FRACTION`]` · d̂` is approaching it
+    /// and is *pressed* into it: the other forces on it, `force` (N, all DOFs: springs,
+    /// gravity, loads at the state), push it towards the surface with at least half the
+    /// barrier's force. That is a contact the barrier holds too close (a resting or
+    /// pressed node, IPC's "barrier having difficulty pushing apart"), not an impact the
+    /// barrier is stopping: a raise there would throw the node back with the extra barrier
+    /// energy. The doubled value goes into [`State::barrier_stiffness`], and the barrier
+    /// energy it adds at the unchanged positions into [`State::stiffening`]. Without
+    /// `force` nothing is raised. Returns whether `κ` differs from the previous step's
+    /// (the barrier's force at the state changed).
+    pub fn adapt(&mut self, state: &mut State, force: Option<&[f64]>) -> bool {
+        if !self.adaptive {
+            return false;
+        }
+        let kappa = self.stiffness_at(state);
+        let raised = match force {
+            Some(force) if self.closing(state, Some(force), kappa) => {
+                (2.0 * kappa).min(self.max_stiffness())
+            }
+            _ => kappa,
+        };
+        if raised != kappa {
+            state.stiffening += self.barrier_energy_with(&state.positions, raised)
+                - self.barrier_energy_with(&state.positions, kappa);
+            state.barrier_stiffness = raised;
+        }
+        let changed = self.kappa != raised;
+        self.kappa = raised;
+        changed
+    }
+
+    /// Whether a node closer to an obstacle than [`ADAPTIVE_CLOSE_FRACTION`]` · d̂` at
+    /// `state` moves towards it, and (with `force`) is pressed into it with at least half
+    /// the barrier's force at stiffness `kappa`.
+    fn closing(&self, state: &State, force: Option<&[f64]>, kappa: f64) -> bool {
+        let dim = self.dim;
+        let (x, v) = (&state.positions, &state.velocities);
+        let dhat = self.parameters.distance;
+        let close = ADAPTIVE_CLOSE_FRACTION * dhat;
+        let mut n = [0.0; 3];
+        for &node in &self.nodes {
+            let at = node * dim..node * dim + dim;
+            let p = &x[at.clone()];
+            for o in &self.obstacles {
+                let d = o.distance(p);
+                if d >= close {
+                    continue;
+                }
+                o.normal_at(p, &mut n[..dim]);
+                if dot(&n[..dim], &v[at.clone()]) >= 0.0 {
+                    continue;
+                }
+                let Some(force) = force else {
+                    return true;
+                };
+                let push = -dot(&n[..dim], &force[at.clone()]);
+                if push >= 0.5 * -barrier(d, dhat, kappa).1 {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Scales the friction term of `Φ` by `weight` (> 0). Newmark-β weighs the forces at
@@ -384,17 +536,27 @@ impl Contact {
     }
 
     /// The default `κ`: the barrier's force at `d̂/2` (`≈ 1.19 κ d̂`) equals the largest
-    /// weight (or external force) on one node, so a resting node sits about `d̂/2` from
-    /// the surface; for a weightless network the largest spring force scale `k·l`.
+    /// force one node carries, its weight plus the largest magnitude of each of its
+    /// `[[load]]`s over the run (a steady force, a ramp's full force, a table's largest
+    /// row), so a node resting on the ground under it sits about `d̂/2` from the surface;
+    /// for a network with neither weight nor loads the largest spring force scale `k·l`.
     pub fn default_stiffness(network: &Network, distance: f64) -> f64 {
         let dim = network.dim();
-        let mut force: f64 = 0.0;
-        for n in 0..network.node_count() {
-            let f: f64 = (0..dim)
-                .map(|a| network.external_force(n * dim + a).powi(2))
-                .sum();
-            force = force.max(f.sqrt());
+        let mut per_node: Vec<f64> = (0..network.node_count())
+            .map(|n| {
+                (0..dim)
+                    .map(|a| network.external_force(n * dim + a).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        for load in network.loading().loads() {
+            let largest = largest_load(&load.profile, dim);
+            for &n in &load.nodes {
+                per_node[n] += largest;
+            }
         }
+        let mut force = per_node.iter().copied().fold(0.0, f64::max);
         if force == 0.0 {
             force = network
                 .springs()
@@ -426,7 +588,7 @@ impl Contact {
                     continue;
                 }
                 let d = obstacle.distance(x);
-                let (_, slope, _) = barrier(d, p.distance, p.stiffness);
+                let (_, slope, _) = barrier(d, p.distance, self.kappa);
                 if slope == 0.0 {
                     continue;
                 }
@@ -445,11 +607,21 @@ impl Contact {
         }
     }
 
-    /// The barrier energy at `x` (J).
+    /// The barrier energy at `x` (J), with the current step's `κ`.
     pub fn barrier_energy(&self, x: &[f64]) -> f64 {
+        self.barrier_energy_with(x, self.kappa)
+    }
+
+    /// The barrier energy at `state` (J), with its `κ` ([`stiffness_at`](Self::stiffness_at)).
+    pub fn state_barrier_energy(&self, state: &State) -> f64 {
+        self.barrier_energy_with(&state.positions, self.stiffness_at(state))
+    }
+
+    /// The barrier energy at `x` (J) with stiffness `kappa`.
+    fn barrier_energy_with(&self, x: &[f64], kappa: f64) -> f64 {
         let mut sum = 0.0;
         self.for_each_contact(x, |_, _, d, _| {
-            sum += barrier(d, self.parameters.distance, self.parameters.stiffness).0;
+            sum += barrier(d, self.parameters.distance, kappa).0;
         });
         sum
     }
@@ -481,7 +653,7 @@ impl Contact {
     pub fn loads(&self, x: &[f64]) -> Vec<ObstacleLoad> {
         let mut loads = vec![ObstacleLoad::default(); self.obstacles.len()];
         self.for_each_contact(x, |_, k, d, _| {
-            let (_, slope, _) = barrier(d, self.parameters.distance, self.parameters.stiffness);
+            let (_, slope, _) = barrier(d, self.parameters.distance, self.kappa);
             loads[k].active += 1;
             loads[k].normal_force -= slope;
         });
@@ -492,17 +664,19 @@ impl Contact {
         loads
     }
 
-    /// Per obstacle at the state `(x, v)`, for output: active contacts, normal force
-    /// `Σ −b′(d)`, and the friction force `Σ μ N f₁(Δt ‖T v‖)` the smoothed law gives the
-    /// tangential velocity `T v` over a step of `dt` (what the lagged step applied, up to
-    /// the one-step lag of `N` and `T`).
-    pub fn state_loads(&self, x: &[f64], v: &[f64], dt: f64) -> Vec<ObstacleLoad> {
+    /// Per obstacle at `state`, for output: active contacts, normal force `Σ −b′(d)`
+    /// (with the state's `κ`), and the friction force `Σ μ N f₁(Δt ‖T v‖)` the smoothed
+    /// law gives the tangential velocity `T v` over a step of `dt` (what the lagged step
+    /// applied, up to the one-step lag of `N` and `T`).
+    pub fn state_loads(&self, state: &State, dt: f64) -> Vec<ObstacleLoad> {
+        let (x, v) = (&state.positions[..], &state.velocities[..]);
+        let kappa = self.stiffness_at(state);
         let dim = self.dim;
         let epsilon = self.parameters.friction_velocity * dt;
         let mut loads = vec![ObstacleLoad::default(); self.obstacles.len()];
         let mut n = [0.0; 3];
         self.for_each_contact(x, |node, k, d, p| {
-            let (_, slope, _) = barrier(d, self.parameters.distance, self.parameters.stiffness);
+            let (_, slope, _) = barrier(d, self.parameters.distance, kappa);
             loads[k].active += 1;
             loads[k].normal_force -= slope;
             let mu = self.obstacles[k].friction;
@@ -609,10 +783,10 @@ impl Contact {
     /// Adds the barrier's gradient `Σ b′(d) ∇d` at `x` (no friction) to `gradient`.
     pub fn add_barrier_gradient(&self, x: &[f64], gradient: &mut [f64]) {
         let dim = self.dim;
-        let p = self.parameters;
+        let (dhat, kappa) = (self.parameters.distance, self.kappa);
         let mut n = [0.0; 3];
         self.for_each_contact(x, |node, k, d, at| {
-            let (_, slope, _) = barrier(d, p.distance, p.stiffness);
+            let (_, slope, _) = barrier(d, dhat, kappa);
             self.obstacles[k].normal_at(at, &mut n[..dim]);
             for a in 0..dim {
                 gradient[node * dim + a] += slope * n[a];
@@ -640,10 +814,10 @@ impl PotentialTerm for Contact {
 
     fn add_hessian(&self, x: &[f64], pattern: &HessianPattern, values: &mut [f64]) {
         let dim = self.dim;
-        let p = self.parameters;
+        let (dhat, kappa) = (self.parameters.distance, self.kappa);
         let mut n = [0.0; 3];
         self.for_each_contact(x, |node, k, d, at| {
-            let (_, _, curvature) = barrier(d, p.distance, p.stiffness);
+            let (_, _, curvature) = barrier(d, dhat, kappa);
             self.obstacles[k].normal_at(at, &mut n[..dim]);
             let mut h = [[0.0; 3]; 3];
             for a in 0..dim {
