@@ -63,20 +63,37 @@ def test_a_drop_on_a_floor_with_friction_from_keywords_equals_the_cli(cli):
     res = drop(drop_network(), **DROP).run(t_end=3.0)
     assert_frames_equal(res, out)
     assert_table_equals(res.contacts, out, "contacts")
-    assert list(res.contacts) == ["active0", "normal0", "friction0"]
+    # The automatic κ adapts, so contacts.csv ends with its `kappa` column.
+    assert list(res.contacts) == ["active0", "normal0", "friction0", "kappa"]
     # It lands and slides: nodes in contact, a normal force near the sheet's weight
     # (105 nodes × 10 g × 9.81 m/s² = 10.3 N) at the end, friction while it slides.
     assert res.contacts["active0"][-1] > 0
     assert res.contacts["normal0"][-1] == pytest.approx(105 * 0.01 * 9.81, rel=1e-3)
     assert res.contacts["friction0"].max() > 0
-    # energy.csv's `contact` (barrier energy) and `friction` (work friction took out so
-    # far) columns, which the CLI writes with obstacles, reach Python by name.
-    assert list(res.energy)[-2:] == ["contact", "friction"]
+    # energy.csv's `contact` (barrier energy), `friction` (work friction took out so
+    # far) and `stiffening` (what raising the adaptive κ put in) columns, which the CLI
+    # writes with obstacles, reach Python by name.
+    assert list(res.energy)[-3:] == ["contact", "friction", "stiffening"]
     assert res.energy["friction"][-1] > 0 and np.all(np.diff(res.energy["friction"]) >= 0)
+    assert np.all(np.diff(res.contacts["kappa"]) >= 0)
     summary = json.loads((out / "summary.json").read_text())
-    for key in ["steps", "frames", "newton_iterations", "final", "warnings"]:
+    for key in ["steps", "frames", "newton_iterations", "final", "warnings", "contact"]:
         assert res.summary[key] == summary[key], key
+    assert res.summary["contact"]["adaptive"] is True
+    assert res.summary["contact"]["final_stiffness"] == res.contacts["kappa"][-1]
     assert res.reactions == {} and res.broken == {}
+
+
+def test_a_given_contact_stiffness_is_fixed_and_adds_no_columns():
+    # `contact = {"stiffness": κ}` reaches the scenario's [contact] stiffness: κ stays,
+    # and the files have the columns of a fixed κ.
+    settings = dict(DROP, contact={"friction_velocity": 1e-3, "stiffness": 80.0})
+    res = drop(drop_network(), **settings).run(t_end=0.5)
+    assert list(res.contacts) == ["active0", "normal0", "friction0"]
+    assert list(res.energy)[-2:] == ["contact", "friction"]
+    assert res.summary["contact"] == {"distance": pytest.approx(1.0198e-3, rel=1e-4),
+                                      "stiffness": 80.0, "adaptive": False,
+                                      "final_stiffness": 80.0}
 
 
 def test_a_drop_stepped_one_step_at_a_time_equals_one_run():
