@@ -7,8 +7,8 @@ use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
     self, ContactColumns, ContactSummary, ContactWriter, EnergyColumns, EnergyWriter,
     EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat, ReactionWriter,
-    ReactionsSummary, ResumedFrom, RunStatus, Summary, ENERGY_FILE, REACTIONS_FILE,
-    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    ReactionsSummary, ResumedFrom, RunStatus, Summary, WorkWriter, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY, WORK_FILE,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -326,7 +326,9 @@ impl<'a> RunSetup<'a> {
             &scenario.integrator_settings(),
             contact.clone(),
         )?;
-        let reference = {
+        // Each phase's last resort is set before the one before it goes: at no moment
+        // can the watchdog end the run without its summary.
+        let (reference, _before_steps) = {
             let mut stopped = summary.clone();
             stopped.status = RunStatus::Interrupted;
             stopped.error = Some(format!(
@@ -336,8 +338,10 @@ impl<'a> RunSetup<'a> {
             stopped.dt = grid.dt();
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
-            let _stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
-            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
+            let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
+            let reference =
+                EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
+            (reference, stuck)
         };
         let writers = Writers::open(
             scenario,
@@ -384,11 +388,6 @@ impl<'a> RunSetup<'a> {
             &mut shared.clone(),
         );
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
-        let (files, energies) = crate::interrupt::critical(|| {
-            drop(stepping);
-            let sinks = shared.take().map_err(output_error(out_dir))?;
-            Writers::close(sinks, scenario, out_dir)
-        })?;
         summary.record(
             &outcome,
             frames_before,
@@ -398,6 +397,27 @@ impl<'a> RunSetup<'a> {
         summary.contact = contact
             .as_ref()
             .map(|c| ContactSummary::of(c, &outcome.final_state));
+        let (files, energies, _closed) = crate::interrupt::critical(|| {
+            let sinks = shared.take().map_err(output_error(out_dir))?;
+            let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
+            // The files are closed: a stop from here writes the summary as it stands.
+            let mut so_far = summary.clone();
+            if let Some(history) = &energies {
+                so_far.record_energy(
+                    history,
+                    reference.start_energy,
+                    reference.equilibrium.clone(),
+                    reference.at_end,
+                );
+            }
+            let advice = match so_far.status {
+                RunStatus::Interrupted => continue_with(out_dir),
+                _ => String::new(),
+            };
+            let closed = last_resort_summary(out_dir, so_far, &advice);
+            drop(stepping);
+            Ok::<_, RunnerError>((files, energies, closed))
+        })?;
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -780,6 +800,7 @@ struct Writers {
     start_step: usize,
     frames: FrameWriter,
     energies: Option<EnergyWriter>,
+    work: Option<WorkWriter>,
     vtk: Option<VtkWriter>,
     broken: Option<BrokenWriter>,
     reactions: Option<ReactionWriter>,
@@ -790,7 +811,7 @@ struct Writers {
 
 /// What [`simulate::run`] writes into.
 type Sinks = (
-    (FrameWriter, Option<EnergyWriter>),
+    (FrameWriter, (Option<EnergyWriter>, Option<WorkWriter>)),
     (
         (
             (Option<VtkWriter>, Option<BrokenWriter>),
@@ -821,7 +842,7 @@ impl Writers {
         };
         let mut writers = match resumed {
             Some(writers) => writers,
-            None => Self::create(scenario, network, out_dir)?,
+            None => Self::create(scenario, network, schedule, out_dir)?,
         };
         let out_error = output_error(out_dir);
         if scenario.output.vtk {
@@ -849,7 +870,12 @@ impl Writers {
         Ok(writers)
     }
 
-    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
+    fn create(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+        out_dir: &Path,
+    ) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -865,6 +891,10 @@ impl Writers {
             ),
             false => None,
         };
+        let work = match keeps_work(scenario, network, schedule) {
+            true => Some(WorkWriter::create(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let broken = match scenario.break_strain {
             Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
             None => None,
@@ -878,6 +908,7 @@ impl Writers {
             start_step: 0,
             frames,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -914,13 +945,6 @@ impl Writers {
                     .into(),
             ));
         }
-        if schedule.is_actuated() && !scenario.output.energy {
-            return Err(refuse(
-                "--resume of a run with actuators needs energy.csv, which holds the \
-                 actuators' work so far: [output] energy = true"
-                    .into(),
-            ));
-        }
         if std::fs::symlink_metadata(out_dir.join(TRAJECTORY_FILE)).is_err() {
             // Stopped before its first frame was written (in the reference solve): it
             // starts from the beginning.
@@ -929,7 +953,9 @@ impl Writers {
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
         let contacts = contact.map(ContactColumns::of).unwrap_or_default();
-        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, contacts)?
+        let work = keeps_work(scenario, network, schedule);
+        let Some(mut point) =
+            resume::prepare_at_most(out_dir, network, energy, contacts, work, usize::MAX)?
         else {
             return Ok(None);
         };
@@ -939,7 +965,8 @@ impl Writers {
             let checkpoint = simulate::last_checkpoint(last as usize, every);
             let rows = checkpoint / every + 1;
             if rows < point.frames {
-                let earlier = resume::prepare_at_most(out_dir, network, energy, contacts, rows)?;
+                let earlier =
+                    resume::prepare_at_most(out_dir, network, energy, contacts, work, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())
@@ -989,6 +1016,10 @@ impl Writers {
             }
             None => None,
         };
+        let work = match work {
+            true => Some(WorkWriter::append(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let reactions = match network.loading().is_empty() {
             true => None,
             false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
@@ -998,6 +1029,7 @@ impl Writers {
             start_step: step as usize,
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -1016,7 +1048,7 @@ impl Writers {
         (
             self.start,
             (
-                (self.frames, self.energies),
+                (self.frames, (self.energies, self.work)),
                 (((self.vtk, self.broken), self.reactions), self.contacts),
             ),
         )
@@ -1031,7 +1063,7 @@ impl Writers {
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
         let mut sinks = sinks;
         Self::flush(&mut sinks).map_err(output_error(out_dir))?;
-        let ((_, energies), (((vtk, broken), reactions), contacts)) = sinks;
+        let ((_, (energies, work)), (((vtk, broken), reactions), contacts)) = sinks;
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
@@ -1046,6 +1078,9 @@ impl Writers {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if work.is_some() {
+            files.push(out_dir.join(WORK_FILE));
+        }
         if broken.is_some() {
             files.push(out_dir.join(BROKEN_FILE));
         }
@@ -1058,13 +1093,16 @@ impl Writers {
     /// Puts every frame handed to the writers into their files (and the VTK frames into
     /// `run.pvd`): the files on disk then end at the last kept frame.
     fn flush(sinks: &mut Sinks) -> std::io::Result<()> {
-        let ((frames, energies), (((vtk, _broken), reactions), contacts)) = sinks;
+        let ((frames, (energies, work)), (((vtk, _broken), reactions), contacts)) = sinks;
         if let Some(vtk) = vtk {
             vtk.write_collection()?;
         }
         frames.flush()?;
         if let Some(e) = energies.as_mut() {
             e.flush()?;
+        }
+        if let Some(w) = work.as_mut() {
+            w.flush()?;
         }
         if let Some(c) = contacts.as_mut() {
             c.flush()?;
@@ -1074,6 +1112,15 @@ impl Writers {
         }
         Ok(())
     }
+}
+
+/// Whether a run keeps `work.csv`: it does work (loads, moving supports, actuators) and
+/// keeps no `energy.csv`, which would hold that work. The work so far is part of the
+/// state a resumed run needs (the divergence check counts it).
+fn keeps_work(scenario: &Scenario, network: &Network, schedule: &SpringSchedule) -> bool {
+    let loading = network.loading();
+    !scenario.output.energy
+        && (loading.has_loads() || loading.has_moving() || schedule.is_actuated())
 }
 
 /// "continue with: springnet run --resume OUT".
@@ -1109,9 +1156,10 @@ struct SharedSinks(std::sync::Arc<std::sync::Mutex<Kept>>);
 
 struct Kept {
     sinks: Option<Sinks>,
-    /// The last kept frame's step and state.
+    /// The last kept frame's step, state and the loop's counts up to it.
     step: usize,
     state: State,
+    counts: simulate::Counts,
     /// Frames kept by this process.
     frames: usize,
 }
@@ -1122,6 +1170,7 @@ impl SharedSinks {
             sinks: Some(sinks),
             step: start_step,
             state: start.clone(),
+            counts: simulate::Counts::default(),
             frames: 0,
         })))
     }
@@ -1162,6 +1211,7 @@ impl SharedSinks {
                 sinks,
                 step,
                 state,
+                counts,
                 frames,
             } = &mut *kept;
             let Some(sinks) = sinks.as_mut() else {
@@ -1172,11 +1222,11 @@ impl SharedSinks {
             }
             let outcome = RunOutcome {
                 steps_completed: *step,
-                steps_halved: 0,
-                smallest_dt: None,
+                steps_halved: counts.steps_halved,
+                smallest_dt: counts.smallest_dt,
                 frames_written: *frames,
-                newton_iterations_total: 0,
-                newton_iterations_max: 0,
+                newton_iterations_total: counts.newton_iterations_total,
+                newton_iterations_max: counts.newton_iterations_max,
                 wall_seconds: started.elapsed().as_secs_f64(),
                 final_state: state.clone(),
                 error: Some(RunError::Interrupted {
@@ -1187,12 +1237,11 @@ impl SharedSinks {
             summary.record(&outcome, frames_before, dim, max_halvings);
             summary.error = Some(format!(
                 "interrupted inside step {} (the watchdog ended the process): the frames up \
-                 to step {step} (t = {} s) are on disk; the Newton and halving counts of \
-                 this process were not recorded",
+                 to step {step} (t = {} s) are on disk, and the counts are those up to it",
                 *step + 1,
                 outcome.final_state.time
             ));
-            let (_, energies) = &sinks.0;
+            let (_, (energies, _)) = &sinks.0;
             if let Some(energies) = energies {
                 summary.record_energy(
                     &energies.history(),
@@ -1222,6 +1271,7 @@ impl simulate::FrameSink for SharedSinks {
             sinks,
             step,
             state,
+            counts,
             frames,
         } = &mut *kept;
         match sinks.as_mut() {
@@ -1229,6 +1279,7 @@ impl simulate::FrameSink for SharedSinks {
             None => return Err(std::io::Error::other("the results are closed")),
         }
         *step = frame.step;
+        *counts = frame.counts;
         *frames += 1;
         // Into the buffers kept (no allocation per frame).
         state.time = frame.state.time;
