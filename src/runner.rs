@@ -5,10 +5,10 @@ use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_with_contact, Method, SetupError, State};
 use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
-    NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
-    WorkWriter, ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
-    VELOCITY_NPY, WORK_FILE,
+    self, ContactColumns, ContactSummary, ContactWriter, EnergyColumns, EnergyWriter,
+    EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat, ReactionWriter,
+    ReactionsSummary, ResumedFrom, RunStatus, Summary, WorkWriter, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY, WORK_FILE,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -212,6 +212,9 @@ impl<'a> RunSetup<'a> {
         summary.scenario_hash = hash;
         summary.network_hash = run_dir::network_fingerprint(scenario)?;
         summary.warnings = loaded.warnings.iter().map(ToString::to_string).collect();
+        summary.contact = contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &State::at_rest(&loaded.network)));
         Ok(Self {
             scenario,
             out_dir,
@@ -381,6 +384,9 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        summary.contact = contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &outcome.final_state));
         let (files, energies, _closed) = crate::interrupt::critical(|| {
             let sinks = shared.take().map_err(output_error(out_dir))?;
             let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
@@ -840,7 +846,9 @@ impl Writers {
         contact: Option<&Contact>,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            Some(history) => Self::resume(scenario, network, schedule, out_dir, grid, history)?,
+            Some(history) => {
+                Self::resume(scenario, network, schedule, out_dir, grid, history, contact)?
+            }
             None => None,
         };
         let mut writers = match resumed {
@@ -933,6 +941,7 @@ impl Writers {
         out_dir: &Path,
         grid: &TimeGrid,
         history: bool,
+        contact: Option<&Contact>,
     ) -> Result<Option<Self>, RunnerError> {
         let refuse = |message: String| {
             RunnerError::OutputFolder(RunDirError::Refused {
@@ -954,10 +963,10 @@ impl Writers {
         }
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
-        let obstacles = scenario.obstacle.len();
+        let contacts = contact.map(ContactColumns::of).unwrap_or_default();
         let work = keeps_work(scenario, network, schedule);
         let Some(mut point) =
-            resume::prepare_at_most(out_dir, network, energy, obstacles, work, usize::MAX)?
+            resume::prepare_at_most(out_dir, network, energy, contacts, work, usize::MAX)?
         else {
             return Ok(None);
         };
@@ -968,7 +977,7 @@ impl Writers {
             let rows = checkpoint / every + 1;
             if rows < point.frames {
                 let earlier =
-                    resume::prepare_at_most(out_dir, network, energy, obstacles, work, rows)?;
+                    resume::prepare_at_most(out_dir, network, energy, contacts, work, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())
