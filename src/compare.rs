@@ -193,6 +193,28 @@ pub fn compare(
                 .then(b.order(scenario).cmp(&a.order(scenario)))
         })
         .expect("entries is not empty");
+    let runs: Vec<Scenario> = entries
+        .iter()
+        .map(|entry| {
+            let mut run = scenario.clone();
+            run.integrator.method = entry.method;
+            run.time = Some(TimeSettings {
+                dt: entry.dt,
+                end: scenario.t_end(),
+            });
+            run.output.plots = false;
+            run.output.animation = false;
+            run
+        })
+        .collect();
+    // Every run's settings are checked before any runs (an explicit method refuses
+    // obstacles): a refusal does not wait for the runs before it.
+    for (entry, run) in entries.iter().zip(&runs) {
+        run.validate().map_err(|source| CompareError::Run {
+            label: entry.label(),
+            source: source.into(),
+        })?;
+    }
     // One writer per folder: each run also locks its own subfolder.
     let _lock = crate::io::lock::OutputLock::acquire(out_dir)
         .map_err(|e| CompareError::Invalid(e.to_string()))?;
@@ -200,21 +222,12 @@ pub fn compare(
     let mut rows = Vec::with_capacity(entries.len());
     let mut network = None;
     let mut diverged = Vec::with_capacity(entries.len());
-    for entry in entries {
-        let mut run = scenario.clone();
-        run.integrator.method = entry.method;
-        run.time = Some(TimeSettings {
-            dt: entry.dt,
-            end: scenario.t_end(),
-        });
-        run.output.plots = false;
-        run.output.animation = false;
+    for (entry, run) in entries.iter().zip(&runs) {
         let dir = out_dir.join(entry.label());
-        let result =
-            run_scenario_with(&run, &dir, control).map_err(|source| CompareError::Run {
-                label: entry.label(),
-                source,
-            })?;
+        let result = run_scenario_with(run, &dir, control).map_err(|source| CompareError::Run {
+            label: entry.label(),
+            source,
+        })?;
         let s = &result.summary;
         let row = Row {
             method: s.method.to_string(),

@@ -63,29 +63,38 @@ pub fn settings(network: &Network, run: NewtonSettings, max_iterations: usize) -
     }
 }
 
-/// [`equilibrium`] against obstacles (`None`: none): the barrier (no friction) is part
-/// of the potential, and its energy of [`Equilibrium::potential_energy`]. A free network
-/// comes to rest on an obstacle, so it has an equilibrium too.
+/// [`equilibrium_under`] against obstacles (`None`: none): the barrier (no friction) is
+/// part of the potential, and its energy of [`Equilibrium::potential_energy`]. A free
+/// network comes to rest on an obstacle, so it has an equilibrium too — unless only
+/// friction held it there (a cloth over a ball), which the reference does not have
+/// ([`WITHOUT_FRICTION`]).
 pub fn equilibrium_against(
     network: &Network,
     run: NewtonSettings,
     start: &[f64],
+    load: Option<&[f64]>,
     damped_iterations: usize,
     contact: Option<&Contact>,
 ) -> Result<Equilibrium, String> {
     let Some(contact) = contact else {
-        return equilibrium(network, run, start, damped_iterations);
+        return equilibrium_under(network, run, start, load, damped_iterations);
     };
     crate::interrupt::check().map_err(|stop| stop.to_string())?;
     let mut barrier = contact.clone();
     barrier.set_friction(false);
     let terms: [&dyn PotentialTerm; 1] = [&barrier];
     let settings = settings(network, run, damped_iterations);
-    let mut eq = analysis::equilibrium_with(network, settings, start, None, &terms)
+    let mut eq = analysis::equilibrium_with(network, settings, start, load, &terms)
         .map_err(|error| describe(&error))?;
     eq.potential_energy += barrier.barrier_energy(&eq.positions);
     Ok(eq)
 }
+
+/// Why a reference against obstacles with friction may not exist, said once after its
+/// failures.
+pub const WITHOUT_FRICTION: &str = "the reference rests on the obstacles without \
+    friction (as a static solve does), so a part that only friction holds on one, such as \
+    a cloth over a ball, has none";
 
 /// The static equilibrium reached from `start` (all DOFs, m) within [`PLAIN_ITERATIONS`]
 /// of plain Newton, or else `damped_iterations` of the minimiser of

@@ -283,6 +283,7 @@ impl<'a> RunSetup<'a> {
                     EquilibriumError::Newton(newton) => Some(static_cause(
                         newton,
                         &network,
+                        contact.as_ref().map_or(&[][..], |c| c.obstacles()),
                         schedule.broken().len(),
                         scenario.break_strain,
                     )),
@@ -456,11 +457,12 @@ impl<'a> RunSetup<'a> {
 fn static_cause(
     error: &crate::solve::NewtonError,
     network: &Network,
+    obstacles: &[crate::physics::contact::Obstacle],
     broken: usize,
     break_strain: Option<f64>,
 ) -> String {
     let (Some(break_strain), true) = (break_strain, broken > 0) else {
-        return crate::solve::newton::likely_static_cause(error, network);
+        return crate::solve::newton::likely_static_cause(error, network, obstacles);
     };
     let springs = crate::plural::count(broken, "spring");
     let torn = crate::physics::fracture::torn_off_nodes(network);
@@ -469,7 +471,7 @@ fn static_cause(
             "{springs} broke past break_strain = {break_strain:?} at the equilibrium of the \
              springs before {}; in the network they left, {}",
             if broken == 1 { "it" } else { "them" },
-            crate::solve::newton::likely_static_cause(error, network)
+            crate::solve::newton::likely_static_cause(error, network, obstacles)
         ),
         n => {
             let shown: Vec<String> = torn.iter().take(8).map(ToString::to_string).collect();
@@ -661,6 +663,7 @@ impl EnergyReference {
                 network,
                 scenario.newton(),
                 start,
+                None,
                 reference::QUICK_ITERATIONS,
                 contact,
             )
@@ -712,16 +715,20 @@ impl EnergyReference {
             return self;
         }
         if driven && self.equilibrium.is_some() {
-            self.equilibrium = Some(end_equilibrium(network, scenario, &outcome.final_state));
+            self.equilibrium = Some(end_equilibrium(
+                network,
+                scenario,
+                &outcome.final_state,
+                self.contact.as_ref(),
+            ));
             self.at_end = true;
-            return self;
-        }
-        if let Some(Err(first_try)) = &self.equilibrium {
+        } else if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium_against(
                 network,
                 scenario.newton(),
                 last,
+                None,
                 reference::RETRY_ITERATIONS,
                 self.contact.as_ref(),
             );
@@ -729,18 +736,27 @@ impl EnergyReference {
                 format!("from the initial positions: {first_try}; from the last state: {e}")
             }));
         }
+        let rough = self
+            .contact
+            .as_ref()
+            .is_some_and(|c| c.obstacles().iter().any(|o| o.friction > 0.0));
+        if let (Some(Err(why)), true) = (&mut self.equilibrium, rough) {
+            why.push_str(&format!("; {}", reference::WITHOUT_FRICTION));
+        }
         self
     }
 }
 
 /// The reference of a driven run: the equilibrium of `network` as it is at the end of
 /// the run, under the loads of the last time, reached from the last state `last` (whose
-/// prescribed DOFs are at their last place), its potential energy credited with the
-/// loads' work from `last` to it (see [`EnergyReference`]).
+/// prescribed DOFs are at their last place), against the obstacles of `contact` (no
+/// friction), its potential energy credited with the loads' work from `last` to it (see
+/// [`EnergyReference`]).
 fn end_equilibrium(
     network: &Network,
     scenario: &Scenario,
     last: &State,
+    contact: Option<&Contact>,
 ) -> Result<Equilibrium, String> {
     let loading = network.loading();
     let load = loading.has_loads().then(|| {
@@ -748,12 +764,13 @@ fn end_equilibrium(
         loading.load_into(network.dim(), When::At(last.time), &mut load);
         load
     });
-    let mut equilibrium = reference::equilibrium_under(
+    let mut equilibrium = reference::equilibrium_against(
         network,
         scenario.newton(),
         &last.positions,
         load.as_deref(),
         reference::QUICK_ITERATIONS,
+        contact,
     )?;
     // Π(x_eq) = E(x_eq) − f·x_eq; the credited energy is E(x_eq) − f·(x_eq − x_end).
     if let Some(load) = &load {
@@ -1360,7 +1377,8 @@ impl std::fmt::Display for ScenarioRun {
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
             writeln!(
                 f,
-                "  energy: no figures, no reference equilibrium: {reason}"
+                "  energy: no drift or lost fraction (measured against a reference \
+                 equilibrium; none was found): {reason}"
             )?;
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();

@@ -171,9 +171,29 @@ impl Session {
 
     /// Replaces the positions (all DOFs, m) between steps; a controller may. Fixed DOFs
     /// take the value given too. The integrator forgets what it derived from the old
-    /// state (Newmark's acceleration).
+    /// state (Newmark's acceleration). With obstacles, every node with a free DOF must be
+    /// outside each of them, as at the start of a run (the state is left as it was
+    /// otherwise): no step can start from inside.
     pub fn set_positions(&mut self, positions: &[f64]) -> Result<(), SessionError> {
         self.check_length(positions.len())?;
+        if let Some((node, obstacle, d)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.nearest(positions))
+            .filter(|&(_, _, d)| d <= 0.0)
+        {
+            return Err(SessionError::Request(format!(
+                "node {node} would be {} obstacle {obstacle} ({}): every node with a free \
+                 DOF must stay outside the obstacles, as at the start of a run; the \
+                 positions are unchanged",
+                if d == 0.0 { "on" } else { "inside" },
+                if d == 0.0 {
+                    "distance 0 m".to_string()
+                } else {
+                    format!("depth {:.3e} m", -d)
+                }
+            )));
+        }
         self.state.positions.copy_from_slice(positions);
         self.integrator.reset();
         Ok(())

@@ -728,9 +728,9 @@ fn step_with_halving(
 ) -> Result<(StepStats, Option<f64>), (StepError, usize)> {
     match springs.step(integrator, state, dt, end) {
         Ok(stats) => return Ok((stats, None)),
-        Err(error @ (StepError::NonFinite | StepError::PrescribedIntoObstacle { .. })) => {
-            return Err((error, 0))
-        }
+        Err(
+            error @ (StepError::NonFinite | StepError::PrescribedIntoObstacle { free: false, .. }),
+        ) => return Err((error, 0)),
         Err(error) if error.is_interrupt() || options.max_halvings == 0 => return Err((error, 0)),
         Err(_) => integrator.sync_state(state),
     }
@@ -778,9 +778,10 @@ fn halves(
                 *smallest = smallest.min(half);
                 stats
             }
-            Err(error @ (StepError::NonFinite | StepError::PrescribedIntoObstacle { .. })) => {
-                return Err((error, depth))
-            }
+            Err(
+                error @ (StepError::NonFinite
+                | StepError::PrescribedIntoObstacle { free: false, .. }),
+            ) => return Err((error, depth)),
             Err(error) if error.is_interrupt() || depth == max => return Err((error, depth)),
             Err(_) => halves(
                 springs,

@@ -8,8 +8,10 @@
 //! its initial positions ([`structural`]: directions with no stiffness, disconnected
 //! parts, parts that no fixed node holds).
 
+use crate::integrate::Method;
 use crate::io::{InputWarning, Location};
 use crate::network::Network;
+use crate::physics::contact::{Obstacle, Shape};
 use crate::physics::HessianMode;
 use std::fmt;
 
@@ -62,6 +64,17 @@ pub enum Warning {
         count: usize,
         /// The smallest node of the first.
         first_node: usize,
+    },
+    /// Under the `static` method, parts that no fixed node holds but that their weight
+    /// pushes onto an obstacle: it holds them along its normal only, and a static solve
+    /// has no friction to hold them along its surface.
+    UnheldOnObstacle {
+        /// How many.
+        count: usize,
+        /// The smallest node of the first.
+        first_node: usize,
+        /// The obstacle the first falls onto.
+        obstacle: usize,
     },
 }
 
@@ -149,6 +162,17 @@ impl fmt::Display for Warning {
                 "{count} part(s) are tied to no fixed node (the one with node {first_node}): \
                  they fall freely, and have no static equilibrium"
             ),
+            Self::UnheldOnObstacle {
+                count,
+                first_node,
+                obstacle,
+            } => write!(
+                f,
+                "{count} part(s) are tied to no fixed node (the one with node {first_node}) and \
+                 rest on obstacle {obstacle} only: it holds them along its normal, but a static \
+                 solve has no friction, so they have an equilibrium only where their weight \
+                 pushes straight into the surface (a level floor, not the side of a ball)"
+            ),
         }
     }
 }
@@ -156,10 +180,17 @@ impl fmt::Display for Warning {
 /// The structural warnings of `network` at its initial positions: free nodes with a
 /// direction of no stiffness, then disconnected parts and parts no fixed node holds.
 /// Nodes with no spring at all are the loader's [`Warning::SpringlessNodes`] (with their
-/// lines), not repeated here.
+/// lines), not repeated here. Without obstacles: [`structural_with`] has them.
 pub fn structural(network: &Network) -> Vec<Warning> {
+    structural_with(network, &[], Method::ImplicitEuler)
+}
+
+/// [`structural`] with `obstacles`: a part that its weight pushes onto one is held by it,
+/// so no warning for a time method (its friction holds the part along the surface), and
+/// [`Warning::UnheldOnObstacle`] for `static`.
+pub fn structural_with(network: &Network, obstacles: &[Obstacle], method: Method) -> Vec<Warning> {
     let mut warnings = no_stiffness(network);
-    warnings.extend(parts(network));
+    warnings.extend(parts(network, obstacles, method));
     warnings
 }
 
@@ -323,9 +354,42 @@ pub fn unheld_parts(network: &Network) -> Vec<Vec<usize>> {
     nodes
 }
 
+/// The first of `obstacles` that the part of `nodes` falls onto under its weight (the
+/// sum of its external forces, gravity): a plane it falls towards, or a sphere in the path
+/// of one of its nodes. `None` for a weightless part.
+pub fn obstacle_below(network: &Network, nodes: &[usize], obstacles: &[Obstacle]) -> Option<usize> {
+    let dim = network.dim();
+    let mut weight = [0.0; 3];
+    for &node in nodes {
+        for (a, w) in weight.iter_mut().enumerate().take(dim) {
+            *w += network.external_force(node * dim + a);
+        }
+    }
+    let weight = &weight[..dim];
+    let size = weight.iter().map(|w| w * w).sum::<f64>().sqrt();
+    if !(size > 0.0 && size.is_finite()) {
+        return None;
+    }
+    let down: Vec<f64> = weight.iter().map(|w| w / size).collect();
+    let x = network.initial_positions();
+    obstacles.iter().position(|o| match &o.shape {
+        Shape::Plane { normal, .. } => {
+            normal.iter().zip(&down).map(|(n, d)| n * d).sum::<f64>() < 0.0
+        }
+        Shape::Sphere { center, radius } => nodes.iter().any(|&node| {
+            // The ray x + t·down, t > 0, meets the sphere: its closest approach to the
+            // centre is ahead and within the radius.
+            let y: Vec<f64> = (0..dim).map(|a| x[node * dim + a] - center[a]).collect();
+            let along: f64 = y.iter().zip(&down).map(|(y, d)| y * d).sum();
+            let across = y.iter().map(|y| y * y).sum::<f64>() - along * along;
+            along < 0.0 && across < radius * radius
+        }),
+    })
+}
+
 /// Disconnected parts and parts that no fixed node holds (nodes with no spring are no
-/// part).
-fn parts(network: &Network) -> Vec<Warning> {
+/// part), those that fall onto one of `obstacles` apart ([`structural`]).
+fn parts(network: &Network, obstacles: &[Obstacle], method: Method) -> Vec<Warning> {
     let parts = Parts::of(network);
     let roots = parts.roots();
     let mut warnings = Vec::new();
@@ -335,10 +399,35 @@ fn parts(network: &Network) -> Vec<Warning> {
         });
     }
     let loose: Vec<usize> = roots.iter().copied().filter(|&r| !parts.held[r]).collect();
-    if let Some(&first_node) = loose.first() {
+    let mut falling = Vec::new();
+    let mut resting = Vec::new();
+    if obstacles.is_empty() {
+        falling = loose;
+    } else {
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); parts.part.len()];
+        for (node, &root) in parts.part.iter().enumerate() {
+            if !parts.held[root] {
+                members[root].push(node);
+            }
+        }
+        for root in loose {
+            match obstacle_below(network, &members[root], obstacles) {
+                Some(obstacle) => resting.push((root, obstacle)),
+                None => falling.push(root),
+            }
+        }
+    }
+    if let Some(&first_node) = falling.first() {
         warnings.push(Warning::UnheldParts {
-            count: loose.len(),
+            count: falling.len(),
             first_node,
+        });
+    }
+    if let (Some(&(first_node, obstacle)), Method::Static) = (resting.first(), method) {
+        warnings.push(Warning::UnheldOnObstacle {
+            count: resting.len(),
+            first_node,
+            obstacle,
         });
     }
     warnings

@@ -223,3 +223,432 @@ fn a_motion_driving_a_node_through_a_floor_is_an_error_naming_it() {
         &["motion[0]", "node 0", "obstacle 0", "static target"],
     );
 }
+
+/// `b′(d)` of IPC's barrier `b(d) = −κ (d − d̂)² ln(d/d̂)` (Li et al. 2020, "Incremental
+/// Potential Contact", eq. 6), differentiated by hand: the force a node at `d` gets is
+/// `−b′(d)`.
+fn barrier_slope(d: f64, dhat: f64, kappa: f64) -> f64 {
+    -kappa * (2.0 * (d - dhat) * (d / dhat).ln() + (d - dhat).powi(2) / d)
+}
+
+#[test]
+fn a_static_solve_of_nodes_closer_to_the_floor_than_the_nudge_finds_their_rest() {
+    // §5: three nodes 1e-7 m above the floor, joined by two level springs of 0.5 m. The
+    // static solve's symmetry nudge (1e-6 of the shortest spring, 5e-7 m) moved nodes
+    // below the floor, and the solve failed ("non-finite … collapsed"). Now the nudge is
+    // shortened by the barrier's CCD step, and the nodes rise to where the barrier
+    // carries each one's weight: −b′(d) = m g (Newton's first law; the level springs at
+    // rest length carry nothing vertical).
+    let scenario = write_case(
+        "hostile-nudge-static",
+        "0 1e-7\n1 1e-7\n0.5 1e-7\n",
+        "0 1 100\n1 2 100\n",
+        "mass = 0.1\n[integrator]\nmethod = \"static\"\ntolerance = 1e-9\n[output]\nplots = false\n\
+         [contact]\ndistance = 1e-3\nstiffness = 100.0\n\
+         [[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n",
+        "dt = 0.01\nend = 1.0",
+    );
+    let out = fresh_dir("hostile-nudge-static-out");
+    common::ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let summary = summary(&out);
+    assert_eq!(summary["status"], "completed");
+    let positions = summary["equilibrium"]["positions"].as_array().unwrap();
+    assert_eq!(positions.len(), 3);
+    let weight = 0.1 * 9.81;
+    for (node, p) in positions.iter().enumerate() {
+        let y = p[1].as_f64().unwrap();
+        assert!(y > 0.0 && y < 1e-3, "node {node} at y = {y}");
+        let force = -barrier_slope(y, 1e-3, 100.0);
+        assert!(
+            (force - weight).abs() <= 1e-8,
+            "node {node} at y = {y}: barrier force {force} N, weight {weight} N"
+        );
+    }
+}
+
+#[test]
+fn a_failed_step_in_contact_names_the_obstacle_and_the_contact_keys() {
+    // §7: a node starting 1e-30 m above a plane (the barrier's force there is ~1e27 N)
+    // failed with advice about the tolerance and dt only. The message now says contact
+    // was active, where, and which keys could help.
+    let scenario = write_case(
+        "hostile-contact-advice",
+        "0 1e-30\n1 1\n2 2\n",
+        "0 1 100\n1 2 100\n",
+        "[output]\nplots = false\n[[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\n\
+         normal = [0.0, 1.0]\nfriction = 0.5\n",
+        "dt = 0.01\nend = 0.1",
+    );
+    let out = fresh_dir("hostile-contact-advice-out");
+    let output = springnet(&["run", s(&scenario), "--out", s(&out)]);
+    refused(
+        &output,
+        &[
+            "contact was active: node 0 is",
+            "from obstacle 0",
+            "contact.distance",
+            "contact.stiffness",
+            "start the node further off",
+            "obstacle[0].friction = 0.5",
+            "contact.friction_velocity",
+        ],
+    );
+    // An extreme κ keeps the nodes out of the barrier's reach in every iterate (the line
+    // search finds no decrease), yet the step heads into it: still named.
+    let scenario = write_case(
+        "hostile-contact-advice-kappa",
+        "0 0.01\n1 0.01\n2 0.01\n",
+        "0 1 100\n1 2 100\n",
+        "[output]\nplots = false\n[contact]\nstiffness = 1e308\n[[obstacle]]\nkind = \"plane\"\n\
+         point = [0.0, 0.0]\nnormal = [0.0, 1.0]\n",
+        "dt = 0.01\nend = 0.5",
+    );
+    let out = fresh_dir("hostile-contact-advice-kappa-out");
+    let output = springnet(&["run", s(&scenario), "--out", s(&out)]);
+    refused(
+        &output,
+        &[
+            "contact was active: node",
+            "from obstacle 0",
+            "stiffness κ = 1.000e308 J/m², contact.stiffness",
+        ],
+    );
+}
+
+/// `springnet ARGS` on a shipped example; its stdout and stderr together.
+fn on_example(args: &[&str]) -> String {
+    let output = springnet(args);
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+#[test]
+fn parts_resting_on_an_obstacle_are_not_warned_about_as_falling_forever() {
+    // §8: "tied to no fixed node … they fall freely, and have no static equilibrium" was
+    // printed for drop, drape and walker, each held by an obstacle.
+    for name in ["drop", "drape", "walker"] {
+        let scenario = common::example(name).join("scenario.toml");
+        let text = on_example(&["check", s(&scenario)]);
+        assert!(!text.contains("tied to no fixed node"), "{name}: {text}");
+        assert!(!text.contains("fall freely"), "{name}: {text}");
+    }
+    // A static solve has no friction: there the warning says what holds the sheet and
+    // what does not.
+    let drop = common::example("drop").join("scenario.toml");
+    let out = fresh_dir("hostile-static-drop-out");
+    let text = on_example(&[
+        "run",
+        s(&drop),
+        "--method",
+        "static",
+        "--no-plots",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(summary(&out)["status"], "completed", "{text}");
+    assert!(
+        text.contains("rest on obstacle 0 only: it holds them along its normal, but a static solve has no friction"),
+        "{text}"
+    );
+    // The same sheet beside the floor's edge of a ball falls past it: still warned.
+    let scenario = write_case(
+        "hostile-beside-ball",
+        "2 1\n3 1\n",
+        "0 1 100\n",
+        "[[obstacle]]\nkind = \"circle\"\ncenter = [0.0, 0.0]\nradius = 0.5\n",
+        "dt = 0.01\nend = 0.1",
+    );
+    let text = on_example(&["check", s(&scenario)]);
+    assert!(
+        text.contains(
+            "1 part(s) are tied to no fixed node (the one with node 0): they fall freely"
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_static_drape_says_that_static_has_no_friction_to_hold_the_cloth() {
+    // §8: `--method static` on the drape (a cloth over a ball, held by friction) failed
+    // with "fix one of its nodes" as the only advice.
+    let drape = common::example("drape").join("scenario.toml");
+    let out = fresh_dir("hostile-static-drape-out");
+    let output = springnet(&[
+        "run",
+        s(&drape),
+        "--method",
+        "static",
+        "--out",
+        s(&out),
+        "--no-plots",
+    ]);
+    refused(
+        &output,
+        &[
+            "only by obstacle 0",
+            "a static solve has no friction",
+            "--method implicit-euler",
+        ],
+    );
+}
+
+#[test]
+fn the_walker_has_energy_figures_against_a_reference_resting_on_the_floor() {
+    // §8: the walker printed "energy: no figures … no node is fixed": a driven run's
+    // reference (the end's equilibrium) ignored the floor. It rests on it now.
+    let walker = common::example("walker").join("scenario.toml");
+    let out = fresh_dir("hostile-walker-energy-out");
+    let text = common::ok(springnet(&[
+        "run",
+        s(&walker),
+        "--out",
+        s(&out),
+        "--no-plots",
+        "--t-end",
+        "1",
+    ]));
+    assert!(!text.contains("no node is fixed"), "{text}");
+    assert!(!text.contains("no reference equilibrium"), "{text}");
+    let summary = summary(&out);
+    assert!(summary["energy_drift"].is_number(), "{summary}");
+}
+
+#[test]
+fn a_large_ball_as_ground_takes_the_landing() {
+    // §9: a ball of radius 1e4 m under the triangle stalled at t = 0.14 s (residual
+    // 1.4e-2 N): |p − c| − r rounded y = p − c (1.8e-12 m at 1e4 m), and the barrier's
+    // stiffness there made that a force above the tolerance. Radii 1e4 to 1e8 now land.
+    for radius in ["1e4", "1e6", "1e8"] {
+        let (output, out) = triangle_run(
+            &format!("hostile-large-ball-{radius}"),
+            &format!("kind = \"sphere\"\ncenter = [0.0, -{radius}]\nradius = {radius}"),
+            "",
+        );
+        common::ok(output);
+        assert_eq!(summary(&out)["status"], "completed", "r = {radius}");
+        let (_, contacts) = read_csv(&out.join("contacts.csv"));
+        assert!(
+            contacts.last().unwrap()[1] >= 2.0,
+            "r = {radius}: not landed"
+        );
+    }
+}
+
+#[test]
+fn the_distance_from_a_large_ball_is_accurate_to_1e_12_of_itself() {
+    // §9's cause. For a ball centred at (0, −r) the distance of (x, y) is, without
+    // cancellation, √(x² + (y + r)²) − r = (x² + y² + 2 y r)/(√(x² + (y + r)²) + r).
+    // The plain form's error was 1.8e-12 m at r = 1e4 (6e-8 of d = 3e-5 m).
+    use springnet::physics::contact::{Obstacle, Shape};
+    for r in [1.0, 1e4, 1e8] {
+        let ball = Obstacle {
+            shape: Shape::Sphere {
+                center: vec![0.0, -r],
+                radius: r,
+            },
+            friction: 0.0,
+        };
+        for (x, y) in [(0.0, 3e-5), (0.3, 1e-4), (1.0, 2e-7), (0.01, 1e-9)] {
+            let reference =
+                (x * x + y * y + 2.0 * y * r) / ((x * x + (y + r) * (y + r)).sqrt() + r);
+            let d = ball.distance(&[x, y]);
+            assert!(
+                (d - reference).abs() <= 1e-12 * reference.abs(),
+                "r = {r}, ({x}, {y}): {d} vs {reference}"
+            );
+        }
+    }
+}
+
+#[test]
+fn contact_settings_without_an_obstacle_are_warned_about() {
+    // §10: [contact] with no [[obstacle]] was silently ignored.
+    let scenario = write_case(
+        "hostile-contact-alone",
+        "0 0\n1 0\n",
+        "0 1 100\n",
+        "fixed = [0]\n[contact]\ndistance = 1e-3\n",
+        "dt = 0.01\nend = 0.1",
+    );
+    let text = on_example(&["check", s(&scenario)]);
+    assert!(
+        text.contains("`contact`: ignored: there is no [[obstacle]]"),
+        "{text}"
+    );
+}
+
+#[test]
+fn compare_refuses_an_explicit_method_with_obstacles_before_running_any() {
+    // §10: compare ran implicit Euler, then stopped at verlet.
+    let (_, out) = triangle_run(
+        "hostile-compare-src",
+        "kind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]",
+        "",
+    );
+    let scenario = out
+        .parent()
+        .unwrap()
+        .join("hostile-compare-src/scenario.toml");
+    let folder = fresh_dir("hostile-compare-out");
+    let compared = folder.join("cmp");
+    let output = springnet(&[
+        "compare",
+        s(&scenario),
+        "--methods",
+        "implicit-euler,verlet",
+        "--out",
+        s(&compared),
+    ]);
+    refused(&output, &["verlet", "cannot take obstacles"]);
+    assert!(
+        !compared.join("implicit-euler_dt0.01").exists(),
+        "implicit Euler ran before the refusal"
+    );
+}
+
+#[test]
+fn info_with_obstacles_gives_the_barrier_not_explicit_limits() {
+    // §10: info printed explicit stability limits for methods such a scenario refuses,
+    // and not the resolved d̂ and κ.
+    let drop = common::example("drop").join("scenario.toml");
+    let text = on_example(&["info", s(&drop)]);
+    assert!(!text.contains("explicit stability limit"), "{text}");
+    assert!(
+        text.contains(
+            "explicit methods (forward-euler, symplectic-euler, verlet) refuse obstacles"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("contact: barrier reach d̂ = "), "{text}");
+    // The sheet, held by nothing but the floor, is not "a mechanism".
+    assert!(
+        text.contains("note: the stiffness matrix is singular at t = 0 (ω_min = 0): parts that only the obstacles hold move rigidly"),
+        "{text}"
+    );
+    // Without obstacles, the limit as before.
+    let text = on_example(&["info", &common::homework_b_scenario()]);
+    assert!(text.contains("explicit stability limit"), "{text}");
+    assert!(!text.contains("barrier reach"), "{text}");
+}
+
+#[test]
+fn the_session_refuses_positions_on_or_inside_an_obstacle() {
+    // P2: `sim.x` could put a node inside the floor; the next step then failed with "a
+    // spring may have collapsed". The setter refuses it, as `check` refuses such a start.
+    let scenario = write_case(
+        "hostile-session-x",
+        "0 0.1\n1 0.1\n",
+        "0 1 100\n",
+        "[[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n",
+        "dt = 0.01\nend = 0.1",
+    );
+    let scenario = springnet::io::scenario::Scenario::from_file(&scenario).unwrap();
+    let mut session = springnet::session::Session::new(&scenario).unwrap();
+    let before = session.state().positions.clone();
+    let error = session
+        .set_positions(&[0.0, -0.5, 1.0, 0.1])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("node 0 would be inside obstacle 0 (depth 5.000e-1 m)"),
+        "{error}"
+    );
+    let error = session
+        .set_positions(&[0.0, 0.1, 1.0, 0.0])
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("node 1 would be on obstacle 0"), "{error}");
+    assert_eq!(session.state().positions, before);
+    session.set_positions(&[0.0, 0.2, 1.0, 0.2]).unwrap();
+    assert_eq!(session.state().positions, [0.0, 0.2, 1.0, 0.2]);
+}
+
+#[test]
+fn the_drape_says_once_why_it_has_no_energy_fractions() {
+    // §8/§10: the drape printed "energy: no figures, no reference equilibrium" with two
+    // bare residuals. Friction holds the cloth on the ball, and the reference (like a
+    // static solve) has none: said once, and what is missing is named.
+    let drape = common::example("drape").join("scenario.toml");
+    let out = fresh_dir("hostile-drape-energy-out");
+    let text = common::ok(springnet(&[
+        "run",
+        s(&drape),
+        "--out",
+        s(&out),
+        "--no-plots",
+    ]));
+    let lines: Vec<&str> = text.lines().filter(|l| l.contains("energy:")).collect();
+    assert_eq!(lines.len(), 1, "{text}");
+    assert!(
+        lines[0].starts_with("  energy: no drift or lost fraction (measured against a reference equilibrium; none was found)"),
+        "{text}"
+    );
+    assert_eq!(lines[0].matches("without friction").count(), 1, "{text}");
+    assert!(
+        lines[0].ends_with("such as a cloth over a ball, has none"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_node_pushed_sideways_into_a_circle_rides_over_it_on_its_free_dof() {
+    // `[[motion]] dofs = "x"` pushes node 0 (y free, no gravity, tied by a spring to the
+    // fixed node 1) at 1 m/s into a circle of radius 0.5 at height 0.3. The step that
+    // reached it stopped the run ("motion[0] drives node 0 onto or through obstacle 0"),
+    // though the barrier can lift y out of the way: now such steps are retaken in
+    // halves, and the node rides over the top, outside in every frame.
+    let scenario = write_case(
+        "hostile-sideways",
+        "-1 0.3\n-2 0.3\n",
+        "0 1 100\n",
+        "fixed = [1]\ngravity = [0.0, 0.0]\nmass = 0.1\n[output]\nplots = false\n\
+         [[motion]]\nnodes = [0]\ndofs = \"x\"\nvelocity = [1.0, 0.0]\n\
+         [[obstacle]]\nkind = \"circle\"\ncenter = [0.0, 0.0]\nradius = 0.5\n",
+        "dt = 0.01\nend = 1.5",
+    );
+    let out = fresh_dir("hostile-sideways-out");
+    common::ok(springnet(&["run", s(&scenario), "--out", s(&out)]));
+    let summary = summary(&out);
+    assert_eq!(summary["status"], "completed");
+    assert!(summary["halving"]["steps_halved"].as_u64().unwrap() >= 1);
+    let (_, rows) = read_csv(&out.join("trajectory.csv"));
+    for row in &rows {
+        let (x, y) = (row[1], row[2]);
+        assert!(
+            (x * x + y * y).sqrt() > 0.5,
+            "t = {}: node 0 at ({x}, {y})",
+            row[0]
+        );
+    }
+    // x follows the motion exactly; over the top (x = 0 at t = 1 s) y is above the ball.
+    let top = rows.iter().find(|r| (r[0] - 1.0).abs() < 1e-9).unwrap();
+    assert!(top[1].abs() < 1e-12, "x(1 s) = {}", top[1]);
+    assert!(top[2] > 0.5, "y(1 s) = {}", top[2]);
+}
+
+#[test]
+fn the_ccd_step_towards_a_large_ball_keeps_its_fraction_of_the_distance() {
+    // §9: the CCD filter's quadratic took |y|² − (r + s d₀)² as a difference of squares,
+    // which loses d₀ = 1e-8 m on a ball of radius 1e8 m (|y|² ≈ 1e16, ulp 2 m²) and let
+    // a full step through. Straight at the centre at unit speed, d(α) = d₀ − α, so the
+    // largest α with d(α) ≥ s d₀ is (1 − s) d₀ (closed form).
+    use springnet::physics::contact::{Obstacle, Shape, CCD_FRACTION};
+    for (r, d0) in [(1.0, 1e-3), (1e4, 1e-6), (1e8, 1e-8)] {
+        let ball = Obstacle {
+            shape: Shape::Sphere {
+                center: vec![0.0, -r],
+                radius: r,
+            },
+            friction: 0.0,
+        };
+        let alpha = ball.max_step(&[0.0, d0], &[0.0, -1.0], CCD_FRACTION);
+        let expected = (1.0 - CCD_FRACTION) * d0;
+        assert!(
+            (alpha - expected).abs() <= 1e-9 * expected,
+            "r = {r}, d₀ = {d0}: α = {alpha}, expected {expected}"
+        );
+    }
+}

@@ -147,7 +147,8 @@ fn a_network_without_a_reference_says_why_in_one_line() {
     assert_eq!(lines.len(), 1, "{stdout}");
     assert_eq!(
         lines[0],
-        "  energy: no figures, no reference equilibrium: from the initial positions: no node \
+        "  energy: no drift or lost fraction (measured against a reference equilibrium; none \
+         was found): from the initial positions: no node \
          is fixed, so the network falls forever: no equilibrium; from the last state: no node \
          is fixed, so the network falls forever: no equilibrium"
     );

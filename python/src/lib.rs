@@ -245,7 +245,9 @@ fn equilibrium<'py>(py: Python<'py>, json: &str) -> PyResult<(Bound<'py, PyArray
         Err(error) => {
             let mut message = error.to_string();
             if let springnet::analysis::EquilibriumError::Newton(newton) = &error {
-                let cause = springnet::solve::newton::likely_static_cause(newton, &network);
+                let obstacles = contact.as_ref().map_or(&[][..], |c| c.obstacles());
+                let cause =
+                    springnet::solve::newton::likely_static_cause(newton, &network, obstacles);
                 message.push_str(&format!("; likely cause: {cause}"));
             }
             return Err(SolverError::new_err(message));

@@ -6,6 +6,7 @@ break_strain, loads, motions and obstacles (`--method static`)."""
 
 import json
 import shutil
+import warnings
 
 import numpy as np
 import pytest
@@ -52,10 +53,14 @@ def drop_network():
 
 
 def drop(net, **settings):
-    """A simulation of the drop; the sheet is held by nothing but the floor: the CLI's
-    warning, as a Python warning."""
-    with pytest.warns(sn.SpringnetWarning, match="tied to no fixed node"):
-        return sn.Simulation(net, **settings)
+    """A simulation of the drop; the sheet is held by nothing but the floor, which a time
+    method's friction makes a support: no "tied to no fixed node" warning (the CLI's
+    warnings reach Python as warnings)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sim = sn.Simulation(net, **settings)
+    assert not [w for w in caught if "tied to no fixed node" in str(w.message)]
+    return sim
 
 
 def test_a_drop_on_a_floor_with_friction_from_keywords_equals_the_cli(cli):
@@ -206,3 +211,21 @@ def test_equilibrium_on_a_floor_equals_the_cli_static(cli):
     # Its bottom row above the floor, by less than d̂ (1e-3 of the 1 m × 0.2 m sheet's
     # diagonal), where the barrier acts.
     assert 0.0 < x[:, 1].min() < 1e-3 * np.hypot(1.0, 0.2)
+
+
+def test_setting_x_onto_or_into_an_obstacle_is_refused_and_leaves_the_state():
+    """The hostile trial's P2: `sim.x` put node 0 of a floor scenario inside the floor,
+    and the next step failed with "a spring may have collapsed". Like the CLI's check of
+    a starting node, the setter refuses a node on or inside an obstacle, naming both."""
+    net = sn.Network([[0.0, 0.1], [1.0, 0.1]], [[0, 1, 100.0]], mass=0.1)
+    sim = sn.Simulation(net, dt=0.01, obstacle=FLOOR)
+    before = sim.x
+    with pytest.raises(ValueError, match=r"node 0 would be inside obstacle 0 \(depth 5\.000e-1 m\)"):
+        sim.x = [[0.0, -0.5], [1.0, 0.1]]
+    with pytest.raises(ValueError, match=r"node 1 would be on obstacle 0"):
+        sim.x = [[0.0, 0.1], [1.0, 0.0]]
+    assert np.array_equal(sim.x, before)
+    # Outside is taken, and the run goes on from there.
+    sim.x = [[0.0, 0.2], [1.0, 0.2]]
+    sim.step(5)
+    assert sim.x[:, 1].min() > 0.0

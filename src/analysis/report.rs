@@ -5,12 +5,18 @@ use super::NetworkInfo;
 use crate::io::scenario::Scenario;
 use crate::io::{load, InputError, Warning};
 use crate::network::Network;
+use crate::physics::contact::{Contact, ContactParameters};
 use serde::Serialize;
 use std::fmt;
 
 /// What `springnet info` says when the stiffness is singular and no warning explains it.
 const SINGULAR_NOTE: &str = "the stiffness matrix is singular at t = 0 (ω_min = 0): a \
     mechanism moves without stretching any spring";
+
+/// [`SINGULAR_NOTE`] where parts are held by obstacles alone.
+const RESTING_NOTE: &str = "the stiffness matrix is singular at t = 0 (ω_min = 0): parts \
+    that only the obstacles hold move rigidly without stretching any spring (the barrier, \
+    acting only in contact, is not part of these frequencies)";
 
 /// A scenario's network, its [`NetworkInfo`] and its warnings: what `springnet info`
 /// prints (`Display`) or writes as JSON ([`InfoReport::json`]).
@@ -28,6 +34,8 @@ pub struct InfoReport {
     pub warnings: Vec<Warning>,
     /// Each obstacle's nearest node at the initial positions.
     pub obstacles: Vec<ObstacleGap>,
+    /// The barrier's resolved `d̂` and `κ` (and `ε_v`) where there are obstacles.
+    pub contact: Option<ContactParameters>,
 }
 
 /// An obstacle's nearest node (one with a free DOF) at the initial positions.
@@ -74,6 +82,7 @@ impl InfoReport {
         let info = super::info_with(&loaded.network, full_spectrum);
         let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
         let start = loaded.network.initial_positions();
+        let parameters = contact.as_ref().map(Contact::parameters);
         let obstacles = contact.map_or_else(Vec::new, |c| {
             (0..c.obstacles().len())
                 .filter_map(|k| {
@@ -92,12 +101,21 @@ impl InfoReport {
             warnings: loaded.warnings,
             network: loaded.network,
             obstacles,
+            contact: parameters,
         })
     }
 
-    /// The singular-stiffness note: only where no warning explains it.
+    /// The singular-stiffness note: only where no warning explains it. With obstacles
+    /// and parts no fixed node holds (resting on an obstacle, so not warned about), the
+    /// singular directions are those parts' rigid motions, which only the barrier resists
+    /// once in contact.
     pub fn note(&self) -> Option<&'static str> {
-        (self.info.stiffness_singular && self.warnings.is_empty()).then_some(SINGULAR_NOTE)
+        if !(self.info.stiffness_singular && self.warnings.is_empty()) {
+            return None;
+        }
+        let resting =
+            self.contact.is_some() && !crate::warnings::unheld_parts(&self.network).is_empty();
+        Some(if resting { RESTING_NOTE } else { SINGULAR_NOTE })
     }
 
     /// What `springnet info --json` writes.
@@ -178,23 +196,40 @@ impl fmt::Display for InfoReport {
             seconds(info.period_min),
             seconds(info.period_max)
         )?;
-        writeln!(
-            f,
-            "  explicit stability limit Δt_crit = 2/ω_max = {} (symplectic-euler, verlet; \
-             forward-euler is unstable at any Δt without damping)",
-            seconds(info.dt_crit)
-        )?;
-        writeln!(
-            f,
-            "  stable for certain below Δt_safe = {} (Gershgorin bound on ω_max)",
-            seconds(info.dt_safe)
-        )?;
+        if self.contact.is_some() {
+            // No explicit limit: such a scenario refuses those methods.
+            writeln!(
+                f,
+                "  explicit methods (forward-euler, symplectic-euler, verlet) refuse \
+                 obstacles: contact needs the Newton solve of implicit-euler, newmark or static"
+            )?;
+        } else {
+            writeln!(
+                f,
+                "  explicit stability limit Δt_crit = 2/ω_max = {} (symplectic-euler, verlet; \
+                 forward-euler is unstable at any Δt without damping)",
+                seconds(info.dt_crit)
+            )?;
+            writeln!(
+                f,
+                "  stable for certain below Δt_safe = {} (Gershgorin bound on ω_max)",
+                seconds(info.dt_safe)
+            )?;
+        }
         writeln!(
             f,
             "  suggested Δt for accuracy: T_min/20 = {} (now {} s)",
             seconds(info.dt_suggested),
             self.dt
         )?;
+        if let Some(p) = &self.contact {
+            writeln!(
+                f,
+                "  contact: barrier reach d̂ = {:.6e} m (contact.distance), stiffness κ = \
+                 {:.6e} J/m² at t = 0 (contact.stiffness), friction smoothed below ε_v = {} m/s",
+                p.distance, p.stiffness, p.friction_velocity
+            )?;
+        }
         for gap in &self.obstacles {
             writeln!(
                 f,

@@ -15,10 +15,11 @@ use super::{
     account_work, force_per_mass, prescribe, Integrator, Method, NewmarkParameters, State,
     StepError, StepLoading, StepStats,
 };
-use crate::network::Network;
+use crate::network::{Network, FIXED_DOF};
 use crate::physics::contact::Contact;
 use crate::solve::{
-    IncrementalPotential, LinearSolveError, NewtonSettings, NewtonSolver, PotentialTerm,
+    IncrementalPotential, LinearSolveError, NewtonReport, NewtonSettings, NewtonSolver,
+    PotentialTerm,
 };
 
 /// Backward Euler: solves `M/Δt² (x − xₙ − Δt vₙ) + c M (x − xₙ)/Δt + ∇E(x) − f_ext = 0`
@@ -111,18 +112,7 @@ impl Integrator for ImplicitEuler {
         let term = self.contact.as_ref().map(|c| c as &dyn PotentialTerm);
         let t0 = state.time;
         self.loading.load_at(network, t0 + dt);
-        if let Some(target) = self.loading.prescribed_at(network, t0 + dt) {
-            if let Some((node, motion, obstacle)) = self.contact.as_ref().and_then(|c| {
-                c.prescribed_crossing(network.loading().moving_dofs(), &state.positions, target)
-            }) {
-                return Err(StepError::PrescribedIntoObstacle {
-                    node,
-                    motion,
-                    obstacle,
-                    time: t0 + dt,
-                });
-            }
-        }
+        self.loading.prescribed_at(network, t0 + dt);
         let phi = IncrementalPotential {
             terms: term.as_slice(),
             load: self.loading.load(),
@@ -130,22 +120,12 @@ impl Integrator for ImplicitEuler {
                 .then_some(&self.loading.prescribed[..]),
             ..IncrementalPotential::new(network, &self.predictor, (1.0 + c * dt) / (dt * dt))
         };
-        let report = match self.newton.solve(&phi, &mut state.positions) {
-            Ok(report) => report,
-            Err(error) => {
-                let failure = self.newton.failure(error, network, &state.positions);
-                state.positions.copy_from_slice(&self.previous);
-                return Err(failure.into());
-            }
+        let step = ContactStep {
+            contact: self.contact.as_ref(),
+            time: t0 + dt,
+            gamma: None,
         };
-        if let Some((node, obstacle)) = self
-            .contact
-            .as_ref()
-            .and_then(|c| c.crossing(&self.previous, &state.positions))
-        {
-            state.positions.copy_from_slice(&self.previous);
-            return Err(StepError::CrossesObstacle { node, obstacle });
-        }
+        let report = step.solve(&mut self.newton, &phi, &mut state.positions, &self.previous)?;
         if let Some(contact) = &self.contact {
             state.friction += contact.friction_work(&state.positions);
         }
@@ -309,18 +289,7 @@ impl Integrator for Newmark {
             self.ready = true;
         }
         self.loading.load_at(network, t0 + dt);
-        if let Some(target) = self.loading.prescribed_at(network, t0 + dt) {
-            if let Some((node, motion, obstacle)) = self.contact.as_ref().and_then(|c| {
-                c.prescribed_crossing(network.loading().moving_dofs(), &state.positions, target)
-            }) {
-                return Err(StepError::PrescribedIntoObstacle {
-                    node,
-                    motion,
-                    obstacle,
-                    time: t0 + dt,
-                });
-            }
-        }
+        self.loading.prescribed_at(network, t0 + dt);
         let weight = (1.0 + c * gamma * dt) / (beta * dt * dt);
         self.previous.copy_from_slice(&state.positions);
         self.predictor.copy_from_slice(&state.positions);
@@ -346,22 +315,12 @@ impl Integrator for Newmark {
                 .then_some(&self.loading.prescribed[..]),
             ..IncrementalPotential::new(network, &self.predictor, weight)
         };
-        let report = match self.newton.solve(&phi, &mut state.positions) {
-            Ok(report) => report,
-            Err(error) => {
-                let failure = self.newton.failure(error, network, &state.positions);
-                state.positions.copy_from_slice(&self.previous);
-                return Err(failure.into());
-            }
+        let step = ContactStep {
+            contact: self.contact.as_ref(),
+            time: t0 + dt,
+            gamma: Some(gamma),
         };
-        if let Some((node, obstacle)) = self
-            .contact
-            .as_ref()
-            .and_then(|c| c.crossing(&self.previous, &state.positions))
-        {
-            state.positions.copy_from_slice(&self.previous);
-            return Err(StepError::CrossesObstacle { node, obstacle });
-        }
+        let report = step.solve(&mut self.newton, &phi, &mut state.positions, &self.previous)?;
         // The solver leaves ∇E (and the terms' gradient, friction's weighted by 1/γ) at
         // its last iterate, xₙ₊₁.
         let gradient = self.newton.elastic_gradient();
@@ -404,4 +363,137 @@ impl Integrator for Newmark {
             damping_work,
         })
     }
+}
+
+/// The contact checks around an implicit step's Newton solve, one place for both
+/// methods: a `[[motion]]` may not drive a node onto or through an obstacle (checked
+/// before the solve), no node's straight path `xₙ → xₙ₊₁` may cross one (after it), and
+/// a failed solve with contact active names the contact settings that could help.
+struct ContactStep<'a> {
+    /// The contact terms, if any.
+    contact: Option<&'a Contact>,
+    /// The end of the step (s).
+    time: f64,
+    /// Newmark's γ, which weighs the friction term by `1/γ`; `None` for implicit Euler.
+    gamma: Option<f64>,
+}
+
+impl ContactStep<'_> {
+    /// Minimises `phi` from `x = xₙ` (equal to `previous`) with the checks. On any error
+    /// `x` is back at `xₙ`.
+    fn solve(
+        &self,
+        newton: &mut NewtonSolver,
+        phi: &IncrementalPotential<'_>,
+        x: &mut [f64],
+        previous: &[f64],
+    ) -> Result<NewtonReport, StepError> {
+        let network = phi.network;
+        if let (Some(contact), Some(target)) = (self.contact, phi.prescribed) {
+            if let Some((node, motion, obstacle)) =
+                contact.prescribed_crossing(network.loading().moving_dofs(), x, target)
+            {
+                // Can the node's free DOFs move it off the obstacle?
+                let dim = network.dim();
+                let mut normal = [0.0; 3];
+                let at = &x[node * dim..node * dim + dim];
+                contact.obstacles()[obstacle].normal_at(at, &mut normal[..dim]);
+                let free = (0..dim)
+                    .any(|a| network.free_index()[node * dim + a] != FIXED_DOF && normal[a] != 0.0);
+                return Err(StepError::PrescribedIntoObstacle {
+                    node,
+                    motion,
+                    obstacle,
+                    time: self.time,
+                    free,
+                });
+            }
+        }
+        let report = match newton.solve(phi, x) {
+            Ok(report) => report,
+            Err(error) => {
+                let mut failure = newton.failure(error, network, x);
+                if let Some(advice) = self.contact.and_then(|c| {
+                    contact_advice(c, previous, x, phi.predictor, network.dim(), self.gamma)
+                }) {
+                    failure.likely_cause = format!("{}; {advice}", failure.likely_cause);
+                }
+                x.copy_from_slice(previous);
+                return Err(failure.into());
+            }
+        };
+        if let Some((node, obstacle)) = self.contact.and_then(|c| c.crossing(previous, x)) {
+            x.copy_from_slice(previous);
+            return Err(StepError::CrossesObstacle { node, obstacle });
+        }
+        Ok(report)
+    }
+}
+
+/// Where the barrier acts in a failed step — at its start, its last iterate `last`, or
+/// the inertial predictor `predictor` it heads for (all DOFs, `dim` per node): the
+/// nearest node and obstacle, their distance against `d̂`, and the `[contact]` and
+/// `[[obstacle]]` keys that make the step stiff (`gamma`: Newmark's γ, whose `1/γ` weighs
+/// friction). `None` where no node is within `d̂` of an obstacle at any of the three.
+fn contact_advice(
+    contact: &Contact,
+    start: &[f64],
+    last: &[f64],
+    predictor: &[f64],
+    dim: usize,
+    gamma: Option<f64>,
+) -> Option<String> {
+    let p = contact.parameters();
+    let near = |x: &[f64]| contact.nearest(x).filter(|&(_, _, d)| d.is_finite());
+    let nearest = [near(start), near(last)]
+        .into_iter()
+        .flatten()
+        .min_by(|a, b| a.2.total_cmp(&b.2));
+    let (node, obstacle, d) = match (nearest, near(predictor)) {
+        (Some(at), _) if at.2 < p.distance => at,
+        // Kept out of the barrier's reach by the barrier itself (an extreme κ): the
+        // step heads there.
+        (Some(_), Some((node, obstacle, ahead))) if ahead < p.distance => {
+            let at = &last[node * dim..node * dim + dim];
+            (node, obstacle, contact.obstacles()[obstacle].distance(at))
+        }
+        _ => return None,
+    };
+    let mut advice = format!(
+        "contact was active: node {node} is {d:.3e} m from obstacle {obstacle}, the barrier \
+         acting within contact.distance = {:.3e} m (stiffness κ = {:.3e} J/m², \
+         contact.stiffness; 0 chooses it)",
+        p.distance, p.stiffness
+    );
+    // A resting node sits about d̂/2 off; far closer, the barrier's force and stiffness
+    // (∝ κ d̂²/d, κ d̂²/d²) dwarf everything else in the step.
+    if d < 1e-6 * p.distance {
+        advice.push_str(&format!(
+            "; at {:.1e} of d̂ the barrier's force is enormous: start the node further \
+             off, or make contact.distance smaller",
+            d / p.distance
+        ));
+    }
+    let rough: Vec<String> = contact
+        .obstacles()
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.friction > 0.0)
+        .map(|(k, o)| format!("obstacle[{k}].friction = {:?}", o.friction))
+        .collect();
+    if !rough.is_empty() {
+        advice.push_str(&format!(
+            "; friction: {}, smoothed below contact.friction_velocity = {:?} m/s",
+            rough.join(", "),
+            p.friction_velocity
+        ));
+        if let Some(gamma) = gamma {
+            advice.push_str(&format!(", weighted by 1/integrator.gamma (γ = {gamma:?})"));
+        }
+    }
+    advice.push_str(
+        ": check these keys; a κ, μ or 1/ε_v far above what the loads need makes the step \
+         too stiff for Newton",
+    );
+    Some(advice)
 }

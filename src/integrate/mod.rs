@@ -223,10 +223,19 @@ pub enum StepError {
     #[error("the state became non-finite (NaN or infinite)")]
     NonFinite,
     /// A prescribed node (`[[motion]]`) would be driven onto or through an obstacle.
+    /// Where the node has a free DOF along the obstacle's normal (`dofs = "x"` pushing it
+    /// into a ball's side), a shorter step lets the barrier move that DOF out of the way
+    /// first, and the time loop retakes the step in halves; otherwise nothing can.
     #[error(
         "motion[{motion}] drives node {node} onto or through obstacle {obstacle} at t = \
-         {time} s: a prescribed node cannot be held off an obstacle; change the motion or \
-         the obstacle"
+         {time} s: {}",
+        if *free {
+            "its free DOFs cannot make way for it in a step this long; lower time.dt, slow \
+             the motion, or raise integrator.max_halvings"
+        } else {
+            "a prescribed node cannot be held off an obstacle; change the motion or the \
+             obstacle"
+        }
     )]
     PrescribedIntoObstacle {
         /// The node (0-based).
@@ -237,6 +246,8 @@ pub enum StepError {
         obstacle: usize,
         /// The time the node was to reach (s).
         time: f64,
+        /// Whether the node has a free DOF along the obstacle's normal at its start.
+        free: bool,
     },
     /// An implicit step converged, but a node's straight path `xₙ → xₙ₊₁` crosses a
     /// circle or sphere (the solve slid the node round it): the step is not taken, and the

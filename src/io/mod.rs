@@ -267,19 +267,25 @@ pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
     let network = loads::with_loading(scenario, network)?;
     let (network, mut velocity_warnings) = initial_velocities(scenario, network)?;
     // Obstacles of the wrong dimension and nodes starting inside one are input errors.
-    obstacles::contact_for(scenario, &network)?;
+    let contact = obstacles::contact_for(scenario, &network)?;
     let mut warnings = duplicate_springs(scenario, &network, &spring_lines)?;
     warnings.append(&mut velocity_warnings);
     warnings.extend(springless_nodes(scenario, &network, &node_lines));
-    warnings.extend(crate::warnings::structural(&network));
+    let obstacles = contact.as_ref().map_or(&[][..], |c| c.obstacles());
+    warnings.extend(crate::warnings::structural_with(
+        &network,
+        obstacles,
+        scenario.method(),
+    ));
     warnings.extend(setting_warnings(scenario));
     Ok(LoadedNetwork { network, warnings })
 }
 
-/// Settings that are accepted but probably not meant: initial velocities under the
-/// `static` method (which has no time, so they are ignored), actuators without the energy
-/// figures (such a run cannot be resumed), and an actuator whose period is shorter than
-/// two steps (the steps sample `l(t)` at aliased points).
+/// Settings that are accepted but probably not meant: `[contact]` without obstacles,
+/// initial velocities under the `static` method (which has no time, so they are
+/// ignored), actuators without the energy figures (such a run cannot be resumed), and an
+/// actuator whose period is shorter than two steps (the steps sample `l(t)` at aliased
+/// points).
 fn setting_warnings(scenario: &Scenario) -> Vec<Warning> {
     let warning = |key: &str, message: String| -> Warning {
         let location = match scenario.flag_of(key) {
@@ -295,6 +301,15 @@ fn setting_warnings(scenario: &Scenario) -> Vec<Warning> {
         InputWarning { location, message }.into()
     };
     let mut warnings = Vec::new();
+    if scenario.contact.is_some() && scenario.obstacle.is_empty() {
+        warnings.push(warning(
+            "contact",
+            "ignored: there is no [[obstacle]] for the barrier to act against; add an \
+             [[obstacle]] table (kind = \"plane\", \"sphere\" or \"circle\"), or remove \
+             [contact]"
+                .into(),
+        ));
+    }
     if scenario.method() == crate::integrate::Method::Static {
         let given = [
             ("velocity", scenario.velocity.is_some()),

@@ -94,10 +94,7 @@ impl Obstacle {
                 .zip(normal)
                 .map(|((p, q), n)| (p - q) * n)
                 .sum(),
-            Shape::Sphere { center, radius } => {
-                let r2: f64 = p.iter().zip(center).map(|(p, c)| (p - c) * (p - c)).sum();
-                r2.sqrt() - radius
-            }
+            Shape::Sphere { center, radius } => sphere_distance(p, center, *radius),
         }
     }
 
@@ -160,16 +157,15 @@ impl Obstacle {
             Shape::Sphere { center, radius } => {
                 // |y + α dp|² = R², R = r + s d₀, with |y| > R: the smaller root.
                 let mut yd = 0.0;
-                let mut yy = 0.0;
                 let mut dd = 0.0;
                 for ((p, c), d) in p.iter().zip(center).zip(dp) {
                     let y = p - c;
                     yd += y * d;
-                    yy += y * y;
                     dd += d * d;
                 }
-                let target = radius + s * d0;
-                let gap = yy - target * target;
+                // |y|² − R² with |y| = r + d₀, free of cancellation: the plain difference
+                // of squares loses d₀ entirely on a large ball (r = 1e8, d₀ = 1e-8).
+                let gap = d0 * (2.0 * (1.0 - s) * radius + (1.0 - s * s) * d0);
                 let discriminant = yd * yd - dd * gap;
                 if yd >= 0.0 || discriminant < 0.0 || gap <= 0.0 {
                     return 1.0;
@@ -179,6 +175,52 @@ impl Obstacle {
             }
         }
     }
+}
+
+/// `(s, e)` with `s = fl(a + b)` and `a + b = s + e` exactly (Knuth's TwoSum).
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let v = s - a;
+    (s, (a - (s - v)) + (b - v))
+}
+
+/// The rounding error of `a²`: `a² − fl(a²)` exactly (Dekker's product, with
+/// Veltkamp's split; no fused multiply-add, which is a slow library call on baseline
+/// x86-64). `|a|` up to 1e150.
+fn square_error(a: f64, square: f64) -> f64 {
+    let c = 134_217_729.0 * a; // 2²⁷ + 1
+    let high = c - (c - a);
+    let low = a - high;
+    ((high * high - square) + 2.0 * high * low) + low * low
+}
+
+/// `|p − c| − r` to 1e-12 of itself, even where `r` is large beside the distance (a ball
+/// of radius 1e4 m as ground). Within `1e-3 (r + |d|)` of the surface it is
+/// `(|y|² − r²)/(|y| + r)` with `y = p − c` kept exact as two doubles and the squares'
+/// and the difference's rounding errors kept too (TwoSum, Dekker's product): accurate to
+/// the rounding of the result. There the plain `√|y|² − r` loses the rounding of `y`
+/// (1.8e-12 m at 1e4 m), which the barrier's stiffness near a contact turns into a
+/// residual force Newton cannot get below (hostile report §9).
+fn sphere_distance(p: &[f64], center: &[f64], radius: f64) -> f64 {
+    let r2: f64 = p.iter().zip(center).map(|(p, c)| (p - c) * (p - c)).sum();
+    let plain = r2.sqrt() - radius;
+    // Its error, a few ulp of |y| ≈ r + |d|, is below 1e-12 of |d| here: most nodes,
+    // away from the surface, need no more.
+    if plain.abs() * 1e3 >= radius + plain.abs() {
+        return plain;
+    }
+    let (mut sum, mut low) = (0.0, 0.0);
+    for (p, c) in p.iter().zip(center) {
+        let (y, y_low) = two_sum(*p, -c);
+        let y2 = y * y;
+        let (s, e) = two_sum(sum, y2);
+        sum = s;
+        low += e + square_error(y, y2) + 2.0 * y * y_low + y_low * y_low;
+    }
+    let r2 = radius * radius;
+    let (s, e) = two_sum(sum, -r2);
+    let difference = s + (low + e - square_error(radius, r2));
+    difference / (sum.sqrt() + radius)
 }
 
 /// `b(d)`, `b′(d)`, `b″(d)` of the barrier with stiffness `kappa` and reach `dhat`;

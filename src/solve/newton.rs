@@ -23,6 +23,7 @@
 use super::linear::{LinearSolveError, SparseCholesky};
 use crate::network::Network;
 use crate::physics::assembly::{self, HessianPattern};
+use crate::physics::contact::Obstacle;
 use crate::physics::HessianMode;
 use thiserror::Error;
 
@@ -314,10 +315,32 @@ impl From<NewtonError> for NewtonFailure {
 const COLLAPSED: f64 = 0.05;
 
 /// A likely cause of a failed static solve (no inertia: a part no fixed node holds
-/// has no equilibrium at all), and what to do; never "lower dt", which a static solve
-/// has not.
-pub fn likely_static_cause(error: &NewtonError, network: &Network) -> String {
-    let unheld = crate::warnings::unheld_parts(network);
+/// has no equilibrium at all, unless its weight rests it on one of `obstacles`, and then
+/// only where no slope slides it off, a static solve having no friction), and what to
+/// do; never "lower dt", which a static solve has not.
+pub fn likely_static_cause(
+    error: &NewtonError,
+    network: &Network,
+    obstacles: &[Obstacle],
+) -> String {
+    let (resting, unheld): (Vec<_>, Vec<_>) = crate::warnings::unheld_parts(network)
+        .into_iter()
+        .map(|part| {
+            let below = crate::warnings::obstacle_below(network, &part, obstacles);
+            (part, below)
+        })
+        .partition(|(_, below)| below.is_some());
+    let unheld: Vec<Vec<usize>> = unheld.into_iter().map(|(part, _)| part).collect();
+    if let (None, Some((part, Some(obstacle)))) = (unheld.first(), resting.first()) {
+        let first = part.first().copied().unwrap_or_default();
+        return format!(
+            "the part with node {first} is held by no fixed node, only by obstacle {obstacle}, \
+             which pushes along its normal alone: a static solve has no friction, so where \
+             its weight does not push straight into the surface (the side of a ball) it \
+             slides off and has no equilibrium; fix one of its nodes, or let friction hold \
+             it with a time method (e.g. --method implicit-euler)"
+        );
+    }
     if let Some(first) = unheld.first() {
         let shown: Vec<String> = first.iter().take(8).map(ToString::to_string).collect();
         let nodes = match first.len() {
@@ -639,7 +662,7 @@ impl NewtonSolver {
                 residual_norm,
             });
         }
-        nudge(phi.network, x);
+        nudge(phi, x, &mut self.direction);
         residual_norm = self.residual_at(phi, x);
         self.history[0] = residual_norm;
         let mut levenberg = Levenberg::new(phi.network);
@@ -963,8 +986,11 @@ impl Levenberg {
 pub const SYMMETRY_NUDGE: f64 = 1e-6;
 
 /// Moves the free DOFs of `x` by a fixed pseudo-random pattern (xorshift) of amplitude
-/// [`SYMMETRY_NUDGE`] × the shortest rest length.
-fn nudge(network: &Network, x: &mut [f64]) {
+/// [`SYMMETRY_NUDGE`] × the shortest rest length, shortened as the terms'
+/// [`max_step`](PotentialTerm::max_step) ask (a node resting closer than the nudge to an
+/// obstacle stays outside it); `scratch` holds the pattern (free DOFs).
+fn nudge(phi: &IncrementalPotential<'_>, x: &mut [f64], scratch: &mut [f64]) {
+    let network = phi.network;
     let shortest = network
         .springs()
         .iter()
@@ -975,12 +1001,20 @@ fn nudge(network: &Network, x: &mut [f64]) {
     }
     let amplitude = SYMMETRY_NUDGE * shortest;
     let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    for &dof in network.free_dofs() {
+    for shift in scratch.iter_mut() {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
         let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-        x[dof] += 2.0 * amplitude * unit;
+        *shift = 2.0 * amplitude * unit;
+    }
+    let length = phi
+        .terms
+        .iter()
+        .map(|term| term.max_step(x, scratch))
+        .fold(1.0_f64, f64::min);
+    for (&dof, shift) in network.free_dofs().iter().zip(scratch.iter()) {
+        x[dof] += length * shift;
     }
 }
 
