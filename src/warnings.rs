@@ -370,7 +370,10 @@ pub fn obstacle_below(network: &Network, nodes: &[usize], obstacles: &[Obstacle]
     if !(size > 0.0 && size.is_finite()) {
         return None;
     }
-    let down: Vec<f64> = weight.iter().map(|w| w / size).collect();
+    let mut down = [0.0; 3];
+    for (d, w) in down.iter_mut().zip(weight) {
+        *d = w / size;
+    }
     let x = network.initial_positions();
     obstacles.iter().position(|o| match &o.shape {
         Shape::Plane { normal, .. } => {
@@ -379,7 +382,10 @@ pub fn obstacle_below(network: &Network, nodes: &[usize], obstacles: &[Obstacle]
         Shape::Sphere { center, radius } => nodes.iter().any(|&node| {
             // The ray x + t·down, t > 0, meets the sphere: its closest approach to the
             // centre is ahead and within the radius.
-            let y: Vec<f64> = (0..dim).map(|a| x[node * dim + a] - center[a]).collect();
+            let mut y = [0.0; 3];
+            for (a, y) in y.iter_mut().enumerate().take(dim) {
+                *y = x[node * dim + a] - center[a];
+            }
             let along: f64 = y.iter().zip(&down).map(|(y, d)| y * d).sum();
             let across = y.iter().map(|y| y * y).sum::<f64>() - along * along;
             along < 0.0 && across < radius * radius
