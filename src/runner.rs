@@ -278,18 +278,8 @@ impl<'a> RunSetup<'a> {
                 None
             }
             Err(error) => {
-                use crate::solve::NewtonError;
-                let likely_cause = match &error {
-                    EquilibriumError::Newton(NewtonError::Interrupted) => None,
-                    EquilibriumError::Newton(newton) => Some(static_cause(
-                        newton,
-                        &network,
-                        contact.as_ref().map_or(&[][..], |c| c.obstacles()),
-                        schedule.broken().len(),
-                        scenario.break_strain,
-                    )),
-                    EquilibriumError::Setup(_) => None,
-                };
+                let likely_cause =
+                    static_failure_cause(&error, scenario, &network, &schedule, contact.as_ref());
                 summary.status = match likely_cause {
                     None if matches!(error, EquilibriumError::Newton(_)) => RunStatus::Interrupted,
                     _ => RunStatus::Failed,
@@ -469,6 +459,30 @@ impl<'a> RunSetup<'a> {
             outcome.error.map(Failure::from),
             out_dir,
         )
+    }
+}
+
+/// The likely cause of `error`, a failure of [`static_equilibrium`] on `network` with
+/// the springs `schedule` broke, against the obstacles of `contact`: `None` where the
+/// solve was interrupted or never set up. The CLI's summary and the Python package's
+/// `equilibrium` both give this one.
+pub fn static_failure_cause(
+    error: &EquilibriumError,
+    scenario: &Scenario,
+    network: &Network,
+    schedule: &SpringSchedule,
+    contact: Option<&Contact>,
+) -> Option<String> {
+    match error {
+        EquilibriumError::Newton(crate::solve::NewtonError::Interrupted) => None,
+        EquilibriumError::Newton(newton) => Some(static_cause(
+            newton,
+            network,
+            contact.map_or(&[][..], |c| c.obstacles()),
+            schedule.broken().len(),
+            scenario.break_strain,
+        )),
+        EquilibriumError::Setup(_) => None,
     }
 }
 
@@ -1427,10 +1441,15 @@ impl std::fmt::Display for ScenarioRun {
             }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
+            // A driven run's drift is measured against the work done (shown above).
+            let missing = match finite(s.energy_drift) {
+                Some(_) => "no lost fraction",
+                None => "no drift or lost fraction",
+            };
             writeln!(
                 f,
-                "  energy: no drift or lost fraction (measured against a reference \
-                 equilibrium; none was found): {reason}"
+                "  energy: {missing} (measured against a reference equilibrium; none was \
+                 found): {reason}"
             )?;
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
