@@ -494,7 +494,9 @@ impl Springs<'_> {
             let (broke, released) = schedule.break_overstrained(network, end, &state.positions);
             if broke > 0 {
                 state.fracture += released;
-                integrator.springs_changed(network);
+                let broken = schedule.broken();
+                let mut just_broken = broken[broken.len() - broke..].iter().map(|b| b.spring);
+                integrator.some_springs_changed(network, &mut just_broken);
             }
         }
         result
@@ -529,7 +531,10 @@ fn move_springs(
 ) {
     if let Some(work) = schedule.move_to(network, t, &state.positions) {
         state.actuation += work;
-        integrator.springs_changed(network);
+        let actuated = schedule
+            .actuation()
+            .map(|a| a.springs().map(|(spring, _)| spring));
+        integrator.some_springs_changed(network, &mut actuated.into_iter().flatten());
     }
 }
 

@@ -743,3 +743,256 @@ fn renumbered_runs_that_write_back_only_when_read_keep_the_same_frames_to_the_bi
         assert!(plain.1 == renumbered.1);
     }
 }
+
+/// `network` with loads and prescribed motion on every kind of DOF: a ramped load on
+/// every 5th free node and a table load on every 7th (`with_loads`), a moving support on
+/// every axis of every 11th, every 13th pulled along x only and every 19th held in y only
+/// (partly held nodes), each set shifted so that all exist on small networks.
+fn loaded(network: &Network, with_loads: bool) -> Network {
+    use springnet::physics::loads::{
+        LoadProfile, Loading, Motion, MotionKind, NodalLoad, TimeTable,
+    };
+    let (dim, nodes) = (network.dim(), network.node_count());
+    let free: Vec<usize> = (0..nodes).filter(|&n| !network.fixed_nodes()[n]).collect();
+    // Every `k`-th free node from the `first`-th, less those of the motions before it.
+    let every = |k: usize, first: usize, skip: &[(usize, usize)]| -> Vec<usize> {
+        (first..free.len())
+            .step_by(k)
+            .filter(|n| skip.iter().all(|&(s, f)| n % s != f))
+            .map(|n| free[n])
+            .collect()
+    };
+    let pull = |axis: usize| {
+        let mut v = vec![0.0; dim];
+        v[axis] = 0.01;
+        v
+    };
+    let loads = if with_loads {
+        vec![
+            NodalLoad {
+                nodes: every(5, 0, &[]),
+                profile: LoadProfile::Ramp {
+                    force: (0..dim).map(|a| 0.3 - 0.2 * a as f64).collect(),
+                    duration: 3e-4,
+                },
+            },
+            NodalLoad {
+                nodes: every(7, 4, &[]),
+                profile: LoadProfile::Table(
+                    TimeTable::new(
+                        vec![0.0, 2e-4, 1.0],
+                        (0..3 * dim).map(|k| 0.1 * k as f64 - 0.25).collect(),
+                        dim,
+                    )
+                    .unwrap(),
+                ),
+            },
+        ]
+    } else {
+        Vec::new()
+    };
+    let motions = vec![
+        Motion {
+            nodes: every(11, 1, &[]),
+            axes: [true; 3],
+            kind: MotionKind::Velocity(pull(dim - 1)),
+        },
+        Motion {
+            nodes: every(13, 2, &[(11, 1)]),
+            axes: [true, false, false],
+            kind: MotionKind::Velocity(pull(0)),
+        },
+        Motion {
+            nodes: every(19, 3, &[(11, 1), (13, 2)]),
+            axes: [false, true, false],
+            kind: MotionKind::Held,
+        },
+    ];
+    let loaded = network
+        .clone()
+        .with_loading(Loading::new(loads, motions))
+        .unwrap();
+    assert!(loaded.has_partial_holds());
+    loaded
+}
+
+/// The explicit step written out plainly over the free DOFs with the serial gradient, the
+/// loads at the force's time and the moving DOFs placed at `tₙ₊₁` (Verlet: before its
+/// second gradient), the loads' and supports' work by `Loading::step_work`: what the
+/// integrators' serial loops do, and the fused passes must reproduce to the bit.
+fn reference_loaded(network: &Network, method: Method, c: f64, dt: f64, steps: usize) -> State {
+    use springnet::physics::loads::When;
+    let (n, dim, loading) = (network.dof_count(), network.dim(), network.loading());
+    let gradient_at = |x: &[f64]| {
+        let mut g = vec![0.0; n];
+        add_elastic_gradient(network, x, &mut g);
+        g
+    };
+    let load_at = |t: f64| {
+        let mut f = vec![0.0; n];
+        loading.load_into(dim, When::At(t), &mut f);
+        f
+    };
+    let force_per_mass = |g: &[f64], f: &[f64], dof: usize| {
+        let m = network.dof_masses()[dof];
+        if loading.has_loads() {
+            (network.external_force(dof) + f[dof] - g[dof]) / m
+        } else {
+            (network.external_force(dof) - g[dof]) / m
+        }
+    };
+    let place = |t: f64, state: &mut State| {
+        let initial = network.initial_positions();
+        let (x, v) = (&mut state.positions, &mut state.velocities);
+        loading
+            .prescribe(dim, When::At(t), initial, x, Some(v))
+            .unwrap();
+    };
+    let mut state = State::at_rest(network);
+    let mut g = gradient_at(&state.positions);
+    for _ in 0..steps {
+        let t0 = state.time;
+        let (x, v) = (state.positions.clone(), state.velocities.clone());
+        let mut work = 0.0;
+        let (load_now, load_next) = (load_at(t0), load_at(t0 + dt));
+        if method == Method::Verlet {
+            for &dof in network.free_dofs() {
+                let a = force_per_mass(&g, &load_now, dof) - c * v[dof];
+                state.velocities[dof] = v[dof] + 0.5 * dt * a;
+                state.positions[dof] = x[dof] + dt * state.velocities[dof];
+            }
+            place(t0 + dt, &mut state);
+            g = gradient_at(&state.positions);
+            for &dof in network.free_dofs() {
+                let v_new = (state.velocities[dof]
+                    + 0.5 * dt * force_per_mass(&g, &load_next, dof))
+                    / (1.0 + 0.5 * dt * c);
+                let m = network.dof_masses()[dof];
+                work += c * m * 0.5 * (v[dof] + v_new) * (state.positions[dof] - x[dof]);
+                state.velocities[dof] = v_new;
+            }
+        } else {
+            let g = gradient_at(&x);
+            for &dof in network.free_dofs() {
+                let v_new = v[dof] + dt * (force_per_mass(&g, &load_now, dof) - c * v[dof]);
+                let moved = if method == Method::SymplecticEuler {
+                    v_new
+                } else {
+                    v[dof]
+                };
+                state.positions[dof] = x[dof] + dt * moved;
+                state.velocities[dof] = v_new;
+                let m = network.dof_masses()[dof];
+                work += c * m * v[dof] * (state.positions[dof] - x[dof]);
+            }
+            place(t0 + dt, &mut state);
+        }
+        let (external, supports) = loading.step_work(network, t0, t0 + dt, &x, &state.positions);
+        state.load_work += external;
+        state.support_work += supports;
+        state.dissipated += work;
+        state.time += dt;
+    }
+    state
+}
+
+#[test]
+fn loads_and_motion_in_the_fused_passes_match_a_plain_reference_loop_bit_for_bit() {
+    let bases = [
+        ("sheet 120²", hanging_sheet(120, 120, 0.01, 1e3).unwrap()),
+        ("shuffled sheet 60²", shuffled(&sheet_data(60), 1)),
+        (
+            "shuffled lattice 12³",
+            shuffled(&lattice([12, 12, 12], 0.1, 100.0, 5.0), 3),
+        ),
+        ("sheet 3²", hanging_sheet(3, 3, 0.1, 10.0).unwrap()),
+    ];
+    let mut checked = 0;
+    for (name, base) in &bases {
+        for with_loads in [true, false] {
+            let network = loaded(base, with_loads);
+            for method in [
+                Method::SymplecticEuler,
+                Method::ForwardEuler,
+                Method::Verlet,
+            ] {
+                for c in [0.0, 0.7] {
+                    let reference = reference_loaded(&network, method, c, 1e-4, 6);
+                    assert!(reference.support_work != 0.0, "{name}: the supports work");
+                    if with_loads {
+                        assert!(reference.load_work != 0.0, "{name}: the loads work");
+                    }
+                    for threads in [1, 2, 3] {
+                        let (state, renumbered) =
+                            explicit_run(&network, method, c, NodeOrder::Auto, threads, 6);
+                        let case = format!(
+                            "{name}, loads {with_loads}, {method}, c = {c}, {threads} threads"
+                        );
+                        assert!(!renumbered, "{case}: loaded networks keep their numbering");
+                        assert_eq!(bits(&state.positions), bits(&reference.positions), "{case}");
+                        assert_eq!(
+                            bits(&state.velocities),
+                            bits(&reference.velocities),
+                            "{case}"
+                        );
+                        assert_eq!(
+                            state.load_work.to_bits(),
+                            reference.load_work.to_bits(),
+                            "{case}"
+                        );
+                        assert_eq!(
+                            state.support_work.to_bits(),
+                            reference.support_work.to_bits(),
+                            "{case}"
+                        );
+                        // The damping work is summed per node block, then over the blocks
+                        // (the same for any thread count), not in one chain: round-off.
+                        let tolerance = 1e-12 * reference.dissipated.abs();
+                        assert!(
+                            (state.dissipated - reference.dissipated).abs() <= tolerance,
+                            "{case}: dissipated {} vs {}",
+                            state.dissipated,
+                            reference.dissipated
+                        );
+                        assert_eq!(c == 0.0, state.dissipated == 0.0, "{case}");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 4 * 2 * 3 * 2 * 3);
+}
+
+#[test]
+fn refreshing_some_springs_gives_the_gradient_of_a_kernel_built_afresh() {
+    for (name, base) in networks() {
+        let mut network = base.clone();
+        let mut kernel = ParallelGradient::new(&network);
+        let count = network.springs().len();
+        // Every 3rd spring re-lengthened, every 7th broken (some straddle two blocks).
+        let changed: Vec<usize> = (0..count).filter(|s| s % 3 == 0 || s % 7 == 0).collect();
+        for &s in &changed {
+            if s % 7 == 0 {
+                network.set_stiffness(s, 0.0).unwrap();
+            } else {
+                let l = network.springs()[s].rest_length;
+                network.set_rest_length(s, l * 1.01).unwrap();
+            }
+        }
+        kernel.refresh_some_springs(&network, &mut changed.iter().copied());
+        let x = perturbed(&network);
+        let mut refreshed = vec![f64::NAN; network.dof_count()];
+        kernel.compute(&network, &x, &mut refreshed);
+        let mut afresh = vec![f64::NAN; network.dof_count()];
+        ParallelGradient::new(&network).compute(&network, &x, &mut afresh);
+        assert_eq!(bits(&refreshed), bits(&afresh), "{name}");
+        let mut before = vec![0.0; network.dof_count()];
+        ParallelGradient::new(&base).compute(&base, &x, &mut before);
+        assert_ne!(
+            bits(&before),
+            bits(&afresh),
+            "{name}: the changes change the gradient"
+        );
+    }
+}

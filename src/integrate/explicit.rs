@@ -30,7 +30,7 @@ use super::{
     account_work, force_per_mass, prescribe, Integrator, Method, State, StepError, StepLoading,
     StepStats,
 };
-use crate::network::Network;
+use crate::network::{Network, FIXED_DOF};
 use crate::physics::assembly::{elastic_gradient, refresh_springs, ParallelGradient};
 use crate::physics::gather::block_size;
 pub use crate::physics::renumber::NodeOrder;
@@ -77,6 +77,9 @@ pub struct Explicit {
     stale: bool,
     /// The loads of a step (empty without loads).
     loading: StepLoading,
+    /// Whether some node is held on some axes only (by a `[[motion]]`): the fused passes
+    /// then skip its held DOFs one by one.
+    partial_holds: bool,
 }
 
 /// The state and node data of a renumbered run, in the internal numbering.
@@ -114,10 +117,10 @@ impl Explicit {
         let nodes = network.node_count();
         let fits = u32::try_from(nodes).is_ok();
         let block_nodes = block_size(nodes);
-        // Loads and prescribed motion take the plain loops of `serial_step` (the fused
-        // kernels know gravity and whole fixed nodes only), in the user's numbering.
-        let plain = !network.loading().is_empty();
-        let renumbering = (fits && !plain)
+        // Loads and prescribed motion are stepped in the user's numbering (the load
+        // vector and the prescribed DOFs are in it).
+        let loaded = !network.loading().is_empty();
+        let renumbering = (fits && !loaded)
             .then(|| Renumbering::for_order(network, order, block_nodes))
             .flatten();
         let parallel = fits.then(|| {
@@ -159,6 +162,7 @@ impl Explicit {
             defer: false,
             stale: false,
             loading: StepLoading::new(network),
+            partial_holds: network.has_partial_holds(),
         }
     }
 
@@ -209,13 +213,27 @@ impl Integrator for Explicit {
         self.refresh_springs(network);
     }
 
+    fn some_springs_changed(
+        &mut self,
+        network: &Network,
+        springs: &mut dyn Iterator<Item = usize>,
+    ) {
+        match &mut self.parallel {
+            Some(p) => p.refresh_some_springs(network, springs),
+            None => refresh_springs(&mut self.parallel, network),
+        }
+        if self.scheme == ExplicitScheme::Verlet {
+            self.ready = false;
+        }
+    }
+
     fn step(
         &mut self,
         network: &Network,
         state: &mut State,
         dt: f64,
     ) -> Result<StepStats, StepError> {
-        if self.parallel.is_none() || !network.loading().is_empty() {
+        if self.parallel.is_none() {
             return self.serial_step(network, state, dt);
         }
         match network.dim() {
@@ -226,16 +244,55 @@ impl Integrator for Explicit {
 }
 
 /// What the fused passes read about the nodes (the kernel's numbering).
+#[derive(Clone, Copy)]
 struct Nodes<'a, const D: usize> {
     /// Node masses (kg).
     masses: &'a [f64],
     fixed: &'a [bool],
     gravity: [f64; D],
+    /// The loads (N, all DOFs) at the time the pass's forces are taken, when there are
+    /// loads.
+    load: Option<&'a [f64]>,
+    /// Each DOF's index among the free DOFs ([`FIXED_DOF`]: held), when some node is
+    /// held on some axes only; `None` when every node is free or held on every axis.
+    free_index: Option<&'a [u32]>,
+}
+
+impl<'a, const D: usize> Nodes<'a, D> {
+    /// The same nodes under the loads `load`.
+    fn with_load<'b>(&self, load: Option<&'b [f64]>) -> Nodes<'b, D>
+    where
+        'a: 'b,
+    {
+        Nodes { load, ..*self }
+    }
+
+    /// Whether a pass must look at loads or held DOFs of free nodes (the passes are
+    /// compiled without either otherwise).
+    fn has_extras(&self) -> bool {
+        self.load.is_some() || self.free_index.is_some()
+    }
+}
+
+/// Calls `$pass::<D, true>` or `$pass::<D, false>` with `$args`, as `$nodes` has loads or
+/// partly held nodes or not.
+macro_rules! with_extras {
+    ($nodes:expr, $pass:ident::<$d:ident>($($args:expr),* $(,)?)) => {
+        if $nodes.has_extras() {
+            $pass::<$d, true>($($args),*)
+        } else {
+            $pass::<$d, false>($($args),*)
+        }
+    };
 }
 
 impl Explicit {
     /// A step with the gather kernel: fused passes over the node blocks, in the kernel's
-    /// numbering, then (renumbered) the state written back in the user's.
+    /// numbering, then (renumbered) the state written back in the user's. Loads and
+    /// prescribed motion (never renumbered) enter the passes: the load vector at the
+    /// force's time, the moving DOFs put at their place at `tₙ₊₁` after the (first) pass,
+    /// held DOFs of partly held nodes skipped, the work of both added as `serial_step`
+    /// adds it.
     fn kernel_step<const D: usize>(
         &mut self,
         network: &Network,
@@ -255,11 +312,13 @@ impl Explicit {
             renumbered,
             defer,
             stale,
-            ..
+            loading,
+            partial_holds,
         } = self;
         let (scheme, c) = (*scheme, *c);
         let kernel = parallel.as_ref().expect("kernel_step needs the kernel");
         let gravity: [f64; D] = network.gravity().try_into().expect("D components");
+        let free_index = partial_holds.then(|| network.free_index());
         let (x, v, nodes) = match renumbered {
             Some(r) => {
                 // A stale state is behind `r`'s copy, which is the one to step from.
@@ -270,6 +329,8 @@ impl Explicit {
                     masses: &r.node_masses,
                     fixed: &r.fixed_nodes,
                     gravity,
+                    load: None,
+                    free_index: None,
                 };
                 (&r.positions[..], &r.velocities[..], nodes)
             }
@@ -278,6 +339,8 @@ impl Explicit {
                     masses: network.node_masses(),
                     fixed: network.fixed_nodes(),
                     gravity,
+                    load: None,
+                    free_index,
                 };
                 (&state.positions[..], &state.velocities[..], nodes)
             }
@@ -289,25 +352,54 @@ impl Explicit {
                 kernel.gradient_into::<D>(x, gradient);
             }
         }
-        let buffers = StepBuffers {
-            x,
-            v,
-            x_new: positions,
-            v_new: velocities,
-            partials,
-        };
+        let t0 = state.time;
         let (mut damping_work, finite_check) = match scheme {
             ExplicitScheme::Verlet => {
-                fused_verlet::<D>(kernel, &nodes, buffers, (gradient, next_gradient), (dt, c))
+                let now = nodes.with_load(loading.load_at(network, t0));
+                with_extras!(
+                    now,
+                    verlet_drift::<D>(
+                        kernel,
+                        &now,
+                        (x, v),
+                        (positions, velocities),
+                        gradient,
+                        partials,
+                        (dt, c)
+                    )
+                );
+                prescribe(network, t0 + dt, positions, velocities);
+                let next = nodes.with_load(loading.load_at(network, t0 + dt));
+                with_extras!(
+                    next,
+                    verlet_kick::<D>(
+                        kernel,
+                        &next,
+                        (x, v),
+                        (positions, velocities),
+                        next_gradient,
+                        partials,
+                        (dt, c)
+                    )
+                )
             }
-            _ => fused_euler::<D>(
-                kernel,
-                &nodes,
-                buffers,
-                gradient,
-                (dt, c),
-                scheme == ExplicitScheme::SymplecticEuler,
-            ),
+            _ => {
+                let now = nodes.with_load(loading.load_at(network, t0));
+                let buffers = StepBuffers {
+                    x,
+                    v,
+                    x_new: positions,
+                    v_new: velocities,
+                    partials,
+                };
+                let symplectic = scheme == ExplicitScheme::SymplecticEuler;
+                let sums = with_extras!(
+                    now,
+                    fused_euler::<D>(kernel, &now, buffers, gradient, (dt, c), symplectic)
+                );
+                prescribe(network, t0 + dt, positions, velocities);
+                sums
+            }
         };
         if !finite_check.is_finite() {
             // The buffers hold garbage now; the next step starts from the state again.
@@ -341,6 +433,8 @@ impl Explicit {
             None => {
                 std::mem::swap(&mut state.positions, positions);
                 std::mem::swap(&mut state.velocities, velocities);
+                // After the swap the buffers hold the state before the step.
+                account_work(network, t0, dt, positions, state);
             }
         }
         if scheme == ExplicitScheme::Verlet {
@@ -355,9 +449,10 @@ impl Explicit {
         })
     }
 
-    /// A step without the fused kernel (networks whose node indices do not fit `u32`, and
-    /// networks with loads or prescribed motion): plain loops over the free DOFs, the
-    /// forces at tₙ (Verlet's second at tₙ₊₁, with the moving DOFs already there).
+    /// A step without the fused kernel (networks whose node indices do not fit `u32`):
+    /// plain loops over the free DOFs, the forces at tₙ (Verlet's second at tₙ₊₁, with
+    /// the moving DOFs already there). The fused passes give the same positions and
+    /// velocities to the bit; the damping work is the same sum in another order.
     fn serial_step(
         &mut self,
         network: &Network,
@@ -609,6 +704,10 @@ struct Block<'a, const D: usize> {
     fixed: &'a [bool],
     /// `external_force(dof)` is `m g[dof % D]`: the same product, without the modulo.
     gravity: [f64; D],
+    /// The block's DOFs' loads (N), when there are loads.
+    load: Option<&'a [f64]>,
+    /// The block's DOFs' free indices, when some node is partly held.
+    free_index: Option<&'a [u32]>,
     /// Damping (1/s).
     c: f64,
 }
@@ -628,10 +727,12 @@ impl<'a, const D: usize> Block<'a, D> {
         let dof_range = first * D..first * D + dofs;
         Self {
             x: &x[dof_range.clone()],
-            v: &v[dof_range],
+            v: &v[dof_range.clone()],
             masses: &nodes.masses[first..first + count],
             fixed: &nodes.fixed[first..first + count],
             gravity: nodes.gravity,
+            load: nodes.load.map(|f| &f[dof_range.clone()]),
+            free_index: nodes.free_index.map(|f| &f[dof_range]),
             c,
         }
     }
@@ -648,7 +749,23 @@ impl<'a, const D: usize> Block<'a, D> {
             .map(|(((x, v), (m, g)), fixed)| (x, v, m, g, fixed))
     }
 
-    /// The damping work of the step over the block's free nodes (J), in DOF order:
+    /// Whether the block's DOF `dof` is held (on a node that is not held on every axis).
+    #[inline(always)]
+    fn is_held(&self, dof: usize) -> bool {
+        self.free_index.is_some_and(|f| f[dof] == FIXED_DOF)
+    }
+
+    /// `(m g + f − ∂E/∂x)/m` (m/s²) of the block's DOF `dof` on axis `axis` (`f` its
+    /// load), the operations of [`force_per_mass`](super::force_per_mass).
+    #[inline(always)]
+    fn loaded_acceleration(&self, dof: usize, axis: usize, m: f64, gradient: f64) -> f64 {
+        match self.load {
+            None => elastic_acceleration(m, self.gravity[axis], gradient),
+            Some(f) => (m * self.gravity[axis] + f[dof] - gradient) / m,
+        }
+    }
+
+    /// The damping work of the step over the block's free DOFs (J), in DOF order:
     /// `c m v̄ (xₙ₊₁ − xₙ)` with `v̄ = vₙ`, or `½(vₙ + vₙ₊₁)` when `v_new` is given
     /// (Verlet). Zero without damping (every term is then ±0, and a sum of ±0 from +0 is
     /// +0, so the bits of the sum over every term).
@@ -667,6 +784,9 @@ impl<'a, const D: usize> Block<'a, D> {
             }
             for a in 0..D {
                 let dof = k * D + a;
+                if self.is_held(dof) {
+                    continue;
+                }
                 let moved = x_new[dof] - x[a];
                 work += match v_new.get(dof) {
                     None => c * m * v[a] * moved,
@@ -696,11 +816,12 @@ fn finite_check<const D: usize>(sums: [f64; D]) -> f64 {
 }
 
 /// Forward or symplectic Euler in one parallel pass over the node blocks of `kernel`: each
-/// block's gradient, then its free nodes' update (fixed nodes keep the values the buffers
-/// hold, the state's). Returns the damping work, summed per block and then over the
-/// blocks in order (so the same for any thread count), and the finite check (NaN when a
-/// new value is not finite).
-fn fused_euler<const D: usize>(
+/// block's gradient, then its free DOFs' update (fixed nodes and held DOFs keep the values
+/// the buffers hold, the state's). Returns the damping work, summed per block and then
+/// over the blocks in order (so the same for any thread count), and the finite check
+/// (NaN when a new value is not finite). `EXTRAS`: whether `nodes` has loads or partly
+/// held nodes ([`Nodes::has_extras`]; without, the pass is compiled without them).
+fn fused_euler<const D: usize, const EXTRAS: bool>(
     kernel: &ParallelGradient,
     nodes: &Nodes<'_, D>,
     buffers: StepBuffers<'_>,
@@ -722,16 +843,25 @@ fn fused_euler<const D: usize>(
         // The finite check sums per axis: two short chains of additions, not one long one.
         let mut sums = [0.0; D];
         let gravity = b.gravity;
-        for ((xo, vo), (xn, vn, m, g, fixed)) in x_out
+        for (k, ((xo, vo), (xn, vn, m, g, fixed))) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
             .zip(b.nodes(g))
+            .enumerate()
         {
             if fixed {
                 continue;
             }
             for a in 0..D {
-                let acc = elastic_acceleration(m, gravity[a], g[a]) - c * vn[a];
+                let force_per_mass = if EXTRAS {
+                    if b.is_held(k * D + a) {
+                        continue;
+                    }
+                    b.loaded_acceleration(k * D + a, a, m, g[a])
+                } else {
+                    elastic_acceleration(m, gravity[a], g[a])
+                };
+                let acc = force_per_mass - c * vn[a];
                 let v_next = vn[a] + dt * acc;
                 let x_next = xn[a] + dt * if symplectic { v_next } else { vn[a] };
                 xo[a] = x_next;
@@ -752,39 +882,42 @@ fn fused_euler<const D: usize>(
     total(partials)
 }
 
-/// Velocity Verlet in two parallel passes over the node blocks of `kernel`: the half kick
-/// and drift of every free node (from the carried `gradient`), then each block's gradient
-/// at the new positions into `next_gradient` and its free nodes' second half kick, closed
-/// form in the damping. Returns the damping work and the finite check as [`fused_euler`].
-fn fused_verlet<const D: usize>(
+/// Velocity Verlet's first pass over the node blocks of `kernel`: the half kick and drift
+/// of every free DOF from the carried `gradient` (`∇E(xₙ)`) into `x_new`, `v_new`
+/// (`EXTRAS` as in [`fused_euler`]).
+fn verlet_drift<const D: usize, const EXTRAS: bool>(
     kernel: &ParallelGradient,
     nodes: &Nodes<'_, D>,
-    buffers: StepBuffers<'_>,
-    (gradient, next_gradient): (&mut [f64], &mut [f64]),
+    (x, v): (&[f64], &[f64]),
+    (x_new, v_new): (&mut [f64], &mut [f64]),
+    gradient: &mut [f64],
+    partials: &mut [[f64; 2]],
     (dt, c): (f64, f64),
-) -> (f64, f64) {
-    let StepBuffers {
-        x,
-        v,
-        x_new,
-        v_new,
-        partials,
-    } = buffers;
+) {
     let chunk = kernel.block_nodes() * D;
     let parallel = kernel.runs_in_parallel();
     let drift = move |(block, (((x_out, v_out), g), _)): BlockItem<'_>| {
         let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
         let gravity = b.gravity;
-        for ((xo, vo), (xn, vn, m, g, fixed)) in x_out
+        for (k, ((xo, vo), (xn, vn, m, g, fixed))) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
             .zip(b.nodes(g))
+            .enumerate()
         {
             if fixed {
                 continue;
             }
             for a in 0..D {
-                let acc = elastic_acceleration(m, gravity[a], g[a]) - c * vn[a];
+                let force_per_mass = if EXTRAS {
+                    if b.is_held(k * D + a) {
+                        continue;
+                    }
+                    b.loaded_acceleration(k * D + a, a, m, g[a])
+                } else {
+                    elastic_acceleration(m, gravity[a], g[a])
+                };
+                let acc = force_per_mass - c * vn[a];
                 let v_half = vn[a] + 0.5 * dt * acc;
                 vo[a] = v_half;
                 xo[a] = xn[a] + dt * v_half;
@@ -792,6 +925,23 @@ fn fused_verlet<const D: usize>(
         }
     };
     for_each_block(parallel, chunk, (x_new, v_new, gradient), partials, drift);
+}
+
+/// Velocity Verlet's second pass over the node blocks of `kernel`: each block's gradient
+/// at the new positions `x_new` into `next_gradient` and its free DOFs' second half kick
+/// of `v_new`, closed form in the damping (`nodes`' loads: those at `tₙ₊₁`). Returns the
+/// damping work and the finite check as [`fused_euler`].
+fn verlet_kick<const D: usize, const EXTRAS: bool>(
+    kernel: &ParallelGradient,
+    nodes: &Nodes<'_, D>,
+    (x, v): (&[f64], &[f64]),
+    (x_new, v_new): (&mut [f64], &mut [f64]),
+    next_gradient: &mut [f64],
+    partials: &mut [[f64; 2]],
+    (dt, c): (f64, f64),
+) -> (f64, f64) {
+    let chunk = kernel.block_nodes() * D;
+    let parallel = kernel.runs_in_parallel();
     let x_new = &*x_new;
     let kick = move |(block, ((v_out, g), partial)): KickItem<'_>| {
         kernel.block_gradient::<D>(block, x_new, g);
@@ -799,18 +949,26 @@ fn fused_verlet<const D: usize>(
         let xs = &x_new[block * chunk..][..v_out.len()];
         let mut sums = [0.0; D];
         let gravity = b.gravity;
-        for ((vo, xs), (_, _, m, g, fixed)) in v_out
+        for (k, ((vo, xs), (_, _, m, g, fixed))) in v_out
             .chunks_exact_mut(D)
             .zip(xs.chunks_exact(D))
             .zip(b.nodes(g))
+            .enumerate()
         {
             if fixed {
                 continue;
             }
             for a in 0..D {
+                let force_per_mass = if EXTRAS {
+                    if b.is_held(k * D + a) {
+                        continue;
+                    }
+                    b.loaded_acceleration(k * D + a, a, m, g[a])
+                } else {
+                    elastic_acceleration(m, gravity[a], g[a])
+                };
                 let v_half = vo[a];
-                let v_next = (v_half + 0.5 * dt * elastic_acceleration(m, gravity[a], g[a]))
-                    / (1.0 + 0.5 * dt * c);
+                let v_next = (v_half + 0.5 * dt * force_per_mass) / (1.0 + 0.5 * dt * c);
                 vo[a] = v_next;
                 sums[a] += xs[a] + v_next;
             }

@@ -303,6 +303,18 @@ pub trait Integrator {
         self.reset();
     }
 
+    /// [`Self::springs_changed`] when only the springs `springs` (indices into
+    /// [`Network::springs`]) changed: an integrator that keeps packed copies spring by
+    /// spring refreshes only theirs (the explicit methods; the rest refresh every copy).
+    fn some_springs_changed(
+        &mut self,
+        network: &Network,
+        springs: &mut dyn Iterator<Item = usize>,
+    ) {
+        let _ = springs;
+        self.springs_changed(network);
+    }
+
     /// From now on (`true`), the steps may leave `state`'s positions and velocities behind
     /// the integrator's own copy of them, where that saves work, until
     /// [`Self::sync_state`]; its time and energy totals stay current. A renumbered

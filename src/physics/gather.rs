@@ -52,7 +52,13 @@ pub struct ParallelGradient {
     rest_length: Vec<f64>,
     /// The record's spring in [`Network::springs`] (for [`Self::refresh_springs`]).
     spring: Vec<u32>,
+    /// Each spring's records (the second [`NO_RECORD`] when it has one): for
+    /// [`Self::refresh_some_springs`].
+    records: Vec<[u32; 2]>,
 }
+
+/// No second record (a spring within one block).
+const NO_RECORD: u32 = u32::MAX;
 
 impl ParallelGradient {
     /// A `ParallelGradient` for `network`; `None` only when its node indices do not fit
@@ -97,11 +103,18 @@ impl ParallelGradient {
         let (mut first, mut second) = (vec![0u32; total], vec![0u32; total]);
         let (mut stiffness, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
         let mut spring = vec![0u32; total];
+        assert!(u32::try_from(total).is_ok(), "spring records must fit u32");
+        let mut records = vec![[NO_RECORD; 2]; springs.len()];
         for (number, s) in springs.iter().enumerate() {
             let (i, j) = (index(s.i), index(s.j));
             let (bi, bj) = (i / block_nodes, j / block_nodes);
-            for b in [bi, bj].into_iter().take(if bi == bj { 1 } else { 2 }) {
+            for (slot, b) in [bi, bj]
+                .into_iter()
+                .take(if bi == bj { 1 } else { 2 })
+                .enumerate()
+            {
                 let at = next[b];
+                records[number][slot] = at as u32;
                 first[at] = i as u32;
                 second[at] = j as u32;
                 stiffness[at] = s.stiffness;
@@ -121,6 +134,7 @@ impl ParallelGradient {
             stiffness,
             rest_length,
             spring,
+            records,
         }
     }
 
@@ -154,6 +168,32 @@ impl ParallelGradient {
                 .zip(self.rest_length.iter_mut())
                 .zip(self.spring.iter())
                 .for_each(copy);
+        }
+    }
+
+    /// Copies the stiffness (N) and rest length (m) of each spring of `springs` (indices
+    /// into [`Network::springs`]) from `network` into its packed records: what
+    /// [`Self::refresh_springs`] does when only these springs changed, in O(their count)
+    /// (actuated springs, springs just broken). Same conditions on `network`.
+    pub fn refresh_some_springs(
+        &mut self,
+        network: &Network,
+        springs: &mut dyn Iterator<Item = usize>,
+    ) {
+        let all = network.springs();
+        assert_eq!(
+            (all.len(), network.node_count()),
+            (self.springs, self.nodes),
+            "the network this kernel was built for"
+        );
+        for index in springs {
+            let s = &all[index];
+            for &record in &self.records[index] {
+                if record != NO_RECORD {
+                    self.stiffness[record as usize] = s.stiffness;
+                    self.rest_length[record as usize] = s.rest_length;
+                }
+            }
         }
     }
 
