@@ -755,14 +755,28 @@ impl<'a, const D: usize> Block<'a, D> {
         self.free_index.is_some_and(|f| f[dof] == FIXED_DOF)
     }
 
-    /// `(m g + f − ∂E/∂x)/m` (m/s²) of the block's DOF `dof` on axis `axis` (`f` its
-    /// load), the operations of [`force_per_mass`](super::force_per_mass).
+    /// `(m g + f − ∂E/∂x)/m` (m/s²) of the block's DOF `dof` (mass `m`, gravity `g` on
+    /// its axis, `f` its load, none without loads), the operations of
+    /// [`force_per_mass`](super::force_per_mass); `None` for a held DOF. `EXTRAS`: whether
+    /// the block may have loads or held DOFs of free nodes (without, neither is looked at).
     #[inline(always)]
-    fn loaded_acceleration(&self, dof: usize, axis: usize, m: f64, gradient: f64) -> f64 {
-        match self.load {
-            None => elastic_acceleration(m, self.gravity[axis], gradient),
-            Some(f) => (m * self.gravity[axis] + f[dof] - gradient) / m,
+    fn force_per_mass<const EXTRAS: bool>(
+        &self,
+        dof: usize,
+        m: f64,
+        gravity: f64,
+        gradient: f64,
+    ) -> Option<f64> {
+        if !EXTRAS {
+            return Some(elastic_acceleration(m, gravity, gradient));
         }
+        if self.is_held(dof) {
+            return None;
+        }
+        Some(match self.load {
+            None => elastic_acceleration(m, gravity, gradient),
+            Some(f) => (m * gravity + f[dof] - gradient) / m,
+        })
     }
 
     /// The damping work of the step over the block's free DOFs (J), in DOF order:
@@ -840,9 +854,9 @@ fn fused_euler<const D: usize, const EXTRAS: bool>(
     let one_block = move |(block, (((x_out, v_out), g), partial)): BlockItem<'_>| {
         kernel.block_gradient::<D>(block, x, g);
         let b = Block::of(kernel, nodes, (x, v), block, x_out.len(), c);
+        let gravity = b.gravity;
         // The finite check sums per axis: two short chains of additions, not one long one.
         let mut sums = [0.0; D];
-        let gravity = b.gravity;
         for (k, ((xo, vo), (xn, vn, m, g, fixed))) in x_out
             .chunks_exact_mut(D)
             .zip(v_out.chunks_exact_mut(D))
@@ -853,13 +867,10 @@ fn fused_euler<const D: usize, const EXTRAS: bool>(
                 continue;
             }
             for a in 0..D {
-                let force_per_mass = if EXTRAS {
-                    if b.is_held(k * D + a) {
-                        continue;
-                    }
-                    b.loaded_acceleration(k * D + a, a, m, g[a])
-                } else {
-                    elastic_acceleration(m, gravity[a], g[a])
+                let Some(force_per_mass) =
+                    b.force_per_mass::<EXTRAS>(k * D + a, m, gravity[a], g[a])
+                else {
+                    continue;
                 };
                 let acc = force_per_mass - c * vn[a];
                 let v_next = vn[a] + dt * acc;
@@ -909,13 +920,10 @@ fn verlet_drift<const D: usize, const EXTRAS: bool>(
                 continue;
             }
             for a in 0..D {
-                let force_per_mass = if EXTRAS {
-                    if b.is_held(k * D + a) {
-                        continue;
-                    }
-                    b.loaded_acceleration(k * D + a, a, m, g[a])
-                } else {
-                    elastic_acceleration(m, gravity[a], g[a])
+                let Some(force_per_mass) =
+                    b.force_per_mass::<EXTRAS>(k * D + a, m, gravity[a], g[a])
+                else {
+                    continue;
                 };
                 let acc = force_per_mass - c * vn[a];
                 let v_half = vn[a] + 0.5 * dt * acc;
@@ -946,9 +954,9 @@ fn verlet_kick<const D: usize, const EXTRAS: bool>(
     let kick = move |(block, ((v_out, g), partial)): KickItem<'_>| {
         kernel.block_gradient::<D>(block, x_new, g);
         let b = Block::of(kernel, nodes, (x, v), block, v_out.len(), c);
+        let gravity = b.gravity;
         let xs = &x_new[block * chunk..][..v_out.len()];
         let mut sums = [0.0; D];
-        let gravity = b.gravity;
         for (k, ((vo, xs), (_, _, m, g, fixed))) in v_out
             .chunks_exact_mut(D)
             .zip(xs.chunks_exact(D))
@@ -959,13 +967,10 @@ fn verlet_kick<const D: usize, const EXTRAS: bool>(
                 continue;
             }
             for a in 0..D {
-                let force_per_mass = if EXTRAS {
-                    if b.is_held(k * D + a) {
-                        continue;
-                    }
-                    b.loaded_acceleration(k * D + a, a, m, g[a])
-                } else {
-                    elastic_acceleration(m, gravity[a], g[a])
+                let Some(force_per_mass) =
+                    b.force_per_mass::<EXTRAS>(k * D + a, m, gravity[a], g[a])
+                else {
+                    continue;
                 };
                 let v_half = vo[a];
                 let v_next = (v_half + 0.5 * dt * force_per_mass) / (1.0 + 0.5 * dt * c);
