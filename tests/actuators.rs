@@ -254,14 +254,8 @@ fn an_actuator_spring_out_of_range_is_an_error_of_its_key() {
 
 #[test]
 fn an_actuated_sheet_resumes_byte_identically_after_sigint() {
-    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
-    let scenario = common::resume::sheet_with(
-        "act-resume-sheet",
-        &format!(
-            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\nphase = 0.25\n",
-            springs.join(", ")
-        ),
-    );
+    let scenario =
+        common::resume::sheet_with("act-resume-sheet", &common::resume::sheet_actuators(0.25));
     for method in ["implicit-euler", "newmark"] {
         common::resume::interrupt_resume_and_compare(
             &format!("act-resume-{method}"),
@@ -276,13 +270,9 @@ fn an_actuated_sheet_resumes_byte_identically_after_sigint() {
 fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigint_and_kill_9() {
     // No energy.csv: the actuators' work so far (which the divergence check counts) is
     // kept in work.csv at each frame, and read back from there by `--resume`.
-    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
     let scenario = common::resume::sheet_with(
         "act-resume-no-energy-sheet",
-        &format!(
-            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\nphase = 0.25\n",
-            springs.join(", ")
-        ),
+        &common::resume::sheet_actuators(0.25),
     );
     let args = [&scenario[..], "--no-plots", "--no-energy"];
     for signal in ["INT", "KILL"] {

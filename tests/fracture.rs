@@ -158,20 +158,9 @@ fn a_break_strain_that_is_not_positive_and_finite_is_an_error_of_its_key() {
 fn a_tearing_actuated_sheet_resumes_byte_identically_after_sigint() {
     // The sheet's springs 1000–1099 actuated (±30 % at 1 Hz), every spring breaking past
     // 10 %: breaks all through the run, before and after the interruption.
-    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
-    let scenario = common::resume::sheet_with(
-        "frac-resume-sheet",
-        &format!(
-            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\n",
-            springs.join(", ")
-        ),
-    );
-    let text = std::fs::read_to_string(&scenario).unwrap();
-    std::fs::write(
-        &scenario,
-        text.replace("mass = 1.0\n", "mass = 1.0\nbreak_strain = 0.1\n"),
-    )
-    .unwrap();
+    let scenario =
+        common::resume::sheet_with("frac-resume-sheet", &common::resume::sheet_actuators(0.0));
+    common::resume::breaking_past_10_percent(&scenario);
     for method in ["implicit-euler", "newmark"] {
         let (whole, resumed) = common::resume::interrupt_resume_and_compare(
             &format!("frac-resume-{method}"),

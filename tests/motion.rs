@@ -398,20 +398,8 @@ fn a_run_with_loads_and_motion_resumes_byte_identically_after_sigint() {
 /// work does not restart at 0, so the divergence check counts all of it).
 #[test]
 fn a_pulled_tearing_sheet_without_energy_figures_resumes_byte_identically() {
-    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
-    let scenario = pulled_sheet(
-        "motion-tear-sheet",
-        &format!(
-            "[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\n",
-            springs.join(", ")
-        ),
-    );
-    let text = std::fs::read_to_string(&scenario).unwrap();
-    std::fs::write(
-        &scenario,
-        text.replace("mass = 1.0\n", "mass = 1.0\nbreak_strain = 0.1\n"),
-    )
-    .unwrap();
+    let scenario = pulled_sheet("motion-tear-sheet", &common::resume::sheet_actuators(0.0));
+    common::resume::breaking_past_10_percent(&scenario);
     for signal in ["INT", "KILL"] {
         let (whole, resumed) = common::resume::stop_resume_and_compare(
             &format!("motion-tear-{signal}"),

@@ -106,3 +106,27 @@ pub fn sheet_with(name: &str, extra: &str) -> String {
     std::fs::write(&path, scenario).unwrap();
     path.to_string_lossy().into_owned()
 }
+
+/// An `[[actuator]]` table for the sheet of [`sheet_with`]: its springs 1000–1099, ±30 %
+/// at 1 Hz, with `phase` (rad).
+pub fn sheet_actuators(phase: f64) -> String {
+    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
+    format!(
+        "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\nphase = {phase:?}\n",
+        springs.join(", ")
+    )
+}
+
+/// Gives the scenario at `path` (of [`sheet_with`]) `break_strain = 0.1`.
+pub fn breaking_past_10_percent(path: &str) {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(
+        text.contains("mass = 1.0\n"),
+        "{path}: no `mass = 1.0` line"
+    );
+    std::fs::write(
+        path,
+        text.replace("mass = 1.0\n", "mass = 1.0\nbreak_strain = 0.1\n"),
+    )
+    .unwrap();
+}
