@@ -245,9 +245,13 @@ fn equilibrium<'py>(py: Python<'py>, json: &str) -> PyResult<(Bound<'py, PyArray
         Err(error) => {
             let mut message = error.to_string();
             // The cause `springnet run --method static` gives (torn-off parts included).
-            if let Some(cause) =
-                runner::static_failure_cause(&error, &scenario, &network, &schedule)
-            {
+            if let Some(cause) = runner::static_failure_cause(
+                &error,
+                &scenario,
+                &network,
+                &schedule,
+                contact.as_ref(),
+            ) {
                 message.push_str(&format!("; likely cause: {cause}"));
             }
             return Err(SolverError::new_err(message));

@@ -7,6 +7,7 @@ break_strain, loads, motions and obstacles (`--method static`)."""
 import json
 import shutil
 import subprocess
+import warnings
 
 import numpy as np
 import pytest
@@ -53,10 +54,14 @@ def drop_network():
 
 
 def drop(net, **settings):
-    """A simulation of the drop; the sheet is held by nothing but the floor: the CLI's
-    warning, as a Python warning."""
-    with pytest.warns(sn.SpringnetWarning, match="tied to no fixed node"):
-        return sn.Simulation(net, **settings)
+    """A simulation of the drop; the sheet is held by nothing but the floor, which a time
+    method's friction makes a support: no "tied to no fixed node" warning (the CLI's
+    warnings reach Python as warnings)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sim = sn.Simulation(net, **settings)
+    assert not [w for w in caught if "tied to no fixed node" in str(w.message)]
+    return sim
 
 
 def test_a_drop_on_a_floor_with_friction_from_keywords_equals_the_cli(cli):
@@ -64,20 +69,37 @@ def test_a_drop_on_a_floor_with_friction_from_keywords_equals_the_cli(cli):
     res = drop(drop_network(), **DROP).run(t_end=3.0)
     assert_frames_equal(res, out)
     assert_table_equals(res.contacts, out, "contacts")
-    assert list(res.contacts) == ["active0", "normal0", "friction0"]
+    # The automatic κ adapts, so contacts.csv ends with its `kappa` column.
+    assert list(res.contacts) == ["active0", "normal0", "friction0", "kappa"]
     # It lands and slides: nodes in contact, a normal force near the sheet's weight
     # (105 nodes × 10 g × 9.81 m/s² = 10.3 N) at the end, friction while it slides.
     assert res.contacts["active0"][-1] > 0
     assert res.contacts["normal0"][-1] == pytest.approx(105 * 0.01 * 9.81, rel=1e-3)
     assert res.contacts["friction0"].max() > 0
-    # energy.csv's `contact` (barrier energy) and `friction` (work friction took out so
-    # far) columns, which the CLI writes with obstacles, reach Python by name.
-    assert list(res.energy)[-2:] == ["contact", "friction"]
+    # energy.csv's `contact` (barrier energy), `friction` (work friction took out so
+    # far) and `stiffening` (what raising the adaptive κ put in) columns, which the CLI
+    # writes with obstacles, reach Python by name.
+    assert list(res.energy)[-3:] == ["contact", "friction", "stiffening"]
     assert res.energy["friction"][-1] > 0 and np.all(np.diff(res.energy["friction"]) >= 0)
+    assert np.all(np.diff(res.contacts["kappa"]) >= 0)
     summary = json.loads((out / "summary.json").read_text())
-    for key in ["steps", "frames", "newton_iterations", "final", "warnings"]:
+    for key in ["steps", "frames", "newton_iterations", "final", "warnings", "contact"]:
         assert res.summary[key] == summary[key], key
+    assert res.summary["contact"]["adaptive"] is True
+    assert res.summary["contact"]["final_stiffness"] == res.contacts["kappa"][-1]
     assert res.reactions == {} and res.broken == {}
+
+
+def test_a_given_contact_stiffness_is_fixed_and_adds_no_columns():
+    # `contact = {"stiffness": κ}` reaches the scenario's [contact] stiffness: κ stays,
+    # and the files have the columns of a fixed κ.
+    settings = dict(DROP, contact={"friction_velocity": 1e-3, "stiffness": 80.0})
+    res = drop(drop_network(), **settings).run(t_end=0.5)
+    assert list(res.contacts) == ["active0", "normal0", "friction0"]
+    assert list(res.energy)[-2:] == ["contact", "friction"]
+    assert res.summary["contact"] == {"distance": pytest.approx(1.0198e-3, rel=1e-4),
+                                      "stiffness": 80.0, "adaptive": False,
+                                      "final_stiffness": 80.0}
 
 
 def test_a_drop_stepped_one_step_at_a_time_equals_one_run():
@@ -207,6 +229,24 @@ def test_equilibrium_on_a_floor_equals_the_cli_static(cli):
     # Its bottom row above the floor, by less than d̂ (1e-3 of the 1 m × 0.2 m sheet's
     # diagonal), where the barrier acts.
     assert 0.0 < x[:, 1].min() < 1e-3 * np.hypot(1.0, 0.2)
+
+
+def test_setting_x_onto_or_into_an_obstacle_is_refused_and_leaves_the_state():
+    """The hostile trial's P2: `sim.x` put node 0 of a floor scenario inside the floor,
+    and the next step failed with "a spring may have collapsed". Like the CLI's check of
+    a starting node, the setter refuses a node on or inside an obstacle, naming both."""
+    net = sn.Network([[0.0, 0.1], [1.0, 0.1]], [[0, 1, 100.0]], mass=0.1)
+    sim = sn.Simulation(net, dt=0.01, obstacle=FLOOR)
+    before = sim.x
+    with pytest.raises(ValueError, match=r"node 0 would be inside obstacle 0 \(depth 5\.000e-1 m\)"):
+        sim.x = [[0.0, -0.5], [1.0, 0.1]]
+    with pytest.raises(ValueError, match=r"node 1 would be on obstacle 0"):
+        sim.x = [[0.0, 0.1], [1.0, 0.0]]
+    assert np.array_equal(sim.x, before)
+    # Outside is taken, and the run goes on from there.
+    sim.x = [[0.0, 0.2], [1.0, 0.2]]
+    sim.step(5)
+    assert sim.x[:, 1].min() > 0.0
 
 
 def test_equilibrium_names_the_nodes_a_break_tore_off_as_the_cli_does(tmp_path):

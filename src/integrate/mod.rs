@@ -164,6 +164,13 @@ pub struct State {
     /// friction force dotted with its displacement
     /// ([`Contact::friction_work`](crate::physics::contact::Contact::friction_work)).
     pub friction: f64,
+    /// The contact barrier's adapted stiffness `κ` at this state (J/m²), with the
+    /// obstacles' automatic `κ` ([`Contact::adapt`](crate::physics::contact::Contact::adapt));
+    /// 0 where `κ` is fixed or not adapted yet (then the contact's initial `κ` holds).
+    pub barrier_stiffness: f64,
+    /// Work done on the network by raising the adaptive `κ` since `t = 0` (J): the barrier
+    /// energy each raise added at the state it was made in.
+    pub stiffening: f64,
 }
 
 impl State {
@@ -179,6 +186,8 @@ impl State {
             actuation: 0.0,
             fracture: 0.0,
             friction: 0.0,
+            barrier_stiffness: 0.0,
+            stiffening: 0.0,
         }
     }
 
@@ -223,10 +232,19 @@ pub enum StepError {
     #[error("the state became non-finite (NaN or infinite)")]
     NonFinite,
     /// A prescribed node (`[[motion]]`) would be driven onto or through an obstacle.
+    /// Where the node has a free DOF along the obstacle's normal (`dofs = "x"` pushing it
+    /// into a ball's side), a shorter step lets the barrier move that DOF out of the way
+    /// first, and the time loop retakes the step in halves; otherwise nothing can.
     #[error(
         "motion[{motion}] drives node {node} onto or through obstacle {obstacle} at t = \
-         {time} s: a prescribed node cannot be held off an obstacle; change the motion or \
-         the obstacle"
+         {time} s: {}",
+        if *free {
+            "its free DOFs cannot make way for it in a step this long; lower time.dt, slow \
+             the motion, or raise integrator.max_halvings"
+        } else {
+            "a prescribed node cannot be held off an obstacle; change the motion or the \
+             obstacle"
+        }
     )]
     PrescribedIntoObstacle {
         /// The node (0-based).
@@ -237,6 +255,8 @@ pub enum StepError {
         obstacle: usize,
         /// The time the node was to reach (s).
         time: f64,
+        /// Whether the node has a free DOF along the obstacle's normal at its start.
+        free: bool,
     },
     /// An implicit step converged, but a node's straight path `xₙ → xₙ₊₁` crosses a
     /// circle or sphere (the solve slid the node round it): the step is not taken, and the
