@@ -54,7 +54,7 @@ enum Command {
     #[command(verbatim_doc_comment)]
     Generate(generate::GenerateArgs),
     /// Draw the plots of a finished (or stopped) run into OUT_DIR/plots/: shape_t<T>,
-    /// y_free_nodes and energy, each as PNG and SVG.
+    /// y_free_nodes and energy, each as PNG (and SVG with --svg).
     ///
     /// The network and the [output] plot settings come from the scenario that made the run
     /// (its path is in summary.json), or from --scenario.

@@ -5,9 +5,8 @@ use clap::Args;
 use springnet::io::run_dir::scenario_to_resume;
 use springnet::io::scenario::{Overrides, Scenario};
 use springnet::io::Warning;
-use springnet::network::Network;
-use springnet::plot::{animate_results, plot_results, PlotSettings};
-use springnet::runner::{run_scenario_with, RunControl};
+use springnet::plot::{animate_results, plot_written_run, PlotSettings};
+use springnet::runner::{run_scenario_with, RunControl, ScenarioRun};
 use springnet::RunStatus;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -60,7 +59,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let drawn = match springnet::interrupt::requested() {
         // Drawing a stopped run would keep the process long after the signal.
         true => true,
-        false => draw_after_run(out, &result.network, &PlotSettings::for_scenario(&scenario)),
+        false => draw_after_run(out, &result, &PlotSettings::for_scenario(&scenario)),
     };
     let s = &result.summary;
     if let Some(error) = &result.error {
@@ -98,10 +97,10 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
 }
 
 /// The plots and animation `settings` ask for, of the run in `out`; false if one failed.
-fn draw_after_run(out: &Path, network: &Network, settings: &PlotSettings) -> bool {
-    let mut ok = true;
+fn draw_after_run(out: &Path, run: &ScenarioRun, settings: &PlotSettings) -> bool {
+    let (mut ok, network) = (true, &run.network);
     if settings.plots {
-        match plot_results(out, network, settings) {
+        match plot_written_run(out, network, settings, &run.summary) {
             Ok(report) => print!("{report}"),
             Err(e) => {
                 eprintln!("error: plots: {e}");

@@ -51,6 +51,16 @@ pub struct LineChart {
     pub band: Option<Band>,
 }
 
+/// The band's fill: a quarter of `color` over white.
+fn band_fill(color: RGBColor) -> RGBColor {
+    let over_white = |c: u8| (255.0 - 0.25 * (255.0 - f64::from(c))).round() as u8;
+    RGBColor(
+        over_white(color.0),
+        over_white(color.1),
+        over_white(color.2),
+    )
+}
+
 /// `[lo, hi]` widened by 5 % on each side (by 1 or 5 % of the magnitude when flat).
 pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
@@ -250,7 +260,7 @@ enum Sample {
         cross: bool,
     },
     /// A filled box (a band).
-    Fill(RGBAColor),
+    Fill(RGBColor),
 }
 
 /// One entry of the key: a sample and its text lines.
@@ -312,7 +322,7 @@ impl LineChart {
         let mut entries = Vec::new();
         if let Some(band) = &self.band {
             entries.push(KeyEntry {
-                sample: Sample::Fill(band.color.mix(0.25)),
+                sample: Sample::Fill(band_fill(band.color)),
                 text: vec![band.label.clone()],
             });
         }
@@ -445,6 +455,9 @@ impl Figure for LineChart {
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(drawing)?;
+        // The band over the grid, in the opaque colour of a quarter of its own over
+        // white: a translucent polygon blends every pixel, which took a quarter of the
+        // drawing of a sheet's y_free_nodes (13 of 45 M instructions).
         if let Some(band) = &self.band {
             let outline: Vec<(f64, f64)> = band
                 .lower
@@ -455,7 +468,7 @@ impl Figure for LineChart {
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     outline,
-                    band.color.mix(0.25).filled(),
+                    band_fill(band.color).filled(),
                 )))
                 .map_err(drawing)?;
         }

@@ -369,12 +369,13 @@ pub(crate) fn save(
         crate::io::folder::record(path).map_err(|e| failed(path)(e.to_string()))?;
     }
     let size = figure.size();
-    let mut rgb = vec![255u8; 3 * size.0 as usize * size.1 as usize];
+    let mut rgb = Pixels::white(3 * size.0 as usize * size.1 as usize);
     figure.draw_bitmap(&mut rgb).map_err(failed(&png))?;
     if let Some(scene) = figure.scene() {
         scene.rasterise(&mut rgb, size.0);
     }
     write_png(&png_staged, &rgb, size).map_err(failed(&png))?;
+    drop(rgb);
     if !with_svg {
         return Ok(vec![png]);
     }
@@ -398,6 +399,58 @@ pub(crate) fn save(
     }
     crate::io::folder::write(&svg_staged, &bytes).map_err(|e| failed(&svg)(e.to_string()))?;
     Ok(vec![png, svg])
+}
+
+/// The RGB pixels of one picture, white to start with, in a buffer kept for the next
+/// picture: a fresh 2 MB buffer costs about 500 page faults, which took as much system time
+/// as the drawing of the 40 × 40 sheet's six pictures took of user time. At most
+/// [`Pixels::KEPT`] buffers are kept, while a drawing is under way ([`Pixels::release`]).
+pub(crate) struct Pixels(Vec<u8>);
+
+static KEPT_PIXELS: std::sync::Mutex<Vec<Vec<u8>>> = std::sync::Mutex::new(Vec::new());
+
+impl Pixels {
+    /// Buffers kept: one per drawing thread, and one over.
+    const KEPT: usize = 4;
+
+    /// `len` bytes of white (255).
+    pub(crate) fn white(len: usize) -> Self {
+        let kept = KEPT_PIXELS.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        let mut bytes = kept.unwrap_or_default();
+        bytes.clear();
+        bytes.resize(len, 255);
+        Self(bytes)
+    }
+
+    /// Frees the kept buffers (at the end of a drawing).
+    pub(crate) fn release() {
+        KEPT_PIXELS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+    }
+}
+
+impl Drop for Pixels {
+    fn drop(&mut self) {
+        let mut kept = KEPT_PIXELS.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.len() < Self::KEPT {
+            kept.push(std::mem::take(&mut self.0));
+        }
+    }
+}
+
+impl std::ops::Deref for Pixels {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Pixels {
+    fn deref_mut(&mut self) -> &mut [u8] {
+        &mut self.0
+    }
 }
 
 /// Encodes the 8-bit RGB pixels `rgb` of a `size` picture as the PNG file `path`.
@@ -433,6 +486,28 @@ pub fn plot_results(
     network: &Network,
     settings: &PlotSettings,
 ) -> Result<PlotReport, PlotError> {
+    draw_run(out_dir, network, settings, None)
+}
+
+/// [`plot_results`] for the process that just wrote the run: `record` is the summary it
+/// wrote into `out_dir/summary.json`, which is then not read back (the final state makes
+/// it the largest file of a short run: 10 M instructions for a 40 × 40 sheet, a tenth of
+/// the drawing, all before the pictures can start).
+pub fn plot_written_run(
+    out_dir: &Path,
+    network: &Network,
+    settings: &PlotSettings,
+    record: &Summary,
+) -> Result<PlotReport, PlotError> {
+    draw_run(out_dir, network, settings, Some(record))
+}
+
+fn draw_run(
+    out_dir: &Path,
+    network: &Network,
+    settings: &PlotSettings,
+    record: Option<&Summary>,
+) -> Result<PlotReport, PlotError> {
     let start = std::time::Instant::now();
     crate::interrupt::enter(crate::interrupt::Phase::Plotting);
     // Never draw from files another process is writing (this process's run shares it).
@@ -446,7 +521,8 @@ pub fn plot_results(
             format!("the earlier pictures are kept; draw them with `springnet plot {out}`")
         }
     });
-    let drawn = draw_results(out_dir, network, settings);
+    let drawn = draw_results(out_dir, network, settings, record);
+    Pixels::release();
     // Snapshots of earlier drawings may be at other times, and their SVGs may not be
     // redrawn: they would look current.
     let mut report = conclude(
@@ -466,12 +542,20 @@ fn draw_results(
     out_dir: &Path,
     network: &Network,
     settings: &PlotSettings,
+    record: Option<&Summary>,
 ) -> Result<PlotReport, PlotError> {
-    let record = Summary::read(out_dir)?;
-    check_network(&record, network)?;
+    let read;
+    let record = match record {
+        Some(record) => record,
+        None => {
+            read = Summary::read(out_dir)?;
+            &read
+        }
+    };
+    check_network(record, network)?;
     let dir = out_dir.join(PLOTS_DIR);
     if let Some(equilibrium) = &record.equilibrium {
-        return static_shapes(&record, equilibrium, network, &dir, settings.svg);
+        return static_shapes(record, equilibrium, network, &dir, settings.svg);
     }
     if record.method == crate::Method::Static {
         return Err(PlotError::Setting {
@@ -482,7 +566,7 @@ fn draw_results(
             ),
         });
     }
-    let trajectory = Trajectory::open(out_dir, &record)?;
+    let trajectory = Trajectory::open(out_dir, record)?;
     let mut report = PlotReport::default();
     if trajectory.table.rows() == 0 {
         report
@@ -490,37 +574,52 @@ fn draw_results(
             .push("no complete frame in the results: nothing to plot".into());
         return Ok(report);
     }
-    let history = spring_history(out_dir, &record, network);
+    let history = spring_history(out_dir, record, network);
     let drawing = Drawing {
-        record: &record,
+        record,
         trajectory: &trajectory,
         network,
         history: &history,
         settings,
         dir: &dir,
     };
-    // The snapshots on one thread, the time series on another: each picture is drawn
-    // whole by one thread, so the files are the same for any thread count.
-    let (shapes, series) = rayon::join(
+    // The snapshots, y(t) and the energy (with force_displacement) as separate tasks, so
+    // that an idle thread takes whichever is left: each picture is drawn whole by one
+    // thread, so the files are the same for any thread count.
+    let (shapes, (series, energy)) = rayon::join(
         || {
             let mut part = PlotReport::default();
             drawing.snapshots(&mut part).map(|()| part)
         },
         || {
-            let mut part = PlotReport::default();
-            drawing.free_node_series(&mut part)?;
-            let energy = out_dir.join(ENERGY_FILE);
-            if energy.exists() {
-                let table = ResultTable::open_csv(&energy)?;
-                let chart = energy_chart(&record, &table, &mut part)?;
-                part.files
-                    .extend(save(&chart, &dir, "energy", settings.svg)?);
-            }
-            force_displacement::draw(out_dir, network, &record, &dir, settings.svg, &mut part)?;
-            Ok::<_, PlotError>(part)
+            rayon::join(
+                || {
+                    let mut part = PlotReport::default();
+                    drawing.free_node_series(&mut part).map(|()| part)
+                },
+                || {
+                    let mut part = PlotReport::default();
+                    let energy = out_dir.join(ENERGY_FILE);
+                    if energy.exists() {
+                        let table = ResultTable::open_csv(&energy)?;
+                        let chart = energy_chart(record, &table, &mut part)?;
+                        part.files
+                            .extend(save(&chart, &dir, "energy", settings.svg)?);
+                    }
+                    force_displacement::draw(
+                        out_dir,
+                        network,
+                        record,
+                        &dir,
+                        settings.svg,
+                        &mut part,
+                    )?;
+                    Ok::<_, PlotError>(part)
+                },
+            )
         },
     );
-    for part in [shapes?, series?] {
+    for part in [shapes?, series?, energy?] {
         report.files.extend(part.files);
         report.notes.extend(part.notes);
     }
@@ -1064,4 +1163,22 @@ fn energy_chart(
         lines,
         band: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Pixels;
+
+    #[test]
+    fn a_kept_pixel_buffer_comes_back_white_at_the_size_asked() {
+        // Painted, dropped (kept), taken again smaller and larger: white every time.
+        for len in [300, 120, 900] {
+            let mut pixels = Pixels::white(len);
+            assert_eq!(pixels.len(), len);
+            assert!(pixels.iter().all(|&v| v == 255), "len {len}");
+            pixels.iter_mut().for_each(|v| *v = 7);
+        }
+        Pixels::release();
+        assert!(Pixels::white(64).iter().all(|&v| v == 255));
+    }
 }

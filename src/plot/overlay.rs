@@ -35,6 +35,7 @@ pub fn overlay_runs(
 ) -> Result<Vec<PathBuf>, PlotError> {
     // Drawn under staged names and swapped in whole (see `super::swap_in`).
     let drawn = draw_overlays(runs, network, plot_nodes, name, plots_dir);
+    super::Pixels::release();
     super::conclude(plots_dir, drawn, |files| files, |_| false)
 }
 

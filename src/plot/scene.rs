@@ -278,11 +278,33 @@ impl Canvas<'_> {
         {
             return;
         }
-        let (mut x, mut y) = (nearest(s[0]), nearest(s[1]));
+        let (x, y) = (nearest(s[0]), nearest(s[1]));
         let (x1, y1) = (nearest(s[2]), nearest(s[3]));
+        let brush = (width + 0.5) as i64;
+        let offset = (brush.max(1) - 1) / 2;
+        if !dashed && (x == x1 || y == y1) {
+            // Level or plumb (most springs of a grid): the brush's steps cover a rectangle.
+            let reach = brush.max(1) - 1 - offset;
+            let low = (x.min(x1) - offset, y.min(y1) - offset);
+            self.rectangle(low, (x.max(x1) + reach, y.max(y1) + reach), c);
+            return;
+        }
+        self.stepped((x, y), (x1, y1), brush, dashed, c);
+    }
+
+    /// The segment from `start` to `end` (pixels) drawn by stepping a square `brush`
+    /// along it (Bresenham), dashes counted in steps.
+    fn stepped(
+        &mut self,
+        start: (i64, i64),
+        end: (i64, i64),
+        brush: i64,
+        dashed: bool,
+        c: [u8; 3],
+    ) {
+        let ((mut x, mut y), (x1, y1)) = (start, end);
         let (dx, dy) = ((x1 - x).abs(), -(y1 - y).abs());
         let (step_x, step_y) = (if x < x1 { 1 } else { -1 }, if y < y1 { 1 } else { -1 });
-        let brush = (width + 0.5) as i64;
         let offset = (brush.max(1) - 1) / 2;
         let period = (DASH.0 + DASH.1) as i64;
         let mut error = dx + dy;
@@ -308,6 +330,23 @@ impl Canvas<'_> {
                 y += step_y;
             }
             k += 1;
+        }
+    }
+
+    /// Every pixel from `low` to `high` (both included) inside the bounds.
+    fn rectangle(&mut self, low: (i64, i64), high: (i64, i64), c: [u8; 3]) {
+        let (left, top, right, bottom) = self.bounds;
+        let (x0, x1) = (low.0.max(left), high.0.min(right));
+        let (y0, y1) = (low.1.max(top), high.1.min(bottom));
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        for y in y0..=y1 {
+            let row = 3 * (y as usize * self.width);
+            let span = &mut self.rgb[row + 3 * x0 as usize..row + 3 * (x1 as usize + 1)];
+            for pixel in span.chunks_exact_mut(3) {
+                pixel.copy_from_slice(&c);
+            }
         }
     }
 
@@ -370,6 +409,59 @@ mod tests {
             if v.is_finite() {
                 let back: f64 = text.parse().unwrap();
                 assert!((back - v).abs() <= 0.05 + 1e-9, "{v} → {text}");
+            }
+        }
+    }
+
+    #[test]
+    fn level_and_plumb_segments_cover_the_pixels_of_the_stepped_brush() {
+        // The rectangle drawn for an axis-aligned segment is the union of the square
+        // brush's steps along it, clipped alike: brushes 1 to 4 px, both directions,
+        // inside, across and beyond the clip's edges, a single point.
+        let (w, h) = (32usize, 24usize);
+        let clip = PixelRect {
+            left: 3.0,
+            top: 2.0,
+            right: 27.0,
+            bottom: 20.0,
+        };
+        let bounds = (3, 2, 27, 20);
+        let cases = [
+            [5.0, 6.0, 20.0, 6.0],
+            [20.0, 6.0, 5.0, 6.0],
+            [8.0, 1.0, 8.0, 22.0],
+            [8.0, 22.0, 8.0, -4.0],
+            [0.0, 2.0, 31.0, 2.0],
+            [26.6, 10.0, 30.0, 10.2],
+            [12.0, 12.0, 12.0, 12.0],
+        ];
+        for width in [0.3, 1.0, 1.5, 2.0, 3.0, 3.6] {
+            for s in cases {
+                let draw = |stepped: bool| {
+                    let mut rgb = vec![255u8; 3 * w * h];
+                    let mut canvas = Canvas {
+                        rgb: &mut rgb,
+                        width: w,
+                        clip,
+                        bounds,
+                    };
+                    let brush = (width + 0.5) as i64;
+                    let (a, b) = (
+                        (nearest(s[0]), nearest(s[1])),
+                        (nearest(s[2]), nearest(s[3])),
+                    );
+                    match stepped {
+                        true => canvas.stepped(a, b, brush, false, [9, 99, 199]),
+                        false => canvas.segment(&s, width, false, [9, 99, 199]),
+                    }
+                    rgb
+                };
+                let fast = draw(false);
+                assert!(
+                    fast.iter().any(|&v| v != 255),
+                    "{s:?} width {width}: nothing drawn"
+                );
+                assert!(fast == draw(true), "{s:?} width {width}");
             }
         }
     }
