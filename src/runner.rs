@@ -7,7 +7,8 @@ use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
     self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
     NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
-    ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    WorkWriter, ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
+    VELOCITY_NPY, WORK_FILE,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -277,17 +278,7 @@ impl<'a> RunSetup<'a> {
                 None
             }
             Err(error) => {
-                use crate::solve::NewtonError;
-                let likely_cause = match &error {
-                    EquilibriumError::Newton(NewtonError::Interrupted) => None,
-                    EquilibriumError::Newton(newton) => Some(static_cause(
-                        newton,
-                        &network,
-                        schedule.broken().len(),
-                        scenario.break_strain,
-                    )),
-                    EquilibriumError::Setup(_) => None,
-                };
+                let likely_cause = static_failure_cause(&error, scenario, &network, &schedule);
                 summary.status = match likely_cause {
                     None if matches!(error, EquilibriumError::Newton(_)) => RunStatus::Interrupted,
                     _ => RunStatus::Failed,
@@ -316,7 +307,9 @@ impl<'a> RunSetup<'a> {
             contact,
         } = self;
         let grid = scenario.time_grid()?;
-        let (integrator, reference) = {
+        // Each phase's last resort is set before the one before it goes: at no moment
+        // can the watchdog end the run without its summary.
+        let (integrator, reference, _before_steps) = {
             let mut stopped = summary.clone();
             stopped.status = RunStatus::Interrupted;
             stopped.error = Some(format!(
@@ -326,12 +319,12 @@ impl<'a> RunSetup<'a> {
             stopped.dt = grid.dt();
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
-            let _stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
+            let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
             // The reference equilibrium and the integrator's set-up (its Hessian pattern
             // and symbolic factorisation) need nothing of each other: side by side, on two
             // cores the run starts stepping sooner (a 40 × 40 sheet: 44 M and 27 M
             // instructions). Each computes what it did alone, so the results are the same.
-            std::thread::scope(|side| {
+            let (integrator, reference) = std::thread::scope(|side| {
                 let reference = side.spawn(|| {
                     EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
                 });
@@ -345,7 +338,8 @@ impl<'a> RunSetup<'a> {
                     .join()
                     .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
                 (integrator, reference)
-            })
+            });
+            (integrator, reference, stuck)
         };
         let mut integrator = integrator?;
         let writers = Writers::open(
@@ -393,17 +387,33 @@ impl<'a> RunSetup<'a> {
             &mut shared.clone(),
         );
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
-        let (files, energies) = crate::interrupt::critical(|| {
-            drop(stepping);
-            let sinks = shared.take().map_err(output_error(out_dir))?;
-            Writers::close(sinks, scenario, out_dir)
-        })?;
         summary.record(
             &outcome,
             frames_before,
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        let (files, energies, _closed) = crate::interrupt::critical(|| {
+            let sinks = shared.take().map_err(output_error(out_dir))?;
+            let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
+            // The files are closed: a stop from here writes the summary as it stands.
+            let mut so_far = summary.clone();
+            if let Some(history) = &energies {
+                so_far.record_energy(
+                    history,
+                    reference.start_energy,
+                    reference.equilibrium.clone(),
+                    reference.at_end,
+                );
+            }
+            let advice = match so_far.status {
+                RunStatus::Interrupted => continue_with(out_dir),
+                _ => String::new(),
+            };
+            let closed = last_resort_summary(out_dir, so_far, &advice);
+            drop(stepping);
+            Ok::<_, RunnerError>((files, energies, closed))
+        })?;
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -460,6 +470,27 @@ impl<'a> RunSetup<'a> {
             outcome.error.map(Failure::from),
             out_dir,
         )
+    }
+}
+
+/// The likely cause of `error`, a failure of [`static_equilibrium`] on `network` with
+/// the springs `schedule` broke: `None` where the solve was interrupted or never set up.
+/// The CLI's summary and the Python package's `equilibrium` both give this one.
+pub fn static_failure_cause(
+    error: &EquilibriumError,
+    scenario: &Scenario,
+    network: &Network,
+    schedule: &SpringSchedule,
+) -> Option<String> {
+    match error {
+        EquilibriumError::Newton(crate::solve::NewtonError::Interrupted) => None,
+        EquilibriumError::Newton(newton) => Some(static_cause(
+            newton,
+            network,
+            schedule.broken().len(),
+            scenario.break_strain,
+        )),
+        EquilibriumError::Setup(_) => None,
     }
 }
 
@@ -786,6 +817,7 @@ struct Writers {
     start_step: usize,
     frames: FrameWriter,
     energies: Option<EnergyWriter>,
+    work: Option<WorkWriter>,
     vtk: Option<VtkWriter>,
     broken: Option<BrokenWriter>,
     reactions: Option<ReactionWriter>,
@@ -796,7 +828,7 @@ struct Writers {
 
 /// What [`simulate::run`] writes into.
 type Sinks = (
-    (FrameWriter, Option<EnergyWriter>),
+    (FrameWriter, (Option<EnergyWriter>, Option<WorkWriter>)),
     (
         (
             (Option<VtkWriter>, Option<BrokenWriter>),
@@ -825,7 +857,7 @@ impl Writers {
         };
         let mut writers = match resumed {
             Some(writers) => writers,
-            None => Self::create(scenario, network, out_dir)?,
+            None => Self::create(scenario, network, schedule, out_dir)?,
         };
         let out_error = output_error(out_dir);
         if scenario.output.vtk {
@@ -853,7 +885,12 @@ impl Writers {
         Ok(writers)
     }
 
-    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
+    fn create(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+        out_dir: &Path,
+    ) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -869,6 +906,10 @@ impl Writers {
             ),
             false => None,
         };
+        let work = match keeps_work(scenario, network, schedule) {
+            true => Some(WorkWriter::create(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let broken = match scenario.break_strain {
             Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
             None => None,
@@ -882,6 +923,7 @@ impl Writers {
             start_step: 0,
             frames,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -917,13 +959,6 @@ impl Writers {
                     .into(),
             ));
         }
-        if schedule.is_actuated() && !scenario.output.energy {
-            return Err(refuse(
-                "--resume of a run with actuators needs energy.csv, which holds the \
-                 actuators' work so far: [output] energy = true"
-                    .into(),
-            ));
-        }
         if std::fs::symlink_metadata(out_dir.join(TRAJECTORY_FILE)).is_err() {
             // Stopped before its first frame was written (in the reference solve): it
             // starts from the beginning.
@@ -932,7 +967,9 @@ impl Writers {
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
         let obstacles = scenario.obstacle.len();
-        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        let work = keeps_work(scenario, network, schedule);
+        let Some(mut point) =
+            resume::prepare_at_most(out_dir, network, energy, obstacles, work, usize::MAX)?
         else {
             return Ok(None);
         };
@@ -942,7 +979,8 @@ impl Writers {
             let checkpoint = simulate::last_checkpoint(last as usize, every);
             let rows = checkpoint / every + 1;
             if rows < point.frames {
-                let earlier = resume::prepare_at_most(out_dir, network, energy, obstacles, rows)?;
+                let earlier =
+                    resume::prepare_at_most(out_dir, network, energy, obstacles, work, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())
@@ -992,6 +1030,10 @@ impl Writers {
             }
             None => None,
         };
+        let work = match work {
+            true => Some(WorkWriter::append(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let reactions = match network.loading().is_empty() {
             true => None,
             false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
@@ -1001,6 +1043,7 @@ impl Writers {
             start_step: step as usize,
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -1019,7 +1062,7 @@ impl Writers {
         (
             self.start,
             (
-                (self.frames, self.energies),
+                (self.frames, (self.energies, self.work)),
                 (((self.vtk, self.broken), self.reactions), self.contacts),
             ),
         )
@@ -1034,7 +1077,7 @@ impl Writers {
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
         let mut sinks = sinks;
         Self::flush(&mut sinks).map_err(output_error(out_dir))?;
-        let ((_, energies), (((vtk, broken), reactions), contacts)) = sinks;
+        let ((_, (energies, work)), (((vtk, broken), reactions), contacts)) = sinks;
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
@@ -1049,6 +1092,9 @@ impl Writers {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if work.is_some() {
+            files.push(out_dir.join(WORK_FILE));
+        }
         if broken.is_some() {
             files.push(out_dir.join(BROKEN_FILE));
         }
@@ -1061,13 +1107,16 @@ impl Writers {
     /// Puts every frame handed to the writers into their files (and the VTK frames into
     /// `run.pvd`): the files on disk then end at the last kept frame.
     fn flush(sinks: &mut Sinks) -> std::io::Result<()> {
-        let ((frames, energies), (((vtk, _broken), reactions), contacts)) = sinks;
+        let ((frames, (energies, work)), (((vtk, _broken), reactions), contacts)) = sinks;
         if let Some(vtk) = vtk {
             vtk.write_collection()?;
         }
         frames.flush()?;
         if let Some(e) = energies.as_mut() {
             e.flush()?;
+        }
+        if let Some(w) = work.as_mut() {
+            w.flush()?;
         }
         if let Some(c) = contacts.as_mut() {
             c.flush()?;
@@ -1077,6 +1126,15 @@ impl Writers {
         }
         Ok(())
     }
+}
+
+/// Whether a run keeps `work.csv`: it does work (loads, moving supports, actuators) and
+/// keeps no `energy.csv`, which would hold that work. The work so far is part of the
+/// state a resumed run needs (the divergence check counts it).
+fn keeps_work(scenario: &Scenario, network: &Network, schedule: &SpringSchedule) -> bool {
+    let loading = network.loading();
+    !scenario.output.energy
+        && (loading.has_loads() || loading.has_moving() || schedule.is_actuated())
 }
 
 /// "continue with: springnet run --resume OUT".
@@ -1112,9 +1170,10 @@ struct SharedSinks(std::sync::Arc<std::sync::Mutex<Kept>>);
 
 struct Kept {
     sinks: Option<Sinks>,
-    /// The last kept frame's step and state.
+    /// The last kept frame's step, state and the loop's counts up to it.
     step: usize,
     state: State,
+    counts: simulate::Counts,
     /// Frames kept by this process.
     frames: usize,
 }
@@ -1125,6 +1184,7 @@ impl SharedSinks {
             sinks: Some(sinks),
             step: start_step,
             state: start.clone(),
+            counts: simulate::Counts::default(),
             frames: 0,
         })))
     }
@@ -1165,6 +1225,7 @@ impl SharedSinks {
                 sinks,
                 step,
                 state,
+                counts,
                 frames,
             } = &mut *kept;
             let Some(sinks) = sinks.as_mut() else {
@@ -1175,11 +1236,11 @@ impl SharedSinks {
             }
             let outcome = RunOutcome {
                 steps_completed: *step,
-                steps_halved: 0,
-                smallest_dt: None,
+                steps_halved: counts.steps_halved,
+                smallest_dt: counts.smallest_dt,
                 frames_written: *frames,
-                newton_iterations_total: 0,
-                newton_iterations_max: 0,
+                newton_iterations_total: counts.newton_iterations_total,
+                newton_iterations_max: counts.newton_iterations_max,
                 wall_seconds: started.elapsed().as_secs_f64(),
                 final_state: state.clone(),
                 error: Some(RunError::Interrupted {
@@ -1190,12 +1251,11 @@ impl SharedSinks {
             summary.record(&outcome, frames_before, dim, max_halvings);
             summary.error = Some(format!(
                 "interrupted inside step {} (the watchdog ended the process): the frames up \
-                 to step {step} (t = {} s) are on disk; the Newton and halving counts of \
-                 this process were not recorded",
+                 to step {step} (t = {} s) are on disk, and the counts are those up to it",
                 *step + 1,
                 outcome.final_state.time
             ));
-            let (_, energies) = &sinks.0;
+            let (_, (energies, _)) = &sinks.0;
             if let Some(energies) = energies {
                 summary.record_energy(
                     &energies.history(),
@@ -1225,6 +1285,7 @@ impl simulate::FrameSink for SharedSinks {
             sinks,
             step,
             state,
+            counts,
             frames,
         } = &mut *kept;
         match sinks.as_mut() {
@@ -1232,6 +1293,7 @@ impl simulate::FrameSink for SharedSinks {
             None => return Err(std::io::Error::other("the results are closed")),
         }
         *step = frame.step;
+        *counts = frame.counts;
         *frames += 1;
         // Into the buffers kept (no allocation per frame).
         state.time = frame.state.time;
@@ -1371,10 +1433,12 @@ impl std::fmt::Display for ScenarioRun {
             }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
-            writeln!(
-                f,
-                "  energy: no figures, no reference equilibrium: {reason}"
-            )?;
+            // A driven run's drift is measured against the work done (shown above).
+            let missing = match finite(s.energy_drift) {
+                Some(_) => "no lost fraction",
+                None => "no figures",
+            };
+            writeln!(f, "  energy: {missing}, no reference equilibrium: {reason}")?;
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
         match is_static {

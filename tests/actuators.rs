@@ -127,7 +127,7 @@ fn the_actuators_work_closes_the_energy_bookkeeping_at_the_methods_own_order() {
     // The mass swings as a pendulum on the actuated spring, started 0.6 m aside: now the
     // spring is nonlinear and Newmark's energy error is its own, second order in Δt;
     // with the actuators' work booked, `total − actuation` drifts by that error only.
-    let mut errors = Vec::new();
+    let (mut errors, mut relatives) = (Vec::new(), Vec::new());
     for (k, dt) in [0.004, 0.002].into_iter().enumerate() {
         let l = rest_length(0.0);
         let out = newmark_case(&format!("act-energy-swing-{k}"), (0.6 * l, -0.8 * l), dt);
@@ -139,11 +139,34 @@ fn the_actuators_work_closes_the_energy_bookkeeping_at_the_methods_own_order() {
             "dt = {dt}: {error:e} J vs {actuation} J"
         );
         errors.push(error);
+        // summary.json measures the drift against the actuators' largest work (it is
+        // larger than what is left above the end's equilibrium here), so its figures are
+        // this error over that work: the method's own level, second order too.
+        let summary = common::summary(&out);
+        let relative = summary["energy"]["max_relative_drift"].as_f64().unwrap();
+        let available = summary["energy"]["available"].as_f64().unwrap();
+        let scale = available.max(actuation);
+        assert!(
+            (relative - error / scale).abs() <= 1e-12 * relative,
+            "dt = {dt}: {relative:e} vs {error:e} J / {scale} J"
+        );
+        let drift = summary["energy_drift"].as_f64().unwrap();
+        assert!(drift.abs() <= relative, "{drift:e} vs {relative:e}");
+        println!(
+            "dt = {dt}: energy_drift {drift:e}, max_relative_drift {relative:e}, \
+             max |actuation| {actuation} J, available {available} J"
+        );
+        relatives.push(relative);
     }
     let order = (errors[0] / errors[1]).log2();
     assert!(
         (1.7..2.3).contains(&order),
         "observed order {order} ({errors:?})"
+    );
+    let order = (relatives[0] / relatives[1]).log2();
+    assert!(
+        (1.7..2.3).contains(&order),
+        "observed order of max_relative_drift {order} ({relatives:?})"
     );
 }
 
@@ -250,54 +273,98 @@ fn an_actuated_sheet_resumes_byte_identically_after_sigint() {
 }
 
 #[test]
-fn a_run_with_actuators_and_no_energy_figures_is_told_before_it_starts_that_it_cannot_resume() {
-    // `--resume` needs the actuators' work so far, which only energy.csv keeps: the run
-    // (and `check`) say so at the start, naming the flag or the key, not only at resume.
-    let path = Case::new(
-        "act-no-energy",
-        "0, 0\n1, 0\n2, 0\n",
-        "0, 1, 10\n1, 2, 10\n",
-    )
-    .toml("fixed = [0]\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0")
-    .write();
-    let out = common::fresh_dir("act-no-energy-out");
-    let run = common::springnet(&[
-        "run",
-        common::s(&path),
-        "--no-plots",
-        "--no-energy",
-        "--quiet",
-        "--out",
-        common::s(&out),
-    ]);
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert!(run.status.success(), "{stderr}");
-    assert_mentions(
-        &stderr,
-        &[
-            "warning:",
-            "`--no-energy`",
-            "`--resume` of this run will be refused",
-        ],
+fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigint_and_kill_9() {
+    // No energy.csv: the actuators' work so far (which the divergence check counts) is
+    // kept in work.csv at each frame, and read back from there by `--resume`.
+    let springs: Vec<String> = (1000..1100).map(|s| s.to_string()).collect();
+    let scenario = common::resume::sheet_with(
+        "act-resume-no-energy-sheet",
+        &format!(
+            "\n[[actuator]]\nsprings = [{}]\namplitude = 0.3\nfrequency = 1.0\nphase = 0.25\n",
+            springs.join(", ")
+        ),
     );
-    let file = Case::new(
-        "act-no-energy-file",
-        "0, 0\n1, 0\n2, 0\n",
-        "0, 1, 10\n1, 2, 10\n",
-    )
-    .toml(
-        "fixed = [0]\n[output]\nenergy = false\n\
-             [[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0",
-    )
-    .write();
-    let check = common::springnet(&["check", common::s(&file)]);
-    let stderr = String::from_utf8_lossy(&check.stderr);
-    assert!(check.status.success(), "{stderr}");
-    assert_mentions(&stderr, &["`output.energy`", "will be refused"]);
-    // With the energy figures on: no such warning.
-    let plain = Case::new("act-energy", "0, 0\n1, 0\n2, 0\n", "0, 1, 10\n1, 2, 10\n")
-        .toml("fixed = [0]\n[[actuator]]\nsprings = [1]\namplitude = 0.1\nfrequency = 1.0")
-        .write();
-    let check = common::springnet(&["check", common::s(&plain)]);
-    assert!(!String::from_utf8_lossy(&check.stderr).contains("will be refused"));
+    let args = [&scenario[..], "--no-plots", "--no-energy"];
+    for signal in ["INT", "KILL"] {
+        let (whole, resumed) = common::resume::stop_resume_and_compare(
+            &format!("act-resume-no-energy-{signal}"),
+            &args,
+            signal,
+            12,
+            &["trajectory.csv", "velocity.csv", "work.csv"],
+        );
+        assert!(!resumed.join("energy.csv").exists());
+        assert_eq!(
+            common::summary(&whole)["final_state"],
+            common::summary(&resumed)["final_state"]
+        );
+    }
+    // work.csv holds, to the bit, the work columns energy.csv has in a run with them.
+    let (with_energy, _) = common::run_ok(
+        "act-resume-energy-on",
+        &[&scenario, "--no-plots", "--t-end", "0.5"],
+    );
+    let (no_energy, run) = common::run_ok(
+        "act-resume-energy-off",
+        &[&scenario, "--no-plots", "--no-energy", "--t-end", "0.5"],
+    );
+    assert!(!with_energy.join("work.csv").exists(), "energy.csv has it");
+    let (header, work) = common::read_csv(&no_energy.join("work.csv"));
+    assert_eq!(header, ["t", "external", "supports", "actuation"]);
+    let (energy_header, energy) = common::read_csv(&with_energy.join("energy.csv"));
+    let column = |name: &str| energy_header.iter().position(|h| h == name).unwrap();
+    assert_eq!(work.len(), energy.len());
+    assert!(work.last().unwrap()[3] > 0.0, "the actuators did work");
+    for (w, e) in work.iter().zip(&energy) {
+        assert_eq!(w[0].to_bits(), e[0].to_bits());
+        assert_eq!(w[3].to_bits(), e[column("actuation")].to_bits());
+    }
+    // And the run no longer warns that it cannot be resumed.
+    assert!(!String::from_utf8_lossy(&run.stderr).contains("resume"));
+}
+
+#[test]
+fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_first_order() {
+    // examples/walker, 2 s: three actuated legs on a floor with friction, no fixed node
+    // (so no reference equilibrium). The actuators put in far more than the network ever
+    // holds (8.7 J vs 0.19 J), so `energy_drift` is measured against their largest work:
+    // then it is the share of that work the method lost, not 1e4 times it. Implicit Euler
+    // loses it by its numerical damping, which is first order in Δt (Hairer & Wanner,
+    // Solving ODEs II, §IV.3: implicit Euler is order 1): the loss halves as Δt halves.
+    let scenario = common::example("walker").join("scenario.toml");
+    let mut losses = Vec::new();
+    for dt in ["0.002", "0.001"] {
+        let (out, _) = common::run_ok(
+            &format!("act-walker-{dt}"),
+            &[
+                common::s(&scenario),
+                "--no-plots",
+                "--quiet",
+                "--t-end",
+                "2",
+                "--dt",
+                dt,
+            ],
+        );
+        let (header, rows) = common::read_csv(&out.join("energy.csv"));
+        let at = |row: &[f64], name: &str| row[header.iter().position(|h| h == name).unwrap()];
+        let balance =
+            |r: &[f64]| at(r, "total") + at(r, "contact") + at(r, "friction") - at(r, "actuation");
+        let loss = balance(&rows[0]) - balance(rows.last().unwrap());
+        let work = rows
+            .iter()
+            .map(|r| at(r, "actuation").abs())
+            .fold(0.0, f64::max);
+        let summary = common::summary(&out);
+        assert!(summary["energy"]["available"].is_null(), "no equilibrium");
+        let drift = summary["energy_drift"].as_f64().unwrap();
+        assert!(
+            (drift + loss / work).abs() <= 1e-12 * drift.abs(),
+            "dt = {dt}: drift {drift} vs loss {loss} J / work {work} J"
+        );
+        assert!(drift < 0.0 && drift > -1.0, "dt = {dt}: drift {drift}");
+        losses.push(loss);
+    }
+    let ratio = losses[0] / losses[1];
+    assert!((1.8..2.2).contains(&ratio), "losses {losses:?}");
 }
