@@ -451,3 +451,57 @@ fn the_drop_examples_ground_line_is_drawn_at_y_0_with_hatching_below() {
     }
     assert!(picture.has_text("ground, μ 0.3"), "{:?}", picture.texts);
 }
+
+/// The range band of `y_free_nodes` (many free nodes): opaque, in a quarter of the mean
+/// line's colour over white (`(31, 119, 180)` → `(199, 221, 236)`), over the grid and under
+/// the mean line. In the PNG it covers the pixels of its polygon in the SVG: no grid line
+/// shows through it, and the mean line over it (2 px) takes only a few per cent.
+#[test]
+fn the_range_band_is_opaque_over_the_grid_where_its_polygon_is() {
+    let net = common::fresh_dir("pictures-band");
+    ok(springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "6",
+        "--ny",
+        "6",
+        "--fix",
+        "top",
+        "--dt",
+        "0.01",
+        "--t-end",
+        "0.5",
+        "--out",
+        s(&net),
+    ]));
+    let out = common::fresh_dir("pictures-band-out");
+    ok(springnet(&[
+        "run",
+        s(&net.join("scenario.toml")),
+        "--out",
+        s(&out),
+        "--svg",
+    ]));
+    let picture = svg(&out.join("plots/y_free_nodes.svg"));
+    let bands = picture.with("polygon", "fill", "#C7DDEC");
+    assert_eq!(bands.len(), 1, "one band polygon");
+    let corners = points(&bands[0]["points"]);
+    let twice_area: f64 = (0..corners.len())
+        .map(|k| {
+            let ((x0, y0), (x1, y1)) = (corners[k], corners[(k + 1) % corners.len()]);
+            x0 * y1 - x1 * y0
+        })
+        .sum();
+    let area = twice_area.abs() / 2.0;
+    assert!(area > 10_000.0, "a band of {area} px²");
+    let png = image::open(out.join("plots/y_free_nodes.png"))
+        .unwrap()
+        .to_rgb8();
+    let band_pixels = png.pixels().filter(|p| p.0 == [199, 221, 236]).count() as f64;
+    let ratio = band_pixels / area;
+    assert!(
+        (0.9..1.02).contains(&ratio),
+        "{band_pixels} band pixels, polygon {area} px²"
+    );
+}
