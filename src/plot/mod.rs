@@ -402,9 +402,9 @@ pub(crate) fn save(
 }
 
 /// The RGB pixels of one picture, white to start with, in a buffer kept for the next
-/// picture: a fresh 2 MB buffer costs about 500 page faults, which took as much system time
-/// as the drawing of the 40 × 40 sheet's six pictures took of user time. At most
-/// [`Pixels::KEPT`] buffers are kept, while a drawing is under way ([`Pixels::release`]).
+/// picture: a fresh 2 MB buffer costs about 500 page faults (the 40 × 40 sheet's run had
+/// 4,380 page faults, 3,400 with the buffers kept). At most [`Pixels::KEPT`] buffers are
+/// kept, while a drawing is under way ([`Pixels::release`]).
 pub(crate) struct Pixels(Vec<u8>);
 
 static KEPT_PIXELS: std::sync::Mutex<Vec<Vec<u8>>> = std::sync::Mutex::new(Vec::new());
