@@ -326,8 +326,8 @@ fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigin
 #[test]
 fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_first_order() {
     // examples/walker, 2 s: three actuated legs on a floor with friction, no fixed node
-    // (so no reference equilibrium). The actuators put in far more than the network ever
-    // holds (8.7 J vs 0.19 J), so `energy_drift` is measured against their largest work:
+    // (its reference rests on the floor). The actuators put in far more than the network
+    // ever holds (8.7 J vs 0.19 J), so `energy_drift` is measured against their largest work:
     // then it is the share of that work the method lost, not 1e4 times it. Implicit Euler
     // loses it by its numerical damping, which is first order in Δt (Hairer & Wanner,
     // Solving ODEs II, §IV.3: implicit Euler is order 1): the loss halves as Δt halves.
@@ -356,11 +356,14 @@ fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_firs
             .map(|r| at(r, "actuation").abs())
             .fold(0.0, f64::max);
         let summary = common::summary(&out);
-        assert!(summary["energy"]["available"].is_null(), "no equilibrium");
+        // The end's reference rests on the floor (contactfix, hostile §8), so there is an
+        // energy available above it; the drift's scale is the larger of it and the work.
+        let available = summary["energy"]["available"].as_f64().unwrap();
+        let scale = available.max(work);
         let drift = summary["energy_drift"].as_f64().unwrap();
         assert!(
-            (drift + loss / work).abs() <= 1e-12 * drift.abs(),
-            "dt = {dt}: drift {drift} vs loss {loss} J / work {work} J"
+            (drift + loss / scale).abs() <= 1e-12 * drift.abs(),
+            "dt = {dt}: drift {drift} vs loss {loss} J / max(work {work} J, available {available} J)"
         );
         assert!(drift < 0.0 && drift > -1.0, "dt = {dt}: drift {drift}");
         losses.push(loss);
