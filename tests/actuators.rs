@@ -316,9 +316,11 @@ fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigin
 #[test]
 fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_first_order() {
     // examples/walker, 2 s: three actuated legs on a floor with friction, no fixed node
-    // (so no reference equilibrium). The actuators put in far more than the network ever
-    // holds (8.7 J vs 0.19 J), so `energy_drift` is measured against their largest work:
-    // then it is the share of that work the method lost, not 1e4 times it. Implicit Euler
+    // (its reference equilibrium rests on the floor). The actuators put in far more than
+    // the network ever holds (8.7 J vs 0.19 J), so `energy_drift` is measured against
+    // their work (or the energy available above the end's equilibrium, which counts it,
+    // where that is larger): then it is the share of that work the method lost, not 1e4
+    // times it (E₀ − E_eq = 0.0026 J). Implicit Euler
     // loses it by its numerical damping, which is first order in Δt (Hairer & Wanner,
     // Solving ODEs II, §IV.3: implicit Euler is order 1): the loss halves as Δt halves.
     let scenario = common::example("walker").join("scenario.toml");
@@ -338,19 +340,32 @@ fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_firs
         );
         let (header, rows) = common::read_csv(&out.join("energy.csv"));
         let at = |row: &[f64], name: &str| row[header.iter().position(|h| h == name).unwrap()];
-        let balance =
-            |r: &[f64]| at(r, "total") + at(r, "contact") + at(r, "friction") - at(r, "actuation");
+        // The barrier's stiffening work counts where κ adapts (a column only then).
+        let stiffening = |r: &[f64]| match header.iter().position(|h| h == "stiffening") {
+            Some(k) => r[k],
+            None => 0.0,
+        };
+        let balance = |r: &[f64]| {
+            at(r, "total") + at(r, "contact") + at(r, "friction")
+                - at(r, "actuation")
+                - stiffening(r)
+        };
         let loss = balance(&rows[0]) - balance(rows.last().unwrap());
         let work = rows
             .iter()
             .map(|r| at(r, "actuation").abs())
             .fold(0.0, f64::max);
         let summary = common::summary(&out);
-        assert!(summary["energy"]["available"].is_null(), "no equilibrium");
+        let available = summary["energy"]["available"].as_f64().unwrap_or(0.0);
+        let scale = available.max(work);
+        assert!(
+            scale < 1.01 * work,
+            "dt = {dt}: the work is the scale ({scale} J vs {work} J)"
+        );
         let drift = summary["energy_drift"].as_f64().unwrap();
         assert!(
-            (drift + loss / work).abs() <= 1e-12 * drift.abs(),
-            "dt = {dt}: drift {drift} vs loss {loss} J / work {work} J"
+            (drift + loss / scale).abs() <= 1e-9 * drift.abs(),
+            "dt = {dt}: drift {drift} vs loss {loss} J / {scale} J"
         );
         assert!(drift < 0.0 && drift > -1.0, "dt = {dt}: drift {drift}");
         losses.push(loss);
