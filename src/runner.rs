@@ -311,15 +311,9 @@ impl<'a> RunSetup<'a> {
             contact,
         } = self;
         let grid = scenario.time_grid()?;
-        let mut integrator = integrator_with_contact(
-            scenario.method(),
-            &network,
-            &scenario.integrator_settings(),
-            contact.clone(),
-        )?;
         // Each phase's last resort is set before the one before it goes: at no moment
         // can the watchdog end the run without its summary.
-        let (reference, _before_steps) = {
+        let (integrator, reference, _before_steps) = {
             let mut stopped = summary.clone();
             stopped.status = RunStatus::Interrupted;
             stopped.error = Some(format!(
@@ -330,10 +324,28 @@ impl<'a> RunSetup<'a> {
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
             let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
-            let reference =
-                EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
-            (reference, stuck)
+            // The reference equilibrium and the integrator's set-up (its Hessian pattern
+            // and symbolic factorisation) need nothing of each other: side by side, on two
+            // cores the run starts stepping sooner (a 40 × 40 sheet: 44 M and 27 M
+            // instructions). Each computes what it did alone, so the results are the same.
+            let (integrator, reference) = std::thread::scope(|side| {
+                let reference = side.spawn(|| {
+                    EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
+                });
+                let integrator = integrator_with_contact(
+                    scenario.method(),
+                    &network,
+                    &scenario.integrator_settings(),
+                    contact.clone(),
+                );
+                let reference = reference
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                (integrator, reference)
+            });
+            (integrator, reference, stuck)
         };
+        let mut integrator = integrator?;
         let writers = Writers::open(
             scenario,
             &mut network,
