@@ -244,8 +244,10 @@ fn newmark_with_reuse_always_resumes_byte_identically_after_kill_9() {
             "--every",
             "3",
         ],
+        // Killed after step 12's frame (header, steps 0, 3, …, 15): past the first
+        // checkpoint, so the resume has a `resumed_from` (before it, it starts afresh).
         "KILL",
-        5,
+        7,
     );
 }
 

@@ -702,14 +702,15 @@ fn remove_recorded(
     if total == 0 {
         return Ok(());
     }
-    let _phase = crate::interrupt::enter_for_now(crate::interrupt::Phase::Clearing);
     let removed = std::sync::Arc::new(AtomicUsize::new(0));
+    // The last resort first: the phase's line may bring a signal at once.
     let _stuck = {
         let (removed, out_dir) = (removed.clone(), out_dir.to_path_buf());
         crate::interrupt::on_stuck(move || {
             clearing_stopped(&out_dir, removed.load(Ordering::Relaxed), total, again)
         })
     };
+    let _phase = crate::interrupt::enter_for_now(crate::interrupt::Phase::Clearing);
     folder::remove_recorded(out_dir, remove, rank, &removed).map_err(|source| {
         match source.kind() == std::io::ErrorKind::Interrupted && crate::interrupt::requested() {
             true => RunDirError::Refused {
