@@ -366,29 +366,45 @@ fn duplicate_springs(
     spring_lines: &[usize],
 ) -> Result<Vec<Warning>, InputError> {
     let mut warnings = Vec::new();
-    // Springs joining the same pair of nodes, in either order: sort the pairs (with
-    // their spring index) and compare neighbours. Cheaper than hashing at 10⁷ springs.
-    let mut pairs: Vec<(u64, u32)> = network
-        .springs()
-        .iter()
-        .enumerate()
-        .map(|(index, s)| {
-            let key = ((s.i.min(s.j) as u64) << 32) | s.i.max(s.j) as u64;
-            (key, index as u32)
-        })
-        .collect();
-    pairs.sort_unstable();
+    // Springs joining the same pair of nodes, in either order: bucket the springs by
+    // their smaller node (a counting sort: O(springs), file order within a bucket), sort
+    // each small bucket by the larger node and compare neighbours. Cheaper than hashing,
+    // or sorting all pairs, at 10⁷ springs.
+    let springs = network.springs();
+    let ends = |index: u32| {
+        let s = &springs[index as usize];
+        (s.i.min(s.j), s.i.max(s.j))
+    };
+    let mut bucket_start = vec![0_u32; network.node_count() + 1];
+    for s in springs {
+        bucket_start[s.i.min(s.j) + 1] += 1;
+    }
+    for node in 0..network.node_count() {
+        bucket_start[node + 1] += bucket_start[node];
+    }
+    let mut by_node = vec![0_u32; springs.len()];
+    let mut next = bucket_start.clone();
+    for index in 0..springs.len() as u32 {
+        let slot = &mut next[ends(index).0];
+        by_node[*slot as usize] = index;
+        *slot += 1;
+    }
+    drop(next);
     // (later spring, first spring of its pair), in file order.
     let mut duplicates: Vec<(usize, usize)> = Vec::new();
-    let mut group_start = 0;
-    for k in 1..pairs.len() {
-        if pairs[k].0 == pairs[group_start].0 {
-            duplicates.push((pairs[k].1 as usize, pairs[group_start].1 as usize));
-        } else {
-            group_start = k;
+    for bucket in bucket_start.windows(2) {
+        let bucket = &mut by_node[bucket[0] as usize..bucket[1] as usize];
+        bucket.sort_unstable_by_key(|&index| (ends(index).1, index));
+        let mut group_start = 0;
+        for k in 1..bucket.len() {
+            if ends(bucket[k]).1 == ends(bucket[group_start]).1 {
+                duplicates.push((bucket[k] as usize, bucket[group_start] as usize));
+            } else {
+                group_start = k;
+            }
         }
     }
-    drop(pairs);
+    drop((bucket_start, by_node));
     duplicates.sort_unstable();
     // The first few one by one, then one warning for the rest: 10⁷ duplicates must not
     // make 10⁷ lines on the console and in summary.json.

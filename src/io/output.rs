@@ -254,10 +254,26 @@ pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
 }
 
 fn header_for(dim: usize, nodes: &[usize], prefix: &str) -> String {
-    let mut h = String::from("t");
-    for n in nodes {
+    let mut h = String::with_capacity(1 + nodes.len() * dim * (prefix.len() + 9));
+    h.push('t');
+    let mut digits = [0; 20];
+    for &n in nodes {
+        // `n` in decimal, without the formatting machinery (10⁵ nodes: 10⁵ names).
+        let (mut rest, mut start) = (n, digits.len());
+        loop {
+            start -= 1;
+            digits[start] = b'0' + (rest % 10) as u8;
+            rest /= 10;
+            if rest == 0 {
+                break;
+            }
+        }
+        let number = std::str::from_utf8(&digits[start..]).unwrap_or_default();
         for axis in &["x", "y", "z"][..dim] {
-            let _ = write!(h, ",{prefix}{axis}{n}");
+            h.push(',');
+            h.push_str(prefix);
+            h.push_str(axis);
+            h.push_str(number);
         }
     }
     h
@@ -879,20 +895,160 @@ pub struct FinalState {
     /// Time (s).
     pub t: f64,
     /// `[[x, y], …]` (m).
-    pub positions: Vec<Vec<f64>>,
+    pub positions: NodeRows,
     /// `[[vx, vy], …]` (m/s).
-    pub velocities: Vec<Vec<f64>>,
+    pub velocities: NodeRows,
 }
 
 impl FinalState {
     /// Splits a flat state into per-node rows.
     pub fn from_state(state: &State, dim: usize) -> Self {
-        let rows = |v: &[f64]| v.chunks_exact(dim).map(<[f64]>::to_vec).collect();
         Self {
             t: state.time,
-            positions: rows(&state.positions),
-            velocities: rows(&state.velocities),
+            positions: NodeRows::from_flat(&state.positions, dim),
+            velocities: NodeRows::from_flat(&state.velocities, dim),
         }
+    }
+}
+
+/// One row of `dim` numbers per node, `[[x, y], …]` in JSON, kept flat: one allocation
+/// for the whole network instead of one per node (a summary of 10⁵ nodes is cloned,
+/// written and dropped several times a run). Written exactly as a `Vec<Vec<f64>>`;
+/// reading needs every row to be as long as the first.
+#[derive(Clone, Debug, Default)]
+pub struct NodeRows {
+    /// Numbers per row (0 when there are none).
+    dim: usize,
+    /// The rows, one after the other.
+    values: Vec<f64>,
+}
+
+impl NodeRows {
+    /// The rows of `values`, `dim` numbers each (a last, shorter row is left out).
+    pub fn from_flat(values: &[f64], dim: usize) -> Self {
+        let rows = values.len().checked_div(dim).unwrap_or(0);
+        Self {
+            dim: if rows == 0 { 0 } else { dim },
+            values: values[..rows * dim].to_vec(),
+        }
+    }
+
+    /// The number of rows (nodes).
+    pub fn len(&self) -> usize {
+        self.values.len().checked_div(self.dim).unwrap_or(0)
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// The rows in order.
+    pub fn iter(&self) -> std::slice::ChunksExact<'_, f64> {
+        // `max(1)`: no rows at all when `dim` is 0 (then `values` is empty).
+        self.values.chunks_exact(self.dim.max(1))
+    }
+
+    /// All numbers, row after row: `[x0, y0, x1, y1, …]`.
+    pub fn flat(&self) -> &[f64] {
+        &self.values
+    }
+}
+
+impl PartialEq for NodeRows {
+    fn eq(&self, other: &Self) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter())
+    }
+}
+
+impl std::ops::Index<usize> for NodeRows {
+    type Output = [f64];
+    fn index(&self, row: usize) -> &[f64] {
+        &self.values[row * self.dim..(row + 1) * self.dim]
+    }
+}
+
+impl<'a> IntoIterator for &'a NodeRows {
+    type Item = &'a [f64];
+    type IntoIter = std::slice::ChunksExact<'a, f64>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+/// Row by row, as owned rows (for callers that took the rows apart as a `Vec<Vec<f64>>`).
+impl IntoIterator for NodeRows {
+    type Item = Vec<f64>;
+    type IntoIter = std::vec::IntoIter<Vec<f64>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+            .map(<[f64]>::to_vec)
+            .collect::<Vec<_>>()
+            .into_iter()
+    }
+}
+
+impl Serialize for NodeRows {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        // The calls a `Vec<Vec<f64>>` makes, so the same text.
+        serializer.collect_seq(self.iter())
+    }
+}
+
+impl<'de> Deserialize<'de> for NodeRows {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::{DeserializeSeed, Error, SeqAccess, Visitor};
+        struct Rows;
+        /// Appends one row's numbers to the flat values.
+        struct Row<'v>(&'v mut Vec<f64>);
+        impl<'de> DeserializeSeed<'de> for Row<'_> {
+            type Value = ();
+            fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+                d.deserialize_seq(self)
+            }
+        }
+        impl<'de> Visitor<'de> for Row<'_> {
+            type Value = ();
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a list of numbers")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+                while let Some(v) = seq.next_element::<f64>()? {
+                    self.0.push(v);
+                }
+                Ok(())
+            }
+        }
+        impl<'de> Visitor<'de> for Rows {
+            type Value = NodeRows;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a list of rows of numbers, one row per node")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<NodeRows, A::Error> {
+                let mut values = Vec::with_capacity(seq.size_hint().unwrap_or(0) * 2);
+                let (mut dim, mut rows) = (0, 0);
+                loop {
+                    let before = values.len();
+                    if seq.next_element_seed(Row(&mut values))?.is_none() {
+                        break;
+                    }
+                    let length = values.len() - before;
+                    if rows == 0 {
+                        dim = length;
+                    }
+                    if length != dim || length == 0 {
+                        return Err(A::Error::custom(format!(
+                            "node {rows} has {length} numbers, node 0 has {dim}: every node \
+                             needs one per axis"
+                        )));
+                    }
+                    rows += 1;
+                }
+                let rows = NodeRows { dim, values };
+                Ok(rows)
+            }
+        }
+        deserializer.deserialize_seq(Rows)
     }
 }
 
@@ -1143,7 +1299,7 @@ pub struct EquilibriumSummary {
     /// Potential energy `E + gravity` (J).
     pub potential_energy: f64,
     /// `[[x, y], …]` (m).
-    pub positions: Vec<Vec<f64>>,
+    pub positions: NodeRows,
 }
 
 impl Summary {
@@ -1308,11 +1464,167 @@ fn write_summary_now(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {
-        let mut w = BufWriter::new(super::folder::create(&temporary)?);
-        serde_json::to_writer_pretty(&mut w, summary)?;
-        w.write_all(b"\n")?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        let mut text = pretty_json(summary)?;
+        text.push(b'\n');
+        let mut file = super::folder::create(&temporary)?;
+        file.write_all(&text)?;
+        file.sync_all()?;
     }
     super::folder::rename(&temporary, &path)?;
     Ok(path)
+}
+
+/// `value` as [`serde_json::to_vec_pretty`] writes it, byte for byte, but formatted in
+/// memory with each line break and its indentation written at once: the summary of 10⁵
+/// nodes has 10⁶ lines, and serde_json's formatter writes an indentation step at a time.
+pub fn pretty_json<T: Serialize + ?Sized>(value: &T) -> serde_json::Result<Vec<u8>> {
+    let mut text = Vec::with_capacity(1 << 12);
+    value.serialize(&mut serde_json::Serializer::with_formatter(
+        &mut text,
+        Pretty::default(),
+    ))?;
+    Ok(text)
+}
+
+/// serde_json's `PrettyFormatter` with its default two-space indentation: the same
+/// calls write the same bytes.
+#[derive(Default)]
+struct Pretty {
+    depth: usize,
+    has_value: bool,
+    /// `",\n"` and then at least `2 · depth` spaces.
+    breaks: Vec<u8>,
+}
+
+impl Pretty {
+    /// A line break (after a comma, with `comma`) and the indentation of `depth`.
+    fn new_line<W: ?Sized + Write>(&mut self, writer: &mut W, comma: bool) -> io::Result<()> {
+        let end = 2 + 2 * self.depth;
+        if self.breaks.len() < end {
+            self.breaks.clear();
+            self.breaks.extend_from_slice(b",\n");
+            self.breaks.resize(end + 16, b' ');
+        }
+        writer.write_all(&self.breaks[usize::from(!comma)..end])
+    }
+}
+
+impl serde_json::ser::Formatter for Pretty {
+    fn begin_array<W: ?Sized + Write>(&mut self, writer: &mut W) -> io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        writer.write_all(b"[")
+    }
+    fn end_array<W: ?Sized + Write>(&mut self, writer: &mut W) -> io::Result<()> {
+        self.depth -= 1;
+        if self.has_value {
+            self.new_line(writer, false)?;
+        }
+        writer.write_all(b"]")
+    }
+    fn begin_array_value<W: ?Sized + Write>(
+        &mut self,
+        writer: &mut W,
+        first: bool,
+    ) -> io::Result<()> {
+        self.new_line(writer, !first)
+    }
+    fn end_array_value<W: ?Sized + Write>(&mut self, _writer: &mut W) -> io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+    fn begin_object<W: ?Sized + Write>(&mut self, writer: &mut W) -> io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        writer.write_all(b"{")
+    }
+    fn end_object<W: ?Sized + Write>(&mut self, writer: &mut W) -> io::Result<()> {
+        self.depth -= 1;
+        if self.has_value {
+            self.new_line(writer, false)?;
+        }
+        writer.write_all(b"}")
+    }
+    fn begin_object_key<W: ?Sized + Write>(
+        &mut self,
+        writer: &mut W,
+        first: bool,
+    ) -> io::Result<()> {
+        self.new_line(writer, !first)
+    }
+    fn begin_object_value<W: ?Sized + Write>(&mut self, writer: &mut W) -> io::Result<()> {
+        writer.write_all(b": ")
+    }
+    fn end_object_value<W: ?Sized + Write>(&mut self, _writer: &mut W) -> io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{pretty_json, NodeRows};
+
+    /// The fast formatter writes serde_json's pretty text byte for byte: nested and
+    /// empty arrays and objects, deep nesting, strings, numbers, null.
+    #[test]
+    fn pretty_json_is_serde_jsons_pretty_text() {
+        let mut deep = serde_json::json!([1.5]);
+        for depth in 0..40 {
+            deep = serde_json::json!({ "level": depth, "inner": [deep, [], {}], "e": {} });
+        }
+        let values = [
+            serde_json::json!({
+                "status": "completed", "error": null, "dt": 0.001, "n": 3,
+                "final": { "t": 1.0, "positions": [[0.0, -0.0], [1e-7, 2.5e300]] },
+                "empty": [], "none": {}, "warnings": ["a \"quoted\" one", "two"],
+                "nested": [[[]], [{}], [[1, [2, [3]]]]],
+            }),
+            serde_json::json!([]),
+            serde_json::json!({}),
+            serde_json::json!(12.5),
+            deep,
+        ];
+        for value in &values {
+            assert_eq!(
+                String::from_utf8(pretty_json(value).unwrap()).unwrap(),
+                serde_json::to_string_pretty(value).unwrap()
+            );
+        }
+    }
+
+    /// Per-node rows write as a `Vec<Vec<f64>>` does, read back to the same rows, and
+    /// refuse rows of different lengths.
+    #[test]
+    fn node_rows_are_written_and_read_as_nested_lists() {
+        let flat = [0.0, -0.0, 0.1, 1e300, -2.5, 7.0];
+        for dim in [1, 2, 3] {
+            let rows = NodeRows::from_flat(&flat, dim);
+            let nested: Vec<Vec<f64>> = flat.chunks(dim).map(<[f64]>::to_vec).collect();
+            assert_eq!(rows.len(), nested.len());
+            assert_eq!(&rows[1], &nested[1][..]);
+            let text = serde_json::to_string_pretty(&rows).unwrap();
+            assert_eq!(text, serde_json::to_string_pretty(&nested).unwrap());
+            let back: NodeRows = serde_json::from_str(&text).unwrap();
+            assert_eq!(back, rows);
+            assert_eq!(back.flat(), &flat[..]);
+            assert!(back
+                .flat()
+                .iter()
+                .zip(flat)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        let empty: NodeRows = serde_json::from_str("[]").unwrap();
+        assert!(empty.is_empty() && empty == NodeRows::from_flat(&[], 2));
+        assert_eq!(serde_json::to_string(&empty).unwrap(), "[]");
+        let ragged = serde_json::from_str::<NodeRows>("[[1, 2], [3]]").unwrap_err();
+        assert!(
+            ragged
+                .to_string()
+                .contains("node 1 has 1 numbers, node 0 has 2"),
+            "{ragged}"
+        );
+        assert!(serde_json::from_str::<NodeRows>("[[], []]").is_err());
+        assert!(serde_json::from_str::<NodeRows>("[1, 2]").is_err());
+    }
 }

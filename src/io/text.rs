@@ -14,7 +14,7 @@ use super::InputError;
 use crate::limits::{
     human_bytes, quote, RecordBudget, MAX_FIELD_BYTES, MAX_LINE_BYTES, QUOTE_CHARS,
 };
-use std::io::{BufRead, Read};
+use std::io::BufRead;
 use std::path::Path;
 
 /// A field-level problem in one line, before the file and line are attached.
@@ -57,6 +57,9 @@ impl Record<'_> {
     /// Field `k` as a finite number; `what` names it in the error.
     fn number(&self, k: usize, what: &str) -> Result<f64, FieldError> {
         let field = self.field(k);
+        if let Some(value) = short_decimal(field.as_bytes()) {
+            return Ok(value);
+        }
         let parsed = field.parse::<f64>();
         if let Ok(v) = parsed.as_ref().copied() {
             if v.is_finite() {
@@ -83,6 +86,12 @@ impl Record<'_> {
     }
     /// Field `k` as a node index: a whole, non-negative number (`3` or `3.0`).
     fn index(&self, k: usize, what: &str) -> Result<usize, FieldError> {
+        let digits = self.field(k).as_bytes();
+        if (1..=9).contains(&digits.len()) && digits.iter().all(u8::is_ascii_digit) {
+            return Ok(digits
+                .iter()
+                .fold(0, |i, &d| 10 * i + usize::from(d - b'0')));
+        }
         if let Ok(i) = self.field(k).parse::<usize>() {
             return Ok(i);
         }
@@ -107,6 +116,43 @@ impl Record<'_> {
             Ok(value as usize)
         }
     }
+}
+
+/// The value of a short plain decimal (`-12.375`, `100`, `0.5`: an optional `-`, at most
+/// 19 digits with at most one `.`) whose digits make an integer `w ≤ 2⁵³` with at most
+/// 22 of them after the point: `w` and `10^e` are then exact doubles, so one division
+/// gives the correctly rounded value, the same bits as `str::parse::<f64>` (Clinger's
+/// fast path). `None` for anything else, which `parse` then reads.
+fn short_decimal(field: &[u8]) -> Option<f64> {
+    const POWERS_OF_TEN: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let (negative, text) = match field.split_first()? {
+        (b'-', rest) => (true, rest),
+        _ => (false, field),
+    };
+    if text.is_empty() || text.len() > 20 {
+        return None;
+    }
+    let (mut whole, mut digits, mut after_point) = (0_u64, 0, None);
+    for &c in text {
+        match c {
+            b'0'..=b'9' => {
+                whole = 10 * whole + u64::from(c - b'0');
+                digits += 1;
+                after_point = after_point.map(|n: usize| n + 1);
+            }
+            b'.' if after_point.is_none() => after_point = Some(0),
+            _ => return None,
+        }
+    }
+    let scale = after_point.unwrap_or(0);
+    if digits == 0 || digits > 19 || whole > 1 << 53 || scale >= POWERS_OF_TEN.len() {
+        return None;
+    }
+    let magnitude = whole as f64 / POWERS_OF_TEN[scale];
+    Some(if negative { -magnitude } else { magnitude })
 }
 
 /// Splits `text` into field spans. Separators are commas and whitespace; an empty field
@@ -156,56 +202,31 @@ const BUDGET_INTERVAL: usize = 1 << 12;
 /// Reads every data line of `reader` and hands it to `record` with its 1-based line
 /// number. `path` names the file in errors; `what` the records ("nodes", "springs",
 /// "masses") in the memory budget's.
+///
+/// Lines are taken from the reader's buffer where they lie whole in it, and copied only
+/// where one straddles two fills (or is the last, unended one).
 pub(crate) fn read_records<R: BufRead>(
     mut reader: R,
     path: &Path,
     what: &'static str,
     mut record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
 ) -> Result<usize, InputError> {
-    let mut bytes = Vec::new();
+    // The start of a line that the buffer cut off, waiting for its end.
+    let mut carried: Vec<u8> = Vec::new();
     let mut spans = Vec::new();
     let mut line = 0;
     let mut records = 0;
     let budget = RecordBudget::new(what);
-    loop {
-        crate::interrupt::check().map_err(|stop| {
-            InputError::io(
-                path,
-                std::io::Error::new(std::io::ErrorKind::Interrupted, stop),
-            )
-        })?;
-        bytes.clear();
-        // One byte more than a line may hold, so that a longer one is seen.
-        let read = reader
-            .by_ref()
-            .take(MAX_LINE_BYTES as u64 + 2)
-            .read_until(b'\n', &mut bytes)
-            .map_err(|source| InputError::io(path, source))?;
-        if read == 0 {
-            return Ok(records);
-        }
-        line += 1;
-        let content = bytes.strip_suffix(b"\n").unwrap_or(&bytes);
-        let content = content.strip_suffix(b"\r").unwrap_or(content);
+    // One line without its `\n`: whether it held a record.
+    let mut data_line = |line: usize, bytes: &[u8]| -> Result<bool, InputError> {
+        let content = bytes.strip_suffix(b"\r").unwrap_or(bytes);
         if content.len() > MAX_LINE_BYTES {
-            return Err(InputError::at(
-                path,
-                line,
-                None,
-                format!(
-                    "the line is longer than {} (`{}…`): a record is one short line; is \
-                     this the right file?",
-                    human_bytes(MAX_LINE_BYTES as u64),
-                    String::from_utf8_lossy(&content[..QUOTE_CHARS])
-                        .trim_end_matches('\u{fffd}')
-                        .escape_debug()
-                ),
-            ));
+            return Err(too_long(path, line, content));
         }
         let located = |field: Option<usize>, column: Option<usize>, message: String| {
             InputError::at(path, line, column.or(field), message)
         };
-        let mut text = std::str::from_utf8(&bytes).map_err(|e| {
+        let mut text = std::str::from_utf8(bytes).map_err(|e| {
             located(
                 None,
                 Some(e.valid_up_to() + 1),
@@ -219,7 +240,7 @@ pub(crate) fn read_records<R: BufRead>(
         let data = text.split('#').next().unwrap_or("");
         split_fields(data, &mut spans).map_err(|e| located(None, None, e.message))?;
         if spans.is_empty() {
-            continue;
+            return Ok(false);
         }
         let fields = Record {
             text: data,
@@ -236,13 +257,80 @@ pub(crate) fn read_records<R: BufRead>(
             }
             located(None, column, message)
         })?;
-        records += 1;
-        if records % BUDGET_INTERVAL == 0 {
+        Ok(true)
+    };
+    // Counts a record, and checks the memory budget (and for a stop) every so often.
+    let counted = |line: usize, records: &mut usize| -> Result<(), InputError> {
+        *records += 1;
+        if *records % BUDGET_INTERVAL == 0 {
+            crate::interrupt::check().map_err(|stop| interrupted(path, stop))?;
             budget
-                .check(records)
+                .check(*records)
                 .map_err(|message| InputError::at(path, line, None, message))?;
         }
+        Ok(())
+    };
+    loop {
+        crate::interrupt::check().map_err(|stop| interrupted(path, stop))?;
+        let buffer = reader
+            .fill_buf()
+            .map_err(|source| InputError::io(path, source))?;
+        if buffer.is_empty() {
+            if !carried.is_empty() && data_line(line + 1, &carried)? {
+                counted(line + 1, &mut records)?;
+            }
+            return Ok(records);
+        }
+        let mut used = 0;
+        while let Some(end) = buffer[used..].iter().position(|&b| b == b'\n') {
+            let piece = &buffer[used..used + end];
+            used += end + 1;
+            line += 1;
+            let held = if carried.is_empty() {
+                data_line(line, piece)?
+            } else {
+                carried.extend_from_slice(piece);
+                let held = data_line(line, &carried)?;
+                carried.clear();
+                held
+            };
+            if held {
+                counted(line, &mut records)?;
+            }
+        }
+        carried.extend_from_slice(&buffer[used..]);
+        let filled = buffer.len();
+        reader.consume(filled);
+        // Longer than a line may be even if a `\r\n` comes next: no need to read on.
+        if carried.len() > MAX_LINE_BYTES + 1 {
+            return Err(too_long(path, line + 1, &carried));
+        }
     }
+}
+
+/// The error of a line longer than [`MAX_LINE_BYTES`] (`content`: at least its start).
+fn too_long(path: &Path, line: usize, content: &[u8]) -> InputError {
+    InputError::at(
+        path,
+        line,
+        None,
+        format!(
+            "the line is longer than {} (`{}…`): a record is one short line; is this the \
+             right file?",
+            human_bytes(MAX_LINE_BYTES as u64),
+            String::from_utf8_lossy(&content[..QUOTE_CHARS])
+                .trim_end_matches('\u{fffd}')
+                .escape_debug()
+        ),
+    )
+}
+
+/// A read stopped by SIGINT or SIGTERM, as an error of `path`.
+fn interrupted(path: &Path, stop: crate::interrupt::Interrupted) -> InputError {
+    InputError::io(
+        path,
+        std::io::Error::new(std::io::ErrorKind::Interrupted, stop),
+    )
 }
 
 /// `"1 field"`, `"3 fields"`.
@@ -532,4 +620,99 @@ pub fn read_table<R: BufRead>(
         ));
     }
     Ok(table)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_decimal;
+
+    /// The fast path gives `str::parse`'s bits wherever it answers, and answers for the
+    /// plain decimals that networks are written in.
+    #[test]
+    fn short_decimals_read_to_the_same_bits_as_parse() {
+        let mut texts: Vec<String> = [
+            "0",
+            "-0",
+            "0.",
+            ".5",
+            "-.5",
+            "100",
+            "1.5",
+            "-2.25",
+            "0.1",
+            "0.3",
+            "2.675",
+            "9007199254740992",
+            "9007199254740993",
+            "0.0000000000000000000001",
+            "0.00000000000000000000001",
+            "1234567890123456789",
+            "12345678901234567890",
+            "1e5",
+            "+1",
+            "",
+            "-",
+            ".",
+            "1.2.3",
+            "1,5",
+            "nan",
+            "inf",
+            "0x10",
+            "1_0",
+        ]
+        .map(String::from)
+        .to_vec();
+        // Random decimals of every length and scale (a fixed linear congruential sequence).
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..200_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let digits = 1 + (state >> 59) as usize % 19;
+            let mantissa = (state >> 3) % 10_u64.pow(digits as u32);
+            let mut text = format!("{mantissa:0digits$}");
+            let point = (state >> 40) as usize % (digits + 2);
+            if point <= digits {
+                text.insert(point, '.');
+            }
+            if state & 1 == 1 {
+                text.insert(0, '-');
+            }
+            texts.push(text);
+        }
+        let mut answered = 0;
+        for text in &texts {
+            if let Some(fast) = short_decimal(text.as_bytes()) {
+                let parsed: f64 = text.parse().expect("a decimal the fast path read");
+                assert_eq!(fast.to_bits(), parsed.to_bits(), "`{text}`");
+                answered += 1;
+            }
+        }
+        for plain in [
+            "0",
+            "-0",
+            "100",
+            "1.5",
+            "-2.25",
+            "0.1",
+            "9007199254740992",
+            ".5",
+        ] {
+            assert!(short_decimal(plain.as_bytes()).is_some(), "`{plain}`");
+        }
+        for other in [
+            "9007199254740993",
+            "1e5",
+            "+1",
+            "",
+            "-",
+            ".",
+            "1.2.3",
+            "nan",
+            "1_0",
+        ] {
+            assert!(short_decimal(other.as_bytes()).is_none(), "`{other}`");
+        }
+        assert!(answered > 100_000, "{answered}");
+    }
 }
