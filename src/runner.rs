@@ -7,7 +7,8 @@ use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
     self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
     NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
-    ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY,
+    WorkWriter, ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
+    VELOCITY_NPY, WORK_FILE,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -322,7 +323,9 @@ impl<'a> RunSetup<'a> {
             &scenario.integrator_settings(),
             contact.clone(),
         )?;
-        let reference = {
+        // Each phase's last resort is set before the one before it goes: at no moment
+        // can the watchdog end the run without its summary.
+        let (reference, _before_steps) = {
             let mut stopped = summary.clone();
             stopped.status = RunStatus::Interrupted;
             stopped.error = Some(format!(
@@ -332,8 +335,10 @@ impl<'a> RunSetup<'a> {
             stopped.dt = grid.dt();
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
-            let _stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
-            EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
+            let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
+            let reference =
+                EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
+            (reference, stuck)
         };
         let writers = Writers::open(
             scenario,
@@ -380,17 +385,33 @@ impl<'a> RunSetup<'a> {
             &mut shared.clone(),
         );
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
-        let (files, energies) = crate::interrupt::critical(|| {
-            drop(stepping);
-            let sinks = shared.take().map_err(output_error(out_dir))?;
-            Writers::close(sinks, scenario, out_dir)
-        })?;
         summary.record(
             &outcome,
             frames_before,
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        let (files, energies, _closed) = crate::interrupt::critical(|| {
+            let sinks = shared.take().map_err(output_error(out_dir))?;
+            let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
+            // The files are closed: a stop from here writes the summary as it stands.
+            let mut so_far = summary.clone();
+            if let Some(history) = &energies {
+                so_far.record_energy(
+                    history,
+                    reference.start_energy,
+                    reference.equilibrium.clone(),
+                    reference.at_end,
+                );
+            }
+            let advice = match so_far.status {
+                RunStatus::Interrupted => continue_with(out_dir),
+                _ => String::new(),
+            };
+            let closed = last_resort_summary(out_dir, so_far, &advice);
+            drop(stepping);
+            Ok::<_, RunnerError>((files, energies, closed))
+        })?;
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }
@@ -773,6 +794,7 @@ struct Writers {
     start_step: usize,
     frames: FrameWriter,
     energies: Option<EnergyWriter>,
+    work: Option<WorkWriter>,
     vtk: Option<VtkWriter>,
     broken: Option<BrokenWriter>,
     reactions: Option<ReactionWriter>,
@@ -783,7 +805,7 @@ struct Writers {
 
 /// What [`simulate::run`] writes into.
 type Sinks = (
-    (FrameWriter, Option<EnergyWriter>),
+    (FrameWriter, (Option<EnergyWriter>, Option<WorkWriter>)),
     (
         (
             (Option<VtkWriter>, Option<BrokenWriter>),
@@ -812,7 +834,7 @@ impl Writers {
         };
         let mut writers = match resumed {
             Some(writers) => writers,
-            None => Self::create(scenario, network, out_dir)?,
+            None => Self::create(scenario, network, schedule, out_dir)?,
         };
         let out_error = output_error(out_dir);
         if scenario.output.vtk {
@@ -840,7 +862,12 @@ impl Writers {
         Ok(writers)
     }
 
-    fn create(scenario: &Scenario, network: &Network, out_dir: &Path) -> Result<Self, RunnerError> {
+    fn create(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+        out_dir: &Path,
+    ) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
         let frames = FrameWriter::create(
             out_dir,
@@ -856,6 +883,10 @@ impl Writers {
             ),
             false => None,
         };
+        let work = match keeps_work(scenario, network, schedule) {
+            true => Some(WorkWriter::create(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let broken = match scenario.break_strain {
             Some(_) => Some(BrokenWriter::create(out_dir).map_err(&out_error)?),
             None => None,
@@ -869,6 +900,7 @@ impl Writers {
             start_step: 0,
             frames,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -904,13 +936,6 @@ impl Writers {
                     .into(),
             ));
         }
-        if schedule.is_actuated() && !scenario.output.energy {
-            return Err(refuse(
-                "--resume of a run with actuators needs energy.csv, which holds the \
-                 actuators' work so far: [output] energy = true"
-                    .into(),
-            ));
-        }
         if std::fs::symlink_metadata(out_dir.join(TRAJECTORY_FILE)).is_err() {
             // Stopped before its first frame was written (in the reference solve): it
             // starts from the beginning.
@@ -919,7 +944,9 @@ impl Writers {
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
         let obstacles = scenario.obstacle.len();
-        let Some(mut point) = resume::prepare_with_contacts(out_dir, network, energy, obstacles)?
+        let work = keeps_work(scenario, network, schedule);
+        let Some(mut point) =
+            resume::prepare_at_most(out_dir, network, energy, obstacles, work, usize::MAX)?
         else {
             return Ok(None);
         };
@@ -929,7 +956,8 @@ impl Writers {
             let checkpoint = simulate::last_checkpoint(last as usize, every);
             let rows = checkpoint / every + 1;
             if rows < point.frames {
-                let earlier = resume::prepare_at_most(out_dir, network, energy, obstacles, rows)?;
+                let earlier =
+                    resume::prepare_at_most(out_dir, network, energy, obstacles, work, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())
@@ -979,6 +1007,10 @@ impl Writers {
             }
             None => None,
         };
+        let work = match work {
+            true => Some(WorkWriter::append(out_dir).map_err(&out_error)?),
+            false => None,
+        };
         let reactions = match network.loading().is_empty() {
             true => None,
             false => Some(ReactionWriter::append(out_dir, network).map_err(&out_error)?),
@@ -988,6 +1020,7 @@ impl Writers {
             start_step: step as usize,
             frames: FrameWriter::append(out_dir).map_err(&out_error)?,
             energies,
+            work,
             vtk: None,
             broken,
             reactions,
@@ -1006,7 +1039,7 @@ impl Writers {
         (
             self.start,
             (
-                (self.frames, self.energies),
+                (self.frames, (self.energies, self.work)),
                 (((self.vtk, self.broken), self.reactions), self.contacts),
             ),
         )
@@ -1021,7 +1054,7 @@ impl Writers {
     ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
         let mut sinks = sinks;
         Self::flush(&mut sinks).map_err(output_error(out_dir))?;
-        let ((_, energies), (((vtk, broken), reactions), contacts)) = sinks;
+        let ((_, (energies, work)), (((vtk, broken), reactions), contacts)) = sinks;
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
@@ -1036,6 +1069,9 @@ impl Writers {
             files.push(out_dir.join(ENERGY_FILE));
             writer.history()
         });
+        if work.is_some() {
+            files.push(out_dir.join(WORK_FILE));
+        }
         if broken.is_some() {
             files.push(out_dir.join(BROKEN_FILE));
         }
@@ -1048,13 +1084,16 @@ impl Writers {
     /// Puts every frame handed to the writers into their files (and the VTK frames into
     /// `run.pvd`): the files on disk then end at the last kept frame.
     fn flush(sinks: &mut Sinks) -> std::io::Result<()> {
-        let ((frames, energies), (((vtk, _broken), reactions), contacts)) = sinks;
+        let ((frames, (energies, work)), (((vtk, _broken), reactions), contacts)) = sinks;
         if let Some(vtk) = vtk {
             vtk.write_collection()?;
         }
         frames.flush()?;
         if let Some(e) = energies.as_mut() {
             e.flush()?;
+        }
+        if let Some(w) = work.as_mut() {
+            w.flush()?;
         }
         if let Some(c) = contacts.as_mut() {
             c.flush()?;
@@ -1064,6 +1103,15 @@ impl Writers {
         }
         Ok(())
     }
+}
+
+/// Whether a run keeps `work.csv`: it does work (loads, moving supports, actuators) and
+/// keeps no `energy.csv`, which would hold that work. The work so far is part of the
+/// state a resumed run needs (the divergence check counts it).
+fn keeps_work(scenario: &Scenario, network: &Network, schedule: &SpringSchedule) -> bool {
+    let loading = network.loading();
+    !scenario.output.energy
+        && (loading.has_loads() || loading.has_moving() || schedule.is_actuated())
 }
 
 /// "continue with: springnet run --resume OUT".
@@ -1099,9 +1147,10 @@ struct SharedSinks(std::sync::Arc<std::sync::Mutex<Kept>>);
 
 struct Kept {
     sinks: Option<Sinks>,
-    /// The last kept frame's step and state.
+    /// The last kept frame's step, state and the loop's counts up to it.
     step: usize,
     state: State,
+    counts: simulate::Counts,
     /// Frames kept by this process.
     frames: usize,
 }
@@ -1112,6 +1161,7 @@ impl SharedSinks {
             sinks: Some(sinks),
             step: start_step,
             state: start.clone(),
+            counts: simulate::Counts::default(),
             frames: 0,
         })))
     }
@@ -1152,6 +1202,7 @@ impl SharedSinks {
                 sinks,
                 step,
                 state,
+                counts,
                 frames,
             } = &mut *kept;
             let Some(sinks) = sinks.as_mut() else {
@@ -1162,11 +1213,11 @@ impl SharedSinks {
             }
             let outcome = RunOutcome {
                 steps_completed: *step,
-                steps_halved: 0,
-                smallest_dt: None,
+                steps_halved: counts.steps_halved,
+                smallest_dt: counts.smallest_dt,
                 frames_written: *frames,
-                newton_iterations_total: 0,
-                newton_iterations_max: 0,
+                newton_iterations_total: counts.newton_iterations_total,
+                newton_iterations_max: counts.newton_iterations_max,
                 wall_seconds: started.elapsed().as_secs_f64(),
                 final_state: state.clone(),
                 error: Some(RunError::Interrupted {
@@ -1177,12 +1228,11 @@ impl SharedSinks {
             summary.record(&outcome, frames_before, dim, max_halvings);
             summary.error = Some(format!(
                 "interrupted inside step {} (the watchdog ended the process): the frames up \
-                 to step {step} (t = {} s) are on disk; the Newton and halving counts of \
-                 this process were not recorded",
+                 to step {step} (t = {} s) are on disk, and the counts are those up to it",
                 *step + 1,
                 outcome.final_state.time
             ));
-            let (_, energies) = &sinks.0;
+            let (_, (energies, _)) = &sinks.0;
             if let Some(energies) = energies {
                 summary.record_energy(
                     &energies.history(),
@@ -1212,6 +1262,7 @@ impl simulate::FrameSink for SharedSinks {
             sinks,
             step,
             state,
+            counts,
             frames,
         } = &mut *kept;
         match sinks.as_mut() {
@@ -1219,6 +1270,7 @@ impl simulate::FrameSink for SharedSinks {
             None => return Err(std::io::Error::other("the results are closed")),
         }
         *step = frame.step;
+        *counts = frame.counts;
         *frames += 1;
         // Into the buffers kept (no allocation per frame).
         state.time = frame.state.time;
