@@ -1512,7 +1512,9 @@ fn write_summary_now(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {
-        let mut text = pretty_json(summary)?;
+        // About 30 bytes a number (positions and velocities) beside a few kB of fields.
+        let capacity = (1 << 13) + 64 * summary.nodes * summary.dim;
+        let mut text = pretty_json(summary, capacity)?;
         text.push(b'\n');
         let mut file = super::folder::create(&temporary)?;
         file.write_all(&text)?;
@@ -1525,8 +1527,12 @@ fn write_summary_now(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
 /// `value` as [`serde_json::to_vec_pretty`] writes it, byte for byte, but formatted in
 /// memory with each line break and its indentation written at once: the summary of 10⁵
 /// nodes has 10⁶ lines, and serde_json's formatter writes an indentation step at a time.
-pub fn pretty_json<T: Serialize + ?Sized>(value: &T) -> serde_json::Result<Vec<u8>> {
-    let mut text = Vec::with_capacity(1 << 12);
+/// `capacity` is the expected length (a guess: the buffer grows as needed).
+pub fn pretty_json<T: Serialize + ?Sized>(
+    value: &T,
+    capacity: usize,
+) -> serde_json::Result<Vec<u8>> {
+    let mut text = Vec::with_capacity(capacity);
     value.serialize(&mut serde_json::Serializer::with_formatter(
         &mut text,
         Pretty::default(),
@@ -1635,7 +1641,7 @@ mod tests {
         ];
         for value in &values {
             assert_eq!(
-                String::from_utf8(pretty_json(value).unwrap()).unwrap(),
+                String::from_utf8(pretty_json(value, 16).unwrap()).unwrap(),
                 serde_json::to_string_pretty(value).unwrap()
             );
         }

@@ -50,11 +50,13 @@ impl Record<'_> {
     fn len(&self) -> usize {
         self.spans.len()
     }
+    #[inline]
     fn field(&self, k: usize) -> &str {
         let (start, end) = self.spans[k];
         &self.text[start..end]
     }
     /// Field `k` as a finite number; `what` names it in the error.
+    #[inline]
     fn number(&self, k: usize, what: &str) -> Result<f64, FieldError> {
         let field = self.field(k);
         if let Some(value) = short_decimal(field.as_bytes()) {
@@ -85,12 +87,21 @@ impl Record<'_> {
         }
     }
     /// Field `k` as a node index: a whole, non-negative number (`3` or `3.0`).
+    #[inline]
     fn index(&self, k: usize, what: &str) -> Result<usize, FieldError> {
         let digits = self.field(k).as_bytes();
-        if (1..=9).contains(&digits.len()) && digits.iter().all(u8::is_ascii_digit) {
-            return Ok(digits
-                .iter()
-                .fold(0, |i, &d| 10 * i + usize::from(d - b'0')));
+        if (1..=9).contains(&digits.len()) {
+            let mut index = 0;
+            for &d in digits {
+                if !d.is_ascii_digit() {
+                    index = usize::MAX;
+                    break;
+                }
+                index = 10 * index + usize::from(d - b'0');
+            }
+            if index != usize::MAX {
+                return Ok(index);
+            }
         }
         if let Ok(i) = self.field(k).parse::<usize>() {
             return Ok(i);
@@ -123,6 +134,7 @@ impl Record<'_> {
 /// 22 of them after the point: `w` and `10^e` are then exact doubles, so one division
 /// gives the correctly rounded value, the same bits as `str::parse::<f64>` (Clinger's
 /// fast path). `None` for anything else, which `parse` then reads.
+#[inline]
 fn short_decimal(field: &[u8]) -> Option<f64> {
     const POWERS_OF_TEN: [f64; 23] = [
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
@@ -217,48 +229,54 @@ pub(crate) fn read_records<R: BufRead>(
     let mut line = 0;
     let mut records = 0;
     let budget = RecordBudget::new(what);
-    // One line without its `\n`: whether it held a record.
-    let mut data_line = |line: usize, bytes: &[u8]| -> Result<bool, InputError> {
-        let content = bytes.strip_suffix(b"\r").unwrap_or(bytes);
-        if content.len() > MAX_LINE_BYTES {
-            return Err(too_long(path, line, content));
-        }
-        let located = |field: Option<usize>, column: Option<usize>, message: String| {
-            InputError::at(path, line, column.or(field), message)
-        };
-        let mut text = std::str::from_utf8(bytes).map_err(|e| {
-            located(
-                None,
-                Some(e.valid_up_to() + 1),
-                "the line is not valid UTF-8 text; save the file as plain text (UTF-8)".into(),
-            )
-        })?;
-        if line == 1 {
-            text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        }
-        let text = text.trim_end_matches(['\n', '\r']);
-        let data = text.split('#').next().unwrap_or("");
-        split_fields(data, &mut spans).map_err(|e| located(None, None, e.message))?;
-        if spans.is_empty() {
-            return Ok(false);
-        }
-        let fields = Record {
-            text: data,
-            spans: &spans,
-        };
-        record(line, &fields).map_err(|e| {
-            let column = e.field.map(|k| data[..spans[k].0].chars().count() + 1);
-            let mut message = e.message;
-            if looks_like_stray_text(data) {
-                message.push_str(
+    // One line without its `\n` (and, where known valid, as text): whether it held a
+    // record.
+    let mut data_line =
+        |line: usize, bytes: &[u8], checked: Option<&str>| -> Result<bool, InputError> {
+            let content = bytes.strip_suffix(b"\r").unwrap_or(bytes);
+            if content.len() > MAX_LINE_BYTES {
+                return Err(too_long(path, line, content));
+            }
+            let located = |field: Option<usize>, column: Option<usize>, message: String| {
+                InputError::at(path, line, column.or(field), message)
+            };
+            let mut text = match checked {
+                Some(text) => text,
+                None => std::str::from_utf8(bytes).map_err(|e| {
+                    located(
+                        None,
+                        Some(e.valid_up_to() + 1),
+                        "the line is not valid UTF-8 text; save the file as plain text (UTF-8)"
+                            .into(),
+                    )
+                })?,
+            };
+            if line == 1 {
+                text = text.strip_prefix('\u{feff}').unwrap_or(text);
+            }
+            let text = text.trim_end_matches(['\n', '\r']);
+            let data = text.split('#').next().unwrap_or("");
+            split_fields(data, &mut spans).map_err(|e| located(None, None, e.message))?;
+            if spans.is_empty() {
+                return Ok(false);
+            }
+            let fields = Record {
+                text: data,
+                spans: &spans,
+            };
+            record(line, &fields).map_err(|e| {
+                let column = e.field.map(|k| data[..spans[k].0].chars().count() + 1);
+                let mut message = e.message;
+                if looks_like_stray_text(data) {
+                    message.push_str(
                     "; this line looks like text, not data (a notebook `%%writefile` line or a \
                      header?): delete it or comment it out with `#`",
                 );
-            }
-            located(None, column, message)
-        })?;
-        Ok(true)
-    };
+                }
+                located(None, column, message)
+            })?;
+            Ok(true)
+        };
     // Counts a record, and checks the memory budget (and for a stop) every so often.
     let counted = |line: usize, records: &mut usize| -> Result<(), InputError> {
         *records += 1;
@@ -276,21 +294,25 @@ pub(crate) fn read_records<R: BufRead>(
             .fill_buf()
             .map_err(|source| InputError::io(path, source))?;
         if buffer.is_empty() {
-            if !carried.is_empty() && data_line(line + 1, &carried)? {
+            if !carried.is_empty() && data_line(line + 1, &carried, None)? {
                 counted(line + 1, &mut records)?;
             }
             return Ok(records);
         }
+        // The whole fill checked as UTF-8 at once (a character cut at its end: line by
+        // line instead), far cheaper than a check per short line.
+        let checked = std::str::from_utf8(buffer).ok();
         let mut used = 0;
         while let Some(end) = buffer[used..].iter().position(|&b| b == b'\n') {
             let piece = &buffer[used..used + end];
+            let text = checked.map(|text| &text[used..used + end]);
             used += end + 1;
             line += 1;
             let held = if carried.is_empty() {
-                data_line(line, piece)?
+                data_line(line, piece, text)?
             } else {
                 carried.extend_from_slice(piece);
-                let held = data_line(line, &carried)?;
+                let held = data_line(line, &carried, None)?;
                 carried.clear();
                 held
             };
@@ -624,7 +646,44 @@ pub fn read_table<R: BufRead>(
 
 #[cfg(test)]
 mod tests {
-    use super::short_decimal;
+    use super::{read_nodes, read_springs, short_decimal};
+    use std::io::BufReader;
+    use std::path::Path;
+
+    /// Lines cut anywhere by the reader's buffer (a character, a `\r\n`, a field, a
+    /// comment cut in two) read exactly as from one whole buffer: the same records, lines
+    /// and error messages.
+    #[test]
+    fn lines_cut_by_the_buffer_read_as_whole_ones() {
+        let path = Path::new("cut.txt");
+        let springs: [&[u8]; 6] = [
+            "\u{feff}0 1 100.0\r\n# comment with ünïcödé\n1,2, 2.5e3 ,\n\n  2\t3 7 # tail ü\n3 4 1.25"
+                .as_bytes(),
+            b"0 1 100\n1 2 x\n",
+            b"0 1 100\n1 2 1 0.5\n",
+            b"0 1 100\n1 -2 1\n",
+            "0 1 100\n1 2 1\n2 3 \u{e9}t\u{e9}\n".as_bytes(),
+            b"0 1 100\n\xff\xfe 2 1\n",
+        ];
+        for bytes in springs {
+            let whole = format!("{:?}", read_springs(bytes, path));
+            for capacity in 1..=24 {
+                let cut = format!(
+                    "{:?}",
+                    read_springs(BufReader::with_capacity(capacity, bytes), path)
+                );
+                assert_eq!(cut, whole, "capacity {capacity}: {bytes:?}");
+            }
+        }
+        let nodes = "0.0 -0.0\r\n0.1, 2\n# é\n3 4";
+        let whole = read_nodes(nodes.as_bytes(), path).unwrap();
+        assert_eq!(whole.positions, [0.0, -0.0, 0.1, 2.0, 3.0, 4.0]);
+        assert_eq!(whole.lines, [1, 2, 4]);
+        for capacity in 1..=12 {
+            let cut = read_nodes(BufReader::with_capacity(capacity, nodes.as_bytes()), path);
+            assert_eq!(cut.unwrap(), whole, "capacity {capacity}");
+        }
+    }
 
     /// The fast path gives `str::parse`'s bits wherever it answers, and answers for the
     /// plain decimals that networks are written in.
