@@ -5,10 +5,10 @@ use crate::analysis::{self, Energies, Equilibrium, EquilibriumError};
 use crate::integrate::{integrator_with_contact, Method, SetupError, State};
 use crate::io::broken::{read_broken, BrokenWriter, BROKEN_FILE};
 use crate::io::output::{
-    self, ContactWriter, EnergyColumns, EnergyWriter, EquilibriumSummary, FinalState, FrameWriter,
-    NewtonCounts, OutputFormat, ReactionWriter, ReactionsSummary, ResumedFrom, RunStatus, Summary,
-    WorkWriter, ENERGY_FILE, REACTIONS_FILE, TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE,
-    VELOCITY_NPY, WORK_FILE,
+    self, ContactColumns, ContactSummary, ContactWriter, EnergyColumns, EnergyWriter,
+    EquilibriumSummary, FinalState, FrameWriter, NewtonCounts, OutputFormat, ReactionWriter,
+    ReactionsSummary, ResumedFrom, RunStatus, Summary, WorkWriter, ENERGY_FILE, REACTIONS_FILE,
+    TRAJECTORY_FILE, TRAJECTORY_NPY, VELOCITY_FILE, VELOCITY_NPY, WORK_FILE,
 };
 use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
@@ -212,6 +212,9 @@ impl<'a> RunSetup<'a> {
         summary.scenario_hash = hash;
         summary.network_hash = run_dir::network_fingerprint(scenario)?;
         summary.warnings = loaded.warnings.iter().map(ToString::to_string).collect();
+        summary.contact = contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &State::at_rest(&loaded.network)));
         Ok(Self {
             scenario,
             out_dir,
@@ -278,17 +281,8 @@ impl<'a> RunSetup<'a> {
                 None
             }
             Err(error) => {
-                use crate::solve::NewtonError;
-                let likely_cause = match &error {
-                    EquilibriumError::Newton(NewtonError::Interrupted) => None,
-                    EquilibriumError::Newton(newton) => Some(static_cause(
-                        newton,
-                        &network,
-                        schedule.broken().len(),
-                        scenario.break_strain,
-                    )),
-                    EquilibriumError::Setup(_) => None,
-                };
+                let likely_cause =
+                    static_failure_cause(&error, scenario, &network, &schedule, contact.as_ref());
                 summary.status = match likely_cause {
                     None if matches!(error, EquilibriumError::Newton(_)) => RunStatus::Interrupted,
                     _ => RunStatus::Failed,
@@ -391,6 +385,9 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        summary.contact = contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &outcome.final_state));
         let (files, energies, _closed) = crate::interrupt::critical(|| {
             let sinks = shared.take().map_err(output_error(out_dir))?;
             let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
@@ -471,17 +468,42 @@ impl<'a> RunSetup<'a> {
     }
 }
 
+/// The likely cause of `error`, a failure of [`static_equilibrium`] on `network` with
+/// the springs `schedule` broke, against the obstacles of `contact`: `None` where the
+/// solve was interrupted or never set up. The CLI's summary and the Python package's
+/// `equilibrium` both give this one.
+pub fn static_failure_cause(
+    error: &EquilibriumError,
+    scenario: &Scenario,
+    network: &Network,
+    schedule: &SpringSchedule,
+    contact: Option<&Contact>,
+) -> Option<String> {
+    match error {
+        EquilibriumError::Newton(crate::solve::NewtonError::Interrupted) => None,
+        EquilibriumError::Newton(newton) => Some(static_cause(
+            newton,
+            network,
+            contact.map_or(&[][..], |c| c.obstacles()),
+            schedule.broken().len(),
+            scenario.break_strain,
+        )),
+        EquilibriumError::Setup(_) => None,
+    }
+}
+
 /// Why a static solve failed: with springs broken at an equilibrium, the parts they tore
 /// off (held by nothing, so no equilibrium exists) or the network they left; else
 /// [`likely_static_cause`](crate::solve::newton::likely_static_cause).
 fn static_cause(
     error: &crate::solve::NewtonError,
     network: &Network,
+    obstacles: &[crate::physics::contact::Obstacle],
     broken: usize,
     break_strain: Option<f64>,
 ) -> String {
     let (Some(break_strain), true) = (break_strain, broken > 0) else {
-        return crate::solve::newton::likely_static_cause(error, network);
+        return crate::solve::newton::likely_static_cause(error, network, obstacles);
     };
     let springs = crate::plural::count(broken, "spring");
     let torn = crate::physics::fracture::torn_off_nodes(network);
@@ -490,7 +512,7 @@ fn static_cause(
             "{springs} broke past break_strain = {break_strain:?} at the equilibrium of the \
              springs before {}; in the network they left, {}",
             if broken == 1 { "it" } else { "them" },
-            crate::solve::newton::likely_static_cause(error, network)
+            crate::solve::newton::likely_static_cause(error, network, obstacles)
         ),
         n => {
             let shown: Vec<String> = torn.iter().take(8).map(ToString::to_string).collect();
@@ -682,6 +704,7 @@ impl EnergyReference {
                 network,
                 scenario.newton(),
                 start,
+                None,
                 reference::QUICK_ITERATIONS,
                 contact,
             )
@@ -733,16 +756,20 @@ impl EnergyReference {
             return self;
         }
         if driven && self.equilibrium.is_some() {
-            self.equilibrium = Some(end_equilibrium(network, scenario, &outcome.final_state));
+            self.equilibrium = Some(end_equilibrium(
+                network,
+                scenario,
+                &outcome.final_state,
+                self.contact.as_ref(),
+            ));
             self.at_end = true;
-            return self;
-        }
-        if let Some(Err(first_try)) = &self.equilibrium {
+        } else if let Some(Err(first_try)) = &self.equilibrium {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium_against(
                 network,
                 scenario.newton(),
                 last,
+                None,
                 reference::RETRY_ITERATIONS,
                 self.contact.as_ref(),
             );
@@ -750,18 +777,27 @@ impl EnergyReference {
                 format!("from the initial positions: {first_try}; from the last state: {e}")
             }));
         }
+        let rough = self
+            .contact
+            .as_ref()
+            .is_some_and(|c| c.obstacles().iter().any(|o| o.friction > 0.0));
+        if let (Some(Err(why)), true) = (&mut self.equilibrium, rough) {
+            why.push_str(&format!("; {}", reference::WITHOUT_FRICTION));
+        }
         self
     }
 }
 
 /// The reference of a driven run: the equilibrium of `network` as it is at the end of
 /// the run, under the loads of the last time, reached from the last state `last` (whose
-/// prescribed DOFs are at their last place), its potential energy credited with the
-/// loads' work from `last` to it (see [`EnergyReference`]).
+/// prescribed DOFs are at their last place), against the obstacles of `contact` (no
+/// friction), its potential energy credited with the loads' work from `last` to it (see
+/// [`EnergyReference`]).
 fn end_equilibrium(
     network: &Network,
     scenario: &Scenario,
     last: &State,
+    contact: Option<&Contact>,
 ) -> Result<Equilibrium, String> {
     let loading = network.loading();
     let load = loading.has_loads().then(|| {
@@ -769,12 +805,13 @@ fn end_equilibrium(
         loading.load_into(network.dim(), When::At(last.time), &mut load);
         load
     });
-    let mut equilibrium = reference::equilibrium_under(
+    let mut equilibrium = reference::equilibrium_against(
         network,
         scenario.newton(),
         &last.positions,
         load.as_deref(),
         reference::QUICK_ITERATIONS,
+        contact,
     )?;
     // Π(x_eq) = E(x_eq) − f·x_eq; the credited energy is E(x_eq) − f·(x_eq − x_end).
     if let Some(load) = &load {
@@ -829,7 +866,9 @@ impl Writers {
         contact: Option<&Contact>,
     ) -> Result<Self, RunnerError> {
         let resumed = match resume {
-            Some(history) => Self::resume(scenario, network, schedule, out_dir, grid, history)?,
+            Some(history) => {
+                Self::resume(scenario, network, schedule, out_dir, grid, history, contact)?
+            }
             None => None,
         };
         let mut writers = match resumed {
@@ -922,6 +961,7 @@ impl Writers {
         out_dir: &Path,
         grid: &TimeGrid,
         history: bool,
+        contact: Option<&Contact>,
     ) -> Result<Option<Self>, RunnerError> {
         let refuse = |message: String| {
             RunnerError::OutputFolder(RunDirError::Refused {
@@ -943,10 +983,10 @@ impl Writers {
         }
         let columns = EnergyColumns::of(scenario);
         let energy = scenario.output.energy.then_some(columns);
-        let obstacles = scenario.obstacle.len();
+        let contacts = contact.map(ContactColumns::of).unwrap_or_default();
         let work = keeps_work(scenario, network, schedule);
         let Some(mut point) =
-            resume::prepare_at_most(out_dir, network, energy, obstacles, work, usize::MAX)?
+            resume::prepare_at_most(out_dir, network, energy, contacts, work, usize::MAX)?
         else {
             return Ok(None);
         };
@@ -957,7 +997,7 @@ impl Writers {
             let rows = checkpoint / every + 1;
             if rows < point.frames {
                 let earlier =
-                    resume::prepare_at_most(out_dir, network, energy, obstacles, work, rows)?;
+                    resume::prepare_at_most(out_dir, network, energy, contacts, work, rows)?;
                 let cut = point.bytes_cut;
                 point = earlier.ok_or_else(|| {
                     refuse("the checkpoint to resume from could not be read".into())
@@ -1410,9 +1450,15 @@ impl std::fmt::Display for ScenarioRun {
             }
         }
         if let Some(reason) = s.energy.as_ref().and_then(|e| e.equilibrium_error.as_ref()) {
+            // A driven run's drift is measured against the work done (shown above).
+            let missing = match finite(s.energy_drift) {
+                Some(_) => "no lost fraction",
+                None => "no drift or lost fraction",
+            };
             writeln!(
                 f,
-                "  energy: no figures, no reference equilibrium: {reason}"
+                "  energy: {missing} (measured against a reference equilibrium; none was \
+                 found): {reason}"
             )?;
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();

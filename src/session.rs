@@ -16,7 +16,8 @@
 use crate::analysis::Energies;
 use crate::integrate::{integrator_with_contact, Integrator, Method, SetupError, State};
 use crate::io::output::{
-    contacts_header, reactions_header, EnergyColumns, EnergyHistory, ReactionsSummary, Summary,
+    contact_values, reactions_header, ContactColumns, ContactSummary, EnergyColumns, EnergyHistory,
+    ReactionsSummary, Summary,
 };
 use crate::io::scenario::{Scenario, TimeSettings};
 use crate::io::{load, Warning};
@@ -171,9 +172,29 @@ impl Session {
 
     /// Replaces the positions (all DOFs, m) between steps; a controller may. Fixed DOFs
     /// take the value given too. The integrator forgets what it derived from the old
-    /// state (Newmark's acceleration).
+    /// state (Newmark's acceleration). With obstacles, every node with a free DOF must be
+    /// outside each of them, as at the start of a run (the state is left as it was
+    /// otherwise): no step can start from inside.
     pub fn set_positions(&mut self, positions: &[f64]) -> Result<(), SessionError> {
         self.check_length(positions.len())?;
+        if let Some((node, obstacle, d)) = self
+            .contact
+            .as_ref()
+            .and_then(|c| c.nearest(positions))
+            .filter(|&(_, _, d)| d <= 0.0)
+        {
+            return Err(SessionError::Request(format!(
+                "node {node} would be {} obstacle {obstacle} ({}): every node with a free \
+                 DOF must stay outside the obstacles, as at the start of a run; the \
+                 positions are unchanged",
+                if d == 0.0 { "on" } else { "inside" },
+                if d == 0.0 {
+                    "distance 0 m".to_string()
+                } else {
+                    format!("depth {:.3e} m", -d)
+                }
+            )));
+        }
         self.state.positions.copy_from_slice(positions);
         self.integrator.reset();
         Ok(())
@@ -286,6 +307,10 @@ impl Session {
             self.network.dim(),
             self.scenario.integrator.max_halvings,
         );
+        summary.contact = self
+            .contact
+            .as_ref()
+            .map(|c| ContactSummary::of(c, &self.state));
         if self.schedule.breaks() {
             summary.broken = Some(self.schedule.broken().to_vec());
         }
@@ -400,6 +425,8 @@ fn placeholder() -> State {
         load_work: 0.0,
         support_work: 0.0,
         friction: 0.0,
+        barrier_stiffness: 0.0,
+        stiffening: 0.0,
     }
 }
 
@@ -447,7 +474,7 @@ impl Keeper {
             vec![0.0; loading.support_dofs().len()]
         });
         if let Some((contact, _)) = &contact {
-            frames.contacts = columns(&contacts_header(contact.obstacles().len()));
+            frames.contacts = columns(&ContactColumns::of(contact).header());
         }
         Self {
             energy,
@@ -478,10 +505,7 @@ impl Keeper {
         }
         if let Some((contact, dt)) = &self.contact {
             // As `ContactWriter` finds them.
-            let loads = contact.state_loads(&state.positions, &state.velocities, *dt);
-            let values = loads
-                .iter()
-                .flat_map(|l| [l.active as f64, l.normal_force, l.friction_force]);
+            let values = contact_values(contact, state, *dt);
             for ((_, column), value) in self.frames.contacts.iter_mut().zip(values) {
                 column.push(value);
             }
@@ -493,16 +517,8 @@ impl Keeper {
         for ((_, column), value) in self.frames.energies.iter_mut().zip(columns.values(&e)) {
             column.push(value);
         }
-        let history = self.history.get_or_insert(EnergyHistory {
-            columns,
-            first: e,
-            last: e,
-            max_drift: 0.0,
-        });
-        // As `EnergyWriter` measures it: the largest |balance − first balance|.
-        let drift = (e.balance() - history.first.balance()).abs();
-        history.max_drift = history.max_drift.max(drift);
-        history.last = e;
+        // As `EnergyWriter` keeps them.
+        EnergyHistory::push(&mut self.history, columns, e);
     }
 }
 
