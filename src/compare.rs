@@ -469,7 +469,11 @@ fn write_outputs(
         .zip(diverged)
         .map(|(e, diverged)| plot::OverlayRun {
             dir: out_dir.join(e.label()),
-            label: format!("{} Δt = {} s", e.method, e.dt),
+            label: if e.label() == reference {
+                format!("{} Δt = {} s (reference)", e.method, e.dt)
+            } else {
+                format!("{} Δt = {} s", e.method, e.dt)
+            },
             diverged: diverged.clone(),
         })
         .collect();

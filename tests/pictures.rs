@@ -343,7 +343,13 @@ fn compare_axes_come_from_the_runs_that_did_not_diverge() {
                 .any(|t| t.starts_with("diverged at t = 3.2 s") && t.contains("clipped")),
             "{stem}: {texts:?}"
         );
-        assert!(texts.iter().any(|t| t == "newmark Δt = 0.1 s"), "{texts:?}");
+        // The reference (smallest Δt, then highest order: newmark) says it is
+        // (newcomer3 item 9).
+        assert!(
+            texts.iter().any(|t| t == "newmark Δt = 0.1 s (reference)"),
+            "{texts:?}"
+        );
+        assert!(texts.iter().any(|t| t == "verlet Δt = 0.1 s"), "{texts:?}");
     }
 }
 
@@ -376,9 +382,11 @@ fn a_shape_svg_draws_every_spring_once_broken_ones_dashed_with_the_colour_bar_of
     assert_eq!(dashed.len(), 1);
     assert_eq!(dashed[0].1.len(), 1, "one broken spring");
     assert!(dashed[0].0.contains_key("stroke-dasharray"));
-    // Node 0 held; node 3, moved by a [[motion]], is drawn as a free node.
-    assert_eq!(picture.marks("free-nodes").len(), 3);
+    // Node 0 held; node 3, moved by a [[motion]], has its own marker (newcomer3 item 14).
+    assert_eq!(picture.marks("free-nodes").len(), 2);
     assert_eq!(picture.marks("fixed-nodes").len(), 1);
+    assert_eq!(picture.marks("moved-nodes").len(), 1);
+    assert!(picture.has_text("moved (motion[0])"));
     assert!(
         picture.has_text("broken (dashed): 1"),
         "{:?}",
@@ -504,4 +512,88 @@ fn the_range_band_is_opaque_over_the_grid_where_its_polygon_is() {
         (0.9..1.02).contains(&ratio),
         "{band_pixels} band pixels, polygon {area} px²"
     );
+}
+
+/// A chain of four springs, node 4 held, node 0 pulled along −x at 1 cm/s (its y held
+/// too, so the motion prescribes a component that never moves); tiny masses, no gravity.
+fn chain_pulled_left(name: &str) -> std::path::PathBuf {
+    let case = common::write_case(
+        name,
+        "0 0\n1 0\n2 0\n3 0\n4 0\n",
+        "0 1 10\n1 2 10\n2 3 10\n3 4 10\n",
+        "gravity = [0.0, 0.0]\nmass = 1e-6\n[[motion]]\nnodes = [4]\n\
+         [[motion]]\nnodes = [0]\nvelocity = [-0.01, 0.0]",
+        "dt = 0.01\nend = 1",
+    );
+    let out = common::fresh_dir(&format!("{name}-out"));
+    ok(springnet(&["run", s(&case), "--out", s(&out), "--svg"]));
+    out
+}
+
+/// Issue newcomer3 item 2: a grip pulled left reads as a pull, rising to the right along
+/// −x (so says the axis label), and the y it holds, which never moves, is not drawn.
+#[test]
+fn force_displacement_is_along_the_direction_of_travel_and_leaves_out_held_components() {
+    let out = chain_pulled_left("pictures-pull-left");
+    let picture = svg(&out.join("plots/force_displacement.svg"));
+    assert!(
+        picture.has_text("displacement of the moving support along −x (m)"),
+        "{:?}",
+        picture.texts
+    );
+    assert!(picture.has_text("total reaction along −x (N)"));
+    assert!(picture.has_text("node 0 (motion[1]), along −x"));
+    assert!(
+        !picture.texts.iter().any(|t| t.starts_with("y of")),
+        "the held y is drawn: {:?}",
+        picture.texts
+    );
+    // The curve, not the key's two-point sample of it.
+    let curves: Vec<_> = picture
+        .with("polyline", "stroke", FREE)
+        .into_iter()
+        .filter(|a| points(&a["points"]).len() > 10)
+        .collect();
+    assert_eq!(curves.len(), 1, "one curve");
+    let curve = points(&curves[0]["points"]);
+    let (first, last) = (curve[0], curve[curve.len() - 1]);
+    // Pixels: x to the right, y down. Rising to the right: up (smaller y) as x grows.
+    assert!(
+        last.0 > first.0 + 500.0 && last.1 < first.1 - 300.0,
+        "{first:?} → {last:?}"
+    );
+}
+
+/// Issue newcomer3 item 14: the pulled node has its own marker and key entry, not a free
+/// node's; no axis reads "-0.0".
+#[test]
+fn nodes_of_a_motion_have_their_own_marker_and_no_tick_reads_minus_zero() {
+    let out = chain_pulled_left("pictures-moved-marker");
+    let mut shapes = 0;
+    for entry in std::fs::read_dir(out.join("plots")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !name.ends_with(".svg") {
+            continue;
+        }
+        let picture = svg(&path);
+        for (_, label) in &picture.labels {
+            assert!(
+                !(label.starts_with('-') && label[1..].chars().all(|c| c == '0' || c == '.')),
+                "{name}: a tick reads {label}"
+            );
+        }
+        if name.starts_with("shape_t") {
+            shapes += 1;
+            assert_eq!(picture.marks("moved-nodes").len(), 1, "{name}: node 0");
+            assert_eq!(picture.marks("free-nodes").len(), 3, "{name}: nodes 1–3");
+            assert!(picture.has_text("moved (motion[1])"), "{name}");
+            assert_eq!(
+                picture.with("polygon", "fill", "#2CA02C").len(),
+                1,
+                "{name}: one key sample"
+            );
+        }
+    }
+    assert!(shapes >= 2, "{shapes} shape pictures");
 }

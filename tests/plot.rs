@@ -327,6 +327,15 @@ fn animate_writes_a_gif_of_the_asked_length_and_rate() {
         assert_eq!(frame.buffer().width(), 640);
         assert!(ink(frame) > 5_000);
     }
+    // Newcomer3 item 12: the colour bar keeps its colours (unstrained grey, the most
+    // compressed blue, the most stretched red): the palette holds them exactly rather
+    // than their nearest cube colours (which made a purple band).
+    for colour in [[110, 115, 125], [33, 102, 172], [202, 0, 32]] {
+        assert!(
+            frames[0].buffer().pixels().any(|p| p.0[..3] == colour),
+            "{colour:?} not in the first frame"
+        );
+    }
     // The network moves (and the time stamp changes) from frame to frame.
     assert_ne!(frames[0].buffer().as_raw(), frames[1].buffer().as_raw());
     assert_ne!(frames[5].buffer().as_raw(), frames[15].buffer().as_raw());
@@ -555,4 +564,17 @@ fn a_run_whose_plots_fail_keeps_its_results_and_exits_1() {
     );
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
     assert_eq!(rows.len(), 11);
+}
+
+/// Issue newcomer3 item 5: the help says SVG comes only with `--svg`.
+#[test]
+fn the_help_says_svg_comes_only_with_the_svg_flag() {
+    for args in [&["--help"][..], &["plot", "--help"]] {
+        let help = ok(springnet(args));
+        assert!(!help.contains("PNG and SVG"), "{args:?}: {help}");
+        assert!(
+            help.contains("PNG (and SVG with --svg)"),
+            "{args:?}: {help}"
+        );
+    }
 }

@@ -2,12 +2,12 @@
 //! chosen frame rate, the simulated time stamped on every frame.
 //!
 //! Frames are drawn in parallel (rayon), a batch at a time, and mapped to one fixed
-//! palette (a 6 × 6 × 6 colour cube and 39 greys), so no per-frame colour quantisation is
-//! needed. After the first, each frame stores only the rectangle that changed, with the
+//! palette (a 6 × 6 × 6 colour cube, 22 greys and the 17 strain colours the frames draw
+//! springs and colour bar in), so no per-frame colour quantisation is needed. After the first, each frame stores only the rectangle that changed, with the
 //! pixels that did not change there transparent (palette entry 255), so the axes and grid
 //! are encoded once.
 
-use super::shape::{ShapeView, StrainRange};
+use super::shape::{palette_strain_colors, ShapeView, StrainRange};
 use super::{drawing, ensure_font, AnimationSettings, Figure, PlotError, ANIMATION_FILE};
 use crate::io::output::Summary;
 use crate::io::results::{nearest_row, Trajectory};
@@ -64,7 +64,11 @@ impl std::fmt::Display for AnimationReport {
 /// The palette entry that marks a pixel unchanged from the previous frame.
 const TRANSPARENT: u8 = 255;
 
-/// The palette: 216 colours of a 6-level cube, then 39 greys, then the transparent entry.
+/// Greys in the palette (after the cube).
+const GREYS: u32 = 22;
+
+/// The palette: 216 colours of a 6-level cube, then [`GREYS`] greys, then the strain
+/// colours ([`palette_strain_colors`]), then the transparent entry.
 fn palette() -> Vec<u8> {
     let mut p = Vec::with_capacity(768);
     for r in 0..6u8 {
@@ -74,31 +78,71 @@ fn palette() -> Vec<u8> {
             }
         }
     }
-    for k in 0..39u32 {
-        let v = (k * 255 / 38) as u8;
+    for k in 0..GREYS {
+        let v = (k * 255 / (GREYS - 1)) as u8;
         p.extend_from_slice(&[v, v, v]);
     }
+    for c in palette_strain_colors() {
+        p.extend_from_slice(&[c.0, c.1, c.2]);
+    }
+    p.resize(765, 255);
     p.extend_from_slice(&[255, 255, 255]);
     p
 }
 
-/// Index of the palette colour nearest an RGB pixel.
-fn palette_index(r: u8, g: u8, b: u8) -> u8 {
+/// Maps RGB pixels to the nearest entry of [`palette`].
+struct Quantiser {
+    /// For each cube cell, the strain colours that fall in it: `(entry, colour)`.
+    strains_in_cell: Vec<Vec<(u8, [u8; 3])>>,
+}
+
+impl Quantiser {
+    fn new() -> Self {
+        let mut strains_in_cell = vec![Vec::new(); 216];
+        for (k, c) in palette_strain_colors().into_iter().enumerate() {
+            let entry = (216 + GREYS as usize + k) as u8;
+            strains_in_cell[usize::from(cube_cell(c.0, c.1, c.2).0)].push((entry, [c.0, c.1, c.2]));
+        }
+        Self { strains_in_cell }
+    }
+
+    /// Index of the palette colour nearest an RGB pixel: the cube's, a grey, or a strain
+    /// colour in the same cube cell (the only ones that can be nearer than the cube's).
+    fn index(&self, r: u8, g: u8, b: u8) -> u8 {
+        let error = |q: [i32; 3]| {
+            (i32::from(r) - q[0]).pow(2)
+                + (i32::from(g) - q[1]).pow(2)
+                + (i32::from(b) - q[2]).pow(2)
+        };
+        let (cube, cube_error) = cube_cell(r, g, b);
+        let mean = (u32::from(r) + u32::from(g) + u32::from(b)) / 3;
+        let grey = ((mean * (GREYS - 1) + 127) / 255) as u8;
+        let v = (u32::from(grey) * 255 / (GREYS - 1)) as i32;
+        let grey_error = error([v, v, v]);
+        let (mut best, mut best_error) = if grey_error < cube_error {
+            (216 + grey, grey_error)
+        } else {
+            (cube, cube_error)
+        };
+        for &(entry, c) in &self.strains_in_cell[usize::from(cube)] {
+            let e = error([i32::from(c[0]), i32::from(c[1]), i32::from(c[2])]);
+            if e < best_error {
+                (best, best_error) = (entry, e);
+            }
+        }
+        best
+    }
+}
+
+/// The cube cell nearest an RGB pixel and its squared error.
+fn cube_cell(r: u8, g: u8, b: u8) -> (u8, i32) {
     let level = |c: u8| (u16::from(c) + 25) / 51;
     let (lr, lg, lb) = (level(r), level(g), level(b));
-    let cube = (lr * 36 + lg * 6 + lb) as u8;
     let error = |a: u8, q: u16| (i32::from(a) - i32::from(q * 51)).pow(2);
-    let cube_error = error(r, lr) + error(g, lg) + error(b, lb);
-    let mean = (u32::from(r) + u32::from(g) + u32::from(b)) / 3;
-    let grey = ((mean * 38 + 127) / 255) as u8;
-    let v = i32::from(grey) * 255 / 38;
-    let grey_error =
-        (i32::from(r) - v).pow(2) + (i32::from(g) - v).pow(2) + (i32::from(b) - v).pow(2);
-    if grey_error < cube_error {
-        216 + grey
-    } else {
-        cube
-    }
+    (
+        (lr * 36 + lg * 6 + lb) as u8,
+        error(r, lr) + error(g, lg) + error(b, lb),
+    )
 }
 
 /// A frame of only the rectangle where `after` differs from `before` (both `width`
@@ -238,6 +282,7 @@ fn draw_animation(
         .set_repeat(gif::Repeat::Infinite)
         .map_err(|e| failed(e.to_string()))?;
     let title = format!("{}, {}", record.name, record.method);
+    let quantiser = Quantiser::new();
     let mut previous: Option<Vec<u8>> = None;
     for batch in plan.rows.chunks(BATCH) {
         crate::interrupt::check().map_err(|_| PlotError::Interrupted)?;
@@ -259,6 +304,7 @@ fn draw_animation(
                 let at = history.network_at(network, *time);
                 let mut figure = view.figure(&at, positions, title.clone());
                 figure.stamp = Some(format!("t = {time:.decimals$} s"));
+                figure.palette_strains = true;
                 let mut rgb = vec![0u8; (width * height * 3) as usize];
                 {
                     let root =
@@ -277,7 +323,7 @@ fn draw_animation(
                 }
                 Ok(rgb
                     .chunks_exact(3)
-                    .map(|p| palette_index(p[0], p[1], p[2]))
+                    .map(|p| quantiser.index(p[0], p[1], p[2]))
                     .collect())
             })
             .collect();
@@ -456,6 +502,8 @@ mod tests {
     #[test]
     fn palette_maps_pure_colours_to_themselves() {
         let p = palette();
+        let quantiser = super::Quantiser::new();
+        let palette_index = |r, g, b| quantiser.index(r, g, b);
         assert_eq!(p.len(), 768);
         // White is a cube colour, never the transparent entry.
         assert_ne!(palette_index(255, 255, 255), TRANSPARENT);
@@ -465,7 +513,18 @@ mod tests {
         }
         // A light grey of the plot's grid is nearer a grey than a cube colour.
         let i = palette_index(238, 238, 238) as usize;
-        assert!((216..255).contains(&i) && (i32::from(p[3 * i]) - 238).abs() <= 4);
+        assert!((216..238).contains(&i) && (i32::from(p[3 * i]) - 238).abs() <= 7);
+        // Newcomer3 item 12: each strain colour the frames draw (springs and colour bar)
+        // is a palette entry of its own, so the GIF's bar shows the springs' colours, not
+        // the cube's nearest (which made a purple band).
+        for c in super::palette_strain_colors() {
+            let i = palette_index(c.0, c.1, c.2) as usize;
+            assert_eq!(
+                (p[3 * i], p[3 * i + 1], p[3 * i + 2]),
+                (c.0, c.1, c.2),
+                "{c:?}"
+            );
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Line charts over time: y(t) of nodes, energies, and the overlays of `compare`.
 
 use super::{drawing, Figure};
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -59,6 +60,16 @@ fn band_fill(color: RGBColor) -> RGBColor {
         over_white(color.1),
         over_white(color.2),
     )
+}
+
+/// An axis tick's label as plotters writes it, but zero as `0`/`0.0`, never `-0.0` (a
+/// tick a rounding error below zero).
+pub(crate) fn tick_label(value: &f64) -> String {
+    let label = RangedCoordf64::format(value);
+    match label.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => label,
+    }
 }
 
 /// `[lo, hi]` widened by 5 % on each side (by 1 or 5 % of the magnitude when flat).
@@ -171,10 +182,13 @@ pub(crate) fn envelope(
     if turns <= columns / DENSE_PIXELS || x.1 <= x.0 {
         return None;
     }
-    // Both edges run to the end of the line.
+    // Both edges run to the end of the line, each level with its last extreme or the
+    // last point beyond it: closing them on the last point drew a vertical edge there,
+    // which read as the motion collapsing at the end.
     let &last = finite.last()?;
-    lower.push(last);
-    upper.push(last);
+    let (trough, peak) = (lower[lower.len() - 1].1, upper[upper.len() - 1].1);
+    lower.push((last.0, trough.min(last.1)));
+    upper.push((last.0, peak.max(last.1)));
     Some((lower, upper))
 }
 
@@ -450,6 +464,8 @@ impl Figure for LineChart {
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))
@@ -519,6 +535,16 @@ mod tests {
     use super::envelope;
 
     #[test]
+    fn a_tick_a_rounding_error_below_zero_reads_zero() {
+        use super::tick_label;
+        assert_eq!(tick_label(&-1e-17), "0.0");
+        assert_eq!(tick_label(&-0.0), "0.0");
+        assert_eq!(tick_label(&0.0), "0.0");
+        assert_eq!(tick_label(&-0.5), "-0.5");
+        assert_eq!(tick_label(&-0.02), "-0.02");
+    }
+
+    #[test]
     fn only_visible_dense_oscillation_is_drawn_as_its_envelope() {
         let columns = 896;
         // 200 periods of a unit sine over 100 s: dense; its envelope is ±1.
@@ -535,6 +561,12 @@ mod tests {
         assert!(lower[1..lower.len() - 1]
             .iter()
             .all(|p| (p.1 + 1.0).abs() < 1e-3));
+        // It ends at t = 100 s on a zero crossing: the edges stay at ±1 to the end.
+        for (edge, level) in [(&upper, 1.0), (&lower, -1.0)] {
+            let end = edge[edge.len() - 1];
+            assert_eq!(end.0, 100.0);
+            assert!((end.1 - level).abs() < 1e-3, "ends at {end:?}");
+        }
         // A decay to rest with wiggles of 1e-9 at the end: drawn as a line.
         let settled: Vec<(f64, f64)> = (0..=4_000)
             .map(|k| {

@@ -1,5 +1,5 @@
 //! Pictures of a run, drawn from its result files: the network's shape at chosen times,
-//! y(t) (3D: z(t)) of the free nodes, the energies (PNG and SVG under `OUT_DIR/plots/`),
+//! y(t) (3D: z(t)) of the free nodes, the energies (PNG, and SVG with `svg`, under `OUT_DIR/plots/`),
 //! a GIF of the network moving, and the overlays of `springnet compare`.
 //!
 //! Everything here reads what a run wrote ([`crate::io::results`]); nothing reaches back

@@ -27,6 +27,17 @@ pub const MAX_FREE_MARKERS: usize = 300;
 pub const STRAIN_QUANTILE: f64 = 0.95;
 /// Strain colours: this many classes on each side of 0 (an SVG path each).
 const STRAIN_CLASSES: i32 = 32;
+/// Strain colours per side in the animation ([`ShapeFigure::palette_strains`]): every
+/// fourth class, so that the GIF palette holds each one exactly.
+pub(crate) const PALETTE_STRAIN_LEVELS: i32 = 8;
+
+/// The animation's strain colours, most compressed first: those of the classes
+/// [`ShapeFigure::palette_strains`] draws, springs and colour bar alike.
+pub(crate) fn palette_strain_colors() -> Vec<RGBColor> {
+    (-PALETTE_STRAIN_LEVELS..=PALETTE_STRAIN_LEVELS)
+        .map(|level| strain_color(f64::from(level) / f64::from(PALETTE_STRAIN_LEVELS)))
+        .collect()
+}
 
 const TITLE_HEIGHT: u32 = 40;
 const MARGIN: u32 = 12;
@@ -333,6 +344,7 @@ impl ShapeView {
             positions,
             title,
             stamp: None,
+            palette_strains: false,
             pixels: Cell::new(None),
             cache: None,
         }
@@ -377,6 +389,10 @@ pub struct ShapeFigure<'a> {
     title: String,
     /// Large text in the plot's top-left corner (the animation's time stamp).
     pub stamp: Option<String>,
+    /// Strain colours in [`PALETTE_STRAIN_LEVELS`] steps per side, the colour bar in as
+    /// many bands (the animation: its palette holds exactly these colours, so the bar
+    /// shows the springs' colours, not the palette's nearest).
+    pub palette_strains: bool,
     /// The plot area of the last drawing, for the scene.
     pixels: Cell<Option<PlotPixels>>,
     /// Where the bitmap without the title is kept between snapshots.
@@ -417,6 +433,8 @@ impl ShapeFigure<'_> {
 const FREE_COLOR: RGBColor = RGBColor(31, 119, 180);
 /// Colour of the fixed nodes' markers.
 const FIXED_COLOR: RGBColor = RGBColor(214, 39, 40);
+/// Colour of the markers of nodes a moving `[[motion]]` prescribes (a grip).
+const MOVED_COLOR: RGBColor = RGBColor(44, 160, 44);
 /// Colour of broken springs (dashed).
 const BROKEN_COLOR: RGBColor = RGBColor(170, 170, 170);
 /// Colour of obstacles.
@@ -426,8 +444,40 @@ const OBSTACLE_COLOR: RGBColor = RGBColor(60, 60, 60);
 enum KeyItem {
     Free,
     Fixed,
+    Moved(String),
     Broken(usize),
     Obstacle(String),
+}
+
+/// Which nodes a moving `[[motion]]` prescribes (a grip, drawn neither as free nor as
+/// fixed, though [`Network::fixed_nodes`] counts those with every DOF prescribed), and
+/// their key text: `moved (motion[0])`, `moved (motion[0], [2])`.
+fn moved_nodes(network: &Network) -> (Vec<bool>, String) {
+    let mut moved = vec![false; network.node_count()];
+    let mut motions = Vec::new();
+    for (k, motion) in network.loading().motions().iter().enumerate() {
+        if !motion.moves() {
+            continue;
+        }
+        motions.push(k);
+        for &n in &motion.nodes {
+            if n < moved.len() {
+                moved[n] = true;
+            }
+        }
+    }
+    let list: Vec<String> = motions
+        .iter()
+        .enumerate()
+        .map(|(i, k)| {
+            if i == 0 {
+                format!("motion[{k}]")
+            } else {
+                format!("[{k}]")
+            }
+        })
+        .collect();
+    (moved, format!("moved ({})", list.join(", ")))
 }
 
 impl ShapeFigure<'_> {
@@ -457,8 +507,10 @@ impl ShapeFigure<'_> {
         };
         let row = 20;
         let fixed = self.network.fixed_nodes();
-        let fixed_count = fixed.iter().filter(|f| **f).count();
-        let free_count = fixed.len() - fixed_count;
+        let (moved, moved_label) = moved_nodes(self.network);
+        let moved_count = moved.iter().filter(|m| **m).count();
+        let fixed_count = (0..fixed.len()).filter(|&n| fixed[n] && !moved[n]).count();
+        let free_count = fixed.len() - fixed_count - moved_count;
         let broken = self.broken_count();
         let mut items = Vec::new();
         if free_count > 0 && free_count <= MAX_FREE_MARKERS {
@@ -466,6 +518,9 @@ impl ShapeFigure<'_> {
         }
         if fixed_count > 0 {
             items.push(KeyItem::Fixed);
+        }
+        if moved_count > 0 {
+            items.push(KeyItem::Moved(moved_label));
         }
         if broken > 0 {
             items.push(KeyItem::Broken(broken));
@@ -502,13 +557,21 @@ impl ShapeFigure<'_> {
             let bar_top = y + 18;
             let bar_bottom = (bottom - 10 - below - 8).max(bar_top + 20);
             let bar_height = bar_bottom - bar_top;
-            let steps = (bar_height / 3).clamp(8, 64);
+            let steps = if self.palette_strains {
+                2 * PALETTE_STRAIN_LEVELS + 1
+            } else {
+                (bar_height / 3).clamp(8, 64)
+            };
             for k in 0..steps {
                 let (y0, y1) = (
                     bar_top + bar_height * k / steps,
                     bar_top + bar_height * (k + 1) / steps,
                 );
-                let relative = 1.0 - 2.0 * (f64::from(k) + 0.5) / f64::from(steps);
+                let relative = if self.palette_strains {
+                    f64::from(PALETTE_STRAIN_LEVELS - k) / f64::from(PALETTE_STRAIN_LEVELS)
+                } else {
+                    1.0 - 2.0 * (f64::from(k) + 0.5) / f64::from(steps)
+                };
                 area.draw(&Rectangle::new(
                     [(x, y0), (x + 16, y1)],
                     strain_color(relative).filled(),
@@ -561,6 +624,11 @@ impl ShapeFigure<'_> {
                     area.draw(&TriangleMarker::new((x + 9, y), 7, FIXED_COLOR.filled()))
                         .map_err(drawing)?;
                     "fixed nodes".to_string()
+                }
+                KeyItem::Moved(label) => {
+                    area.draw(&TriangleMarker::new((x + 9, y), 7, MOVED_COLOR.filled()))
+                        .map_err(drawing)?;
+                    label.clone()
                 }
                 KeyItem::Broken(n) => {
                     for dx in [0, 10] {
@@ -703,7 +771,12 @@ impl Figure for ShapeFigure<'_> {
             } else {
                 0.0
             };
-            let class = (relative * f64::from(STRAIN_CLASSES)).round() as i32 + STRAIN_CLASSES;
+            let class = if self.palette_strains {
+                let level = (relative * f64::from(PALETTE_STRAIN_LEVELS)).round() as i32;
+                level * (STRAIN_CLASSES / PALETTE_STRAIN_LEVELS) + STRAIN_CLASSES
+            } else {
+                (relative * f64::from(STRAIN_CLASSES)).round() as i32 + STRAIN_CLASSES
+            };
             by_class[class.clamp(0, 2 * STRAIN_CLASSES) as usize].push(segment);
         }
         let mut layers: Vec<Layer> = by_class
@@ -750,8 +823,10 @@ impl Figure for ShapeFigure<'_> {
             *lengths.select_nth_unstable_by(k, f64::total_cmp).1
         };
         let fixed = self.network.fixed_nodes();
-        let free_count = fixed.iter().filter(|f| !**f).count();
-        let fixed_count = fixed.len() - free_count;
+        let (moved, _) = moved_nodes(self.network);
+        let moved_count = moved.iter().filter(|m| **m).count();
+        let fixed_count = (0..fixed.len()).filter(|&n| fixed[n] && !moved[n]).count();
+        let free_count = fixed.len() - fixed_count - moved_count;
         let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
         if free_count > 0 && free_count <= MAX_FREE_MARKERS {
             let radius = if free_count <= 200 { 5.0 } else { 2.0 };
@@ -763,7 +838,7 @@ impl Figure for ShapeFigure<'_> {
                 mark: Mark::Discs(
                     f64::min(radius, (0.2 * typical).max(1.5)),
                     (0..fixed.len())
-                        .filter(|&n| !fixed[n])
+                        .filter(|&n| !fixed[n] && !moved[n])
                         .map(point)
                         .filter(finite)
                         .collect(),
@@ -784,13 +859,30 @@ impl Figure for ShapeFigure<'_> {
                     mark: Mark::Triangles(
                         f64::min(size, (0.3 * typical).max(2.0)),
                         (0..fixed.len())
-                            .filter(|&n| fixed[n])
+                            .filter(|&n| fixed[n] && !moved[n])
                             .map(point)
                             .filter(finite)
                             .collect(),
                     ),
                 },
             );
+        }
+        if moved_count > 0 {
+            let size = if moved_count <= 200 { 7.0 } else { 3.5 };
+            layers.push(Layer {
+                class: "moved-nodes",
+                color: MOVED_COLOR,
+                width: 1.0,
+                dashed: false,
+                mark: Mark::Triangles(
+                    f64::min(size, (0.3 * typical).max(2.0)),
+                    (0..moved.len())
+                        .filter(|&n| moved[n])
+                        .map(point)
+                        .filter(finite)
+                        .collect(),
+                ),
+            });
         }
         Some(Scene { clip, layers })
     }
@@ -864,6 +956,8 @@ impl ShapeFigure<'_> {
             .configure_mesh()
             .x_desc(across)
             .y_desc(up)
+            .x_label_formatter(&super::chart::tick_label)
+            .y_label_formatter(&super::chart::tick_label)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(238, 238, 238))
