@@ -79,6 +79,9 @@ pub fn equilibrium_against(
     let Some(contact) = contact else {
         return equilibrium_under(network, run, start, load, damped_iterations);
     };
+    if load.is_none() && rests_only_by_friction(network, contact) {
+        return Err(ONLY_FRICTION_HOLDS.into());
+    }
     crate::interrupt::check().map_err(|stop| stop.to_string())?;
     let mut barrier = contact.clone();
     barrier.set_friction(false);
@@ -88,6 +91,26 @@ pub fn equilibrium_against(
         .map_err(|error| describe(&error))?;
     eq.potential_energy += barrier.barrier_energy(&eq.positions);
     Ok(eq)
+}
+
+/// Why a reference cannot exist, known before any solve ([`rests_only_by_friction`]):
+/// the whole reason, said in place of the solves' residuals.
+pub const ONLY_FRICTION_HOLDS: &str = "no reference equilibrium can exist: no node is \
+    fixed and the only obstacle is a ball, on which nothing rests without friction (the \
+    reference has none); friction alone holds the network there";
+
+/// Whether `network` under gravity alone, with no fixed node, has `contact`'s single
+/// obstacle, a ball, to rest on: then its frictionless potential has no minimum (on one
+/// convex ball a part slides off whichever way it leans, and a ball is bounded, so it
+/// then falls past it), and the reference is not searched for.
+pub fn rests_only_by_friction(network: &Network, contact: &Contact) -> bool {
+    let gravity_pulls = network.gravity().iter().any(|g| *g != 0.0);
+    let [ball] = contact.obstacles() else {
+        return false;
+    };
+    gravity_pulls
+        && network.fixed_nodes().iter().all(|fixed| !fixed)
+        && matches!(ball.shape, crate::physics::contact::Shape::Sphere { .. })
 }
 
 /// Why a reference against obstacles with friction may not exist, said once after its

@@ -775,7 +775,11 @@ impl EnergyReference {
                 self.contact.as_ref(),
             ));
             self.at_end = true;
-        } else if let Some(Err(first_try)) = &self.equilibrium {
+        } else if let Some(Err(first_try)) = self
+            .equilibrium
+            .as_ref()
+            .filter(|eq| !matches!(eq, Err(why) if why == reference::ONLY_FRICTION_HOLDS))
+        {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium_against(
                 network,
@@ -794,6 +798,9 @@ impl EnergyReference {
             .as_ref()
             .is_some_and(|c| c.obstacles().iter().any(|o| o.friction > 0.0));
         if let (Some(Err(why)), true) = (&mut self.equilibrium, rough) {
+            if why == reference::ONLY_FRICTION_HOLDS {
+                return self;
+            }
             why.push_str(&format!("; {}", reference::WITHOUT_FRICTION));
         }
         self
@@ -1467,11 +1474,15 @@ impl std::fmt::Display for ScenarioRun {
                 Some(_) => "no lost fraction",
                 None => "no drift or lost fraction",
             };
-            writeln!(
-                f,
-                "  energy: {missing} (measured against a reference equilibrium; none was \
-                 found): {reason}"
-            )?;
+            match reason == reference::ONLY_FRICTION_HOLDS {
+                // Known before the run: the reason, short.
+                true => writeln!(f, "  energy: {missing}: {reason}")?,
+                false => writeln!(
+                    f,
+                    "  energy: {missing} (measured against a reference equilibrium; none \
+                     was found): {reason}"
+                )?,
+            }
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
         match is_static {

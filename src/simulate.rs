@@ -9,6 +9,7 @@
 use crate::analysis::{self, StabilityLimit};
 use crate::integrate::{Integrator, Method, State, StepError, StepStats};
 use crate::network::Network;
+use crate::physics::contact::{barrier, Contact};
 use crate::physics::fracture::Break;
 use crate::physics::schedule::SpringSchedule;
 use std::fmt;
@@ -236,10 +237,57 @@ pub struct Divergence {
     pub dt: f64,
     /// What gave it away.
     pub cause: DivergenceCause,
+    /// Time of the last finite state (s).
+    pub last_time: f64,
     /// `2/ω_max` at the initial positions.
     pub initial_limit: Option<StabilityLimit>,
     /// `2/ω_max` at the last finite state, and its time (s).
     pub last_limit: Option<(StabilityLimit, f64)>,
+    /// With obstacles: the contact at the last finite state, which the message blames
+    /// instead of the explicit limit (the implicit methods have none).
+    pub contact: Option<DivergenceContact>,
+}
+
+/// The contact at a divergence with obstacles (the last finite state).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct DivergenceContact {
+    /// The node nearest to an obstacle.
+    pub node: usize,
+    /// That obstacle.
+    pub obstacle: usize,
+    /// Their signed distance (m).
+    pub distance: f64,
+    /// `contact.distance` d̂ (m).
+    pub reach: f64,
+    /// κ at the last finite state (J/m²).
+    pub stiffness: f64,
+    /// `1/ω` (s) with `ω = √(b″(d)/m)`, the barrier's frequency for that node at
+    /// `d = min(distance, d̂/2)`: a step that resolves the barrier is well below it.
+    pub resolving_dt: f64,
+}
+
+impl DivergenceContact {
+    /// The contact of `contact`'s nearest node at `state`; `None` without contact nodes.
+    fn at(network: &Network, contact: &Contact, state: &State) -> Option<Self> {
+        let (node, obstacle, distance) = contact.nearest(&state.positions)?;
+        let reach = contact.parameters().distance;
+        let stiffness = contact.stiffness_at(state);
+        let d = if distance.is_finite() && distance > 0.0 {
+            distance.min(0.5 * reach)
+        } else {
+            0.5 * reach
+        };
+        let (_, _, curvature) = barrier(d, reach, stiffness);
+        let mass = network.dof_masses()[node * network.dim()];
+        Some(Self {
+            node,
+            obstacle,
+            distance,
+            reach,
+            stiffness,
+            resolving_dt: (mass / curvature).sqrt(),
+        })
+    }
 }
 
 impl fmt::Display for Divergence {
@@ -263,6 +311,46 @@ impl fmt::Display for Divergence {
             )?,
         }
         write!(f, ". dt = {} s", self.dt)?;
+        if let Some(c) = self.contact {
+            // An implicit method with obstacles: no explicit limit applies, the barrier's
+            // stiffness in a hard contact is what the step fails to resolve.
+            return write!(
+                f,
+                "; with obstacles the likely cause is contact, not the step's stability: \
+                 node {}, the nearest to an obstacle, was {:.3e} m from obstacle {} at the \
+                 last finite state (t = {} s{}), the barrier acting within \
+                 contact.distance = {:.3e} m with stiffness κ = {:.3e} J/m² \
+                 (contact.stiffness; 0 chooses it). {}",
+                c.node,
+                c.distance,
+                c.obstacle,
+                seconds(self.last_time),
+                if c.distance > c.reach {
+                    ": out of the barrier's reach by then"
+                } else {
+                    ""
+                },
+                c.reach,
+                c.stiffness,
+                match self.method {
+                    Method::Newmark => format!(
+                        "Newmark keeps energy only where dt resolves the barrier and gains it \
+                         on an impact it does not (docs/contact.md): use \
+                         integrator.method = \"implicit-euler\" for hard contact; resolving \
+                         the barrier takes a dt well below 1/ω = {:.3e} s (ω = √(b″/m), its \
+                         frequency for node {} at d̂/2 or nearer), and a hard impact may still \
+                         not be resolved",
+                        c.resolving_dt, c.node
+                    ),
+                    _ => format!(
+                        "A κ far above what the loads need, or a dt far above 1/ω = {:.3e} s \
+                         (ω = √(b″/m), the barrier's frequency for node {}), makes the step \
+                         too stiff: lower contact.stiffness (0 chooses it) or dt",
+                        c.resolving_dt, c.node
+                    ),
+                }
+            );
+        }
         if let Some(limit) = self.initial_limit {
             write!(
                 f,
@@ -667,8 +755,7 @@ fn run_steps(
                 }
                 if source == StepError::NonFinite {
                     let network = springs.network();
-                    let divergence =
-                        diverged(network, integrator.method(), state, k, grid.time(k), dt);
+                    let divergence = diverged(network, &*integrator, state, k, grid.time(k), dt);
                     return Err(divergence(DivergenceCause::NonFinite));
                 }
                 return Err(RunError::Step {
@@ -716,14 +803,8 @@ fn run_steps(
                     if !kept {
                         let _ = tally.keep(sink, springs, k, state);
                     }
-                    let divergence = diverged(
-                        springs.network(),
-                        integrator.method(),
-                        state,
-                        k,
-                        state.time,
-                        dt,
-                    );
+                    let divergence =
+                        diverged(springs.network(), &*integrator, state, k, state.time, dt);
                     return Err(divergence(DivergenceCause::Energy { energy, ceiling }));
                 }
             }
@@ -829,12 +910,17 @@ fn halves(
 /// The error for a divergence found at step `step`, `state` being the last finite state.
 fn diverged(
     network: &Network,
-    method: Method,
+    integrator: &dyn Integrator,
     state: &State,
     step: usize,
     time: f64,
     dt: f64,
 ) -> impl FnOnce(DivergenceCause) -> RunError {
+    let method = integrator.method();
+    let contact = integrator
+        .contact_terms()
+        .and_then(|c| DivergenceContact::at(network, c, state));
+    let last_time = state.time;
     let initial_limit =
         analysis::bounded_spectrum::divergence_limit(network, network.initial_positions());
     let last_limit = analysis::bounded_spectrum::divergence_limit(network, &state.positions)
@@ -847,8 +933,10 @@ fn diverged(
             time,
             dt,
             cause,
+            last_time,
             initial_limit,
             last_limit,
+            contact,
         }))
     }
 }

@@ -582,15 +582,17 @@ fn the_drape_says_once_why_it_has_no_energy_fractions() {
     ]));
     let lines: Vec<&str> = text.lines().filter(|l| l.contains("energy:")).collect();
     assert_eq!(lines.len(), 1, "{text}");
-    assert!(
-        lines[0].starts_with("  energy: no drift or lost fraction (measured against a reference equilibrium; none was found)"),
+    // Trials 3 (newcomer 3): the reason first and alone, known before the run; no
+    // Newton residuals of two reference solves that could not succeed.
+    assert_eq!(
+        lines[0],
+        "  energy: no drift or lost fraction: no reference equilibrium can exist: no node is \
+         fixed and the only obstacle is a ball, on which nothing rests without friction (the \
+         reference has none); friction alone holds the network there",
         "{text}"
     );
-    assert_eq!(lines[0].matches("without friction").count(), 1, "{text}");
-    assert!(
-        lines[0].ends_with("such as a cloth over a ball, has none"),
-        "{text}"
-    );
+    assert!(!text.contains("Newton iterations left"), "{text}");
+    assert_eq!(summary(&out)["status"], "completed");
 }
 
 #[test]
@@ -651,4 +653,136 @@ fn the_ccd_step_towards_a_large_ball_keeps_its_fraction_of_the_distance() {
             "r = {r}, d₀ = {d0}: α = {alpha}, expected {expected}"
         );
     }
+}
+
+/// Trials 3, D1: the 1 m triangle 1 cm above a floor with friction, its top node pushed
+/// down with 10 kN, `method`; `distance` is `contact.distance`. The run's output.
+fn pressed_triangle(name: &str, method: &str, distance: &str, end: &str) -> std::process::Output {
+    let scenario = write_case(
+        name,
+        "0 0.01\n1 0.01\n0.5 0.5\n",
+        "0 1 1000\n1 2 1000\n0 2 1000\n",
+        &format!(
+            "mass = 1.0\n[integrator]\nmethod = \"{method}\"\n[output]\nplots = false\n\
+             [[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n\
+             friction = 0.5\n[contact]\ndistance = {distance}\n[[load]]\nnodes = [2]\n\
+             force = [0.0, -1e4]\n"
+        ),
+        &format!("dt = 0.001\nend = {end}"),
+    );
+    let out = fresh_dir(&format!("{name}-out"));
+    springnet(&["run", s(&scenario), "--out", s(&out), "--no-plots"])
+}
+
+#[test]
+fn a_newmark_divergence_in_hard_contact_names_the_contact_not_the_explicit_limit() {
+    // D1: Newmark diverged at t ≈ 1.2 s and the message quoted the explicit limit
+    // Δt_crit = 0.0329 s with "Lower dt", though dt = 1 ms is 33× below it and the limit
+    // is the explicit methods'. The cause is the unresolved barrier.
+    let output = pressed_triangle("trials3-newmark-hard", "newmark", "1e-3", "30");
+    refused(
+        &output,
+        &[
+            "newmark diverged",
+            "likely cause is contact",
+            "from obstacle 0",
+            "contact.distance = 1.000e-3 m",
+            "contact.stiffness",
+            "implicit-euler",
+            "1/ω = ",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !stderr.contains("explicit stability limit") && !stderr.contains("Lower dt"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_contact_distance_that_does_not_fit_the_network_is_refused_by_check() {
+    // D3: d̂ = 1e300, 1e6 (on a 1 m triangle) and 1e-300 passed `check` and failed in the
+    // first steps with causes about dt, tolerance or "start the node further off".
+    for (distance, name) in [("1e300", "huge"), ("1e6", "large"), ("1e-300", "tiny")] {
+        let scenario = write_case(
+            &format!("trials3-distance-{name}"),
+            "0 0.01\n1 0.01\n0.5 0.5\n",
+            "0 1 1000\n1 2 1000\n0 2 1000\n",
+            &format!(
+                "[integrator]\nmethod = \"implicit-euler\"\n[[obstacle]]\nkind = \"plane\"\n\
+                 point = [0.0, 0.0]\nnormal = [0.0, 1.0]\n[contact]\ndistance = {distance}\n"
+            ),
+            "dt = 0.001\nend = 0.01",
+        );
+        let output = springnet(&["check", s(&scenario)]);
+        refused(
+            &output,
+            &[
+                "contact.distance",
+                "does not fit this network",
+                "between 1.114e-10 m",
+                "and 1.114e0 m",
+            ],
+        );
+    }
+    // The ends of the range are accepted.
+    for distance in ["1.2e-10", "1.1"] {
+        let scenario = write_case(
+            "trials3-distance-edge",
+            "0 0.01\n1 0.01\n0.5 0.5\n",
+            "0 1 1000\n1 2 1000\n0 2 1000\n",
+            &format!(
+                "[integrator]\nmethod = \"implicit-euler\"\n[[obstacle]]\nkind = \"plane\"\n\
+                 point = [0.0, 0.0]\nnormal = [0.0, 1.0]\n[contact]\ndistance = {distance}\n"
+            ),
+            "dt = 0.001\nend = 0.01",
+        );
+        common::ok(springnet(&["check", s(&scenario)]));
+    }
+}
+
+#[test]
+fn the_drops_energy_balance_closes_and_it_loses_at_most_what_was_available() {
+    // Newcomer 8: the drop printed "lost 100.23 % of the 3.611475 J available": the
+    // adaptive κ's raise put 9.5e-3 J into the barrier, counted as lost (it is put in
+    // and then dissipated) but not as available. Now available = E₀ − E_eq + stiffening.
+    let out = fresh_dir("trials3-drop-balance");
+    let scenario = common::example("drop").join("scenario.toml");
+    let text = on_example(&["run", s(&scenario), "--out", s(&out), "--no-plots"]);
+    let e = &summary(&out)["energy"];
+    let f = |k: &str| e[k].as_f64().unwrap_or_else(|| panic!("energy.{k}: {e}"));
+    let (initial, last, contact, stiffening, equilibrium, available) = (
+        f("initial"),
+        f("last"),
+        f("contact"),
+        f("stiffening"),
+        f("equilibrium"),
+        f("available"),
+    );
+    assert!(stiffening > 0.0, "the drop's κ no longer adapts: {e}");
+    // The drop starts out of contact: the barrier's energy at t = 0 is 0.
+    assert!((available - (initial - equilibrium + stiffening)).abs() < 1e-12 * available);
+    let lost = summary(&out)["energy_lost_fraction"].as_f64().unwrap() * available;
+    // The closed balance: what was available is what was lost plus what is left above
+    // the reference equilibrium (the springs', gravity's and the barrier's energy).
+    let left = last + contact - equilibrium;
+    assert!(
+        (available - (lost + left)).abs() < 1e-9 * available,
+        "available {available} ≠ lost {lost} + left {left}"
+    );
+    // At rest at the end: little is left, and the loss is below 100 %.
+    assert!(
+        left >= 0.0 && left < 1e-2 * available,
+        "left {left} of {available}"
+    );
+    let percent = text
+        .split("energy: lost ")
+        .nth(1)
+        .and_then(|t| t.split(" %").next())
+        .and_then(|p| p.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no energy line: {text}"));
+    assert!(
+        percent > 99.0 && percent <= 100.0,
+        "lost {percent} %: {text}"
+    );
 }

@@ -79,6 +79,10 @@ impl ImplicitEuler {
 }
 
 impl Integrator for ImplicitEuler {
+    fn contact_terms(&self) -> Option<&Contact> {
+        self.contact.as_ref()
+    }
+
     fn method(&self) -> Method {
         Method::ImplicitEuler
     }
@@ -259,6 +263,10 @@ impl Newmark {
 }
 
 impl Integrator for Newmark {
+    fn contact_terms(&self) -> Option<&Contact> {
+        self.contact.as_ref()
+    }
+
     fn method(&self) -> Method {
         Method::Newmark
     }

@@ -297,6 +297,12 @@ pub trait Integrator {
     /// The method.
     fn method(&self) -> Method;
 
+    /// The contact terms it steps with (obstacles), if any: a divergence is then blamed
+    /// on the barrier, not on an explicit stability limit.
+    fn contact_terms(&self) -> Option<&crate::physics::contact::Contact> {
+        None
+    }
+
     /// Forgets what the integrator derived from the state of its last step (Newmark's
     /// and Verlet's accelerations). Call it before stepping a state that did not come
     /// out of this integrator's previous step; a new integrator needs no reset.

@@ -296,6 +296,23 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
         });
     }
     let section = scenario.contact.unwrap_or_default();
+    if let Some(d) = section.distance {
+        let (low, high) = distance_range(network);
+        if !(low..=high).contains(&d) {
+            return Err(scenario.setting_error(
+                "contact.distance",
+                format!(
+                    "distance = {d:e} m does not fit this network: d̂ must be between {low:.3e} \
+                     m ({DISTANCE_RESOLUTION:e} of its largest coordinate or size: closer, a \
+                     coordinate's rounding moves a node a visible part of d̂ and the barrier's \
+                     force jumps by more than Newton's tolerance) and {high:.3e} m (its \
+                     bounding-box diagonal: beyond, the barrier reaches across the whole \
+                     network and κ d̂² outgrows every spring); the default is \
+                     {DEFAULT_DISTANCE_FRACTION:e} of the diagonal"
+                ),
+            ));
+        }
+    }
     let distance = section
         .distance
         .unwrap_or_else(|| DEFAULT_DISTANCE_FRACTION * bounding_diagonal(network));
@@ -356,6 +373,23 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
 }
 
 /// The diagonal of the network's initial bounding box (m); 1 m for a single point.
+/// The smallest `[contact] distance` d̂, as a fraction of the network's largest
+/// coordinate or size ([`distance_range`]).
+pub const DISTANCE_RESOLUTION: f64 = 1e-10;
+
+/// The `[contact] distance` d̂ (m) that fits `network`: from [`DISTANCE_RESOLUTION`] of
+/// the larger of its largest coordinate and its bounding-box diagonal (a node resting at
+/// d̂/2 is then resolved to ~1e-6 of d̂, a coordinate's rounding being 2.2e-16 of it) up
+/// to that diagonal.
+pub fn distance_range(network: &Network) -> (f64, f64) {
+    let diagonal = bounding_diagonal(network);
+    let largest = network
+        .initial_positions()
+        .iter()
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
+    (DISTANCE_RESOLUTION * largest.max(diagonal), diagonal)
+}
+
 fn bounding_diagonal(network: &Network) -> f64 {
     let dim = network.dim();
     let x = network.initial_positions();

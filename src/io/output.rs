@@ -1376,10 +1376,15 @@ impl Summary {
         // What the actuators, the loads and the moving supports put in, less what broke
         // away (not lost by the method).
         let put_in = last.actuation + last.external + last.supports - last.fracture;
+        // Raising an adaptive κ puts energy into the barrier too (it is counted in `lost`
+        // below): it is available to be lost, so a run that comes to rest loses at most
+        // 100 % of what was available (the drop lost 100.23 % without it).
         let available = match &equilibrium {
             // Above the end's equilibrium: what the network started with and was given.
-            Some(Ok(eq)) if at_end => Some(start_energy - eq.potential_energy + put_in),
-            Some(Ok(eq)) => Some(start_energy - eq.potential_energy),
+            Some(Ok(eq)) if at_end => {
+                Some(start_energy - eq.potential_energy + put_in + last.stiffening)
+            }
+            Some(Ok(eq)) => Some(start_energy - eq.potential_energy + last.stiffening),
             _ => None,
         }
         .filter(|a| *a > 0.0);
