@@ -438,7 +438,10 @@ fn a_run_whose_kappa_changes_resumes_byte_identically_after_sigint_and_kill_9() 
 
     // kill -9, and a torn last line as a crash mid-write leaves.
     let killed = fresh_dir("kappa-resume-kill");
-    let mut child = common::start_and_wait_for_rows(&args, &killed, 40, Stdio::null());
+    // Each file is flushed on its own clock (every 0.1 s), so after a kill -9 one may hold
+    // fewer whole rows than trajectory.csv: wait long enough for every file to pass the
+    // first checkpoint (10 steps), and accept a restart from t = 0 if one still has not.
+    let mut child = common::start_and_wait_for_rows(&args, &killed, 200, Stdio::null());
     child.kill().unwrap();
     child.wait().unwrap();
     let contacts = killed.join("contacts.csv");
@@ -448,7 +451,8 @@ fn a_run_whose_kappa_changes_resumes_byte_identically_after_sigint_and_kill_9() 
     common::ok(springnet(&["run", "--resume", s(&killed)]));
     let after = summary(&killed);
     assert_eq!(after["status"], "completed");
-    kappa_changes_after(&killed, after["resumed_from"]["t"].as_f64().unwrap());
+    let from = after["resumed_from"]["t"].as_f64().unwrap_or(0.0);
+    kappa_changes_after(&killed, from);
     for file in FILES {
         common::resume::assert_same_file(&whole, &killed, file, "kill -9");
     }
