@@ -210,7 +210,8 @@ fn eta_and_rate_text() {
 }
 
 /// The real bar, under a pseudo-terminal: `script -qc` gives the binary a terminal on
-/// stderr. A run of about two seconds draws several frames; each must be complete.
+/// stderr. A run of a few seconds (10⁷ steps; 2.5·10⁶ took 0.87 s, too short for the
+/// first frame) draws several frames; each must be complete.
 #[test]
 fn the_binary_draws_a_complete_bar_on_a_terminal() {
     let binary = env!("CARGO_BIN_EXE_springnet");
@@ -220,7 +221,7 @@ fn the_binary_draws_a_complete_bar_on_a_terminal() {
         "/examples/homework-b/scenario.toml"
     );
     let command = format!(
-        "{binary} run {scenario} --dt 1e-5 --t-end 25 --every 1000000 --no-plots --no-energy \
+        "{binary} run {scenario} --dt 1e-5 --t-end 100 --every 1000000 --no-plots --no-energy \
          --force --out {}",
         dir.display()
     );
