@@ -18,6 +18,7 @@ rm -rf "$work"
 cp "$work/run/plots/shape_t1.png" docs/homework-b-shape_t1.png
 cp "$work/run/plots/y_free_nodes.png" docs/homework-b-y_free_nodes.png
 cp "$work/compare/plots/compare_y_node3.png" docs/homework-b-compare_y_node3.png
+cp "$work/compare/plots/compare_y_node3_end.png" docs/homework-b-compare_y_node3_end.png
 cp "$work/run/animation.gif" docs/homework-b-animation.gif
 "$bin" run examples/tensile-lattice/scenario.toml --out "$work/lattice" --quiet >/dev/null
 cp "$work/lattice/plots/force_displacement.png" docs/tensile-lattice-force_displacement.png

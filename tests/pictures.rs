@@ -597,3 +597,33 @@ fn nodes_of_a_motion_have_their_own_marker_and_no_tick_reads_minus_zero() {
     }
     assert!(shapes >= 2, "{shapes} shape pictures");
 }
+
+/// Newcomer3 item 9: over network (b)'s 100 s the methods oscillate too densely to draw
+/// as lines and their envelopes overlap; `compare` then also draws the last 10 s, where
+/// each run is a line again and the phase error shows.
+#[test]
+fn a_dense_compare_also_draws_its_last_tenth_as_lines() {
+    let out = common::fresh_dir("pictures-compare-end");
+    ok(springnet(&[
+        "compare",
+        &homework_b_scenario(),
+        "--methods",
+        "newmark,verlet",
+        "--dt",
+        "0.1",
+        "--out",
+        s(&out),
+    ]));
+    let whole = svg(&out.join("plots/compare_y_node3.svg"));
+    assert!(whole.has_text("dense oscillation"), "{:?}", whole.texts);
+    let end = svg(&out.join("plots/compare_y_node3_end.svg"));
+    assert!(
+        end.has_text("y(t) of node 3, the last 10 s"),
+        "{:?}",
+        end.texts
+    );
+    assert!(!end.has_text("dense oscillation"), "{:?}", end.texts);
+    assert!(end.has_text("newmark Δt = 0.1 s (reference)"));
+    assert!(end.has_text("verlet Δt = 0.1 s"));
+    assert!(out.join("plots/compare_y_node3_end.png").exists());
+}

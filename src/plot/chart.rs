@@ -330,6 +330,12 @@ impl LineChart {
             .collect()
     }
 
+    /// Whether a line is drawn as its envelope (it oscillates too densely to show as a
+    /// line).
+    pub(crate) fn has_dense_line(&self) -> bool {
+        self.envelopes().iter().any(Option::is_some)
+    }
+
     /// The key's entries, given which lines leave the axes and which are drawn as their
     /// envelopes.
     fn key(&self, leaves: &[bool], dense: &[bool]) -> Vec<KeyEntry> {

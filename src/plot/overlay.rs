@@ -39,6 +39,55 @@ pub fn overlay_runs(
     super::conclude(plots_dir, drawn, |files| files, |_| false)
 }
 
+/// Fraction of the run the end window of a dense overlay shows.
+const END_WINDOW: f64 = 0.1;
+
+/// When some line of `chart` is drawn as its envelope (dense oscillation, where the
+/// methods' envelopes overlap and their phase cannot be seen), the same chart over the
+/// last [`END_WINDOW`] of its time: few enough periods to draw as lines, so the phase
+/// error shows. `None` otherwise.
+fn end_window(chart: &LineChart) -> Option<LineChart> {
+    if !chart.has_dense_line() {
+        return None;
+    }
+    let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let (start, end) = chart
+        .lines
+        .iter()
+        .filter(|l| l.clipped.is_none())
+        .flat_map(|l| l.points.iter().filter(finite))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    if end <= start {
+        return None;
+    }
+    let from = end - END_WINDOW * (end - start);
+    let lines: Vec<Line> = chart
+        .lines
+        .iter()
+        .map(|line| Line {
+            points: line
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0 >= from)
+                .collect(),
+            ..line.clone()
+        })
+        .filter(|line| !line.points.is_empty())
+        .collect();
+    Some(LineChart {
+        title: format!(
+            "{}, the last {} s",
+            chart.title,
+            super::format_time(end - from)
+        ),
+        lines,
+        ..chart.clone()
+    })
+}
+
 fn draw_overlays(
     runs: &[OverlayRun],
     network: &Network,
@@ -127,6 +176,14 @@ fn draw_overlays(
             &format!("compare_y_node{node}"),
             true,
         )?);
+        if let Some(end) = end_window(&chart) {
+            files.extend(save(
+                &end,
+                plots_dir,
+                &format!("compare_y_node{node}_end"),
+                true,
+            )?);
+        }
     }
     if !energy_lines.is_empty() {
         let chart = LineChart {
