@@ -397,13 +397,25 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        if schedule.breaks() {
+            summary.broken = Some(schedule.broken().to_vec());
+        }
+        if !network.loading().is_empty() {
+            let last = &outcome.final_state;
+            summary.reactions = Some(ReactionsSummary::of(
+                &network,
+                When::At(last.time),
+                &last.positions,
+            ));
+        }
         summary.contact = contact
             .as_ref()
             .map(|c| ContactSummary::of(c, &outcome.final_state));
         let (files, energies, _closed) = crate::interrupt::critical(|| {
             let sinks = shared.take().map_err(output_error(out_dir))?;
             let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
-            // The files are closed: a stop from here writes the summary as it stands.
+            // The results are on disk: from here a stop (a process stuck in the checks
+            // below, or a second signal) writes the summary as it stands.
             let mut so_far = summary.clone();
             if let Some(history) = &energies {
                 so_far.record_energy(
@@ -421,35 +433,6 @@ impl<'a> RunSetup<'a> {
             drop(stepping);
             Ok::<_, RunnerError>((files, energies, closed))
         })?;
-        if schedule.breaks() {
-            summary.broken = Some(schedule.broken().to_vec());
-        }
-        if !network.loading().is_empty() {
-            let last = &outcome.final_state;
-            summary.reactions = Some(ReactionsSummary::of(
-                &network,
-                When::At(last.time),
-                &last.positions,
-            ));
-        }
-        // The results are on disk: from here a process stuck in the checks below writes
-        // the summary as it stands.
-        let _stuck = {
-            let mut so_far = summary.clone();
-            if let Some(history) = &energies {
-                so_far.record_energy(
-                    history,
-                    reference.start_energy,
-                    reference.equilibrium.clone(),
-                    reference.at_end,
-                );
-            }
-            let advice = match so_far.status {
-                RunStatus::Interrupted => continue_with(out_dir),
-                _ => String::new(),
-            };
-            last_resort_summary(out_dir, so_far, &advice)
-        };
         // The reference of a driven run is the network's as it is at the end.
         let driven = EnergyReference::is_driven(&network, &schedule);
         let reference = reference.settle(&network, scenario, &outcome, driven);
@@ -775,7 +758,11 @@ impl EnergyReference {
                 self.contact.as_ref(),
             ));
             self.at_end = true;
-        } else if let Some(Err(first_try)) = &self.equilibrium {
+        } else if let Some(Err(first_try)) = self
+            .equilibrium
+            .as_ref()
+            .filter(|eq| !matches!(eq, Err(why) if why == reference::ONLY_FRICTION_HOLDS))
+        {
             let last = &outcome.final_state.positions;
             let from_end = reference::equilibrium_against(
                 network,
@@ -794,6 +781,9 @@ impl EnergyReference {
             .as_ref()
             .is_some_and(|c| c.obstacles().iter().any(|o| o.friction > 0.0));
         if let (Some(Err(why)), true) = (&mut self.equilibrium, rough) {
+            if why == reference::ONLY_FRICTION_HOLDS {
+                return self;
+            }
             why.push_str(&format!("; {}", reference::WITHOUT_FRICTION));
         }
         self
@@ -1467,11 +1457,15 @@ impl std::fmt::Display for ScenarioRun {
                 Some(_) => "no lost fraction",
                 None => "no drift or lost fraction",
             };
-            writeln!(
-                f,
-                "  energy: {missing} (measured against a reference equilibrium; none was \
-                 found): {reason}"
-            )?;
+            match reason == reference::ONLY_FRICTION_HOLDS {
+                // Known before the run: the reason, short.
+                true => writeln!(f, "  energy: {missing}: {reason}")?,
+                false => writeln!(
+                    f,
+                    "  energy: {missing} (measured against a reference equilibrium; none \
+                     was found): {reason}"
+                )?,
+            }
         }
         let files: Vec<String> = self.files.iter().map(|f| f.display().to_string()).collect();
         match is_static {
