@@ -522,3 +522,41 @@ fn long_command_line_lists_are_quoted_short() {
         refused_with(&args, &[], &[needle]);
     }
 }
+
+#[test]
+fn huge_and_tiny_snapshot_times_make_short_picture_names() {
+    // Hostile trial 3, D2: `snapshots = [0, 1e300]` (or 1e-300) made a 300-digit file
+    // name at plotting: no picture drawn, exit 1 after a "completed" run.
+    for (tag, time, stem) in [
+        ("huge", "1e300", "shape_t1e300"),
+        ("tiny", "1e-300", "shape_t1e-300"),
+    ] {
+        let scenario = common::write_case(
+            &format!("limits-snapshot-{tag}"),
+            "0 0\n1 0\n",
+            "0 1 10\n",
+            "fixed = [0]",
+            &format!("dt = 0.1\nend = 0.5\n[output]\nsnapshots = [0, {time}]"),
+        );
+        let out = scenario.parent().unwrap().join("out");
+        let output = springnet()
+            .args([
+                "run",
+                scenario.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "{}", stderr(&output));
+        let plots = out.join("plots");
+        assert!(plots.join("shape_t0.png").exists(), "{tag}");
+        assert!(plots.join("y_free_nodes.png").exists(), "{tag}");
+        let names: Vec<String> = std::fs::read_dir(&plots)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(names.iter().all(|n| n.len() < 40), "{names:?}");
+        assert!(names.contains(&format!("{stem}.png")), "{names:?}");
+    }
+}

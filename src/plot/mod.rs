@@ -476,7 +476,15 @@ pub(crate) fn write_png(path: &Path, rgb: &[u8], size: (u32, u32)) -> Result<(),
 /// `0.15000000000000002` of `0.6 / 4`, nor the `26.240000000000002` of 2624 steps of 0.01.
 /// (Titles give the exact time.)
 pub fn format_time(t: f64) -> String {
-    format!("{}", format!("{t:.11e}").parse::<f64>().unwrap_or(t))
+    let t = format!("{t:.11e}").parse::<f64>().unwrap_or(t);
+    let plain = format!("{t}");
+    // Huge and tiny times (1e300, 1e-300) would print hundreds of digits, a file name
+    // no file system makes: they are named in exponent form (`shape_t1e300`).
+    if plain.len() > 20 {
+        format!("{t:e}")
+    } else {
+        plain
+    }
 }
 
 /// Draws every plot of the run in `out_dir` (made from `network`) into `out_dir/plots/`:
