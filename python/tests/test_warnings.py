@@ -70,8 +70,20 @@ def test_warnings_are_about_the_scenario_run_with_all_its_settings():
 
 
 def test_run_scenario_and_equilibrium_warn(tmp_path):
+    # Two springs, one of them tied to the fixed node 0: the other part falls freely. (The
+    # drop example's sheet rests on the ground, which holds it: no such warning there.)
+    (tmp_path / "nodes.txt").write_text("0 0\n1 0\n3 0\n4 0\n")
+    (tmp_path / "springs.txt").write_text("0 1 10\n2 3 10\n")
+    (tmp_path / "s.toml").write_text(
+        'nodes = "nodes.txt"\nsprings = "springs.txt"\nfixed = [0]\nmass = 1.0\n'
+        "[time]\ndt = 0.1\nend = 0.2\n[output]\nplots = false\n"
+    )
     with pytest.warns(sn.SpringnetWarning, match="tied to no fixed node"):
-        res = sn.run_scenario(EXAMPLES / "drop" / "scenario.toml", out=tmp_path / "drop")
+        res = sn.run_scenario(tmp_path / "s.toml", out=tmp_path / "two-parts")
     assert any("tied to no fixed node" in w for w in res.summary["warnings"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sn.SpringnetWarning)
+        res = sn.run_scenario(EXAMPLES / "drop" / "scenario.toml", out=tmp_path / "drop")
+    assert not any("tied to no fixed node" in w for w in res.summary["warnings"])
     with pytest.warns(sn.SpringnetWarning, match="have no spring"):
         sn.equilibrium(sn.Network(*with_lonely_nodes(1), fixed=[0, 2]))
