@@ -15,7 +15,7 @@
 //! ([`quote`]).
 
 use crate::io::{InputError, Location};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Most Newton iterations per solve (`max_iterations`): each keeps a residual norm, and
 /// a million factorisations per step would not finish anyway.
@@ -425,6 +425,7 @@ pub fn check_run(
         return Ok(());
     }
     let steps = scenario.time_grid()?.steps();
+    check_later_names(scenario, out_dir, steps)?;
     let nodes = scenario
         .output
         .nodes
@@ -437,6 +438,82 @@ pub fn check_run(
         nodes.saturating_mul(network.dim()),
         scenario.origin.as_deref(),
     )
+}
+
+/// Refuses, before step 1, a user's file (one the folder's manifest does not name) at a
+/// name the run will write later: a VTK frame `vtk/frame_NNNNNNNNN.vtp` of a kept step,
+/// or a snapshot's picture `plots/shape_t<T>.png`. springnet never overwrites a user's
+/// file, and without this check it found out only when it got there.
+fn check_later_names(
+    scenario: &crate::io::scenario::Scenario,
+    out_dir: &Path,
+    steps: usize,
+) -> Result<(), InputError> {
+    // A folder of springnet 0.2 or older has its files adopted by name later.
+    if !crate::io::folder::has_manifest(out_dir)
+        && std::fs::symlink_metadata(out_dir.join(crate::io::output::SUMMARY_FILE)).is_ok()
+    {
+        return Ok(());
+    }
+    let Ok(manifest) = crate::io::folder::Manifest::read(out_dir) else {
+        return Ok(());
+    };
+    // A link (the folder, or the file) is refused later, in its own words.
+    let plain = |path: &Path| std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_symlink());
+    let theirs = |folder: &str, name: &str| {
+        plain(&out_dir.join(folder))
+            && plain(&out_dir.join(folder).join(name))
+            && !manifest.holds(&format!("{folder}/{name}"))
+    };
+    let refuse = |key: &str, path: PathBuf, what: &str| {
+        Err(scenario.setting_error(
+            key,
+            format!(
+                "`{}` is in the way: it was not written by springnet (the folder's manifest \
+                 does not name it), and this run would write {what} there; springnet never \
+                 overwrites a user's file, even with --force: move it away, or choose \
+                 another --out",
+                path.display()
+            ),
+        ))
+    };
+    if scenario.output.vtk {
+        let every = scenario.output.every.max(1);
+        if let Ok(entries) = std::fs::read_dir(out_dir.join(crate::io::vtk::VTK_DIR)) {
+            for entry in entries.flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                let Some(step) = crate::io::vtk::frame_step(&name) else {
+                    continue;
+                };
+                let kept = step <= steps && (step % every == 0 || step == steps);
+                if kept && theirs(crate::io::vtk::VTK_DIR, &name) {
+                    return refuse(
+                        "output.vtk",
+                        entry.path(),
+                        &format!("the VTK frame of step {step}"),
+                    );
+                }
+            }
+        }
+    }
+    if scenario.output.plots {
+        let times = scenario
+            .output
+            .snapshots
+            .clone()
+            .unwrap_or_else(|| vec![0.0]);
+        for t in times {
+            let name = format!("shape_t{}.png", crate::plot::format_time(t));
+            if theirs(crate::plot::PLOTS_DIR, &name) {
+                return refuse(
+                    "output.snapshots",
+                    out_dir.join(crate::plot::PLOTS_DIR).join(&name),
+                    &format!("the snapshot at t = {} s", crate::plot::format_time(t)),
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Bytes the frame files of a run will take at least: `frames` rows of `values` numbers

@@ -700,3 +700,70 @@ fn force_refuses_a_users_file_at_a_result_name_that_the_record_does_not_name() {
     assert_ok(&run(&[&b, "--out", s(&out), "--no-plots", "--force"]));
     assert!(!out.join("trajectory.npy").exists());
 }
+
+#[test]
+fn a_users_file_at_a_later_result_name_is_refused_before_step_1() {
+    // Hostile trial 3, D4: a user's vtk/frame_000000050.vtp or plots/shape_t5.png was
+    // refused only when the run got there (exit 1, a wasted run, no pictures).
+    let out = fresh_dir("manifest-later-names").join("out");
+    let b = homework_b_scenario();
+    assert_ok(&run(&[&b, "--out", s(&out), "--t-end", "1", "--vtk"]));
+    let frame = out.join("vtk/frame_000000050.vtp");
+    std::fs::write(&frame, "mine").unwrap();
+    let refused = run(&[&b, "--out", s(&out), "--t-end", "6", "--vtk", "--force"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let err = stderr(&refused);
+    assert!(
+        err.contains("vtk/frame_000000050.vtp") && err.contains("not written by springnet"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&frame).unwrap(), "mine");
+    // Without --vtk, or with a run that ends before step 50, the frame is not in the way.
+    assert_ok(&run(&[
+        &b,
+        "--out",
+        s(&out),
+        "--t-end",
+        "4",
+        "--vtk",
+        "--force",
+    ]));
+    assert_eq!(std::fs::read_to_string(&frame).unwrap(), "mine");
+    // A snapshot's picture.
+    let scenario = std::fs::read_to_string(&b)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            if l.starts_with("snapshots") {
+                "snapshots = [0, 5]".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = common::example("homework-b");
+    let s5 = out.parent().unwrap().join("s5");
+    std::fs::create_dir_all(&s5).unwrap();
+    for file in ["nodes.txt", "springs.txt"] {
+        std::fs::copy(dir.join(file), s5.join(file)).unwrap();
+    }
+    std::fs::write(s5.join("scenario.toml"), scenario).unwrap();
+    let picture = out.join("plots/shape_t5.png");
+    std::fs::write(&picture, "mine").unwrap();
+    let refused = run(&[
+        s(&s5.join("scenario.toml")),
+        "--out",
+        s(&out),
+        "--t-end",
+        "6",
+        "--force",
+    ]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let err = stderr(&refused);
+    assert!(
+        err.contains("plots/shape_t5.png") && err.contains("output.snapshots"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&picture).unwrap(), "mine");
+}

@@ -551,19 +551,19 @@ fn a_run_whose_plots_fail_keeps_its_results_and_exits_1() {
     let out = common::fresh_dir("plots-fail-after-run-out");
     std::fs::create_dir_all(out.join("plots")).unwrap();
     std::fs::write(out.join("plots/shape_t0.png"), "mine").unwrap();
+    // Hostile trial 3, D4: refused before step 1 (exit 2), not after the run.
     let output = springnet(&["run", s(&scenario), "--out", s(&out), "--force"]);
-    assert_eq!(output.status.code(), Some(1));
+    assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        stderr.contains("error: plots: ") && stderr.contains("not written by springnet"),
+        stderr.contains("plots/shape_t0.png") && stderr.contains("not written by springnet"),
         "{stderr}"
     );
     assert_eq!(
         std::fs::read_to_string(out.join("plots/shape_t0.png")).unwrap(),
         "mine"
     );
-    let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
-    assert_eq!(rows.len(), 11);
+    assert!(!out.join("trajectory.csv").exists());
 }
 
 /// Issue newcomer3 item 5: the help says SVG comes only with `--svg`.
