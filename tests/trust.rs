@@ -707,3 +707,27 @@ fn a_resume_cut_back_to_the_initial_frame_keeps_it_once() {
         );
     }
 }
+
+#[test]
+fn resume_of_a_missing_path_an_empty_folder_or_a_file_says_which() {
+    // Hostile trial 3, D6: each said "without a scenario file, give --nodes …".
+    let parent = common::fresh_dir("trust-resume-nothing");
+    let empty = parent.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let file = parent.join("a-file");
+    std::fs::write(&file, "mine").unwrap();
+    for (path, says) in [
+        (parent.join("missing"), "does not exist"),
+        (empty, "holds no springnet run"),
+        (file, "is not a folder"),
+    ] {
+        let refused = run(&["run", "--resume", path.to_str().unwrap()]);
+        assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+        assert!(stderr(&refused).contains(says), "{}", stderr(&refused));
+        assert!(
+            !stderr(&refused).contains("--nodes"),
+            "{}",
+            stderr(&refused)
+        );
+    }
+}

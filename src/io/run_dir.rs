@@ -342,8 +342,33 @@ pub fn scenario_to_resume(
                 format!("nothing to resume: the folder {message}"),
             )
             .into()),
+            _ if overrides.nodes.is_none() && nothing_to_resume(out_dir).is_some() => {
+                let why = nothing_to_resume(out_dir).unwrap_or_default();
+                Err(InputError::file(
+                    out_dir,
+                    format!(
+                        "nothing to resume: `{}` {why}; give the --out folder of the run to                          continue",
+                        out_dir.display()
+                    ),
+                )
+                .into())
+            }
             _ => Scenario::resolve(None, overrides),
         },
+    }
+}
+
+/// Why `out_dir` holds nothing `--resume` could continue, if so: it does not exist, is
+/// not a folder, or has no `summary.json`. (A folder of an older springnet has a summary
+/// but no resolved scenario: its run is resumed from the flags.)
+fn nothing_to_resume(out_dir: &Path) -> Option<String> {
+    match std::fs::metadata(out_dir) {
+        Err(_) => Some("does not exist".into()),
+        Ok(m) if !m.is_dir() => Some("is not a folder".into()),
+        Ok(_) if std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err() => {
+            Some(format!("holds no springnet run (it has no {SUMMARY_FILE})"))
+        }
+        Ok(_) => None,
     }
 }
 
