@@ -355,6 +355,12 @@ impl<'a> RunSetup<'a> {
             control.resume.then_some(integrator.carries_history()),
             contact.as_ref(),
         )?;
+        if !schedule.broken().is_empty() {
+            // Resumed past breaks: the integrator was set up from the network as loaded,
+            // and the springs broken before the resume point are broken in `network` only
+            // now.
+            integrator.springs_changed(&network);
+        }
         let options = RunOptions {
             every: scenario.output.every,
             max_halvings: scenario.integrator.max_halvings,
@@ -1007,6 +1013,41 @@ impl Writers {
                 point.bytes_cut += cut;
             }
         }
+        // κ only doubles from its initial value, up to its cap: a `kappa` outside that
+        // range was not written by this run.
+        if let Some(c) = contact.filter(|c| c.adapts() && point.state.barrier_stiffness > 0.0) {
+            let (kappa, low, high) = (
+                point.state.barrier_stiffness,
+                c.parameters().stiffness,
+                c.max_stiffness(),
+            );
+            if kappa < low || kappa > high {
+                return Err(refuse(format!(
+                    "contacts.csv: its last kept frame's kappa = {kappa:e} J/m² lies outside \
+                     [{low:e}, {high:e}], the barrier stiffness this scenario starts at and \
+                     the most its adaptation reaches: these files were not written by this \
+                     scenario"
+                )));
+            }
+        }
+        // The work done so far drives the divergence check: it must be a number.
+        let s = &point.state;
+        let work_done = [
+            ("external", s.load_work),
+            ("supports", s.support_work),
+            ("actuation", s.actuation),
+            ("dissipated", s.dissipated),
+            ("fracture", s.fracture),
+            ("friction", s.friction),
+            ("stiffening", s.stiffening),
+        ];
+        if let Some((column, bad)) = work_done.iter().find(|(_, w)| !w.is_finite()) {
+            return Err(refuse(format!(
+                "its last kept frame's `{column}` (work.csv or energy.csv) is {bad} J: the \
+                 work done so far must be a finite number, so these files were not written \
+                 by this scenario (or were edited)"
+            )));
+        }
         let time = point.state.time;
         // The shortened last step of an uneven grid ends at `end`, off the `k·dt` grid.
         let step = if time.to_bits() == grid.end().to_bits() {
@@ -1393,13 +1434,19 @@ impl std::fmt::Display for ScenarioRun {
         if let Some(r) = &s.resumed_from {
             writeln!(
                 f,
-                "  resumed from step {} (t = {} s; {} {} on disk, {} of torn lines cut)",
+                "  resumed from step {} (t = {} s; {} kept, {} cut: torn lines, and any \
+                 frames past the last checkpoint, which are computed again)",
                 r.step,
                 r.t,
                 count(r.frames_kept, "frame"),
-                if r.frames_kept == 1 { "was" } else { "were" },
                 count(r.bytes_cut, "byte")
             )?;
+            if r.step >= s.steps_planned {
+                writeln!(
+                    f,
+                    "  the run was already complete: no step was left to take"
+                )?;
+            }
         }
         if let Some(limit) = &s.stability_limit {
             writeln!(f, "  explicit stability limit at t = 0: {limit}")?;
@@ -1415,11 +1462,25 @@ impl std::fmt::Display for ScenarioRun {
                     true => "above the equilibrium at the end",
                     false => "above equilibrium",
                 };
+                let available = e.available.unwrap_or(f64::NAN);
+                let work = [e.external, e.supports, e.actuation]
+                    .into_iter()
+                    .flatten()
+                    .map(f64::abs)
+                    .fold(0.0, f64::max);
+                // A quasi-static pull: the fraction is of a figure far below the work.
+                let small = match available < 1e-3 * work {
+                    true => format!(
+                        " (small against the {} J of work done: a share of a small figure)",
+                        joules(work)
+                    ),
+                    false => String::new(),
+                };
                 writeln!(
                     f,
-                    "  energy: lost {:.2} % of the {:.6} J available {above}; drift {drift:+.3e}",
+                    "  energy: lost {:.2} % of the {} J available {above}{small}; drift {drift:+.3e}",
                     100.0 * lost,
-                    e.available.unwrap_or(f64::NAN),
+                    joules(available),
                 )?;
                 true
             }
@@ -1434,7 +1495,7 @@ impl std::fmt::Display for ScenarioRun {
             .into_iter()
             .filter_map(|(what, work)| {
                 work.filter(|w| *w != 0.0)
-                    .map(|w| format!("{what} {w:.6} J"))
+                    .map(|w| format!("{what} {} J", joules(w)))
             })
             .collect();
             let mut parts = Vec::new();
@@ -1442,7 +1503,7 @@ impl std::fmt::Display for ScenarioRun {
                 parts.push(format!("work done by {}", list(&inputs)));
             }
             if let Some(j) = e.fracture.filter(|j| *j != 0.0) {
-                parts.push(format!("broken springs took {j:.6} J"));
+                parts.push(format!("broken springs took {} J", joules(j)));
             }
             if !shown && !parts.is_empty() {
                 parts.push(format!("balance drift {drift:+.3e}"));
@@ -1477,5 +1538,15 @@ impl std::fmt::Display for ScenarioRun {
                 count(s.frames, "frame")
             ),
         }
+    }
+}
+
+/// An energy for the console: six decimals (`16.619413`), or three significant digits in
+/// exponent form below a thousandth of a joule (`4.070e-6`), where six decimals would show
+/// only zeros.
+fn joules(value: f64) -> String {
+    match value != 0.0 && value.abs() < 1e-3 {
+        true => format!("{value:.3e}"),
+        false => format!("{value:.6}"),
     }
 }

@@ -483,4 +483,28 @@ fn a_kappa_on_disk_that_is_not_a_stiffness_is_refused_on_resume() {
     assert!(!output.status.success());
     let message = String::from_utf8_lossy(&output.stderr);
     common::case::assert_mentions(&message, &["contacts.csv", "kappa = 0", "> 0"]);
+    // Hostile trial 4, D5: a κ no run of this scenario reaches (it only doubles from its
+    // initial value, up to 10⁴ times it) was taken, and the run failed later with a
+    // wrong diagnosis. It is refused at once, with the range.
+    for kappa in ["1e300", "1e-300"] {
+        for line in lines.iter_mut().skip(1) {
+            let cut = line.rfind(',').unwrap();
+            line.truncate(cut);
+            line.push(',');
+            line.push_str(kappa);
+        }
+        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let output = springnet(&["run", "--resume", s(&out)]);
+        assert_eq!(output.status.code(), Some(2), "{kappa}");
+        let message = String::from_utf8_lossy(&output.stderr);
+        common::case::assert_mentions(
+            &message,
+            &[
+                "contacts.csv",
+                "kappa = ",
+                "lies outside",
+                "not written by this scenario",
+            ],
+        );
+    }
 }

@@ -261,3 +261,44 @@ fn the_notched_sheet_example_tears_from_its_notch_and_the_grip_force_drops() {
         "{last} N at the end, peak {peak} N"
     );
 }
+
+/// Hostile trial 4: `--resume` of a run whose springs had broken before the resume point,
+/// with nothing actuated, set the integrator up from the network as loaded: the broken
+/// springs pulled again, and the resumed run diverged. Network (b) with `break_strain =
+/// 0.3` loses all four springs by t = 0.43 s and its nodes 1 and 3 fall freely after; the
+/// run is stopped past that and resumed, for an implicit and an explicit method.
+#[test]
+fn a_run_resumed_after_its_springs_broke_keeps_them_broken() {
+    let dir = common::fresh_dir("frac-resume-broken");
+    std::fs::write(dir.join("nodes.txt"), "0, 0\n1, 0\n2, 0\n1, -1\n").unwrap();
+    std::fs::write(
+        dir.join("springs.txt"),
+        "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scenario.toml"),
+        "name = \"broken-b\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\
+         fixed = [0, 2]\nmass = 1.0\nbreak_strain = 0.3\n\
+         [time]\ndt = 0.0005\nend = 400.0\n[output]\nevery = 10\n",
+    )
+    .unwrap();
+    let scenario = dir.join("scenario.toml");
+    for method in ["implicit-euler", "symplectic-euler"] {
+        let (whole, resumed) = common::resume::interrupt_resume_and_compare(
+            &format!("frac-resume-broken-{method}"),
+            &[common::s(&scenario), "--no-plots", "--method", method],
+            200,
+            &["trajectory.csv", "velocity.csv", "energy.csv", "broken.csv"],
+        );
+        let (_, breaks) = common::read_csv(&whole.join("broken.csv"));
+        assert_eq!(breaks.len(), 4, "{method}: every spring breaks");
+        let resumed_at = common::summary(&resumed)["resumed_from"]["t"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            breaks.iter().all(|b| b[1] < resumed_at),
+            "{method}: resumed at {resumed_at} s, before the last break"
+        );
+    }
+}
