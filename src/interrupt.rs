@@ -142,9 +142,10 @@ const SECOND_SIGNAL: &str = "springnet: a second signal: stopping now, without w
                              a check (a third ends the process on the spot)\n";
 
 /// What a third signal says as it ends the process.
-const THIRD_SIGNAL: &str = "springnet: a third signal: ended on the spot; summary.json may \
-                            still say \"running\": `springnet run --resume OUT` continues \
-                            from the whole frames on disk\n";
+const THIRD_SIGNAL: &str = "springnet: a third signal: ended on the spot; the output \
+                            folder's summary.json, if it has one, may still say \"running\": \
+                            `springnet run --resume` of that folder continues from the whole \
+                            frames on disk, if any were written\n";
 
 /// Writes `bytes` to stderr with one write(2): usable in a signal handler.
 #[cfg(unix)]

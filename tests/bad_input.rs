@@ -53,6 +53,22 @@ fn wrong_column_count_in_springs() {
 }
 
 #[test]
+fn a_node_index_that_is_not_a_number_asks_for_a_whole_number() {
+    // Newcomer trial 4: the hint was the coordinates' "a decimal such as 1.5 or -2e-3",
+    // neither of which is a node index.
+    let m = error_of("index-text", NODES_A, "0, one, 10\n", "", TIME);
+    assert_mentions(
+        &m,
+        &[
+            "springs.txt:1:4",
+            "`one` is not a number",
+            "a whole number ≥ 0",
+        ],
+    );
+    assert!(!m.contains("1.5 or -2e-3"), "{m}");
+}
+
+#[test]
 fn field_that_is_not_a_number() {
     let m = error_of("nan-text", "0, 0\n1, abc\n2, 0\n", SPRINGS_A, "", TIME);
     assert_mentions(&m, &["nodes.txt:2:4", "`abc` is not a number"]);

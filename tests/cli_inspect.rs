@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{homework_b_scenario, run_ok, springnet, summary};
+use common::{homework_b_scenario, ok, run_ok, s, springnet, summary};
 use serde_json::Value;
 use std::path::Path;
 
@@ -163,4 +163,19 @@ fn info_warns_about_loose_and_disconnected_parts() {
             .any(|w| w.contains("1 node(s) have no spring")),
         "{warnings:?}"
     );
+}
+
+/// Newcomer trial 4: `info` on a static scenario ended with "(now 0 s)", as if its time
+/// step were 0; a static scenario has none, and `info` says so.
+#[test]
+fn info_on_a_static_scenario_says_it_has_no_time_step() {
+    let scenario = common::example("tensegrity").join("scenario.toml");
+    let text = ok(springnet(&["info", s(&scenario)]));
+    assert!(
+        text.contains("(the scenario is static: it has no time step)"),
+        "{text}"
+    );
+    assert!(!text.contains("(now 0 s)"), "{text}");
+    let dynamic = ok(springnet(&["info", &homework_b_scenario()]));
+    assert!(dynamic.contains("(now 0.1 s)"), "{dynamic}");
 }

@@ -433,3 +433,86 @@ fn a_pulled_tearing_sheet_without_energy_figures_resumes_byte_identically() {
         assert_eq!(summary(&resumed)["reactions"], summary(&whole)["reactions"]);
     }
 }
+
+/// Newcomer trial 4: the tensile example printed "lost 47.13 % of the 0.000004 J
+/// available": six decimals hid the figure, and nothing said that a quasi-static pull
+/// has little energy available against the work its supports do. The console now gives
+/// a small energy in exponent form, equal to `summary.json`'s to its printed digits,
+/// and says that it is small against the work done.
+#[test]
+fn the_tensile_examples_energy_line_shows_its_small_figure_and_says_it_is_small() {
+    let example = common::example("tensile-lattice");
+    let out = common::fresh_dir("motion-tensile-example");
+    let said = common::ok(common::springnet(&[
+        "run",
+        common::s(&example.join("scenario.toml")),
+        "--out",
+        common::s(&out),
+        "--no-plots",
+    ]));
+    let energy = &common::summary(&out)["energy"];
+    let available = energy["available"].as_f64().unwrap();
+    let work = energy["supports"].as_f64().unwrap().abs();
+    assert!(
+        available > 0.0 && available < 1e-3 * work,
+        "{available} of {work}"
+    );
+    let line = said
+        .lines()
+        .find(|l| l.contains("J available"))
+        .unwrap_or_else(|| panic!("no energy line in {said}"));
+    let printed: f64 = line
+        .split(" of the ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(line.contains('e'), "not in exponent form: {line}");
+    assert!(
+        (printed - available).abs() <= 5e-4 * available,
+        "{printed} printed, {available} in summary.json"
+    );
+    assert!(
+        line.contains(&format!("small against the {work:.6} J of work done")),
+        "{line}"
+    );
+}
+
+/// Hostile trial 4, D6: `--resume` took a `work.csv` whose work was NaN or infinite (the
+/// divergence check then compared NaN with NaN, or the run ended with `inf` in the
+/// file). The work done so far is part of the state, and a value that is not a finite
+/// number is refused.
+#[test]
+fn a_resume_refuses_work_on_disk_that_is_not_a_number() {
+    let scenario = pulled_sheet("motion-work-corrupt", "");
+    let out = common::fresh_dir("motion-work-corrupt-out");
+    let args = [scenario.as_str(), "--no-plots", "--no-energy"];
+    let child = common::start_and_wait_for_rows(&args, &out, 12, std::process::Stdio::null());
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    child.wait_with_output().unwrap();
+    let path = out.join("work.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    for bad in ["NaN", "inf"] {
+        let lines: Vec<String> = text
+            .lines()
+            .enumerate()
+            .map(|(k, line)| match k {
+                0 => line.to_string(),
+                _ => {
+                    let mut values: Vec<&str> = line.split(',').collect();
+                    values[1] = bad;
+                    values.join(",")
+                }
+            })
+            .collect();
+        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let output = common::springnet(&["run", "--resume", common::s(&out)]);
+        let message = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{bad}: {message}");
+        assert_mentions(&message, &["`external`", "must be a finite number"]);
+    }
+}

@@ -387,3 +387,36 @@ fn generate_stopped_by_a_signal_leaves_no_half_written_network() {
         "no signal came while the files were written"
     );
 }
+
+/// Newcomer trial 4: `plot` and `run --resume` on a healthy `compare` folder called it a
+/// run stopped while its old results were removed and advised `run … --force` into it.
+/// They now say it is a compare folder, how its overlays are redrawn, and name its runs,
+/// each of which `plot` draws.
+#[test]
+fn plot_and_resume_of_a_compare_folder_say_what_it_is_and_name_its_runs() {
+    let out = fresh_dir("folder-compare-plot");
+    let done = compare(&out, &[]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    for args in [vec!["plot", s(&out)], vec!["run", "--resume", s(&out)]] {
+        let output = springnet(&args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        for part in [
+            "is a `springnet compare` folder, not a run",
+            "springnet compare … --out",
+            "implicit-euler_dt0.1",
+            "newmark_dt0.1",
+        ] {
+            assert!(stderr.contains(part), "{args:?}: no `{part}` in {stderr}");
+        }
+        assert!(!stderr.contains("holds no complete run"), "{stderr}");
+    }
+    let run = out.join("newmark_dt0.1");
+    let _ = std::fs::remove_dir_all(run.join("plots"));
+    ok(springnet(&["plot", s(&run)]));
+    assert!(run.join("plots/energy.png").is_file());
+}

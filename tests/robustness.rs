@@ -374,6 +374,12 @@ fn resuming_a_finished_run_on_an_uneven_grid_changes_nothing() {
     assert_eq!(summary(&out)["resumed_from"]["step"], 4);
     assert_eq!(summary(&out)["status"], "completed");
     assert!(RESULTS.map(|f| std::fs::read(out.join(f)).unwrap()) == before);
+    // And it says so (newcomer trial 4: it "resumed" in silence).
+    let said = String::from_utf8_lossy(&resumed.stdout);
+    assert!(
+        said.contains("the run was already complete: no step was left to take"),
+        "{said}"
+    );
 }
 
 #[test]

@@ -410,10 +410,15 @@ fn a_folder_without_a_resolved_scenario_works_as_before() {
     run.extend_from_slice(&["--out", s(&out)]);
     assert!(springnet(&run).status.success());
     std::fs::remove_file(out.join(RESOLVED_FILE)).unwrap();
-    // Alone, resume asks for the flags…
+    // Alone, resume says that the settings are not on disk and asks for them…
     let alone = springnet(&["run", "--resume", s(&out)]);
     assert_eq!(alone.status.code(), Some(2));
-    assert!(stderr(&alone).contains("without a scenario file, give --nodes"));
+    assert!(
+        stderr(&alone).contains("has no scenario.resolved.toml")
+            && stderr(&alone).contains("the flags it was run with"),
+        "{}",
+        stderr(&alone)
+    );
     // …and with them it goes on, as it always did.
     let mut resume = vec!["run"];
     resume.extend_from_slice(&args);

@@ -239,11 +239,15 @@ impl fmt::Display for InfoReport {
                 seconds(info.dt_safe)
             )?;
         }
+        let now = if self.dt > 0.0 {
+            format!("now {} s", self.dt)
+        } else {
+            "the scenario is static: it has no time step".to_string()
+        };
         writeln!(
             f,
-            "  suggested Δt for accuracy: T_min/20 = {} (now {} s)",
+            "  suggested Δt for accuracy: T_min/20 = {} ({now})",
             seconds(info.dt_suggested),
-            self.dt
         )?;
         if let (Some(p), Some(b)) = (&self.contact, &self.barrier) {
             writeln!(

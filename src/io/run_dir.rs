@@ -347,11 +347,31 @@ pub fn scenario_to_resume(
                 Err(InputError::file(
                     out_dir,
                     format!(
-                        "nothing to resume: `{}` {why}; give the --out folder of the run to                          continue",
+                        "nothing to resume: `{}` {why}; give the --out folder of the run to continue",
                         out_dir.display()
                     ),
                 )
                 .into())
+            }
+            // A summary, but no resolved scenario: not springnet's, or springnet's before
+            // 0.2 (or the file was removed), whose run only its scenario or flags repeat.
+            _ if overrides.nodes.is_none() => {
+                let message = match Summary::read(out_dir) {
+                    Err(e) => format!(
+                        "nothing to resume: `{}` holds no springnet run: its {SUMMARY_FILE} \
+                         is not springnet's ({}); give the --out folder of the run to continue",
+                        out_dir.display(),
+                        quote(&e.to_string())
+                    ),
+                    Ok(_) => format!(
+                        "`{}` has no {RESOLVED_FILE} (springnet before 0.2 wrote none, or it \
+                         was removed), so the run's settings are not on disk: give its scenario \
+                         file, `springnet run SCENARIO --resume {0}`, or the flags it was run \
+                         with",
+                        out_dir.display()
+                    ),
+                };
+                Err(InputError::file(out_dir, message).into())
             }
             _ => Scenario::resolve(None, overrides),
         },
@@ -771,15 +791,39 @@ fn clearing_stopped(out_dir: &Path, removed: usize, total: usize, again: &str) -
 /// summary, or no record.
 fn no_run_here(out_dir: &Path) -> Option<String> {
     let summary = out_dir.join(SUMMARY_FILE);
-    (folder::has_manifest(out_dir) && std::fs::symlink_metadata(summary).is_err()).then(|| {
-        format!(
-            "holds no complete run: it has no {SUMMARY_FILE} (a `springnet run` stopped while \
+    if !folder::has_manifest(out_dir) || std::fs::symlink_metadata(summary).is_ok() {
+        return None;
+    }
+    if std::fs::symlink_metadata(out_dir.join("compare.csv")).is_ok() {
+        let mut runs: Vec<String> = std::fs::read_dir(out_dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|entry| entry.path().join(SUMMARY_FILE).is_file())
+            .map(|entry| entry.file_name().to_string_lossy().into_owned())
+            .collect();
+        runs.sort();
+        let example = runs.first().map_or("RUN", String::as_str);
+        let mut listed: Vec<String> = runs.iter().take(5).map(|run| quote(run)).collect();
+        if runs.len() > 5 {
+            listed.push(format!("and {} more", runs.len() - 5));
+        }
+        return Some(format!(
+            "is a `springnet compare` folder, not a run: compare draws its overlays \
+             (compare_*.png) as it runs, so run the same `springnet compare … --out {0} \
+             --force` again to redraw them, or draw one of its runs with `springnet plot \
+             {0}/{example}` (its runs: {1})",
+            out_dir.display(),
+            listed.join(", "),
+        ));
+    }
+    Some(format!(
+        "holds no complete run: it has no {SUMMARY_FILE} (a `springnet run` stopped while \
              it removed the old results, or killed before it began, leaves a folder so); run \
              the scenario afresh there with `springnet run SCENARIO --out {} --force` (it \
              removes only springnet's recorded files)",
-            out_dir.display()
-        )
-    })
+        out_dir.display()
+    ))
 }
 
 /// A folder of springnet 0.2 or older has a `summary.json` but no manifest: records the

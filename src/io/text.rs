@@ -107,6 +107,14 @@ impl Record<'_> {
             return Ok(i);
         }
         let text = quote(self.field(k));
+        if short_decimal(self.field(k).as_bytes()).is_none()
+            && self.field(k).parse::<f64>().is_err()
+        {
+            return Err(FieldError::at(
+                k,
+                format!("{what} `{text}` is not a number; expected a node index, a whole number ≥ 0 such as 0 or 12"),
+            ));
+        }
         let value = self.number(k, what)?;
         if value < 0.0 {
             Err(FieldError::at(
