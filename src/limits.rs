@@ -512,6 +512,51 @@ fn check_later_names(
                 );
             }
         }
+        // The pictures every such run draws, each in PNG (and SVG on request).
+        let mut stems = vec!["y_free_nodes"];
+        if scenario.output.energy {
+            stems.push("energy");
+        }
+        if !scenario.motion.is_empty() {
+            stems.push("force_displacement");
+        }
+        let formats: &[&str] = match scenario.output.svg {
+            true => &["png", "svg"],
+            false => &["png"],
+        };
+        for stem in stems {
+            for format in formats {
+                let name = format!("{stem}.{format}");
+                if theirs(crate::plot::PLOTS_DIR, &name) {
+                    return refuse(
+                        "output.plots",
+                        out_dir.join(crate::plot::PLOTS_DIR).join(&name),
+                        "a picture",
+                    );
+                }
+            }
+        }
+        // The names pictures are drawn under before they are put in place.
+        if let Ok(entries) = std::fs::read_dir(out_dir.join(crate::plot::PLOTS_DIR)) {
+            for entry in entries.flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                let staged = name
+                    .strip_prefix(".tmp-")
+                    .is_some_and(crate::plot::is_plot_file);
+                if staged && theirs(crate::plot::PLOTS_DIR, &name) {
+                    return refuse("output.plots", entry.path(), "a picture as it draws it");
+                }
+            }
+        }
+    }
+    if scenario.output.animation {
+        let animation = crate::plot::ANIMATION_FILE;
+        for name in [animation.to_string(), format!(".tmp-{animation}")] {
+            let path = out_dir.join(&name);
+            if plain(out_dir) && plain(&path) && !manifest.holds(&name) {
+                return refuse("output.animation", path, "the animation");
+            }
+        }
     }
     Ok(())
 }

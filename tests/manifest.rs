@@ -767,3 +767,88 @@ fn a_users_file_at_a_later_result_name_is_refused_before_step_1() {
     );
     assert_eq!(std::fs::read_to_string(&picture).unwrap(), "mine");
 }
+
+/// Hostile trial 4, D2 and D3: a user's file at a picture's staged name
+/// (`plots/.tmp-energy.png`) was drawn over and renamed away in silence, and one at
+/// `plots/energy.png`, `plots/y_free_nodes.png`, `animation.gif` or its staged name was
+/// refused only after the whole run (exit 1). Each is now refused before step 1 (exit 2,
+/// nothing run), and `springnet plot` will not draw over a staged name either.
+#[test]
+fn a_users_file_at_a_picture_or_its_staged_name_is_refused_before_step_1() {
+    let b = homework_b_scenario();
+    for (k, name) in [
+        "plots/.tmp-energy.png",
+        "plots/.tmp-shape_t1.png",
+        "plots/energy.png",
+        "plots/y_free_nodes.png",
+        ".tmp-animation.gif",
+        "animation.gif",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let out = fresh_dir(&format!("manifest-staged-{k}"));
+        std::fs::create_dir_all(out.join("plots")).unwrap();
+        let mine = out.join(name);
+        std::fs::write(&mine, "precious").unwrap();
+        let refused = run(&[&b, "--out", s(&out), "--force", "--animate"]);
+        let err = stderr(&refused);
+        assert_eq!(refused.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(name) && err.contains("is in the way"),
+            "{name}: {err}"
+        );
+        assert!(!out.join("trajectory.csv").exists(), "{name}: the run ran");
+        assert_eq!(
+            std::fs::read_to_string(&mine).unwrap(),
+            "precious",
+            "{name}"
+        );
+    }
+    // `plot` on a run of springnet's, with a user's file planted at a staged name since.
+    let out = fresh_dir("manifest-staged-plot");
+    assert_ok(&run(&[&b, "--out", s(&out), "--no-plots"]));
+    let mine = out.join("plots/.tmp-energy.png");
+    std::fs::create_dir_all(out.join("plots")).unwrap();
+    std::fs::write(&mine, "precious").unwrap();
+    let refused = common::springnet(&["plot", s(&out)]);
+    assert!(!refused.status.success(), "{}", stderr(&refused));
+    assert!(
+        stderr(&refused).contains("not written by springnet"),
+        "{}",
+        stderr(&refused)
+    );
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "precious");
+}
+
+/// Hostile trial 4, D9: a `.springnet-manifest` that springnet did not write (no header
+/// line) was trusted, and `--force` removed the user's files it listed. A record without
+/// springnet's header is refused, and nothing is removed.
+#[test]
+fn a_manifest_that_springnet_did_not_write_is_not_trusted() {
+    let out = fresh_dir("manifest-forged");
+    std::fs::create_dir_all(out.join("docs")).unwrap();
+    std::fs::write(out.join("docs/thesis.tex"), "thesis").unwrap();
+    std::fs::write(out.join("notes.txt"), "notes").unwrap();
+    std::fs::write(
+        out.join(".springnet-manifest"),
+        "docs/thesis.tex\nnotes.txt\n",
+    )
+    .unwrap();
+    let refused = run(&[&homework_b_scenario(), "--out", s(&out), "--force"]);
+    let err = stderr(&refused);
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("does not begin with springnet's header line"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("docs/thesis.tex")).unwrap(),
+        "thesis"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "notes"
+    );
+    assert!(!out.join("trajectory.csv").exists());
+}

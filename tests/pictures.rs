@@ -627,3 +627,59 @@ fn a_dense_compare_also_draws_its_last_tenth_as_lines() {
     assert!(end.has_text("verlet Δt = 0.1 s"));
     assert!(out.join("plots/compare_y_node3_end.png").exists());
 }
+
+/// Newcomer trial 4: the tensegrity's start (cables at ε = 0.25) was coloured on the
+/// equilibrium's scale (±0.009), saturated, with nothing to say so. Each static picture
+/// now has the scale of its own strains: the bar of `shape_t0` ends at the largest |ε|
+/// at the initial positions, that of `shape_equilibrium` at the largest at the
+/// equilibrium (strains from the springs file's rest lengths, `ε = |xi − xj|/l − 1`).
+#[test]
+fn a_static_runs_start_and_equilibrium_each_show_the_scale_of_their_own_strains() {
+    let example = common::example("tensegrity");
+    let out = common::fresh_dir("pictures-tensegrity");
+    ok(springnet(&[
+        "run",
+        s(&example.join("scenario.toml")),
+        "--out",
+        s(&out),
+        "--svg",
+    ]));
+    let numbers = |file: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(example.join(file))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+            .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let springs = numbers("springs.txt");
+    let initial: Vec<f64> = numbers("nodes.txt").concat();
+    let summary = common::summary(&out);
+    let equilibrium: Vec<f64> = summary["equilibrium"]["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|p| p.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()))
+        .collect();
+    let largest = |x: &[f64]| {
+        springs
+            .iter()
+            .map(|sp| {
+                let (i, j, l) = (sp[0] as usize, sp[1] as usize, sp[3]);
+                let d: f64 = (0..3).map(|c| (x[3 * i + c] - x[3 * j + c]).powi(2)).sum();
+                (d.sqrt() / l - 1.0).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let (start, end) = (largest(&initial), largest(&equilibrium));
+    assert!((start - 0.25).abs() < 1e-6, "cables at the start: {start}");
+    assert!(end < 0.01, "largest strain at the equilibrium: {end}");
+    for (name, scale) in [("shape_t0", start), ("shape_equilibrium", end)] {
+        let shown = check_shape_key(&svg(&out.join(format!("plots/{name}.svg"))), name);
+        // Printed to three decimals.
+        assert!(
+            (shown - scale).abs() <= 5e-4 + 1e-12,
+            "{name}: colour bar to {shown}, largest strain {scale}"
+        );
+    }
+}

@@ -315,6 +315,20 @@ impl Manifest {
         };
         let mut text = String::new();
         io::Read::read_to_string(&mut io::Read::take(file, MANIFEST_MAX_BYTES), &mut text)?;
+        // Every record springnet writes begins with its header: a file without it is
+        // not springnet's, and the names it lists are no warrant to remove anything.
+        if !text.is_empty() && text.lines().next() != Some(MANIFEST_HEADER) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "`{}` does not begin with springnet's header line, so springnet did not \
+                     write it, and it removes or overwrites only the files its own record \
+                     names: remove that file if it is yours (springnet then treats every \
+                     file there as the user's), or choose another --out",
+                    path.display()
+                ),
+            ));
+        }
         Ok(Self {
             files: text
                 .lines()

@@ -366,6 +366,12 @@ pub(crate) fn save(
         &[&png_staged]
     };
     for path in written {
+        // A user's file at a staged name would be drawn over and renamed away.
+        if std::fs::symlink_metadata(path).is_ok() && !crate::io::folder::is_recorded(path) {
+            return Err(failed(path)(
+                crate::io::folder::foreign_error(path).to_string(),
+            ));
+        }
         crate::io::folder::record(path).map_err(|e| failed(path)(e.to_string()))?;
     }
     let size = figure.size();
@@ -712,13 +718,16 @@ fn static_shapes(
         obstacles(out_dir_of(dir), network),
         900,
     );
-    // Strains coloured against the equilibrium's: a pre-tensioned start would grey it
-    // out (the initial shape may saturate, its key says so).
+    // Each picture's colours on the scale of its own strains: a pre-tensioned start
+    // (tensegrity cables at ε = 0.25) would saturate on the equilibrium's (±0.009), and
+    // the equilibrium would grey out on the start's.
+    let mut start = view.clone();
+    start.set_strains(StrainRange::of(network, initial));
     view.set_strains(StrainRange::of(network, &positions));
     let mut report = PlotReport::default();
     let title = format!("{}: initial shape, t = 0", record.name);
     report.files.extend(save(
-        &view.figure(network, initial, title),
+        &start.figure(network, initial, title),
         dir,
         "shape_t0",
         svg,
@@ -911,7 +920,8 @@ impl Drawing<'_> {
                 report.notes.push(format!(
                     "snapshot t = {} s is outside the run's kept times [{first}, {last}] s: drew \
                      the nearest frame, t = {} s",
-                    snapshot.asked, snapshot.time
+                    format_time(snapshot.asked),
+                    snapshot.time
                 ));
             } else if record.dt > 0.0 && off_by > 0.5 * record.dt * (1.0 + 1e-9) {
                 report.notes.push(format!(
