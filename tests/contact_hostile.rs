@@ -199,18 +199,44 @@ fn driven_into_floor(name: &str, motion: &str, method: &str, time: &str) -> std:
 fn a_motion_driving_a_node_through_a_floor_is_an_error_naming_it() {
     // §2: node 0 at y = 0.1 moved down at 1 m/s reaches the floor at t = 0.1 s; before,
     // the run completed with it at y = −0.9.
-    for (name, motion) in [
-        ("hostile-motion-all", "velocity = [0.0, -1.0]"),
-        ("hostile-motion-y", "dofs = \"y\"\nvelocity = [0.0, -1.0]"),
+    // Hostile trial 4, D7: a node prescribed whole is refused when the scenario is read
+    // (exit 2, and by `check`), from its path to the end of the run; one with a free DOF
+    // (here x, which cannot make way along the floor's normal) at the step that gets
+    // there.
+    for (name, motion, when, code) in [
+        (
+            "hostile-motion-all",
+            "velocity = [0.0, -1.0]",
+            "between t = 0 s and 1 s",
+            2,
+        ),
+        (
+            "hostile-motion-y",
+            "dofs = \"y\"\nvelocity = [0.0, -1.0]",
+            "t = 0.11 s",
+            1,
+        ),
     ] {
         let output = driven_into_floor(name, motion, "implicit-euler", "dt = 0.01\nend = 1.0");
-        refused(
-            &output,
-            &["motion[0]", "node 0", "obstacle 0", "t = 0.11 s"],
-        );
+        refused(&output, &["motion[0]", "node 0", "obstacle 0", when]);
+        assert_eq!(output.status.code(), Some(code), "{name}");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(!stderr.contains("collapsed"), "{stderr}");
     }
+    // `check` reads the scenario the first case wrote (`write_case`'s folder).
+    let scenario = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("hostile-motion-all")
+        .join("scenario.toml");
+    let checked = springnet(&["check", s(&scenario)]);
+    assert_eq!(checked.status.code(), Some(2), "check let it through");
+    // Ended before it gets there, the same motion is no error.
+    let output = driven_into_floor(
+        "hostile-motion-short",
+        "velocity = [0.0, -1.0]",
+        "implicit-euler",
+        "dt = 0.01\nend = 0.05",
+    );
+    common::ok(output);
     // The static target (the table's last row, y = 0.1 − 0.5) is refused before solving.
     let output = driven_into_floor(
         "hostile-motion-static",

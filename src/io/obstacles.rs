@@ -369,6 +369,58 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
             ));
         }
     }
+    // In time, each motion's path up to the end of the run (straight between a table's
+    // rows): a node it prescribes whole (no free DOF to make way) driven onto or through
+    // an obstacle would stop the run at that step.
+    if scenario.method() != Method::Static && loading.has_moving() {
+        if let Ok(grid) = scenario.time_grid() {
+            let dim = network.dim();
+            let free = network.free_index();
+            let whole: Vec<(usize, usize)> = loading
+                .moving_dofs()
+                .iter()
+                .copied()
+                .filter(|&(dof, _)| {
+                    let node = dof / dim;
+                    (0..dim).all(|a| free[node * dim + a] == crate::network::FIXED_DOF)
+                })
+                .collect();
+            let mut times = vec![0.0, grid.end()];
+            for motion in loading.motions() {
+                if let crate::physics::loads::MotionKind::Table(table) = &motion.kind {
+                    times.extend(table.times().iter().filter(|&&t| t > 0.0 && t < grid.end()));
+                }
+            }
+            times.sort_by(f64::total_cmp);
+            times.dedup();
+            let at = |t: f64| {
+                let mut x = start.to_vec();
+                let _ = loading.prescribe(dim, When::At(t), start, &mut x, None);
+                x
+            };
+            let mut from = at(times[0]);
+            for pair in times.windows(2) {
+                let (a, t) = (pair[0], pair[1]);
+                let to = at(t);
+                if let Some((node, motion, obstacle)) =
+                    contact.prescribed_crossing(&whole, &from, &to)
+                {
+                    return Err(scenario.setting_error(
+                        &format!("motion[{motion}]"),
+                        format!(
+                            "motion {motion} drives node {node} onto or through obstacle \
+                             {obstacle} between t = {a} s and {t} s (the run ends at {} s): a node whose \
+                             every DOF is prescribed cannot be held off an obstacle, so the \
+                             run would stop at that step; change the motion or the \
+                             obstacle, or end the run sooner",
+                            grid.end()
+                        ),
+                    ));
+                }
+                from = to;
+            }
+        }
+    }
     Ok(Some(contact))
 }
 
