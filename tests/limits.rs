@@ -560,3 +560,49 @@ fn huge_and_tiny_snapshot_times_make_short_picture_names() {
         assert!(names.contains(&format!("{stem}.png")), "{names:?}");
     }
 }
+
+/// Hostile trial 4, D10: `generate --spacing 1e-320` wrote a network that `check` then
+/// refused ("start at the same position"), since the squares of its lengths underflow.
+/// `generate` refuses such a spacing itself, with the range that works, and writes
+/// nothing.
+#[test]
+fn generate_refuses_a_spacing_whose_squares_double_precision_cannot_hold() {
+    for spacing in ["1e-320", "1e-160", "1e200"] {
+        let out = common::fresh_dir(&format!("limits-spacing-{spacing}"));
+        let output = common::springnet(&[
+            "generate",
+            "sheet",
+            "--nx",
+            "3",
+            "--ny",
+            "3",
+            "--spacing",
+            spacing,
+            "--out",
+            common::s(&out),
+        ]);
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{spacing}: {message}");
+        assert!(
+            message.contains("--spacing") && message.contains("give a spacing in m between"),
+            "{spacing}: {message}"
+        );
+        assert!(!out.join("nodes.txt").exists(), "{spacing}");
+    }
+    let out = common::fresh_dir("limits-spacing-ok");
+    let made = common::springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "3",
+        "--ny",
+        "3",
+        "--spacing",
+        "1e-100",
+        "--out",
+        common::s(&out),
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let checked = common::springnet(&["check", common::s(&out.join("scenario.toml"))]);
+    assert!(checked.status.success(), "{}", stderr(&checked));
+}
