@@ -194,6 +194,9 @@ impl<'a> RunSetup<'a> {
         check_settings(scenario, &loaded.network)?;
         let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
         let hash = run_dir::fingerprint(scenario)?;
+        // Read before the folder is cleared: a signal in this read after the old results
+        // were removed would report only "cannot read nodes.txt: interrupted".
+        let network_hash = run_dir::network_fingerprint(scenario)?;
         let folder_use = if control.resume {
             FolderUse::Resume
         } else {
@@ -210,7 +213,7 @@ impl<'a> RunSetup<'a> {
         };
         let mut summary = Summary::start(scenario, &loaded.network, tolerance);
         summary.scenario_hash = hash;
-        summary.network_hash = run_dir::network_fingerprint(scenario)?;
+        summary.network_hash = network_hash;
         summary.warnings = loaded.warnings.iter().map(ToString::to_string).collect();
         summary.contact = contact
             .as_ref()
@@ -355,10 +358,13 @@ impl<'a> RunSetup<'a> {
             control.resume.then_some(integrator.carries_history()),
             contact.as_ref(),
         )?;
-        if !schedule.broken().is_empty() {
-            // Resumed past breaks: the integrator was set up from the network as loaded,
-            // and the springs broken before the resume point are broken in `network` only
-            // now.
+        if writers.resumed_from.is_some()
+            && (!schedule.broken().is_empty() || schedule.actuation().is_some())
+        {
+            // Resumed: the integrator was set up from the network as loaded, and the
+            // springs broken before the resume point and the actuated rest lengths at it
+            // are in `network` only now (an explicit method refreshes only the actuated
+            // springs, and only when their rest lengths move; hostile trials 4 D1, 5 N1).
             integrator.springs_changed(&network);
         }
         let options = RunOptions {
@@ -1543,9 +1549,9 @@ impl std::fmt::Display for ScenarioRun {
 
 /// An energy for the console: six decimals (`16.619413`), or three significant digits in
 /// exponent form below a thousandth of a joule (`4.070e-6`), where six decimals would show
-/// only zeros.
+/// only zeros, and from 10⁹ J up, where they would show a long run of digits.
 fn joules(value: f64) -> String {
-    match value != 0.0 && value.abs() < 1e-3 {
+    match value != 0.0 && (value.abs() < 1e-3 || value.abs() >= 1e9) {
         true => format!("{value:.3e}"),
         false => format!("{value:.6}"),
     }

@@ -373,3 +373,47 @@ fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_firs
     let ratio = losses[0] / losses[1];
     assert!((1.8..2.2).contains(&ratio), "losses {losses:?}");
 }
+
+/// Hostile trial 5, N1: `--resume` of an explicit run with an actuator and no break set
+/// the integrator up with the rest lengths as loaded; an explicit method refreshes the
+/// actuated springs only when their rest lengths move, and the resume had moved them
+/// already, so the first resumed steps used `l₀` and the files differed from the
+/// uninterrupted run's. Network (b), spring 2 actuated (±10 % at 0.5 Hz), stopped and
+/// resumed, each explicit method and implicit Euler.
+#[test]
+fn an_actuated_run_resumes_byte_identically_with_every_method() {
+    let dir = common::fresh_dir("act-resume-methods");
+    std::fs::write(dir.join("nodes.txt"), "0, 0\n1, 0\n2, 0\n1, -1\n").unwrap();
+    std::fs::write(
+        dir.join("springs.txt"),
+        "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scenario.toml"),
+        "name = \"actuated-b\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\
+         fixed = [0, 2]\nmass = 1.0\n\
+         [[actuator]]\nsprings = [2]\namplitude = 0.1\nfrequency = 0.5\n\
+         [time]\ndt = 0.0005\nend = 400.0\n[output]\nevery = 10\n",
+    )
+    .unwrap();
+    let scenario = dir.join("scenario.toml");
+    for method in [
+        "symplectic-euler",
+        "forward-euler",
+        "verlet",
+        "implicit-euler",
+    ] {
+        let mut args = vec![common::s(&scenario), "--no-plots", "--method", method];
+        if method == "forward-euler" {
+            // Forward Euler gains energy without damping.
+            args.extend_from_slice(&["--damping", "0.5"]);
+        }
+        common::resume::interrupt_resume_and_compare(
+            &format!("act-resume-{method}"),
+            &args,
+            200,
+            &["trajectory.csv", "velocity.csv", "energy.csv"],
+        );
+    }
+}
