@@ -502,14 +502,20 @@ fn check_later_names(
             .snapshots
             .clone()
             .unwrap_or_else(|| vec![0.0]);
+        let formats: &[&str] = match scenario.output.svg {
+            true => &["png", "svg"],
+            false => &["png"],
+        };
         for t in times {
-            let name = format!("shape_t{}.png", crate::plot::format_time(t));
-            if theirs(crate::plot::PLOTS_DIR, &name) {
-                return refuse(
-                    "output.snapshots",
-                    out_dir.join(crate::plot::PLOTS_DIR).join(&name),
-                    &format!("the snapshot at t = {} s", crate::plot::format_time(t)),
-                );
+            for format in formats {
+                let name = format!("shape_t{}.{format}", crate::plot::format_time(t));
+                if theirs(crate::plot::PLOTS_DIR, &name) {
+                    return refuse(
+                        "output.snapshots",
+                        out_dir.join(crate::plot::PLOTS_DIR).join(&name),
+                        &format!("the snapshot at t = {} s", crate::plot::format_time(t)),
+                    );
+                }
             }
         }
         // The pictures every such run draws, each in PNG (and SVG on request).
@@ -520,10 +526,6 @@ fn check_later_names(
         if !scenario.motion.is_empty() {
             stems.push("force_displacement");
         }
-        let formats: &[&str] = match scenario.output.svg {
-            true => &["png", "svg"],
-            false => &["png"],
-        };
         for stem in stems {
             for format in formats {
                 let name = format!("{stem}.{format}");

@@ -781,6 +781,8 @@ fn a_users_file_at_a_picture_or_its_staged_name_is_refused_before_step_1() {
         "plots/.tmp-shape_t1.png",
         "plots/energy.png",
         "plots/y_free_nodes.png",
+        "plots/shape_t1.svg",
+        "plots/energy.svg",
         ".tmp-animation.gif",
         "animation.gif",
     ]
@@ -791,7 +793,7 @@ fn a_users_file_at_a_picture_or_its_staged_name_is_refused_before_step_1() {
         std::fs::create_dir_all(out.join("plots")).unwrap();
         let mine = out.join(name);
         std::fs::write(&mine, "precious").unwrap();
-        let refused = run(&[&b, "--out", s(&out), "--force", "--animate"]);
+        let refused = run(&[&b, "--out", s(&out), "--force", "--animate", "--svg"]);
         let err = stderr(&refused);
         assert_eq!(refused.status.code(), Some(2), "{name}: {err}");
         assert!(
@@ -851,4 +853,30 @@ fn a_manifest_that_springnet_did_not_write_is_not_trusted() {
         "notes"
     );
     assert!(!out.join("trajectory.csv").exists());
+    // Hostile trial 5, N2: the same list under springnet's own header line. A rerun or
+    // --force removes only names a run writes, whatever a record names.
+    let header = "# Files written here by springnet; it overwrites or removes only these.\n";
+    std::fs::create_dir_all(out.join("plots")).unwrap();
+    std::fs::write(out.join("plots/mine.png"), "mine").unwrap();
+    std::fs::write(out.join("summary.json.bak"), "bak").unwrap();
+    std::fs::write(
+        out.join(".springnet-manifest"),
+        format!("{header}docs/thesis.tex\nnotes.txt\nplots/mine.png\nsummary.json.bak\n"),
+    )
+    .unwrap();
+    for _ in 0..2 {
+        assert_ok(&run(&[&homework_b_scenario(), "--out", s(&out), "--force"]));
+        for (file, text) in [
+            ("docs/thesis.tex", "thesis"),
+            ("notes.txt", "notes"),
+            ("plots/mine.png", "mine"),
+            ("summary.json.bak", "bak"),
+        ] {
+            assert_eq!(
+                std::fs::read_to_string(out.join(file)).unwrap(),
+                text,
+                "{file}"
+            );
+        }
+    }
 }

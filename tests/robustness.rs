@@ -414,3 +414,25 @@ fn parallel_spring_forces_are_bit_identical_for_any_thread_count() {
         assert!((p - s).abs() <= 1e-9 * (1.0 + s.abs()), "{p} vs {s}");
     }
 }
+
+/// Hostile trial 5, N3: `--resume` of a run that had diverged carried on from its last
+/// frame, appended frames and diverged again (each `--resume` added more). A failed run
+/// is refused, naming its error.
+#[test]
+fn a_run_that_failed_is_not_resumed() {
+    let out = common::fresh_dir("resume-failed");
+    let o = out.to_str().unwrap();
+    let b = homework_b_scenario();
+    let failed = run(&["run", &b, "--method", "verlet", "--dt", "0.4", "--out", o]);
+    assert_eq!(failed.status.code(), Some(1));
+    assert_eq!(summary(&out)["status"], "failed");
+    let before = std::fs::read(out.join("trajectory.csv")).unwrap();
+    let resumed = run(&["run", "--resume", o]);
+    let message = String::from_utf8_lossy(&resumed.stderr);
+    assert_eq!(resumed.status.code(), Some(2), "{message}");
+    assert!(
+        message.contains("the run here failed") && message.contains("diverged"),
+        "{message}"
+    );
+    assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), before);
+}

@@ -625,6 +625,24 @@ pub fn guard(
                          scenario that made them, or run without --resume into another folder"
                     )),
                 },
+                // A run that failed (diverged, or a step that would not converge) would
+                // fail the same way again from its last frame.
+                Some(_)
+                    if summary
+                        .as_ref()
+                        .is_some_and(|s| s.status == crate::RunStatus::Failed) =>
+                {
+                    refuse(format!(
+                        "the run here failed ({}), and a resumed run would repeat the step \
+                         that failed: change what the error names and run afresh with \
+                         --force (springnet plot {} draws what it computed)",
+                        summary
+                            .as_ref()
+                            .and_then(|s| s.error.as_deref())
+                            .map_or_else(|| "no error recorded".to_string(), quote),
+                        out_dir.display()
+                    ))
+                }
                 Some(_) => Ok(()),
             };
         }
@@ -704,7 +722,37 @@ fn refuse_foreign(out_dir: &Path) -> Result<(), RunDirError> {
 /// VTK frames, drawings, and whatever a later writer adds), and each folder that leaves
 /// empty; nothing else: no folder is removed with what it holds, no link is followed.
 pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
-    remove_recorded(out_dir, |_| true, "run the same command again")
+    remove_recorded(out_dir, a_run_writes, "run the same command again")
+}
+
+/// Whether `name` (relative to an output folder, `/`-separated) is a file a run writes:
+/// a result file or its temporary, a VTK frame, a picture (or its staged name) in
+/// `plots/`, the animation. Only these are removed by a rerun or `--force`, whatever
+/// else a record names (a record springnet did not write, or a user's edit of one).
+fn a_run_writes(name: &str) -> bool {
+    let staged_picture = |file: &str| {
+        crate::plot::is_plot_file(file)
+            || file
+                .strip_prefix(".tmp-")
+                .is_some_and(crate::plot::is_plot_file)
+    };
+    if let Some(file) = name.strip_prefix(&format!("{VTK_DIR}/")) {
+        return super::vtk::frame_step(file).is_some();
+    }
+    if let Some(file) = name.strip_prefix(&format!("{}/", crate::plot::PLOTS_DIR)) {
+        return !file.contains('/') && staged_picture(file);
+    }
+    let animation = crate::plot::ANIMATION_FILE;
+    RESULT_FILES.contains(&name)
+        || [
+            animation,
+            super::output::CONTACTS_FILE,
+            super::output::REACTIONS_FILE,
+            super::output::WORK_FILE,
+        ]
+        .contains(&name)
+        || name == format!(".tmp-{animation}")
+        || TEMPORARIES.iter().any(|t| name == format!(".{t}.tmp"))
 }
 
 /// A rerun of the scenario in `out_dir`: removes what the last run recorded but its
@@ -714,7 +762,7 @@ fn clear_for_rerun(out_dir: &Path) -> Result<(), RunDirError> {
     let keep = |name: &str| name.starts_with("plots/") || name == crate::plot::ANIMATION_FILE;
     // Once its summary is gone the folder no longer shows this scenario's run.
     let again = "run the same command again with --force";
-    remove_recorded(out_dir, |name| !keep(name), again)
+    remove_recorded(out_dir, |name| a_run_writes(name) && !keep(name), again)
 }
 
 /// Removes the recorded files of `out_dir` that `remove` names: `summary.json` (and its
