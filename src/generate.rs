@@ -308,7 +308,7 @@ impl Spec {
             return Err(SpecError(format!(
                 "--spacing = {:e}: the springs' lengths and the network's size must square \
                  within double precision (about 1.5e-154 to 1.3e154 m); give a spacing in m \
-                 between 1e-150 and {:.0e}",
+                 well inside that, e.g. between 1e-150 and {:.0e}",
                 self.spacing,
                 1e150 / (*counts.iter().max().unwrap_or(&1) as f64)
             )));

@@ -199,10 +199,9 @@ fn driven_into_floor(name: &str, motion: &str, method: &str, time: &str) -> std:
 fn a_motion_driving_a_node_through_a_floor_is_an_error_naming_it() {
     // §2: node 0 at y = 0.1 moved down at 1 m/s reaches the floor at t = 0.1 s; before,
     // the run completed with it at y = −0.9.
-    // Hostile trial 4, D7: a node prescribed whole is refused when the scenario is read
-    // (exit 2, and by `check`), from its path to the end of the run; one with a free DOF
-    // (here x, which cannot make way along the floor's normal) at the step that gets
-    // there.
+    // Hostile trials 4 (D7) and 5 (N6): a node prescribed whole, or one whose free DOFs
+    // lie along the floor (here x, which cannot lift it off), is refused when the scenario
+    // is read (exit 2, and by `check`), from its path to the end of the run.
     for (name, motion, when, code) in [
         (
             "hostile-motion-all",
@@ -213,8 +212,8 @@ fn a_motion_driving_a_node_through_a_floor_is_an_error_naming_it() {
         (
             "hostile-motion-y",
             "dofs = \"y\"\nvelocity = [0.0, -1.0]",
-            "t = 0.11 s",
-            1,
+            "between t = 0 s and 1 s",
+            2,
         ),
     ] {
         let output = driven_into_floor(name, motion, "implicit-euler", "dt = 0.01\nend = 1.0");

@@ -584,7 +584,7 @@ fn generate_refuses_a_spacing_whose_squares_double_precision_cannot_hold() {
         let message = stderr(&output);
         assert_eq!(output.status.code(), Some(2), "{spacing}: {message}");
         assert!(
-            message.contains("--spacing") && message.contains("give a spacing in m between"),
+            message.contains("--spacing") && message.contains("e.g. between 1e-150"),
             "{spacing}: {message}"
         );
         assert!(!out.join("nodes.txt").exists(), "{spacing}");

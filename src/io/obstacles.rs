@@ -376,13 +376,29 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
         if let Ok(grid) = scenario.time_grid() {
             let dim = network.dim();
             let free = network.free_index();
+            // A node held whole, or one whose free DOFs all lie along every plane (so
+            // none can lift it off a plane, and a ball is not in play): the barrier
+            // cannot move it out of a prescribed path.
+            let planes_only = contact
+                .obstacles()
+                .iter()
+                .all(|o| matches!(o.shape, crate::physics::contact::Shape::Plane { .. }));
+            let along_every_plane = |axis: usize| {
+                planes_only
+                    && contact.obstacles().iter().all(|o| match &o.shape {
+                        crate::physics::contact::Shape::Plane { normal, .. } => normal[axis] == 0.0,
+                        _ => false,
+                    })
+            };
             let whole: Vec<(usize, usize)> = loading
                 .moving_dofs()
                 .iter()
                 .copied()
                 .filter(|&(dof, _)| {
                     let node = dof / dim;
-                    (0..dim).all(|a| free[node * dim + a] == crate::network::FIXED_DOF)
+                    (0..dim).all(|a| {
+                        free[node * dim + a] == crate::network::FIXED_DOF || along_every_plane(a)
+                    })
                 })
                 .collect();
             let mut times = vec![0.0, grid.end()];
@@ -409,10 +425,10 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
                         &format!("motion[{motion}]"),
                         format!(
                             "motion {motion} drives node {node} onto or through obstacle \
-                             {obstacle} between t = {a} s and {t} s (the run ends at {} s): a node whose \
-                             every DOF is prescribed cannot be held off an obstacle, so the \
-                             run would stop at that step; change the motion or the \
-                             obstacle, or end the run sooner",
+                             {obstacle} between t = {a} s and {t} s (the run ends at {} s): a \
+                             node whose free DOFs cannot lift it off the obstacle cannot be \
+                             held off it, so the run would stop at that step; change the \
+                             motion or the obstacle, or end the run sooner",
                             grid.end()
                         ),
                     ));
