@@ -382,22 +382,10 @@ fn the_walkers_drift_is_measured_against_the_actuators_work_and_its_loss_is_firs
 /// resumed, each explicit method and implicit Euler.
 #[test]
 fn an_actuated_run_resumes_byte_identically_with_every_method() {
-    let dir = common::fresh_dir("act-resume-methods");
-    std::fs::write(dir.join("nodes.txt"), "0, 0\n1, 0\n2, 0\n1, -1\n").unwrap();
-    std::fs::write(
-        dir.join("springs.txt"),
-        "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("scenario.toml"),
-        "name = \"actuated-b\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\
-         fixed = [0, 2]\nmass = 1.0\n\
-         [[actuator]]\nsprings = [2]\namplitude = 0.1\nfrequency = 0.5\n\
-         [time]\ndt = 0.0005\nend = 400.0\n[output]\nevery = 10\n",
-    )
-    .unwrap();
-    let scenario = dir.join("scenario.toml");
+    let scenario = common::resume::long_network_b(
+        "act-resume-methods",
+        "[[actuator]]\nsprings = [2]\namplitude = 0.1\nfrequency = 0.5",
+    );
     for method in [
         "symplectic-euler",
         "forward-euler",

@@ -269,21 +269,7 @@ fn the_notched_sheet_example_tears_from_its_notch_and_the_grip_force_drops() {
 /// run is stopped past that and resumed, for an implicit and an explicit method.
 #[test]
 fn a_run_resumed_after_its_springs_broke_keeps_them_broken() {
-    let dir = common::fresh_dir("frac-resume-broken");
-    std::fs::write(dir.join("nodes.txt"), "0, 0\n1, 0\n2, 0\n1, -1\n").unwrap();
-    std::fs::write(
-        dir.join("springs.txt"),
-        "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("scenario.toml"),
-        "name = \"broken-b\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\
-         fixed = [0, 2]\nmass = 1.0\nbreak_strain = 0.3\n\
-         [time]\ndt = 0.0005\nend = 400.0\n[output]\nevery = 10\n",
-    )
-    .unwrap();
-    let scenario = dir.join("scenario.toml");
+    let scenario = common::resume::long_network_b("frac-resume-broken", "break_strain = 0.3");
     for method in ["implicit-euler", "symplectic-euler"] {
         let (whole, resumed) = common::resume::interrupt_resume_and_compare(
             &format!("frac-resume-broken-{method}"),

@@ -130,3 +130,26 @@ pub fn breaking_past_10_percent(path: &str) {
     )
     .unwrap();
 }
+
+/// Network (b) (nodes 0 and 2 fixed, 1 kg a node, no damping) with `extra` scenario lines,
+/// stepped at Δt = 0.5 ms to t = 400 s keeping every 10th frame, long enough to be
+/// stopped part-way; in a fresh folder `name`. Returns the scenario's path.
+pub fn long_network_b(name: &str, extra: &str) -> PathBuf {
+    let dir = super::fresh_dir(name);
+    std::fs::write(dir.join("nodes.txt"), "0, 0\n1, 0\n2, 0\n1, -1\n").unwrap();
+    std::fs::write(
+        dir.join("springs.txt"),
+        "0, 1, 10\n1, 2, 20\n0, 3, 5\n2, 3, 5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("scenario.toml"),
+        format!(
+            "name = \"{name}\"\nnodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n\
+             fixed = [0, 2]\nmass = 1.0\n{extra}\n\
+             [time]\ndt = 0.0005\nend = 400.0\n[output]\nevery = 10\n"
+        ),
+    )
+    .unwrap();
+    dir.join("scenario.toml")
+}
