@@ -811,3 +811,48 @@ fn the_drops_energy_balance_closes_and_it_loses_at_most_what_was_available() {
         "lost {percent} %: {text}"
     );
 }
+
+/// Hostile trial 6, H2: with a floor and a side wall (or a floor and a ball), a node
+/// pulled down into the floor along y with x free passed `check` (the rule asked the free
+/// DOFs to lie along every plane, with planes only). Each obstacle is now taken on its own:
+/// x lies along the floor, so the floor is refused; it is not along the wall, whose
+/// approach the free x could make way for.
+#[test]
+fn a_motion_into_a_floor_beside_a_wall_or_a_ball_is_refused_by_check() {
+    for (name, second) in [
+        (
+            "hostile-floor-wall",
+            "kind = \"plane\"\npoint = [5.0, 0.0]\nnormal = [-1.0, 0.0]",
+        ),
+        (
+            "hostile-floor-ball",
+            "kind = \"sphere\"\ncenter = [3.0, 3.0]\nradius = 0.5",
+        ),
+    ] {
+        for (end, refused) in [("1.0", true), ("0.05", false)] {
+            let scenario = write_case(
+                &format!("{name}-{end}"),
+                "0 0.1\n1 0.1\n",
+                "0 1 100\n",
+                &format!(
+                    "mass = 0.1\n[[motion]]\nnodes = [0]\ndofs = \"y\"\nvelocity = [0.0, -1.0]\n\
+                     [[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n\
+                     [[obstacle]]\n{second}\n"
+                ),
+                &format!("dt = 0.01\nend = {end}"),
+            );
+            let checked = springnet(&["check", s(&scenario)]);
+            let stderr = String::from_utf8_lossy(&checked.stderr);
+            match refused {
+                true => {
+                    assert_eq!(checked.status.code(), Some(2), "{name}: {stderr}");
+                    assert!(
+                        stderr.contains("motion[0]") && stderr.contains("obstacle 0"),
+                        "{stderr}"
+                    );
+                }
+                false => assert!(checked.status.success(), "{name} to {end} s: {stderr}"),
+            }
+        }
+    }
+}

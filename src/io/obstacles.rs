@@ -376,31 +376,34 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
         if let Ok(grid) = scenario.time_grid() {
             let dim = network.dim();
             let free = network.free_index();
-            // A node held whole, or one whose free DOFs all lie along every plane (so
-            // none can lift it off a plane, and a ball is not in play): the barrier
-            // cannot move it out of a prescribed path.
-            let planes_only = contact
-                .obstacles()
-                .iter()
-                .all(|o| matches!(o.shape, crate::physics::contact::Shape::Plane { .. }));
-            let along_every_plane = |axis: usize| {
-                planes_only
-                    && contact.obstacles().iter().all(|o| match &o.shape {
-                        crate::physics::contact::Shape::Plane { normal, .. } => normal[axis] == 0.0,
-                        _ => false,
-                    })
+            // Against each obstacle, the nodes the barrier cannot lift out of a prescribed
+            // path: one held on every axis, or, against a plane, one whose free DOFs all
+            // lie along that plane. Per node: its moving DOFs and their motions.
+            let mut moved: Vec<(usize, Vec<(usize, usize)>)> = Vec::new();
+            for &(dof, motion) in loading.moving_dofs() {
+                match moved.last_mut() {
+                    Some((node, dofs)) if *node == dof / dim => dofs.push((dof, motion)),
+                    _ => moved.push((dof / dim, vec![(dof, motion)])),
+                }
+            }
+            let held =
+                |node: usize, axis: usize| free[node * dim + axis] == crate::network::FIXED_DOF;
+            // The motion to name: the one moving the node most along the normal.
+            let culprit = |node: usize, dofs: &[(usize, usize)], k: usize| -> Option<usize> {
+                match &contact.obstacles()[k].shape {
+                    crate::physics::contact::Shape::Plane { normal, .. } => {
+                        let free_along = (0..dim).any(|a| !held(node, a) && normal[a] != 0.0);
+                        (!free_along).then(|| {
+                            dofs.iter()
+                                .max_by(|x, y| {
+                                    normal[x.0 % dim].abs().total_cmp(&normal[y.0 % dim].abs())
+                                })
+                                .map_or(0, |d| d.1)
+                        })
+                    }
+                    _ => (0..dim).all(|a| held(node, a)).then(|| dofs[0].1),
+                }
             };
-            let whole: Vec<(usize, usize)> = loading
-                .moving_dofs()
-                .iter()
-                .copied()
-                .filter(|&(dof, _)| {
-                    let node = dof / dim;
-                    (0..dim).all(|a| {
-                        free[node * dim + a] == crate::network::FIXED_DOF || along_every_plane(a)
-                    })
-                })
-                .collect();
             let mut times = vec![0.0, grid.end()];
             for motion in loading.motions() {
                 if let crate::physics::loads::MotionKind::Table(table) = &motion.kind {
@@ -418,9 +421,19 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
             for pair in times.windows(2) {
                 let (a, t) = (pair[0], pair[1]);
                 let to = at(t);
-                if let Some((node, motion, obstacle)) =
-                    contact.prescribed_crossing(&whole, &from, &to)
-                {
+                let crossing = moved.iter().find_map(|(node, dofs)| {
+                    let (p, q) = (
+                        &from[node * dim..node * dim + dim],
+                        &to[node * dim..node * dim + dim],
+                    );
+                    contact.obstacles().iter().enumerate().find_map(|(k, o)| {
+                        let hits = o.distance(p) > 0.0
+                            && (o.distance(q) <= 0.0 || o.segment_crosses(p, q));
+                        hits.then(|| culprit(*node, dofs, k).map(|m| (*node, m, k)))
+                            .flatten()
+                    })
+                });
+                if let Some((node, motion, obstacle)) = crossing {
                     return Err(scenario.setting_error(
                         &format!("motion[{motion}]"),
                         format!(
