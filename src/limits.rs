@@ -618,8 +618,21 @@ pub fn check_frame_disk(
         return Ok(());
     };
     let frames = (steps / every.max(1)) as u64 + 2;
+    // Frame files already in the folder are space the run has: a resumed run appends to
+    // them, and a rerun or `--force` removes them first.
+    let present: u64 = [
+        "trajectory.csv",
+        "velocity.csv",
+        "trajectory.npy",
+        "velocity.npy",
+    ]
+    .iter()
+    .filter_map(|name| std::fs::symlink_metadata(out_dir.join(name)).ok())
+    .filter(|m| m.is_file())
+    .map(|m| m.len())
+    .sum();
     let needed = frame_bytes(frames, values as u64 + 1, 8);
-    if needed <= free {
+    if needed <= free.saturating_add(present) {
         return Ok(());
     }
     // The advice counts 24 bytes per number, what moving coordinates take.
@@ -631,11 +644,15 @@ pub fn check_frame_disk(
         "output.every",
         format!(
             "{steps} steps keeping every {every}: {frames} frames of {values} numbers need at \
-             least {} on disk, and `{}` has {} free; keep fewer frames (every = {every_needed} \
+             least {} on disk, and `{}` has {} free{}; keep fewer frames (every = {every_needed} \
              or more), shorten the run, or write elsewhere",
             human_bytes(needed),
             out_dir.display(),
-            human_bytes(free)
+            human_bytes(free),
+            match present {
+                0 => String::new(),
+                n => format!(" besides the {} its frame files hold", human_bytes(n)),
+            }
         ),
     ))
 }
@@ -643,6 +660,28 @@ pub fn check_frame_disk(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Hostile trial 6, H1: a run stopped by a full disk could not be resumed until the
+    /// disk had room for the whole run again; the frame files already written count as
+    /// space the run has (a sparse file stands for them here, taking no disk).
+    #[test]
+    fn frame_files_already_written_count_toward_the_disk_a_run_needs() {
+        let dir = std::env::temp_dir().join(format!("springnet-disk-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let Some(free) = free_disk(&dir) else {
+            return;
+        };
+        // 1000 numbers a frame, 16 bytes each at least: twice the free space in frames.
+        let values = 999;
+        let frames = 2 * free / frame_bytes(1, 1000, 8) + 1;
+        let steps = (frames - 2) as usize;
+        assert!(check_frame_disk(&dir, steps, 1, values, None).is_err());
+        let file = std::fs::File::create(dir.join("trajectory.csv")).unwrap();
+        file.set_len(frame_bytes(frames, 1000, 8)).unwrap();
+        let fits = check_frame_disk(&dir, steps, 1, values, None);
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(fits.is_ok(), "{fits:?}");
+    }
 
     #[test]
     fn quotes_are_cut_at_80_characters_on_a_char_boundary() {
