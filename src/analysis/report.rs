@@ -117,7 +117,11 @@ impl InfoReport {
         });
         Ok(Self {
             name: scenario.name.clone(),
-            dt: scenario.dt(),
+            // A static solve has no time step, whatever a `[time]` table says.
+            dt: match scenario.method() {
+                crate::integrate::Method::Static => 0.0,
+                _ => scenario.dt(),
+            },
             info,
             warnings: loaded.warnings,
             network: loaded.network,

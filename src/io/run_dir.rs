@@ -636,10 +636,15 @@ pub fn guard(
                         "the run here failed ({}), and a resumed run would repeat the step \
                          that failed: change what the error names and run afresh with \
                          --force (springnet plot {} draws what it computed)",
+                        // springnet's own message, whole (its likely cause included),
+                        // within a bound for an edited file.
                         summary
                             .as_ref()
                             .and_then(|s| s.error.as_deref())
-                            .map_or_else(|| "no error recorded".to_string(), quote),
+                            .map_or_else(
+                                || "no error recorded".to_string(),
+                                |e| e.chars().take(2000).collect::<String>()
+                            ),
                         out_dir.display()
                     ))
                 }
