@@ -58,6 +58,11 @@ impl Record<'_> {
     /// Field `k` as a finite number; `what` names it in the error.
     #[inline]
     fn number(&self, k: usize, what: &str) -> Result<f64, FieldError> {
+        self.number_as(k, what, "a decimal such as 1.5 or -2e-3")
+    }
+
+    /// [`number`](Self::number), saying what was `expected` where the field is no number.
+    fn number_as(&self, k: usize, what: &str, expected: &str) -> Result<f64, FieldError> {
         let field = self.field(k);
         if let Some(value) = short_decimal(field.as_bytes()) {
             return Ok(value);
@@ -82,7 +87,7 @@ impl Record<'_> {
             )),
             Err(_) => Err(FieldError::at(
                 k,
-                format!("{what} `{text}` is not a number; expected a decimal such as 1.5 or -2e-3"),
+                format!("{what} `{text}` is not a number; expected {expected}"),
             )),
         }
     }
@@ -107,15 +112,7 @@ impl Record<'_> {
             return Ok(i);
         }
         let text = quote(self.field(k));
-        if short_decimal(self.field(k).as_bytes()).is_none()
-            && self.field(k).parse::<f64>().is_err()
-        {
-            return Err(FieldError::at(
-                k,
-                format!("{what} `{text}` is not a number; expected a node index, a whole number ≥ 0 such as 0 or 12"),
-            ));
-        }
-        let value = self.number(k, what)?;
+        let value = self.number_as(k, what, "a node index, a whole number ≥ 0 such as 0 or 12")?;
         if value < 0.0 {
             Err(FieldError::at(
                 k,
@@ -159,6 +156,10 @@ fn short_decimal(field: &[u8]) -> Option<f64> {
     for &c in text {
         match c {
             b'0'..=b'9' => {
+                // A 20th digit would overflow `u64`; `parse` reads such a field.
+                if digits == 19 {
+                    return None;
+                }
                 whole = 10 * whole + u64::from(c - b'0');
                 digits += 1;
                 after_point = after_point.map(|n: usize| n + 1);
