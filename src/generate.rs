@@ -303,14 +303,15 @@ impl Spec {
         }
         // Every spring's length and the network's size must square within double
         // precision, as a springs file's rest lengths must (the energy squares them).
-        let size = self.spacing * (*counts.iter().max().unwrap_or(&1) as f64) * 2.0;
+        let largest = *counts.iter().max().unwrap_or(&1) as f64;
+        let size = self.spacing * largest * 2.0;
         if !(crate::network::is_rest_length(self.spacing) && crate::network::is_rest_length(size)) {
             return Err(SpecError(format!(
                 "--spacing = {:e}: the springs' lengths and the network's size must square \
                  within double precision (about 1.5e-154 to 1.3e154 m); give a spacing in m \
                  well inside that, e.g. between 1e-150 and {:.0e}",
                 self.spacing,
-                1e150 / (*counts.iter().max().unwrap_or(&1) as f64)
+                1e150 / largest
             )));
         }
         let (spacing, stiffness) = (self.spacing, self.stiffness);

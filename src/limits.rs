@@ -458,12 +458,17 @@ fn check_later_names(
     let Ok(manifest) = crate::io::folder::Manifest::read(out_dir) else {
         return Ok(());
     };
+    // Looked up once per name below: a run of 10⁶ kept frames has as many entries.
+    let recorded: std::collections::HashSet<&str> =
+        manifest.files.iter().map(String::as_str).collect();
     // A link (the folder, or the file) is refused later, in its own words.
     let plain = |path: &Path| std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_symlink());
+    let plain_folders = [crate::io::vtk::VTK_DIR, crate::plot::PLOTS_DIR]
+        .map(|folder| (folder, plain(&out_dir.join(folder))));
     let theirs = |folder: &str, name: &str| {
-        plain(&out_dir.join(folder))
+        plain_folders.iter().any(|&(f, ok)| f == folder && ok)
             && plain(&out_dir.join(folder).join(name))
-            && !manifest.holds(&format!("{folder}/{name}"))
+            && !recorded.contains(format!("{folder}/{name}").as_str())
     };
     let refuse = |key: &str, path: PathBuf, what: &str| {
         Err(scenario.setting_error(
@@ -542,21 +547,19 @@ fn check_later_names(
         if let Ok(entries) = std::fs::read_dir(out_dir.join(crate::plot::PLOTS_DIR)) {
             for entry in entries.flatten() {
                 let name = entry.file_name().to_string_lossy().into_owned();
-                let staged = name
-                    .strip_prefix(".tmp-")
-                    .is_some_and(crate::plot::is_plot_file);
-                if staged && theirs(crate::plot::PLOTS_DIR, &name) {
+                if crate::plot::is_staged_plot_file(&name) && theirs(crate::plot::PLOTS_DIR, &name)
+                {
                     return refuse("output.plots", entry.path(), "a picture as it draws it");
                 }
             }
         }
     }
     if scenario.output.animation {
-        let animation = crate::plot::ANIMATION_FILE;
-        for name in [animation.to_string(), format!(".tmp-{animation}")] {
-            let path = out_dir.join(&name);
-            if plain(out_dir) && plain(&path) && !manifest.holds(&name) {
-                return refuse("output.animation", path, "the animation");
+        let animation = out_dir.join(crate::plot::ANIMATION_FILE);
+        for path in [animation.clone(), crate::plot::staged(&animation)] {
+            let name = path.file_name().unwrap_or_default().to_string_lossy();
+            if plain(out_dir) && plain(&path) && !recorded.contains(name.as_ref()) {
+                return refuse("output.animation", path.clone(), "the animation");
             }
         }
     }

@@ -506,6 +506,12 @@ impl Network {
     pub fn free_index(&self) -> &[u32] {
         &self.free_index
     }
+    /// Whether node `node` has a free DOF along `direction` (a vector of `dim`
+    /// components): one that can move it that way.
+    pub fn free_along(&self, node: usize, direction: &[f64]) -> bool {
+        let dim = self.dim();
+        (0..dim).any(|a| self.free_index[node * dim + a] != FIXED_DOF && direction[a] != 0.0)
+    }
     /// The free DOFs in increasing order.
     pub fn free_dofs(&self) -> &[usize] {
         &self.free_dofs

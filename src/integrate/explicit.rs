@@ -218,9 +218,8 @@ impl Integrator for Explicit {
         network: &Network,
         springs: &mut dyn Iterator<Item = usize>,
     ) {
-        match &mut self.parallel {
-            Some(p) => p.refresh_some_springs(network, springs),
-            None => refresh_springs(&mut self.parallel, network),
+        if let Some(p) = &mut self.parallel {
+            p.refresh_some_springs(network, springs);
         }
         if self.scheme == ExplicitScheme::Verlet {
             self.ready = false;

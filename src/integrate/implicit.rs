@@ -15,7 +15,7 @@ use super::{
     account_work, force_per_mass, prescribe, Integrator, Method, NewmarkParameters, State,
     StepError, StepLoading, StepStats,
 };
-use crate::network::{Network, FIXED_DOF};
+use crate::network::Network;
 use crate::physics::contact::Contact;
 use crate::solve::{
     IncrementalPotential, LinearSolveError, NewtonReport, NewtonSettings, NewtonSolver,
@@ -447,8 +447,7 @@ impl ContactStep<'_> {
                 let mut normal = [0.0; 3];
                 let at = &x[node * dim..node * dim + dim];
                 contact.obstacles()[obstacle].normal_at(at, &mut normal[..dim]);
-                let free = (0..dim)
-                    .any(|a| network.free_index()[node * dim + a] != FIXED_DOF && normal[a] != 0.0);
+                let free = network.free_along(node, &normal[..dim]);
                 return Err(StepError::PrescribedIntoObstacle {
                     node,
                     motion,

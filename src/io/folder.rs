@@ -147,16 +147,22 @@ pub fn foreign_error(path: &Path) -> io::Error {
     ))
 }
 
+/// Records `path` as springnet's before it is written, unless a file is there already
+/// that the record does not name: a user's, which is never written over.
+pub fn record_own(path: &Path) -> io::Result<()> {
+    if std::fs::symlink_metadata(path).is_ok() && !is_recorded(path) {
+        return Err(foreign_error(path));
+    }
+    record(path)
+}
+
 /// Creates (or truncates) the file `path` for writing; refused if it is a link, a FIFO,
 /// a socket or a device, or a file of the user's in a recorded output folder.
 pub fn create(path: &Path) -> io::Result<File> {
     refuse_special(path)?;
     refuse_folder(path)?;
     refuse_linked_folder(path)?;
-    if std::fs::symlink_metadata(path).is_ok() && !is_recorded(path) {
-        return Err(foreign_error(path));
-    }
-    record(path)?;
+    record_own(path)?;
     let file = no_follow(OpenOptions::new().write(true).create(true).truncate(true))
         .open(path)
         .map_err(|e| nofollow_error(path, e))?;

@@ -4,7 +4,7 @@
 use super::scenario::Scenario;
 use super::InputError;
 use crate::integrate::Method;
-use crate::network::Network;
+use crate::network::{Network, FIXED_DOF};
 use crate::physics::contact::{
     Contact, ContactParameters, Obstacle, Shape, DEFAULT_DISTANCE_FRACTION,
 };
@@ -375,34 +375,21 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
     if scenario.method() != Method::Static && loading.has_moving() {
         if let Ok(grid) = scenario.time_grid() {
             let dim = network.dim();
-            let free = network.free_index();
             // Against each obstacle, the nodes the barrier cannot lift out of a prescribed
-            // path: one held on every axis, or, against a plane, one whose free DOFs all
-            // lie along that plane. Per node: its moving DOFs and their motions.
-            let mut moved: Vec<(usize, Vec<(usize, usize)>)> = Vec::new();
-            for &(dof, motion) in loading.moving_dofs() {
-                match moved.last_mut() {
-                    Some((node, dofs)) if *node == dof / dim => dofs.push((dof, motion)),
-                    _ => moved.push((dof / dim, vec![(dof, motion)])),
-                }
-            }
-            let held =
-                |node: usize, axis: usize| free[node * dim + axis] == crate::network::FIXED_DOF;
-            // The motion to name: the one moving the node most along the normal.
-            let culprit = |node: usize, dofs: &[(usize, usize)], k: usize| -> Option<usize> {
-                match &contact.obstacles()[k].shape {
-                    crate::physics::contact::Shape::Plane { normal, .. } => {
-                        let free_along = (0..dim).any(|a| !held(node, a) && normal[a] != 0.0);
-                        (!free_along).then(|| {
-                            dofs.iter()
-                                .max_by(|x, y| {
-                                    normal[x.0 % dim].abs().total_cmp(&normal[y.0 % dim].abs())
-                                })
-                                .map_or(0, |d| d.1)
-                        })
-                    }
-                    _ => (0..dim).all(|a| held(node, a)).then(|| dofs[0].1),
-                }
+            // path: one held on every axis, or, against a plane, one with no free DOF
+            // along its normal. The motion named: the one moving the node most along it.
+            let pick = |node: usize, dofs: &[(usize, usize)], k: usize| match &contact.obstacles()
+                [k]
+                .shape
+            {
+                Shape::Plane { normal, .. } => (!network.free_along(node, normal)).then(|| {
+                    dofs.iter()
+                        .max_by(|x, y| normal[x.0 % dim].abs().total_cmp(&normal[y.0 % dim].abs()))
+                        .map_or(0, |d| d.1)
+                }),
+                _ => (0..dim)
+                    .all(|a| network.free_index()[node * dim + a] == FIXED_DOF)
+                    .then(|| dofs[0].1),
             };
             let mut times = vec![0.0, grid.end()];
             for motion in loading.motions() {
@@ -412,28 +399,15 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
             }
             times.sort_by(f64::total_cmp);
             times.dedup();
-            let at = |t: f64| {
-                let mut x = start.to_vec();
-                let _ = loading.prescribe(dim, When::At(t), start, &mut x, None);
-                x
-            };
-            let mut from = at(times[0]);
+            // `prescribe` writes every moving DOF: two buffers serve every window.
+            let (mut from, mut to) = (start.to_vec(), start.to_vec());
             for pair in times.windows(2) {
                 let (a, t) = (pair[0], pair[1]);
-                let to = at(t);
-                let crossing = moved.iter().find_map(|(node, dofs)| {
-                    let (p, q) = (
-                        &from[node * dim..node * dim + dim],
-                        &to[node * dim..node * dim + dim],
-                    );
-                    contact.obstacles().iter().enumerate().find_map(|(k, o)| {
-                        let hits = o.distance(p) > 0.0
-                            && (o.distance(q) <= 0.0 || o.segment_crosses(p, q));
-                        hits.then(|| culprit(*node, dofs, k).map(|m| (*node, m, k)))
-                            .flatten()
-                    })
-                });
-                if let Some((node, motion, obstacle)) = crossing {
+                let _ = loading.prescribe(dim, When::At(a), start, &mut from, None);
+                let _ = loading.prescribe(dim, When::At(t), start, &mut to, None);
+                if let Some((node, motion, obstacle)) =
+                    contact.prescribed_crossing_where(loading.moving_dofs(), &from, &to, pick)
+                {
                     return Err(scenario.setting_error(
                         &format!("motion[{motion}]"),
                         format!(
@@ -446,14 +420,12 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
                         ),
                     ));
                 }
-                from = to;
             }
         }
     }
     Ok(Some(contact))
 }
 
-/// The diagonal of the network's initial bounding box (m); 1 m for a single point.
 /// The smallest `[contact] distance` d̂, as a fraction of the network's largest
 /// coordinate or size ([`distance_range`]).
 pub const DISTANCE_RESOLUTION: f64 = 1e-10;
@@ -471,6 +443,7 @@ pub fn distance_range(network: &Network) -> (f64, f64) {
     (DISTANCE_RESOLUTION * largest.max(diagonal), diagonal)
 }
 
+/// The diagonal of the network's initial bounding box (m); 1 m for a single point.
 fn bounding_diagonal(network: &Network) -> f64 {
     let dim = network.dim();
     let x = network.initial_positions();

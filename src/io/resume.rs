@@ -280,9 +280,8 @@ pub fn prepare_at_most(
                 barrier_stiffness = v[v.len() - 1];
             }
         })?;
-    }
-    if let Some(csv) = contacts_csv.as_ref().filter(|_| contacts.kappa && rows > 0) {
-        if !(barrier_stiffness.is_finite() && barrier_stiffness > 0.0) {
+        let stiffness = barrier_stiffness.is_finite() && barrier_stiffness > 0.0;
+        if contacts.kappa && rows > 0 && !stiffness {
             return Err(csv.corrupt(
                 rows + 1,
                 format!(

@@ -335,28 +335,22 @@ pub fn scenario_to_resume(
             scenario.apply(overrides);
             Ok(scenario)
         }
-        None => match no_run_here(out_dir) {
-            // Flags alone would be asked for a folder that has nothing to resume.
-            Some(message) if overrides.nodes.is_none() => Err(InputError::file(
-                out_dir,
-                format!("nothing to resume: the folder {message}"),
-            )
-            .into()),
-            _ if overrides.nodes.is_none() && nothing_to_resume(out_dir).is_some() => {
-                let why = nothing_to_resume(out_dir).unwrap_or_default();
-                Err(InputError::file(
-                    out_dir,
-                    format!(
-                        "nothing to resume: `{}` {why}; give the --out folder of the run to continue",
-                        out_dir.display()
-                    ),
+        // With the flags, the run is resumed from them, as before the resolved scenario.
+        None if overrides.nodes.is_some() => Scenario::resolve(None, overrides),
+        // Flags alone would be asked for a folder that has nothing to resume.
+        None => {
+            let message = if let Some(message) = no_run_here(out_dir) {
+                format!("nothing to resume: the folder {message}")
+            } else if let Some(why) = nothing_to_resume(out_dir) {
+                format!(
+                    "nothing to resume: `{}` {why}; give the --out folder of the run to continue",
+                    out_dir.display()
                 )
-                .into())
-            }
-            // A summary, but no resolved scenario: not springnet's, or springnet's before
-            // 0.2 (or the file was removed), whose run only its scenario or flags repeat.
-            _ if overrides.nodes.is_none() => {
-                let message = match Summary::read(out_dir) {
+            } else {
+                // A summary, but no resolved scenario: not springnet's, or springnet's
+                // before 0.2 (or the file was removed), whose run only its scenario or
+                // flags repeat.
+                match Summary::read(out_dir) {
                     Err(e) => format!(
                         "nothing to resume: `{}` holds no springnet run: its {SUMMARY_FILE} \
                          is not springnet's ({}); give the --out folder of the run to continue",
@@ -370,11 +364,10 @@ pub fn scenario_to_resume(
                          with",
                         out_dir.display()
                     ),
-                };
-                Err(InputError::file(out_dir, message).into())
-            }
-            _ => Scenario::resolve(None, overrides),
-        },
+                }
+            };
+            Err(InputError::file(out_dir, message).into())
+        }
     }
 }
 
@@ -689,12 +682,7 @@ fn refuse_foreign(out_dir: &Path) -> Result<(), RunDirError> {
     })?;
     let temporaries = TEMPORARIES.map(|name| format!(".{name}.tmp"));
     let mut names: Vec<&str> = RESULT_FILES.to_vec();
-    names.extend([
-        crate::plot::ANIMATION_FILE,
-        super::output::CONTACTS_FILE,
-        super::output::REACTIONS_FILE,
-        super::output::WORK_FILE,
-    ]);
+    names.extend(SIDE_FILES);
     names.extend(temporaries.iter().map(String::as_str));
     let foreign: Vec<&str> = names
         .into_iter()
@@ -735,29 +723,22 @@ pub fn clear_results(out_dir: &Path) -> Result<(), RunDirError> {
 /// `plots/`, the animation. Only these are removed by a rerun or `--force`, whatever
 /// else a record names (a record springnet did not write, or a user's edit of one).
 fn a_run_writes(name: &str) -> bool {
-    let staged_picture = |file: &str| {
-        crate::plot::is_plot_file(file)
-            || file
-                .strip_prefix(".tmp-")
-                .is_some_and(crate::plot::is_plot_file)
-    };
-    if let Some(file) = name.strip_prefix(&format!("{VTK_DIR}/")) {
+    let inside = |folder: &str| name.strip_prefix(folder)?.strip_prefix('/');
+    if let Some(file) = inside(VTK_DIR) {
         return super::vtk::frame_step(file).is_some();
     }
-    if let Some(file) = name.strip_prefix(&format!("{}/", crate::plot::PLOTS_DIR)) {
-        return !file.contains('/') && staged_picture(file);
+    if let Some(file) = inside(crate::plot::PLOTS_DIR) {
+        return !file.contains('/')
+            && (crate::plot::is_plot_file(file) || crate::plot::is_staged_plot_file(file));
     }
-    let animation = crate::plot::ANIMATION_FILE;
+    let staged_animation = crate::plot::staged(Path::new(crate::plot::ANIMATION_FILE));
     RESULT_FILES.contains(&name)
-        || [
-            animation,
-            super::output::CONTACTS_FILE,
-            super::output::REACTIONS_FILE,
-            super::output::WORK_FILE,
-        ]
-        .contains(&name)
-        || name == format!(".tmp-{animation}")
-        || TEMPORARIES.iter().any(|t| name == format!(".{t}.tmp"))
+        || SIDE_FILES.contains(&name)
+        || Path::new(name) == staged_animation
+        || name
+            .strip_prefix('.')
+            .and_then(|n| n.strip_suffix(".tmp"))
+            .is_some_and(|n| TEMPORARIES.contains(&n))
 }
 
 /// A rerun of the scenario in `out_dir`: removes what the last run recorded but its
@@ -919,6 +900,15 @@ pub fn adopt_legacy(out_dir: &Path) -> Result<(), RunDirError> {
 /// The result files whose temporaries (`.NAME.tmp`) are renamed into place.
 const TEMPORARIES: [&str; 3] = [SUMMARY_FILE, PVD_FILE, RESOLVED_FILE];
 
+/// The files a run writes beside [`RESULT_FILES`] where it needs them: the animation, and
+/// the contact, reaction and work tables.
+const SIDE_FILES: [&str; 4] = [
+    crate::plot::ANIMATION_FILE,
+    super::output::CONTACTS_FILE,
+    super::output::REACTIONS_FILE,
+    super::output::WORK_FILE,
+];
+
 /// Refuses an output folder in which a file or folder springnet writes (a result file,
 /// its record, `vtk/`, `plots/`, the animation, or anything inside `vtk/` or `plots/`)
 /// is a symbolic link, a FIFO, a socket or a device (looked at with `lstat`, before
@@ -937,14 +927,8 @@ pub fn refuse_links(out_dir: &Path) -> Result<(), RunDirError> {
         });
     }
     let mut names: Vec<&str> = RESULT_FILES.to_vec();
-    names.extend([
-        crate::plot::ANIMATION_FILE,
-        folder::MANIFEST_FILE,
-        folder::MANIFEST_TEMPORARY,
-        super::output::CONTACTS_FILE,
-        super::output::REACTIONS_FILE,
-        super::output::WORK_FILE,
-    ]);
+    names.extend(SIDE_FILES);
+    names.extend([folder::MANIFEST_FILE, folder::MANIFEST_TEMPORARY]);
     let temporaries = TEMPORARIES.map(|name| format!(".{name}.tmp"));
     names.extend(temporaries.iter().map(String::as_str));
     let message = |path: PathBuf, what: &str| match what {

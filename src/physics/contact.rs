@@ -395,12 +395,25 @@ impl Contact {
         start: &[f64],
         target: &[f64],
     ) -> Option<(usize, usize, usize)> {
+        self.prescribed_crossing_where(moving, start, target, |_, dofs, _| Some(dofs[0].1))
+    }
+
+    /// [`prescribed_crossing`](Self::prescribed_crossing), counting only the crossings for
+    /// which `pick(node, its moving (dof, motion) pairs, obstacle)` names a motion (the
+    /// one returned).
+    pub fn prescribed_crossing_where(
+        &self,
+        moving: &[(usize, usize)],
+        start: &[f64],
+        target: &[f64],
+        pick: impl Fn(usize, &[(usize, usize)], usize) -> Option<usize>,
+    ) -> Option<(usize, usize, usize)> {
         let dim = self.dim;
         let mut node_at = [0.0; 3];
         let mut i = 0;
         while i < moving.len() {
-            let (dof, motion) = moving[i];
-            let node = dof / dim;
+            let first = i;
+            let node = moving[i].0 / dim;
             let p = &start[node * dim..node * dim + dim];
             node_at[..dim].copy_from_slice(p);
             while i < moving.len() && moving[i].0 / dim == node {
@@ -411,7 +424,9 @@ impl Contact {
             let q = &node_at[..dim];
             for (k, o) in self.obstacles.iter().enumerate() {
                 if o.distance(p) > 0.0 && (o.distance(q) <= 0.0 || o.segment_crosses(p, q)) {
-                    return Some((node, motion, k));
+                    if let Some(motion) = pick(node, &moving[first..i], k) {
+                        return Some((node, motion, k));
+                    }
                 }
             }
         }

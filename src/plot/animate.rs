@@ -85,6 +85,8 @@ fn palette() -> Vec<u8> {
     for c in palette_strain_colors() {
         p.extend_from_slice(&[c.0, c.1, c.2]);
     }
+    // 216 + 22 + 17 colours so far: the white entry below is the 256th.
+    debug_assert_eq!(p.len(), 765);
     p.resize(765, 255);
     p.extend_from_slice(&[255, 255, 255]);
     p

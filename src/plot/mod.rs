@@ -254,6 +254,11 @@ pub(crate) fn staged(path: &Path) -> PathBuf {
 
 const STAGED_PREFIX: &str = ".tmp-";
 
+/// Whether `name` (a file name in `plots/`) is a picture's [`staged`] name.
+pub(crate) fn is_staged_plot_file(name: &str) -> bool {
+    name.strip_prefix(STAGED_PREFIX).is_some_and(is_plot_file)
+}
+
 /// Puts the pictures `files` (drawn under their [`staged`] names) in place, after
 /// removing the pictures of earlier drawings in `dir` that `stale` names and that are
 /// not redrawn (only files springnet recorded: a user's own file stays).
@@ -309,7 +314,7 @@ pub(crate) fn discard_staged(dir: &Path) {
     for entry in entries.flatten() {
         let path = entry.path();
         let name = entry.file_name().to_string_lossy().into_owned();
-        let ours = name.strip_prefix(STAGED_PREFIX).is_some_and(is_plot_file);
+        let ours = is_staged_plot_file(&name);
         if ours && crate::io::folder::is_recorded(&path) {
             let _ = crate::io::folder::remove_file(&path);
         }
@@ -366,13 +371,8 @@ pub(crate) fn save(
         &[&png_staged]
     };
     for path in written {
-        // A user's file at a staged name would be drawn over and renamed away.
-        if std::fs::symlink_metadata(path).is_ok() && !crate::io::folder::is_recorded(path) {
-            return Err(failed(path)(
-                crate::io::folder::foreign_error(path).to_string(),
-            ));
-        }
-        crate::io::folder::record(path).map_err(|e| failed(path)(e.to_string()))?;
+        // Never a user's file at a staged name: it would be drawn over and renamed away.
+        crate::io::folder::record_own(path).map_err(|e| failed(path)(e.to_string()))?;
     }
     let size = figure.size();
     let mut rgb = Pixels::white(3 * size.0 as usize * size.1 as usize);

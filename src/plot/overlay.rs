@@ -73,7 +73,10 @@ fn end_window(chart: &LineChart) -> Option<LineChart> {
                 .copied()
                 .filter(|p| p.0 >= from)
                 .collect(),
-            ..line.clone()
+            label: line.label.clone(),
+            color: line.color,
+            dashed: line.dashed,
+            clipped: line.clipped.clone(),
         })
         .filter(|line| !line.points.is_empty())
         .collect();
@@ -84,7 +87,9 @@ fn end_window(chart: &LineChart) -> Option<LineChart> {
             super::format_time(end - from)
         ),
         lines,
-        ..chart.clone()
+        x_label: chart.x_label.clone(),
+        y_label: chart.y_label.clone(),
+        band: chart.band.clone(),
     })
 }
 

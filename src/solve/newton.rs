@@ -148,6 +148,15 @@ pub struct IncrementalPotential<'a> {
 }
 
 impl<'a> IncrementalPotential<'a> {
+    /// The largest fraction (at most 1) of the step `direction` (free DOFs) from `x` that
+    /// every term allows: the obstacles' CCD filter, 1 without terms.
+    fn max_step(&self, x: &[f64], direction: &[f64]) -> f64 {
+        self.terms
+            .iter()
+            .map(|term| term.max_step(x, direction))
+            .fold(1.0, f64::min)
+    }
+
     /// `Φ` with gravity alone and no prescribed motion.
     pub fn new(network: &'a Network, predictor: &'a [f64], mass_weight: f64) -> Self {
         Self {
@@ -1008,11 +1017,7 @@ fn nudge(phi: &IncrementalPotential<'_>, x: &mut [f64], scratch: &mut [f64]) {
         let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
         *shift = 2.0 * amplitude * unit;
     }
-    let length = phi
-        .terms
-        .iter()
-        .map(|term| term.max_step(x, scratch))
-        .fold(1.0_f64, f64::min);
+    let length = phi.max_step(x, scratch);
     for (&dof, shift) in network.free_dofs().iter().zip(scratch.iter()) {
         x[dof] += length * shift;
     }
@@ -1133,11 +1138,7 @@ impl NewtonSolver {
             .sum();
         let (phi_now, phi_scale) = potential(phi, x);
         self.trial.copy_from_slice(x);
-        let mut step = phi
-            .terms
-            .iter()
-            .map(|term| term.max_step(x, &self.direction))
-            .fold(1.0, f64::min);
+        let mut step = phi.max_step(x, &self.direction);
         for _ in 0..MAX_BACKTRACKS {
             for (&dof, d) in free.iter().zip(&self.direction) {
                 self.trial[dof] = x[dof] + step * d;
