@@ -23,6 +23,7 @@
 
 mod animate;
 mod chart;
+mod encode;
 mod force_displacement;
 mod overlay;
 mod scene;
@@ -39,6 +40,7 @@ use crate::io::scenario::OutputSection;
 pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
 use crate::physics::schedule::SpringHistory;
+use encode::write_png;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -457,25 +459,6 @@ impl std::ops::DerefMut for Pixels {
     fn deref_mut(&mut self) -> &mut [u8] {
         &mut self.0
     }
-}
-
-/// Encodes the 8-bit RGB pixels `rgb` of a `size` picture as the PNG file `path`.
-///
-/// Fast deflate with the Paeth filter on every row: the adaptive filter (the `image`
-/// crate's default) tries five filters per row, taking 1.7× as long for files 6 % smaller
-/// (measured on a 900 × 700 shape snapshot: 3.7 against 2.2 ms); the other fixed filters
-/// give files twice as large or more.
-pub(crate) fn write_png(path: &Path, rgb: &[u8], size: (u32, u32)) -> Result<(), String> {
-    let file = crate::io::folder::create(path).map_err(|e| e.to_string())?;
-    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    encoder.set_compression(png::Compression::Fast);
-    encoder.set_filter(png::FilterType::Paeth);
-    encoder.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
-    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
-    writer.finish().map_err(|e| e.to_string())
 }
 
 /// A time for a file name or a message, to 12 significant digits: `0.15`, not the
