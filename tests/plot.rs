@@ -21,11 +21,11 @@ fn run_draws_the_homework_plots_as_png_and_svg() {
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
 
     for (t, title) in [
-        ("0", "t = 0 s (frame 0 of 1000)"),
-        ("0.1", "t = 0.1 s (frame 1 of 1000)"),
-        ("1", "t = 1 s (frame 10 of 1000)"),
-        ("10", "t = 10 s (frame 100 of 1000)"),
-        ("100", "t = 100 s (frame 1000 of 1000)"),
+        ("0", "t = 0 s (frame 0 of frames 0–1000)"),
+        ("0.1", "t = 0.1 s (frame 1 of frames 0–1000)"),
+        ("1", "t = 1 s (frame 10 of frames 0–1000)"),
+        ("10", "t = 10 s (frame 100 of frames 0–1000)"),
+        ("100", "t = 100 s (frame 1000 of frames 0–1000)"),
     ] {
         let shape = check_pair(&plots, &format!("shape_t{t}"));
         assert!(shape.has_text(title), "shape_t{t}: {:?}", shape.texts);
@@ -115,7 +115,7 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
             .min_by(|a, b| (a.1 - asked).abs().total_cmp(&(b.1 - asked).abs()))
             .unwrap();
         let shape = svg(&out.join(format!("plots/shape_t{asked}.svg")));
-        let title = format!("t = {time} s (frame {index} of 10)");
+        let title = format!("t = {time} s (frame {index} of frames 0–10)");
         assert!(
             shape.has_text(&title),
             "{asked}: want {title} in {:?}",
@@ -143,7 +143,7 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
         stdout.contains("snapshot t = 0.1 s: the nearest kept frame is t = 0 s, since the run kept one step in 10"),
         "{stdout}"
     );
-    assert!(svg(&out.join("plots/shape_t0.1.svg")).has_text("t = 0 s (frame 0 of 100)"));
+    assert!(svg(&out.join("plots/shape_t0.1.svg")).has_text("t = 0 s (frame 0 of frames 0–100)"));
 }
 
 #[test]
@@ -416,7 +416,7 @@ fn npy_results_and_node_subsets_are_plotted_from_what_the_files_hold() {
     ]));
     let shape = check_pair(&all.join("plots"), "shape_t1");
     assert!(
-        shape.has_text("t = 1 s (frame 10 of 50)"),
+        shape.has_text("t = 1 s (frame 10 of frames 0–50)"),
         "{:?}",
         shape.texts
     );

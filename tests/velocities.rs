@@ -288,3 +288,34 @@ fn a_run_with_initial_velocities_resumes_byte_identically_after_sigint() {
     let (_, v) = read_csv(&whole.join("velocity.csv"));
     assert!(v[0][1..].iter().any(|&c| c != 0.0));
 }
+
+/// A weightless run's gravity energy is 0, printed `0.0`: its `0 · x` terms once summed
+/// to `−0`, and `energy.csv` had `-0.0` in every row (newcomer trial 4).
+#[test]
+fn a_weightless_runs_gravity_energy_is_printed_without_a_minus_sign() {
+    let scenario = write_case(
+        "weightless-energy",
+        "0 0\n1 0\n-3 -3\n",
+        "0 1 10\n",
+        "gravity = [0.0, 0.0]\nfixed = [0]\nvelocity = [-2.0, -0.5]\n[output]\nplots = false",
+        "dt = 0.01\nend = 0.1",
+    );
+    let out = fresh_dir("weightless-energy-out");
+    let run = springnet(&["run", s(&scenario), "--out", s(&out)]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let gravity = header
+        .iter()
+        .position(|c| c.starts_with("gravity"))
+        .unwrap_or_else(|| panic!("a gravity column: {header:?}"));
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 11, "{text}");
+    for row in rows {
+        assert_eq!(row.split(',').nth(gravity), Some("0.0"), "{row}");
+    }
+}

@@ -74,8 +74,11 @@ pub fn elastic_energy_in_chunks(network: &Network, x: &[f64]) -> f64 {
 }
 
 /// Gravitational potential energy `−Σ m g·x` of all nodes at positions `x` (J).
+///
+/// `0 − Σ` rather than `−Σ`: the same value, but a weightless network's `0 · x` terms
+/// sum to `−0` or `0`, and `energy.csv` would print `-0` where there is no energy.
 pub fn gravity_energy(network: &Network, x: &[f64]) -> f64 {
-    -(0..x.len())
+    0.0 - (0..x.len())
         .map(|dof| network.external_force(dof) * x[dof])
         .sum::<f64>()
 }

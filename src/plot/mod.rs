@@ -913,8 +913,10 @@ impl Drawing<'_> {
                     snapshot.asked, snapshot.time, record.output_every, snapshot.asked
                 ));
             }
+            // Frames are counted from 0, as the rows of the frame files: "frame 1000 of
+            // 1000" read as the 1000th of 1000.
             let title = format!(
-                "{}, {}: t = {} s (frame {} of {})",
+                "{}, {}: t = {} s (frame {} of frames 0–{})",
                 record.name,
                 record.method,
                 snapshot.time,

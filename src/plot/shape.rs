@@ -387,7 +387,7 @@ pub struct ShapeFigure<'a> {
     network: &'a Network,
     positions: &'a [f64],
     title: String,
-    /// Large text in the plot's top-left corner (the animation's time stamp).
+    /// Text at the right of the title (the animation's time stamp).
     pub stamp: Option<String>,
     /// Strain colours in [`PALETTE_STRAIN_LEVELS`] steps per side, the colour bar in as
     /// many bands (the animation: its palette holds exactly these colours, so the bar
@@ -805,15 +805,16 @@ impl Figure for ShapeFigure<'_> {
             top: pixels.low.1.min(pixels.high.1),
             bottom: pixels.low.1.max(pixels.high.1),
         };
-        for obstacle in &view.obstacles {
-            layers.push(Layer {
-                class: "obstacle",
-                color: OBSTACLE_COLOR,
-                width: 2.0,
-                dashed: false,
-                mark: Mark::Segments(self.obstacle_segments(obstacle, &to_pixels, sx)),
-            });
-        }
+        // The obstacles first, under the springs: a spring lying on a floor (the walker's
+        // stride spring) was hidden under its ground line (newcomer trial 4).
+        let obstacles = view.obstacles.iter().map(|obstacle| Layer {
+            class: "obstacle",
+            color: OBSTACLE_COLOR,
+            width: 2.0,
+            dashed: false,
+            mark: Mark::Segments(self.obstacle_segments(obstacle, &to_pixels, sx)),
+        });
+        layers.splice(0..0, obstacles);
         // Markers no wider than about a third of a typical spring, so that they never
         // hide the springs between neighbours (a row of anchors).
         let typical = if lengths.is_empty() {
@@ -1072,8 +1073,9 @@ impl ShapeFigure<'_> {
         segments
     }
 
-    /// The time stamp, large, in the plot's top-left corner of `root` (the whole
-    /// picture): drawn last, over the network.
+    /// The time stamp at the right end of the title band of `root` (the whole picture),
+    /// beside the title: over the plot it hid whatever part of the network moved into
+    /// its corner (newcomer trial 4).
     pub(crate) fn draw_stamp<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
@@ -1082,10 +1084,13 @@ impl ShapeFigure<'_> {
             root.draw(&Text::new(
                 stamp.as_str(),
                 (
-                    (MARGIN + Y_LABELS + 10) as i32,
-                    (TITLE_HEIGHT + MARGIN + 8) as i32,
+                    (self.view.width - MARGIN) as i32,
+                    TITLE_HEIGHT as i32 / 2 + 4,
                 ),
-                ("sans-serif", 26).into_font().color(&BLACK),
+                ("sans-serif", 22)
+                    .into_font()
+                    .into_text_style(root)
+                    .pos(Pos::new(HPos::Right, VPos::Center)),
             ))
             .map_err(drawing)?;
         }
