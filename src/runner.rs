@@ -250,7 +250,7 @@ impl<'a> RunSetup<'a> {
                 }
                 .to_string(),
             );
-            stopped.final_state = FinalState::from_state(&State::at_rest(&network), network.dim());
+            stopped.final_state = FinalState::at_rest(&network);
             last_resort_summary(
                 out_dir,
                 stopped,
@@ -326,6 +326,7 @@ impl<'a> RunSetup<'a> {
             stopped.dt = grid.dt();
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
+            stopped.final_state = FinalState::at_rest(&network);
             let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
             // The reference equilibrium and the integrator's set-up (its Hessian pattern
             // and symbolic factorisation) need nothing of each other: side by side, on two

@@ -319,6 +319,34 @@ fn a_second_run_into_a_busy_folder_exits_2_at_once_and_the_first_completes_intac
     assert!(again.status.success(), "{}", stderr(&again));
 }
 
+/// The summary written as a run starts holds the fingerprints that `--resume` checks but
+/// no node state: the run has completed none (the 355² sheet's initial positions made it
+/// 15 MB, a fifth of the start-up). Killed there, the run resumes to the whole run's end.
+#[test]
+fn the_running_summary_holds_the_fingerprints_and_no_node_state() {
+    let whole = whole_run(&[]);
+    let out = common::fresh_dir("trust-running-summary");
+    let mut first = start_sheet_run(&out);
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let running = summary(&out);
+    assert_eq!(running["status"], "running");
+    assert_eq!(running["scenario_hash"], summary(&whole)["scenario_hash"]);
+    assert_eq!(running["network_hash"], summary(&whole)["network_hash"]);
+    assert_eq!(running["final"]["t"], 0.0);
+    assert_eq!(running["final"]["positions"], serde_json::json!([]));
+    assert_eq!(running["final"]["velocities"], serde_json::json!([]));
+    let resumed = run(&[
+        "run",
+        sheet(),
+        "--no-plots",
+        "--resume",
+        out.to_str().unwrap(),
+    ]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    assert_eq!(summary(&out)["final"], summary(&whole)["final"]);
+}
+
 #[test]
 fn the_lock_dies_with_a_killed_process() {
     let out = common::fresh_dir("trust-lock-kill");

@@ -1002,6 +1002,12 @@ impl FinalState {
             velocities: NodeRows::from_flat(&state.velocities, dim),
         }
     }
+
+    /// `network` at rest in its initial positions, at `t = 0`: the state of a run
+    /// stopped before its first step.
+    pub fn at_rest(network: &Network) -> Self {
+        Self::from_state(&State::at_rest(network), network.dim())
+    }
 }
 
 /// One row of `dim` numbers per node, `[[x, y], …]` in JSON, kept flat: one allocation
@@ -1291,7 +1297,9 @@ pub struct Summary {
     /// Where a resumed run took up (the counts and wall time cover the resumed part).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resumed_from: Option<ResumedFrom>,
-    /// The last completed state (for `static`, the equilibrium).
+    /// The last completed state (for `static`, the equilibrium); no nodes in the summary
+    /// written when the run starts, which has completed none (its 10⁵ nodes' initial
+    /// positions made that summary 15 MB, a fifth of a large run's start-up).
     #[serde(default, rename = "final")]
     pub final_state: FinalState,
     /// springnet's version.
@@ -1430,10 +1438,10 @@ pub struct EquilibriumSummary {
 
 impl Summary {
     /// The summary of a run about to start: the fields that come from the scenario and
-    /// the network alone (`tolerance` is the Newton tolerance the run will use).
+    /// the network alone (`tolerance` is the Newton tolerance the run will use), and no
+    /// final state yet.
     pub fn start(scenario: &Scenario, network: &Network, tolerance: f64) -> Self {
         let method = scenario.method();
-        let at_rest = State::at_rest(network);
         Self {
             status: RunStatus::Running,
             error: None,
@@ -1476,7 +1484,7 @@ impl Summary {
             scenario_hash: String::new(),
             network_hash: String::new(),
             resumed_from: None,
-            final_state: FinalState::from_state(&at_rest, network.dim()),
+            final_state: FinalState::default(),
             springnet_version: env!("CARGO_PKG_VERSION").into(),
         }
     }
