@@ -14,7 +14,7 @@ use crate::io::resume::{self, ResumeError};
 use crate::io::run_dir::{self, FolderUse, RunDirError};
 use crate::io::scenario::Scenario;
 use crate::io::vtk::{VtkWriter, PVD_FILE};
-use crate::io::{load, InputError, Warning};
+use crate::io::{load_fingerprinted, InputError, Warning};
 use crate::network::Network;
 use crate::physics::contact::Contact;
 use crate::physics::loads::When;
@@ -185,7 +185,10 @@ impl<'a> RunSetup<'a> {
     ) -> Result<Self, RunnerError> {
         crate::interrupt::enter(crate::interrupt::Phase::Reading);
         scenario.validate()?;
-        let mut loaded = load(scenario)?;
+        // The fingerprints come from the files' bytes as they are parsed: read before
+        // the folder is cleared (a signal in a read after the old results were removed
+        // would report only "cannot read nodes.txt: interrupted").
+        let (mut loaded, fingerprints) = load_fingerprinted(scenario)?;
         let schedule = crate::io::spring_schedule(scenario, &mut loaded.network)?;
         crate::limits::check_run(scenario, &loaded.network, out_dir)?;
         if let Some(tell) = control.on_warning {
@@ -193,10 +196,6 @@ impl<'a> RunSetup<'a> {
         }
         check_settings(scenario, &loaded.network)?;
         let contact = crate::io::obstacles::contact_for(scenario, &loaded.network)?;
-        let hash = run_dir::fingerprint(scenario)?;
-        // Read before the folder is cleared: a signal in this read after the old results
-        // were removed would report only "cannot read nodes.txt: interrupted".
-        let network_hash = run_dir::network_fingerprint(scenario)?;
         let folder_use = if control.resume {
             FolderUse::Resume
         } else {
@@ -204,7 +203,7 @@ impl<'a> RunSetup<'a> {
                 force: control.force,
             }
         };
-        run_dir::guard(out_dir, scenario, &hash, folder_use)?;
+        run_dir::guard(out_dir, scenario, &fingerprints.scenario, folder_use)?;
         std::fs::create_dir_all(out_dir).map_err(output_error(out_dir))?;
         run_dir::write_resolved(out_dir, scenario).map_err(output_error(out_dir))?;
         let tolerance = match scenario.method() {
@@ -212,8 +211,8 @@ impl<'a> RunSetup<'a> {
             _ => scenario.integrator.tolerance,
         };
         let mut summary = Summary::start(scenario, &loaded.network, tolerance);
-        summary.scenario_hash = hash;
-        summary.network_hash = network_hash;
+        summary.scenario_hash = fingerprints.scenario;
+        summary.network_hash = fingerprints.network;
         summary.warnings = loaded.warnings.iter().map(ToString::to_string).collect();
         summary.contact = contact
             .as_ref()

@@ -20,7 +20,7 @@ use crate::io::output::{
     ReactionsSummary, Summary,
 };
 use crate::io::scenario::{Scenario, TimeSettings};
-use crate::io::{load, Warning};
+use crate::io::Warning;
 use crate::network::Network;
 use crate::physics::contact::Contact;
 use crate::physics::loads::When;
@@ -115,7 +115,7 @@ impl Session {
         if method == Method::Static {
             return Err(SetupError::NotAnIntegrator.into());
         }
-        let loaded = load(scenario)?;
+        let (loaded, fingerprints) = crate::io::load_fingerprinted(scenario)?;
         let mut network = loaded.network;
         let schedule = crate::io::spring_schedule(scenario, &mut network)?;
         let contact = crate::io::obstacles::contact_for(scenario, &network)?;
@@ -127,8 +127,6 @@ impl Session {
         )?;
         let reference =
             EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref());
-        let scenario_hash = crate::io::run_dir::fingerprint(scenario)?;
-        let network_hash = crate::io::run_dir::network_fingerprint(scenario)?;
         Ok(Self {
             state: State::initial(&network),
             scenario: scenario.clone(),
@@ -140,8 +138,8 @@ impl Session {
             step: 0,
             on_grid: true,
             reference,
-            scenario_hash,
-            network_hash,
+            scenario_hash: fingerprints.scenario,
+            network_hash: fingerprints.network,
         })
     }
 

@@ -3,6 +3,7 @@
 
 mod common;
 
+use springnet::io::load_fingerprinted;
 use springnet::io::run_dir::{fingerprint, network_fingerprint};
 use springnet::io::scenario::{Overrides, Scenario, ScenarioError};
 use springnet::Method;
@@ -34,6 +35,38 @@ fn fingerprints_are_those_of_springnet_0_1() {
     let scenario = Scenario::from_file(&pin_case("fingerprint")).unwrap();
     assert_eq!(fingerprint(&scenario).unwrap(), "d21d93be2fd6f5c8");
     assert_eq!(network_fingerprint(&scenario).unwrap(), "6a69d4476c1a068e");
+}
+
+/// The fingerprints hashed as `run` parses the files (one read) are those of springnet
+/// 0.1 too, and equal to the ones read from the files, for a scenario with every input
+/// file: nodes, springs, masses, velocities and a load table.
+#[test]
+fn fingerprints_hashed_while_loading_are_those_read_from_the_files() {
+    let pinned = Scenario::from_file(&pin_case("fingerprint-loaded")).unwrap();
+    let (_, hashed) = load_fingerprinted(&pinned).unwrap();
+    assert_eq!(hashed.scenario, "d21d93be2fd6f5c8");
+    assert_eq!(hashed.network, "6a69d4476c1a068e");
+    let path = pin_case("fingerprint-every-file");
+    let dir = path.parent().unwrap();
+    std::fs::write(dir.join("velocities.txt"), "0 0\n0.5 0\n1 0.25\n").unwrap();
+    std::fs::write(dir.join("load.csv"), "t,fx,fy\n0,0,0\n1,2,0\n").unwrap();
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    text = text.replace(
+        "[integrator]",
+        "velocities = \"velocities.txt\"\n[[load]]\nnodes = [2]\ntable = \"load.csv\"\n\
+         [integrator]",
+    );
+    std::fs::write(&path, text).unwrap();
+    let every_file = Scenario::from_file(&path).unwrap();
+    assert_eq!(every_file.further_inputs().len(), 2);
+    let (_, hashed) = load_fingerprinted(&every_file).unwrap();
+    assert_eq!(hashed.scenario, fingerprint(&every_file).unwrap());
+    assert_eq!(hashed.network, network_fingerprint(&every_file).unwrap());
+    assert_ne!(
+        hashed.scenario, "d21d93be2fd6f5c8",
+        "the further files are hashed"
+    );
+    assert_eq!(hashed.network, "6a69d4476c1a068e", "not in the network's");
 }
 
 #[test]

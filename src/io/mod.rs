@@ -140,6 +140,50 @@ fn open(path: &Path) -> Result<BufReader<File>, InputError> {
     open_input(path).map(BufReader::new)
 }
 
+/// An input file that hands every byte consumed from it to `hashes` (through `bytes`,
+/// which says which hashes take it): the bytes a reader parses are the bytes hashed.
+struct Hashing<'h> {
+    file: BufReader<File>,
+    hashes: Option<&'h mut run_dir::InputHashes>,
+    bytes: fn(&mut run_dir::InputHashes, &[u8]),
+}
+
+impl<'h> Hashing<'h> {
+    fn new(
+        file: BufReader<File>,
+        hashes: Option<&'h mut run_dir::InputHashes>,
+        bytes: fn(&mut run_dir::InputHashes, &[u8]),
+    ) -> Self {
+        Self {
+            file,
+            hashes,
+            bytes,
+        }
+    }
+}
+
+impl std::io::Read for Hashing<'_> {
+    fn read(&mut self, buffer: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.file.read(buffer)?;
+        if let Some(hashes) = self.hashes.as_deref_mut() {
+            (self.bytes)(hashes, &buffer[..n]);
+        }
+        Ok(n)
+    }
+}
+
+impl std::io::BufRead for Hashing<'_> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        self.file.fill_buf()
+    }
+    fn consume(&mut self, amount: usize) {
+        if let Some(hashes) = self.hashes.as_deref_mut() {
+            (self.bytes)(hashes, &self.file.buffer()[..amount]);
+        }
+        self.file.consume(amount);
+    }
+}
+
 /// [`open`] for the file that scenario key `key` names: an unreadable file's error names
 /// the key too.
 fn open_named(scenario: &Scenario, key: &str, path: &Path) -> Result<BufReader<File>, InputError> {
@@ -258,7 +302,26 @@ pub fn load_network(scenario: &Scenario) -> Result<Network, InputError> {
 /// error unless `allow_duplicate_springs`), nodes that no spring touches, and the
 /// [structural](crate::warnings::structural) warnings.
 pub fn load(scenario: &Scenario) -> Result<LoadedNetwork, InputError> {
-    let (network, node_lines, spring_lines) = build(scenario)?;
+    load_hashing(scenario, None)
+}
+
+/// [`load`], and the scenario's [fingerprints](run_dir::Fingerprints) hashed from the
+/// bytes of the files as they are parsed: what [`run_dir::fingerprint`] and
+/// [`run_dir::network_fingerprint`] give, in one read of the files instead of three.
+pub fn load_fingerprinted(
+    scenario: &Scenario,
+) -> Result<(LoadedNetwork, run_dir::Fingerprints), InputError> {
+    let mut hashes = run_dir::InputHashes::new(scenario);
+    let loaded = load_hashing(scenario, Some(&mut hashes))?;
+    Ok((loaded, hashes.finish(scenario)?))
+}
+
+/// [`load`], handing the nodes, springs and masses files' bytes to `hashes` if given.
+fn load_hashing(
+    scenario: &Scenario,
+    hashes: Option<&mut run_dir::InputHashes>,
+) -> Result<LoadedNetwork, InputError> {
+    let (network, node_lines, spring_lines) = build(scenario, hashes)?;
     // The actuators' springs must exist: `check` and `info` say so too.
     if !scenario.actuator.is_empty() {
         crate::physics::actuators::Actuation::new(&scenario.actuator, &network)
@@ -624,15 +687,50 @@ fn initial_velocities(
 }
 
 /// The network of a scenario with the file line of every node and spring.
-fn build(scenario: &Scenario) -> Result<(Network, Vec<usize>, Vec<usize>), InputError> {
-    let nodes = text::read_nodes(open(&scenario.nodes)?, &scenario.nodes)?;
-    let springs = text::read_springs(open(&scenario.springs)?, &scenario.springs)?;
+/// With `hashes`, the nodes, springs and masses files' bytes go to it as they are read.
+fn build(
+    scenario: &Scenario,
+    mut hashes: Option<&mut run_dir::InputHashes>,
+) -> Result<(Network, Vec<usize>, Vec<usize>), InputError> {
+    use run_dir::InputHashes;
+    let nodes = text::read_nodes(
+        Hashing::new(
+            open(&scenario.nodes)?,
+            hashes.as_deref_mut(),
+            InputHashes::network_bytes,
+        ),
+        &scenario.nodes,
+    )?;
+    if let Some(hashes) = hashes.as_deref_mut() {
+        hashes.network_file_end();
+    }
+    let springs = text::read_springs(
+        Hashing::new(
+            open(&scenario.springs)?,
+            hashes.as_deref_mut(),
+            InputHashes::network_bytes,
+        ),
+        &scenario.springs,
+    )?;
+    if let Some(hashes) = hashes.as_deref_mut() {
+        hashes.network_file_end();
+    }
     let node_count = nodes.lines.len();
     let mass_spec = scenario.mass_spec();
     let (masses, mass_lines) = match &mass_spec {
         MassSpec::Uniform(mass) => (vec![*mass; node_count], None),
         MassSpec::File(path) => {
-            let read = text::read_masses(open(path)?, path)?;
+            let read = text::read_masses(
+                Hashing::new(
+                    open(path)?,
+                    hashes.as_deref_mut(),
+                    InputHashes::masses_bytes,
+                ),
+                path,
+            )?;
+            if let Some(hashes) = hashes {
+                hashes.masses_file_end();
+            }
             let lines: Vec<usize> = read.iter().map(|&(_, line)| line).collect();
             (
                 read.into_iter().map(|(m, _)| m).collect(),

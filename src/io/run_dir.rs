@@ -120,6 +120,17 @@ struct Scenario01<'a> {
 /// settings and the contents of its input files (not their paths). Another springnet
 /// version may hash differently, and then refuses to resume.
 pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
+    let mut hash = settings_hash(scenario);
+    hash.write_file(&scenario.nodes)?;
+    hash.write_file(&scenario.springs)?;
+    if let MassSpec::File(path) = scenario.mass_spec() {
+        hash.write_file(&path)?;
+    }
+    further_inputs_hash(hash, scenario)
+}
+
+/// The start of [`fingerprint`]: the hash of the scenario's settings, before its files.
+fn settings_hash(scenario: &Scenario) -> Fnv1a {
     let mut hash = Fnv1a::default();
     let masses = match scenario.mass_spec() {
         MassSpec::File(_) => MassSpec::File(PathBuf::new()),
@@ -157,11 +168,12 @@ pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
     if let Some(newer) = settings_since_01(&scenario.without_further_input_paths()) {
         hash.write(newer.as_bytes());
     }
-    hash.write_file(&scenario.nodes)?;
-    hash.write_file(&scenario.springs)?;
-    if let MassSpec::File(path) = scenario.mass_spec() {
-        hash.write_file(&path)?;
-    }
+    hash
+}
+
+/// The end of [`fingerprint`]: `hash` (up to the masses file) with the further input
+/// files', in hex.
+fn further_inputs_hash(mut hash: Fnv1a, scenario: &Scenario) -> Result<String, InputError> {
     for path in scenario.further_inputs() {
         hash.write_file(path)?;
     }
@@ -247,9 +259,87 @@ pub fn network_fingerprint(scenario: &Scenario) -> Result<String, InputError> {
     let mut hash = Fnv1a::default();
     hash.write_file(&scenario.nodes)?;
     hash.write_file(&scenario.springs)?;
-    hash.write(format!("{:?}", scenario.fixed).as_bytes());
-    Ok(format!("{:016x}", hash.0))
+    Ok(fixed_nodes_hash(hash, scenario))
 }
+
+/// The end of [`network_fingerprint`]: `hash` (of the two files) with the fixed nodes, in
+/// hex.
+fn fixed_nodes_hash(mut hash: Fnv1a, scenario: &Scenario) -> String {
+    hash.write(format!("{:?}", scenario.fixed).as_bytes());
+    format!("{:016x}", hash.0)
+}
+
+/// A run's [`fingerprint`] and [`network_fingerprint`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Fingerprints {
+    /// [`fingerprint`]: `summary.json`'s `scenario_hash`.
+    pub scenario: String,
+    /// [`network_fingerprint`]: `summary.json`'s `network_hash`.
+    pub network: String,
+}
+
+/// Both fingerprints of a scenario, hashed from its nodes, springs and masses files as
+/// they are parsed ([`crate::io::load_fingerprinted`]): the bytes hashed are the bytes
+/// read, and the files are read once instead of three times (the 355² sheet's 12 MB
+/// were 9 % of a run's start-up). The further input files (velocities, tables) are
+/// read again, as [`fingerprint`] reads them.
+pub(crate) struct InputHashes {
+    /// [`fingerprint`]'s hash so far.
+    scenario: Fnv1a,
+    /// [`network_fingerprint`]'s hash so far.
+    network: Fnv1a,
+}
+
+impl InputHashes {
+    /// Before any file: the scenario's settings hashed.
+    pub(crate) fn new(scenario: &Scenario) -> Self {
+        Self {
+            scenario: settings_hash(scenario),
+            network: Fnv1a::default(),
+        }
+    }
+
+    /// Bytes of the nodes or the springs file, which both fingerprints hash. The two
+    /// hashes go byte by byte side by side: FNV-1a waits on each multiplication, so two
+    /// cost the time of one.
+    pub(crate) fn network_bytes(&mut self, bytes: &[u8]) {
+        let (mut scenario, mut network) = (self.scenario.0, self.network.0);
+        for &b in bytes {
+            scenario = (scenario ^ u64::from(b)).wrapping_mul(FNV_PRIME);
+            network = (network ^ u64::from(b)).wrapping_mul(FNV_PRIME);
+        }
+        (self.scenario.0, self.network.0) = (scenario, network);
+    }
+
+    /// The end of the nodes or the springs file.
+    pub(crate) fn network_file_end(&mut self) {
+        self.network_bytes(&[FILE_END]);
+    }
+
+    /// Bytes of the masses file, which only [`fingerprint`] hashes.
+    pub(crate) fn masses_bytes(&mut self, bytes: &[u8]) {
+        self.scenario.write(bytes);
+    }
+
+    /// The end of the masses file.
+    pub(crate) fn masses_file_end(&mut self) {
+        self.scenario.write(&[FILE_END]);
+    }
+
+    /// The fingerprints, once the nodes, springs and masses files are read.
+    pub(crate) fn finish(self, scenario: &Scenario) -> Result<Fingerprints, InputError> {
+        Ok(Fingerprints {
+            scenario: further_inputs_hash(self.scenario, scenario)?,
+            network: fixed_nodes_hash(self.network, scenario),
+        })
+    }
+}
+
+/// FNV-1a's 64-bit prime.
+const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// Hashed after each file's contents.
+const FILE_END: u8 = 0xff;
 
 /// The 64-bit Fowler–Noll–Vo hash, FNV-1a.
 struct Fnv1a(u64);
@@ -279,14 +369,13 @@ impl Fnv1a {
             }
             self.write(&buffer[..n]);
         }
-        self.write(&[0xff]);
+        self.write(&[FILE_END]);
         Ok(())
     }
 
     fn write(&mut self, bytes: &[u8]) {
         for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(FNV_PRIME);
         }
     }
 }
