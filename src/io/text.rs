@@ -152,23 +152,22 @@ fn short_decimal(field: &[u8]) -> Option<f64> {
     if text.is_empty() || text.len() > 20 {
         return None;
     }
-    let (mut whole, mut digits, mut after_point) = (0_u64, 0, None);
-    for &c in text {
-        match c {
-            b'0'..=b'9' => {
-                // A 20th digit would overflow `u64`; `parse` reads such a field.
-                if digits == 19 {
-                    return None;
-                }
-                whole = 10 * whole + u64::from(c - b'0');
-                digits += 1;
-                after_point = after_point.map(|n: usize| n + 1);
-            }
-            b'.' if after_point.is_none() => after_point = Some(0),
-            _ => return None,
+    // The digits in `whole` (wrapping past 19 of them, which are refused below), and
+    // where the point is.
+    let (mut whole, mut point) = (0_u64, None);
+    for (k, &c) in text.iter().enumerate() {
+        let digit = c.wrapping_sub(b'0');
+        if digit < 10 {
+            whole = whole.wrapping_mul(10).wrapping_add(u64::from(digit));
+        } else if c == b'.' && point.is_none() {
+            point = Some(k);
+        } else {
+            return None;
         }
     }
-    let scale = after_point.unwrap_or(0);
+    let digits = text.len() - usize::from(point.is_some());
+    let scale = point.map_or(0, |k| text.len() - k - 1);
+    // A 20th digit may have overflowed `u64`; `parse` reads such a field.
     if digits == 0 || digits > 19 || whole > 1 << 53 || scale >= POWERS_OF_TEN.len() {
         return None;
     }
@@ -176,45 +175,80 @@ fn short_decimal(field: &[u8]) -> Option<f64> {
     Some(if negative { -magnitude } else { magnitude })
 }
 
-/// Splits `text` into field spans. Separators are commas and whitespace; an empty field
-/// (two commas in a row, or a leading comma) is an error, a trailing comma is not.
-fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<(), FieldError> {
+/// What a byte is to [`split_fields`].
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ByteClass {
+    /// Part of a field (any byte of a multi-byte character is).
+    Field,
+    /// ASCII whitespace: ends a field.
+    Space,
+    /// `,`: ends a field; two in a row leave an empty one.
+    Comma,
+    /// `#`: the rest of the line is a comment.
+    Comment,
+}
+
+/// [`ByteClass`] of every byte, looked up once per byte of a 10⁶-line file.
+const BYTE_CLASSES: [ByteClass; 256] = {
+    let mut classes = [ByteClass::Field; 256];
+    let mut b = 0;
+    while b < 256 {
+        classes[b] = match b as u8 {
+            b',' => ByteClass::Comma,
+            b'#' => ByteClass::Comment,
+            c if c.is_ascii_whitespace() => ByteClass::Space,
+            _ => ByteClass::Field,
+        };
+        b += 1;
+    }
+    classes
+};
+
+/// Splits `text` into field spans up to a `#`, and returns the length of what is before
+/// it (the data; all of `text` without one). Separators are commas and whitespace (a
+/// line's `\r` too); an empty field (two commas in a row, or a leading comma) is an
+/// error, a trailing comma is not.
+fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<usize, FieldError> {
     spans.clear();
     let bytes = text.as_bytes();
     let mut pos = 0;
     let mut after_comma = true; // at the start a comma would open an empty field
     while pos < bytes.len() {
-        let c = bytes[pos];
-        if c.is_ascii_whitespace() {
-            pos += 1;
-        } else if c == b',' {
-            if after_comma {
-                return Err(FieldError::line(format!(
-                    "empty field at column {}: separate fields by one comma and/or spaces",
-                    text[..pos].chars().count() + 1
-                )));
-            }
-            after_comma = true;
-            pos += 1;
-        } else {
-            let start = pos;
-            while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() && bytes[pos] != b',' {
+        match BYTE_CLASSES[usize::from(bytes[pos])] {
+            ByteClass::Space => pos += 1,
+            ByteClass::Comma => {
+                if after_comma {
+                    return Err(FieldError::line(format!(
+                        "empty field at column {}: separate fields by one comma and/or spaces",
+                        text[..pos].chars().count() + 1
+                    )));
+                }
+                after_comma = true;
                 pos += 1;
             }
-            if pos - start > MAX_FIELD_BYTES {
-                return Err(FieldError::line(format!(
-                    "the field at column {} is {} bytes long (`{}`); a number needs at most \
-                     a few dozen characters, and a field may have {MAX_FIELD_BYTES}",
-                    text[..start].chars().count() + 1,
-                    pos - start,
-                    quote(&text[start..pos])
-                )));
+            ByteClass::Comment => return Ok(pos),
+            ByteClass::Field => {
+                let start = pos;
+                pos += 1;
+                while pos < bytes.len() && BYTE_CLASSES[usize::from(bytes[pos])] == ByteClass::Field
+                {
+                    pos += 1;
+                }
+                if pos - start > MAX_FIELD_BYTES {
+                    return Err(FieldError::line(format!(
+                        "the field at column {} is {} bytes long (`{}`); a number needs at \
+                         most a few dozen characters, and a field may have {MAX_FIELD_BYTES}",
+                        text[..start].chars().count() + 1,
+                        pos - start,
+                        quote(&text[start..pos])
+                    )));
+                }
+                spans.push((start, pos));
+                after_comma = false;
             }
-            spans.push((start, pos));
-            after_comma = false;
         }
     }
-    Ok(())
+    Ok(bytes.len())
 }
 
 /// Records between two checks of the memory budget.
@@ -264,8 +298,9 @@ pub(crate) fn read_records<R: BufRead>(
                 text = text.strip_prefix('\u{feff}').unwrap_or(text);
             }
             let text = text.trim_end_matches(['\n', '\r']);
-            let data = text.split('#').next().unwrap_or("");
-            split_fields(data, &mut spans).map_err(|e| located(None, None, e.message))?;
+            let data_length =
+                split_fields(text, &mut spans).map_err(|e| located(None, None, e.message))?;
+            let data = &text[..data_length];
             if spans.is_empty() {
                 return Ok(false);
             }
@@ -692,6 +727,33 @@ mod tests {
             let cut = read_nodes(BufReader::with_capacity(capacity, nodes.as_bytes()), path);
             assert_eq!(cut.unwrap(), whole, "capacity {capacity}");
         }
+    }
+
+    /// A `#` ends the data wherever it is (right after a field, after a trailing comma,
+    /// at the start), a `\r` is a separator, and the errors keep their columns.
+    #[test]
+    fn a_comment_ends_the_data_wherever_it_starts() {
+        let path = Path::new("comments.txt");
+        let springs = read_springs(
+            &b"0 1 100#c\n1 2 5,# x\n# only\n   # x\n2 3 7,\r\n"[..],
+            path,
+        )
+        .unwrap();
+        let read: Vec<_> = springs
+            .iter()
+            .map(|s| (s.i, s.j, s.stiffness, s.line))
+            .collect();
+        assert_eq!(read, [(0, 1, 100.0, 1), (1, 2, 5.0, 2), (2, 3, 7.0, 5)]);
+        let error = |text: &[u8]| read_springs(text, path).unwrap_err().to_string();
+        assert_eq!(
+            error(b"0 1 100\n1,,2 # x\n"),
+            "comments.txt:2: empty field at column 3: separate fields by one comma and/or spaces"
+        );
+        assert_eq!(
+            error(b"0 1 100\n1 2 x#3\r\n"),
+            "comments.txt:2:5: stiffness k `x` is not a number; expected a decimal such as 1.5 \
+             or -2e-3"
+        );
     }
 
     /// The fast path gives `str::parse`'s bits wherever it answers, and answers for the
