@@ -681,7 +681,13 @@ fn the_ccd_step_towards_a_large_ball_keeps_its_fraction_of_the_distance() {
 }
 
 /// Trials 3, D1: the 1 m triangle 1 cm above a floor with friction, its top node pushed
-/// down with 10 kN, `method`; `distance` is `contact.distance`. The run's output.
+/// down with 20 kN, `method`; `distance` is `contact.distance`. The run's output.
+///
+/// D1 pushed with 10 kN, and Newmark diverged at t = 1.2 s; but that run is chaotic (a
+/// round-off difference in the spring force grows from 1e-20 m to 0.1 m by t = 0.2 s),
+/// and with the force computed as `(k/l)(1 − l/L)` Newton stalls at t = 0.587 s before
+/// any divergence. With 20 kN Newmark diverges at t = 0.176 s under either arithmetic
+/// (their positions still within 4e-14 m there).
 fn pressed_triangle(name: &str, method: &str, distance: &str, end: &str) -> std::process::Output {
     let scenario = write_case(
         name,
@@ -691,7 +697,7 @@ fn pressed_triangle(name: &str, method: &str, distance: &str, end: &str) -> std:
             "mass = 1.0\n[integrator]\nmethod = \"{method}\"\n[output]\nplots = false\n\
              [[obstacle]]\nkind = \"plane\"\npoint = [0.0, 0.0]\nnormal = [0.0, 1.0]\n\
              friction = 0.5\n[contact]\ndistance = {distance}\n[[load]]\nnodes = [2]\n\
-             force = [0.0, -1e4]\n"
+             force = [0.0, -2e4]\n"
         ),
         &format!("dt = 0.001\nend = {end}"),
     );
@@ -701,7 +707,7 @@ fn pressed_triangle(name: &str, method: &str, distance: &str, end: &str) -> std:
 
 #[test]
 fn a_newmark_divergence_in_hard_contact_names_the_contact_not_the_explicit_limit() {
-    // D1: Newmark diverged at t ≈ 1.2 s and the message quoted the explicit limit
+    // D1: Newmark diverged (at t ≈ 1.2 s, 10 kN) and the message quoted the explicit limit
     // Δt_crit = 0.0329 s with "Lower dt", though dt = 1 ms is 33× below it and the limit
     // is the explicit methods'. The cause is the unresolved barrier.
     let output = pressed_triangle("trials3-newmark-hard", "newmark", "1e-3", "30");

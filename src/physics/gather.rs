@@ -4,8 +4,9 @@
 //! The nodes are cut into blocks of consecutive nodes, [`ParallelGradient::block_nodes`]
 //! each, a size that depends on the network only. Each block keeps, in spring order, the
 //! springs with an end among its nodes, as structure of arrays (`u32` node indices,
-//! stiffness, rest length). One task per block computes those springs' forces
-//! `fₛ = k ε u` ([`spring::gradient`], [`LANES`] springs at a time in packed arithmetic)
+//! axial stiffness `k/l`, rest length `l`). One task per block computes those springs'
+//! forces `fₛ = k ε u = (k/l)(1 − l/L) d` ([`spring::gradient_with_axial`], [`LANES`]
+//! springs at a time in packed arithmetic: a square root and a division a spring)
 //! and adds them into its own nodes only (`+fₛ` at `i`, `−fₛ` at `j`): a gather over the
 //! node → spring adjacency, with the force computed in place. A spring whose ends lie in
 //! two blocks is computed by both (on a row-numbered sheet 5–15 % of the springs).
@@ -13,22 +14,24 @@
 //! No node is written by two tasks, so the result cannot depend on the threads. Every
 //! node sums its springs' forces in spring order from zero, the order in which the serial
 //! scatter [`add_elastic_gradient`](super::assembly::add_elastic_gradient) adds into a
-//! zeroed gradient, with the same `spring::gradient` arithmetic: the two are
+//! zeroed gradient, with the same arithmetic (the `k/l` stored here is the quotient
+//! [`spring::gradient`] computes): the two are
 //! bit-identical, and so are the explicit integrators' fused step (which updates each
 //! block's nodes right after its gradient, [`ParallelGradient::block_gradient`]) and
 //! Newton's residual.
 //!
 //! Spring parameters that change in time (actuated rest lengths, broken springs'
-//! stiffness 0) reach the packed copies through [`ParallelGradient::refresh_springs`]:
-//! one pass over the records, no adjacency rebuilt. The node ends of a spring must not
-//! change (that needs [`ParallelGradient::new`]).
+//! stiffness 0) reach the packed copies, `k/l` recomputed, through
+//! [`ParallelGradient::refresh_springs`]: one pass over the records, no adjacency
+//! rebuilt. The node ends of a spring must not change (that needs
+//! [`ParallelGradient::new`]).
 
 use super::spring;
 use crate::network::Network;
 use rayon::prelude::*;
 
-/// Springs computed together: their lane-wise arithmetic (the two divisions and the
-/// square root that bound it) compiles to packed SSE2/AVX instructions.
+/// Springs computed together: their lane-wise arithmetic (the division and the square
+/// root that bound it) compiles to packed SSE2/AVX instructions.
 pub const LANES: usize = 4;
 
 /// Spring records (springs, plus those counted in two blocks) from which the blocks run on
@@ -48,7 +51,9 @@ pub struct ParallelGradient {
     block_offsets: Vec<usize>,
     first: Vec<u32>,
     second: Vec<u32>,
-    stiffness: Vec<f64>,
+    /// `k/l` (N/m), [`spring::gradient_with_axial`]'s `axial`: stored so that a gradient
+    /// takes one division a spring, not two.
+    axial: Vec<f64>,
     rest_length: Vec<f64>,
     /// The record's spring in [`Network::springs`] (for [`Self::refresh_springs`]).
     spring: Vec<u32>,
@@ -101,7 +106,7 @@ impl ParallelGradient {
         let total = counts[blocks];
         let mut next = counts.clone();
         let (mut first, mut second) = (vec![0u32; total], vec![0u32; total]);
-        let (mut stiffness, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
+        let (mut axial, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
         let mut spring = vec![0u32; total];
         assert!(u32::try_from(total).is_ok(), "spring records must fit u32");
         let mut records = vec![[NO_RECORD; 2]; springs.len()];
@@ -117,7 +122,7 @@ impl ParallelGradient {
                 records[number][slot] = at as u32;
                 first[at] = i as u32;
                 second[at] = j as u32;
-                stiffness[at] = s.stiffness;
+                axial[at] = s.stiffness / s.rest_length;
                 rest_length[at] = s.rest_length;
                 spring[at] = u32::try_from(number).expect("spring indices fit u32");
                 next[b] += 1;
@@ -131,7 +136,7 @@ impl ParallelGradient {
             block_offsets: counts,
             first,
             second,
-            stiffness,
+            axial,
             rest_length,
             spring,
             records,
@@ -139,9 +144,10 @@ impl ParallelGradient {
     }
 
     /// Copies every spring's stiffness (N) and rest length (m) from `network` into the
-    /// packed records: the hook for spring parameters that change in time (actuators,
-    /// broken springs). O(records), no allocation, parallel over the records from
-    /// [`PARALLEL_MIN_RECORDS`]; about a tenth of a gradient's cost. `network` must be
+    /// packed records (as `k/l` and `l`): the hook for spring parameters that change in
+    /// time (actuators, broken springs). O(records), no allocation, parallel over the
+    /// records from [`PARALLEL_MIN_RECORDS`]; a fraction of a gradient's cost (a
+    /// division a record, as the gradient, which adds a square root). `network` must be
     /// the one this kernel was built for, with the same springs between the same nodes
     /// (only `stiffness` and `rest_length` may differ).
     pub fn refresh_springs(&mut self, network: &Network) {
@@ -151,19 +157,19 @@ impl ParallelGradient {
             (self.springs, self.nodes),
             "the network this kernel was built for"
         );
-        let copy = |((k, l), &s): ((&mut f64, &mut f64), &u32)| {
+        let copy = |((axial, l), &s): ((&mut f64, &mut f64), &u32)| {
             let s = &springs[s as usize];
-            *k = s.stiffness;
+            *axial = s.stiffness / s.rest_length;
             *l = s.rest_length;
         };
         if self.spring.len() >= PARALLEL_MIN_RECORDS && rayon::current_num_threads() > 1 {
-            self.stiffness
+            self.axial
                 .par_iter_mut()
                 .zip(self.rest_length.par_iter_mut())
                 .zip(self.spring.par_iter())
                 .for_each(copy);
         } else {
-            self.stiffness
+            self.axial
                 .iter_mut()
                 .zip(self.rest_length.iter_mut())
                 .zip(self.spring.iter())
@@ -190,7 +196,7 @@ impl ParallelGradient {
             let s = &all[index];
             for &record in &self.records[index] {
                 if record != NO_RECORD {
-                    self.stiffness[record as usize] = s.stiffness;
+                    self.axial[record as usize] = s.stiffness / s.rest_length;
                     self.rest_length[record as usize] = s.rest_length;
                 }
             }
@@ -259,7 +265,7 @@ impl ParallelGradient {
         out.fill(0.0);
         let range = self.block_offsets[block]..self.block_offsets[block + 1];
         let (first, second) = (&self.first[range.clone()], &self.second[range.clone()]);
-        let (stiffness, rest_length) = (&self.stiffness[range.clone()], &self.rest_length[range]);
+        let (axial, rest_length) = (&self.axial[range.clone()], &self.rest_length[range]);
         let node = |n: u32| -> &[f64; D] {
             x[n as usize * D..][..D]
                 .try_into()
@@ -277,47 +283,49 @@ impl ParallelGradient {
             }
         };
         let full = first.len() / LANES * LANES;
-        for (((i, j), k), l) in first[..full]
+        for (((i, j), axial), l) in first[..full]
             .chunks_exact(LANES)
             .zip(second[..full].chunks_exact(LANES))
-            .zip(stiffness[..full].chunks_exact(LANES))
+            .zip(axial[..full].chunks_exact(LANES))
             .zip(rest_length[..full].chunks_exact(LANES))
         {
             let (i, j): (&[u32; LANES], &[u32; LANES]) =
                 (i.try_into().expect("LANES"), j.try_into().expect("LANES"));
-            let (k, l): (&[f64; LANES], &[f64; LANES]) =
-                (k.try_into().expect("LANES"), l.try_into().expect("LANES"));
-            let f = lane_forces::<D>(x, i, j, k, l);
+            let (axial, l): (&[f64; LANES], &[f64; LANES]) = (
+                axial.try_into().expect("LANES"),
+                l.try_into().expect("LANES"),
+            );
+            let f = lane_forces::<D>(x, i, j, axial, l);
             for lane in 0..LANES {
                 let f: [f64; D] = std::array::from_fn(|a| f[a][lane]);
                 add(i[lane], &f, 1.0);
                 add(j[lane], &f, -1.0);
             }
         }
-        for (((&i, &j), &k), &l) in first[full..]
+        for (((&i, &j), &axial), &l) in first[full..]
             .iter()
             .zip(&second[full..])
-            .zip(&stiffness[full..])
+            .zip(&axial[full..])
             .zip(&rest_length[full..])
         {
-            let f = spring::gradient::<D>(k, l, node(i), node(j));
+            let f = spring::gradient_with_axial::<D>(axial, l, node(i), node(j));
             add(i, &f, 1.0);
             add(j, &f, -1.0);
         }
     }
 }
 
-/// [`spring::gradient`] of `LANES` springs, lane by lane (`d = xᵢ − xⱼ`, `L = |d|`,
-/// `k (L/l − 1)/L · d`, the same operations in the same order): each line is one packed
-/// operation on all lanes, so the two divisions and the square root that bound the
-/// kernel go through the divider two (SSE2) or four (AVX) at a time. Returns the force
-/// components `[a][lane]`.
+/// [`spring::gradient_with_axial`] of `LANES` springs (axial stiffnesses `axial`),
+/// lane by lane (`d = xᵢ − xⱼ`, `L = |d|`, `(k/l)(1 − l/L) d`, the same operations in the
+/// same order): each line is one packed operation on all lanes, so the division and the
+/// square root that bound the kernel go through the divider two (SSE2) or four (AVX) at
+/// a time. Returns the force components `[a][lane]`.
 #[inline(always)]
 fn lane_forces<const D: usize>(
     x: &[f64],
     i: &[u32; LANES],
     j: &[u32; LANES],
-    k: &[f64; LANES],
+    axial: &[f64; LANES],
     l: &[f64; LANES],
 ) -> [[f64; LANES]; D] {
     let mut d = [[0.0; LANES]; D];
@@ -336,7 +344,7 @@ fn lane_forces<const D: usize>(
             length[lane] += da[lane] * da[lane];
         }
     }
-    let scale = lane_scales(&length, k, l);
+    let scale = lane_scales(&length, axial, l);
     for da in &mut d {
         for lane in 0..LANES {
             da[lane] *= scale[lane];
@@ -345,20 +353,23 @@ fn lane_forces<const D: usize>(
     d
 }
 
-/// `k (L/l − 1)/L` with `L = √length_squared`, for each lane: packed SSE2 two lanes at
-/// a time where LLVM's cost model would keep it scalar; the packed square root and
-/// divisions round exactly as the scalar ones.
+/// [`spring::force_scale`] `(k/l)(1 − l/L)` with `L = √length_squared`,
+/// for each lane: packed SSE2 two lanes at a time where LLVM's cost model would keep it
+/// scalar; the packed square root and division round exactly as the scalar ones.
 #[inline(always)]
-fn lane_scales(length_squared: &[f64; LANES], k: &[f64; LANES], l: &[f64; LANES]) -> [f64; LANES] {
+fn lane_scales(
+    length_squared: &[f64; LANES],
+    axial: &[f64; LANES],
+    l: &[f64; LANES],
+) -> [f64; LANES] {
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     // SAFETY: the function only needs SSE2, which this build targets (the cfg above).
     unsafe {
-        lane_scales_sse2(length_squared, k, l)
+        lane_scales_sse2(length_squared, axial, l)
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
     std::array::from_fn(|lane| {
-        let length = length_squared[lane].sqrt();
-        k[lane] * (length / l[lane] - 1.0) / length
+        spring::force_scale(axial[lane], l[lane], length_squared[lane].sqrt())
     })
 }
 
@@ -367,7 +378,7 @@ fn lane_scales(length_squared: &[f64; LANES], k: &[f64; LANES], l: &[f64; LANES]
 #[inline]
 fn lane_scales_sse2(
     length_squared: &[f64; LANES],
-    k: &[f64; LANES],
+    axial: &[f64; LANES],
     l: &[f64; LANES],
 ) -> [f64; LANES] {
     use std::arch::x86_64::{
@@ -376,12 +387,11 @@ fn lane_scales_sse2(
     };
     let pair = |a: usize| {
         let length = _mm_sqrt_pd(_mm_set_pd(length_squared[a + 1], length_squared[a]));
-        let ratio = _mm_div_pd(length, _mm_set_pd(l[a + 1], l[a]));
-        let force = _mm_mul_pd(
-            _mm_set_pd(k[a + 1], k[a]),
-            _mm_sub_pd(ratio, _mm_set1_pd(1.0)),
+        let ratio = _mm_div_pd(_mm_set_pd(l[a + 1], l[a]), length);
+        let scale = _mm_mul_pd(
+            _mm_set_pd(axial[a + 1], axial[a]),
+            _mm_sub_pd(_mm_set1_pd(1.0), ratio),
         );
-        let scale = _mm_div_pd(force, length);
         [
             _mm_cvtsd_f64(scale),
             _mm_cvtsd_f64(_mm_unpackhi_pd(scale, scale)),

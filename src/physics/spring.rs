@@ -12,6 +12,14 @@
 //!
 //! The full `2D × 2D` Hessian of one spring is `[[H, −H], [−H, H]]`.
 //!
+//! Every path computes the force as `(k/l)(1 − l/L) d`, the same value as `k ε u`
+//! (`k ε / L = (k/l)(1 − l/L)`, the axial stiffness times the Hessian's geometric
+//! factor), with one division fewer than `k (L/l − 1)/L` when `k/l` is stored per
+//! spring ([`gradient_with_axial`], the gather kernel of [`super::gather`]): one square
+//! root and one division a spring. Both forms lose the same to cancellation near the
+//! rest length, half an ulp of `l/L` or `L/l` against `|ε|` (relative error up to
+//! ≈ 1.1e-16/|ε|); the test `force_scale_is_as_accurate_as_the_strain_form` measures both.
+//!
 //! The first term of `H` is the axial stiffness and is always positive semidefinite;
 //! the second is the geometric (transverse) stiffness, which is negative for a
 //! compressed spring (`L < l`). [`HessianMode::Projected`] clamps the factor
@@ -73,9 +81,29 @@ pub fn gradient<const D: usize>(
     xi: &[f64; D],
     xj: &[f64; D],
 ) -> [f64; D] {
+    gradient_with_axial(stiffness / rest_length, rest_length, xi, xj)
+}
+
+/// [`gradient`] of a spring of axial stiffness `axial = stiffness / rest_length` (N/m)
+/// and rest length `rest_length` (m), the same bits: for callers that store `k/l`.
+#[inline]
+pub fn gradient_with_axial<const D: usize>(
+    axial: f64,
+    rest_length: f64,
+    xi: &[f64; D],
+    xj: &[f64; D],
+) -> [f64; D] {
     let (d, length) = difference(xi, xj);
-    let scale = stiffness * (length / rest_length - 1.0) / length;
+    let scale = force_scale(axial, rest_length, length);
     d.map(|da| scale * da)
+}
+
+/// `k ε / L = (k/l)(1 − l/L)` (N/m), the factor of `d` in the gradient, from the axial
+/// stiffness `axial = k/l`, the rest length `l` and the current length `L` (module
+/// docs). At `L = 0` it is −∞ (NaN for `k = 0`), so the gradient is NaN.
+#[inline(always)]
+pub fn force_scale(axial: f64, rest_length: f64, length: f64) -> f64 {
+    axial * (1.0 - rest_length / length)
 }
 
 /// The `D × D` block `H = ∂²E/∂xᵢ²` in N/m; the spring's full Hessian is
@@ -130,5 +158,63 @@ mod tests {
         let projected = hessian_block(4.0, 2.0, &xi, &xj, HessianMode::Projected);
         assert_eq!(exact[1][1], 2.0 * (1.0 - 2.0));
         assert_eq!(projected, [[2.0, 0.0], [0.0, 0.0]]);
+    }
+
+    /// `a/b` as an unevaluated sum `hi + lo`, `lo` from the exact remainder `a − hi b`
+    /// (one fused multiply-add): about 106 bits.
+    fn quotient(a: f64, b: f64) -> (f64, f64) {
+        let hi = a / b;
+        (hi, (-hi).mul_add(b, a) / b)
+    }
+
+    /// `k ε / L = k/l − k/L` to about 100 bits for doubles `k`, `l`, `L`: a two-sum of
+    /// the leading quotients plus their remainders.
+    fn reference_scale(k: f64, l: f64, length: f64) -> f64 {
+        let ((a, a_lo), (b, b_lo)) = (quotient(k, l), quotient(k, length));
+        let sum = a - b;
+        let rounding = (a - (sum + b)) + ((-b) - (sum - a));
+        sum + (rounding + (a_lo - b_lo))
+    }
+
+    /// The largest relative error of `form(k, l, L)` against [`reference_scale`] over
+    /// 10⁵ springs, `k` in 0.1…1000 N, `l` in 0.01…1 m, strains `±10⁻¹²…10` (log-uniform,
+    /// a fixed pseudo-random sequence), in units of `f64::EPSILON (1 + 1/|ε|)`: rounding,
+    /// and the cancellation near the rest length.
+    fn worst_error(form: impl Fn(f64, f64, f64) -> f64) -> f64 {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0.0_f64;
+        for _ in 0..100_000 {
+            let k = 10f64.powf(-1.0 + 4.0 * uniform());
+            let l = 10f64.powf(-2.0 + 2.0 * uniform());
+            let magnitude = 10f64.powf(-12.0 + 13.0 * uniform());
+            let strain = if uniform() < 0.5 && magnitude < 0.9 {
+                -magnitude
+            } else {
+                magnitude
+            };
+            let length = l * (1.0 + strain);
+            let exact = reference_scale(k, l, length);
+            let error = ((form(k, l, length) - exact) / exact).abs();
+            let strain = (length / l - 1.0).abs();
+            worst = worst.max(error / (f64::EPSILON * (1.0 + 1.0 / strain)));
+        }
+        worst
+    }
+
+    #[test]
+    fn force_scale_is_as_accurate_as_the_strain_form() {
+        let strain_form = worst_error(|k, l, length| k * (length / l - 1.0) / length);
+        let axial_form = worst_error(|k, l, length| force_scale(k / l, l, length));
+        assert!(
+            axial_form < 2.0 && axial_form < 1.1 * strain_form,
+            "worst relative error in EPSILON (1 + 1/|ε|): (k/l)(1 − l/L) {axial_form}, \
+             k (L/l − 1)/L {strain_form}"
+        );
     }
 }
