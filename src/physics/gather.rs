@@ -266,19 +266,14 @@ impl ParallelGradient {
         let range = self.block_offsets[block]..self.block_offsets[block + 1];
         let (first, second) = (&self.first[range.clone()], &self.second[range.clone()]);
         let (axial, rest_length) = (&self.axial[range.clone()], &self.rest_length[range]);
-        let node = |n: u32| -> &[f64; D] {
-            x[n as usize * D..][..D]
-                .try_into()
-                .expect("positions hold whole nodes")
-        };
-        let nodes = out.len() / D;
+        let x = as_nodes::<D>(x);
+        let out = as_nodes_mut::<D>(out);
         // `n − low` wraps to a huge value below the block: one comparison tests both ends.
         let mut add = |n: u32, f: &[f64; D], sign: f64| {
-            let local = (n as usize).wrapping_sub(low);
-            if local < nodes {
+            if let Some(node) = out.get_mut((n as usize).wrapping_sub(low)) {
                 for a in 0..D {
                     // `+ (−1 · f)` is `− f` to the bit.
-                    out[local * D + a] += sign * f[a];
+                    node[a] += sign * f[a];
                 }
             }
         };
@@ -308,7 +303,7 @@ impl ParallelGradient {
             .zip(&axial[full..])
             .zip(&rest_length[full..])
         {
-            let f = spring::gradient_with_axial::<D>(axial, l, node(i), node(j));
+            let f = spring::gradient_with_axial::<D>(axial, l, &x[i as usize], &x[j as usize]);
             add(i, &f, 1.0);
             add(j, &f, -1.0);
         }
@@ -322,7 +317,7 @@ impl ParallelGradient {
 /// a time. Returns the force components `[a][lane]`.
 #[inline(always)]
 fn lane_forces<const D: usize>(
-    x: &[f64],
+    x: &[[f64; D]],
     i: &[u32; LANES],
     j: &[u32; LANES],
     axial: &[f64; LANES],
@@ -330,10 +325,7 @@ fn lane_forces<const D: usize>(
 ) -> [[f64; LANES]; D] {
     let mut d = [[0.0; LANES]; D];
     for lane in 0..LANES {
-        let (xi, xj) = (
-            &x[i[lane] as usize * D..][..D],
-            &x[j[lane] as usize * D..][..D],
-        );
+        let (xi, xj) = (&x[i[lane] as usize], &x[j[lane] as usize]);
         for a in 0..D {
             d[a][lane] = xi[a] - xj[a];
         }
@@ -399,6 +391,24 @@ fn lane_scales_sse2(
     };
     let ([s0, s1], [s2, s3]) = (pair(0), pair(2));
     [s0, s1, s2, s3]
+}
+
+/// `values` (a DOF vector's slice, whole nodes) as one `[f64; D]` a node, so that a
+/// node's coordinates cost one bounds check (what `slice::as_chunks` does from Rust
+/// 1.88; this crate supports 1.85).
+fn as_nodes<const D: usize>(values: &[f64]) -> &[[f64; D]] {
+    assert!(D > 0 && values.len() % D == 0, "whole nodes");
+    // SAFETY: `[f64; D]` has the layout of `D` consecutive `f64`s (size `D · 8`, the
+    // alignment of `f64`), and `values` holds `len / D` of them exactly (asserted).
+    unsafe { std::slice::from_raw_parts(values.as_ptr().cast(), values.len() / D) }
+}
+
+/// [`as_nodes`] of a mutable slice.
+fn as_nodes_mut<const D: usize>(values: &mut [f64]) -> &mut [[f64; D]] {
+    assert!(D > 0 && values.len() % D == 0, "whole nodes");
+    // SAFETY: as in `as_nodes`; the result borrows `values` mutably, so it is the only
+    // access to that memory while it lives.
+    unsafe { std::slice::from_raw_parts_mut(values.as_mut_ptr().cast(), values.len() / D) }
 }
 
 /// Nodes per block for a network of `nodes` nodes: about 32 blocks (so that two or more
