@@ -754,28 +754,26 @@ impl<'a, const D: usize> Block<'a, D> {
         self.free_index.is_some_and(|f| f[dof] == FIXED_DOF)
     }
 
-    /// `(m g + f − ∂E/∂x)/m` (m/s²) of the block's DOF `dof` (mass `m`, gravity `g` on
-    /// its axis, `f` its load, none without loads), the operations of
-    /// [`force_per_mass`](super::force_per_mass); `None` for a held DOF. `EXTRAS`: whether
-    /// the block may have loads or held DOFs of free nodes (without, neither is looked at).
+    /// `(m g + f − ∂E/∂x)/m` (m/s²) of the DOFs of the block's node `k` (mass `m`,
+    /// `gravity` the block's `g`, `f` its loads, none without loads, `gradient` its
+    /// `∂E/∂x`), the
+    /// operations of [`force_per_mass`](super::force_per_mass), the `D` divisions in packed
+    /// pairs ([`quotients`]); `None` for a held DOF. `EXTRAS`: whether the block may have
+    /// loads or held DOFs of free nodes (without, neither is looked at).
     #[inline(always)]
-    fn force_per_mass<const EXTRAS: bool>(
+    fn forces_per_mass<const EXTRAS: bool>(
         &self,
-        dof: usize,
+        k: usize,
         m: f64,
-        gravity: f64,
-        gradient: f64,
-    ) -> Option<f64> {
-        if !EXTRAS {
-            return Some(elastic_acceleration(m, gravity, gradient));
-        }
-        if self.is_held(dof) {
-            return None;
-        }
-        Some(match self.load {
-            None => elastic_acceleration(m, gravity, gradient),
-            Some(f) => (m * gravity + f[dof] - gradient) / m,
-        })
+        gravity: [f64; D],
+        gradient: &[f64],
+    ) -> [Option<f64>; D] {
+        let numerators: [f64; D] = std::array::from_fn(|a| match self.load {
+            Some(f) if EXTRAS => m * gravity[a] + f[k * D + a] - gradient[a],
+            _ => m * gravity[a] - gradient[a],
+        });
+        let accelerations = quotients(numerators, m);
+        std::array::from_fn(|a| (!EXTRAS || !self.is_held(k * D + a)).then_some(accelerations[a]))
     }
 
     /// The damping work of the step over the block's free DOFs (J), in DOF order:
@@ -815,10 +813,35 @@ impl<'a, const D: usize> Block<'a, D> {
 /// (N), fixed.
 type NodeItem<'g> = (&'g [f64], &'g [f64], f64, &'g [f64], bool);
 
-/// `(m g − ∂E/∂x)/m` (m/s²) of one DOF: the acceleration without damping.
+/// `numerators / denominator`, lane by lane: packed SSE2 two at a time where LLVM keeps
+/// the divisions scalar (a node's two divisions were the update pass's bound); the packed
+/// division rounds exactly as the scalar one.
 #[inline(always)]
-fn elastic_acceleration(m: f64, gravity: f64, gradient: f64) -> f64 {
-    (m * gravity - gradient) / m
+fn quotients<const D: usize>(numerators: [f64; D], denominator: f64) -> [f64; D] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    // SAFETY: the function only needs SSE2, which this build targets (the cfg above).
+    unsafe {
+        quotients_sse2(numerators, denominator)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    numerators.map(|n| n / denominator)
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn quotients_sse2<const D: usize>(numerators: [f64; D], denominator: f64) -> [f64; D] {
+    use std::arch::x86_64::{_mm_cvtsd_f64, _mm_div_pd, _mm_set1_pd, _mm_set_pd, _mm_unpackhi_pd};
+    let mut out = numerators;
+    for pair in out.chunks_exact_mut(2) {
+        let q = _mm_div_pd(_mm_set_pd(pair[1], pair[0]), _mm_set1_pd(denominator));
+        pair[0] = _mm_cvtsd_f64(q);
+        pair[1] = _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+    }
+    if D % 2 == 1 {
+        out[D - 1] /= denominator;
+    }
+    out
 }
 
 /// A block's partial finite check from its sums of new values per axis: NaN or infinite
@@ -865,10 +888,9 @@ fn fused_euler<const D: usize, const EXTRAS: bool>(
             if fixed {
                 continue;
             }
+            let per_mass = b.forces_per_mass::<EXTRAS>(k, m, gravity, g);
             for a in 0..D {
-                let Some(force_per_mass) =
-                    b.force_per_mass::<EXTRAS>(k * D + a, m, gravity[a], g[a])
-                else {
+                let Some(force_per_mass) = per_mass[a] else {
                     continue;
                 };
                 let acc = force_per_mass - c * vn[a];
@@ -918,10 +940,9 @@ fn verlet_drift<const D: usize, const EXTRAS: bool>(
             if fixed {
                 continue;
             }
+            let per_mass = b.forces_per_mass::<EXTRAS>(k, m, gravity, g);
             for a in 0..D {
-                let Some(force_per_mass) =
-                    b.force_per_mass::<EXTRAS>(k * D + a, m, gravity[a], g[a])
-                else {
+                let Some(force_per_mass) = per_mass[a] else {
                     continue;
                 };
                 let acc = force_per_mass - c * vn[a];
@@ -965,10 +986,9 @@ fn verlet_kick<const D: usize, const EXTRAS: bool>(
             if fixed {
                 continue;
             }
+            let per_mass = b.forces_per_mass::<EXTRAS>(k, m, gravity, g);
             for a in 0..D {
-                let Some(force_per_mass) =
-                    b.force_per_mass::<EXTRAS>(k * D + a, m, gravity[a], g[a])
-                else {
+                let Some(force_per_mass) = per_mass[a] else {
                     continue;
                 };
                 let v_half = vo[a];
