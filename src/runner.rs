@@ -315,7 +315,7 @@ impl<'a> RunSetup<'a> {
         let grid = scenario.time_grid()?;
         // Each phase's last resort is set before the one before it goes: at no moment
         // can the watchdog end the run without its summary.
-        let (integrator, reference, fresh, _before_steps) = {
+        let (integrator, reference, _before_steps) = {
             let mut stopped = summary.clone();
             stopped.status = RunStatus::Interrupted;
             stopped.error = Some(format!(
@@ -330,10 +330,8 @@ impl<'a> RunSetup<'a> {
             // The reference equilibrium and the integrator's set-up (its Hessian pattern
             // and symbolic factorisation) need nothing of each other: side by side, on two
             // cores the run starts stepping sooner (a 40 × 40 sheet: 44 M and 27 M
-            // instructions). A fresh run's files are made meanwhile too (resuming them
-            // changes the network's springs). Each computes what it did alone, so the
-            // results are the same.
-            let (integrator, reference, fresh) = std::thread::scope(|side| {
+            // instructions). Each computes what it did alone, so the results are the same.
+            let (integrator, reference) = std::thread::scope(|side| {
                 let reference = side.spawn(|| {
                     EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
                 });
@@ -343,36 +341,23 @@ impl<'a> RunSetup<'a> {
                     &scenario.integrator_settings(),
                     contact.clone(),
                 );
-                let fresh = (integrator.is_ok() && !control.resume).then(|| {
-                    Writers::fresh(
-                        scenario,
-                        &network,
-                        &schedule,
-                        out_dir,
-                        &grid,
-                        contact.as_ref(),
-                    )
-                });
                 let reference = reference
                     .join()
                     .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-                (integrator, reference, fresh)
+                (integrator, reference)
             });
-            (integrator, reference, fresh, stuck)
+            (integrator, reference, stuck)
         };
         let mut integrator = integrator?;
-        let writers = match fresh {
-            Some(writers) => writers?,
-            None => Writers::open(
-                scenario,
-                &mut network,
-                &mut schedule,
-                out_dir,
-                &grid,
-                control.resume.then_some(integrator.carries_history()),
-                contact.as_ref(),
-            )?,
-        };
+        let writers = Writers::open(
+            scenario,
+            &mut network,
+            &mut schedule,
+            out_dir,
+            &grid,
+            control.resume.then_some(integrator.carries_history()),
+            contact.as_ref(),
+        )?;
         if writers.resumed_from.is_some()
             && (!schedule.broken().is_empty() || schedule.actuation().is_some())
         {
@@ -900,38 +885,14 @@ impl Writers {
             }
             None => None,
         };
-        match resumed {
-            Some(writers) => writers.with_side_files(scenario, out_dir, grid, contact),
-            None => Self::fresh(scenario, network, schedule, out_dir, grid, contact),
-        }
-    }
-
-    /// The writers of a run from `t = 0`: they change neither the network nor its
-    /// springs, so they are made while the reference equilibrium is solved.
-    fn fresh(
-        scenario: &Scenario,
-        network: &Network,
-        schedule: &SpringSchedule,
-        out_dir: &Path,
-        grid: &TimeGrid,
-        contact: Option<&Contact>,
-    ) -> Result<Self, RunnerError> {
-        Self::create(scenario, network, schedule, out_dir)?
-            .with_side_files(scenario, out_dir, grid, contact)
-    }
-
-    /// The VTK series and the contact writer, where the scenario has them.
-    fn with_side_files(
-        mut self,
-        scenario: &Scenario,
-        out_dir: &Path,
-        grid: &TimeGrid,
-        contact: Option<&Contact>,
-    ) -> Result<Self, RunnerError> {
+        let mut writers = match resumed {
+            Some(writers) => writers,
+            None => Self::create(scenario, network, schedule, out_dir)?,
+        };
         let out_error = output_error(out_dir);
         if scenario.output.vtk {
-            self.vtk = Some(
-                match self.start_step {
+            writers.vtk = Some(
+                match writers.start_step {
                     0 => VtkWriter::create(out_dir),
                     step => VtkWriter::resume(out_dir, step, |k| grid.time(k)),
                 }
@@ -939,19 +900,19 @@ impl Writers {
             );
         }
         if let Some(contact) = contact {
-            self.energies = self
+            writers.energies = writers
                 .energies
                 .take()
                 .map(|e| e.with_contact(Some(contact.clone())));
-            self.contacts = Some(
-                match self.start_step {
+            writers.contacts = Some(
+                match writers.start_step {
                     0 => ContactWriter::create(out_dir, contact.clone(), grid.dt()),
                     _ => ContactWriter::append(out_dir, contact.clone(), grid.dt()),
                 }
                 .map_err(&out_error)?,
             );
         }
-        Ok(self)
+        Ok(writers)
     }
 
     fn create(
