@@ -43,7 +43,7 @@ impl FieldError {
 /// The fields of one data line.
 pub(crate) struct Record<'a> {
     text: &'a str,
-    spans: &'a [(usize, usize)],
+    spans: &'a [Span],
 }
 
 impl Record<'_> {
@@ -52,7 +52,7 @@ impl Record<'_> {
     }
     #[inline]
     fn field(&self, k: usize) -> &str {
-        let (start, end) = self.spans[k];
+        let Span { start, end, .. } = self.spans[k];
         &self.text[start..end]
     }
     /// Field `k` as a finite number; `what` names it in the error.
@@ -62,11 +62,20 @@ impl Record<'_> {
     }
 
     /// [`number`](Self::number), saying what was `expected` where the field is no number.
+    #[inline]
     fn number_as(&self, k: usize, what: &str, expected: &str) -> Result<f64, FieldError> {
-        let field = self.field(k);
-        if let Some(value) = short_decimal(field.as_bytes()) {
-            return Ok(value);
+        match self.spans[k].short_decimal() {
+            Some(value) => Ok(value),
+            None => self.parsed_number(k, what, expected),
         }
+    }
+
+    /// [`number_as`](Self::number_as) for a field that is no short decimal: out of line,
+    /// so that the short ones' path stays a few instructions.
+    #[cold]
+    #[inline(never)]
+    fn parsed_number(&self, k: usize, what: &str, expected: &str) -> Result<f64, FieldError> {
+        let field = self.field(k);
         let parsed = field.parse::<f64>();
         if let Ok(v) = parsed.as_ref().copied() {
             if v.is_finite() {
@@ -94,20 +103,16 @@ impl Record<'_> {
     /// Field `k` as a node index: a whole, non-negative number (`3` or `3.0`).
     #[inline]
     fn index(&self, k: usize, what: &str) -> Result<usize, FieldError> {
-        let digits = self.field(k).as_bytes();
-        if (1..=9).contains(&digits.len()) {
-            let mut index = 0;
-            for &d in digits {
-                if !d.is_ascii_digit() {
-                    index = usize::MAX;
-                    break;
-                }
-                index = 10 * index + usize::from(d - b'0');
-            }
-            if index != usize::MAX {
-                return Ok(index);
-            }
+        match self.spans[k].digits_only() {
+            Some(index) => Ok(index),
+            None => self.parsed_index(k, what),
         }
+    }
+
+    /// [`index`](Self::index) for a field that is not plain digits, out of line.
+    #[cold]
+    #[inline(never)]
+    fn parsed_index(&self, k: usize, what: &str) -> Result<usize, FieldError> {
         if let Ok(i) = self.field(k).parse::<usize>() {
             return Ok(i);
         }
@@ -134,45 +139,104 @@ impl Record<'_> {
     }
 }
 
-/// The value of a short plain decimal (`-12.375`, `100`, `0.5`: an optional `-`, at most
-/// 19 digits with at most one `.`) whose digits make an integer `w ≤ 2⁵³` with at most
-/// 22 of them after the point: `w` and `10^e` are then exact doubles, so one division
-/// gives the correctly rounded value, the same bits as `str::parse::<f64>` (Clinger's
-/// fast path). `None` for anything else, which `parse` then reads.
-#[inline]
-fn short_decimal(field: &[u8]) -> Option<f64> {
-    const POWERS_OF_TEN: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-    ];
-    let (negative, text) = match field.split_first()? {
-        (b'-', rest) => (true, rest),
-        _ => (false, field),
-    };
-    if text.is_empty() || text.len() > 20 {
-        return None;
-    }
-    // The digits in `whole` (wrapping past 19 of them, which are refused below), and
-    // where the point is.
-    let (mut whole, mut point) = (0_u64, None);
-    for (k, &c) in text.iter().enumerate() {
-        let digit = c.wrapping_sub(b'0');
-        if digit < 10 {
-            whole = whole.wrapping_mul(10).wrapping_add(u64::from(digit));
-        } else if c == b'.' && point.is_none() {
-            point = Some(k);
-        } else {
-            return None;
+/// One field of a line: where it lies, and its digits read while [`split_fields`] found
+/// its end, so that the numbers of a 10⁶-line file are not scanned twice.
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    start: usize,
+    end: usize,
+    /// The digits as one integer, where the field is a short plain decimal (an optional
+    /// `-`, at most 19 digits with at most one `.`, their integer `≤ 2⁵³`).
+    whole: u64,
+    /// The digits after the point (0 without one), or [`NOT_SHORT`].
+    scale: u8,
+    /// Whether the field starts with `-`.
+    negative: bool,
+    /// Whether it has a `.`.
+    point: bool,
+}
+
+/// [`Span::scale`] of a field that is no short decimal.
+const NOT_SHORT: u8 = u8::MAX;
+
+/// `10^e` for the scales that [`Span::short_decimal`] reads: all exact doubles.
+const POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+impl Span {
+    /// The field `bytes[start..]` up to its first separator, `#` or the end, with its digits
+    /// read; `bytes[start]` is part of a field. The digits before and after a point are
+    /// read by two tight loops; only a field with any other byte takes the third, which
+    /// finds its end.
+    #[inline]
+    fn scan(bytes: &[u8], start: usize) -> Self {
+        let negative = bytes[start] == b'-';
+        let mut pos = start + usize::from(negative);
+        // The digits in `whole`, wrapping past 19 of them (which are refused below).
+        let mut whole = 0_u64;
+        let mut digits = |pos: &mut usize| {
+            while let Some(digit) = bytes.get(*pos).map(|c| c.wrapping_sub(b'0')) {
+                if digit >= 10 {
+                    break;
+                }
+                whole = whole.wrapping_mul(10).wrapping_add(u64::from(digit));
+                *pos += 1;
+            }
+        };
+        digits(&mut pos);
+        let point = bytes.get(pos) == Some(&b'.');
+        let mut scale = 0;
+        if point {
+            pos += 1;
+            let after = pos;
+            digits(&mut pos);
+            scale = pos - after;
+        }
+        let ends = |pos: usize| {
+            bytes
+                .get(pos)
+                .is_none_or(|&c| BYTE_CLASSES[usize::from(c)] != ByteClass::Field)
+        };
+        let count = pos - start - usize::from(negative) - usize::from(point);
+        // A 20th digit may have overflowed `u64`; `parse` reads such a field.
+        let short = ends(pos)
+            && count > 0
+            && count <= 19
+            && whole <= 1 << 53
+            && scale < POWERS_OF_TEN.len();
+        while !ends(pos) {
+            pos += 1;
+        }
+        Self {
+            start,
+            end: pos,
+            whole,
+            scale: if short { scale as u8 } else { NOT_SHORT },
+            negative,
+            point,
         }
     }
-    let digits = text.len() - usize::from(point.is_some());
-    let scale = point.map_or(0, |k| text.len() - k - 1);
-    // A 20th digit may have overflowed `u64`; `parse` reads such a field.
-    if digits == 0 || digits > 19 || whole > 1 << 53 || scale >= POWERS_OF_TEN.len() {
-        return None;
+
+    /// The value of a short plain decimal (`-12.375`, `100`, `0.5`): its digits' integer
+    /// `w ≤ 2⁵³` and `10^e` (`e ≤ 22` digits after the point) are exact doubles, so one
+    /// division gives the correctly rounded value, the same bits as `str::parse::<f64>`
+    /// (Clinger's fast path). `None` for anything else, which `parse` then reads.
+    #[inline]
+    fn short_decimal(&self) -> Option<f64> {
+        let power = *POWERS_OF_TEN.get(usize::from(self.scale))?;
+        let magnitude = self.whole as f64 / power;
+        Some(if self.negative { -magnitude } else { magnitude })
     }
-    let magnitude = whole as f64 / POWERS_OF_TEN[scale];
-    Some(if negative { -magnitude } else { magnitude })
+
+    /// The value of a field of digits only (`0`, `12`, `007`, below `2⁵³`), as
+    /// `str::parse::<usize>` reads it; `None` for anything else, which that then reads.
+    #[inline]
+    fn digits_only(&self) -> Option<usize> {
+        let plain = self.scale != NOT_SHORT && !self.negative && !self.point;
+        plain.then_some(self.whole as usize)
+    }
 }
 
 /// What a byte is to [`split_fields`].
@@ -208,7 +272,7 @@ const BYTE_CLASSES: [ByteClass; 256] = {
 /// it (the data; all of `text` without one). Separators are commas and whitespace (a
 /// line's `\r` too); an empty field (two commas in a row, or a leading comma) is an
 /// error, a trailing comma is not.
-fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<usize, FieldError> {
+fn split_fields(text: &str, spans: &mut Vec<Span>) -> Result<usize, FieldError> {
     spans.clear();
     let bytes = text.as_bytes();
     let mut pos = 0;
@@ -228,12 +292,9 @@ fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<usize, Fi
             }
             ByteClass::Comment => return Ok(pos),
             ByteClass::Field => {
+                let span = Span::scan(bytes, pos);
                 let start = pos;
-                pos += 1;
-                while pos < bytes.len() && BYTE_CLASSES[usize::from(bytes[pos])] == ByteClass::Field
-                {
-                    pos += 1;
-                }
+                pos = span.end;
                 if pos - start > MAX_FIELD_BYTES {
                     return Err(FieldError::line(format!(
                         "the field at column {} is {} bytes long (`{}`); a number needs at \
@@ -243,7 +304,7 @@ fn split_fields(text: &str, spans: &mut Vec<(usize, usize)>) -> Result<usize, Fi
                         quote(&text[start..pos])
                     )));
                 }
-                spans.push((start, pos));
+                spans.push(span);
                 after_comma = false;
             }
         }
@@ -309,7 +370,7 @@ pub(crate) fn read_records<R: BufRead>(
                 spans: &spans,
             };
             record(line, &fields).map_err(|e| {
-                let column = e.field.map(|k| data[..spans[k].0].chars().count() + 1);
+                let column = e.field.map(|k| data[..spans[k].start].chars().count() + 1);
                 let mut message = e.message;
                 if looks_like_stray_text(data) {
                     message.push_str(
@@ -690,7 +751,7 @@ pub fn read_table<R: BufRead>(
 
 #[cfg(test)]
 mod tests {
-    use super::{read_nodes, read_springs, short_decimal};
+    use super::{read_nodes, read_springs, split_fields};
     use std::io::BufReader;
     use std::path::Path;
 
@@ -754,6 +815,18 @@ mod tests {
             "comments.txt:2:5: stiffness k `x` is not a number; expected a decimal such as 1.5 \
              or -2e-3"
         );
+    }
+
+    /// The fast path's value of `text` read as one field: `None` where it does not answer
+    /// (or `text` is not one field).
+    fn short_decimal(text: &[u8]) -> Option<f64> {
+        let text = std::str::from_utf8(text).ok()?;
+        let mut spans = Vec::new();
+        split_fields(text, &mut spans).ok()?;
+        match spans[..] {
+            [span] if (span.start, span.end) == (0, text.len()) => span.short_decimal(),
+            _ => None,
+        }
     }
 
     /// The fast path gives `str::parse`'s bits wherever it answers, and answers for the
@@ -844,5 +917,54 @@ mod tests {
             assert!(short_decimal(other.as_bytes()).is_none(), "`{other}`");
         }
         assert!(answered > 100_000, "{answered}");
+    }
+
+    /// Every field of random lines of digits, points, signs, exponents, commas and spaces
+    /// reads as `str::parse` reads it: a number to the same bits (an error where that is no
+    /// finite number), a plain-digits index to `parse::<usize>`'s value.
+    #[test]
+    fn fields_read_as_parse_reads_them() {
+        use super::{Record, Span};
+        let alphabet = b"0123456789012345678901234567890123456789..--+eE ,_x";
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut spans: Vec<Span> = Vec::new();
+        let mut read = (0, 0);
+        for _ in 0..100_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let length = 1 + (state >> 58) as usize % 30;
+            let mut pick = state;
+            let line: String = (0..length)
+                .map(|_| {
+                    pick = pick.rotate_left(7).wrapping_mul(0x2545_f491_4f6c_dd1d);
+                    char::from(alphabet[(pick >> 40) as usize % alphabet.len()])
+                })
+                .collect();
+            let Ok(data) = split_fields(&line, &mut spans) else {
+                continue;
+            };
+            let record = Record {
+                text: &line[..data],
+                spans: &spans,
+            };
+            for (k, span) in spans.iter().enumerate() {
+                let field = &line[span.start..span.end];
+                match field.parse::<f64>() {
+                    Ok(v) if v.is_finite() => {
+                        let number = record.number(k, "x").expect(field);
+                        assert_eq!(number.to_bits(), v.to_bits(), "`{field}`");
+                        read.0 += 1;
+                    }
+                    _ => assert!(record.number(k, "x").is_err(), "`{field}`"),
+                }
+                if let Some(index) = span.digits_only() {
+                    assert_eq!(field.parse::<usize>(), Ok(index), "`{field}`");
+                    assert_eq!(record.index(k, "i").unwrap(), index, "`{field}`");
+                    read.1 += 1;
+                }
+            }
+        }
+        assert!(read.0 > 50_000 && read.1 > 20_000, "{read:?}");
     }
 }
