@@ -408,7 +408,7 @@ pub(crate) fn read_records<R: BufRead>(
         // line instead), far cheaper than a check per short line.
         let checked = std::str::from_utf8(buffer).ok();
         let mut used = 0;
-        while let Some(end) = buffer[used..].iter().position(|&b| b == b'\n') {
+        while let Some(end) = newline(&buffer[used..]) {
             let piece = &buffer[used..used + end];
             let text = checked.map(|text| &text[used..used + end]);
             used += end + 1;
@@ -433,6 +433,28 @@ pub(crate) fn read_records<R: BufRead>(
             return Err(too_long(path, line + 1, &carried));
         }
     }
+}
+
+/// The index of the first `\n` in `bytes`, eight bytes at a time: a third of the
+/// instructions of a byte-by-byte search, which a 10⁶-line file spends per byte.
+#[inline]
+fn newline(bytes: &[u8]) -> Option<usize> {
+    const ONES: u64 = u64::from_ne_bytes([1; 8]);
+    const NEWLINES: u64 = u64::from_ne_bytes([b'\n'; 8]);
+    let mut words = bytes.chunks_exact(8);
+    let mut offset = 0;
+    for word in &mut words {
+        let word = u64::from_le_bytes(word.try_into().expect("8 bytes")) ^ NEWLINES;
+        // A high bit in each zero byte of `word` (a `\n`), and perhaps in bytes after
+        // the first one, which a borrow reached: the lowest set bit is the first `\n`.
+        let zeros = word.wrapping_sub(ONES) & !word & (ONES << 7);
+        if zeros != 0 {
+            return Some(offset + zeros.trailing_zeros() as usize / 8);
+        }
+        offset += 8;
+    }
+    let rest = words.remainder().iter().position(|&b| b == b'\n');
+    rest.map(|k| offset + k)
 }
 
 /// The error of a line longer than [`MAX_LINE_BYTES`] (`content`: at least its start).
@@ -815,6 +837,28 @@ mod tests {
             "comments.txt:2:5: stiffness k `x` is not a number; expected a decimal such as 1.5 \
              or -2e-3"
         );
+    }
+
+    /// The eight-bytes-at-a-time search finds the first `\n` wherever it is, among bytes
+    /// of every value (a borrow from a `\n` runs into the bytes after it, not before).
+    #[test]
+    fn newline_is_found_where_position_finds_it() {
+        let mut state = 0x1234_5678_9abc_def0_u64;
+        for length in 0..40 {
+            for _ in 0..2_000 {
+                let bytes: Vec<u8> = (0..length)
+                    .map(|_| {
+                        state = state
+                            .wrapping_mul(6_364_136_223_846_793_005)
+                            .wrapping_add(1_442_695_040_888_963_407);
+                        [b'\n', 0x0b, 0x09, 0x8a, 0x00, 0xff, (state >> 33) as u8]
+                            [(state >> 60) as usize % 7]
+                    })
+                    .collect();
+                let expected = bytes.iter().position(|&b| b == b'\n');
+                assert_eq!(super::newline(&bytes), expected, "{bytes:?}");
+            }
+        }
     }
 
     /// The fast path's value of `text` read as one field: `None` where it does not answer
