@@ -72,6 +72,28 @@ pub(crate) fn tick_label(value: &f64) -> String {
     }
 }
 
+/// [`tick_label`] for an axis over `[low, high]`: where plotters' label would read the
+/// same at ticks a tenth of the span apart (a micrometre sheet's ticks all read `0.0`),
+/// the value in exponent form with the digits that tell such ticks apart (`1.5e-6`).
+pub(crate) fn tick_labels(low: f64, high: f64) -> impl Fn(&f64) -> String {
+    let step = (high - low).abs() / 10.0;
+    move |value: &f64| {
+        let label = tick_label(value);
+        let distinct = |a: f64, b: f64| tick_label(&a) != tick_label(&b);
+        if !(step > 0.0 && step.is_finite() && value.is_finite())
+            || (distinct(*value, value + step) && distinct(*value, value - step))
+        {
+            return label;
+        }
+        if *value == 0.0 || value.abs() < 1e-3 * step {
+            return "0".into();
+        }
+        // Significant digits down to the step's own.
+        let digits = (value.abs() / step).log10().ceil().clamp(1.0, 15.0) as usize;
+        format!("{value:.digits$e}")
+    }
+}
+
 /// `[lo, hi]` widened by 5 % on each side (by 1 or 5 % of the magnitude when flat).
 pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
@@ -470,8 +492,8 @@ impl Figure for LineChart {
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .x_label_formatter(&tick_label)
-            .y_label_formatter(&tick_label)
+            .x_label_formatter(&tick_labels(x0, x1))
+            .y_label_formatter(&tick_labels(y0, y1))
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(235, 235, 235))
@@ -548,6 +570,25 @@ mod tests {
         assert_eq!(tick_label(&0.0), "0.0");
         assert_eq!(tick_label(&-0.5), "-0.5");
         assert_eq!(tick_label(&-0.02), "-0.02");
+    }
+
+    #[test]
+    fn ticks_too_close_for_plotters_digits_are_labelled_in_exponent_form() {
+        use super::tick_labels;
+        // A micrometre sheet: plotters reads every tick `0.0`.
+        let micro = tick_labels(-1e-6, 4e-6);
+        let labels: Vec<String> = [-1e-6, 0.0, 5e-7, 1e-6, 1.5e-6, 4e-6]
+            .iter()
+            .map(&micro)
+            .collect();
+        assert_eq!(
+            labels,
+            ["-1.0e-6", "0", "5.0e-7", "1.0e-6", "1.5e-6", "4.0e-6"]
+        );
+        // Ordinary spans keep plotters' labels.
+        let metres = tick_labels(-0.2, 1.4);
+        assert_eq!(metres(&0.4), super::tick_label(&0.4));
+        assert_eq!(metres(&-0.0), "0.0");
     }
 
     #[test]

@@ -925,15 +925,21 @@ impl ShapeFigure<'_> {
             .count()
     }
 
-    /// The title, centred in the strip `top`.
+    /// The title, centred in the strip `top`, shortened to fit beside the time stamp.
     fn draw_title<DB: DrawingBackend>(&self, top: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let centre = (self.view.width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 4);
+        let font = ("sans-serif", 20).into_font();
+        // A centred title keeps clear of a right-aligned stamp on both sides.
+        let stamp = match &self.stamp {
+            Some(stamp) => text_width(top, stamp, &("sans-serif", 22).into_font()) + 2 * MARGIN,
+            None => MARGIN,
+        };
+        let room = self.view.width.saturating_sub(2 * stamp);
+        let title = fit_text(&self.title, room, |t| text_width(top, t, &font));
         top.draw(&Text::new(
-            self.title.as_str(),
+            title.as_str(),
             centre,
-            ("sans-serif", 20)
-                .into_font()
-                .into_text_style(top)
+            font.into_text_style(top)
                 .pos(Pos::new(HPos::Center, VPos::Center)),
         ))
         .map_err(drawing)
@@ -957,8 +963,8 @@ impl ShapeFigure<'_> {
             .configure_mesh()
             .x_desc(across)
             .y_desc(up)
-            .x_label_formatter(&super::chart::tick_label)
-            .y_label_formatter(&super::chart::tick_label)
+            .x_label_formatter(&super::chart::tick_labels(view.across.0, view.across.1))
+            .y_label_formatter(&super::chart::tick_labels(view.up.0, view.up.1))
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .light_line_style(RGBColor(238, 238, 238))
@@ -1098,6 +1104,45 @@ impl ShapeFigure<'_> {
     }
 }
 
+/// The width in pixels of `text` set in `font` on `area` (0 where it cannot be told).
+fn text_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    font: &FontDesc<'_>,
+) -> u32 {
+    area.estimate_text_size(text, &TextStyle::from(font.clone()))
+        .map_or(0, |(w, _)| w)
+}
+
+/// `text` within `room` pixels by `width`: a scenario name too long for the picture loses
+/// its middle to `…` (the part up to the first `, `; the method and time after it stay),
+/// then the text its end. A long name ran off both edges and hid the time (hostile
+/// trial 7).
+fn fit_text(text: &str, room: u32, width: impl Fn(&str) -> u32) -> String {
+    if width(text) <= room {
+        return text.to_string();
+    }
+    let (name, rest) = text.split_at(text.find(", ").unwrap_or(text.len()));
+    let name: Vec<char> = name.chars().collect();
+    for keep in (0..name.len()).rev() {
+        let (head, tail) = (keep.div_ceil(2), keep / 2);
+        let short: String = name[..head]
+            .iter()
+            .chain(['…'].iter())
+            .chain(&name[name.len() - tail..])
+            .collect();
+        let candidate = format!("{short}{rest}");
+        if width(&candidate) <= room {
+            return candidate;
+        }
+    }
+    let mut chars: Vec<char> = format!("…{rest}").chars().collect();
+    while chars.len() > 1 && width(&chars.iter().chain(['…'].iter()).collect::<String>()) > room {
+        chars.pop();
+    }
+    chars.iter().chain(['…'].iter()).collect()
+}
+
 /// The part `s0..s1` of the line `p + s·t` inside `[x.0, x.1] × [y.0, y.1]`, if any.
 fn clip_line(p: (f64, f64), t: (f64, f64), x: (f64, f64), y: (f64, f64)) -> Option<(f64, f64)> {
     let (mut s0, mut s1) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -1117,6 +1162,24 @@ fn clip_line(p: (f64, f64), t: (f64, f64), x: (f64, f64), y: (f64, f64)) -> Opti
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_long_name_loses_its_middle_and_the_time_stays() {
+        // Ten pixels a character.
+        let width = |t: &str| 10 * t.chars().count() as u32;
+        let title = "a-very-long-scenario-name, newmark: t = 1 s (frame 1 of frames 0–9)";
+        assert_eq!(super::fit_text(title, 1000, width), title);
+        let short = super::fit_text(title, 500, width);
+        assert!(width(&short) <= 500, "{short}");
+        assert!(short.starts_with("a-v") && short.contains('…'), "{short}");
+        assert!(
+            short.ends_with(", newmark: t = 1 s (frame 1 of frames 0–9)"),
+            "{short}"
+        );
+        // No room even for the method and time: the end goes.
+        let cut = super::fit_text(title, 200, width);
+        assert!(width(&cut) <= 200 && cut.ends_with('…'), "{cut}");
+    }
     use super::*;
     use crate::network::default_gravity;
 
