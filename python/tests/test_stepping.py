@@ -17,8 +17,11 @@ def network_b():
 def test_a_controller_holding_a_node_by_setting_x_and_v():
     """Node 3 (the lowest) is held at its initial height by resetting its y and vy after
     every step: it stays there while the free run lets it fall. Node 1 shares no spring
-    with node 3 (network (b): springs 0-1, 1-2, 0-3, 2-3), so it moves exactly as in the
-    free run."""
+    with node 3 (network (b): springs 0-1, 1-2, 0-3, 2-3), so it moves as in the free
+    run, to Newton's tolerance: the stopping test is on the whole residual, node 3's
+    too, so the two runs may take different numbers of iterations in a step (1.2e-9 m
+    apart at worst over the 300 steps; they were equal to the bit by chance before the
+    force took its one-division form)."""
     net = network_b()
     held = sn.Simulation(net, method="implicit-euler", dt=0.1)
     free = sn.Simulation(net, method="implicit-euler", dt=0.1)
@@ -30,9 +33,9 @@ def test_a_controller_holding_a_node_by_setting_x_and_v():
         x[3, 1], v[3, 1] = y0, 0.0
         held.x, held.v = x, v
         assert held.x[3, 1] == y0
+        assert np.abs(held.x[1] - free.x[1]).max() < 1e-8
     assert free.x[3, 1] < y0 - 0.5
     assert abs(held.x[3, 1] - y0) == 0.0
-    assert np.array_equal(held.x[1], free.x[1])
     assert held.x[3, 0] == pytest.approx(1.0, abs=1e-12)  # symmetric between nodes 0 and 2
     # Setting the state copies it: the array given stays the caller's.
     x = held.x
