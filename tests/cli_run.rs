@@ -563,3 +563,26 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
         "{stderr}"
     );
 }
+
+/// A static solve that fails (stiffnesses of 1e300 overflow the residual) reports its own
+/// error, and no "error: plots" line about the equilibrium it has not got (hostile trial
+/// 7: that line came first).
+#[test]
+fn a_failed_static_solve_reports_its_error_and_no_plot_error() {
+    let case = common::write_case(
+        "static-overflow",
+        "0 0\n1 0\n2 0\n1 -1\n",
+        "0 1 1e300\n1 2 1e300\n0 3 1e300\n2 3 1e300\n",
+        "fixed = [0, 2]\nmass = 1.0\n[integrator]\nmethod = \"static\"",
+        "dt = 0.1\nend = 1.0", // a static solve ignores its [time] table
+    );
+    let (out, output) = run_into("static-overflow-out", &[case.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("error: no static equilibrium found"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("error: plots"), "{stderr}");
+    assert_eq!(summary(&out)["status"], "failed");
+}

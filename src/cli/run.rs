@@ -56,8 +56,12 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     bar.finish();
     let result = result?;
     print!("{result}");
-    let drawn = match springnet::interrupt::requested() {
-        // Drawing a stopped run would keep the process long after the signal.
+    // Drawing a stopped run would keep the process long after the signal; a static solve
+    // that failed has no equilibrium to draw (its "error: plots" line came before the
+    // solve's own error: hostile trial 7).
+    let nothing_to_draw =
+        result.error.is_some() && result.summary.method == springnet::Method::Static;
+    let drawn = match springnet::interrupt::requested() || nothing_to_draw {
         true => true,
         false => draw_after_run(out, &result, &PlotSettings::for_scenario(&scenario)),
     };

@@ -585,10 +585,18 @@ impl ShapeFigure<'_> {
             } else {
                 ("", "")
             };
+            // The ends' words where the box has room for them: "≤ −2.01e-5 compressed"
+            // ran past the box and off the picture (hostile trial 7); the colours and the
+            // signs still tell which end is which.
+            let room = (right - x - 25 - 4).max(0) as u32;
+            let key_font = ("sans-serif", KEY_FONT).into_font();
+            let end = |value: String, word: &str| {
+                end_label(value, word, room, |t| text_width(area, t, &key_font))
+            };
             let mut ticks = vec![
-                (1.0, format!("{over}+{e} stretched")),
+                (1.0, end(format!("{over}+{e}"), "stretched")),
                 (0.0, "0".to_string()),
-                (-1.0, format!("{under}−{e} compressed")),
+                (-1.0, end(format!("{under}−{e}"), "compressed")),
             ];
             if bar_height >= 120 {
                 ticks.push((0.5, format!("+{half}")));
@@ -1114,6 +1122,16 @@ fn text_width<DB: DrawingBackend>(
         .map_or(0, |(w, _)| w)
 }
 
+/// A colour bar's end label, `value` and `word` (`+0.33 stretched`), or `value` alone
+/// where both would be wider than `room` pixels by `width`.
+fn end_label(value: String, word: &str, room: u32, width: impl Fn(&str) -> u32) -> String {
+    let full = format!("{value} {word}");
+    match width(&full) <= room {
+        true => full,
+        false => value,
+    }
+}
+
 /// `text` within `room` pixels by `width`: a scenario name too long for the picture loses
 /// its middle to `…` (the part up to the first `, `; the method and time after it stay),
 /// then the text its end. A long name ran off both edges and hid the time (hostile
@@ -1162,6 +1180,15 @@ fn clip_line(p: (f64, f64), t: (f64, f64), x: (f64, f64), y: (f64, f64)) -> Opti
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_bar_end_keeps_its_word_only_where_it_fits() {
+        let width = |t: &str| 7 * t.chars().count() as u32;
+        let end = |value: &str, room| super::end_label(value.into(), "compressed", room, width);
+        assert_eq!(end("−0.33", 140), "−0.33 compressed");
+        // "≤ −2.01e-5 compressed" ran past the key's box (hostile trial 7).
+        assert_eq!(end("≤ −2.01e-5", 140), "≤ −2.01e-5");
+    }
 
     #[test]
     fn a_long_name_loses_its_middle_and_the_time_stays() {
