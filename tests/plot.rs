@@ -578,3 +578,36 @@ fn the_help_says_svg_comes_only_with_the_svg_flag() {
         );
     }
 }
+
+/// `animate` of a folder whose frame files hold no complete frame names the folder
+/// (hostile trial 7: "no complete frame in the results" said neither which nor why).
+#[test]
+fn animating_a_run_without_frames_names_its_folder() {
+    let (out, _) = common::run_ok(
+        "animate-no-frames",
+        &[
+            &common::homework_b_scenario(),
+            "--t-end",
+            "0.3",
+            "--no-plots",
+        ],
+    );
+    let trajectory = out.join("trajectory.csv");
+    let header = std::fs::read_to_string(&trajectory)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    std::fs::write(&trajectory, format!("{header}\n")).unwrap();
+    let output = common::springnet(&["animate", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "no complete frame in the results in `{}`",
+            out.display()
+        )),
+        "{stderr}"
+    );
+}

@@ -449,7 +449,11 @@ fn animated_run(out_dir: &Path, network: &Network) -> Result<(Summary, Trajector
     if trajectory.table.times.is_empty() {
         return Err(PlotError::Setting {
             key: "output",
-            message: "no complete frame in the results: nothing to animate".into(),
+            message: format!(
+                "no complete frame in the results in `{}`: nothing to animate (a run stopped \
+                 before its first frame; run it again)",
+                out_dir.display()
+            ),
         });
     }
     Ok((record, trajectory))
