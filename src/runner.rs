@@ -1454,8 +1454,19 @@ impl std::fmt::Display for ScenarioRun {
                 )?;
             }
         }
-        if let Some(limit) = &s.stability_limit {
-            writeln!(f, "  explicit stability limit at t = 0: {limit}")?;
+        match (&s.stability_limit, s.method) {
+            // The 2/ω_max limit is symplectic Euler's and Verlet's: forward Euler gains
+            // energy at every Δt without damping (it was "stable for certain" here, then
+            // diverged: newcomer trial 5).
+            (Some(limit), Method::ForwardEuler) => writeln!(
+                f,
+                "  explicit stability limit at t = 0: none for forward-euler, which gains \
+                 energy at every Δt without damping (symplectic-euler and verlet: Δt_crit = \
+                 {:.6} s)",
+                limit.dt_crit
+            )?,
+            (Some(limit), _) => writeln!(f, "  explicit stability limit at t = 0: {limit}")?,
+            (None, _) => {}
         }
         let finite = |x: Option<f64>| x.filter(|x| x.is_finite());
         let shown = match (

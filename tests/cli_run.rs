@@ -586,3 +586,44 @@ fn a_failed_static_solve_reports_its_error_and_no_plot_error() {
     assert!(!stderr.contains("error: plots"), "{stderr}");
     assert_eq!(summary(&out)["status"], "failed");
 }
+
+/// Forward Euler's run line gives it no stability limit: the 2/ω_max bound is symplectic
+/// Euler's and Verlet's, and forward Euler gains energy at every Δt without damping (its
+/// line said "Δt ≤ 0.365148 s is stable for certain", then the run diverged: newcomer
+/// trial 5).
+#[test]
+fn forward_euler_is_never_called_stable() {
+    let (_, output) = run_ok(
+        "forward-euler-limit",
+        &[
+            &homework_b_scenario(),
+            "--method",
+            "forward-euler",
+            "--t-end",
+            "1",
+            "--no-plots",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("explicit stability limit at t = 0: none for forward-euler"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("stable for certain"), "{stdout}");
+    let (_, output) = run_ok(
+        "verlet-limit",
+        &[
+            &homework_b_scenario(),
+            "--method",
+            "verlet",
+            "--t-end",
+            "1",
+            "--no-plots",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("Δt ≤ 0.365148 s is stable for certain"),
+        "{stdout}"
+    );
+}
