@@ -1423,7 +1423,9 @@ impl std::fmt::Display for ScenarioRun {
                 s.steps,
                 count(s.steps_planned, "step"),
                 s.dt,
-                s.final_state.t,
+                // To 12 digits: "t = 26.24 s", not the 26.240000000000002 of 2624 steps of
+                // 0.01 (newcomer trial 5); summary.json has the exact time.
+                crate::plot::format_time(s.final_state.t),
                 count(s.newton_iterations.total, "Newton iteration"),
                 s.newton_iterations.max,
                 s.wall_seconds

@@ -611,3 +611,23 @@ fn animating_a_run_without_frames_names_its_folder() {
         "{stderr}"
     );
 }
+
+/// y(t) and the energy thin 100,001 frames alike, and the run says so once (newcomer
+/// trial 5: the note was printed twice).
+#[test]
+fn the_thinned_frames_note_is_printed_once() {
+    let out = common::fresh_dir("thinned-note");
+    let stdout = ok(springnet(&[
+        "run",
+        &homework_b_scenario(),
+        "--dt",
+        "1e-3",
+        "--out",
+        s(&out),
+    ]));
+    assert_eq!(
+        stdout.matches("time-series plots use").count(),
+        1,
+        "{stdout}"
+    );
+}

@@ -187,7 +187,8 @@ impl fmt::Display for InfoReport {
             info.fixed_nodes,
             crate::plural::count(info.springs, "spring"),
             crate::plural::count(info.free_dofs, "free DOF"),
-            info.total_mass
+            // To 12 digits: 4.8, not the 4.799999999999942 of summing 0.3 kg 16 times.
+            crate::plot::format_time(info.total_mass)
         )?;
         writeln!(
             f,

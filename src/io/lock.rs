@@ -127,7 +127,9 @@ impl OutputLock {
         };
         let metadata = std::fs::metadata(dir).map_err(io)?;
         if !metadata.is_dir() {
-            return Err(io(std::io::Error::other("it is not a folder")));
+            return Err(io(std::io::Error::other(
+                "it is a file, not a folder: give an output folder (the `--out` of a run)",
+            )));
         }
         let id = folder_id(&metadata);
         // Poisoning cannot leave the list inconsistent: every change is one push/retain.

@@ -72,25 +72,35 @@ pub(crate) fn tick_label(value: &f64) -> String {
     }
 }
 
-/// [`tick_label`] for an axis over `[low, high]`: where plotters' label would read the
-/// same at ticks a tenth of the span apart (a micrometre sheet's ticks all read `0.0`),
-/// the value in exponent form with the digits that tell such ticks apart (`1.5e-6`).
+/// [`tick_label`] for an axis over `[low, high]`, in exponent form with the digits that
+/// tell ticks a tenth of the span apart (`1.5e-6`, `-4.0e5`) where plotters' label
+/// would read the same at such ticks (a micrometre sheet's ticks all read `0.0`), or on
+/// an axis beyond 10⁵ where that is shorter (an energy axis's `-400000.0` ran into the
+/// axis name: newcomer trial 5).
 pub(crate) fn tick_labels(low: f64, high: f64) -> impl Fn(&f64) -> String {
     let step = (high - low).abs() / 10.0;
+    let large = low.abs().max(high.abs()) >= 1e5;
     move |value: &f64| {
         let label = tick_label(value);
-        let distinct = |a: f64, b: f64| tick_label(&a) != tick_label(&b);
-        if !(step > 0.0 && step.is_finite() && value.is_finite())
-            || (distinct(*value, value + step) && distinct(*value, value - step))
-        {
+        if !(step > 0.0 && step.is_finite() && value.is_finite()) {
             return label;
         }
-        if *value == 0.0 || value.abs() < 1e-3 * step {
-            return "0".into();
+        let distinct = |a: f64, b: f64| tick_label(&a) != tick_label(&b);
+        let blurred = !(distinct(*value, value + step) && distinct(*value, value - step));
+        if !(blurred || large) {
+            return label;
         }
-        // Significant digits down to the step's own.
-        let digits = (value.abs() / step).log10().ceil().clamp(1.0, 15.0) as usize;
-        format!("{value:.digits$e}")
+        let exponent = if *value == 0.0 || value.abs() < 1e-3 * step {
+            "0".to_string()
+        } else {
+            // Significant digits down to the step's own.
+            let digits = (value.abs() / step).log10().ceil().clamp(1.0, 15.0) as usize;
+            format!("{value:.digits$e}")
+        };
+        match blurred || exponent.len() < label.len() {
+            true => exponent,
+            false => label,
+        }
     }
 }
 
@@ -585,6 +595,14 @@ mod tests {
             labels,
             ["-1.0e-6", "0", "5.0e-7", "1.0e-6", "1.5e-6", "4.0e-6"]
         );
+        // An energy axis of -450000 … 250000 J: "-4.0e5", not "-400000.0".
+        let joules = tick_labels(-450_000.0, 250_000.0);
+        assert_eq!(joules(&-400_000.0), "-4.0e5");
+        assert_eq!(joules(&200_000.0), "2.0e5");
+        assert_eq!(joules(&0.0), "0");
+        // Offset coordinates whose exponent form is no shorter keep plotters' label.
+        let utm = tick_labels(4_999_980.0, 5_000_020.0);
+        assert_eq!(utm(&4_999_998.5), super::tick_label(&4_999_998.5));
         // Ordinary spans keep plotters' labels.
         let metres = tick_labels(-0.2, 1.4);
         assert_eq!(metres(&0.4), super::tick_label(&0.4));

@@ -618,7 +618,12 @@ fn draw_results(
     );
     for part in [shapes?, series?, energy?] {
         report.files.extend(part.files);
-        report.notes.extend(part.notes);
+        for note in part.notes {
+            // y(t) and the energy each thin their frames alike: one note, not two.
+            if !report.notes.contains(&note) {
+                report.notes.push(note);
+            }
+        }
     }
     Ok(report)
 }
