@@ -203,8 +203,8 @@ impl fmt::Display for InfoReport {
             };
             writeln!(
                 f,
-                "  rest lengths from the springs file: {} start stretched, {} compressed \
-                 (largest ε = {}, spring {})",
+                "  rest lengths from the springs file: {} stretched and {} compressed at \
+                 the start (largest ε = {}, spring {})",
                 springs(p.stretched),
                 springs(p.compressed),
                 decimal(p.largest.1),
