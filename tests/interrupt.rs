@@ -448,47 +448,59 @@ fn the_watchdog_ending_a_stuck_process_leaves_the_same_files_in_every_phase() {
 fn a_second_signal_ends_the_process_at_once_with_a_line_and_an_interrupted_summary() {
     // Inside a step of a 250 × 250 sheet (one factorisation takes longer than the gap):
     // the first signal waits for a check, the second does not. It used to end the
-    // process silently with "status": "running".
+    // process silently with "status": "running". A first signal that lands just before a
+    // check ends the process before the second is sent (it did once in CI): then the
+    // case did not happen, and it is tried again, up to three times.
     let _alone = ONE_AT_A_TIME
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
     let scenario = sheet(250);
-    let out = fresh_dir("interrupt-twice").join("out");
-    let mut child = springnet_command()
-        .args(run_args(&scenario, &out, &["--no-energy"]))
-        .env("SPRINGNET_PHASES", "1")
-        .env("SPRINGNET_STOP_GRACE_MS", "60000")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let (tell, stepping) = mpsc::channel();
-    let reader = std::thread::spawn(move || {
-        let mut seen = String::new();
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            if line == "springnet: phase stepping" {
-                let _ = tell.send(());
+    let (out, status, took, message) = (0..3)
+        .find_map(|attempt| {
+            let out = fresh_dir(&format!("interrupt-twice-{attempt}")).join("out");
+            let mut child = springnet_command()
+                .args(run_args(&scenario, &out, &["--no-energy"]))
+                .env("SPRINGNET_PHASES", "1")
+                .env("SPRINGNET_STOP_GRACE_MS", "60000")
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap();
+            let stderr = child.stderr.take().unwrap();
+            let (tell, stepping) = mpsc::channel();
+            let reader = std::thread::spawn(move || {
+                let mut seen = String::new();
+                for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                    if line == "springnet: phase stepping" {
+                        let _ = tell.send(());
+                    }
+                    seen.push_str(&line);
+                    seen.push('\n');
+                }
+                seen
+            });
+            stepping.recv_timeout(Duration::from_secs(300)).unwrap();
+            // Two frames on disk first (the header, t = 0, step 1).
+            while common::lines(&out.join("trajectory.csv")) < 3 {
+                std::thread::sleep(Duration::from_millis(5));
             }
-            seen.push_str(&line);
-            seen.push('\n');
-        }
-        seen
-    });
-    stepping.recv_timeout(Duration::from_secs(300)).unwrap();
-    // Two frames on disk first (the header, t = 0, step 1).
-    while common::lines(&out.join("trajectory.csv")) < 3 {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let pid = child.id() as i32;
-    // SAFETY: kill(2) of our own child; apart, so that they are not merged into one.
-    unsafe { libc::kill(pid, libc::SIGINT) };
-    std::thread::sleep(Duration::from_millis(30));
-    let signalled = Instant::now();
-    unsafe { libc::kill(pid, libc::SIGINT) };
-    let status = child.wait().unwrap();
-    let took = signalled.elapsed();
-    let message = reader.join().unwrap();
+            let pid = child.id() as i32;
+            // SAFETY: kill(2) of our own child; apart, so that they are not merged into
+            // one.
+            unsafe { libc::kill(pid, libc::SIGINT) };
+            std::thread::sleep(Duration::from_millis(30));
+            if child.try_wait().unwrap().is_some() {
+                eprintln!("attempt {attempt}: the first signal met a check at once");
+                reader.join().unwrap();
+                return None;
+            }
+            let signalled = Instant::now();
+            unsafe { libc::kill(pid, libc::SIGINT) };
+            let status = child.wait().unwrap();
+            let took = signalled.elapsed();
+            Some((out, status, took, reader.join().unwrap()))
+        })
+        .expect("in three attempts, a second signal while the first waited for a check");
     eprintln!(
         "second signal: exit {:?} {:.3} s after it",
         status.code(),
