@@ -1142,17 +1142,28 @@ fn fit_text(text: &str, room: u32, width: impl Fn(&str) -> u32) -> String {
     }
     let (name, rest) = text.split_at(text.find(", ").unwrap_or(text.len()));
     let name: Vec<char> = name.chars().collect();
-    for keep in (0..name.len()).rev() {
+    // The name with all but `keep` of its characters (half from each end) cut to `…`.
+    let kept = |keep: usize| -> String {
         let (head, tail) = (keep.div_ceil(2), keep / 2);
         let short: String = name[..head]
             .iter()
             .chain(['…'].iter())
             .chain(&name[name.len() - tail..])
             .collect();
-        let candidate = format!("{short}{rest}");
-        if width(&candidate) <= room {
-            return candidate;
+        format!("{short}{rest}")
+    };
+    // The widest that fits, by bisection (the width grows with `keep`): a name of
+    // thousands of characters costs a few dozen measurements, not thousands.
+    if width(&kept(0)) <= room {
+        let (mut fits, mut wide) = (0, name.len());
+        while wide - fits > 1 {
+            let mid = (fits + wide) / 2;
+            match width(&kept(mid)) <= room {
+                true => fits = mid,
+                false => wide = mid,
+            }
         }
+        return kept(fits);
     }
     let mut chars: Vec<char> = format!("…{rest}").chars().collect();
     while chars.len() > 1 && width(&chars.iter().chain(['…'].iter()).collect::<String>()) > room {
@@ -1206,6 +1217,16 @@ mod tests {
         // No room even for the method and time: the end goes.
         let cut = super::fit_text(title, 200, width);
         assert!(width(&cut) <= 200 && cut.ends_with('…'), "{cut}");
+        // A name of 5,000 characters takes a few dozen measurements.
+        let calls = std::cell::Cell::new(0);
+        let huge = format!("{}, newmark: t = 1 s", "n".repeat(5000));
+        let counted = |t: &str| {
+            calls.set(calls.get() + 1);
+            width(t)
+        };
+        let short = super::fit_text(&huge, 500, counted);
+        assert!(width(&short) <= 500 && width(&short) > 480, "{short}");
+        assert!(calls.get() <= 20, "{} measurements", calls.get());
     }
     use super::*;
     use crate::network::default_gravity;
