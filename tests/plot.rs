@@ -631,3 +631,21 @@ fn the_thinned_frames_note_is_printed_once() {
         "{stdout}"
     );
 }
+
+/// `plot` and `animate` of a folder that holds no run say so, and what to give instead
+/// (newcomer trial 5: "cannot read `DIR/summary.json`: No such file or directory").
+#[test]
+fn plotting_a_folder_without_a_run_says_it_holds_none() {
+    let dir = common::fresh_dir("plot-no-run");
+    for command in ["plot", "animate"] {
+        let output = springnet(&[command, s(&dir)]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{command}: {stderr}");
+        assert!(
+            stderr.contains(
+                "holds no springnet run (it has no summary.json): give the output folder of a run"
+            ),
+            "{command}: {stderr}"
+        );
+    }
+}

@@ -1075,6 +1075,16 @@ pub fn scenario_of_run(
             message,
         });
     }
+    // "cannot read `DIR/summary.json`: No such file or directory" did not say that DIR is
+    // not a run's folder (newcomer trial 5).
+    if let Some(why) = nothing_to_resume(out_dir) {
+        return Err(RunDirError::Refused {
+            path: out_dir.to_path_buf(),
+            message: format!(
+                "{why}: give the output folder of a run (the `--out` of `springnet run`)"
+            ),
+        });
+    }
     let summary = Summary::read(out_dir)?;
     let resolved = out_dir.join(RESOLVED_FILE);
     let path = match given {
