@@ -456,7 +456,11 @@ fn a_static_run_draws_its_initial_shape_and_its_equilibrium() {
 
 #[test]
 fn an_error_quotes_its_cause_once() {
-    let out = common::fresh_dir("plots-error-once");
+    // A run's folder, drawn with a scenario file that is not there.
+    let (out, _) = common::run_ok(
+        "plots-error-once",
+        &[&homework_b_scenario(), "--t-end", "0.3", "--no-plots"],
+    );
     let bad = springnet(&["plot", s(&out), "--scenario", s(&out.join("missing.toml"))]);
     assert_eq!(bad.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&bad.stderr);
