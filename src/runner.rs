@@ -327,25 +327,19 @@ impl<'a> RunSetup<'a> {
             stopped.steps_planned = grid.steps();
             stopped.final_state = FinalState::at_rest(&network);
             let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
-            // The reference equilibrium and the integrator's set-up (its Hessian pattern
-            // and symbolic factorisation) need nothing of each other: side by side, on two
-            // cores the run starts stepping sooner (a 40 × 40 sheet: 44 M and 27 M
-            // instructions). Each computes what it did alone, so the results are the same.
-            let (integrator, reference) = std::thread::scope(|side| {
-                let reference = side.spawn(|| {
-                    EnergyReference::before_run(scenario, &network, &schedule, contact.as_ref())
-                });
-                let integrator = integrator_with_contact(
-                    scenario.method(),
-                    &network,
-                    &scenario.integrator_settings(),
-                    contact.clone(),
-                );
-                let reference = reference
-                    .join()
-                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-                (integrator, reference)
-            });
+            // The reference equilibrium needs nothing of the integrator nor of the steps
+            // until the first energy check ([`simulate::ENERGY_CHECK_INTERVAL`] steps in,
+            // or the last step): on a thread of its own, on a copy of the network, it is
+            // found beside the integrator's set-up (its Hessian pattern and symbolic
+            // factorisation) and the first steps. The 40 × 40 sheet's run waited 4 ms for
+            // it before its first step. It computes what it did alone: the same results.
+            let reference = ReferenceBeside::start(scenario, &network, &schedule, contact.as_ref());
+            let integrator = integrator_with_contact(
+                scenario.method(),
+                &network,
+                &scenario.integrator_settings(),
+                contact.clone(),
+            );
             (integrator, reference, stuck)
         };
         let mut integrator = integrator?;
@@ -370,7 +364,8 @@ impl<'a> RunSetup<'a> {
         let options = RunOptions {
             every: scenario.output.every,
             max_halvings: scenario.integrator.max_halvings,
-            energy_ceiling: Some(reference.ceiling),
+            energy_ceiling: None,
+            ceiling_later: Some(&reference),
             interrupt: control.interrupt,
             progress: control.progress,
             start_step: writers.start_step,
@@ -402,6 +397,8 @@ impl<'a> RunSetup<'a> {
             &options,
             &mut shared.clone(),
         );
+        // A run shorter than the reference's search waits for it here.
+        let reference = reference.get().clone();
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
         summary.record(
             &outcome,
@@ -705,11 +702,30 @@ impl EnergyReference {
         contact: Option<&Contact>,
     ) -> Self {
         crate::interrupt::enter(crate::interrupt::Phase::Reference);
-        let equilibrium = scenario.output.energy.then(|| {
+        let actuation = schedule.actuation().map(|a| a.energy_scale(network));
+        Self::of(
+            scenario.newton(),
+            scenario.output.energy,
+            network,
+            actuation,
+            contact,
+        )
+    }
+
+    /// [`Self::before_run`] with the actuators' energy scale `actuation` given, and
+    /// `newton`'s settings for the equilibrium (found only if `energy`).
+    fn of(
+        newton: NewtonSettings,
+        energy: bool,
+        network: &Network,
+        actuation: Option<f64>,
+        contact: Option<&Contact>,
+    ) -> Self {
+        let equilibrium = energy.then(|| {
             let start = network.initial_positions();
             reference::equilibrium_against(
                 network,
-                scenario.newton(),
+                newton,
                 start,
                 None,
                 reference::QUICK_ITERATIONS,
@@ -727,8 +743,8 @@ impl EnergyReference {
             .filter(|a| *a > 0.0)
             .unwrap_or_else(|| analysis::energy_scale(network, &initial));
         // Actuators may drive a network that starts with no energy at all.
-        if let Some(actuation) = schedule.actuation() {
-            scale += actuation.energy_scale(network);
+        if let Some(actuation) = actuation {
+            scale += actuation;
         }
         Self {
             start_energy,
@@ -799,6 +815,94 @@ impl EnergyReference {
             why.push_str(&format!("; {}", reference::WITHOUT_FRICTION));
         }
         self
+    }
+}
+
+/// A run's [`EnergyReference`], found on a thread of its own, on a copy of the network,
+/// beside the integrator's set-up and the first steps ([`RunSetup::integrate`]); the run
+/// asks for it at its first energy check ([`simulate::LaterCeiling`]) and after its last
+/// step ([`Self::get`]). Without energy figures it is at hand at once (its ceiling needs
+/// no equilibrium).
+struct ReferenceBeside(std::sync::Arc<BesideSlot>);
+
+struct BesideSlot {
+    /// Set by the thread when it is done.
+    found: std::sync::OnceLock<EnergyReference>,
+    /// The thread, until it is waited for.
+    thread: std::sync::Mutex<Option<std::thread::JoinHandle<()>>>,
+}
+
+impl ReferenceBeside {
+    /// Starts the search for the reference of a run of `network` (as loaded, at t = 0).
+    fn start(
+        scenario: &Scenario,
+        network: &Network,
+        schedule: &SpringSchedule,
+        contact: Option<&Contact>,
+    ) -> Self {
+        crate::interrupt::enter(crate::interrupt::Phase::Reference);
+        let actuation = schedule.actuation().map(|a| a.energy_scale(network));
+        let (newton, energy) = (scenario.newton(), scenario.output.energy);
+        let slot = std::sync::Arc::new(BesideSlot {
+            found: std::sync::OnceLock::new(),
+            thread: std::sync::Mutex::new(None),
+        });
+        if !energy {
+            let found = EnergyReference::of(newton, false, network, actuation, contact);
+            let _ = slot.found.set(found);
+            return Self(slot);
+        }
+        let (network, contact, beside) = (network.clone(), contact.cloned(), slot.clone());
+        let thread = std::thread::spawn(move || {
+            let found = EnergyReference::of(newton, true, &network, actuation, contact.as_ref());
+            let _ = beside.found.set(found);
+        });
+        *slot.lock_thread() = Some(thread);
+        Self(slot)
+    }
+
+    /// The reference, if it is found already (never waits: for the watchdog).
+    fn found(&self) -> Option<&EnergyReference> {
+        self.0.found.get()
+    }
+
+    /// The reference, waited for if need be (in the phase of the reference, so that a
+    /// signal meanwhile names it). Only the run's own thread calls this.
+    fn get(&self) -> &EnergyReference {
+        if let Some(found) = self.found() {
+            return found;
+        }
+        if let Some(thread) = self.0.lock_thread().take() {
+            let _waiting = crate::interrupt::enter_for_now(crate::interrupt::Phase::Reference);
+            thread
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        }
+        self.found()
+            .expect("the reference's thread sets it before it ends")
+    }
+}
+
+impl BesideSlot {
+    fn lock_thread(&self) -> std::sync::MutexGuard<'_, Option<std::thread::JoinHandle<()>>> {
+        // Nothing is left half done under this lock.
+        self.thread
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+impl std::fmt::Debug for ReferenceBeside {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReferenceBeside")
+            .field("ceiling", &self.found().map(|r| r.ceiling))
+            .finish()
+    }
+}
+
+impl simulate::LaterCeiling for ReferenceBeside {
+    fn ceiling(&self) -> f64 {
+        self.get().ceiling
     }
 }
 
@@ -1279,11 +1383,12 @@ impl SharedSinks {
         summary: &Summary,
         frames_before: usize,
         dim: usize,
-        reference: &EnergyReference,
+        reference: &ReferenceBeside,
     ) -> crate::interrupt::LastResortGuard {
         let shared = self.clone();
         let (out_dir, mut summary) = (out_dir.to_path_buf(), summary.clone());
-        let (max_halvings, reference) = (scenario.integrator.max_halvings, reference.clone());
+        let max_halvings = scenario.integrator.max_halvings;
+        let reference = ReferenceBeside(reference.0.clone());
         let started = Instant::now();
         crate::interrupt::on_stuck(move || {
             let mut kept = shared.lock();
@@ -1322,7 +1427,8 @@ impl SharedSinks {
                 outcome.final_state.time
             ));
             let (_, (energies, _)) = &sinks.0;
-            if let Some(energies) = energies {
+            // (Not yet found: the summary has no energy figures.)
+            if let (Some(energies), Some(reference)) = (energies, reference.found()) {
                 summary.record_energy(
                     &energies.history(),
                     reference.start_energy,

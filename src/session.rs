@@ -383,6 +383,7 @@ impl Session {
             every: every.max(1),
             max_halvings: self.scenario.integrator.max_halvings,
             energy_ceiling: Some(self.reference.ceiling),
+            ceiling_later: None,
             interrupt: hooks.interrupt,
             progress: hooks.progress,
             start_step: self.step,

@@ -174,6 +174,10 @@ pub struct RunOptions<'a> {
     pub every: usize,
     /// Declare divergence when the total energy (J) exceeds this.
     pub energy_ceiling: Option<f64>,
+    /// The ceiling, when it is still being computed as the run starts (beside the first
+    /// steps): asked for at the first energy check, and only where `energy_ceiling` is
+    /// `None`.
+    pub ceiling_later: Option<&'a dyn LaterCeiling>,
     /// Retry a step whose Newton solve fails as two half steps, recursively, this many
     /// times deep; then go on at the original step.
     pub max_halvings: usize,
@@ -194,6 +198,13 @@ pub trait Progress: fmt::Debug {
     fn update(&self, step: usize, steps: usize, time: f64);
 }
 
+/// An energy ceiling (J) that is still being computed as the run starts
+/// ([`RunOptions::ceiling_later`]): [`LaterCeiling::ceiling`] waits for it.
+pub trait LaterCeiling: fmt::Debug + Sync {
+    /// The ceiling, once it is known.
+    fn ceiling(&self) -> f64;
+}
+
 /// Default [`RunOptions::max_halvings`].
 pub const DEFAULT_MAX_HALVINGS: usize = 8;
 
@@ -202,6 +213,7 @@ impl Default for RunOptions<'_> {
         Self {
             every: 1,
             energy_ceiling: None,
+            ceiling_later: None,
             max_halvings: DEFAULT_MAX_HALVINGS,
             start_step: 0,
             interrupt: None,
@@ -728,6 +740,9 @@ fn run_steps(
             time: state.time,
         });
     }
+    // Known from the start, or from the first energy check on.
+    let mut known_ceiling = options.energy_ceiling;
+    let checks_energy = known_ceiling.is_some() || options.ceiling_later.is_some();
     for k in options.start_step + 1..=grid.steps() {
         let time = state.time;
         let dt = grid.step_length(k);
@@ -773,8 +788,7 @@ fn run_steps(
         tally.newton_iterations_total += stats.newton_iterations;
         tally.newton_iterations_max = tally.newton_iterations_max.max(stats.newton_iterations);
         let kept = k % every == 0 || k == grid.steps();
-        let energy_check = options.energy_ceiling.is_some()
-            && (k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps());
+        let energy_check = checks_energy && (k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps());
         if kept || energy_check {
             integrator.sync_state(state);
         }
@@ -784,8 +798,13 @@ fn run_steps(
                 integrator.frame_kept();
             }
         }
-        if let Some(ceiling) = options.energy_ceiling {
-            if energy_check {
+        if energy_check {
+            let ceiling = *known_ceiling.get_or_insert_with(|| {
+                options
+                    .ceiling_later
+                    .map_or(f64::INFINITY, |later| later.ceiling())
+            });
+            {
                 // The actuators' work is energy put in, not a divergence.
                 let energy = analysis::total_for_divergence_check(springs.network(), state)
                     - state.actuation
@@ -1046,6 +1065,99 @@ mod tests {
     fn failure_right_after_a_kept_frame_does_not_repeat_it() {
         let (kept, _) = scripted_run(1.0, 2, 5);
         assert_eq!(kept, vec![(0, 0.0), (2, 2.0), (4, 4.0)]);
+    }
+
+    /// A ceiling still being computed: counts how often it is asked for.
+    #[derive(Debug)]
+    struct Later(f64, std::sync::atomic::AtomicUsize);
+
+    impl LaterCeiling for Later {
+        fn ceiling(&self) -> f64 {
+            self.1.fetch_add(1, Ordering::Relaxed);
+            self.0
+        }
+    }
+
+    /// The scripted integrator (never failing) for `steps` steps of 0.5 s on a two-node
+    /// network, whose gravity energy rises by 2 · 9.81 · 0.5 J a step, with `options`.
+    fn climbing_run(steps: usize, options: RunOptions<'_>) -> RunOutcome {
+        let network = Network::new(
+            2,
+            vec![0.0, 0.0, 1.0, 0.0],
+            &[(0, 1, 1.0)],
+            vec![1.0; 2],
+            &[],
+            default_gravity(2),
+        )
+        .unwrap();
+        let grid = TimeGrid::new(0.5, 0.5 * steps as f64).unwrap();
+        let mut integrator = Scripted {
+            steps: 0,
+            fail_at: usize::MAX,
+        };
+        let state = State::at_rest(&network);
+        run(
+            &network,
+            &mut integrator,
+            state,
+            &grid,
+            &options,
+            &mut Recorder::default(),
+        )
+    }
+
+    #[test]
+    fn a_ceiling_computed_beside_the_run_is_asked_for_once_at_the_first_energy_check() {
+        // 100 J is passed at step 11 (9.81 J a step); the check at step 16 finds it.
+        let known = climbing_run(
+            40,
+            RunOptions {
+                energy_ceiling: Some(100.0),
+                ..Default::default()
+            },
+        );
+        let later = Later(100.0, Default::default());
+        let beside = climbing_run(
+            40,
+            RunOptions {
+                ceiling_later: Some(&later),
+                ..Default::default()
+            },
+        );
+        assert_eq!(later.1.load(Ordering::Relaxed), 1, "asked for once");
+        for outcome in [&known, &beside] {
+            assert_eq!(outcome.steps_completed, ENERGY_CHECK_INTERVAL);
+            let Some(RunError::Diverged(divergence)) = &outcome.error else {
+                panic!("{:?}", outcome.error);
+            };
+            let DivergenceCause::Energy { energy, ceiling } = divergence.cause else {
+                panic!("{:?}", divergence.cause);
+            };
+            assert_eq!(ceiling, 100.0);
+            assert!((energy - 16.0 * 9.81).abs() < 1e-9, "{energy}");
+        }
+        // A known ceiling wins; a run shorter than one check interval asks at its end.
+        let unused = Later(0.0, Default::default());
+        let short = Later(1e9, Default::default());
+        let both = climbing_run(
+            20,
+            RunOptions {
+                energy_ceiling: Some(1e9),
+                ceiling_later: Some(&unused),
+                ..Default::default()
+            },
+        );
+        let brief = climbing_run(
+            3,
+            RunOptions {
+                ceiling_later: Some(&short),
+                ..Default::default()
+            },
+        );
+        assert_eq!(unused.1.load(Ordering::Relaxed), 0);
+        assert_eq!(short.1.load(Ordering::Relaxed), 1);
+        assert!(both.error.is_none() && brief.error.is_none());
+        assert_eq!((both.steps_completed, brief.steps_completed), (20, 3));
     }
 
     #[test]

@@ -182,16 +182,20 @@ const CASES: [Case; 9] = [
         check: |out, _| {
             let record = summary(out);
             assert_eq!(record["status"], "interrupted");
-            assert_eq!(record["steps"], 0);
-            // No step was taken after the signal: the initial frame alone is kept (an
-            // orderly stop), or none (the watchdog ended the process in the solve, after
+            // The reference is searched for beside the integrator's set-up and the first
+            // steps (300 ms in, the 250 × 250 sheet's set-up is still under way here, so
+            // no step is taken; a faster machine might take one or two). No frame beyond
+            // the steps the summary counts: a header, t = 0 and one frame a step (an
+            // orderly stop), or fewer (the watchdog ended the process in a solve, after
             // the header was written or before the file was made).
+            let steps = record["steps"].as_u64().unwrap();
+            assert!(steps < 10, "the run went on to step {steps}");
             let trajectory = out.join("trajectory.csv");
             if trajectory.exists() {
-                let lines = common::lines(&trajectory);
+                let lines = common::lines(&trajectory) as u64;
                 assert!(
-                    (1..=2).contains(&lines),
-                    "{lines} lines: a header and at most t = 0"
+                    (1..=steps + 2).contains(&lines),
+                    "{lines} lines: a header and at most t = 0 and {steps} steps"
                 );
             }
         },
