@@ -653,3 +653,44 @@ fn plotting_a_folder_without_a_run_says_it_holds_none() {
         );
     }
 }
+
+/// `plot` of a run whose frame file holds no complete frame draws nothing, not even the
+/// energy, which is drawn beside the opening of the frame file: no picture and no staged
+/// file is left behind.
+#[test]
+fn plotting_a_run_without_frames_draws_nothing_and_leaves_no_staged_file() {
+    let (out, _) = common::run_ok(
+        "plot-no-frames",
+        &[
+            &common::homework_b_scenario(),
+            "--t-end",
+            "0.3",
+            "--no-plots",
+        ],
+    );
+    let trajectory = out.join("trajectory.csv");
+    let header = std::fs::read_to_string(&trajectory)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    std::fs::write(&trajectory, format!("{header}\n")).unwrap();
+    assert!(out.join("energy.csv").exists());
+    let output = springnet(&["plot", s(&out)]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{output:?}");
+    assert!(
+        stdout.contains("no complete frame in the results: nothing to plot"),
+        "{stdout}"
+    );
+    let left: Vec<String> = std::fs::read_dir(out.join("plots"))
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -563,60 +563,59 @@ fn draw_results(
             ),
         });
     }
-    let trajectory = Trajectory::open(out_dir, record)?;
+    // The energy picture (with force_displacement) needs no frame: it is drawn while the
+    // frame file is opened, then the snapshots and y(t) as separate tasks, so that an
+    // idle thread takes whichever is left. Each picture is drawn whole by one thread, so
+    // the files are the same for any thread count.
+    let energy_pictures = || {
+        let mut part = PlotReport::default();
+        let energy = out_dir.join(ENERGY_FILE);
+        if energy.exists() {
+            let table = ResultTable::open_csv(&energy)?;
+            let chart = energy_chart(record, &table, &mut part)?;
+            part.files
+                .extend(save(&chart, &dir, "energy", settings.svg)?);
+        }
+        force_displacement::draw(out_dir, network, record, &dir, settings.svg, &mut part)?;
+        Ok::<_, PlotError>(part)
+    };
+    let frame_pictures = || {
+        let trajectory = Trajectory::open(out_dir, record)?;
+        if trajectory.table.rows() == 0 {
+            return Ok(None);
+        }
+        let history = spring_history(out_dir, record, network);
+        let drawing = Drawing {
+            record,
+            trajectory: &trajectory,
+            network,
+            history: &history,
+            settings,
+            dir: &dir,
+        };
+        let (shapes, series) = rayon::join(
+            || {
+                let mut part = PlotReport::default();
+                drawing.snapshots(&mut part).map(|()| part)
+            },
+            || {
+                let mut part = PlotReport::default();
+                drawing.free_node_series(&mut part).map(|()| part)
+            },
+        );
+        Ok::<_, PlotError>(Some((shapes?, series?)))
+    };
+    let (frames, energy) = rayon::join(frame_pictures, energy_pictures);
     let mut report = PlotReport::default();
-    if trajectory.table.rows() == 0 {
+    let Some((shapes, series)) = frames? else {
+        // Nothing is drawn from a run with no complete frame: not its energy either.
+        discard_staged(&dir);
         report
             .notes
             .push("no complete frame in the results: nothing to plot".into());
         return Ok(report);
-    }
-    let history = spring_history(out_dir, record, network);
-    let drawing = Drawing {
-        record,
-        trajectory: &trajectory,
-        network,
-        history: &history,
-        settings,
-        dir: &dir,
     };
-    // The snapshots, y(t) and the energy (with force_displacement) as separate tasks, so
-    // that an idle thread takes whichever is left: each picture is drawn whole by one
-    // thread, so the files are the same for any thread count.
-    let (shapes, (series, energy)) = rayon::join(
-        || {
-            let mut part = PlotReport::default();
-            drawing.snapshots(&mut part).map(|()| part)
-        },
-        || {
-            rayon::join(
-                || {
-                    let mut part = PlotReport::default();
-                    drawing.free_node_series(&mut part).map(|()| part)
-                },
-                || {
-                    let mut part = PlotReport::default();
-                    let energy = out_dir.join(ENERGY_FILE);
-                    if energy.exists() {
-                        let table = ResultTable::open_csv(&energy)?;
-                        let chart = energy_chart(record, &table, &mut part)?;
-                        part.files
-                            .extend(save(&chart, &dir, "energy", settings.svg)?);
-                    }
-                    force_displacement::draw(
-                        out_dir,
-                        network,
-                        record,
-                        &dir,
-                        settings.svg,
-                        &mut part,
-                    )?;
-                    Ok::<_, PlotError>(part)
-                },
-            )
-        },
-    );
-    for part in [shapes?, series?, energy?] {
+    for part in [shapes, series, energy?] {
         report.files.extend(part.files);
         for note in part.notes {
             // y(t) and the energy each thin their frames alike: one note, not two.
