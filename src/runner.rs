@@ -370,6 +370,13 @@ impl<'a> RunSetup<'a> {
             progress: control.progress,
             start_step: writers.start_step,
         };
+        // The counts of the steps before the resume point, where the earlier summary
+        // counts exactly those (it stopped there, or completed): added to this process's.
+        let earlier = writers.resumed_from.as_ref().and_then(|from| {
+            Summary::read(out_dir)
+                .ok()
+                .filter(|earlier| earlier.steps == from.step)
+        });
         summary.resumed_from.clone_from(&writers.resumed_from);
         summary.status = RunStatus::Running;
         summary.dt = grid.dt();
@@ -406,6 +413,9 @@ impl<'a> RunSetup<'a> {
             network.dim(),
             scenario.integrator.max_halvings,
         );
+        if let Some(earlier) = &earlier {
+            summary.count_earlier(earlier);
+        }
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
         }

@@ -164,6 +164,21 @@ fn interrupt_resume_and_compare_with(
     if signal != "KILL" {
         assert!(from <= stopped_at, "{s}");
     }
+    if from == stopped_at {
+        // The earlier process's counts cover exactly the steps before the resume point:
+        // the summary counts the whole run's, as the uninterrupted run's does.
+        let straight = summary(&whole);
+        for (what, key) in [
+            ("newton_iterations", "total"),
+            ("newton_iterations", "max"),
+            ("halving", "steps_halved"),
+        ] {
+            assert_eq!(
+                s[what][key], straight[what][key],
+                "{name}: {what}.{key} after the resume: {s}\nthe uninterrupted run: {straight}"
+            );
+        }
+    }
     assert_same_files(
         &whole,
         &out,

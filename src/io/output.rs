@@ -1519,6 +1519,27 @@ impl Summary {
         self.final_state = FinalState::from_state(&outcome.final_state, dim);
     }
 
+    /// Adds the counts of the process(es) before a resume, whose summary `earlier` counts
+    /// the steps up to the resume point exactly (its `steps` are the resume's step): the
+    /// Newton iterations, the halved steps and the wall time are then the whole run's,
+    /// as an uninterrupted run's would be (`tests/trust.rs`). A resume of a complete run
+    /// takes no step and keeps them as they were.
+    pub fn count_earlier(&mut self, earlier: &Summary) {
+        self.newton_iterations.total += earlier.newton_iterations.total;
+        self.newton_iterations.max = self
+            .newton_iterations
+            .max
+            .max(earlier.newton_iterations.max);
+        if let (Some(now), Some(then)) = (&mut self.halving, &earlier.halving) {
+            now.steps_halved += then.steps_halved;
+            now.smallest_dt = match (now.smallest_dt, then.smallest_dt) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+        }
+        self.wall_seconds += earlier.wall_seconds;
+    }
+
     /// Records the energy figures: `history` of the rows written, measured against the
     /// total at t = 0 (`start_energy`) and the static `equilibrium` (or why there is none):
     /// the start's, or with `at_end` the end's of a driven run (see
