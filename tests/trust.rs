@@ -774,3 +774,26 @@ fn resume_of_a_missing_path_an_empty_folder_or_a_file_says_which() {
         );
     }
 }
+
+/// `--resume` of a complete run takes no step and leaves its counts as they were (they
+/// were set to those of the resume, 0 Newton iterations and a wall time of microseconds).
+#[test]
+fn resuming_a_complete_run_keeps_its_counts() {
+    let out = common::fresh_dir("trust-resume-complete");
+    let b = common::homework_b_scenario();
+    let output = run(&["run", &b, "--no-plots", "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let before = summary(&out);
+    assert!(before["newton_iterations"]["total"].as_u64().unwrap() >= 1000);
+    let output = run(&["run", "--resume", out.to_str().unwrap(), "--no-plots"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let after = summary(&out);
+    assert_eq!(after["resumed_from"]["step"], before["steps"]);
+    assert_eq!(after["newton_iterations"], before["newton_iterations"]);
+    assert_eq!(after["halving"], before["halving"]);
+    let (then, now) = (
+        before["wall_seconds"].as_f64().unwrap(),
+        after["wall_seconds"].as_f64().unwrap(),
+    );
+    assert!(now >= then && now < then + 0.5, "{then} s, then {now} s");
+}
