@@ -179,3 +179,30 @@ fn info_on_a_static_scenario_says_it_has_no_time_step() {
     let dynamic = ok(springnet(&["info", &homework_b_scenario()]));
     assert!(dynamic.contains("(now 0.1 s)"), "{dynamic}");
 }
+
+/// `info`, `check` and `run` given a run's output folder instead of a scenario say what
+/// it is and what to do with it (newcomer trial 5: "save the data to a file").
+#[test]
+fn a_runs_folder_given_as_the_scenario_is_named_with_what_to_do() {
+    let (out, _) = run_ok("inspect-folder", &[&homework_b_scenario(), "--no-plots"]);
+    for command in ["info", "check", "run"] {
+        let output = springnet(&[command, s(&out)]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{command}: {stderr}");
+        for part in [
+            "it is the output folder of a run, not a file".to_string(),
+            format!("springnet plot {}", out.display()),
+            format!("springnet run --resume {}", out.display()),
+            "scenario.resolved.toml".to_string(),
+        ] {
+            assert!(stderr.contains(&part), "{command}: {stderr}");
+        }
+    }
+    let plain = out.parent().unwrap();
+    let output = springnet(&["info", s(plain)]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("it is a folder, not a regular file: give a scenario file"),
+        "{stderr}"
+    );
+}

@@ -694,3 +694,23 @@ fn plotting_a_run_without_frames_draws_nothing_and_leaves_no_staged_file() {
         .unwrap_or_default();
     assert!(left.is_empty(), "{left:?}");
 }
+
+/// `plot` and `animate` of a folder that does not exist say so, and make no folder
+/// (newcomer trial 5: it was said to "hold no springnet run").
+#[test]
+fn plotting_a_folder_that_does_not_exist_says_so() {
+    let dir = common::fresh_dir("plot-missing").join("not-there");
+    for command in ["plot", "animate"] {
+        let output = springnet(&[command, s(&dir)]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{command}: {stderr}");
+        assert!(
+            stderr.contains(&format!(
+                "`{}` does not exist: give the output folder of a run",
+                dir.display()
+            )),
+            "{command}: {stderr}"
+        );
+        assert!(!dir.exists(), "{command} made the folder");
+    }
+}

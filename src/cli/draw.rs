@@ -45,6 +45,7 @@ pub struct AnimateArgs {
 }
 
 pub fn plot(args: &PlotArgs) -> Result<ExitCode> {
+    refuse_missing(&args.out_dir)?;
     let _lock = springnet::io::lock::OutputLock::acquire(&args.out_dir)?;
     let (mut scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
     let output = &mut scenario.output;
@@ -62,6 +63,7 @@ pub fn plot(args: &PlotArgs) -> Result<ExitCode> {
 }
 
 pub fn animate(args: &AnimateArgs) -> Result<ExitCode> {
+    refuse_missing(&args.out_dir)?;
     let _lock = springnet::io::lock::OutputLock::acquire(&args.out_dir)?;
     let (mut scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
     let output = &mut scenario.output;
@@ -79,6 +81,20 @@ pub fn animate(args: &AnimateArgs) -> Result<ExitCode> {
 }
 
 /// `key: message`, as these flags have always been reported.
+/// A run's folder that does not exist is said to be missing (the output lock would make
+/// it for the moment of its check, and the folder was then said to "hold no springnet
+/// run": newcomer trial 5).
+fn refuse_missing(out_dir: &std::path::Path) -> Result<()> {
+    if std::fs::symlink_metadata(out_dir).is_err() {
+        anyhow::bail!(
+            "`{}` does not exist: give the output folder of a run (the `--out` of `springnet \
+             run`)",
+            out_dir.display()
+        );
+    }
+    Ok(())
+}
+
 fn without_origin(error: springnet::io::InputError) -> anyhow::Error {
     match error {
         springnet::io::InputError::Invalid {

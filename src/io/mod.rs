@@ -228,11 +228,23 @@ fn refuse_special(path: &Path, kind: &std::fs::FileType) -> Result<(), InputErro
     if kind.is_file() {
         return Ok(());
     }
-    let what = if kind.is_dir() {
-        "a folder"
-    } else {
-        special_file_kind(kind)
-    };
+    if kind.is_dir() {
+        // `springnet info out/` meant the run's folder (newcomer trial 5).
+        let run = path.join(output::SUMMARY_FILE).exists();
+        let message = match run {
+            true => format!(
+                "it is the output folder of a run, not a file: give its scenario (`{}`), draw \
+                 it with `springnet plot {1}`, or continue it with `springnet run --resume {1}`",
+                path.join(run_dir::RESOLVED_FILE).display(),
+                path.display()
+            ),
+            false => "it is a folder, not a regular file: give a scenario file \
+                      (scenario.toml) or an input file in it"
+                .into(),
+        };
+        return Err(InputError::file(path, message));
+    }
+    let what = special_file_kind(kind);
     Err(InputError::file(
         path,
         format!(
