@@ -606,6 +606,13 @@ pub fn free_disk(dir: &Path) -> Option<u64> {
     }
 }
 
+/// The frames a run of `steps` steps keeping every `every`-th (≥ 1) writes: t = 0, each
+/// `every`-th step, and the last where it is not one of them (a 5-step run keeping every
+/// step writes 6, not the 7 counted before; the time loop's rule, `simulate`).
+fn frames_kept(steps: usize, every: usize) -> u64 {
+    1 + (steps / every) as u64 + u64::from(steps % every != 0)
+}
+
 /// Checks that the frame files of a run fit on the disk of `out_dir`: `steps` steps
 /// keeping every `every`-th (and the first and last), `values` numbers per row. Counted
 /// at 8 bytes per number, a low estimate (shortest round-trip decimals of moving
@@ -620,7 +627,8 @@ pub fn check_frame_disk(
     let Some(free) = free_disk(out_dir) else {
         return Ok(());
     };
-    let frames = (steps / every.max(1)) as u64 + 2;
+    let every = every.max(1);
+    let frames = frames_kept(steps, every);
     // Frame files already in the folder are space the run has: a resumed run appends to
     // them, and a rerun or `--force` removes them first.
     let present: u64 = [
@@ -684,6 +692,24 @@ mod tests {
         let fits = check_frame_disk(&dir, steps, 1, values, None);
         std::fs::remove_dir_all(&dir).unwrap();
         assert!(fits.is_ok(), "{fits:?}");
+    }
+
+    #[test]
+    fn the_frames_counted_are_those_the_time_loop_keeps() {
+        for steps in 0..60 {
+            for every in 1..12 {
+                // simulate's rule: step 0, then k % every == 0 or k == steps.
+                let kept = 1
+                    + (1..=steps)
+                        .filter(|k| k % every == 0 || *k == steps)
+                        .count();
+                assert_eq!(
+                    frames_kept(steps, every),
+                    kept as u64,
+                    "{steps} steps, every {every}"
+                );
+            }
+        }
     }
 
     #[test]
