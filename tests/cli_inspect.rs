@@ -206,3 +206,50 @@ fn a_runs_folder_given_as_the_scenario_is_named_with_what_to_do() {
         "{stderr}"
     );
 }
+
+/// `info` on the default generated sheet (no diagonal springs: a mechanism) gives ω_min as
+/// 0, not as the round-off value its eigen-solver finds next to a note that it is 0, and
+/// says that `--shear` adds the springs that resist shear (newcomer trial 5).
+#[test]
+fn info_on_a_sheet_without_shear_springs_says_omega_min_is_0_and_names_shear() {
+    let dir = common::fresh_dir("inspect-sheet");
+    let sheet = dir.join("sheet");
+    ok(springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "40",
+        "--ny",
+        "40",
+        "--out",
+        s(&sheet),
+    ]));
+    let stdout = ok(springnet(&["info", s(&sheet.join("scenario.toml"))]));
+    let frequencies = stdout
+        .lines()
+        .find(|l| l.contains("natural frequencies at t = 0"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(frequencies.contains("ω_min = 0"), "{frequencies}");
+    assert!(
+        stdout.contains("the stiffness matrix is singular"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("only with `--shear`"), "{stdout}");
+    let shear = dir.join("shear");
+    ok(springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "40",
+        "--ny",
+        "40",
+        "--shear",
+        "--out",
+        s(&shear),
+    ]));
+    let stdout = ok(springnet(&["info", s(&shear.join("scenario.toml"))]));
+    assert!(
+        !stdout.contains("singular") && !stdout.contains("--shear"),
+        "{stdout}"
+    );
+}

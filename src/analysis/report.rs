@@ -211,11 +211,18 @@ impl fmt::Display for InfoReport {
                 p.largest.0
             )?;
         }
+        // A mechanism's ω_min is 0; Lanczos and shift-invert give it as round-off (the
+        // 40 × 40 sheet without shear springs: 3.8e-7 rad/s, then a note that it is 0).
+        let omega_min = match info.omega_min {
+            Some(w) if info.stiffness_singular && w > 0.0 => {
+                format!("0 to round-off ({} rad/s, below 1e-6 ω_max)", decimal(w))
+            }
+            w => frequency(w),
+        };
         writeln!(
             f,
-            "  natural frequencies at t = 0 ({}): ω_min = {}, ω_max = {}",
+            "  natural frequencies at t = 0 ({}): ω_min = {omega_min}, ω_max = {}",
             info.frequencies_by,
-            frequency(info.omega_min),
             frequency(info.omega_max)
         )?;
         writeln!(
@@ -284,6 +291,14 @@ impl fmt::Display for InfoReport {
         }
         if let Some(note) = self.note() {
             writeln!(f, "  note: {note}")?;
+            if note == SINGULAR_NOTE && self.name.starts_with("sheet-") {
+                // The generated sheet's default has no diagonal springs (newcomer trial 5).
+                writeln!(
+                    f,
+                    "  (a sheet made by `springnet generate sheet` resists shear only with \
+                     `--shear`, which adds its diagonal springs)"
+                )?;
+            }
         }
         Ok(())
     }
