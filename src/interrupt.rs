@@ -435,8 +435,9 @@ pub fn enter(phase: Phase) {
     }
 }
 
-/// Enters `phase` until the guard is dropped, then goes back (quietly) to the phase
-/// before it.
+/// Enters `phase` until the guard is dropped, then goes back to the phase before it
+/// (`SPRINGNET_PHASES=1` prints that one again: a script that aims a signal by phase is
+/// not left believing the run is still in `phase`, hostile trial 8).
 #[must_use = "the phase lasts as long as the guard"]
 pub fn enter_for_now(phase: Phase) -> PhaseGuard {
     let before = PHASE.load(Ordering::Relaxed);
@@ -450,7 +451,10 @@ pub struct PhaseGuard(u8);
 
 impl Drop for PhaseGuard {
     fn drop(&mut self) {
-        PHASE.store(self.0, Ordering::Relaxed);
+        match Phase::ALL.into_iter().find(|p| *p as u8 == self.0) {
+            Some(before) => enter(before),
+            None => PHASE.store(self.0, Ordering::Relaxed),
+        }
     }
 }
 

@@ -404,8 +404,14 @@ impl<'a> RunSetup<'a> {
             &options,
             &mut shared.clone(),
         );
-        // A run shorter than the reference's search waits for it here.
-        let reference = reference.get().clone();
+        // A run shorter than the reference's search waits for it here, unless stopped.
+        let stop = || {
+            crate::interrupt::requested()
+                || control
+                    .interrupt
+                    .is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed))
+        };
+        let reference = reference.wait_or_cut_short(&stop);
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
         summary.record(
             &outcome,
@@ -830,16 +836,35 @@ impl EnergyReference {
 
 /// A run's [`EnergyReference`], found on a thread of its own, on a copy of the network,
 /// beside the integrator's set-up and the first steps ([`RunSetup::integrate`]); the run
-/// asks for it at its first energy check ([`simulate::LaterCeiling`]) and after its last
-/// step ([`Self::get`]). Without energy figures it is at hand at once (its ceiling needs
-/// no equilibrium).
+/// asks for it before the step of its first energy check ([`simulate::LaterCeiling`])
+/// and after its last step ([`Self::wait`]). A wait gives way to a stop (SIGINT,
+/// SIGTERM, the caller's flag): the run then stops as between two steps. Without energy
+/// figures it is at hand at once (its ceiling needs no equilibrium).
+///
+/// Beside the steps, the reference's working set adds to the run's: only networks of at
+/// most [`BESIDE_MAX_FREE_DOFS`] free DOFs search for it so (a 300 × 300 sheet's
+/// implicit run peaked at 420 MB instead of 281 MB: hostile trial 8); a larger one waits
+/// for it before its first step, as before.
 struct ReferenceBeside(std::sync::Arc<BesideSlot>);
+
+/// The most free DOFs of a network whose reference is searched for beside the steps.
+const BESIDE_MAX_FREE_DOFS: usize = 20_000;
 
 struct BesideSlot {
     /// Set by the thread when it is done.
     found: std::sync::OnceLock<EnergyReference>,
-    /// The thread, until it is waited for.
-    thread: std::sync::Mutex<Option<std::thread::JoinHandle<()>>>,
+    /// The thread and the channel it closes when it is done, until it is waited for.
+    thread: std::sync::Mutex<Option<Searching>>,
+    /// The start's energy (J), and whether an equilibrium is searched for: what a
+    /// reference cut short by a stop still has.
+    start_energy: f64,
+    energy: bool,
+    contact: Option<Contact>,
+}
+
+struct Searching {
+    thread: std::thread::JoinHandle<()>,
+    done: std::sync::mpsc::Receiver<()>,
 }
 
 impl ReferenceBeside {
@@ -853,21 +878,29 @@ impl ReferenceBeside {
         crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let actuation = schedule.actuation().map(|a| a.energy_scale(network));
         let (newton, energy) = (scenario.newton(), scenario.output.energy);
+        let initial = State::initial(network);
+        let start = Energies::with_contact(network, &initial, contact);
         let slot = std::sync::Arc::new(BesideSlot {
             found: std::sync::OnceLock::new(),
             thread: std::sync::Mutex::new(None),
+            start_energy: start.total() + start.contact,
+            energy,
+            contact: contact.cloned(),
         });
-        if !energy {
-            let found = EnergyReference::of(newton, false, network, actuation, contact);
+        if !energy || network.free_dofs().len() > BESIDE_MAX_FREE_DOFS {
+            // At hand (no equilibrium), or found here before the first step.
+            let found = EnergyReference::of(newton, energy, network, actuation, contact);
             let _ = slot.found.set(found);
             return Self(slot);
         }
         let (network, contact, beside) = (network.clone(), contact.cloned(), slot.clone());
+        let (tell, done) = std::sync::mpsc::channel();
         let thread = std::thread::spawn(move || {
             let found = EnergyReference::of(newton, true, &network, actuation, contact.as_ref());
             let _ = beside.found.set(found);
+            drop(tell);
         });
-        *slot.lock_thread() = Some(thread);
+        *slot.lock_thread() = Some(Searching { thread, done });
         Self(slot)
     }
 
@@ -877,24 +910,57 @@ impl ReferenceBeside {
     }
 
     /// The reference, waited for if need be (in the phase of the reference, so that a
-    /// signal meanwhile names it). Only the run's own thread calls this.
-    fn get(&self) -> &EnergyReference {
+    /// signal meanwhile names it), unless `stop()` turns true first: then `None`. Only
+    /// the run's own thread calls this.
+    fn wait(&self, stop: &dyn Fn() -> bool) -> Option<&EnergyReference> {
         if let Some(found) = self.found() {
-            return found;
+            return Some(found);
         }
-        if let Some(thread) = self.0.lock_thread().take() {
-            let _waiting = crate::interrupt::enter_for_now(crate::interrupt::Phase::Reference);
+        if stop() {
+            return None;
+        }
+        let mut searching = self.0.lock_thread();
+        let _waiting = crate::interrupt::enter_for_now(crate::interrupt::Phase::Reference);
+        if let Some(Searching { done, .. }) = searching.as_ref() {
+            use std::sync::mpsc::RecvTimeoutError;
+            // Closed when the thread is done (or panicked).
+            while let Err(RecvTimeoutError::Timeout) =
+                done.recv_timeout(std::time::Duration::from_millis(5))
+            {
+                if stop() {
+                    return None;
+                }
+            }
+        }
+        if let Some(Searching { thread, .. }) = searching.take() {
             thread
                 .join()
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
         }
         self.found()
-            .expect("the reference's thread sets it before it ends")
+    }
+
+    /// [`Self::wait`], or where a stop came first, the reference as far as it goes
+    /// without the equilibrium: no energy figures ("interrupted").
+    fn wait_or_cut_short(&self, stop: &dyn Fn() -> bool) -> EnergyReference {
+        if let Some(found) = self.wait(stop) {
+            return found.clone();
+        }
+        let slot = &self.0;
+        EnergyReference {
+            start_energy: slot.start_energy,
+            ceiling: f64::INFINITY,
+            equilibrium: slot
+                .energy
+                .then(|| Err(crate::interrupt::Interrupted.to_string())),
+            at_end: false,
+            contact: slot.contact.clone(),
+        }
     }
 }
 
 impl BesideSlot {
-    fn lock_thread(&self) -> std::sync::MutexGuard<'_, Option<std::thread::JoinHandle<()>>> {
+    fn lock_thread(&self) -> std::sync::MutexGuard<'_, Option<Searching>> {
         // Nothing is left half done under this lock.
         self.thread
             .lock()
@@ -911,8 +977,8 @@ impl std::fmt::Debug for ReferenceBeside {
 }
 
 impl simulate::LaterCeiling for ReferenceBeside {
-    fn ceiling(&self) -> f64 {
-        self.get().ceiling
+    fn ceiling(&self, stop: &dyn Fn() -> bool) -> Option<f64> {
+        self.wait(stop).map(|r| r.ceiling)
     }
 }
 
@@ -1430,10 +1496,15 @@ impl SharedSinks {
                 }),
             };
             summary.record(&outcome, frames_before, dim, max_halvings);
+            // Between steps, waiting for the reference (its phase), or inside a step.
+            let waiting = crate::interrupt::phase() == Some(crate::interrupt::Phase::Reference);
+            let doing = match waiting {
+                true => "while waiting for the reference equilibrium".to_string(),
+                false => format!("inside step {}", *step + 1),
+            };
             summary.error = Some(format!(
-                "interrupted inside step {} (the watchdog ended the process): the frames up \
-                 to step {step} (t = {} s) are on disk, and the counts are those up to it",
-                *step + 1,
+                "interrupted {doing} (the watchdog ended the process): the frames up to step \
+                 {step} (t = {} s) are on disk, and the counts are those up to it",
                 outcome.final_state.time
             ));
             let (_, (energies, _)) = &sinks.0;
@@ -1487,6 +1558,13 @@ impl simulate::FrameSink for SharedSinks {
         state.actuation = frame.state.actuation;
         state.fracture = frame.state.fracture;
         Ok(())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self.lock().sinks.as_mut() {
+            Some(sinks) => Writers::flush(sinks),
+            None => Ok(()),
+        }
     }
 }
 

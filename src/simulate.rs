@@ -137,6 +137,12 @@ pub struct Counts {
 pub trait FrameSink {
     /// Called for every kept frame.
     fn frame(&mut self, frame: &Frame<'_>) -> std::io::Result<()>;
+
+    /// Puts the kept frames on disk, if the sink writes any (called before the loop
+    /// waits for a [`LaterCeiling`]: a `kill -9` in the wait keeps them).
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// A sink that keeps nothing.
@@ -199,10 +205,13 @@ pub trait Progress: fmt::Debug {
 }
 
 /// An energy ceiling (J) that is still being computed as the run starts
-/// ([`RunOptions::ceiling_later`]): [`LaterCeiling::ceiling`] waits for it.
+/// ([`RunOptions::ceiling_later`]): [`LaterCeiling::ceiling`] waits for it. The loop asks
+/// for it before the step of its first energy check, so that a stop in the wait leaves
+/// the run after the step before, as any stop between steps does, and the check is made
+/// with the same ceiling whenever the run is resumed.
 pub trait LaterCeiling: fmt::Debug + Sync {
-    /// The ceiling, once it is known.
-    fn ceiling(&self) -> f64;
+    /// The ceiling, once it is known; `None` if `stop()` turned true first.
+    fn ceiling(&self, stop: &dyn Fn() -> bool) -> Option<f64>;
 }
 
 /// Default [`RunOptions::max_halvings`].
@@ -558,7 +567,7 @@ fn run_springs(
         frames_written: tally.frames_written,
         newton_iterations_total: tally.newton_iterations_total,
         newton_iterations_max: tally.newton_iterations_max,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        wall_seconds: start.elapsed().saturating_sub(tally.waited).as_secs_f64(),
         final_state: state,
         error,
     }
@@ -685,6 +694,8 @@ struct Tally {
     frames_written: usize,
     newton_iterations_total: usize,
     newton_iterations_max: usize,
+    /// Waiting for a [`LaterCeiling`]: not the time loop's time.
+    waited: std::time::Duration,
 }
 
 impl Tally {
@@ -744,6 +755,27 @@ fn run_steps(
     let mut known_ceiling = options.energy_ceiling;
     let checks_energy = known_ceiling.is_some() || options.ceiling_later.is_some();
     for k in options.start_step + 1..=grid.steps() {
+        let checks_at_k = checks_energy && (k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps());
+        if let (true, None, Some(later)) = (checks_at_k, known_ceiling, options.ceiling_later) {
+            // The ceiling is still being computed: wait for it before this step, with the
+            // frames so far on disk.
+            sink.flush().map_err(|source| RunError::Output {
+                step: k - 1,
+                source,
+            })?;
+            let waiting = Instant::now();
+            let ceiling = later.ceiling(&stop_asked);
+            tally.waited += waiting.elapsed();
+            match ceiling {
+                Some(ceiling) => known_ceiling = Some(ceiling),
+                None => {
+                    return Err(RunError::Interrupted {
+                        step: k - 1,
+                        time: state.time,
+                    })
+                }
+            }
+        }
         let time = state.time;
         let dt = grid.step_length(k);
         let step = step_with_halving(springs, integrator, state, dt, grid.time(k), options);
@@ -788,7 +820,7 @@ fn run_steps(
         tally.newton_iterations_total += stats.newton_iterations;
         tally.newton_iterations_max = tally.newton_iterations_max.max(stats.newton_iterations);
         let kept = k % every == 0 || k == grid.steps();
-        let energy_check = checks_energy && (k % ENERGY_CHECK_INTERVAL == 0 || k == grid.steps());
+        let energy_check = checks_at_k;
         if kept || energy_check {
             integrator.sync_state(state);
         }
@@ -799,11 +831,7 @@ fn run_steps(
             }
         }
         if energy_check {
-            let ceiling = *known_ceiling.get_or_insert_with(|| {
-                options
-                    .ceiling_later
-                    .map_or(f64::INFINITY, |later| later.ceiling())
-            });
+            let ceiling = known_ceiling.expect("asked for before the step");
             {
                 // The actuators' work is energy put in, not a divergence.
                 let energy = analysis::total_for_divergence_check(springs.network(), state)
@@ -1072,9 +1100,9 @@ mod tests {
     struct Later(f64, std::sync::atomic::AtomicUsize);
 
     impl LaterCeiling for Later {
-        fn ceiling(&self) -> f64 {
+        fn ceiling(&self, _: &dyn Fn() -> bool) -> Option<f64> {
             self.1.fetch_add(1, Ordering::Relaxed);
-            self.0
+            Some(self.0)
         }
     }
 
@@ -1158,6 +1186,74 @@ mod tests {
         assert_eq!(short.1.load(Ordering::Relaxed), 1);
         assert!(both.error.is_none() && brief.error.is_none());
         assert_eq!((both.steps_completed, brief.steps_completed), (20, 3));
+    }
+
+    /// A ceiling whose search is cut short by a stop, after `sleep`.
+    #[derive(Debug)]
+    struct CutShort(std::time::Duration, Option<f64>);
+
+    impl LaterCeiling for CutShort {
+        fn ceiling(&self, _: &dyn Fn() -> bool) -> Option<f64> {
+            std::thread::sleep(self.0);
+            self.1
+        }
+    }
+
+    #[test]
+    fn a_stop_while_the_ceiling_is_awaited_leaves_the_run_after_the_step_before() {
+        let network = Network::new(
+            2,
+            vec![0.0, 0.0, 1.0, 0.0],
+            &[(0, 1, 1.0)],
+            vec![1.0; 2],
+            &[],
+            default_gravity(2),
+        )
+        .unwrap();
+        let grid = TimeGrid::new(0.5, 20.0).unwrap();
+        let (mut recorder, mut integrator) = (
+            Recorder::default(),
+            Scripted {
+                steps: 0,
+                fail_at: usize::MAX,
+            },
+        );
+        let later = CutShort(std::time::Duration::ZERO, None);
+        let outcome = run(
+            &network,
+            &mut integrator,
+            State::at_rest(&network),
+            &grid,
+            &RunOptions {
+                ceiling_later: Some(&later),
+                ..Default::default()
+            },
+            &mut recorder,
+        );
+        // Step 16 (the first check) is never taken: the run stops after step 15, with
+        // its frame, as a stop between any two steps leaves it; a resume takes step 16
+        // and its check again.
+        assert_eq!(integrator.steps, ENERGY_CHECK_INTERVAL - 1);
+        assert!(matches!(
+            outcome.error,
+            Some(RunError::Interrupted { step: 15, time }) if time == 7.5
+        ));
+        assert_eq!(outcome.steps_completed, 15);
+        assert_eq!(recorder.0.last(), Some(&(15, 7.5)));
+    }
+
+    #[test]
+    fn the_wait_for_the_ceiling_is_not_the_time_loops_time() {
+        let slow = CutShort(std::time::Duration::from_millis(300), Some(1e9));
+        let outcome = climbing_run(
+            3,
+            RunOptions {
+                ceiling_later: Some(&slow),
+                ..Default::default()
+            },
+        );
+        assert!(outcome.error.is_none());
+        assert!(outcome.wall_seconds < 0.1, "{} s", outcome.wall_seconds);
     }
 
     #[test]

@@ -655,19 +655,29 @@ fn plotting_a_folder_without_a_run_says_it_holds_none() {
 }
 
 /// `plot` of a run whose frame file holds no complete frame draws nothing, not even the
-/// energy, which is drawn beside the opening of the frame file: no picture and no staged
-/// file is left behind.
+/// energy, which is drawn beside the opening of the frame file: no staged file is left
+/// behind, and the earlier pictures stay as they were (hostile trial 8: its snapshots and
+/// SVGs were removed as stale).
 #[test]
-fn plotting_a_run_without_frames_draws_nothing_and_leaves_no_staged_file() {
+fn plotting_a_run_without_frames_draws_nothing_and_keeps_the_earlier_pictures() {
     let (out, _) = common::run_ok(
         "plot-no-frames",
-        &[
-            &common::homework_b_scenario(),
-            "--t-end",
-            "0.3",
-            "--no-plots",
-        ],
+        &[&common::homework_b_scenario(), "--t-end", "0.3", "--svg"],
     );
+    let pictures = |dir: &std::path::Path| {
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                (name, std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    };
+    let before = pictures(&out.join("plots"));
+    assert!(before.len() >= 10, "{} pictures", before.len());
     let trajectory = out.join("trajectory.csv");
     let header = std::fs::read_to_string(&trajectory)
         .unwrap()
@@ -677,22 +687,23 @@ fn plotting_a_run_without_frames_draws_nothing_and_leaves_no_staged_file() {
         .to_string();
     std::fs::write(&trajectory, format!("{header}\n")).unwrap();
     assert!(out.join("energy.csv").exists());
-    let output = springnet(&["plot", s(&out)]);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(output.status.success(), "{output:?}");
-    assert!(
-        stdout.contains("no complete frame in the results: nothing to plot"),
-        "{stdout}"
-    );
-    let left: Vec<String> = std::fs::read_dir(out.join("plots"))
-        .map(|entries| {
-            entries
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    assert!(left.is_empty(), "{left:?}");
+    for svg in [false, true] {
+        let mut args = vec!["plot", s(&out)];
+        if svg {
+            args.push("--svg");
+        }
+        let output = springnet(&args);
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert!(output.status.success(), "{output:?}");
+        assert!(
+            stdout.contains("no complete frame in the results: nothing to plot"),
+            "{stdout}"
+        );
+        let after = pictures(&out.join("plots"));
+        let names = |p: &[(String, Vec<u8>)]| p.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&after), names(&before));
+        assert!(after == before, "a picture changed");
+    }
 }
 
 /// `plot` and `animate` of a folder that does not exist say so, and make no folder

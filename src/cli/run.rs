@@ -61,7 +61,10 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     // solve's own error: hostile trial 7).
     let nothing_to_draw =
         result.error.is_some() && result.summary.method == springnet::Method::Static;
-    let drawn = match springnet::interrupt::requested() || nothing_to_draw {
+    // A stop after the last step (in the wait for the reference equilibrium, or in the
+    // end's equilibrium of a driven run) leaves complete results, not drawn.
+    let stopped_before_drawing = springnet::interrupt::requested();
+    let drawn = match stopped_before_drawing || nothing_to_draw {
         true => true,
         false => draw_after_run(out, &result, &PlotSettings::for_scenario(&scenario)),
     };
@@ -84,6 +87,23 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(springnet::interrupt::EXIT_CODE));
         }
         return Ok(ExitCode::FAILURE);
+    }
+    if stopped_before_drawing {
+        let energy_cut = s
+            .energy
+            .as_ref()
+            .and_then(|e| e.equilibrium_error.as_deref())
+            .is_some_and(|why| why.contains("interrupted"));
+        let what = match energy_cut {
+            true => "the energy figures and any plots",
+            false => "any plots",
+        };
+        eprintln!(
+            "error: interrupted after the last step, before {what} were made: the results in \
+             {} are complete; `springnet run --resume {0}` makes them",
+            out.display()
+        );
+        return Ok(ExitCode::from(springnet::interrupt::EXIT_CODE));
     }
     if springnet::interrupt::requested() {
         eprintln!(

@@ -520,6 +520,16 @@ fn draw_run(
     });
     let drawn = draw_results(out_dir, network, settings, record);
     Pixels::release();
+    if let Ok(report) = &drawn {
+        if report.files.is_empty() && report.notes == [NO_FRAME_NOTE] {
+            // Nothing drawn: the earlier pictures stay as they were (hostile trial 8: a
+            // folder whose frames were torn off lost its snapshots and SVGs).
+            let mut report = report.clone();
+            report.dir = dir;
+            report.wall_seconds = start.elapsed().as_secs_f64();
+            return Ok(report);
+        }
+    }
     // Snapshots of earlier drawings may be at other times, and their SVGs may not be
     // redrawn: they would look current.
     let mut report = conclude(
@@ -534,6 +544,9 @@ fn draw_run(
     report.wall_seconds = start.elapsed().as_secs_f64();
     Ok(report)
 }
+
+/// The note of a drawing from frame files with no complete frame.
+const NO_FRAME_NOTE: &str = "no complete frame in the results: nothing to plot";
 
 fn draw_results(
     out_dir: &Path,
@@ -610,9 +623,7 @@ fn draw_results(
     let Some((shapes, series)) = frames? else {
         // Nothing is drawn from a run with no complete frame: not its energy either.
         discard_staged(&dir);
-        report
-            .notes
-            .push("no complete frame in the results: nothing to plot".into());
+        report.notes.push(NO_FRAME_NOTE.into());
         return Ok(report);
     };
     for part in [shapes, series, energy?] {
