@@ -326,7 +326,23 @@ impl<'a> RunSetup<'a> {
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
             stopped.final_state = FinalState::at_rest(&network);
-            let stuck = last_resort_summary(out_dir, stopped, &continue_with(out_dir));
+            let stuck = match control.resume {
+                // The folder's summary is the earlier process's, which the next resume
+                // needs as it is (its counts, its state): a stop before this process's
+                // first step leaves it (hostile trial 8: it was overwritten with 0 steps
+                // and 0 frames, no `resumed_from`, though the folder held 8 frames).
+                true => {
+                    let out = out_dir.to_path_buf();
+                    crate::interrupt::on_stuck(move || {
+                        format!(
+                            "{}/summary.json is the earlier run's, as it was; {}",
+                            out.display(),
+                            continue_with(&out)
+                        )
+                    })
+                }
+                false => last_resort_summary(out_dir, stopped, &continue_with(out_dir)),
+            };
             // The reference equilibrium needs nothing of the integrator nor of the steps
             // until the first energy check ([`simulate::ENERGY_CHECK_INTERVAL`] steps in,
             // or the last step): on a thread of its own, on a copy of the network, it is

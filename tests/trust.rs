@@ -797,3 +797,59 @@ fn resuming_a_complete_run_keeps_its_counts() {
     );
     assert!(now >= then && now < then + 0.5, "{then} s, then {now} s");
 }
+
+/// The watchdog ending a `--resume` before its first step (no grace, a signal as it sets
+/// up) leaves the folder's summary as the earlier process wrote it: its steps, frames and
+/// counts are what the next resume takes up (hostile trial 8: it was overwritten with 0
+/// steps and 0 frames).
+#[test]
+fn a_resume_stopped_before_its_first_step_leaves_the_earlier_summary() {
+    let dir = common::fresh_dir("trust-resume-setup");
+    // Over 20,000 free DOFs: its reference is solved before the first step, a wait of
+    // a good part of a second that the signal falls in.
+    let sheet = dir.join("sheet");
+    let output = run(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "110",
+        "--ny",
+        "110",
+        "--shear",
+        "--t-end",
+        "20",
+        "--out",
+        sheet.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let out = dir.join("out");
+    let scenario = sheet.join("scenario.toml");
+    let args = [scenario.to_str().unwrap(), "--no-plots"];
+    let child = common::wait_for_rows(springnet(), &args, &out, 12, Stdio::piped());
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(130), "{}", stderr(&output));
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    let (mut child, entered, reader) = spawn_watching_phase(
+        &["run", "--resume", out.to_str().unwrap(), "--no-plots"],
+        "0",
+        "reference",
+    );
+    entered
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the resume enters the reference phase");
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    let status = child.wait().unwrap();
+    let said = reader.join().unwrap();
+    assert_eq!(status.code(), Some(130), "{said}");
+    if said.contains("phase stepping") {
+        return; // the set-up was over before the signal: nothing to check here
+    }
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        before,
+        "{said}"
+    );
+}
