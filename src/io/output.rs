@@ -255,26 +255,88 @@ pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
 }
 
 fn header_for(dim: usize, nodes: &[usize], prefix: &str) -> String {
-    let mut h = String::with_capacity(1 + nodes.len() * dim * (prefix.len() + 9));
-    h.push('t');
-    let mut digits = [0; 20];
+    // One node's names (`,x12,y12,z12`) are put together in a small buffer by fixed-size
+    // copies (each piece copied at its longest, the next one written over the rest) and
+    // appended at once; the number of the next node in order is the last one's decimal
+    // digits counted up. 10⁵ nodes: 10⁵ appends, no division.
+    const PREFIX_BYTES: usize = 8;
+    const NUMBER_BYTES: usize = 20;
+    const PIECE: usize = 2 + PREFIX_BYTES + NUMBER_BYTES;
+    if prefix.len() > PREFIX_BYTES || dim > 3 {
+        return header_piece_by_piece(dim, nodes, prefix);
+    }
+    let axes = &[b'x', b'y', b'z'][..dim];
+    let mut prefix_bytes = [0; PREFIX_BYTES];
+    prefix_bytes[..prefix.len()].copy_from_slice(prefix.as_bytes());
+    let mut h = Vec::with_capacity(1 + nodes.len() * dim * (prefix.len() + 9));
+    h.push(b't');
+    let mut names = [0; 3 * PIECE];
+    // The decimal digits of `last`, left-aligned, and how many.
+    let (mut number, mut digits) = ([0; NUMBER_BYTES], 0);
+    let mut last = None;
     for &n in nodes {
-        // `n` in decimal, without the formatting machinery (10⁵ nodes: 10⁵ names).
-        let (mut rest, mut start) = (n, digits.len());
-        loop {
-            start -= 1;
-            digits[start] = b'0' + (rest % 10) as u8;
-            rest /= 10;
-            if rest == 0 {
-                break;
-            }
+        if last.is_some_and(|last: usize| last.checked_add(1) == Some(n)) {
+            count_up(&mut number, &mut digits);
+        } else {
+            digits = decimal(n, &mut number);
         }
-        let number = std::str::from_utf8(&digits[start..]).unwrap_or_default();
+        last = Some(n);
+        let mut length = 0;
+        for &axis in axes {
+            names[length] = b',';
+            names[length + 1..][..PREFIX_BYTES].copy_from_slice(&prefix_bytes);
+            length += 1 + prefix.len();
+            names[length] = axis;
+            names[length + 1..][..NUMBER_BYTES].copy_from_slice(&number);
+            length += 1 + digits;
+        }
+        h.extend_from_slice(&names[..length]);
+    }
+    String::from_utf8(h).expect("ASCII names")
+}
+
+/// Writes `n` in decimal, left-aligned, into `number`; returns the number of digits.
+fn decimal(mut n: usize, number: &mut [u8; 20]) -> usize {
+    let mut reversed = [0; 20];
+    let mut digits = 0;
+    loop {
+        reversed[digits] = b'0' + (n % 10) as u8;
+        digits += 1;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    for k in 0..digits {
+        number[k] = reversed[digits - 1 - k];
+    }
+    digits
+}
+
+/// Adds one to the decimal number of `digits` digits, left-aligned in `number`.
+fn count_up(number: &mut [u8; 20], digits: &mut usize) {
+    let mut k = *digits;
+    while k > 0 {
+        k -= 1;
+        if number[k] != b'9' {
+            number[k] += 1;
+            return;
+        }
+        number[k] = b'0';
+    }
+    // All nines: one digit more, `1` then zeros (below `usize::MAX`, at most 20 digits).
+    number[0] = b'1';
+    number[*digits] = b'0';
+    *digits += 1;
+}
+
+/// [`header_for`] put together piece by piece: for a long prefix, and what the tests
+/// compare it with.
+fn header_piece_by_piece(dim: usize, nodes: &[usize], prefix: &str) -> String {
+    let mut h = String::from("t");
+    for &n in nodes {
         for axis in &["x", "y", "z"][..dim] {
-            h.push(',');
-            h.push_str(prefix);
-            h.push_str(axis);
-            h.push_str(number);
+            h.push_str(&format!(",{prefix}{axis}{n}"));
         }
     }
     h
@@ -1716,6 +1778,41 @@ impl serde_json::ser::Formatter for Pretty {
 #[cfg(test)]
 mod tests {
     use super::{pretty_json, NodeRows};
+
+    /// The header is the names written one by one: every dimension, prefix, and node
+    /// numbers of every length, in order or chosen.
+    #[test]
+    fn header_is_the_names_one_by_one() {
+        let chosen = [
+            0,
+            7,
+            9,
+            10,
+            99,
+            100,
+            101,
+            12_345,
+            999_999,
+            1_000_000,
+            1_000_001,
+            usize::MAX - 1,
+            usize::MAX,
+            3,
+            4,
+            5,
+        ];
+        for dim in [1, 2, 3] {
+            for prefix in ["", "v", "12345678", "123456789"] {
+                let all: Vec<usize> = (0..1_200).chain(99_990..100_010).collect();
+                for nodes in [&all[..], &chosen[..], &[][..]] {
+                    assert_eq!(
+                        super::header_for(dim, nodes, prefix),
+                        super::header_piece_by_piece(dim, nodes, prefix)
+                    );
+                }
+            }
+        }
+    }
 
     /// The fast formatter writes serde_json's pretty text byte for byte: nested and
     /// empty arrays and objects, deep nesting, strings, numbers, null.
