@@ -1499,6 +1499,55 @@ pub struct EquilibriumSummary {
 }
 
 impl Summary {
+    /// This summary with its final state's per-node rows left out (its time kept): what
+    /// serde_json writes of it, the rows beside it ([`write_summary`]). Every field is
+    /// named, so that a new one cannot be left out.
+    fn without_rows(&self) -> Self {
+        Self {
+            status: self.status,
+            error: self.error.clone(),
+            name: self.name.clone(),
+            scenario: self.scenario.clone(),
+            output_nodes: self.output_nodes.clone(),
+            method: self.method,
+            dt: self.dt,
+            t_end: self.t_end,
+            steps: self.steps,
+            steps_planned: self.steps_planned,
+            frames: self.frames,
+            output_every: self.output_every,
+            dim: self.dim,
+            nodes: self.nodes,
+            springs: self.springs,
+            free_dofs: self.free_dofs,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            newton_iterations: self.newton_iterations.clone(),
+            newmark: self.newmark.clone(),
+            damping: self.damping,
+            wall_seconds: self.wall_seconds,
+            energy_drift: self.energy_drift,
+            energy_lost_fraction: self.energy_lost_fraction,
+            energy: self.energy.clone(),
+            stability_limit: self.stability_limit,
+            equilibrium: self.equilibrium.clone(),
+            reactions: self.reactions.clone(),
+            halving: self.halving.clone(),
+            contact: self.contact.clone(),
+            broken: self.broken.clone(),
+            warnings: self.warnings.clone(),
+            scenario_hash: self.scenario_hash.clone(),
+            network_hash: self.network_hash.clone(),
+            resumed_from: self.resumed_from.clone(),
+            final_state: FinalState {
+                t: self.final_state.t,
+                positions: NodeRows::default(),
+                velocities: NodeRows::default(),
+            },
+            springnet_version: self.springnet_version.clone(),
+        }
+    }
+
     /// The summary of a run about to start: the fields that come from the scenario and
     /// the network alone (`tolerance` is the Newton tolerance the run will use), and no
     /// final state yet.
@@ -1672,16 +1721,80 @@ fn write_summary_now(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {
-        // About 30 bytes a number (positions and velocities) beside a few kB of fields.
-        let capacity = (1 << 13) + 64 * summary.nodes * summary.dim;
-        let mut text = pretty_json(summary, capacity)?;
-        text.push(b'\n');
-        let mut file = super::folder::create(&temporary)?;
-        file.write_all(&text)?;
-        file.sync_all()?;
+        let mut file = BufWriter::with_capacity(1 << 16, super::folder::create(&temporary)?);
+        write_summary_text(&mut file, summary)?;
+        file.flush()?;
+        file.get_ref().sync_all()?;
     }
     super::folder::rename(&temporary, &path)?;
     Ok(path)
+}
+
+/// The text of `summary.json`: [`pretty_json`] of `summary` and a line break, byte for
+/// byte. serde_json writes the summary without the final state's per-node rows (10⁶
+/// numbers for 10⁵ nodes of 3D, each a dozen formatter calls), and the rows are written
+/// here, streamed, into their place.
+fn write_summary_text(out: &mut impl Write, summary: &Summary) -> io::Result<()> {
+    // Where the rows go in the text written without them: `final`'s keys, indented by
+    // two levels (the `final` object in the summary's).
+    const EMPTY_ROWS: &[u8] = b"\n    \"positions\": [],\n    \"velocities\": []\n  }";
+    const POSITIONS_KEY: usize = b"\n    \"positions\": ".len();
+    const VELOCITIES_KEY: &[u8] = b",\n    \"velocities\": ";
+    let rows = &summary.final_state;
+    if rows.positions.is_empty() && rows.velocities.is_empty() {
+        out.write_all(&pretty_json(summary, 1 << 13)?)?;
+        return out.write_all(b"\n");
+    }
+    let text = pretty_json(&summary.without_rows(), 1 << 13)?;
+    let mut places = text
+        .windows(EMPTY_ROWS.len())
+        .enumerate()
+        .filter(|(_, window)| *window == EMPTY_ROWS);
+    let (Some((place, _)), None) = (places.next(), places.next()) else {
+        // Not the expected shape (never so): serde_json writes it all.
+        out.write_all(&pretty_json(summary, 1 << 13)?)?;
+        return out.write_all(b"\n");
+    };
+    out.write_all(&text[..place + POSITIONS_KEY])?;
+    write_rows_json(out, &rows.positions)?;
+    out.write_all(VELOCITIES_KEY)?;
+    write_rows_json(out, &rows.velocities)?;
+    // What follows the velocities' `[]`: the end of `final` and the rest.
+    out.write_all(&text[place + EMPTY_ROWS.len() - b"\n  }".len()..])?;
+    out.write_all(b"\n")
+}
+
+/// `rows` as serde_json's pretty printer writes a `Vec<Vec<f64>>` that is the value of a
+/// key two levels deep: rows indented by six spaces, numbers by eight, a non-finite number
+/// as `null`, the numbers in serde_json's (zmij's) shortest form.
+fn write_rows_json(out: &mut impl Write, rows: &NodeRows) -> io::Result<()> {
+    if rows.is_empty() {
+        return out.write_all(b"[]");
+    }
+    let mut chunk: Vec<u8> = Vec::with_capacity(1 << 16);
+    chunk.push(b'[');
+    for (r, row) in rows.iter().enumerate() {
+        chunk.extend_from_slice(if r == 0 { b"\n      [" } else { b",\n      [" });
+        for (k, &value) in row.iter().enumerate() {
+            chunk.extend_from_slice(if k == 0 {
+                b"\n        "
+            } else {
+                b",\n        "
+            });
+            if value.is_finite() {
+                chunk.extend_from_slice(zmij::Buffer::new().format_finite(value).as_bytes());
+            } else {
+                chunk.extend_from_slice(b"null");
+            }
+        }
+        chunk.extend_from_slice(b"\n      ]");
+        if chunk.len() > (1 << 16) - 256 {
+            out.write_all(&chunk)?;
+            chunk.clear();
+        }
+    }
+    chunk.extend_from_slice(b"\n    ]");
+    out.write_all(&chunk)
 }
 
 /// `value` as [`serde_json::to_vec_pretty`] writes it, byte for byte, but formatted in
@@ -1838,6 +1951,85 @@ mod tests {
             assert_eq!(
                 String::from_utf8(pretty_json(value, 16).unwrap()).unwrap(),
                 serde_json::to_string_pretty(value).unwrap()
+            );
+        }
+    }
+
+    /// `summary.json` with its final rows written beside serde_json is serde_json's
+    /// text of the whole summary, byte for byte: 2D and 3D rows, numbers of every kind
+    /// (non-finite ones are `null`), empty rows, an equilibrium's rows (which serde_json
+    /// writes), warnings that quote the text the rows' place is found by.
+    #[test]
+    fn summary_text_is_serde_jsons() {
+        use super::{write_summary_text, EquilibriumSummary, Summary};
+        let base: Summary = serde_json::from_value(serde_json::json!({
+            "status": "completed", "name": "sheet", "method": "symplectic-euler",
+            "dt": 0.001, "dim": 2, "nodes": 3,
+            "warnings": ["a \"positions\": [],\n    \"velocities\": []\n  } in a warning"],
+        }))
+        .unwrap();
+        let numbers = [
+            0.0,
+            -0.0,
+            0.1,
+            1e-5,
+            -2.5e-5,
+            1e15,
+            1.5e16,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -9.810000000000001e-6,
+            1e300,
+            5e-324,
+            1866680.7133789063,
+            0.30000000000000004,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut random = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|k| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    if k % 3 == 0 {
+                        numbers[(state % numbers.len() as u64) as usize]
+                    } else {
+                        f64::from_bits(state)
+                    }
+                })
+                .collect()
+        };
+        let mut cases = Vec::new();
+        for dim in [2, 3] {
+            for nodes in [0, 1, 2, 7, 3_000] {
+                let mut summary = base.clone();
+                summary.dim = dim;
+                summary.nodes = nodes;
+                summary.final_state.t = 0.25;
+                summary.final_state.positions = NodeRows::from_flat(&random(nodes * dim), dim);
+                summary.final_state.velocities = NodeRows::from_flat(&random(nodes * dim), dim);
+                cases.push(summary.clone());
+                summary.final_state.velocities = NodeRows::default();
+                cases.push(summary.clone());
+                summary.equilibrium = Some(EquilibriumSummary {
+                    residual_norm: 1e-9,
+                    iterations: 3,
+                    potential_energy: -2.0,
+                    positions: NodeRows::from_flat(&random(2 * dim), dim),
+                });
+                summary.final_state.velocities = NodeRows::from_flat(&random(nodes * dim), dim);
+                cases.push(summary);
+            }
+        }
+        for summary in &cases {
+            let mut text = Vec::new();
+            write_summary_text(&mut text, summary).unwrap();
+            let mut expected = pretty_json(summary, 16).unwrap();
+            expected.push(b'\n');
+            assert_eq!(
+                String::from_utf8(text).unwrap(),
+                String::from_utf8(expected).unwrap()
             );
         }
     }
