@@ -285,8 +285,10 @@ impl Network {
         let gravity = checked_gravity(dim, gravity)?;
         let fixed_nodes = fixed_mask(fixed, nodes)?;
         let mut built = Vec::with_capacity(springs.len()); // exact: 10⁷ springs are usual
-        for (index, &spring) in springs.iter().enumerate() {
-            built.push(build_spring(index, spring, &initial_positions, dim)?);
+        match dim {
+            2 => build_springs::<2>(springs, &initial_positions, &mut built)?,
+            3 => build_springs::<3>(springs, &initial_positions, &mut built)?,
+            _ => build_springs_of_any_dimension(springs, &initial_positions, dim, &mut built)?,
         }
         let dof_masses: Vec<f64> = node_masses
             .iter()
@@ -595,6 +597,58 @@ pub fn is_rest_length(length: f64) -> bool {
     length > 0.0 && square.is_finite() && square >= f64::MIN_POSITIVE
 }
 
+/// [`build_spring`] of every spring, one after the other.
+fn build_springs_of_any_dimension(
+    springs: &[(usize, usize, f64)],
+    positions: &[f64],
+    dim: usize,
+    built: &mut Vec<Spring>,
+) -> Result<(), NetworkError> {
+    for (index, &spring) in springs.iter().enumerate() {
+        built.push(build_spring(index, spring, positions, dim)?);
+    }
+    Ok(())
+}
+
+/// [`build_spring`] of every spring, for `D`-dimensional nodes: the same springs and
+/// errors, with each node's coordinates read as one `[f64; D]`.
+fn build_springs<const D: usize>(
+    springs: &[(usize, usize, f64)],
+    positions: &[f64],
+    built: &mut Vec<Spring>,
+) -> Result<(), NetworkError> {
+    let nodes = positions.len() / D;
+    let node = |n: usize| -> &[f64; D] { positions[n * D..][..D].try_into().expect("D numbers") };
+    for (index, &(i, j, stiffness)) in springs.iter().enumerate() {
+        if i >= nodes || j >= nodes {
+            return Err(build_spring(index, (i, j, stiffness), positions, D)
+                .expect_err("a node out of range"));
+        }
+        let (xi, xj) = (node(i), node(j));
+        if i == j || !(stiffness.is_finite() && stiffness > 0.0) {
+            return Err(build_spring(index, (i, j, stiffness), positions, D)
+                .expect_err("a self-spring or a bad stiffness"));
+        }
+        // The squares summed in axis order from zero, as `build_spring` sums them.
+        let mut square = 0.0;
+        for a in 0..D {
+            square += (xi[a] - xj[a]) * (xi[a] - xj[a]);
+        }
+        let rest_length = square.sqrt();
+        if rest_length == 0.0 || !(rest_length * rest_length).is_finite() {
+            return Err(build_spring(index, (i, j, stiffness), positions, D)
+                .expect_err("a zero or too long spring"));
+        }
+        built.push(Spring {
+            i,
+            j,
+            stiffness,
+            rest_length,
+        });
+    }
+    Ok(())
+}
+
 fn build_spring(
     spring: usize,
     (i, j, stiffness): (usize, usize, f64),
@@ -668,4 +722,74 @@ pub fn default_gravity(dim: usize) -> Vec<f64> {
         *last = -9.81;
     }
     g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{build_springs, build_springs_of_any_dimension};
+
+    /// The `D`-dimensional loop builds what [`super::build_spring`] builds spring by
+    /// spring: the same springs to the bit, or the same first error (a node out of range,
+    /// a self-spring, a bad stiffness, a zero or too long length).
+    #[test]
+    fn springs_built_for_a_dimension_are_those_built_one_by_one() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let (mut built, mut refused) = (0, 0);
+        for case in 0..4_000 {
+            let dim = 2 + case % 2;
+            let nodes = 1 + (next() % 6) as usize;
+            let positions: Vec<f64> = (0..nodes * dim)
+                .map(|_| match next() % 8 {
+                    0 => 0.0,
+                    1 => 1e200,
+                    2 => -1e-170,
+                    _ => (next() % 5) as f64 * 0.5,
+                })
+                .collect();
+            let count = (next() % 5) as usize;
+            let springs: Vec<(usize, usize, f64)> = (0..count)
+                .map(|_| {
+                    let node = |r: u64| (r % (nodes as u64 + 1)) as usize;
+                    let stiffness = match next() % 12 {
+                        0 => f64::NAN,
+                        1 => 0.0,
+                        2 => -1.0,
+                        3 => f64::INFINITY,
+                        _ => 1.0 + (next() % 1000) as f64,
+                    };
+                    (node(next()), node(next()), stiffness)
+                })
+                .collect();
+            let (mut fast, mut plain) = (Vec::new(), Vec::new());
+            let fast_result = match dim {
+                2 => build_springs::<2>(&springs, &positions, &mut fast),
+                _ => build_springs::<3>(&springs, &positions, &mut fast),
+            };
+            let plain_result =
+                build_springs_of_any_dimension(&springs, &positions, dim, &mut plain);
+            // As text: a NaN stiffness in an error is not equal to itself.
+            assert_eq!(
+                format!("{fast_result:?}"),
+                format!("{plain_result:?}"),
+                "{springs:?} {positions:?}"
+            );
+            if fast_result.is_ok() {
+                assert_eq!(format!("{fast:?}"), format!("{plain:?}"));
+                assert!(fast
+                    .iter()
+                    .zip(&plain)
+                    .all(|(a, b)| a.rest_length.to_bits() == b.rest_length.to_bits()));
+                built += 1;
+            } else {
+                refused += 1;
+            }
+        }
+        assert!(built > 500 && refused > 500, "{built} {refused}");
+    }
 }
