@@ -725,7 +725,7 @@ impl EnergyReference {
         };
         let mut scale = available
             .filter(|a| *a > 0.0)
-            .unwrap_or_else(|| analysis::energy_scale(network, &initial));
+            .unwrap_or_else(|| analysis::energy_scale_with(network, &initial, &start));
         // Actuators may drive a network that starts with no energy at all.
         if let Some(actuation) = schedule.actuation() {
             scale += actuation.energy_scale(network);

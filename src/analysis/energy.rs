@@ -118,6 +118,13 @@ pub fn kinetic_energy(network: &Network, v: &[f64]) -> f64 {
 /// known: its kinetic and elastic energy plus the work gravity does on the free nodes
 /// over the diagonal of the network's bounding box.
 pub fn energy_scale(network: &Network, state: &State) -> f64 {
+    energy_scale_with(network, state, &Energies::of(network, state))
+}
+
+/// [`energy_scale`] with `energies`, [`Energies::of`] `state` (or
+/// [`Energies::with_contact`], whose kinetic and elastic energies are the same), already
+/// computed: one pass over the springs fewer.
+pub fn energy_scale_with(network: &Network, state: &State, energies: &Energies) -> f64 {
     let dim = network.dim();
     let mut low = vec![f64::INFINITY; dim];
     let mut high = vec![f64::NEG_INFINITY; dim];
@@ -138,6 +145,5 @@ pub fn energy_scale(network: &Network, state: &State) -> f64 {
         .iter()
         .map(|&dof| network.external_force(dof).abs())
         .sum();
-    let energies = Energies::of(network, state);
     energies.kinetic + energies.elastic + weight * diagonal
 }
