@@ -158,8 +158,13 @@ impl MassScaledStiffness {
 fn streamed_gershgorin_bound(network: &Network, x: &[f64]) -> Option<f64> {
     fn inner<const D: usize>(network: &Network, x: &[f64], w: &[f64]) -> Option<f64> {
         let nodes = network.node_count();
-        let mut own = vec![0.0; nodes * D * D];
-        let mut coupling = vec![0.0; nodes * D];
+        // Per node: its own block, its coupling sums, its `1/√m`, its position, each one
+        // array (one bounds check a node, not one a number).
+        let mut own = vec![[[0.0; D]; D]; nodes];
+        let mut coupling = vec![[0.0; D]; nodes];
+        let node_w: Vec<[f64; D]> = (0..nodes)
+            .map(|n| w[n * D..][..D].try_into().expect("whole nodes"))
+            .collect();
         let node = |n: usize| -> &[f64; D] { x[n * D..][..D].try_into().expect("whole nodes") };
         let mut finite = true;
         for s in network.springs() {
@@ -172,14 +177,16 @@ fn streamed_gershgorin_bound(network: &Network, x: &[f64]) -> Option<f64> {
             );
             finite &= h.iter().flatten().all(|v| v.is_finite());
             for (n, m) in [(s.i, s.j), (s.j, s.i)] {
+                let own = &mut own[n];
                 for a in 0..D {
                     for b in 0..D {
-                        own[n * D * D + a * D + b] += h[a][b];
+                        own[a][b] += h[a][b];
                     }
                 }
+                let (coupling, w_m) = (&mut coupling[n], &node_w[m]);
                 for a in 0..D {
-                    let row: f64 = (0..D).map(|b| h[a][b].abs() * w[m * D + b]).sum();
-                    coupling[n * D + a] += row;
+                    let row: f64 = (0..D).map(|b| h[a][b].abs() * w_m[b]).sum();
+                    coupling[a] += row;
                 }
             }
         }
@@ -189,9 +196,9 @@ fn streamed_gershgorin_bound(network: &Network, x: &[f64]) -> Option<f64> {
         let mut largest: f64 = 0.0;
         for &dof in network.free_dofs() {
             let (n, a) = (dof / D, dof % D);
-            let block = &own[n * D * D..][..D * D];
-            let diagonal: f64 = (0..D).map(|b| block[a * D + b].abs() * w[n * D + b]).sum();
-            largest = largest.max(w[dof] * (diagonal + coupling[dof]));
+            let (block, w_n) = (&own[n], &node_w[n]);
+            let diagonal: f64 = (0..D).map(|b| block[a][b].abs() * w_n[b]).sum();
+            largest = largest.max(w_n[a] * (diagonal + coupling[n][a]));
         }
         Some(largest.sqrt())
     }
@@ -402,4 +409,113 @@ pub fn info_estimates(
         );
     }
     (how, min.map(|m| m.0), max.map(|m| m.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{hessian_block, inverse_sqrt_masses, streamed_gershgorin_bound, HessianMode};
+    use crate::network::Network;
+
+    /// The bound as it was first written, every number indexed in flat arrays.
+    fn flat_gershgorin_bound<const D: usize>(network: &Network, x: &[f64]) -> Option<f64> {
+        let w = inverse_sqrt_masses(network);
+        let nodes = network.node_count();
+        let mut own = vec![0.0; nodes * D * D];
+        let mut coupling = vec![0.0; nodes * D];
+        let node = |n: usize| -> &[f64; D] { x[n * D..][..D].try_into().expect("whole nodes") };
+        let mut finite = true;
+        for s in network.springs() {
+            let h = hessian_block::<D>(
+                s.stiffness,
+                s.rest_length,
+                node(s.i),
+                node(s.j),
+                HessianMode::Projected,
+            );
+            finite &= h.iter().flatten().all(|v| v.is_finite());
+            for (n, m) in [(s.i, s.j), (s.j, s.i)] {
+                for a in 0..D {
+                    for b in 0..D {
+                        own[n * D * D + a * D + b] += h[a][b];
+                    }
+                }
+                for a in 0..D {
+                    let row: f64 = (0..D).map(|b| h[a][b].abs() * w[m * D + b]).sum();
+                    coupling[n * D + a] += row;
+                }
+            }
+        }
+        if !finite {
+            return None;
+        }
+        let mut largest: f64 = 0.0;
+        for &dof in network.free_dofs() {
+            let (n, a) = (dof / D, dof % D);
+            let block = &own[n * D * D..][..D * D];
+            let diagonal: f64 = (0..D).map(|b| block[a * D + b].abs() * w[n * D + b]).sum();
+            largest = largest.max(w[dof] * (diagonal + coupling[dof]));
+        }
+        Some(largest.sqrt())
+    }
+
+    /// The per-node arrays give the flat arrays' bound to the bit: random 2D and 3D
+    /// networks, stretched and compressed, with fixed nodes, duplicate springs and masses
+    /// of every size.
+    #[test]
+    fn per_node_arrays_give_the_flat_bound() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut compared = 0;
+        for case in 0..500 {
+            let dim = 2 + case % 2;
+            let nodes = 2 + (next() % 30) as usize;
+            let positions: Vec<f64> = (0..nodes * dim)
+                .map(|_| (next() % 1000) as f64 * 1e-3 - 0.5)
+                .collect();
+            let springs: Vec<(usize, usize, f64)> = (0..(next() % 60) as usize)
+                .filter_map(|_| {
+                    let (i, j) = (
+                        (next() % nodes as u64) as usize,
+                        (next() % nodes as u64) as usize,
+                    );
+                    let stiffness = 0.1 + (next() % 10_000) as f64 * 0.37;
+                    (i != j).then_some((i, j, stiffness))
+                })
+                .collect();
+            let masses: Vec<f64> = (0..nodes).map(|_| 1e-3 + (next() % 100) as f64).collect();
+            let fixed: Vec<usize> = (0..nodes).filter(|_| next() % 4 == 0).collect();
+            let Ok(network) = Network::new(
+                dim,
+                positions.clone(),
+                &springs,
+                masses,
+                &fixed,
+                vec![0.0; dim],
+            ) else {
+                continue; // two nodes at one place
+            };
+            // Moved positions: some springs stretched, some compressed.
+            let x: Vec<f64> = positions
+                .iter()
+                .map(|p| p * (0.8 + (next() % 400) as f64 * 1e-3))
+                .collect();
+            let flat = match dim {
+                2 => flat_gershgorin_bound::<2>(&network, &x),
+                _ => flat_gershgorin_bound::<3>(&network, &x),
+            };
+            let streamed = streamed_gershgorin_bound(&network, &x);
+            assert_eq!(
+                streamed.map(f64::to_bits),
+                flat.map(f64::to_bits),
+                "case {case}"
+            );
+            compared += 1;
+        }
+        assert!(compared > 300, "{compared}");
+    }
 }
