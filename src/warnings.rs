@@ -210,9 +210,11 @@ fn node_stiffness_blocks(network: &Network) -> Vec<f64> {
                 HessianMode::Projected,
             );
             for n in [s.i, s.j] {
+                // One bounds check a node: the block's length is known.
+                let block = &mut blocks[n * D * D..][..D * D];
                 for a in 0..D {
                     for b in 0..D {
-                        blocks[n * D * D + a * D + b] += h[a][b];
+                        block[a * D + b] += h[a][b];
                     }
                 }
             }
