@@ -704,7 +704,7 @@ fn build(
     if let Some(hashes) = hashes.as_deref_mut() {
         hashes.network_file_end();
     }
-    let springs = text::read_springs(
+    let springs = text::read_spring_columns(
         Hashing::new(
             open(&scenario.springs)?,
             hashes.as_deref_mut(),
@@ -742,12 +742,11 @@ fn build(
         .gravity
         .clone()
         .unwrap_or_else(|| default_gravity(nodes.dim));
-    // Split the records (and let them go) before the network copies the springs.
-    let spring_lines: Vec<usize> = springs.iter().map(|s| s.line).collect();
-    let triples: Vec<_> = springs.iter().map(|s| (s.i, s.j, s.stiffness)).collect();
-    // The reader insists on one column count: all rest lengths are given, or none.
-    let rest_lengths: Option<Vec<f64>> = springs.iter().map(|s| s.rest_length).collect();
-    drop(springs);
+    let text::SpringColumns {
+        triples,
+        rest_lengths,
+        lines: spring_lines,
+    } = springs;
     let network = Network::new(
         nodes.dim,
         nodes.positions,

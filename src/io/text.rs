@@ -637,49 +637,106 @@ pub fn read_springs<R: BufRead>(reader: R, path: &Path) -> Result<Vec<SpringReco
     // The column count of the first spring, and its line.
     let mut columns = (0, 0);
     read_records(reader, path, "springs", |line, record| {
-        let n = record.len();
-        if columns.0 == 0 {
-            if n != 3 && n != 4 {
-                return Err(FieldError::line(format!(
-                    "found {}; a spring is `i j k` (two 0-based node indices and a \
-                     stiffness in N) or `i j k l` (and its rest length in m)",
-                    fields(n)
-                )));
-            }
-            columns = (n, line);
-        } else if n != columns.0 {
-            return Err(FieldError::line(format!(
-                "found {}, but line {} has {}: every spring needs the same columns, `i j k` \
-                 (rest length = initial length) or `i j k l` (rest length l in m) on every line",
-                fields(n),
-                columns.1,
-                columns.0
-            )));
-        }
-        let i = record.index(0, "node index i")?;
-        let j = record.index(1, "node index j")?;
-        let stiffness = record.number(2, "stiffness k")?;
-        let rest_length = match n {
-            4 => Some(record.number(3, "rest length l")?),
-            _ => None,
-        };
-        springs.push(SpringRecord {
-            i,
-            j,
-            stiffness,
-            rest_length,
-            line,
-        });
+        springs.push(spring_record(line, record, &mut columns)?);
         Ok(())
     })?;
     if springs.is_empty() {
-        return Err(InputError::file(
-            path,
-            "no springs: the file is empty or holds only comments; expected one `i j k` (or \
-             `i j k l`) line per spring",
-        ));
+        return Err(no_springs(path));
     }
     Ok(springs)
+}
+
+/// The springs of a springs file by columns, what the network is built from: `(i, j,
+/// k)`, the rest lengths if the file gives them, and each spring's line.
+#[derive(Debug, PartialEq)]
+pub(crate) struct SpringColumns {
+    pub(crate) triples: Vec<(usize, usize, f64)>,
+    pub(crate) rest_lengths: Option<Vec<f64>>,
+    pub(crate) lines: Vec<usize>,
+}
+
+/// [`read_springs`] by columns: the same springs, lines and errors, without a record of
+/// 48 bytes a spring (10⁷ springs: 480 MB) to take apart afterwards.
+pub(crate) fn read_spring_columns<R: BufRead>(
+    reader: R,
+    path: &Path,
+) -> Result<SpringColumns, InputError> {
+    let mut springs = SpringColumns {
+        triples: Vec::new(),
+        rest_lengths: None,
+        lines: Vec::new(),
+    };
+    let mut rest_lengths = Vec::new();
+    let mut columns = (0, 0);
+    read_records(reader, path, "springs", |line, record| {
+        let spring = spring_record(line, record, &mut columns)?;
+        springs.triples.push((spring.i, spring.j, spring.stiffness));
+        if let Some(rest_length) = spring.rest_length {
+            rest_lengths.push(rest_length);
+        }
+        springs.lines.push(line);
+        Ok(())
+    })?;
+    if springs.lines.is_empty() {
+        return Err(no_springs(path));
+    }
+    // One column count on every line: all rest lengths are given, or none.
+    if columns.0 == 4 {
+        springs.rest_lengths = Some(rest_lengths);
+    }
+    Ok(springs)
+}
+
+/// The error of a springs file without springs.
+fn no_springs(path: &Path) -> InputError {
+    InputError::file(
+        path,
+        "no springs: the file is empty or holds only comments; expected one `i j k` (or \
+         `i j k l`) line per spring",
+    )
+}
+
+/// The spring on `line`; `columns` holds the first spring's column count and line (0
+/// before it), which every spring must have.
+#[inline]
+fn spring_record(
+    line: usize,
+    record: &Record<'_>,
+    columns: &mut (usize, usize),
+) -> Result<SpringRecord, FieldError> {
+    let n = record.len();
+    if columns.0 == 0 {
+        if n != 3 && n != 4 {
+            return Err(FieldError::line(format!(
+                "found {}; a spring is `i j k` (two 0-based node indices and a \
+                 stiffness in N) or `i j k l` (and its rest length in m)",
+                fields(n)
+            )));
+        }
+        *columns = (n, line);
+    } else if n != columns.0 {
+        return Err(FieldError::line(format!(
+            "found {}, but line {} has {}: every spring needs the same columns, `i j k` \
+             (rest length = initial length) or `i j k l` (rest length l in m) on every line",
+            fields(n),
+            columns.1,
+            columns.0
+        )));
+    }
+    let i = record.index(0, "node index i")?;
+    let j = record.index(1, "node index j")?;
+    let stiffness = record.number(2, "stiffness k")?;
+    let rest_length = match n {
+        4 => Some(record.number(3, "rest length l")?),
+        _ => None,
+    };
+    Ok(SpringRecord {
+        i,
+        j,
+        stiffness,
+        rest_length,
+        line,
+    })
 }
 
 /// Reads a masses file: one mass in kg per line. Returns `(mass, line)`; that each is
@@ -859,6 +916,76 @@ mod tests {
                 assert_eq!(super::newline(&bytes), expected, "{bytes:?}");
             }
         }
+    }
+
+    /// The springs by columns are [`read_springs`]' records taken apart, and the errors
+    /// the same: random files of 3- and 4-column lines, comments, blank lines, bad fields
+    /// and column counts that change.
+    #[test]
+    fn spring_columns_are_the_records_taken_apart() {
+        use super::{read_spring_columns, SpringColumns};
+        let path = Path::new("springs.txt");
+        let pieces = [
+            "0", "1", "12", "3.0", "-1", "1.5", "2e3", "x", "nan", "1e400", " ", " ", ",", "\t",
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let (mut read, mut refused) = (0, 0);
+        for _ in 0..5_000 {
+            let mut text = String::new();
+            let columns = 3 + (next() % 2) as usize;
+            for _ in 0..(next() % 6) {
+                match next() % 10 {
+                    0 => text.push_str("# a comment\n"),
+                    1 => text.push('\n'),
+                    2 => {
+                        // A line of random pieces.
+                        for _ in 0..(next() % 6) {
+                            text.push_str(pieces[(next() % pieces.len() as u64) as usize]);
+                            text.push(' ');
+                        }
+                        text.push('\n');
+                    }
+                    3 => text.push_str("0 1 2 3 4\n"),
+                    _ => {
+                        let fields: Vec<String> = (0..columns)
+                            .map(|c| match c {
+                                0 | 1 => (next() % 50).to_string(),
+                                _ => format!("{}.{}", next() % 1000, next() % 10),
+                            })
+                            .collect();
+                        text.push_str(&fields.join(" "));
+                        text.push('\n');
+                    }
+                }
+            }
+            let records = read_springs(text.as_bytes(), path);
+            let by_columns = read_spring_columns(text.as_bytes(), path);
+            match (records, by_columns) {
+                (Ok(records), Ok(by_columns)) => {
+                    let rest_lengths: Option<Vec<f64>> =
+                        records.iter().map(|s| s.rest_length).collect();
+                    let expected = SpringColumns {
+                        triples: records.iter().map(|s| (s.i, s.j, s.stiffness)).collect(),
+                        rest_lengths,
+                        lines: records.iter().map(|s| s.line).collect(),
+                    };
+                    assert_eq!(by_columns, expected, "{text:?}");
+                    read += 1;
+                }
+                (Err(a), Err(b)) => {
+                    assert_eq!(a.to_string(), b.to_string(), "{text:?}");
+                    refused += 1;
+                }
+                (a, b) => panic!("{text:?}: {a:?} vs {b:?}"),
+            }
+        }
+        assert!(read > 500 && refused > 500, "{read} {refused}");
     }
 
     /// The fast path's value of `text` read as one field: `None` where it does not answer
