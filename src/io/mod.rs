@@ -140,50 +140,6 @@ fn open(path: &Path) -> Result<BufReader<File>, InputError> {
     open_input(path).map(BufReader::new)
 }
 
-/// An input file that hands every byte consumed from it to `hashes` (through `bytes`,
-/// which says which hashes take it): the bytes a reader parses are the bytes hashed.
-struct Hashing<'h> {
-    file: BufReader<File>,
-    hashes: Option<&'h mut run_dir::InputHashes>,
-    bytes: fn(&mut run_dir::InputHashes, &[u8]),
-}
-
-impl<'h> Hashing<'h> {
-    fn new(
-        file: BufReader<File>,
-        hashes: Option<&'h mut run_dir::InputHashes>,
-        bytes: fn(&mut run_dir::InputHashes, &[u8]),
-    ) -> Self {
-        Self {
-            file,
-            hashes,
-            bytes,
-        }
-    }
-}
-
-impl std::io::Read for Hashing<'_> {
-    fn read(&mut self, buffer: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.file.read(buffer)?;
-        if let Some(hashes) = self.hashes.as_deref_mut() {
-            (self.bytes)(hashes, &buffer[..n]);
-        }
-        Ok(n)
-    }
-}
-
-impl std::io::BufRead for Hashing<'_> {
-    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-        self.file.fill_buf()
-    }
-    fn consume(&mut self, amount: usize) {
-        if let Some(hashes) = self.hashes.as_deref_mut() {
-            (self.bytes)(hashes, &self.file.buffer()[..amount]);
-        }
-        self.file.consume(amount);
-    }
-}
-
 /// [`open`] for the file that scenario key `key` names: an unreadable file's error names
 /// the key too.
 fn open_named(scenario: &Scenario, key: &str, path: &Path) -> Result<BufReader<File>, InputError> {
@@ -692,26 +648,21 @@ fn build(
     scenario: &Scenario,
     mut hashes: Option<&mut run_dir::InputHashes>,
 ) -> Result<(Network, Vec<usize>, Vec<usize>), InputError> {
-    use run_dir::InputHashes;
-    let nodes = text::read_nodes(
-        Hashing::new(
-            open(&scenario.nodes)?,
-            hashes.as_deref_mut(),
-            InputHashes::network_bytes,
-        ),
-        &scenario.nodes,
-    )?;
+    // Each file's bytes go to the hashes line by line as they are parsed.
+    let nodes = text::read_hashed_nodes(open(&scenario.nodes)?, &scenario.nodes, |bytes| {
+        if let Some(hashes) = hashes.as_deref_mut() {
+            hashes.network_bytes(bytes);
+        }
+    })?;
     if let Some(hashes) = hashes.as_deref_mut() {
         hashes.network_file_end();
     }
-    let springs = text::read_spring_columns(
-        Hashing::new(
-            open(&scenario.springs)?,
-            hashes.as_deref_mut(),
-            InputHashes::network_bytes,
-        ),
-        &scenario.springs,
-    )?;
+    let springs =
+        text::read_spring_columns(open(&scenario.springs)?, &scenario.springs, |bytes| {
+            if let Some(hashes) = hashes.as_deref_mut() {
+                hashes.network_bytes(bytes);
+            }
+        })?;
     if let Some(hashes) = hashes.as_deref_mut() {
         hashes.network_file_end();
     }
@@ -720,14 +671,11 @@ fn build(
     let (masses, mass_lines) = match &mass_spec {
         MassSpec::Uniform(mass) => (vec![*mass; node_count], None),
         MassSpec::File(path) => {
-            let read = text::read_masses(
-                Hashing::new(
-                    open(path)?,
-                    hashes.as_deref_mut(),
-                    InputHashes::masses_bytes,
-                ),
-                path,
-            )?;
+            let read = text::read_hashed_masses(open(path)?, path, |bytes| {
+                if let Some(hashes) = hashes.as_deref_mut() {
+                    hashes.masses_bytes(bytes);
+                }
+            })?;
             if let Some(hashes) = hashes {
                 hashes.masses_file_end();
             }

@@ -302,6 +302,7 @@ impl InputHashes {
     /// Bytes of the nodes or the springs file, which both fingerprints hash. The two
     /// hashes go byte by byte side by side: FNV-1a waits on each multiplication, so two
     /// cost the time of one.
+    #[inline]
     pub(crate) fn network_bytes(&mut self, bytes: &[u8]) {
         let (mut scenario, mut network) = (self.scenario.0, self.network.0);
         for &b in bytes {
@@ -317,6 +318,7 @@ impl InputHashes {
     }
 
     /// Bytes of the masses file, which only [`fingerprint`] hashes.
+    #[inline]
     pub(crate) fn masses_bytes(&mut self, bytes: &[u8]) {
         self.scenario.write(bytes);
     }

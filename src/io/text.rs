@@ -322,9 +322,22 @@ const BUDGET_INTERVAL: usize = 1 << 12;
 /// Lines are taken from the reader's buffer where they lie whole in it, and copied only
 /// where one straddles two fills (or is the last, unended one).
 pub(crate) fn read_records<R: BufRead>(
+    reader: R,
+    path: &Path,
+    what: &'static str,
+    record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
+) -> Result<usize, InputError> {
+    read_hashed_records(reader, path, what, |_| {}, record)
+}
+
+/// [`read_records`], handing every byte of the file, in order, to `hash`: a line's bytes
+/// and its `\n` just before the line is read, so that a hash that waits on each byte
+/// (FNV-1a waits on a multiplication) runs beside the reading instead of after it.
+pub(crate) fn read_hashed_records<R: BufRead>(
     mut reader: R,
     path: &Path,
     what: &'static str,
+    mut hash: impl FnMut(&[u8]),
     mut record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
 ) -> Result<usize, InputError> {
     // The start of a line that the buffer cut off, waiting for its end.
@@ -410,6 +423,7 @@ pub(crate) fn read_records<R: BufRead>(
         let mut used = 0;
         while let Some(end) = newline(&buffer[used..]) {
             let piece = &buffer[used..used + end];
+            hash(&buffer[used..=used + end]);
             let text = checked.map(|text| &text[used..used + end]);
             used += end + 1;
             line += 1;
@@ -425,6 +439,7 @@ pub(crate) fn read_records<R: BufRead>(
                 counted(line, &mut records)?;
             }
         }
+        hash(&buffer[used..]);
         carried.extend_from_slice(&buffer[used..]);
         let filled = buffer.len();
         reader.consume(filled);
@@ -512,14 +527,23 @@ pub struct NodesFile {
 
 /// Reads a nodes file: `x, y` or `x, y, z` per line, the same on every line.
 pub fn read_nodes<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, InputError> {
-    read_vectors(reader, path, &NODE_ROWS)
+    read_vectors(reader, path, &NODE_ROWS, |_| {})
+}
+
+/// [`read_nodes`], handing the file's bytes to `hash` ([`read_hashed_records`]).
+pub(crate) fn read_hashed_nodes<R: BufRead>(
+    reader: R,
+    path: &Path,
+    hash: impl FnMut(&[u8]),
+) -> Result<NodesFile, InputError> {
+    read_vectors(reader, path, &NODE_ROWS, hash)
 }
 
 /// Reads a velocities file: `vx, vy` or `vx, vy, vz` (m/s) per line, one line per node,
 /// in the nodes file's format. That the rows match the nodes is checked by
 /// [`crate::io::load`].
 pub fn read_velocities<R: BufRead>(reader: R, path: &Path) -> Result<NodesFile, InputError> {
-    read_vectors(reader, path, &VELOCITY_ROWS)
+    read_vectors(reader, path, &VELOCITY_ROWS, |_| {})
 }
 
 /// What the rows of a file of one 2D or 3D vector per node are called in its errors.
@@ -557,6 +581,7 @@ fn read_vectors<R: BufRead>(
     reader: R,
     path: &Path,
     rows: &VectorRows,
+    hash: impl FnMut(&[u8]),
 ) -> Result<NodesFile, InputError> {
     let VectorRows {
         what,
@@ -572,7 +597,7 @@ fn read_vectors<R: BufRead>(
         lines: Vec::new(),
     };
     let mut first_line = 0;
-    read_records(reader, path, what, |line, record| {
+    read_hashed_records(reader, path, what, hash, |line, record| {
         let n = record.len();
         if nodes.dim == 0 {
             if n != 2 && n != 3 {
@@ -660,6 +685,7 @@ pub(crate) struct SpringColumns {
 pub(crate) fn read_spring_columns<R: BufRead>(
     reader: R,
     path: &Path,
+    hash: impl FnMut(&[u8]),
 ) -> Result<SpringColumns, InputError> {
     let mut springs = SpringColumns {
         triples: Vec::new(),
@@ -668,7 +694,7 @@ pub(crate) fn read_spring_columns<R: BufRead>(
     };
     let mut rest_lengths = Vec::new();
     let mut columns = (0, 0);
-    read_records(reader, path, "springs", |line, record| {
+    read_hashed_records(reader, path, "springs", hash, |line, record| {
         let spring = spring_record(line, record, &mut columns)?;
         springs.triples.push((spring.i, spring.j, spring.stiffness));
         if let Some(rest_length) = spring.rest_length {
@@ -742,8 +768,17 @@ fn spring_record(
 /// Reads a masses file: one mass in kg per line. Returns `(mass, line)`; that each is
 /// `> 0` is checked when the network is built.
 pub fn read_masses<R: BufRead>(reader: R, path: &Path) -> Result<Vec<(f64, usize)>, InputError> {
+    read_hashed_masses(reader, path, |_| {})
+}
+
+/// [`read_masses`], handing the file's bytes to `hash` ([`read_hashed_records`]).
+pub(crate) fn read_hashed_masses<R: BufRead>(
+    reader: R,
+    path: &Path,
+    hash: impl FnMut(&[u8]),
+) -> Result<Vec<(f64, usize)>, InputError> {
     let mut masses = Vec::new();
-    read_records(reader, path, "masses", |line, record| {
+    read_hashed_records(reader, path, "masses", hash, |line, record| {
         if record.len() != 1 {
             return Err(FieldError::line(format!(
                 "found {}; expected one mass (kg) per line, in node order",
@@ -857,6 +892,16 @@ mod tests {
                     read_springs(BufReader::with_capacity(capacity, bytes), path)
                 );
                 assert_eq!(cut, whole, "capacity {capacity}: {bytes:?}");
+                // The hash is handed every byte once, in order, wherever the cuts are.
+                let mut hashed = Vec::new();
+                let read = super::read_spring_columns(
+                    BufReader::with_capacity(capacity, bytes),
+                    path,
+                    |b| hashed.extend_from_slice(b),
+                );
+                if read.is_ok() {
+                    assert_eq!(hashed, bytes, "capacity {capacity}");
+                }
             }
         }
         let nodes = "0.0 -0.0\r\n0.1, 2\n# é\n3 4";
@@ -965,7 +1010,9 @@ mod tests {
                 }
             }
             let records = read_springs(text.as_bytes(), path);
-            let by_columns = read_spring_columns(text.as_bytes(), path);
+            let mut hashed = Vec::new();
+            let by_columns =
+                read_spring_columns(text.as_bytes(), path, |b| hashed.extend_from_slice(b));
             match (records, by_columns) {
                 (Ok(records), Ok(by_columns)) => {
                     let rest_lengths: Option<Vec<f64>> =
@@ -976,6 +1023,7 @@ mod tests {
                         lines: records.iter().map(|s| s.line).collect(),
                     };
                     assert_eq!(by_columns, expected, "{text:?}");
+                    assert_eq!(hashed, text.as_bytes());
                     read += 1;
                 }
                 (Err(a), Err(b)) => {
