@@ -74,6 +74,15 @@ impl FlushClock {
 /// and ties below), and a value exactly halfway between two 17-digit decimals, where zmij
 /// rounds the last digit to even and `{:?}` up. Those few take `{:?}` itself.
 pub fn write_float(out: &mut Vec<u8>, value: f64) {
+    // Zero, the commonest number of all (a network at rest, a held node's velocity).
+    if value == 0.0 {
+        out.extend_from_slice(if value.is_sign_negative() {
+            b"-0.0"
+        } else {
+            b"0.0"
+        });
+        return;
+    }
     let magnitude = value.abs();
     if magnitude >= 1e15 || (1e-5..1e-4).contains(&magnitude) || may_be_a_tie(value) {
         let _ = write!(out, "{value:?}");
@@ -1781,7 +1790,14 @@ fn write_rows_json(out: &mut impl Write, rows: &NodeRows) -> io::Result<()> {
             } else {
                 b",\n        "
             });
-            if value.is_finite() {
+            if value == 0.0 {
+                // Zero, the commonest number of all, as zmij writes it.
+                chunk.extend_from_slice(if value.is_sign_negative() {
+                    b"-0.0"
+                } else {
+                    b"0.0"
+                });
+            } else if value.is_finite() {
                 chunk.extend_from_slice(zmij::Buffer::new().format_finite(value).as_bytes());
             } else {
                 chunk.extend_from_slice(b"null");
