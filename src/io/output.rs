@@ -74,6 +74,15 @@ impl FlushClock {
 /// and ties below), and a value exactly halfway between two 17-digit decimals, where zmij
 /// rounds the last digit to even and `{:?}` up. Those few take `{:?}` itself.
 pub fn write_float(out: &mut Vec<u8>, value: f64) {
+    // Zero, the commonest number of all (a network at rest, a held node's velocity).
+    if value == 0.0 {
+        out.extend_from_slice(if value.is_sign_negative() {
+            b"-0.0"
+        } else {
+            b"0.0"
+        });
+        return;
+    }
     let magnitude = value.abs();
     if magnitude >= 1e15 || (1e-5..1e-4).contains(&magnitude) || may_be_a_tie(value) {
         let _ = write!(out, "{value:?}");
@@ -255,26 +264,88 @@ pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
 }
 
 fn header_for(dim: usize, nodes: &[usize], prefix: &str) -> String {
-    let mut h = String::with_capacity(1 + nodes.len() * dim * (prefix.len() + 9));
-    h.push('t');
-    let mut digits = [0; 20];
+    // One node's names (`,x12,y12,z12`) are put together in a small buffer by fixed-size
+    // copies (each piece copied at its longest, the next one written over the rest) and
+    // appended at once; the number of the next node in order is the last one's decimal
+    // digits counted up. 10⁵ nodes: 10⁵ appends, no division.
+    const PREFIX_BYTES: usize = 8;
+    const NUMBER_BYTES: usize = 20;
+    const PIECE: usize = 2 + PREFIX_BYTES + NUMBER_BYTES;
+    if prefix.len() > PREFIX_BYTES || dim > 3 {
+        return header_piece_by_piece(dim, nodes, prefix);
+    }
+    let axes = &[b'x', b'y', b'z'][..dim];
+    let mut prefix_bytes = [0; PREFIX_BYTES];
+    prefix_bytes[..prefix.len()].copy_from_slice(prefix.as_bytes());
+    let mut h = Vec::with_capacity(1 + nodes.len() * dim * (prefix.len() + 9));
+    h.push(b't');
+    let mut names = [0; 3 * PIECE];
+    // The decimal digits of `last`, left-aligned, and how many.
+    let (mut number, mut digits) = ([0; NUMBER_BYTES], 0);
+    let mut last = None;
     for &n in nodes {
-        // `n` in decimal, without the formatting machinery (10⁵ nodes: 10⁵ names).
-        let (mut rest, mut start) = (n, digits.len());
-        loop {
-            start -= 1;
-            digits[start] = b'0' + (rest % 10) as u8;
-            rest /= 10;
-            if rest == 0 {
-                break;
-            }
+        if last.is_some_and(|last: usize| last.checked_add(1) == Some(n)) {
+            count_up(&mut number, &mut digits);
+        } else {
+            digits = decimal(n, &mut number);
         }
-        let number = std::str::from_utf8(&digits[start..]).unwrap_or_default();
+        last = Some(n);
+        let mut length = 0;
+        for &axis in axes {
+            names[length] = b',';
+            names[length + 1..][..PREFIX_BYTES].copy_from_slice(&prefix_bytes);
+            length += 1 + prefix.len();
+            names[length] = axis;
+            names[length + 1..][..NUMBER_BYTES].copy_from_slice(&number);
+            length += 1 + digits;
+        }
+        h.extend_from_slice(&names[..length]);
+    }
+    String::from_utf8(h).expect("ASCII names")
+}
+
+/// Writes `n` in decimal, left-aligned, into `number`; returns the number of digits.
+fn decimal(mut n: usize, number: &mut [u8; 20]) -> usize {
+    let mut reversed = [0; 20];
+    let mut digits = 0;
+    loop {
+        reversed[digits] = b'0' + (n % 10) as u8;
+        digits += 1;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    for k in 0..digits {
+        number[k] = reversed[digits - 1 - k];
+    }
+    digits
+}
+
+/// Adds one to the decimal number of `digits` digits, left-aligned in `number`.
+fn count_up(number: &mut [u8; 20], digits: &mut usize) {
+    let mut k = *digits;
+    while k > 0 {
+        k -= 1;
+        if number[k] != b'9' {
+            number[k] += 1;
+            return;
+        }
+        number[k] = b'0';
+    }
+    // All nines: one digit more, `1` then zeros (below `usize::MAX`, at most 20 digits).
+    number[0] = b'1';
+    number[*digits] = b'0';
+    *digits += 1;
+}
+
+/// [`header_for`] put together piece by piece: for a long prefix, and what the tests
+/// compare it with.
+fn header_piece_by_piece(dim: usize, nodes: &[usize], prefix: &str) -> String {
+    let mut h = String::from("t");
+    for &n in nodes {
         for axis in &["x", "y", "z"][..dim] {
-            h.push(',');
-            h.push_str(prefix);
-            h.push_str(axis);
-            h.push_str(number);
+            h.push_str(&format!(",{prefix}{axis}{n}"));
         }
     }
     h
@@ -1437,6 +1508,55 @@ pub struct EquilibriumSummary {
 }
 
 impl Summary {
+    /// This summary with its final state's per-node rows left out (its time kept): what
+    /// serde_json writes of it, the rows beside it ([`write_summary`]). Every field is
+    /// named, so that a new one cannot be left out.
+    fn without_rows(&self) -> Self {
+        Self {
+            status: self.status,
+            error: self.error.clone(),
+            name: self.name.clone(),
+            scenario: self.scenario.clone(),
+            output_nodes: self.output_nodes.clone(),
+            method: self.method,
+            dt: self.dt,
+            t_end: self.t_end,
+            steps: self.steps,
+            steps_planned: self.steps_planned,
+            frames: self.frames,
+            output_every: self.output_every,
+            dim: self.dim,
+            nodes: self.nodes,
+            springs: self.springs,
+            free_dofs: self.free_dofs,
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            newton_iterations: self.newton_iterations.clone(),
+            newmark: self.newmark.clone(),
+            damping: self.damping,
+            wall_seconds: self.wall_seconds,
+            energy_drift: self.energy_drift,
+            energy_lost_fraction: self.energy_lost_fraction,
+            energy: self.energy.clone(),
+            stability_limit: self.stability_limit,
+            equilibrium: self.equilibrium.clone(),
+            reactions: self.reactions.clone(),
+            halving: self.halving.clone(),
+            contact: self.contact.clone(),
+            broken: self.broken.clone(),
+            warnings: self.warnings.clone(),
+            scenario_hash: self.scenario_hash.clone(),
+            network_hash: self.network_hash.clone(),
+            resumed_from: self.resumed_from.clone(),
+            final_state: FinalState {
+                t: self.final_state.t,
+                positions: NodeRows::default(),
+                velocities: NodeRows::default(),
+            },
+            springnet_version: self.springnet_version.clone(),
+        }
+    }
+
     /// The summary of a run about to start: the fields that come from the scenario and
     /// the network alone (`tolerance` is the Newton tolerance the run will use), and no
     /// final state yet.
@@ -1631,16 +1751,87 @@ fn write_summary_now(dir: &Path, summary: &Summary) -> io::Result<PathBuf> {
     let path = dir.join(SUMMARY_FILE);
     let temporary = dir.join(format!(".{SUMMARY_FILE}.tmp"));
     {
-        // About 30 bytes a number (positions and velocities) beside a few kB of fields.
-        let capacity = (1 << 13) + 64 * summary.nodes * summary.dim;
-        let mut text = pretty_json(summary, capacity)?;
-        text.push(b'\n');
-        let mut file = super::folder::create(&temporary)?;
-        file.write_all(&text)?;
-        file.sync_all()?;
+        let mut file = BufWriter::with_capacity(1 << 16, super::folder::create(&temporary)?);
+        write_summary_text(&mut file, summary)?;
+        file.flush()?;
+        file.get_ref().sync_all()?;
     }
     super::folder::rename(&temporary, &path)?;
     Ok(path)
+}
+
+/// The text of `summary.json`: [`pretty_json`] of `summary` and a line break, byte for
+/// byte. serde_json writes the summary without the final state's per-node rows (10⁶
+/// numbers for 10⁵ nodes of 3D, each a dozen formatter calls), and the rows are written
+/// here, streamed, into their place.
+fn write_summary_text(out: &mut impl Write, summary: &Summary) -> io::Result<()> {
+    // Where the rows go in the text written without them: `final`'s keys, indented by
+    // two levels (the `final` object in the summary's).
+    const EMPTY_ROWS: &[u8] = b"\n    \"positions\": [],\n    \"velocities\": []\n  }";
+    const POSITIONS_KEY: usize = b"\n    \"positions\": ".len();
+    const VELOCITIES_KEY: &[u8] = b",\n    \"velocities\": ";
+    let rows = &summary.final_state;
+    if rows.positions.is_empty() && rows.velocities.is_empty() {
+        out.write_all(&pretty_json(summary, 1 << 13)?)?;
+        return out.write_all(b"\n");
+    }
+    let text = pretty_json(&summary.without_rows(), 1 << 13)?;
+    let mut places = text
+        .windows(EMPTY_ROWS.len())
+        .enumerate()
+        .filter(|(_, window)| *window == EMPTY_ROWS);
+    let (Some((place, _)), None) = (places.next(), places.next()) else {
+        // Not the expected shape (never so): serde_json writes it all.
+        out.write_all(&pretty_json(summary, 1 << 13)?)?;
+        return out.write_all(b"\n");
+    };
+    out.write_all(&text[..place + POSITIONS_KEY])?;
+    write_rows_json(out, &rows.positions)?;
+    out.write_all(VELOCITIES_KEY)?;
+    write_rows_json(out, &rows.velocities)?;
+    // What follows the velocities' `[]`: the end of `final` and the rest.
+    out.write_all(&text[place + EMPTY_ROWS.len() - b"\n  }".len()..])?;
+    out.write_all(b"\n")
+}
+
+/// `rows` as serde_json's pretty printer writes a `Vec<Vec<f64>>` that is the value of a
+/// key two levels deep: rows indented by six spaces, numbers by eight, a non-finite number
+/// as `null`, the numbers in serde_json's (zmij's) shortest form.
+fn write_rows_json(out: &mut impl Write, rows: &NodeRows) -> io::Result<()> {
+    if rows.is_empty() {
+        return out.write_all(b"[]");
+    }
+    let mut chunk: Vec<u8> = Vec::with_capacity(1 << 16);
+    chunk.push(b'[');
+    for (r, row) in rows.iter().enumerate() {
+        chunk.extend_from_slice(if r == 0 { b"\n      [" } else { b",\n      [" });
+        for (k, &value) in row.iter().enumerate() {
+            chunk.extend_from_slice(if k == 0 {
+                b"\n        "
+            } else {
+                b",\n        "
+            });
+            if value == 0.0 {
+                // Zero, the commonest number of all, as zmij writes it.
+                chunk.extend_from_slice(if value.is_sign_negative() {
+                    b"-0.0"
+                } else {
+                    b"0.0"
+                });
+            } else if value.is_finite() {
+                chunk.extend_from_slice(zmij::Buffer::new().format_finite(value).as_bytes());
+            } else {
+                chunk.extend_from_slice(b"null");
+            }
+        }
+        chunk.extend_from_slice(b"\n      ]");
+        if chunk.len() > (1 << 16) - 256 {
+            out.write_all(&chunk)?;
+            chunk.clear();
+        }
+    }
+    chunk.extend_from_slice(b"\n    ]");
+    out.write_all(&chunk)
 }
 
 /// `value` as [`serde_json::to_vec_pretty`] writes it, byte for byte, but formatted in
@@ -1738,6 +1929,41 @@ impl serde_json::ser::Formatter for Pretty {
 mod tests {
     use super::{pretty_json, NodeRows};
 
+    /// The header is the names written one by one: every dimension, prefix, and node
+    /// numbers of every length, in order or chosen.
+    #[test]
+    fn header_is_the_names_one_by_one() {
+        let chosen = [
+            0,
+            7,
+            9,
+            10,
+            99,
+            100,
+            101,
+            12_345,
+            999_999,
+            1_000_000,
+            1_000_001,
+            usize::MAX - 1,
+            usize::MAX,
+            3,
+            4,
+            5,
+        ];
+        for dim in [1, 2, 3] {
+            for prefix in ["", "v", "12345678", "123456789"] {
+                let all: Vec<usize> = (0..1_200).chain(99_990..100_010).collect();
+                for nodes in [&all[..], &chosen[..], &[][..]] {
+                    assert_eq!(
+                        super::header_for(dim, nodes, prefix),
+                        super::header_piece_by_piece(dim, nodes, prefix)
+                    );
+                }
+            }
+        }
+    }
+
     /// The fast formatter writes serde_json's pretty text byte for byte: nested and
     /// empty arrays and objects, deep nesting, strings, numbers, null.
     #[test]
@@ -1762,6 +1988,85 @@ mod tests {
             assert_eq!(
                 String::from_utf8(pretty_json(value, 16).unwrap()).unwrap(),
                 serde_json::to_string_pretty(value).unwrap()
+            );
+        }
+    }
+
+    /// `summary.json` with its final rows written beside serde_json is serde_json's
+    /// text of the whole summary, byte for byte: 2D and 3D rows, numbers of every kind
+    /// (non-finite ones are `null`), empty rows, an equilibrium's rows (which serde_json
+    /// writes), warnings that quote the text the rows' place is found by.
+    #[test]
+    fn summary_text_is_serde_jsons() {
+        use super::{write_summary_text, EquilibriumSummary, Summary};
+        let base: Summary = serde_json::from_value(serde_json::json!({
+            "status": "completed", "name": "sheet", "method": "symplectic-euler",
+            "dt": 0.001, "dim": 2, "nodes": 3,
+            "warnings": ["a \"positions\": [],\n    \"velocities\": []\n  } in a warning"],
+        }))
+        .unwrap();
+        let numbers = [
+            0.0,
+            -0.0,
+            0.1,
+            1e-5,
+            -2.5e-5,
+            1e15,
+            1.5e16,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -9.810000000000001e-6,
+            1e300,
+            5e-324,
+            1866680.7133789063,
+            0.30000000000000004,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut random = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|k| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    if k % 3 == 0 {
+                        numbers[(state % numbers.len() as u64) as usize]
+                    } else {
+                        f64::from_bits(state)
+                    }
+                })
+                .collect()
+        };
+        let mut cases = Vec::new();
+        for dim in [2, 3] {
+            for nodes in [0, 1, 2, 7, 3_000] {
+                let mut summary = base.clone();
+                summary.dim = dim;
+                summary.nodes = nodes;
+                summary.final_state.t = 0.25;
+                summary.final_state.positions = NodeRows::from_flat(&random(nodes * dim), dim);
+                summary.final_state.velocities = NodeRows::from_flat(&random(nodes * dim), dim);
+                cases.push(summary.clone());
+                summary.final_state.velocities = NodeRows::default();
+                cases.push(summary.clone());
+                summary.equilibrium = Some(EquilibriumSummary {
+                    residual_norm: 1e-9,
+                    iterations: 3,
+                    potential_energy: -2.0,
+                    positions: NodeRows::from_flat(&random(2 * dim), dim),
+                });
+                summary.final_state.velocities = NodeRows::from_flat(&random(nodes * dim), dim);
+                cases.push(summary);
+            }
+        }
+        for summary in &cases {
+            let mut text = Vec::new();
+            write_summary_text(&mut text, summary).unwrap();
+            let mut expected = pretty_json(summary, 16).unwrap();
+            expected.push(b'\n');
+            assert_eq!(
+                String::from_utf8(text).unwrap(),
+                String::from_utf8(expected).unwrap()
             );
         }
     }
