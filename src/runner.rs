@@ -313,6 +313,12 @@ impl<'a> RunSetup<'a> {
             contact,
         } = self;
         let grid = scenario.time_grid()?;
+        let stop = || {
+            crate::interrupt::requested()
+                || control
+                    .interrupt
+                    .is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed))
+        };
         // Each phase's last resort is set before the one before it goes: at no moment
         // can the watchdog end the run without its summary.
         let (integrator, reference, _before_steps) = {
@@ -356,6 +362,10 @@ impl<'a> RunSetup<'a> {
                 &scenario.integrator_settings(),
                 contact.clone(),
             );
+            if network.free_dofs().len() > BESIDE_MAX_FREE_DOFS {
+                // (A stop in the wait: the time loop stops before its first step.)
+                let _ = reference.wait(&stop);
+            }
             (integrator, reference, stuck)
         };
         let mut integrator = integrator?;
@@ -421,12 +431,6 @@ impl<'a> RunSetup<'a> {
             &mut shared.clone(),
         );
         // A run shorter than the reference's search waits for it here, unless stopped.
-        let stop = || {
-            crate::interrupt::requested()
-                || control
-                    .interrupt
-                    .is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed))
-        };
         let reference = reference.wait_or_cut_short(&stop);
         crate::interrupt::enter(crate::interrupt::Phase::Writing);
         summary.record(
@@ -860,7 +864,7 @@ impl EnergyReference {
 /// Beside the steps, the reference's working set adds to the run's: only networks of at
 /// most [`BESIDE_MAX_FREE_DOFS`] free DOFs search for it so (a 300 × 300 sheet's
 /// implicit run peaked at 420 MB instead of 281 MB: hostile trial 8); a larger one waits
-/// for it before its first step, as before.
+/// for it after the integrator's set-up, before its first step, as before.
 struct ReferenceBeside(std::sync::Arc<BesideSlot>);
 
 /// The most free DOFs of a network whose reference is searched for beside the steps.
@@ -894,21 +898,22 @@ impl ReferenceBeside {
         crate::interrupt::enter(crate::interrupt::Phase::Reference);
         let actuation = schedule.actuation().map(|a| a.energy_scale(network));
         let (newton, energy) = (scenario.newton(), scenario.output.energy);
-        let initial = State::initial(network);
-        let start = Energies::with_contact(network, &initial, contact);
-        let slot = std::sync::Arc::new(BesideSlot {
+        let slot = |start_energy| BesideSlot {
             found: std::sync::OnceLock::new(),
             thread: std::sync::Mutex::new(None),
-            start_energy: start.total() + start.contact,
+            start_energy,
             energy,
             contact: contact.cloned(),
-        });
-        if !energy || network.free_dofs().len() > BESIDE_MAX_FREE_DOFS {
-            // At hand (no equilibrium), or found here before the first step.
+        };
+        if !energy {
+            // At hand: no equilibrium to find.
             let found = EnergyReference::of(newton, energy, network, actuation, contact);
-            let _ = slot.found.set(found);
-            return Self(slot);
+            let here = slot(found.start_energy);
+            let _ = here.found.set(found);
+            return Self(std::sync::Arc::new(here));
         }
+        let start = Energies::with_contact(network, &State::initial(network), contact);
+        let slot = std::sync::Arc::new(slot(start.total() + start.contact));
         let (network, contact, beside) = (network.clone(), contact.cloned(), slot.clone());
         let (tell, done) = std::sync::mpsc::channel();
         let thread = std::thread::spawn(move || {
