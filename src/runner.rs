@@ -441,6 +441,9 @@ impl<'a> RunSetup<'a> {
         );
         if let Some(earlier) = &earlier {
             summary.count_earlier(earlier);
+            if let Some(from) = summary.resumed_from.as_mut() {
+                from.counts_whole_run = true;
+            }
         }
         if schedule.breaks() {
             summary.broken = Some(schedule.broken().to_vec());
@@ -456,31 +459,50 @@ impl<'a> RunSetup<'a> {
         summary.contact = contact
             .as_ref()
             .map(|c| ContactSummary::of(c, &outcome.final_state));
+        // The reference of a driven run is the network's as it is at the end.
+        let driven = EnergyReference::is_driven(&network, &schedule);
         let (files, energies, _closed) = crate::interrupt::critical(|| {
             let sinks = shared.take().map_err(output_error(out_dir))?;
             let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
             // The results are on disk: from here a stop (a process stuck in the checks
-            // below, or a second signal) writes the summary as it stands.
+            // below, or a second signal) writes the summary as it stands. A driven run's
+            // figures are measured against the end's equilibrium, still to be found: a
+            // stop before it leaves none, and `--resume` finds it (hostile trial 9 N1:
+            // the start's was recorded, in a summary "completed" with no advice).
             let mut so_far = summary.clone();
+            let end_to_find = driven && reference.equilibrium.is_some();
             if let Some(history) = &energies {
+                let equilibrium = match end_to_find {
+                    true => Some(Err(format!(
+                        "{} before the end's equilibrium was found",
+                        crate::interrupt::Interrupted
+                    ))),
+                    false => reference.equilibrium.clone(),
+                };
                 so_far.record_energy(
                     history,
                     reference.start_energy,
-                    reference.equilibrium.clone(),
+                    equilibrium,
                     reference.at_end,
                 );
             }
             let advice = match so_far.status {
                 RunStatus::Interrupted => continue_with(out_dir),
+                _ if end_to_find && energies.is_some() => format!(
+                    "the energy figures were not made: `springnet run --resume {}` makes them",
+                    out_dir.display()
+                ),
                 _ => String::new(),
             };
             let closed = last_resort_summary(out_dir, so_far, &advice);
             drop(stepping);
             Ok::<_, RunnerError>((files, energies, closed))
         })?;
-        // The reference of a driven run is the network's as it is at the end.
-        let driven = EnergyReference::is_driven(&network, &schedule);
-        let reference = reference.settle(&network, scenario, &outcome, driven);
+        let reference = {
+            // (A solve, for a driven run or a retry: a stop meanwhile names it.)
+            let _solving = crate::interrupt::enter_for_now(crate::interrupt::Phase::Reference);
+            reference.settle(&network, scenario, &outcome, driven)
+        };
         // The network as it was at t = 0: the stability check and the caller see that one.
         schedule.rewind(&mut network);
         if scenario.method().is_explicit() && !crate::interrupt::requested() {
@@ -1319,6 +1341,7 @@ impl Writers {
                 t: time,
                 frames_kept: point.frames,
                 bytes_cut,
+                counts_whole_run: false,
             }),
             frames_before: point.frames,
             contacts: None,
@@ -1668,6 +1691,13 @@ impl std::fmt::Display for ScenarioRun {
                 writeln!(
                     f,
                     "  the run was already complete: no step was left to take"
+                )?;
+            } else if !r.counts_whole_run {
+                writeln!(
+                    f,
+                    "  the Newton and halving counts and the time are those from step {} on \
+                     (the earlier summary did not count the steps up to it)",
+                    r.step
                 )?;
             }
         }

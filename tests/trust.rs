@@ -164,7 +164,11 @@ fn interrupt_resume_and_compare_with(
     if signal != "KILL" {
         assert!(from <= stopped_at, "{s}");
     }
-    if from == stopped_at {
+    let whole_counts = s["resumed_from"]["counts_whole_run"] == true;
+    if signal != "KILL" {
+        assert_eq!(whole_counts, from == stopped_at, "{name}: {s}");
+    }
+    if whole_counts {
         // The earlier process's counts cover exactly the steps before the resume point:
         // the summary counts the whole run's, as the uninterrupted run's does.
         let straight = summary(&whole);

@@ -1481,6 +1481,12 @@ pub struct ResumedFrom {
     pub frames_kept: usize,
     /// Bytes cut off the files (torn last lines).
     pub bytes_cut: u64,
+    /// Whether the summary's counts (`newton_iterations`, `halving`, `wall_seconds`) are
+    /// the whole run's, the earlier processes' added ([`Summary::count_earlier`]), or
+    /// only the resumed part's: the earlier summary did not count exactly the steps
+    /// before this step (a resume from an earlier checkpoint, or after a `kill -9`).
+    #[serde(default)]
+    pub counts_whole_run: bool,
 }
 
 /// Step halving in a summary.
