@@ -100,6 +100,31 @@ fn describe(error: &anyhow::Error) -> String {
     text
 }
 
+/// Makes this (the main) thread one of the threads of rayon's global pool, when the pool
+/// has two or more (`RAYON_NUM_THREADS`, else the available cores): a parallel pass
+/// called from it then starts on it at once and its other half is stolen by the pool's
+/// other thread, instead of being handed to the pool while this thread sleeps until a
+/// worker wakes it. At 10⁵ springs a step takes 0.3 ms on one thread, and that hand-over
+/// cost a quarter of the two-thread step (see docs/explicit-performance.md, round 7).
+/// With one thread the pool is left as rayon builds it: a pool whose only thread is this
+/// one would never run the jobs that another thread (`runner`'s side thread) gives it
+/// while this thread waits outside rayon.
+fn join_the_thread_pool() {
+    let threads = std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|n| n.trim().parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads >= 2 {
+        // Fails only if the pool exists already (it does not, this early): then rayon
+        // keeps its own, which gives the same results.
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .use_current_thread()
+            .build_global();
+    }
+}
+
 fn main() -> ExitCode {
     // Die quietly on a closed pipe (`springnet … | head`), as Unix tools do, instead of
     // panicking in `println!`.
@@ -109,6 +134,7 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    join_the_thread_pool();
     use springnet::interrupt::{install, Mode, EXIT_CODE};
     // `check` and `info` write nothing: a signal ends them at once. The others stop at
     // their next check and keep what they have.
