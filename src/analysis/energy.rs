@@ -98,10 +98,27 @@ impl Energies {
 /// ([`elastic_energy_in_chunks`](crate::physics::assembly::elastic_energy_in_chunks): the
 /// same bits for any thread count, possibly not those of [`Energies::of`] in the last
 /// place). energy.csv keeps [`Energies::of`].
+///
+/// The kinetic and gravity energies (serial sums over the DOFs) are summed on another
+/// thread while the elastic energy's tree runs, when the network is large enough for
+/// that tree to be parallel: the same values, added in the same order.
 pub fn total_for_divergence_check(network: &Network, state: &State) -> f64 {
-    kinetic_energy(network, &state.velocities)
-        + crate::physics::assembly::elastic_energy_in_chunks(network, &state.positions)
-        + gravity_energy(network, &state.positions)
+    let elastic = || crate::physics::assembly::elastic_energy_in_chunks(network, &state.positions);
+    let others = || {
+        (
+            kinetic_energy(network, &state.velocities),
+            gravity_energy(network, &state.positions),
+        )
+    };
+    let (elastic, (kinetic, gravity)) = if network.springs().len()
+        >= crate::physics::assembly::PARALLEL_ENERGY_SPRINGS
+        && rayon::current_num_threads() > 1
+    {
+        rayon::join(elastic, others)
+    } else {
+        (elastic(), others())
+    };
+    kinetic + elastic + gravity
 }
 
 /// `½ Σ m v²` (J) for velocities `v` (all DOFs).

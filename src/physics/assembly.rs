@@ -44,6 +44,10 @@ pub fn elastic_energy(network: &Network, x: &[f64]) -> f64 {
 /// Springs summed serially at the leaves of [`elastic_energy_in_chunks`].
 const ENERGY_CHUNK: usize = 16_384;
 
+/// Springs from which [`elastic_energy_in_chunks`] sums its halves on rayon's threads
+/// (when the pool has two or more).
+pub const PARALLEL_ENERGY_SPRINGS: usize = 4 * ENERGY_CHUNK;
+
 /// The elastic energy `Σ ½ k l ε²` (J) at `x` like [`elastic_energy`], on rayon's threads:
 /// the springs are halved (at multiples of 16,384) down to leaves summed in spring
 /// order, and each pair of halves is added left + right. The tree depends only on the
@@ -69,7 +73,8 @@ pub fn elastic_energy_in_chunks(network: &Network, x: &[f64]) -> f64 {
         left + right
     }
     let springs = network.springs();
-    let parallel = springs.len() >= 4 * ENERGY_CHUNK;
+    // One thread: the same tree on the calling thread, with no hand-over to the pool.
+    let parallel = springs.len() >= PARALLEL_ENERGY_SPRINGS && rayon::current_num_threads() > 1;
     by_dim!(network, inner(springs, x, parallel))
 }
 
@@ -77,10 +82,18 @@ pub fn elastic_energy_in_chunks(network: &Network, x: &[f64]) -> f64 {
 ///
 /// `0 − Σ` rather than `−Σ`: the same value, but a weightless network's `0 · x` terms
 /// sum to `−0` or `0`, and `energy.csv` would print `-0` where there is no energy.
+///
+/// The terms are [`Network::external_force`]`(dof) · x[dof]` in DOF order, with the
+/// dimension known at compile time (no division by it for every DOF).
 pub fn gravity_energy(network: &Network, x: &[f64]) -> f64 {
-    0.0 - (0..x.len())
-        .map(|dof| network.external_force(dof) * x[dof])
-        .sum::<f64>()
+    fn inner<const D: usize>(network: &Network, x: &[f64]) -> f64 {
+        let g: [f64; D] = network.gravity().try_into().expect("D components");
+        let masses = &network.dof_masses()[..x.len()];
+        0.0 - (0..x.len())
+            .map(|dof| masses[dof] * g[dof % D] * x[dof])
+            .sum::<f64>()
+    }
+    by_dim!(network, inner(network, x))
 }
 
 /// Adds the gradient of the elastic energy, `∂E/∂x` (N), to `gradient` (all DOFs).
