@@ -44,6 +44,32 @@ pub fn elastic_energy(network: &Network, x: &[f64]) -> f64 {
 /// Springs summed serially at the leaves of [`elastic_energy_in_chunks`].
 const ENERGY_CHUNK: usize = 16_384;
 
+/// Springs whose energies [`lane_energies`] computes together.
+const LANES: usize = 4;
+
+/// [`spring::energy`] of each of `LANES` springs at `x`, with the same operations in the
+/// same order (`ε = √(Σ dₐ²) / l − 1`, `½ k l ε²`); the square roots and the divisions
+/// go through the divider two at a time ([`spring::lengths_over`]), which round as the
+/// scalar ones do, so the same bits.
+#[inline(always)]
+fn lane_energies<const D: usize>(group: &[Spring], x: &[f64]) -> [f64; LANES] {
+    let group: &[Spring; LANES] = group.try_into().expect("LANES springs");
+    let length_squared = group.map(|s| {
+        let (xi, xj) = (node::<D>(x, s.i), node::<D>(x, s.j));
+        let mut sum = 0.0;
+        for a in 0..D {
+            let d = xi[a] - xj[a];
+            sum += d * d;
+        }
+        sum
+    });
+    let ratios = spring::lengths_over(&length_squared, &group.map(|s| s.rest_length));
+    std::array::from_fn(|lane| {
+        let (s, eps) = (&group[lane], ratios[lane] - 1.0);
+        0.5 * s.stiffness * s.rest_length * eps * eps
+    })
+}
+
 /// Springs from which [`elastic_energy_in_chunks`] sums its halves on rayon's threads
 /// (when the pool has two or more).
 pub const PARALLEL_ENERGY_SPRINGS: usize = 4 * ENERGY_CHUNK;
@@ -56,11 +82,16 @@ pub const PARALLEL_ENERGY_SPRINGS: usize = 4 * ENERGY_CHUNK;
 pub fn elastic_energy_in_chunks(network: &Network, x: &[f64]) -> f64 {
     fn inner<const D: usize>(springs: &[Spring], x: &[f64], parallel: bool) -> f64 {
         if springs.len() <= ENERGY_CHUNK {
-            return springs
-                .iter()
-                .map(|s| {
+            // The energies of `LANES` springs at a time (their square roots and divisions
+            // packed), summed one by one in spring order: the sum of `spring::energy`.
+            let packed = springs.len() / LANES * LANES;
+            let (groups, rest) = springs.split_at(packed);
+            return groups
+                .chunks_exact(LANES)
+                .flat_map(|group| lane_energies::<D>(group, x))
+                .chain(rest.iter().map(|s| {
                     spring::energy::<D>(s.stiffness, s.rest_length, node(x, s.i), node(x, s.j))
-                })
+                }))
                 .sum();
         }
         let middle = springs.len().div_ceil(2 * ENERGY_CHUNK) * ENERGY_CHUNK;

@@ -61,6 +61,38 @@ pub fn strain<const D: usize>(rest_length: f64, xi: &[f64; D], xj: &[f64; D]) ->
     length / rest_length - 1.0
 }
 
+/// `√length_squared / rest_length` for each of four springs, the square roots and the
+/// divisions in packed SSE2 pairs where the build targets it (LLVM keeps them scalar):
+/// they round exactly as the scalar `sqrt` and `/`, so the same bits as
+/// `length_squared.sqrt() / rest_length` lane by lane.
+#[inline(always)]
+pub fn lengths_over(length_squared: &[f64; 4], rest_length: &[f64; 4]) -> [f64; 4] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    // SAFETY: the function only needs SSE2, which this build targets (the cfg above).
+    unsafe {
+        lengths_over_sse2(length_squared, rest_length)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    std::array::from_fn(|lane| length_squared[lane].sqrt() / rest_length[lane])
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn lengths_over_sse2(length_squared: &[f64; 4], rest_length: &[f64; 4]) -> [f64; 4] {
+    use std::arch::x86_64::{_mm_cvtsd_f64, _mm_div_pd, _mm_set_pd, _mm_sqrt_pd, _mm_unpackhi_pd};
+    let pair = |a: usize| {
+        let length = _mm_sqrt_pd(_mm_set_pd(length_squared[a + 1], length_squared[a]));
+        let ratio = _mm_div_pd(length, _mm_set_pd(rest_length[a + 1], rest_length[a]));
+        [
+            _mm_cvtsd_f64(ratio),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(ratio, ratio)),
+        ]
+    };
+    let ([r0, r1], [r2, r3]) = (pair(0), pair(2));
+    [r0, r1, r2, r3]
+}
+
 /// Elastic energy `E = ½ k l ε²` in J.
 #[inline]
 pub fn energy<const D: usize>(
