@@ -3,6 +3,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -40,6 +41,11 @@ def springnet(binary, scenario, steps, threads, out):
     """(seconds per step of the time loop, whole-process seconds, final positions,
     whole-process CPU seconds)."""
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    # An empty folder for every run, emptied before the clock starts: `--force` into the
+    # previous run's folder reads its summary.json and deletes its files, 0.24 s of the
+    # next run after a 1000² sheet's (and the first run of each size in a round follows
+    # another size's).
+    shutil.rmtree(out, ignore_errors=True)
     start, cpu = time.perf_counter(), children_cpu()
     subprocess.run([str(binary), "run", str(scenario), "--method", "symplectic-euler",
                     "--dt", str(DT), "--t-end", repr(steps * DT), "--every", str(10 ** 9),

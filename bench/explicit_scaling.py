@@ -8,7 +8,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from explicit import sheet, springnet, springs_of
+from explicit import children_cpu, sheet, springnet, springs_of
 
 # Sheet sides: 9,702 to 3,994,002 springs.
 SIDES = "50,71,100,158,224,355,500,708,1000"
@@ -19,6 +19,17 @@ THREADS = (1, 2)
 # difference T(N) − T(N/5) counted only 0.35 s of stepping at 10⁶ springs, and that
 # variation moved the per-step figure by ±15 % (the swings of the large sizes).
 TARGET_SECONDS = 2.0
+
+
+def machine_cpu():
+    """(busy, total) CPU seconds of the whole machine so far, all cores (Linux's
+    /proc/stat); None elsewhere."""
+    try:
+        fields = [int(f) for f in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    except (OSError, ValueError):
+        return None
+    tick = os.sysconf("SC_CLK_TCK")
+    return (sum(fields) - fields[3] - fields[4]) / tick, sum(fields) / tick
 
 
 def main():
@@ -51,6 +62,9 @@ def main():
     # The same difference of the time loop's own wall time (summary.json `wall_seconds`):
     # no reading, set-up or summary, so none of their variation.
     loop = {(s, t): [] for s in sides for t in THREADS}
+    # The share of the machine's CPU that other processes took while a size was timed (its
+    # four processes in a round): above a few percent, the 2-thread figure is spoiled.
+    others = {s: [] for s in sides}
     loads, rounds_done, round_seconds = [], 0, 0.0
     same_bits = {s: True for s in sides}
     for _ in range(args.rounds):
@@ -63,6 +77,7 @@ def main():
         for side in sides:
             c = cases[side]
             finals = {}
+            before, ours = machine_cpu(), children_cpu()
             for threads in THREADS:
                 short_loop, short_wall, _, short_cpu = springnet(
                     binary, c["scenario"], c["short"], threads, work / "scaling")
@@ -74,6 +89,10 @@ def main():
                 loop[side, threads].append(
                     (long_loop * c["steps"] - short_loop * c["short"]) / counted)
                 finals[threads] = final
+            after = machine_cpu()
+            if before and after and after[1] > before[1]:
+                others[side].append(max(0.0, (after[0] - before[0] - (children_cpu() - ours))
+                                        / (after[1] - before[1])))
             same_bits[side] &= bool((finals[1] == finals[2]).all())
         loads.append(os.getloadavg()[0])
         rounds_done += 1
@@ -92,6 +111,7 @@ def main():
             row[f"all_wall_{t}"] = wall[side, t]
             row[f"all_cpu_{t}"] = cpu[side, t]
             row[f"all_loop_{t}"] = loop[side, t]
+        row["others_cpu_share"] = others[side]
         results.append(row)
     summary = {"rounds": rounds_done, "load_after_each_round": loads,
                "seconds": time.perf_counter() - started, "cpu": os.cpu_count(),
@@ -111,6 +131,12 @@ def spread(row, key):
     return f"{min(values):.2f}–{max(values):.2f}"
 
 
+def busiest(row):
+    """The largest share of the machine that other processes took in a round of this size."""
+    shares = row.get("others_cpu_share") or []
+    return f"{max(shares) * 100:.0f} %" if shares else "—"
+
+
 def table(summary):
     results = summary["results"]
     print(f"{summary['rounds']} interleaved rounds, medians; 1-minute load after each round: "
@@ -119,8 +145,8 @@ def table(summary):
     print("| sheet | springs | steps | 1 thread: ms/step, M/s | ns/spring (rounds) "
           "| 2 threads: ms/step, M/s | ns/spring (rounds) | 2 threads / 1 "
           "| in loop: ns/spring 1, 2 threads | in loop: 2 / 1 | CPU ns/spring, 1 thread "
-          "| same bits |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| same bits | others' CPU, most |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         one, two = r["wall_1"], r["wall_2"]
         print(f"| {r['side']}² | {r['springs']:,} | {r['steps']} − {r['short_steps']} "
@@ -130,7 +156,8 @@ def table(summary):
               f"| {ns_per_spring(r, 'wall_2'):.2f} ({spread(r, 'all_wall_2')}) | {one / two:.2f} "
               f"| {ns_per_spring(r, 'loop_1'):.2f}, {ns_per_spring(r, 'loop_2'):.2f} "
               f"| {r['loop_1'] / r['loop_2']:.2f} "
-              f"| {ns_per_spring(r, 'cpu_1'):.2f} | {'yes' if r['threads_give_the_same_positions'] else 'NO'} |")
+              f"| {ns_per_spring(r, 'cpu_1'):.2f} | {'yes' if r['threads_give_the_same_positions'] else 'NO'} "
+              f"| {busiest(r)} |")
     for measure, name in (("wall", "whole process"), ("loop", "in loop")):
         for t in THREADS:
             costs = [ns_per_spring(r, f"{measure}_{t}") for r in results]
@@ -144,6 +171,10 @@ def table(summary):
         if ratios:
             print(f"\n{name}, 2 threads / 1 thread from 10⁵ springs (158² up): "
                   f"{min(ratios):.2f}–{max(ratios):.2f}", end="")
+    shares = [max(r["others_cpu_share"]) for r in results if r.get("others_cpu_share")]
+    if shares and max(shares) > 0.03:
+        print(f"\nother processes took up to {max(shares) * 100:.0f} % of the machine while a "
+              "size was timed: the 2-thread figures of those rows are not clean", end="")
     print()
 
 
