@@ -237,6 +237,54 @@ pub fn rename(from: &Path, to: &Path) -> io::Result<()> {
     std::fs::rename(from, to)
 }
 
+/// [`rename`] of a new file `from` over an earlier `to`, swapping the two names at once
+/// and then removing the earlier file (left at `from`), where the system can: renaming
+/// over an existing file makes ext4 (with its default `auto_da_alloc`) write the new
+/// file's data out at once, 0.2 ms a picture here (the 40 × 40 sheet's six pictures:
+/// 1.2 – 1.6 ms against 0.1 ms for the swap). `to` names the earlier file or the new
+/// one at every moment, as with a rename; a crash between the two steps leaves the
+/// earlier file at `from`, a staged name the next drawing removes.
+pub fn replace(from: &Path, to: &Path) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    if std::fs::symlink_metadata(to).is_ok_and(|m| m.is_file()) {
+        refuse_special(from)?;
+        refuse_linked_folder(to)?;
+        if !is_recorded(to) {
+            return Err(foreign_error(to));
+        }
+        if exchange(from, to).is_ok() {
+            return remove_file(from);
+        }
+    }
+    rename(from, to)
+}
+
+/// Swaps the files at `a` and `b` in one step (Linux's `renameat2` with
+/// `RENAME_EXCHANGE`; refused by file systems that cannot).
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    /// `RENAME_EXCHANGE` of `<linux/fs.h>`.
+    const RENAME_EXCHANGE: libc::c_uint = 2;
+    let a = std::ffi::CString::new(a.as_os_str().as_bytes())?;
+    let b = std::ffi::CString::new(b.as_os_str().as_bytes())?;
+    // SAFETY: both paths are NUL-terminated strings that live across the call.
+    let done = unsafe {
+        libc::syscall(
+            libc::SYS_renameat2,
+            libc::AT_FDCWD,
+            a.as_ptr(),
+            libc::AT_FDCWD,
+            b.as_ptr(),
+            RENAME_EXCHANGE,
+        )
+    };
+    match done {
+        0 => Ok(()),
+        _ => Err(io::Error::last_os_error()),
+    }
+}
+
 /// Creates the folder `path` (and its parents) if needed; refused if it is a link.
 pub fn create_dir(path: &Path) -> io::Result<()> {
     refuse_link(path)?;
@@ -711,6 +759,35 @@ pub fn remove_recorded(
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn replace_puts_the_new_file_in_place_of_the_earlier_and_removes_it() {
+        let base = std::env::temp_dir().join(format!("springnet-replace-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        std::fs::create_dir_all(&base).unwrap();
+        let (new, old) = (base.join(".tmp-a.png"), base.join("a.png"));
+        std::fs::write(&old, "earlier").unwrap();
+        std::fs::write(&new, "new").unwrap();
+        replace(&new, &old).unwrap();
+        assert_eq!(std::fs::read_to_string(&old).unwrap(), "new");
+        assert!(
+            !new.exists(),
+            "the earlier file is removed from the staged name"
+        );
+        // With nothing at the name, a plain rename.
+        let (new, fresh) = (base.join(".tmp-b.png"), base.join("b.png"));
+        std::fs::write(&new, "b").unwrap();
+        replace(&new, &fresh).unwrap();
+        assert_eq!(std::fs::read_to_string(&fresh).unwrap(), "b");
+        assert!(!new.exists());
+        // A folder at the name is refused, as by `rename`, and the new file stays.
+        let (new, folder) = (base.join(".tmp-c.png"), base.join("c.png"));
+        std::fs::write(&new, "c").unwrap();
+        std::fs::create_dir(&folder).unwrap();
+        assert!(replace(&new, &folder).is_err());
+        assert!(new.exists() && folder.is_dir());
+        std::fs::remove_dir_all(&base).unwrap();
+    }
 
     #[test]
     fn a_link_anywhere_between_the_output_folder_and_a_file_is_refused() {

@@ -303,7 +303,7 @@ pub(crate) fn swap_in(
         }
     }
     for file in files {
-        crate::io::folder::rename(&staged(file), file).map_err(failed(file))?;
+        crate::io::folder::replace(&staged(file), file).map_err(failed(file))?;
     }
     Ok(())
 }
