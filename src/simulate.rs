@@ -1038,10 +1038,9 @@ mod tests {
         }
     }
 
-    /// Runs the scripted integrator (failing at step `fail_at`) on a two-node network;
-    /// returns the kept `(step, time)` pairs and the outcome.
-    fn scripted_run(dt: f64, every: usize, fail_at: usize) -> (Vec<(usize, f64)>, RunOutcome) {
-        let network = Network::new(
+    /// Two nodes 1 m apart joined by one spring, 1 kg each, under gravity.
+    fn two_nodes() -> Network {
+        Network::new(
             2,
             vec![0.0, 0.0, 1.0, 0.0],
             &[(0, 1, 1.0)],
@@ -1049,7 +1048,13 @@ mod tests {
             &[],
             default_gravity(2),
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    /// Runs the scripted integrator (failing at step `fail_at`) on a two-node network;
+    /// returns the kept `(step, time)` pairs and the outcome.
+    fn scripted_run(dt: f64, every: usize, fail_at: usize) -> (Vec<(usize, f64)>, RunOutcome) {
+        let network = two_nodes();
         let grid = TimeGrid::new(dt, 10.0).unwrap();
         let mut recorder = Recorder::default();
         let mut integrator = Scripted { steps: 0, fail_at };
@@ -1109,15 +1114,7 @@ mod tests {
     /// The scripted integrator (never failing) for `steps` steps of 0.5 s on a two-node
     /// network, whose gravity energy rises by 2 · 9.81 · 0.5 J a step, with `options`.
     fn climbing_run(steps: usize, options: RunOptions<'_>) -> RunOutcome {
-        let network = Network::new(
-            2,
-            vec![0.0, 0.0, 1.0, 0.0],
-            &[(0, 1, 1.0)],
-            vec![1.0; 2],
-            &[],
-            default_gravity(2),
-        )
-        .unwrap();
+        let network = two_nodes();
         let grid = TimeGrid::new(0.5, 0.5 * steps as f64).unwrap();
         let mut integrator = Scripted {
             steps: 0,
@@ -1201,15 +1198,7 @@ mod tests {
 
     #[test]
     fn a_stop_while_the_ceiling_is_awaited_leaves_the_run_after_the_step_before() {
-        let network = Network::new(
-            2,
-            vec![0.0, 0.0, 1.0, 0.0],
-            &[(0, 1, 1.0)],
-            vec![1.0; 2],
-            &[],
-            default_gravity(2),
-        )
-        .unwrap();
+        let network = two_nodes();
         let grid = TimeGrid::new(0.5, 20.0).unwrap();
         let (mut recorder, mut integrator) = (
             Recorder::default(),
