@@ -596,14 +596,7 @@ fn animating_a_run_without_frames_names_its_folder() {
             "--no-plots",
         ],
     );
-    let trajectory = out.join("trajectory.csv");
-    let header = std::fs::read_to_string(&trajectory)
-        .unwrap()
-        .lines()
-        .next()
-        .unwrap()
-        .to_string();
-    std::fs::write(&trajectory, format!("{header}\n")).unwrap();
+    keep_only_the_header(&out.join("trajectory.csv"));
     let output = common::springnet(&["animate", out.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
@@ -678,14 +671,7 @@ fn plotting_a_run_without_frames_draws_nothing_and_keeps_the_earlier_pictures() 
     };
     let before = pictures(&out.join("plots"));
     assert!(before.len() >= 10, "{} pictures", before.len());
-    let trajectory = out.join("trajectory.csv");
-    let header = std::fs::read_to_string(&trajectory)
-        .unwrap()
-        .lines()
-        .next()
-        .unwrap()
-        .to_string();
-    std::fs::write(&trajectory, format!("{header}\n")).unwrap();
+    keep_only_the_header(&out.join("trajectory.csv"));
     assert!(out.join("energy.csv").exists());
     for svg in [false, true] {
         let mut args = vec!["plot", s(&out)];
@@ -724,4 +710,11 @@ fn plotting_a_folder_that_does_not_exist_says_so() {
         );
         assert!(!dir.exists(), "{command} made the folder");
     }
+}
+
+/// Cuts the frame file `path` back to its header line: a run with no complete frame.
+fn keep_only_the_header(path: &std::path::Path) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let header = text.lines().next().unwrap();
+    std::fs::write(path, format!("{header}\n")).unwrap();
 }
