@@ -170,6 +170,15 @@ impl<A: FrameSink> FrameSink for Option<A> {
     }
 }
 
+/// "after step N", or for a run stopped at its start "before the first step" (as the
+/// watchdog's summary says; it said "after step 0": hostile trial 9 N5).
+fn stopped_where(step: usize) -> String {
+    match step {
+        0 => "before the first step".into(),
+        n => format!("after step {n}"),
+    }
+}
+
 /// How often (in steps) the loop compares the total energy with its ceiling.
 pub const ENERGY_CHECK_INTERVAL: usize = 16;
 
@@ -443,7 +452,7 @@ pub enum RunError {
     #[error("{0}")]
     Diverged(Box<Divergence>),
     /// The run was asked to stop; it stopped after step `step`, at `time` (s).
-    #[error("interrupted after step {step} (t = {time} s)")]
+    #[error("interrupted {} (t = {time} s)", stopped_where(*.step))]
     Interrupted {
         /// The last completed step.
         step: usize,
@@ -1243,6 +1252,13 @@ mod tests {
         );
         assert!(outcome.error.is_none());
         assert!(outcome.wall_seconds < 0.1, "{} s", outcome.wall_seconds);
+    }
+
+    #[test]
+    fn a_stop_at_the_start_is_said_to_be_before_the_first_step() {
+        let at = |step, time| RunError::Interrupted { step, time }.to_string();
+        assert_eq!(at(0, 0.0), "interrupted before the first step (t = 0 s)");
+        assert_eq!(at(15, 0.75), "interrupted after step 15 (t = 0.75 s)");
     }
 
     #[test]
