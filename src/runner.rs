@@ -1683,7 +1683,8 @@ impl std::fmt::Display for ScenarioRun {
                 "  resumed from step {} (t = {} s; {} kept, {} cut: torn lines, and any \
                  frames past the last checkpoint, which are computed again)",
                 r.step,
-                r.t,
+                // To 12 digits: 0.7, not the 0.7000000000000001 of 7 steps of 0.1 s.
+                crate::plot::format_time(r.t),
                 count(r.frames_kept, "frame"),
                 count(r.bytes_cut, "byte")
             )?;
