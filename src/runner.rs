@@ -1696,8 +1696,8 @@ impl std::fmt::Display for ScenarioRun {
             } else if !r.counts_whole_run {
                 writeln!(
                     f,
-                    "  the Newton and halving counts and the time are those from step {} on \
-                     (the earlier summary did not count the steps up to it)",
+                    "  its counts and time in summary.json are this process's, from step {} on \
+                     (the earlier summary's do not end at that step)",
                     r.step
                 )?;
             }
@@ -1741,10 +1741,15 @@ impl std::fmt::Display for ScenarioRun {
                     ),
                     false => String::new(),
                 };
+                // "-0.00 %" for a loss of -1e-7 % read as a sign (newcomer trial 6).
+                let percent = match format!("{:.2}", 100.0 * lost) {
+                    zero if zero == "-0.00" => "0.00".to_string(),
+                    shown => shown,
+                };
                 writeln!(
                     f,
-                    "  energy: lost {:.2} % of the {} J available {above}{small}; drift {drift:+.3e}",
-                    100.0 * lost,
+                    "  energy: lost {percent} % of the {} J available {above}{small}; drift \
+                     {drift:+.3e}",
                     joules(available),
                 )?;
                 true

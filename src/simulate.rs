@@ -452,7 +452,7 @@ pub enum RunError {
     #[error("{0}")]
     Diverged(Box<Divergence>),
     /// The run was asked to stop; it stopped after step `step`, at `time` (s).
-    #[error("interrupted {} (t = {time} s)", stopped_where(*.step))]
+    #[error("interrupted {} (t = {} s)", stopped_where(*.step), crate::plot::format_time(*.time))]
     Interrupted {
         /// The last completed step.
         step: usize,
@@ -1259,6 +1259,11 @@ mod tests {
         let at = |step, time| RunError::Interrupted { step, time }.to_string();
         assert_eq!(at(0, 0.0), "interrupted before the first step (t = 0 s)");
         assert_eq!(at(15, 0.75), "interrupted after step 15 (t = 0.75 s)");
+        // To 12 digits, as the run line (newcomer trial 6: 1.9100000000000001 s).
+        assert_eq!(
+            at(191, 191.0 * 0.01),
+            "interrupted after step 191 (t = 1.91 s)"
+        );
     }
 
     #[test]
