@@ -47,6 +47,8 @@ pub struct AnimateArgs {
 pub fn plot(args: &PlotArgs) -> Result<ExitCode> {
     refuse_missing(&args.out_dir)?;
     let _lock = springnet::io::lock::OutputLock::acquire(&args.out_dir)?;
+    // While the network is read back.
+    springnet::plot::prepare_drawing();
     let (mut scenario, network) = scenario_of_run(&args.out_dir, args.scenario.as_deref())?;
     let output = &mut scenario.output;
     if args.snapshots.is_some() {

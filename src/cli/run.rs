@@ -52,6 +52,10 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
         on_warning: Some(&print_warning),
         progress: show_progress.then_some(&bar as &dyn springnet::simulate::Progress),
     };
+    let settings = PlotSettings::for_scenario(&scenario);
+    if settings.plots {
+        springnet::plot::prepare_drawing();
+    }
     let result = run_scenario_with(&scenario, out, &control);
     bar.finish();
     let result = result?;
@@ -66,7 +70,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let stopped_before_drawing = springnet::interrupt::requested();
     let drawn = match stopped_before_drawing || nothing_to_draw {
         true => true,
-        false => draw_after_run(out, &result, &PlotSettings::for_scenario(&scenario)),
+        false => draw_after_run(out, &result, &settings),
     };
     let s = &result.summary;
     if let Some(error) = &result.error {

@@ -26,6 +26,7 @@ mod chart;
 mod encode;
 mod force_displacement;
 mod overlay;
+mod pixels;
 mod scene;
 mod shape;
 
@@ -41,6 +42,7 @@ pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
 use crate::network::Network;
 use crate::physics::schedule::SpringHistory;
 use encode::write_png;
+use pixels::Pixels;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -202,6 +204,29 @@ impl PlotSettings {
         settings.animate &= scenario.method() != crate::Method::Static;
         settings
     }
+}
+
+/// Readies the memory of the next drawing's first pictures on a thread of its own, at the
+/// lowest priority, while the caller goes on: a run calls it before its steps when it
+/// will draw. The thread takes only a core nothing else wants (on Linux, `SCHED_IDLE`):
+/// the run's own threads (its steps, the reference equilibrium beside them) are never
+/// slowed. A 40 × 40 sheet's run then draws none of its pictures into fresh memory (see
+/// `pixels`).
+pub fn prepare_drawing() {
+    let threads = rayon::current_num_threads();
+    let _ = std::thread::Builder::new()
+        .name("springnet-prepare".into())
+        .spawn(move || {
+            #[cfg(target_os = "linux")]
+            // SAFETY: `sched_setscheduler` on the calling thread (0) with a valid
+            // parameter; it changes only when the thread runs. A refusal leaves it as it
+            // was, which is harmless.
+            unsafe {
+                let param = libc::sched_param { sched_priority: 0 };
+                libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
+            }
+            pixels::prepare(threads);
+        });
 }
 
 /// Registers the embedded font once.
@@ -407,58 +432,6 @@ pub(crate) fn save(
     }
     crate::io::folder::write(&svg_staged, &bytes).map_err(|e| failed(&svg)(e.to_string()))?;
     Ok(vec![png, svg])
-}
-
-/// The RGB pixels of one picture, white to start with, in a buffer kept for the next
-/// picture: a fresh 2 MB buffer costs about 500 page faults (the 40 × 40 sheet's run had
-/// 4,380 page faults, 3,400 with the buffers kept). At most [`Pixels::KEPT`] buffers are
-/// kept, while a drawing is under way ([`Pixels::release`]).
-pub(crate) struct Pixels(Vec<u8>);
-
-static KEPT_PIXELS: std::sync::Mutex<Vec<Vec<u8>>> = std::sync::Mutex::new(Vec::new());
-
-impl Pixels {
-    /// Buffers kept: one per drawing thread, and one over.
-    const KEPT: usize = 4;
-
-    /// `len` bytes of white (255).
-    pub(crate) fn white(len: usize) -> Self {
-        let kept = KEPT_PIXELS.lock().unwrap_or_else(|e| e.into_inner()).pop();
-        let mut bytes = kept.unwrap_or_default();
-        bytes.clear();
-        bytes.resize(len, 255);
-        Self(bytes)
-    }
-
-    /// Frees the kept buffers (at the end of a drawing).
-    pub(crate) fn release() {
-        KEPT_PIXELS
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clear();
-    }
-}
-
-impl Drop for Pixels {
-    fn drop(&mut self) {
-        let mut kept = KEPT_PIXELS.lock().unwrap_or_else(|e| e.into_inner());
-        if kept.len() < Self::KEPT {
-            kept.push(std::mem::take(&mut self.0));
-        }
-    }
-}
-
-impl std::ops::Deref for Pixels {
-    type Target = [u8];
-    fn deref(&self) -> &[u8] {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for Pixels {
-    fn deref_mut(&mut self) -> &mut [u8] {
-        &mut self.0
-    }
 }
 
 /// A time for a file name or a message, to 12 significant digits: `0.15`, not the
@@ -1181,22 +1154,4 @@ fn energy_chart(
         lines,
         band: None,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Pixels;
-
-    #[test]
-    fn a_kept_pixel_buffer_comes_back_white_at_the_size_asked() {
-        // Painted, dropped (kept), taken again smaller and larger: white every time.
-        for len in [300, 120, 900] {
-            let mut pixels = Pixels::white(len);
-            assert_eq!(pixels.len(), len);
-            assert!(pixels.iter().all(|&v| v == 255), "len {len}");
-            pixels.iter_mut().for_each(|v| *v = 7);
-        }
-        Pixels::release();
-        assert!(Pixels::white(64).iter().all(|&v| v == 255));
-    }
 }
