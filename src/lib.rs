@@ -58,6 +58,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod beside;
 pub mod compare;
 pub mod generate;
 pub mod integrate;

@@ -135,6 +135,8 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     join_the_thread_pool();
+    // Settled on a core of its own long before a run hands it work.
+    springnet::beside::start();
     use springnet::interrupt::{install, Mode, EXIT_CODE};
     // `check` and `info` write nothing: a signal ends them at once. The others stop at
     // their next check and keep what they have.

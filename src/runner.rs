@@ -895,18 +895,13 @@ const BESIDE_MAX_FREE_DOFS: usize = 20_000;
 struct BesideSlot {
     /// Set by the thread when it is done.
     found: std::sync::OnceLock<EnergyReference>,
-    /// The thread and the channel it closes when it is done, until it is waited for.
-    thread: std::sync::Mutex<Option<Searching>>,
+    /// The search beside the run ([`crate::beside`]), until it is waited for.
+    thread: std::sync::Mutex<Option<crate::beside::Handle>>,
     /// The start's energy (J), and whether an equilibrium is searched for: what a
     /// reference cut short by a stop still has.
     start_energy: f64,
     energy: bool,
     contact: Option<Contact>,
-}
-
-struct Searching {
-    thread: std::thread::JoinHandle<()>,
-    done: std::sync::mpsc::Receiver<()>,
 }
 
 impl ReferenceBeside {
@@ -937,13 +932,11 @@ impl ReferenceBeside {
         let start = Energies::with_contact(network, &State::initial(network), contact);
         let slot = std::sync::Arc::new(slot(start.total() + start.contact));
         let (network, contact, beside) = (network.clone(), contact.cloned(), slot.clone());
-        let (tell, done) = std::sync::mpsc::channel();
-        let thread = std::thread::spawn(move || {
+        let search = crate::beside::spawn(move || {
             let found = EnergyReference::of(newton, true, &network, actuation, contact.as_ref());
             let _ = beside.found.set(found);
-            drop(tell);
         });
-        *slot.lock_thread() = Some(Searching { thread, done });
+        *slot.lock_thread() = Some(search);
         Self(slot)
     }
 
@@ -964,21 +957,16 @@ impl ReferenceBeside {
         }
         let mut searching = self.0.lock_thread();
         let _waiting = crate::interrupt::enter_for_now(crate::interrupt::Phase::Reference);
-        if let Some(Searching { done, .. }) = searching.as_ref() {
-            use std::sync::mpsc::RecvTimeoutError;
-            // Closed when the thread is done (or panicked).
-            while let Err(RecvTimeoutError::Timeout) =
-                done.recv_timeout(std::time::Duration::from_millis(5))
-            {
+        if let Some(search) = searching.as_mut() {
+            while !search.wait_for(std::time::Duration::from_millis(5)) {
                 if stop() {
                     return None;
                 }
             }
         }
-        if let Some(Searching { thread, .. }) = searching.take() {
-            thread
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        if let Some(search) = searching.take() {
+            // Done: a panic in the search goes on here.
+            search.join();
         }
         self.found()
     }
@@ -1003,7 +991,7 @@ impl ReferenceBeside {
 }
 
 impl BesideSlot {
-    fn lock_thread(&self) -> std::sync::MutexGuard<'_, Option<Searching>> {
+    fn lock_thread(&self) -> std::sync::MutexGuard<'_, Option<crate::beside::Handle>> {
         // Nothing is left half done under this lock.
         self.thread
             .lock()
