@@ -211,7 +211,10 @@ impl PlotSettings {
 /// will draw. The thread takes only a core nothing else wants (on Linux, `SCHED_IDLE`):
 /// the run's own threads (its steps, the reference equilibrium beside them) are never
 /// slowed. A 40 × 40 sheet's run then draws none of its pictures into fresh memory (see
-/// `pixels`).
+/// `pixels`). Tried instead: the same work queued behind the reference equilibrium on
+/// [`crate::beside`]'s thread as the steps start, at normal priority; the sheet's run took
+/// a median 21.2 ms against 20.0 ms so (6 rounds of 20 runs each, `springnet run` with
+/// plots and energy).
 pub fn prepare_drawing() {
     let threads = rayon::current_num_threads();
     let _ = std::thread::Builder::new()

@@ -6,8 +6,9 @@
 //! buffer used before: three of the run's six pictures paid it, and a chart larger than
 //! the buffer it took grew it into fresh memory again. So buffers come in whole
 //! [`UNIT`]s, at most [`KEPT`] are kept for the next picture while a drawing is under way
-//! ([`Pixels::release`]), and [`prepare`] maps them on an idle thread before the drawing
-//! starts (while a run steps).
+//! ([`Pixels::release`]), and [`prepare`] maps them on an idle-priority thread before the
+//! drawing starts (while a run reads its input and steps), unless the drawing has started
+//! already.
 //!
 //! Huge pages were tried, and dropped: `madvise(MADV_HUGEPAGE)` on this machine's kernel
 //! gave no huge page and made a first fill take 6–12 ms (the kernel's compaction).
@@ -21,6 +22,10 @@ const KEPT: usize = 4;
 
 static KEPT_BUFFERS: std::sync::Mutex<Vec<Vec<u8>>> = std::sync::Mutex::new(Vec::new());
 
+/// Whether a drawing has taken a buffer since the last [`Pixels::release`]: [`prepare`]
+/// then has nothing left to speed up, and only competes with it.
+static DRAWING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn kept() -> std::sync::MutexGuard<'static, Vec<Vec<u8>>> {
     KEPT_BUFFERS.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -31,9 +36,13 @@ fn buffer(len: usize) -> Vec<u8> {
 }
 
 /// Maps `count` buffers of one unit (at most [`KEPT`] are kept), so that the next
-/// drawing's first pictures find them ready.
+/// drawing's first pictures find them ready; nothing once that drawing has started.
 pub(crate) fn prepare(count: usize) {
+    use std::sync::atomic::Ordering;
     for _ in 0..count.min(KEPT) {
+        if DRAWING.load(Ordering::Acquire) {
+            return;
+        }
         let mut bytes = buffer(UNIT);
         // Written once: each page is mapped now, not in the drawing.
         bytes.resize(UNIT, 255);
@@ -52,6 +61,7 @@ pub(crate) struct Pixels(Vec<u8>);
 impl Pixels {
     /// `len` bytes of white (255).
     pub(crate) fn white(len: usize) -> Self {
+        DRAWING.store(true, std::sync::atomic::Ordering::Release);
         let taken = {
             let mut kept = kept();
             // One that holds `len` without growing into fresh memory, if there is one.
@@ -67,6 +77,7 @@ impl Pixels {
     /// Frees the kept buffers (at the end of a drawing).
     pub(crate) fn release() {
         kept().clear();
+        DRAWING.store(false, std::sync::atomic::Ordering::Release);
     }
 }
 
@@ -107,6 +118,13 @@ mod tests {
             assert_eq!(pixels.0.capacity() % UNIT, 0, "len {len}");
             pixels.iter_mut().for_each(|v| *v = 7);
         }
+        let before = kept().len();
+        prepare(2);
+        assert_eq!(
+            kept().len(),
+            before,
+            "a drawing is under way: nothing prepared"
+        );
         Pixels::release();
         prepare(2);
         assert_eq!(kept().len(), 2);
