@@ -123,11 +123,26 @@ pub fn spawn(job: impl FnOnce() + Send + 'static) -> Handle {
         }
     }
     if let Some(job) = job {
-        // The job reports its own end (and a panic) through `tell`; a thread that cannot
-        // be made drops it, and the handle then reads as done.
-        let _ = std::thread::Builder::new()
+        // The job reports its own end (and a panic) through `tell`. Where no thread can
+        // be made it runs here, before `spawn` returns: later, but done (dropped unrun,
+        // a reference search read as cut short by a stop that never came: hostile trial
+        // 10).
+        let shared = Arc::new(Mutex::new(Some(job)));
+        let theirs = shared.clone();
+        let made = std::thread::Builder::new()
             .name("springnet-beside".into())
-            .spawn(job);
+            .spawn(move || {
+                let job = theirs.lock().unwrap_or_else(|e| e.into_inner()).take();
+                if let Some(job) = job {
+                    job();
+                }
+            });
+        if made.is_err() {
+            let job = shared.lock().unwrap_or_else(|e| e.into_inner()).take();
+            if let Some(job) = job {
+                job();
+            }
+        }
     }
     Handle {
         done,

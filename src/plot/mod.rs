@@ -216,7 +216,7 @@ impl PlotSettings {
 /// a median 21.2 ms against 20.0 ms so (6 rounds of 20 runs each, `springnet run` with
 /// plots and energy).
 pub fn prepare_drawing() {
-    let threads = rayon::current_num_threads();
+    let (threads, drawing) = (rayon::current_num_threads(), pixels::next_drawing());
     let _ = std::thread::Builder::new()
         .name("springnet-prepare".into())
         .spawn(move || {
@@ -228,7 +228,7 @@ pub fn prepare_drawing() {
                 let param = libc::sched_param { sched_priority: 0 };
                 libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
             }
-            pixels::prepare(threads);
+            pixels::prepare(threads, drawing);
         });
 }
 

@@ -26,6 +26,15 @@ static KEPT_BUFFERS: std::sync::Mutex<Vec<Vec<u8>>> = std::sync::Mutex::new(Vec:
 /// then has nothing left to speed up, and only competes with it.
 static DRAWING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Drawings ended ([`Pixels::release`]): a [`prepare`] for a drawing that has ended (its
+/// thread got a core only after it) makes nothing that would be kept for no one.
+static RELEASES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// The drawing a [`prepare`] called now readies: the next one to end.
+pub(crate) fn next_drawing() -> usize {
+    RELEASES.load(std::sync::atomic::Ordering::Acquire)
+}
+
 fn kept() -> std::sync::MutexGuard<'static, Vec<Vec<u8>>> {
     KEPT_BUFFERS.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -35,15 +44,20 @@ fn buffer(len: usize) -> Vec<u8> {
     Vec::with_capacity(len.max(1).div_ceil(UNIT) * UNIT)
 }
 
-/// Maps `count` buffers of one unit (at most [`KEPT`] are kept), so that the next
-/// drawing's first pictures find them ready; nothing once that drawing has started.
-pub(crate) fn prepare(count: usize) {
+/// Maps `count` buffers of one unit (at most [`KEPT`] are kept), so that the first
+/// pictures of `drawing` ([`next_drawing`]) find them ready; nothing once it has started.
+pub(crate) fn prepare(count: usize, drawing: usize) {
     use std::sync::atomic::Ordering;
     for _ in 0..count.min(KEPT) {
-        if DRAWING.load(Ordering::Acquire) {
+        if DRAWING.load(Ordering::Acquire) || RELEASES.load(Ordering::Acquire) != drawing {
             return;
         }
-        let mut bytes = buffer(UNIT);
+        // Only a speed-up: where memory is short it is not made (an allocation that fails
+        // would abort the run, hostile trial 10 D1: `ulimit -v 36000`).
+        let mut bytes = Vec::new();
+        if bytes.try_reserve_exact(UNIT).is_err() {
+            return;
+        }
         // Written once: each page is mapped now, not in the drawing.
         bytes.resize(UNIT, 255);
         let mut kept = kept();
@@ -77,6 +91,7 @@ impl Pixels {
     /// Frees the kept buffers (at the end of a drawing).
     pub(crate) fn release() {
         kept().clear();
+        RELEASES.fetch_add(1, std::sync::atomic::Ordering::AcqRel);
         DRAWING.store(false, std::sync::atomic::Ordering::Release);
     }
 }
@@ -119,14 +134,17 @@ mod tests {
             pixels.iter_mut().for_each(|v| *v = 7);
         }
         let before = kept().len();
-        prepare(2);
+        prepare(2, next_drawing());
         assert_eq!(
             kept().len(),
             before,
             "a drawing is under way: nothing prepared"
         );
+        let ended = next_drawing();
         Pixels::release();
-        prepare(2);
+        prepare(2, ended);
+        assert!(kept().is_empty(), "for a drawing that has ended: nothing");
+        prepare(2, next_drawing());
         assert_eq!(kept().len(), 2);
         let (a, b) = (Pixels::white(2_113_200), Pixels::white(1_973_700));
         // Both prepared buffers taken: neither picture's memory is fresh.
