@@ -349,7 +349,13 @@ fn max_deviation(
 
 /// The table as text: one line per run, aligned.
 pub fn table(rows: &[Row], reference: &str) -> String {
-    let percent = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.2} %", 100.0 * v));
+    // "-0.00 %" for a drift of -1e-14 read as a sign (hostile trial 10, D4).
+    let percent = |x: Option<f64>| {
+        x.map_or("—".to_string(), |v| match format!("{:.2}", 100.0 * v) {
+            zero if zero == "-0.00" => "0.00 %".to_string(),
+            shown => format!("{shown} %"),
+        })
+    };
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -485,4 +491,34 @@ fn write_outputs(
         &out_dir.join(plot::PLOTS_DIR),
     )?);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_percentage_that_rounds_to_zero_reads_0_00_not_minus_0_00() {
+        let row = |drift: f64| Row {
+            method: "newmark".into(),
+            dt: 0.01,
+            steps: 3,
+            newton_iterations: 3,
+            wall_seconds: 0.001,
+            energy_drift: Some(drift),
+            energy_lost_fraction: Some(-drift),
+            max_deviation: Some(0.0),
+            status: "completed".into(),
+            error: None,
+            out_dir: PathBuf::from("out"),
+        };
+        // A drift of -1.47e-14 (hostile trial 10, D4), and a real one of -0.5 %.
+        let text = table(&[row(-1.47e-14), row(-0.005)], "newmark_dt0.01");
+        assert!(!text.contains("-0.00 %"), "{text}");
+        assert_eq!(text.matches(" 0.00 %").count(), 2, "{text}");
+        assert!(
+            text.contains("-0.50 %") && text.contains(" 0.50 %"),
+            "{text}"
+        );
+    }
 }

@@ -1729,14 +1729,20 @@ impl std::fmt::Display for ScenarioRun {
                     ),
                     false => String::new(),
                 };
-                // "-0.00 %" for a loss of -1e-7 % read as a sign (newcomer trial 6).
-                let percent = match format!("{:.2}", 100.0 * lost) {
-                    zero if zero == "-0.00" => "0.00".to_string(),
-                    shown => shown,
+                // "-0.00 %" for a loss of -1e-7 % read as a sign (newcomer trial 6), and a
+                // run that gained energy (one that diverged: "lost -26508867.25 %",
+                // newcomer trial 7) says it gained, in times the figure past 10×.
+                let change = match format!("{:.2}", 100.0 * lost) {
+                    zero if zero == "-0.00" => "lost 0.00 % of".to_string(),
+                    _ if lost < -10.0 => format!("gained {:.3e} times", -lost),
+                    shown => match shown.strip_prefix('-') {
+                        Some(gained) => format!("gained {gained} % of"),
+                        None => format!("lost {shown} % of"),
+                    },
                 };
                 writeln!(
                     f,
-                    "  energy: lost {percent} % of the {} J available {above}{small}; drift \
+                    "  energy: {change} the {} J available {above}{small}; drift \
                      {drift:+.3e}",
                     joules(available),
                 )?;
