@@ -134,6 +134,15 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    #[cfg(unix)]
+    if matches!(cli.command, Command::Run(_) | Command::Compare(_)) {
+        // A run outlives its reader (`springnet run … | head -1`): its printing stops at a
+        // closed pipe (`cli::say!`), its results and pictures are still made.
+        // SAFETY: setting one signal's action before any thread starts.
+        unsafe {
+            libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+        }
+    }
     join_the_thread_pool();
     // Settled on a core of its own long before a run hands it work.
     springnet::beside::start();
@@ -160,7 +169,11 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {}", describe(&error));
+            {
+                // Never a panic on a closed standard error: the exit code still says it.
+                use std::io::Write as _;
+                let _ = writeln!(std::io::stderr(), "error: {}", describe(&error));
+            }
             match springnet::interrupt::requested() {
                 true => ExitCode::from(EXIT_CODE),
                 false => ExitCode::from(2),

@@ -284,8 +284,29 @@ fn diverging_explicit_run_exits_1_with_the_stability_limit() {
         "{stderr}"
     );
     assert!(stderr.contains("Δt_crit = 2/ω_max = 0.3651 s"), "{stderr}");
+    // The energy grew past any share of what was available: said as a gain, in times
+    // (it read "lost -26508867.25 %": newcomer trial 7).
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("  energy: "))
+        .unwrap_or_else(|| panic!("no energy line: {stdout}"));
+    assert!(
+        line.starts_with("  energy: gained ") && line.contains(" times the 16.619413 J available"),
+        "{line}"
+    );
     let s = summary(&out);
     assert_eq!(s["status"], "failed");
+    let gained = -s["energy_lost_fraction"].as_f64().unwrap();
+    let shown: f64 = line["  energy: gained ".len()..]
+        .split(' ')
+        .next()
+        .and_then(|g| g.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(
+        gained > 10.0 && (shown / gained - 1.0).abs() < 1e-3,
+        "{line}: {gained}"
+    );
     let steps = s["steps"].as_u64().unwrap() as usize;
     assert!(steps > 100 && steps < 10_000, "{steps}");
     let (_, rows) = common::read_csv(&out.join("trajectory.csv"));
@@ -626,4 +647,31 @@ fn forward_euler_is_never_called_stable() {
         stdout.contains("Δt ≤ 0.365148 s is stable for certain"),
         "{stdout}"
     );
+}
+
+/// A reader that goes away (`springnet run … | head -1`) stops the printing, not the run:
+/// SIGPIPE used to kill it at its first line, before any picture, with `summary.json`
+/// saying it was complete (hostile trial 10, D2).
+#[test]
+fn a_closed_standard_output_still_gets_the_run_its_pictures() {
+    let out = common::fresh_dir("cli-closed-stdout");
+    let mut child = common::springnet_command()
+        .args(["run", &homework_b_scenario(), "--t-end", "2", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The read end closed before the run prints anything.
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    assert!(
+        output.status.success(),
+        "{:?}: {}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(summary(&out)["status"], "completed");
+    let pictures = std::fs::read_dir(out.join("plots")).unwrap().count();
+    assert_eq!(pictures, 7, "shape_t0…t2, y_free_nodes, energy");
 }

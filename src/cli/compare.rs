@@ -1,5 +1,6 @@
 //! `springnet compare`.
 
+use crate::cli::{say, sayln};
 use anyhow::Result;
 use clap::Args;
 use springnet::compare::{compare, entries};
@@ -47,14 +48,14 @@ pub fn execute(args: &CompareArgs) -> Result<ExitCode> {
         interrupt: Some(springnet::interrupt::flag()),
         ..RunControl::default()
     };
-    println!(
+    sayln!(
         "springnet compare: {} with {} into {}",
         scenario.name,
         springnet::plural::count(entries.len(), "run"),
         args.out.display()
     );
     let comparison = compare(&scenario, &entries, &args.out, &control, |row| {
-        println!(
+        sayln!(
             "  {} dt = {} s: {}, {:.3} s, {}",
             row.method,
             row.dt,
@@ -63,9 +64,9 @@ pub fn execute(args: &CompareArgs) -> Result<ExitCode> {
             row.status
         );
         if let Some(error) = &row.error {
-            println!("    {error}");
+            sayln!("    {error}");
         }
     })?;
-    print!("\n{comparison}");
+    say!("\n{comparison}");
     Ok(ExitCode::SUCCESS)
 }

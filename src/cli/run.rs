@@ -1,5 +1,6 @@
 //! `springnet run`.
 
+use crate::cli::{say, tell};
 use anyhow::Result;
 use clap::Args;
 use springnet::io::run_dir::scenario_to_resume;
@@ -41,7 +42,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     };
     let out = args.resume.as_ref().unwrap_or(&args.out);
     let _lock = springnet::io::lock::OutputLock::acquire(out)?;
-    let print_warning = |w: &Warning| eprintln!("warning: {w}");
+    let print_warning = |w: &Warning| tell!("warning: {w}");
     use std::io::IsTerminal;
     let bar = springnet::progress::Bar::stderr();
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
@@ -58,8 +59,24 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     }
     let result = run_scenario_with(&scenario, out, &control);
     bar.finish();
-    let result = result?;
-    print!("{result}");
+    let result = match result {
+        Ok(result) => result,
+        // A full disk (or a folder that stopped taking writes) mid-run: what was written
+        // up to it is resumable (hostile trial 10, D3: the error said nothing of it).
+        Err(error @ springnet::runner::RunnerError::Output { .. })
+            if out.join(springnet::io::output::SUMMARY_FILE).exists() =>
+        {
+            tell!("error: {error}");
+            tell!(
+                "  the frames written before it are kept in {0}: once it can be written \
+                 again (space freed), continue with: springnet run --resume {0}",
+                out.display()
+            );
+            return Ok(ExitCode::from(2));
+        }
+        Err(error) => return Err(error.into()),
+    };
+    say!("{result}");
     // Drawing a stopped run would keep the process long after the signal; a static solve
     // that failed has no equilibrium to draw (its "error: plots" line came before the
     // solve's own error: hostile trial 7).
@@ -74,8 +91,8 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     };
     let s = &result.summary;
     if let Some(error) = &result.error {
-        eprintln!("error: {error}");
-        eprintln!(
+        tell!("error: {error}");
+        tell!(
             "  everything up to t = {} s is in {} (summary.json has \"status\": \"{}\")",
             s.final_state.t,
             out.display(),
@@ -84,9 +101,9 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
         if s.status == RunStatus::Interrupted {
             match s.method {
                 springnet::Method::Static => {
-                    eprintln!("  a static solve starts again from the beginning: run it again")
+                    tell!("  a static solve starts again from the beginning: run it again")
                 }
-                _ => eprintln!("  continue with: springnet run --resume {}", out.display()),
+                _ => tell!("  continue with: springnet run --resume {}", out.display()),
             }
             return Ok(ExitCode::from(springnet::interrupt::EXIT_CODE));
         }
@@ -102,7 +119,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
             true => "the energy figures and any plots",
             false => "any plots",
         };
-        eprintln!(
+        tell!(
             "error: interrupted after the last step, before {what} were made: the results in \
              {} are complete; `springnet run --resume {0}` makes them",
             out.display()
@@ -110,7 +127,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(springnet::interrupt::EXIT_CODE));
     }
     if springnet::interrupt::requested() {
-        eprintln!(
+        tell!(
             "error: interrupted while drawing: the results in {} are complete; draw them with \
              `springnet plot {0}` (and `springnet animate {0}`)",
             out.display()
@@ -129,18 +146,18 @@ fn draw_after_run(out: &Path, run: &ScenarioRun, settings: &PlotSettings) -> boo
     let (mut ok, network) = (true, &run.network);
     if settings.plots {
         match plot_written_run(out, network, settings, &run.summary) {
-            Ok(report) => print!("{report}"),
+            Ok(report) => say!("{report}"),
             Err(e) => {
-                eprintln!("error: plots: {e}");
+                tell!("error: plots: {e}");
                 ok = false;
             }
         }
     }
     if settings.animate {
         match animate_results(out, network, &settings.animation) {
-            Ok(report) => print!("{report}"),
+            Ok(report) => say!("{report}"),
             Err(e) => {
-                eprintln!("error: animation: {e}");
+                tell!("error: animation: {e}");
                 ok = false;
             }
         }
