@@ -141,7 +141,7 @@ impl Record<'_> {
 
 /// One field of a line: where it lies, and its digits read while [`split_fields`] found
 /// its end, so that the numbers of a 10⁶-line file are not scanned twice.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Span {
     start: usize,
     end: usize,
@@ -156,8 +156,73 @@ struct Span {
     point: bool,
 }
 
+impl Span {
+    /// A placeholder, before a field is scanned.
+    const NONE: Self = Self {
+        start: 0,
+        end: 0,
+        whole: 0,
+        scale: NOT_SHORT,
+        negative: false,
+        point: false,
+    };
+}
+
 /// [`Span::scale`] of a field that is no short decimal.
 const NOT_SHORT: u8 = u8::MAX;
+
+/// `10^e` for the digit runs that [`digit_run`] reads.
+const POWERS_OF_TEN_U64: [u64; 8] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
+
+/// The eight bytes `bytes[pos..pos + 8]` as a little-endian word, with zeros for those
+/// past the end of `bytes` (a zero byte is no digit, so a run of digits stops there).
+#[inline(always)]
+fn eight_bytes(bytes: &[u8], pos: usize) -> u64 {
+    if let Some(word) = bytes.get(pos..pos + 8) {
+        u64::from_le_bytes(word.try_into().expect("8 bytes"))
+    } else if pos >= bytes.len() {
+        0
+    } else if bytes.len() >= 8 {
+        // The last eight bytes, shifted so that `bytes[pos]` comes first: 1 to 7 of them.
+        let last = bytes.len() - 8;
+        let word = u64::from_le_bytes(bytes[last..].try_into().expect("8 bytes"));
+        word >> (8 * (pos - last))
+    } else {
+        bytes[pos..]
+            .iter()
+            .rev()
+            .fold(0, |word, &b| word << 8 | u64::from(b))
+    }
+}
+
+/// The value and length of the run of 1 to 7 ASCII digits at `bytes[pos..]`; `None`
+/// where there is no digit there, or 8 or more. The bytes are tested and the digits
+/// combined eight at a time (the pairs, then the fours, then the eight, by
+/// multiplications).
+#[inline(always)]
+fn digit_run(bytes: &[u8], pos: usize) -> Option<(u64, usize)> {
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    const ZEROS: u64 = 0x3030_3030_3030_3030;
+    // `b'0'..=b'9'` become 0 to 9, and the first byte that is no digit a byte with its
+    // high bit set, or one that adding 0x76 gives it: one below `b'0'` wraps to 0xd0 or
+    // more, one above `b'9'` is 10 or more. A digit neither borrows nor carries, so the
+    // bytes before the first other one are exact; what comes after it is not used.
+    let values = eight_bytes(bytes, pos).wrapping_sub(ZEROS);
+    let not_digits = (values | values.wrapping_add(0x7676_7676_7676_7676)) & HIGH;
+    let count = not_digits.trailing_zeros() as usize / 8;
+    if count.wrapping_sub(1) >= 7 {
+        return None; // no digit, or eight
+    }
+    // The run's digits in the top bytes, zeros before them: the first digit is the most
+    // significant of eight.
+    let mut word = values << (8 * (8 - count));
+    word = word.wrapping_mul(10).wrapping_add(word >> 8); // pairs
+    let pairs = 0x0000_00ff_0000_00ff;
+    word = ((word & pairs).wrapping_mul(100 + (1_000_000 << 32)))
+        .wrapping_add(((word >> 16) & pairs).wrapping_mul(1 + (10_000 << 32)))
+        >> 32;
+    Some((word, count))
+}
 
 /// `10^e` for the scales that [`Span::short_decimal`] reads: all exact doubles.
 const POWERS_OF_TEN: [f64; 23] = [
@@ -167,11 +232,57 @@ const POWERS_OF_TEN: [f64; 23] = [
 
 impl Span {
     /// The field `bytes[start..]` up to its first separator, `#` or the end, with its digits
-    /// read; `bytes[start]` is part of a field. The digits before and after a point are
-    /// read by two tight loops; only a field with any other byte takes the third, which
-    /// finds its end.
+    /// read; `bytes[start]` is part of a field. A field of an optional `-`, at most 7
+    /// digits, and optionally a `.` and at most 7 more (the `i j k` of a springs file) is
+    /// read eight bytes at a time ([`Span::scan_eight`]); any other by [`Span::scan_bytes`].
     #[inline]
     fn scan(bytes: &[u8], start: usize) -> Self {
+        match Self::scan_eight(bytes, start) {
+            Some(span) => span,
+            None => Self::scan_bytes(bytes, start),
+        }
+    }
+
+    /// [`scan`](Self::scan) of a field `-ddd.ddd` (the `-` and the point optional, 1 to 7
+    /// digits before the point, 1 to 7 after one) that ends at a separator, `#` or the
+    /// end: its digit runs found and read eight bytes at a time, about a quarter of the
+    /// instructions of a loop over the bytes. `None` for any other field, which
+    /// [`scan_bytes`](Self::scan_bytes) reads; where this answers, that gives the same.
+    #[inline(always)]
+    fn scan_eight(bytes: &[u8], start: usize) -> Option<Self> {
+        let negative = bytes[start] == b'-';
+        let mut pos = start + usize::from(negative);
+        let (mut whole, count) = digit_run(bytes, pos)?;
+        pos += count;
+        let point = bytes.get(pos) == Some(&b'.');
+        let mut scale = 0;
+        if point {
+            let (fraction, digits) = digit_run(bytes, pos + 1)?;
+            whole = whole * POWERS_OF_TEN_U64[digits] + fraction;
+            scale = digits;
+            pos += 1 + digits;
+        }
+        // Anything but a separator, `#` or the end after the digits: another kind of field.
+        if bytes
+            .get(pos)
+            .is_some_and(|&c| BYTE_CLASSES[usize::from(c)] == ByteClass::Field)
+        {
+            return None;
+        }
+        // At most 14 digits: below 2⁵³, a short decimal.
+        Some(Self {
+            start,
+            end: pos,
+            whole,
+            scale: scale as u8,
+            negative,
+            point,
+        })
+    }
+
+    /// [`scan`](Self::scan) byte by byte, for any field.
+    #[inline]
+    fn scan_bytes(bytes: &[u8], start: usize) -> Self {
         let negative = bytes[start] == b'-';
         let mut pos = start + usize::from(negative);
         // The digits in `whole`, wrapping past 19 of them (which are refused below).
@@ -312,6 +423,39 @@ fn split_fields(text: &str, spans: &mut Vec<Span>) -> Result<usize, FieldError> 
     Ok(bytes.len())
 }
 
+/// The fields of the plain line `bytes[..length]` (`bytes[length]` is its `\n`, and the
+/// reader's buffer goes on after it): 1 to 4 fields that [`Span::scan_eight`] reads
+/// (`-ddd.ddd`), each after one space (the first at the start), and perhaps a `\r` at
+/// the end; `None` for any other line, or where the buffer ends within eight bytes of
+/// the line's end. They are the spans that [`split_fields`] finds in the line: a run of
+/// digits stops at its end (`\r` or `\n`) as it stops at the end of the line's text.
+#[inline]
+fn plain_fields(bytes: &[u8], length: usize, spans: &mut [Span; 4]) -> Option<usize> {
+    if bytes.len() < length + 8 {
+        return None; // eight bytes may not be there to read from every field's start
+    }
+    let length = match length.checked_sub(1) {
+        Some(last) if bytes[last] == b'\r' => last,
+        _ => length,
+    };
+    let mut pos = 0;
+    for (n, slot) in spans.iter_mut().enumerate() {
+        if pos >= length {
+            return None; // an empty line, or a space at its end
+        }
+        *slot = Span::scan_eight(bytes, pos)?;
+        pos = slot.end;
+        if pos == length {
+            return Some(n + 1);
+        }
+        if bytes[pos] != b' ' {
+            return None;
+        }
+        pos += 1;
+    }
+    None
+}
+
 /// Records between two checks of the memory budget.
 const BUDGET_INTERVAL: usize = 1 << 12;
 
@@ -334,11 +478,38 @@ pub(crate) fn read_records<R: BufRead>(
 /// and its `\n` just before the line is read, so that a hash that waits on each byte
 /// (FNV-1a waits on a multiplication) runs beside the reading instead of after it.
 pub(crate) fn read_hashed_records<R: BufRead>(
+    reader: R,
+    path: &Path,
+    what: &'static str,
+    hash: impl FnMut(&[u8]),
+    mut record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
+) -> Result<usize, InputError> {
+    let no_plain_lines = |_: &mut (), _: usize, _: &[u8], _: usize| false;
+    read_plain_or_records(
+        reader,
+        path,
+        what,
+        hash,
+        &mut (),
+        no_plain_lines,
+        |(), line, r| record(line, r),
+    )
+}
+
+/// [`read_hashed_records`], offering each line that lies whole in the reader's buffer
+/// to `plain` first, as the buffer from the line's start and the line's length (its `\n`
+/// follows): a reader's fast path for the lines it writes
+/// itself, which takes the line (and returns `true`) only where it reads it exactly as
+/// `record` would, and otherwise leaves `state` as it was. Every other line is taken
+/// apart into fields for `record`. Both work on `state`.
+pub(crate) fn read_plain_or_records<R: BufRead, S>(
     mut reader: R,
     path: &Path,
     what: &'static str,
     mut hash: impl FnMut(&[u8]),
-    mut record: impl FnMut(usize, &Record<'_>) -> Result<(), FieldError>,
+    state: &mut S,
+    mut plain: impl FnMut(&mut S, usize, &[u8], usize) -> bool,
+    mut record: impl FnMut(&mut S, usize, &Record<'_>) -> Result<(), FieldError>,
 ) -> Result<usize, InputError> {
     // The start of a line that the buffer cut off, waiting for its end.
     let mut carried: Vec<u8> = Vec::new();
@@ -348,53 +519,55 @@ pub(crate) fn read_hashed_records<R: BufRead>(
     let budget = RecordBudget::new(what);
     // One line without its `\n` (and, where known valid, as text): whether it held a
     // record.
-    let mut data_line =
-        |line: usize, bytes: &[u8], checked: Option<&str>| -> Result<bool, InputError> {
-            let content = bytes.strip_suffix(b"\r").unwrap_or(bytes);
-            if content.len() > MAX_LINE_BYTES {
-                return Err(too_long(path, line, content));
-            }
-            let located = |field: Option<usize>, column: Option<usize>, message: String| {
-                InputError::at(path, line, column.or(field), message)
-            };
-            let mut text = match checked {
-                Some(text) => text,
-                None => std::str::from_utf8(bytes).map_err(|e| {
-                    located(
-                        None,
-                        Some(e.valid_up_to() + 1),
-                        "the line is not valid UTF-8 text; save the file as plain text (UTF-8)"
-                            .into(),
-                    )
-                })?,
-            };
-            if line == 1 {
-                text = text.strip_prefix('\u{feff}').unwrap_or(text);
-            }
-            let text = text.trim_end_matches(['\n', '\r']);
-            let data_length =
-                split_fields(text, &mut spans).map_err(|e| located(None, None, e.message))?;
-            let data = &text[..data_length];
-            if spans.is_empty() {
-                return Ok(false);
-            }
-            let fields = Record {
-                text: data,
-                spans: &spans,
-            };
-            record(line, &fields).map_err(|e| {
-                let column = e.field.map(|k| data[..spans[k].start].chars().count() + 1);
-                let mut message = e.message;
-                if looks_like_stray_text(data) {
-                    message.push_str(
+    let mut data_line = |state: &mut S,
+                         line: usize,
+                         bytes: &[u8],
+                         checked: Option<&str>|
+     -> Result<bool, InputError> {
+        let content = bytes.strip_suffix(b"\r").unwrap_or(bytes);
+        if content.len() > MAX_LINE_BYTES {
+            return Err(too_long(path, line, content));
+        }
+        let located = |field: Option<usize>, column: Option<usize>, message: String| {
+            InputError::at(path, line, column.or(field), message)
+        };
+        let mut text = match checked {
+            Some(text) => text,
+            None => std::str::from_utf8(bytes).map_err(|e| {
+                located(
+                    None,
+                    Some(e.valid_up_to() + 1),
+                    "the line is not valid UTF-8 text; save the file as plain text (UTF-8)".into(),
+                )
+            })?,
+        };
+        if line == 1 {
+            text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        }
+        let text = text.trim_end_matches(['\n', '\r']);
+        let data_length =
+            split_fields(text, &mut spans).map_err(|e| located(None, None, e.message))?;
+        let data = &text[..data_length];
+        if spans.is_empty() {
+            return Ok(false);
+        }
+        let fields = Record {
+            text: data,
+            spans: &spans,
+        };
+        record(state, line, &fields).map_err(|e| {
+            let column = e.field.map(|k| data[..spans[k].start].chars().count() + 1);
+            let mut message = e.message;
+            if looks_like_stray_text(data) {
+                message.push_str(
                     "; this line looks like text, not data (a notebook `%%writefile` line or a \
                      header?): delete it or comment it out with `#`",
                 );
-                }
-                located(None, column, message)
-            })?;
-            Ok(true)
-        };
+            }
+            located(None, column, message)
+        })?;
+        Ok(true)
+    };
     // Counts a record, and checks the memory budget (and for a stop) every so often.
     let counted = |line: usize, records: &mut usize| -> Result<(), InputError> {
         *records += 1;
@@ -412,7 +585,7 @@ pub(crate) fn read_hashed_records<R: BufRead>(
             .fill_buf()
             .map_err(|source| InputError::io(path, source))?;
         if buffer.is_empty() {
-            if !carried.is_empty() && data_line(line + 1, &carried, None)? {
+            if !carried.is_empty() && data_line(state, line + 1, &carried, None)? {
                 counted(line + 1, &mut records)?;
             }
             return Ok(records);
@@ -422,16 +595,20 @@ pub(crate) fn read_hashed_records<R: BufRead>(
         let checked = std::str::from_utf8(buffer).ok();
         let mut used = 0;
         while let Some(end) = newline(&buffer[used..]) {
-            let piece = &buffer[used..used + end];
-            hash(&buffer[used..=used + end]);
-            let text = checked.map(|text| &text[used..used + end]);
+            let rest = &buffer[used..];
+            let piece = &rest[..end];
+            hash(&rest[..=end]);
+            let start = used;
             used += end + 1;
             line += 1;
             let held = if carried.is_empty() {
-                data_line(line, piece, text)?
+                plain(state, line, rest, end) || {
+                    let text = checked.map(|text| &text[start..start + end]);
+                    data_line(state, line, piece, text)?
+                }
             } else {
                 carried.extend_from_slice(piece);
-                let held = data_line(line, &carried, None)?;
+                let held = data_line(state, line, &carried, None)?;
                 carried.clear();
                 held
             };
@@ -687,22 +864,67 @@ pub(crate) fn read_spring_columns<R: BufRead>(
     path: &Path,
     hash: impl FnMut(&[u8]),
 ) -> Result<SpringColumns, InputError> {
-    let mut springs = SpringColumns {
+    let springs = SpringColumns {
         triples: Vec::new(),
         rest_lengths: None,
         lines: Vec::new(),
     };
-    let mut rest_lengths = Vec::new();
-    let mut columns = (0, 0);
-    read_hashed_records(reader, path, "springs", hash, |line, record| {
-        let spring = spring_record(line, record, &mut columns)?;
-        springs.triples.push((spring.i, spring.j, spring.stiffness));
-        if let Some(rest_length) = spring.rest_length {
+    // The springs, the rest lengths read, and the first spring's column count and line.
+    let mut state = (springs, Vec::new(), (0, 0));
+    // A plain line, `i j k` or `i j k l` of plain digits and decimals between single
+    // spaces (what `springnet generate` writes): its spring without the fields taken apart,
+    // the same as `spring_record` reads from them.
+    let plain = |(springs, rest_lengths, columns): &mut (SpringColumns, Vec<f64>, _),
+                 line: usize,
+                 bytes: &[u8],
+                 length: usize| {
+        let mut spans = [Span::NONE; 4];
+        let Some(n) = plain_fields(bytes, length, &mut spans) else {
+            return false;
+        };
+        let &mut (expected, _) = columns;
+        let (Some(i), Some(j), Some(stiffness)) = (
+            spans[0].digits_only(),
+            spans[1].digits_only(),
+            spans[2].short_decimal(),
+        ) else {
+            return false; // too few fields, or an index such as `3.0`
+        };
+        // 3 or 4 fields here: as many as the first spring's, if one was read.
+        if expected != 0 && n != expected {
+            return false;
+        }
+        if n == 4 {
+            let Some(rest_length) = spans[3].short_decimal() else {
+                return false;
+            };
             rest_lengths.push(rest_length);
         }
+        if expected == 0 {
+            *columns = (n, line);
+        }
+        springs.triples.push((i, j, stiffness));
         springs.lines.push(line);
-        Ok(())
-    })?;
+        true
+    };
+    read_plain_or_records(
+        reader,
+        path,
+        "springs",
+        hash,
+        &mut state,
+        plain,
+        |(springs, rest_lengths, columns), line, record| {
+            let spring = spring_record(line, record, columns)?;
+            springs.triples.push((spring.i, spring.j, spring.stiffness));
+            if let Some(rest_length) = spring.rest_length {
+                rest_lengths.push(rest_length);
+            }
+            springs.lines.push(line);
+            Ok(())
+        },
+    )?;
+    let (mut springs, rest_lengths, columns) = state;
     if springs.lines.is_empty() {
         return Err(no_springs(path));
     }
@@ -1034,6 +1256,47 @@ mod tests {
             }
         }
         assert!(read > 500 && refused > 500, "{read} {refused}");
+    }
+
+    /// Where the eight-bytes-at-a-time scan answers, it gives the byte-by-byte scan's
+    /// span, at every position of random lines (fields that end at the line's end, at a
+    /// separator, at any other byte) of every length around eight bytes; and it answers
+    /// for the fields of a springs file.
+    #[test]
+    fn eight_byte_scan_is_the_byte_scan() {
+        use super::Span;
+        let alphabet = b"0123456789012345678901234567890123456789..--e ,#\t\xc3\xa9\x00";
+        let mut state = 0x5851_f42d_4c95_7f2d_u64;
+        let mut answered = 0;
+        for _ in 0..300_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let length = 1 + (state >> 59) as usize % 24;
+            let mut pick = state;
+            let line: Vec<u8> = (0..length)
+                .map(|_| {
+                    pick = pick.rotate_left(7).wrapping_mul(0x2545_f491_4f6c_dd1d);
+                    alphabet[(pick >> 40) as usize % alphabet.len()]
+                })
+                .collect();
+            for start in 0..line.len() {
+                if let Some(fast) = Span::scan_eight(&line, start) {
+                    assert_eq!(fast, Span::scan_bytes(&line, start), "{line:?} at {start}");
+                    answered += 1;
+                }
+            }
+        }
+        assert!(answered > 100_000, "{answered}");
+        for field in ["0", "1234567", "-1", "1000.0", "0.5", "-7654321.7654321"] {
+            for line in [
+                field.to_string(),
+                format!("{field} 1"),
+                format!("{field}\r"),
+            ] {
+                assert!(Span::scan_eight(line.as_bytes(), 0).is_some(), "{line:?}");
+            }
+        }
     }
 
     /// The fast path's value of `text` read as one field: `None` where it does not answer
