@@ -73,28 +73,6 @@ fn shuffled(generated: &Generated, seed: u64) -> Network {
     .unwrap()
 }
 
-/// `generated` with each node moved by up to ±1 mm at random: every spring's rest length
-/// (from the initial positions) its own, so the kernel keeps a pair a record rather than
-/// a table of spring kinds.
-fn jittered(generated: &Generated, seed: u64) -> Network {
-    let mut rng = Rng(seed);
-    let positions: Vec<f64> = generated
-        .positions
-        .iter()
-        .map(|v| v + 1e-3 * (rng.below(2001) as f64 / 1000.0 - 1.0))
-        .collect();
-    let nodes = positions.len() / generated.dim;
-    Network::new(
-        generated.dim,
-        positions,
-        &generated.springs,
-        vec![1.0; nodes],
-        &[0, 1],
-        default_gravity(generated.dim),
-    )
-    .unwrap()
-}
-
 /// A stretched, irregular state of `network`.
 fn perturbed(network: &Network) -> Vec<f64> {
     network
@@ -126,59 +104,7 @@ fn networks() -> Vec<(&'static str, Network)> {
             shuffled(&lattice([12, 12, 12], 0.1, 100.0, 5.0), 3),
         ),
         ("sheet 3²", hanging_sheet(3, 3, 0.1, 10.0).unwrap()),
-        ("jittered sheet 40²", jittered(&sheet_data(40), 4)),
     ]
-}
-
-#[test]
-fn a_network_of_few_spring_kinds_packs_them_and_an_irregular_one_keeps_its_pairs() {
-    // Both kinds of kernel are in `networks()`, so every test over them checks both.
-    let packed: Vec<(&str, bool)> = networks()
-        .iter()
-        .map(|(name, network)| (*name, ParallelGradient::new(network).packs_spring_kinds()))
-        .collect();
-    assert_eq!(
-        packed,
-        [
-            ("sheet 120²", true),
-            ("shuffled sheet 60²", true),
-            ("shuffled cloth 30²", true),
-            ("shuffled lattice 12³", true),
-            ("sheet 3²", true),
-            ("jittered sheet 40²", false),
-        ]
-    );
-}
-
-#[test]
-fn a_refresh_that_brings_too_many_spring_kinds_unpacks_them_with_the_same_gradient() {
-    let mut network = hanging_sheet(60, 60, 0.01, 1e3).unwrap();
-    let mut kernel = ParallelGradient::new(&network);
-    assert!(kernel.packs_spring_kinds());
-    let count = network.springs().len();
-    // A rest length of its own for every other spring: more kinds than a table takes.
-    let changed: Vec<usize> = (0..count).step_by(2).collect();
-    for &s in &changed {
-        let l = network.springs()[s].rest_length;
-        network
-            .set_rest_length(s, l * (1.0 + 1e-6 * s as f64))
-            .unwrap();
-    }
-    kernel.refresh_some_springs(&network, &mut changed.iter().copied());
-    assert!(!kernel.packs_spring_kinds(), "unpacked");
-    let x = perturbed(&network);
-    let mut serial = vec![0.0; network.dof_count()];
-    add_elastic_gradient(&network, &x, &mut serial);
-    let mut refreshed = vec![f64::NAN; network.dof_count()];
-    kernel.compute(&network, &x, &mut refreshed);
-    assert_eq!(bits(&refreshed), bits(&serial));
-    // A whole refresh of a packed kernel finds the kinds afresh, and unpacks as well.
-    let mut whole = ParallelGradient::new(&hanging_sheet(60, 60, 0.01, 1e3).unwrap());
-    whole.refresh_springs(&network);
-    assert!(!whole.packs_spring_kinds());
-    let mut again = vec![f64::NAN; network.dof_count()];
-    whole.compute(&network, &x, &mut again);
-    assert_eq!(bits(&again), bits(&serial));
 }
 
 fn sheet_data(n: usize) -> Generated {

@@ -4,9 +4,7 @@
 //! The nodes are cut into blocks of consecutive nodes, [`ParallelGradient::block_nodes`]
 //! each, a size that depends on the network only. Each block keeps, in spring order, the
 //! springs with an end among its nodes, as structure of arrays (`u32` node indices,
-//! axial stiffness `k/l`, rest length `l`; where the network has few kinds of springs,
-//! each record's `(k/l, l)` is a `u16` row of a table of the kinds instead:
-//! [`SpringKinds`]). One task per block computes those springs'
+//! axial stiffness `k/l`, rest length `l`). One task per block computes those springs'
 //! forces `fₛ = k ε u = (k/l)(1 − l/L) d` ([`spring::gradient_with_axial`], [`LANES`]
 //! springs at a time in packed arithmetic: a square root and a division a spring)
 //! and adds them into its own nodes only (`+fₛ` at `i`, `−fₛ` at `j`): a gather over the
@@ -53,9 +51,10 @@ pub struct ParallelGradient {
     block_offsets: Vec<usize>,
     first: Vec<u32>,
     second: Vec<u32>,
-    /// Each record's `k/l` (N/m, [`spring::gradient_with_axial`]'s `axial`: stored so
-    /// that a gradient takes one division a spring, not two) and `l` (m).
-    parameters: Parameters,
+    /// `k/l` (N/m), [`spring::gradient_with_axial`]'s `axial`: stored so that a gradient
+    /// takes one division a spring, not two.
+    axial: Vec<f64>,
+    rest_length: Vec<f64>,
     /// The record's spring in [`Network::springs`] (for [`Self::refresh_springs`]).
     spring: Vec<u32>,
     /// Each spring's records (the second [`NO_RECORD`] when it has one): for
@@ -107,7 +106,7 @@ impl ParallelGradient {
         let total = counts[blocks];
         let mut next = counts.clone();
         let (mut first, mut second) = (vec![0u32; total], vec![0u32; total]);
-        let mut pairs = vec![[0.0; 2]; total];
+        let (mut axial, mut rest_length) = (vec![0.0; total], vec![0.0; total]);
         let mut spring = vec![0u32; total];
         assert!(u32::try_from(total).is_ok(), "spring records must fit u32");
         let mut records = vec![[NO_RECORD; 2]; springs.len()];
@@ -123,7 +122,8 @@ impl ParallelGradient {
                 records[number][slot] = at as u32;
                 first[at] = i as u32;
                 second[at] = j as u32;
-                pairs[at] = [s.stiffness / s.rest_length, s.rest_length];
+                axial[at] = s.stiffness / s.rest_length;
+                rest_length[at] = s.rest_length;
                 spring[at] = u32::try_from(number).expect("spring indices fit u32");
                 next[b] += 1;
             }
@@ -136,16 +136,11 @@ impl ParallelGradient {
             block_offsets: counts,
             first,
             second,
-            parameters: Parameters::pack(pairs),
+            axial,
+            rest_length,
             spring,
             records,
         }
-    }
-
-    /// Whether the records hold a row of a table of spring kinds rather than their own
-    /// `k/l` and `l` ([`SpringKinds`]): the same gradient to the bit, from less memory.
-    pub fn packs_spring_kinds(&self) -> bool {
-        matches!(self.parameters, Parameters::Kinds(_))
     }
 
     /// Copies every spring's stiffness (N) and rest length (m) from `network` into the
@@ -162,25 +157,23 @@ impl ParallelGradient {
             (self.springs, self.nodes),
             "the network this kernel was built for"
         );
-        let pair = |s: &u32| {
-            let s = &springs[*s as usize];
-            [s.stiffness / s.rest_length, s.rest_length]
+        let copy = |((axial, l), &s): ((&mut f64, &mut f64), &u32)| {
+            let s = &springs[s as usize];
+            *axial = s.stiffness / s.rest_length;
+            *l = s.rest_length;
         };
-        let parallel =
-            self.spring.len() >= PARALLEL_MIN_RECORDS && rayon::current_num_threads() > 1;
-        match &mut self.parameters {
-            Parameters::Each(pairs) if parallel => pairs
+        if self.spring.len() >= PARALLEL_MIN_RECORDS && rayon::current_num_threads() > 1 {
+            self.axial
                 .par_iter_mut()
+                .zip(self.rest_length.par_iter_mut())
                 .zip(self.spring.par_iter())
-                .for_each(|(p, s)| *p = pair(s)),
-            Parameters::Each(pairs) => pairs
+                .for_each(copy);
+        } else {
+            self.axial
                 .iter_mut()
-                .zip(&self.spring)
-                .for_each(|(p, s)| *p = pair(s)),
-            // Any parameter may have changed: the kinds are found afresh.
-            Parameters::Kinds(_) => {
-                self.parameters = Parameters::pack(self.spring.iter().map(pair).collect());
-            }
+                .zip(self.rest_length.iter_mut())
+                .zip(self.spring.iter())
+                .for_each(copy);
         }
     }
 
@@ -203,10 +196,8 @@ impl ParallelGradient {
             let s = &all[index];
             for &record in &self.records[index] {
                 if record != NO_RECORD {
-                    self.parameters.set(
-                        record as usize,
-                        [s.stiffness / s.rest_length, s.rest_length],
-                    );
+                    self.axial[record as usize] = s.stiffness / s.rest_length;
+                    self.rest_length[record as usize] = s.rest_length;
                 }
             }
         }
@@ -273,31 +264,8 @@ impl ParallelGradient {
         );
         out.fill(0.0);
         let range = self.block_offsets[block]..self.block_offsets[block + 1];
-        match &self.parameters {
-            Parameters::Each(pairs) => {
-                let pairs = &pairs[range.clone()];
-                self.block_records::<D, _>(range, x, out, low, |k| pairs[k]);
-            }
-            Parameters::Kinds(kinds) => {
-                let (kind, table) = (&kinds.kind[range.clone()], &kinds.table);
-                self.block_records::<D, _>(range, x, out, low, |k| table[kind[k] as usize]);
-            }
-        }
-    }
-
-    /// The forces of the records `range` at positions `x` (all DOFs), added into the
-    /// block's nodes `out` (its DOFs; its first node is `low`); `pair(k)` is the `[k/l, l]`
-    /// of record `range.start + k`.
-    #[inline(always)]
-    fn block_records<const D: usize, P: Fn(usize) -> [f64; 2]>(
-        &self,
-        range: std::ops::Range<usize>,
-        x: &[f64],
-        out: &mut [f64],
-        low: usize,
-        pair: P,
-    ) {
         let (first, second) = (&self.first[range.clone()], &self.second[range.clone()]);
+        let (axial, rest_length) = (&self.axial[range.clone()], &self.rest_length[range]);
         let x = as_nodes::<D>(x);
         let out = as_nodes_mut::<D>(out);
         // `n − low` wraps to a huge value below the block: one comparison tests both ends.
@@ -310,131 +278,35 @@ impl ParallelGradient {
             }
         };
         let full = first.len() / LANES * LANES;
-        for (chunk, (i, j)) in first[..full]
+        for (((i, j), axial), l) in first[..full]
             .chunks_exact(LANES)
             .zip(second[..full].chunks_exact(LANES))
-            .enumerate()
+            .zip(axial[..full].chunks_exact(LANES))
+            .zip(rest_length[..full].chunks_exact(LANES))
         {
             let (i, j): (&[u32; LANES], &[u32; LANES]) =
                 (i.try_into().expect("LANES"), j.try_into().expect("LANES"));
-            let pairs: [[f64; 2]; LANES] = std::array::from_fn(|lane| pair(chunk * LANES + lane));
-            let axial = pairs.map(|p| p[0]);
-            let l = pairs.map(|p| p[1]);
-            let f = lane_forces::<D>(x, i, j, &axial, &l);
+            let (axial, l): (&[f64; LANES], &[f64; LANES]) = (
+                axial.try_into().expect("LANES"),
+                l.try_into().expect("LANES"),
+            );
+            let f = lane_forces::<D>(x, i, j, axial, l);
             for lane in 0..LANES {
                 let f: [f64; D] = std::array::from_fn(|a| f[a][lane]);
                 add(i[lane], &f, 1.0);
                 add(j[lane], &f, -1.0);
             }
         }
-        for (k, (&i, &j)) in first[full..].iter().zip(&second[full..]).enumerate() {
-            let [axial, l] = pair(full + k);
+        for (((&i, &j), &axial), &l) in first[full..]
+            .iter()
+            .zip(&second[full..])
+            .zip(&axial[full..])
+            .zip(&rest_length[full..])
+        {
             let f = spring::gradient_with_axial::<D>(axial, l, &x[i as usize], &x[j as usize]);
             add(i, &f, 1.0);
             add(j, &f, -1.0);
         }
-    }
-}
-
-/// Each spring record's `[k/l, l]`: its own, or a row of a table of kinds.
-#[derive(Clone, Debug)]
-enum Parameters {
-    Each(Vec<[f64; 2]>),
-    Kinds(SpringKinds),
-}
-
-impl Parameters {
-    /// The records' `pairs`, as a table of kinds where there are few
-    /// ([`SpringKinds::of`]), else as they are.
-    fn pack(pairs: Vec<[f64; 2]>) -> Self {
-        match SpringKinds::of(&pairs) {
-            Some(kinds) => Self::Kinds(kinds),
-            None => Self::Each(pairs),
-        }
-    }
-
-    /// Sets record `r`'s pair; a kind the table cannot take turns the table back into one
-    /// pair a record.
-    fn set(&mut self, r: usize, pair: [f64; 2]) {
-        match self {
-            Self::Each(pairs) => pairs[r] = pair,
-            Self::Kinds(kinds) => {
-                if let Some(kind) = kinds.kind_of(pair) {
-                    kinds.kind[r] = kind;
-                } else {
-                    let mut pairs = kinds.unpack();
-                    pairs[r] = pair;
-                    *self = Self::Each(pairs);
-                }
-            }
-        }
-    }
-}
-
-/// The distinct `[k/l, l]` pairs of a network's spring records (their bits), and each
-/// record's row among them: 2 bytes a record instead of 16, for networks of few kinds of
-/// springs. A generated 355 × 355 shear sheet has 54 kinds for 558,000 records: the
-/// explicit step streams its records from memory at large sizes (about 51 bytes a spring
-/// at 4·10⁶ springs, docs/explicit-performance.md), and this takes 14 of them away. A
-/// network with irregular geometry (about one kind a spring) keeps its pairs.
-#[derive(Clone, Debug)]
-struct SpringKinds {
-    kind: Vec<u16>,
-    table: Vec<[f64; 2]>,
-    /// Open addressing over `table` by the pair's bits (`u16::MAX`: empty), twice the
-    /// table's most rows or more, a power of two.
-    slots: Vec<u16>,
-    /// The most rows the table takes: at most a quarter of the records (else the table
-    /// saves too little), and at most `u16::MAX`.
-    most: usize,
-}
-
-impl SpringKinds {
-    /// Empty slot.
-    const EMPTY: u16 = u16::MAX;
-
-    /// The kinds of `pairs`, if there are at most a quarter as many as pairs (and fewer
-    /// than `u16::MAX`); `None` otherwise, found in one pass.
-    fn of(pairs: &[[f64; 2]]) -> Option<Self> {
-        let most = (pairs.len() / 4).min(usize::from(u16::MAX) - 1);
-        let mut kinds = Self {
-            kind: Vec::with_capacity(pairs.len()),
-            table: Vec::new(),
-            slots: vec![Self::EMPTY; (2 * most).next_power_of_two().max(2)],
-            most,
-        };
-        for &pair in pairs {
-            let kind = kinds.kind_of(pair)?;
-            kinds.kind.push(kind);
-        }
-        Some(kinds)
-    }
-
-    /// The row of `pair` (its bits), added if it is new and the table has room.
-    fn kind_of(&mut self, pair: [f64; 2]) -> Option<u16> {
-        let bits = pair.map(f64::to_bits);
-        let mask = self.slots.len() - 1;
-        let hash = (bits[0] ^ bits[1].rotate_left(29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let mut slot = (hash >> 32) as usize & mask;
-        loop {
-            match self.slots[slot] {
-                Self::EMPTY => break,
-                row if self.table[row as usize].map(f64::to_bits) == bits => return Some(row),
-                _ => slot = (slot + 1) & mask,
-            }
-        }
-        if self.table.len() >= self.most {
-            return None;
-        }
-        let row = u16::try_from(self.table.len()).ok()?;
-        self.table.push(pair);
-        self.slots[slot] = row;
-        Some(row)
-    }
-
-    /// One pair a record again.
-    fn unpack(&self) -> Vec<[f64; 2]> {
-        self.kind.iter().map(|&k| self.table[k as usize]).collect()
     }
 }
 
