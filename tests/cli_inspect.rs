@@ -253,3 +253,36 @@ fn info_on_a_sheet_without_shear_springs_says_omega_min_is_0_and_names_shear() {
         "{stdout}"
     );
 }
+
+/// A uniform sheet's springs differ in length by round-off only: `info` says they are all
+/// 0.1 m long, not "shortest 0.100000 m …, longest 0.100000 m"; network (b)'s differ.
+#[test]
+fn info_says_springs_of_one_length_to_12_digits_are_all_that_long() {
+    let dir = common::fresh_dir("info-uniform-sheet");
+    let output = springnet(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "12",
+        "--ny",
+        "9",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let scenario = dir.join("scenario.toml");
+    let text = common::ok(springnet(&["info", scenario.to_str().unwrap()]));
+    assert!(
+        text.contains("\n  springs: all 0.1 m long (to 12 digits)\n"),
+        "{text}"
+    );
+    let b = common::ok(springnet(&["info", &common::homework_b_scenario()]));
+    assert!(
+        b.contains("  springs: shortest 1.000000 m (spring 0, nodes 0–1), longest 1.414214 m"),
+        "{b}"
+    );
+}

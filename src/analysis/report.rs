@@ -190,12 +190,26 @@ impl fmt::Display for InfoReport {
             // To 12 digits: 4.8, not the 4.799999999999942 of summing 0.3 kg 16 times.
             crate::plot::format_time(info.total_mass)
         )?;
-        writeln!(
-            f,
-            "  springs: shortest {}, longest {}",
-            spring(info.shortest_spring),
-            spring(info.longest_spring)
-        )?;
+        // A uniform grid's lengths differ by round-off only (0.1 and 0.10000000000000009):
+        // "shortest 0.100000 m …, longest 0.100000 m" read as a contradiction.
+        let twelve = |s: Option<(usize, f64)>| s.map(|(_, l)| format!("{l:.11e}"));
+        match (info.shortest_spring, info.longest_spring) {
+            (Some((_, l)), Some(_))
+                if twelve(info.shortest_spring) == twelve(info.longest_spring) =>
+            {
+                writeln!(
+                    f,
+                    "  springs: all {} m long (to 12 digits)",
+                    crate::plot::format_time(l)
+                )?
+            }
+            _ => writeln!(
+                f,
+                "  springs: shortest {}, longest {}",
+                spring(info.shortest_spring),
+                spring(info.longest_spring)
+            )?,
+        }
         if let Some(p) = &info.prestrain {
             let springs = |n: usize| match n {
                 1 => "1 spring".to_string(),
