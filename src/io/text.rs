@@ -1262,6 +1262,22 @@ mod tests {
     /// span, at every position of random lines (fields that end at the line's end, at a
     /// separator, at any other byte) of every length around eight bytes; and it answers
     /// for the fields of a springs file.
+    /// A line of 1 to `longest` bytes drawn from `alphabet`, from the generator `state`
+    /// (a 64-bit LCG, a multiply-rotate mix a byte).
+    fn random_line(state: &mut u64, alphabet: &[u8], longest: usize) -> Vec<u8> {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let length = 1 + (*state >> 58) as usize % longest;
+        let mut pick = *state;
+        (0..length)
+            .map(|_| {
+                pick = pick.rotate_left(7).wrapping_mul(0x2545_f491_4f6c_dd1d);
+                alphabet[(pick >> 40) as usize % alphabet.len()]
+            })
+            .collect()
+    }
+
     #[test]
     fn eight_byte_scan_is_the_byte_scan() {
         use super::Span;
@@ -1269,17 +1285,7 @@ mod tests {
         let mut state = 0x5851_f42d_4c95_7f2d_u64;
         let mut answered = 0;
         for _ in 0..300_000 {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            let length = 1 + (state >> 59) as usize % 24;
-            let mut pick = state;
-            let line: Vec<u8> = (0..length)
-                .map(|_| {
-                    pick = pick.rotate_left(7).wrapping_mul(0x2545_f491_4f6c_dd1d);
-                    alphabet[(pick >> 40) as usize % alphabet.len()]
-                })
-                .collect();
+            let line = random_line(&mut state, alphabet, 24);
             for start in 0..line.len() {
                 if let Some(fast) = Span::scan_eight(&line, start) {
                     assert_eq!(fast, Span::scan_bytes(&line, start), "{line:?} at {start}");
@@ -1412,17 +1418,8 @@ mod tests {
         let mut spans: Vec<Span> = Vec::new();
         let mut read = (0, 0);
         for _ in 0..100_000 {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            let length = 1 + (state >> 58) as usize % 30;
-            let mut pick = state;
-            let line: String = (0..length)
-                .map(|_| {
-                    pick = pick.rotate_left(7).wrapping_mul(0x2545_f491_4f6c_dd1d);
-                    char::from(alphabet[(pick >> 40) as usize % alphabet.len()])
-                })
-                .collect();
+            let bytes = random_line(&mut state, alphabet, 30);
+            let line: String = bytes.iter().map(|&b| char::from(b)).collect();
             let Ok(data) = split_fields(&line, &mut spans) else {
                 continue;
             };
