@@ -441,7 +441,13 @@ fn a_vtk_folder_swapped_for_a_link_during_a_run_is_never_written_through() {
     let output = child.wait_with_output().unwrap();
     let message = stderr(&output);
     assert_eq!(output.status.code(), Some(1), "the run fails: {message}");
-    assert!(message.contains("symbolic link"), "{message}");
+    // A frame due between the rename and the link finds no folder at all (CI, stop 24:
+    // "writing the frame of step 6 failed: No such file or directory"); after the link,
+    // the link is refused. Either way nothing goes through it.
+    assert!(
+        message.contains("symbolic link") || message.contains("No such file or directory"),
+        "{message}"
+    );
     assert_eq!(
         std::fs::read_dir(&elsewhere).unwrap().count(),
         0,
