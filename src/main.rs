@@ -41,9 +41,11 @@ enum Command {
     /// stiffness, loose or disconnected parts: the same as `info` and `run`).
     ///
     /// Exit code 0 when the input is valid, 2 when it is not.
+    #[command(verbatim_doc_comment)]
     Check(inspect::CheckArgs),
     /// The Δt advisor: counts, natural frequencies at t = 0, the explicit stability limit,
     /// a suggested Δt, and the warnings (the same as `check` and `run`).
+    #[command(verbatim_doc_comment)]
     Info(inspect::InfoArgs),
     /// Write a generated network (nodes.txt, springs.txt, scenario.toml) into a folder.
     ///
