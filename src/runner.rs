@@ -1666,15 +1666,24 @@ impl std::fmt::Display for ScenarioRun {
             )?;
         }
         if let Some(r) = &s.resumed_from {
+            // "151 frames kept, 0 bytes cut: torn lines, and any frames past …" read as if
+            // torn lines had been found (newcomer trial 7): what was cut is said only when
+            // something was.
+            let cut = match r.bytes_cut {
+                0 => "nothing cut".to_string(),
+                n => format!(
+                    "{} cut: torn lines, and the frames past the last checkpoint, which are \
+                     computed again",
+                    count(n, "byte")
+                ),
+            };
             writeln!(
                 f,
-                "  resumed from step {} (t = {} s; {} kept, {} cut: torn lines, and any \
-                 frames past the last checkpoint, which are computed again)",
+                "  resumed from step {} (t = {} s; {} kept, {cut})",
                 r.step,
                 // To 12 digits: 0.7, not the 0.7000000000000001 of 7 steps of 0.1 s.
                 crate::plot::format_time(r.t),
                 count(r.frames_kept, "frame"),
-                count(r.bytes_cut, "byte")
             )?;
             if r.step >= s.steps_planned {
                 writeln!(

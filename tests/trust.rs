@@ -797,6 +797,13 @@ fn resuming_a_complete_run_keeps_its_counts() {
     assert!(before["newton_iterations"]["total"].as_u64().unwrap() >= 1000);
     let output = run(&["run", "--resume", out.to_str().unwrap(), "--no-plots"]);
     assert!(output.status.success(), "{}", stderr(&output));
+    // Nothing was cut, and the line says so (it listed "torn lines" after "0 bytes cut":
+    // newcomer trial 7).
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("  resumed from step 1000 (t = 100 s; 1001 frames kept, nothing cut)"),
+        "{stdout}"
+    );
     let after = summary(&out);
     assert_eq!(after["resumed_from"]["step"], before["steps"]);
     assert_eq!(after["newton_iterations"], before["newton_iterations"]);
