@@ -214,16 +214,7 @@ fn a_runs_folder_given_as_the_scenario_is_named_with_what_to_do() {
 fn info_on_a_sheet_without_shear_springs_says_omega_min_is_0_and_names_shear() {
     let dir = common::fresh_dir("inspect-sheet");
     let sheet = dir.join("sheet");
-    ok(springnet(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "40",
-        "--ny",
-        "40",
-        "--out",
-        s(&sheet),
-    ]));
+    generate_sheet(&sheet, &["--nx", "40", "--ny", "40"]);
     let stdout = ok(springnet(&["info", s(&sheet.join("scenario.toml"))]));
     let frequencies = stdout
         .lines()
@@ -236,17 +227,7 @@ fn info_on_a_sheet_without_shear_springs_says_omega_min_is_0_and_names_shear() {
     );
     assert!(stdout.contains("only with `--shear`"), "{stdout}");
     let shear = dir.join("shear");
-    ok(springnet(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "40",
-        "--ny",
-        "40",
-        "--shear",
-        "--out",
-        s(&shear),
-    ]));
+    generate_sheet(&shear, &["--nx", "40", "--ny", "40", "--shear"]);
     let stdout = ok(springnet(&["info", s(&shear.join("scenario.toml"))]));
     assert!(
         !stdout.contains("singular") && !stdout.contains("--shear"),
@@ -259,21 +240,7 @@ fn info_on_a_sheet_without_shear_springs_says_omega_min_is_0_and_names_shear() {
 #[test]
 fn info_says_springs_of_one_length_to_12_digits_are_all_that_long() {
     let dir = common::fresh_dir("info-uniform-sheet");
-    let output = springnet(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "12",
-        "--ny",
-        "9",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    generate_sheet(&dir, &["--nx", "12", "--ny", "9"]);
     let scenario = dir.join("scenario.toml");
     let text = common::ok(springnet(&["info", scenario.to_str().unwrap()]));
     assert!(
@@ -285,4 +252,12 @@ fn info_says_springs_of_one_length_to_12_digits_are_all_that_long() {
         b.contains("  springs: shortest 1.000000 m (spring 0, nodes 0–1), longest 1.414214 m"),
         "{b}"
     );
+}
+
+/// `springnet generate sheet FLAGS --out dir`, which must succeed.
+fn generate_sheet(dir: &std::path::Path, flags: &[&str]) {
+    let mut args = vec!["generate", "sheet"];
+    args.extend_from_slice(flags);
+    args.extend_from_slice(&["--out", s(dir)]);
+    ok(springnet(&args));
 }

@@ -245,18 +245,7 @@ fn a_plot_that_fails_leaves_the_earlier_pictures_in_place() {
     let out = fresh_dir("manifest-plot-fails").join("out");
     assert_ok(&run(&[&homework_b_scenario(), "--out", s(&out)]));
     let plots = out.join("plots");
-    let read_all = || {
-        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&plots)
-            .unwrap()
-            .flatten()
-            .map(|e| {
-                let name = e.file_name().to_string_lossy().into_owned();
-                (name, std::fs::read(e.path()).unwrap())
-            })
-            .collect();
-        files.sort();
-        files
-    };
+    let read_all = || common::files_with_bytes(&plots);
     let before = read_all();
     // The snapshots draw first; then the energy chart meets a broken energy.csv.
     let energy = out.join("energy.csv");

@@ -657,18 +657,7 @@ fn plotting_a_run_without_frames_draws_nothing_and_keeps_the_earlier_pictures() 
         "plot-no-frames",
         &[&common::homework_b_scenario(), "--t-end", "0.3", "--svg"],
     );
-    let pictures = |dir: &std::path::Path| {
-        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-            .unwrap()
-            .flatten()
-            .map(|e| {
-                let name = e.file_name().to_string_lossy().into_owned();
-                (name, std::fs::read(e.path()).unwrap())
-            })
-            .collect();
-        files.sort();
-        files
-    };
+    let pictures = common::files_with_bytes;
     let before = pictures(&out.join("plots"));
     assert!(before.len() >= 10, "{} pictures", before.len());
     keep_only_the_header(&out.join("trajectory.csv"));

@@ -79,6 +79,21 @@ pub fn fresh_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// Every file directly in `dir` with its bytes, sorted by name: to tell that a folder's
+/// pictures were left exactly as they were.
+pub fn files_with_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect();
+    files.sort();
+    files
+}
+
 /// Writes `nodes.txt`, `springs.txt` and a `scenario.toml` (with `extra` TOML lines
 /// before the `[time]` table) into a fresh folder; returns the scenario path.
 pub fn write_case(name: &str, nodes: &str, springs: &str, extra: &str, time: &str) -> PathBuf {
