@@ -146,8 +146,11 @@ fn main() -> ExitCode {
         }
     }
     join_the_thread_pool();
-    // Settled on a core of its own long before a run hands it work.
-    springnet::beside::start();
+    if matches!(cli.command, Command::Run(_) | Command::Compare(_)) {
+        // Settled on a core of its own long before a run hands it work (the other
+        // commands search no reference equilibrium beside their work).
+        springnet::beside::start();
+    }
     use springnet::interrupt::{install, Mode, EXIT_CODE};
     // `check` and `info` write nothing: a signal ends them at once. The others stop at
     // their next check and keep what they have.
