@@ -116,7 +116,12 @@ fn interrupt_resume_and_compare_with(
     if let Some(grace) = grace {
         command.env("SPRINGNET_STOP_GRACE_MS", grace);
     }
-    let child = common::wait_for_rows(command, &args, &out, rows, Stdio::piped());
+    let mut child = common::wait_for_rows(command, &args, &out, rows, Stdio::piped());
+    if signal == "KILL" {
+        // energy.csv's small rows reach the disk at the next timed flush, after
+        // trajectory.csv's: wait for them too, or the resume may start at t = 0.
+        common::wait_for_rows_in_every_file(&mut child, &out, rows);
+    }
     let number = match signal {
         "INT" => libc::SIGINT,
         "TERM" => libc::SIGTERM,

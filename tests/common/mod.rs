@@ -200,3 +200,39 @@ pub fn wait_for_rows(
     }
     child
 }
+
+/// The files a run writes one row per kept frame, the header first.
+const PER_FRAME_FILES: [&str; 6] = [
+    "trajectory.csv",
+    "velocity.csv",
+    "energy.csv",
+    "work.csv",
+    "reactions.csv",
+    "contacts.csv",
+];
+
+/// Waits until every per-frame file of `out` that exists holds `rows` complete lines.
+///
+/// Large rows reach the disk as they are written, small ones (`energy.csv`, `work.csv`)
+/// at the next timed flush (`springnet::io::output::FLUSH_INTERVAL`). A `kill -9` sent
+/// on `trajectory.csv`'s rows alone may therefore leave the small files a frame or a
+/// checkpoint behind, and `--resume` then rightly starts from an earlier frame (even
+/// from t = 0). A test that needs a resume past a given frame waits for this first.
+pub fn wait_for_rows_in_every_file(child: &mut std::process::Child, out: &Path, rows: usize) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let short = |file: &&&str| {
+        let path = out.join(file);
+        path.exists() && lines(&path) < rows
+    };
+    while let Some(file) = PER_FRAME_FILES.iter().find(short) {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "{file}: no {rows} rows in 120 s"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before {file} had {rows} rows: make it longer"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}

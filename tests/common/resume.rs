@@ -34,7 +34,13 @@ pub fn stop_resume_and_compare(
     super::ok(super::springnet(&all));
 
     let out = super::fresh_dir(&format!("{name}-resumed"));
-    let child = super::start_and_wait_for_rows(args, &out, rows, Stdio::piped());
+    let mut child = super::start_and_wait_for_rows(args, &out, rows, Stdio::piped());
+    if signal == "KILL" {
+        // What a kill -9 keeps is what reached the disk: wait until every file has the
+        // rows, so that the resume starts past step 0 (a CI run once killed it with
+        // work.csv still at its initial row, and the resume rightly started afresh).
+        super::wait_for_rows_in_every_file(&mut child, &out, rows);
+    }
     let sent = std::process::Command::new("kill")
         .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
