@@ -108,6 +108,9 @@ pub struct ResultTable {
     pub columns: Vec<String>,
     /// The time of every complete row (s).
     pub times: Vec<f64>,
+    /// Every row's values, row after row, once [`keep_small`](Self::keep_small) has
+    /// parsed them: [`visit`](Self::visit) then reads them from here.
+    kept: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl ResultTable {
@@ -163,6 +166,7 @@ impl ResultTable {
             layout: Layout::Csv { row_starts },
             columns,
             times,
+            kept: std::sync::OnceLock::new(),
         })
     }
 
@@ -215,6 +219,7 @@ impl ResultTable {
             layout: Layout::Npy { data_start },
             columns: (0..columns).map(|c| format!("c{c}")).collect(),
             times,
+            kept: std::sync::OnceLock::new(),
         })
     }
 
@@ -228,6 +233,51 @@ impl ResultTable {
         self.times.len()
     }
 
+    /// Parses every row of a CSV table of at most `max_values` numbers once, for the
+    /// [`visit`](Self::visit)s that follow: the drawing of a run visits its frames twice,
+    /// for the snapshots and for y(t), on two threads, and parsing them twice cost the
+    /// 40 × 40 sheet's drawing 0.8 ms. Anything unexpected (a row that does not parse,
+    /// a file changed since it was opened) keeps nothing, and the visits then read the
+    /// file and report it as they always do.
+    pub fn keep_small(&self, max_values: usize) {
+        let Layout::Csv { row_starts } = &self.layout else {
+            return; // NPY rows are read, not parsed
+        };
+        let (rows, columns) = (self.times.len(), self.columns.len());
+        if rows == 0 || rows.saturating_mul(columns) > max_values || self.kept.get().is_some() {
+            return;
+        }
+        let Some(values) = self.parse_every_row(row_starts) else {
+            return;
+        };
+        let _ = self.kept.set(values);
+    }
+
+    /// Every row of the CSV table, parsed; `None` if any is not as [`open_csv`] found it.
+    ///
+    /// [`open_csv`]: Self::open_csv
+    fn parse_every_row(&self, row_starts: &[u64]) -> Option<Vec<f64>> {
+        let mut file = super::folder::open_read(&self.path).ok()?;
+        let first = row_starts[0];
+        file.seek(SeekFrom::Start(first)).ok()?;
+        let mut bytes = Vec::new();
+        file.read_to_end(&mut bytes).ok()?;
+        let mut values = Vec::with_capacity(self.times.len() * self.columns.len());
+        let mut row = Vec::with_capacity(self.columns.len());
+        for (r, &start) in row_starts.iter().enumerate() {
+            let from = usize::try_from(start - first).ok()?;
+            let line = bytes.get(from..)?;
+            let end = line.iter().position(|&b| b == b'\n')?;
+            row.clear();
+            self.parse_csv_row(r + 2, &line[..=end], &mut row).ok()?;
+            if row[0].to_bits() != self.times[r].to_bits() {
+                return None;
+            }
+            values.extend_from_slice(&row);
+        }
+        Some(values)
+    }
+
     /// Calls `each(row, values)` for every row in `rows` (ascending, each below
     /// [`rows`](Self::rows)), in that order; `values` holds every column, the time first.
     pub fn visit(
@@ -235,6 +285,13 @@ impl ResultTable {
         rows: &[usize],
         mut each: impl FnMut(usize, &[f64]) -> Result<(), ResultsError>,
     ) -> Result<(), ResultsError> {
+        if let Some(kept) = self.kept.get() {
+            let columns = self.columns.len();
+            for &row in rows {
+                each(row, &kept[row * columns..(row + 1) * columns])?;
+            }
+            return Ok(());
+        }
         let file =
             super::folder::open_read(&self.path).map_err(|e| ResultsError::io(&self.path, e))?;
         let mut reader = BufReader::with_capacity(1 << 16, file);
@@ -515,6 +572,49 @@ mod tests {
         assert!(error
             .to_string()
             .contains(":1: the header must start with `t`"));
+    }
+
+    #[test]
+    fn rows_kept_in_memory_are_visited_as_the_file_reads_and_anything_odd_keeps_none() {
+        let text = b"t,x0,y0\n0.0,1.0,2.0\n0.1,1.5,-0.0\n0.2,1e-5,0.30000000000000004\n0.3,1.7";
+        let visited = |table: &ResultTable, rows: &[usize]| {
+            let mut seen = Vec::new();
+            table
+                .visit(rows, |row, values| {
+                    seen.push((row, values.iter().map(|v| v.to_bits()).collect::<Vec<_>>()));
+                    Ok(())
+                })
+                .map(|()| seen)
+                .map_err(|e| e.to_string())
+        };
+        let path = scratch("kept", text);
+        let (read, kept) = (
+            ResultTable::open_csv(&path).unwrap(),
+            ResultTable::open_csv(&path).unwrap(),
+        );
+        kept.keep_small(1 << 20);
+        assert!(kept.kept.get().is_some());
+        assert!(read.kept.get().is_none());
+        for rows in [&[0, 1, 2][..], &[1], &[0, 2], &[]] {
+            assert_eq!(visited(&kept, rows), visited(&read, rows), "rows {rows:?}");
+        }
+        // More numbers than allowed: nothing kept.
+        let large = ResultTable::open_csv(&path).unwrap();
+        large.keep_small(8);
+        assert!(large.kept.get().is_none());
+        // A bad row keeps nothing, and the visit reports it with its line as before.
+        let path = scratch("kept-bad", b"t,x0,y0\n0.0,1.0,2.0\n0.1,oops,2.5\n");
+        let table = ResultTable::open_csv(&path).unwrap();
+        table.keep_small(1 << 20);
+        assert!(table.kept.get().is_none());
+        let error = visited(&table, &[0, 1]).unwrap_err();
+        assert!(error.ends_with(":3: `oops` is not a number"), "{error}");
+        // A file rewritten since it was opened (another time in a row) keeps nothing.
+        let path = scratch("kept-changed", b"t,x0\n0.0,1.0\n0.1,2.0\n");
+        let table = ResultTable::open_csv(&path).unwrap();
+        std::fs::write(&path, b"t,x0\n0.0,1.0\n0.5,2.0\n").unwrap();
+        table.keep_small(1 << 20);
+        assert!(table.kept.get().is_none());
     }
 
     #[test]

@@ -573,6 +573,9 @@ fn draw_results(
         if trajectory.table.rows() == 0 {
             return Ok(None);
         }
+        // The snapshots and y(t) both read the frames: parse them once where they are
+        // few (up to 2²⁰ numbers, 8 MB).
+        trajectory.table.keep_small(1 << 20);
         let history = spring_history(out_dir, record, network);
         let drawing = Drawing {
             record,

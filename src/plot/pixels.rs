@@ -17,7 +17,7 @@
 /// takes one unit of 3 MiB.
 const UNIT: usize = 3 << 20;
 
-/// Buffers kept: one per drawing thread, and one over.
+/// Buffers kept: one per drawing thread, the snapshots' shared frame, and one over.
 const KEPT: usize = 4;
 
 static KEPT_BUFFERS: std::sync::Mutex<Vec<Vec<u8>>> = std::sync::Mutex::new(Vec::new());
@@ -75,6 +75,20 @@ pub(crate) struct Pixels(Vec<u8>);
 impl Pixels {
     /// `len` bytes of white (255).
     pub(crate) fn white(len: usize) -> Self {
+        let mut bytes = Self::taken(len);
+        bytes.resize(len, 255);
+        Self(bytes)
+    }
+
+    /// A copy of `pixels` (the snapshots' shared frame, [`super::shape::FrameCache`]).
+    pub(crate) fn copy_of(pixels: &[u8]) -> Self {
+        let mut bytes = Self::taken(pixels.len());
+        bytes.extend_from_slice(pixels);
+        Self(bytes)
+    }
+
+    /// An empty buffer that holds `len` bytes: a kept one, or a new one in whole units.
+    fn taken(len: usize) -> Vec<u8> {
         DRAWING.store(true, std::sync::atomic::Ordering::Release);
         let taken = {
             let mut kept = kept();
@@ -84,8 +98,7 @@ impl Pixels {
         };
         let mut bytes = taken.unwrap_or_else(|| buffer(len));
         bytes.clear();
-        bytes.resize(len, 255);
-        Self(bytes)
+        bytes
     }
 
     /// Frees the kept buffers (at the end of a drawing).
@@ -102,6 +115,12 @@ impl Drop for Pixels {
         if kept.len() < KEPT {
             kept.push(std::mem::take(&mut self.0));
         }
+    }
+}
+
+impl std::fmt::Debug for Pixels {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Pixels({} bytes)", self.0.len())
     }
 }
 
@@ -151,7 +170,13 @@ mod tests {
         assert!(kept().is_empty());
         assert_eq!((a.0.capacity(), b.0.capacity()), (UNIT, UNIT));
         assert!(a.iter().chain(b.iter()).all(|&v| v == 255));
-        drop((a, b));
+        // A copy takes a kept buffer too, and holds exactly what it copied.
+        let painted: Vec<u8> = (0..1_973_700).map(|k| (k % 251) as u8).collect();
+        drop(b);
+        let copy = Pixels::copy_of(&painted);
+        assert_eq!(copy.0.capacity(), UNIT, "the kept buffer, not a fresh one");
+        assert_eq!(&copy[..], &painted[..]);
+        drop((a, copy));
         Pixels::release();
         assert!(kept().is_empty());
     }

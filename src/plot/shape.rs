@@ -379,7 +379,7 @@ pub struct PlotPixels {
 /// The bitmap of a shape picture without its title, shared by the snapshots of one view
 /// (they differ only in their title and, after breaks, the key): drawn once, copied.
 #[derive(Debug, Default)]
-pub struct FrameCache(std::sync::Mutex<Option<(usize, PlotPixels, Vec<u8>)>>);
+pub struct FrameCache(std::sync::Mutex<Option<(usize, PlotPixels, super::pixels::Pixels)>>);
 
 /// One drawn shape.
 pub struct ShapeFigure<'a> {
@@ -721,7 +721,9 @@ impl Figure for ShapeFigure<'_> {
                     root.present().map_err(drawing)?;
                 }
                 if let Some(pixels) = self.pixels.get() {
-                    *cached = Some((key, pixels, rgb.to_vec()));
+                    // In a kept buffer: a fresh 2 MB copy cost the first snapshot 0.5 ms
+                    // of page faults (the 40 × 40 sheet).
+                    *cached = Some((key, pixels, super::pixels::Pixels::copy_of(rgb)));
                 }
             }
         }
