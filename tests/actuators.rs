@@ -284,10 +284,14 @@ fn an_actuated_sheet_without_energy_figures_resumes_byte_identically_after_sigin
             &["trajectory.csv", "velocity.csv", "work.csv"],
         );
         assert!(!resumed.join("energy.csv").exists());
-        assert_eq!(
-            common::summary(&whole)["final_state"],
-            common::summary(&resumed)["final_state"]
+        // (The key is `final`: `final_state`, the field's name in Rust, compared two
+        // absent values.)
+        let (whole, resumed) = (
+            common::summary(&whole)["final"].clone(),
+            common::summary(&resumed)["final"].clone(),
         );
+        assert_eq!(whole["positions"].as_array().map(Vec::len), Some(576));
+        assert_eq!(whole, resumed);
     }
     // work.csv holds, to the bit, the work columns energy.csv has in a run with them.
     let (with_energy, _) = common::run_ok(
