@@ -190,7 +190,8 @@ impl<'a> RunSetup<'a> {
         // would report only "cannot read nodes.txt: interrupted").
         let (mut loaded, fingerprints) = load_fingerprinted(scenario)?;
         let schedule = crate::io::spring_schedule(scenario, &mut loaded.network)?;
-        crate::limits::check_run(scenario, &loaded.network, out_dir)?;
+        crate::limits::check_run(scenario, &loaded.network, out_dir)
+            .map_err(|e| scenario.locate(e))?;
         if let Some(tell) = control.on_warning {
             loaded.warnings.iter().for_each(tell);
         }

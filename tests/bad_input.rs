@@ -226,10 +226,51 @@ fn mass_and_masses_together() {
 #[test]
 fn fixed_index_out_of_range() {
     let m = error_of("fixed-range", NODES_A, SPRINGS_A, "fixed = [0, 3]", TIME);
+    // The key's line: `fixed` is the scenario's third line (common::write_case).
     assert_mentions(
         &m,
-        &["scenario.toml", "`fixed`", "fixed node 3 does not exist"],
+        &["scenario.toml:3: `fixed`", "fixed node 3 does not exist"],
     );
+}
+
+#[test]
+fn a_settings_error_names_the_line_of_its_key_in_tables_arrays_and_dotted_keys() {
+    // `springnet check`, whose settings and data errors both come through.
+    let extra = "mass = 1.0\n\n[output]\nevery = 1\n\n[[actuator]]\nsprings = [0]\n\
+                 amplitude = 0.2\nfrequency = 1.0\n\n[[actuator]]  # the second\n\
+                 springs = [0]\n  amplitude = 0.5\nfrequency = 1.0\n";
+    let path = common::write_case("key-lines", NODES_A, SPRINGS_A, extra, TIME);
+    let output = common::springnet(&["check", common::s(&path)]);
+    assert_eq!(output.status.code(), Some(2));
+    let text = String::from_utf8_lossy(&output.stderr).into_owned();
+    // Line 14 of the file: the second [[actuator]] table's springs key (spring 0 is
+    // driven twice), said once though both the data and the settings check it.
+    let expected = format!("{}:14: `actuator[1].springs`", path.display());
+    assert_eq!(text.matches(&expected).count(), 1, "{text}");
+    // A dotted key at the top; a key in an inline table is found at its table's line.
+    let own_file = |name: &str, settings: &str| {
+        let dir = common::fresh_dir(name);
+        std::fs::write(dir.join("nodes.txt"), NODES_A).unwrap();
+        std::fs::write(dir.join("springs.txt"), SPRINGS_A).unwrap();
+        let path = dir.join("scenario.toml");
+        let head = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\n# a comment\n";
+        std::fs::write(&path, format!("{head}{settings}\n")).unwrap();
+        path
+    };
+    for (name, settings) in [
+        ("key-lines-dotted", "time.end = 1.0\ntime.dt = -1.0"),
+        ("key-lines-inline", "\ntime = { end = 1.0, dt = -1.0 }"),
+    ] {
+        let path = own_file(name, settings);
+        let output = common::springnet(&["check", common::s(&path)]);
+        let text = String::from_utf8_lossy(&output.stderr).into_owned();
+        let expected = format!("{}:5: `time.dt`: dt = -1", path.display());
+        assert!(text.contains(&expected), "{name}: {text}");
+    }
+    // A flag's error names the flag, with no line.
+    let output = common::springnet(&["run", common::s(&path), "--dt", "-1", "--no-plots"]);
+    let text = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(text.contains("command line: `--dt -1`"), "{text}");
 }
 
 #[test]

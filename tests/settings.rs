@@ -340,7 +340,7 @@ fn an_error_about_a_flag_names_the_flag() {
     let text = stderr(&output);
     assert!(
         text.contains(&format!(
-            "{}: `time.dt`: dt = -1: the time step must be a finite number > 0 (s)",
+            "{}:5: `time.dt`: dt = -1: the time step must be a finite number > 0 (s)",
             path.display()
         )),
         "{text}"

@@ -49,7 +49,10 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode> {
         (Ok(_), Err(settings)) => return Err(settings.into()),
         (Err(data), Ok(())) => return Err(data.into()),
         (Err(data), Err(settings)) => {
-            eprintln!("error: {data}");
+            // An actuator's setting is checked by both (an amplitude of 2 was said twice).
+            if data.to_string() != settings.to_string() {
+                eprintln!("error: {data}");
+            }
             return Err(settings.into());
         }
     };

@@ -41,6 +41,8 @@ pub enum Location {
         scenario: Option<PathBuf>,
         /// The key, e.g. `time.dt`.
         key: String,
+        /// The 1-based line of the scenario file where the key is written, where known.
+        line: Option<usize>,
     },
 }
 
@@ -60,10 +62,17 @@ impl fmt::Display for Location {
             Location::Setting {
                 scenario: Some(path),
                 key,
+                line: Some(line),
+            } => write!(f, "{}:{line}: `{key}`", path.display()),
+            Location::Setting {
+                scenario: Some(path),
+                key,
+                line: None,
             } => write!(f, "{}: `{key}`", path.display()),
             Location::Setting {
                 scenario: None,
                 key,
+                ..
             } => write!(f, "command line: `{key}`"),
         }
     }
@@ -122,6 +131,7 @@ impl InputError {
             location: Location::Setting {
                 scenario: scenario.map(Path::to_path_buf),
                 key: key.to_string(),
+                line: None,
             },
             message: message.into(),
         }
@@ -322,10 +332,12 @@ fn setting_warnings(scenario: &Scenario) -> Vec<Warning> {
             Some(flag) => Location::Setting {
                 scenario: None,
                 key: flag.to_string(),
+                line: None,
             },
             None => Location::Setting {
                 scenario: scenario.origin.clone(),
                 key: key.to_string(),
+                line: scenario.key_line(key),
             },
         };
         InputWarning { location, message }.into()

@@ -40,6 +40,74 @@ pub struct SetByFlag {
     pub flag: String,
 }
 
+/// The line of each key of a scenario file (`time.dt`, `actuator[0].springs`), and of
+/// each table's header (`time`, `actuator[0]`), read line by line: `[table]` and
+/// `[[array]]` headers, and `key = value` lines, dotted keys included. A key written
+/// inside an inline table or a multi-line value is found at its table's line, or not at
+/// all. Where the keys are written is not a setting: two scenarios compare equal
+/// whatever their lines.
+#[derive(Clone, Debug, Default)]
+struct KeyLines(std::sync::Arc<std::collections::BTreeMap<String, usize>>);
+
+impl PartialEq for KeyLines {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl KeyLines {
+    fn of(text: &str) -> Self {
+        let mut lines = std::collections::BTreeMap::new();
+        let mut arrays: std::collections::BTreeMap<String, usize> = Default::default();
+        let mut table = String::new();
+        let bare = |key: &str| {
+            let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+            let plain = |p: &&str| {
+                !p.is_empty()
+                    && p.bytes()
+                        .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+            };
+            parts.iter().all(plain).then(|| parts.join("."))
+        };
+        for (number, line) in text.lines().enumerate().map(|(n, l)| (n + 1, l.trim())) {
+            if let Some(rest) = line.strip_prefix("[[") {
+                let Some(name) = rest.split("]]").next().and_then(bare) else {
+                    continue;
+                };
+                let count = arrays.entry(name.clone()).or_insert(0);
+                table = format!("{name}[{count}]");
+                *count += 1;
+                lines.entry(table.clone()).or_insert(number);
+            } else if let Some(rest) = line.strip_prefix('[') {
+                let Some(name) = rest.split(']').next().and_then(bare) else {
+                    continue;
+                };
+                table = name;
+                lines.entry(table.clone()).or_insert(number);
+            } else if let Some((key, _)) = line.split_once('=') {
+                let Some(key) = bare(key) else { continue };
+                let full = match table.is_empty() {
+                    true => key,
+                    false => format!("{table}.{key}"),
+                };
+                lines.entry(full).or_insert(number);
+            }
+        }
+        Self(std::sync::Arc::new(lines))
+    }
+
+    /// The line of `key`, else of the nearest table that holds it.
+    fn line(&self, key: &str) -> Option<usize> {
+        let mut key = key;
+        loop {
+            if let Some(&line) = self.0.get(key) {
+                return Some(line);
+            }
+            key = &key[..key.rfind(['.', '['])?];
+        }
+    }
+}
+
 /// A complete run description, from a scenario file, the command line, or both: the
 /// top-level keys of the scenario file, then its tables. (`Default` has no input files:
 /// the start of a run described by flags alone.)
@@ -54,6 +122,9 @@ pub struct Scenario {
     /// error or a difference names the flag, not the file (not a key).
     #[serde(skip)]
     pub set_by_flags: Vec<SetByFlag>,
+    /// Where each key is written in the scenario file, for the line of an error.
+    #[serde(skip)]
+    key_lines: KeyLines,
     /// A label for the run [default: the scenario's folder name, else the file's stem].
     #[serde(default)]
     pub name: String,
@@ -743,8 +814,33 @@ impl Scenario {
     pub fn setting_error(&self, key: &str, message: impl Into<String>) -> InputError {
         match self.flag_of(key) {
             Some(flag) => InputError::setting(None, flag, message),
-            None => InputError::setting(self.origin.as_deref(), key, message),
+            None => self.locate(InputError::setting(self.origin.as_deref(), key, message)),
         }
+    }
+
+    /// The line of the scenario file where `key` (or the table holding it) is written.
+    pub fn key_line(&self, key: &str) -> Option<usize> {
+        self.key_lines.line(key)
+    }
+
+    /// `error` with the line of its key where it is an error of this scenario file's key
+    /// without one: `scenario.toml:6: \`fixed\`: …`.
+    pub fn locate(&self, mut error: InputError) -> InputError {
+        if let InputError::Invalid {
+            location:
+                super::Location::Setting {
+                    scenario: Some(path),
+                    key,
+                    line: line @ None,
+                },
+            ..
+        } = &mut error
+        {
+            if self.origin.as_deref() == Some(path.as_path()) {
+                *line = self.key_lines.line(key);
+            }
+        }
+        error
     }
 
     /// [`setting_error`](Self::setting_error) for the value `value` of `key`: the file's
@@ -754,11 +850,11 @@ impl Scenario {
             Some(flag) => InputError::setting(None, flag, why),
             None => {
                 let leaf = key.rsplit('.').next().unwrap_or(key);
-                InputError::setting(
+                self.locate(InputError::setting(
                     self.origin.as_deref(),
                     key,
                     format!("{leaf} = {value}: {why}"),
-                )
+                ))
             }
         }
     }
@@ -814,16 +910,16 @@ impl Scenario {
                 message: crate::limits::clip(e.message().trim_end()),
             }
         })?;
+        scenario.key_lines = KeyLines::of(text);
+        scenario.origin = Some(path.to_path_buf());
         if scenario.mass.is_some() && scenario.masses.is_some() {
-            return Err(InputError::setting(
-                Some(path),
+            return Err(scenario.setting_error(
                 "masses",
                 "give either `mass` (the same for every node) or `masses` (a file), not both",
             ));
         }
         if scenario.velocity.is_some() && scenario.velocities.is_some() {
-            return Err(InputError::setting(
-                Some(path),
+            return Err(scenario.setting_error(
                 "velocities",
                 "give either `velocity` (the same for every free node) or `velocities` (a \
                  file), not both",
@@ -844,7 +940,6 @@ impl Scenario {
                 .or_else(|| path.file_stem())
                 .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
         }
-        scenario.origin = Some(path.to_path_buf());
         Ok(scenario)
     }
 
@@ -918,6 +1013,10 @@ impl Scenario {
     /// `static`), tolerance, iteration limit, Newmark parameters, damping, output stride,
     /// a uniform mass and the drawing keys.
     pub fn validate(&self) -> Result<(), InputError> {
+        self.validate_settings().map_err(|e| self.locate(e))
+    }
+
+    fn validate_settings(&self) -> Result<(), InputError> {
         let method = self.method();
         if self.time.is_none() && method != Method::Static {
             return Err(self.setting_error(
@@ -1061,7 +1160,7 @@ impl Scenario {
                 .filter_map(|key| self.flag_of(key))
                 .collect();
             match flags.is_empty() {
-                true => InputError::setting(self.origin.as_deref(), "time", e.to_string()),
+                true => self.setting_error("time", e.to_string()),
                 false => InputError::setting(None, &flags.join(" "), e.to_string()),
             }
         })
@@ -1071,4 +1170,48 @@ impl Scenario {
 /// For `skip_serializing_if`: a switch left off.
 fn is_false(value: &bool) -> bool {
     !*value
+}
+
+#[cfg(test)]
+mod tests {
+    use super::KeyLines;
+
+    #[test]
+    fn key_lines_follow_tables_arrays_of_tables_and_dotted_keys() {
+        let text = "name = \"a\"  # a comment\n\
+                    fixed = [\n  0,\n  9,\n]\n\
+                    output.every = 2\n\
+                    [ time ]\n\
+                    dt = 0.1\n\
+                    end = 1.0\n\
+                    [[actuator]]\n\
+                    springs = [0]\n\
+                    [[actuator]]  # the second\n\
+                    \"quoted\" = 1\n\
+                    amplitude = 0.5\n\
+                    [integrator]\n\
+                    newton = { tolerance = 1e-9 }\n";
+        let lines = KeyLines::of(text);
+        for (key, line) in [
+            ("name", Some(1)),
+            ("fixed", Some(2)),
+            ("output.every", Some(6)),
+            ("time", Some(7)),
+            ("time.dt", Some(8)),
+            ("time.end", Some(9)),
+            ("actuator[0]", Some(10)),
+            ("actuator[0].springs", Some(11)),
+            ("actuator[1].amplitude", Some(14)),
+            // Not written: the table's line, or the key's own table's.
+            ("actuator[1].springs", Some(12)),
+            ("integrator.newton.tolerance", Some(16)),
+            ("integrator.method", Some(15)),
+            // A quoted key is not read; nothing holds `contact`.
+            ("quoted", None),
+            ("contact", None),
+            ("contact.stiffness", None),
+        ] {
+            assert_eq!(lines.line(key), line, "{key}");
+        }
+    }
 }
