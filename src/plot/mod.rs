@@ -573,9 +573,14 @@ fn draw_results(
         if trajectory.table.rows() == 0 {
             return Ok(None);
         }
-        // The snapshots and y(t) both read the frames: parse them once where they are
-        // few (up to 2²⁰ numbers, 8 MB).
-        trajectory.table.keep_small(1 << 20);
+        // The snapshots and y(t) both read the frames: parse them once where y(t) reads
+        // every one of them anyway, and they are few (up to 2²⁰ numbers, 8 MB). (Not
+        // where y(t) reads some: homework (b)'s 100,001 frames, parsed whole, took its
+        // run 23 ms longer.)
+        let table = &trajectory.table;
+        if table.rows() <= series_budget(table.columns.len()) {
+            table.keep_small(1 << 20);
+        }
         let history = spring_history(out_dir, record, network);
         let drawing = Drawing {
             record,
