@@ -127,7 +127,27 @@ fn join_the_thread_pool() {
     }
 }
 
+/// Has the allocator keep the memory freed in this process for the allocations after
+/// it, instead of handing each large block back to the system and taking fresh pages
+/// for the next (each fresh page costs a fault and its zeroing). glibc maps every block
+/// over 128 KiB apart by default (raising that threshold only as such blocks are freed)
+/// and gives back the top of its heap past 128 KiB: a run of the 355² shear sheet (1
+/// step, 1 thread) took 28,400 page faults, 8,000 of them for memory it had freed, about
+/// 1 µs each. Blocks up to 32 MiB (glibc's largest threshold) now come from the heap, and
+/// the heap is not trimmed: the peak memory is the same, and it is reused. (Only the
+/// command line: the Python package leaves its host process's allocator alone.)
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: `mallopt` sets two tuning parameters of glibc's allocator, before any
+    // thread allocates; a refused value (returned 0) leaves the default, which is harmless.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+    }
+}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     // Die quietly on a closed pipe (`springnet … | head`), as Unix tools do, instead of
     // panicking in `println!`.
     #[cfg(unix)]
