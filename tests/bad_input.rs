@@ -267,6 +267,24 @@ fn a_settings_error_names_the_line_of_its_key_in_tables_arrays_and_dotted_keys()
         let expected = format!("{}:5: `time.dt`: dt = -1", path.display());
         assert!(text.contains(&expected), "{name}: {text}");
     }
+    // A setting both checks fault is said once, as the setting's error (hostile trial
+    // 11: `mass = -1` as a node's mass and as the setting; an obstacle of an unknown kind
+    // as a node inside it, then as its kind).
+    for (name, extra, said) in [
+        ("check-once-mass", "mass = -1", "`mass`: mass = -1"),
+        (
+            "check-once-kind",
+            "[[obstacle]]\nkind = \"cube\"",
+            "`obstacle[0].kind`: unknown obstacle kind `cube`",
+        ),
+    ] {
+        let case = common::write_case(name, NODES_A, SPRINGS_A, extra, TIME);
+        let output = common::springnet(&["check", common::s(&case)]);
+        assert_eq!(output.status.code(), Some(2));
+        let text = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert_eq!(text.lines().count(), 1, "{name}: {text}");
+        assert!(text.contains(said), "{name}: {text}");
+    }
     // A flag's error names the flag, with no line.
     let output = common::springnet(&["run", common::s(&path), "--dt", "-1", "--no-plots"]);
     let text = String::from_utf8_lossy(&output.stderr).into_owned();

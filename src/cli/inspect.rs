@@ -36,6 +36,25 @@ pub fn info(args: &InfoArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Whether both errors are of the same setting (the same key or flag, or a key and the
+/// table that holds it: `obstacle[1]` and `obstacle[1].kind`), or say the same.
+fn same_setting(a: &springnet::io::InputError, b: &springnet::io::InputError) -> bool {
+    use springnet::io::Location::Setting;
+    let key = |e: &springnet::io::InputError| match e.location() {
+        Some(Setting { scenario, key, .. }) => Some((scenario.clone(), key.clone())),
+        _ => None,
+    };
+    let within = |inner: &str, outer: &str| {
+        inner == outer
+            || inner
+                .strip_prefix(outer)
+                .is_some_and(|rest| rest.starts_with('.'))
+    };
+    a.to_string() == b.to_string()
+        || matches!((key(a), key(b)), (Some((fa, ka)), Some((fb, kb)))
+            if fa == fb && (within(&ka, &kb) || within(&kb, &ka)))
+}
+
 pub fn check(args: &CheckArgs) -> Result<ExitCode> {
     let start = std::time::Instant::now();
     let text = springnet::limits::read_text(&args.scenario, springnet::limits::MAX_SCENARIO_BYTES)?;
@@ -49,8 +68,10 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode> {
         (Ok(_), Err(settings)) => return Err(settings.into()),
         (Err(data), Ok(())) => return Err(data.into()),
         (Err(data), Err(settings)) => {
-            // An actuator's setting is checked by both (an amplitude of 2 was said twice).
-            if data.to_string() != settings.to_string() {
+            // Both may fault the same setting (an actuator's amplitude of 2 was said twice,
+            // `mass = -1` once as a node's mass and once as the setting, an obstacle of an
+            // unknown kind once as a node inside it): its setting's error alone.
+            if !same_setting(&data, &settings) {
                 eprintln!("error: {data}");
             }
             return Err(settings.into());

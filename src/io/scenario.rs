@@ -42,10 +42,12 @@ pub struct SetByFlag {
 
 /// The line of each key of a scenario file (`time.dt`, `actuator[0].springs`), and of
 /// each table's header (`time`, `actuator[0]`), read line by line: `[table]` and
-/// `[[array]]` headers, and `key = value` lines, dotted keys included. A key written
-/// inside an inline table or a multi-line value is found at its table's line, or not at
-/// all. Where the keys are written is not a setting: two scenarios compare equal
-/// whatever their lines.
+/// `[[array]]` headers and `key = value` lines, dotted and quoted keys included, past
+/// strings (multi-line ones too), comments and arrays that span lines. A key written
+/// inside an inline table is found at its table's line. Where the reading meets what it
+/// does not follow (a header it cannot read), it records nothing more: a key's line is
+/// then missing, never wrong. Where the keys are written is not a setting: two scenarios
+/// compare equal whatever their lines.
 #[derive(Clone, Debug, Default)]
 struct KeyLines(std::sync::Arc<std::collections::BTreeMap<String, usize>>);
 
@@ -55,42 +57,152 @@ impl PartialEq for KeyLines {
     }
 }
 
+/// What a line of TOML leaves open for the next: a multi-line string, an array.
+#[derive(Default)]
+struct Open {
+    /// The quote of an open multi-line string (`"` or `'`).
+    string: Option<u8>,
+    /// Arrays open.
+    depth: usize,
+}
+
+impl Open {
+    fn is_open(&self) -> bool {
+        self.string.is_some() || self.depth > 0
+    }
+
+    /// Follows `text` (the rest of a line, after any key): strings, comments and
+    /// brackets. `None` where a one-line string does not end on its line.
+    fn follow(&mut self, text: &[u8]) -> Option<()> {
+        let mut i = 0;
+        while i < text.len() {
+            let c = text[i];
+            if let Some(q) = self.string {
+                if text[i..].starts_with(&[q; 3]) {
+                    self.string = None;
+                    i += 3;
+                } else {
+                    i += if q == b'"' && c == b'\\' { 2 } else { 1 };
+                }
+                continue;
+            }
+            match c {
+                b'#' => return Some(()),
+                b'"' | b'\'' if text[i..].starts_with(&[c; 3]) => {
+                    self.string = Some(c);
+                    i += 3;
+                    continue;
+                }
+                b'"' | b'\'' => i = i + 1 + quoted_len(&text[i + 1..], c)? + 1,
+                b'[' => self.depth += 1,
+                b']' => self.depth = self.depth.saturating_sub(1),
+                _ => {}
+            }
+            i += usize::from(!matches!(c, b'"' | b'\''));
+        }
+        Some(())
+    }
+}
+
+/// The bytes of a one-line string of quote `q` before its closing quote (`text` starts
+/// after the opening one).
+fn quoted_len(text: &[u8], q: u8) -> Option<usize> {
+    let mut i = 0;
+    while i < text.len() {
+        match text[i] {
+            c if c == q => return Some(i),
+            b'\\' if q == b'"' => i += 2,
+            _ => i += 1,
+        }
+    }
+    None
+}
+
+/// The dotted key `text` (`time.dt`, `"time" . 'dt'`) as `time.dt`; `None` where a part
+/// is neither bare nor a plain quoted name (one holding no quote, backslash or dot).
+fn dotted_key(text: &str) -> Option<String> {
+    let parts: Option<Vec<&str>> = text
+        .split('.')
+        .map(|part| {
+            let part = part.trim();
+            let unquoted = ['"', '\''].iter().find_map(|&q| {
+                part.strip_prefix(q)?
+                    .strip_suffix(q)
+                    .filter(|inner| !inner.contains(['"', '\'', '\\']))
+            });
+            let bare = |p: &str| {
+                !p.is_empty()
+                    && p.bytes()
+                        .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+            };
+            match unquoted {
+                Some(inner) => bare(inner).then_some(inner),
+                None => bare(part).then_some(part),
+            }
+        })
+        .collect();
+    parts.map(|parts| parts.join("."))
+}
+
+/// The byte where the key of a `key = value` line ends (its `=`), outside quotes.
+fn key_end(line: &[u8]) -> Option<usize> {
+    let mut i = 0;
+    while i < line.len() {
+        match line[i] {
+            b'=' => return Some(i),
+            q @ (b'"' | b'\'') => i += 1 + quoted_len(&line[i + 1..], q)? + 1,
+            _ => i += 1,
+        }
+    }
+    None
+}
+
 impl KeyLines {
     fn of(text: &str) -> Self {
         let mut lines = std::collections::BTreeMap::new();
         let mut arrays: std::collections::BTreeMap<String, usize> = Default::default();
         let mut table = String::new();
-        let bare = |key: &str| {
-            let parts: Vec<&str> = key.split('.').map(str::trim).collect();
-            let plain = |p: &&str| {
-                !p.is_empty()
-                    && p.bytes()
-                        .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
-            };
-            parts.iter().all(plain).then(|| parts.join("."))
-        };
+        let mut open = Open::default();
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         for (number, line) in text.lines().enumerate().map(|(n, l)| (n + 1, l.trim())) {
-            if let Some(rest) = line.strip_prefix("[[") {
-                let Some(name) = rest.split("]]").next().and_then(bare) else {
-                    continue;
-                };
+            if open.is_open() {
+                if open.follow(line.as_bytes()).is_none() {
+                    break;
+                }
+                continue;
+            }
+            let header = |close: &str, from: usize| {
+                let inner = &line[from..];
+                let end = inner.find(close)?;
+                let name = dotted_key(&inner[..end])?;
+                let rest = inner[end + close.len()..].trim_start();
+                (rest.is_empty() || rest.starts_with('#')).then_some(name)
+            };
+            if line.starts_with("[[") {
+                // A header not read would leave the tables after it miscounted.
+                let Some(name) = header("]]", 2) else { break };
                 let count = arrays.entry(name.clone()).or_insert(0);
                 table = format!("{name}[{count}]");
                 *count += 1;
                 lines.entry(table.clone()).or_insert(number);
-            } else if let Some(rest) = line.strip_prefix('[') {
-                let Some(name) = rest.split(']').next().and_then(bare) else {
-                    continue;
-                };
+            } else if line.starts_with('[') {
+                let Some(name) = header("]", 1) else { break };
                 table = name;
                 lines.entry(table.clone()).or_insert(number);
-            } else if let Some((key, _)) = line.split_once('=') {
-                let Some(key) = bare(key) else { continue };
-                let full = match table.is_empty() {
-                    true => key,
-                    false => format!("{table}.{key}"),
+            } else if !line.is_empty() && !line.starts_with('#') {
+                let Some(end) = key_end(line.as_bytes()) else {
+                    break;
                 };
-                lines.entry(full).or_insert(number);
+                if let Some(key) = dotted_key(&line[..end]) {
+                    let full = match table.is_empty() {
+                        true => key,
+                        false => format!("{table}.{key}"),
+                    };
+                    lines.entry(full).or_insert(number);
+                }
+                if open.follow(&line.as_bytes()[end + 1..]).is_none() {
+                    break;
+                }
             }
         }
         Self(std::sync::Arc::new(lines))
@@ -1206,10 +1318,59 @@ mod tests {
             ("actuator[1].springs", Some(12)),
             ("integrator.newton.tolerance", Some(16)),
             ("integrator.method", Some(15)),
-            // A quoted key is not read; nothing holds `contact`.
+            // A quoted key is read as its name; nothing holds `contact`.
+            ("actuator[1].quoted", Some(13)),
             ("quoted", None),
             ("contact", None),
             ("contact.stiffness", None),
+        ] {
+            assert_eq!(lines.line(key), line, "{key}");
+        }
+    }
+
+    #[test]
+    fn key_lines_are_never_taken_from_strings_or_arrays_and_stop_where_a_header_is_unread() {
+        // (Hostile trial 11: a multi-line string holding `fixed = …` or `[[actuator]]`
+        // before the real key gave the string's line; a quoted header was skipped and
+        // the tables after it miscounted.)
+        let text = concat!(
+            "\u{feff}name = \"\"\"\n",          // 1
+            "fixed = [1]\n",                    // 2
+            "[[actuator]]\n",                   // 3
+            "\"\"\"\n",                         // 4
+            "'masses' = 'm.txt' # a ' quote\n", // 5
+            "fixed = [0, 9]\n",                 // 6
+            "velocity = [\n",                   // 7
+            "  [0.0, # ]\n",                    // 8
+            "  1.0],\n",                        // 9
+            "]\n",                              // 10
+            "gravity = [0, -9.81]\n",           // 11
+            "[[actuator]]\n",                   // 12
+            "note = '''\n",                     // 13
+            "frequency = 1\n",                  // 14
+            "'''\n",                            // 15
+            "[[\"actuator\"]]\n",               // 16
+            "frequency = -1\n",                 // 17
+            "[ \"time\" ]\n",                   // 18
+            "dt = \"a = b\"\n",                 // 19
+            "[a.\"b.c\"]\n",                    // 20
+            "end = 1\n",                        // 21
+        );
+        let lines = KeyLines::of(text);
+        for (key, line) in [
+            ("name", Some(1)),
+            ("fixed", Some(6)),
+            ("masses", Some(5)),
+            ("velocity", Some(7)),
+            ("gravity", Some(11)),
+            ("actuator[0]", Some(12)),
+            ("actuator[0].note", Some(13)),
+            ("actuator[0].frequency", Some(12)),
+            ("actuator[1].frequency", Some(17)),
+            ("time.dt", Some(19)),
+            // `[a."b.c"]` is not read: nothing after it is recorded.
+            ("time.end", Some(18)),
+            ("a", None),
         ] {
             assert_eq!(lines.line(key), line, "{key}");
         }

@@ -186,19 +186,36 @@ pub fn wait_for_rows(
         .stderr(stderr)
         .spawn()
         .unwrap();
+    let trajectory = out.join("trajectory.csv");
+    while_running(
+        &mut child,
+        || lines(&trajectory) < rows,
+        || format!("{rows} rows"),
+    );
+    child
+}
+
+/// Polls `pending` every 2 ms until it is false, insisting that `child` (a run) is still
+/// running meanwhile and that it takes under 120 s; `what` names what is waited for.
+fn while_running(
+    child: &mut std::process::Child,
+    mut pending: impl FnMut() -> bool,
+    what: impl Fn() -> String,
+) {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while lines(&out.join("trajectory.csv")) < rows {
+    while pending() {
         assert!(
             std::time::Instant::now() < deadline,
-            "no {rows} rows in 120 s"
+            "no {} in 120 s",
+            what()
         );
         assert!(
             child.try_wait().unwrap().is_none(),
-            "the run ended before it could be interrupted: make it longer"
+            "the run ended before {}, before it could be stopped: make it longer",
+            what()
         );
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
-    child
 }
 
 /// The files a run writes one row per kept frame, the header first.
@@ -219,20 +236,15 @@ const PER_FRAME_FILES: [&str; 6] = [
 /// checkpoint behind, and `--resume` then rightly starts from an earlier frame (even
 /// from t = 0). A test that needs a resume past a given frame waits for this first.
 pub fn wait_for_rows_in_every_file(child: &mut std::process::Child, out: &Path, rows: usize) {
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    let short = |file: &&&str| {
-        let path = out.join(file);
-        path.exists() && lines(&path) < rows
+    let short = || {
+        PER_FRAME_FILES.iter().find(|file| {
+            let path = out.join(file);
+            path.exists() && lines(&path) < rows
+        })
     };
-    while let Some(file) = PER_FRAME_FILES.iter().find(short) {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "{file}: no {rows} rows in 120 s"
-        );
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before {file} had {rows} rows: make it longer"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    while_running(
+        child,
+        || short().is_some(),
+        || format!("{rows} rows in {}", short().unwrap_or(&"every file")),
+    );
 }
