@@ -289,6 +289,10 @@ fn a_settings_error_names_the_line_of_its_key_in_tables_arrays_and_dotted_keys()
     let output = common::springnet(&["run", common::s(&path), "--dt", "-1", "--no-plots"]);
     let text = String::from_utf8_lossy(&output.stderr).into_owned();
     assert!(text.contains("command line: `--dt -1`"), "{text}");
+    // As short as typed: not 21 digits for 1e20.
+    let output = common::springnet(&["run", common::s(&path), "--t-end", "1e20"]);
+    let text = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(text.contains("command line: `--t-end 1e20`"), "{text}");
 }
 
 #[test]

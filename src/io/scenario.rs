@@ -803,8 +803,10 @@ pub(crate) fn flag_text(value: &toml::Value) -> String {
     match value {
         toml::Value::String(text) => text.clone(),
         toml::Value::Array(items) => items.iter().map(flag_text).collect::<Vec<_>>().join(","),
-        // Whole numbers as a user types them (`-1`, not `-1.0`).
+        // Whole numbers as a user types them (`-1`, not `-1.0`), the others in their
+        // shortest form (`1e20` and `1e-300`, not 21 and 302 digits: hostile trial 11).
         toml::Value::Float(x) if x.fract() == 0.0 && x.abs() < 1e15 => format!("{x}"),
+        toml::Value::Float(x) => format!("{x:?}"),
         other => other.to_string(),
     }
 }
