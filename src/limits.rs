@@ -87,6 +87,21 @@ fn parse_bytes(text: &str) -> Option<u64> {
     (value.is_finite() && value >= 0.0).then(|| (value * scale as f64).min(u64::MAX as f64) as u64)
 }
 
+/// Why [`MEMORY_LIMIT_VAR`] cannot be read, where it is set to what is not a size (it
+/// was ignored: `abc`, `-5` and `8X` planned with the machine's memory, hostile trial 11).
+pub fn memory_limit_problem() -> Option<String> {
+    let value = std::env::var_os(MEMORY_LIMIT_VAR)?;
+    let text = value.to_string_lossy();
+    // Set empty (`SPRINGNET_MEMORY_LIMIT= springnet …`): no limit, as unset.
+    (!text.trim().is_empty() && parse_bytes(&text).is_none()).then(|| {
+        format!(
+            "{MEMORY_LIMIT_VAR}={}: not a size; give bytes, or a number with K, M, G or T \
+             (powers of 1024), e.g. {MEMORY_LIMIT_VAR}=8G or 512M, or unset it",
+            quote(&text)
+        )
+    })
+}
+
 /// The memory (bytes) springnet may plan with: `MemAvailable` from `/proc/meminfo` on
 /// Linux, or [`MEMORY_LIMIT_VAR`] if that is smaller; `None` where neither is known.
 pub fn available_memory() -> Option<u64> {

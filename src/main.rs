@@ -178,6 +178,10 @@ fn main() -> ExitCode {
         Command::Check(_) | Command::Info(_) => Mode::Exit,
         _ => Mode::Stop,
     };
+    if let Some(problem) = springnet::limits::memory_limit_problem() {
+        eprintln!("error: {problem}");
+        return ExitCode::from(2);
+    }
     if let Err(error) = install(mode) {
         eprintln!("error: cannot handle SIGINT and SIGTERM: {error}");
         return ExitCode::from(2);

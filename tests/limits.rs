@@ -606,3 +606,27 @@ fn generate_refuses_a_spacing_whose_squares_double_precision_cannot_hold() {
     let checked = common::springnet(&["check", common::s(&out.join("scenario.toml"))]);
     assert!(checked.status.success(), "{}", stderr(&checked));
 }
+
+#[test]
+fn a_memory_limit_that_is_not_a_size_is_refused_and_an_empty_one_is_no_limit() {
+    // (Hostile trial 11: `abc`, `-5` and `8X` were ignored without a word.)
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/homework-b/scenario.toml"
+    );
+    for bad in ["abc", "-5", "8X"] {
+        refused_with(
+            &["check", example],
+            &[("SPRINGNET_MEMORY_LIMIT", bad)],
+            &[&format!("SPRINGNET_MEMORY_LIMIT={bad}: not a size"), "8G"],
+        );
+    }
+    for fine in ["", "8G", "512M", "123456789"] {
+        let output = springnet()
+            .args(["check", example])
+            .env("SPRINGNET_MEMORY_LIMIT", fine)
+            .output()
+            .unwrap();
+        assert!(output.status.success(), "[{fine}]: {}", stderr(&output));
+    }
+}
