@@ -1377,4 +1377,35 @@ mod tests {
             assert_eq!(lines.line(key), line, "{key}");
         }
     }
+
+    #[test]
+    fn every_key_line_of_the_examples_and_their_resolved_files_holds_that_key() {
+        let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let mut checked = 0;
+        for entry in std::fs::read_dir(&examples).unwrap() {
+            let path = entry.unwrap().path().join("scenario.toml");
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            let resolved = super::Scenario::from_toml(&text, &path).unwrap().to_toml();
+            for text in [text, resolved] {
+                let file: Vec<&str> = text.lines().collect();
+                for (key, &line) in KeyLines::of(&text).0.iter() {
+                    let written = file[line - 1].trim();
+                    let leaf = key.rsplit('.').next().unwrap();
+                    let leaf = leaf.split('[').next().unwrap();
+                    let holds = written.starts_with('[') && written.contains(leaf)
+                        || written.starts_with(&format!("{leaf} "))
+                        || written.starts_with(&format!("{leaf}="));
+                    assert!(
+                        holds,
+                        "{}: `{key}` at line {line}: {written}",
+                        path.display()
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100, "{checked} keys");
+    }
 }
