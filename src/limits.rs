@@ -8,7 +8,8 @@
 //!   the scenario file's size ([`MAX_SCENARIO_BYTES`]);
 //! * the memory of a network and its run ([`RunMemory`]), against what the machine has
 //!   free ([`available_memory`]: `MemAvailable` of `/proc/meminfo` on Linux, capped by
-//!   the environment variable [`MEMORY_LIMIT_VAR`]; elsewhere no limit);
+//!   the environment variable [`MEMORY_LIMIT_VAR`] and by the address space left under
+//!   `ulimit -v`; elsewhere no limit);
 //! * the bytes the frame files will take, against the free disk space.
 //!
 //! Error messages quote at most [`QUOTE_CHARS`] characters of what the user wrote
@@ -103,18 +104,82 @@ pub fn memory_limit_problem() -> Option<String> {
 }
 
 /// The memory (bytes) springnet may plan with: `MemAvailable` from `/proc/meminfo` on
-/// Linux, or [`MEMORY_LIMIT_VAR`] if that is smaller; `None` where neither is known.
+/// Linux, or [`MEMORY_LIMIT_VAR`], or a third of the address space the process may still
+/// map (its `ulimit -v`), whichever is smallest; `None` where none is known.
 pub fn available_memory() -> Option<u64> {
+    memory_caps()
+        .into_iter()
+        .flatten()
+        .map(|(bytes, _)| bytes)
+        .min()
+}
+
+/// What caps [`available_memory`] where it is not the machine's free memory: ` (capped by
+/// SPRINGNET_MEMORY_LIMIT)`, ` (capped by a third of the address space left under ulimit
+/// -v)`, or nothing.
+pub fn memory_cap_note() -> String {
+    let caps = memory_caps();
+    let least = caps.iter().flatten().min_by_key(|(bytes, _)| *bytes);
+    match least {
+        Some((_, Some(what))) => format!(" (capped by {what})"),
+        _ => String::new(),
+    }
+}
+
+/// The machine's free memory, [`MEMORY_LIMIT_VAR`] and the address space left, each with
+/// what it is called where it is a cap.
+fn memory_caps() -> [Option<(u64, Option<&'static str>)>; 3] {
     let limit = std::env::var(MEMORY_LIMIT_VAR)
         .ok()
         .and_then(|v| parse_bytes(&v));
     let meminfo = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|text| mem_available(&text));
-    match (limit, meminfo) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
+    [
+        meminfo.map(|b| (b, None)),
+        limit.map(|b| (b, Some(MEMORY_LIMIT_VAR))),
+        // An allocation past the address space aborts the process: planned with a third of
+        // it (the 200 × 200 sheet, counted 54 MiB, peaked at 156 MB).
+        address_space_left().map(|b| {
+            (
+                b / 3,
+                Some("a third of the address space left under ulimit -v"),
+            )
+        }),
+    ]
+}
+
+/// The address space (bytes) this process may still map under its `ulimit -v`
+/// (`RLIMIT_AS`) beyond what it maps now (`VmSize`); `None` where no limit is set. Past it
+/// an allocation fails and the process aborts (hostile trial 11: "memory allocation of
+/// 40726432 bytes failed", exit 134, for a 200 × 200 sheet under `ulimit -v 200000`).
+fn address_space_left() -> Option<u64> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut limit = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit(2) writes the limit into the struct it is given.
+        if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } != 0
+            || limit.rlim_cur == libc::RLIM_INFINITY
+        {
+            return None;
+        }
+        let mapped = std::fs::read_to_string("/proc/self/status")
+            .ok()
+            .and_then(|text| status_kib(&text, "VmSize:"))
+            .map_or(0, |kib| kib.saturating_mul(1024));
+        Some(limit.rlim_cur.saturating_sub(mapped))
     }
+    #[cfg(not(target_os = "linux"))]
+    None
+}
+
+/// The kibibytes of the line `key` (`VmSize:`) in the text of `/proc/self/status`.
+fn status_kib(status: &str, key: &str) -> Option<u64> {
+    let line = status.lines().find(|line| line.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 /// `MemAvailable` (bytes) in the text of `/proc/meminfo`.
@@ -196,11 +261,7 @@ impl RunMemory {
             self.springs,
             human_bytes(needed),
             human_bytes(available),
-            if std::env::var_os(MEMORY_LIMIT_VAR).is_some() {
-                format!(" (capped by {MEMORY_LIMIT_VAR})")
-            } else {
-                String::new()
-            }
+            memory_cap_note()
         ))
     }
 }
@@ -251,11 +312,12 @@ impl RecordBudget {
         }
         Err(format!(
             "more than {} {} so far: they alone would need more than the {} of memory \
-             this machine has available ({} bytes each in a run); split the network, or \
+             this machine has available{} ({} bytes each in a run); split the network, or \
              run it on a machine with more memory",
             self.allowed,
             self.what,
             human_bytes(self.allowed.saturating_mul(self.per_record)),
+            memory_cap_note(),
             self.per_record
         ))
     }

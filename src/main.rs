@@ -143,6 +143,19 @@ fn keep_freed_memory() {
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+        // Under an address-space limit (`ulimit -v`, as batch systems set), one arena
+        // for every thread: each further one reserves 64 MiB of address space, and a 200
+        // × 200 sheet that needs 156 MB aborted below 450 MB of it (with one arena, it
+        // runs in 200 MB, and the memory check of `springnet::limits` can tell).
+        let mut limit = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        if libc::getrlimit(libc::RLIMIT_AS, &mut limit) == 0
+            && limit.rlim_cur != libc::RLIM_INFINITY
+        {
+            libc::mallopt(libc::M_ARENA_MAX, 1);
+        }
     }
 }
 

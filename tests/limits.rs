@@ -630,3 +630,39 @@ fn a_memory_limit_that_is_not_a_size_is_refused_and_an_empty_one_is_no_limit() {
         assert!(output.status.success(), "[{fine}]: {}", stderr(&output));
     }
 }
+
+#[test]
+#[cfg(target_os = "linux")]
+fn a_run_that_cannot_fit_under_ulimit_v_is_refused_with_a_message_never_aborted() {
+    // (Hostile trial 11: a 200 × 200 sheet under `ulimit -v 200000` aborted with
+    // "memory allocation of 40726432 bytes failed", exit 134, its folder half made.)
+    let dir = std::env::temp_dir().join(format!("springnet-ulimit-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sheet = dir.join("sheet");
+    let generated = springnet()
+        .args(["generate", "sheet", "--nx", "200", "--ny", "200", "--out"])
+        .arg(&sheet)
+        .output()
+        .unwrap();
+    assert!(generated.status.success(), "{}", stderr(&generated));
+    for kib in [150_000, 100_000] {
+        let output = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v {kib} && exec \"$0\" run \"$1\" --t-end 0.1 --no-plots --out \"$2\""
+            ))
+            .arg(env!("CARGO_BIN_EXE_springnet"))
+            .arg(sheet.join("scenario.toml"))
+            .arg(dir.join(format!("out-{kib}")))
+            .output()
+            .unwrap();
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "ulimit -v {kib}: {message}");
+        assert!(
+            message.contains("capped by a third of the address space left under ulimit -v")
+                && !message.contains("memory allocation"),
+            "ulimit -v {kib}: {message}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
