@@ -32,7 +32,12 @@ pub struct Entry {
 impl Entry {
     /// `method_dt<Δt>`: the run's folder and its name in the table.
     pub fn label(&self) -> String {
-        format!("{}_dt{}", self.method, self.dt)
+        // `0.001` as written, but `1e-300` short (its 300 digits named a folder).
+        let plain = format!("{}", self.dt);
+        match plain.len() > 20 {
+            true => format!("{}_dt{:?}", self.method, self.dt),
+            false => format!("{}_dt{plain}", self.method),
+        }
     }
 
     /// Order of accuracy, to pick the reference among runs of equal Δt.
@@ -201,6 +206,16 @@ pub fn compare(
             run.time = Some(TimeSettings {
                 dt: entry.dt,
                 end: scenario.t_end(),
+            });
+            // The step is `--dt`'s: an error about it names the flag, not the file's
+            // line of the `dt` it replaced (hostile trial 12).
+            run.set_by_flags.retain(|set| set.key != "time.dt");
+            run.set_by_flags.push(crate::io::scenario::SetByFlag {
+                key: "time.dt",
+                flag: format!(
+                    "--dt {}",
+                    crate::io::scenario::flag_value(&entry.dt).unwrap_or_default()
+                ),
             });
             run.output.plots = false;
             run.output.animation = false;

@@ -301,6 +301,14 @@ impl Spec {
                 )));
             }
         }
+        // The scenario written must be one `run` takes (hostile trial 12: `--t-end inf`
+        // wrote `end = inf`, which `check` then refused).
+        if let Err(error) = crate::simulate::TimeGrid::new(self.dt, self.t_end) {
+            return Err(SpecError(format!(
+                "--dt {:?} --t-end {:?}: {error}",
+                self.dt, self.t_end
+            )));
+        }
         // Every spring's length and the network's size must square within double
         // precision, as a springs file's rest lengths must (the energy squares them).
         let largest = *counts.iter().max().unwrap_or(&1) as f64;

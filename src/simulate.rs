@@ -58,7 +58,11 @@ impl TimeGrid {
             return Err(TimeGridError::TooManySteps(ratio));
         }
         let rounded = ratio.round();
-        let uniform = (ratio - rounded).abs() <= 1e-9 * rounded.max(1.0);
+        // A run of some time takes a step at least: a `dt` a million million times
+        // `end` rounded to no step at all, "0 of 0 steps to t = 0 s" (hostile trial 12);
+        // it is one step, shortened to `end`, as any `dt` above `end` is.
+        let uniform =
+            (ratio - rounded).abs() <= 1e-9 * rounded.max(1.0) && (rounded >= 1.0 || end == 0.0);
         let steps = if uniform { rounded } else { ratio.ceil() } as usize;
         Ok(Self {
             dt,
@@ -1281,6 +1285,12 @@ mod tests {
         assert!((shortened.step_length(4) - 0.1).abs() < 1e-15);
 
         assert_eq!(TimeGrid::new(0.1, 0.0).unwrap().steps(), 0);
+        // A step far longer than the run: one step, shortened to the end.
+        for dt in [0.5, 1e12, 1e20] {
+            let once = TimeGrid::new(dt, 0.4).unwrap();
+            assert_eq!((once.steps(), once.time(1)), (1, 0.4), "dt {dt}");
+            assert_eq!(once.step_length(1), 0.4, "dt {dt}");
+        }
         assert!(matches!(
             TimeGrid::new(0.0, 1.0),
             Err(TimeGridError::Step(_))

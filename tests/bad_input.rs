@@ -285,6 +285,23 @@ fn a_settings_error_names_the_line_of_its_key_in_tables_arrays_and_dotted_keys()
         assert_eq!(text.lines().count(), 1, "{name}: {text}");
         assert!(text.contains(said), "{name}: {text}");
     }
+    // An obstacle of unknown kind beside another fault: both real errors, no "starts
+    // inside" (hostile trial 12: the kind was read as a unit sphere).
+    let case = common::write_case(
+        "check-kind-and-dt",
+        NODES_A,
+        SPRINGS_A,
+        "[[obstacle]]\nkind = \"blob\"",
+        "dt = -0.1\nend = 1.0",
+    );
+    let output = common::springnet(&["check", common::s(&case)]);
+    let text = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(
+        text.contains("`obstacle[0].kind`: unknown obstacle kind `blob`")
+            && text.contains("`time.dt`: dt = -0.1")
+            && !text.contains("starts inside"),
+        "{text}"
+    );
     // A flag's error names the flag, with no line.
     let output = common::springnet(&["run", common::s(&path), "--dt", "-1", "--no-plots"]);
     let text = String::from_utf8_lossy(&output.stderr).into_owned();

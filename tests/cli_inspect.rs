@@ -38,6 +38,32 @@ fn check_reads_a_scenario_without_running_it() {
 }
 
 #[test]
+fn generate_refuses_an_end_time_that_run_would_refuse() {
+    // (Hostile trial 12: `--t-end inf` wrote `end = inf`, which `check` then refused.)
+    for t_end in ["inf", "nan", "-1", "1e400"] {
+        let out = common::fresh_dir("generate-bad-end");
+        let output = springnet(&[
+            "generate",
+            "sheet",
+            "--nx",
+            "3",
+            "--ny",
+            "3",
+            &format!("--t-end={t_end}"),
+            "--out",
+            s(&out.join("sheet")),
+        ]);
+        let text = String::from_utf8_lossy(&output.stderr).into_owned();
+        assert_eq!(output.status.code(), Some(2), "{t_end}: {text}");
+        assert!(
+            text.contains("the end time must be a finite number"),
+            "{text}"
+        );
+        assert!(!out.join("sheet").exists(), "{t_end}: nothing written");
+    }
+}
+
+#[test]
 fn generated_networks_are_ready_to_run() {
     // Springs: sheet 16 + 15 structural, 2·12 shear, 12 + 10 bending; cloth 9 + 8
     // structural, 2·6 shear; lattice 12 + 12 + 9 edges and 2·(8 + 6 + 6) face diagonals.

@@ -114,4 +114,27 @@ fn compare_keeps_a_diverging_run_and_says_when_it_stopped() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--dt has 3 values for 2 methods"));
+    // A bad step is `--dt`'s, not the file's line 11 (`dt = 0.1`), and a tiny one
+    // labels its run short (hostile trial 12: `verlet_dt0.000…` of 300 characters).
+    for (dt, said) in [
+        ("nan,0.1", "newmark_dtNaN: command line: `--dt NaN`"),
+        ("0.1,1e-300", "verlet_dt1e-300: command line: `--dt 1e-300"),
+    ] {
+        let bad = springnet(&[
+            "compare",
+            &homework_b_scenario(),
+            "--methods",
+            "newmark,verlet",
+            "--dt",
+            dt,
+            "--out",
+            s(&common::fresh_dir("compare-bad-dt")),
+        ]);
+        let text = String::from_utf8_lossy(&bad.stderr).into_owned();
+        assert_eq!(bad.status.code(), Some(2), "{text}");
+        assert!(
+            text.contains(said) && !text.contains("toml:"),
+            "{dt}: {text}"
+        );
+    }
 }

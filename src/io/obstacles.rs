@@ -261,6 +261,9 @@ pub fn contact_for(scenario: &Scenario, network: &Network) -> Result<Option<Cont
     if scenario.obstacle.is_empty() {
         return Ok(None);
     }
+    // The tables' own settings first: an unknown kind was read as a unit sphere, and
+    // `check` said "node 1 starts inside obstacle 0" instead (hostile trial 12).
+    validate(scenario)?;
     let dim = network.dim();
     let mut obstacles = Vec::with_capacity(scenario.obstacle.len());
     for (index, o) in scenario.obstacle.iter().enumerate() {

@@ -49,7 +49,7 @@ pub struct SetByFlag {
 /// then missing, never wrong. Where the keys are written is not a setting: two scenarios
 /// compare equal whatever their lines.
 #[derive(Clone, Debug, Default)]
-struct KeyLines(std::sync::Arc<std::collections::BTreeMap<String, usize>>);
+struct KeyLines(std::sync::Arc<std::collections::BTreeMap<String, (usize, bool)>>);
 
 impl PartialEq for KeyLines {
     fn eq(&self, _: &Self) -> bool {
@@ -79,8 +79,10 @@ impl Open {
             let c = text[i];
             if let Some(q) = self.string {
                 if text[i..].starts_with(&[q; 3]) {
+                    // One or two quotes may stand before the closing three: `""""` ends a
+                    // string that ends in a quote (hostile trial 12).
                     self.string = None;
-                    i += 3;
+                    i += text[i..].iter().take_while(|&&b| b == q).count().min(5);
                 } else {
                     i += if q == b'"' && c == b'\\' { 2 } else { 1 };
                 }
@@ -184,24 +186,25 @@ impl KeyLines {
                 let count = arrays.entry(name.clone()).or_insert(0);
                 table = format!("{name}[{count}]");
                 *count += 1;
-                lines.entry(table.clone()).or_insert(number);
+                lines.entry(table.clone()).or_insert((number, false));
             } else if line.starts_with('[') {
                 let Some(name) = header("]", 1) else { break };
                 table = name;
-                lines.entry(table.clone()).or_insert(number);
+                lines.entry(table.clone()).or_insert((number, false));
             } else if !line.is_empty() && !line.starts_with('#') {
                 let Some(end) = key_end(line.as_bytes()) else {
                     break;
                 };
+                if open.follow(&line.as_bytes()[end + 1..]).is_none() {
+                    break;
+                }
                 if let Some(key) = dotted_key(&line[..end]) {
                     let full = match table.is_empty() {
                         true => key,
                         false => format!("{table}.{key}"),
                     };
-                    lines.entry(full).or_insert(number);
-                }
-                if open.follow(&line.as_bytes()[end + 1..]).is_none() {
-                    break;
+                    // Whether its value goes on past this line (an array over lines).
+                    lines.entry(full).or_insert((number, open.is_open()));
                 }
             }
         }
@@ -209,13 +212,19 @@ impl KeyLines {
     }
 
     /// The line of `key`, else of the nearest table that holds it.
+    ///
+    /// An element of an array written over several lines (`load = [` then `{ … },` on
+    /// lines of their own) is on none of the array's first line: no line (hostile trial
+    /// 12). An `[[array]]` table's element is its header's line.
     fn line(&self, key: &str) -> Option<usize> {
-        let mut key = key;
+        let (mut key, mut element) = (key, false);
         loop {
-            if let Some(&line) = self.0.get(key) {
-                return Some(line);
+            if let Some(&(line, spans)) = self.0.get(key) {
+                return (!(element && spans)).then_some(line);
             }
-            key = &key[..key.rfind(['.', '['])?];
+            let cut = key.rfind(['.', '['])?;
+            element |= key[cut..].starts_with('[');
+            key = &key[..cut];
         }
     }
 }
@@ -1376,6 +1385,27 @@ mod tests {
         ] {
             assert_eq!(lines.line(key), line, "{key}");
         }
+        let later = concat!(
+            "name = \"\"\"x\"\"\"\" #\" \"\"\"\n", // 1: a string ending in a quote
+            "note = '''y''''\n",                   // 2
+            "load = [\n",                          // 3
+            "  { nodes = [1], force = [0, 1] },\n", // 4
+            "  { nodes = [3], force = [0, 1, 2] },\n",
+            "]\n",           // 6
+            "[[motion]]\n",  // 7
+            "nodes = [0]\n", // 8
+        );
+        let after = KeyLines::of(later);
+        for (key, line) in [
+            ("name", Some(1)),
+            ("note", Some(2)),
+            ("load", Some(3)),
+            ("load[1].force", None),
+            ("motion[0]", Some(7)),
+            ("motion[0].nodes", Some(8)),
+        ] {
+            assert_eq!(after.line(key), line, "{key}");
+        }
     }
 
     #[test]
@@ -1390,7 +1420,7 @@ mod tests {
             let resolved = super::Scenario::from_toml(&text, &path).unwrap().to_toml();
             for text in [text, resolved] {
                 let file: Vec<&str> = text.lines().collect();
-                for (key, &line) in KeyLines::of(&text).0.iter() {
+                for (key, &(line, _)) in KeyLines::of(&text).0.iter() {
                     let written = file[line - 1].trim();
                     let leaf = key.rsplit('.').next().unwrap();
                     let leaf = leaf.split('[').next().unwrap();
