@@ -154,6 +154,17 @@ fn memory_caps() -> [Option<(u64, Option<&'static str>)>; 3] {
 /// an allocation fails and the process aborts (hostile trial 11: "memory allocation of
 /// 40726432 bytes failed", exit 134, for a 200 × 200 sheet under `ulimit -v 200000`).
 fn address_space_left() -> Option<u64> {
+    let limit = address_space_limit()?;
+    let mapped = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|text| kib_of(&text, "VmSize:"))
+        .unwrap_or(0);
+    Some(limit.saturating_sub(mapped))
+}
+
+/// The process's address-space limit (bytes, its `ulimit -v`: `RLIMIT_AS`), where one
+/// is set (Linux).
+pub fn address_space_limit() -> Option<u64> {
     #[cfg(target_os = "linux")]
     {
         let mut limit = libc::rlimit {
@@ -161,34 +172,24 @@ fn address_space_left() -> Option<u64> {
             rlim_max: 0,
         };
         // SAFETY: getrlimit(2) writes the limit into the struct it is given.
-        if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } != 0
-            || limit.rlim_cur == libc::RLIM_INFINITY
-        {
-            return None;
-        }
-        let mapped = std::fs::read_to_string("/proc/self/status")
-            .ok()
-            .and_then(|text| status_kib(&text, "VmSize:"))
-            .map_or(0, |kib| kib.saturating_mul(1024));
-        Some(limit.rlim_cur.saturating_sub(mapped))
+        let read = unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } == 0;
+        (read && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur)
     }
     #[cfg(not(target_os = "linux"))]
     None
 }
 
-/// The kibibytes of the line `key` (`VmSize:`) in the text of `/proc/self/status`.
-fn status_kib(status: &str, key: &str) -> Option<u64> {
-    let line = status.lines().find(|line| line.starts_with(key))?;
-    line.split_whitespace().nth(1)?.parse().ok()
+/// The bytes of the line `key` (`MemAvailable:`, `VmSize:`) in a `/proc` file's text,
+/// which gives them in kB.
+fn kib_of(text: &str, key: &str) -> Option<u64> {
+    let line = text.lines().find(|line| line.starts_with(key))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
 }
 
 /// `MemAvailable` (bytes) in the text of `/proc/meminfo`.
 fn mem_available(meminfo: &str) -> Option<u64> {
-    let line = meminfo
-        .lines()
-        .find(|line| line.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    kib.checked_mul(1024)
+    kib_of(meminfo, "MemAvailable:")
 }
 
 /// The memory a network and its run take, from its size, as a sum of what every node,

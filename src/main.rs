@@ -147,13 +147,7 @@ fn keep_freed_memory() {
         // for every thread: each further one reserves 64 MiB of address space, and a 200
         // × 200 sheet that needs 156 MB aborted below 450 MB of it (with one arena, it
         // runs in 200 MB, and the memory check of `springnet::limits` can tell).
-        let mut limit = libc::rlimit {
-            rlim_cur: 0,
-            rlim_max: 0,
-        };
-        if libc::getrlimit(libc::RLIMIT_AS, &mut limit) == 0
-            && limit.rlim_cur != libc::RLIM_INFINITY
-        {
+        if springnet::limits::address_space_limit().is_some() {
             libc::mallopt(libc::M_ARENA_MAX, 1);
         }
     }

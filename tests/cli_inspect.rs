@@ -42,17 +42,8 @@ fn generate_refuses_an_end_time_that_run_would_refuse() {
     // (Hostile trial 12: `--t-end inf` wrote `end = inf`, which `check` then refused.)
     for t_end in ["inf", "nan", "-1", "1e400"] {
         let out = common::fresh_dir("generate-bad-end");
-        let output = springnet(&[
-            "generate",
-            "sheet",
-            "--nx",
-            "3",
-            "--ny",
-            "3",
-            &format!("--t-end={t_end}"),
-            "--out",
-            s(&out.join("sheet")),
-        ]);
+        let output =
+            common::generate_small_sheet(&[&format!("--t-end={t_end}")], &out.join("sheet"));
         let text = String::from_utf8_lossy(&output.stderr).into_owned();
         assert_eq!(output.status.code(), Some(2), "{t_end}: {text}");
         assert!(

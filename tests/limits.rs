@@ -569,18 +569,7 @@ fn huge_and_tiny_snapshot_times_make_short_picture_names() {
 fn generate_refuses_a_spacing_whose_squares_double_precision_cannot_hold() {
     for spacing in ["1e-320", "1e-160", "1e200"] {
         let out = common::fresh_dir(&format!("limits-spacing-{spacing}"));
-        let output = common::springnet(&[
-            "generate",
-            "sheet",
-            "--nx",
-            "3",
-            "--ny",
-            "3",
-            "--spacing",
-            spacing,
-            "--out",
-            common::s(&out),
-        ]);
+        let output = common::generate_small_sheet(&["--spacing", spacing], &out);
         let message = stderr(&output);
         assert_eq!(output.status.code(), Some(2), "{spacing}: {message}");
         assert!(
@@ -590,18 +579,7 @@ fn generate_refuses_a_spacing_whose_squares_double_precision_cannot_hold() {
         assert!(!out.join("nodes.txt").exists(), "{spacing}");
     }
     let out = common::fresh_dir("limits-spacing-ok");
-    let made = common::springnet(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "3",
-        "--ny",
-        "3",
-        "--spacing",
-        "1e-100",
-        "--out",
-        common::s(&out),
-    ]);
+    let made = common::generate_small_sheet(&["--spacing", "1e-100"], &out);
     assert!(made.status.success(), "{}", stderr(&made));
     let checked = common::springnet(&["check", common::s(&out.join("scenario.toml"))]);
     assert!(checked.status.success(), "{}", stderr(&checked));

@@ -109,6 +109,15 @@ pub fn write_case(name: &str, nodes: &str, springs: &str, extra: &str, time: &st
     scenario
 }
 
+/// `springnet generate sheet --nx 3 --ny 3 FLAGS --out OUT`: a generated network small
+/// enough for tests of its flags.
+pub fn generate_small_sheet(flags: &[&str], out: &Path) -> Output {
+    let mut args = vec!["generate", "sheet", "--nx", "3", "--ny", "3"];
+    args.extend_from_slice(flags);
+    args.extend_from_slice(&["--out", s(out)]);
+    springnet(&args)
+}
+
 /// The shipped example folder `examples/<name>`.
 pub fn example(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
