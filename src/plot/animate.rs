@@ -309,8 +309,8 @@ fn draw_animation(
                 figure.palette_strains = true;
                 let mut rgb = vec![0u8; (width * height * 3) as usize];
                 {
-                    let root =
-                        BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+                    let root = super::canvas::Canvas::with_buffer(&mut rgb, (width, height))
+                        .into_drawing_area();
                     figure.draw(&root, false)?;
                     root.present().map_err(drawing)?;
                 }
@@ -318,8 +318,8 @@ fn draw_animation(
                     scene.rasterise(&mut rgb, width);
                 }
                 {
-                    let root =
-                        BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+                    let root = super::canvas::Canvas::with_buffer(&mut rgb, (width, height))
+                        .into_drawing_area();
                     figure.draw_stamp(&root)?;
                     root.present().map_err(drawing)?;
                 }

@@ -7,8 +7,9 @@
 //! ([`nearest_row`]) and say its exact time in the title, so `t = 0.1` is never missed
 //! because `0.1` is not a sum of `Δt`s.
 //!
-//! Text is set in DejaVu Sans, compiled into the binary (plotters' `ab_glyph` backend),
-//! so plotting needs no system fonts and no fontconfig.
+//! Text is set in DejaVu Sans, compiled into the binary (plotters' `ab_glyph` backend,
+//! its glyphs rasterised once per thread: [`canvas`]), so plotting needs no system fonts
+//! and no fontconfig.
 //!
 //! ```no_run
 //! use springnet::plot::{plot_results, PlotSettings};
@@ -22,6 +23,7 @@
 //! ```
 
 mod animate;
+mod canvas;
 mod chart;
 mod encode;
 mod force_displacement;
@@ -236,10 +238,11 @@ pub fn prepare_drawing() {
 fn ensure_font() {
     static FONT: std::sync::Once = std::sync::Once::new();
     FONT.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
         // The font is a fixed, valid file: failing here is a build defect, caught by the
         // plot tests.
-        if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
+        if plotters::style::register_font(canvas::FAMILY, FontStyle::Normal, canvas::FONT_BYTES)
+            .is_err()
+        {
             panic!("the embedded DejaVu Sans font is not a valid font file");
         }
     });
@@ -257,7 +260,7 @@ pub(crate) trait Figure {
     ) -> Result<(), String>;
     /// Draws into the 8-bit RGB pixels `rgb` of a picture of [`size`](Self::size).
     fn draw_bitmap(&self, rgb: &mut [u8]) -> Result<(), String> {
-        let root = BitMapBackend::with_buffer(rgb, self.size()).into_drawing_area();
+        let root = canvas::Canvas::with_buffer(rgb, self.size()).into_drawing_area();
         self.draw(&root, false)?;
         root.present().map_err(drawing)
     }

@@ -703,7 +703,7 @@ impl Figure for ShapeFigure<'_> {
     fn draw_bitmap(&self, rgb: &mut [u8]) -> Result<(), String> {
         let size = self.size();
         let Some(cache) = self.cache else {
-            let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+            let root = super::canvas::Canvas::with_buffer(rgb, size).into_drawing_area();
             self.draw(&root, false)?;
             return root.present().map_err(drawing);
         };
@@ -716,7 +716,7 @@ impl Figure for ShapeFigure<'_> {
             }
             _ => {
                 {
-                    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+                    let root = super::canvas::Canvas::with_buffer(rgb, size).into_drawing_area();
                     self.draw_frame(&root, false)?;
                     root.present().map_err(drawing)?;
                 }
@@ -728,7 +728,7 @@ impl Figure for ShapeFigure<'_> {
             }
         }
         drop(cached);
-        let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+        let root = super::canvas::Canvas::with_buffer(rgb, size).into_drawing_area();
         self.draw_title(&root.split_vertically(TITLE_HEIGHT).0)?;
         root.present().map_err(drawing)
     }
