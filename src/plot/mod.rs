@@ -8,7 +8,7 @@
 //! because `0.1` is not a sum of `Δt`s.
 //!
 //! Text is set in DejaVu Sans, compiled into the binary (plotters' `ab_glyph` backend,
-//! its glyphs rasterised once per thread: [`canvas`]), so plotting needs no system fonts
+//! its glyphs rasterised once per thread: `plot::canvas`), so plotting needs no system fonts
 //! and no fontconfig.
 //!
 //! ```no_run
