@@ -435,10 +435,12 @@ impl Trajectory {
 
     /// The column of coordinate `axis` (0 = x) of `node`, if the file holds that node.
     pub fn column(&self, node: usize, axis: usize) -> Option<usize> {
-        self.nodes
-            .iter()
-            .position(|&n| n == node)
-            .map(|k| 1 + k * self.dim + axis)
+        // The `k`-th node is node `k` in a file of every node (the default): no search.
+        let k = match self.nodes.get(node) {
+            Some(&n) if n == node => Some(node),
+            _ => self.nodes.iter().position(|&n| n == node),
+        };
+        k.map(|k| 1 + k * self.dim + axis)
     }
 
     /// Whether every node of a network of `node_count` nodes is in the file, in order.
@@ -522,6 +524,33 @@ mod tests {
         // 0.1 + 0.2 is stored as 0.30000000000000004; asking for 0.3 still finds it.
         let times = [0.0, 0.1, 0.1 + 0.2, 0.4];
         assert_eq!(nearest_row(&times, 0.3), 2);
+    }
+
+    /// A file of every node finds a node's columns without a search; a file of some
+    /// nodes (`output_nodes`), and one whose nodes are in another order, by their place.
+    #[test]
+    fn a_nodes_columns_follow_its_place_in_the_file() {
+        let table = |nodes: &[usize], dim: usize| Trajectory {
+            table: ResultTable {
+                path: PathBuf::new(),
+                layout: Layout::Npy { data_start: 0 },
+                columns: vec!["t".into(); 1 + dim * nodes.len()],
+                times: Vec::new(),
+                kept: std::sync::OnceLock::new(),
+            },
+            dim,
+            nodes: nodes.to_vec(),
+        };
+        let every = table(&[0, 1, 2, 3], 2);
+        assert_eq!(every.column(0, 0), Some(1));
+        assert_eq!(every.column(2, 1), Some(6));
+        assert_eq!(every.column(4, 0), None);
+        let some = table(&[3, 7, 1], 3);
+        assert_eq!(some.column(7, 2), Some(1 + 3 + 2));
+        assert_eq!(some.column(1, 0), Some(1 + 6));
+        // Node 1 is not the file's second node here, nor is node 0 in it.
+        assert_eq!(some.column(0, 0), None);
+        assert_eq!(some.column(2, 0), None);
     }
 
     fn scratch(name: &str, text: &[u8]) -> PathBuf {

@@ -970,7 +970,6 @@ impl Drawing<'_> {
         let axis_name = ["x", "y", "z"][axis];
         let fixed = network.fixed_nodes();
         // Column of each node's vertical coordinate.
-        let column_of = |node: usize| trajectory.column(node, axis);
         let chosen = self.chosen_nodes(axis)?;
         let rows = series_rows(
             trajectory.table.rows(),
@@ -983,11 +982,12 @@ impl Drawing<'_> {
                 // Many nodes span the whole network in y; their displacements from the
                 // initial positions show the motion.
                 let initial = network.initial_positions();
-                let (columns, start): (Vec<usize>, Vec<f64>) = trajectory
-                    .nodes
-                    .iter()
-                    .filter(|&&n| !fixed[n])
-                    .filter_map(|&n| column_of(n).map(|c| (c, initial[n * dim + axis])))
+                // The `k`-th node of the file is in its `k`-th group of columns (a search
+                // per node was quadratic: 0.5 ms for 1,600 nodes, seconds for 10⁵).
+                let (columns, start): (Vec<usize>, Vec<f64>) = (trajectory.nodes.iter())
+                    .enumerate()
+                    .filter(|&(_, &n)| !fixed[n])
+                    .map(|(k, &n)| (1 + k * dim + axis, initial[n * dim + axis]))
                     .unzip();
                 let (mut lower, mut upper, mut mean) = (Vec::new(), Vec::new(), Vec::new());
                 trajectory.table.visit(&rows, |_, values| {
