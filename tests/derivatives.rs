@@ -233,3 +233,54 @@ fn assembled_gradient_and_hessian_match_finite_differences_2d() {
 fn assembled_gradient_and_hessian_match_finite_differences_3d() {
     check_assembly(3);
 }
+
+/// The sparse pattern holds, column by column with rows ascending, exactly the diagonal of
+/// every free DOF and each free-free coupling of a spring's lower triangle, once: a set of
+/// every (column, row) pair, built here spring by spring, against the pattern's columns.
+fn check_pattern(dim: usize) {
+    let (network, _) = irregular_network(dim);
+    let free_index = network.free_index();
+    let free = network.free_dofs().len();
+    let mut expected = std::collections::BTreeSet::new();
+    for f in 0..free {
+        expected.insert((f, f));
+    }
+    for s in network.springs() {
+        let dofs: Vec<usize> = (0..dim)
+            .map(|a| s.i * dim + a)
+            .chain((0..dim).map(|a| s.j * dim + a))
+            .collect();
+        for &r in &dofs {
+            for &c in &dofs {
+                let (r, c) = (free_index[r], free_index[c]);
+                if r != FIXED_DOF && c != FIXED_DOF && r >= c {
+                    expected.insert((c as usize, r as usize));
+                }
+            }
+        }
+    }
+    let pattern = HessianPattern::new(&network);
+    let symbolic = pattern.symbolic();
+    let mut stored = Vec::new();
+    for c in 0..free {
+        for idx in symbolic.col_ptr()[c]..symbolic.col_ptr()[c + 1] {
+            stored.push((c, symbolic.row_idx()[idx]));
+        }
+    }
+    assert_eq!(stored, expected.into_iter().collect::<Vec<_>>());
+    assert_eq!(pattern.nnz(), stored.len());
+    assert!(
+        network.springs().len() > free / 2,
+        "a network with couplings to check"
+    );
+}
+
+#[test]
+fn hessian_pattern_is_every_coupling_once_in_ascending_rows_2d() {
+    check_pattern(2);
+}
+
+#[test]
+fn hessian_pattern_is_every_coupling_once_in_ascending_rows_3d() {
+    check_pattern(3);
+}

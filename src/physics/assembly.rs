@@ -218,6 +218,32 @@ pub struct HessianPattern {
     spring_slots: Vec<u32>,
 }
 
+/// Calls `visit(column, row)` for each coupling of two free DOFs by a spring with
+/// row ≥ column (free-DOF indices), spring by spring, in the order of the spring's local
+/// DOFs (`i`'s, then `j`'s).
+fn for_each_coupling(network: &Network, mut visit: impl FnMut(u32, u32)) {
+    let dim = network.dim();
+    let free_index = network.free_index();
+    let local_free = |s: &Spring, a: usize| -> u32 {
+        let node = if a < dim { s.i } else { s.j };
+        free_index[node * dim + a % dim]
+    };
+    for s in network.springs() {
+        for a in 0..2 * dim {
+            let row = local_free(s, a);
+            if row == FIXED_DOF {
+                continue;
+            }
+            for b in 0..2 * dim {
+                let col = local_free(s, b);
+                if col != FIXED_DOF && row >= col {
+                    visit(col, row);
+                }
+            }
+        }
+    }
+}
+
 impl HessianPattern {
     /// Builds the pattern of `M·w + ∇²E` for `network`: the diagonal of every free DOF
     /// and the lower triangle of every spring's coupling between free DOFs.
@@ -231,33 +257,40 @@ impl HessianPattern {
             free_index[node * dim + a % dim]
         };
 
-        // (column, row) pairs with row ≥ column.
-        let mut entries: Vec<(u32, u32)> = (0..n_free as u32).map(|f| (f, f)).collect();
-        for s in network.springs() {
-            for a in 0..local {
-                let row = local_free(s, a);
-                if row == FIXED_DOF {
-                    continue;
-                }
-                for b in 0..local {
-                    let col = local_free(s, b);
-                    if col != FIXED_DOF && row >= col {
-                        entries.push((col, row));
-                    }
+        // The rows of each column, bucketed by a counting sort, then sorted and made unique
+        // column by column (a sort of every (column, row) pair was 8.6 M instructions for
+        // the 40 × 40 sheet's 34,000 pairs, and grows as n log n).
+        let mut start = vec![0usize; n_free + 1];
+        for column in start[1..].iter_mut() {
+            *column = 1; // the diagonal
+        }
+        for_each_coupling(network, |col, _| start[col as usize + 1] += 1);
+        for c in 0..n_free {
+            start[c + 1] += start[c];
+        }
+        let mut rows = vec![0u32; start[n_free]];
+        let mut next = start.clone();
+        for f in 0..n_free {
+            rows[next[f]] = f as u32;
+            next[f] += 1;
+        }
+        for_each_coupling(network, |col, row| {
+            rows[next[col as usize]] = row;
+            next[col as usize] += 1;
+        });
+        let mut col_ptr = vec![0usize; n_free + 1];
+        let mut row_idx: Vec<usize> = Vec::with_capacity(rows.len());
+        for c in 0..n_free {
+            let column = &mut rows[start[c]..start[c + 1]];
+            column.sort_unstable();
+            let first = row_idx.len();
+            for &row in column.iter() {
+                if row_idx.len() == first || row_idx.last() != Some(&(row as usize)) {
+                    row_idx.push(row as usize);
                 }
             }
+            col_ptr[c + 1] = row_idx.len();
         }
-        entries.sort_unstable();
-        entries.dedup();
-
-        let mut col_ptr = vec![0usize; n_free + 1];
-        for &(col, _) in &entries {
-            col_ptr[col as usize + 1] += 1;
-        }
-        for c in 0..n_free {
-            col_ptr[c + 1] += col_ptr[c];
-        }
-        let row_idx: Vec<usize> = entries.iter().map(|&(_, row)| row as usize).collect();
         let slot_of = |row: u32, col: u32| -> u32 {
             let start = col_ptr[col as usize];
             let rows = &row_idx[start..col_ptr[col as usize + 1]];
