@@ -115,6 +115,10 @@ pub struct ScenarioRun {
     pub files: Vec<PathBuf>,
     /// Why the run stopped early; everything before it is on disk.
     pub error: Option<Failure>,
+    /// The rows of `trajectory.csv`, kept in memory as they were written, for the
+    /// pictures ([`crate::plot::plot_written_run`]): a run with plots, whose frames are
+    /// few ([`KEPT_FRAME_VALUES`]), and that wrote the whole file (not a resumed one).
+    pub frames: Option<output::KeptFrames>,
 }
 
 /// The Newton settings of a static solve of `network`: the scenario's, tightened to
@@ -462,9 +466,9 @@ impl<'a> RunSetup<'a> {
             .map(|c| ContactSummary::of(c, &outcome.final_state));
         // The reference of a driven run is the network's as it is at the end.
         let driven = EnergyReference::is_driven(&network, &schedule);
-        let (files, energies, _closed) = crate::interrupt::critical(|| {
+        let (files, energies, kept, _closed) = crate::interrupt::critical(|| {
             let sinks = shared.take().map_err(output_error(out_dir))?;
-            let (files, energies) = Writers::close(sinks, scenario, out_dir)?;
+            let (files, energies, kept) = Writers::close(sinks, scenario, out_dir)?;
             // The results are on disk: from here a stop (a process stuck in the checks
             // below, or a second signal) writes the summary as it stands. A driven run's
             // figures are measured against the end's equilibrium, still to be found: a
@@ -497,7 +501,7 @@ impl<'a> RunSetup<'a> {
             };
             let closed = last_resort_summary(out_dir, so_far, &advice);
             drop(stepping);
-            Ok::<_, RunnerError>((files, energies, closed))
+            Ok::<_, RunnerError>((files, energies, kept, closed))
         })?;
         let reference = {
             // (A solve, for a driven run or a retry: a stop meanwhile names it.)
@@ -521,13 +525,15 @@ impl<'a> RunSetup<'a> {
                 reference.at_end,
             );
         }
-        finish(
+        let mut run = finish(
             network,
             summary,
             files,
             outcome.error.map(Failure::from),
             out_dir,
-        )
+        )?;
+        run.frames = kept;
+        Ok(run)
     }
 }
 
@@ -1067,6 +1073,18 @@ struct Writers {
 }
 
 /// What [`simulate::run`] writes into.
+/// What [`Writers::close`] leaves: the files written, the energy history and the frames
+/// kept in memory.
+type Closed = (
+    Vec<PathBuf>,
+    Option<output::EnergyHistory>,
+    Option<output::KeptFrames>,
+);
+
+/// The numbers of frames a run keeps in memory for its pictures (8 MB), at most
+/// ([`FrameWriter::keep_rows`]); the drawing parses no more than this of a file either.
+const KEPT_FRAME_VALUES: usize = 1 << 20;
+
 type Sinks = (
     (FrameWriter, (Option<EnergyWriter>, Option<WorkWriter>)),
     (
@@ -1134,7 +1152,7 @@ impl Writers {
         out_dir: &Path,
     ) -> Result<Self, RunnerError> {
         let out_error = output_error(out_dir);
-        let frames = FrameWriter::create(
+        let mut frames = FrameWriter::create(
             out_dir,
             network.dim(),
             network.node_count(),
@@ -1142,6 +1160,14 @@ impl Writers {
             scenario.output.nodes.as_deref(),
         )
         .map_err(&out_error)?;
+        if scenario.output.plots && scenario.output.format == OutputFormat::Csv {
+            // The pictures drawn after the run take its frames from memory, while they are
+            // few: the 40 × 40 sheet's drawing read and parsed trajectory.csv back before
+            // its first snapshot, 0.7 ms of its 7.5.
+            let nodes = (scenario.output.nodes.clone())
+                .unwrap_or_else(|| (0..network.node_count()).collect());
+            frames.keep_rows(KEPT_FRAME_VALUES, network.dim(), nodes);
+        }
         let energies = match scenario.output.energy {
             true => Some(
                 EnergyWriter::create(out_dir, EnergyColumns::of(scenario)).map_err(&out_error)?,
@@ -1349,14 +1375,11 @@ impl Writers {
 
     /// Flushes the writers; the files written (`summary.json` comes last, later) and the
     /// energy history.
-    fn close(
-        sinks: Sinks,
-        scenario: &Scenario,
-        out_dir: &Path,
-    ) -> Result<(Vec<PathBuf>, Option<output::EnergyHistory>), RunnerError> {
+    fn close(sinks: Sinks, scenario: &Scenario, out_dir: &Path) -> Result<Closed, RunnerError> {
         let mut sinks = sinks;
         Self::flush(&mut sinks).map_err(output_error(out_dir))?;
-        let ((_, (energies, work)), (((vtk, broken), reactions), contacts)) = sinks;
+        let ((mut frames, (energies, work)), (((vtk, broken), reactions), contacts)) = sinks;
+        let kept = frames.take_kept();
         let mut files = match scenario.output.format {
             OutputFormat::Csv => vec![out_dir.join(TRAJECTORY_FILE), out_dir.join(VELOCITY_FILE)],
             OutputFormat::Npy => vec![out_dir.join(TRAJECTORY_NPY), out_dir.join(VELOCITY_NPY)],
@@ -1380,7 +1403,7 @@ impl Writers {
         if reactions.is_some() {
             files.push(out_dir.join(REACTIONS_FILE));
         }
-        Ok((files, history))
+        Ok((files, history, kept))
     }
 
     /// Puts every frame handed to the writers into their files (and the VTK frames into
@@ -1615,6 +1638,7 @@ fn finish(
         summary,
         files,
         error,
+        frames: None,
     })
 }
 

@@ -272,9 +272,15 @@ const CASES: [Case; 9] = [
     },
     Case {
         name: "run-plots",
-        args: |out| run_args(&sheet(250), out, &SHORT_EXPLICIT),
+        args: |out| {
+            let mut args = run_args(&sheet(250), out, &SHORT_EXPLICIT);
+            args.push("--svg".into());
+            args
+        },
         phase: "plotting",
-        delay: Duration::from_millis(200),
+        // The drawing (PNG and SVG) takes about 0.2 s here (0.7 s before its y(t) lost a
+        // search per node): the signal comes well inside it.
+        delay: Duration::from_millis(30),
         signal: libc::SIGINT,
         check: |out, stopped| {
             // The results were complete before the drawing started.
@@ -308,7 +314,8 @@ const CASES: [Case; 9] = [
                 .to_vec()
         },
         phase: "plotting",
-        delay: Duration::from_millis(300),
+        // The drawing takes about 0.2 s here.
+        delay: Duration::from_millis(30),
         signal: libc::SIGTERM,
         check: |out, stopped| {
             assert!(stopped.stderr.contains("earlier pictures are kept"));

@@ -707,3 +707,58 @@ fn keep_only_the_header(path: &std::path::Path) {
     let header = text.lines().next().unwrap();
     std::fs::write(path, format!("{header}\n")).unwrap();
 }
+
+/// The pictures `springnet run` draws right after its steps take the frames it kept in
+/// memory as it wrote them (`ScenarioRun::frames`); `springnet plot` draws them again
+/// from the files. They are the same to the byte: homework (b) at Δt = 1 ms (100,001
+/// frames, of which y(t) and the energy draw 4,000), a run that writes two of its nodes,
+/// and a 3D cloth.
+#[test]
+fn pictures_drawn_from_frames_kept_in_memory_are_those_drawn_from_the_files() {
+    let dir = common::fresh_dir("plots-kept-frames");
+    let b = common::example("homework-b");
+    let some_nodes = dir.join("some-nodes.toml");
+    std::fs::write(
+        &some_nodes,
+        format!(
+            "nodes = {:?}\nsprings = {:?}\nfixed = [0, 2]\nmass = 1.0\n\
+             [time]\ndt = 0.1\nend = 5.0\n[output]\nnodes = [1, 3]\n",
+            b.join("nodes.txt"),
+            b.join("springs.txt"),
+        ),
+    )
+    .unwrap();
+    let drape = common::example("drape").join("scenario.toml");
+    let homework = homework_b_scenario();
+    let cases: [(&str, Vec<&str>); 3] = [
+        ("b-1ms", vec![&homework, "--dt", "1e-3"]),
+        ("some-nodes", vec![s(&some_nodes)]),
+        ("drape", vec![s(&drape)]),
+    ];
+    for (name, args) in cases {
+        let out = dir.join(name);
+        let mut run = vec!["run"];
+        run.extend(args.iter().copied());
+        run.extend(["--out", s(&out), "--quiet"]);
+        ok(springnet(&run));
+        let from_run = dir.join(format!("{name}-from-run"));
+        std::fs::rename(out.join("plots"), &from_run).unwrap();
+        ok(springnet(&["plot", s(&out)]));
+        let mut pictures: Vec<_> = std::fs::read_dir(&from_run)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .filter(|n| n.to_string_lossy().ends_with(".png"))
+            .collect();
+        pictures.sort();
+        // (No shapes of a run that writes only some nodes: y(t) and the energy.)
+        let least = if name == "some-nodes" { 2 } else { 5 };
+        assert!(pictures.len() >= least, "{name}: {pictures:?}");
+        for picture in &pictures {
+            let (a, b) = (
+                std::fs::read(from_run.join(picture)).unwrap(),
+                std::fs::read(out.join("plots").join(picture)).unwrap(),
+            );
+            assert!(a == b, "{name}: {picture:?} differs");
+        }
+    }
+}

@@ -3,6 +3,7 @@
 use crate::cli::{say, tell};
 use anyhow::Result;
 use clap::Args;
+use springnet::io::output::KeptFrames;
 use springnet::io::run_dir::scenario_to_resume;
 use springnet::io::scenario::{Overrides, Scenario};
 use springnet::io::Warning;
@@ -59,7 +60,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     }
     let result = run_scenario_with(&scenario, out, &control);
     bar.finish();
-    let result = match result {
+    let mut result = match result {
         Ok(result) => result,
         // A full disk (or a folder that stopped taking writes) mid-run: what was written
         // up to it is resumable (hostile trial 10, D3: the error said nothing of it).
@@ -77,6 +78,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
         Err(error) => return Err(error.into()),
     };
     say!("{result}");
+    let frames = result.frames.take();
     // Drawing a stopped run would keep the process long after the signal; a static solve
     // that failed has no equilibrium to draw (its "error: plots" line came before the
     // solve's own error: hostile trial 7).
@@ -87,7 +89,7 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     let stopped_before_drawing = springnet::interrupt::requested();
     let drawn = match stopped_before_drawing || nothing_to_draw {
         true => true,
-        false => draw_after_run(out, &result, &settings),
+        false => draw_after_run(out, &result, frames, &settings),
     };
     let s = &result.summary;
     if let Some(error) = &result.error {
@@ -141,11 +143,17 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
     })
 }
 
-/// The plots and animation `settings` ask for, of the run in `out`; false if one failed.
-fn draw_after_run(out: &Path, run: &ScenarioRun, settings: &PlotSettings) -> bool {
+/// The plots and animation `settings` ask for, of the run in `out` (whose frames it kept
+/// in memory, if `frames`); false if one failed.
+fn draw_after_run(
+    out: &Path,
+    run: &ScenarioRun,
+    frames: Option<KeptFrames>,
+    settings: &PlotSettings,
+) -> bool {
     let (mut ok, network) = (true, &run.network);
     if settings.plots {
-        match plot_written_run(out, network, settings, &run.summary) {
+        match plot_written_run(out, network, settings, &run.summary, frames) {
             Ok(report) => say!("{report}"),
             Err(e) => {
                 tell!("error: plots: {e}");

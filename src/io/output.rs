@@ -263,7 +263,7 @@ pub fn header(dim: usize, nodes: usize, prefix: &str) -> String {
     header_for(dim, &(0..nodes).collect::<Vec<_>>(), prefix)
 }
 
-fn header_for(dim: usize, nodes: &[usize], prefix: &str) -> String {
+pub(crate) fn header_for(dim: usize, nodes: &[usize], prefix: &str) -> String {
     // One node's names (`,x12,y12,z12`) are put together in a small buffer by fixed-size
     // copies (each piece copied at its longest, the next one written over the rest) and
     // appended at once; the number of the next node in order is the last one's decimal
@@ -458,6 +458,22 @@ impl Table {
     }
 }
 
+/// The rows a [`FrameWriter`] wrote to its trajectory file, kept in memory while they are
+/// few ([`FrameWriter::keep_rows`]): the pictures drawn right after the run take them from
+/// here instead of reading and parsing the file back (the same numbers: every value is
+/// written in its shortest round-trip form).
+#[derive(Debug, Clone)]
+pub struct KeptFrames {
+    /// 2 or 3.
+    pub dim: usize,
+    /// The nodes of the file's columns, in order.
+    pub nodes: Vec<usize>,
+    /// Every row written: the time, then the nodes' coordinates (m); row after row.
+    pub values: Vec<f64>,
+    /// At most this many numbers are kept; a run that writes more keeps none.
+    limit: usize,
+}
+
 /// Streams kept frames to `trajectory` and `velocity` files (CSV or NPY), for every node
 /// or for chosen ones, flushed every [`FLUSH_INTERVAL`], by [`flush`](Self::flush) and
 /// when dropped.
@@ -468,6 +484,8 @@ pub struct FrameWriter {
     /// The DOFs written, when not all of them.
     dofs: Option<Vec<usize>>,
     clock: FlushClock,
+    /// The trajectory's rows, once [`keep_rows`](Self::keep_rows) asks for them.
+    kept: Option<KeptFrames>,
 }
 
 impl FrameWriter {
@@ -498,7 +516,25 @@ impl FrameWriter {
             velocity: table(VELOCITY_FILE, VELOCITY_NPY, "v")?,
             dofs: nodes.map(|n| n.iter().flat_map(|&k| k * dim..(k + 1) * dim).collect()),
             clock: FlushClock::new(),
+            kept: None,
         })
+    }
+
+    /// Keeps the trajectory's rows from here on in memory too, up to `limit` numbers
+    /// (none once a row would pass it), for [`take_kept`](Self::take_kept); `dim` and
+    /// `nodes` are the file's, as created.
+    pub fn keep_rows(&mut self, limit: usize, dim: usize, nodes: Vec<usize>) {
+        self.kept = Some(KeptFrames {
+            dim,
+            nodes,
+            values: Vec::new(),
+            limit,
+        });
+    }
+
+    /// The rows kept since [`keep_rows`](Self::keep_rows): every row written, or `None`.
+    pub fn take_kept(&mut self) -> Option<KeptFrames> {
+        self.kept.take()
     }
 
     /// Opens both CSV files in `dir` to append frames of every node (a resumed run).
@@ -508,6 +544,7 @@ impl FrameWriter {
             velocity: Table::Csv(CsvFile::append(&dir.join(VELOCITY_FILE))?),
             dofs: None,
             clock: FlushClock::new(),
+            kept: None,
         })
     }
 
@@ -542,6 +579,18 @@ impl FrameSink for FrameWriter {
         }
         self.trajectory.push()?;
         self.velocity.push()?;
+        if let Some(kept) = &mut self.kept {
+            let width = 1 + self.dofs.as_ref().map_or(state.positions.len(), Vec::len);
+            if kept.values.len() + width > kept.limit {
+                self.kept = None;
+            } else {
+                kept.values.push(state.time);
+                match &self.dofs {
+                    None => kept.values.extend_from_slice(&state.positions),
+                    Some(dofs) => kept.values.extend(dofs.iter().map(|&d| state.positions[d])),
+                }
+            }
+        }
         if self.clock.due() {
             self.flush()?;
         }

@@ -5,7 +5,7 @@
 //! row starts); [`ResultTable::visit`] then parses only the rows asked for. A torn last
 //! line (a run killed mid-write, or one still running) is left out, never misread.
 
-use super::output::Summary;
+use super::output::{KeptFrames, Summary};
 use std::io::{self, BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -431,6 +431,38 @@ impl Trajectory {
             ));
         }
         Ok(Self { table, dim, nodes })
+    }
+
+    /// The frame file in `dir` of the run `record` describes, from the rows its writer
+    /// kept as it wrote them ([`KeptFrames`]): what [`open`](Self::open) would read and
+    /// parse, without the file. `None` where they cannot be that (another dimension, or
+    /// values that are not whole rows): read the file then.
+    pub fn from_kept(dir: &Path, record: &Summary, kept: KeptFrames) -> Option<Self> {
+        let KeptFrames {
+            dim, nodes, values, ..
+        } = kept;
+        let header = super::output::header_for(dim, &nodes, "");
+        let columns: Vec<String> = header.split(',').map(str::to_owned).collect();
+        if dim != record.dim || columns.len() != 1 + dim * nodes.len() {
+            return None;
+        }
+        if values.len() % columns.len() != 0 {
+            return None;
+        }
+        let times = values
+            .chunks_exact(columns.len())
+            .map(|row| row[0])
+            .collect();
+        let table = ResultTable {
+            path: dir.join(super::output::TRAJECTORY_FILE),
+            layout: Layout::Csv {
+                row_starts: Vec::new(),
+            },
+            columns,
+            times,
+            kept: std::sync::OnceLock::from(values),
+        };
+        Some(Self { table, dim, nodes })
     }
 
     /// The column of coordinate `axis` (0 = x) of `node`, if the file holds that node.

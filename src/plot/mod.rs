@@ -37,7 +37,7 @@ pub use chart::{Line, LineChart};
 pub use overlay::{overlay_runs, OverlayRun, DEFAULT_OVERLAY_NODES};
 pub use shape::{Projection, ShapeView, StrainRange, STRAIN_QUANTILE, SVG_MAX_SPRINGS};
 
-use crate::io::output::{Summary, ENERGY_FILE};
+use crate::io::output::{KeptFrames, Summary, ENERGY_FILE};
 use crate::io::results::{nearest_row, spread_rows, ResultTable, ResultsError, Trajectory};
 use crate::io::scenario::OutputSection;
 pub use crate::io::scenario::MAX_ANIMATION_FRAMES;
@@ -462,20 +462,25 @@ pub fn plot_results(
     network: &Network,
     settings: &PlotSettings,
 ) -> Result<PlotReport, PlotError> {
-    draw_run(out_dir, network, settings, None)
+    draw_run(out_dir, network, settings, None, None)
 }
 
 /// [`plot_results`] for the process that just wrote the run: `record` is the summary it
 /// wrote into `out_dir/summary.json`, which is then not read back (the final state makes
 /// it the largest file of a short run: 10 M instructions for a 40 × 40 sheet, a tenth of
-/// the drawing, all before the pictures can start).
+/// the drawing, all before the pictures can start), and `frames` the rows of its
+/// `trajectory.csv` if it kept them ([`ScenarioRun::frames`]), which the file is then not
+/// read back for either.
+///
+/// [`ScenarioRun::frames`]: crate::runner::ScenarioRun::frames
 pub fn plot_written_run(
     out_dir: &Path,
     network: &Network,
     settings: &PlotSettings,
     record: &Summary,
+    frames: Option<KeptFrames>,
 ) -> Result<PlotReport, PlotError> {
-    draw_run(out_dir, network, settings, Some(record))
+    draw_run(out_dir, network, settings, Some(record), frames)
 }
 
 fn draw_run(
@@ -483,6 +488,7 @@ fn draw_run(
     network: &Network,
     settings: &PlotSettings,
     record: Option<&Summary>,
+    frames: Option<KeptFrames>,
 ) -> Result<PlotReport, PlotError> {
     let start = std::time::Instant::now();
     crate::interrupt::enter(crate::interrupt::Phase::Plotting);
@@ -497,7 +503,7 @@ fn draw_run(
             format!("the earlier pictures are kept; draw them with `springnet plot {out}`")
         }
     });
-    let drawn = draw_results(out_dir, network, settings, record);
+    let drawn = draw_results(out_dir, network, settings, record, frames);
     Pixels::release();
     if let Ok(report) = &drawn {
         if report.files.is_empty() && report.notes == [NO_FRAME_NOTE] {
@@ -532,6 +538,7 @@ fn draw_results(
     network: &Network,
     settings: &PlotSettings,
     record: Option<&Summary>,
+    frames: Option<KeptFrames>,
 ) -> Result<PlotReport, PlotError> {
     let read;
     let record = match record {
@@ -572,7 +579,11 @@ fn draw_results(
         Ok::<_, PlotError>(part)
     };
     let frame_pictures = || {
-        let trajectory = Trajectory::open(out_dir, record)?;
+        let trajectory = match frames.and_then(|kept| Trajectory::from_kept(out_dir, record, kept))
+        {
+            Some(kept) => kept,
+            None => Trajectory::open(out_dir, record)?,
+        };
         if trajectory.table.rows() == 0 {
             return Ok(None);
         }
