@@ -107,7 +107,8 @@ pub enum Failure {
 /// A finished run: what it wrote and, if it stopped early, why.
 #[derive(Debug)]
 pub struct ScenarioRun {
-    /// The network that was run.
+    /// The network that was run, as loaded: every spring whole, the actuated ones at
+    /// their rest lengths `l₀` (the pictures apply the actuators and breaks over it).
     pub network: Network,
     /// The contents of `summary.json`.
     pub summary: Summary,
@@ -303,7 +304,7 @@ impl<'a> RunSetup<'a> {
             }
         };
         summary.final_state = FinalState::from_state(&state, network.dim());
-        schedule.rewind(&mut network);
+        schedule.restore_loaded(&mut network);
         finish(network, summary, Vec::new(), error, out_dir)
     }
 
@@ -508,7 +509,8 @@ impl<'a> RunSetup<'a> {
             let _solving = crate::interrupt::enter_for_now(crate::interrupt::Phase::Reference);
             reference.settle(&network, scenario, &outcome, driven)
         };
-        // The network as it was at t = 0: the stability check and the caller see that one.
+        // The network as it was at t = 0: the stability check sees that one (the caller,
+        // the network as loaded).
         schedule.rewind(&mut network);
         if scenario.method().is_explicit() && !crate::interrupt::requested() {
             summary.stability_limit = analysis::bounded_spectrum::explicit_check(
@@ -525,6 +527,7 @@ impl<'a> RunSetup<'a> {
                 reference.at_end,
             );
         }
+        schedule.restore_loaded(&mut network);
         let mut run = finish(
             network,
             summary,

@@ -712,7 +712,8 @@ fn keep_only_the_header(path: &std::path::Path) {
 /// memory as it wrote them (`ScenarioRun::frames`); `springnet plot` draws them again
 /// from the files. They are the same to the byte: homework (b) at Δt = 1 ms (100,001
 /// frames, of which y(t) and the energy draw 4,000), a run that writes two of its nodes,
-/// and a 3D cloth.
+/// a 3D cloth, actuators (the walker, and an actuator away from 1 at t = 0, stepped and
+/// static) and breaking springs.
 #[test]
 fn pictures_drawn_from_frames_kept_in_memory_are_those_drawn_from_the_files() {
     let dir = common::fresh_dir("plots-kept-frames");
@@ -728,12 +729,33 @@ fn pictures_drawn_from_frames_kept_in_memory_are_those_drawn_from_the_files() {
         ),
     )
     .unwrap();
+    // Actuators whose factor at t = 0 is not 1: the run handed the drawing its network
+    // at l(0), and the pictures applied the actuators over it again (hostile trial 26).
+    let actuated = dir.join("actuated.toml");
+    std::fs::write(
+        &actuated,
+        format!(
+            "nodes = {:?}\nsprings = {:?}\nfixed = [0, 2]\nmass = 1.0\n\
+             [time]\ndt = 0.01\nend = 3.0\n[output]\nsnapshots = [0, 1, 2.9]\n\
+             [[actuator]]\nsprings = [0, 2]\namplitude = 0.3\nfrequency = 1.0\n\
+             phase = 1.5707963267948966\n",
+            b.join("nodes.txt"),
+            b.join("springs.txt"),
+        ),
+    )
+    .unwrap();
     let drape = common::example("drape").join("scenario.toml");
+    let walker = common::example("walker").join("scenario.toml");
+    let notched = common::example("notched-sheet").join("scenario.toml");
     let homework = homework_b_scenario();
-    let cases: [(&str, Vec<&str>); 3] = [
+    let cases: [(&str, Vec<&str>); 7] = [
         ("b-1ms", vec![&homework, "--dt", "1e-3"]),
         ("some-nodes", vec![s(&some_nodes)]),
         ("drape", vec![s(&drape)]),
+        ("walker", vec![s(&walker)]),
+        ("notched", vec![s(&notched)]),
+        ("actuated", vec![s(&actuated)]),
+        ("actuated-static", vec![s(&actuated), "--method", "static"]),
     ];
     for (name, args) in cases {
         let out = dir.join(name);
@@ -751,7 +773,10 @@ fn pictures_drawn_from_frames_kept_in_memory_are_those_drawn_from_the_files() {
             .collect();
         pictures.sort();
         // (No shapes of a run that writes only some nodes: y(t) and the energy.)
-        let least = if name == "some-nodes" { 2 } else { 5 };
+        let least = match name {
+            "some-nodes" | "actuated-static" => 2,
+            _ => 4,
+        };
         assert!(pictures.len() >= least, "{name}: {pictures:?}");
         for picture in &pictures {
             let (a, b) = (

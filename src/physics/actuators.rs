@@ -273,6 +273,14 @@ impl Actuation {
 }
 
 impl Actuation {
+    /// Puts every actuated spring's rest length back to its `l₀`, as built.
+    pub fn restore_loaded(&self, network: &mut Network) {
+        for &(index, base, _) in &self.springs {
+            // `l₀` was the spring's rest length: it is one.
+            let _ = network.set_rest_length(index, base);
+        }
+    }
+
     /// An energy scale of the actuation (J): `Σ ½ k l₀ a²`, the energy of the actuated
     /// springs held at `l₀` when their rest lengths are at their extremes.
     pub fn energy_scale(&self, network: &Network) -> f64 {

@@ -138,6 +138,18 @@ impl SpringSchedule {
         }
     }
 
+    /// Puts `network` back as it was loaded: the actuated rest lengths at `l₀` (not at
+    /// `l(0)`, which differ where an actuator's factor at `t = 0` is not 1), every broken
+    /// spring mended. What a run hands its caller, and what the pictures'
+    /// [`SpringHistory`] starts from (hostile trial 26: a run's own pictures applied the
+    /// walker's actuators twice).
+    pub fn restore_loaded(&mut self, network: &mut Network) {
+        self.rewind(network);
+        if let Some(actuation) = &self.actuation {
+            actuation.restore_loaded(network);
+        }
+    }
+
     /// A resumed run at time `t` (s): the actuated rest lengths at `t` (their work is in
     /// the resumed state already) and the breaks read back from `broken.csv`.
     pub fn resume(&mut self, network: &mut Network, t: f64, x: &[f64], breaks: Vec<Break>) {
