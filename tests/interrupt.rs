@@ -318,7 +318,7 @@ const CASES: [Case; 9] = [
         delay: Duration::from_millis(30),
         signal: libc::SIGTERM,
         check: |out, stopped| {
-            assert!(stopped.stderr.contains("earlier pictures are kept"));
+            assert!(stopped.stderr.contains("no picture was replaced"));
             // Not one picture changed, none was removed, and no staged picture is left.
             let before = std::fs::read_to_string(out.with_extension("before")).unwrap();
             assert_eq!(format!("{:?}", contents(&out.join("plots"))), before);

@@ -157,8 +157,11 @@ pub enum PlotError {
     /// Another process is writing into the output folder.
     #[error(transparent)]
     Busy(#[from] crate::io::lock::LockError),
-    /// SIGINT or SIGTERM arrived ([`crate::interrupt`]); the earlier pictures are kept.
-    #[error("interrupted (SIGINT or SIGTERM) while drawing: the earlier pictures are kept")]
+    /// SIGINT or SIGTERM arrived ([`crate::interrupt`]); no picture was replaced.
+    #[error(
+        "interrupted (SIGINT or SIGTERM) while drawing: no picture was replaced (those of an \
+         earlier drawing, if any, are kept)"
+    )]
     Interrupted,
     /// A picture could not be drawn or written.
     #[error("cannot draw `{}`: {message}", path.display())]
@@ -500,7 +503,10 @@ fn draw_run(
         let (dir, out) = (dir.clone(), out_dir.display().to_string());
         move || {
             discard_staged(&dir);
-            format!("the earlier pictures are kept; draw them with `springnet plot {out}`")
+            format!(
+                "no picture was replaced (those of an earlier drawing, if any, are kept); draw \
+                 them with `springnet plot {out}`"
+            )
         }
     });
     let drawn = draw_results(out_dir, network, settings, record, frames);
