@@ -118,7 +118,7 @@ pub struct ScenarioRun {
     pub error: Option<Failure>,
     /// The rows of `trajectory.csv`, kept in memory as they were written, for the
     /// pictures ([`crate::plot::plot_written_run`]): a run with plots, whose frames are
-    /// few ([`KEPT_FRAME_VALUES`]), and that wrote the whole file (not a resumed one).
+    /// few (at most 2²⁰ numbers), and that wrote the whole file (not a resumed one).
     pub frames: Option<output::KeptFrames>,
 }
 
