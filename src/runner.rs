@@ -1075,7 +1075,6 @@ struct Writers {
     contacts: Option<ContactWriter>,
 }
 
-/// What [`simulate::run`] writes into.
 /// What [`Writers::close`] leaves: the files written, the energy history and the frames
 /// kept in memory.
 type Closed = (
@@ -1088,6 +1087,7 @@ type Closed = (
 /// ([`FrameWriter::keep_rows`]); the drawing parses no more than this of a file either.
 const KEPT_FRAME_VALUES: usize = 1 << 20;
 
+/// What [`simulate::run`] writes into.
 type Sinks = (
     (FrameWriter, (Option<EnergyWriter>, Option<WorkWriter>)),
     (
