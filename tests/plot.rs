@@ -787,3 +787,48 @@ fn pictures_drawn_from_frames_kept_in_memory_are_those_drawn_from_the_files() {
         }
     }
 }
+
+/// Where kept frames meet `--resume`: a run stopped by SIGINT and resumed keeps no frames
+/// in memory (it wrote only the end of its trajectory.csv), so its pictures come from the
+/// file, while the run that was never stopped draws from the frames it kept. An actuated
+/// network (b) with a spring that breaks, so that the pictures apply both: the same
+/// pictures, byte for byte.
+#[test]
+fn a_resumed_runs_pictures_are_those_of_the_run_never_stopped() {
+    let scenario = common::resume::long_network_b(
+        "plots-resumed-net",
+        "break_strain = 0.3\n[[actuator]]\nsprings = [2]\namplitude = 0.1\nfrequency = 0.5",
+    );
+    let (whole, resumed) = common::resume::interrupt_resume_and_compare(
+        "plots-resumed",
+        &[s(&scenario), "--method", "verlet"],
+        200,
+        &["trajectory.csv", "energy.csv"],
+    );
+    let pictures = |dir: &std::path::Path| {
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join("plots"))
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".png"))
+            .map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                (name, std::fs::read(e.path()).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    };
+    let (a, b) = (pictures(&whole), pictures(&resumed));
+    assert!(
+        a.len() >= 4,
+        "{:?}",
+        a.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{name} differs after the resume");
+    }
+}
