@@ -126,6 +126,9 @@ fn snapshots_take_the_nearest_step_when_times_are_not_multiples_of_dt() {
         stdout.contains("snapshot t = 5 s is outside the run's kept times"),
         "{stdout}"
     );
+    // The picture says so too.
+    assert!(svg(&out.join("plots/shape_t5.svg")).has_text("after the run's end (t = 5 s asked)"));
+    assert!(!svg(&out.join("plots/shape_t2.svg")).has_text("asked"));
     assert!(svg(&out.join("plots/shape_t1.svg")).has_text("t = 0.8999999999999999 s"));
 
     // With one step in 10 kept, t = 0.1 s is not on disk: drawn at t = 0, and said so.

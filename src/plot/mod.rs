@@ -918,7 +918,8 @@ impl Drawing<'_> {
         for snapshot in &picked {
             let off_by = (snapshot.time - snapshot.asked).abs();
             let (first, last) = (times[0], times[times.len() - 1]);
-            if off_by > 0.5 * spacing * (1.0 + 1e-9) {
+            let outside = off_by > 0.5 * spacing * (1.0 + 1e-9);
+            if outside {
                 report.notes.push(format!(
                     "snapshot t = {} s is outside the run's kept times [{first}, {last}] s: drew \
                      the nearest frame, t = {} s",
@@ -934,8 +935,21 @@ impl Drawing<'_> {
             }
             // Frames are counted from 0, as the rows of the frame files: "frame 1000 of
             // 1000" read as the 1000th of 1000.
+            // A time outside the run says so in the picture too, not only on the console
+            // (newcomer trial 26: `shape_t10` and `shape_t100` showed the same last frame).
+            let beyond = match (outside, snapshot.asked > last) {
+                (false, _) => String::new(),
+                (true, true) => format!(
+                    ", after the run's end (t = {} s asked)",
+                    format_time(snapshot.asked)
+                ),
+                (true, false) => format!(
+                    ", before the run's first frame (t = {} s asked)",
+                    format_time(snapshot.asked)
+                ),
+            };
             let title = format!(
-                "{}, {}: t = {} s (frame {} of frames 0–{})",
+                "{}, {}: t = {} s (frame {} of frames 0–{}){beyond}",
                 record.name,
                 record.method,
                 snapshot.time,
