@@ -809,16 +809,8 @@ fn a_resumed_runs_pictures_are_those_of_the_run_never_stopped() {
         &["trajectory.csv", "energy.csv"],
     );
     let pictures = |dir: &std::path::Path| {
-        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join("plots"))
-            .unwrap()
-            .map(|e| e.unwrap())
-            .filter(|e| e.file_name().to_string_lossy().ends_with(".png"))
-            .map(|e| {
-                let name = e.file_name().to_string_lossy().into_owned();
-                (name, std::fs::read(e.path()).unwrap())
-            })
-            .collect();
-        files.sort();
+        let mut files = common::files_with_bytes(&dir.join("plots"));
+        files.retain(|(name, _)| name.ends_with(".png"));
         files
     };
     let (a, b) = (pictures(&whole), pictures(&resumed));
