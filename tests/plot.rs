@@ -769,23 +769,25 @@ fn pictures_drawn_from_frames_kept_in_memory_are_those_drawn_from_the_files() {
         let from_run = dir.join(format!("{name}-from-run"));
         std::fs::rename(out.join("plots"), &from_run).unwrap();
         ok(springnet(&["plot", s(&out)]));
-        let mut pictures: Vec<_> = std::fs::read_dir(&from_run)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .filter(|n| n.to_string_lossy().ends_with(".png"))
-            .collect();
-        pictures.sort();
+        let png = |dir: &std::path::Path| {
+            let mut files = common::files_with_bytes(dir);
+            files.retain(|(name, _)| name.ends_with(".png"));
+            files
+        };
+        let (drawn, redrawn) = (png(&from_run), png(&out.join("plots")));
+        let names: Vec<&String> = drawn.iter().map(|(name, _)| name).collect();
         // (No shapes of a run that writes only some nodes: y(t) and the energy.)
         let least = match name {
             "some-nodes" | "actuated-static" => 2,
             _ => 4,
         };
-        assert!(pictures.len() >= least, "{name}: {pictures:?}");
-        for picture in &pictures {
-            let (a, b) = (
-                std::fs::read(from_run.join(picture)).unwrap(),
-                std::fs::read(out.join("plots").join(picture)).unwrap(),
-            );
+        assert!(drawn.len() >= least, "{name}: {names:?}");
+        assert_eq!(
+            names,
+            redrawn.iter().map(|(name, _)| name).collect::<Vec<_>>(),
+            "{name}"
+        );
+        for ((picture, a), (_, b)) in drawn.iter().zip(&redrawn) {
             assert!(a == b, "{name}: {picture:?} differs");
         }
     }

@@ -144,9 +144,13 @@ impl SpringSchedule {
     /// [`SpringHistory`] starts from (hostile trial 26: a run's own pictures applied the
     /// walker's actuators twice).
     pub fn restore_loaded(&mut self, network: &mut Network) {
-        self.rewind(network);
+        if let Some(fracture) = &self.fracture {
+            fracture.mend(network);
+        }
         if let Some(actuation) = &self.actuation {
             actuation.restore_loaded(network);
+            // At no time's rest lengths now: a later move to any time sets them again.
+            self.time = f64::NAN;
         }
     }
 
