@@ -291,7 +291,10 @@ fn plot_animate_generate_and_compare_are_refused_while_a_run_writes_the_folder()
     let out = fresh_dir("manifest-lock").join("out");
     let scenario = dir.join("scenario.toml");
     let mut child = common::start_and_wait_for_rows(
-        &[s(&scenario), "--t-end", "1000", "--every", "10"],
+        // Long (170 s here) but keeping few frames: 501 of 7,200 numbers, 58 MB by the
+        // disk check's count. Every 10th frame asked for 1.2 GB, and a CI machine with
+        // less free had the run refused before its first row.
+        &[s(&scenario), "--t-end", "1000", "--every", "200"],
         &out,
         3,
         Stdio::null(),

@@ -838,8 +838,10 @@ fn a_resume_stopped_before_its_first_step_leaves_the_earlier_summary() {
         "--ny",
         "110",
         "--shear",
+        // 200 steps, 12 of them waited for: 201 frames of 24,200 numbers are 78 MB by the
+        // disk check's count (t = 20 s asked for 775 MB, refused on a fuller disk).
         "--t-end",
-        "20",
+        "2",
         "--out",
         sheet.to_str().unwrap(),
     ]);

@@ -218,11 +218,13 @@ fn while_running(
             "no {} in 120 s",
             what()
         );
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before {}, before it could be stopped: make it longer",
-            what()
-        );
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!(
+                "the run ended ({status}) before {}, before it could be stopped: make it \
+                 longer, or, where it failed, see why (a refusal exits 2)",
+                what()
+            );
+        }
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
 }
