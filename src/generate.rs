@@ -88,7 +88,8 @@ impl Sheet {
         for iy in 0..ny {
             for ix in 0..nx {
                 positions.push(ix as f64 * self.spacing);
-                positions.push(-(iy as f64) * self.spacing);
+                // 0 − y, not −y: row 0 is at y = 0, not −0 (nodes.txt printed `-0.0`).
+                positions.push(0.0 - iy as f64 * self.spacing);
             }
         }
         let mut springs = Vec::with_capacity(nx * ny * (2 + 2 * usize::from(self.shear)));
@@ -150,7 +151,7 @@ pub fn cloth(nx: usize, ny: usize, spacing: f64, stiffness: f64, total_mass: f64
     let positions = flat
         .positions
         .chunks_exact(2)
-        .flat_map(|p| [p[0], -p[1], 0.0])
+        .flat_map(|p| [p[0], 0.0 - p[1], 0.0])
         .collect();
     let mut fixed = vec![0, nx - 1];
     fixed.dedup();

@@ -85,6 +85,14 @@ fn generated_networks_are_ready_to_run() {
             "{}",
             String::from_utf8_lossy(&output.stderr)
         );
+        // Newcomer trial 26: the sheet's row 0 was written `-0.0` (y = −0 · spacing).
+        let nodes_txt = std::fs::read_to_string(dir.join("nodes.txt")).unwrap();
+        assert!(
+            nodes_txt
+                .split_ascii_whitespace()
+                .all(|v| v.parse::<f64>().unwrap().to_bits() != (-0.0f64).to_bits()),
+            "{shape}: a coordinate written as −0 in\n{nodes_txt}"
+        );
         let scenario = dir.join("scenario.toml");
         let (out, _) = run_ok(
             &format!("generate-{shape}-run"),
