@@ -120,6 +120,10 @@ pub struct ScenarioRun {
     /// pictures ([`crate::plot::plot_written_run`]): a run with plots, whose frames are
     /// few (at most 2²⁰ numbers), and that wrote the whole file (not a resumed one).
     pub frames: Option<output::KeptFrames>,
+    /// Asked to resume ([`RunControl::resume`]), the run started again from `t = 0`: its
+    /// folder held no step past it (a run stopped in its set-up, or before its second
+    /// frame), so nothing was continued.
+    pub from_start: bool,
 }
 
 /// The Newton settings of a static solve of `network`: the scenario's, tightened to
@@ -180,6 +184,9 @@ struct RunSetup<'a> {
     summary: Summary,
     /// The obstacles' terms of `Φ`, if the scenario has any.
     contact: Option<Contact>,
+    /// Continue the folder's run ([`RunControl::resume`]), unless it holds no saved step
+    /// (its start was removed by [`run_dir::guard`] and it runs from `t = 0`).
+    resume: bool,
 }
 
 impl<'a> RunSetup<'a> {
@@ -209,7 +216,7 @@ impl<'a> RunSetup<'a> {
                 force: control.force,
             }
         };
-        run_dir::guard(out_dir, scenario, &fingerprints.scenario, folder_use)?;
+        let from_start = run_dir::guard(out_dir, scenario, &fingerprints.scenario, folder_use)?;
         std::fs::create_dir_all(out_dir).map_err(output_error(out_dir))?;
         run_dir::write_resolved(out_dir, scenario).map_err(output_error(out_dir))?;
         let tolerance = match scenario.method() {
@@ -230,6 +237,7 @@ impl<'a> RunSetup<'a> {
             schedule,
             summary,
             contact,
+            resume: control.resume && !from_start,
         })
     }
 
@@ -242,6 +250,7 @@ impl<'a> RunSetup<'a> {
             mut schedule,
             mut summary,
             mut contact,
+            resume: _,
         } = self;
         let start = Instant::now();
         crate::interrupt::enter(crate::interrupt::Phase::Static);
@@ -317,6 +326,7 @@ impl<'a> RunSetup<'a> {
             mut schedule,
             mut summary,
             contact,
+            resume,
         } = self;
         let grid = scenario.time_grid()?;
         let stop = || {
@@ -338,7 +348,7 @@ impl<'a> RunSetup<'a> {
             stopped.t_end = grid.end();
             stopped.steps_planned = grid.steps();
             stopped.final_state = FinalState::at_rest(&network);
-            let stuck = match control.resume {
+            let stuck = match resume {
                 // The folder's summary is the earlier process's, which the next resume
                 // needs as it is (its counts, its state): a stop before this process's
                 // first step leaves it (hostile trial 8: it was overwritten with 0 steps
@@ -381,7 +391,7 @@ impl<'a> RunSetup<'a> {
             &mut schedule,
             out_dir,
             &grid,
-            control.resume.then_some(integrator.carries_history()),
+            resume.then_some(integrator.carries_history()),
             contact.as_ref(),
         )?;
         if writers.resumed_from.is_some()
@@ -410,6 +420,8 @@ impl<'a> RunSetup<'a> {
                 .filter(|earlier| earlier.steps == from.step)
         });
         summary.resumed_from.clone_from(&writers.resumed_from);
+        // Asked to resume, with no step past t = 0 saved: it ran from the start.
+        let restarted = control.resume && writers.resumed_from.is_none();
         summary.status = RunStatus::Running;
         summary.dt = grid.dt();
         summary.t_end = grid.end();
@@ -536,6 +548,7 @@ impl<'a> RunSetup<'a> {
             out_dir,
         )?;
         run.frames = kept;
+        run.from_start = restarted;
         Ok(run)
     }
 }
@@ -1642,6 +1655,7 @@ fn finish(
         files,
         error,
         frames: None,
+        from_start: false,
     })
 }
 
@@ -1691,6 +1705,14 @@ impl std::fmt::Display for ScenarioRun {
                 "  {} converged only as halved sub-steps (shortest {} s)",
                 count(h.steps_halved, "step"),
                 h.smallest_dt.unwrap_or(f64::NAN)
+            )?;
+        }
+        if self.from_start {
+            // Hostile trial 27: such a resume looked like a fresh run, with no word of it.
+            writeln!(
+                f,
+                "  resumed from the start: the folder held no step past t = 0, so the run \
+                 was made again from t = 0"
             )?;
         }
         if let Some(r) = &s.resumed_from {

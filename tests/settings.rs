@@ -432,3 +432,123 @@ fn a_folder_without_a_resolved_scenario_works_as_before() {
     assert_eq!(refused.status.code(), Some(2));
     assert!(stderr(&refused).contains("different scenario"));
 }
+
+/// A short flags-only run of network (b) into `out` (inputs by absolute path).
+fn short_run(inputs: &Path, out: &Path) {
+    let mut run: Vec<String> = [
+        "run",
+        "--nodes",
+        s(&inputs.join("nodes.txt")),
+        "--springs",
+        s(&inputs.join("springs.txt")),
+        "--fixed",
+        "0,2",
+        "--dt",
+        "0.1",
+        "--t-end",
+        "2",
+        "--no-plots",
+    ]
+    .map(String::from)
+    .to_vec();
+    run.extend(["--out".to_string(), s(out).to_string()]);
+    let output = springnet(&run.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(output.status.success(), "{}", stderr(&output));
+}
+
+/// Hostile trial 27: `--resume A --out B` continued the run in A and said nothing of B.
+#[test]
+fn resume_refuses_an_out_that_is_not_the_runs_folder() {
+    let inputs = network_b("settings-resume-out-inputs");
+    let dir = fresh_dir("settings-resume-out");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    short_run(&inputs, &a);
+    let before = std::fs::read(a.join("summary.json")).unwrap();
+    let refused = springnet(&["run", "--resume", s(&a), "--out", s(&b)]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains("`--out")
+            && message.contains(s(&b))
+            && message.contains(&format!("`--resume {}` alone", s(&a))),
+        "{message}"
+    );
+    assert!(!b.exists(), "nothing is made at --out");
+    assert_eq!(std::fs::read(a.join("summary.json")).unwrap(), before);
+    // The same folder, in other words, is the run's.
+    let same = format!("{}/./", s(&a));
+    let resumed = springnet(&["run", "--resume", s(&a), "--out", &same, "--no-plots"]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+}
+
+/// Newcomer trial 27 and hostile trial 27: when the input files changed, the refusal
+/// advised `springnet run --resume OUT` alone, the very command refused.
+#[test]
+fn a_resume_refused_for_changed_files_does_not_advise_itself() {
+    let inputs = network_b("settings-changed-inputs");
+    let out = fresh_dir("settings-changed").join("out");
+    short_run(&inputs, &out);
+    std::fs::write(
+        inputs.join("springs.txt"),
+        "0 1 11\n1 2 11\n1 3 11\n0 3 11\n",
+    )
+    .unwrap();
+    let refused = springnet(&["run", "--resume", s(&out)]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains("the nodes or springs file has changed since")
+            && message.contains("put the files back as they were")
+            && message.contains(&format!(
+                "springnet run {} --out {} --force",
+                s(&out.join(RESOLVED_FILE)),
+                s(&out)
+            ))
+            && !message.contains("alone"),
+        "{message}"
+    );
+    // The command it gives runs.
+    let again = springnet(&[
+        "run",
+        s(&out.join(RESOLVED_FILE)),
+        "--out",
+        s(&out),
+        "--force",
+        "--no-plots",
+    ]);
+    assert!(again.status.success(), "{}", stderr(&again));
+}
+
+/// Newcomer trial 27: `springnet run scenario.toml` from the scenario's folder named the
+/// run `scenario` (the path has no folder in it), and the same file run from the folder
+/// above, named after the folder, was refused as a different scenario.
+#[test]
+fn the_default_name_is_the_scenario_folders_from_any_working_folder() {
+    let inputs = network_b("settings-name-case");
+    let text = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\nfixed = [0, 2]\n\n[time]\n\
+                dt = 0.1\nend = 1.0\n";
+    std::fs::write(inputs.join("scenario.toml"), text).unwrap();
+    let from_inside = springnet_command()
+        .current_dir(&inputs)
+        .args(["run", "scenario.toml", "--no-plots", "--out", "out"])
+        .output()
+        .unwrap();
+    assert!(from_inside.status.success(), "{}", stderr(&from_inside));
+    assert_eq!(summary(&inputs.join("out"))["name"], "settings-name-case");
+    let sub = inputs.join("sub");
+    std::fs::create_dir_all(&sub).unwrap();
+    let from_below = springnet_command()
+        .current_dir(&sub)
+        .args(["run", "../scenario.toml", "--no-plots", "--out", "../out"])
+        .output()
+        .unwrap();
+    assert!(from_below.status.success(), "{}", stderr(&from_below));
+    let from_above = springnet_command()
+        .current_dir(inputs.parent().unwrap())
+        .args(["run", "settings-name-case/scenario.toml", "--no-plots"])
+        .args(["--out", "settings-name-case/out"])
+        .output()
+        .unwrap();
+    assert!(from_above.status.success(), "{}", stderr(&from_above));
+    assert_eq!(summary(&inputs.join("out"))["name"], "settings-name-case");
+}

@@ -877,3 +877,84 @@ fn a_resume_stopped_before_its_first_step_leaves_the_earlier_summary() {
         "{said}"
     );
 }
+
+/// Hostile trial 27: a `kill -9` in a run's set-up (here in its wait for the reference
+/// equilibrium, before the first step: over 20,000 free DOFs) leaves its resolved
+/// scenario and no `summary.json`, seconds long on a large network. `--resume OUT`
+/// alone refused that folder, advising a scenario file that a flags-only run has not.
+/// It now runs it again from t = 0 and says so; other settings are still refused.
+#[test]
+fn a_run_killed_in_its_set_up_is_resumed_from_the_start() {
+    let dir = common::fresh_dir("trust-killed-set-up");
+    let sheet = dir.join("sheet");
+    let output = run(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "110",
+        "--ny",
+        "110",
+        "--shear",
+        "--t-end",
+        "0.03",
+        "--out",
+        sheet.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let scenario = sheet.join("scenario.toml");
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    let args = |out: &Path| {
+        [
+            "run",
+            scenario.to_str().unwrap(),
+            "--no-plots",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .map(String::from)
+    };
+    let done = run(&args(&whole).each_ref().map(String::as_str));
+    assert!(done.status.success(), "{}", stderr(&done));
+
+    let (mut child, entered, reader) = spawn_watching_phase(
+        &args(&killed).each_ref().map(String::as_str),
+        "0",
+        "reference",
+    );
+    entered
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the run enters the reference phase");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let said = reader.join().unwrap();
+    if said.contains("phase stepping") || killed.join("summary.json").exists() {
+        return; // the set-up was over before the kill: nothing to check here
+    }
+    assert!(killed.join("scenario.resolved.toml").is_file(), "{said}");
+
+    let other = run(&["run", "--resume", killed.to_str().unwrap(), "--dt", "0.005"]);
+    assert_eq!(other.status.code(), Some(2), "{}", stderr(&other));
+    assert!(
+        stderr(&other).contains("holds no complete run")
+            && stderr(&other).contains("alone runs its scenario (scenario.resolved.toml) again"),
+        "{}",
+        stderr(&other)
+    );
+    let resumed = run(&["run", "--resume", killed.to_str().unwrap(), "--no-plots"]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let report = String::from_utf8_lossy(&resumed.stdout);
+    assert!(
+        report.contains("resumed from the start: the folder held no step past t = 0"),
+        "{report}"
+    );
+    for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
+        assert_eq!(
+            std::fs::read(whole.join(file)).unwrap(),
+            std::fs::read(killed.join(file)).unwrap(),
+            "{file} differs from the run never stopped"
+        );
+    }
+    let after = summary(&killed);
+    assert_eq!(after["status"], "completed");
+    assert_eq!(after["scenario_hash"], summary(&whole)["scenario_hash"]);
+}

@@ -18,9 +18,10 @@ use std::process::ExitCode;
 pub struct RunArgs {
     /// Scenario file (TOML); input paths in it are relative to its folder.
     scenario: Option<PathBuf>,
-    /// Output folder. A folder holding another scenario's results is refused (see --force).
-    #[arg(long, default_value = "out")]
-    out: PathBuf,
+    /// Output folder [default: out]. A folder holding another scenario's results is
+    /// refused (see --force). With --resume the run's own folder, OUT_DIR.
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Continue the run in OUT_DIR from its last complete frame (after a crash, a kill or
     /// Ctrl-C). Alone, it reads the run's settings from OUT_DIR/scenario.resolved.toml;
     /// a scenario or flags given must be the ones that made it.
@@ -41,7 +42,28 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
         (Some(out_dir), None) => scenario_to_resume(out_dir, &args.overrides)?,
         _ => Scenario::resolve(args.scenario.as_deref(), &args.overrides)?,
     };
-    let out = args.resume.as_ref().unwrap_or(&args.out);
+    let default_out = PathBuf::from("out");
+    let out = match (&args.resume, &args.out) {
+        (Some(resumed), Some(out)) if !same_folder(resumed, out) => {
+            // Hostile trial 27: `--resume A --out B` wrote into A and said nothing of B.
+            return Err(springnet::io::InputError::Invalid {
+                location: springnet::io::Location::Setting {
+                    scenario: None,
+                    key: "--out".into(),
+                    line: None,
+                },
+                message: format!(
+                    "`--out {}`, but --resume continues the run in `{}`, and a run \
+                     continues in its own folder: give `--resume {1}` alone",
+                    out.display(),
+                    resumed.display()
+                ),
+            }
+            .into());
+        }
+        (Some(resumed), _) => resumed,
+        (None, out) => out.as_ref().unwrap_or(&default_out),
+    };
     let _lock = springnet::io::lock::OutputLock::acquire(out)?;
     let print_warning = |w: &Warning| tell!("warning: {w}");
     use std::io::IsTerminal;
@@ -171,4 +193,14 @@ fn draw_after_run(
         }
     }
     ok
+}
+
+/// Whether `a` and `b` name one folder: the same words, or the same folder once links
+/// and `..` are resolved.
+fn same_folder(a: &Path, b: &Path) -> bool {
+    a == b
+        || matches!(
+            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+            (Ok(a), Ok(b)) if a == b
+        )
 }

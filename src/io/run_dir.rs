@@ -404,7 +404,7 @@ pub fn write_resolved(out_dir: &Path, scenario: &Scenario) -> std::io::Result<Pa
 }
 
 /// The resolved scenario of the run in `out_dir` (not validated), or `None` where the
-/// folder has none (a run of springnet before 0.2, or no run).
+/// folder has none (a run of an older springnet, or no run).
 pub fn read_resolved(out_dir: &Path) -> Result<Option<Scenario>, InputError> {
     let path = out_dir.join(RESOLVED_FILE);
     if std::fs::symlink_metadata(&path).is_err() {
@@ -438,8 +438,8 @@ pub fn scenario_to_resume(
                     out_dir.display()
                 )
             } else {
-                // A summary, but no resolved scenario: not springnet's, or springnet's
-                // before 0.2 (or the file was removed), whose run only its scenario or
+                // A summary, but no resolved scenario: not springnet's, or an older
+                // springnet's (or the file was removed), whose run only its scenario or
                 // flags repeat.
                 match Summary::read(out_dir) {
                     Err(e) => format!(
@@ -449,7 +449,7 @@ pub fn scenario_to_resume(
                         quote(&e.to_string())
                     ),
                     Ok(_) => format!(
-                        "`{}` has no {RESOLVED_FILE} (springnet before 0.2 wrote none, or it \
+                        "`{}` has no {RESOLVED_FILE} (an older springnet wrote none, or it \
                          was removed), so the run's settings are not on disk: give its scenario \
                          file, `springnet run SCENARIO --resume {0}`, or the flags it was run \
                          with",
@@ -591,14 +591,17 @@ pub fn differences(new: &Scenario, old: &Scenario, out_dir: &Path) -> Vec<String
 
 /// Why a folder's fingerprint is not `scenario`'s: each setting that differs, else which
 /// input file changed since the run; `None` where the folder has no resolved scenario.
-fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Option<String> {
+fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Option<Difference> {
     let old = read_resolved(out_dir).ok()??;
     let lines = differences(scenario, &old, out_dir);
     if !lines.is_empty() {
-        return Some(lines.iter().map(|line| format!("\n  {line}")).collect());
+        return Some(Difference {
+            why: lines.iter().map(|line| format!("\n  {line}")).collect(),
+            settings: true,
+        });
     }
     let network_same = network_fingerprint(scenario).is_ok_and(|now| now == network_hash);
-    Some(match (network_same, &scenario.masses) {
+    let why = match (network_same, &scenario.masses) {
         (false, _) => format!(
             "\n  the settings are the run's, but the nodes or springs file has changed since \
              (`{}`, `{}`)",
@@ -609,10 +612,27 @@ fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Opt
             "\n  the settings are the run's, but the masses file has changed since (`{}`)",
             masses.display()
         ),
-        (true, None) => "\n  the settings and the input files are the run's, but its fingerprint \
-                         differs: it was made by another springnet version"
-            .to_string(),
+        // Hostile trial 27: an edited resolved scenario was put down to "another
+        // springnet version" alone.
+        (true, None) => format!(
+            "\n  the settings are those of {RESOLVED_FILE} and the input files are the \
+             run's, but the run's fingerprint differs: {RESOLVED_FILE} was edited since, or \
+             the run was made by another springnet version"
+        ),
+    };
+    Some(Difference {
+        why,
+        settings: false,
     })
+}
+
+/// Why a folder's run is not of the scenario given ([`why_different`]).
+struct Difference {
+    /// One line per difference, each after a newline.
+    why: String,
+    /// The settings differ (flags or a scenario given beside `--resume`); else the input
+    /// files changed, or the folder's resolved scenario is not the run's.
+    settings: bool,
 }
 
 /// The result files springnet writes into an output folder.
@@ -644,12 +664,16 @@ pub enum FolderUse {
 /// the results of this very scenario (its fingerprint `hash`), unless forced; or, to
 /// resume, one that holds no run of it. With `force`, the old results are removed
 /// ([`clear_results`]).
+///
+/// Returns whether a resume is to start from `t = 0` instead: the folder holds the start
+/// of this scenario's run, stopped before its first `summary.json` ([`unsaved_start`]),
+/// whose files were removed here.
 pub fn guard(
     out_dir: &Path,
     scenario: &Scenario,
     hash: &str,
     use_: FolderUse,
-) -> Result<(), RunDirError> {
+) -> Result<bool, RunDirError> {
     let method = scenario.method();
     let refuse = |message: String| {
         Err(RunDirError::Refused {
@@ -690,6 +714,13 @@ pub fn guard(
                 None if empty => {
                     refuse("there is nothing to resume here: run without --resume".into())
                 }
+                // Hostile trial 27: a `kill -9` in the set-up left a folder that only
+                // `--force` with the scenario (which a flags-only run has not) would take.
+                None if unsaved_start(out_dir, hash) => {
+                    refuse_foreign(out_dir)?;
+                    clear_results(out_dir)?;
+                    Ok(true)
+                }
                 None => refuse(no_run_here(out_dir).unwrap_or_else(|| {
                     format!(
                         "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not \
@@ -697,10 +728,26 @@ pub fn guard(
                     )
                 })),
                 Some(recorded) if !same => match why() {
-                    Some(why) => refuse(format!(
+                    Some(Difference {
+                        why,
+                        settings: true,
+                    }) => refuse(format!(
                         "these results come from a different scenario or different input \
                          files:{why}\nresume with `springnet run --resume {}` alone (it reads \
                          {RESOLVED_FILE}), or run without --resume into another folder",
+                        out_dir.display()
+                    )),
+                    // `--resume OUT` alone was what the advice above said to type, and
+                    // was refused (hostile trial 27, newcomer trial 27).
+                    Some(Difference {
+                        why,
+                        settings: false,
+                    }) => refuse(format!(
+                        "these results come from a different scenario or different input \
+                         files:{why}\na run continues only from what made it: put the files \
+                         back as they were, or run afresh with `springnet run {} --out {} \
+                         --force` (or into another folder)",
+                        out_dir.join(RESOLVED_FILE).display(),
                         out_dir.display()
                     )),
                     None => refuse(format!(
@@ -732,21 +779,21 @@ pub fn guard(
                         out_dir.display()
                     ))
                 }
-                Some(_) => Ok(()),
+                Some(_) => Ok(false),
             };
         }
         FolderUse::Write { force } => force,
     };
     if empty {
-        return Ok(());
+        return Ok(false);
     }
     refuse_foreign(out_dir)?;
     if same {
-        return clear_for_rerun(out_dir);
+        return clear_for_rerun(out_dir).map(|()| false);
     }
     if !force {
         let what = match (&recorded, why()) {
-            (Some(_), Some(why)) => {
+            (Some(_), Some(Difference { why, .. })) => {
                 format!("the results of a different scenario or different input files:{why}\n")
             }
             (Some(_), None) => {
@@ -759,7 +806,27 @@ pub fn guard(
              a run of this scenario, or choose another --out"
         ));
     }
-    clear_results(out_dir)
+    clear_results(out_dir).map(|()| false)
+}
+
+/// Whether `out_dir` holds the start of a run of the scenario whose fingerprint is
+/// `hash`, stopped before its first `summary.json` (a `kill -9` in the set-up of a large
+/// network, seconds long, leaves a folder so): no summary, and the resolved scenario that
+/// springnet wrote (named in the folder's record) has that fingerprint. No step of it
+/// was saved, so a resume starts it again.
+///
+/// A folder whose old results were being removed when a signal came (`--force`, a rerun)
+/// still has the old run's resolved scenario, removed last, and no summary, removed
+/// first; but its record still names the summary (it is written again only once every
+/// file is gone), so it is not taken for a start: it is no run to resume.
+fn unsaved_start(out_dir: &Path, hash: &str) -> bool {
+    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
+        && folder::Manifest::read(out_dir)
+            .is_ok_and(|m| m.holds(RESOLVED_FILE) && !m.holds(SUMMARY_FILE))
+        && matches!(
+            read_resolved(out_dir),
+            Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
+        )
 }
 
 /// Refuses a folder in which a file at a name springnet writes (`trajectory.csv`,
@@ -942,12 +1009,23 @@ fn no_run_here(out_dir: &Path) -> Option<String> {
             listed.join(", "),
         ));
     }
+    let again = match std::fs::symlink_metadata(out_dir.join(RESOLVED_FILE)) {
+        // The run's own settings are there: `--resume` alone starts it again.
+        Ok(_) => format!(
+            "; `springnet run --resume {0}` alone runs its scenario ({RESOLVED_FILE}) again \
+             from t = 0, or run another one there with `springnet run SCENARIO --out {0} \
+             --force` (it removes only springnet's recorded files)",
+            out_dir.display()
+        ),
+        Err(_) => format!(
+            "; run the scenario afresh there with `springnet run SCENARIO --out {} --force` \
+             (it removes only springnet's recorded files)",
+            out_dir.display()
+        ),
+    };
     Some(format!(
         "holds no complete run: it has no {SUMMARY_FILE} (a `springnet run` stopped while \
-             it removed the old results, or killed before it began, leaves a folder so); run \
-             the scenario afresh there with `springnet run SCENARIO --out {} --force` (it \
-             removes only springnet's recorded files)",
-        out_dir.display()
+             it removed the old results, or killed before it began, leaves a folder so){again}"
     ))
 }
 

@@ -1055,12 +1055,30 @@ impl Scenario {
         scenario.velocities = scenario.velocities.map(|file| base.join(file));
         scenario.map_table_paths(|file| base.join(file));
         // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
-        // `homework-b`), else the file's stem.
+        // `homework-b`), else the file's stem. A path with no folder's name in it
+        // (`scenario.toml`, `./scenario.toml`, `../scenario.toml`) takes the folder's own
+        // name: the same scenario run from its folder was named `scenario`, and refused
+        // as another scenario beside its run from the folder above (newcomer trial 27).
         if scenario.name.is_empty() {
-            scenario.name = path
+            let folder = path
                 .parent()
-                .and_then(Path::file_name)
-                .or_else(|| path.file_stem())
+                .map(|folder| match folder.as_os_str().is_empty() {
+                    true => Path::new("."),
+                    false => folder,
+                });
+            let found = folder.and_then(|folder| {
+                folder
+                    .file_name()
+                    .map(|name| name.to_os_string())
+                    .or_else(|| {
+                        std::fs::canonicalize(folder)
+                            .ok()?
+                            .file_name()
+                            .map(Into::into)
+                    })
+            });
+            scenario.name = found
+                .or_else(|| path.file_stem().map(Into::into))
                 .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
         }
         Ok(scenario)
