@@ -347,7 +347,14 @@ fn missing_files() {
     let m = load_network(&Scenario::from_file(&path).unwrap())
         .unwrap_err()
         .to_string();
-    assert_mentions(&m, &["cannot read", "springs.txt"]);
+    // The key that names the file too (newcomer trial 27: "cannot read `bad/node.txt`"
+    // named neither the key nor its line).
+    assert_mentions(&m, &["cannot read", "springs.txt", "`springs`"]);
+    std::fs::remove_file(path.with_file_name("nodes.txt")).unwrap();
+    let m = load_network(&Scenario::from_file(&path).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert_mentions(&m, &["cannot read", "nodes.txt", "`nodes`"]);
     let m = Scenario::from_file(&path.with_file_name("absent.toml"))
         .unwrap_err()
         .to_string();

@@ -673,7 +673,9 @@ fn build(
     mut hashes: Option<&mut run_dir::InputHashes>,
 ) -> Result<(Network, Vec<usize>, Vec<usize>), InputError> {
     // Each file's bytes go to the hashes line by line as they are parsed.
-    let nodes = text::read_hashed_nodes(open(&scenario.nodes)?, &scenario.nodes, |bytes| {
+    // A missing file names its key (or flag) too (newcomer and hostile trials 27).
+    let nodes_file = open_named(scenario, "nodes", &scenario.nodes)?;
+    let nodes = text::read_hashed_nodes(nodes_file, &scenario.nodes, |bytes| {
         if let Some(hashes) = hashes.as_deref_mut() {
             hashes.network_bytes(bytes);
         }
@@ -681,12 +683,12 @@ fn build(
     if let Some(hashes) = hashes.as_deref_mut() {
         hashes.network_file_end();
     }
-    let springs =
-        text::read_spring_columns(open(&scenario.springs)?, &scenario.springs, |bytes| {
-            if let Some(hashes) = hashes.as_deref_mut() {
-                hashes.network_bytes(bytes);
-            }
-        })?;
+    let springs_file = open_named(scenario, "springs", &scenario.springs)?;
+    let springs = text::read_spring_columns(springs_file, &scenario.springs, |bytes| {
+        if let Some(hashes) = hashes.as_deref_mut() {
+            hashes.network_bytes(bytes);
+        }
+    })?;
     if let Some(hashes) = hashes.as_deref_mut() {
         hashes.network_file_end();
     }
@@ -695,7 +697,8 @@ fn build(
     let (masses, mass_lines) = match &mass_spec {
         MassSpec::Uniform(mass) => (vec![*mass; node_count], None),
         MassSpec::File(path) => {
-            let read = text::read_hashed_masses(open(path)?, path, |bytes| {
+            let file = open_named(scenario, "masses", path)?;
+            let read = text::read_hashed_masses(file, path, |bytes| {
                 if let Some(hashes) = hashes.as_deref_mut() {
                     hashes.masses_bytes(bytes);
                 }
