@@ -552,3 +552,33 @@ fn the_default_name_is_the_scenario_folders_from_any_working_folder() {
     assert!(from_above.status.success(), "{}", stderr(&from_above));
     assert_eq!(summary(&inputs.join("out"))["name"], "settings-name-case");
 }
+
+/// Hostile trial 27: `--resume F --nodes OTHER` failed loading the other network and
+/// blamed the run's springs file; the flag is now refused by name before it is read.
+#[test]
+fn resume_names_an_input_file_flag_that_is_not_the_runs() {
+    let inputs = network_b("settings-resume-nodes-inputs");
+    let out = fresh_dir("settings-resume-nodes").join("out");
+    short_run(&inputs, &out);
+    let other = fresh_dir("settings-resume-nodes-other").join("nodes.txt");
+    std::fs::copy(common::example("homework-a").join("nodes.txt"), &other).unwrap();
+    let refused = springnet(&["run", "--resume", s(&out), "--nodes", s(&other)]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains(&format!("`--nodes {}`, but the run in", s(&other)))
+            && !message.contains("springs.txt:"),
+        "{message}"
+    );
+    // The run's own file, named again, is no difference.
+    let same = inputs.join("nodes.txt");
+    let resumed = springnet(&[
+        "run",
+        "--resume",
+        s(&out),
+        "--nodes",
+        s(&same),
+        "--no-plots",
+    ]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+}

@@ -422,8 +422,33 @@ pub fn scenario_to_resume(
     overrides: &Overrides,
 ) -> Result<Scenario, ScenarioError> {
     match read_resolved(out_dir)? {
-        Some(mut scenario) => {
+        Some(resolved) => {
+            let mut scenario = resolved.clone();
             scenario.apply(overrides);
+            // Other input files given beside `--resume` are refused before they are read:
+            // a network that does not fit the run's other files failed to load and blamed
+            // the springs file (hostile trial 27), where a resume of the wrong network
+            // is what is wrong.
+            let files_given = [&overrides.nodes, &overrides.springs, &overrides.masses]
+                .iter()
+                .any(|given| given.is_some());
+            let lines = match files_given {
+                true => differences(&scenario, &resolved, out_dir),
+                false => Vec::new(),
+            };
+            if !lines.is_empty() {
+                let why: String = lines.iter().map(|line| format!("\n  {line}")).collect();
+                return Err(InputError::file(
+                    out_dir,
+                    format!(
+                        "these results come from a different scenario or different input \
+                         files:{why}\nresume with `springnet run --resume {}` alone (it reads \
+                         {RESOLVED_FILE}), or run without --resume into another folder",
+                        out_dir.display()
+                    ),
+                )
+                .into());
+            }
             Ok(scenario)
         }
         // With the flags, the run is resumed from them, as before the resolved scenario.
