@@ -186,6 +186,18 @@ fn plot_and_animate_a_flags_only_run_from_its_folder_alone() {
     let refused = springnet(&["plot", s(&out)]);
     assert_eq!(refused.status.code(), Some(2));
     assert!(stderr(&refused).contains("is not the one that made the results"));
+    // Inputs moved away: the error says where their path comes from (hostile trial 27).
+    std::fs::remove_file(inputs.join("nodes.txt")).unwrap();
+    for command in ["plot", "animate"] {
+        let refused = springnet(&[command, s(&out)]);
+        assert_eq!(refused.status.code(), Some(2));
+        assert!(
+            stderr(&refused).contains("scenario.resolved.toml:")
+                && stderr(&refused).contains("`nodes`: cannot read"),
+            "{command}: {}",
+            stderr(&refused)
+        );
+    }
 }
 
 #[test]

@@ -118,7 +118,8 @@ pub fn execute(args: &RunArgs) -> Result<ExitCode> {
         tell!("error: {error}");
         tell!(
             "  everything up to t = {} s is in {} (summary.json has \"status\": \"{}\")",
-            s.final_state.t,
+            // To 12 digits: 5.6, not 5.6000000000000005 (newcomer trial 27).
+            springnet::plot::format_time(s.final_state.t),
             out.display(),
             s.status
         );

@@ -153,12 +153,18 @@ fn open(path: &Path) -> Result<BufReader<File>, InputError> {
 /// [`open`] for the file that scenario key `key` names: an unreadable file's error names
 /// the key too.
 fn open_named(scenario: &Scenario, key: &str, path: &Path) -> Result<BufReader<File>, InputError> {
-    open(path).map_err(|error| match error {
+    open(path).map_err(|error| named_unreadable(scenario, key, error))
+}
+
+/// `error`, where it is a file that cannot be read, as an error of the scenario key (or
+/// flag) `key` that names the file.
+pub(crate) fn named_unreadable(scenario: &Scenario, key: &str, error: InputError) -> InputError {
+    match error {
         InputError::Io { path, source } => {
             scenario.setting_error(key, format!("cannot read `{}`: {source}", path.display()))
         }
         other => other,
-    })
+    }
 }
 
 /// Opens the input file `path` for reading; refused unless it is a regular file (a

@@ -121,10 +121,12 @@ struct Scenario01<'a> {
 /// version may hash differently, and then refuses to resume.
 pub fn fingerprint(scenario: &Scenario) -> Result<String, InputError> {
     let mut hash = settings_hash(scenario);
-    hash.write_file(&scenario.nodes)?;
-    hash.write_file(&scenario.springs)?;
+    let named = |key| move |e| super::named_unreadable(scenario, key, e);
+    hash.write_file(&scenario.nodes).map_err(named("nodes"))?;
+    hash.write_file(&scenario.springs)
+        .map_err(named("springs"))?;
     if let MassSpec::File(path) = scenario.mass_spec() {
-        hash.write_file(&path)?;
+        hash.write_file(&path).map_err(named("masses"))?;
     }
     further_inputs_hash(hash, scenario)
 }
@@ -257,8 +259,12 @@ fn settings_since_01(scenario: &Scenario) -> Option<String> {
 /// nothing is drawn with a network that has changed since the run.
 pub fn network_fingerprint(scenario: &Scenario) -> Result<String, InputError> {
     let mut hash = Fnv1a::default();
-    hash.write_file(&scenario.nodes)?;
-    hash.write_file(&scenario.springs)?;
+    // Inputs moved since the run: the error names the key of the resolved scenario
+    // (hostile trial 27: `plot OUT` said only "cannot read `…/nodes.txt`").
+    let named = |key| move |e| super::named_unreadable(scenario, key, e);
+    hash.write_file(&scenario.nodes).map_err(named("nodes"))?;
+    hash.write_file(&scenario.springs)
+        .map_err(named("springs"))?;
     Ok(fixed_nodes_hash(hash, scenario))
 }
 

@@ -920,17 +920,23 @@ impl Drawing<'_> {
             let (first, last) = (times[0], times[times.len() - 1]);
             let outside = off_by > 0.5 * spacing * (1.0 + 1e-9);
             if outside {
+                // Times to 12 digits, as the stems: 1.4, not 1.4000000000000001.
                 report.notes.push(format!(
-                    "snapshot t = {} s is outside the run's kept times [{first}, {last}] s: drew \
-                     the nearest frame, t = {} s",
+                    "snapshot t = {} s is outside the run's kept times [{}, {}] s: drew the \
+                     nearest frame, t = {} s",
                     format_time(snapshot.asked),
-                    snapshot.time
+                    format_time(first),
+                    format_time(last),
+                    format_time(snapshot.time)
                 ));
             } else if record.dt > 0.0 && off_by > 0.5 * record.dt * (1.0 + 1e-9) {
                 report.notes.push(format!(
                     "snapshot t = {} s: the nearest kept frame is t = {} s, since the run kept \
                      one step in {} (a smaller [output] every keeps the step at {} s)",
-                    snapshot.asked, snapshot.time, record.output_every, snapshot.asked
+                    format_time(snapshot.asked),
+                    format_time(snapshot.time),
+                    record.output_every,
+                    format_time(snapshot.asked)
                 ));
             }
             // Frames are counted from 0, as the rows of the frame files: "frame 1000 of
