@@ -386,6 +386,16 @@ fn a_static_solve_from_flags_needs_no_time() {
     let resolved = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
     assert!(!resolved.contains("[time]"), "{resolved}");
     assert!(resolved.contains("method = \"static\""), "{resolved}");
+    // A time given needs no use to be refused when it is wrong (hostile trial 27).
+    let mut bad = args.clone();
+    bad.extend_from_slice(&["--dt", "-1", "--force"]);
+    let refused = springnet(&bad);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    assert!(
+        stderr(&refused).contains("`--dt -1`: the time step must be a finite number > 0"),
+        "{}",
+        stderr(&refused)
+    );
     // A time integration still needs both.
     let mut args = vec!["run"];
     args.extend_from_slice(&network);

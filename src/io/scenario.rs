@@ -1170,6 +1170,11 @@ impl Scenario {
         }
         if method != Method::Static {
             self.validate_time()?;
+        } else if self.time.is_some() {
+            // A static solve uses no time, but a bad value given is still refused
+            // (hostile trial 27: `--method static --dt -1` ran, and its resolved scenario
+            // kept `dt = -1.0`).
+            self.validate_time_values()?;
         }
         let IntegratorSection {
             beta,
@@ -1207,6 +1212,13 @@ impl Scenario {
     }
 
     fn validate_time(&self) -> Result<(), InputError> {
+        self.validate_time_values()?;
+        self.time_grid()?;
+        Ok(())
+    }
+
+    /// Δt > 0 and the end time ≥ 0, both finite.
+    fn validate_time_values(&self) -> Result<(), InputError> {
         let (dt, end) = (self.dt(), self.t_end());
         if !(dt.is_finite() && dt > 0.0) {
             return Err(self.invalid(
@@ -1222,7 +1234,6 @@ impl Scenario {
                 "the end time must be a finite number ≥ 0 (s)",
             ));
         }
-        self.time_grid()?;
         Ok(())
     }
 
