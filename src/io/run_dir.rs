@@ -697,8 +697,8 @@ pub enum FolderUse {
 /// ([`clear_results`]).
 ///
 /// Returns whether a resume is to start from `t = 0` instead: the folder holds the start
-/// of this scenario's run, stopped before its first `summary.json` ([`unsaved_start`]),
-/// whose files were removed here.
+/// of this scenario's run, stopped before its first `summary.json`, whose files were
+/// removed here.
 pub fn guard(
     out_dir: &Path,
     scenario: &Scenario,
