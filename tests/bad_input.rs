@@ -495,6 +495,17 @@ fn stray_notebook_line_gets_a_hint() {
     );
 }
 
+/// Newcomer trial 27: `1; 0` and `1.0.0, 0` were called lines of text (a header?).
+#[test]
+fn a_mistyped_number_is_not_called_text() {
+    let m = error_of("semicolon", "0, 0\n1; 0\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2", "`;` does not separate the numbers"]);
+    assert!(!m.contains("looks like text"), "{m}");
+    let m = error_of("two-points", "0, 0\n1.0.0, 0\n2, 0\n", SPRINGS_A, "", TIME);
+    assert_mentions(&m, &["nodes.txt:2", "`1.0.0` is not a number"]);
+    assert!(!m.contains("looks like text"), "{m}");
+}
+
 #[test]
 fn tolerant_formatting_is_accepted() {
     // BOM, CRLF, tabs, comments, blank lines, mixed separators and a trailing comma.

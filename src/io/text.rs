@@ -558,7 +558,13 @@ pub(crate) fn read_plain_or_records<R: BufRead, S>(
         record(state, line, &fields).map_err(|e| {
             let column = e.field.map(|k| data[..spans[k].start].chars().count() + 1);
             let mut message = e.message;
-            if looks_like_stray_text(data) {
+            if data.contains(';') {
+                // Newcomer trial 27: `1; 0` was called a line of text.
+                message.push_str(
+                    "; `;` does not separate the numbers of a line: separate them by spaces, \
+                     tabs or commas",
+                );
+            } else if looks_like_stray_text(data) {
                 message.push_str(
                     "; this line looks like text, not data (a notebook `%%writefile` line or a \
                      header?): delete it or comment it out with `#`",
@@ -685,10 +691,14 @@ fn fields(n: usize) -> String {
 
 /// A line whose first field is not a number, not even NaN or infinity.
 fn looks_like_stray_text(data: &str) -> bool {
-    // Not when the first field reads as a number at all (`nan`, `inf` and `1e400` do).
+    // Not when the first field reads as a number at all (`nan`, `inf` and `1e400` do),
+    // nor when it starts as one (`1.0.0` is a mistyped number, not a header).
     data.split([',', ' ', '\t'])
         .find(|field| !field.is_empty())
-        .is_some_and(|first| first.parse::<f64>().is_err())
+        .is_some_and(|first| {
+            first.parse::<f64>().is_err()
+                && !first.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c))
+        })
 }
 
 /// Node positions read from a nodes file.
