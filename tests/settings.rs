@@ -604,3 +604,111 @@ fn resume_names_an_input_file_flag_that_is_not_the_runs() {
     ]);
     assert!(resumed.status.success(), "{}", stderr(&resumed));
 }
+
+/// Hostile trial 27b: a resume of the run's own files under another name (a link)
+/// wrote that name into the resolved scenario, and once the link was gone a later
+/// resume, `plot` and `animate` could not read the files.
+#[test]
+fn a_resume_given_the_runs_files_by_another_name_keeps_their_names() {
+    let inputs = network_b("settings-link-inputs");
+    let dir = fresh_dir("settings-link");
+    let out = dir.join("out");
+    short_run(&inputs, &out);
+    let before = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
+    let link = dir.join("link");
+    std::os::unix::fs::symlink(&inputs, &link).unwrap();
+    let resumed = springnet(&[
+        "run",
+        "--resume",
+        s(&out),
+        "--nodes",
+        s(&link.join("nodes.txt")),
+        "--springs",
+        s(&link.join("springs.txt")),
+        "--no-plots",
+    ]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    std::fs::remove_file(&link).unwrap();
+    let after = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
+    assert!(!after.contains("/link/"), "{after}");
+    assert_eq!(
+        before
+            .lines()
+            .filter(|l| l.starts_with("nodes") || l.starts_with("springs"))
+            .collect::<Vec<_>>(),
+        after
+            .lines()
+            .filter(|l| l.starts_with("nodes") || l.starts_with("springs"))
+            .collect::<Vec<_>>()
+    );
+    let plotted = springnet(&["plot", s(&out)]);
+    assert!(plotted.status.success(), "{}", stderr(&plotted));
+}
+
+/// Hostile trial 27b: a setting that differs was named with the advice to resume with
+/// the folder alone, which the changed input files would refuse too.
+#[test]
+fn a_resume_with_other_settings_and_changed_files_advises_a_fresh_run() {
+    let inputs = network_b("settings-both-inputs");
+    let out = fresh_dir("settings-both").join("out");
+    short_run(&inputs, &out);
+    std::fs::write(
+        inputs.join("springs.txt"),
+        "0 1 11\n1 2 11\n1 3 11\n0 3 11\n",
+    )
+    .unwrap();
+    let refused = springnet(&["run", "--resume", s(&out), "--dt", "0.05"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains("`--dt 0.05`, but the run in")
+            && message.contains("and the nodes or springs file has changed since")
+            && message.contains("--force")
+            && !message.contains("alone"),
+        "{message}"
+    );
+}
+
+/// Hostile trial 27b: through a link to its folder a scenario was named after the link,
+/// from inside it after the folder, and the two runs refused each other.
+#[test]
+fn the_default_name_is_the_folders_own_through_a_link() {
+    let inputs = network_b("settings-name-real");
+    let text = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\nfixed = [0, 2]\n\n[time]\n\
+                dt = 0.1\nend = 1.0\n";
+    std::fs::write(inputs.join("scenario.toml"), text).unwrap();
+    let dir = fresh_dir("settings-name-link");
+    let link = dir.join("alias");
+    std::os::unix::fs::symlink(&inputs, &link).unwrap();
+    let out = dir.join("out");
+    for scenario in [inputs.join("scenario.toml"), link.join("scenario.toml")] {
+        let output = springnet(&["run", s(&scenario), "--no-plots", "--out", s(&out)]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        assert_eq!(summary(&out)["name"], "settings-name-real");
+    }
+}
+
+/// Hostile trial 27b: `--t-end` alone beside a static solve (a time it does not use)
+/// was refused for the `dt = 0` it left.
+#[test]
+fn a_static_solve_takes_an_unused_end_time_alone() {
+    let inputs = network_b("settings-static-end");
+    let out = fresh_dir("settings-static-end-out");
+    let output = springnet(&[
+        "run",
+        "--nodes",
+        s(&inputs.join("nodes.txt")),
+        "--springs",
+        s(&inputs.join("springs.txt")),
+        "--fixed",
+        "0,2",
+        "--method",
+        "static",
+        "--t-end",
+        "5",
+        "--out",
+        s(&out),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(summary(&out)["status"], "completed");
+}

@@ -633,8 +633,11 @@ fn a_signal_during_force_cleanup_leaves_the_old_run_whole_or_clearly_no_run() {
                     let resume = run(&["run", "--resume", o]);
                     for (refused, command) in [(&plot, "plot"), (&resume, "--resume")] {
                         assert_eq!(refused.status.code(), Some(2), "{what}: {command}");
+                        // Not the advice for a run's start: this resolved scenario is
+                        // the old run's (hostile trial 27b).
                         assert!(
-                            stderr(refused).contains("holds no complete run"),
+                            stderr(refused).contains("holds no complete run")
+                                && !stderr(refused).contains("alone runs"),
                             "{what}: {command}: {}",
                             stderr(refused)
                         );
@@ -932,11 +935,13 @@ fn a_run_killed_in_its_set_up_is_resumed_from_the_start() {
     }
     assert!(killed.join("scenario.resolved.toml").is_file(), "{said}");
 
+    // Other settings: refused, each difference named (hostile trial 27b).
     let other = run(&["run", "--resume", killed.to_str().unwrap(), "--dt", "0.005"]);
     assert_eq!(other.status.code(), Some(2), "{}", stderr(&other));
     assert!(
-        stderr(&other).contains("holds no complete run")
-            && stderr(&other).contains("alone runs its scenario (scenario.resolved.toml) again"),
+        stderr(&other).contains("holds the start of another run, stopped before it saved")
+            && stderr(&other).contains("`--dt 0.005`, but the run in")
+            && stderr(&other).contains("alone runs that run's own scenario"),
         "{}",
         stderr(&other)
     );
@@ -957,4 +962,22 @@ fn a_run_killed_in_its_set_up_is_resumed_from_the_start() {
     let after = summary(&killed);
     assert_eq!(after["status"], "completed");
     assert_eq!(after["scenario_hash"], summary(&whole)["scenario_hash"]);
+
+    // The same command again (no --resume) takes such a start as a rerun takes its
+    // results (hostile trial 27b: "files that are not this scenario's results").
+    std::fs::remove_file(killed.join("summary.json")).unwrap();
+    let manifest = killed.join(".springnet-manifest");
+    let record = std::fs::read_to_string(&manifest).unwrap();
+    let started: String = record
+        .lines()
+        .filter(|l| !l.contains("summary.json"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&manifest, started).unwrap();
+    let again = run(&args(&killed).each_ref().map(String::as_str));
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(
+        std::fs::read(whole.join("trajectory.csv")).unwrap(),
+        std::fs::read(killed.join("trajectory.csv")).unwrap()
+    );
 }

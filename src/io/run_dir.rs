@@ -442,7 +442,15 @@ pub fn scenario_to_resume(
                 true => differences(&scenario, &resolved, out_dir),
                 false => Vec::new(),
             };
-            if !lines.is_empty() {
+            if lines.is_empty() {
+                // The same files under other names (a link, `..`): the run's own names
+                // stay in its resolved scenario, which a later resume, `plot` and
+                // `animate` read (hostile trial 27b: a link named once, then removed,
+                // broke them).
+                scenario.nodes.clone_from(&resolved.nodes);
+                scenario.springs.clone_from(&resolved.springs);
+                scenario.masses.clone_from(&resolved.masses);
+            } else {
                 let why: String = lines.iter().map(|line| format!("\n  {line}")).collect();
                 return Err(InputError::file(
                     out_dir,
@@ -624,14 +632,23 @@ pub fn differences(new: &Scenario, old: &Scenario, out_dir: &Path) -> Vec<String
 /// input file changed since the run; `None` where the folder has no resolved scenario.
 fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Option<Difference> {
     let old = read_resolved(out_dir).ok()??;
-    let lines = differences(scenario, &old, out_dir);
+    let mut lines = differences(scenario, &old, out_dir);
+    let network_same = network_fingerprint(scenario).is_ok_and(|now| now == network_hash);
     if !lines.is_empty() {
+        // `--resume OUT` alone would be refused too where the files changed (hostile
+        // trial 27b): then the advice is to run afresh.
+        if !network_same {
+            lines.push(format!(
+                "and the nodes or springs file has changed since (`{}`, `{}`)",
+                scenario.nodes.display(),
+                scenario.springs.display()
+            ));
+        }
         return Some(Difference {
             why: lines.iter().map(|line| format!("\n  {line}")).collect(),
-            settings: true,
+            settings: network_same,
         });
     }
-    let network_same = network_fingerprint(scenario).is_ok_and(|now| now == network_hash);
     let why = match (network_same, &scenario.masses) {
         (false, _) => format!(
             "\n  the settings are the run's, but the nodes or springs file has changed since \
@@ -752,6 +769,27 @@ pub fn guard(
                     clear_results(out_dir)?;
                     Ok(true)
                 }
+                // Such a start, of other settings: named, as a folder with a summary
+                // names them (hostile trial 27b).
+                None if start_recorded(out_dir) => {
+                    let lines = read_resolved(out_dir)
+                        .ok()
+                        .flatten()
+                        .map(|old| differences(scenario, &old, out_dir))
+                        .unwrap_or_default();
+                    let why: String = lines.iter().map(|line| format!("\n  {line}")).collect();
+                    refuse(format!(
+                        "holds the start of another run, stopped before it saved any step (no \
+                         {SUMMARY_FILE}){}\n`springnet run --resume {}` alone runs that run's \
+                         own scenario ({RESOLVED_FILE}) again from t = 0; to run this one \
+                         there instead, run it without --resume, with --force",
+                        match why.is_empty() {
+                            true => String::new(),
+                            false => format!(":{why}"),
+                        },
+                        out_dir.display()
+                    ))
+                }
                 None => refuse(no_run_here(out_dir).unwrap_or_else(|| {
                     format!(
                         "no readable {SUMMARY_FILE} with a scenario fingerprint: these are not \
@@ -819,7 +857,10 @@ pub fn guard(
         return Ok(false);
     }
     refuse_foreign(out_dir)?;
-    if same {
+    // The start of this very run, stopped before its first summary, is overwritten as a
+    // rerun's results are (hostile trial 27b: it was "files that are not this scenario's
+    // results").
+    if same || (recorded.is_none() && unsaved_start(out_dir, hash)) {
         return clear_for_rerun(out_dir).map(|()| false);
     }
     if !force {
@@ -851,13 +892,19 @@ pub fn guard(
 /// first; but its record still names the summary (it is written again only once every
 /// file is gone), so it is not taken for a start: it is no run to resume.
 fn unsaved_start(out_dir: &Path, hash: &str) -> bool {
-    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
-        && folder::Manifest::read(out_dir)
-            .is_ok_and(|m| m.holds(RESOLVED_FILE) && !m.holds(SUMMARY_FILE))
+    start_recorded(out_dir)
         && matches!(
             read_resolved(out_dir),
             Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
         )
+}
+
+/// Whether `out_dir` holds the start of a run stopped before its first `summary.json`,
+/// of any scenario ([`unsaved_start`] without the fingerprint).
+fn start_recorded(out_dir: &Path) -> bool {
+    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
+        && folder::Manifest::read(out_dir)
+            .is_ok_and(|m| m.holds(RESOLVED_FILE) && !m.holds(SUMMARY_FILE))
 }
 
 /// Refuses a folder in which a file at a name springnet writes (`trajectory.csv`,
@@ -1040,15 +1087,17 @@ fn no_run_here(out_dir: &Path) -> Option<String> {
             listed.join(", "),
         ));
     }
-    let again = match std::fs::symlink_metadata(out_dir.join(RESOLVED_FILE)) {
-        // The run's own settings are there: `--resume` alone starts it again.
-        Ok(_) => format!(
+    let again = match start_recorded(out_dir) {
+        // The start of a run, its settings there: `--resume` alone starts it again. (Not
+        // after a stopped cleanup, whose resolved scenario is the old run's, removed last:
+        // hostile trial 27b.)
+        true => format!(
             "; `springnet run --resume {0}` alone runs its scenario ({RESOLVED_FILE}) again \
              from t = 0, or run another one there with `springnet run SCENARIO --out {0} \
              --force` (it removes only springnet's recorded files)",
             out_dir.display()
         ),
-        Err(_) => format!(
+        false => format!(
             "; run the scenario afresh there with `springnet run SCENARIO --out {} --force` \
              (it removes only springnet's recorded files)",
             out_dir.display()

@@ -1055,10 +1055,11 @@ impl Scenario {
         scenario.velocities = scenario.velocities.map(|file| base.join(file));
         scenario.map_table_paths(|file| base.join(file));
         // Default name: the scenario's folder (`examples/homework-b/scenario.toml` →
-        // `homework-b`), else the file's stem. A path with no folder's name in it
-        // (`scenario.toml`, `./scenario.toml`, `../scenario.toml`) takes the folder's own
-        // name: the same scenario run from its folder was named `scenario`, and refused
-        // as another scenario beside its run from the folder above (newcomer trial 27).
+        // `homework-b`), else the file's stem. The folder as it is, links and `.` / `..`
+        // resolved, so that one scenario has one name from any working folder: run from
+        // its folder (`scenario.toml`) it was named `scenario`, and through a link to
+        // its folder after the link, and either was refused beside the other as another
+        // scenario (newcomer trial 27, hostile trial 27b).
         if scenario.name.is_empty() {
             let folder = path
                 .parent()
@@ -1067,15 +1068,10 @@ impl Scenario {
                     false => folder,
                 });
             let found = folder.and_then(|folder| {
-                folder
-                    .file_name()
-                    .map(|name| name.to_os_string())
-                    .or_else(|| {
-                        std::fs::canonicalize(folder)
-                            .ok()?
-                            .file_name()
-                            .map(Into::into)
-                    })
+                std::fs::canonicalize(folder)
+                    .ok()
+                    .and_then(|real| real.file_name().map(Into::into))
+                    .or_else(|| folder.file_name().map(|name| name.to_os_string()))
             });
             scenario.name = found
                 .or_else(|| path.file_stem().map(Into::into))
@@ -1170,11 +1166,25 @@ impl Scenario {
         }
         if method != Method::Static {
             self.validate_time()?;
-        } else if self.time.is_some() {
+        } else if let Some(time) = &self.time {
             // A static solve uses no time, but a bad value given is still refused
             // (hostile trial 27: `--method static --dt -1` ran, and its resolved scenario
-            // kept `dt = -1.0`).
-            self.validate_time_values()?;
+            // kept `dt = -1.0`). A value not given is 0 (`--t-end 5` alone leaves
+            // `dt = 0`), which a static solve does not use: not refused.
+            if !(time.dt.is_finite() && time.dt >= 0.0) {
+                return Err(self.invalid(
+                    "time.dt",
+                    time.dt,
+                    "the time step must be a finite number > 0 (s); a static solve uses none",
+                ));
+            }
+            if !(time.end.is_finite() && time.end >= 0.0) {
+                return Err(self.invalid(
+                    "time.end",
+                    time.end,
+                    "the end time must be a finite number ≥ 0 (s); a static solve uses none",
+                ));
+            }
         }
         let IntegratorSection {
             beta,
@@ -1212,13 +1222,6 @@ impl Scenario {
     }
 
     fn validate_time(&self) -> Result<(), InputError> {
-        self.validate_time_values()?;
-        self.time_grid()?;
-        Ok(())
-    }
-
-    /// Δt > 0 and the end time ≥ 0, both finite.
-    fn validate_time_values(&self) -> Result<(), InputError> {
         let (dt, end) = (self.dt(), self.t_end());
         if !(dt.is_finite() && dt > 0.0) {
             return Err(self.invalid(
@@ -1234,6 +1237,7 @@ impl Scenario {
                 "the end time must be a finite number ≥ 0 (s)",
             ));
         }
+        self.time_grid()?;
         Ok(())
     }
 
