@@ -121,8 +121,8 @@ pub struct ScenarioRun {
     /// few (at most 2²⁰ numbers), and that wrote the whole file (not a resumed one).
     pub frames: Option<output::KeptFrames>,
     /// Asked to resume ([`RunControl::resume`]), the run started again from `t = 0`: its
-    /// folder held no step past it (a run stopped in its set-up, or before its second
-    /// frame), so nothing was continued.
+    /// folder held nothing past it to continue from (a run stopped in its set-up, or,
+    /// reusing factorisations, before its first checkpoint).
     pub from_start: bool,
 }
 
@@ -1711,8 +1711,9 @@ impl std::fmt::Display for ScenarioRun {
             // Hostile trial 27: such a resume looked like a fresh run, with no word of it.
             writeln!(
                 f,
-                "  resumed from the start: the folder held no step past t = 0, so the run \
-                 was made again from t = 0"
+                "  resumed from the start: the folder held nothing past t = 0 that a run can \
+                 continue from (no frame, or none at a checkpoint), so the run was made again \
+                 from t = 0"
             )?;
         }
         if let Some(r) = &s.resumed_from {

@@ -949,7 +949,7 @@ fn a_run_killed_in_its_set_up_is_resumed_from_the_start() {
     assert!(resumed.status.success(), "{}", stderr(&resumed));
     let report = String::from_utf8_lossy(&resumed.stdout);
     assert!(
-        report.contains("resumed from the start: the folder held no step past t = 0"),
+        report.contains("resumed from the start: the folder held nothing past t = 0"),
         "{report}"
     );
     for file in ["trajectory.csv", "velocity.csv", "energy.csv"] {
