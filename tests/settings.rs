@@ -503,8 +503,9 @@ fn resume_refuses_an_out_that_is_not_the_runs_folder() {
     assert!(resumed.status.success(), "{}", stderr(&resumed));
 }
 
-/// Newcomer trial 27 and hostile trial 27: when the input files changed, the refusal
-/// advised `springnet run --resume OUT` alone, the very command refused.
+/// Newcomer trial 27 and hostile trials 27, 27b: when the input files changed, the
+/// refusal advised `springnet run --resume OUT` alone, the very command refused, with or
+/// without other settings.
 #[test]
 fn a_resume_refused_for_changed_files_does_not_advise_itself() {
     let inputs = network_b("settings-changed-inputs");
@@ -526,6 +527,18 @@ fn a_resume_refused_for_changed_files_does_not_advise_itself() {
                 s(&out.join(RESOLVED_FILE)),
                 s(&out)
             ))
+            && !message.contains("alone"),
+        "{message}"
+    );
+    // Other settings as well (hostile trial 27b): `--resume OUT` alone would be refused
+    // too, so the advice is the fresh run.
+    let refused = springnet(&["run", "--resume", s(&out), "--dt", "0.05"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains("`--dt 0.05`, but the run in")
+            && message.contains("and the nodes or springs file has changed since")
+            && message.contains("--force")
             && !message.contains("alone"),
         "{message}"
     );
@@ -645,30 +658,6 @@ fn a_resume_given_the_runs_files_by_another_name_keeps_their_names() {
     assert!(plotted.status.success(), "{}", stderr(&plotted));
 }
 
-/// Hostile trial 27b: a setting that differs was named with the advice to resume with
-/// the folder alone, which the changed input files would refuse too.
-#[test]
-fn a_resume_with_other_settings_and_changed_files_advises_a_fresh_run() {
-    let inputs = network_b("settings-both-inputs");
-    let out = fresh_dir("settings-both").join("out");
-    short_run(&inputs, &out);
-    std::fs::write(
-        inputs.join("springs.txt"),
-        "0 1 11\n1 2 11\n1 3 11\n0 3 11\n",
-    )
-    .unwrap();
-    let refused = springnet(&["run", "--resume", s(&out), "--dt", "0.05"]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
-    assert!(
-        message.contains("`--dt 0.05`, but the run in")
-            && message.contains("and the nodes or springs file has changed since")
-            && message.contains("--force")
-            && !message.contains("alone"),
-        "{message}"
-    );
-}
-
 /// Hostile trial 27b: through a link to its folder a scenario was named after the link,
 /// from inside it after the folder, and the two runs refused each other.
 #[test]
@@ -711,4 +700,90 @@ fn a_static_solve_takes_an_unused_end_time_alone() {
     ]);
     assert!(output.status.success(), "{}", stderr(&output));
     assert_eq!(summary(&out)["status"], "completed");
+}
+
+/// A copy of the example `name` in a fresh folder `dir` (its scenario file returned).
+fn example_copy(name: &str, dir: &str) -> PathBuf {
+    let to = fresh_dir(dir);
+    for entry in std::fs::read_dir(common::example(name)).unwrap().flatten() {
+        if entry.path().is_file() {
+            std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+        }
+    }
+    to.join("scenario.toml")
+}
+
+/// Hostile trial 27c: what a refusal says when settings differ, beside a changed file
+/// other than the nodes and springs (the masses), beside a different `fixed` alone (the
+/// network fingerprint holds it: it was called a changed file), and when the run's input
+/// files moved and are given where they are now.
+#[test]
+fn resume_refusals_tell_settings_from_changed_files() {
+    let walker = example_copy("walker", "settings-27c-walker");
+    let out = walker.with_file_name("out");
+    let run = [
+        "run",
+        s(&walker),
+        "--t-end",
+        "0.1",
+        "--no-plots",
+        "--out",
+        s(&out),
+    ];
+    assert!(springnet(&run).status.success());
+    std::fs::write(walker.with_file_name("masses.txt"), "0.06\n0.05\n0.2\n").unwrap();
+    let refused = springnet(&["run", "--resume", s(&out), "--t-end", "0.2"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains("`--t-end 0.2`, but the run in")
+            && message.contains("and another of its input files (masses")
+            && message.contains("without --resume, with --out")
+            && !message.contains("alone"),
+        "{message}"
+    );
+
+    let a = example_copy("homework-a", "settings-27c-fixed");
+    let out = a.with_file_name("out");
+    assert!(springnet(&["run", s(&a), "--no-plots", "--out", s(&out)])
+        .status
+        .success());
+    let text = std::fs::read_to_string(&a).unwrap();
+    let other = a.with_file_name("fixed0.toml");
+    std::fs::write(&other, text.replace("fixed = [0, 2]", "fixed = [0]")).unwrap();
+    let refused = springnet(&["run", s(&other), "--resume", s(&out)]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
+    let message = stderr(&refused);
+    assert!(
+        message.contains("`fixed = [0]` in")
+            && message.contains("alone")
+            && !message.contains("has changed since"),
+        "{message}"
+    );
+
+    let b = example_copy("homework-b", "settings-27c-moved");
+    let out = b.parent().unwrap().with_file_name("settings-27c-moved-out");
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(springnet(&["run", s(&b), "--no-plots", "--out", s(&out)])
+        .status
+        .success());
+    let moved = b
+        .parent()
+        .unwrap()
+        .with_file_name("settings-27c-moved-here");
+    let _ = std::fs::remove_dir_all(&moved);
+    std::fs::rename(b.parent().unwrap(), &moved).unwrap();
+    let resumed = springnet(&[
+        "run",
+        "--resume",
+        s(&out),
+        "--nodes",
+        s(&moved.join("nodes.txt")),
+        "--springs",
+        s(&moved.join("springs.txt")),
+        "--no-plots",
+    ]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let plotted = springnet(&["plot", s(&out)]);
+    assert!(plotted.status.success(), "{}", stderr(&plotted));
 }

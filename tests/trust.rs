@@ -832,25 +832,10 @@ fn a_resume_stopped_before_its_first_step_leaves_the_earlier_summary() {
     let dir = common::fresh_dir("trust-resume-setup");
     // Over 20,000 free DOFs: its reference is solved before the first step, a wait of
     // a good part of a second that the signal falls in.
-    let sheet = dir.join("sheet");
-    let output = run(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "110",
-        "--ny",
-        "110",
-        "--shear",
-        // 200 steps, 12 of them waited for: 201 frames of 24,200 numbers are 78 MB by the
-        // disk check's count (t = 20 s asked for 775 MB, refused on a fuller disk).
-        "--t-end",
-        "2",
-        "--out",
-        sheet.to_str().unwrap(),
-    ]);
-    assert!(output.status.success(), "{}", stderr(&output));
+    // 200 steps, 12 of them waited for: 201 frames of 24,200 numbers are 78 MB by the
+    // disk check's count (t = 20 s asked for 775 MB, refused on a fuller disk).
+    let scenario = shear_sheet_110(&dir, "2");
     let out = dir.join("out");
-    let scenario = sheet.join("scenario.toml");
     let args = [scenario.to_str().unwrap(), "--no-plots"];
     let child = common::wait_for_rows(springnet(), &args, &out, 12, Stdio::piped());
     // SAFETY: kill(2) of our own child.
@@ -889,22 +874,7 @@ fn a_resume_stopped_before_its_first_step_leaves_the_earlier_summary() {
 #[test]
 fn a_run_killed_in_its_set_up_is_resumed_from_the_start() {
     let dir = common::fresh_dir("trust-killed-set-up");
-    let sheet = dir.join("sheet");
-    let output = run(&[
-        "generate",
-        "sheet",
-        "--nx",
-        "110",
-        "--ny",
-        "110",
-        "--shear",
-        "--t-end",
-        "0.03",
-        "--out",
-        sheet.to_str().unwrap(),
-    ]);
-    assert!(output.status.success(), "{}", stderr(&output));
-    let scenario = sheet.join("scenario.toml");
+    let scenario = shear_sheet_110(&dir, "0.03");
     let (whole, killed) = (dir.join("whole"), dir.join("killed"));
     let args = |out: &Path| {
         [
@@ -980,4 +950,83 @@ fn a_run_killed_in_its_set_up_is_resumed_from_the_start() {
         std::fs::read(whole.join("trajectory.csv")).unwrap(),
         std::fs::read(killed.join("trajectory.csv")).unwrap()
     );
+}
+
+/// A 110 × 110 shear sheet generated in `dir/sheet` to end at `t_end` (s): over 20,000
+/// free DOFs, so its reference equilibrium is solved before the first step, a wait of a
+/// good part of a second that a signal can fall in. Returns its scenario file.
+fn shear_sheet_110(dir: &Path, t_end: &str) -> PathBuf {
+    let sheet = dir.join("sheet");
+    let output = run(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "110",
+        "--ny",
+        "110",
+        "--shear",
+        "--t-end",
+        t_end,
+        "--out",
+        sheet.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    sheet.join("scenario.toml")
+}
+
+/// Hostile trial 27c: a rerun (no --force) stopped while it removed its own old results
+/// said "run the same command again", and the same command was then refused ("files
+/// that are not this scenario's results"). It now runs.
+#[test]
+fn a_rerun_stopped_in_its_cleanup_runs_when_given_again() {
+    let dir = common::fresh_dir("trust-rerun-cleanup");
+    let sheet = dir.join("sheet");
+    let output = run(&[
+        "generate",
+        "sheet",
+        "--nx",
+        "4",
+        "--ny",
+        "4",
+        "--out",
+        sheet.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let scenario = sheet.join("scenario.toml");
+    let out = dir.join("out");
+    // 5,001 VTK frames: a cleanup long enough for the signal to fall in.
+    let args: Vec<&str> = vec![
+        "run",
+        scenario.to_str().unwrap(),
+        "--method",
+        "verlet",
+        "--dt",
+        "0.001",
+        "--t-end",
+        "5",
+        "--vtk",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let first = run(&args);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let whole = std::fs::read(out.join("trajectory.csv")).unwrap();
+    let (mut child, entered, reader) = spawn_watching_phase(&args[..], "1000", "clearing");
+    entered
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the rerun enters the clearing phase");
+    std::thread::sleep(Duration::from_millis(5));
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    child.wait().unwrap();
+    let said = reader.join().unwrap();
+    if out.join("summary.json").exists() {
+        return; // stopped before or after the removal: nothing to check here
+    }
+    assert!(said.contains("run the same command again"), "{said}");
+    let again = run(&args);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), whole);
+    assert_eq!(summary(&out)["status"], "completed");
 }

@@ -435,9 +435,14 @@ pub fn scenario_to_resume(
             // a network that does not fit the run's other files failed to load and blamed
             // the springs file (hostile trial 27), where a resume of the wrong network
             // is what is wrong.
-            let files_given = [&overrides.nodes, &overrides.springs, &overrides.masses]
-                .iter()
-                .any(|given| given.is_some());
+            let files_given = [
+                &overrides.nodes,
+                &overrides.springs,
+                &overrides.masses,
+                &overrides.velocities,
+            ]
+            .iter()
+            .any(|given| given.is_some());
             let lines = match files_given {
                 true => differences(&scenario, &resolved, out_dir),
                 false => Vec::new(),
@@ -447,9 +452,23 @@ pub fn scenario_to_resume(
                 // stay in its resolved scenario, which a later resume, `plot` and
                 // `animate` read (hostile trial 27b: a link named once, then removed,
                 // broke them).
-                scenario.nodes.clone_from(&resolved.nodes);
-                scenario.springs.clone_from(&resolved.springs);
-                scenario.masses.clone_from(&resolved.masses);
+                // A file given where the run's has moved away is kept: it is the one
+                // there is (the fingerprint checks it).
+                let there = |path: &Path| std::fs::metadata(path).is_ok();
+                if there(&resolved.nodes) {
+                    scenario.nodes.clone_from(&resolved.nodes);
+                }
+                if there(&resolved.springs) {
+                    scenario.springs.clone_from(&resolved.springs);
+                }
+                for (now, then) in [
+                    (&mut scenario.masses, &resolved.masses),
+                    (&mut scenario.velocities, &resolved.velocities),
+                ] {
+                    if then.as_deref().is_some_and(there) {
+                        now.clone_from(then);
+                    }
+                }
             } else {
                 let why: String = lines.iter().map(|line| format!("\n  {line}")).collect();
                 return Err(InputError::file(
@@ -556,6 +575,12 @@ fn result_settings(scenario: &Scenario) -> Vec<(String, toml::Value)> {
 }
 
 /// Whether two input files hold the same bytes (false if either cannot be read).
+/// Whether the file named by `path` (a setting's value) cannot be read.
+fn gone(path: &toml::Value) -> bool {
+    path.as_str()
+        .is_some_and(|path| std::fs::metadata(path).is_err())
+}
+
 fn same_contents(a: &toml::Value, b: &toml::Value) -> bool {
     match (a.as_str(), b.as_str()) {
         (Some(a), Some(b)) => match (std::fs::read(a), std::fs::read(b)) {
@@ -596,11 +621,14 @@ pub fn differences(new: &Scenario, old: &Scenario, out_dir: &Path) -> Vec<String
         if value == was {
             continue;
         }
-        if ["nodes", "springs", "masses"].contains(&key)
+        // The same file by another name is no difference; nor is a file given where the
+        // run's has moved away (unreadable): the fingerprint then tells whether it is
+        // the same (hostile trial 27c).
+        if ["nodes", "springs", "masses", "velocities"].contains(&key)
             && value
                 .as_ref()
                 .zip(was.as_ref())
-                .is_some_and(|(a, b)| same_contents(a, b))
+                .is_some_and(|(a, b)| same_contents(a, b) || gone(b))
         {
             continue;
         }
@@ -630,31 +658,53 @@ pub fn differences(new: &Scenario, old: &Scenario, out_dir: &Path) -> Vec<String
 
 /// Why a folder's fingerprint is not `scenario`'s: each setting that differs, else which
 /// input file changed since the run; `None` where the folder has no resolved scenario.
-fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Option<Difference> {
+fn why_different(out_dir: &Path, scenario: &Scenario, summary: &Summary) -> Option<Difference> {
     let old = read_resolved(out_dir).ok()??;
     let mut lines = differences(scenario, &old, out_dir);
-    let network_same = network_fingerprint(scenario).is_ok_and(|now| now == network_hash);
+    // The nodes and springs files as they are now, with the run's fixed nodes (the network
+    // fingerprint holds them too: a different `fixed` is a setting, not a changed file;
+    // hostile trial 27c).
+    let mut probe = scenario.clone();
+    probe.fixed.clone_from(&old.fixed);
+    let network_same = network_fingerprint(&probe).is_ok_and(|now| now == summary.network_hash);
     if !lines.is_empty() {
-        // `--resume OUT` alone would be refused too where the files changed (hostile
-        // trial 27b): then the advice is to run afresh.
-        if !network_same {
-            lines.push(format!(
-                "and the nodes or springs file has changed since (`{}`, `{}`)",
-                scenario.nodes.display(),
-                scenario.springs.display()
-            ));
+        // Whether `--resume OUT` alone, the run's own settings with the files as they
+        // are now, would be taken: if not, the advice is to run afresh (hostile trials
+        // 27b, 27c: a changed masses or velocities file too).
+        let alone = fingerprint(&old).is_ok_and(|h| h == summary.scenario_hash);
+        if !alone {
+            lines.push(match network_same {
+                false => format!(
+                    "and the nodes or springs file has changed since (`{}`, `{}`)",
+                    scenario.nodes.display(),
+                    scenario.springs.display()
+                ),
+                true => format!(
+                    "and another of its input files (masses, velocities, a load or motion \
+                     table) has changed since, or {RESOLVED_FILE} was edited"
+                ),
+            });
         }
         return Some(Difference {
             why: lines.iter().map(|line| format!("\n  {line}")).collect(),
-            settings: network_same,
+            settings: alone,
+            asked: true,
         });
     }
+    let others = scenario.velocities.is_some() || scenario.has_table_files();
     let why = match (network_same, &scenario.masses) {
         (false, _) => format!(
             "\n  the settings are the run's, but the nodes or springs file has changed since \
              (`{}`, `{}`)",
             scenario.nodes.display(),
             scenario.springs.display()
+        ),
+        // A velocities file was put down to an edited resolved scenario (hostile trial
+        // 27c).
+        (true, _) if others => format!(
+            "\n  the settings and the nodes and springs files are the run's, but another of \
+             its input files (masses, velocities, a load or motion table) has changed since, \
+             or {RESOLVED_FILE} was edited"
         ),
         (true, Some(masses)) => format!(
             "\n  the settings are the run's, but the masses file has changed since (`{}`)",
@@ -671,6 +721,7 @@ fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Opt
     Some(Difference {
         why,
         settings: false,
+        asked: false,
     })
 }
 
@@ -678,9 +729,12 @@ fn why_different(out_dir: &Path, scenario: &Scenario, network_hash: &str) -> Opt
 struct Difference {
     /// One line per difference, each after a newline.
     why: String,
-    /// The settings differ (flags or a scenario given beside `--resume`); else the input
-    /// files changed, or the folder's resolved scenario is not the run's.
+    /// The settings differ (flags or a scenario given beside `--resume`), and `--resume
+    /// OUT` alone would continue the run; else an input file changed, or the folder's
+    /// resolved scenario is not the run's.
     settings: bool,
+    /// Settings that differ were named (beside a changed file, where not `settings`).
+    asked: bool,
 }
 
 /// The result files springnet writes into an output folder.
@@ -749,7 +803,7 @@ pub fn guard(
     let why = || {
         summary
             .as_ref()
-            .and_then(|summary| why_different(out_dir, scenario, &summary.network_hash))
+            .and_then(|summary| why_different(out_dir, scenario, summary))
     };
     let force = match use_ {
         FolderUse::Resume => {
@@ -800,6 +854,7 @@ pub fn guard(
                     Some(Difference {
                         why,
                         settings: true,
+                        ..
                     }) => refuse(format!(
                         "these results come from a different scenario or different input \
                          files:{why}\nresume with `springnet run --resume {}` alone (it reads \
@@ -808,9 +863,23 @@ pub fn guard(
                     )),
                     // `--resume OUT` alone was what the advice above said to type, and
                     // was refused (hostile trial 27, newcomer trial 27).
+                    // Other settings and a changed file: the user's settings, afresh
+                    // (hostile trial 27c: the advice above ran the run's old ones).
                     Some(Difference {
                         why,
                         settings: false,
+                        asked: true,
+                    }) => refuse(format!(
+                        "these results come from a different scenario or different input \
+                         files:{why}\na run continues only from what made it: to run these \
+                         settings, give the same command without --resume, with --out {} \
+                         --force (it removes the run's files first), or into another folder",
+                        out_dir.display()
+                    )),
+                    Some(Difference {
+                        why,
+                        settings: false,
+                        asked: false,
                     }) => refuse(format!(
                         "these results come from a different scenario or different input \
                          files:{why}\na run continues only from what made it: put the files \
@@ -860,7 +929,9 @@ pub fn guard(
     // The start of this very run, stopped before its first summary, is overwritten as a
     // rerun's results are (hostile trial 27b: it was "files that are not this scenario's
     // results").
-    if same || (recorded.is_none() && unsaved_start(out_dir, hash)) {
+    // So is what a stopped cleanup left of this very run (hostile trial 27c: its own
+    // advice, "run the same command again", was refused).
+    if same || (recorded.is_none() && left_of_this_run(out_dir, hash)) {
         return clear_for_rerun(out_dir).map(|()| false);
     }
     if !force {
@@ -870,6 +941,11 @@ pub fn guard(
             }
             (Some(_), None) => {
                 "the results of a different scenario or different input files; ".into()
+            }
+            (None, _) if stopped_cleanup(out_dir) => {
+                "what is left of another run whose removal was stopped (its summary.json went \
+                 first); "
+                    .into()
             }
             (None, _) => "files that are not this scenario's results; ".into(),
         };
@@ -897,6 +973,26 @@ fn unsaved_start(out_dir: &Path, hash: &str) -> bool {
             read_resolved(out_dir),
             Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
         )
+}
+
+/// Whether `out_dir` holds what springnet left of the run of the scenario whose
+/// fingerprint is `hash` with no `summary.json`: its start ([`unsaved_start`]), or what a
+/// stopped cleanup of its results left (the summary removed first, the resolved scenario
+/// last).
+fn left_of_this_run(out_dir: &Path, hash: &str) -> bool {
+    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
+        && folder::Manifest::read(out_dir).is_ok_and(|m| m.holds(RESOLVED_FILE))
+        && matches!(
+            read_resolved(out_dir),
+            Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
+        )
+}
+
+/// Whether `out_dir` holds what a stopped cleanup left: its record names `summary.json`
+/// (rewritten only once every file is gone), and there is none.
+fn stopped_cleanup(out_dir: &Path) -> bool {
+    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
+        && folder::Manifest::read(out_dir).is_ok_and(|m| m.holds(SUMMARY_FILE))
 }
 
 /// Whether `out_dir` holds the start of a run stopped before its first `summary.json`,

@@ -1004,6 +1004,11 @@ impl Scenario {
         self
     }
 
+    /// Whether a load or a motion reads a table file.
+    pub(crate) fn has_table_files(&self) -> bool {
+        self.load.iter().any(|l| l.table.is_some()) || self.motion.iter().any(|m| m.table.is_some())
+    }
+
     fn map_table_paths(&mut self, change: impl Fn(PathBuf) -> PathBuf) {
         let tables = self.load.iter_mut().map(|l| &mut l.table);
         for table in tables.chain(self.motion.iter_mut().map(|m| &mut m.table)) {
