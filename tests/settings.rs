@@ -486,9 +486,7 @@ fn resume_refuses_an_out_that_is_not_the_runs_folder() {
     let (a, b) = (dir.join("a"), dir.join("b"));
     short_run(&inputs, &a);
     let before = std::fs::read(a.join("summary.json")).unwrap();
-    let refused = springnet(&["run", "--resume", s(&a), "--out", s(&b)]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
+    let message = refusal(&["run", "--resume", s(&a), "--out", s(&b)]);
     assert!(
         message.contains("`--out")
             && message.contains(s(&b))
@@ -516,9 +514,7 @@ fn a_resume_refused_for_changed_files_does_not_advise_itself() {
         "0 1 11\n1 2 11\n1 3 11\n0 3 11\n",
     )
     .unwrap();
-    let refused = springnet(&["run", "--resume", s(&out)]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
+    let message = refusal(&["run", "--resume", s(&out)]);
     assert!(
         message.contains("the nodes or springs file has changed since")
             && message.contains("put the files back as they were")
@@ -532,9 +528,7 @@ fn a_resume_refused_for_changed_files_does_not_advise_itself() {
     );
     // Other settings as well (hostile trial 27b): `--resume OUT` alone would be refused
     // too, so the advice is the fresh run.
-    let refused = springnet(&["run", "--resume", s(&out), "--dt", "0.05"]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
+    let message = refusal(&["run", "--resume", s(&out), "--dt", "0.05"]);
     assert!(
         message.contains("`--dt 0.05`, but the run in")
             && message.contains("and the nodes or springs file has changed since")
@@ -560,9 +554,7 @@ fn a_resume_refused_for_changed_files_does_not_advise_itself() {
 #[test]
 fn the_default_name_is_the_scenario_folders_from_any_working_folder() {
     let inputs = network_b("settings-name-case");
-    let text = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\nfixed = [0, 2]\n\n[time]\n\
-                dt = 0.1\nend = 1.0\n";
-    std::fs::write(inputs.join("scenario.toml"), text).unwrap();
+    write_unnamed_scenario(&inputs);
     let from_inside = springnet_command()
         .current_dir(&inputs)
         .args(["run", "scenario.toml", "--no-plots", "--out", "out"])
@@ -597,9 +589,7 @@ fn resume_names_an_input_file_flag_that_is_not_the_runs() {
     short_run(&inputs, &out);
     let other = fresh_dir("settings-resume-nodes-other").join("nodes.txt");
     std::fs::copy(common::example("homework-a").join("nodes.txt"), &other).unwrap();
-    let refused = springnet(&["run", "--resume", s(&out), "--nodes", s(&other)]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
+    let message = refusal(&["run", "--resume", s(&out), "--nodes", s(&other)]);
     assert!(
         message.contains(&format!("`--nodes {}`, but the run in", s(&other)))
             && !message.contains("springs.txt:"),
@@ -630,17 +620,7 @@ fn a_resume_given_the_runs_files_by_another_name_keeps_their_names() {
     let before = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
     let link = dir.join("link");
     std::os::unix::fs::symlink(&inputs, &link).unwrap();
-    let resumed = springnet(&[
-        "run",
-        "--resume",
-        s(&out),
-        "--nodes",
-        s(&link.join("nodes.txt")),
-        "--springs",
-        s(&link.join("springs.txt")),
-        "--no-plots",
-    ]);
-    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    resume_with_network_in(&out, &link);
     std::fs::remove_file(&link).unwrap();
     let after = std::fs::read_to_string(out.join(RESOLVED_FILE)).unwrap();
     assert!(!after.contains("/link/"), "{after}");
@@ -663,9 +643,7 @@ fn a_resume_given_the_runs_files_by_another_name_keeps_their_names() {
 #[test]
 fn the_default_name_is_the_folders_own_through_a_link() {
     let inputs = network_b("settings-name-real");
-    let text = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\nfixed = [0, 2]\n\n[time]\n\
-                dt = 0.1\nend = 1.0\n";
-    std::fs::write(inputs.join("scenario.toml"), text).unwrap();
+    write_unnamed_scenario(&inputs);
     let dir = fresh_dir("settings-name-link");
     let link = dir.join("alias");
     std::os::unix::fs::symlink(&inputs, &link).unwrap();
@@ -732,9 +710,7 @@ fn resume_refusals_tell_settings_from_changed_files() {
     ];
     assert!(springnet(&run).status.success());
     std::fs::write(walker.with_file_name("masses.txt"), "0.06\n0.05\n0.2\n").unwrap();
-    let refused = springnet(&["run", "--resume", s(&out), "--t-end", "0.2"]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
+    let message = refusal(&["run", "--resume", s(&out), "--t-end", "0.2"]);
     assert!(
         message.contains("`--t-end 0.2`, but the run in")
             && message.contains("and another of its input files (masses")
@@ -751,9 +727,7 @@ fn resume_refusals_tell_settings_from_changed_files() {
     let text = std::fs::read_to_string(&a).unwrap();
     let other = a.with_file_name("fixed0.toml");
     std::fs::write(&other, text.replace("fixed = [0, 2]", "fixed = [0]")).unwrap();
-    let refused = springnet(&["run", s(&other), "--resume", s(&out)]);
-    assert_eq!(refused.status.code(), Some(2), "{}", stderr(&refused));
-    let message = stderr(&refused);
+    let message = refusal(&["run", s(&other), "--resume", s(&out)]);
     assert!(
         message.contains("`fixed = [0]` in")
             && message.contains("alone")
@@ -773,17 +747,43 @@ fn resume_refusals_tell_settings_from_changed_files() {
         .with_file_name("settings-27c-moved-here");
     let _ = std::fs::remove_dir_all(&moved);
     std::fs::rename(b.parent().unwrap(), &moved).unwrap();
+    resume_with_network_in(&out, &moved);
+    let plotted = springnet(&["plot", s(&out)]);
+    assert!(plotted.status.success(), "{}", stderr(&plotted));
+}
+
+/// A scenario file of network (b) in `dir` (beside its nodes and springs) with no
+/// `name`: named by default after its folder.
+fn write_unnamed_scenario(dir: &Path) {
+    let text = "nodes = \"nodes.txt\"\nsprings = \"springs.txt\"\nfixed = [0, 2]\n\n[time]\n\
+                dt = 0.1\nend = 1.0\n";
+    std::fs::write(dir.join("scenario.toml"), text).unwrap();
+}
+
+/// `springnet run --resume OUT --nodes DIR/nodes.txt --springs DIR/springs.txt`, which
+/// must succeed.
+fn resume_with_network_in(out: &Path, dir: &Path) {
     let resumed = springnet(&[
         "run",
         "--resume",
-        s(&out),
+        s(out),
         "--nodes",
-        s(&moved.join("nodes.txt")),
+        s(&dir.join("nodes.txt")),
         "--springs",
-        s(&moved.join("springs.txt")),
+        s(&dir.join("springs.txt")),
         "--no-plots",
     ]);
     assert!(resumed.status.success(), "{}", stderr(&resumed));
-    let plotted = springnet(&["plot", s(&out)]);
-    assert!(plotted.status.success(), "{}", stderr(&plotted));
+}
+
+/// The stderr of `springnet ARGS`, which must be refused (exit 2).
+fn refusal(args: &[&str]) -> String {
+    let output = springnet(args);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{args:?}: {}",
+        stderr(&output)
+    );
+    stderr(&output)
 }

@@ -861,10 +861,8 @@ pub fn guard(
                          {RESOLVED_FILE}), or run without --resume into another folder",
                         out_dir.display()
                     )),
-                    // `--resume OUT` alone was what the advice above said to type, and
-                    // was refused (hostile trial 27, newcomer trial 27).
                     // Other settings and a changed file: the user's settings, afresh
-                    // (hostile trial 27c: the advice above ran the run's old ones).
+                    // (hostile trial 27c: the advice below ran the run's old ones).
                     Some(Difference {
                         why,
                         settings: false,
@@ -876,6 +874,9 @@ pub fn guard(
                          --force (it removes the run's files first), or into another folder",
                         out_dir.display()
                     )),
+                    // A changed file alone: `--resume OUT` alone was what the advice
+                    // above said to type, and was refused (hostile trial 27, newcomer
+                    // trial 27).
                     Some(Difference {
                         why,
                         settings: false,
