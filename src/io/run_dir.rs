@@ -853,42 +853,42 @@ pub fn guard(
                 Some(recorded) if !same => match why() {
                     Some(Difference {
                         why,
-                        settings: true,
-                        ..
-                    }) => refuse(format!(
-                        "these results come from a different scenario or different input \
-                         files:{why}\nresume with `springnet run --resume {}` alone (it reads \
-                         {RESOLVED_FILE}), or run without --resume into another folder",
-                        out_dir.display()
-                    )),
-                    // Other settings and a changed file: the user's settings, afresh
-                    // (hostile trial 27c: the advice below ran the run's old ones).
-                    Some(Difference {
-                        why,
-                        settings: false,
-                        asked: true,
-                    }) => refuse(format!(
-                        "these results come from a different scenario or different input \
-                         files:{why}\na run continues only from what made it: to run these \
-                         settings, give the same command without --resume, with --out {} \
-                         --force (it removes the run's files first), or into another folder",
-                        out_dir.display()
-                    )),
-                    // A changed file alone: `--resume OUT` alone was what the advice
-                    // above said to type, and was refused (hostile trial 27, newcomer
-                    // trial 27).
-                    Some(Difference {
-                        why,
-                        settings: false,
-                        asked: false,
-                    }) => refuse(format!(
-                        "these results come from a different scenario or different input \
-                         files:{why}\na run continues only from what made it: put the files \
-                         back as they were, or run afresh with `springnet run {} --out {} \
-                         --force` (or into another folder)",
-                        out_dir.join(RESOLVED_FILE).display(),
-                        out_dir.display()
-                    )),
+                        settings,
+                        asked,
+                    }) => {
+                        let advice = match (settings, asked) {
+                            (true, _) => format!(
+                                "resume with `springnet run --resume {}` alone (it reads \
+                                 {RESOLVED_FILE}), or run without --resume into another \
+                                 folder",
+                                out_dir.display()
+                            ),
+                            // Other settings and a changed file: the user's settings,
+                            // afresh (hostile trial 27c: the advice below ran the run's
+                            // old ones).
+                            (false, true) => format!(
+                                "a run continues only from what made it: to run these \
+                                 settings, give the same command without --resume, with --out \
+                                 {} --force (it removes the run's files first), or into \
+                                 another folder",
+                                out_dir.display()
+                            ),
+                            // A changed file alone: `--resume OUT` alone was what the
+                            // first advice said to type, and was refused (hostile trial
+                            // 27, newcomer trial 27).
+                            (false, false) => format!(
+                                "a run continues only from what made it: put the files back \
+                                 as they were, or run afresh with `springnet run {} --out {} \
+                                 --force` (or into another folder)",
+                                out_dir.join(RESOLVED_FILE).display(),
+                                out_dir.display()
+                            ),
+                        };
+                        refuse(format!(
+                            "these results come from a different scenario or different input \
+                             files:{why}\n{advice}"
+                        ))
+                    }
                     None => refuse(format!(
                         "these results come from a different scenario or different input \
                          files (fingerprint {recorded}, this one is {hash}): resume with the \
