@@ -1030,3 +1030,43 @@ fn a_rerun_stopped_in_its_cleanup_runs_when_given_again() {
     assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), whole);
     assert_eq!(summary(&out)["status"], "completed");
 }
+
+/// Where resume meets factorisation reuse: a run that reuses factorisations resumes
+/// from its last checkpoint (kept frames at least 10 steps apart), so one stopped after 5
+/// steps starts over from t = 0. That resume said nothing of it (hostile trial 27, item
+/// 8); it now says so, and the files are those of the run never stopped.
+#[test]
+fn a_reusing_run_stopped_before_its_first_checkpoint_says_it_starts_over() {
+    let out = common::fresh_dir("trust-reuse-start").join("out");
+    let b = common::homework_b_scenario();
+    let args = [
+        "run",
+        b.as_str(),
+        "--method",
+        "newmark",
+        "--reuse-factorization",
+        "always",
+        "--t-end",
+        "0.5",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let done = run(&args);
+    assert!(done.status.success(), "{}", stderr(&done));
+    let whole = std::fs::read(out.join("trajectory.csv")).unwrap();
+    // What a SIGINT after step 5 leaves: every frame, the summary marked interrupted.
+    let path = out.join("summary.json");
+    let mut record = summary(&out);
+    record["status"] = Value::from("interrupted");
+    std::fs::write(&path, record.to_string()).unwrap();
+    let resumed = run(&["run", "--resume", out.to_str().unwrap(), "--no-plots"]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let report = String::from_utf8_lossy(&resumed.stdout);
+    assert!(
+        report.contains("resumed from the start: the folder held nothing past t = 0"),
+        "{report}"
+    );
+    assert_eq!(std::fs::read(out.join("trajectory.csv")).unwrap(), whole);
+    assert_eq!(summary(&out)["status"], "completed");
+}

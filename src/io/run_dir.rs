@@ -969,11 +969,7 @@ pub fn guard(
 /// first; but its record still names the summary (it is written again only once every
 /// file is gone), so it is not taken for a start: it is no run to resume.
 fn unsaved_start(out_dir: &Path, hash: &str) -> bool {
-    start_recorded(out_dir)
-        && matches!(
-            read_resolved(out_dir),
-            Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
-        )
+    start_recorded(out_dir) && resolved_is(out_dir, hash)
 }
 
 /// Whether `out_dir` holds what springnet left of the run of the scenario whose
@@ -981,27 +977,56 @@ fn unsaved_start(out_dir: &Path, hash: &str) -> bool {
 /// stopped cleanup of its results left (the summary removed first, the resolved scenario
 /// last).
 fn left_of_this_run(out_dir: &Path, hash: &str) -> bool {
-    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
-        && folder::Manifest::read(out_dir).is_ok_and(|m| m.holds(RESOLVED_FILE))
-        && matches!(
-            read_resolved(out_dir),
-            Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
-        )
+    matches!(unsummarised(out_dir), Some(Record { resolved: true, .. }))
+        && resolved_is(out_dir, hash)
 }
 
 /// Whether `out_dir` holds what a stopped cleanup left: its record names `summary.json`
 /// (rewritten only once every file is gone), and there is none.
 fn stopped_cleanup(out_dir: &Path) -> bool {
-    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
-        && folder::Manifest::read(out_dir).is_ok_and(|m| m.holds(SUMMARY_FILE))
+    matches!(unsummarised(out_dir), Some(Record { summary: true, .. }))
 }
 
 /// Whether `out_dir` holds the start of a run stopped before its first `summary.json`,
 /// of any scenario ([`unsaved_start`] without the fingerprint).
 fn start_recorded(out_dir: &Path) -> bool {
-    std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_err()
-        && folder::Manifest::read(out_dir)
-            .is_ok_and(|m| m.holds(RESOLVED_FILE) && !m.holds(SUMMARY_FILE))
+    matches!(
+        unsummarised(out_dir),
+        Some(Record {
+            resolved: true,
+            summary: false
+        })
+    )
+}
+
+/// What the record of a folder with no `summary.json` names.
+struct Record {
+    /// The resolved scenario.
+    resolved: bool,
+    /// The summary (gone: a stopped cleanup).
+    summary: bool,
+}
+
+/// The record of `out_dir` where it has no `summary.json`; `None` where it has one, or
+/// no readable record.
+fn unsummarised(out_dir: &Path) -> Option<Record> {
+    if std::fs::symlink_metadata(out_dir.join(SUMMARY_FILE)).is_ok() {
+        return None;
+    }
+    let manifest = folder::Manifest::read(out_dir).ok()?;
+    Some(Record {
+        resolved: manifest.holds(RESOLVED_FILE),
+        summary: manifest.holds(SUMMARY_FILE),
+    })
+}
+
+/// Whether the folder's resolved scenario has the fingerprint `hash` (its input files as
+/// they are now).
+fn resolved_is(out_dir: &Path, hash: &str) -> bool {
+    matches!(
+        read_resolved(out_dir),
+        Ok(Some(resolved)) if fingerprint(&resolved).is_ok_and(|h| h == hash)
+    )
 }
 
 /// Refuses a folder in which a file at a name springnet writes (`trajectory.csv`,
